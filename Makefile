@@ -1,0 +1,28 @@
+# Two commands do all the set-up on a fresh machine (Debian, Python 3.11):
+#   make report   create .venv, install the project, run its main job
+#   make test     create .venv if missing, run the whole test suite
+PYTHON ?= python3
+VENV := .venv
+BIN := $(VENV)/bin
+STAMP := $(VENV)/.installed
+JOBS ?= 2
+
+.PHONY: report test bench clean
+
+$(STAMP): pyproject.toml
+	$(PYTHON) -m venv $(VENV)
+	$(BIN)/python -m pip install --upgrade pip
+	$(BIN)/python -m pip install -e '.[test]'
+	touch $(STAMP)
+
+report: $(STAMP)
+	$(BIN)/tsa-topp plan --from 5 --to 30 --method phase-plane
+
+test: $(STAMP)
+	$(BIN)/python -m pytest -q -n $(JOBS) tests
+
+bench: $(STAMP)
+	$(BIN)/python benchmarks/run_all.py
+
+clean:
+	rm -rf $(VENV) report .pytest_cache

@@ -1,0 +1,137 @@
+"""The ``tsa-topp`` command line.
+
+Units at this edge only, converted once on the way in: positions in mm, torque in mN·m, speed in
+rad/s, tension in N. Every error of the project's hierarchy becomes one line on stderr and exit
+code 2.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from typing import Any, Sequence
+
+from tsa_topp import Limits, TSAParams, TSAToppError, Transition, load_toml, verify
+
+from . import registry
+
+__all__ = ["main", "build_parser"]
+
+MM = 1e-3      # m per mm
+MNM = 1e-3     # N·m per mN·m
+
+
+def _add_problem_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--from", dest="start_mm", type=float, required=True, metavar="MM",
+                   help="start contraction X_i [mm]")
+    p.add_argument("--to", dest="goal_mm", type=float, required=True, metavar="MM",
+                   help="goal contraction X_f [mm]")
+    p.add_argument("--params", metavar="FILE.toml", help="TSA parameters (and optional limits) file")
+    p.add_argument("--torque", type=float, metavar="MNM", help="motor torque bound [mN·m] (default 35)")
+    p.add_argument("--speed", type=float, metavar="RAD_S", help="motor speed bound [rad/s] (default 1000)")
+    p.add_argument("--tension-min", type=float, metavar="N", help="minimum string tension [N] (default 5)")
+    p.add_argument("--method", default="phase-plane", choices=registry.planner_names(),
+                   help="planner (default phase-plane)")
+    p.add_argument("--gridpoints", type=int, metavar="K", help="path grid size (phase-plane, toppra)")
+    p.add_argument("--json", action="store_true", help="print one JSON object instead of a summary")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="tsa-topp", description=__doc__.splitlines()[0])
+    sub = parser.add_subparsers(dest="command", required=True)
+    p = sub.add_parser("plan", help="plan one rest-to-rest transition and verify it")
+    _add_problem_args(p)
+    p.add_argument("--export", metavar="FILE.csv", help="write the 1 kHz samples with unit headers")
+    return parser
+
+
+def transition_from_args(args: argparse.Namespace) -> Transition:
+    """Build the Transition from CLI arguments (mm, mN·m → SI here, once)."""
+    params, limits = TSAParams(), None
+    if args.params:
+        params, limits = load_toml(args.params)
+    limits = limits or Limits()
+    overrides = {}
+    if args.torque is not None:
+        overrides["max_torque"] = args.torque * MNM
+    if args.speed is not None:
+        overrides["max_speed"] = args.speed
+    if args.tension_min is not None:
+        overrides["min_tension"] = args.tension_min
+    if overrides:
+        limits = Limits(**{**limits.__dict__, **overrides})
+    return Transition(args.start_mm * MM, args.goal_mm * MM, params, limits)
+
+
+def method_options(args: argparse.Namespace) -> dict[str, Any]:
+    """The planner options given on the command line (only those set)."""
+    names = ("gridpoints", "intervals", "smoothing", "jerk", "solver")
+    opts = {n: getattr(args, n) for n in names if getattr(args, n, None) is not None}
+    if "jerk" in opts:
+        opts["max_jerk"] = opts.pop("jerk")
+    if "smoothing" in opts:
+        opts["smoothing_weight"] = opts.pop("smoothing")
+    return opts
+
+
+def plan_record(traj, report) -> dict[str, Any]:
+    """The JSON object of ``plan``: stable keys first, then the planner's own report."""
+    tr = traj.transition
+    rec: dict[str, Any] = {
+        "method": traj.info.get("method"),
+        "from_mm": tr.start / MM,
+        "to_mm": tr.goal / MM,
+        "duration_s": traj.duration,
+        "plan_time_s": traj.info.get("plan_time_s"),
+        "feasible": report.feasible,
+        "margins": report.margins,
+        "jerk_peak_m_s3": report.jerk_peak,
+        "accel_jump_max_m_s2": report.accel_jump_max,
+    }
+    for k, v in traj.info.items():
+        if k not in rec and (v is None or isinstance(v, (int, float, str, bool))):
+            rec.setdefault(k, v)
+    return rec
+
+
+def _cmd_plan(args: argparse.Namespace) -> int:
+    tr = transition_from_args(args)
+    traj = registry.plan(tr, args.method, **method_options(args))
+    report = verify(traj)
+    rec = plan_record(traj, report)
+    if args.export:
+        try:
+            rec["export_rows"] = traj.to_csv(args.export)
+        except OSError as exc:
+            raise TSAToppError(f"cannot write {args.export}: {exc.strerror}") from None
+        rec["export"] = args.export
+    if args.json:
+        print(json.dumps(rec, indent=2))
+    else:
+        print(f"{rec['method']}: {rec['from_mm']:g} mm -> {rec['to_mm']:g} mm")
+        print(f"  t_f        = {traj.duration * 1e3:.3f} ms   (planned in {rec['plan_time_s'] * 1e3:.1f} ms)")
+        print(f"  feasible   = {report.feasible}")
+        m = report.margins
+        print(f"  max |tau|  = {m['torque']:.4f} of limit   max |theta_dot| = {m['speed']:.4f} of limit")
+        print(f"  min T      = {m['tension']:.4f} of T_min")
+        for p in report.problems:
+            print(f"  problem: {p}")
+        if args.export:
+            print(f"  wrote {rec['export_rows']} samples at 1 kHz to {args.export}")
+    return 0
+
+
+_COMMANDS = {"plan": _cmd_plan}
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        return _COMMANDS[args.command](args)
+    except TSAToppError as exc:
+        print(f"tsa-topp: error: {exc}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

@@ -1,0 +1,74 @@
+"""The one registry of planners by name.
+
+Every planner takes a :class:`~tsa_topp.Transition` plus keyword options and returns a
+:class:`~tsa_topp.Trajectory`; the CLI, the report, the notebooks and the tests look planners up
+here and nowhere else. An entry names the options it accepts, so a caller gets a typed error for an
+option that does not apply instead of having it silently ignored.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any, Callable
+
+from tsa_topp import InvalidParameterError, Trajectory, Transition, plan_phase_plane
+
+__all__ = ["PlannerSpec", "PLANNERS", "planner_names", "get_planner", "plan"]
+
+
+@dataclass(frozen=True)
+class PlannerSpec:
+    """A planner known by name.
+
+    Attributes
+    ----------
+    name : str — the ``--method`` value
+    function : callable ``(transition, **options) -> Trajectory``
+    options : tuple[str, ...] — keyword options it accepts
+    description : str — one line for ``--help``
+    smooth : bool — continuous acceleration (torque) from rest to rest
+    """
+
+    name: str
+    function: Callable[..., Trajectory]
+    options: tuple[str, ...]
+    description: str
+    smooth: bool = False
+
+
+PLANNERS: dict[str, PlannerSpec] = {}
+
+
+def _register(spec: PlannerSpec) -> None:
+    PLANNERS[spec.name] = spec
+
+
+_register(PlannerSpec(
+    "phase-plane", plan_phase_plane, ("gridpoints",),
+    "exact time-optimal bang-bang by phase-plane integration (the reference t_f*)",
+))
+
+
+def planner_names() -> list[str]:
+    return list(PLANNERS)
+
+
+def get_planner(name: str) -> PlannerSpec:
+    """The planner called ``name``; raises InvalidParameterError listing the valid names."""
+    try:
+        return PLANNERS[name]
+    except KeyError:
+        raise InvalidParameterError(
+            f"unknown planner {name!r}; valid: {', '.join(PLANNERS)}"
+        ) from None
+
+
+def plan(transition: Transition, method: str, **options: Any) -> Trajectory:
+    """Plan ``transition`` with the planner ``method``; options it does not accept are refused."""
+    spec = get_planner(method)
+    extra = sorted(set(options) - set(spec.options))
+    if extra:
+        raise InvalidParameterError(
+            f"option(s) {', '.join(extra)} do not apply to method {method!r} "
+            f"(accepted: {', '.join(spec.options) or 'none'})"
+        )
+    return spec.function(transition, **options)

@@ -1,0 +1,24 @@
+"""tsa-topp: smooth time-optimal point-to-point planning for twisted string actuators.
+
+The core layer: the TSA model, its constraints in time-scaling form, the one :class:`Trajectory`
+type, the exact :func:`verify`, the phase-plane time-optimal limit and the smooth OCP planner.
+"""
+from __future__ import annotations
+
+from .errors import InfeasibleTransitionError, InvalidParameterError, PlannerError, TSAToppError
+from .params import Limits, TSAParams, load_toml, save_toml
+from .phase_plane import plan_phase_plane, phase_plane_profile
+from .trajectory import Trajectory, TrajectorySamples
+from .transition import MIN_CONTRACTION, Transition
+from .verify import VerificationReport, verify
+
+__all__ = [
+    "TSAToppError", "InvalidParameterError", "InfeasibleTransitionError", "PlannerError",
+    "TSAParams", "Limits", "load_toml", "save_toml",
+    "Transition", "MIN_CONTRACTION",
+    "Trajectory", "TrajectorySamples",
+    "verify", "VerificationReport",
+    "plan_phase_plane", "phase_plane_profile",
+]
+
+__version__ = "0.1.0"

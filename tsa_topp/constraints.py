@@ -1,0 +1,286 @@
+r"""The TSA constraints in time-scaling form (spec E11–E15).
+
+Canonical form, written once
+----------------------------
+Along the straight path X(s) = X_i + s Δ, s ∈ [0, 1] (E11), every constraint object turns a grid
+of path parameters into arrays:
+
+* a **velocity constraint** gives a ceiling ``sd_max(grid)``: ṡ ≤ ṡ_max(s);
+* an **acceleration constraint** gives, at any (s, ṡ), the exact admissible interval
+  ``accel_bounds(grid, sd) -> (lo, hi)``: lo ≤ s̈ ≤ hi (an empty interval has lo > hi).
+
+For the acceleration constraints the model quantity g(X, Ẋ, Ẍ) (torque E7 via E2–E8, tension E8)
+is, at fixed X, a **quadratic polynomial in (Ẋ, Ẍ)**:
+
+    g = c_aa Ẍ² + c_av Ẍ Ẋ + c_vv Ẋ² + c_a Ẍ + c_v Ẋ + c_0          (Q)
+
+(the Ẍ² and Ẍ Ẋ terms come from ½ ∂C/∂θ T², the Ẋ terms from viscous friction, Ẋ² from the
+θ̈ = Ẍ/J − J′Ẋ²/J² kinematics). The six coefficients are read off the model functions themselves
+by evaluating them at six (Ẋ, Ẍ) points per node (:meth:`PathGrid.quadratic`), so the model stays
+the one source of truth. The bound g ∈ [g_lo, g_hi] is then solved for Ẍ on the branch where g
+increases with Ẍ (T > 0, the only branch where the model holds) — exactly, no term dropped:
+
+    α Ẍ² + β Ẍ + γ = v,   α = c_aa, β = c_av Ẋ + c_a, γ = c_vv Ẋ² + c_v Ẋ + c_0
+    Ẍ(v) = 2 (v − γ) / (β + sqrt(β² + 4 α (v − γ)))     (no real root: no Ẍ reaches v)
+
+and s̈ = Ẍ / Δ (the interval flips for Δ < 0). Algorithms (phase plane, verifier, baselines) only
+see these arrays, never which constraint produced them.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Protocol
+
+import numpy as np
+
+from . import model
+from .params import Limits, TSAParams
+from .transition import Transition
+
+__all__ = [
+    "PathGrid",
+    "VelocityConstraint",
+    "AccelerationConstraint",
+    "MotorSpeedConstraint",
+    "TorqueConstraint",
+    "TensionConstraint",
+    "TimeScaling",
+]
+
+# Reference magnitudes for reading off the polynomial coefficients: the values are exact for any
+# choice, these only keep the differences well conditioned.
+_V_REF = 0.1  # m/s
+_A_REF = 1.0  # m/s²
+
+
+@dataclass(frozen=True)
+class PathGrid:
+    """Path parameters s with the contraction X(s) of a transition.
+
+    Parameters
+    ----------
+    transition : Transition
+    s : ndarray, shape (K,) — path parameters in [0, 1]
+    """
+
+    transition: Transition
+    s: np.ndarray
+
+    @property
+    def X(self) -> np.ndarray:
+        """Contraction at the grid points [m], shape (K,)."""
+        return self.transition.start + self.s * self.transition.delta
+
+    def quadratic(self, fun) -> np.ndarray:
+        """Coefficients of (Q) for ``fun(params, X, Xd, Xdd, direction)``, shape (6, K).
+
+        Rows: c_aa, c_av, c_vv, c_a, c_v, c_0 (SI units of g divided by those of Ẍ², ẊẌ, …).
+        """
+        tr = self.transition
+        X, v, a = self.X, _V_REF, _A_REF
+
+        def g(vv: float, aa: float) -> np.ndarray:
+            return np.asarray(fun(tr.params, X, vv, aa, tr.direction), dtype=float)
+
+        g00, g0p, g0m = g(0.0, 0.0), g(0.0, a), g(0.0, -a)
+        gp0, gm0, gpp = g(v, 0.0), g(-v, 0.0), g(v, a)
+        c0 = g00
+        ca = (g0p - g0m) / (2 * a)
+        caa = (g0p + g0m - 2 * g00) / (2 * a * a)
+        cv = (gp0 - gm0) / (2 * v)
+        cvv = (gp0 + gm0 - 2 * g00) / (2 * v * v)
+        cav = (gpp - g00 - ca * a - caa * a * a - cv * v - cvv * v * v) / (a * v)
+        return np.array([caa, cav, cvv, ca, cv, c0])
+
+
+def _solve_increasing(alpha, beta, gamma, value):
+    """Ẍ where α Ẍ² + β Ẍ + γ = value on the increasing branch; NaN where no root exists."""
+    rhs = value - gamma
+    disc = beta * beta + 4.0 * alpha * rhs
+    with np.errstate(invalid="ignore", divide="ignore"):
+        root = 2.0 * rhs / (beta + np.sqrt(disc))
+    return np.where(disc >= 0.0, root, np.nan)
+
+
+class VelocityConstraint(Protocol):
+    name: str
+
+    def sd_max(self, grid: PathGrid) -> np.ndarray: ...
+
+    def ratio(self, p: TSAParams, X, Xd, Xdd, direction: float) -> np.ndarray: ...
+
+
+class AccelerationConstraint(Protocol):
+    name: str
+
+    def accel_bounds(self, grid: PathGrid, sd: np.ndarray, coeffs: np.ndarray | None = None): ...
+
+    def ratio(self, p: TSAParams, X, Xd, Xdd, direction: float) -> np.ndarray: ...
+
+
+@dataclass(frozen=True)
+class MotorSpeedConstraint:
+    """E13: |Δ| ṡ ≤ J(X) θ̇_n, i.e. |θ̇| ≤ θ̇_n without dividing by J."""
+
+    limits: Limits
+    name: str = "speed"
+
+    def sd_max(self, grid: PathGrid) -> np.ndarray:
+        J = model.jacobian(grid.transition.params, grid.X)
+        return J * self.limits.max_speed / abs(grid.transition.delta)
+
+    def ratio(self, p, X, Xd, Xdd, direction):
+        """|θ̇| / θ̇_n (≤ 1 when kept)."""
+        return np.abs(Xd) / (model.jacobian(p, X) * self.limits.max_speed)
+
+
+class _BoundedQuadratic:
+    """Shared solve of g_lo ≤ g(X, Ẋ, Ẍ) ≤ g_hi for a model quantity quadratic as in (Q)."""
+
+    name: str
+
+    def quantity(self, p, X, Xd, Xdd, direction):  # pragma: no cover - abstract
+        raise NotImplementedError
+
+    def bounds(self) -> tuple[float, float]:  # pragma: no cover - abstract
+        raise NotImplementedError
+
+    def coefficients(self, grid: PathGrid) -> np.ndarray:
+        return grid.quadratic(self.quantity)
+
+    def accel_bounds(self, grid: PathGrid, sd, coeffs=None):
+        """Exact admissible (lo, hi) of s̈ at (grid.s, sd); arrays broadcast with ``grid.s``."""
+        caa, cav, cvv, ca, cv, c0 = self.coefficients(grid) if coeffs is None else coeffs
+        delta = grid.transition.delta
+        Xd = delta * np.asarray(sd, dtype=float)
+        alpha, beta, gamma = caa, cav * Xd + ca, (cvv * Xd + cv) * Xd + c0
+        g_lo, g_hi = self.bounds()
+        shape = np.broadcast(alpha, beta, gamma).shape
+        a_hi = np.full(shape, np.inf)
+        a_lo = np.full(shape, -np.inf)
+        if np.isfinite(g_hi):
+            a_hi = _solve_increasing(alpha, beta, gamma, g_hi)
+            a_hi = np.where(np.isnan(a_hi), -np.inf, a_hi)  # g > g_hi for every Ẍ: empty
+        if np.isfinite(g_lo):
+            a_lo = _solve_increasing(alpha, beta, gamma, g_lo)
+            a_lo = np.where(np.isnan(a_lo), -np.inf, a_lo)  # g > g_lo for every Ẍ: no lower bound
+        if delta > 0:
+            return a_lo / delta, a_hi / delta
+        return a_hi / delta, a_lo / delta
+
+
+def _root_scalar(alpha: float, beta: float, gamma: float, value: float) -> float | None:
+    """Scalar twin of :func:`_solve_increasing` for the phase-plane loops (None: no root)."""
+    rhs = value - gamma
+    disc = beta * beta + 4.0 * alpha * rhs
+    if disc < 0.0:
+        return None
+    return 2.0 * rhs / (beta + math.sqrt(disc))
+
+
+@dataclass(frozen=True)
+class TorqueConstraint(_BoundedQuadratic):
+    """E14: −τ_n ≤ τ(X, Ẋ, Ẍ) ≤ τ_n with the full model (quadratic compliance term included)."""
+
+    limits: Limits
+    name: str = "torque"
+
+    def quantity(self, p, X, Xd, Xdd, direction):
+        return model.motor_torque(p, X, Xd, Xdd, direction)
+
+    def bounds(self):
+        return -self.limits.max_torque, self.limits.max_torque
+
+    def ratio(self, p, X, Xd, Xdd, direction):
+        """|τ| / τ_n (≤ 1 when kept)."""
+        return np.abs(self.quantity(p, X, Xd, Xdd, direction)) / self.limits.max_torque
+
+
+@dataclass(frozen=True)
+class TensionConstraint(_BoundedQuadratic):
+    """E15: T = m Ẍ + b_X Ẋ + m g + F_c sgn ≥ T_min (the string never goes slack)."""
+
+    limits: Limits
+    name: str = "tension"
+
+    def quantity(self, p, X, Xd, Xdd, direction):
+        return model.tension(p, X, Xd, Xdd, direction) + 0.0 * X
+
+    def bounds(self):
+        return self.limits.min_tension, np.inf
+
+    def ratio(self, p, X, Xd, Xdd, direction):
+        """T / T_min (≥ 1 when kept)."""
+        return self.quantity(p, X, Xd, Xdd, direction) / self.limits.min_tension
+
+
+class TimeScaling:
+    """All constraints of a transition on one grid: the speed ceiling and the s̈ interval.
+
+    Parameters
+    ----------
+    transition : Transition
+    s : ndarray, shape (K,) — grid of path parameters
+    limits : Limits, optional — overrides ``transition.limits`` (planners pass tightened limits)
+    """
+
+    def __init__(self, transition: Transition, s: np.ndarray, limits: Limits | None = None):
+        lim = transition.limits if limits is None else limits
+        self.transition = transition
+        self.limits = lim
+        self.grid = PathGrid(transition, np.asarray(s, dtype=float))
+        self.velocity_constraints = (MotorSpeedConstraint(lim),)
+        self.acceleration_constraints = (TorqueConstraint(lim), TensionConstraint(lim))
+        self._coeffs = [c.coefficients(self.grid) for c in self.acceleration_constraints]
+        bounds = [c.bounds() for c in self.acceleration_constraints]
+        per_node = [coeffs.T.tolist() for coeffs in self._coeffs]
+        self._node_data = [
+            [(tuple(per_node[j][k]), bounds[j]) for j in range(len(bounds))]
+            for k in range(len(self.grid.s))
+        ]
+
+    def sd_max(self) -> np.ndarray:
+        """Speed ceiling ṡ_max at the grid points, shape (K,)."""
+        return np.min([c.sd_max(self.grid) for c in self.velocity_constraints], axis=0)
+
+    def accel_bounds(self, sd, index=slice(None)):
+        """Exact admissible interval of s̈ at (s[index], sd).
+
+        Parameters
+        ----------
+        sd : float or ndarray — path speed ṡ, broadcast against ``s[index]``
+        index : slice, int or int array — which grid points
+
+        Returns
+        -------
+        lo, hi : ndarray — s̈ bounds; lo > hi where no s̈ is admissible.
+        """
+        sub = PathGrid(self.transition, self.grid.s[index])
+        lo, hi = -np.inf, np.inf
+        for con, coeffs in zip(self.acceleration_constraints, self._coeffs):
+            c_lo, c_hi = con.accel_bounds(sub, sd, coeffs[:, index])
+            lo, hi = np.maximum(lo, c_lo), np.minimum(hi, c_hi)
+        return lo, hi
+
+    def node_bounds(self, k: int, sd: float) -> tuple[float, float]:
+        """:meth:`accel_bounds` at one grid point, on Python floats.
+
+        The phase-plane passes call this once per node and step; numpy's per-call overhead on
+        scalars would dominate their run time. ``tests`` check it against :meth:`accel_bounds`.
+        """
+        delta = self.transition.delta
+        Xd = delta * sd
+        a_lo, a_hi = -math.inf, math.inf
+        for (caa, cav, cvv, ca, cv, c0), (g_lo, g_hi) in self._node_data[k]:
+            alpha, beta, gamma = caa, cav * Xd + ca, (cvv * Xd + cv) * Xd + c0
+            if g_hi != math.inf:
+                r = _root_scalar(alpha, beta, gamma, g_hi)
+                a_hi = min(a_hi, -math.inf if r is None else r)
+            if g_lo != -math.inf:
+                r = _root_scalar(alpha, beta, gamma, g_lo)
+                if r is not None:
+                    a_lo = max(a_lo, r)
+        if delta > 0:
+            return a_lo / delta, a_hi / delta
+        return a_hi / delta, a_lo / delta

@@ -1,0 +1,141 @@
+"""The TSA planning model (spec E1–E10), written once.
+
+Every function is plain arithmetic on its arguments, so it evaluates on floats, numpy arrays
+(elementwise, any shape) and CasADi symbols (``SX``/``MX``) alike: the verifier, the phase-plane
+planner, the baselines and the OCP transcription all call these same functions.
+
+Notation: X contraction [m], θ motor angle [rad], J = dX/dθ [m/rad], T string tension [N],
+τ motor torque [N·m]. ``direction`` is the friction sign sgn(X_f − X_i) of a point-to-point move
+(+1 contracting, −1 releasing): the spec evaluates the Coulomb terms with the sign of the move,
+which also keeps the model smooth for the OCP.
+
+J → 0 as X → 0, so functions that need 1/J (θ̇, θ̈, τ) are only valid for X > 0; the planners keep
+X ≥ :data:`tsa_topp.transition.MIN_CONTRACTION`.
+"""
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from .params import TSAParams
+
+__all__ = [
+    "theta_of_x",
+    "x_of_theta",
+    "jacobian",
+    "jacobian_dx",
+    "compliance",
+    "compliance_dtheta",
+    "motor_kinematics",
+    "tension",
+    "torque_from_motor",
+    "motor_torque",
+    "motor_power",
+]
+
+Scalar = Any  # float, ndarray or casadi SX/MX
+
+
+def _sqrt(x: Scalar) -> Scalar:
+    if type(x).__module__.startswith("casadi"):
+        import casadi
+
+        return casadi.sqrt(x)
+    return np.sqrt(x)
+
+
+def theta_of_x(p: TSAParams, X: Scalar) -> Scalar:
+    """Motor angle for a contraction, θ = sqrt(X (2L − X)) / r (E2) [rad]."""
+    return _sqrt(X * (2.0 * p.length - X)) / p.radius
+
+
+def x_of_theta(p: TSAParams, theta: Scalar) -> Scalar:
+    """Contraction for a motor angle, X = L − sqrt(L² − θ² r²) (E2) [m]."""
+    return p.length - _sqrt(p.length**2 - (theta * p.radius) ** 2)
+
+
+def jacobian(p: TSAParams, X: Scalar) -> Scalar:
+    """String Jacobian J = dX/dθ = r sqrt(X (2L − X)) / (L − X) (E3) [m/rad]."""
+    return p.radius * _sqrt(X * (2.0 * p.length - X)) / (p.length - X)
+
+
+def jacobian_dx(p: TSAParams, X: Scalar) -> Scalar:
+    """dJ/dX = r L² / (u (L − X)²), u = sqrt(X (2L − X)) (E5) [1/rad]; singular at X = 0."""
+    u = _sqrt(X * (2.0 * p.length - X))
+    return p.radius * p.length**2 / (u * (p.length - X) ** 2)
+
+
+def compliance(p: TSAParams, theta: Scalar) -> Scalar:
+    """String compliance C(θ) = (L³/K_L* + r³ θ⁴/K_r*) / (L² − r² θ²) (E10) [m/N]."""
+    L, r = p.length, p.radius
+    return (L**3 / p.k_axial + r**3 * theta**4 / p.k_radial) / (L**2 - r**2 * theta**2)
+
+
+def compliance_dtheta(p: TSAParams, theta: Scalar) -> Scalar:
+    """∂C/∂θ = 2 (r/(L² − θ² r²))² ((2L² − r² θ²) r θ³/K_r* + L³ θ/K_L*) (E9) [m/(N·rad)]."""
+    L, r = p.length, p.radius
+    return (
+        2.0
+        * (r / (L**2 - theta**2 * r**2)) ** 2
+        * ((2.0 * L**2 - r**2 * theta**2) * r * theta**3 / p.k_radial + L**3 * theta / p.k_axial)
+    )
+
+
+def motor_kinematics(p: TSAParams, X: Scalar, Xd: Scalar, Xdd: Scalar) -> tuple:
+    """Motor angle, speed and acceleration for a payload state (E2, E6).
+
+    Parameters
+    ----------
+    X, Xd, Xdd : contraction [m], its rate [m/s] and acceleration [m/s²]; X > 0.
+
+    Returns
+    -------
+    theta [rad], theta_dot = Ẋ/J [rad/s], theta_ddot = Ẍ/J − (dJ/dX) Ẋ²/J² [rad/s²]
+    """
+    J = jacobian(p, X)
+    theta_dot = Xd / J
+    theta_ddot = Xdd / J - jacobian_dx(p, X) * Xd**2 / J**2
+    return theta_of_x(p, X), theta_dot, theta_ddot
+
+
+def tension(p: TSAParams, X: Scalar, Xd: Scalar, Xdd: Scalar, direction: float) -> Scalar:
+    """String tension T = m Ẍ + b_X Ẋ + m g + F_c sgn (E8) [N]; X enters only through the caller."""
+    return p.mass * Xdd + p.payload_viscous * Xd + p.mass * p.gravity + p.payload_coulomb * direction
+
+
+def torque_from_motor(
+    p: TSAParams, theta: Scalar, theta_dot: Scalar, theta_ddot: Scalar, T: Scalar, direction: float
+) -> Scalar:
+    """Motor torque of E7 in motor variables [N·m].
+
+    τ = I θ̈ + b_θ θ̇ + (J + ½ ∂C/∂θ · T) T + τ_c sgn, with J evaluated at X(θ).
+    """
+    J = jacobian(p, x_of_theta(p, theta))
+    return (
+        p.inertia * theta_ddot
+        + p.motor_viscous * theta_dot
+        + (J + 0.5 * compliance_dtheta(p, theta) * T) * T
+        + p.motor_coulomb * direction
+    )
+
+
+def motor_torque(p: TSAParams, X: Scalar, Xd: Scalar, Xdd: Scalar, direction: float) -> Scalar:
+    """Inverse dynamics τ(X, Ẋ, Ẍ): E7 with θ, θ̇, θ̈ from E2/E6 and T from E8 [N·m].
+
+    Quadratic in Ẍ (through ½ ∂C/∂θ T²) and with terms linear in Ẋ (viscous friction): the
+    constraint code relies on τ being a quadratic polynomial in (Ẋ, Ẍ) at fixed X.
+    """
+    theta, theta_dot, theta_ddot = motor_kinematics(p, X, Xd, Xdd)
+    T = tension(p, X, Xd, Xdd, direction)
+    return (
+        p.inertia * theta_ddot
+        + p.motor_viscous * theta_dot
+        + (jacobian(p, X) + 0.5 * compliance_dtheta(p, theta) * T) * T
+        + p.motor_coulomb * direction
+    )
+
+
+def motor_power(p: TSAParams, X: Scalar, Xd: Scalar, Xdd: Scalar, direction: float) -> Scalar:
+    """Mechanical motor power τ θ̇ [W]."""
+    return motor_torque(p, X, Xd, Xdd, direction) * Xd / jacobian(p, X)

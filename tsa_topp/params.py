@@ -1,0 +1,210 @@
+"""Physical parameters of a TSA and the limits a motion must respect.
+
+Both are frozen dataclasses in SI units, validated on construction. ``TSAParams()`` is the
+reference testbed of the spec (table 1.3), ``Limits()`` its reference limits
+(|τ| ≤ 35 mN·m, |θ̇| ≤ 1000 rad/s, T ≥ 5 N).
+
+Parameter files are TOML with the unit in every key name, so a file can be read without this
+code at hand::
+
+    [tsa]
+    length_m = 0.169
+    ...
+    [limits]            # optional
+    max_torque_Nm = 0.035
+    ...
+"""
+from __future__ import annotations
+
+import math
+import tomllib
+from dataclasses import asdict, dataclass
+from pathlib import Path
+from typing import Any
+
+from .errors import InvalidParameterError
+
+__all__ = ["TSAParams", "Limits", "load_toml", "save_toml", "GRAVITY"]
+
+GRAVITY = 9.81  # m/s², the value the spec uses
+
+# field name -> (TOML key, must be strictly positive)
+_TSA_KEYS = {
+    "length": ("length_m", True),
+    "radius": ("radius_m", True),
+    "mass": ("mass_kg", True),
+    "inertia": ("inertia_kg_m2", True),
+    "motor_coulomb": ("motor_coulomb_Nm", False),
+    "motor_viscous": ("motor_viscous_Nms_per_rad", False),
+    "payload_coulomb": ("payload_coulomb_N", False),
+    "payload_viscous": ("payload_viscous_Ns_per_m", False),
+    "k_radial": ("k_radial_N", True),
+    "k_axial": ("k_axial_N", True),
+    "gravity": ("gravity_m_s2", True),
+}
+_LIMIT_KEYS = {
+    "max_torque": ("max_torque_Nm", True),
+    "max_speed": ("max_speed_rad_s", True),
+    "min_tension": ("min_tension_N", True),
+}
+
+
+def _check_number(owner: str, name: str, value: Any, positive: bool) -> None:
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise InvalidParameterError(
+            f"{owner}.{name} must be a number, got {value!r} ({type(value).__name__})"
+        )
+    if not math.isfinite(value):
+        raise InvalidParameterError(f"{owner}.{name} = {value} is not finite")
+    if positive and value <= 0:
+        raise InvalidParameterError(f"{owner}.{name} = {value} must be > 0")
+    if not positive and value < 0:
+        raise InvalidParameterError(f"{owner}.{name} = {value} must be >= 0")
+
+
+@dataclass(frozen=True)
+class TSAParams:
+    """Identified parameters of a twisted string actuator (spec table 1.3), SI units.
+
+    Parameters
+    ----------
+    length : float — string length L [m]
+    radius : float — string radius r [m]
+    mass : float — payload mass m [kg]
+    inertia : float — motor rotor inertia I [kg·m²]
+    motor_coulomb : float — motor Coulomb friction τ_c [N·m]
+    motor_viscous : float — motor viscous friction b_θ [N·m·s/rad]
+    payload_coulomb : float — payload Coulomb friction F_c [N]
+    payload_viscous : float — payload viscous friction b_X [N·s/m]
+    k_radial : float — normalized radial stiffness K_r* [N] (acts as a force in E9–E10)
+    k_axial : float — normalized axial stiffness K_L* [N]
+    gravity : float — gravitational acceleration g [m/s²]
+    """
+
+    length: float = 0.169
+    radius: float = 0.78e-3
+    mass: float = 2.05
+    inertia: float = 15.68e-7
+    motor_coulomb: float = 1.97e-3
+    motor_viscous: float = 2.31e-6
+    payload_coulomb: float = 2.11
+    payload_viscous: float = 7.31
+    k_radial: float = 11.67e3
+    k_axial: float = 10.02e3
+    gravity: float = GRAVITY
+
+    def __post_init__(self) -> None:
+        for name, (_, positive) in _TSA_KEYS.items():
+            _check_number("TSAParams", name, getattr(self, name), positive)
+        if self.radius >= self.length:
+            raise InvalidParameterError(
+                f"TSAParams.radius = {self.radius} m must be below the string length {self.length} m"
+            )
+
+    @property
+    def max_contraction(self) -> float:
+        """Upper end of the operating range, 0.3 L [m]."""
+        return 0.3 * self.length
+
+    @property
+    def resting_tension(self) -> float:
+        """String tension m g holding the payload still, without friction [N]."""
+        return self.mass * self.gravity
+
+
+@dataclass(frozen=True)
+class Limits:
+    """Bounds every motion must keep (spec E13–E15), SI units.
+
+    Parameters
+    ----------
+    max_torque : float — motor torque bound τ_n, |τ| ≤ τ_n [N·m]
+    max_speed : float — motor speed bound θ̇_n, |θ̇| ≤ θ̇_n [rad/s]
+    min_tension : float — minimum string tension T_min > 0, T ≥ T_min [N]
+    """
+
+    max_torque: float = 35e-3
+    max_speed: float = 1000.0
+    min_tension: float = 5.0
+
+    def __post_init__(self) -> None:
+        for name, (_, positive) in _LIMIT_KEYS.items():
+            _check_number("Limits", name, getattr(self, name), positive)
+
+    def tightened(self, margin: float) -> "Limits":
+        """The same limits backed off by the relative ``margin`` (torque, speed down; tension up)."""
+        return Limits(
+            max_torque=self.max_torque * (1.0 - margin),
+            max_speed=self.max_speed * (1.0 - margin),
+            min_tension=self.min_tension * (1.0 + margin),
+        )
+
+
+def _read_table(table: Any, keys: dict, cls: type, section: str, source: str):
+    if not isinstance(table, dict):
+        raise InvalidParameterError(f"{source}: [{section}] must be a table")
+    toml_to_field = {k: f for f, (k, _) in keys.items()}
+    unknown = sorted(set(table) - set(toml_to_field))
+    if unknown:
+        raise InvalidParameterError(
+            f"{source}: unknown key(s) in [{section}]: {', '.join(unknown)}; "
+            f"valid: {', '.join(toml_to_field)}"
+        )
+    missing = [k for k in toml_to_field if k not in table]
+    if missing:
+        raise InvalidParameterError(f"{source}: missing key(s) in [{section}]: {', '.join(missing)}")
+    try:
+        return cls(**{toml_to_field[k]: v for k, v in table.items()})
+    except InvalidParameterError as exc:
+        raise InvalidParameterError(f"{source}: {exc}") from None
+
+
+def load_toml(path: str | Path) -> tuple[TSAParams, Limits | None]:
+    """Read a parameter file.
+
+    Parameters
+    ----------
+    path : str or Path — TOML file with a ``[tsa]`` table (all keys required) and an optional
+        ``[limits]`` table (all keys required when present).
+
+    Returns
+    -------
+    params : TSAParams
+    limits : Limits or None — None when the file has no ``[limits]`` table.
+
+    Raises
+    ------
+    InvalidParameterError
+        Unreadable file, TOML syntax error, missing or unknown key, non-numeric or out-of-range value.
+    """
+    source = str(path)
+    try:
+        with open(path, "rb") as fh:
+            data = tomllib.load(fh)
+    except OSError as exc:
+        raise InvalidParameterError(f"{source}: cannot read parameter file ({exc.strerror})") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise InvalidParameterError(f"{source}: not valid TOML ({exc})") from None
+    extra = sorted(set(data) - {"tsa", "limits"})
+    if extra:
+        raise InvalidParameterError(f"{source}: unknown table(s) {', '.join(extra)}; valid: tsa, limits")
+    if "tsa" not in data:
+        raise InvalidParameterError(f"{source}: missing table [tsa]")
+    params = _read_table(data["tsa"], _TSA_KEYS, TSAParams, "tsa", source)
+    limits = None
+    if "limits" in data:
+        limits = _read_table(data["limits"], _LIMIT_KEYS, Limits, "limits", source)
+    return params, limits
+
+
+def save_toml(path: str | Path, params: TSAParams, limits: Limits | None = None) -> None:
+    """Write ``params`` (and ``limits`` if given) in the format :func:`load_toml` reads."""
+    lines = ["[tsa]"]
+    values = asdict(params)
+    lines += [f"{key} = {float(values[f])!r}" for f, (key, _) in _TSA_KEYS.items()]
+    if limits is not None:
+        lines += ["", "[limits]"]
+        values = asdict(limits)
+        lines += [f"{key} = {float(values[f])!r}" for f, (key, _) in _LIMIT_KEYS.items()]
+    Path(path).write_text("\n".join(lines) + "\n")
+

@@ -1,0 +1,227 @@
+r"""Exact phase-plane time-optimal plan (bang-bang), the reference t_f* of the project.
+
+Reachability on a grid s_k (uniform, k/K, with the end intervals split geometrically) in the (s, x = ṡ²) plane with s̈ = u_k constant on each
+interval, so x_{k+1} = x_k + 2 u_k Δs_k and the motion is exactly a chain of constant-acceleration
+pieces. On every interval u_k must lie in the exact admissible interval
+[s̈_min, s̈_max](s, ṡ) of :mod:`tsa_topp.constraints` (quadratic compliance and viscous terms
+solved, not linearized) **at both of its ends**, and x ≤ x_max(s) = min(ṡ_max², MVC) at the nodes.
+
+1. Backward pass (maximal deceleration from rest at the goal): the largest x_k from which the
+   controllable x_{k+1} ≤ x̄_{k+1} is reachable, x_k = x̄_{k+1} − 2 u Δs with
+   u = max(s̈_min(s_k, x_k), s̈_min(s_{k+1}, x̄_{k+1})) solved by fixed-point iteration.
+2. Forward pass (maximal acceleration from rest at the start), roofed by the backward curve:
+   u_k = min(s̈_max(s_k, x_k), s̈_max(s_{k+1}, x_{k+1}), (x̄_{k+1} − x_k)/(2Δs)).
+
+The switch is where the two curves meet; the speed ceiling and the torque MVC are the roof. The
+discrete profile converges to the continuous one at first order in Δs (measured in the tests).
+
+Between nodes the constraints are not imposed; :func:`plan_phase_plane` therefore lets
+:func:`~tsa_topp.verify.verify` judge the result and, if a bound is exceeded in between, backs the
+limits off by a relative margin ε larger than the measured excess and re-plans (ε is reported).
+"""
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from .constraints import TimeScaling
+from .errors import InfeasibleTransitionError, InvalidParameterError, PlannerError
+from .params import Limits
+from .trajectory import Trajectory
+from .transition import Transition
+from .verify import verify
+
+__all__ = ["PhasePlaneProfile", "phase_plane_profile", "plan_phase_plane", "DEFAULT_GRIDPOINTS"]
+
+DEFAULT_GRIDPOINTS = 2000
+_FIXED_POINT_ITERATIONS = 3
+_MAX_MARGIN_ROUNDS = 8
+_END_SPLITS = 12
+
+
+@dataclass(frozen=True)
+class PhasePlaneProfile:
+    """The discrete time-optimal profile.
+
+    Attributes
+    ----------
+    s : ndarray, shape (K+1,) — grid
+    sd : ndarray, shape (K+1,) — ṡ at the nodes [1/s]
+    sdd : ndarray, shape (K,) — s̈ on each interval [1/s²]
+    dt : ndarray, shape (K,) — duration of each interval [s]
+    sd_ceiling : ndarray, shape (K+1,) — roof sqrt(x_max) (speed ceiling and MVC) [1/s]
+    sd_backward : ndarray, shape (K+1,) — maximal-deceleration (controllable) curve [1/s]
+    """
+
+    s: np.ndarray
+    sd: np.ndarray
+    sdd: np.ndarray
+    dt: np.ndarray
+    sd_ceiling: np.ndarray
+    sd_backward: np.ndarray
+
+    @property
+    def duration(self) -> float:
+        return float(np.sum(self.dt))
+
+
+def _grid(K: int) -> np.ndarray:
+    """Uniform grid of K intervals whose first and last interval are split geometrically.
+
+    Leaving rest, ṡ grows like sqrt(s) across the first interval, so a constraint with a term
+    linear in ṡ (viscous friction) can exceed its value at both ends of a coarse first piece;
+    halving that piece _END_SPLITS times makes the excess negligible at no cost elsewhere.
+    """
+    u = np.linspace(0.0, 1.0, K + 1)
+    head = u[1] * 0.5 ** np.arange(_END_SPLITS, 0, -1)
+    return np.concatenate([[0.0], head, u[1:-1], 1.0 - head[::-1], [1.0]])
+
+
+def _roof(ts: TimeScaling) -> np.ndarray:
+    """x_max per node: the speed ceiling, lowered to the torque MVC where the interval empties."""
+    x_ceil = ts.sd_max() ** 2
+    lo, hi = ts.accel_bounds(0.0)
+    bad = np.flatnonzero(lo > hi)
+    if bad.size:
+        k = int(bad[0])
+        raise InfeasibleTransitionError(
+            f"no admissible acceleration at rest at X = {ts.grid.X[k] * 1e3:.4g} mm (s = {ts.grid.s[k]:.4f}): "
+            f"torque bound {ts.limits.max_torque * 1e3:.4g} mN·m or min_tension "
+            f"{ts.limits.min_tension:.4g} N cannot be met there"
+        )
+    lo, hi = ts.accel_bounds(np.sqrt(x_ceil))
+    idx = np.flatnonzero(lo > hi)
+    if idx.size:  # bisection on x where the ceiling itself is inadmissible
+        a, b = np.zeros(idx.size), x_ceil[idx]
+        for _ in range(60):
+            mid = 0.5 * (a + b)
+            lo, hi = ts.accel_bounds(np.sqrt(mid), idx)
+            ok = lo <= hi
+            a, b = np.where(ok, mid, a), np.where(ok, b, mid)
+        x_ceil = x_ceil.copy()
+        x_ceil[idx] = a
+    return x_ceil
+
+
+def phase_plane_profile(
+    transition: Transition, gridpoints: int = DEFAULT_GRIDPOINTS, limits: Limits | None = None
+) -> PhasePlaneProfile:
+    """Discrete time-optimal (s, ṡ) profile on ``gridpoints`` intervals.
+
+    Parameters
+    ----------
+    transition : Transition
+    gridpoints : int — number of uniform intervals K (≥ 10); the first and last are split further
+    limits : Limits, optional — overrides ``transition.limits`` (used for back-off margins)
+
+    Raises
+    ------
+    InfeasibleTransitionError — the controllable set empties somewhere along the path.
+    """
+    if isinstance(gridpoints, bool) or not isinstance(gridpoints, (int, np.integer)) or gridpoints < 10:
+        raise InvalidParameterError(f"gridpoints = {gridpoints!r} must be an integer >= 10")
+    s = _grid(int(gridpoints))
+    K = s.size - 1
+    ds_k = np.diff(s)
+    ts = TimeScaling(transition, s, limits)
+    x_max = _roof(ts)
+    bounds = ts.node_bounds
+
+    xb = np.empty(K + 1)
+    xb[K] = 0.0
+    for k in range(K - 1, -1, -1):
+        ds = ds_k[k]
+        xn = xb[k + 1]
+        lo_next = bounds(k + 1, math.sqrt(xn))[0]
+        x = min(xn, x_max[k])
+        for _ in range(_FIXED_POINT_ITERATIONS):
+            u = max(bounds(k, math.sqrt(x))[0], lo_next)
+            x = min(xn - 2.0 * u * ds, x_max[k])
+        if x < 0.0:
+            raise InfeasibleTransitionError(
+                f"cannot decelerate to rest at the goal: controllable set empty at "
+                f"X = {ts.grid.X[k] * 1e3:.4g} mm (s = {s[k]:.4f}); the minimum admissible s̈ there "
+                f"is {u:.4g} 1/s² (tension >= {ts.limits.min_tension:.4g} N and torque "
+                f">= -{ts.limits.max_torque * 1e3:.4g} mN·m)"
+            )
+        xb[k] = x
+
+    xf = np.empty(K + 1)
+    u_k = np.empty(K)
+    xf[0] = 0.0
+    for k in range(K):
+        ds = ds_k[k]
+        x0 = xf[k]
+        lo0, hi0 = bounds(k, math.sqrt(x0))
+        u = min(hi0, (xb[k + 1] - x0) / (2.0 * ds))
+        for _ in range(_FIXED_POINT_ITERATIONS):
+            x1 = max(x0 + 2.0 * u * ds, 0.0)
+            u = min(u, bounds(k + 1, math.sqrt(x1))[1])
+        if u < lo0 - 1e-6 * max(1.0, abs(lo0)):  # fixed-point residual of the backward pass
+            raise InfeasibleTransitionError(
+                f"forward pass left the controllable set at X = {ts.grid.X[k] * 1e3:.4g} mm "
+                f"(s = {s[k]:.4f}): s̈ = {u:.4g} below its minimum {lo0:.4g} 1/s²"
+            )
+        x1 = max(x0 + 2.0 * u * ds, 0.0)
+        u_k[k] = (x1 - x0) / (2.0 * ds)
+        xf[k + 1] = x1
+    if xf[1] <= 0.0:
+        raise InfeasibleTransitionError(
+            f"the payload cannot leave rest at X = {transition.start * 1e3:.4g} mm within the limits"
+        )
+    sd = np.sqrt(xf)
+    with np.errstate(divide="ignore"):
+        dt = 2.0 * ds_k / (sd[:-1] + sd[1:])
+    if not np.all(np.isfinite(dt)):
+        k = int(np.flatnonzero(~np.isfinite(dt))[0])
+        raise InfeasibleTransitionError(
+            f"the profile stalls (ṡ = 0) at X = {ts.grid.X[k] * 1e3:.4g} mm (s = {s[k]:.4f})"
+        )
+    return PhasePlaneProfile(s, sd, u_k, dt, np.sqrt(x_max), np.sqrt(xb))
+
+
+def profile_to_trajectory(transition: Transition, prof: PhasePlaneProfile, info=None) -> Trajectory:
+    """The constant-acceleration pieces of a profile as a :class:`Trajectory` (exact, degree 2)."""
+    breaks = np.concatenate([[0.0], np.cumsum(prof.dt)])
+    coeffs = np.vstack([0.5 * prof.sdd, prof.sd[:-1], prof.s[:-1]])
+    return Trajectory.from_path_pieces(transition, breaks, coeffs, info)
+
+
+def plan_phase_plane(transition: Transition, gridpoints: int = DEFAULT_GRIDPOINTS) -> Trajectory:
+    """Time-optimal bang-bang plan, feasible in continuous time by the exact verifier.
+
+    Parameters
+    ----------
+    transition : Transition
+    gridpoints : int — number of path intervals K
+
+    Returns
+    -------
+    Trajectory — ``info`` holds ``method``, ``plan_time_s``, ``gridpoints``, ``margin`` (relative
+    back-off that made the states between nodes feasible) and ``rounds``.
+
+    Raises
+    ------
+    InfeasibleTransitionError, PlannerError
+    """
+    t0 = time.perf_counter()
+    margin = 0.0
+    for rounds in range(1, _MAX_MARGIN_ROUNDS + 1):
+        limits = transition.limits.tightened(margin) if margin else None
+        prof = phase_plane_profile(transition, gridpoints, limits)
+        traj = profile_to_trajectory(transition, prof)
+        report = verify(traj)
+        if report.feasible:
+            traj.info.update(
+                method="phase-plane", plan_time_s=time.perf_counter() - t0, gridpoints=int(gridpoints),
+                margin=margin, rounds=rounds,
+            )
+            return traj
+        margin = max(2.0 * margin, 2.0 * report.max_violation + 1e-9)
+    raise PlannerError(
+        f"phase-plane plan still breaks a bound after {_MAX_MARGIN_ROUNDS} back-off rounds "
+        f"(margin {margin:.3g}): {'; '.join(report.problems)}"
+    )

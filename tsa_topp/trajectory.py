@@ -1,0 +1,207 @@
+"""The one trajectory type every planner returns.
+
+A :class:`Trajectory` is the payload contraction X(t) as a piecewise polynomial in time (scipy's
+``PPoly`` convention: on piece i, X = Σ_k c[k, i] (t − t_i)^(deg−k)), plus the transition it
+realizes. Planners hand over their exact solution (the phase plane's constant-acceleration
+pieces, the OCP's integrator polynomials, ruckig's jerk phases), never a resampled copy; the motor
+quantities θ, θ̇, θ̈, τ, T and power are derived from the model on demand.
+
+Outside [0, t_f] the trajectory is at rest at its start or goal.
+"""
+from __future__ import annotations
+
+import csv
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from . import model
+from .errors import InvalidParameterError
+from .transition import Transition
+
+__all__ = ["Trajectory", "TrajectorySamples"]
+
+
+@dataclass(frozen=True)
+class TrajectorySamples:
+    """States and model quantities at sample times; every array has shape (M,).
+
+    Attributes
+    ----------
+    t [s]; X [m], Xd [m/s], Xdd [m/s²], Xddd [m/s³]; theta [rad], theta_dot [rad/s],
+    theta_ddot [rad/s²]; torque τ [N·m]; tension T [N]; power τ θ̇ [W].
+    """
+
+    t: np.ndarray
+    X: np.ndarray
+    Xd: np.ndarray
+    Xdd: np.ndarray
+    Xddd: np.ndarray
+    theta: np.ndarray
+    theta_dot: np.ndarray
+    theta_ddot: np.ndarray
+    torque: np.ndarray
+    tension: np.ndarray
+    power: np.ndarray
+
+
+class Trajectory:
+    """Rest-to-rest payload motion X(t), t ∈ [0, t_f], as a piecewise polynomial.
+
+    Parameters
+    ----------
+    transition : Transition — the move this trajectory realizes
+    breaks : ndarray, shape (n+1,) — piece boundaries [s], breaks[0] = 0, strictly increasing
+    coeffs : ndarray, shape (deg+1, n) — local polynomial coefficients of X [m], highest power first
+    info : dict, optional — planner report (method, plan_time_s, solver status, …)
+    """
+
+    def __init__(self, transition: Transition, breaks, coeffs, info: dict[str, Any] | None = None):
+        breaks = np.asarray(breaks, dtype=float)
+        coeffs = np.atleast_2d(np.asarray(coeffs, dtype=float))
+        if breaks.ndim != 1 or breaks.size < 2 or coeffs.shape[1] != breaks.size - 1:
+            raise InvalidParameterError(
+                f"Trajectory needs breaks of shape (n+1,) and coeffs of shape (deg+1, n); got "
+                f"{breaks.shape} and {coeffs.shape}"
+            )
+        if not np.all(np.isfinite(breaks)) or not np.all(np.isfinite(coeffs)):
+            raise InvalidParameterError("Trajectory breaks and coefficients must be finite")
+        if breaks[0] != 0.0 or np.any(np.diff(breaks) <= 0.0):
+            raise InvalidParameterError(
+                f"Trajectory breaks must start at 0 and increase strictly (first {breaks[0]})"
+            )
+        self.transition = transition
+        self.breaks = breaks
+        self.coeffs = coeffs
+        self.info: dict[str, Any] = dict(info or {})
+
+    @property
+    def duration(self) -> float:
+        """Motion time t_f [s]."""
+        return float(self.breaks[-1])
+
+    @property
+    def degree(self) -> int:
+        return self.coeffs.shape[0] - 1
+
+    # --- evaluation -------------------------------------------------------------------------
+    def _derivative_coeffs(self, order: int) -> np.ndarray:
+        c = self.coeffs
+        for _ in range(order):
+            deg = c.shape[0] - 1
+            if deg == 0:
+                return np.zeros((1, c.shape[1]))
+            c = c[:-1] * np.arange(deg, 0, -1)[:, None]
+        return c
+
+    @staticmethod
+    def _horner(c: np.ndarray, piece: np.ndarray, tau: np.ndarray) -> np.ndarray:
+        out = np.zeros_like(tau)
+        for row in c:
+            out = out * tau + row[piece]
+        return out
+
+    def derivatives(self, t, piece=None) -> tuple[np.ndarray, ...]:
+        """X, Ẋ, Ẍ, X⃛ at times ``t`` (shape (M,)); rest at the ends outside [0, t_f].
+
+        ``piece`` (shape (M,)) selects the polynomial piece explicitly, which gives one-sided
+        values at breaks (the verifier samples both sides of every acceleration jump).
+        """
+        t = np.atleast_1d(np.asarray(t, dtype=float))
+        tc = np.clip(t, 0.0, self.duration)
+        if piece is None:
+            piece = np.clip(np.searchsorted(self.breaks, tc, side="right") - 1, 0, self.breaks.size - 2)
+        tau = tc - self.breaks[piece]
+        out = [self._horner(self._derivative_coeffs(k), piece, tau) for k in range(4)]
+        outside = (t < 0.0) | (t > self.duration)
+        for k in range(1, 4):
+            out[k] = np.where(outside, 0.0, out[k])
+        return tuple(out)
+
+    def _samples(self, t, piece=None) -> TrajectorySamples:
+        X, Xd, Xdd, Xddd = self.derivatives(t, piece)
+        p, d = self.transition.params, self.transition.direction
+        theta, theta_dot, theta_ddot = model.motor_kinematics(p, X, Xd, Xdd)
+        torque = model.motor_torque(p, X, Xd, Xdd, d)
+        T = model.tension(p, X, Xd, Xdd, d)
+        return TrajectorySamples(
+            t=np.atleast_1d(np.asarray(t, dtype=float)), X=X, Xd=Xd, Xdd=Xdd, Xddd=Xddd,
+            theta=theta, theta_dot=theta_dot, theta_ddot=theta_ddot,
+            torque=torque, tension=T, power=torque * theta_dot,
+        )
+
+    def evaluate(self, t) -> TrajectorySamples:
+        """States and model quantities at times ``t`` [s] (array_like, shape (M,))."""
+        return self._samples(t)
+
+    def sample(self, rate_hz: float = 1000.0) -> TrajectorySamples:
+        """Samples at a fixed rate from t = 0, with the last sample at or after t_f (at rest).
+
+        Parameters
+        ----------
+        rate_hz : float — sample rate [Hz]; 1 kHz is the firmware loop rate.
+        """
+        if not (np.isfinite(rate_hz) and rate_hz > 0):
+            raise InvalidParameterError(f"sample rate = {rate_hz} Hz must be > 0")
+        n = int(np.ceil(self.duration * rate_hz - 1e-9)) + 1
+        return self._samples(np.arange(n) / rate_hz)
+
+    def dense(self, min_samples: int = 20000, per_piece: int = 5) -> TrajectorySamples:
+        """Samples covering every piece from its left to its right end (both one-sided values).
+
+        Parameters
+        ----------
+        min_samples : int — lower bound on the total sample count
+        per_piece : int — lower bound on the samples in each piece (≥ 2)
+        """
+        n = self.breaks.size - 1
+        m = max(per_piece, 2, int(np.ceil(min_samples / n)))
+        frac = np.linspace(0.0, 1.0, m)
+        h = np.diff(self.breaks)
+        piece = np.repeat(np.arange(n), m)
+        t = self.breaks[piece] + np.tile(frac, n) * h[piece]
+        # keep t inside the piece so the explicit piece index is consistent
+        t = np.minimum(t, self.breaks[piece + 1])
+        return self._samples(t, piece)
+
+    def path(self, t) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Path parameter s, ṡ, s̈ at times ``t`` (E11 inverted): s = (X − X_i)/Δ."""
+        X, Xd, Xdd, _ = self.derivatives(t)
+        d = self.transition.delta
+        return (X - self.transition.start) / d, Xd / d, Xdd / d
+
+    # --- export -----------------------------------------------------------------------------
+    def to_csv(self, path: str | Path, rate_hz: float = 1000.0) -> int:
+        """Write fixed-rate samples (t, X, Ẋ, Ẍ, θ, θ̇, τ, T) with unit-naming headers.
+
+        Returns
+        -------
+        int — number of rows written.
+        """
+        smp = self.sample(rate_hz)
+        header = ["t_s", "X_m", "Xd_m_s", "Xdd_m_s2", "theta_rad", "theta_dot_rad_s", "torque_Nm", "tension_N"]
+        cols = [smp.t, smp.X, smp.Xd, smp.Xdd, smp.theta, smp.theta_dot, smp.torque, smp.tension]
+        with open(path, "w", newline="") as fh:
+            w = csv.writer(fh)
+            w.writerow(header)
+            for row in zip(*cols):
+                w.writerow([f"{v:.9g}" for v in row])
+        return smp.t.size
+
+    def __repr__(self) -> str:
+        tr = self.transition
+        return (
+            f"Trajectory({self.info.get('method', '?')}, {tr.start * 1e3:.4g} mm -> "
+            f"{tr.goal * 1e3:.4g} mm, t_f = {self.duration * 1e3:.4g} ms, {self.breaks.size - 1} pieces)"
+        )
+
+    @classmethod
+    def from_path_pieces(cls, transition: Transition, breaks, s_coeffs, info=None) -> "Trajectory":
+        """Build from piecewise polynomials of the path parameter s(t) (E11: X = X_i + Δ s)."""
+        c = np.array(s_coeffs, dtype=float) * transition.delta
+        c[-1] += transition.start
+        return cls(transition, breaks, c, info)
+
+

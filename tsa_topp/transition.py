@@ -1,0 +1,87 @@
+"""A rest-to-rest point-to-point transition, checked on construction."""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+from . import model
+from .errors import InfeasibleTransitionError, InvalidParameterError
+from .params import Limits, TSAParams
+
+__all__ = ["Transition", "MIN_CONTRACTION"]
+
+#: Smallest admissible end point [m]. At X = 0 the string Jacobian J vanishes: the motor speed
+#: ceiling J θ̇_n is zero and θ̈ = Ẍ/J is singular, so no finite-torque plan can leave or reach it.
+MIN_CONTRACTION = 1e-4
+
+
+@dataclass(frozen=True)
+class Transition:
+    """Move the payload from rest at ``start`` to rest at ``goal``.
+
+    Parameters
+    ----------
+    start, goal : float — contractions X_i, X_f [m], in [MIN_CONTRACTION, 0.3 L], distinct.
+    params : TSAParams
+    limits : Limits
+
+    Raises
+    ------
+    InvalidParameterError
+        An end outside the operating range, NaN, or start == goal.
+    InfeasibleTransitionError
+        The payload cannot be held at rest at an end within the limits (E14, E15 at Ẋ = Ẍ = 0
+        with the friction sign of the move).
+    """
+
+    start: float
+    goal: float
+    params: TSAParams = field(default_factory=TSAParams)
+    limits: Limits = field(default_factory=Limits)
+
+    def __post_init__(self) -> None:
+        lo, hi = MIN_CONTRACTION, self.params.max_contraction
+        for name in ("start", "goal"):
+            x = getattr(self, name)
+            if isinstance(x, bool) or not isinstance(x, (int, float)) or not math.isfinite(x):
+                raise InvalidParameterError(f"Transition.{name} = {x!r} must be a finite number [m]")
+            if not lo <= x <= hi:
+                raise InvalidParameterError(
+                    f"Transition.{name} = {x * 1e3:.4g} mm ({x / self.params.length:.1%} contraction) "
+                    f"is outside the operating range [{lo * 1e3:.4g} mm, {hi * 1e3:.4g} mm] (0.3 L)"
+                )
+        if self.start == self.goal:
+            raise InvalidParameterError(
+                f"Transition.start == Transition.goal = {self.start * 1e3:.4g} mm: nothing to plan"
+            )
+        for name in ("start", "goal"):
+            self._check_rest(name, getattr(self, name))
+
+    def _check_rest(self, name: str, x: float) -> None:
+        p, lim, d = self.params, self.limits, self.direction
+        T = model.tension(p, x, 0.0, 0.0, d)
+        if T < lim.min_tension:
+            raise InfeasibleTransitionError(
+                f"resting tension at the {name} ({x * 1e3:.4g} mm) is {T:.4g} N, below "
+                f"min_tension = {lim.min_tension:.4g} N"
+            )
+        tau = model.motor_torque(p, x, 0.0, 0.0, d)
+        if abs(tau) > lim.max_torque:
+            raise InfeasibleTransitionError(
+                f"holding torque at the {name} ({x * 1e3:.4g} mm) is {tau * 1e3:.4g} mN·m, beyond "
+                f"max_torque = {lim.max_torque * 1e3:.4g} mN·m"
+            )
+
+    @property
+    def direction(self) -> float:
+        """Friction sign of the move, sgn(X_f − X_i): +1 contracting, −1 releasing."""
+        return 1.0 if self.goal > self.start else -1.0
+
+    @property
+    def delta(self) -> float:
+        """Signed stroke Δ = X_f − X_i [m]."""
+        return self.goal - self.start
+
+    def with_limits(self, limits: Limits) -> "Transition":
+        """The same move under other limits."""
+        return Transition(self.start, self.goal, self.params, limits)

@@ -1,0 +1,183 @@
+"""The exact verifier: the judge of every planner.
+
+:func:`verify` samples a :class:`~tsa_topp.trajectory.Trajectory` densely (every piece from its
+left to its right end, so both sides of an acceleration jump are seen), evaluates the full planning
+model (E2–E10, no term dropped) and reports, per constraint, the worst value and how it stands
+against its limit, plus the boundary conditions, monotonicity and jerk.
+
+Ratios are "worst value as a fraction of the limit": max |τ|/τ_n and max |θ̇|/θ̇_n must be ≤ 1,
+min T/T_min must be ≥ 1. A trajectory is *feasible* when each holds within ``tol`` (relative) and
+it starts and ends at rest at the transition's end points.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .constraints import MotorSpeedConstraint, TensionConstraint, TorqueConstraint
+from .trajectory import Trajectory
+from .transition import Transition
+
+__all__ = ["verify", "VerificationReport", "ConstraintCheck", "DEFAULT_TOL"]
+
+DEFAULT_TOL = 1e-6
+#: Boundary tolerances: far below the 18 µm linear encoder and any firmware resolution.
+POSITION_TOL = 1e-7  # m
+VELOCITY_TOL = 1e-6  # m/s
+
+
+@dataclass(frozen=True)
+class ConstraintCheck:
+    """One constraint judged over the dense samples.
+
+    Attributes
+    ----------
+    name : str — "torque", "speed" or "tension"
+    worst : float — worst model value (τ [N·m], θ̇ [rad/s] or T [N]), signed
+    limit : float — the bound it is judged against
+    ratio : float — worst value as a fraction of the limit
+    violation : float — relative excess beyond the limit (≤ 0 when kept)
+    t_worst, X_worst : float — where it occurs [s], [m]
+    """
+
+    name: str
+    worst: float
+    limit: float
+    ratio: float
+    violation: float
+    t_worst: float
+    X_worst: float
+
+
+@dataclass(frozen=True)
+class VerificationReport:
+    """Result of :func:`verify`.
+
+    Attributes
+    ----------
+    feasible : bool — every constraint within ``tol``, boundary conditions met, monotone
+    checks : dict[str, ConstraintCheck]
+    boundary : dict[str, float] — |X(0) − X_i| [m], |X(t_f) − X_f| [m], |Ẋ(0)|, |Ẋ(t_f)| [m/s],
+        and the end accelerations |Ẍ(0)|, |Ẍ(t_f)| [m/s²] (informative: bang-bang starts with a jump)
+    monotone : bool — Ẋ never opposes the direction of the move (beyond VELOCITY_TOL)
+    jerk_peak : float — max |X⃛| inside the pieces [m/s³]
+    accel_jump_max : float — largest jump of Ẍ across a break [m/s²] (0 for continuous Ẍ)
+    duration : float — t_f [s]
+    n_samples : int
+    tol : float
+    """
+
+    feasible: bool
+    checks: dict[str, ConstraintCheck]
+    boundary: dict[str, float]
+    monotone: bool
+    jerk_peak: float
+    accel_jump_max: float
+    duration: float
+    n_samples: int
+    tol: float
+    problems: tuple[str, ...] = field(default=())
+
+    @property
+    def margins(self) -> dict[str, float]:
+        """Worst value as a fraction of its limit, per constraint."""
+        return {k: c.ratio for k, c in self.checks.items()}
+
+    @property
+    def max_violation(self) -> float:
+        """Largest relative excess over all constraints (≤ 0 when all are kept)."""
+        return max(c.violation for c in self.checks.values())
+
+    def summary(self) -> str:
+        lines = [f"feasible: {self.feasible}  (t_f = {self.duration * 1e3:.3f} ms, {self.n_samples} samples)"]
+        for c in self.checks.values():
+            lines.append(
+                f"  {c.name:8s} worst {c.worst:+.6g} vs limit {c.limit:.6g}: ratio {c.ratio:.6f} "
+                f"at t = {c.t_worst * 1e3:.2f} ms"
+            )
+        lines += [f"  problem: {p}" for p in self.problems]
+        return "\n".join(lines)
+
+
+def verify(
+    trajectory: Trajectory,
+    transition: Transition | None = None,
+    tol: float = DEFAULT_TOL,
+    min_samples: int = 20000,
+) -> VerificationReport:
+    """Judge a trajectory against the exact model and limits.
+
+    Parameters
+    ----------
+    trajectory : Trajectory
+    transition : Transition, optional — defaults to ``trajectory.transition``; pass another to judge
+        the same motion under other limits
+    tol : float — relative tolerance on each constraint
+    min_samples : int — lower bound on the number of samples (each piece gets ≥ 5)
+
+    Returns
+    -------
+    VerificationReport
+    """
+    tr = trajectory.transition if transition is None else transition
+    p, lim, d = tr.params, tr.limits, tr.direction
+    smp = trajectory.dense(min_samples)
+    checks: dict[str, ConstraintCheck] = {}
+    problems: list[str] = []
+
+    def add(name, values, ratio, upper: bool, limit):
+        i = int(np.argmax(ratio)) if upper else int(np.argmin(ratio))
+        r = float(ratio[i])
+        viol = r - 1.0 if upper else 1.0 - r
+        checks[name] = ConstraintCheck(name, float(values[i]), limit, r, viol, float(smp.t[i]), float(smp.X[i]))
+        if viol > tol:
+            problems.append(f"{name} ratio {r:.9g} breaks its limit at t = {smp.t[i]:.6g} s")
+
+    add("torque", smp.torque, TorqueConstraint(lim).ratio(p, smp.X, smp.Xd, smp.Xdd, d), True, lim.max_torque)
+    add("speed", smp.theta_dot, MotorSpeedConstraint(lim).ratio(p, smp.X, smp.Xd, smp.Xdd, d), True, lim.max_speed)
+    add("tension", smp.tension, TensionConstraint(lim).ratio(p, smp.X, smp.Xd, smp.Xdd, d), False, lim.min_tension)
+
+    tf = trajectory.duration
+    X0, Xd0, Xdd0, _ = (v[0] for v in trajectory.derivatives([0.0], piece=np.array([0])))
+    last = np.array([trajectory.breaks.size - 2])
+    X1, Xd1, Xdd1, _ = (v[0] for v in trajectory.derivatives([tf], piece=last))
+    boundary = {
+        "start_position_m": abs(X0 - tr.start),
+        "goal_position_m": abs(X1 - tr.goal),
+        "start_velocity_m_s": abs(Xd0),
+        "goal_velocity_m_s": abs(Xd1),
+        "start_acceleration_m_s2": abs(Xdd0),
+        "goal_acceleration_m_s2": abs(Xdd1),
+    }
+    for key in ("start_position_m", "goal_position_m"):
+        if boundary[key] > POSITION_TOL:
+            problems.append(f"{key} error {boundary[key]:.3g} m exceeds {POSITION_TOL:g} m")
+    for key in ("start_velocity_m_s", "goal_velocity_m_s"):
+        if boundary[key] > VELOCITY_TOL:
+            problems.append(f"{key} error {boundary[key]:.3g} m/s exceeds {VELOCITY_TOL:g} m/s")
+    monotone = bool(np.min(d * smp.Xd) >= -VELOCITY_TOL)
+    if not monotone:
+        problems.append(f"motion reverses: min sgn(Δ)·Ẋ = {np.min(d * smp.Xd):.3g} m/s")
+
+    # acceleration jumps across breaks: left limit of piece i+1 start vs right end of piece i
+    n = trajectory.breaks.size - 1
+    if n > 1:
+        inner = trajectory.breaks[1:-1]
+        left = trajectory.derivatives(inner, piece=np.arange(n - 1))[2]
+        right = trajectory.derivatives(inner, piece=np.arange(1, n))[2]
+        jump = float(np.max(np.abs(right - left)))
+    else:
+        jump = 0.0
+    return VerificationReport(
+        feasible=not problems,
+        checks=checks,
+        boundary=boundary,
+        monotone=monotone,
+        jerk_peak=float(np.max(np.abs(smp.Xddd))),
+        accel_jump_max=jump,
+        duration=tf,
+        n_samples=int(smp.t.size),
+        tol=tol,
+        problems=tuple(problems),
+    )
