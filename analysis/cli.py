@@ -33,6 +33,12 @@ def _add_problem_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--method", default="phase-plane", choices=registry.planner_names(),
                    help="planner (default phase-plane)")
     p.add_argument("--gridpoints", type=int, metavar="K", help="path grid size (phase-plane, toppra)")
+    p.add_argument("--intervals", type=int, metavar="N", help="shooting intervals (ocp, ocp-jerk)")
+    p.add_argument("--smoothing", type=float, metavar="W",
+                   help="payload-space smoothing weight w_x (ocp, ocp-jerk); 0 is pure time-optimal")
+    p.add_argument("--jerk", type=float, metavar="M_S3", help="payload jerk limit [m/s³] (ruckig)")
+    p.add_argument("--solver", metavar="NAME", help="solver backend of the planner (toppra, ocp)")
+    p.add_argument("--parametrizer", metavar="NAME", help="toppra parametrizer")
     p.add_argument("--json", action="store_true", help="print one JSON object instead of a summary")
 
 
@@ -65,7 +71,7 @@ def transition_from_args(args: argparse.Namespace) -> Transition:
 
 def method_options(args: argparse.Namespace) -> dict[str, Any]:
     """The planner options given on the command line (only those set)."""
-    names = ("gridpoints", "intervals", "smoothing", "jerk", "solver")
+    names = ("gridpoints", "intervals", "smoothing", "jerk", "solver", "parametrizer")
     opts = {n: getattr(args, n) for n in names if getattr(args, n, None) is not None}
     if "jerk" in opts:
         opts["max_jerk"] = opts.pop("jerk")
