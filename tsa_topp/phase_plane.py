@@ -165,7 +165,14 @@ def phase_plane_profile(
                 f"forward pass left the controllable set at X = {ts.grid.X[k] * 1e3:.4g} mm "
                 f"(s = {s[k]:.4f}): s̈ = {u:.4g} below its minimum {lo0:.4g} 1/s²"
             )
-        x1 = max(x0 + 2.0 * u * ds, 0.0)
+        x1 = x0 + 2.0 * u * ds
+        if x1 < -1e-12 * max(x0, 1.0):
+            raise InfeasibleTransitionError(
+                f"the motion stalls before X = {ts.grid.X[k + 1] * 1e3:.4g} mm (s = {s[k + 1]:.4f}): "
+                f"the largest admissible s̈ there is {u:.4g} 1/s² < 0 (torque bound "
+                f"{ts.limits.max_torque * 1e3:.4g} mN·m too low to carry the payload on)"
+            )
+        x1 = max(x1, 0.0)
         u_k[k] = (x1 - x0) / (2.0 * ds)
         xf[k + 1] = x1
     if xf[1] <= 0.0:

@@ -1,0 +1,68 @@
+"""The exact admissible s̈ interval: its ends are where the model meets the limits."""
+import numpy as np
+import pytest
+from hypothesis import given, settings, strategies as st
+
+from tsa_topp import Limits, Transition, model
+from tsa_topp.constraints import PathGrid, TimeScaling
+
+from ..problems import reference_transition
+
+S = np.linspace(0.0, 1.0, 41)
+
+
+@pytest.mark.parametrize("tr", [reference_transition(), Transition(0.03, 0.005), Transition(0.045, 0.002)])
+def test_interval_ends_meet_the_limits(tr):
+    ts = TimeScaling(tr, S)
+    sd = 0.6 * ts.sd_max()
+    lo, hi = ts.accel_bounds(sd)
+    assert np.all(lo < hi)
+    X, Xd, p, d, lim = ts.grid.X, tr.delta * sd, tr.params, tr.direction, tr.limits
+    for sdd in (lo, hi):
+        tau = model.motor_torque(p, X, Xd, tr.delta * sdd, d)
+        T = model.tension(p, X, Xd, tr.delta * sdd, d)
+        on_torque = np.isclose(np.abs(tau), lim.max_torque, rtol=1e-9)
+        on_tension = np.isclose(T, lim.min_tension, rtol=1e-9)
+        assert np.all(on_torque | on_tension)  # each end is active on some constraint
+        assert np.all(np.abs(tau) <= lim.max_torque * (1 + 1e-9))
+        assert np.all(T >= lim.min_tension * (1 - 1e-9))
+    # just outside the interval a constraint breaks
+    for sdd in (lo - 1e-3 * np.abs(lo), hi + 1e-3 * np.abs(hi)):
+        tau = model.motor_torque(p, X, Xd, tr.delta * sdd, d)
+        T = model.tension(p, X, Xd, tr.delta * sdd, d)
+        assert np.all((np.abs(tau) > lim.max_torque) | (T < lim.min_tension))
+
+
+@settings(max_examples=60, deadline=None)
+@given(x=st.floats(1e-3, 0.05), v=st.floats(-0.5, 0.5), a=st.floats(-10, 10), up=st.booleans())
+def test_quadratic_form_reproduces_the_model(x, v, a, up):
+    tr = Transition(0.004, 0.04) if up else Transition(0.04, 0.004)
+    grid = PathGrid(tr, np.array([(x - tr.start) / tr.delta]))
+    caa, cav, cvv, ca, cv, c0 = grid.quadratic(model.motor_torque)[:, 0]
+    q = caa * a * a + cav * a * v + cvv * v * v + ca * a + cv * v + c0
+    assert q == pytest.approx(model.motor_torque(tr.params, x, v, a, tr.direction), rel=1e-9, abs=1e-12)
+
+
+def test_node_bounds_match_vectorized():
+    for tr in (reference_transition(), Transition(0.03, 0.005, limits=Limits(max_torque=25e-3))):
+        ts = TimeScaling(tr, S)
+        sd = np.linspace(0, 1, S.size) * ts.sd_max()
+        lo, hi = ts.accel_bounds(sd)
+        scalar = np.array([ts.node_bounds(k, float(sd[k])) for k in range(S.size)])
+        np.testing.assert_allclose(scalar[:, 0], lo, rtol=1e-13)
+        np.testing.assert_allclose(scalar[:, 1], hi, rtol=1e-13)
+
+
+def test_speed_ceiling_is_j_times_max_speed():
+    tr = reference_transition()
+    ts = TimeScaling(tr, S)
+    np.testing.assert_allclose(ts.sd_max() * tr.delta, model.jacobian(tr.params, ts.grid.X) * 1000.0, rtol=1e-14)
+
+
+def test_compliance_term_matters_at_the_limits():
+    # dropping ½ ∂C/∂θ T² would move the torque bound by more than 1 %: the exact solve is needed
+    tr = Transition(0.005, 0.045)
+    p, X = tr.params, 0.045
+    T = model.tension(p, X, 0.0, 5.0, 1.0)
+    term = 0.5 * model.compliance_dtheta(p, model.theta_of_x(p, X)) * T**2
+    assert term > 0.01 * tr.limits.max_torque

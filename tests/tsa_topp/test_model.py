@@ -1,0 +1,86 @@
+"""The model against finite differences, its motor-variable form and its CasADi evaluation."""
+import casadi as ca
+import numpy as np
+import pytest
+
+from tsa_topp import TSAParams, model
+
+P = TSAParams()
+X = np.linspace(1e-3, 0.3 * P.length, 25)
+
+
+def test_e2_round_trip():
+    np.testing.assert_allclose(model.x_of_theta(P, model.theta_of_x(P, X)), X, rtol=1e-12)
+
+
+def test_jacobian_is_dx_dtheta():
+    th, h = model.theta_of_x(P, X), 1e-3
+    fd = (model.x_of_theta(P, th + h) - model.x_of_theta(P, th - h)) / (2 * h)
+    np.testing.assert_allclose(model.jacobian(P, X), fd, rtol=1e-7)
+
+
+def test_jacobian_dx_is_dj_dx():
+    h = 1e-7
+    fd = (model.jacobian(P, X + h) - model.jacobian(P, X - h)) / (2 * h)
+    np.testing.assert_allclose(model.jacobian_dx(P, X), fd, rtol=1e-6)
+
+
+def test_compliance_derivative_e9_matches_e10():
+    th, h = model.theta_of_x(P, X), 1e-4
+    fd = (model.compliance(P, th + h) - model.compliance(P, th - h)) / (2 * h)
+    np.testing.assert_allclose(model.compliance_dtheta(P, th), fd, rtol=1e-7)
+
+
+def test_compliance_of_straight_string_is_axial():
+    assert model.compliance(P, 0.0) == pytest.approx(P.length / P.k_axial, rel=1e-14)
+
+
+def test_inverse_dynamics_equals_e7_in_motor_variables():
+    # a smooth motion X(t); θ̇, θ̈ by finite differences of θ(X(t)), independent of E6
+    t, h = np.linspace(0.05, 0.95, 19), 1e-5
+
+    def Xt(t):
+        return 0.02 + 0.01 * np.sin(3 * t) + 0.004 * t**2
+
+    Xd = (Xt(t + h) - Xt(t - h)) / (2 * h)
+    Xdd = (Xt(t + h) - 2 * Xt(t) + Xt(t - h)) / h**2
+    th = lambda tt: model.theta_of_x(P, Xt(tt))  # noqa: E731
+    thd = (th(t + h) - th(t - h)) / (2 * h)
+    thdd = (th(t + h) - 2 * th(t) + th(t - h)) / h**2
+    for direction in (1.0, -1.0):
+        T = model.tension(P, Xt(t), Xd, Xdd, direction)
+        ref = model.torque_from_motor(P, th(t), thd, thdd, T, direction)
+        got = model.motor_torque(P, Xt(t), Xd, Xdd, direction)
+        np.testing.assert_allclose(got, ref, rtol=1e-4, atol=1e-7)
+
+
+def test_e6_kinematics_against_finite_differences():
+    x0, v, a, h = 0.02, 0.3, 2.0, 1e-5
+    Xt = lambda t: x0 + v * t + 0.5 * a * t**2  # noqa: E731
+    th = lambda t: model.theta_of_x(P, Xt(t))  # noqa: E731
+    _, thd, thdd = model.motor_kinematics(P, x0, v, a)
+    assert thd == pytest.approx((th(h) - th(-h)) / (2 * h), rel=1e-8)
+    assert thdd == pytest.approx((th(h) - 2 * th(0.0) + th(-h)) / h**2, rel=1e-4)
+
+
+@pytest.mark.parametrize("name", ["jacobian", "jacobian_dx", "theta_of_x"])
+def test_numpy_and_casadi_agree_on_kinematics(name):
+    x = ca.SX.sym("x")
+    f = ca.Function("f", [x], [getattr(model, name)(P, x)])
+    got = np.array([float(f(xi)) for xi in X])
+    np.testing.assert_allclose(got, getattr(model, name)(P, X), rtol=1e-12)
+
+
+@pytest.mark.parametrize("direction", [1.0, -1.0])
+def test_numpy_and_casadi_agree_on_dynamics(direction):
+    x, v, a = ca.SX.sym("x"), ca.SX.sym("v"), ca.SX.sym("a")
+    f = ca.Function("f", [x, v, a], [model.motor_torque(P, x, v, a, direction),
+                                     model.tension(P, x, v, a, direction),
+                                     model.motor_power(P, x, v, a, direction)])
+    rng = np.random.default_rng(1)
+    for _ in range(20):
+        xi, vi, ai = rng.uniform(1e-3, 0.05), rng.uniform(-0.4, 0.4), rng.uniform(-8, 8)
+        tau, T, pw = (float(o) for o in f(xi, vi, ai))
+        assert tau == pytest.approx(model.motor_torque(P, xi, vi, ai, direction), rel=1e-12, abs=1e-15)
+        assert T == pytest.approx(model.tension(P, xi, vi, ai, direction), rel=1e-12)
+        assert pw == pytest.approx(model.motor_power(P, xi, vi, ai, direction), rel=1e-12, abs=1e-15)

@@ -1,0 +1,66 @@
+"""The phase-plane reference t_f*: feasible, convergent, monotone in the limits."""
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from tsa_topp import InfeasibleTransitionError, InvalidParameterError, Limits, Transition, plan_phase_plane, verify
+from tsa_topp.phase_plane import phase_plane_profile
+
+from ..problems import LIMIT_SETS, reference_transition, spread_transitions
+
+
+@pytest.mark.parametrize("limits_name", list(LIMIT_SETS))
+def test_plans_are_feasible_over_the_range(limits_name):
+    trs = spread_transitions(8, LIMIT_SETS[limits_name], seed=3)
+    assert {t.direction for t in trs} == {1.0, -1.0}
+    for tr in trs:
+        traj = plan_phase_plane(tr)
+        r = verify(traj)
+        assert r.feasible, (tr, r.summary())
+        # time-optimal: some constraint is active (within the back-off margin)
+        m = r.margins
+        assert max(m["torque"], m["speed"], 2 - m["tension"]) > 1 - 1e-3
+
+
+def test_refinement_converges_at_first_order():
+    tr = reference_transition()
+    Ks = [250, 500, 1000, 2000, 4000, 8000]
+    tf = np.array([phase_plane_profile(tr, K).duration for K in Ks])
+    diffs = -np.diff(tf)
+    assert np.all(diffs > 0)  # refinement only shortens: the discrete plan is conservative
+    ratios = diffs[:-1] / diffs[1:]
+    assert np.all((ratios > 1.6) & (ratios < 2.4)), ratios  # first order
+    limit = tf[-1] - diffs[-1]  # Richardson extrapolation
+    err_2000 = (tf[3] - limit) / limit
+    print(f"t_f(K) = {tf}, limit ≈ {limit:.7f} s, relative error at K=2000: {err_2000:.2e}")
+    assert 0 < err_2000 < 5e-4
+
+
+@pytest.mark.parametrize("field, factor", [("max_torque", 1.1), ("max_speed", 1.2), ("min_tension", 0.5)])
+@pytest.mark.parametrize("up", [True, False])
+def test_loosening_a_limit_never_lengthens(field, factor, up):
+    tr = reference_transition() if up else Transition(0.03, 0.005)
+    loose = tr.with_limits(replace(tr.limits, **{field: getattr(tr.limits, field) * factor}))
+    assert phase_plane_profile(loose).duration <= phase_plane_profile(tr).duration
+    assert plan_phase_plane(loose).duration <= plan_phase_plane(tr).duration * (1 + 1e-5)
+
+
+def test_acceleration_is_bang_bang():
+    traj = plan_phase_plane(reference_transition())
+    r = verify(traj)
+    assert r.jerk_peak == 0.0 and r.accel_jump_max > 5.0  # jumps from max to min at the switch
+
+
+def test_bad_gridpoints():
+    with pytest.raises(InvalidParameterError, match="gridpoints = 3"):
+        plan_phase_plane(reference_transition(), gridpoints=3)
+
+
+def test_empty_admissible_set_is_a_typed_error():
+    # limits passed past the Transition's own rest check: the planner still refuses, naming where
+    with pytest.raises(InfeasibleTransitionError, match=r"stalls before X = [\d.]+ mm.*torque bound 15 mN"):
+        # 15 mN·m cannot hold the payload beyond ~25 mm: momentum alone does not reach 45 mm
+        phase_plane_profile(Transition(0.005, 0.045), limits=Limits(max_torque=15e-3))
+    with pytest.raises(InfeasibleTransitionError, match=r"no admissible acceleration at rest at X = 5 mm"):
+        phase_plane_profile(reference_transition(), limits=Limits(min_tension=30.0))

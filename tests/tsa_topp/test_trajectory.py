@@ -1,0 +1,59 @@
+"""The Trajectory type: evaluation, sampling, export."""
+import csv
+
+import numpy as np
+import pytest
+
+from tsa_topp import InvalidParameterError, Trajectory, model
+
+from ..problems import reference_transition
+
+
+def quintic(tr, tf):
+    """Rest-to-rest quintic s(t) = 10τ³ − 15τ⁴ + 6τ⁵ in one piece (an independent test motion)."""
+    c = np.array([6 / tf**5, -15 / tf**4, 10 / tf**3, 0.0, 0.0, 0.0])[:, None]
+    return Trajectory.from_path_pieces(tr, [0.0, tf], c, {"method": "quintic"})
+
+
+def test_derivatives_match_finite_differences():
+    tr = reference_transition()
+    tj = quintic(tr, 0.5)
+    t, h = np.linspace(0.01, 0.49, 30), 1e-6
+    X, Xd, Xdd, Xddd = tj.derivatives(t)
+    np.testing.assert_allclose(Xd, (tj.derivatives(t + h)[0] - tj.derivatives(t - h)[0]) / (2 * h), rtol=1e-6, atol=1e-9)
+    np.testing.assert_allclose(Xddd, (tj.derivatives(t + h)[2] - tj.derivatives(t - h)[2]) / (2 * h), rtol=1e-5, atol=1e-6)
+    assert tj.derivatives([0.0])[0][0] == pytest.approx(tr.start)
+    assert tj.derivatives([0.5])[0][0] == pytest.approx(tr.goal)
+
+
+def test_rest_outside_the_motion():
+    tj = quintic(reference_transition(), 0.5)
+    X, Xd, Xdd, _ = tj.derivatives([-1.0, 2.0])
+    np.testing.assert_allclose(X, [5e-3, 30e-3])
+    assert np.all(Xd == 0) and np.all(Xdd == 0)
+
+
+def test_model_quantities_from_the_model():
+    tr = reference_transition()
+    smp = quintic(tr, 0.5).evaluate(np.linspace(0, 0.5, 11))
+    np.testing.assert_allclose(smp.torque, model.motor_torque(tr.params, smp.X, smp.Xd, smp.Xdd, 1.0))
+    np.testing.assert_allclose(smp.power, smp.torque * smp.theta_dot)
+
+
+def test_csv_export_at_1khz(tmp_path):
+    tj = quintic(reference_transition(), 0.2503)
+    n = tj.to_csv(tmp_path / "x.csv")
+    rows = list(csv.reader(open(tmp_path / "x.csv")))
+    assert rows[0] == ["t_s", "X_m", "Xd_m_s", "Xdd_m_s2", "theta_rad", "theta_dot_rad_s", "torque_Nm", "tension_N"]
+    assert n == len(rows) - 1 == 252  # 0 … 251 ms, last sample past t_f at rest
+    t = np.array([float(r[0]) for r in rows[1:]])
+    np.testing.assert_allclose(np.diff(t), 1e-3, rtol=1e-6)
+    assert float(rows[-1][1]) == pytest.approx(0.03)
+
+
+def test_malformed_pieces_are_refused():
+    tr = reference_transition()
+    with pytest.raises(InvalidParameterError):
+        Trajectory(tr, [0.0, 1.0, 0.5], np.zeros((3, 2)))
+    with pytest.raises(InvalidParameterError):
+        Trajectory(tr, [0.0, 1.0], np.zeros((3, 2)))
