@@ -1,0 +1,423 @@
+r"""Ruckig (jerk-limited, time-optimal under constant limits) made safe for the TSA.
+
+Ruckig plans a rest-to-rest move in payload space X under *constant* limits: |Ẋ| ≤ v̄,
+ā⁻ ≤ Ẍ ≤ ā⁺ (asymmetric, ā⁻ < 0 < ā⁺) and |X⃛| ≤ j̄. The TSA's limits vary along the stroke and
+with speed (spec E13–E15). This module derives constant limits that are guaranteed to keep them,
+then expands them as far as the exact :func:`~tsa_topp.verify.verify` allows.
+
+Guaranteed limits (derivation)
+------------------------------
+A 1-DoF rest-to-rest ruckig profile is monotone and stays within its limits, so every state it
+passes through lies in the box
+
+    B(v̄) = { (X, Ẋ, Ẍ) : X between X_i and X_f,  sgn(Δ) Ẋ ∈ [0, v̄],  Ẍ ∈ [ā⁻, ā⁺] }.
+
+*Speed (E13).* |Ẋ| ≤ J(X) θ̇_n on all of B iff v̄ ≤ min_X J(X) θ̇_n; J (E3) increases with X, so
+the minimum is at the lower end of the stroke (it is taken over the grid below, which contains
+both ends, so it is exact).
+
+*Torque and tension (E14, E15).* At fixed (X, Ẋ) the admissible Ẍ is one interval
+[Ẍ_lo, Ẍ_hi](X, Ẋ) (τ increases with Ẍ while T > 0, spec §1.2). It comes from
+:meth:`TimeScaling.accel_bounds`, which works in s̈: Ẍ = Δ s̈, and the two ends swap for Δ < 0.
+Every Ẍ in [ā⁻, ā⁺] is admissible at every reachable (X, Ẋ) iff
+
+    ā⁺ ≤ A⁺(v̄) = min { Ẍ_hi(X, Ẋ) : X on the stroke, sgn(Δ) Ẋ ∈ [0, v̄] }
+    ā⁻ ≥ A⁻(v̄) = max { Ẍ_lo(X, Ẋ) : same set }.
+
+A⁺ is non-increasing and A⁻ non-decreasing in v̄ (the set grows), so a faster speed limit costs
+acceleration: ruckig needs A⁻(v̄) < 0 < A⁺(v̄). Among the speeds of the grid that allow it, the
+guaranteed box is the one with the shortest ruckig duration (one ruckig call per candidate, a few
+µs each). The extrema are taken on a grid of ``_X_NODES`` contractions × ``_V_NODES`` speeds
+(both ends of both ranges included, the speed extrema as running min/max along the speed axis);
+between the nodes the functions are smooth, and the plan made with the guaranteed limits is
+still judged by ``verify`` like every other (the tests check it passes on every test transition
+and that a 4× finer grid moves the limits by less than 1e-3 relative).
+
+Expansion
+---------
+The box is conservative: the profile is never at full speed at both ends of the stroke. Three
+scale factors f = (f_v, f_a⁺, f_a⁻) ≥ 1 multiply (v̄, ā⁺, ā⁻). Ruckig is time-optimal under its
+limits, so larger limits never lengthen the motion; the search raises one factor at a time
+(coordinate sweeps) while the plan passes ``verify``:
+
+1. probe f_i (1 + rtol): if it fails, coordinate i is at its boundary;
+2. else bracket [last feasible, first infeasible] starting from the cap (beyond the cap no state
+   of the stroke admits that limit, so the factor cannot be binding there) and shrink it by
+   false position on verify's ``max_violation`` (with a probe one step past each estimate, and
+   bisection when the violation is not a number) until hi/lo − 1 ≤ rtol.
+
+Sweeps repeat until a sweep in which every coordinate's first probe fails: then one step more
+(× (1 + rtol)) on any binding factor fails ``verify`` while the returned plan passes, and the
+final limits are never below the guaranteed ones (the factors start at 1 and only move to
+verified-feasible values). Factors the profile does not reach (a short move that never cruises)
+end at their cap and are reported as not binding.
+
+The returned :class:`~tsa_topp.trajectory.Trajectory` is exact: ruckig's profile is piecewise
+cubic in time; its phase durations, start states (p, v, a) and jerks become the PPoly pieces.
+"""
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import ruckig
+
+from tsa_topp.constraints import TimeScaling
+from tsa_topp.errors import InfeasibleTransitionError, InvalidParameterError, PlannerError
+from tsa_topp.trajectory import Trajectory
+from tsa_topp.transition import Transition
+from tsa_topp.verify import VerificationReport, verify
+
+__all__ = [
+    "DEFAULT_MAX_JERK",
+    "EXPANSION_RTOL",
+    "RuckigLimits",
+    "guaranteed_limits",
+    "ruckig_trajectory",
+    "plan_ruckig",
+]
+
+#: Default payload jerk limit [m/s³]. A documented constant (no OCP knee default existed when this
+#: was written): with the reference testbed's accelerations of ~5 m/s² it ramps the acceleration,
+#: hence the torque, from 0 to its bound in ~10 ms, i.e. over ~10 periods of the 1 kHz loop.
+DEFAULT_MAX_JERK = 500.0
+#: Relative resolution of the expansion: "one step more" is a factor (1 + EXPANSION_RTOL).
+EXPANSION_RTOL = 1e-3
+
+_X_NODES = 129
+_V_NODES = 65
+_MAX_SWEEPS = 4
+_MAX_BRACKET_STEPS = 40
+_NAMES = ("velocity", "max_acceleration", "min_acceleration")
+
+
+@dataclass(frozen=True)
+class RuckigLimits:
+    """Constant limits handed to ruckig, in payload space (X-space, not s), SI.
+
+    Attributes
+    ----------
+    max_velocity : float — v̄ > 0, |Ẋ| ≤ v̄ [m/s]
+    max_acceleration : float — ā⁺ > 0, Ẍ ≤ ā⁺ [m/s²]
+    min_acceleration : float — ā⁻ < 0, Ẍ ≥ ā⁻ [m/s²]
+    """
+
+    max_velocity: float
+    max_acceleration: float
+    min_acceleration: float
+
+    def scaled(self, factors) -> "RuckigLimits":
+        """The limits multiplied by (f_v, f_a⁺, f_a⁻)."""
+        fv, fa, fd = factors
+        return RuckigLimits(self.max_velocity * fv, self.max_acceleration * fa, self.min_acceleration * fd)
+
+
+def _check_jerk(max_jerk: Any) -> float:
+    if isinstance(max_jerk, bool) or not isinstance(max_jerk, (int, float, np.floating, np.integer)):
+        raise InvalidParameterError(f"max_jerk = {max_jerk!r} must be a number [m/s³]")
+    j = float(max_jerk)
+    if not math.isfinite(j) or j <= 0.0:
+        raise InvalidParameterError(f"max_jerk = {j} m/s³ must be finite and > 0")
+    return j
+
+
+def _accel_box(ts: TimeScaling, speeds: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Ẍ_lo, Ẍ_hi [m/s²] at every (speed, X) node, shape (len(speeds), K); lo > hi where empty."""
+    delta = ts.transition.delta
+    lo, hi = ts.accel_bounds(np.asarray(speeds, dtype=float)[:, None] / abs(delta))
+    if delta > 0:
+        return lo * delta, hi * delta
+    return hi * delta, lo * delta
+
+
+def _worst_case_curves(ts: TimeScaling, speeds: np.ndarray):
+    """A⁻(v), A⁺(v) of the module docstring at the grid speeds (running extrema), and where."""
+    x_lo, x_hi = _accel_box(ts, speeds)
+    # an empty interval has lo > hi; min/max over X then make A⁻ ≥ A⁺, which rejects that speed
+    a_hi = np.minimum.accumulate(np.min(x_hi, axis=1))
+    a_lo = np.maximum.accumulate(np.max(x_lo, axis=1))
+    return a_lo, a_hi
+
+
+def _ruckig_input(transition: Transition, lim: RuckigLimits, max_jerk: float) -> ruckig.InputParameter:
+    inp = ruckig.InputParameter(1)
+    inp.current_position = [transition.start]
+    inp.target_position = [transition.goal]
+    inp.current_velocity, inp.current_acceleration = [0.0], [0.0]
+    inp.target_velocity, inp.target_acceleration = [0.0], [0.0]
+    inp.max_velocity = [lim.max_velocity]
+    inp.min_velocity = [-lim.max_velocity]
+    inp.max_acceleration = [lim.max_acceleration]
+    inp.min_acceleration = [lim.min_acceleration]
+    inp.max_jerk = [max_jerk]
+    return inp
+
+
+def _calculate(inp: ruckig.InputParameter) -> ruckig.Trajectory:
+    """Run ruckig; every failure becomes a PlannerError naming ruckig's result code."""
+    out = ruckig.Trajectory(1)
+    try:
+        result = ruckig.Ruckig(1).calculate(inp, out)
+    except ruckig.RuckigError as exc:  # the python binding raises where C++ returns ErrorInvalidInput
+        code = ruckig.Result.ErrorInvalidInput
+        msg = " ".join(str(exc).split())[:300]
+        raise PlannerError(f"ruckig result {code.name} ({int(code)}): {msg}") from None
+    if int(result) < 0:
+        raise PlannerError(
+            f"ruckig result {result.name} ({int(result)}) for v_max = {inp.max_velocity[0]:.6g} m/s, "
+            f"a in [{inp.min_acceleration[0]:.6g}, {inp.max_acceleration[0]:.6g}] m/s², "
+            f"j_max = {inp.max_jerk[0]:.6g} m/s³"
+        )
+    return out
+
+
+def _pieces(out: ruckig.Trajectory) -> tuple[np.ndarray, np.ndarray]:
+    """Breaks and cubic coefficients (highest power first) of ruckig's single-DoF profile."""
+    profile = out.profiles[0][0]
+    phases = []
+    brake = profile.brake
+    if brake.duration > 0.0:  # never from rest, but ruckig prepends it when the start is outside limits
+        phases += list(zip(brake.t, brake.p, brake.v, brake.a, brake.j))
+    phases += list(zip(profile.t, profile.p[:-1], profile.v[:-1], profile.a[:-1], profile.j))
+    phases = [ph for ph in phases if ph[0] > 0.0]
+    dt = np.array([ph[0] for ph in phases])
+    coeffs = np.array([[j / 6.0, a / 2.0, v, p] for _, p, v, a, j in phases]).T
+    return np.concatenate([[0.0], np.cumsum(dt)]), coeffs
+
+
+def ruckig_trajectory(transition: Transition, limits: RuckigLimits, max_jerk: float,
+                      info: dict[str, Any] | None = None) -> Trajectory:
+    """Ruckig's rest-to-rest profile under the constant ``limits`` as an exact Trajectory.
+
+    No safety logic: the result is whatever ruckig plans under these limits (use
+    :func:`plan_ruckig` for a plan that keeps the TSA's constraints).
+
+    Parameters
+    ----------
+    transition : Transition
+    limits : RuckigLimits — payload-space limits [m/s, m/s²]
+    max_jerk : float — |X⃛| bound [m/s³]
+    info : dict, optional — copied into ``Trajectory.info``
+
+    Raises
+    ------
+    InvalidParameterError — bad ``max_jerk``
+    PlannerError — ruckig rejected the input or returned an error result (code in the message)
+    """
+    j = _check_jerk(max_jerk)
+    out = _calculate(_ruckig_input(transition, limits, j))
+    breaks, coeffs = _pieces(out)
+    return Trajectory(transition, breaks, coeffs, info)
+
+
+def guaranteed_limits(transition: Transition, max_jerk: float = DEFAULT_MAX_JERK,
+                      x_nodes: int = _X_NODES, v_nodes: int = _V_NODES) -> RuckigLimits:
+    """Constant limits that keep E13–E15 at every state a ruckig profile can reach.
+
+    Parameters
+    ----------
+    transition : Transition
+    max_jerk : float — jerk limit [m/s³]; picks, among admissible speed limits, the box with the
+        shortest ruckig duration
+    x_nodes, v_nodes : int — grid of contractions along the stroke and of speeds in [0, v_ceiling]
+
+    Returns
+    -------
+    RuckigLimits
+
+    Raises
+    ------
+    InfeasibleTransitionError — no speed limit v̄ > 0 leaves ā⁻ < 0 < ā⁺ (the payload cannot both
+        start and stop everywhere on the stroke under the limits).
+    """
+    j = _check_jerk(max_jerk)
+    ts = TimeScaling(transition, np.linspace(0.0, 1.0, int(x_nodes)))
+    v_ceiling = float(np.min(ts.sd_max())) * abs(transition.delta)
+    speeds = np.linspace(0.0, v_ceiling, int(v_nodes))
+    a_lo, a_hi = _worst_case_curves(ts, speeds)
+    ok = np.flatnonzero((a_lo < 0.0) & (a_hi > 0.0) & (speeds > 0.0))
+    if ok.size == 0:
+        raise InfeasibleTransitionError(
+            f"no constant limits keep the TSA's bounds from {transition.start * 1e3:.4g} mm to "
+            f"{transition.goal * 1e3:.4g} mm: at rest the worst-case admissible acceleration over the "
+            f"stroke is [{a_lo[0]:.4g}, {a_hi[0]:.4g}] m/s², which must contain both signs "
+            f"(max_torque {transition.limits.max_torque * 1e3:.4g} mN·m, min_tension "
+            f"{transition.limits.min_tension:.4g} N)"
+        )
+    best, best_t = None, math.inf
+    for k in ok:
+        lim = RuckigLimits(float(speeds[k]), float(a_hi[k]), float(a_lo[k]))
+        t = _calculate(_ruckig_input(transition, lim, j)).duration
+        if t < best_t:
+            best, best_t = lim, t
+    return best
+
+
+def _expansion_caps(transition: Transition, base: RuckigLimits) -> np.ndarray:
+    """Factors beyond which no state of the stroke admits the limit (so it can only be non-binding)."""
+    ts = TimeScaling(transition, np.linspace(0.0, 1.0, _X_NODES))
+    sd = ts.sd_max() * abs(transition.delta)
+    v_top = float(np.max(sd))
+    x_lo, x_hi = _accel_box(ts, np.linspace(0.0, v_top, _V_NODES))
+    fine = x_lo <= x_hi
+    a_top = float(np.max(np.where(fine, x_hi, -np.inf)))
+    a_bottom = float(np.min(np.where(fine, x_lo, np.inf)))
+    caps = np.array([v_top / base.max_velocity, a_top / base.max_acceleration,
+                     a_bottom / base.min_acceleration])
+    return np.maximum(caps, 1.0)
+
+
+class _Search:
+    """Memoized verify of the ruckig plan at scale factors; counts the evaluations."""
+
+    def __init__(self, transition: Transition, base: RuckigLimits, max_jerk: float):
+        self.transition, self.base, self.max_jerk = transition, base, max_jerk
+        self.evaluations = 0
+        self._memo: dict[tuple, tuple[Trajectory, VerificationReport]] = {}
+
+    def __call__(self, factors) -> tuple[Trajectory, VerificationReport]:
+        key = tuple(float(f) for f in factors)
+        if key not in self._memo:
+            self.evaluations += 1
+            traj = ruckig_trajectory(self.transition, self.base.scaled(key), self.max_jerk)
+            self._memo[key] = (traj, verify(traj))
+        return self._memo[key]
+
+
+def _broken(rep: VerificationReport) -> tuple[str, ...] | None:
+    """Names of the bounds a report breaks; None when it also fails for another reason."""
+    names = tuple(c.name for c in rep.checks.values() if c.violation > rep.tol)
+    return names if len(names) == len(rep.problems) else None
+
+
+def _gap(rep: VerificationReport, names) -> float:
+    """Signed distance to the boundary of the bounds ``names`` (> 0 beyond it); NaN if unknown."""
+    if not names:
+        return math.nan
+    return max(rep.checks[n].violation for n in names) - rep.tol
+
+
+def _expand_one(search: _Search, f: list[float], i: int, cap: float, rtol: float) -> bool:
+    """Raise f[i] to the verify boundary; False when one step more already fails (converged).
+
+    Keeps lo verified feasible and hi verified infeasible. Steps are false position on the gap
+    of the bounds broken at hi (the max over all bounds is useless: on the feasible side it is
+    often set by another bound that does not move with f[i]); a step that does not halve the
+    bracket is followed by a geometric bisection, so the bracket shrinks at least as fast as
+    bisection every two steps.
+    """
+    def at(x):
+        g = list(f)
+        g[i] = x
+        return search(g)[1]
+
+    step = f[i] * (1.0 + rtol)
+    if step > cap or not at(step).feasible:
+        return False
+    lo, rep_lo = step, at(step)
+    rep_hi = at(cap)
+    if rep_hi.feasible:
+        f[i] = cap
+        return True
+    hi, use_fp = cap, True
+    for _ in range(_MAX_BRACKET_STEPS):
+        if hi / lo - 1.0 <= rtol:
+            break
+        names = _broken(rep_hi)
+        g_lo, g_hi = _gap(rep_lo, names), _gap(rep_hi, names)
+        width = math.log(hi / lo)
+        if use_fp and math.isfinite(g_lo) and math.isfinite(g_hi) and g_hi > g_lo:
+            c = lo + (hi - lo) * (-g_lo) / (g_hi - g_lo)
+            probe = True
+        else:
+            c, probe = math.sqrt(lo * hi), False
+        c = min(max(c, lo * (1.0 + 0.5 * rtol)), hi / (1.0 + 0.5 * rtol))
+        rep = at(c)
+        if rep.feasible:
+            lo, rep_lo = c, rep
+            nxt = c * (1.0 + rtol)  # one step past a feasible estimate: closes an accurate bracket
+            if probe and nxt < hi:
+                rep = at(nxt)
+                if rep.feasible:
+                    lo, rep_lo = nxt, rep
+                else:
+                    hi, rep_hi = nxt, rep
+        else:
+            hi, rep_hi = c, rep
+            prv = c / (1.0 + rtol)
+            if probe and prv > lo:
+                rep = at(prv)
+                if rep.feasible:
+                    lo, rep_lo = prv, rep
+                else:
+                    hi, rep_hi = prv, rep
+        use_fp = math.log(hi / lo) <= 0.5 * width
+    f[i] = lo
+    return True
+
+
+def plan_ruckig(transition: Transition, max_jerk: float = DEFAULT_MAX_JERK, expand: bool = True,
+                rtol: float = EXPANSION_RTOL) -> Trajectory:
+    """Jerk-limited ruckig plan that keeps the TSA's exact constraints (passes ``verify``).
+
+    Parameters
+    ----------
+    transition : Transition
+    max_jerk : float — payload jerk limit |X⃛| ≤ max_jerk [m/s³]
+    expand : bool — expand the guaranteed limits up to the verify boundary (module docstring);
+        False returns the plan under the guaranteed limits
+    rtol : float — relative resolution of the expansion, in (0, 0.1]
+
+    Returns
+    -------
+    Trajectory — exact piecewise cubic; ``info`` holds ``method`` ("ruckig"), ``plan_time_s``,
+    ``max_jerk``, the guaranteed and final limits (``*_guaranteed``, ``*_final``, m/s and m/s²),
+    the scale factors (``velocity_scale``, ``max_acceleration_scale``, ``min_acceleration_scale``),
+    whether each is binding (``*_binding``), ``search_iterations`` (verify calls of the
+    expansion), ``sweeps`` and ``expansion_converged``.
+
+    Raises
+    ------
+    InvalidParameterError — max_jerk ≤ 0, NaN or infinite; rtol outside (0, 0.1]
+    InfeasibleTransitionError — no constant limits keep the constraints on this segment
+    PlannerError — ruckig error result (code in the message), or the guaranteed plan fails verify
+    """
+    t0 = time.perf_counter()
+    j = _check_jerk(max_jerk)
+    if isinstance(rtol, bool) or not isinstance(rtol, (int, float)) or not 0.0 < rtol <= 0.1:
+        raise InvalidParameterError(f"rtol = {rtol!r} must be a number in (0, 0.1]")
+    base = guaranteed_limits(transition, j)
+    search = _Search(transition, base, j)
+    f = [1.0, 1.0, 1.0]
+    traj, rep = search(f)
+    if not rep.feasible:
+        raise PlannerError(
+            "ruckig plan under the guaranteed limits fails verify (grid of the worst case too coarse?): "
+            + "; ".join(rep.problems)
+        )
+    caps = _expansion_caps(transition, base) if expand else np.ones(3)
+    sweeps, converged = 0, not expand
+    while expand and sweeps < _MAX_SWEEPS:
+        sweeps += 1
+        moved = [_expand_one(search, f, i, float(caps[i]), rtol) for i in range(3)]
+        if not any(moved):
+            converged = True
+            break
+    traj, rep = search(f)
+    final = base.scaled(f)
+    info: dict[str, Any] = {"method": "ruckig", "max_jerk": j, "rtol": float(rtol)}
+    for tag, lim in (("guaranteed", base), ("final", final)):
+        info[f"max_velocity_{tag}"] = lim.max_velocity
+        info[f"max_acceleration_{tag}"] = lim.max_acceleration
+        info[f"min_acceleration_{tag}"] = lim.min_acceleration
+    for name, fac, cap in zip(_NAMES, f, caps):
+        info[f"{name}_scale"] = float(fac)
+        # at the cap no state of the stroke admits the limit: the profile cannot be riding it
+        info[f"{name}_binding"] = bool(expand and fac < cap)
+    info.update(search_iterations=search.evaluations, sweeps=sweeps, expansion_converged=converged,
+                plan_time_s=time.perf_counter() - t0)
+    traj.info.update(info)
+    return traj
