@@ -48,6 +48,9 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("plan", help="plan one rest-to-rest transition and verify it")
     _add_problem_args(p)
     p.add_argument("--export", metavar="FILE.csv", help="write the 1 kHz samples with unit headers")
+    from . import report  # its options live with it; matplotlib is imported only when it runs
+
+    report.add_arguments(sub.add_parser("report", help="run the benchmark of spec §4, write the report"))
     return parser
 
 
@@ -127,7 +130,13 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     return 0
 
 
-_COMMANDS = {"plan": _cmd_plan}
+def _cmd_report(args: argparse.Namespace) -> int:
+    from . import report
+
+    return report.run_cli(args)
+
+
+_COMMANDS = {"plan": _cmd_plan, "report": _cmd_report}
 
 
 def main(argv: Sequence[str] | None = None) -> int:

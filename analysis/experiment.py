@@ -1,0 +1,379 @@
+"""The reference experiment of spec §4, run with every planner the registry knows.
+
+:func:`run_experiment` plans the reference sequence (:mod:`analysis.sequence`) with each planner of
+:data:`analysis.registry.PLANNERS`, judges each plan with :func:`tsa_topp.verify`, tracks it in the
+simulated testbed when that part of ``analysis`` exists (:mod:`analysis.components`), and measures
+plan times and the smoothness/time trade-off. It returns an :class:`Experiment`: ``results`` is a
+JSON-ready dict (SI, unit in every key name) holding every number the report prints, the other
+fields keep the trajectories and simulation outputs the figures draw.
+
+Nothing is invented for a missing part: a planner that fails is recorded with its error, a part that
+does not exist yet is recorded as unavailable with the reason.
+"""
+from __future__ import annotations
+
+import inspect
+import statistics
+import time
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from tsa_topp import Limits, TSAParams, Trajectory, Transition, phase_plane_profile, verify
+from tsa_topp.phase_plane import PhasePlaneProfile
+
+from . import components, registry
+from .sequence import longest_index, reference_sequence
+
+__all__ = ["ExperimentConfig", "Experiment", "run_experiment", "plan_metrics", "REFERENCE_PLANNER",
+           "N_OPTIONS", "SWEEP_OPTIONS"]
+
+#: The bang-bang plan every ratio is taken against (exact time-optimal, spec §2.3).
+REFERENCE_PLANNER = "phase-plane"
+#: Option that sets a planner's discretization size N, by preference.
+N_OPTIONS = ("intervals", "gridpoints")
+#: Option swept for the Pareto front, by preference, with the fallback centre of the sweep when the
+#: planner's signature gives no usable default (payload-space weight; jerk in m/s³).
+SWEEP_OPTIONS = {"smoothing_weight": 1e-3, "max_jerk": 50.0}
+_TF_STAR_GRIDPOINTS = 2000
+
+
+@dataclass(frozen=True)
+class ExperimentConfig:
+    """How much of the experiment to run.
+
+    Attributes
+    ----------
+    quick : bool — reduced sequence and sweeps (the test-suite run, < 60 s)
+    repeats : int — timed repetitions per plan-time measurement
+    n_values : tuple[int, ...] — discretization sizes N of the plan-time figure
+    sweep_factors : tuple[float, ...] — multiples of a planner's default swept option (Pareto)
+    """
+
+    quick: bool = False
+    repeats: int = 5
+    n_values: tuple[int, ...] = (50, 100, 200, 400, 800)
+    sweep_factors: tuple[float, ...] = (0.01, 0.03, 0.1, 0.3, 1.0, 3.0, 10.0, 30.0, 100.0)
+
+    @classmethod
+    def for_mode(cls, quick: bool) -> "ExperimentConfig":
+        if quick:
+            return cls(quick=True, repeats=3, n_values=(50, 100, 200), sweep_factors=(0.1, 1.0, 10.0))
+        return cls()
+
+
+@dataclass
+class Experiment:
+    """Results of :func:`run_experiment`.
+
+    Attributes
+    ----------
+    results : dict — JSON-ready numbers (SI), the single source of every number in the report
+    transitions : list[Transition] — the sequence that was run
+    plans : dict[str, list[Trajectory | None]] — per planner, one plan per transition (None: failed)
+    tracks : dict[str, list[Any]] — per planner, the simulation output per transition (when available)
+    profile : PhasePlaneProfile — the exact bang-bang profile of the longest move
+    stability : Any — the stability sweep object (when available)
+    """
+
+    results: dict[str, Any]
+    transitions: list[Transition]
+    plans: dict[str, list[Trajectory | None]] = field(default_factory=dict)
+    tracks: dict[str, list[Any]] = field(default_factory=dict)
+    profile: PhasePlaneProfile | None = None
+    stability: Any = None
+
+    @property
+    def longest(self) -> int:
+        return longest_index(self.transitions)
+
+    def smooth_planners(self) -> list[str]:
+        """Smooth planners that produced a plan for the longest move, preferred order first."""
+        order = ["ocp-jerk", "ocp", "ruckig"]
+        names = [n for n in self.plans if registry.PLANNERS[n].smooth]
+        names.sort(key=lambda n: order.index(n) if n in order else len(order))
+        return [n for n in names if self.plans[n][self.longest] is not None]
+
+
+def plan_metrics(traj: Trajectory) -> dict[str, Any]:
+    """Model quantities of a plan (not tracked): extremes, RMS power, energy, jerk.
+
+    Returns
+    -------
+    dict — ``tf_s``, ``feasible``, ``max_violation``, ``tension_min_N``, ``tension_max_N``,
+    ``torque_min_Nm``, ``torque_max_Nm``, ``rms_power_W`` (sqrt of the time mean of (τ θ̇)² over
+    [0, t_f]), ``abs_energy_J`` (∫|τ θ̇| dt, the integrand of E19), ``jerk_peak_m_s3``,
+    ``jerk_sq_int_m2_s5`` (∫ X⃛² dt), ``accel_jump_max_m_s2``.
+    """
+    rep = verify(traj)
+    smp = traj.dense(4000)
+    t = smp.t
+    P = smp.power
+    tf = traj.duration
+    return {
+        "tf_s": tf,
+        "feasible": rep.feasible,
+        "max_violation": rep.max_violation,
+        "tension_min_N": float(np.min(smp.tension)),
+        "tension_max_N": float(np.max(smp.tension)),
+        "torque_min_Nm": float(np.min(smp.torque)),
+        "torque_max_Nm": float(np.max(smp.torque)),
+        "rms_power_W": float(np.sqrt(np.trapezoid(P * P, t) / tf)),
+        "abs_energy_J": float(np.trapezoid(np.abs(P), t)),
+        "jerk_peak_m_s3": rep.jerk_peak,
+        "jerk_sq_int_m2_s5": float(np.trapezoid(smp.Xddd**2, t)),
+        "accel_jump_max_m_s2": rep.accel_jump_max,
+    }
+
+
+def _call(name: str, tr: Transition, **options) -> tuple[Trajectory | None, float, str | None]:
+    """Plan with the registry; (trajectory, wall time [s], error text)."""
+    t0 = time.perf_counter()
+    try:
+        traj = registry.plan(tr, name, **options)
+    except Exception as exc:  # a planner in progress must not take the report down; it is recorded
+        return None, time.perf_counter() - t0, f"{type(exc).__name__}: {exc}"
+    return traj, time.perf_counter() - t0, None
+
+
+def _option_default(spec: registry.PlannerSpec, option: str) -> float | None:
+    try:
+        par = inspect.signature(spec.function).parameters.get(option)
+    except (TypeError, ValueError):
+        return None
+    if par is None or not isinstance(par.default, (int, float)) or isinstance(par.default, bool):
+        return None
+    return float(par.default) if par.default > 0 else None
+
+
+def _progress(iterable, desc: str, enabled: bool, total: int | None = None):
+    if not enabled:
+        return iterable
+    from tqdm import tqdm
+
+    return tqdm(iterable, desc=desc, total=total, leave=False, unit="run")
+
+
+def _plan_sequence(exp: Experiment, names: list[str], show: bool, problems: list[str]) -> None:
+    res = exp.results
+    res["plans"] = {}
+    jobs = [(n, i) for n in names for i in range(len(exp.transitions))]
+    for name in names:
+        exp.plans[name] = [None] * len(exp.transitions)
+        res["plans"][name] = [None] * len(exp.transitions)
+    for name, i in _progress(jobs, "planning the sequence", show):
+        tr = exp.transitions[i]
+        traj, wall, err = _call(name, tr)
+        rec: dict[str, Any] = {"from_mm": tr.start * 1e3, "to_mm": tr.goal * 1e3, "wall_time_s": wall}
+        if err is None:
+            rec.update(plan_metrics(traj))
+            if not rec["feasible"]:
+                problems.append(f"{name} {rec['from_mm']:g}->{rec['to_mm']:g} mm: plan fails verify "
+                                f"(max violation {rec['max_violation']:.3g})")
+            exp.plans[name][i] = traj
+        else:
+            rec["error"] = err
+            problems.append(f"{name} {rec['from_mm']:g}->{rec['to_mm']:g} mm: {err}")
+        res["plans"][name][i] = rec
+
+
+def _track_sequence(exp: Experiment, show: bool, problems: list[str]) -> None:
+    res = exp.results
+    res["tracking"] = {}
+    api = components.tracking()
+    res["meta"]["components"]["tracking"] = api.status()
+    if not api.available:
+        return
+    jobs = [(n, i) for n in exp.plans for i, tr in enumerate(exp.plans[n]) if tr is not None]
+    for name in exp.plans:
+        exp.tracks[name] = [None] * len(exp.transitions)
+        res["tracking"][name] = [None] * len(exp.transitions)
+    for name, i in _progress(jobs, "tracking at 1 kHz", show):
+        try:
+            out, metrics = api.track(exp.plans[name][i])
+        except Exception as exc:
+            problems.append(f"tracking {name} move {i + 1}: {type(exc).__name__}: {exc}")
+            continue
+        exp.tracks[name][i] = out
+        res["tracking"][name][i] = metrics
+
+
+def _kappas(exp: Experiment) -> dict[str, Any]:
+    """κ_t (E18) and κ_P (E19) of each smooth planner against the bang-bang reference."""
+    out: dict[str, Any] = {}
+    ref = exp.results["plans"].get(REFERENCE_PLANNER)
+    if ref is None:
+        return out
+    tracked = exp.results.get("tracking", {})
+    for name in exp.plans:
+        if not registry.PLANNERS[name].smooth:
+            continue
+        rows = exp.results["plans"][name]
+        pairs = [(b, s) for b, s in zip(ref, rows) if "error" not in b and "error" not in s]
+        entry: dict[str, Any] = {"transitions": len(pairs), "of": len(rows)}
+        if pairs:
+            entry["kappa_t_plan"] = float(np.mean([b["tf_s"] / s["tf_s"] for b, s in pairs]))
+            entry["kappa_P_plan"] = float(sum(b["abs_energy_J"] for b, _ in pairs)
+                                          / sum(s["abs_energy_J"] for _, s in pairs))
+        tb, ts = tracked.get(REFERENCE_PLANNER), tracked.get(name)
+        entry["kappa_t_tracked"] = entry["kappa_P_tracked"] = None
+        if tb and ts:
+            tp = [(b, s) for b, s in zip(tb, ts) if b and s and b.get("settling_time_s") and s.get("settling_time_s")]
+            if tp:
+                entry["tracked_transitions"] = len(tp)
+                entry["kappa_t_tracked"] = float(np.mean([b["settling_time_s"] / s["settling_time_s"] for b, s in tp]))
+                eb = [b.get("abs_energy_J") for b, _ in tp]
+                es = [s.get("abs_energy_J") for _, s in tp]
+                if None not in eb and None not in es:
+                    entry["kappa_P_tracked"] = float(sum(eb) / sum(es))
+        out[name] = entry
+    return out
+
+
+def _timed(name: str, tr: Transition, repeats: int, **options) -> dict[str, Any]:
+    times = []
+    for _ in range(repeats):
+        traj, wall, err = _call(name, tr, **options)
+        if err is not None:
+            return {"error": err}
+        times.append(wall)
+    return {"median_s": statistics.median(times), "min_s": min(times), "max_s": max(times),
+            "repeats": repeats, "tf_s": traj.duration}
+
+
+def _plan_times(exp: Experiment, cfg: ExperimentConfig, show: bool, problems: list[str]) -> None:
+    tr = exp.transitions[exp.longest]
+    res = exp.results
+    res["plan_times"], res["plan_time_vs_n"] = {}, {}
+    jobs: list[tuple[str, str | None, int | None]] = []
+    for name in exp.plans:
+        jobs.append((name, None, None))
+        opt = next((o for o in N_OPTIONS if o in registry.PLANNERS[name].options), None)
+        if opt is not None:
+            jobs += [(name, opt, n) for n in cfg.n_values]
+    for name, opt, n in _progress(jobs, "timing the planners", show):
+        if opt is None:
+            res["plan_times"][name] = _timed(name, tr, cfg.repeats)
+            continue
+        entry = res["plan_time_vs_n"].setdefault(name, {"option": opt, "n": [], "median_s": [], "min_s": [],
+                                                       "max_s": [], "tf_s": []})
+        rec = _timed(name, tr, cfg.repeats, **{opt: n})
+        if "error" in rec:
+            problems.append(f"{name} with {opt}={n}: {rec['error']}")
+            continue
+        entry["n"].append(n)
+        for k in ("median_s", "min_s", "max_s", "tf_s"):
+            entry[k].append(rec[k])
+
+
+def _pareto(exp: Experiment, cfg: ExperimentConfig, show: bool, problems: list[str]) -> None:
+    tr = exp.transitions[exp.longest]
+    res = exp.results
+    res["pareto"] = {"tf_star_s": res["reference"]["tf_star_s"][exp.longest], "planners": {}}
+    jobs = []
+    for name in exp.plans:
+        spec = registry.PLANNERS[name]
+        opt = next((o for o in SWEEP_OPTIONS if o in spec.options), None)
+        if opt is None:
+            continue
+        centre = _option_default(spec, opt) or SWEEP_OPTIONS[opt]
+        res["pareto"]["planners"][name] = {"option": opt, "default": centre, "values": [], "tf_s": [],
+                                           "jerk_peak_m_s3": [], "jerk_sq_int_m2_s5": [], "feasible": []}
+        jobs += [(name, opt, centre * f) for f in cfg.sweep_factors]
+    for name, opt, value in _progress(jobs, "Pareto sweep", show):
+        traj, _, err = _call(name, tr, **{opt: value})
+        if err is not None:
+            problems.append(f"Pareto {name} {opt}={value:.4g}: {err}")
+            continue
+        m = plan_metrics(traj)
+        entry = res["pareto"]["planners"][name]
+        entry["values"].append(value)
+        for k in ("tf_s", "jerk_peak_m_s3", "jerk_sq_int_m2_s5", "feasible"):
+            entry[k].append(m[k])
+
+
+def run_experiment(
+    params: TSAParams | None = None,
+    limits: Limits | None = None,
+    quick: bool = False,
+    progress: bool = True,
+    planners: list[str] | None = None,
+    config: ExperimentConfig | None = None,
+) -> Experiment:
+    """Run the reference experiment.
+
+    Parameters
+    ----------
+    params, limits : the TSA and its limits (defaults: the reference testbed, spec table 1.3)
+    quick : bool — the reduced sequence and sweeps
+    progress : bool — tqdm progress bars on stderr
+    planners : list of registry names, optional — default: every registered planner
+    config : ExperimentConfig, optional — overrides the sizes chosen by ``quick``
+
+    Returns
+    -------
+    Experiment
+
+    Raises
+    ------
+    InvalidParameterError, InfeasibleTransitionError — the sequence cannot be built for these
+        parameters and limits (e.g. the torque bound cannot hold the payload at 30 mm).
+    """
+    cfg = config or ExperimentConfig.for_mode(quick)
+    params, limits = params or TSAParams(), limits or Limits()
+    transitions = reference_sequence(params, limits, quick=cfg.quick)
+    names = list(planners or registry.planner_names())
+    for n in names:
+        registry.get_planner(n)
+    problems: list[str] = []
+    res: dict[str, Any] = {
+        "meta": components.metadata(params, limits, transitions, names, cfg),
+        "problems": problems,
+    }
+    exp = Experiment(res, transitions)
+    exp.profile = phase_plane_profile(transitions[exp.longest], _TF_STAR_GRIDPOINTS)
+    tf_star = [phase_plane_profile(tr, _TF_STAR_GRIDPOINTS).duration for tr in transitions]
+    res["reference"] = {"gridpoints": _TF_STAR_GRIDPOINTS, "tf_star_s": tf_star, "longest_index": exp.longest}
+    _plan_sequence(exp, names, progress, problems)
+    _track_sequence(exp, progress, problems)
+    res["kappa"] = _kappas(exp)
+    _plan_times(exp, cfg, progress, problems)
+    _pareto(exp, cfg, progress, problems)
+    stab = components.stability()
+    res["meta"]["components"]["stability"] = stab.status()
+    res["stability"] = {}
+    if stab.available:
+        try:
+            exp.stability, res["stability"] = stab.sweep(params, 12 if cfg.quick else 40)
+        except Exception as exc:
+            problems.append(f"stability sweep: {type(exc).__name__}: {exc}")
+    res["table_longest"] = _longest_table(exp)
+    return exp
+
+
+#: Columns of the per-planner table on the longest move: (key, source preference).
+TABLE_KEYS = ("tf_calc_s", "tf_actual_s", "overshoot_pct", "tension_min_N", "tension_max_N",
+              "torque_min_Nm", "torque_max_Nm", "rms_power_W", "slack_time_s")
+
+
+def _longest_table(exp: Experiment) -> dict[str, Any]:
+    """One row per planner on the longest move: tracked values when tracked, else planned ones."""
+    i = exp.longest
+    rows: dict[str, Any] = {}
+    for name in exp.plans:
+        plan = exp.results["plans"][name][i]
+        if "error" in plan:
+            rows[name] = {"error": plan["error"], **{k: None for k in TABLE_KEYS}}
+            continue
+        trk = (exp.results.get("tracking", {}).get(name) or [None] * (i + 1))[i]
+        row = {"tf_calc_s": plan["tf_s"], "source": "tracked" if trk else "plan"}
+        src = trk or plan
+        row["tf_actual_s"] = trk.get("settling_time_s") if trk else None
+        row["overshoot_pct"] = trk.get("overshoot_pct") if trk else None
+        row["slack_time_s"] = trk.get("slack_time_s") if trk else None
+        for k in ("tension_min_N", "tension_max_N", "torque_min_Nm", "torque_max_Nm", "rms_power_W"):
+            row[k] = src.get(k)
+        rows[name] = row
+    return rows
+

@@ -1,0 +1,294 @@
+"""The seven figures of the report, drawn from an :class:`~analysis.experiment.Experiment`.
+
+Each ``fig_*`` function returns a matplotlib Figure of :data:`FIGSIZE` inches at :data:`DPI` (so
+every PNG is exactly 800 × 500 px); :func:`save_all` writes them as PNG and SVG. Units at this edge
+only: ms, mm, mN·m. A part the experiment could not run is drawn as an empty panel saying why —
+never as made-up curves. matplotlib (Agg backend) is imported here and in the report only.
+"""
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from tsa_topp.constraints import TimeScaling  # noqa: E402
+
+from .experiment import REFERENCE_PLANNER, Experiment  # noqa: E402
+
+__all__ = ["FIGSIZE", "DPI", "FIGURES", "save_all", "fig_phase_plane", "fig_time_scaling",
+           "fig_tracking", "fig_tension_torque", "fig_stability", "fig_pareto", "fig_plan_time"]
+
+FIGSIZE = (8.0, 5.0)  # inches
+DPI = 100
+MS, MM, MNM = 1e3, 1e3, 1e3  # display scale factors: s -> ms, m -> mm, N·m -> mN·m
+_DWELL = 0.05  # s of rest drawn between moves when a sequence is shown from its plans only
+
+
+def _figure(rows: int = 1, sharex: bool = True):
+    fig, axes = plt.subplots(rows, 1, figsize=FIGSIZE, dpi=DPI, sharex=sharex, squeeze=False)
+    return fig, list(axes[:, 0])
+
+
+def _unavailable(ax, text: str) -> None:
+    ax.text(0.5, 0.5, "not available:\n" + text, ha="center", va="center", wrap=True,
+            transform=ax.transAxes, fontsize=9, color="0.3")
+    ax.set_xticks([])
+    ax.set_yticks([])
+
+
+def _label(name: str) -> str:
+    return f"{name} (bang-bang)" if name == REFERENCE_PLANNER else name
+
+
+def fig_phase_plane(exp: Experiment):
+    """(1) Phase plane (s, ṡ): admissible region shaded, constraint curves dashed, the plans solid."""
+    fig, (ax,) = _figure()
+    prof, tr = exp.profile, exp.transitions[exp.longest]
+    speed = TimeScaling(tr, prof.s).sd_max()
+    ax.fill_between(prof.s, 0.0, prof.sd_ceiling, color="tab:blue", alpha=0.12,
+                    label="admissible: ṡ ≤ min(speed ceiling, MVC)")
+    ax.plot(prof.s, speed, "k--", lw=1, label="motor speed ceiling J θ̇ₙ/|Δ| (E13)")
+    mvc = prof.sd_ceiling < speed * (1 - 1e-9)
+    if np.any(mvc):
+        ax.plot(prof.s, np.where(mvc, prof.sd_ceiling, np.nan), "r--", lw=1, label="torque/tension MVC")
+    below = prof.sd_backward < prof.sd_ceiling * (1 - 1e-9)  # where it is not the roof itself
+    ax.plot(prof.s, np.where(below, prof.sd_backward, np.nan), "--", color="tab:orange", lw=1,
+            label="max-deceleration curve (from rest at the goal)")
+    ax.plot(prof.s, prof.sd, color="k", lw=1.8, label=_label(REFERENCE_PLANNER))
+    for name in exp.smooth_planners():
+        traj = exp.plans[name][exp.longest]
+        t = np.linspace(0.0, traj.duration, 800)
+        s, sd, _ = traj.path(t)
+        ax.plot(s, sd, lw=1.5, label=name)
+    if not exp.smooth_planners():
+        ax.text(0.5, 0.04, "no smooth planner registered or none succeeded", transform=ax.transAxes,
+                ha="center", fontsize=8, color="0.3")
+    top = float(np.nanmax(prof.sd)) * 1.35
+    ax.set_ylim(0.0, top)
+    ax.set_xlim(0.0, 1.0)
+    ax.set_xlabel("path parameter s [-]")
+    ax.set_ylabel("ṡ [1/s]")
+    ax.set_title(f"Phase plane, {tr.start * MM:g} → {tr.goal * MM:g} mm")
+    ax.legend(fontsize=7, loc="upper right")
+    fig.tight_layout()
+    return fig
+
+
+def fig_time_scaling(exp: Experiment):
+    """(2) s(t), ṡ(t), s̈(t) of every plan of the longest move."""
+    fig, axes = _figure(3)
+    for name, plans in exp.plans.items():
+        traj = plans[exp.longest]
+        if traj is None:
+            continue
+        smp = traj.dense(3000)
+        d = traj.transition.delta
+        s = (smp.X - traj.transition.start) / d
+        for ax, y in zip(axes, (s, smp.Xd / d, smp.Xdd / d)):
+            ax.plot(smp.t * MS, y, lw=1.4 if name == REFERENCE_PLANNER else 1.2, label=_label(name))
+    for ax, lab in zip(axes, ("s [-]", "ṡ [1/s]", "s̈ [1/s²]")):
+        ax.set_ylabel(lab)
+        ax.grid(alpha=0.3)
+    axes[0].legend(fontsize=7)
+    axes[-1].set_xlabel("t [ms]")
+    tr = exp.transitions[exp.longest]
+    axes[0].set_title(f"Time scaling, {tr.start * MM:g} → {tr.goal * MM:g} mm")
+    fig.tight_layout()
+    return fig
+
+
+def _shown_planners(exp: Experiment) -> list[str]:
+    names = [REFERENCE_PLANNER] if REFERENCE_PLANNER in exp.plans else []
+    return names + exp.smooth_planners()[:2]
+
+
+def _sequence_series(exp: Experiment, name: str, quantity: str):
+    """Concatenated planned and tracked series of one planner over the sequence (t from 0)."""
+    t_plan, y_plan, t_trk, y_trk = [], [], [], []
+    offset = 0.0
+    tracks = exp.tracks.get(name) or [None] * len(exp.transitions)
+    for traj, trk in zip(exp.plans[name], tracks):
+        if traj is None:
+            return None
+        window = traj.duration + _DWELL
+        if trk is not None:
+            window = max(window, float(trk["t"][-1]))
+            t_trk.append(offset + np.asarray(trk["t"]))
+            y_trk.append(np.asarray(trk[quantity]))
+        t = np.linspace(0.0, window, 600)
+        smp = traj.evaluate(t)
+        t_plan.append(offset + t)
+        y_plan.append(getattr(smp, quantity))
+        offset += window
+    cat = np.concatenate
+    return cat(t_plan), cat(y_plan), (cat(t_trk) if t_trk else None), (cat(y_trk) if y_trk else None)
+
+
+def fig_tracking(exp: Experiment):
+    """(3) Tracked X(t) against the plans over the whole sequence."""
+    fig, axes = _figure(max(1, len(_shown_planners(exp))))
+    for ax, name in zip(axes, _shown_planners(exp)):
+        ser = _sequence_series(exp, name, "X")
+        if ser is None:
+            _unavailable(ax, f"{name} failed on a move of the sequence")
+            continue
+        tp, yp, tt, yt = ser
+        ax.plot(tp, yp * MM, "k--", lw=1, label=f"{_label(name)} plan")
+        if tt is not None:
+            ax.plot(tt, yt * MM, lw=1.2, label=f"{name} tracked")
+        ax.set_ylabel("X [mm]")
+        ax.legend(fontsize=7, loc="upper right")
+        ax.grid(alpha=0.3)
+    if not exp.tracks:
+        axes[0].set_title("Plans over the sequence — tracking not available: "
+                          + exp.results["meta"]["components"]["tracking"]["detail"][:60], fontsize=8)
+    else:
+        axes[0].set_title("Tracked contraction against the plans, whole sequence")
+    axes[-1].set_xlabel("t [s]")
+    fig.tight_layout()
+    return fig
+
+
+def fig_tension_torque(exp: Experiment):
+    """(4) String tension and motor torque over the sequence, with the limits drawn."""
+    fig, (ax_t, ax_q) = _figure(2)
+    lim = exp.transitions[0].limits
+    for name in _shown_planners(exp):
+        for ax, q, scale in ((ax_t, "tension", 1.0), (ax_q, "torque", MNM)):
+            ser = _sequence_series(exp, name, q)
+            if ser is None:
+                continue
+            tp, yp, tt, yt = ser
+            (line,) = ax.plot(tp, yp * scale, "--", lw=0.9, label=f"{_label(name)} plan")
+            if tt is not None:
+                ax.plot(tt, yt * scale, lw=1.1, color=line.get_color(), label=f"{name} tracked")
+    ax_t.axhline(lim.min_tension, color="r", lw=1, label=f"T_min = {lim.min_tension:g} N")
+    ax_t.axhline(0.0, color="0.5", lw=0.6)
+    for sgn in (1, -1):
+        ax_q.axhline(sgn * lim.max_torque * MNM, color="r", lw=1,
+                     label=f"±τₙ = {lim.max_torque * MNM:g} mN·m" if sgn > 0 else None)
+    ax_t.set_ylabel("tension T [N]")
+    ax_q.set_ylabel("torque τ [mN·m]")
+    ax_q.set_xlabel("t [s]")
+    for ax in (ax_t, ax_q):
+        ax.legend(fontsize=6, loc="upper right", ncol=2)
+        ax.grid(alpha=0.3)
+    ax_t.set_title("Tension and torque over the sequence" + ("" if exp.tracks else " (plans only)"))
+    fig.tight_layout()
+    return fig
+
+
+def fig_stability(exp: Experiment):
+    """(5) Stability map over the contraction: dominant-mode damping and the loop margins."""
+    fig, (ax_z, ax_m) = _figure(2)
+    st = exp.results.get("stability") or {}
+    if not st.get("X0_m"):
+        detail = exp.results["meta"]["components"].get("stability", {}).get("detail", "no sweep")
+        _unavailable(ax_z, detail)
+        _unavailable(ax_m, detail)
+        return fig
+    x = np.asarray(st["X0_m"]) * MM
+    ax_z.plot(x, st["damping_ratio"], "o-", ms=3, label="dominant mode ζ")
+    ax_z.axhline(0.0, color="r", lw=1)
+    ax_z.set_ylabel("damping ratio ζ [-]")
+    if st.get("gain_margin_dB"):
+        ax_m.plot(x, st["gain_margin_dB"], "o-", ms=3, label="gain margin [dB]")
+    if st.get("phase_margin_deg"):
+        ax_m.plot(x, st["phase_margin_deg"], "s-", ms=3, label="phase margin [deg]")
+    ax_m.axhline(0.0, color="r", lw=1)
+    ax_m.set_xlabel("contraction X₀ [mm]")
+    ax_m.set_ylabel("margin")
+    for ax in (ax_z, ax_m):
+        ax.legend(fontsize=7)
+        ax.grid(alpha=0.3)
+    ax_z.set_title("Linearized closed loop over the stroke (1 kHz ZOH, one-sample delay)")
+    fig.tight_layout()
+    return fig
+
+
+def fig_pareto(exp: Experiment):
+    """(6) Pareto front t_f versus peak jerk, with the bang-bang t_f* as the wall."""
+    fig, (ax,) = _figure()
+    par = exp.results["pareto"]
+    tf_star = par["tf_star_s"] * MS
+    drawn = False
+    for name, e in par["planners"].items():
+        if e["tf_s"]:
+            order = np.argsort(e["tf_s"])
+            ax.plot(np.asarray(e["tf_s"])[order] * MS, np.asarray(e["jerk_peak_m_s3"])[order], "o-",
+                    ms=4, label=f"{name} (sweep of {e['option']})")
+            drawn = True
+    ax.axvline(tf_star, color="k", lw=1.5, ls="--", label=f"t_f* = {tf_star:.2f} ms (bang-bang, jerk unbounded)")
+    if drawn:
+        ax.set_yscale("log")
+    else:
+        ax.text(0.5, 0.5, "not available: no registered planner with a smoothing weight or jerk option",
+                transform=ax.transAxes, ha="center", fontsize=9, color="0.3")
+    ax.set_xlabel("t_f [ms]")
+    ax.set_ylabel("peak payload jerk [m/s³]")
+    tr = exp.transitions[exp.longest]
+    ax.set_title(f"Smoothness against time, {tr.start * MM:g} → {tr.goal * MM:g} mm")
+    ax.legend(fontsize=7)
+    ax.grid(alpha=0.3, which="both")
+    fig.tight_layout()
+    return fig
+
+
+def fig_plan_time(exp: Experiment):
+    """(7) Plan time versus discretization size N, per planner (log-log, median with min–max)."""
+    fig, (ax,) = _figure()
+    for name, e in exp.results["plan_time_vs_n"].items():
+        if not e["n"]:
+            continue
+        med = np.asarray(e["median_s"]) * MS
+        err = [med - np.asarray(e["min_s"]) * MS, np.asarray(e["max_s"]) * MS - med]
+        ax.errorbar(e["n"], med, yerr=err, marker="o", ms=4, capsize=2, label=f"{name} (N = {e['option']})")
+    for name, e in exp.results["plan_times"].items():
+        if name not in exp.results["plan_time_vs_n"] and "median_s" in e:
+            ax.axhline(e["median_s"] * MS, ls=":", lw=1.2, label=f"{name} (no N)", color="0.3")
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_xlabel("N (intervals or gridpoints)")
+    ax.set_ylabel("plan time [ms]")
+    ax.set_title("Plan time per planner on the longest move (median, min–max)")
+    ax.legend(fontsize=7)
+    ax.grid(alpha=0.3, which="both")
+    fig.tight_layout()
+    return fig
+
+
+#: Figure file stem -> (drawing function, caption).
+FIGURES: dict[str, tuple[Any, str]] = {
+    "fig1_phase_plane": (fig_phase_plane, "Phase plane (s, ṡ) of the bang-bang and smoothed plans"),
+    "fig2_time_scaling": (fig_time_scaling, "s(t), ṡ(t), s̈(t) of the plans on the longest move"),
+    "fig3_tracking": (fig_tracking, "Tracked X(t) against the plans over the sequence"),
+    "fig4_tension_torque": (fig_tension_torque, "String tension and motor torque with the limits"),
+    "fig5_stability": (fig_stability, "Stability map over the contraction"),
+    "fig6_pareto": (fig_pareto, "Pareto front t_f versus peak jerk, t_f* as the wall"),
+    "fig7_plan_time": (fig_plan_time, "Plan time versus N per planner (log-log)"),
+}
+
+
+def save_all(exp: Experiment, outdir: str | Path) -> dict[str, dict[str, str]]:
+    """Draw every figure and write ``<stem>.png`` and ``<stem>.svg`` into ``outdir``.
+
+    Returns
+    -------
+    dict — stem -> {"png": filename, "svg": filename, "caption": text}
+    """
+    out = Path(outdir)
+    written = {}
+    for stem, (draw, caption) in FIGURES.items():
+        fig = draw(exp)
+        try:
+            fig.savefig(out / f"{stem}.png", dpi=DPI)
+            fig.savefig(out / f"{stem}.svg")
+        finally:
+            plt.close(fig)
+        written[stem] = {"png": f"{stem}.png", "svg": f"{stem}.svg", "caption": caption}
+    return written

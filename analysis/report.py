@@ -1,0 +1,308 @@
+"""``tsa-topp report``: the benchmark report of spec §4 (report.md, report.html, results.json, figures).
+
+:func:`write_report` runs :func:`~analysis.experiment.run_experiment`, draws
+:mod:`analysis.figures`, and renders one list of blocks twice — as Markdown and as a self-contained
+HTML page (figures inlined as base64 PNG). Every number printed comes from ``results.json``; the
+tables only scale units (s → ms, N·m → mN·m) and round to four significant digits.
+
+Everything is written into a temporary sibling directory that replaces ``out`` only when complete,
+so an error never leaves a partial report that looks finished.
+"""
+from __future__ import annotations
+
+import base64
+import datetime as _dt
+import html
+import json
+import math
+import os
+import shutil
+import tempfile
+from pathlib import Path
+from typing import Any
+
+from tsa_topp import InvalidParameterError, Limits, TSAParams
+
+from .experiment import REFERENCE_PLANNER, TABLE_KEYS, Experiment, run_experiment
+
+__all__ = ["write_report", "render_markdown", "render_html", "LONGEST_COLUMNS", "KAPPA_COLUMNS",
+           "PLAN_TIME_COLUMNS", "REPORT_FILES"]
+
+#: Files every report directory holds besides the figures.
+REPORT_FILES = ("report.md", "report.html", "results.json")
+
+# (json key, header with unit, display scale)
+LONGEST_COLUMNS = (
+    ("tf_calc_s", "calculated t_f [ms]", 1e3),
+    ("tf_over_star", "t_f / t_f* [-]", 1.0),
+    ("tf_actual_s", "actual t_f [ms]", 1e3),
+    ("overshoot_pct", "overshoot [%]", 1.0),
+    ("tension_min_N", "T min [N]", 1.0),
+    ("tension_max_N", "T max [N]", 1.0),
+    ("torque_min_Nm", "τ min [mN·m]", 1e3),
+    ("torque_max_Nm", "τ max [mN·m]", 1e3),
+    ("rms_power_W", "RMS power [W]", 1.0),
+    ("slack_time_s", "slack time [ms]", 1e3),
+)
+KAPPA_COLUMNS = (
+    ("kappa_t_tracked", "κ_t tracked (E18) [-]", 1.0),
+    ("kappa_P_tracked", "κ_P tracked (E19) [-]", 1.0),
+    ("kappa_t_plan", "κ_t planned [-]", 1.0),
+    ("kappa_P_plan", "κ_P planned [-]", 1.0),
+    ("transitions", "moves [-]", 1.0),
+)
+PLAN_TIME_COLUMNS = (
+    ("median_s", "median [ms]", 1e3),
+    ("min_s", "min [ms]", 1e3),
+    ("max_s", "max [ms]", 1e3),
+    ("repeats", "runs [-]", 1.0),
+)
+_PARAM_ROWS = (  # (field, symbol, display scale, unit)
+    ("length", "L", 1e3, "mm"), ("radius", "r", 1e3, "mm"), ("mass", "m", 1.0, "kg"),
+    ("inertia", "I", 1e7, "g·cm²"), ("motor_coulomb", "τ_c", 1e3, "mN·m"),
+    ("motor_viscous", "b_θ", 1e6, "µN·m·s/rad"), ("payload_coulomb", "F_c", 1.0, "N"),
+    ("payload_viscous", "b_X", 1.0, "N·s/m"), ("k_radial", "K_r*", 1e-3, "(E10, ×10³)"),
+    ("k_axial", "K_L*", 1e-3, "(E10, ×10³)"), ("gravity", "g", 1.0, "m/s²"),
+)
+
+
+def fmt(value: Any, scale: float = 1.0) -> str:
+    """A table cell: four significant digits of value × scale, ``n/a`` for a missing value."""
+    if value is None or isinstance(value, str):
+        return "n/a"
+    if isinstance(value, bool):
+        return "yes" if value else "no"
+    if isinstance(value, int) and scale == 1.0:
+        return str(value)
+    v = float(value) * scale
+    return f"{v:.4g}" if math.isfinite(v) else "n/a"
+
+
+def _clean(obj: Any) -> Any:
+    """JSON-safe copy: non-finite floats become null (JSON has no NaN or infinity)."""
+    if isinstance(obj, dict):
+        return {str(k): _clean(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_clean(v) for v in obj]
+    if isinstance(obj, float):
+        return obj if math.isfinite(obj) else None
+    if hasattr(obj, "item") and callable(obj.item):  # numpy scalars
+        return _clean(obj.item())
+    return obj
+
+
+def _table(headers: list[str], rows: list[list[str]]) -> tuple:
+    return ("table", headers, rows)
+
+
+def _blocks(res: dict[str, Any], figures: dict[str, dict[str, str]]) -> list[tuple]:
+    meta = res["meta"]
+    B: list[tuple] = [("h", 1, "TSA smooth time-optimal planning: benchmark report")]
+    mode = "quick (reduced sequence and sweeps)" if meta["quick"] else "full"
+    B.append(("p", f"Generated {meta['generated_utc']} by `{meta['command']}`, mode: {mode}. "
+                   "Every number below is in results.json (SI there, display units here)."))
+    B.append(("h", 2, "What was run"))
+    seq = ", ".join(f"{a:g}→{b:g}" for a, b in meta["sequence_mm"])
+    B.append(("p", f"Reference sequence (mm, rest to rest, chained): {seq}. The per-planner table is "
+                   f"for the longest move, {meta['sequence_mm'][res['reference']['longest_index']][0]:g}→"
+                   f"{meta['sequence_mm'][res['reference']['longest_index']][1]:g} mm. Parameters from: "
+                   f"{meta['params_source']}."))
+    p = meta["params_SI"]
+    B.append(_table(["parameter", "value", "unit"],
+                    [[sym, fmt(p[f], sc), unit] for f, sym, sc, unit in _PARAM_ROWS]))
+    lim = meta["limits_SI"]
+    B.append(("p", f"Limits: |τ| ≤ {fmt(lim['max_torque'], 1e3)} mN·m, |θ̇| ≤ {fmt(lim['max_speed'])} rad/s, "
+                   f"T ≥ {fmt(lim['min_tension'])} N."))
+    B.append(_table(["planner", "smooth", "description"],
+                    [[n, fmt(d["smooth"]), d["description"]] for n, d in meta["planners"].items()]))
+    comp = [[k, fmt(v["available"]), v["detail"]] for k, v in meta["components"].items()]
+    B.append(("p", "Optional parts of the experiment (the sections they feed say 'n/a' when absent):"))
+    B.append(_table(["part", "available", "detail"], comp))
+    vers = ", ".join(f"{k} {v}" for k, v in meta["versions"].items())
+    B.append(("p", f"Versions: {vers}."))
+
+    B.append(("h", 2, "Results on the longest move"))
+    B.append(("p", f"t_f* (exact phase-plane bang-bang, K = {res['reference']['gridpoints']}) = "
+                   f"{fmt(res['reference']['tf_star_s'][res['reference']['longest_index']], 1e3)} ms. "
+                   "Source 'tracked': closed-loop simulation at 1 kHz; 'plan': the planning model along "
+                   "the plan (no actual t_f, overshoot or slack without the simulation)."))
+    rows = []
+    for name, row in res["table_longest"].items():
+        rows.append([name, row.get("source", "failed")] + [fmt(row.get(k), sc) for k, _, sc in LONGEST_COLUMNS])
+    B.append(_table(["planner", "source"] + [h for _, h, _ in LONGEST_COLUMNS], rows))
+
+    B.append(("h", 2, "Summary ratios over the sequence"))
+    B.append(("p", f"Against {REFERENCE_PLANNER} (bang-bang). κ_t = mean of t_f,bang-bang / t_f,smooth "
+                   "(tracked: actual settling times, E18; planned: calculated t_f). κ_P = ∫|τ_b θ̇_b| dt / "
+                   "∫|τ_s θ̇_s| dt summed over the moves (E19)."))
+    rows = [[n] + [fmt(e.get(k), sc) for k, _, sc in KAPPA_COLUMNS] for n, e in res["kappa"].items()]
+    B.append(_table(["planner"] + [h for _, h, _ in KAPPA_COLUMNS], rows) if rows
+             else ("p", "n/a: no smooth planner is registered yet."))
+
+    B.append(("h", 2, "Plan times on the longest move"))
+    B.append(("p", "Wall time of one call through the registry (planning plus the planner's own "
+                   "verification), default options, repeated runs in one process."))
+    rows = [[n] + [fmt(e.get(k), sc) for k, _, sc in PLAN_TIME_COLUMNS] + [e.get("error", "")]
+            for n, e in res["plan_times"].items()]
+    B.append(_table(["planner"] + [h for _, h, _ in PLAN_TIME_COLUMNS] + ["error"], rows))
+
+    B.append(("h", 2, "Every move of the sequence"))
+    names = list(res["plans"])
+    rows = []
+    for i, (a, b) in enumerate(meta["sequence_mm"]):
+        cells = [f"{a:g}→{b:g}", fmt(res["reference"]["tf_star_s"][i], 1e3)]
+        for n in names:
+            r = res["plans"][n][i]
+            cells.append("failed" if "error" in r else fmt(r["tf_s"], 1e3) + ("" if r["feasible"] else " (infeasible)"))
+        rows.append(cells)
+    B.append(_table(["move [mm]", "t_f* [ms]"] + [f"{n} t_f [ms]" for n in names], rows))
+
+    B.append(("h", 2, "Figures"))
+    for stem, f in figures.items():
+        B.append(("fig", f["png"], f"{f['caption']} ({f['png']}, {f['svg']})"))
+    B.append(("h", 2, "Problems met while running"))
+    B.append(("list", res["problems"] or ["none"]))
+    return B
+
+
+def render_markdown(blocks: list[tuple]) -> str:
+    """The blocks as GitHub-flavoured Markdown."""
+    out = []
+    for b in blocks:
+        if b[0] == "h":
+            out.append("#" * b[1] + " " + b[2])
+        elif b[0] == "p":
+            out.append(b[1])
+        elif b[0] == "table":
+            out.append("| " + " | ".join(b[1]) + " |")
+            out.append("|" + "---|" * len(b[1]))
+            out += ["| " + " | ".join(c.replace("|", "/") for c in row) + " |" for row in b[2]]
+        elif b[0] == "fig":
+            out.append(f"![{b[2]}]({b[1]})\n\n*{b[2]}*")
+        elif b[0] == "list":
+            out += [f"- {item}" for item in b[1]]
+        out.append("")
+    return "\n".join(out)
+
+
+def render_html(blocks: list[tuple], figdir: Path) -> str:
+    """The blocks as one self-contained HTML page (PNG figures inlined as base64)."""
+    e = html.escape
+    body = []
+    for b in blocks:
+        if b[0] == "h":
+            body.append(f"<h{b[1]}>{e(b[2])}</h{b[1]}>")
+        elif b[0] == "p":
+            body.append(f"<p>{e(b[1])}</p>")
+        elif b[0] == "table":
+            head = "".join(f"<th>{e(h)}</th>" for h in b[1])
+            rows = "".join("<tr>" + "".join(f"<td>{e(c)}</td>" for c in r) + "</tr>" for r in b[2])
+            body.append(f"<table><thead><tr>{head}</tr></thead><tbody>{rows}</tbody></table>")
+        elif b[0] == "fig":
+            data = base64.b64encode((figdir / b[1]).read_bytes()).decode("ascii")
+            body.append(f'<figure><img alt="{e(b[2])}" src="data:image/png;base64,{data}">'
+                        f"<figcaption>{e(b[2])}</figcaption></figure>")
+        elif b[0] == "list":
+            body.append("<ul>" + "".join(f"<li>{e(i)}</li>" for i in b[1]) + "</ul>")
+    style = ("body{font-family:sans-serif;max-width:60em;margin:2em auto;padding:0 1em}"
+             "table{border-collapse:collapse;margin:1em 0;font-size:90%}"
+             "td,th{border:1px solid #bbb;padding:3px 6px;text-align:right}"
+             "img{max-width:100%}figcaption{font-style:italic}")
+    return ("<!DOCTYPE html><html><head><meta charset=\"utf-8\"><title>tsa-topp benchmark report</title>"
+            f"<style>{style}</style></head><body>{''.join(body)}</body></html>\n")
+
+
+def _finish_table(exp: Experiment) -> None:
+    ref = exp.results["reference"]
+    tf_star = ref["tf_star_s"][ref["longest_index"]]
+    for row in exp.results["table_longest"].values():
+        tf = row.get("tf_calc_s")
+        row["tf_over_star"] = tf / tf_star if tf is not None else None
+    missing = [k for k in TABLE_KEYS if any(k not in r for r in exp.results["table_longest"].values())]
+    if missing:  # the experiment and the table disagree: a bug, not a user error
+        raise RuntimeError(f"table keys missing from results: {missing}")
+
+
+def write_report(
+    out: str | Path = "report",
+    params: TSAParams | None = None,
+    limits: Limits | None = None,
+    quick: bool = False,
+    progress: bool = True,
+    params_source: str = "built-in reference testbed (spec table 1.3)",
+    command: str = "tsa-topp report",
+) -> dict[str, Any]:
+    """Run the experiment and write the report directory ``out``.
+
+    Parameters
+    ----------
+    out : directory to create or replace (only once the new report is complete)
+    params, limits : the TSA and its limits (defaults: reference)
+    quick : bool — reduced run (< 60 s)
+    progress : bool — tqdm progress bars on stderr
+    params_source, command : provenance printed in the report
+
+    Returns
+    -------
+    dict — the results written to ``results.json``
+
+    Raises
+    ------
+    InvalidParameterError — ``out`` exists and is not a directory; errors of the experiment.
+    """
+    out = Path(out).resolve()
+    if out.exists() and not out.is_dir():
+        raise InvalidParameterError(f"--out {out} exists and is not a directory")
+    out.parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.partial-", dir=out.parent))
+    try:
+        exp = run_experiment(params, limits, quick=quick, progress=progress)
+        exp.results["meta"]["generated_utc"] = _dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
+        exp.results["meta"]["command"] = command
+        exp.results["meta"]["params_source"] = params_source
+        _finish_table(exp)
+        from .figures import save_all  # matplotlib only once a report is really drawn
+
+        figures = save_all(exp, tmp)
+        exp.results["meta"]["figures"] = figures
+        results = _clean(exp.results)
+        (tmp / "results.json").write_text(json.dumps(results, indent=1, ensure_ascii=False) + "\n")
+        blocks = _blocks(results, figures)
+        (tmp / "report.md").write_text(render_markdown(blocks))
+        (tmp / "report.html").write_text(render_html(blocks, tmp))
+        os.chmod(tmp, 0o755)  # mkdtemp makes it owner-only
+        if out.exists():
+            old = out.with_name(f".{out.name}.old-{os.getpid()}")
+            out.rename(old)
+            tmp.rename(out)
+            shutil.rmtree(old, ignore_errors=True)
+        else:
+            tmp.rename(out)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+    return results
+
+
+def add_arguments(p) -> None:
+    """The options of ``tsa-topp report`` (added to its subparser by :mod:`analysis.cli`)."""
+    p.add_argument("--out", default="report", metavar="DIR",
+                   help="report directory, replaced only once the new report is complete (default report/)")
+    p.add_argument("--quick", action="store_true", help="reduced sequence and sweeps (< 60 s, used by the tests)")
+    p.add_argument("--params", metavar="FILE.toml", help="TSA parameters (and optional [limits]) file")
+    p.add_argument("--no-progress", action="store_true", help="no progress bars on stderr")
+
+
+def run_cli(args) -> int:
+    """``tsa-topp report``: load the parameters first, so a bad file fails before anything is written."""
+    from tsa_topp import load_toml
+
+    params, limits, source = TSAParams(), None, "built-in reference testbed (spec table 1.3)"
+    if args.params:
+        params, limits = load_toml(args.params)
+        source = f"{args.params}" + ("" if limits else " (no [limits] table: reference limits)")
+    command = "tsa-topp report" + (" --quick" if args.quick else "") + (f" --params {args.params}" if args.params else "")
+    res = write_report(args.out, params, limits or Limits(), quick=args.quick, progress=not args.no_progress,
+                       params_source=source, command=command)
+    print(f"wrote {Path(args.out).resolve()}: {', '.join(REPORT_FILES)} and {2 * len(res['meta']['figures'])} figure files")
+    return 0
