@@ -1,0 +1,18 @@
+"""The smooth time-optimal OCP planner (spec §2.4): problem statement, transcription, solve.
+
+- :mod:`.problem` — what is optimized (variants, weights, units)
+- :mod:`.transcription` — multiple shooting into one CasADi nlpsol, built once
+- :mod:`.planner` — warm start, back-off loop, :func:`plan_ocp`, :func:`plan_ocp_jerk`
+- :mod:`.pareto` — the w_x sweep (Pareto front t_f vs jerk) and its knee
+"""
+from __future__ import annotations
+
+from .pareto import ParetoPoint, knee, pareto_sweep
+from .planner import OCPPlanner, OCPSolution, get_planner, initial_guess, plan_ocp, plan_ocp_jerk
+from .problem import DEFAULT_SMOOTHING, OCPProblem
+
+__all__ = [
+    "OCPPlanner", "OCPSolution", "OCPProblem", "get_planner", "initial_guess",
+    "plan_ocp", "plan_ocp_jerk", "DEFAULT_SMOOTHING",
+    "pareto_sweep", "ParetoPoint", "knee",
+]

@@ -1,0 +1,121 @@
+"""The smoothing trade-off: sweep w_x, measure t_f against jerk, find the knee.
+
+Jerk metrics, both variants alike:
+
+* ``jerk_peak`` / ``jerk_sq`` — continuous time, max |X⃛| [m/s³] and ∫ X⃛² dt [m²/s⁵] of the
+  returned polynomials; **inf** when Ẍ jumps (the ``ocp`` variant's piecewise-constant s̈ has
+  Dirac jerks at every break);
+* ``jerk_peak_1khz`` / ``jerk_sq_1khz`` — the same from the acceleration sampled at the 1 kHz loop
+  rate (finite differences), which is what a controller feeding τ* forward actually sees; finite for
+  both variants, so the two fronts can be drawn on one plot.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Iterable, Sequence
+
+import numpy as np
+
+from ..trajectory import Trajectory
+from ..transition import Transition
+from ..verify import verify
+
+__all__ = ["ParetoPoint", "pareto_sweep", "jerk_metrics", "knee"]
+
+#: Ẍ jumps below this [m/s²] count as continuous (solver round-off at the breaks)
+_JUMP_TOL = 1e-6
+
+
+@dataclass(frozen=True)
+class ParetoPoint:
+    """One plan of a sweep.
+
+    Attributes
+    ----------
+    weight : float — w_x
+    duration : float — t_f [s]
+    jerk_peak, jerk_sq : float — max |X⃛| [m/s³], ∫ X⃛² dt [m²/s⁵] (inf if Ẍ jumps)
+    jerk_peak_1khz, jerk_sq_1khz : float — the same from 1 kHz samples of Ẍ
+    accel_jump : float — largest jump of Ẍ across a break [m/s²]
+    feasible : bool — verify() verdict
+    iterations : int — solver iterations
+    plan_time : float — wall time of the plan [s]
+    """
+
+    weight: float
+    duration: float
+    jerk_peak: float
+    jerk_sq: float
+    jerk_peak_1khz: float
+    jerk_sq_1khz: float
+    accel_jump: float
+    feasible: bool
+    iterations: int
+    plan_time: float
+
+
+def jerk_metrics(traj: Trajectory, rate_hz: float = 1000.0) -> dict[str, float]:
+    """Continuous-time and sampled jerk measures of a trajectory (see the module docstring)."""
+    rep = verify(traj)
+    h = np.diff(traj.breaks)
+    jerk = traj._derivative_coeffs(3)  # piecewise polynomial of X⃛, one row for cubic pieces
+    if rep.accel_jump_max > _JUMP_TOL:
+        peak, sq = np.inf, np.inf
+    else:
+        smp = traj.dense(min_samples=20000)
+        peak = float(np.max(np.abs(smp.Xddd)))
+        if jerk.shape[0] == 1:  # constant jerk per piece: exact integral
+            sq = float(np.sum(jerk[0] ** 2 * h))
+        else:
+            sq = float(np.trapezoid(smp.Xddd**2, smp.t))
+    smp = traj.sample(rate_hz)
+    dj = np.diff(smp.Xdd) * rate_hz
+    return dict(
+        jerk_peak=peak, jerk_sq=sq, jerk_peak_1khz=float(np.max(np.abs(dj))),
+        jerk_sq_1khz=float(np.sum(dj**2) / rate_hz), accel_jump=rep.accel_jump_max,
+        feasible=rep.feasible,
+    )
+
+
+def pareto_sweep(transition: Transition, weights: Iterable[float], variant: str = "ocp-jerk",
+                 intervals: int = 100, solver: str = "ipopt") -> list[ParetoPoint]:
+    """Plan ``transition`` for each weight (in the given order, each warm-started from the last).
+
+    Parameters
+    ----------
+    transition : Transition
+    weights : iterable of float — w_x values (units of the variant, see :mod:`.problem`)
+    variant : str — ``"ocp"`` or ``"ocp-jerk"``
+    intervals, solver : as in :func:`~tsa_topp.ocp.plan_ocp`
+
+    Returns
+    -------
+    list[ParetoPoint], one per weight
+    """
+    from .planner import get_planner  # planner imports this module's package
+
+    planner = get_planner(transition.params, transition.limits, intervals, variant, solver)
+    out: list[ParetoPoint] = []
+    prev = None
+    for w in weights:
+        traj = planner.solve(transition, float(w), warm_start=prev)
+        m = jerk_metrics(traj)
+        out.append(ParetoPoint(
+            weight=float(w), duration=traj.duration, iterations=int(traj.info["iterations"]),
+            plan_time=float(traj.info["plan_time_s"]), **m,
+        ))
+        prev = traj
+    return out
+
+
+def knee(points: Sequence[ParetoPoint], t_ref: float, tolerance: float = 0.05) -> ParetoPoint:
+    """The smoothest point (largest weight) whose t_f ≤ (1 + tolerance) t_ref.
+
+    Raises
+    ------
+    ValueError — no point is that fast.
+    """
+    ok = [p for p in points if p.duration <= (1.0 + tolerance) * t_ref]
+    if not ok:
+        raise ValueError(f"no plan within {tolerance:.0%} of t_ref = {t_ref * 1e3:.4g} ms")
+    return max(ok, key=lambda p: p.weight)

@@ -1,0 +1,265 @@
+"""Solve the built OCP for one transition: warm start, back-off loop, the returned Trajectory.
+
+:class:`OCPPlanner` holds one transcription (built once per params, limits, N, variant, solver)
+and re-solves it for any transition and weight; :func:`get_planner` caches planners, so
+:func:`plan_ocp` and :func:`plan_ocp_jerk` pay the CasADi build once per configuration.
+
+The node constraints do not see the states between nodes. Every plan is therefore judged by
+:func:`~tsa_topp.verify.verify` (dense sampling of the returned polynomials with the exact model);
+if a bound is exceeded in between, the node bounds are backed off by a relative margin ε twice the
+measured excess and the NLP is re-solved from its own solution (ε is in ``info["margin"]``), as
+:func:`~tsa_topp.phase_plane.plan_phase_plane` does.
+"""
+from __future__ import annotations
+
+import functools
+import math
+import time
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from ..errors import InfeasibleTransitionError, InvalidParameterError, PlannerError
+from ..params import Limits, TSAParams
+from ..phase_plane import phase_plane_profile, profile_to_trajectory
+from ..trajectory import Trajectory
+from ..transition import Transition
+from ..verify import verify
+from .problem import DEFAULT_SMOOTHING, OCPProblem, check_weight
+from .transcription import Transcription, build
+
+__all__ = ["OCPPlanner", "OCPSolution", "get_planner", "plan_ocp", "plan_ocp_jerk", "initial_guess"]
+
+_MAX_MARGIN_ROUNDS = 6
+#: phase-plane grids tried for the initial guess (a coarse grid is 4 ms; it can trip where a finer
+#: one does not, so the finer ones are the fallback)
+_GUESS_GRIDS = (200, 500, 2000)
+_OK_STATUS = {"Solve_Succeeded", "Solved_To_Acceptable_Level", "Success"}
+
+
+@dataclass(frozen=True)
+class OCPSolution:
+    """Raw NLP solution kept in ``Trajectory.info["ocp_solution"]`` for primal-dual warm starts.
+
+    Attributes
+    ----------
+    problem : OCPProblem — the configuration it solves
+    x, lam_x, lam_g : ndarray — decision vector and multipliers (scaled, see transcription)
+    t_ref : float — the reference duration the scaled variables refer to [s]
+    margin : float — the back-off margin it was solved with (a warm re-solve starts from it)
+    """
+
+    problem: OCPProblem
+    x: np.ndarray
+    lam_x: np.ndarray
+    lam_g: np.ndarray
+    t_ref: float
+    margin: float
+
+
+def initial_guess(transition: Transition) -> Trajectory:
+    """The phase-plane bang-bang on a coarse grid (not verified: it is only a starting point)."""
+    err: Exception | None = None
+    for K in _GUESS_GRIDS:
+        try:
+            return profile_to_trajectory(transition, phase_plane_profile(transition, K))
+        except InfeasibleTransitionError as exc:
+            err = exc
+    raise err  # type: ignore[misc]
+
+
+class OCPPlanner:
+    """The smooth time-optimal OCP for one device, built once, solved for many transitions.
+
+    Parameters
+    ----------
+    params : TSAParams
+    limits : Limits
+    intervals : int — N equal shooting intervals
+    variant : str — ``"ocp"`` (double integrator, the paper) or ``"ocp-jerk"`` (triple integrator)
+    solver : str — ``"ipopt"`` or ``"fatrop"``
+    """
+
+    def __init__(self, params: TSAParams, limits: Limits, intervals: int = 100,
+                 variant: str = "ocp", solver: str = "ipopt") -> None:
+        self.problem = OCPProblem(params, limits, intervals, variant, solver)
+        self.transcription: Transcription = build(self.problem)
+
+    # --- warm start ----------------------------------------------------------------------------
+    def _resample(self, traj: Trajectory) -> tuple[np.ndarray, float]:
+        """A decision vector from any trajectory of the same transition, sampled at the nodes."""
+        tr = self.transcription
+        N, order = self.problem.intervals, self.problem.order
+        T = traj.duration
+        t = np.linspace(0.0, T, N + 1)
+        s, sd, sdd = traj.path(t)
+        s[0], s[-1], sd[0], sd[-1] = 0.0, 1.0, 0.0, 0.0
+        sd = np.maximum(sd, 0.0)
+        h = T / N
+        Z = np.zeros((N + 1, tr.nz))
+        Z[:, 0], Z[:, 1], Z[:, order] = s, sd * T, 1.0
+        if order == 2:
+            U = np.diff(sd) / h * T**2
+        else:
+            sdd[0] = sdd[-1] = 0.0
+            Z[:, 2] = sdd * T**2
+            U = np.diff(sdd) / h * T**3
+        return tr.pack(Z, U), T
+
+    # --- solve ---------------------------------------------------------------------------------
+    def solve(self, transition: Transition, smoothing_weight: float | None = None,
+              warm_start: Trajectory | None = None, max_jerk: float | None = None) -> Trajectory:
+        """Plan ``transition``; see :func:`plan_ocp` for the parameters and the returned info."""
+        t0 = time.perf_counter()
+        pb = self.problem
+        if transition.params != pb.params or transition.limits != pb.limits:
+            raise InvalidParameterError(
+                "transition params/limits differ from the ones this OCPPlanner was built for"
+            )
+        w = check_weight(DEFAULT_SMOOTHING[pb.variant] if smoothing_weight is None else smoothing_weight)
+        if max_jerk is not None:
+            if pb.order != 3:
+                raise InvalidParameterError("max_jerk applies to the ocp-jerk variant only")
+            if isinstance(max_jerk, bool) or not isinstance(max_jerk, (int, float)) \
+                    or not math.isfinite(max_jerk) or max_jerk <= 0:
+                raise InvalidParameterError(f"max_jerk = {max_jerk!r} m/s³ must be finite and > 0")
+        tr = self.transcription
+        sol = None
+        if warm_start is not None:
+            if not isinstance(warm_start, Trajectory):
+                raise InvalidParameterError(f"warm_start must be a Trajectory or None, got {type(warm_start).__name__}")
+            sol = warm_start.info.get("ocp_solution")
+            if not (isinstance(sol, OCPSolution) and sol.problem == pb):
+                sol = None
+        if sol is not None:
+            x0, lam_x, lam_g, T, margin = sol.x, sol.lam_x, sol.lam_g, sol.t_ref, sol.margin
+            source = "solution"
+        else:
+            guess = warm_start if warm_start is not None else initial_guess(transition)
+            x0, T = self._resample(guess)
+            lam_x = lam_g = None
+            margin = 0.0
+            source = "trajectory" if warm_start is not None else "phase-plane"
+        abs_delta = abs(transition.delta)
+        u_bound = math.inf if max_jerk is None else max_jerk / abs_delta * T**3
+        iterations = 0
+        for rounds in range(1, _MAX_MARGIN_ROUNDS + 1):
+            p = [transition.start, transition.delta, transition.direction, T, w, margin]
+            lbx, ubx, lbg, ubg = tr.bounds(margin, u_bound)
+            args: dict[str, Any] = dict(x0=np.clip(x0, lbx, ubx), p=p, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
+            if lam_x is not None:
+                args.update(lam_x0=lam_x, lam_g0=lam_g)
+            try:
+                solver = tr.solver(warm=lam_x is not None)
+                res = solver(**args)
+            except RuntimeError as exc:  # CasADi raises on evaluation errors (NaN in the model)
+                raise PlannerError(f"{pb.solver} failed on {pb.variant} (N = {pb.intervals}): {exc}") from None
+            stats = solver.stats()
+            status = str(stats.get("return_status", stats.get("unified_return_status", "?")))
+            n_iter = int(stats.get("iter_count", -1))
+            iterations += max(n_iter, 0)
+            if not (stats.get("success", False) or status in _OK_STATUS):
+                raise PlannerError(
+                    f"{pb.solver} did not converge on {pb.variant} (N = {pb.intervals}, w_x = {w:g}, "
+                    f"margin = {margin:.3g}): status {status} after {n_iter} iterations"
+                )
+            x0 = np.asarray(res["x"]).ravel()
+            lam_x, lam_g = np.asarray(res["lam_x"]).ravel(), np.asarray(res["lam_g"]).ravel()
+            traj = self._trajectory(transition, x0, T)
+            report = verify(traj)
+            if report.feasible:
+                _, t_cost, s_cost = (float(v) for v in tr.extra(x0, p))
+                traj.info.update(
+                    method=pb.variant, plan_time_s=time.perf_counter() - t0, smoothing_weight=w,
+                    iterations=iterations, last_iterations=n_iter, solver=pb.solver, status=status,
+                    cost_time=t_cost, cost_smooth=s_cost, intervals=pb.intervals, margin=margin,
+                    rounds=rounds, warm_start=source, max_jerk=max_jerk,
+                    ocp_solution=OCPSolution(pb, x0, lam_x, lam_g, T, margin),
+                )
+                return traj
+            margin = max(2.0 * margin, 2.0 * report.max_violation + 1e-9)
+        raise PlannerError(
+            f"{pb.variant} plan still breaks a bound after {_MAX_MARGIN_ROUNDS} back-off rounds "
+            f"(margin {margin:.3g}): {'; '.join(report.problems)}"
+        )
+
+    def _trajectory(self, transition: Transition, x: np.ndarray, T: float) -> Trajectory:
+        """The solution's own polynomial pieces of s(t) (degree 2 or 3) as a Trajectory."""
+        N, order = self.problem.intervals, self.problem.order
+        Z, U = self.transcription.unpack(x)
+        h = float(np.mean(Z[:, order])) * T / N
+        breaks = h * np.arange(N + 1)
+        s, sd = Z[:N, 0], Z[:N, 1] / T
+        if order == 2:
+            coeffs = np.vstack([0.5 * U / T**2, sd, s])
+        else:
+            coeffs = np.vstack([U / T**3 / 6.0, 0.5 * Z[:N, 2] / T**2, sd, s])
+        return Trajectory.from_path_pieces(transition, breaks, coeffs)
+
+
+@functools.lru_cache(maxsize=32)
+def get_planner(params: TSAParams, limits: Limits, intervals: int, variant: str, solver: str) -> OCPPlanner:
+    """The cached :class:`OCPPlanner` of a configuration (built on first request)."""
+    return OCPPlanner(params, limits, intervals, variant, solver)
+
+
+def plan_ocp(transition: Transition, intervals: int = 100, smoothing_weight: float = DEFAULT_SMOOTHING["ocp"],
+             solver: str = "ipopt", warm_start: Trajectory | None = None) -> Trajectory:
+    """The published smooth time-optimal OCP (double integrator on s̈, cost E16).
+
+    Parameters
+    ----------
+    transition : Transition
+    intervals : int — N equal shooting intervals
+    smoothing_weight : float — payload-space weight w_x of w_x ∫ Ẍ² ds [s⁵/m²], ≥ 0 (0: time-optimal)
+    solver : str — ``"ipopt"`` or ``"fatrop"``
+    warm_start : Trajectory, optional — a previous plan of the same configuration (primal-dual warm
+        start) or any plan of the transition (resampled at the nodes); default: phase-plane bang-bang
+
+    Returns
+    -------
+    Trajectory — quadratic pieces, one per interval. ``info``: method, plan_time_s [s],
+    smoothing_weight, iterations (total over back-off rounds), solver, status, cost_time [s],
+    cost_smooth [s], intervals, margin, rounds, warm_start, ocp_solution.
+
+    Raises
+    ------
+    InvalidParameterError — malformed option (negative/NaN weight, N < 10, unknown solver)
+    InfeasibleTransitionError — no plan exists within the limits
+    PlannerError — the solver did not converge (status and iteration count in the message)
+    """
+    _check_transition(transition)
+    planner = get_planner(transition.params, transition.limits, intervals, "ocp", solver)
+    return planner.solve(transition, smoothing_weight, warm_start)
+
+
+def plan_ocp_jerk(transition: Transition, intervals: int = 100,
+                  smoothing_weight: float = DEFAULT_SMOOTHING["ocp-jerk"], max_jerk: float | None = None,
+                  solver: str = "ipopt", warm_start: Trajectory | None = None) -> Trajectory:
+    """The jerk variant: triple integrator on s⃛, s̈ = 0 at both ends, cost t_f + w_x ∫ X⃛² dt.
+
+    Parameters
+    ----------
+    transition : Transition
+    intervals : int — N equal shooting intervals
+    smoothing_weight : float — w_x [s⁶/m²], ≥ 0; the default is the 5 % knee of the Pareto sweep
+    max_jerk : float, optional — hard payload jerk bound |X⃛| ≤ max_jerk [m/s³]
+    solver, warm_start : as in :func:`plan_ocp`
+
+    Returns
+    -------
+    Trajectory — cubic pieces with continuous Ẍ; ``info`` as in :func:`plan_ocp` plus max_jerk.
+
+    Raises
+    ------
+    InvalidParameterError, InfeasibleTransitionError, PlannerError — as in :func:`plan_ocp`
+    """
+    _check_transition(transition)
+    planner = get_planner(transition.params, transition.limits, intervals, "ocp-jerk", solver)
+    return planner.solve(transition, smoothing_weight, warm_start, max_jerk)
+
+
+def _check_transition(transition: Any) -> None:
+    if not isinstance(transition, Transition):
+        raise InvalidParameterError(f"transition must be a Transition, got {type(transition).__name__}")

@@ -1,0 +1,90 @@
+r"""The smooth time-optimal OCP as a problem statement (spec §2.4), independent of its transcription.
+
+Two variants share everything but the order of the integrator chain on the path parameter s(t):
+
+* ``"ocp"`` (the published method): state (s, ṡ), control s̈, piecewise constant on N equal time
+  intervals. Cost E16 with w_s = Δ² w_x:
+
+      J = t_f + w_x ∫₀¹ Ẍ² ds                       (Ẍ = Δ s̈; w_x in s⁵/m²)
+
+* ``"ocp-jerk"``: state (s, ṡ, s̈), control s⃛, s̈ = 0 at both ends, so acceleration and torque are
+  continuous from rest to rest. The smoothing term penalizes the payload jerk in *time*,
+
+      J = t_f + w_x ∫₀^t_f X⃛² dt                   (X⃛ = Δ s⃛; w_x in s⁶/m²)
+
+  rather than along s: weighting by ds = ṡ dt would leave the jerk unpenalized exactly where the
+  payload leaves and reaches rest (ṡ = 0), which is where a smooth plan must spend its jerk.
+
+Constraints E13–E15 are built from :mod:`tsa_topp.model` on CasADi symbols (the verifier's own
+functions), each normalized by its bound so that every constraint row is O(1).
+
+Scaling: time is measured in units of a reference duration T_ref (the warm start's t_f, a solve-time
+parameter), so the decision variables are s, ṡ T_ref, s̈ T_ref², s⃛ T_ref³ and h N / T_ref (h the
+interval duration): all O(1) for any stroke. The integrator chain, written in these variables, does
+not depend on T_ref at all.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from ..errors import InvalidParameterError
+from ..params import Limits, TSAParams
+
+__all__ = ["OCPProblem", "VARIANTS", "SOLVERS", "DEFAULT_SMOOTHING", "MIN_INTERVALS"]
+
+#: integrator order per variant: 2 = control s̈ (double integrator), 3 = control s⃛ (triple)
+VARIANTS = {"ocp": 2, "ocp-jerk": 3}
+SOLVERS = ("ipopt", "fatrop")
+MIN_INTERVALS = 10
+
+#: Default payload-space smoothing weights w_x. ``ocp`` defaults to the pure time-optimal problem
+#: (its s̈ is piecewise constant anyway, its torque jumps); ``ocp-jerk`` to the knee of the Pareto
+#: sweep on the 5 → 30 mm reference (benchmarks/bench_ocp.py): the smoothest plan whose t_f stays
+#: within 5 % of the bang-bang t_f*.
+DEFAULT_SMOOTHING = {"ocp": 0.0, "ocp-jerk": 1e-7}
+
+
+@dataclass(frozen=True)
+class OCPProblem:
+    """What is built once: the device, its limits, the grid and the variant.
+
+    Parameters
+    ----------
+    params : TSAParams
+    limits : Limits — the bounds imposed at the nodes (a back-off margin tightens them at solve time)
+    intervals : int — number N of equal shooting intervals (≥ MIN_INTERVALS)
+    variant : str — ``"ocp"`` or ``"ocp-jerk"``
+    solver : str — ``"ipopt"`` or ``"fatrop"``
+    """
+
+    params: TSAParams
+    limits: Limits
+    intervals: int
+    variant: str
+    solver: str
+
+    def __post_init__(self) -> None:
+        n = self.intervals
+        if isinstance(n, bool) or not isinstance(n, int) or n < MIN_INTERVALS:
+            raise InvalidParameterError(f"intervals = {n!r} must be an integer >= {MIN_INTERVALS}")
+        if self.variant not in VARIANTS:
+            raise InvalidParameterError(
+                f"OCP variant {self.variant!r} unknown; valid: {', '.join(VARIANTS)}"
+            )
+        if self.solver not in SOLVERS:
+            raise InvalidParameterError(f"OCP solver {self.solver!r} unknown; valid: {', '.join(SOLVERS)}")
+
+    @property
+    def order(self) -> int:
+        """Order of the integrator chain (2 or 3)."""
+        return VARIANTS[self.variant]
+
+
+def check_weight(weight: float) -> float:
+    """A smoothing weight w_x as float; InvalidParameterError for NaN, inf, negative or non-numbers."""
+    if isinstance(weight, bool) or not isinstance(weight, (int, float)):
+        raise InvalidParameterError(f"smoothing_weight = {weight!r} must be a number")
+    if not math.isfinite(weight) or weight < 0:
+        raise InvalidParameterError(f"smoothing_weight = {weight} must be finite and >= 0")
+    return float(weight)
