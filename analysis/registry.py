@@ -11,6 +11,7 @@ from dataclasses import dataclass
 from typing import Any, Callable
 
 from tsa_topp import InvalidParameterError, Trajectory, Transition, plan_phase_plane
+from tsa_topp.ocp import plan_ocp, plan_ocp_jerk
 
 __all__ = ["PlannerSpec", "PLANNERS", "planner_names", "get_planner", "plan"]
 
@@ -45,6 +46,15 @@ def _register(spec: PlannerSpec) -> None:
 _register(PlannerSpec(
     "phase-plane", plan_phase_plane, ("gridpoints",),
     "exact time-optimal bang-bang by phase-plane integration (the reference t_f*)",
+))
+_register(PlannerSpec(
+    "ocp", plan_ocp, ("intervals", "smoothing_weight", "solver"),
+    "the published smooth OCP: double integrator on s̈, cost t_f + w_x ∫Ẍ² ds (CasADi, IPOPT/fatrop)",
+))
+_register(PlannerSpec(
+    "ocp-jerk", plan_ocp_jerk, ("intervals", "smoothing_weight", "solver", "max_jerk"),
+    "jerk OCP: triple integrator on s⃛, s̈ = 0 at both ends, cost t_f + w_x ∫X⃛² dt",
+    smooth=True,
 ))
 
 
