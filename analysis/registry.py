@@ -10,6 +10,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any, Callable
 
+from baselines.ruckig_planner import plan_ruckig
 from tsa_topp import InvalidParameterError, Trajectory, Transition, plan_phase_plane
 from tsa_topp.ocp import plan_ocp, plan_ocp_jerk
 
@@ -46,6 +47,11 @@ def _register(spec: PlannerSpec) -> None:
 _register(PlannerSpec(
     "phase-plane", plan_phase_plane, ("gridpoints",),
     "exact time-optimal bang-bang by phase-plane integration (the reference t_f*)",
+))
+_register(PlannerSpec(
+    "ruckig", plan_ruckig, ("max_jerk",),
+    "ruckig jerk-limited profile under constant limits made safe for the TSA, expanded to the verify boundary",
+    smooth=True,
 ))
 _register(PlannerSpec(
     "ocp", plan_ocp, ("intervals", "smoothing_weight", "solver"),

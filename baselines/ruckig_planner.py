@@ -29,9 +29,10 @@ acceleration: ruckig needs A⁻(v̄) < 0 < A⁺(v̄). Among the speeds of the gr
 guaranteed box is the one with the shortest ruckig duration (one ruckig call per candidate, a few
 µs each). The extrema are taken on a grid of ``_X_NODES`` contractions × ``_V_NODES`` speeds
 (both ends of both ranges included, the speed extrema as running min/max along the speed axis);
-between the nodes the functions are smooth, and the plan made with the guaranteed limits is
-still judged by ``verify`` like every other (the tests check it passes on every test transition
-and that a 4× finer grid moves the limits by less than 1e-3 relative).
+between the nodes the functions are smooth, so the grid extrema are backed off by the relative
+``_GRID_MARGIN`` = 1e-3, twenty times the largest grid error measured against a 16× finer grid
+over the test transitions of every limit set (5.7e-5). The tests check the guaranteed box against
+that finer grid, and the plan made with it is still judged by ``verify`` like every other.
 
 Expansion
 ---------
@@ -88,6 +89,7 @@ DEFAULT_MAX_JERK = 500.0
 EXPANSION_RTOL = 1e-3
 
 _X_NODES = 129
+_GRID_MARGIN = 1e-3
 _V_NODES = 65
 _MAX_SWEEPS = 4
 _MAX_BRACKET_STEPS = 40
@@ -249,7 +251,8 @@ def guaranteed_limits(transition: Transition, max_jerk: float = DEFAULT_MAX_JERK
         )
     best, best_t = None, math.inf
     for k in ok:
-        lim = RuckigLimits(float(speeds[k]), float(a_hi[k]), float(a_lo[k]))
+        shrink = 1.0 - _GRID_MARGIN
+        lim = RuckigLimits(float(speeds[k]), float(a_hi[k]) * shrink, float(a_lo[k]) * shrink)
         t = _calculate(_ruckig_input(transition, lim, j)).duration
         if t < best_t:
             best, best_t = lim, t
