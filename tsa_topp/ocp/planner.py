@@ -47,7 +47,10 @@ class OCPSolution:
     problem : OCPProblem — the configuration it solves
     x, lam_x, lam_g : ndarray — decision vector and multipliers (scaled, see transcription)
     t_ref : float — the reference duration the scaled variables refer to [s]
-    margin : float — the back-off margin it was solved with (a warm re-solve starts from it)
+    margin : float — the back-off margin it was solved with
+    case : tuple — (start, goal, weight, max_jerk) it solves; a re-solve of the same case starts
+        from its margin, any other case from margin 0, so that the margin (and thus the answer)
+        never depends on where the solver was started
     """
 
     problem: OCPProblem
@@ -56,6 +59,7 @@ class OCPSolution:
     lam_g: np.ndarray
     t_ref: float
     margin: float
+    case: tuple
 
 
 def initial_guess(transition: Transition) -> Trajectory:
@@ -125,6 +129,7 @@ class OCPPlanner:
                     or not math.isfinite(max_jerk) or max_jerk <= 0:
                 raise InvalidParameterError(f"max_jerk = {max_jerk!r} m/s³ must be finite and > 0")
         tr = self.transcription
+        case = (transition.start, transition.goal, w, max_jerk)
         sol = None
         if warm_start is not None:
             if not isinstance(warm_start, Trajectory):
@@ -133,7 +138,8 @@ class OCPPlanner:
             if not (isinstance(sol, OCPSolution) and sol.problem == pb):
                 sol = None
         if sol is not None:
-            x0, lam_x, lam_g, T, margin = sol.x, sol.lam_x, sol.lam_g, sol.t_ref, sol.margin
+            x0, lam_x, lam_g, T = sol.x, sol.lam_x, sol.lam_g, sol.t_ref
+            margin = sol.margin if sol.case == case else 0.0
             source = "solution"
         else:
             guess = warm_start if warm_start is not None else initial_guess(transition)
@@ -175,7 +181,7 @@ class OCPPlanner:
                     iterations=iterations, last_iterations=n_iter, solver=pb.solver, status=status,
                     cost_time=t_cost, cost_smooth=s_cost, intervals=pb.intervals, margin=margin,
                     rounds=rounds, warm_start=source, max_jerk=max_jerk,
-                    ocp_solution=OCPSolution(pb, x0, lam_x, lam_g, T, margin),
+                    ocp_solution=OCPSolution(pb, x0, lam_x, lam_g, T, margin, case),
                 )
                 return traj
             margin = max(2.0 * margin, 2.0 * report.max_violation + 1e-9)

@@ -1,0 +1,163 @@
+"""Tests of the smooth time-optimal OCP planner (tsa_topp.ocp), issue 4.
+
+Reference values come from other code: the phase-plane planner (a different algorithm) for t_f*,
+and the exact verifier for feasibility, jerk and acceleration jumps.
+"""
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from tsa_topp import InvalidParameterError, model, PlannerError, plan_phase_plane, verify
+from tsa_topp.ocp import DEFAULT_SMOOTHING, get_planner, knee, pareto_sweep, plan_ocp, plan_ocp_jerk
+
+from ..problems import reference_transition, spread_transitions
+
+#: measured: N = 100 → 200 changes t_f by 0.16 % (ocp, first order in 1/N) and 0.09 % (ocp-jerk)
+REFINEMENT_TOL = 0.3e-2
+
+
+@pytest.fixture(scope="module")
+def reference():
+    tr = reference_transition()
+    return tr, plan_phase_plane(tr).duration
+
+
+def test_time_optimal_limit_reproduces_phase_plane():
+    trs = [reference_transition()] + spread_transitions(10)
+    assert {t.direction for t in trs} == {1.0, -1.0}
+    for tr in trs:
+        t_star = plan_phase_plane(tr).duration
+        traj = plan_ocp(tr, intervals=100, smoothing_weight=0.0)
+        rep = verify(traj)
+        assert rep.feasible, rep.summary()
+        assert traj.degree == 2 and traj.breaks.size == 101
+        # within 0.5 % of t_f*, and never faster than it (phase-plane K=2000 is ~0.03 % above the limit)
+        assert t_star * (1 - 1e-3) <= traj.duration <= t_star * 1.005, (tr, traj.duration, t_star)
+        assert traj.info["status"] == "Solve_Succeeded"
+        assert traj.info["cost_smooth"] == 0.0
+        assert traj.info["cost_time"] == pytest.approx(traj.duration, rel=1e-9)
+
+
+def test_jerk_variant_is_smooth_rest_to_rest(reference):
+    tr, t_star = reference
+    traj = plan_ocp_jerk(tr, intervals=100)
+    rep = verify(traj)
+    assert rep.feasible, rep.summary()
+    assert traj.degree == 3
+    assert rep.accel_jump_max < 1e-6  # continuous Ẍ, hence torque
+    assert rep.boundary["start_acceleration_m_s2"] < 1e-6
+    assert rep.boundary["goal_acceleration_m_s2"] < 1e-6
+    # torque leaves and reaches the holding torque without a step (bang-bang jumps to ±τ_n)
+    d = tr.direction
+    tau = traj.evaluate([0.0, traj.duration]).torque
+    hold = [model.motor_torque(tr.params, x, 0.0, 0.0, d) for x in (tr.start, tr.goal)]
+    assert np.allclose(tau, hold, rtol=0, atol=1e-6 * tr.limits.max_torque)
+    # the default weight is the knee: within 5 % of t_f*, yet clearly slower than the limit
+    assert traj.info["smoothing_weight"] == DEFAULT_SMOOTHING["ocp-jerk"]
+    assert t_star < traj.duration <= 1.05 * t_star
+    assert traj.info["cost_smooth"] > 0.0
+
+
+def test_sweep_is_monotone(reference):
+    tr, t_star = reference
+    pts = pareto_sweep(tr, [1e-9, 1e-8, 1e-7, 1e-6, 1e-5], "ocp-jerk", intervals=100)
+    assert all(p.feasible for p in pts)
+    peaks = [p.jerk_peak for p in pts]
+    durations = [p.duration for p in pts]
+    assert all(np.diff(peaks) < 0), peaks
+    assert all(np.diff(durations) > 0), durations
+    assert all(np.diff([p.jerk_sq for p in pts]) < 0)
+    assert durations[0] > t_star
+    k = knee(pts, t_star)
+    assert k.duration <= 1.05 * t_star and k.weight == 1e-7  # 1e-6 is 8 % slower (measured)
+    # the paper variant trades t_f for ∫Ẍ² ds, its acceleration still jumps
+    pts = pareto_sweep(tr, [0.0, 1e-4, 1e-3, 1e-2], "ocp", intervals=100)
+    assert all(np.diff([p.duration for p in pts]) > 0)
+    assert all(p.feasible and math.isinf(p.jerk_peak) for p in pts)
+
+
+@pytest.mark.parametrize("plan", [plan_ocp, plan_ocp_jerk])
+def test_refining_the_grid_converges(reference, plan):
+    tr, t_star = reference
+    t50, t100, t200 = (plan(tr, intervals=n).duration for n in (50, 100, 200))
+    assert abs(t200 - t100) < abs(t100 - t50)
+    assert abs(t200 - t100) < REFINEMENT_TOL * t200
+    if plan is plan_ocp:  # approaches the bang-bang limit from above
+        assert t_star < t200 < t100 < t50
+
+
+def test_warm_start_does_not_change_the_answer(reference):
+    tr, _ = reference
+    cold = plan_ocp_jerk(tr, intervals=100, smoothing_weight=3e-7)
+    from_solution = plan_ocp_jerk(tr, intervals=100, smoothing_weight=3e-7, warm_start=cold)
+    other = plan_ocp_jerk(tr, intervals=100, smoothing_weight=1e-6)
+    from_other = plan_ocp_jerk(tr, intervals=100, smoothing_weight=3e-7, warm_start=other)
+    from_bang_bang = plan_ocp_jerk(tr, intervals=100, smoothing_weight=3e-7, warm_start=plan_phase_plane(tr))
+    assert from_solution.info["warm_start"] == "solution"
+    assert from_bang_bang.info["warm_start"] == "trajectory"
+    assert from_solution.info["iterations"] <= 3 < cold.info["iterations"]
+    t = np.linspace(0.0, cold.duration, 301)
+    for traj in (from_solution, from_other, from_bang_bang):
+        assert verify(traj).feasible
+        assert traj.duration == pytest.approx(cold.duration, rel=1e-6)
+        assert np.max(np.abs(traj.evaluate(t).X - cold.evaluate(t).X)) < 1e-7  # m
+
+
+def test_fatrop_matches_ipopt_on_the_paper_variant(reference):
+    tr, _ = reference
+    a = plan_ocp(tr, intervals=100, solver="ipopt")
+    b = plan_ocp(tr, intervals=100, solver="fatrop")
+    assert b.info["solver"] == "fatrop" and verify(b).feasible
+    assert b.duration == pytest.approx(a.duration, rel=1e-5)
+
+
+def test_build_once():
+    tr = reference_transition()
+    p1 = get_planner(tr.params, tr.limits, 100, "ocp", "ipopt")
+    plan_ocp(tr, intervals=100)
+    assert get_planner(tr.params, tr.limits, 100, "ocp", "ipopt") is p1
+
+
+@pytest.mark.parametrize("weight", [-1e-7, float("nan"), float("inf"), "1e-7"])
+def test_bad_weight_is_a_typed_error(weight):
+    with pytest.raises(InvalidParameterError, match="smoothing_weight"):
+        plan_ocp_jerk(reference_transition(), smoothing_weight=weight)
+
+
+def test_bad_options_are_typed_errors():
+    tr = reference_transition()
+    with pytest.raises(InvalidParameterError, match="intervals = 5"):
+        plan_ocp(tr, intervals=5)
+    with pytest.raises(InvalidParameterError, match="solver 'snopt' unknown"):
+        plan_ocp(tr, solver="snopt")
+    with pytest.raises(InvalidParameterError, match="max_jerk = -1"):
+        plan_ocp_jerk(tr, max_jerk=-1.0)
+
+
+def test_solver_failure_is_a_planner_error_with_status():
+    # 10 µm/s³ would need ~40 s for 25 mm, beyond the 100 × t_f* the transcription admits
+    with pytest.raises(PlannerError, match=r"ipopt did not converge.*status Infeasible_Problem_Detected after \d+ iterations"):
+        plan_ocp_jerk(reference_transition(), max_jerk=1e-5)
+
+
+def test_hard_jerk_bound_is_kept(reference):
+    tr, _ = reference
+    traj = plan_ocp_jerk(tr, smoothing_weight=0.0, max_jerk=500.0)
+    rep = verify(traj)
+    assert rep.feasible and rep.jerk_peak <= 500.0 * (1 + 1e-6)
+    assert rep.jerk_peak > 450.0  # the bound is what limits the plan
+
+
+def test_cli_json_reports_the_ocp_fields(capsys):
+    from analysis.cli import main
+
+    assert main(["plan", "--from", "30", "--to", "5", "--method", "ocp-jerk", "--smoothing", "2e-7",
+                 "--intervals", "60", "--json"]) == 0
+    rec = json.loads(capsys.readouterr().out)
+    assert rec["method"] == "ocp-jerk" and rec["feasible"] is True
+    assert rec["smoothing_weight"] == 2e-7 and rec["intervals"] == 60 and rec["solver"] == "ipopt"
+    assert rec["iterations"] > 0 and rec["accel_jump_max_m_s2"] < 1e-6
