@@ -1,0 +1,157 @@
+r"""The 1 kHz tracking controller of spec §3 (E17), its sensors and a python-control gain schedule.
+
+Control law, on quantized measurements, once per sample k:
+
+    u_k = τ*_k + g(X̂_k) · (r_k − m_k),   r = [θ*, θ̇*, X*, Ẋ*, τ*_{k−1}],  m = [θ̂, ω̂, X̂, V̂, u_{k−1}]
+
+with the feedforward τ* and the desired state from the plan (:meth:`Trajectory.evaluate`, E2–E8),
+and g the SI gain vector in plant order (θ, ω, X, V, previous command). u_k takes effect one sample
+later (one sample of computation delay) and is held for one period (zero-order hold).
+
+Gain units of E17 (decided here, see the report and :mod:`analysis.stability`)
+------------------------------------------------------------------------------
+:class:`ReferenceGains` reads P_X = 30, D_X = 5, P_θ = 0.3, D_θ = 0.15 in the one consistent set
+the spec names: X in mm, Ẋ in mm/s, θ in rad, θ̇ in rad/s, J in mm/rad, torque in mN·m. In SI:
+
+    τ [N·m] = 1e3 P_X J X̃ + 1e3 D_X J Ẋ̃ + 1e-3 P_θ θ̃ + 1e-3 D_θ θ̇̃        (J in m/rad, X̃ in m)
+
+The other readings (``units="SI"``, ``"mm-Nm"``) are kept for the sensitivity study only. With the
+consistent reading the payload-velocity term is large: one count of an 18 µm encoder differenced at
+1 kHz (18 mm/s) commands ~48 mN·m at 30 mm, so the rig must have filtered its velocities; the
+default is the first-order low-pass of :class:`Sensors` (the usual microcontroller estimate).
+
+Sensors (:class:`Sensors`)
+--------------------------
+Motor encoder 1024 CPT in quadrature (4096 counts/rev), linear encoder 18 µm, both floor-quantized;
+velocities by the backward difference of the counts through a first-order IIR low-pass
+v̂_k = v̂_{k−1} + a (Δq_k / T_s − v̂_{k−1}), a = 1 − exp(−2π f_c T_s) (``velocity_cutoff_hz``;
+None = raw difference). Gaussian position noise before quantization: off by default, seedable.
+"""
+from __future__ import annotations
+
+import bisect
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from tsa_topp import InvalidParameterError, TSAParams, model
+
+__all__ = [
+    "CONTROL_PERIOD", "ReferenceGains", "ScheduledGains", "Sensors", "UNIT_READINGS",
+    "DEFAULT_VELOCITY_CUTOFF_HZ",
+]
+
+CONTROL_PERIOD = 1e-3  # s, the 1 kHz firmware loop
+
+#: Velocity-filter cutoff [Hz] chosen with the linearized analysis (analysis.stability).
+DEFAULT_VELOCITY_CUTOFF_HZ: float | None = None
+
+#: Readings of the E17 gain units: (factor on J·P_X and J·D_X, factor on P_θ and D_θ) into SI.
+#: "mm-mNm": X mm, J mm/rad, τ mN·m → 1e-3 · 1e3 · 1e3 = 1e3 and 1e-3;  "SI": all SI → 1, 1;
+#: "mm-Nm": X mm, J mm/rad, τ N·m → 1e6 and 1.
+UNIT_READINGS = {"mm-mNm": (1e3, 1e-3), "SI": (1.0, 1.0), "mm-Nm": (1e6, 1.0)}
+
+
+@dataclass(frozen=True)
+class ReferenceGains:
+    """E17 with the reference gains, state-dependent through J(X̂).
+
+    Parameters
+    ----------
+    P_X, D_X, P_theta, D_theta : float — the published gains, read in ``units``
+    units : str — a key of :data:`UNIT_READINGS` (default "mm-mNm", the consistent reading)
+    scale : float — common factor on all four gains (1 = reference; used by the stability tests)
+    params : TSAParams — for J(X)
+    """
+
+    P_X: float = 30.0
+    D_X: float = 5.0
+    P_theta: float = 0.3
+    D_theta: float = 0.15
+    units: str = "mm-mNm"
+    scale: float = 1.0
+    params: TSAParams = field(default_factory=TSAParams)
+
+    def __post_init__(self) -> None:
+        if self.units not in UNIT_READINGS:
+            raise InvalidParameterError(f"gain units {self.units!r}; valid: {', '.join(UNIT_READINGS)}")
+
+    @property
+    def label(self) -> str:
+        return f"reference E17 ({self.units}, x{self.scale:g})"
+
+    def __call__(self, X: float) -> tuple[float, float, float, float, float]:
+        """SI gains (θ [N·m/rad], ω [N·m·s/rad], X [N·m/m], V [N·m·s/m], previous command [-]) at X [m]."""
+        fx, fth = UNIT_READINGS[self.units]
+        J = float(model.jacobian(self.params, max(X, 1e-6)))
+        s = self.scale
+        return (s * fth * self.P_theta, s * fth * self.D_theta, s * fx * J * self.P_X,
+                s * fx * J * self.D_X, 0.0)
+
+
+@dataclass(frozen=True)
+class ScheduledGains:
+    """Gains tabulated over contraction and interpolated linearly in the measured X̂.
+
+    Parameters
+    ----------
+    X_grid : ndarray, shape (n,) — contractions [m], increasing
+    K : ndarray, shape (n, 5) — SI gains in plant order (θ, ω, X, V, previous command)
+    label : str — how they were designed
+    """
+
+    X_grid: np.ndarray
+    K: np.ndarray
+    label: str = "schedule"
+
+    def __call__(self, X: float) -> tuple[float, ...]:
+        xs = self.X_grid
+        i = min(max(bisect.bisect_right(xs, X) - 1, 0), len(xs) - 2)
+        w = min(max((X - xs[i]) / (xs[i + 1] - xs[i]), 0.0), 1.0)
+        return tuple(float(a) for a in (1.0 - w) * self.K[i] + w * self.K[i + 1])
+
+
+@dataclass(frozen=True)
+class Sensors:
+    """Quantized position sensors and the firmware's velocity estimate.
+
+    Parameters
+    ----------
+    counts_per_rev : int — motor encoder counts per revolution (4096 = 1024 CPT ×4); 0 = ideal
+    linear_resolution : float — payload encoder resolution [m] (18 µm); 0 = ideal
+    velocity_cutoff_hz : float or None — first-order low-pass on the differenced counts [Hz];
+        None = raw backward difference
+    noise_theta, noise_X : float — std of Gaussian position noise [rad], [m] (0 = off)
+    seed : int or None — noise generator seed
+    """
+
+    counts_per_rev: int = 4096
+    linear_resolution: float = 18e-6
+    velocity_cutoff_hz: float | None = DEFAULT_VELOCITY_CUTOFF_HZ
+    noise_theta: float = 0.0
+    noise_X: float = 0.0
+    seed: int | None = 0
+
+    def __post_init__(self) -> None:
+        if self.counts_per_rev < 0 or self.linear_resolution < 0:
+            raise InvalidParameterError("sensor resolutions must be >= 0")
+        if self.velocity_cutoff_hz is not None and not self.velocity_cutoff_hz > 0:
+            raise InvalidParameterError(f"velocity_cutoff_hz = {self.velocity_cutoff_hz} must be > 0 or None")
+        if self.noise_theta < 0 or self.noise_X < 0:
+            raise InvalidParameterError("sensor noise levels must be >= 0")
+
+    @property
+    def theta_step(self) -> float:
+        """Motor angle per count [rad] (0 = ideal)."""
+        return 2.0 * math.pi / self.counts_per_rev if self.counts_per_rev else 0.0
+
+    def filter_coefficient(self, period: float = CONTROL_PERIOD) -> float:
+        """a of the IIR low-pass (1 = raw difference)."""
+        if self.velocity_cutoff_hz is None:
+            return 1.0
+        return 1.0 - math.exp(-2.0 * math.pi * self.velocity_cutoff_hz * period)
+
+    def ideal(self) -> "Sensors":
+        """Same velocity filter, no quantization, no noise."""
+        return Sensors(0, 0.0, self.velocity_cutoff_hz, 0.0, 0.0, self.seed)

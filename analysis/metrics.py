@@ -1,0 +1,122 @@
+r"""Tracking metrics of spec §4, one definition each.
+
+For one tracked transition (:class:`~analysis.simulate.TrackingResult`), with Δ = X_f − X_i and the
+true payload contraction X(t) at the 1 kHz samples:
+
+- ``planned_tf_s`` — calculated t_f: the plan's duration.
+- ``settling_time_s`` — actual t_f: the first sample time after which |X − X_f| stays within the
+  band until the end of the record, measured from the start of the move (t = 0). Band: ``band`` if
+  given, else max(:data:`BAND_FRACTION` · |Δ|, :data:`BAND_FLOOR`) — 2 % of the step with a floor of
+  two counts of the 18 µm linear encoder (the smallest band the rig could resolve). NaN with
+  ``settled = False`` if X is outside the band at the end of the record.
+- ``overshoot_pct`` — 100 · max(0, max over the record of (X − X_f) sgn Δ) / |Δ|.
+- ``tension_min_N`` / ``tension_max_N`` — extremes of the plant's string tension at integrator
+  resolution over the record.
+- ``torque_min_Nm`` / ``torque_max_Nm`` — extremes of the torque the motor applied (after delay
+  and saturation).
+- ``rms_power_W`` — sqrt(mean((τ θ̇)²)) of the motor's mechanical power over the record. Records of
+  plans compared with each other must have the same length (:func:`compare` sees to it).
+- ``energy_J`` — ∫ |τ θ̇| dt over the record (the integral of E19).
+- ``slack_time_s`` — total time with T = 0 (integrator resolution); ``slack_intervals`` lists them.
+- ``max_tracking_error_m`` — max |X − X*| over the record.
+
+Over a sequence of (bang-bang, smooth) pairs: κ_t = mean(t_settle,b / t_settle,s) (E18) and
+κ_P = Σ∫|τ_b θ̇_b| dt / Σ∫|τ_s θ̇_s| dt (E19).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass
+from typing import TYPE_CHECKING, Sequence
+
+import numpy as np
+
+from tsa_topp import InvalidParameterError
+
+if TYPE_CHECKING:  # pragma: no cover
+    from .simulate import TrackingResult
+
+__all__ = ["TrackingMetrics", "tracking_metrics", "kappa_t", "kappa_p", "BAND_FRACTION", "BAND_FLOOR"]
+
+BAND_FRACTION = 0.02   # of the step |Δ|
+BAND_FLOOR = 36e-6     # m: two counts of the 18 µm linear encoder
+
+
+@dataclass(frozen=True)
+class TrackingMetrics:
+    """The metrics of one tracked transition (see the module docstring for each definition)."""
+
+    planned_tf_s: float
+    settling_time_s: float
+    settled: bool
+    band_m: float
+    overshoot_pct: float
+    tension_min_N: float
+    tension_max_N: float
+    torque_min_Nm: float
+    torque_max_Nm: float
+    rms_power_W: float
+    energy_J: float
+    slack_time_s: float
+    max_tracking_error_m: float
+    record_s: float
+
+    def as_dict(self) -> dict:
+        """JSON-ready dict; non-finite numbers become None."""
+        return {k: (None if isinstance(v, float) and not math.isfinite(v) else v)
+                for k, v in asdict(self).items()}
+
+
+def settling_time(t: np.ndarray, X: np.ndarray, goal: float, band: float) -> float:
+    """First t[k] after which |X − goal| ≤ band for good [s]; NaN if outside at the end."""
+    outside = np.abs(X - goal) > band
+    if outside[-1]:
+        return math.nan
+    idx = np.flatnonzero(outside)
+    return float(t[0]) if idx.size == 0 else float(t[idx[-1] + 1])
+
+
+def tracking_metrics(res: "TrackingResult", band: float | None = None) -> TrackingMetrics:
+    """Compute every metric of one :class:`~analysis.simulate.TrackingResult`."""
+    tr = res.trajectory.transition
+    step = abs(tr.delta)
+    if band is None:
+        band = max(BAND_FRACTION * step, BAND_FLOOR)
+    if not band > 0:
+        raise InvalidParameterError(f"settling band = {band} m must be > 0")
+    ts = settling_time(res.t, res.X, tr.goal, band)
+    dt = float(res.t[1] - res.t[0])
+    p = res.power
+    return TrackingMetrics(
+        planned_tf_s=res.trajectory.duration,
+        settling_time_s=ts,
+        settled=math.isfinite(ts),
+        band_m=float(band),
+        overshoot_pct=float(100.0 * max(0.0, np.max((res.X - tr.goal) * tr.direction)) / step),
+        tension_min_N=float(np.min(res.tension_min)),
+        tension_max_N=float(np.max(res.tension_max)),
+        torque_min_Nm=float(np.min(res.torque)),
+        torque_max_Nm=float(np.max(res.torque)),
+        rms_power_W=float(np.sqrt(np.mean(p**2))),
+        energy_J=float(np.sum(np.abs(p)) * dt),
+        slack_time_s=float(np.sum(res.slack_time)),
+        max_tracking_error_m=float(np.max(np.abs(res.X - res.X_ref))),
+        record_s=res.duration,
+    )
+
+
+def _pairs(bang: Sequence["TrackingResult"], smooth: Sequence["TrackingResult"]) -> None:
+    if len(bang) != len(smooth) or not bang:
+        raise InvalidParameterError(f"need equal, non-empty sequences; got {len(bang)} and {len(smooth)}")
+
+
+def kappa_t(bang: Sequence["TrackingResult"], smooth: Sequence["TrackingResult"]) -> float:
+    """E18: mean over the pairs of t_settle(bang-bang) / t_settle(smooth); NaN if any did not settle."""
+    _pairs(bang, smooth)
+    return float(np.mean([b.metrics.settling_time_s / s.metrics.settling_time_s for b, s in zip(bang, smooth)]))
+
+
+def kappa_p(bang: Sequence["TrackingResult"], smooth: Sequence["TrackingResult"]) -> float:
+    """E19: Σ ∫|τ θ̇| dt of the bang-bang records over that of the smooth ones."""
+    _pairs(bang, smooth)
+    return float(sum(b.metrics.energy_J for b in bang) / sum(s.metrics.energy_J for s in smooth))

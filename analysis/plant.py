@@ -1,0 +1,272 @@
+r"""The simulated TSA testbed: motor, compliant tension-only string, payload (spec §4.1).
+
+Richer than the planning model on purpose: it contains what the planner leaves out, each piece
+switchable through :class:`PlantConfig` for ablation.
+
+States ``(θ, ω, X, V)``: motor angle [rad] and speed [rad/s], payload contraction [m] and its rate
+[m/s]. The input is the motor torque u [N·m] (current-driven motor: the ESCON current loop is taken
+as ideal, its bandwidth being far above the 1 kHz control rate).
+
+String (tension-only series-elastic element)
+--------------------------------------------
+The motor angle fixes the contraction the *unloaded* string would have,
+
+    X_u(θ) = X_k(θ) + C(θ) T_ref,        X_k(θ) = L − sqrt(L² − θ² r²)    (E2)
+
+with C(θ) the compliance of E10 and T_ref the stated reference load (default m g). The stretch
+e = X_u(θ) − X gives the elastic tension T_e = e / C(θ) and the stored energy
+V_s = e² / (2 C(θ)); a structural damper in parallel adds c_s ė, c_s = 2 ζ_s sqrt(m / C(θ))
+(ζ_s: damping ratio of the payload on the string). The string only pulls:
+
+    T = max(0, T_e + c_s ė)  if e > 0,   else T = 0 (slack: motor and payload decoupled)
+
+so re-engagement is continuous in the elastic part and needs no special event. With T_ref = m g the
+rigid kinematics hold exactly at rest under the payload: X = X_k(θ) where T = m g.
+
+Reaction torque from the plant's own potential (so that its energy balances)
+----------------------------------------------------------------------------
+Virtual work on V_s and on the damper gives the torque the string exerts on the motor,
+
+    R = X_u′(θ) T − ½ C′(θ) T_e²,        X_u′ = J_k(θ) + C′(θ) T_ref,  J_k = θ r² / sqrt(L² − θ² r²)
+
+Relation to E7: at T = T_ref (= m g, the resting load) R = (J_k + ½ C′ T) T, which is E7's string
+term with J at the rigid geometry; elsewhere R − E7 = −½ C′ (T − T_ref)² (plus J_k(θ) vs J(X), which
+differ by the stretch C (T − T_ref)). The planner keeps E7; the difference is model error the
+controller absorbs — it is zero at rest and grows where the plan's tension departs from m g.
+
+Motor and payload
+-----------------
+    I ω̇ = u_sat − b_θ ω − R − F_θ,        m V̇ = T − m g − b_X V − F_X
+
+u_sat = clip(u, ±τ_sat) (driver saturation, default 50 mN·m). F_θ, F_X are Coulomb friction with
+stiction, treated implicitly (a set-valued law, Moreau time stepping): in each velocity update a body
+whose friction-free velocity change could be cancelled by its friction force stops *exactly*, so
+friction holds still whenever the other forces are within its break-away level (τ_c, F_c, times
+``stiction_ratio`` while stuck), and slides with −τ_c sgn ω, −F_c sgn V otherwise.
+
+Integration: fixed-step velocity Verlet (kick–drift–kick) with the implicit friction in the kicks,
+``substeps`` steps per control period. Second order without friction, energy-conserving to O(h²)
+(tests measure it); the step is small against the fastest mode (ω h ≈ 0.04 at 1 mm, 4 substeps) and
+the tests show halving it does not change a tracked response. Tension is clamped, never divided by,
+so slack never produces NaN.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+from tsa_topp import InvalidParameterError, TSAParams, TSAToppError, model
+
+__all__ = ["PlantConfig", "PlantState", "Plant", "PlantStepStats", "SimulationError", "DEFAULT_DAMPING_RATIO"]
+
+#: String damping ratio ζ_s chosen by the calibration of spec §4.1 (see analysis.stability and the
+#: report): the smallest round value inside the region where the reference loop is stable over
+#: the whole stroke, with margin.
+DEFAULT_DAMPING_RATIO = 0.4
+
+
+class SimulationError(TSAToppError):
+    """The simulated plant left its valid range (string fully twisted) or got a non-finite state."""
+
+
+@dataclass(frozen=True)
+class PlantConfig:
+    """The simulated testbed, each non-ideal piece switchable.
+
+    Parameters
+    ----------
+    params : TSAParams — identified parameters (spec table 1.3)
+    reference_load : float or None — T_ref [N], the load at which the string sits at the rigid
+        kinematics; None means the payload weight m g
+    stiffness_scale : float — multiplies the stiffness 1/C(θ) of E10 (1 = as identified)
+    damping_ratio : float — structural string damping ζ_s (0 switches it off)
+    friction : bool — Coulomb friction with stiction on motor and payload (τ_c, F_c)
+    stiction_ratio : float — break-away level / sliding level (≥ 1; 1 = no separate stiction peak)
+    viscous : bool — viscous friction b_θ, b_X
+    max_torque : float — driver saturation τ_sat [N·m] (math.inf switches it off)
+    substeps : int — integrator steps per control period
+    """
+
+    params: TSAParams = field(default_factory=TSAParams)
+    reference_load: float | None = None
+    stiffness_scale: float = 1.0
+    damping_ratio: float = DEFAULT_DAMPING_RATIO
+    friction: bool = True
+    stiction_ratio: float = 1.0
+    viscous: bool = True
+    max_torque: float = 50e-3
+    substeps: int = 4
+
+    def __post_init__(self) -> None:
+        checks = {
+            "stiffness_scale": self.stiffness_scale > 0,
+            "damping_ratio": self.damping_ratio >= 0,
+            "stiction_ratio": self.stiction_ratio >= 1,
+            "max_torque": self.max_torque > 0,
+        }
+        for name, ok in checks.items():
+            v = getattr(self, name)
+            if not (ok and not math.isnan(v)):
+                raise InvalidParameterError(f"PlantConfig.{name} = {v} is out of range")
+        if self.reference_load is not None and not (self.reference_load >= 0 and math.isfinite(self.reference_load)):
+            raise InvalidParameterError(f"PlantConfig.reference_load = {self.reference_load} N must be >= 0")
+        if not (isinstance(self.substeps, int) and self.substeps >= 1):
+            raise InvalidParameterError(f"PlantConfig.substeps = {self.substeps!r} must be an int >= 1")
+
+    @property
+    def t_ref(self) -> float:
+        """Reference load T_ref [N]."""
+        p = self.params
+        return p.mass * p.gravity if self.reference_load is None else self.reference_load
+
+    def ideal(self) -> "PlantConfig":
+        """The same string without friction, damping or saturation (energy checks)."""
+        return PlantConfig(self.params, self.reference_load, self.stiffness_scale, 0.0, False, 1.0,
+                           False, math.inf, self.substeps)
+
+
+@dataclass
+class PlantState:
+    """Motor angle θ [rad], speed ω [rad/s], payload contraction X [m], rate V [m/s]."""
+
+    theta: float
+    omega: float
+    X: float
+    V: float
+
+    def copy(self) -> "PlantState":
+        return PlantState(self.theta, self.omega, self.X, self.V)
+
+
+@dataclass
+class PlantStepStats:
+    """What happened inside one control period (substep resolution).
+
+    Attributes: tension_min, tension_max [N]; slack_time [s] (time with T = 0); applied torque [N·m].
+    """
+
+    tension_min: float
+    tension_max: float
+    slack_time: float
+    torque: float
+
+
+class Plant:
+    """Continuous-time TSA testbed integrated between control samples.
+
+    Parameters
+    ----------
+    config : PlantConfig
+    """
+
+    def __init__(self, config: PlantConfig | None = None):
+        self.config = config or PlantConfig()
+        c, p = self.config, self.config.params
+        self._p = p
+        self._L2 = p.length**2
+        self._r2 = p.radius**2
+        self._tref = c.t_ref
+        self._kscale = c.stiffness_scale
+        self._zeta2sqm = 2.0 * c.damping_ratio * math.sqrt(p.mass)
+        self._bth = p.motor_viscous if c.viscous else 0.0
+        self._bx = p.payload_viscous if c.viscous else 0.0
+        self._tc = p.motor_coulomb if c.friction else 0.0
+        self._fc = p.payload_coulomb if c.friction else 0.0
+        self._stick = c.stiction_ratio
+
+    # --- string -------------------------------------------------------------------------------
+    def string(self, theta: float, X: float, omega: float = 0.0, V: float = 0.0) -> tuple[float, float, float]:
+        """Tension T [N], elastic tension T_e [N] and reaction torque R on the motor [N·m].
+
+        See the module docstring for the equations; T = T_e = R = 0 when slack.
+        """
+        p = self._p
+        w = self._L2 - self._r2 * theta * theta
+        if w <= 0.01 * self._L2:  # beyond 99.5 % of the string length twisted: out of any valid range
+            raise SimulationError(f"motor angle θ = {theta:.4g} rad twists the string beyond its length")
+        sq = math.sqrt(w)
+        xk = p.length - sq                        # E2 (rigid kinematics), X_k(θ)
+        jk = theta * self._r2 / sq                # E3 written in θ: dX_k/dθ
+        C = model.compliance(p, theta) / self._kscale
+        dC = model.compliance_dtheta(p, theta) / self._kscale
+        e = xk + C * self._tref - X
+        if e <= 0.0:
+            return 0.0, 0.0, 0.0
+        te = e / C
+        xu_d = jk + dC * self._tref
+        T = te + self._zeta2sqm / math.sqrt(C) * (xu_d * omega - V)
+        if T <= 0.0:
+            return 0.0, te, -0.5 * dC * te * te
+        return T, te, xu_d * T - 0.5 * dC * te * te
+
+    def potential(self, theta: float, X: float) -> float:
+        """Stored string energy V_s = e² / (2 C) for e > 0, else 0 [J]."""
+        p = self._p
+        C = model.compliance(p, theta) / self._kscale
+        e = model.x_of_theta(p, theta) + C * self._tref - X
+        return float(e * e / (2.0 * C)) if e > 0 else 0.0
+
+    def energy(self, s: PlantState, torque: float = 0.0) -> float:
+        """Total energy ½Iω² + ½mV² + m g X + V_s − u θ for a constant input u [J]."""
+        p = self._p
+        return (0.5 * p.inertia * s.omega**2 + 0.5 * p.mass * s.V**2 + p.mass * p.gravity * s.X
+                + self.potential(s.theta, s.X) - torque * s.theta)
+
+    def rest_state(self, X: float) -> PlantState:
+        """Rest at contraction X with the string at its reference load (θ = θ_k(X))."""
+        return PlantState(float(model.theta_of_x(self._p, X)), 0.0, float(X), 0.0)
+
+    def holding_torque(self, X: float) -> float:
+        """Motor torque holding the payload at rest at X without friction [N·m] (= R at T = m g)."""
+        s = self.rest_state(X)
+        return self.string(s.theta, s.X)[2]
+
+    def accelerations(self, s: PlantState, u: float) -> tuple[float, float, float]:
+        """Friction-free accelerations (ω̇ [rad/s²], V̇ [m/s²]) and tension T [N] at input u [N·m]."""
+        p = self._p
+        T, _, R = self.string(s.theta, s.X, s.omega, s.V)
+        return ((u - self._bth * s.omega - R) / p.inertia,
+                (T - p.mass * p.gravity - self._bx * s.V) / p.mass, T)
+
+    # --- integration --------------------------------------------------------------------------
+    @staticmethod
+    def _kick(v: float, acc: float, dt: float, fric_acc: float, stick_acc: float) -> float:
+        """v + dt·acc with Coulomb friction as an implicit set-valued law (exact stop and hold)."""
+        vs = v + dt * acc
+        limit = dt * (stick_acc if v == 0.0 else fric_acc)
+        if abs(vs) <= limit:
+            return 0.0
+        return vs - math.copysign(dt * fric_acc, vs)
+
+    def step(self, s: PlantState, u: float, period: float) -> PlantStepStats:
+        """Advance ``s`` in place by ``period`` [s] under the held torque u [N·m]."""
+        c, p = self.config, self._p
+        u = max(-c.max_torque, min(c.max_torque, u))
+        n = c.substeps
+        h = period / n
+        hh = 0.5 * h
+        fth, fx = self._tc / p.inertia, self._fc / p.mass
+        sth, sx = fth * self._stick, fx * self._stick
+        th, om, X, V = s.theta, s.omega, s.X, s.V
+        I, m, mg, bth, bx = p.inertia, p.mass, p.mass * p.gravity, self._bth, self._bx
+        T, _, R = self.string(th, X, om, V)
+        tmin = tmax = T
+        slack = 0.0
+        for _ in range(n):
+            om = self._kick(om, (u - bth * om - R) / I, hh, fth, sth)
+            V = self._kick(V, (T - mg - bx * V) / m, hh, fx, sx)
+            th += h * om
+            X += h * V
+            T, _, R = self.string(th, X, om, V)
+            om = self._kick(om, (u - bth * om - R) / I, hh, fth, sth)
+            V = self._kick(V, (T - mg - bx * V) / m, hh, fx, sx)
+            if T < tmin:
+                tmin = T
+            if T > tmax:
+                tmax = T
+            if T == 0.0:
+                slack += h
+        if not (math.isfinite(th) and math.isfinite(om) and math.isfinite(X) and math.isfinite(V)):
+            raise SimulationError(f"non-finite plant state θ={th}, ω={om}, X={X}, V={V}")
+        s.theta, s.omega, s.X, s.V = th, om, X, V
+        return PlantStepStats(tmin, tmax, slack, u)

@@ -1,0 +1,194 @@
+r"""Closed-loop simulation: a plan tracked by the 1 kHz E17 controller on the simulated testbed.
+
+One sample k at t_k = k T_s:
+
+1. the sensors read the plant (noise, then quantization), the firmware differences and filters them;
+2. the controller computes v_k = τ*_k + g(X̂_k)·(r_k − m_k) (:mod:`analysis.controller`);
+3. the plant integrates over [t_k, t_{k+1}) under the torque w_k = v_{k−1} (one sample of delay,
+   zero-order hold, driver saturation inside the plant).
+
+Before t = 0 the loop has been at rest at the start for long: the first held torque w_0 is the
+plan's resting feedforward at the start. The record runs to t_f + ``hold`` so that settling,
+overshoot and slack after the plan ends are seen.
+"""
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from typing import Any, Callable, Sequence
+
+import numpy as np
+
+from tsa_topp import InvalidParameterError, Trajectory
+
+from .controller import CONTROL_PERIOD, ReferenceGains, Sensors
+from .plant import Plant, PlantConfig
+
+__all__ = ["TrackingResult", "track", "DEFAULT_HOLD"]
+
+DEFAULT_HOLD = 0.5  # s simulated after the plan ends
+
+
+@dataclass
+class TrackingResult:
+    """Time series of one tracked plan (python-control style: the data and what was measured).
+
+    All arrays have shape (n,), sample k at t[k] = k T_s; plant quantities are the true states at
+    t[k]; ``torque`` is what the motor applied on [t_k, t_{k+1}) (after the delay and saturation),
+    ``tension_min``/``tension_max``/``slack_time`` are over that period at integrator resolution.
+
+    Attributes
+    ----------
+    t [s]; X [m], V [m/s], theta [rad], omega [rad/s] (true); X_meas [m], theta_meas [rad],
+    V_est [m/s], omega_est [rad/s] (firmware); X_ref [m], V_ref [m/s], theta_ref [rad],
+    omega_ref [rad/s], torque_ff [N·m] (plan); command [N·m] (computed at t_k); torque [N·m];
+    tension [N] (at t_k); tension_min, tension_max [N]; slack_time [s]; power [W] = torque · ω.
+    trajectory : Trajectory; plant : PlantConfig; sensors : Sensors; gains : str (description);
+    wall_time_s : float — simulation time on this machine; metrics : TrackingMetrics (filled by
+    :func:`track`).
+    """
+
+    t: np.ndarray
+    X: np.ndarray
+    V: np.ndarray
+    theta: np.ndarray
+    omega: np.ndarray
+    X_meas: np.ndarray
+    theta_meas: np.ndarray
+    V_est: np.ndarray
+    omega_est: np.ndarray
+    X_ref: np.ndarray
+    V_ref: np.ndarray
+    theta_ref: np.ndarray
+    omega_ref: np.ndarray
+    torque_ff: np.ndarray
+    command: np.ndarray
+    torque: np.ndarray
+    tension: np.ndarray
+    tension_min: np.ndarray
+    tension_max: np.ndarray
+    slack_time: np.ndarray
+    trajectory: Trajectory = field(repr=False)
+    plant: PlantConfig = field(repr=False)
+    sensors: Sensors = field(repr=False)
+    gains: str = ""
+    wall_time_s: float = 0.0
+    metrics: Any = None
+
+    @property
+    def power(self) -> np.ndarray:
+        """Motor mechanical power τ ω at the samples [W]."""
+        return self.torque * self.omega
+
+    @property
+    def duration(self) -> float:
+        """Length of the record [s]."""
+        return float(self.t[-1] + (self.t[1] - self.t[0]))
+
+    def slack_intervals(self) -> list[tuple[float, float]]:
+        """Merged [start, end) control periods that contained slack (T = 0) [s]."""
+        out: list[tuple[float, float]] = []
+        dt = self.t[1] - self.t[0]
+        for k in np.flatnonzero(self.slack_time > 0):
+            a, b = float(self.t[k]), float(self.t[k] + dt)
+            if out and abs(out[-1][1] - a) < 1e-12:
+                out[-1] = (out[-1][0], b)
+            else:
+                out.append((a, b))
+        return out
+
+
+def _quantizer(step: float) -> Callable[[float], float]:
+    if step <= 0:
+        return lambda x: x
+    return lambda x: math.floor(x / step) * step
+
+
+def track(trajectory: Trajectory, gains: Callable[[float], Sequence[float]] | None = None,
+          plant: PlantConfig | None = None, sensors: Sensors | None = None, hold: float = DEFAULT_HOLD,
+          period: float = CONTROL_PERIOD, feedforward: bool = True, preview: int = 0,
+          band: float | None = None) -> TrackingResult:
+    """Track ``trajectory`` in closed loop on the simulated testbed.
+
+    Parameters
+    ----------
+    trajectory : Trajectory — the plan (any Trajectory; it need not be feasible)
+    gains : callable X [m] -> 5 SI gains, optional — :class:`ReferenceGains` (default) or a
+        :class:`~analysis.controller.ScheduledGains`
+    plant : PlantConfig, optional; sensors : Sensors, optional
+    hold : float — time simulated after t_f [s]
+    period : float — control period T_s [s]
+    feedforward : bool — add the plan's τ* (E17); False is feedback only
+    preview : int — read the plan this many samples ahead (0 = plain E17)
+    band : float, optional — settling band for the metrics [m] (default of :mod:`analysis.metrics`)
+
+    Returns
+    -------
+    TrackingResult, with ``metrics`` computed by :func:`analysis.metrics.tracking_metrics`.
+
+    Raises
+    ------
+    InvalidParameterError — negative hold, non-positive period, negative preview.
+    analysis.plant.SimulationError — the plant left its valid range.
+    """
+    from .metrics import tracking_metrics  # metrics reads TrackingResult; imported late to avoid a cycle
+
+    if not (hold >= 0 and period > 0 and preview >= 0):
+        raise InvalidParameterError(f"hold = {hold} s, period = {period} s, preview = {preview} out of range")
+    tr = trajectory.transition
+    cfg = plant or PlantConfig(params=tr.params)
+    sens = sensors or Sensors()
+    law = gains or ReferenceGains(params=tr.params)
+    pl = Plant(cfg)
+    n = int(math.ceil((trajectory.duration + hold) / period - 1e-9)) + 1
+    t = np.arange(n) * period
+    ref = trajectory.evaluate(t + preview * period)
+    rest = trajectory.evaluate(np.array([-period]))
+    ff = ref.torque if feedforward else np.zeros(n)
+    ff_prev = float(rest.torque[0]) if feedforward else 0.0
+
+    qth, qx = _quantizer(sens.theta_step), _quantizer(sens.linear_resolution)
+    a = sens.filter_coefficient(period)
+    rng = np.random.default_rng(sens.seed)
+    nth = rng.normal(0.0, sens.noise_theta, n) if sens.noise_theta > 0 else np.zeros(n)
+    nx = rng.normal(0.0, sens.noise_X, n) if sens.noise_X > 0 else np.zeros(n)
+
+    s = pl.rest_state(tr.start)
+    rows = np.empty((n, 15))
+    w = float(rest.torque[0])  # held torque: the controller has been holding the start
+    th_prev = qth(s.theta + nth[0])
+    x_prev = qx(s.X + nx[0])
+    om_est = v_est = 0.0
+    Xr, Vr, THr, OMr = ref.X.tolist(), ref.Xd.tolist(), ref.theta.tolist(), ref.theta_dot.tolist()
+    ffl = ff.tolist()
+    inv = 1.0 / period
+    t0 = time.perf_counter()
+    for k in range(n):
+        th_m = qth(s.theta + nth[k])
+        x_m = qx(s.X + nx[k])
+        om_est += a * ((th_m - th_prev) * inv - om_est)
+        v_est += a * ((x_m - x_prev) * inv - v_est)
+        th_prev, x_prev = th_m, x_m
+        g = law(x_m)
+        v = (ffl[k] + g[0] * (THr[k] - th_m) + g[1] * (OMr[k] - om_est) + g[2] * (Xr[k] - x_m)
+             + g[3] * (Vr[k] - v_est) + g[4] * (ff_prev - w))
+        T0 = pl.string(s.theta, s.X, s.omega, s.V)[0]
+        row = rows[k]
+        row[0], row[1], row[2], row[3] = s.X, s.V, s.theta, s.omega
+        row[4], row[5], row[6], row[7], row[8] = x_m, th_m, v_est, om_est, v
+        row[13] = T0
+        st = pl.step(s, w, period)
+        row[9], row[10], row[11], row[12] = st.torque, st.tension_min, st.tension_max, st.slack_time
+        w, ff_prev = v, ffl[k]
+    wall = time.perf_counter() - t0
+    c = rows.T
+    res = TrackingResult(
+        t=t, X=c[0], V=c[1], theta=c[2], omega=c[3], X_meas=c[4], theta_meas=c[5], V_est=c[6],
+        omega_est=c[7], X_ref=ref.X, V_ref=ref.Xd, theta_ref=ref.theta, omega_ref=ref.theta_dot,
+        torque_ff=ff, command=c[8], torque=c[9], tension=c[13], tension_min=c[10], tension_max=c[11],
+        slack_time=c[12], trajectory=trajectory, plant=cfg, sensors=sens,
+        gains=getattr(law, "label", None) or repr(law), wall_time_s=wall,
+    )
+    res.metrics = tracking_metrics(res, band=band)
+    return res

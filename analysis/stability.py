@@ -1,0 +1,201 @@
+r"""Linearized stability of plant + E17 controller about rest, with python-control.
+
+At rest at contraction X₀ (θ₀ = θ(X₀), T = T_ref) the plant of :mod:`analysis.plant` is linearized
+by central differences of its own equations (friction and saturation left out: Coulomb friction has
+no linearization, stiction only helps at rest; quantization is not linear either):
+
+    ẋ = A x + B u,   x = [δθ, δω, δX, δV]
+
+The digital loop: ZOH at T_s = 1 ms (``ct.c2d``), one sample of delay as an extra state w (the
+command applied now is the one computed at the previous sample), the firmware's velocity estimate
+(backward difference + first-order low-pass, 4 more states) and the gains g(X₀):
+
+    x_{k+1} = A_d x_k + B_d w_k,   w_{k+1} = v_k,   v_k = −g · [θ_k, ω̂_k, X_k, V̂_k, w_k]
+
+Reported per X₀: closed-loop poles (z), damping ratio and natural frequency of the dominant
+(largest |z|) mode, the margins of the loop broken at the torque input (L = −C·P, gain margin as a
+factor, phase margin in degrees), and the continuous ideal-feedback poles for comparison.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Callable, Sequence
+
+import control as ct
+import numpy as np
+
+from tsa_topp import TSAParams
+
+from .controller import CONTROL_PERIOD, ReferenceGains, ScheduledGains, Sensors
+from .plant import Plant, PlantConfig, PlantState
+
+__all__ = [
+    "linearize_plant", "discrete_plant", "controller_ss", "analyze_point", "LoopAnalysis",
+    "stability_sweep", "StabilitySweep", "lqr_schedule", "DEFAULT_SWEEP_MM",
+]
+
+DEFAULT_SWEEP_MM = (1.0, 2.0, 3.0, 5.0, 8.0, 12.0, 16.0, 20.0, 25.0, 30.0, 35.0, 40.0, 45.0, 50.7)
+_STEPS = np.array([1e-5, 1e-3, 1e-8, 1e-6])  # central-difference steps for θ, ω, X, V (SI)
+
+
+def linearize_plant(X0: float, config: PlantConfig | None = None) -> ct.StateSpace:
+    """Continuous linear plant about rest at X₀ [m]: states (θ, ω, X, V), input u [N·m], outputs θ, X."""
+    cfg = config or PlantConfig()
+    plant = Plant(PlantConfig(cfg.params, cfg.reference_load, cfg.stiffness_scale, cfg.damping_ratio,
+                              False, 1.0, cfg.viscous, np.inf, cfg.substeps))
+    rest = plant.rest_state(X0)
+    u0 = plant.holding_torque(X0)
+    x0 = np.array([rest.theta, rest.omega, rest.X, rest.V])
+
+    def f(x: np.ndarray, u: float) -> np.ndarray:
+        a_th, a_x, _ = plant.accelerations(PlantState(*x), u)
+        return np.array([x[1], a_th, x[3], a_x])
+
+    A = np.zeros((4, 4))
+    for j in range(4):
+        d = np.zeros(4)
+        d[j] = _STEPS[j]
+        A[:, j] = (f(x0 + d, u0) - f(x0 - d, u0)) / (2 * _STEPS[j])
+    B = ((f(x0, u0 + 1e-6) - f(x0, u0 - 1e-6)) / 2e-6)[:, None]
+    C = np.array([[1.0, 0, 0, 0], [0, 0, 1.0, 0]])
+    return ct.ss(A, B, C, np.zeros((2, 1)), states=["theta", "omega", "X", "V"], inputs=["u"],
+                 outputs=["theta", "X"])
+
+
+def discrete_plant(sys_c: ct.StateSpace, period: float = CONTROL_PERIOD) -> ct.StateSpace:
+    """ZOH discretization plus one sample of delay: states (θ, ω, X, V, w), input v, outputs θ, X, w."""
+    d = ct.c2d(sys_c, period, "zoh")
+    A = np.zeros((5, 5))
+    A[:4, :4] = d.A
+    A[:4, 4:] = d.B
+    B = np.zeros((5, 1))
+    B[4, 0] = 1.0
+    C = np.zeros((3, 5))
+    C[0, 0] = C[1, 2] = C[2, 4] = 1.0
+    return ct.ss(A, B, C, np.zeros((3, 1)), period, states=["theta", "omega", "X", "V", "w"],
+                 inputs=["v"], outputs=["theta", "X", "w"])
+
+
+def controller_ss(g: Sequence[float], a: float, period: float = CONTROL_PERIOD) -> ct.StateSpace:
+    """Discrete feedback part of the controller: inputs (θ, X, w), output v (deviation coordinates).
+
+    States (θ_{k−1}, X_{k−1}, ω̂_{k−1}, V̂_{k−1}); ``a`` is the low-pass coefficient (1 = raw difference).
+    """
+    kth, kom, kx, kv, kw = g
+    q = a / period
+    A = np.array([[0, 0, 0, 0], [0, 0, 0, 0], [-q, 0, 1 - a, 0], [0, -q, 0, 1 - a]], dtype=float)
+    B = np.array([[1, 0, 0], [0, 1, 0], [q, 0, 0], [0, q, 0]], dtype=float)
+    C = -np.array([[-kom * q, -kv * q, kom * (1 - a), kv * (1 - a)]])
+    D = -np.array([[kth + kom * q, kx + kv * q, kw]])
+    return ct.ss(A, B, C, D, period, inputs=["theta", "X", "w"], outputs=["v"])
+
+
+@dataclass(frozen=True)
+class LoopAnalysis:
+    """Linearized closed loop at one contraction.
+
+    Attributes
+    ----------
+    X0 : float — contraction [m]
+    poles : ndarray (complex) — discrete closed-loop poles z (loop with ZOH, delay, filter)
+    stable : bool — all |z| < 1
+    spectral_radius : float — max |z|
+    wn, zeta : float — natural frequency [rad/s] and damping ratio of the dominant mode
+    gain_margin : float — factor (inf when no phase crossover); phase_margin : float [deg]
+    continuous_poles : ndarray — poles of the ideal continuous loop (no delay, true velocities) [1/s]
+    closed_loop : ct.StateSpace — discrete closed loop, input v-disturbance, outputs θ, X, w
+    """
+
+    X0: float
+    poles: np.ndarray
+    stable: bool
+    spectral_radius: float
+    wn: float
+    zeta: float
+    gain_margin: float
+    phase_margin: float
+    continuous_poles: np.ndarray
+    closed_loop: ct.StateSpace = field(repr=False)
+
+
+GainLaw = Callable[[float], Sequence[float]]
+
+
+def analyze_point(X0: float, gains: GainLaw | None = None, config: PlantConfig | None = None,
+                  sensors: Sensors | None = None, period: float = CONTROL_PERIOD) -> LoopAnalysis:
+    """Linearize and analyse the digital loop at rest at X₀ [m] (see module docstring)."""
+    gains = gains or ReferenceGains(params=(config or PlantConfig()).params)
+    sensors = sensors or Sensors()
+    g = np.asarray(gains(X0), dtype=float)
+    sys_c = linearize_plant(X0, config)
+    pd = discrete_plant(sys_c, period)
+    kc = controller_ss(g, sensors.filter_coefficient(period), period)
+    cl = ct.feedback(pd, kc, sign=1)
+    poles = np.asarray(ct.poles(cl))
+    rho = float(np.max(np.abs(poles)))
+    dom = poles[np.argmax(np.abs(poles))]
+    s = np.log(dom + 0j) / period
+    wn = float(abs(s))
+    zeta = float(-s.real / wn) if wn > 0 else 1.0
+    loop = -(kc * pd)  # broken at the torque command: v → (θ, X, w) → v
+    gm, pm, *_ = ct.stability_margins(ct.ss(loop.A, loop.B, loop.C, loop.D, period))
+    kx = g[:4]
+    cont = np.linalg.eigvals(sys_c.A - sys_c.B @ kx[None, :])
+    return LoopAnalysis(float(X0), poles, rho < 1.0, rho, wn, zeta, float(gm), float(pm), cont, cl)
+
+
+@dataclass(frozen=True)
+class StabilitySweep:
+    """:func:`analyze_point` over a grid of contractions; arrays of shape (n,)."""
+
+    X0: np.ndarray
+    stable: np.ndarray
+    spectral_radius: np.ndarray
+    wn: np.ndarray
+    zeta: np.ndarray
+    gain_margin: np.ndarray
+    phase_margin: np.ndarray
+    points: tuple[LoopAnalysis, ...] = field(repr=False)
+
+    @property
+    def all_stable(self) -> bool:
+        return bool(np.all(self.stable))
+
+    def records(self) -> list[dict]:
+        """One dict per point with unit-named keys (for JSON and tables)."""
+        return [
+            {"X0_mm": float(p.X0 * 1e3), "stable": bool(p.stable), "spectral_radius": p.spectral_radius,
+             "wn_rad_s": p.wn, "zeta": p.zeta, "gain_margin": p.gain_margin, "phase_margin_deg": p.phase_margin}
+            for p in self.points
+        ]
+
+
+def stability_sweep(X_grid: Sequence[float] | None = None, gains: GainLaw | None = None,
+                    config: PlantConfig | None = None, sensors: Sensors | None = None) -> StabilitySweep:
+    """Analyse the loop at each contraction of ``X_grid`` [m] (default 1 mm … 0.3 L)."""
+    xs = np.asarray(X_grid if X_grid is not None else np.array(DEFAULT_SWEEP_MM) * 1e-3, dtype=float)
+    pts = tuple(analyze_point(x, gains, config, sensors) for x in xs)
+    arr = lambda name: np.array([getattr(p, name) for p in pts])  # noqa: E731
+    return StabilitySweep(xs, arr("stable"), arr("spectral_radius"), arr("wn"), arr("zeta"),
+                          arr("gain_margin"), arr("phase_margin"), pts)
+
+
+def lqr_schedule(X_grid: Sequence[float] | None = None, config: PlantConfig | None = None,
+                 x_scale: Sequence[float] = (0.5, 50.0, 0.1e-3, 20e-3), u_scale: float = 5e-3,
+                 period: float = CONTROL_PERIOD) -> ScheduledGains:
+    """Discrete LQR gains (``ct.dlqr``) on the ZOH + delay model at each contraction.
+
+    Bryson weights: Q = diag(1/x_scale²) on (θ [rad], ω [rad/s], X [m], V [m/s]), a small weight on
+    the delay state, R = 1/u_scale² [1/(N·m)²]. The result feeds back (θ, ω, X, V, previous
+    command); the firmware's filtered velocities stand in for ω, V (the sweep checks that loop).
+    """
+    cfg = config or PlantConfig()
+    xs = np.asarray(X_grid if X_grid is not None else np.array(DEFAULT_SWEEP_MM) * 1e-3, dtype=float)
+    Q = np.diag(list(1.0 / np.asarray(x_scale, dtype=float) ** 2) + [1.0 / (10 * u_scale) ** 2])
+    R = np.array([[1.0 / u_scale**2]])
+    K = []
+    for x in xs:
+        pd = discrete_plant(linearize_plant(x, cfg), period)
+        k, _, _ = ct.dlqr(pd.A, pd.B, Q, R)
+        K.append(np.asarray(k).ravel())
+    return ScheduledGains(xs, np.array(K), f"dlqr x_scale={tuple(x_scale)} u_scale={u_scale}")
