@@ -51,7 +51,9 @@ Sweeps repeat until a sweep in which every coordinate's first probe fails: then 
 (× (1 + rtol)) on any binding factor fails ``verify`` while the returned plan passes, and the
 final limits are never below the guaranteed ones (the factors start at 1 and only move to
 verified-feasible values). Factors the profile does not reach (a short move that never cruises)
-end at their cap and are reported as not binding.
+end at their cap and are reported as not binding. The feasible set of factors is not a box, so
+coordinate ascent depends on the order: the search runs velocity-first and accelerations-first,
+each from the guaranteed box, and keeps the shorter plan (``_ORDERS``).
 
 The returned :class:`~tsa_topp.trajectory.Trajectory` is exact: ruckig's profile is piecewise
 cubic in time; its phase durations, start states (p, v, a) and jerks become the PPoly pieces.
@@ -94,6 +96,10 @@ _V_NODES = 65
 _MAX_SWEEPS = 4
 _MAX_BRACKET_STEPS = 40
 _NAMES = ("velocity", "max_acceleration", "min_acceleration")
+#: Coordinate orders of the expansion, each started from the guaranteed box; the shorter plan wins.
+#: The feasible set is not a box, so the order matters: velocity first is best on 38 of the 42
+#: grid transitions, accelerations first gains up to 8 % on the other 4 (near the top of the range).
+_ORDERS = ((0, 1, 2), (1, 2, 0))
 
 
 @dataclass(frozen=True)
@@ -380,7 +386,8 @@ def plan_ruckig(transition: Transition, max_jerk: float = DEFAULT_MAX_JERK, expa
     ``max_jerk``, the guaranteed and final limits (``*_guaranteed``, ``*_final``, m/s and m/s²),
     the scale factors (``velocity_scale``, ``max_acceleration_scale``, ``min_acceleration_scale``),
     whether each is binding (``*_binding``), ``search_iterations`` (verify calls of the
-    expansion), ``sweeps`` and ``expansion_converged``.
+    expansion, both orders), and for the chosen order ``search_order``, ``sweeps`` and
+    ``expansion_converged`` (its last sweep confirmed the boundary of every factor).
 
     Raises
     ------
@@ -402,13 +409,19 @@ def plan_ruckig(transition: Transition, max_jerk: float = DEFAULT_MAX_JERK, expa
             + "; ".join(rep.problems)
         )
     caps = _expansion_caps(transition, base) if expand else np.ones(3)
-    sweeps, converged = 0, not expand
-    while expand and sweeps < _MAX_SWEEPS:
-        sweeps += 1
-        moved = [_expand_one(search, f, i, float(caps[i]), rtol) for i in range(3)]
-        if not any(moved):
-            converged = True
-            break
+    best = (traj.duration, f, 0, not expand, None)
+    for order in _ORDERS if expand else ():
+        g, sweeps, converged = [1.0, 1.0, 1.0], 0, False
+        while sweeps < _MAX_SWEEPS:
+            sweeps += 1
+            moved = [_expand_one(search, g, i, float(caps[i]), rtol) for i in order]
+            if not any(moved):
+                converged = True
+                break
+        t_g = search(g)[0].duration
+        if best[4] is None or t_g < best[0]:
+            best = (t_g, g, sweeps, converged, order)
+    _, f, sweeps, converged, order = best
     traj, rep = search(f)
     final = base.scaled(f)
     info: dict[str, Any] = {"method": "ruckig", "max_jerk": j, "rtol": float(rtol)}
@@ -421,6 +434,7 @@ def plan_ruckig(transition: Transition, max_jerk: float = DEFAULT_MAX_JERK, expa
         # at the cap no state of the stroke admits the limit: the profile cannot be riding it
         info[f"{name}_binding"] = bool(expand and fac < cap)
     info.update(search_iterations=search.evaluations, sweeps=sweeps, expansion_converged=converged,
+                search_order="none" if order is None else ",".join(_NAMES[i] for i in order),
                 plan_time_s=time.perf_counter() - t0)
     traj.info.update(info)
     return traj
