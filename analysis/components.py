@@ -13,6 +13,8 @@ from dataclasses import asdict, dataclass
 from importlib import metadata as importlib_metadata
 from typing import Any, Callable
 
+import numpy as np
+
 from tsa_topp import Limits, TSAParams, Transition
 
 from . import registry
@@ -30,6 +32,7 @@ class Part:
     available: bool
     reason: str
     call: Callable[..., Any] | None = None
+    kappas: Callable[..., Any] | None = None
 
     def status(self) -> dict[str, Any]:
         return {"available": self.available, "detail": self.reason}
@@ -51,19 +54,77 @@ def _import(module: str) -> tuple[Any, str | None]:
 
 
 def tracking() -> Part:
-    """The closed-loop tracking part (spec §3–4.1): plant + 1 kHz controller + metrics."""
-    mod, err = _import("analysis.simulate")
-    if mod is None:
-        return Part("tracking", False, err)
-    return Part("tracking", False, "analysis.simulate has no adapter yet")
+    """The closed-loop tracking part (spec §3–4.1): plant + 1 kHz controller + metrics.
+
+    ``track(traj)`` returns ``(series, metrics)``: series holds the arrays the figures draw
+    (``t`` [s] from the start of the move, ``X`` [m], ``tension`` [N], ``torque`` [N·m]) and the
+    simulator's own result under ``"result"``; metrics is :class:`analysis.metrics.TrackingMetrics`
+    as a dict (its definitions, not the report's), plus ``abs_energy_J`` = ∫|τ θ̇| dt for E19.
+    ``kappas(bang, smooth)`` applies :func:`analysis.metrics.kappa_t` / ``kappa_p`` to two lists of
+    series.
+    """
+    sim, err = _import("analysis.simulate")
+    met, err2 = _import("analysis.metrics")
+    if sim is None or met is None:
+        return Part("tracking", False, err or err2)
+    missing = [f"{m.__name__}.{f}" for m, f in ((sim, "track"), (met, "kappa_t"), (met, "kappa_p"))
+               if not hasattr(m, f)]
+    if missing:
+        return Part("tracking", False, f"missing {', '.join(missing)}")
+
+    def call(traj):
+        res = sim.track(traj)
+        m = res.metrics.as_dict()
+        m["abs_energy_J"] = m.get("energy_J")
+        series = {"t": res.t, "X": res.X, "tension": res.tension, "torque": res.torque, "result": res}
+        return series, m
+
+    hold = getattr(sim, "DEFAULT_HOLD", None)
+    part = Part("tracking", True, "analysis.simulate.track with its defaults (reference gains, 1 kHz, "
+                f"hold {hold} s after t_f), metrics of analysis.metrics", call)
+    part.kappas = lambda bang, smooth: (met.kappa_t([b["result"] for b in bang], [s["result"] for s in smooth]),
+                                        met.kappa_p([b["result"] for b in bang], [s["result"] for s in smooth]))
+    return part
 
 
 def stability() -> Part:
-    """The linearized stability sweep over the stroke (python-control)."""
+    """The linearized stability sweep over the stroke (python-control, :mod:`analysis.stability`).
+
+    ``sweep(params, points)`` returns ``(StabilitySweep, dict)``; the dict has ``X0_m``,
+    ``stable``, ``spectral_radius``, ``damping_ratio``, ``wn_rad_s``, ``gain_margin`` (factor),
+    ``gain_margin_dB``, ``phase_margin_deg`` over ``points`` contractions in [1 mm, 0.3 L], with the
+    reference gains, and the same for the LQR schedule when :func:`analysis.stability.lqr_schedule`
+    exists (keys prefixed ``lqr_``).
+    """
     mod, err = _import("analysis.stability")
-    if mod is None:
-        return Part("stability", False, err)
-    return Part("stability", False, "analysis.stability has no adapter yet")
+    plant, err2 = _import("analysis.plant")
+    if mod is None or plant is None:
+        return Part("stability", False, err or err2)
+    if not hasattr(mod, "stability_sweep"):
+        return Part("stability", False, "analysis.stability has no stability_sweep")
+
+    def record(sw, prefix: str = "") -> dict[str, Any]:
+        gm = np.asarray(sw.gain_margin, dtype=float)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            gm_db = np.where(gm > 0, 20.0 * np.log10(gm), np.nan)
+        out = {"X0_m": list(map(float, sw.X0)), "stable": [bool(v) for v in sw.stable],
+               "spectral_radius": list(map(float, sw.spectral_radius)), "damping_ratio": list(map(float, sw.zeta)),
+               "wn_rad_s": list(map(float, sw.wn)), "gain_margin": list(map(float, gm)),
+               "gain_margin_dB": list(map(float, gm_db)), "phase_margin_deg": list(map(float, sw.phase_margin)),
+               "all_stable": bool(np.all(sw.stable))}
+        return {prefix + k: v for k, v in out.items()} if prefix else out
+
+    def call(params: TSAParams, points: int):
+        cfg = plant.PlantConfig(params=params)
+        xs = np.linspace(1e-3, params.max_contraction, points)
+        sw = mod.stability_sweep(xs, config=cfg)
+        out = record(sw)
+        if hasattr(mod, "lqr_schedule"):
+            out.update(record(mod.stability_sweep(xs, gains=mod.lqr_schedule(xs, cfg), config=cfg), "lqr_"))
+        return sw, out
+
+    return Part("stability", True, "analysis.stability.stability_sweep (reference gains"
+                + (", and the LQR schedule)" if hasattr(mod, "lqr_schedule") else ")"), call)
 
 
 def versions() -> dict[str, str]:

@@ -34,8 +34,9 @@ REFERENCE_PLANNER = "phase-plane"
 #: Option that sets a planner's discretization size N, by preference.
 N_OPTIONS = ("intervals", "gridpoints")
 #: Option swept for the Pareto front, by preference, with the fallback centre of the sweep when the
-#: planner's signature gives no usable default (payload-space weight; jerk in m/s³).
-SWEEP_OPTIONS = {"smoothing_weight": 1e-3, "max_jerk": 50.0}
+#: planner's signature gives no positive default (``ocp`` defaults to w_x = 0): payload-space weight
+#: (1e-4 lengthens the 5 -> 30 mm ``ocp`` plan by ~0.5 %), jerk in m/s³.
+SWEEP_OPTIONS = {"smoothing_weight": 1e-4, "max_jerk": 500.0}
 _TF_STAR_GRIDPOINTS = 2000
 
 
@@ -83,6 +84,7 @@ class Experiment:
     tracks: dict[str, list[Any]] = field(default_factory=dict)
     profile: PhasePlaneProfile | None = None
     stability: Any = None
+    tracking_api: Any = None
 
     @property
     def longest(self) -> int:
@@ -103,8 +105,10 @@ def plan_metrics(traj: Trajectory) -> dict[str, Any]:
     -------
     dict — ``tf_s``, ``feasible``, ``max_violation``, ``tension_min_N``, ``tension_max_N``,
     ``torque_min_Nm``, ``torque_max_Nm``, ``rms_power_W`` (sqrt of the time mean of (τ θ̇)² over
-    [0, t_f]), ``abs_energy_J`` (∫|τ θ̇| dt, the integrand of E19), ``jerk_peak_m_s3``,
-    ``jerk_sq_int_m2_s5`` (∫ X⃛² dt), ``accel_jump_max_m_s2``.
+    [0, t_f]), ``abs_energy_J`` (∫|τ θ̇| dt, the integrand of E19), ``accel_jump_max_m_s2``, and the
+    jerk measures of :func:`tsa_topp.ocp.pareto.jerk_metrics` (one definition for the project):
+    ``jerk_peak_m_s3`` / ``jerk_sq_m2_s5`` in continuous time (inf where Ẍ jumps) and
+    ``jerk_peak_1khz_m_s3`` / ``jerk_sq_1khz_m2_s5`` from 1 kHz samples (finite for every plan).
     """
     rep = verify(traj)
     smp = traj.dense(4000)
@@ -121,10 +125,20 @@ def plan_metrics(traj: Trajectory) -> dict[str, Any]:
         "torque_max_Nm": float(np.max(smp.torque)),
         "rms_power_W": float(np.sqrt(np.trapezoid(P * P, t) / tf)),
         "abs_energy_J": float(np.trapezoid(np.abs(P), t)),
-        "jerk_peak_m_s3": rep.jerk_peak,
-        "jerk_sq_int_m2_s5": float(np.trapezoid(smp.Xddd**2, t)),
         "accel_jump_max_m_s2": rep.accel_jump_max,
+        **_jerk(traj),
     }
+
+
+def _jerk(traj: Trajectory) -> dict[str, float | None]:
+    try:
+        from tsa_topp.ocp.pareto import jerk_metrics
+    except ImportError:  # the OCP package is optional for the report
+        return {"jerk_peak_m_s3": None, "jerk_sq_m2_s5": None, "jerk_peak_1khz_m_s3": None,
+                "jerk_sq_1khz_m2_s5": None}
+    m = jerk_metrics(traj)
+    return {"jerk_peak_m_s3": m["jerk_peak"], "jerk_sq_m2_s5": m["jerk_sq"],
+            "jerk_peak_1khz_m_s3": m["jerk_peak_1khz"], "jerk_sq_1khz_m2_s5": m["jerk_sq_1khz"]}
 
 
 def _call(name: str, tr: Transition, **options) -> tuple[Trajectory | None, float, str | None]:
@@ -185,6 +199,7 @@ def _track_sequence(exp: Experiment, show: bool, problems: list[str]) -> None:
     res["meta"]["components"]["tracking"] = api.status()
     if not api.available:
         return
+    exp.tracking_api = api
     jobs = [(n, i) for n in exp.plans for i, tr in enumerate(exp.plans[n]) if tr is not None]
     for name in exp.plans:
         exp.tracks[name] = [None] * len(exp.transitions)
@@ -199,34 +214,30 @@ def _track_sequence(exp: Experiment, show: bool, problems: list[str]) -> None:
         res["tracking"][name][i] = metrics
 
 
-def _kappas(exp: Experiment) -> dict[str, Any]:
-    """κ_t (E18) and κ_P (E19) of each smooth planner against the bang-bang reference."""
+def _kappas(exp: Experiment, api) -> dict[str, Any]:
+    """κ_t (E18) and κ_P (E19) of every other planner against the bang-bang reference."""
     out: dict[str, Any] = {}
     ref = exp.results["plans"].get(REFERENCE_PLANNER)
     if ref is None:
         return out
-    tracked = exp.results.get("tracking", {})
     for name in exp.plans:
-        if not registry.PLANNERS[name].smooth:
+        if name == REFERENCE_PLANNER:
             continue
         rows = exp.results["plans"][name]
         pairs = [(b, s) for b, s in zip(ref, rows) if "error" not in b and "error" not in s]
-        entry: dict[str, Any] = {"transitions": len(pairs), "of": len(rows)}
+        entry: dict[str, Any] = {"smooth": registry.PLANNERS[name].smooth, "transitions": len(pairs),
+                                 "of": len(rows)}
         if pairs:
             entry["kappa_t_plan"] = float(np.mean([b["tf_s"] / s["tf_s"] for b, s in pairs]))
             entry["kappa_P_plan"] = float(sum(b["abs_energy_J"] for b, _ in pairs)
                                           / sum(s["abs_energy_J"] for _, s in pairs))
-        tb, ts = tracked.get(REFERENCE_PLANNER), tracked.get(name)
         entry["kappa_t_tracked"] = entry["kappa_P_tracked"] = None
-        if tb and ts:
-            tp = [(b, s) for b, s in zip(tb, ts) if b and s and b.get("settling_time_s") and s.get("settling_time_s")]
-            if tp:
-                entry["tracked_transitions"] = len(tp)
-                entry["kappa_t_tracked"] = float(np.mean([b["settling_time_s"] / s["settling_time_s"] for b, s in tp]))
-                eb = [b.get("abs_energy_J") for b, _ in tp]
-                es = [s.get("abs_energy_J") for _, s in tp]
-                if None not in eb and None not in es:
-                    entry["kappa_P_tracked"] = float(sum(eb) / sum(es))
+        tb, ts = exp.tracks.get(REFERENCE_PLANNER), exp.tracks.get(name)
+        if api is not None and tb and ts:
+            both = [(b, s) for b, s in zip(tb, ts) if b is not None and s is not None]
+            if both:
+                kt, kp = api.kappas([b for b, _ in both], [s for _, s in both])
+                entry.update(tracked_transitions=len(both), kappa_t_tracked=kt, kappa_P_tracked=kp)
         out[name] = entry
     return out
 
@@ -279,7 +290,8 @@ def _pareto(exp: Experiment, cfg: ExperimentConfig, show: bool, problems: list[s
             continue
         centre = _option_default(spec, opt) or SWEEP_OPTIONS[opt]
         res["pareto"]["planners"][name] = {"option": opt, "default": centre, "values": [], "tf_s": [],
-                                           "jerk_peak_m_s3": [], "jerk_sq_int_m2_s5": [], "feasible": []}
+                                           "jerk_peak_m_s3": [], "jerk_peak_1khz_m_s3": [],
+                                           "jerk_sq_m2_s5": [], "feasible": []}
         jobs += [(name, opt, centre * f) for f in cfg.sweep_factors]
     for name, opt, value in _progress(jobs, "Pareto sweep", show):
         traj, _, err = _call(name, tr, **{opt: value})
@@ -289,7 +301,7 @@ def _pareto(exp: Experiment, cfg: ExperimentConfig, show: bool, problems: list[s
         m = plan_metrics(traj)
         entry = res["pareto"]["planners"][name]
         entry["values"].append(value)
-        for k in ("tf_s", "jerk_peak_m_s3", "jerk_sq_int_m2_s5", "feasible"):
+        for k in ("tf_s", "jerk_peak_m_s3", "jerk_peak_1khz_m_s3", "jerk_sq_m2_s5", "feasible"):
             entry[k].append(m[k])
 
 
@@ -337,7 +349,7 @@ def run_experiment(
     res["reference"] = {"gridpoints": _TF_STAR_GRIDPOINTS, "tf_star_s": tf_star, "longest_index": exp.longest}
     _plan_sequence(exp, names, progress, problems)
     _track_sequence(exp, progress, problems)
-    res["kappa"] = _kappas(exp)
+    res["kappa"] = _kappas(exp, exp.tracking_api)
     _plan_times(exp, cfg, progress, problems)
     _pareto(exp, cfg, progress, problems)
     stab = components.stability()

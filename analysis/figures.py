@@ -148,7 +148,8 @@ def fig_tracking(exp: Experiment):
         axes[0].set_title("Plans over the sequence — tracking not available: "
                           + exp.results["meta"]["components"]["tracking"]["detail"][:60], fontsize=8)
     else:
-        axes[0].set_title("Tracked contraction against the plans, whole sequence")
+        axes[0].set_title("Tracked X against the plans over the sequence (each move tracked from rest)",
+                          fontsize=10)
     axes[-1].set_xlabel("t [s]")
     fig.tight_layout()
     return fig
@@ -193,20 +194,27 @@ def fig_stability(exp: Experiment):
         _unavailable(ax_m, detail)
         return fig
     x = np.asarray(st["X0_m"]) * MM
-    ax_z.plot(x, st["damping_ratio"], "o-", ms=3, label="dominant mode ζ")
+    ax_z.plot(x, st["damping_ratio"], "o-", ms=3, label="reference gains: dominant-mode ζ")
+    if st.get("lqr_damping_ratio"):
+        ax_z.plot(x, st["lqr_damping_ratio"], "s-", ms=3, label="LQR schedule: dominant-mode ζ")
+    bad = ~np.asarray(st["stable"], dtype=bool)
+    if np.any(bad):
+        ax_z.plot(x[bad], np.asarray(st["damping_ratio"])[bad], "rx", ms=7, label="unstable (|z| ≥ 1)")
     ax_z.axhline(0.0, color="r", lw=1)
     ax_z.set_ylabel("damping ratio ζ [-]")
-    if st.get("gain_margin_dB"):
-        ax_m.plot(x, st["gain_margin_dB"], "o-", ms=3, label="gain margin [dB]")
-    if st.get("phase_margin_deg"):
-        ax_m.plot(x, st["phase_margin_deg"], "s-", ms=3, label="phase margin [deg]")
+    for key, lab, mk in (("gain_margin_dB", "gain margin [dB]", "o-"), ("phase_margin_deg", "phase margin [deg]", "s-"),
+                         ("lqr_gain_margin_dB", "LQR gain margin [dB]", "o:"),
+                         ("lqr_phase_margin_deg", "LQR phase margin [deg]", "s:")):
+        if st.get(key):
+            y = np.array([np.nan if v is None else v for v in st[key]], dtype=float)
+            ax_m.plot(x, y, mk, ms=3, label=lab)
     ax_m.axhline(0.0, color="r", lw=1)
     ax_m.set_xlabel("contraction X₀ [mm]")
     ax_m.set_ylabel("margin")
     for ax in (ax_z, ax_m):
         ax.legend(fontsize=7)
         ax.grid(alpha=0.3)
-    ax_z.set_title("Linearized closed loop over the stroke (1 kHz ZOH, one-sample delay)")
+    ax_z.set_title("Linearized closed loop over the stroke (1 kHz ZOH, one-sample delay)", fontsize=10)
     fig.tight_layout()
     return fig
 
@@ -218,11 +226,14 @@ def fig_pareto(exp: Experiment):
     tf_star = par["tf_star_s"] * MS
     drawn = False
     for name, e in par["planners"].items():
-        if e["tf_s"]:
-            order = np.argsort(e["tf_s"])
-            ax.plot(np.asarray(e["tf_s"])[order] * MS, np.asarray(e["jerk_peak_m_s3"])[order], "o-",
-                    ms=4, label=f"{name} (sweep of {e['option']})")
+        pts = [(t, j) for t, j in zip(e["tf_s"], e["jerk_peak_1khz_m_s3"]) if j is not None]
+        if pts:
+            t, j = np.array(sorted(pts)).T
+            ax.plot(t * MS, j, "o-", ms=4, label=f"{name} (sweep of {e['option']})")
             drawn = True
+    bang = exp.results["plans"].get(REFERENCE_PLANNER, [None] * (exp.longest + 1))[exp.longest]
+    if bang and bang.get("jerk_peak_1khz_m_s3"):
+        ax.plot(bang["tf_s"] * MS, bang["jerk_peak_1khz_m_s3"], "k*", ms=10, label="bang-bang plan")
     ax.axvline(tf_star, color="k", lw=1.5, ls="--", label=f"t_f* = {tf_star:.2f} ms (bang-bang, jerk unbounded)")
     if drawn:
         ax.set_yscale("log")
@@ -230,7 +241,7 @@ def fig_pareto(exp: Experiment):
         ax.text(0.5, 0.5, "not available: no registered planner with a smoothing weight or jerk option",
                 transform=ax.transAxes, ha="center", fontsize=9, color="0.3")
     ax.set_xlabel("t_f [ms]")
-    ax.set_ylabel("peak payload jerk [m/s³]")
+    ax.set_ylabel("peak payload jerk at 1 kHz [m/s³]")
     tr = exp.transitions[exp.longest]
     ax.set_title(f"Smoothness against time, {tr.start * MM:g} → {tr.goal * MM:g} mm")
     ax.legend(fontsize=7)

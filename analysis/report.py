@@ -28,6 +28,8 @@ from .experiment import REFERENCE_PLANNER, TABLE_KEYS, Experiment, run_experimen
 __all__ = ["write_report", "render_markdown", "render_html", "LONGEST_COLUMNS", "KAPPA_COLUMNS",
            "PLAN_TIME_COLUMNS", "REPORT_FILES"]
 
+#: The knee of a Pareto sweep: the smoothest plan with t_f ≤ (1 + this) t_f* (issue 4's definition).
+KNEE_TOLERANCE = 0.05
 #: Files every report directory holds besides the figures.
 REPORT_FILES = ("report.md", "report.html", "results.json")
 
@@ -125,19 +127,25 @@ def _blocks(res: dict[str, Any], figures: dict[str, dict[str, str]]) -> list[tup
     B.append(("p", f"t_f* (exact phase-plane bang-bang, K = {res['reference']['gridpoints']}) = "
                    f"{fmt(res['reference']['tf_star_s'][res['reference']['longest_index']], 1e3)} ms. "
                    "Source 'tracked': closed-loop simulation at 1 kHz; 'plan': the planning model along "
-                   "the plan (no actual t_f, overshoot or slack without the simulation)."))
+                   "the plan (no actual t_f, overshoot or slack without the simulation). Actual t_f "
+                   "is the settling time of analysis.metrics from the start of the move; 'not settled' "
+                   "means the payload was still outside the band at the end of the record."))
     rows = []
     for name, row in res["table_longest"].items():
-        rows.append([name, row.get("source", "failed")] + [fmt(row.get(k), sc) for k, _, sc in LONGEST_COLUMNS])
+        cells = [fmt(row.get(k), sc) for k, _, sc in LONGEST_COLUMNS]
+        if row.get("source") == "tracked" and row.get("tf_actual_s") is None:
+            cells[[k for k, _, _ in LONGEST_COLUMNS].index("tf_actual_s")] = "not settled"
+        rows.append([name, row.get("source", "failed")] + cells)
     B.append(_table(["planner", "source"] + [h for _, h, _ in LONGEST_COLUMNS], rows))
 
     B.append(("h", 2, "Summary ratios over the sequence"))
     B.append(("p", f"Against {REFERENCE_PLANNER} (bang-bang). κ_t = mean of t_f,bang-bang / t_f,smooth "
                    "(tracked: actual settling times, E18; planned: calculated t_f). κ_P = ∫|τ_b θ̇_b| dt / "
                    "∫|τ_s θ̇_s| dt summed over the moves (E19)."))
-    rows = [[n] + [fmt(e.get(k), sc) for k, _, sc in KAPPA_COLUMNS] for n, e in res["kappa"].items()]
-    B.append(_table(["planner"] + [h for _, h, _ in KAPPA_COLUMNS], rows) if rows
-             else ("p", "n/a: no smooth planner is registered yet."))
+    rows = [[n, fmt(e["smooth"])] + [fmt(e.get(k), sc) for k, _, sc in KAPPA_COLUMNS]
+            for n, e in res["kappa"].items()]
+    B.append(_table(["planner", "smooth"] + [h for _, h, _ in KAPPA_COLUMNS], rows) if rows
+             else ("p", "n/a: no other planner is registered yet."))
 
     B.append(("h", 2, "Plan times on the longest move"))
     B.append(("p", "Wall time of one call through the registry (planning plus the planner's own "
@@ -145,6 +153,38 @@ def _blocks(res: dict[str, Any], figures: dict[str, dict[str, str]]) -> list[tup
     rows = [[n] + [fmt(e.get(k), sc) for k, _, sc in PLAN_TIME_COLUMNS] + [e.get("error", "")]
             for n, e in res["plan_times"].items()]
     B.append(_table(["planner"] + [h for _, h, _ in PLAN_TIME_COLUMNS] + ["error"], rows))
+
+    B.append(("h", 2, "Smoothness against time (Pareto sweep on the longest move)"))
+    par = res["pareto"]
+    B.append(("p", "Each planner's smoothing option swept around its default; peak jerk from 1 kHz samples "
+                   "of Ẍ (tsa_topp.ocp.pareto.jerk_metrics), finite even where Ẍ jumps. Knee: the smoothest "
+                   f"swept plan with t_f within {KNEE_TOLERANCE:.0%} of t_f*."))
+    rows = []
+    for name, e in par["planners"].items():
+        k = e.get("knee")
+        rows.append([name, e["option"], fmt(e["default"]), str(len(e["tf_s"]))]
+                    + ([fmt(k["value"]), fmt(k["tf_s"], 1e3), fmt(k["jerk_peak_1khz_m_s3"])] if k else ["n/a"] * 3))
+    B.append(_table(["planner", "swept option", "default", "plans", "knee value", "knee t_f [ms]",
+                     "knee peak jerk [m/s³]"], rows) if rows else ("p", "n/a: no planner with a smoothing option."))
+
+    B.append(("h", 2, "Linearized stability over the stroke"))
+    st = res.get("stability") or {}
+    if st.get("X0_m"):
+        lqr = "lqr_stable" in st
+        B.append(("p", f"Reference gains stable over the whole sweep: {fmt(st['all_stable'])}"
+                       + (f"; LQR schedule: {fmt(st['lqr_all_stable'])}." if lqr else ".")
+                       + " Dominant mode = the closed-loop pole of largest modulus (the spectral radius); gain margin as a factor."))
+        rows = []
+        for i, x in enumerate(st["X0_m"]):
+            cells = [fmt(x, 1e3), fmt(st["stable"][i]), fmt(st["spectral_radius"][i]), fmt(st["damping_ratio"][i]),
+                     fmt(st["gain_margin"][i]), fmt(st["phase_margin_deg"][i])]
+            if lqr:
+                cells += [fmt(st["lqr_stable"][i]), fmt(st["lqr_damping_ratio"][i])]
+            rows.append(cells)
+        B.append(_table(["X₀ [mm]", "stable", "spectral radius [-]", "ζ [-]", "gain margin [-]", "phase margin [deg]"]
+                        + (["LQR stable", "LQR ζ [-]"] if lqr else []), rows))
+    else:
+        B.append(("p", "n/a: " + meta["components"].get("stability", {}).get("detail", "no sweep")))
 
     B.append(("h", 2, "Every move of the sequence"))
     names = list(res["plans"])
@@ -215,6 +255,12 @@ def render_html(blocks: list[tuple], figdir: Path) -> str:
 def _finish_table(exp: Experiment) -> None:
     ref = exp.results["reference"]
     tf_star = ref["tf_star_s"][ref["longest_index"]]
+    for e in exp.results["pareto"]["planners"].values():
+        pts = [i for i, t in enumerate(e["tf_s"]) if t <= (1 + KNEE_TOLERANCE) * tf_star
+               and e["jerk_peak_1khz_m_s3"][i] is not None]
+        i = min(pts, key=lambda i: e["jerk_peak_1khz_m_s3"][i]) if pts else None
+        e["knee"] = None if i is None else {"value": e["values"][i], "tf_s": e["tf_s"][i],
+                                            "jerk_peak_1khz_m_s3": e["jerk_peak_1khz_m_s3"][i]}
     for row in exp.results["table_longest"].values():
         tf = row.get("tf_calc_s")
         row["tf_over_star"] = tf / tf_star if tf is not None else None

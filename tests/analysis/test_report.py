@@ -1,0 +1,229 @@
+"""``tsa-topp report``: files, figures, results.json against report.md, user parameters, bad input.
+
+Two quick reports are run in all (the reference one, shared by the module, and one with a user's
+parameter file); the failure cases stop before any planning.
+"""
+from __future__ import annotations
+
+import json
+import re
+import struct
+import xml.etree.ElementTree as ET
+from dataclasses import asdict
+from pathlib import Path
+
+import pytest
+
+from analysis.cli import main
+from analysis.sequence import load_sequence_mm, reference_sequence
+from tests.problems import reference_transition
+from tsa_topp import InvalidParameterError, Limits, TSAParams, Transition, plan_phase_plane, save_toml
+
+FIGURE_STEMS = ("fig1_phase_plane", "fig2_time_scaling", "fig3_tracking", "fig4_tension_torque",
+                "fig5_stability", "fig6_pareto", "fig7_plan_time")
+PNG_SIZE = (800, 500)  # 8 x 5 in at 100 dpi
+# header of report.md -> (key in the json row, factor from SI to the displayed unit); written out
+# here, not imported, so the test checks the report against its own statement of units.
+LONGEST = {
+    "calculated t_f [ms]": ("tf_calc_s", 1e3), "t_f / t_f* [-]": ("tf_over_star", 1.0),
+    "actual t_f [ms]": ("tf_actual_s", 1e3), "overshoot [%]": ("overshoot_pct", 1.0),
+    "T min [N]": ("tension_min_N", 1.0), "T max [N]": ("tension_max_N", 1.0),
+    "τ min [mN·m]": ("torque_min_Nm", 1e3), "τ max [mN·m]": ("torque_max_Nm", 1e3),
+    "RMS power [W]": ("rms_power_W", 1.0), "slack time [ms]": ("slack_time_s", 1e3),
+}
+KAPPA = {"κ_t tracked (E18) [-]": "kappa_t_tracked", "κ_P tracked (E19) [-]": "kappa_P_tracked",
+         "κ_t planned [-]": "kappa_t_plan", "κ_P planned [-]": "kappa_P_plan"}
+TIMES = {"median [ms]": "median_s", "min [ms]": "min_s", "max [ms]": "max_s"}
+
+
+def _run(out: Path, *extra: str) -> int:
+    return main(["report", "--quick", "--no-progress", "--out", str(out), *extra])
+
+
+@pytest.fixture(scope="module")
+def report_dir(tmp_path_factory) -> Path:
+    out = tmp_path_factory.mktemp("quick") / "report"
+    assert _run(out) == 0
+    return out
+
+
+@pytest.fixture(scope="module")
+def results(report_dir) -> dict:
+    return json.loads((report_dir / "results.json").read_text())
+
+
+def _md_tables(text: str) -> list[tuple[list[str], list[list[str]]]]:
+    """Every Markdown table: (header cells, body rows)."""
+    tables, lines = [], text.splitlines()
+    for i, line in enumerate(lines):
+        if line.startswith("|") and i + 1 < len(lines) and lines[i + 1].startswith("|---"):
+            head = [c.strip() for c in line.strip("|").split("|")]
+            body = []
+            for row in lines[i + 2:]:
+                if not row.startswith("|"):
+                    break
+                body.append([c.strip() for c in row.strip("|").split("|")])
+            tables.append((head, body))
+    return tables
+
+
+def _table_with(text: str, header: str):
+    matches = [t for t in _md_tables(text) if header in t[0]]
+    assert matches, f"no table with column {header!r} in report.md"
+    return matches[0]
+
+
+def _same(cell: str, value, scale: float) -> None:
+    if value is None:
+        assert cell in ("n/a", "not settled")
+    else:
+        assert float(cell) == pytest.approx(value * scale, rel=6e-4, abs=1e-12), (cell, value)
+
+
+def _png_size(path: Path) -> tuple[int, int]:
+    data = path.read_bytes()
+    assert data[:8] == b"\x89PNG\r\n\x1a\n" and data[12:16] == b"IHDR"
+    return struct.unpack(">II", data[16:24])
+
+
+def test_every_file_is_written(report_dir):
+    for name in ("report.md", "report.html", "results.json"):
+        assert (report_dir / name).stat().st_size > 500, name
+    for stem in FIGURE_STEMS:
+        assert _png_size(report_dir / f"{stem}.png") == PNG_SIZE, stem
+        assert (report_dir / f"{stem}.png").stat().st_size > 10_000, stem  # not a blank image
+        root = ET.parse(report_dir / f"{stem}.svg").getroot()
+        assert root.tag.endswith("svg") and len(list(root.iter())) > 50, stem
+    leftovers = [p.name for p in report_dir.parent.iterdir() if p.name.startswith(".report.")]
+    assert leftovers == []
+
+
+def test_html_is_self_contained(report_dir):
+    text = (report_dir / "report.html").read_text()
+    assert text.count('src="data:image/png;base64,') == len(FIGURE_STEMS)
+    assert not re.search(r'src="(?!data:)', text)
+
+
+def test_results_json_holds_the_table_keys_and_versions(results):
+    for name, row in results["table_longest"].items():
+        assert {k for k, _ in LONGEST.values()} <= set(row), name
+    for name, row in results["kappa"].items():
+        assert set(KAPPA.values()) <= set(row), name
+    for name, row in results["plan_times"].items():
+        assert set(TIMES.values()) <= set(row) or "error" in row, name
+    for pkg in ("tsa-topp", "numpy", "scipy", "casadi", "toppra", "ruckig", "control"):
+        assert re.match(r"\d+\.\d+", results["meta"]["versions"][pkg]), pkg
+    assert results["meta"]["params_SI"] == asdict(TSAParams())
+    assert results["meta"]["limits_SI"] == asdict(Limits())
+    assert results["meta"]["sequence_mm"] == [list(p) for p in load_sequence_mm(quick=True)]
+
+
+def test_report_numbers_are_those_of_results_json(report_dir, results):
+    md = (report_dir / "report.md").read_text()
+    head, body = _table_with(md, "calculated t_f [ms]")
+    assert [r[0] for r in body] == list(results["table_longest"])
+    checked = 0
+    for row in body:
+        rec = results["table_longest"][row[0]]
+        for h, cell in zip(head, row):
+            if h in LONGEST:
+                key, scale = LONGEST[h]
+                _same(cell, rec[key], scale)
+                checked += 1
+    assert checked >= len(LONGEST)
+    head, body = _table_with(md, "median [ms]")
+    for row in body:
+        for h, cell in zip(head, row):
+            if h in TIMES and "error" not in results["plan_times"][row[0]]:
+                _same(cell, results["plan_times"][row[0]][TIMES[h]], 1e3)
+    if results["kappa"]:
+        head, body = _table_with(md, "κ_t planned [-]")
+        for row in body:
+            for h, cell in zip(head, row):
+                if h in KAPPA:
+                    _same(cell, results["kappa"][row[0]][KAPPA[h]], 1.0)
+    head, body = _table_with(md, "t_f* [ms]")
+    for i, row in enumerate(body):
+        _same(row[head.index("t_f* [ms]")], results["reference"]["tf_star_s"][i], 1e3)
+
+
+def test_reported_bang_bang_time_is_the_core_planners(results):
+    # an independent computation, by the core planner, of the number the report prints first
+    expected = plan_phase_plane(reference_transition()).duration
+    assert results["table_longest"]["phase-plane"]["tf_calc_s"] == pytest.approx(expected, rel=1e-9)
+    assert 0.125 < expected < 0.135  # spec anchor: t_f* ≈ 129.6 ms for 5 -> 30 mm
+
+
+def test_user_parameter_file_changes_the_results(tmp_path, results):
+    params, limits = TSAParams(mass=1.5), Limits(max_torque=30e-3, max_speed=900.0, min_tension=4.0)
+    path = tmp_path / "mine.toml"
+    save_toml(path, params, limits)
+    out = tmp_path / "mine"
+    assert _run(out, "--params", str(path)) == 0
+    mine = json.loads((out / "results.json").read_text())
+    assert mine["meta"]["params_SI"]["mass"] == 1.5
+    assert mine["meta"]["limits_SI"] == asdict(limits)
+    expected = plan_phase_plane(Transition(5e-3, 30e-3, params, limits)).duration
+    got = mine["table_longest"]["phase-plane"]["tf_calc_s"]
+    assert got == pytest.approx(expected, rel=1e-9)
+    assert abs(got - results["table_longest"]["phase-plane"]["tf_calc_s"]) > 1e-3  # > 1 ms apart
+    assert "mine.toml" in (out / "report.md").read_text()
+
+
+def _bad_files(tmp_path: Path) -> dict[str, Path]:
+    good = tmp_path / "good.toml"
+    save_toml(good, TSAParams(), Limits())
+    text = good.read_text()
+    files = {
+        "missing key": re.sub(r"mass_kg = .*\n", "", text),
+        "wrong type": re.sub(r"mass_kg = .*\n", 'mass_kg = "2 kg"\n', text),
+        "out of range": re.sub(r"max_torque_Nm = .*\n", "max_torque_Nm = -0.035\n", text),
+        # loads, but cannot hold the payload at 30 mm: fails inside the run, after the temp dir exists
+        "infeasible": re.sub(r"max_torque_Nm = .*\n", "max_torque_Nm = 0.012\n", text),
+    }
+    out = {}
+    for name, body in files.items():
+        out[name] = tmp_path / f"{name.replace(' ', '_')}.toml"
+        out[name].write_text(body)
+    return out
+
+
+@pytest.mark.parametrize("case", ["missing key", "wrong type", "out of range", "infeasible"])
+def test_bad_params_exit_2_and_leave_no_report(tmp_path, capsys, case):
+    path = _bad_files(tmp_path)[case]
+    out = tmp_path / "rep"
+    assert _run(out, "--params", str(path)) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("tsa-topp: error:") and "\n" not in err
+    assert not out.exists()
+    assert [p.name for p in tmp_path.iterdir() if p.name.startswith(".rep")] == []
+
+
+def test_failed_run_keeps_the_previous_report_untouched(tmp_path):
+    out = tmp_path / "rep"
+    out.mkdir()
+    (out / "marker").write_text("old")
+    assert _run(out, "--params", str(_bad_files(tmp_path)["infeasible"])) == 2
+    assert [p.name for p in out.iterdir()] == ["marker"]
+
+
+def test_reference_sequence_file():
+    seq = load_sequence_mm()
+    strokes = [abs(b - a) for a, b in seq]
+    assert seq[strokes.index(max(strokes))] == (5.0, 30.0) and strokes.count(max(strokes)) == 1
+    assert all(5.0 <= x <= 30.0 for pair in seq for x in pair)
+    assert any(b > a for a, b in seq) and any(b < a for a, b in seq)
+    assert len({x for pair in seq for x in pair}) >= 4
+    assert (5.0, 30.0) in load_sequence_mm(quick=True)
+    trs = reference_sequence(quick=True)
+    assert trs[0].start == pytest.approx(5e-3) and trs[0].goal == pytest.approx(30e-3)
+
+
+def test_sequence_file_errors(tmp_path):
+    broken = tmp_path / "seq.toml"
+    broken.write_text("[[transition]]\nfrom_mm = 5.0\nto_mm = 30.0\n[[transition]]\nfrom_mm = 20.0\nto_mm = 5.0\n")
+    with pytest.raises(InvalidParameterError, match="starts at 20 mm but move 1 ended at 30 mm"):
+        load_sequence_mm(broken)
+    broken.write_text("[[transition]]\nfrom_mm = 5.0\nto_mm = 'far'\n")
+    with pytest.raises(InvalidParameterError, match="to_mm"):
+        load_sequence_mm(broken)
