@@ -57,15 +57,13 @@ class ParetoPoint:
 def jerk_metrics(traj: Trajectory, rate_hz: float = 1000.0) -> dict[str, float]:
     """Continuous-time and sampled jerk measures of a trajectory (see the module docstring)."""
     rep = verify(traj)
-    h = np.diff(traj.breaks)
-    jerk = traj._derivative_coeffs(3)  # piecewise polynomial of X⃛, one row for cubic pieces
     if rep.accel_jump_max > _JUMP_TOL:
         peak, sq = np.inf, np.inf
     else:
         smp = traj.dense(min_samples=20000)
         peak = float(np.max(np.abs(smp.Xddd)))
-        if jerk.shape[0] == 1:  # constant jerk per piece: exact integral
-            sq = float(np.sum(jerk[0] ** 2 * h))
+        if traj.degree == 3:  # constant jerk 6 c_0 per piece: exact integral
+            sq = float(np.sum((6.0 * traj.coeffs[0]) ** 2 * np.diff(traj.breaks)))
         else:
             sq = float(np.trapezoid(smp.Xddd**2, smp.t))
     smp = traj.sample(rate_hz)

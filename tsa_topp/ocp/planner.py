@@ -4,11 +4,16 @@
 and re-solves it for any transition and weight; :func:`get_planner` caches planners, so
 :func:`plan_ocp` and :func:`plan_ocp_jerk` pay the CasADi build once per configuration.
 
-The node constraints do not see the states between nodes. Every plan is therefore judged by
+The node constraints do not see the states between nodes. A constrained quantity g(t) that keeps
+its bound at both ends of an interval of length h can exceed it inside by at most h²/8 · max|g̈|,
+so the node bounds start backed off by a relative margin ε₀ = MARGIN_AT_100 · (100/N)² (second
+order in h; MARGIN_AT_100 covers the excess measured at N = 100 for w_x > 0: 1.5e-4 for ``ocp``,
+3.4e-4 for ``ocp-jerk`` at its default weight). Every plan is then judged by
 :func:`~tsa_topp.verify.verify` (dense sampling of the returned polynomials with the exact model);
-if a bound is exceeded in between, the node bounds are backed off by a relative margin ε twice the
-measured excess and the NLP is re-solved from its own solution (ε is in ``info["margin"]``), as
-:func:`~tsa_topp.phase_plane.plan_phase_plane` does.
+if a bound is still exceeded in between, ε is raised to twice the measured excess plus ε and the
+NLP re-solved from its own solution (ε is in ``info["margin"]``), as
+:func:`~tsa_topp.phase_plane.plan_phase_plane` does. The sequence of margins depends only on the
+case, never on the warm start.
 """
 from __future__ import annotations
 
@@ -32,6 +37,8 @@ from .transcription import Transcription, build
 __all__ = ["OCPPlanner", "OCPSolution", "get_planner", "plan_ocp", "plan_ocp_jerk", "initial_guess"]
 
 _MAX_MARGIN_ROUNDS = 6
+#: initial relative back-off at N = 100 (scaled by (100/N)², see the module docstring)
+MARGIN_AT_100 = 5e-4
 #: phase-plane grids tried for the initial guess (a coarse grid is 4 ms; it can trip where a finer
 #: one does not, so the finer ones are the fallback)
 _GUESS_GRIDS = (200, 500, 2000)
@@ -130,6 +137,7 @@ class OCPPlanner:
                 raise InvalidParameterError(f"max_jerk = {max_jerk!r} m/s³ must be finite and > 0")
         tr = self.transcription
         case = (transition.start, transition.goal, w, max_jerk)
+        margin0 = MARGIN_AT_100 * (100.0 / pb.intervals) ** 2
         sol = None
         if warm_start is not None:
             if not isinstance(warm_start, Trajectory):
@@ -139,13 +147,13 @@ class OCPPlanner:
                 sol = None
         if sol is not None:
             x0, lam_x, lam_g, T = sol.x, sol.lam_x, sol.lam_g, sol.t_ref
-            margin = sol.margin if sol.case == case else 0.0
+            margin = sol.margin if sol.case == case else margin0
             source = "solution"
         else:
             guess = warm_start if warm_start is not None else initial_guess(transition)
             x0, T = self._resample(guess)
             lam_x = lam_g = None
-            margin = 0.0
+            margin = margin0
             source = "trajectory" if warm_start is not None else "phase-plane"
         abs_delta = abs(transition.delta)
         u_bound = math.inf if max_jerk is None else max_jerk / abs_delta * T**3
@@ -184,7 +192,7 @@ class OCPPlanner:
                     ocp_solution=OCPSolution(pb, x0, lam_x, lam_g, T, margin, case),
                 )
                 return traj
-            margin = max(2.0 * margin, 2.0 * report.max_violation + 1e-9)
+            margin = margin + 2.0 * report.max_violation + 1e-9
         raise PlannerError(
             f"{pb.variant} plan still breaks a bound after {_MAX_MARGIN_ROUNDS} back-off rounds "
             f"(margin {margin:.3g}): {'; '.join(report.problems)}"

@@ -40,9 +40,12 @@ MIN_INTERVALS = 10
 
 #: Default payload-space smoothing weights w_x. ``ocp`` defaults to the pure time-optimal problem
 #: (its s̈ is piecewise constant anyway, its torque jumps); ``ocp-jerk`` to the knee of the Pareto
-#: sweep on the 5 → 30 mm reference (benchmarks/bench_ocp.py): the smoothest plan whose t_f stays
-#: within 5 % of the bang-bang t_f*.
-DEFAULT_SMOOTHING = {"ocp": 0.0, "ocp-jerk": 1e-7}
+#: sweep on the 5 → 30 mm reference (benchmarks/bench_ocp.py, N = 100, 10 weights per decade): the
+#: smoothest plan whose t_f stays within 5 % of the bang-bang t_f* (+4.98 %, peak jerk 1.5e3 m/s³
+#: instead of 6.4e3 at w_x → 0). w_x is in payload space, so it carries over to other strokes:
+#: measured +2.5 % … +10.4 % over t_f* on 11 strokes of 1 … 36 mm (shorter moves are slowed relatively more,
+#: since the jerk needed for a given relative ramp grows as t_f shrinks).
+DEFAULT_SMOOTHING = {"ocp": 0.0, "ocp-jerk": 4e-7}
 
 
 @dataclass(frozen=True)
