@@ -176,3 +176,11 @@ def test_cli_plans_with_ruckig(capsys):
     assert rec["method"] == "ruckig" and rec["feasible"] and rec["max_jerk"] == 50.0
     assert rec["jerk_peak_m_s3"] <= 50.0 * (1 + 1e-9) and rec["accel_jump_max_m_s2"] < 1e-6
     assert rec["search_iterations"] >= 1 and rec["velocity_scale"] >= 1.0
+
+
+def test_default_jerk_is_the_peak_jerk_of_the_ocp_knee_plan():
+    from tsa_topp.ocp import plan_ocp_jerk
+
+    peaks = [verify(plan_ocp_jerk(tr)).jerk_peak for tr in (reference_transition(), Transition(30e-3, 5e-3))]
+    assert all(abs(p / DEFAULT_MAX_JERK - 1) < 0.1 for p in peaks), (
+        f"the OCP knee plan now peaks at {peaks} m/s³: update DEFAULT_MAX_JERK and its comment")
