@@ -93,8 +93,8 @@ DEFAULT_MAX_JERK = 1.5e3
 EXPANSION_RTOL = 1e-3
 
 _X_NODES = 129
-_GRID_MARGIN = 1e-3
 _V_NODES = 65
+_GRID_MARGIN = 1e-3  # relative back-off of the grid extrema (module docstring)
 _MAX_SWEEPS = 4
 _MAX_BRACKET_STEPS = 40
 _NAMES = ("velocity", "max_acceleration", "min_acceleration")
@@ -144,7 +144,7 @@ def _accel_box(ts: TimeScaling, speeds: np.ndarray) -> tuple[np.ndarray, np.ndar
 
 
 def _worst_case_curves(ts: TimeScaling, speeds: np.ndarray):
-    """A⁻(v), A⁺(v) of the module docstring at the grid speeds (running extrema), and where."""
+    """A⁻(v), A⁺(v) of the module docstring at the grid speeds (running extrema), shape (len(speeds),)."""
     x_lo, x_hi = _accel_box(ts, speeds)
     # an empty interval has lo > hi; min/max over X then make A⁻ ≥ A⁺, which rejects that speed
     a_hi = np.minimum.accumulate(np.min(x_hi, axis=1))
@@ -192,7 +192,8 @@ def _pieces(out: ruckig.Trajectory) -> tuple[np.ndarray, np.ndarray]:
     if brake.duration > 0.0:  # never from rest, but ruckig prepends it when the start is outside limits
         phases += list(zip(brake.t, brake.p, brake.v, brake.a, brake.j))
     phases += list(zip(profile.t, profile.p[:-1], profile.v[:-1], profile.a[:-1], profile.j))
-    phases = [ph for ph in phases if ph[0] > 0.0]
+    # drop empty phases (and round-off slivers, which would make the breaks non-increasing)
+    phases = [ph for ph in phases if ph[0] > 1e-12 * out.duration]
     dt = np.array([ph[0] for ph in phases])
     coeffs = np.array([[j / 6.0, a / 2.0, v, p] for _, p, v, a, j in phases]).T
     return np.concatenate([[0.0], np.cumsum(dt)]), coeffs
@@ -233,10 +234,11 @@ def guaranteed_limits(transition: Transition, max_jerk: float = DEFAULT_MAX_JERK
     max_jerk : float — jerk limit [m/s³]; picks, among admissible speed limits, the box with the
         shortest ruckig duration
     x_nodes, v_nodes : int — grid of contractions along the stroke and of speeds in [0, v_ceiling]
+        (≥ 2 each)
 
     Returns
     -------
-    RuckigLimits
+    RuckigLimits — the grid extrema with the accelerations backed off by ``_GRID_MARGIN``
 
     Raises
     ------
@@ -244,6 +246,9 @@ def guaranteed_limits(transition: Transition, max_jerk: float = DEFAULT_MAX_JERK
         start and stop everywhere on the stroke under the limits).
     """
     j = _check_jerk(max_jerk)
+    for name, n in (("x_nodes", x_nodes), ("v_nodes", v_nodes)):
+        if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 2:
+            raise InvalidParameterError(f"{name} = {n!r} must be an integer >= 2")
     ts = TimeScaling(transition, np.linspace(0.0, 1.0, int(x_nodes)))
     v_ceiling = float(np.min(ts.sd_max())) * abs(transition.delta)
     speeds = np.linspace(0.0, v_ceiling, int(v_nodes))
