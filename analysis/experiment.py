@@ -20,14 +20,14 @@ from typing import Any
 
 import numpy as np
 
-from tsa_topp import Limits, TSAParams, Trajectory, Transition, phase_plane_profile, verify
+from tsa_topp import InvalidParameterError, Limits, TSAParams, Trajectory, Transition, phase_plane_profile, verify
 from tsa_topp.phase_plane import PhasePlaneProfile
 
 from . import components, registry
 from .sequence import longest_index, reference_sequence
 
 __all__ = ["ExperimentConfig", "Experiment", "run_experiment", "plan_metrics", "REFERENCE_PLANNER",
-           "N_OPTIONS", "SWEEP_OPTIONS"]
+           "N_OPTIONS", "SWEEP_OPTIONS", "PARTS", "TABLE_KEYS"]
 
 #: The bang-bang plan every ratio is taken against (exact time-optimal, spec §2.3).
 REFERENCE_PLANNER = "phase-plane"
@@ -38,6 +38,8 @@ N_OPTIONS = ("intervals", "gridpoints")
 #: (1e-4 lengthens the 5 -> 30 mm ``ocp`` plan by ~0.5 %), jerk in m/s³.
 SWEEP_OPTIONS = {"smoothing_weight": 1e-4, "max_jerk": 500.0}
 _TF_STAR_GRIDPOINTS = 2000
+#: The parts of the experiment after planning the sequence.
+PARTS = ("tracking", "plan_times", "pareto", "stability")
 
 
 @dataclass(frozen=True)
@@ -312,6 +314,7 @@ def run_experiment(
     progress: bool = True,
     planners: list[str] | None = None,
     config: ExperimentConfig | None = None,
+    parts: tuple[str, ...] = PARTS,
 ) -> Experiment:
     """Run the reference experiment.
 
@@ -322,6 +325,8 @@ def run_experiment(
     progress : bool — tqdm progress bars on stderr
     planners : list of registry names, optional — default: every registered planner
     config : ExperimentConfig, optional — overrides the sizes chosen by ``quick``
+    parts : which parts of :data:`PARTS` to run besides planning the sequence (the notebooks run
+        one or two); the results of a part left out are empty and marked as not run
 
     Returns
     -------
@@ -348,14 +353,24 @@ def run_experiment(
     tf_star = [phase_plane_profile(tr, _TF_STAR_GRIDPOINTS).duration for tr in transitions]
     res["reference"] = {"gridpoints": _TF_STAR_GRIDPOINTS, "tf_star_s": tf_star, "longest_index": exp.longest}
     _plan_sequence(exp, names, progress, problems)
-    _track_sequence(exp, progress, problems)
+    unknown = sorted(set(parts) - set(PARTS))
+    if unknown:
+        raise InvalidParameterError(f"unknown experiment part(s) {', '.join(unknown)}; valid: {', '.join(PARTS)}")
+    not_run = {"available": False, "detail": "not run (left out of this experiment)"}
+    res["tracking"], res["plan_times"], res["plan_time_vs_n"], res["stability"] = {}, {}, {}, {}
+    res["pareto"] = {"tf_star_s": tf_star[exp.longest], "planners": {}}
+    res["meta"]["components"] = {"tracking": dict(not_run), "stability": dict(not_run)}
+    if "tracking" in parts:
+        _track_sequence(exp, progress, problems)
     res["kappa"] = _kappas(exp, exp.tracking_api)
-    _plan_times(exp, cfg, progress, problems)
-    _pareto(exp, cfg, progress, problems)
+    if "plan_times" in parts:
+        _plan_times(exp, cfg, progress, problems)
+    if "pareto" in parts:
+        _pareto(exp, cfg, progress, problems)
     stab = components.stability()
-    res["meta"]["components"]["stability"] = stab.status()
-    res["stability"] = {}
-    if stab.available:
+    if "stability" in parts:
+        res["meta"]["components"]["stability"] = stab.status()
+    if "stability" in parts and stab.available:
         try:
             exp.stability, res["stability"] = stab.sweep(params, 12 if cfg.quick else 40)
         except Exception as exc:

@@ -3,22 +3,20 @@
 Each ``fig_*`` function returns a matplotlib Figure of :data:`FIGSIZE` inches at :data:`DPI` (so
 every PNG is exactly 800 × 500 px); :func:`save_all` writes them as PNG and SVG. Units at this edge
 only: ms, mm, mN·m. A part the experiment could not run is drawn as an empty panel saying why —
-never as made-up curves. matplotlib (Agg backend) is imported here and in the report only.
+never as made-up curves. matplotlib is imported here only (object API, no pyplot), and this module
+only by the report and the notebooks.
 """
 from __future__ import annotations
 
 from pathlib import Path
 from typing import Any
 
-import matplotlib
+import numpy as np
+from matplotlib.figure import Figure
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+from tsa_topp.constraints import TimeScaling
 
-from tsa_topp.constraints import TimeScaling  # noqa: E402
-
-from .experiment import REFERENCE_PLANNER, Experiment  # noqa: E402
+from .experiment import REFERENCE_PLANNER, Experiment
 
 __all__ = ["FIGSIZE", "DPI", "FIGURES", "save_all", "fig_phase_plane", "fig_time_scaling",
            "fig_tracking", "fig_tension_torque", "fig_stability", "fig_pareto", "fig_plan_time"]
@@ -30,7 +28,10 @@ _DWELL = 0.05  # s of rest drawn between moves when a sequence is shown from its
 
 
 def _figure(rows: int = 1, sharex: bool = True):
-    fig, axes = plt.subplots(rows, 1, figsize=FIGSIZE, dpi=DPI, sharex=sharex, squeeze=False)
+    # the object API, not pyplot: no global figure registry, no backend switch (a notebook keeps its
+    # inline backend; files are written by the Agg canvas savefig picks for PNG and SVG)
+    fig = Figure(figsize=FIGSIZE, dpi=DPI)
+    axes = fig.subplots(rows, 1, sharex=sharex, squeeze=False)
     return fig, list(axes[:, 0])
 
 
@@ -296,10 +297,7 @@ def save_all(exp: Experiment, outdir: str | Path) -> dict[str, dict[str, str]]:
     written = {}
     for stem, (draw, caption) in FIGURES.items():
         fig = draw(exp)
-        try:
-            fig.savefig(out / f"{stem}.png", dpi=DPI)
-            fig.savefig(out / f"{stem}.svg")
-        finally:
-            plt.close(fig)
+        fig.savefig(out / f"{stem}.png", dpi=DPI)
+        fig.savefig(out / f"{stem}.svg")
         written[stem] = {"png": f"{stem}.png", "svg": f"{stem}.svg", "caption": caption}
     return written
