@@ -16,7 +16,7 @@ $(STAMP): pyproject.toml
 	touch $(STAMP)
 
 report: $(STAMP)
-	$(BIN)/tsa-topp plan --from 5 --to 30 --method phase-plane
+	$(BIN)/tsa-topp report --out report
 
 test: $(STAMP)
 	$(BIN)/python -m pytest -q -n $(JOBS) tests

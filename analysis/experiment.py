@@ -240,6 +240,11 @@ def _kappas(exp: Experiment, api) -> dict[str, Any]:
             if both:
                 kt, kp = api.kappas([b for b, _ in both], [s for _, s in both])
                 entry.update(tracked_transitions=len(both), kappa_t_tracked=kt, kappa_P_tracked=kp)
+            # E18 needs every settling time: say how many moves settled when κ_t is undefined
+            mb = [m for m in exp.results["tracking"][REFERENCE_PLANNER] if m]
+            ms = [m for m in exp.results["tracking"][name] if m]
+            entry["settled_reference"] = sum(bool(m.get("settled")) for m in mb)
+            entry["settled"] = sum(bool(m.get("settled")) for m in ms)
         out[name] = entry
     return out
 

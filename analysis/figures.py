@@ -108,12 +108,13 @@ def _shown_planners(exp: Experiment) -> list[str]:
     return names + exp.smooth_planners()[:2]
 
 
-def _sequence_series(exp: Experiment, name: str, quantity: str):
-    """Concatenated planned and tracked series of one planner over the sequence (t from 0)."""
+def _sequence_series(exp: Experiment, name: str, quantity: str, moves: list[int] | None = None):
+    """Concatenated planned and tracked series of one planner over ``moves`` (default: all; t from 0)."""
     t_plan, y_plan, t_trk, y_trk = [], [], [], []
     offset = 0.0
     tracks = exp.tracks.get(name) or [None] * len(exp.transitions)
-    for traj, trk in zip(exp.plans[name], tracks):
+    moves = range(len(exp.transitions)) if moves is None else moves
+    for traj, trk in ((exp.plans[name][i], tracks[i]) for i in moves):
         if traj is None:
             return None
         window = traj.duration + _DWELL
@@ -157,12 +158,12 @@ def fig_tracking(exp: Experiment):
 
 
 def fig_tension_torque(exp: Experiment):
-    """(4) String tension and motor torque over the sequence, with the limits drawn."""
+    """(4) String tension and motor torque on the longest move (plan and tracked), with the limits."""
     fig, (ax_t, ax_q) = _figure(2)
     lim = exp.transitions[0].limits
-    for name in _shown_planners(exp):
+    for name in _shown_planners(exp)[:2]:
         for ax, q, scale in ((ax_t, "tension", 1.0), (ax_q, "torque", MNM)):
-            ser = _sequence_series(exp, name, q)
+            ser = _sequence_series(exp, name, q, [exp.longest])
             if ser is None:
                 continue
             tp, yp, tt, yt = ser
@@ -180,7 +181,9 @@ def fig_tension_torque(exp: Experiment):
     for ax in (ax_t, ax_q):
         ax.legend(fontsize=6, loc="upper right", ncol=2)
         ax.grid(alpha=0.3)
-    ax_t.set_title("Tension and torque over the sequence" + ("" if exp.tracks else " (plans only)"))
+    tr = exp.transitions[exp.longest]
+    ax_t.set_title(f"Tension and torque, {tr.start * MM:g} → {tr.goal * MM:g} mm"
+                   + (" (tracked: driver saturates at its own bound)" if exp.tracks else " (plans only)"), fontsize=10)
     fig.tight_layout()
     return fig
 
@@ -279,7 +282,7 @@ FIGURES: dict[str, tuple[Any, str]] = {
     "fig1_phase_plane": (fig_phase_plane, "Phase plane (s, ṡ) of the bang-bang and smoothed plans"),
     "fig2_time_scaling": (fig_time_scaling, "s(t), ṡ(t), s̈(t) of the plans on the longest move"),
     "fig3_tracking": (fig_tracking, "Tracked X(t) against the plans over the sequence"),
-    "fig4_tension_torque": (fig_tension_torque, "String tension and motor torque with the limits"),
+    "fig4_tension_torque": (fig_tension_torque, "String tension and motor torque on the longest move, with the limits"),
     "fig5_stability": (fig_stability, "Stability map over the contraction"),
     "fig6_pareto": (fig_pareto, "Pareto front t_f versus peak jerk, t_f* as the wall"),
     "fig7_plan_time": (fig_plan_time, "Plan time versus N per planner (log-log)"),

@@ -52,6 +52,8 @@ KAPPA_COLUMNS = (
     ("kappa_t_plan", "κ_t planned [-]", 1.0),
     ("kappa_P_plan", "κ_P planned [-]", 1.0),
     ("transitions", "moves [-]", 1.0),
+    ("settled_reference", "bang-bang settled [-]", 1.0),
+    ("settled", "settled [-]", 1.0),
 )
 PLAN_TIME_COLUMNS = (
     ("median_s", "median [ms]", 1e3),
@@ -141,7 +143,8 @@ def _blocks(res: dict[str, Any], figures: dict[str, dict[str, str]]) -> list[tup
     B.append(("h", 2, "Summary ratios over the sequence"))
     B.append(("p", f"Against {REFERENCE_PLANNER} (bang-bang). κ_t = mean of t_f,bang-bang / t_f,smooth "
                    "(tracked: actual settling times, E18; planned: calculated t_f). κ_P = ∫|τ_b θ̇_b| dt / "
-                   "∫|τ_s θ̇_s| dt summed over the moves (E19)."))
+                   "∫|τ_s θ̇_s| dt summed over the moves (E19). Tracked κ_t is n/a unless every move of both "
+                   "planners settled within the simulated record (the settled columns count them)."))
     rows = [[n, fmt(e["smooth"])] + [fmt(e.get(k), sc) for k, _, sc in KAPPA_COLUMNS]
             for n, e in res["kappa"].items()]
     B.append(_table(["planner", "smooth"] + [h for _, h, _ in KAPPA_COLUMNS], rows) if rows

@@ -145,6 +145,23 @@ def test_report_numbers_are_those_of_results_json(report_dir, results):
     head, body = _table_with(md, "t_f* [ms]")
     for i, row in enumerate(body):
         _same(row[head.index("t_f* [ms]")], results["reference"]["tf_star_s"][i], 1e3)
+        for n, name in enumerate(results["plans"]):
+            rec = results["plans"][name][i]
+            if "error" not in rec:
+                _same(row[2 + n].split()[0], rec["tf_s"], 1e3)
+    head, body = _table_with(md, "knee t_f [ms]")
+    for row in body:
+        knee = results["pareto"]["planners"][row[0]]["knee"]
+        _same(row[head.index("knee t_f [ms]")], knee and knee["tf_s"], 1e3)
+        _same(row[head.index("knee peak jerk [m/s³]")], knee and knee["jerk_peak_1khz_m_s3"], 1.0)
+    st = results["stability"]
+    if st.get("X0_m"):
+        head, body = _table_with(md, "spectral radius [-]")
+        assert len(body) == len(st["X0_m"])
+        for i, row in enumerate(body):
+            _same(row[0], st["X0_m"][i], 1e3)
+            _same(row[head.index("spectral radius [-]")], st["spectral_radius"][i], 1.0)
+            assert row[head.index("stable")] == ("yes" if st["stable"][i] else "no")
 
 
 def test_reported_bang_bang_time_is_the_core_planners(results):
