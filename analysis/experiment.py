@@ -250,6 +250,10 @@ def _kappas(exp: Experiment, api) -> dict[str, Any]:
 
 
 def _timed(name: str, tr: Transition, repeats: int, **options) -> dict[str, Any]:
+    """First call (may build and cache a solver) timed apart from ``repeats`` further calls."""
+    traj, first, err = _call(name, tr, **options)
+    if err is not None:
+        return {"error": err}
     times = []
     for _ in range(repeats):
         traj, wall, err = _call(name, tr, **options)
@@ -257,7 +261,7 @@ def _timed(name: str, tr: Transition, repeats: int, **options) -> dict[str, Any]
             return {"error": err}
         times.append(wall)
     return {"median_s": statistics.median(times), "min_s": min(times), "max_s": max(times),
-            "repeats": repeats, "tf_s": traj.duration}
+            "repeats": repeats, "first_call_s": first, "tf_s": traj.duration}
 
 
 def _plan_times(exp: Experiment, cfg: ExperimentConfig, show: bool, problems: list[str]) -> None:
@@ -275,13 +279,13 @@ def _plan_times(exp: Experiment, cfg: ExperimentConfig, show: bool, problems: li
             res["plan_times"][name] = _timed(name, tr, cfg.repeats)
             continue
         entry = res["plan_time_vs_n"].setdefault(name, {"option": opt, "n": [], "median_s": [], "min_s": [],
-                                                       "max_s": [], "tf_s": []})
+                                                       "max_s": [], "first_call_s": [], "tf_s": []})
         rec = _timed(name, tr, cfg.repeats, **{opt: n})
         if "error" in rec:
             problems.append(f"{name} with {opt}={n}: {rec['error']}")
             continue
         entry["n"].append(n)
-        for k in ("median_s", "min_s", "max_s", "tf_s"):
+        for k in ("median_s", "min_s", "max_s", "first_call_s", "tf_s"):
             entry[k].append(rec[k])
 
 

@@ -262,7 +262,9 @@ def fig_plan_time(exp: Experiment):
             continue
         med = np.asarray(e["median_s"]) * MS
         err = [med - np.asarray(e["min_s"]) * MS, np.asarray(e["max_s"]) * MS - med]
-        ax.errorbar(e["n"], med, yerr=err, marker="o", ms=4, capsize=2, label=f"{name} (N = {e['option']})")
+        bars = ax.errorbar(e["n"], med, yerr=err, marker="o", ms=4, capsize=2, label=f"{name} (N = {e['option']})")
+        ax.plot(e["n"], np.asarray(e["first_call_s"]) * MS, "x:", color=bars[0].get_color(), lw=0.8,
+                label=f"{name}, first call (builds)")
     for name, e in exp.results["plan_times"].items():
         if name not in exp.results["plan_time_vs_n"] and "median_s" in e:
             ax.axhline(e["median_s"] * MS, ls=":", lw=1.2, label=f"{name} (no N)", color="0.3")
@@ -270,7 +272,7 @@ def fig_plan_time(exp: Experiment):
     ax.set_yscale("log")
     ax.set_xlabel("N (intervals or gridpoints)")
     ax.set_ylabel("plan time [ms]")
-    ax.set_title("Plan time per planner on the longest move (median, min–max)")
+    ax.set_title("Plan time per planner on the longest move (median, min–max of repeated calls)", fontsize=10)
     ax.legend(fontsize=7)
     ax.grid(alpha=0.3, which="both")
     fig.tight_layout()

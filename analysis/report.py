@@ -60,6 +60,7 @@ PLAN_TIME_COLUMNS = (
     ("min_s", "min [ms]", 1e3),
     ("max_s", "max [ms]", 1e3),
     ("repeats", "runs [-]", 1.0),
+    ("first_call_s", "first call [ms]", 1e3),
 )
 _PARAM_ROWS = (  # (field, symbol, display scale, unit)
     ("length", "L", 1e3, "mm"), ("radius", "r", 1e3, "mm"), ("mass", "m", 1.0, "kg"),
@@ -152,7 +153,9 @@ def _blocks(res: dict[str, Any], figures: dict[str, dict[str, str]]) -> list[tup
 
     B.append(("h", 2, "Plan times on the longest move"))
     B.append(("p", "Wall time of one call through the registry (planning plus the planner's own "
-                   "verification), default options, repeated runs in one process."))
+                   "verification), default options, repeated runs in one process after a first call that "
+                   "is timed apart (it may build and cache a solver). Other processes on the machine "
+                   "share its cores; benchmarks/ holds the controlled timing runs."))
     rows = [[n] + [fmt(e.get(k), sc) for k, _, sc in PLAN_TIME_COLUMNS] + [e.get("error", "")]
             for n, e in res["plan_times"].items()]
     B.append(_table(["planner"] + [h for _, h, _ in PLAN_TIME_COLUMNS] + ["error"], rows))

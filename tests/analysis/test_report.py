@@ -33,7 +33,7 @@ LONGEST = {
 }
 KAPPA = {"κ_t tracked (E18) [-]": "kappa_t_tracked", "κ_P tracked (E19) [-]": "kappa_P_tracked",
          "κ_t planned [-]": "kappa_t_plan", "κ_P planned [-]": "kappa_P_plan"}
-TIMES = {"median [ms]": "median_s", "min [ms]": "min_s", "max [ms]": "max_s"}
+TIMES = {"median [ms]": "median_s", "min [ms]": "min_s", "max [ms]": "max_s", "first call [ms]": "first_call_s"}
 
 
 def _run(out: Path, *extra: str) -> int:
