@@ -11,6 +11,7 @@ from dataclasses import dataclass
 from typing import Any, Callable
 
 from baselines.ruckig_planner import plan_ruckig
+from baselines.toppra_planner import plan_toppra
 from tsa_topp import InvalidParameterError, Trajectory, Transition, plan_phase_plane
 from tsa_topp.ocp import plan_ocp, plan_ocp_jerk
 
@@ -47,6 +48,10 @@ def _register(spec: PlannerSpec) -> None:
 _register(PlannerSpec(
     "phase-plane", plan_phase_plane, ("gridpoints",),
     "exact time-optimal bang-bang by phase-plane integration (the reference t_f*)",
+))
+_register(PlannerSpec(
+    "toppra", plan_toppra, ("gridpoints", "solver", "parametrizer"),
+    "bang-bang by toppra (TOPP-RA) with torque/tension as proved conservative linear rows, re-linearized",
 ))
 _register(PlannerSpec(
     "ruckig", plan_ruckig, ("max_jerk",),
