@@ -3,6 +3,7 @@ IPOPT against fatrop, and the smoothing sweep (Pareto front and its knee).
 
 Every time is the median of ``--repeats`` runs of the same transition on this machine, all in one
 run. Run:  .venv/bin/python benchmarks/bench_ocp.py [--repeats 15] [--quick] [--json out.json]
+          [--sections baselines,intervals,solvers,sweep]
 
 "warm" means warm-started from the previous solution of the same case (the re-plan of a move);
 "next" means warm-started from the solution of another move (the next transition of a sequence);
@@ -45,6 +46,8 @@ def bench_vs_baselines(tr: Transition, repeats: int) -> dict:
     for name in ("phase-plane", "toppra", "ruckig"):
         if name in registry.PLANNERS:
             out[name] = median_time(lambda: registry.plan(tr, name), repeats)
+    if "toppra" in registry.PLANNERS:  # same grid size as the OCP
+        out["toppra K=100"] = median_time(lambda: registry.plan(tr, "toppra", gridpoints=100), repeats)
     for variant in ("ocp", "ocp-jerk"):
         pl = OCPPlanner(tr.params, tr.limits, 100, variant, "ipopt")
         first = pl.solve(tr)
@@ -55,7 +58,7 @@ def bench_vs_baselines(tr: Transition, repeats: int) -> dict:
         w = pl.solve(tr, warm_start=first)
         print(f"  {variant:8s} iterations cold {first.info['iterations']}, warm {w.info['iterations']}, "
               f"rounds {w.info['rounds']}, margin {w.info['margin']:.2e}")
-    base = "toppra" if "toppra" in out else "phase-plane"
+    base = "toppra K=100" if "toppra" in out else "phase-plane"
     for k, v in out.items():
         print(f"  {k:16s} {v * 1e3:8.2f} ms   ({v / out[base]:5.2f} x {base})")
     return {"times_s": out, "baseline": base}
@@ -144,14 +147,18 @@ def main(argv=None) -> int:
     ap.add_argument("--repeats", type=int, default=15)
     ap.add_argument("--quick", action="store_true", help="N up to 400, coarser sweep")
     ap.add_argument("--json", metavar="FILE", help="also write the numbers as JSON")
+    ap.add_argument("--sections", default="baselines,intervals,solvers,sweep",
+                    help="comma-separated subset of baselines,intervals,solvers,sweep")
     args = ap.parse_args(argv)
     tr = reference_transition()
-    res = {
-        "baselines": bench_vs_baselines(tr, args.repeats),
-        "intervals": bench_vs_intervals(tr, args.repeats, (50, 100, 200, 400) if args.quick else (50, 100, 200, 400, 800)),
-        "solvers": bench_solvers(args.repeats),
-        "sweep": bench_sweep(tr, args.quick),
+    Ns = (50, 100, 200, 400) if args.quick else (50, 100, 200, 400, 800)
+    sections = {
+        "baselines": lambda: bench_vs_baselines(tr, args.repeats),
+        "intervals": lambda: bench_vs_intervals(tr, args.repeats, Ns),
+        "solvers": lambda: bench_solvers(args.repeats),
+        "sweep": lambda: bench_sweep(tr, args.quick),
     }
+    res = {name: sections[name]() for name in args.sections.split(",")}
     if args.json:
         Path(args.json).write_text(json.dumps(res, indent=2, default=float))
     return 0
