@@ -23,7 +23,7 @@ import numpy as np
 from tsa_topp import InvalidParameterError, Trajectory
 
 from .controller import CONTROL_PERIOD, ReferenceGains, Sensors
-from .plant import Plant, PlantConfig
+from .plant import Plant, PlantConfig, PlantState
 
 __all__ = ["TrackingResult", "track", "DEFAULT_HOLD"]
 
@@ -108,7 +108,7 @@ def _quantizer(step: float) -> Callable[[float], float]:
 def track(trajectory: Trajectory, gains: Callable[[float], Sequence[float]] | None = None,
           plant: PlantConfig | None = None, sensors: Sensors | None = None, hold: float = DEFAULT_HOLD,
           period: float = CONTROL_PERIOD, feedforward: bool = True, preview: int = 0,
-          band: float | None = None) -> TrackingResult:
+          band: float | None = None, initial_state: PlantState | None = None) -> TrackingResult:
     """Track ``trajectory`` in closed loop on the simulated testbed.
 
     Parameters
@@ -122,6 +122,8 @@ def track(trajectory: Trajectory, gains: Callable[[float], Sequence[float]] | No
     feedforward : bool — add the plan's τ* (E17); False is feedback only
     preview : int — read the plan this many samples ahead (0 = plain E17)
     band : float, optional — settling band for the metrics [m] (default of :mod:`analysis.metrics`)
+    initial_state : PlantState, optional — plant state at t = 0 (default: rest at the start with the
+        string at its reference load); the held torque is still the resting feedforward
 
     Returns
     -------
@@ -154,7 +156,7 @@ def track(trajectory: Trajectory, gains: Callable[[float], Sequence[float]] | No
     nth = rng.normal(0.0, sens.noise_theta, n) if sens.noise_theta > 0 else np.zeros(n)
     nx = rng.normal(0.0, sens.noise_X, n) if sens.noise_X > 0 else np.zeros(n)
 
-    s = pl.rest_state(tr.start)
+    s = initial_state.copy() if initial_state is not None else pl.rest_state(tr.start)
     rows = np.empty((n, 15))
     w = float(rest.torque[0])  # held torque: the controller has been holding the start
     th_prev = qth(s.theta + nth[0])

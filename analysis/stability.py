@@ -31,10 +31,12 @@ from .plant import Plant, PlantConfig, PlantState
 
 __all__ = [
     "linearize_plant", "discrete_plant", "controller_ss", "analyze_point", "LoopAnalysis",
-    "stability_sweep", "StabilitySweep", "lqr_schedule", "DEFAULT_SWEEP_MM",
+    "stability_sweep", "StabilitySweep", "lqr_schedule", "DEFAULT_SWEEP_MM", "linear_initial_response",
+    "gain_range",
 ]
 
 DEFAULT_SWEEP_MM = (1.0, 2.0, 3.0, 5.0, 8.0, 12.0, 16.0, 20.0, 25.0, 30.0, 35.0, 40.0, 45.0, 50.7)
+_MARGIN_POINTS = 2000
 _STEPS = np.array([1e-5, 1e-3, 1e-8, 1e-6])  # central-difference steps for θ, ω, X, V (SI)
 
 
@@ -90,6 +92,14 @@ def controller_ss(g: Sequence[float], a: float, period: float = CONTROL_PERIOD) 
     return ct.ss(A, B, C, D, period, inputs=["theta", "X", "w"], outputs=["v"])
 
 
+def _freq_response(sys: ct.StateSpace, z: np.ndarray) -> np.ndarray:
+    """SISO C (zI − A)⁻¹ B + D at the points z, shape (m,), by one batched solve."""
+    n = sys.nstates
+    M = z[:, None, None] * np.eye(n)[None] - sys.A[None]
+    x = np.linalg.solve(M, np.broadcast_to(sys.B.astype(complex), (z.size, n, 1)))
+    return (sys.C @ x)[:, 0, 0] + sys.D[0, 0]
+
+
 @dataclass(frozen=True)
 class LoopAnalysis:
     """Linearized closed loop at one contraction.
@@ -138,7 +148,12 @@ def analyze_point(X0: float, gains: GainLaw | None = None, config: PlantConfig |
     wn = float(abs(s))
     zeta = float(-s.real / wn) if wn > 0 else 1.0
     loop = -(kc * pd)  # broken at the torque command: v → (θ, X, w) → v
-    gm, pm, *_ = ct.stability_margins(ct.ss(loop.A, loop.B, loop.C, loop.D, period))
+    # Margins from a dense frequency response: on the state-space loop ct.stability_margins falls
+    # back to a coarse method here and reported a spurious crossing (gm 0.68 at 30 mm where the
+    # closed-loop poles stay stable for gains ×0.01…×3.3); on this grid it agrees with gain_range.
+    w = np.logspace(-1, np.log10(np.pi / period * 0.99999), _MARGIN_POINTS)
+    H = _freq_response(loop, np.exp(1j * w * period))
+    gm, pm, *_ = ct.stability_margins(ct.frd(H, w))
     kx = g[:4]
     cont = np.linalg.eigvals(sys_c.A - sys_c.B @ kx[None, :])
     return LoopAnalysis(float(X0), poles, rho < 1.0, rho, wn, zeta, float(gm), float(pm), cont, cl)
@@ -199,3 +214,46 @@ def lqr_schedule(X_grid: Sequence[float] | None = None, config: PlantConfig | No
         k, _, _ = ct.dlqr(pd.A, pd.B, Q, R)
         K.append(np.asarray(k).ravel())
     return ScheduledGains(xs, np.array(K), f"dlqr x_scale={tuple(x_scale)} u_scale={u_scale}")
+
+
+def linear_initial_response(X0: float, dX: float, samples: int, gains: GainLaw | None = None,
+                            config: PlantConfig | None = None, sensors: Sensors | None = None,
+                            period: float = CONTROL_PERIOD) -> np.ndarray:
+    """Payload deviation X_k − X₀ [m], shape (samples,), of the linear digital loop after the
+    payload starts displaced by ``dX`` [m] at rest (motor at θ₀, held torque at its rest value,
+    the firmware's first reading already taken). The nonlinear counterpart is
+    :func:`analysis.simulate.track` with ``initial_state`` (the tests compare the two)."""
+    cl = analyze_point(X0, gains, config, sensors, period).closed_loop
+    x = np.zeros(cl.nstates)
+    x[2] = dX      # plant X
+    x[6] = dX      # controller: previous X reading
+    out = np.empty(samples)
+    for k in range(samples):
+        out[k] = x[2]
+        x = cl.A @ x
+    return out
+
+
+def gain_range(X0: float, gains: GainLaw | None = None, config: PlantConfig | None = None,
+               sensors: Sensors | None = None, lo: float = 1e-3, hi: float = 1e3) -> tuple[float, float]:
+    """Factors (k_min, k_max) around 1 between which k·gains keeps the digital loop stable.
+
+    Found by bisection on the spectral radius, searched within [lo, hi]; (nan, nan) if the loop is
+    unstable at k = 1. Complements ``ct.stability_margins``, whose single gain margin can be a
+    lower (gain-reduction) margin for this conditionally stable loop.
+    """
+    base = gains or ReferenceGains(params=(config or PlantConfig()).params)
+    scaled = lambda k: (lambda X: tuple(k * np.asarray(base(X))))  # noqa: E731
+    ok = lambda k: analyze_point(X0, scaled(k), config, sensors).stable  # noqa: E731
+    if not ok(1.0):
+        return float("nan"), float("nan")
+
+    def edge(a: float, b: float) -> float:  # a stable, b unstable (or the search bound)
+        if ok(b):
+            return b
+        for _ in range(30):
+            m = np.sqrt(a * b)
+            a, b = (m, b) if ok(m) else (a, m)
+        return float(np.sqrt(a * b))
+
+    return edge(1.0, lo), edge(1.0, hi)
