@@ -54,7 +54,8 @@ from tsa_topp import model
 from tsa_topp.constraints import MotorSpeedConstraint, PathGrid, TensionConstraint, TorqueConstraint
 from tsa_topp.errors import InfeasibleTransitionError, InvalidParameterError, PlannerError, TSAToppError
 from tsa_topp.params import Limits
-from tsa_topp.phase_plane import PhasePlaneProfile, profile_to_trajectory
+from tsa_topp.phase_plane import DEFAULT_GRIDPOINTS as PHASE_PLANE_GRIDPOINTS
+from tsa_topp.phase_plane import PhasePlaneProfile, phase_plane_profile, profile_to_trajectory
 from tsa_topp.trajectory import Trajectory
 from tsa_topp.transition import Transition
 from tsa_topp.verify import verify
@@ -125,7 +126,7 @@ def _build_node(tr: Transition, s: np.ndarray, limits: Limits) -> _Node:
     rest = feasible(np.zeros_like(s))
     if not rest.all():
         k = int(np.flatnonzero(~rest)[0])
-        f, h1, h2 = (v[k] for v in _xdd_bounds(node, np.zeros(1), np.array([k])))
+        f, h1, h2 = (v[0] for v in _xdd_bounds(node, np.zeros(1), np.array([k])))
         culprit = "torque >= -max_torque" if h1 >= h2 else "tension >= min_tension"
         raise InfeasibleTransitionError(
             f"no admissible acceleration at rest at X = {tr.start * 1e3 + s[k] * tr.delta * 1e3:.4g} mm "
@@ -348,25 +349,26 @@ def _check_solver(solver: Any) -> str:
     return wrapper
 
 
-def _diagnose(node: _Node, P, Q, sense, K: np.ndarray, what: str) -> TSAToppError:
-    """Typed error for a toppra failure: where the controllable set broke and which rows bind."""
+def _diagnose(node: _Node, P, sense, K: np.ndarray, what: str) -> TSAToppError:
+    """Typed error for an empty controllable set: where it broke, and whether the exact model
+    (the phase-plane profile, same limits) agrees or only the rows fail."""
     tr = node.transition
     bad = np.flatnonzero(np.isnan(K).any(axis=1))
     k = int(bad[-1]) if bad.size else 0
-    X_mm = (tr.start + node.s[k] * tr.delta) * 1e3
-    f, h1, h2 = (v[0] for v in _xdd_bounds(node, np.zeros(1), np.array([k])))
-    if f < max(h1, h2):
-        return InfeasibleTransitionError(
-            f"{what}: controllable set empty at X = {X_mm:.4g} mm (s = {node.s[k]:.4f}); the exact "
-            f"model admits no Ẍ at rest there (torque allows <= {f:.4g} m/s², "
-            f"{'torque' if h1 >= h2 else 'tension'} needs >= {max(h1, h2):.4g} m/s²)"
-        )
+    where = f"controllable set empty at X = {(tr.start + node.s[k] * tr.delta) * 1e3:.4g} mm (s = {node.s[k]:.4f})"
+    try:
+        # on the phase plane's own default grid: on coarse grids (≈ 100) it can stop on a
+        # fixed-point residual for moves it completes on finer ones
+        exact = phase_plane_profile(tr, PHASE_PLANE_GRIDPOINTS, node.limits)
+    except InfeasibleTransitionError as exc:
+        return InfeasibleTransitionError(f"{what}: {where}; the exact model agrees: {exc}")
     upper = np.where(sense > 0, P[k], np.inf).min()
     j_lo = int(np.argmax(np.where(sense < 0, P[k], -np.inf)))
     return InfeasibleTransitionError(
-        f"{what}: controllable set empty at X = {X_mm:.4g} mm (s = {node.s[k]:.4f}), feasible for "
-        f"the exact model but not under the conservative linear bounds: at rest the torque row allows "
-        f"Ẍ <= {upper:.4g} m/s², the {_SIDES[j_lo // 2][0]} row needs Ẍ >= {P[k, j_lo]:.4g} m/s²"
+        f"{what}: {where}, although the exact model admits the move (phase-plane t_f = "
+        f"{exact.duration * 1e3:.4g} ms): the conservative linear rows are too strict there; at rest "
+        f"the torque row allows Ẍ <= {upper:.4g} m/s², the {_SIDES[j_lo // 2][0]} row needs "
+        f"Ẍ >= {P[k, j_lo]:.4g} m/s²"
     )
 
 
@@ -389,7 +391,7 @@ def _solve_once(node: _Node, x_ref: np.ndarray, wrapper: str):
     ok = toppra.algorithm.ParameterizationReturnCode.Ok
     if code != ok:
         if K is None or np.isnan(K).any():
-            raise _diagnose(node, P, Q, sense, K if K is not None else np.full((node.s.size, 2), np.nan),
+            raise _diagnose(node, P, sense, K if K is not None else np.full((node.s.size, 2), np.nan),
                             f"toppra returned {code.name}")
         raise PlannerError(f"toppra returned {code.name} (forward pass) on {node.s.size} gridpoints")
     if sd is None or not np.all(np.isfinite(sd)):
