@@ -55,6 +55,12 @@ end at their cap and are reported as not binding. The feasible set of factors is
 coordinate ascent depends on the order: the search runs velocity-first and accelerations-first,
 each from the guaranteed box, and keeps the shorter plan (``_ORDERS``).
 
+The search itself is driven by a screening ``verify`` with 10× fewer samples (``_SCREEN_SAMPLES``,
+about 6× cheaper); its boundary lies within a step of the judge's. The judge (``verify`` with its
+defaults) then has the last word: binding factors step back by (1 + rtol) until it passes, and
+the final sweep, which certifies the boundary as above, runs with the judge. On 54 test
+transitions this takes a median of 4 full verify calls (beside ~36 screening ones).
+
 The returned :class:`~tsa_topp.trajectory.Trajectory` is exact: ruckig's profile is piecewise
 cubic in time; its phase durations, start states (p, v, a) and jerks become the PPoly pieces.
 """
@@ -97,6 +103,10 @@ _V_NODES = 65
 _GRID_MARGIN = 1e-3  # relative back-off of the grid extrema (module docstring)
 _MAX_SWEEPS = 4
 _MAX_BRACKET_STEPS = 40
+_MAX_BACKOFF = 20
+#: Samples of the screening verify that drives the search: 10× fewer than the judge's (about 6× cheaper);
+#: its boundary lies within a step of the judge's, which then confirms and certifies it.
+_SCREEN_SAMPLES = 2000
 _NAMES = ("velocity", "max_acceleration", "min_acceleration")
 #: Coordinate orders of the expansion, each started from the guaranteed box; the shorter plan wins.
 #: The feasible set is not a box, so the order matters: velocity first is best on 38 of the 42
@@ -287,10 +297,16 @@ def _expansion_caps(transition: Transition, base: RuckigLimits) -> np.ndarray:
 
 
 class _Search:
-    """Memoized verify of the ruckig plan at scale factors; counts the evaluations."""
+    """Memoized verify of the ruckig plan at scale factors; counts the evaluations.
 
-    def __init__(self, transition: Transition, base: RuckigLimits, max_jerk: float):
+    ``min_samples`` None is the judge itself (``verify`` with its defaults); a number gives the
+    cheaper screening verify of the search.
+    """
+
+    def __init__(self, transition: Transition, base: RuckigLimits, max_jerk: float,
+                 min_samples: int | None = None):
         self.transition, self.base, self.max_jerk = transition, base, max_jerk
+        self.kwargs = {} if min_samples is None else {"min_samples": min_samples}
         self.evaluations = 0
         self._memo: dict[tuple, tuple[Trajectory, VerificationReport]] = {}
 
@@ -299,7 +315,7 @@ class _Search:
         if key not in self._memo:
             self.evaluations += 1
             traj = ruckig_trajectory(self.transition, self.base.scaled(key), self.max_jerk)
-            self._memo[key] = (traj, verify(traj))
+            self._memo[key] = (traj, verify(traj, **self.kwargs))
         return self._memo[key]
 
 
@@ -370,6 +386,16 @@ def _expand_one(search: _Search, f: list[float], i: int, cap: float, rtol: float
     return True
 
 
+def _sweeps(search: _Search, f: list[float], order, caps, rtol: float) -> tuple[list[float], int, bool]:
+    """Coordinate sweeps from the feasible ``f`` until one in which no factor moves."""
+    f = list(f)
+    for sweeps in range(1, _MAX_SWEEPS + 1):
+        moved = [_expand_one(search, f, i, float(caps[i]), rtol) for i in order]
+        if not any(moved):
+            return f, sweeps, True
+    return f, _MAX_SWEEPS, False
+
+
 def plan_ruckig(transition: Transition, max_jerk: float = DEFAULT_MAX_JERK, expand: bool = True,
                 rtol: float = EXPANSION_RTOL) -> Trajectory:
     """Jerk-limited ruckig plan that keeps the TSA's exact constraints (passes ``verify``).
@@ -386,10 +412,12 @@ def plan_ruckig(transition: Transition, max_jerk: float = DEFAULT_MAX_JERK, expa
     -------
     Trajectory — exact piecewise cubic; ``info`` holds ``method`` ("ruckig"), ``plan_time_s``,
     ``max_jerk``, the guaranteed and final limits (``*_guaranteed``, ``*_final``, m/s and m/s²),
+    ``duration_guaranteed_s`` (t_f under the guaranteed limits),
     the scale factors (``velocity_scale``, ``max_acceleration_scale``, ``min_acceleration_scale``),
-    whether each is binding (``*_binding``), ``search_iterations`` (verify calls of the
-    expansion, both orders), and for the chosen order ``search_order``, ``sweeps`` and
-    ``expansion_converged`` (its last sweep confirmed the boundary of every factor).
+    whether each is binding (``*_binding``), ``search_iterations`` (all verify calls, both orders:
+    ``screening_verify_calls`` + ``full_verify_calls``), and for the chosen order
+    ``search_order``, ``sweeps`` and ``expansion_converged`` (the judge's sweeps; converged: its
+    last sweep confirmed the boundary of every factor).
 
     Raises
     ------
@@ -402,31 +430,36 @@ def plan_ruckig(transition: Transition, max_jerk: float = DEFAULT_MAX_JERK, expa
     if isinstance(rtol, bool) or not isinstance(rtol, (int, float)) or not 0.0 < rtol <= 0.1:
         raise InvalidParameterError(f"rtol = {rtol!r} must be a number in (0, 0.1]")
     base = guaranteed_limits(transition, j)
-    search = _Search(transition, base, j)
-    f = [1.0, 1.0, 1.0]
-    traj, rep = search(f)
+    judge = _Search(transition, base, j)
+    traj, rep = judge([1.0, 1.0, 1.0])
     if not rep.feasible:
         raise PlannerError(
             "ruckig plan under the guaranteed limits fails verify (grid of the worst case too coarse?): "
             + "; ".join(rep.problems)
         )
+    f, sweeps, converged, order, screen = [1.0, 1.0, 1.0], 0, not expand, None, None
     caps = _expansion_caps(transition, base) if expand else np.ones(3)
-    best = (traj.duration, f, 0, not expand, None)
-    for order in _ORDERS if expand else ():
-        g, sweeps, converged = [1.0, 1.0, 1.0], 0, False
-        while sweeps < _MAX_SWEEPS:
-            sweeps += 1
-            moved = [_expand_one(search, g, i, float(caps[i]), rtol) for i in order]
-            if not any(moved):
-                converged = True
+    if expand:
+        screen = _Search(transition, base, j, _SCREEN_SAMPLES)
+        found = []
+        for o in _ORDERS:
+            g = _sweeps(screen, [1.0, 1.0, 1.0], o, caps, rtol)[0]
+            found.append((screen(g)[0].duration, g, o))
+        _, f, order = min(found, key=lambda c: c[0])
+        # the judge has the last word: step the binding factors back until it agrees, then certify
+        # the boundary with it (its final sweep probes one step past every factor)
+        binding = [x < c for x, c in zip(f, caps)]
+        for _ in range(_MAX_BACKOFF):
+            if judge(f)[1].feasible:
                 break
-        t_g = search(g)[0].duration
-        if best[4] is None or t_g < best[0]:
-            best = (t_g, g, sweeps, converged, order)
-    _, f, sweeps, converged, order = best
-    traj, rep = search(f)
+            f = [max(1.0, x / (1.0 + rtol)) if b else x for x, b in zip(f, binding)]
+        if not judge(f)[1].feasible:
+            f = [1.0, 1.0, 1.0]
+        f, sweeps, converged = _sweeps(judge, f, order, caps, rtol)
+    traj, rep = judge(f)
     final = base.scaled(f)
-    info: dict[str, Any] = {"method": "ruckig", "max_jerk": j, "rtol": float(rtol)}
+    info: dict[str, Any] = {"method": "ruckig", "max_jerk": j, "rtol": float(rtol),
+                            "duration_guaranteed_s": judge([1.0, 1.0, 1.0])[0].duration}
     for tag, lim in (("guaranteed", base), ("final", final)):
         info[f"max_velocity_{tag}"] = lim.max_velocity
         info[f"max_acceleration_{tag}"] = lim.max_acceleration
@@ -435,7 +468,9 @@ def plan_ruckig(transition: Transition, max_jerk: float = DEFAULT_MAX_JERK, expa
         info[f"{name}_scale"] = float(fac)
         # at the cap no state of the stroke admits the limit: the profile cannot be riding it
         info[f"{name}_binding"] = bool(expand and fac < cap)
-    info.update(search_iterations=search.evaluations, sweeps=sweeps, expansion_converged=converged,
+    screened = 0 if screen is None else screen.evaluations
+    info.update(search_iterations=screened + judge.evaluations, screening_verify_calls=screened,
+                full_verify_calls=judge.evaluations, sweeps=sweeps, expansion_converged=converged,
                 search_order="none" if order is None else ",".join(_NAMES[i] for i in order),
                 plan_time_s=time.perf_counter() - t0)
     traj.info.update(info)

@@ -3,7 +3,8 @@ price of constant limits (how far ruckig's t_f is above t_f*).
 
 Run from the repository root::
 
-    .venv/bin/python benchmarks/bench_ruckig.py [--repeats 5] [--jerk 500] [--methods phase-plane,ruckig]
+    .venv/bin/python benchmarks/bench_ruckig.py [--repeats 5] [--jerk 1500] [--methods phase-plane,ocp-jerk]
+                                                [--quick]
 
 Every planner runs on the same transitions in the same process, interleaved per transition, and
 each time is the median of ``--repeats`` wall-clock runs of the whole planner call (verification
@@ -52,19 +53,25 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeats", type=int, default=5, help="runs per planner and transition (median)")
     ap.add_argument("--jerk", type=float, default=DEFAULT_MAX_JERK, help="ruckig jerk limit [m/s³]")
-    ap.add_argument("--methods", default="phase-plane",
-                    help="other registry planners timed beside ruckig, comma separated (default options)")
+    ap.add_argument("--methods", default="all",
+                    help="other registry planners timed beside ruckig with their default options, comma "
+                         "separated; 'all' (default): every registered planner")
+    ap.add_argument("--quick", action="store_true", help="every third transition only")
     ap.add_argument("--json", metavar="FILE", help="also write the per-transition rows as JSON")
     args = ap.parse_args(argv)
-    others = [m for m in args.methods.split(",") if m]
+    if args.methods == "all":
+        others = [m for m in registry.planner_names() if m != "ruckig"]
+    else:
+        others = [m for m in args.methods.split(",") if m]
     for m in others:
         registry.get_planner(m)
 
     rows = []
-    trs = grid_transitions()
-    print(f"{len(trs)} transitions (reference limits), {args.repeats} repeats, ruckig jerk {args.jerk:g} m/s³")
+    trs = grid_transitions()[::3] if args.quick else grid_transitions()
+    print(f"{len(trs)} transitions (reference limits), {args.repeats} repeats, ruckig jerk {args.jerk:g} m/s³; "
+          f"plan times are medians [ms] of whole planner calls")
     head = f"{'from':>5} {'to':>5} | {'t_f* ms':>8} {'ruckig':>8} {'ratio':>6} {'j->inf':>6} {'guar.':>6} | " \
-           f"{'ruckig ms':>9} {'guar. ms':>8} {'iters':>5}" + "".join(f" | {m[:10]:>10} ms" for m in others)
+           f"{'ruckig ms':>9} {'guar. ms':>8} {'iters':>5}" + "".join(f" | {m[:10]:>10}" for m in others)
     print(head)
     for tr in trs:
         t_star = _t_star(tr)
@@ -85,7 +92,7 @@ def main(argv=None) -> int:
         for m in others:
             t_m, _ = _median_time(lambda: registry.plan(tr, m), args.repeats)
             row[f"{m}_plan_s"] = t_m
-            line += f" | {t_m * 1e3:13.1f}"
+            line += f" | {t_m * 1e3:10.1f}"
         rows.append(row)
         print(line, flush=True)
 
