@@ -37,7 +37,7 @@ from .verify import verify
 __all__ = ["PhasePlaneProfile", "phase_plane_profile", "plan_phase_plane", "DEFAULT_GRIDPOINTS"]
 
 DEFAULT_GRIDPOINTS = 2000
-_FIXED_POINT_ITERATIONS = 3
+_FIXED_POINT_ITERATIONS = 30  # contraction factor ~ 2 Δs |∂s̈/∂x|: a few steps suffice
 _MAX_MARGIN_ROUNDS = 8
 _END_SPLITS = 12
 
@@ -138,8 +138,12 @@ def phase_plane_profile(
         lo_next = bounds(k + 1, math.sqrt(xn))[0]
         x = min(xn, x_max[k])
         for _ in range(_FIXED_POINT_ITERATIONS):
-            u = max(bounds(k, math.sqrt(x))[0], lo_next)
-            x = min(xn - 2.0 * u * ds, x_max[k])
+            u = max(bounds(k, math.sqrt(max(x, 0.0)))[0], lo_next)
+            x_new = min(xn - 2.0 * u * ds, x_max[k])
+            converged = abs(x_new - x) <= 1e-13 * max(x_new, 1e-300)
+            x = x_new
+            if converged:
+                break
         if x < 0.0:
             raise InfeasibleTransitionError(
                 f"cannot decelerate to rest at the goal: controllable set empty at "

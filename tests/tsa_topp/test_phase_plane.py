@@ -64,3 +64,12 @@ def test_empty_admissible_set_is_a_typed_error():
         phase_plane_profile(Transition(0.005, 0.045), limits=Limits(max_torque=15e-3))
     with pytest.raises(InfeasibleTransitionError, match=r"no admissible acceleration at rest at X = 5 mm"):
         phase_plane_profile(reference_transition(), limits=Limits(min_tension=30.0))
+
+
+@pytest.mark.parametrize("K", [20, 100, 300])
+def test_coarse_grids_stay_consistent(K):
+    # the backward fixed point must converge so the forward pass never leaves the controllable set
+    from ..problems import grid_transitions
+
+    for tr in grid_transitions()[::3]:
+        assert phase_plane_profile(tr, K).duration > 0
