@@ -62,7 +62,7 @@ class ExperimentConfig:
     @classmethod
     def for_mode(cls, quick: bool) -> "ExperimentConfig":
         if quick:
-            return cls(quick=True, repeats=3, n_values=(50, 100, 200), sweep_factors=(0.1, 1.0, 10.0))
+            return cls(quick=True, repeats=2, n_values=(50, 200), sweep_factors=(0.1, 1.0, 10.0))
         return cls()
 
 
@@ -233,13 +233,20 @@ def _kappas(exp: Experiment, api) -> dict[str, Any]:
             entry["kappa_t_plan"] = float(np.mean([b["tf_s"] / s["tf_s"] for b, s in pairs]))
             entry["kappa_P_plan"] = float(sum(b["abs_energy_J"] for b, _ in pairs)
                                           / sum(s["abs_energy_J"] for _, s in pairs))
-        entry["kappa_t_tracked"] = entry["kappa_P_tracked"] = None
+        entry["kappa_t_tracked"] = entry["kappa_P_tracked"] = entry["kappa_t_tracked_settled"] = None
         tb, ts = exp.tracks.get(REFERENCE_PLANNER), exp.tracks.get(name)
         if api is not None and tb and ts:
             both = [(b, s) for b, s in zip(tb, ts) if b is not None and s is not None]
             if both:
                 kt, kp = api.kappas([b for b, _ in both], [s for _, s in both])
                 entry.update(tracked_transitions=len(both), kappa_t_tracked=kt, kappa_P_tracked=kp)
+            # E18 over the moves where both settled (labelled as such; κ_t itself needs all of them)
+            settled = [(b, s) for b, s, mb, ms in zip(tb, ts, exp.results["tracking"][REFERENCE_PLANNER],
+                                                      exp.results["tracking"][name])
+                       if mb and ms and mb.get("settled") and ms.get("settled")]
+            entry["settled_pairs"] = len(settled)
+            entry["kappa_t_tracked_settled"] = (api.kappas([b for b, _ in settled], [s for _, s in settled])[0]
+                                                if settled else None)
             # E18 needs every settling time: say how many moves settled when κ_t is undefined
             mb = [m for m in exp.results["tracking"][REFERENCE_PLANNER] if m]
             ms = [m for m in exp.results["tracking"][name] if m]
@@ -381,7 +388,7 @@ def run_experiment(
         res["meta"]["components"]["stability"] = stab.status()
     if "stability" in parts and stab.available:
         try:
-            exp.stability, res["stability"] = stab.sweep(params, 12 if cfg.quick else 40)
+            exp.stability, res["stability"] = stab.sweep(params, 8 if cfg.quick else 40)
         except Exception as exc:
             problems.append(f"stability sweep: {type(exc).__name__}: {exc}")
     res["table_longest"] = _longest_table(exp)

@@ -268,6 +268,9 @@ def fig_plan_time(exp: Experiment):
     for name, e in exp.results["plan_times"].items():
         if name not in exp.results["plan_time_vs_n"] and "median_s" in e:
             ax.axhline(e["median_s"] * MS, ls=":", lw=1.2, label=f"{name} (no N)", color="0.3")
+    if not ax.get_lines():
+        _unavailable(ax, "plan times were not measured in this run")
+        return fig
     ax.set_xscale("log")
     ax.set_yscale("log")
     ax.set_xlabel("N (intervals or gridpoints)")

@@ -23,7 +23,7 @@ from typing import Any
 
 from tsa_topp import InvalidParameterError, Limits, TSAParams
 
-from .experiment import REFERENCE_PLANNER, TABLE_KEYS, Experiment, run_experiment
+from .experiment import PARTS, REFERENCE_PLANNER, TABLE_KEYS, Experiment, run_experiment
 
 __all__ = ["write_report", "render_markdown", "render_html", "LONGEST_COLUMNS", "KAPPA_COLUMNS",
            "PLAN_TIME_COLUMNS", "REPORT_FILES"]
@@ -48,6 +48,8 @@ LONGEST_COLUMNS = (
 )
 KAPPA_COLUMNS = (
     ("kappa_t_tracked", "κ_t tracked (E18) [-]", 1.0),
+    ("kappa_t_tracked_settled", "κ_t tracked, settled pairs [-]", 1.0),
+    ("settled_pairs", "settled pairs [-]", 1.0),
     ("kappa_P_tracked", "κ_P tracked (E19) [-]", 1.0),
     ("kappa_t_plan", "κ_t planned [-]", 1.0),
     ("kappa_P_plan", "κ_P planned [-]", 1.0),
@@ -145,7 +147,8 @@ def _blocks(res: dict[str, Any], figures: dict[str, dict[str, str]]) -> list[tup
     B.append(("p", f"Against {REFERENCE_PLANNER} (bang-bang). κ_t = mean of t_f,bang-bang / t_f,smooth "
                    "(tracked: actual settling times, E18; planned: calculated t_f). κ_P = ∫|τ_b θ̇_b| dt / "
                    "∫|τ_s θ̇_s| dt summed over the moves (E19). Tracked κ_t is n/a unless every move of both "
-                   "planners settled within the simulated record (the settled columns count them)."))
+                   "planners settled within the simulated record (the settled columns count them); the 'settled "
+                   "pairs' column is E18 over the moves where both did."))
     rows = [[n, fmt(e["smooth"])] + [fmt(e.get(k), sc) for k, _, sc in KAPPA_COLUMNS]
             for n, e in res["kappa"].items()]
     B.append(_table(["planner", "smooth"] + [h for _, h, _ in KAPPA_COLUMNS], rows) if rows
@@ -283,6 +286,7 @@ def write_report(
     progress: bool = True,
     params_source: str = "built-in reference testbed (spec table 1.3)",
     command: str = "tsa-topp report",
+    parts: tuple[str, ...] = PARTS,
 ) -> dict[str, Any]:
     """Run the experiment and write the report directory ``out``.
 
@@ -293,6 +297,7 @@ def write_report(
     quick : bool — reduced run (< 60 s)
     progress : bool — tqdm progress bars on stderr
     params_source, command : provenance printed in the report
+    parts : parts of the experiment to run (:data:`analysis.experiment.PARTS`; default all)
 
     Returns
     -------
@@ -308,7 +313,7 @@ def write_report(
     out.parent.mkdir(parents=True, exist_ok=True)
     tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.partial-", dir=out.parent))
     try:
-        exp = run_experiment(params, limits, quick=quick, progress=progress)
+        exp = run_experiment(params, limits, quick=quick, progress=progress, parts=parts)
         exp.results["meta"]["generated_utc"] = _dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
         exp.results["meta"]["command"] = command
         exp.results["meta"]["params_source"] = params_source

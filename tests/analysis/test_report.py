@@ -14,7 +14,9 @@ from pathlib import Path
 
 import pytest
 
+from analysis import components
 from analysis.cli import main
+from analysis.report import write_report
 from analysis.sequence import load_sequence_mm, reference_sequence
 from tests.problems import reference_transition
 from tsa_topp import InvalidParameterError, Limits, TSAParams, Transition, plan_phase_plane, save_toml
@@ -32,6 +34,7 @@ LONGEST = {
     "RMS power [W]": ("rms_power_W", 1.0), "slack time [ms]": ("slack_time_s", 1e3),
 }
 KAPPA = {"κ_t tracked (E18) [-]": "kappa_t_tracked", "κ_P tracked (E19) [-]": "kappa_P_tracked",
+         "κ_t tracked, settled pairs [-]": "kappa_t_tracked_settled",
          "κ_t planned [-]": "kappa_t_plan", "κ_P planned [-]": "kappa_P_plan"}
 TIMES = {"median [ms]": "median_s", "min [ms]": "min_s", "max [ms]": "max_s", "first call [ms]": "first_call_s"}
 
@@ -244,3 +247,17 @@ def test_sequence_file_errors(tmp_path):
     broken.write_text("[[transition]]\nfrom_mm = 5.0\nto_mm = 'far'\n")
     with pytest.raises(InvalidParameterError, match="to_mm"):
         load_sequence_mm(broken)
+
+
+def test_missing_part_is_labelled_not_faked(tmp_path, monkeypatch):
+    monkeypatch.setattr(components, "tracking", lambda: components.Part("tracking", False, "absent for this test"))
+    res = write_report(tmp_path / "r", quick=True, progress=False, parts=("tracking",))
+    md = (tmp_path / "r" / "report.md").read_text()
+    assert "absent for this test" in md
+    assert res["tracking"] == {} and res["stability"] == {} and res["plan_times"] == {}
+    for name, row in res["table_longest"].items():
+        assert row["tf_actual_s"] is None and row["overshoot_pct"] is None and row["slack_time_s"] is None
+        assert row.get("source") in ("plan", None), name
+    head, body = _table_with(md, "actual t_f [ms]")
+    assert all(r[head.index("actual t_f [ms]")] == "n/a" for r in body)
+    assert all(k["kappa_t_tracked"] is None for k in res["kappa"].values())
