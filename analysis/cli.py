@@ -51,6 +51,12 @@ def build_parser() -> argparse.ArgumentParser:
     from . import report  # its options live with it; matplotlib is imported only when it runs
 
     report.add_arguments(sub.add_parser("report", help="run the benchmark of spec §4, write the report"))
+    from . import track_cli  # the simulated testbed; control/scipy are imported only when it runs
+
+    track_cli.add_track_arguments(sub.add_parser("track", help="plan, then track it in closed loop on the "
+                                                 "simulated testbed (1 kHz E17)"), _add_problem_args)
+    track_cli.add_stability_arguments(sub.add_parser("stability", help="linearized stability of the "
+                                                     "tracking loop over the stroke"))
     return parser
 
 
@@ -136,7 +142,19 @@ def _cmd_report(args: argparse.Namespace) -> int:
     return report.run_cli(args)
 
 
-_COMMANDS = {"plan": _cmd_plan, "report": _cmd_report}
+def _cmd_track(args: argparse.Namespace) -> int:
+    from . import track_cli
+
+    return track_cli.run_track(args, transition_from_args, method_options, plan_record)
+
+
+def _cmd_stability(args: argparse.Namespace) -> int:
+    from . import track_cli
+
+    return track_cli.run_stability(args)
+
+
+_COMMANDS = {"plan": _cmd_plan, "report": _cmd_report, "track": _cmd_track, "stability": _cmd_stability}
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -27,7 +27,7 @@ from .plant import Plant, PlantConfig, PlantState
 
 __all__ = ["TrackingResult", "track", "DEFAULT_HOLD"]
 
-DEFAULT_HOLD = 0.5  # s simulated after the plan ends
+DEFAULT_HOLD = 1.0  # s simulated after the plan ends (the reference loop settles with ~0.2 s time constant)
 
 
 @dataclass

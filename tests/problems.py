@@ -50,3 +50,17 @@ def grid_transitions(limits: Limits = REFERENCE) -> list[Transition]:
                 except InfeasibleTransitionError:
                     pass
     return out
+
+
+def min_jerk_trajectory(transition: Transition, duration: float):
+    """Rest-to-rest quintic X = X_i + Δ (10τ³ − 15τ⁴ + 6τ⁵), τ = t/duration (one piece).
+
+    Feasible when ``duration`` is long (slow-plan tracking); a short one asks for more than the
+    limits (e.g. downward faster than gravity: negative tension, the slack test).
+    """
+    from tsa_topp import Trajectory
+
+    d = duration
+    c = np.array([6.0 / d**5, -15.0 / d**4, 10.0 / d**3, 0.0, 0.0, 0.0]) * transition.delta
+    c[-1] += transition.start
+    return Trajectory(transition, [0.0, d], c[:, None], {"method": "min-jerk (test)"})

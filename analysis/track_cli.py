@@ -1,0 +1,108 @@
+"""``tsa-topp track`` and ``tsa-topp stability``: the simulated testbed from the command line.
+
+Units at this edge: positions in mm, torque in mN·m in the text output; the JSON keys name their
+unit (SI values).
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+from typing import Any
+
+__all__ = ["add_track_arguments", "run_track", "add_stability_arguments", "run_stability"]
+
+
+def _add_loop_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--gains", choices=("reference", "lqr"), default="reference",
+                   help="E17 reference gains (mm, mN·m reading) or the python-control LQR schedule")
+    p.add_argument("--damping", type=float, metavar="ZETA",
+                   help="string damping ratio of the plant (default: the calibrated value)")
+    p.add_argument("--velocity-cutoff", type=float, metavar="HZ",
+                   help="first-order low-pass on the differenced encoders [Hz] (default: raw difference)")
+
+
+def add_track_arguments(p: argparse.ArgumentParser, add_problem_args) -> None:
+    """Options of ``track``: the problem options of ``plan`` plus the loop's."""
+    add_problem_args(p)
+    _add_loop_args(p)
+    p.add_argument("--hold", type=float, default=None, metavar="S",
+                   help="time simulated after the plan ends [s] (default 1.0)")
+
+
+def add_stability_arguments(p: argparse.ArgumentParser) -> None:
+    """Options of ``stability``."""
+    _add_loop_args(p)
+    p.add_argument("--params", metavar="FILE.toml", help="TSA parameters file")
+    p.add_argument("--json", action="store_true", help="print one JSON object instead of a table")
+
+
+def _loop(args: argparse.Namespace, params):
+    from .controller import ReferenceGains, Sensors
+    from .plant import PlantConfig
+    from .stability import lqr_schedule
+
+    cfg = PlantConfig(params=params) if args.damping is None else PlantConfig(params=params, damping_ratio=args.damping)
+    sensors = Sensors(velocity_cutoff_hz=args.velocity_cutoff)
+    gains = lqr_schedule(config=cfg) if args.gains == "lqr" else ReferenceGains(params=params)
+    return cfg, sensors, gains
+
+
+def _finite(v: Any) -> Any:
+    return None if isinstance(v, float) and not math.isfinite(v) else v
+
+
+def run_track(args: argparse.Namespace, transition_from_args, method_options, plan_record) -> int:
+    """Plan, verify, track in closed loop and print the metrics."""
+    from tsa_topp import verify
+
+    from . import registry
+    from .simulate import DEFAULT_HOLD, track
+
+    tr = transition_from_args(args)
+    traj = registry.plan(tr, args.method, **method_options(args))
+    report = verify(traj)
+    cfg, sensors, gains = _loop(args, tr.params)
+    res = track(traj, gains=gains, plant=cfg, sensors=sensors,
+                hold=DEFAULT_HOLD if args.hold is None else args.hold)
+    rec = plan_record(traj, report)
+    rec.update({k: _finite(v) for k, v in res.metrics.as_dict().items()})
+    rec.update(gains=args.gains, damping_ratio=cfg.damping_ratio, velocity_cutoff_hz=sensors.velocity_cutoff_hz,
+               sim_wall_time_s=res.wall_time_s, slack_intervals_s=res.slack_intervals())
+    if args.json:
+        print(json.dumps(rec, indent=2))
+        return 0
+    m = res.metrics
+    ts = f"{m.settling_time_s * 1e3:.1f} ms" if m.settled else "not settled"
+    print(f"{rec['method']} tracked ({args.gains} gains, 1 kHz): {rec['from_mm']:g} mm -> {rec['to_mm']:g} mm")
+    print(f"  t_f calc   = {m.planned_tf_s * 1e3:.1f} ms   t_f actual = {ts} (band {m.band_m * 1e3:.3g} mm)")
+    print(f"  overshoot  = {m.overshoot_pct:.2f} %   max |X - X*| = {m.max_tracking_error_m * 1e3:.2f} mm")
+    print(f"  tension    = [{m.tension_min_N:.2f}, {m.tension_max_N:.2f}] N   slack {m.slack_time_s * 1e3:.1f} ms")
+    print(f"  torque     = [{m.torque_min_Nm * 1e3:.1f}, {m.torque_max_Nm * 1e3:.1f}] mN·m   "
+          f"RMS power {m.rms_power_W:.3f} W   ∫|τθ̇| {m.energy_J:.3f} J")
+    return 0
+
+
+def run_stability(args: argparse.Namespace) -> int:
+    """Print the linearized stability sweep over the stroke."""
+    from tsa_topp import TSAParams, load_toml
+
+    from .stability import stability_sweep
+
+    params = load_toml(args.params)[0] if args.params else TSAParams()
+    cfg, sensors, gains = _loop(args, params)
+    sw = stability_sweep(gains=gains, config=cfg, sensors=sensors)
+    rows = [{k: _finite(v) for k, v in r.items()} for r in sw.records()]
+    if args.json:
+        print(json.dumps({"gains": args.gains, "damping_ratio": cfg.damping_ratio,
+                          "velocity_cutoff_hz": sensors.velocity_cutoff_hz, "all_stable": sw.all_stable,
+                          "points": rows}, indent=2))
+        return 0
+    print(f"linearized loop at rest, ZOH 1 kHz + 1 sample delay, {args.gains} gains, "
+          f"string damping {cfg.damping_ratio:g}, velocity {'raw difference' if sensors.velocity_cutoff_hz is None else f'low-pass {sensors.velocity_cutoff_hz:g} Hz'}")
+    print(f"{'X0 [mm]':>8} {'stable':>6} {'max|z|':>8} {'wn [rad/s]':>10} {'zeta':>6} {'GM [x]':>7} {'PM [deg]':>8}")
+    for r in sw.records():
+        print(f"{r['X0_mm']:8.1f} {str(r['stable']):>6} {r['spectral_radius']:8.5f} {r['wn_rad_s']:10.2f} "
+              f"{r['zeta']:6.3f} {r['gain_margin']:7.3f} {r['phase_margin_deg']:8.2f}")
+    print(f"all stable: {sw.all_stable}")
+    return 0

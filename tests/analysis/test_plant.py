@@ -1,0 +1,108 @@
+"""The simulated testbed: energy, statics, stiction, slack, integrator convergence."""
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+
+from analysis.controller import Sensors
+from analysis.plant import Plant, PlantConfig, SimulationError
+from analysis.simulate import track
+from tests.problems import reference_transition
+from tsa_topp import InvalidParameterError, TSAParams, model, plan_phase_plane
+
+
+@pytest.mark.parametrize("X", [1e-3, 12e-3, 30e-3, 50e-3])
+def test_holding_torque_from_potential_equals_E7_at_rest(X):
+    # The plant derives its reaction from ½ e²/C with the reference load m g; at rest that must be
+    # E7's (J + ½ ∂C/∂θ T) T with T = m g (spec §4.1), which is written differently in tsa_topp.model.
+    p = TSAParams()
+    assert Plant().holding_torque(X) == pytest.approx(model.motor_torque(p, X, 0.0, 0.0, 0.0), rel=1e-12)
+
+
+def test_tension_and_reaction_are_gradients_of_the_potential():
+    pl = Plant(PlantConfig(damping_ratio=0.0))
+    th, X = 110.0, 25e-3
+    T, Te, R = pl.string(th, X)
+    h_th, h_x = 1e-5, 1e-9
+    dV_dth = (pl.potential(th + h_th, X) - pl.potential(th - h_th, X)) / (2 * h_th)
+    dV_dx = (pl.potential(th, X + h_x) - pl.potential(th, X - h_x)) / (2 * h_x)
+    assert T == Te > 0
+    assert R == pytest.approx(dV_dth, rel=1e-6)
+    assert T == pytest.approx(-dV_dx, rel=1e-6)
+
+
+def _energy_drift(substeps: int, dX: float, periods: int = 500):
+    cfg = dataclasses.replace(PlantConfig().ideal(), substeps=substeps)
+    pl = Plant(cfg)
+    u = pl.holding_torque(20e-3)           # control off: a constant torque, energy −u θ
+    s = pl.rest_state(20e-3)
+    s.X += dX
+    s.omega = 5.0
+    e0 = pl.energy(s, u)
+    drift, slack = 0.0, 0.0
+    for _ in range(periods):
+        st = pl.step(s, u, 1e-3)
+        slack += st.slack_time
+        drift = max(drift, abs(pl.energy(s, u) - e0))
+    return drift, slack
+
+
+@pytest.mark.parametrize("dX, slack_expected", [(1e-3, False), (15e-3, True)])
+def test_energy_conserved_without_friction_damping_and_control(dX, slack_expected):
+    coarse, slack = _energy_drift(4, dX)
+    fine, _ = _energy_drift(8, dX)
+    scale = TSAParams().mass * TSAParams().gravity * dX    # energy put in by the displacement
+    assert (slack > 0) == slack_expected                     # the second case goes slack and re-engages
+    assert coarse < 1e-4 * scale
+    # convergent in the step: ~4x per halving without slack, ~2.7x with the kink of re-engagement
+    assert fine < coarse / 2.0
+
+
+def test_rest_holds_with_predicted_tension_and_stiction():
+    pl = Plant()
+    X = 20e-3
+    tau_c = TSAParams().motor_coulomb
+    s = pl.rest_state(X)
+    for _ in range(500):                                     # 0.5 s, torque 0.8 τ_c off the holding value
+        pl.step(s, pl.holding_torque(X) + 0.8 * tau_c, 1e-3)
+    assert s.X == X and s.omega == 0.0 and s.V == 0.0      # stiction holds exactly
+    assert pl.string(s.theta, s.X)[0] == pytest.approx(TSAParams().resting_tension, rel=1e-12)
+    for _ in range(20):
+        pl.step(s, pl.holding_torque(X) + 1.5 * tau_c, 1e-3)
+    assert s.omega > 0                                       # beyond break-away the motor slides
+    for _ in range(300):
+        pl.step(s, pl.holding_torque(X) + 3.0 * tau_c, 1e-3)
+    assert s.X > X                                           # and the tightened string lifts the payload
+
+
+def test_slack_releases_payload_without_nan():
+    pl = Plant()
+    s = pl.rest_state(20e-3)
+    st = pl.step(s, -50e-3, 1e-3)                            # hard unwind: the string cannot push
+    for _ in range(40):
+        st = pl.step(s, -50e-3, 1e-3)
+    assert st.tension_min == 0.0 and st.slack_time > 0
+    assert all(math.isfinite(v) for v in (s.theta, s.omega, s.X, s.V))
+
+
+def test_integrator_step_converged_on_the_reference_move():
+    # Slack, re-engagement and stick-slip make the scheme first order along a trajectory; the
+    # default 4 substeps per 1 ms are compared with 32.
+    bb = plan_phase_plane(reference_transition())
+    a = track(bb, sensors=Sensors().ideal())
+    b = track(bb, sensors=Sensors().ideal(), plant=PlantConfig(substeps=32))
+    assert np.max(np.abs(a.X - b.X)) < 0.15e-3
+    assert abs(a.metrics.overshoot_pct - b.metrics.overshoot_pct) < 0.5
+    assert abs(a.metrics.slack_time_s - b.metrics.slack_time_s) < 2e-3
+
+
+def test_config_validation():
+    with pytest.raises(InvalidParameterError, match="damping_ratio"):
+        PlantConfig(damping_ratio=-0.1)
+    with pytest.raises(InvalidParameterError, match="substeps"):
+        PlantConfig(substeps=0)
+    with pytest.raises(SimulationError, match="twists the string"):
+        Plant().string(0.999 * TSAParams().length / TSAParams().radius, 0.1)
