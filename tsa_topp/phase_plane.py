@@ -37,6 +37,7 @@ from .verify import verify
 __all__ = ["PhasePlaneProfile", "phase_plane_profile", "plan_phase_plane", "DEFAULT_GRIDPOINTS"]
 
 DEFAULT_GRIDPOINTS = 2000
+_FORWARD_ITERATIONS = 3  # u only decreases: a few steps of min() settle it
 _FIXED_POINT_ITERATIONS = 30  # contraction factor ~ 2 Δs |∂s̈/∂x|: a few steps suffice
 _MAX_MARGIN_ROUNDS = 8
 _END_SPLITS = 12
@@ -140,7 +141,7 @@ def phase_plane_profile(
         for _ in range(_FIXED_POINT_ITERATIONS):
             u = max(bounds(k, math.sqrt(max(x, 0.0)))[0], lo_next)
             x_new = min(xn - 2.0 * u * ds, x_max[k])
-            converged = abs(x_new - x) <= 1e-13 * max(x_new, 1e-300)
+            converged = abs(x_new - x) <= 1e-12 * xn
             x = x_new
             if converged:
                 break
@@ -161,7 +162,7 @@ def phase_plane_profile(
         x0 = xf[k]
         lo0, hi0 = bounds(k, math.sqrt(x0))
         u = min(hi0, (xb[k + 1] - x0) / (2.0 * ds))
-        for _ in range(_FIXED_POINT_ITERATIONS):
+        for _ in range(_FORWARD_ITERATIONS):
             x1 = max(x0 + 2.0 * u * ds, 0.0)
             u = min(u, bounds(k + 1, math.sqrt(x1))[1])
         if u < lo0 - 1e-6 * max(1.0, abs(lo0)):  # fixed-point residual of the backward pass
