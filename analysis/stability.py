@@ -131,15 +131,19 @@ class LoopAnalysis:
 GainLaw = Callable[[float], Sequence[float]]
 
 
-def analyze_point(X0: float, gains: GainLaw | None = None, config: PlantConfig | None = None,
-                  sensors: Sensors | None = None, period: float = CONTROL_PERIOD) -> LoopAnalysis:
-    """Linearize and analyse the digital loop at rest at X₀ [m] (see module docstring)."""
+def _loop_parts(X0, gains, config, sensors, period):
     gains = gains or ReferenceGains(params=(config or PlantConfig()).params)
     sensors = sensors or Sensors()
     g = np.asarray(gains(X0), dtype=float)
     sys_c = linearize_plant(X0, config)
     pd = discrete_plant(sys_c, period)
-    kc = controller_ss(g, sensors.filter_coefficient(period), period)
+    return sys_c, pd, controller_ss(g, sensors.filter_coefficient(period), period), g
+
+
+def analyze_point(X0: float, gains: GainLaw | None = None, config: PlantConfig | None = None,
+                  sensors: Sensors | None = None, period: float = CONTROL_PERIOD) -> LoopAnalysis:
+    """Linearize and analyse the digital loop at rest at X₀ [m] (see module docstring)."""
+    sys_c, pd, kc, g = _loop_parts(X0, gains, config, sensors, period)
     cl = ct.feedback(pd, kc, sign=1)
     poles = np.asarray(ct.poles(cl))
     rho = float(np.max(np.abs(poles)))
@@ -244,7 +248,10 @@ def gain_range(X0: float, gains: GainLaw | None = None, config: PlantConfig | No
     """
     base = gains or ReferenceGains(params=(config or PlantConfig()).params)
     scaled = lambda k: (lambda X: tuple(k * np.asarray(base(X))))  # noqa: E731
-    ok = lambda k: analyze_point(X0, scaled(k), config, sensors).stable  # noqa: E731
+    def ok(k: float) -> bool:  # poles only: the margins are not needed here
+        _, pd, kc, _ = _loop_parts(X0, scaled(k), config, sensors, CONTROL_PERIOD)
+        return bool(np.max(np.abs(ct.poles(ct.feedback(pd, kc, sign=1)))) < 1.0)
+
     if not ok(1.0):
         return float("nan"), float("nan")
 

@@ -1,0 +1,89 @@
+"""Closed-loop tracking on the simulated testbed: slow plans, slack, the bang-bang vs smooth claim, CLI."""
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from analysis import registry
+from analysis.cli import main
+from analysis.metrics import kappa_p, kappa_t, settling_time
+from analysis.simulate import track
+from tests.problems import min_jerk_trajectory, reference_transition
+from tsa_topp import Transition, plan_phase_plane, verify
+
+#: Smooth planners in order of preference: bounded jerk first (torque continuous from rest to rest).
+SMOOTH_PREFERENCE = ("ocp-jerk", "ruckig")
+
+
+def smoothest_plan(transition):
+    """The smoothest registered plan; a feasible slowed minimum-jerk quintic only if none is registered."""
+    for name in SMOOTH_PREFERENCE + tuple(n for n, s in registry.PLANNERS.items() if s.smooth):
+        if name in registry.PLANNERS and registry.PLANNERS[name].smooth:
+            return registry.plan(transition, name)
+    d = 0.2
+    while not verify(min_jerk_trajectory(transition, d)).feasible:
+        d *= 1.05
+    return min_jerk_trajectory(transition, d)
+
+
+def test_slow_plan_tracked_with_small_error():
+    res = track(min_jerk_trajectory(reference_transition(), 1.0))   # t_f = 1 s vs t_f* = 0.13 s
+    m = res.metrics
+    assert m.max_tracking_error_m < 0.1e-3                          # < 0.1 mm over a 25 mm stroke
+    assert m.overshoot_pct < 0.5 and m.slack_time_s == 0.0
+    assert m.settled and m.settling_time_s < 1.1
+
+
+def test_negative_tension_plan_goes_slack_without_nan():
+    # 30 -> 5 mm in 40 ms asks for ~90 m/s² downwards: the string would have to push.
+    traj = min_jerk_trajectory(Transition(30e-3, 5e-3), 0.04)
+    assert np.min(traj.dense(2000).tension) < 0
+    res = track(traj)
+    assert res.metrics.slack_time_s > 5e-3
+    assert res.metrics.tension_min_N == 0.0
+    iv = res.slack_intervals()
+    assert iv and sum(b - a for a, b in iv) >= res.metrics.slack_time_s - 1e-12
+    for arr in (res.X, res.V, res.theta, res.omega, res.tension, res.torque):
+        assert np.all(np.isfinite(arr))
+
+
+def test_bang_bang_vs_smoothest_plan_on_the_reference_move():
+    tr = reference_transition()
+    bang = plan_phase_plane(tr)
+    smooth = smoothest_plan(tr)
+    horizon = max(bang.duration, smooth.duration) + 1.0             # RMS power over a common record
+    rb = track(bang, hold=horizon - bang.duration)
+    rs = track(smooth, hold=horizon - smooth.duration)
+    b, s = rb.metrics, rs.metrics
+    print(f"\nsmooth plan: {smooth.info.get('method')}  (bang-bang vs smooth)")
+    for k in ("planned_tf_s", "settling_time_s", "overshoot_pct", "tension_min_N", "tension_max_N",
+              "torque_min_Nm", "torque_max_Nm", "rms_power_W", "energy_J", "slack_time_s"):
+        print(f"  {k:16s} {getattr(b, k):10.4g} {getattr(s, k):10.4g}")
+    # The published direction, where the simulation shows it:
+    assert s.overshoot_pct < 0.5 * b.overshoot_pct
+    assert s.rms_power_W < b.rms_power_W
+    assert s.settled and b.settled and s.settling_time_s < b.settling_time_s
+    assert kappa_t([rb], [rs]) > 1.0 and kappa_p([rb], [rs]) > 1.0
+    # "Higher minimum tension" is NOT shown: both plans go slack in this plant (the smooth plan
+    # rides T_min = 5 N while decelerating, less than the tension error of the compliant string).
+    # What the simulation does show on the tension side is much less time slack:
+    assert b.tension_min_N == 0.0 and s.tension_min_N == 0.0
+    assert s.slack_time_s < 0.5 * b.slack_time_s
+
+
+def test_settling_time_definition():
+    t = np.arange(6) * 1e-3
+    assert settling_time(t, np.array([0.0, 2.0, 0.5, 1.02, 0.99, 1.0]), 1.0, 0.05) == pytest.approx(3e-3)
+    assert np.isnan(settling_time(t, np.array([0.0, 1.0, 1.0, 1.0, 1.0, 2.0]), 1.0, 0.05))
+
+
+def test_cli_track_json(capsys):
+    assert main(["track", "--from", "5", "--to", "20", "--method", "phase-plane", "--json",
+                 "--hold", "0.3"]) == 0
+    rec = json.loads(capsys.readouterr().out)
+    for key in ("settling_time_s", "overshoot_pct", "tension_min_N", "tension_max_N", "torque_min_Nm",
+                "torque_max_Nm", "rms_power_W", "slack_time_s", "duration_s", "method", "feasible"):
+        assert key in rec
+    assert rec["method"] == "phase-plane" and rec["torque_max_Nm"] <= 50e-3 + 1e-12
