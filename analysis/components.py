@@ -33,6 +33,7 @@ class Part:
     reason: str
     call: Callable[..., Any] | None = None
     kappas: Callable[..., Any] | None = None
+    describe: Callable[..., Any] | None = None
 
     def status(self) -> dict[str, Any]:
         return {"available": self.available, "detail": self.reason}
@@ -79,9 +80,22 @@ def tracking() -> Part:
         series = {"t": res.t, "X": res.X, "tension": res.tension, "torque": res.torque, "result": res}
         return series, m
 
+    def describe(series) -> dict[str, Any]:
+        """The simulated set-up of one tracked run: plant (without the TSA params), sensors, gains."""
+        res = series["result"]
+        out: dict[str, Any] = {"gains": str(getattr(res, "gains", ""))}
+        for key in ("plant", "sensors"):
+            obj = getattr(res, key, None)
+            try:
+                out[key] = {k: v for k, v in asdict(obj).items() if k != "params"}
+            except TypeError:  # not a dataclass
+                out[key] = repr(obj)
+        return out
+
     hold = getattr(sim, "DEFAULT_HOLD", None)
     part = Part("tracking", True, "analysis.simulate.track with its defaults (reference gains, 1 kHz, "
                 f"hold {hold} s after t_f), metrics of analysis.metrics", call)
+    part.describe = describe
     part.kappas = lambda bang, smooth: (met.kappa_t([b["result"] for b in bang], [s["result"] for s in smooth]),
                                         met.kappa_p([b["result"] for b in bang], [s["result"] for s in smooth]))
     return part

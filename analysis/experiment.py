@@ -214,6 +214,8 @@ def _track_sequence(exp: Experiment, show: bool, problems: list[str]) -> None:
             continue
         exp.tracks[name][i] = out
         res["tracking"][name][i] = metrics
+        if "tracking_setup" not in res["meta"]:
+            res["meta"]["tracking_setup"] = api.describe(out)
 
 
 def _kappas(exp: Experiment, api) -> dict[str, Any]:

@@ -125,6 +125,13 @@ def _blocks(res: dict[str, Any], figures: dict[str, dict[str, str]]) -> list[tup
     comp = [[k, fmt(v["available"]), v["detail"]] for k, v in meta["components"].items()]
     B.append(("p", "Optional parts of the experiment (the sections they feed say 'n/a' when absent):"))
     B.append(_table(["part", "available", "detail"], comp))
+    setup = meta.get("tracking_setup")
+    if setup:
+        def kv(d):
+            return "; ".join(f"{k} = {v}" for k, v in d.items()) if isinstance(d, dict) else str(d)
+
+        B.append(("p", f"Simulated testbed (SI): gains {setup['gains']}. Plant: {kv(setup['plant'])}. "
+                       f"Sensors: {kv(setup['sensors'])}."))
     vers = ", ".join(f"{k} {v}" for k, v in meta["versions"].items())
     B.append(("p", f"Versions: {vers}."))
 
