@@ -105,11 +105,21 @@ class ScheduledGains:
     K: np.ndarray
     label: str = "schedule"
 
+    def __post_init__(self) -> None:
+        xs, K = np.asarray(self.X_grid, dtype=float), np.asarray(self.K, dtype=float)
+        if xs.ndim != 1 or xs.size < 2 or np.any(np.diff(xs) <= 0) or K.shape != (xs.size, 5):
+            raise InvalidParameterError(
+                f"ScheduledGains needs increasing X_grid (n >= 2,) and K (n, 5); got {xs.shape}, {K.shape}")
+        # plain lists: this is evaluated once per 1 kHz sample in pure Python
+        object.__setattr__(self, "_xs", xs.tolist())
+        object.__setattr__(self, "_rows", K.tolist())
+
     def __call__(self, X: float) -> tuple[float, ...]:
-        xs = self.X_grid
+        xs, rows = self._xs, self._rows
         i = min(max(bisect.bisect_right(xs, X) - 1, 0), len(xs) - 2)
         w = min(max((X - xs[i]) / (xs[i + 1] - xs[i]), 0.0), 1.0)
-        return tuple(float(a) for a in (1.0 - w) * self.K[i] + w * self.K[i + 1])
+        a, b = rows[i], rows[i + 1]
+        return tuple((1.0 - w) * a[j] + w * b[j] for j in range(5))
 
 
 @dataclass(frozen=True)

@@ -142,13 +142,15 @@ class PlantState:
 class PlantStepStats:
     """What happened inside one control period (substep resolution).
 
-    Attributes: tension_min, tension_max [N]; slack_time [s] (time with T = 0); applied torque [N·m].
+    Attributes: tension_min, tension_max [N]; slack_time [s] (time with T = 0); applied torque [N·m];
+    tension_start [N] (at the start of the period).
     """
 
     tension_min: float
     tension_max: float
     slack_time: float
     torque: float
+    tension_start: float
 
 
 class Plant:
@@ -173,6 +175,7 @@ class Plant:
         self._tc = p.motor_coulomb if c.friction else 0.0
         self._fc = p.payload_coulomb if c.friction else 0.0
         self._stick = c.stiction_ratio
+        self._last: tuple | None = None  # (state, T, R) at the end of the last step
 
     # --- string -------------------------------------------------------------------------------
     def string(self, theta: float, X: float, omega: float = 0.0, V: float = 0.0) -> tuple[float, float, float]:
@@ -249,8 +252,12 @@ class Plant:
         sth, sx = fth * self._stick, fx * self._stick
         th, om, X, V = s.theta, s.omega, s.X, s.V
         I, m, mg, bth, bx = p.inertia, p.mass, p.mass * p.gravity, self._bth, self._bx
-        T, _, R = self.string(th, X, om, V)
-        tmin = tmax = T
+        key = (th, om, X, V)
+        if self._last is not None and self._last[0] == key:  # the state this method left: reuse its forces
+            T, R = self._last[1], self._last[2]
+        else:
+            T, _, R = self.string(th, X, om, V)
+        t_start = tmin = tmax = T
         slack = 0.0
         for _ in range(n):
             om = self._kick(om, (u - bth * om - R) / I, hh, fth, sth)
@@ -269,4 +276,5 @@ class Plant:
         if not (math.isfinite(th) and math.isfinite(om) and math.isfinite(X) and math.isfinite(V)):
             raise SimulationError(f"non-finite plant state θ={th}, ω={om}, X={X}, V={V}")
         s.theta, s.omega, s.X, s.V = th, om, X, V
-        return PlantStepStats(tmin, tmax, slack, u)
+        self._last = ((th, om, X, V), T, R)
+        return PlantStepStats(tmin, tmax, slack, u, t_start)

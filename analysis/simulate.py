@@ -175,13 +175,12 @@ def track(trajectory: Trajectory, gains: Callable[[float], Sequence[float]] | No
         g = law(x_m)
         v = (ffl[k] + g[0] * (THr[k] - th_m) + g[1] * (OMr[k] - om_est) + g[2] * (Xr[k] - x_m)
              + g[3] * (Vr[k] - v_est) + g[4] * (ff_prev - w))
-        T0 = pl.string(s.theta, s.X, s.omega, s.V)[0]
         row = rows[k]
         row[0], row[1], row[2], row[3] = s.X, s.V, s.theta, s.omega
         row[4], row[5], row[6], row[7], row[8] = x_m, th_m, v_est, om_est, v
-        row[13] = T0
         st = pl.step(s, w, period)
         row[9], row[10], row[11], row[12] = st.torque, st.tension_min, st.tension_max, st.slack_time
+        row[13] = st.tension_start
         w, ff_prev = v, ffl[k]
     wall = time.perf_counter() - t0
     c = rows.T
