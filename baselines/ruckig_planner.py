@@ -437,7 +437,7 @@ def plan_ruckig(transition: Transition, max_jerk: float = DEFAULT_MAX_JERK, expa
             "ruckig plan under the guaranteed limits fails verify (grid of the worst case too coarse?): "
             + "; ".join(rep.problems)
         )
-    f, sweeps, converged, order, screen = [1.0, 1.0, 1.0], 0, not expand, None, None
+    f, sweeps, converged, order, screen = [1.0, 1.0, 1.0], 0, False, None, None
     caps = _expansion_caps(transition, base) if expand else np.ones(3)
     if expand:
         screen = _Search(transition, base, j, _SCREEN_SAMPLES)

@@ -85,6 +85,7 @@ def main(argv=None) -> int:
             "stiff_jerk_ratio": stiff.duration / t_star,
             "ruckig_plan_s": t_full, "ruckig_guaranteed_plan_s": t_guar,
             "search_iterations": traj.info["search_iterations"],
+            "full_verify_calls": traj.info["full_verify_calls"],
         }
         line = (f"{row['from_mm']:5.0f} {row['to_mm']:5.0f} | {t_star * 1e3:8.2f} {traj.duration * 1e3:8.2f} "
                 f"{row['ratio']:6.3f} {row['stiff_jerk_ratio']:6.3f} {row['guaranteed_ratio']:6.3f} | {t_full * 1e3:9.1f} {t_guar * 1e3:8.1f} "
@@ -104,7 +105,7 @@ def main(argv=None) -> int:
           f"max {max(r['ratio'] for r in rows):.3f});  at jerk {NEAR_INFINITE_JERK:g} m/s³ "
           f"{med('stiff_jerk_ratio'):.3f};  guaranteed limits only {med('guaranteed_ratio'):.3f}")
     print(f"  plan time   ruckig with expansion {med('ruckig_plan_s') * 1e3:.1f} ms "
-          f"({med('search_iterations'):.0f} verify calls), guaranteed only {med('ruckig_guaranteed_plan_s') * 1e3:.1f} ms"
+          f"({med('search_iterations'):.0f} verify calls, {med('full_verify_calls'):.0f} of them full), guaranteed only {med('ruckig_guaranteed_plan_s') * 1e3:.1f} ms"
           + "".join(f", {m} {med(m + '_plan_s') * 1e3:.1f} ms" for m in others))
     if args.json:
         Path(args.json).write_text(json.dumps(rows, indent=1))
