@@ -51,16 +51,19 @@ def fig_phase_plane(exp: Experiment):
     fig, (ax,) = _figure()
     prof, tr = exp.profile, exp.transitions[exp.longest]
     speed = TimeScaling(tr, prof.s).sd_max()
-    ax.fill_between(prof.s, 0.0, prof.sd_ceiling, color="tab:blue", alpha=0.12,
+    ax.fill_between(prof.s, 0.0, prof.sd_ceiling, color="tab:blue", alpha=0.10,
                     label="admissible: ṡ ≤ min(speed ceiling, MVC)")
-    ax.plot(prof.s, speed, "k--", lw=1, label="motor speed ceiling J θ̇ₙ/|Δ| (E13)")
+    ax.fill_between(prof.s, 0.0, prof.sd_backward, color="tab:blue", alpha=0.12,
+                    label="controllable: can still stop at the goal")
+    ax.plot(prof.s, prof.sd, color="0.2", lw=2.6, label=_label(REFERENCE_PLANNER))
+    # constraint curves on top of the plans (zorder) so the dashes stay visible where they coincide
+    ax.plot(prof.s, speed, "k--", lw=1, zorder=4, label="motor speed ceiling J θ̇ₙ/|Δ| (E13)")
     mvc = prof.sd_ceiling < speed * (1 - 1e-9)
     if np.any(mvc):
-        ax.plot(prof.s, np.where(mvc, prof.sd_ceiling, np.nan), "r--", lw=1, label="torque/tension MVC")
+        ax.plot(prof.s, np.where(mvc, prof.sd_ceiling, np.nan), "r--", lw=1, zorder=4, label="torque/tension MVC")
     below = prof.sd_backward < prof.sd_ceiling * (1 - 1e-9)  # where it is not the roof itself
-    ax.plot(prof.s, np.where(below, prof.sd_backward, np.nan), "--", color="tab:orange", lw=1,
+    ax.plot(prof.s, np.where(below, prof.sd_backward, np.nan), "--", color="tab:purple", lw=1.2, zorder=4,
             label="max-deceleration curve (from rest at the goal)")
-    ax.plot(prof.s, prof.sd, color="k", lw=1.8, label=_label(REFERENCE_PLANNER))
     for name in exp.smooth_planners():
         traj = exp.plans[name][exp.longest]
         t = np.linspace(0.0, traj.duration, 800)
