@@ -314,11 +314,13 @@ class ToppraProfile:
     ----------
     profile : PhasePlaneProfile — gridpoints, ṡ, s̈ per interval, durations, x_top and K_max roofs
     durations : tuple[float, ...] — t_f of each re-linearization iterate [s]
-    solve_time_s : float — time spent inside toppra (constraint set-up and reachability) [s]
+    linearization_time_s : float — building and proving the linear rows, all iterates [s]
+    solve_time_s : float — inside toppra (solver set-up and reachability), all iterates [s]
     """
 
     profile: PhasePlaneProfile
     durations: tuple[float, ...]
+    linearization_time_s: float
     solve_time_s: float
 
     @property
@@ -373,9 +375,12 @@ def _diagnose(node: _Node, P, sense, K: np.ndarray, what: str) -> TSAToppError:
 
 
 def _solve_once(node: _Node, x_ref: np.ndarray, wrapper: str):
+    """One linearize-and-solve: (ṡ at the gridpoints, controllable sets, row time, toppra time)."""
     toppra, tc = _toppra()
+    t0 = time.perf_counter()
     P, Q, sense = _node_rows(node, x_ref)
     a, b, c = _stage_rows(node, P, Q, sense)
+    t1 = time.perf_counter()
     names = [name for name, _ in _SIDES for _ in range(2)] * 2
     tr = node.transition
     path = toppra.SplineInterpolator([0.0, 1.0], [[tr.start], [tr.goal]], bc_type="natural")
@@ -396,7 +401,7 @@ def _solve_once(node: _Node, x_ref: np.ndarray, wrapper: str):
         raise PlannerError(f"toppra returned {code.name} (forward pass) on {node.s.size} gridpoints")
     if sd is None or not np.all(np.isfinite(sd)):
         raise PlannerError(f"toppra returned no finite path-velocity profile ({code.name})")
-    return np.asarray(sd, dtype=float), np.asarray(K, dtype=float)
+    return np.asarray(sd, dtype=float), np.asarray(K, dtype=float), t1 - t0, time.perf_counter() - t1
 
 
 def _profile(node: _Node, sd: np.ndarray, K: np.ndarray) -> PhasePlaneProfile:
@@ -444,17 +449,16 @@ def toppra_profile(
     node = _build_node(transition, theta_gridpoints(transition, N), transition.limits if limits is None else limits)
     x_ref = 0.5 * node.x_top
     durations: list[float] = []
-    t_solve = 0.0
+    t_lin = t_solve = 0.0
     for _ in range(its):
-        t0 = time.perf_counter()
-        sd, K = _solve_once(node, x_ref, wrapper)
-        t_solve += time.perf_counter() - t0
+        sd, K, dt_lin, dt_solve = _solve_once(node, x_ref, wrapper)
+        t_lin, t_solve = t_lin + dt_lin, t_solve + dt_solve
         prof = _profile(node, sd, K)
         durations.append(prof.duration)
         if len(durations) > 1 and abs(durations[-1] - durations[-2]) < rtol * durations[-1]:
             break
         x_ref = sd * sd
-    return ToppraProfile(prof, tuple(durations), t_solve)
+    return ToppraProfile(prof, tuple(durations), t_lin, t_solve)
 
 
 def theta_gridpoints(transition: Transition, intervals: int) -> np.ndarray:
@@ -519,7 +523,8 @@ def plan_toppra(
     -------
     Trajectory — ``info``: ``method`` ("toppra"), ``plan_time_s``, ``iterations`` (of the accepted
     round), ``gridpoints``, ``solver``, ``parametrizer``, ``margin`` (relative back-off that made
-    the continuous plan feasible), ``rounds``, ``toppra_time_s``, ``first_iterate_duration_s``,
+    the continuous plan feasible), ``rounds``, ``toppra_time_s`` (inside toppra),
+    ``linearization_time_s`` (rows), ``first_iterate_duration_s``,
     ``durations_s`` (t_f per iterate).
 
     Raises
@@ -536,18 +541,19 @@ def plan_toppra(
             f"unknown toppra parametrizer {parametrizer!r}; valid: {', '.join(PARAMETRIZERS)}"
         ) from None
     toppra, _ = _toppra()
-    margin, t_toppra = 0.0, 0.0
+    margin, t_toppra, t_lin = 0.0, 0.0, 0.0
     for rounds in range(1, _MAX_MARGIN_ROUNDS + 1):
         limits = transition.limits.tightened(margin) if margin else None
         tp = toppra_profile(transition, gridpoints, solver, limits, max_iterations)
-        t_toppra += tp.solve_time_s
+        t_toppra, t_lin = t_toppra + tp.solve_time_s, t_lin + tp.linearization_time_s
         traj = convert(transition, tp, toppra)
         report = verify(traj)
         if report.feasible:
             traj.info.update(
                 method="toppra", plan_time_s=time.perf_counter() - t0, iterations=tp.iterations,
                 gridpoints=int(gridpoints), solver=solver, parametrizer=parametrizer, margin=margin,
-                rounds=rounds, toppra_time_s=t_toppra, first_iterate_duration_s=tp.durations[0],
+                rounds=rounds, toppra_time_s=t_toppra, linearization_time_s=t_lin,
+                first_iterate_duration_s=tp.durations[0],
                 durations_s=list(tp.durations),
             )
             return traj
