@@ -129,6 +129,7 @@ def test_up_move_is_torque_bound():
     assert traj.info["max_acceleration_binding"] and not traj.info["velocity_binding"]
     m = verify(traj).margins
     assert m["torque"] > 0.999 and m["speed"] < 0.95
+    assert traj.duration < 0.8 * traj.info["duration_guaranteed_s"]  # the expansion is worth its cost
 
 
 @pytest.mark.parametrize("bad", [0.0, -5.0, math.nan, math.inf, "500", True])
@@ -141,6 +142,12 @@ def test_invalid_jerk_is_refused(bad):
 def test_invalid_rtol_is_refused(bad):
     with pytest.raises(InvalidParameterError, match="rtol"):
         plan_ruckig(reference_transition(), rtol=bad)
+
+
+@pytest.mark.parametrize("kw", [{"x_nodes": 1}, {"v_nodes": 2.5}, {"x_nodes": True}])
+def test_invalid_grid_is_refused(kw):
+    with pytest.raises(InvalidParameterError, match="_nodes"):
+        guaranteed_limits(reference_transition(), **kw)
 
 
 def test_segment_without_admissible_constant_limits_is_infeasible():
