@@ -26,13 +26,13 @@ import numpy as np
 
 from tsa_topp import TSAParams
 
-from .controller import CONTROL_PERIOD, ReferenceGains, ScheduledGains, Sensors
+from .controller import CONTROL_PERIOD, UNIT_READINGS, ReferenceGains, ScheduledGains, Sensors
 from .plant import Plant, PlantConfig, PlantState
 
 __all__ = [
     "linearize_plant", "discrete_plant", "controller_ss", "analyze_point", "LoopAnalysis",
     "stability_sweep", "StabilitySweep", "lqr_schedule", "DEFAULT_SWEEP_MM", "linear_initial_response",
-    "gain_range",
+    "gain_range", "calibration_table",
 ]
 
 DEFAULT_SWEEP_MM = (1.0, 2.0, 3.0, 5.0, 8.0, 12.0, 16.0, 20.0, 25.0, 30.0, 35.0, 40.0, 45.0, 50.7)
@@ -138,6 +138,12 @@ def _loop_parts(X0, gains, config, sensors, period):
     sys_c = linearize_plant(X0, config)
     pd = discrete_plant(sys_c, period)
     return sys_c, pd, controller_ss(g, sensors.filter_coefficient(period), period), g
+
+
+def _radius(X0, gains, config, sensors, period: float = CONTROL_PERIOD) -> float:
+    """Spectral radius of the digital closed loop (poles only, no margins)."""
+    _, pd, kc, _ = _loop_parts(X0, gains, config, sensors, period)
+    return float(np.max(np.abs(ct.poles(ct.feedback(pd, kc, sign=1)))))
 
 
 def analyze_point(X0: float, gains: GainLaw | None = None, config: PlantConfig | None = None,
@@ -248,9 +254,8 @@ def gain_range(X0: float, gains: GainLaw | None = None, config: PlantConfig | No
     """
     base = gains or ReferenceGains(params=(config or PlantConfig()).params)
     scaled = lambda k: (lambda X: tuple(k * np.asarray(base(X))))  # noqa: E731
-    def ok(k: float) -> bool:  # poles only: the margins are not needed here
-        _, pd, kc, _ = _loop_parts(X0, scaled(k), config, sensors, CONTROL_PERIOD)
-        return bool(np.max(np.abs(ct.poles(ct.feedback(pd, kc, sign=1)))) < 1.0)
+    def ok(k: float) -> bool:
+        return _radius(X0, scaled(k), config, sensors) < 1.0
 
     if not ok(1.0):
         return float("nan"), float("nan")
@@ -264,3 +269,30 @@ def gain_range(X0: float, gains: GainLaw | None = None, config: PlantConfig | No
         return float(np.sqrt(a * b))
 
     return edge(1.0, lo), edge(1.0, hi)
+
+
+def calibration_table(damping_ratios: Sequence[float] = (0.1, 0.2, 0.25, 0.3, 0.4, 0.5, 0.6, 0.7),
+                      cutoffs_hz: Sequence[float | None] = (None, 300.0, 150.0, 50.0),
+                      X_grid: Sequence[float] | None = None, params: TSAParams | None = None) -> dict:
+    """Worst spectral radius over the stroke of the reference loop, per (velocity cutoff, ζ_s).
+
+    The calibration of spec §4.1 as data: the rig was stable with the reference gains, so the
+    plant's unknown string damping must lie where every entry of the row of the rig's velocity
+    estimate is < 1. Also the three readings of the gain units at the default damping.
+
+    Returns
+    -------
+    dict with ``damping_ratios``, ``cutoffs_hz``, ``worst_radius`` (list of rows, one per cutoff)
+    and ``units`` (reading -> worst radius).
+    """
+    p = params or TSAParams()
+    xs = np.asarray(X_grid if X_grid is not None else np.array(DEFAULT_SWEEP_MM) * 1e-3, dtype=float)
+    rows = []
+    for fc in cutoffs_hz:
+        sens = Sensors(velocity_cutoff_hz=fc)
+        rows.append([max(_radius(x, ReferenceGains(params=p), PlantConfig(params=p, damping_ratio=z), sens)
+                         for x in xs) for z in damping_ratios])
+    units = {u: max(_radius(x, ReferenceGains(units=u, params=p), PlantConfig(params=p), Sensors()) for x in xs)
+             for u in UNIT_READINGS}
+    return {"damping_ratios": list(map(float, damping_ratios)), "cutoffs_hz": list(cutoffs_hz),
+            "worst_radius": rows, "units": units}

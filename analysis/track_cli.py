@@ -34,6 +34,8 @@ def add_stability_arguments(p: argparse.ArgumentParser) -> None:
     """Options of ``stability``."""
     _add_loop_args(p)
     p.add_argument("--params", metavar="FILE.toml", help="TSA parameters file")
+    p.add_argument("--calibration", action="store_true",
+                   help="also the calibration table: worst max|z| per velocity cutoff and string damping")
     p.add_argument("--json", action="store_true", help="print one JSON object instead of a table")
 
 
@@ -87,16 +89,19 @@ def run_stability(args: argparse.Namespace) -> int:
     """Print the linearized stability sweep over the stroke."""
     from tsa_topp import TSAParams, load_toml
 
-    from .stability import stability_sweep
+    from .stability import calibration_table, stability_sweep
 
     params = load_toml(args.params)[0] if args.params else TSAParams()
     cfg, sensors, gains = _loop(args, params)
     sw = stability_sweep(gains=gains, config=cfg, sensors=sensors)
     rows = [{k: _finite(v) for k, v in r.items()} for r in sw.records()]
+    cal = calibration_table(params=params) if args.calibration else None
     if args.json:
-        print(json.dumps({"gains": args.gains, "damping_ratio": cfg.damping_ratio,
-                          "velocity_cutoff_hz": sensors.velocity_cutoff_hz, "all_stable": sw.all_stable,
-                          "points": rows}, indent=2))
+        rec = {"gains": args.gains, "damping_ratio": cfg.damping_ratio,
+               "velocity_cutoff_hz": sensors.velocity_cutoff_hz, "all_stable": sw.all_stable, "points": rows}
+        if cal is not None:
+            rec["calibration"] = cal
+        print(json.dumps(rec, indent=2))
         return 0
     print(f"linearized loop at rest, ZOH 1 kHz + 1 sample delay, {args.gains} gains, "
           f"string damping {cfg.damping_ratio:g}, velocity {'raw difference' if sensors.velocity_cutoff_hz is None else f'low-pass {sensors.velocity_cutoff_hz:g} Hz'}")
@@ -105,4 +110,12 @@ def run_stability(args: argparse.Namespace) -> int:
         print(f"{r['X0_mm']:8.1f} {str(r['stable']):>6} {r['spectral_radius']:8.5f} {r['wn_rad_s']:10.2f} "
               f"{r['zeta']:6.3f} {r['gain_margin']:7.3f} {r['phase_margin_deg']:8.2f}")
     print(f"all stable: {sw.all_stable}")
+    if cal is not None:
+        print("calibration (reference gains): worst max|z| over the stroke; < 1 is stable everywhere")
+        print(f"{'velocity':>14} " + " ".join(f"z={z:<5g}" for z in cal["damping_ratios"]))
+        for fc, row in zip(cal["cutoffs_hz"], cal["worst_radius"]):
+            name = "raw diff" if fc is None else f"LP {fc:g} Hz"
+            print(f"{name:>14} " + " ".join(f"{v:7.4f}" for v in row))
+        print("gain-unit readings at the default damping: "
+              + ", ".join(f"{u}: {v:.4f}" for u, v in cal["units"].items()))
     return 0
