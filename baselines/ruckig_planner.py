@@ -69,7 +69,7 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Sequence
 
 import numpy as np
 import ruckig
@@ -129,7 +129,7 @@ class RuckigLimits:
     max_acceleration: float
     min_acceleration: float
 
-    def scaled(self, factors) -> "RuckigLimits":
+    def scaled(self, factors: Sequence[float]) -> "RuckigLimits":
         """The limits multiplied by (f_v, f_a⁺, f_a⁻)."""
         fv, fa, fd = factors
         return RuckigLimits(self.max_velocity * fv, self.max_acceleration * fa, self.min_acceleration * fd)
@@ -153,7 +153,7 @@ def _accel_box(ts: TimeScaling, speeds: np.ndarray) -> tuple[np.ndarray, np.ndar
     return hi * delta, lo * delta
 
 
-def _worst_case_curves(ts: TimeScaling, speeds: np.ndarray):
+def _worst_case_curves(ts: TimeScaling, speeds: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """A⁻(v), A⁺(v) of the module docstring at the grid speeds (running extrema), shape (len(speeds),)."""
     x_lo, x_hi = _accel_box(ts, speeds)
     # an empty interval has lo > hi; min/max over X then make A⁻ ≥ A⁺, which rejects that speed
