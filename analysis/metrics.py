@@ -110,10 +110,17 @@ def _pairs(bang: Sequence["TrackingResult"], smooth: Sequence["TrackingResult"])
         raise InvalidParameterError(f"need equal, non-empty sequences; got {len(bang)} and {len(smooth)}")
 
 
-def kappa_t(bang: Sequence["TrackingResult"], smooth: Sequence["TrackingResult"]) -> float:
-    """E18: mean over the pairs of t_settle(bang-bang) / t_settle(smooth); NaN if any did not settle."""
+def kappa_t(bang: Sequence["TrackingResult"], smooth: Sequence["TrackingResult"],
+            settled_only: bool = False) -> float:
+    """E18: mean over the pairs of t_settle(bang-bang) / t_settle(smooth).
+
+    NaN if any record did not settle (a move can end held by stiction outside the band), unless
+    ``settled_only``: then the mean is over the pairs where both settled (NaN if there is none).
+    """
     _pairs(bang, smooth)
-    return float(np.mean([b.metrics.settling_time_s / s.metrics.settling_time_s for b, s in zip(bang, smooth)]))
+    r = [b.metrics.settling_time_s / s.metrics.settling_time_s for b, s in zip(bang, smooth)
+         if not settled_only or (b.metrics.settled and s.metrics.settled)]
+    return float(np.mean(r)) if r else math.nan
 
 
 def kappa_p(bang: Sequence["TrackingResult"], smooth: Sequence["TrackingResult"]) -> float:

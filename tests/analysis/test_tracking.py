@@ -66,6 +66,8 @@ def test_bang_bang_vs_smoothest_plan_on_the_reference_move():
     assert s.rms_power_W < b.rms_power_W
     assert s.settled and b.settled and s.settling_time_s < b.settling_time_s
     assert kappa_t([rb], [rs]) > 1.0 and kappa_p([rb], [rs]) > 1.0
+    assert np.isnan(kappa_t([rb, rb], [rs, _unsettled(rs)]))
+    assert kappa_t([rb, rb], [rs, _unsettled(rs)], settled_only=True) == pytest.approx(kappa_t([rb], [rs]))
     # "Higher minimum tension" is NOT shown: both plans go slack in this plant (the smooth plan
     # rides T_min = 5 N while decelerating, less than the tension error of the compliant string).
     # What the simulation does show on the tension side is much less time slack:
@@ -87,3 +89,13 @@ def test_cli_track_json(capsys):
                 "torque_max_Nm", "rms_power_W", "slack_time_s", "duration_s", "method", "feasible"):
         assert key in rec
     assert rec["method"] == "phase-plane" and rec["torque_max_Nm"] <= 50e-3 + 1e-12
+
+
+def _unsettled(res):
+    """A copy of ``res`` whose metrics say it never settled."""
+    import copy
+    import dataclasses
+
+    out = copy.copy(res)
+    out.metrics = dataclasses.replace(res.metrics, settling_time_s=float("nan"), settled=False)
+    return out
