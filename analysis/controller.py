@@ -15,10 +15,17 @@ the spec names: X in mm, Ẋ in mm/s, θ in rad, θ̇ in rad/s, J in mm/rad, tor
 
     τ [N·m] = 1e3 P_X J X̃ + 1e3 D_X J Ẋ̃ + 1e-3 P_θ θ̃ + 1e-3 D_θ θ̇̃        (J in m/rad, X̃ in m)
 
-The other readings (``units="SI"``, ``"mm-Nm"``) are kept for the sensitivity study only. With the
-consistent reading the payload-velocity term is large: one count of an 18 µm encoder differenced at
-1 kHz (18 mm/s) commands ~48 mN·m at 30 mm, so the rig must have filtered its velocities; the
-default is the first-order low-pass of :class:`Sensors` (the usual microcontroller estimate).
+The other readings (``units="SI"``, ``"mm-Nm"``) are kept for the sensitivity study only: at the
+calibrated plant both are violently unstable (spectral radius ~7, :func:`analysis.stability.calibration_table`),
+the consistent one is stable over the whole stroke.
+
+Velocity estimate (decided with the linearized loop). With the consistent reading the payload
+velocity term is large: one count of the 18 µm encoder differenced at 1 kHz (18 mm/s) commands
+~48 mN·m at 30 mm. Filtering it is *not* what made the rig work: a first-order low-pass at 150 Hz or
+below destabilizes the string mode at every string damping (its phase lag eats the lead that D_X
+gives), 300 Hz barely changes the count step. So the default is the raw backward difference (what
+a 1 kHz firmware computes first), and the consequence is shown rather than hidden: the torque
+chatters by one count's worth while the payload moves and stiction quiets it at rest.
 
 Sensors (:class:`Sensors`)
 --------------------------

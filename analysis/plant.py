@@ -59,9 +59,9 @@ from tsa_topp import InvalidParameterError, TSAParams, TSAToppError, model
 
 __all__ = ["PlantConfig", "PlantState", "Plant", "PlantStepStats", "SimulationError", "DEFAULT_DAMPING_RATIO"]
 
-#: String damping ratio ζ_s chosen by the calibration of spec §4.1 (see analysis.stability and the
-#: report): the smallest round value inside the region where the reference loop is stable over
-#: the whole stroke, with margin.
+#: String damping ratio ζ_s chosen by the calibration of spec §4.1 (the rig was stable with the
+#: reference gains): the reference loop with raw differenced velocities is stable over the whole
+#: stroke for ζ_s in about [0.25, 0.62] (analysis.stability.calibration_table); 0.4 is mid-band.
 DEFAULT_DAMPING_RATIO = 0.4
 
 
