@@ -27,7 +27,7 @@ from . import components, registry
 from .sequence import longest_index, reference_sequence
 
 __all__ = ["ExperimentConfig", "Experiment", "run_experiment", "plan_metrics", "REFERENCE_PLANNER",
-           "N_OPTIONS", "SWEEP_OPTIONS", "PARTS", "TABLE_KEYS"]
+           "N_OPTIONS", "SWEEP_OPTIONS", "PARTS", "TABLE_KEYS", "KNEE_TOLERANCE"]
 
 #: The bang-bang plan every ratio is taken against (exact time-optimal, spec §2.3).
 REFERENCE_PLANNER = "phase-plane"
@@ -38,6 +38,8 @@ N_OPTIONS = ("intervals", "gridpoints")
 #: (1e-4 lengthens the 5 -> 30 mm ``ocp`` plan by ~0.5 %), jerk in m/s³.
 SWEEP_OPTIONS = {"smoothing_weight": 1e-4, "max_jerk": 500.0}
 _TF_STAR_GRIDPOINTS = 2000
+#: The knee of a Pareto sweep: the smoothest plan with t_f ≤ (1 + this) t_f* (issue 4's definition).
+KNEE_TOLERANCE = 0.05
 #: The parts of the experiment after planning the sequence.
 PARTS = ("tracking", "plan_times", "pareto", "stability")
 
@@ -394,12 +396,24 @@ def run_experiment(
         except Exception as exc:
             problems.append(f"stability sweep: {type(exc).__name__}: {exc}")
     res["table_longest"] = _longest_table(exp)
+    _knees(exp)
     return exp
 
 
 #: Columns of the per-planner table on the longest move: (key, source preference).
-TABLE_KEYS = ("tf_calc_s", "tf_actual_s", "overshoot_pct", "tension_min_N", "tension_max_N",
+TABLE_KEYS = ("tf_calc_s", "tf_over_star", "tf_actual_s", "overshoot_pct", "tension_min_N", "tension_max_N",
               "torque_min_Nm", "torque_max_Nm", "rms_power_W", "slack_time_s")
+
+
+def _knees(exp: Experiment) -> None:
+    """The knee of each Pareto sweep: the smoothest swept plan with t_f ≤ (1 + KNEE_TOLERANCE) t_f*."""
+    tf_star = exp.results["pareto"]["tf_star_s"]
+    for e in exp.results["pareto"]["planners"].values():
+        pts = [i for i, t in enumerate(e["tf_s"]) if t <= (1 + KNEE_TOLERANCE) * tf_star
+               and e["jerk_peak_1khz_m_s3"][i] is not None]
+        i = min(pts, key=lambda i: e["jerk_peak_1khz_m_s3"][i]) if pts else None
+        e["knee"] = None if i is None else {"value": e["values"][i], "tf_s": e["tf_s"][i],
+                                            "jerk_peak_1khz_m_s3": e["jerk_peak_1khz_m_s3"][i]}
 
 
 def _longest_table(exp: Experiment) -> dict[str, Any]:
@@ -409,10 +423,11 @@ def _longest_table(exp: Experiment) -> dict[str, Any]:
     for name in exp.plans:
         plan = exp.results["plans"][name][i]
         if "error" in plan:
-            rows[name] = {"error": plan["error"], **{k: None for k in TABLE_KEYS}}
+            rows[name] = {"error": plan["error"], "tf_over_star": None, **{k: None for k in TABLE_KEYS}}
             continue
         trk = (exp.results.get("tracking", {}).get(name) or [None] * (i + 1))[i]
-        row = {"tf_calc_s": plan["tf_s"], "source": "tracked" if trk else "plan"}
+        row = {"tf_calc_s": plan["tf_s"], "source": "tracked" if trk else "plan",
+               "tf_over_star": plan["tf_s"] / exp.results["reference"]["tf_star_s"][i]}
         src = trk or plan
         row["tf_actual_s"] = trk.get("settling_time_s") if trk else None
         row["overshoot_pct"] = trk.get("overshoot_pct") if trk else None

@@ -23,13 +23,11 @@ from typing import Any
 
 from tsa_topp import InvalidParameterError, Limits, TSAParams
 
-from .experiment import PARTS, REFERENCE_PLANNER, TABLE_KEYS, Experiment, run_experiment
+from .experiment import KNEE_TOLERANCE, PARTS, REFERENCE_PLANNER, TABLE_KEYS, Experiment, run_experiment
 
 __all__ = ["write_report", "render_markdown", "render_html", "LONGEST_COLUMNS", "KAPPA_COLUMNS",
            "PLAN_TIME_COLUMNS", "REPORT_FILES"]
 
-#: The knee of a Pareto sweep: the smoothest plan with t_f ≤ (1 + this) t_f* (issue 4's definition).
-KNEE_TOLERANCE = 0.05
 #: Files every report directory holds besides the figures.
 REPORT_FILES = ("report.md", "report.html", "results.json")
 
@@ -268,18 +266,7 @@ def render_html(blocks: list[tuple], figdir: Path) -> str:
             f"<style>{style}</style></head><body>{''.join(body)}</body></html>\n")
 
 
-def _finish_table(exp: Experiment) -> None:
-    ref = exp.results["reference"]
-    tf_star = ref["tf_star_s"][ref["longest_index"]]
-    for e in exp.results["pareto"]["planners"].values():
-        pts = [i for i, t in enumerate(e["tf_s"]) if t <= (1 + KNEE_TOLERANCE) * tf_star
-               and e["jerk_peak_1khz_m_s3"][i] is not None]
-        i = min(pts, key=lambda i: e["jerk_peak_1khz_m_s3"][i]) if pts else None
-        e["knee"] = None if i is None else {"value": e["values"][i], "tf_s": e["tf_s"][i],
-                                            "jerk_peak_1khz_m_s3": e["jerk_peak_1khz_m_s3"][i]}
-    for row in exp.results["table_longest"].values():
-        tf = row.get("tf_calc_s")
-        row["tf_over_star"] = tf / tf_star if tf is not None else None
+def _check_table(exp: Experiment) -> None:
     missing = [k for k in TABLE_KEYS if any(k not in r for r in exp.results["table_longest"].values())]
     if missing:  # the experiment and the table disagree: a bug, not a user error
         raise RuntimeError(f"table keys missing from results: {missing}")
@@ -324,7 +311,7 @@ def write_report(
         exp.results["meta"]["generated_utc"] = _dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
         exp.results["meta"]["command"] = command
         exp.results["meta"]["params_source"] = params_source
-        _finish_table(exp)
+        _check_table(exp)
         from .figures import save_all  # matplotlib only once a report is really drawn
 
         figures = save_all(exp, tmp)
