@@ -74,3 +74,10 @@ def test_cli_stability_json(capsys):
     rec = json.loads(capsys.readouterr().out)
     assert rec["all_stable"] is True and len(rec["points"]) >= 10
     assert rec["points"][0]["X0_mm"] == pytest.approx(1.0)
+
+
+def test_other_gain_unit_readings_are_unstable():
+    # the sensitivity to the unit decision: only the consistent (mm, mN·m) reading gives a stable loop
+    for units in ("SI", "mm-Nm"):
+        assert not analyze_point(20e-3, ReferenceGains(units=units)).stable
+    assert analyze_point(20e-3, ReferenceGains(units="mm-mNm")).stable

@@ -99,3 +99,29 @@ def _unsettled(res):
     out = copy.copy(res)
     out.metrics = dataclasses.replace(res.metrics, settling_time_s=float("nan"), settled=False)
     return out
+
+
+def test_lqr_schedule_against_reference_gains_in_tracking():
+    from analysis.stability import lqr_schedule
+
+    bang = plan_phase_plane(reference_transition())
+    ref = track(bang).metrics
+    lqr = track(bang, gains=lqr_schedule()).metrics
+    print(f"\nbang-bang 5->30 mm, reference vs LQR: settle {ref.settling_time_s:.3f} / {lqr.settling_time_s:.3f} s, "
+          f"overshoot {ref.overshoot_pct:.1f} / {lqr.overshoot_pct:.1f} %, slack {ref.slack_time_s * 1e3:.0f} / "
+          f"{lqr.slack_time_s * 1e3:.0f} ms")
+    assert lqr.settled and ref.settled
+    assert lqr.settling_time_s < 0.5 * ref.settling_time_s     # faster dominant mode (~25 vs ~6 rad/s at 30 mm)
+    assert lqr.slack_time_s < ref.slack_time_s
+
+
+def test_sensor_noise_is_off_by_default_and_seeded():
+    from analysis.controller import Sensors
+
+    traj = min_jerk_trajectory(reference_transition(), 0.3)
+    a = track(traj, hold=0.1)
+    assert np.all(a.X_meas == np.floor(a.X / 18e-6) * 18e-6)     # pure quantization, no noise
+    noisy = Sensors(noise_X=5e-6, noise_theta=1e-3, seed=7)
+    b, c = track(traj, sensors=noisy, hold=0.1), track(traj, sensors=noisy, hold=0.1)
+    d = track(traj, sensors=Sensors(noise_X=5e-6, noise_theta=1e-3, seed=8), hold=0.1)
+    assert np.array_equal(b.X, c.X) and not np.array_equal(b.X, d.X)
