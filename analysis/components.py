@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import importlib
 import platform
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 from importlib import metadata as importlib_metadata
 from typing import Any, Callable
 
@@ -19,8 +19,10 @@ from tsa_topp import Limits, TSAParams, Transition
 
 from . import registry
 
-__all__ = ["Part", "tracking", "stability", "versions", "metadata", "VERSIONED_PACKAGES"]
+__all__ = ["Part", "tracking", "stability", "versions", "metadata", "VERSIONED_PACKAGES", "SENSITIVITY_FACTORS"]
 
+#: Multiples of the plant's string damping ratio in the stability sensitivity table.
+SENSITIVITY_FACTORS = (0.125, 0.25, 0.5, 1.0, 2.0)
 VERSIONED_PACKAGES = ("tsa-topp", "numpy", "scipy", "casadi", "toppra", "ruckig", "control", "matplotlib")
 
 
@@ -135,6 +137,21 @@ def stability() -> Part:
         out = record(sw)
         if hasattr(mod, "lqr_schedule"):
             out.update(record(mod.stability_sweep(xs, gains=mod.lqr_schedule(xs, cfg), config=cfg), "lqr_"))
+        # spec §4.1: the unknown string damping decides stability; show the reference gains' verdict
+        # around the chosen value (same grid, everything else as configured)
+        sens = []
+        base = float(getattr(cfg, "damping_ratio", np.nan))
+        for factor in SENSITIVITY_FACTORS:
+            try:
+                c = replace(cfg, damping_ratio=base * factor)
+            except (TypeError, ValueError):
+                break
+            s = mod.stability_sweep(xs, config=c)
+            bad = [float(x) for x, ok in zip(s.X0, s.stable) if not ok]
+            sens.append({"damping_ratio": base * factor, "all_stable": bool(np.all(s.stable)),
+                         "max_spectral_radius": float(np.max(s.spectral_radius)),
+                         "unstable_points": len(bad), "first_unstable_X0_m": bad[0] if bad else None})
+        out["damping_sensitivity"] = sens
         return sw, out
 
     return Part("stability", True, "analysis.stability.stability_sweep (reference gains"

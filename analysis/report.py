@@ -197,6 +197,14 @@ def _blocks(res: dict[str, Any], figures: dict[str, dict[str, str]]) -> list[tup
             rows.append(cells)
         B.append(_table(["X₀ [mm]", "stable", "spectral radius [-]", "ζ [-]", "gain margin [-]", "phase margin [deg]"]
                         + (["LQR stable", "LQR ζ [-]"] if lqr else []), rows))
+        sens = st.get("damping_sensitivity") or []
+        if sens:
+            B.append(("p", "Sensitivity to the unknown string damping (spec §4.1): the reference gains over the "
+                           "same grid with the plant's damping ratio scaled, all else as configured."))
+            B.append(_table(["damping ratio [-]", "stable over the stroke", "unstable points [-]",
+                             "first unstable X₀ [mm]", "max spectral radius [-]"],
+                            [[fmt(r["damping_ratio"]), fmt(r["all_stable"]), fmt(r["unstable_points"]),
+                              fmt(r["first_unstable_X0_m"], 1e3), fmt(r["max_spectral_radius"])] for r in sens]))
     else:
         B.append(("p", "n/a: " + meta["components"].get("stability", {}).get("detail", "no sweep")))
 

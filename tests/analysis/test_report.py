@@ -165,6 +165,11 @@ def test_report_numbers_are_those_of_results_json(report_dir, results):
             _same(row[0], st["X0_m"][i], 1e3)
             _same(row[head.index("spectral radius [-]")], st["spectral_radius"][i], 1.0)
             assert row[head.index("stable")] == ("yes" if st["stable"][i] else "no")
+        head, body = _table_with(md, "max spectral radius [-]")
+        assert len(body) == len(st["damping_sensitivity"])
+        for row, rec in zip(body, st["damping_sensitivity"]):
+            _same(row[0], rec["damping_ratio"], 1.0)
+            _same(row[head.index("max spectral radius [-]")], rec["max_spectral_radius"], 1.0)
 
 
 def test_reported_bang_bang_time_is_the_core_planners(results):
