@@ -10,10 +10,9 @@ import pytest
 
 from analysis import registry
 from analysis.cli import main as cli_main
-from baselines import toppra_planner
-from baselines.toppra_planner import (
-    MAX_ITERATIONS, PARAMETRIZERS, SOLVERS, plan_toppra, theta_gridpoints, toppra_profile,
-)
+from baselines import toppra_rows
+from baselines.toppra_planner import MAX_ITERATIONS, PARAMETRIZERS, SOLVERS, plan_toppra, toppra_profile
+from baselines.toppra_rows import node_data, node_rows, theta_gridpoints
 from tsa_topp import InfeasibleTransitionError, InvalidParameterError, Limits, PlannerError, Transition, verify
 from tsa_topp.constraints import TimeScaling
 from tsa_topp.phase_plane import plan_phase_plane
@@ -79,9 +78,9 @@ def test_every_iterate_keeps_the_exact_bounds_at_the_gridpoints(ends, iterations
 def test_rows_are_inside_the_exact_interval_for_arbitrary_references():
     rng = np.random.default_rng(3)
     for tr in (Transition(3e-3, 40e-3), Transition(35e-3, 6e-3, limits=LIMIT_SETS["loose"])):
-        node = toppra_planner._build_node(tr, theta_gridpoints(tr, 60), tr.limits)
+        node = node_data(tr, theta_gridpoints(tr, 60), tr.limits)
         x_ref = node.x_top * rng.uniform(0.0, 1.0, node.x_top.size)
-        P, Q, sense = toppra_planner._node_rows(node, x_ref)
+        P, Q, sense = node_rows(node, x_ref)
         x = node.x_top[:, None] * np.linspace(0.0, 1.0, 2001) ** 2  # dense, clustered near 0
         rows = P[:, None, :] + Q[:, None, :] * x[:, :, None]         # (K, M, 6) Ẍ bounds
         upper = np.where(sense > 0, rows, np.inf).min(axis=2)
@@ -144,7 +143,7 @@ def test_a_move_the_exact_model_cannot_make_says_so():
 
 def test_empty_controllable_set_under_the_rows_is_a_typed_error(monkeypatch):
     # rows stricter than the exact model at one node (as over-conservative bounds would be)
-    real = toppra_planner._node_rows
+    real = toppra_rows.node_rows
 
     def too_strict(node, x_ref):
         P, Q, sense = real(node, x_ref)
@@ -152,7 +151,7 @@ def test_empty_controllable_set_under_the_rows_is_a_typed_error(monkeypatch):
         P[20, 4:] += 50.0  # tension rows now demand Ẍ >= ~42 m/s², the torque rows allow ~4
         return P, Q, sense
 
-    monkeypatch.setattr(toppra_planner, "_node_rows", too_strict)
+    monkeypatch.setattr(toppra_rows, "node_rows", too_strict)
     with pytest.raises(InfeasibleTransitionError,
                        match=r"controllable set empty at X = [\d.]+ mm .*although the exact model admits the "
                              r"move .*rows are too strict there.*tension >= min_tension row"):
@@ -189,7 +188,7 @@ def test_registry_and_cli(capsys):
 
 def test_importing_the_planner_does_not_import_toppra_or_matplotlib():
     root = Path(__file__).resolve().parents[2]
-    code = ("import sys; import baselines.toppra_planner; "
+    code = ("import sys; import baselines.toppra_planner, baselines.toppra_rows; "
             "print('toppra' in sys.modules, 'matplotlib' in sys.modules)")
     out = subprocess.run([sys.executable, "-c", code], cwd=root, capture_output=True, text=True, check=True)
     assert out.stdout.split() == ["False", "False"]
