@@ -108,7 +108,8 @@ def _quantizer(step: float) -> Callable[[float], float]:
 def track(trajectory: Trajectory, gains: Callable[[float], Sequence[float]] | None = None,
           plant: PlantConfig | None = None, sensors: Sensors | None = None, hold: float = DEFAULT_HOLD,
           period: float = CONTROL_PERIOD, feedforward: bool = True, preview: int = 0,
-          band: float | None = None, initial_state: PlantState | None = None) -> TrackingResult:
+          band: float | None = None, initial_state: PlantState | None = None,
+          delay: int = 1) -> TrackingResult:
     """Track ``trajectory`` in closed loop on the simulated testbed.
 
     Parameters
@@ -124,6 +125,8 @@ def track(trajectory: Trajectory, gains: Callable[[float], Sequence[float]] | No
     band : float, optional — settling band for the metrics [m] (default of :mod:`analysis.metrics`)
     initial_state : PlantState, optional — plant state at t = 0 (default: rest at the start with the
         string at its reference load); the held torque is still the resting feedforward
+    delay : int — samples of computation delay, 1 (the firmware, default) or 0 (ablation: the
+        command acts over the period it was computed in)
 
     Returns
     -------
@@ -131,13 +134,15 @@ def track(trajectory: Trajectory, gains: Callable[[float], Sequence[float]] | No
 
     Raises
     ------
-    InvalidParameterError — negative hold, non-positive period, negative preview.
+    InvalidParameterError — negative hold, non-positive period, negative preview, delay not 0 or 1.
     analysis.plant.SimulationError — the plant left its valid range.
     """
     from .metrics import tracking_metrics  # metrics reads TrackingResult; imported late to avoid a cycle
 
     if not (hold >= 0 and period > 0 and preview >= 0):
         raise InvalidParameterError(f"hold = {hold} s, period = {period} s, preview = {preview} out of range")
+    if delay not in (0, 1):
+        raise InvalidParameterError(f"delay = {delay!r} samples; supported: 0, 1")
     tr = trajectory.transition
     cfg = plant or PlantConfig(params=tr.params)
     sens = sensors or Sensors()
@@ -178,6 +183,8 @@ def track(trajectory: Trajectory, gains: Callable[[float], Sequence[float]] | No
         row = rows[k]
         row[0], row[1], row[2], row[3] = s.X, s.V, s.theta, s.omega
         row[4], row[5], row[6], row[7], row[8] = x_m, th_m, v_est, om_est, v
+        if delay == 0:
+            w = v
         st = pl.step(s, w, period)
         row[9], row[10], row[11], row[12] = st.torque, st.tension_min, st.tension_max, st.slack_time
         row[13] = st.tension_start

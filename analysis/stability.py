@@ -190,7 +190,8 @@ class StabilitySweep:
         """One dict per point with unit-named keys (for JSON and tables)."""
         return [
             {"X0_mm": float(p.X0 * 1e3), "stable": bool(p.stable), "spectral_radius": p.spectral_radius,
-             "wn_rad_s": p.wn, "zeta": p.zeta, "gain_margin": p.gain_margin, "phase_margin_deg": p.phase_margin}
+             "wn_rad_s": p.wn, "zeta": p.zeta, "gain_margin": p.gain_margin, "phase_margin_deg": p.phase_margin,
+             "continuous_max_real_1_s": float(np.max(p.continuous_poles.real))}
             for p in self.points
         ]
 

@@ -125,3 +125,14 @@ def test_sensor_noise_is_off_by_default_and_seeded():
     b, c = track(traj, sensors=noisy, hold=0.1), track(traj, sensors=noisy, hold=0.1)
     d = track(traj, sensors=Sensors(noise_X=5e-6, noise_theta=1e-3, seed=8), hold=0.1)
     assert np.array_equal(b.X, c.X) and not np.array_equal(b.X, d.X)
+
+
+def test_delay_is_switchable_and_validated():
+    from tsa_topp import InvalidParameterError
+
+    traj = min_jerk_trajectory(reference_transition(), 0.3)
+    a, b = track(traj, hold=0.1), track(traj, hold=0.1, delay=0)
+    assert np.array_equal(a.torque[1:], np.clip(a.command[:-1], -50e-3, 50e-3))   # one sample late
+    assert np.array_equal(b.torque, np.clip(b.command, -50e-3, 50e-3))
+    with pytest.raises(InvalidParameterError, match="delay"):
+        track(traj, delay=2)
