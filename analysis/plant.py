@@ -30,9 +30,10 @@ Virtual work on V_s and on the damper gives the torque the string exerts on the 
     R = X_u′(θ) T − ½ C′(θ) T_e²,        X_u′ = J_k(θ) + C′(θ) T_ref,  J_k = θ r² / sqrt(L² − θ² r²)
 
 Relation to E7: at T = T_ref (= m g, the resting load) R = (J_k + ½ C′ T) T, which is E7's string
-term with J at the rigid geometry; elsewhere R − E7 = −½ C′ (T − T_ref)² (plus J_k(θ) vs J(X), which
-differ by the stretch C (T − T_ref)). The planner keeps E7; the difference is model error the
-controller absorbs — it is zero at rest and grows where the plan's tension departs from m g.
+term with J at the rigid geometry; elsewhere R − (J_k + ½ C′ T) T = −C′ T (T − T_ref) (and E7 takes J
+at the payload's X, which differs from X_k(θ) by the stretch C (T − T_ref)). The planner keeps E7;
+the difference is model error the controller absorbs: zero at rest, about +0.9 mN·m at T = 5 N and
+−9.6 mN·m at T = 40 N at θ = 110 rad (25 mm), i.e. largest in the accelerating phase of a fast plan.
 
 Motor and payload
 -----------------

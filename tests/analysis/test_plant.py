@@ -106,3 +106,18 @@ def test_config_validation():
         PlantConfig(substeps=0)
     with pytest.raises(SimulationError, match="twists the string"):
         Plant().string(0.999 * TSAParams().length / TSAParams().radius, 0.1)
+
+
+@pytest.mark.parametrize("T", [5.0, 40.0])
+def test_reaction_differs_from_E7_by_the_documented_term(T):
+    # R − (J_k + ½ C′ T) T = −C′ T (T − T_ref): the energy-consistency trap of spec §4.1, quantified.
+    p = TSAParams()
+    pl = Plant(PlantConfig(damping_ratio=0.0))
+    th = 110.0
+    C, dC = model.compliance(p, th), model.compliance_dtheta(p, th)
+    Xk = float(model.x_of_theta(p, th))
+    X = Xk + C * (p.resting_tension - T)                       # stretch that gives tension T
+    Tp, _, R = pl.string(th, X)
+    assert Tp == pytest.approx(T, rel=1e-9)
+    e7 = (float(model.jacobian(p, Xk)) + 0.5 * dC * T) * T
+    assert R - e7 == pytest.approx(-dC * T * (T - p.resting_tension), rel=1e-9)
