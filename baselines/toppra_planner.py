@@ -117,8 +117,7 @@ def _diagnose(node: NodeData, P, sense, K: np.ndarray, what: str) -> TSAToppErro
     k = int(bad[-1]) if bad.size else 0
     where = f"controllable set empty at X = {(tr.start + node.s[k] * tr.delta) * 1e3:.4g} mm (s = {node.s[k]:.4f})"
     try:
-        # on the phase plane's own default grid: on coarse grids (≈ 100) it can stop on a
-        # fixed-point residual for moves it completes on finer ones
+        # the phase plane's own default grid, not toppra's: its verdict should not depend on N
         exact = phase_plane_profile(tr, PHASE_PLANE_GRIDPOINTS, node.limits)
     except InfeasibleTransitionError as exc:
         return InfeasibleTransitionError(f"{what}: {where}; the exact model agrees: {exc}")
@@ -319,6 +318,7 @@ def plan_toppra(
         if margin >= 0.5:
             break
     raise PlannerError(
-        f"toppra plan ({parametrizer}) still breaks a bound after {rounds} back-off rounds "
-        f"(margin {margin:.3g}): {'; '.join(report.problems)}"
+        f"toppra plan ({parametrizer}) still breaks a bound after {rounds} plan round(s); the "
+        f"back-off it needs ({margin:.3g} relative) is beyond what this planner tries (0.5): "
+        f"{'; '.join(report.problems)}"
     )
