@@ -25,8 +25,8 @@ from tsa_topp import InvalidParameterError, Limits, TSAParams
 
 from .experiment import KNEE_TOLERANCE, PARTS, REFERENCE_PLANNER, TABLE_KEYS, Experiment, run_experiment
 
-__all__ = ["write_report", "render_markdown", "render_html", "LONGEST_COLUMNS", "KAPPA_COLUMNS",
-           "PLAN_TIME_COLUMNS", "REPORT_FILES"]
+__all__ = ["write_report", "render_markdown", "render_html", "fmt", "add_arguments", "run_cli",
+           "LONGEST_COLUMNS", "KAPPA_COLUMNS", "PLAN_TIME_COLUMNS", "REPORT_FILES"]
 
 #: Files every report directory holds besides the figures.
 REPORT_FILES = ("report.md", "report.html", "results.json")
@@ -130,6 +130,10 @@ def _blocks(res: dict[str, Any], figures: dict[str, dict[str, str]]) -> list[tup
 
         B.append(("p", f"Simulated testbed (SI): gains {setup['gains']}. Plant: {kv(setup['plant'])}. "
                        f"Sensors: {kv(setup['sensors'])}."))
+    cfg = meta["config"]
+    B.append(("p", f"Sizes: plan times over {cfg['repeats']} repeated calls, N ∈ {cfg['n_values']}; Pareto "
+                   f"sweeps at {cfg['sweep_factors']} × each planner's default; t_f* from the phase plane "
+                   f"at K = {res['reference']['gridpoints']}."))
     vers = ", ".join(f"{k} {v}" for k, v in meta["versions"].items())
     B.append(("p", f"Versions: {vers}."))
 
