@@ -56,6 +56,7 @@ __all__ = ["NodeData", "node_data", "node_rows", "stage_rows", "xdd_bounds", "th
 _SAMPLES = 16             # uniform samples of each boundary per node (in w = √x)
 _CLUSTER = 6              # geometric samples each side of the reference (16, 6: t_f within 0.01 % of 32, 10)
 _MAX_SHIFTS = 6
+_NUDGE = 1e-5             # relative safe-side offset of the touching point (saves a proof pass on most rows)
 
 #: Row order: (name, +1 upper bound on Ẍ / −1 lower bound); rows 2j and 2j+1 stand for side j.
 SIDES = (("torque <= +max_torque", 1.0), ("torque >= -max_torque", -1.0), ("tension >= min_tension", -1.0))
@@ -252,7 +253,9 @@ def node_rows(node: NodeData, x_ref: np.ndarray):
         q1, q2, split = _lines(w_s * w_s, fs, x_r, fr, upper=sense > 0)
         for r, (q, w_a, w_b) in enumerate(((q1, zeros, np.where(split, w_r, w_top)),
                                            (q2, np.where(split, w_r, zeros), w_top))):
-            p = fr - q * x_r
+            # through the exact boundary point, moved 1e-5 (relative) to the safe side: exactly
+            # through it the proof's pad there always fails the first pass (+0.0005 % t_f measured)
+            p = fr - q * x_r - sense * _NUDGE * (1.0 + np.abs(fr))
             w_row = np.clip(w_s, w_a[:, None], w_b[:, None])  # this row's range, still sorted
             for _ in range(_MAX_SHIFTS):
                 excess, slope = _prove(c, delta, p, q, w_row, bound, sense, domains[j])
