@@ -1,9 +1,9 @@
 r"""Bang-bang baseline through ``toppra`` (TOPP-RA) with the TSA constraints as toppra constraints.
 
 The path is the straight 1-DoF line X(s) = X_i + s Δ, s ∈ [0, 1] (a toppra ``SplineInterpolator``
-through the two ends), on N + 1 toppra gridpoints uniform in the motor angle θ
-(:func:`~baselines.toppra_rows.theta_gridpoints`: X ∝ θ² near zero twist, where a grid uniform in
-s is far too coarse). The speed ceiling E13 is a path-varying bound on x = ṡ²; torque and
+through the two ends), on toppra gridpoints uniform in the motor angle θ, N intervals with the
+two end ones split 4 times more (:func:`~baselines.toppra_rows.theta_gridpoints`: X ∝ θ² near
+zero twist, where a grid uniform in s is far too coarse; ṡ grows like √t leaving rest). The speed ceiling E13 is a path-varying bound on x = ṡ²; torque and
 tension are toppra ``LinearConstraint`` rows a u + b x + c ≤ 0 (u = s̈, x = ṡ²) that are proved
 conservative for the exact model at every reference profile (:mod:`baselines.toppra_rows`, which
 explains the math). The plan:
@@ -191,7 +191,8 @@ def toppra_profile(
     Parameters
     ----------
     transition : Transition
-    gridpoints : int — number of path intervals N (N+1 toppra gridpoints), ≥ 10
+    gridpoints : int — number of path intervals N, ≥ 10 (toppra gets N + 9 gridpoints: the end
+        intervals are split further, :func:`~baselines.toppra_rows.theta_gridpoints`)
     solver : str — toppra solver wrapper, a key of :data:`SOLVERS`
     limits : Limits, optional — overrides ``transition.limits`` (back-off margins)
     max_iterations : int — re-linearization rounds allowed (≥ 1); 1 gives the first iterate
@@ -263,7 +264,8 @@ def plan_toppra(
     Parameters
     ----------
     transition : Transition
-    gridpoints : int — number of uniform path intervals N (toppra gets N+1 gridpoints), ≥ 10
+    gridpoints : int — number of path intervals N (uniform in motor angle; toppra gets N + 9
+        gridpoints, the end intervals split further), ≥ 10
     solver : str — toppra solver wrapper (:data:`SOLVERS`; ``"seidel"`` is always installed)
     parametrizer : str — :data:`PARAMETRIZERS` key: ``"ParametrizeConstAccel"`` (exact
         constant-acceleration pieces, default) or ``"ParametrizeSpline"`` (toppra's cubic spline)

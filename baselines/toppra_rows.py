@@ -56,6 +56,7 @@ __all__ = ["NodeData", "node_data", "node_rows", "stage_rows", "xdd_bounds", "th
 _SAMPLES = 16             # uniform samples of each boundary per node (in w = √x)
 _CLUSTER = 6              # geometric samples each side of the reference (16, 6: t_f within 0.01 % of 32, 10)
 _MAX_SHIFTS = 6
+_END_SPLITS = 4           # geometric splits of the first and last grid interval
 _NUDGE = 1e-5             # relative safe-side offset of the touching point (saves a proof pass on most rows)
 
 #: Row order: (name, +1 upper bound on Ẍ / −1 lower bound); rows 2j and 2j+1 stand for side j.
@@ -297,13 +298,21 @@ def stage_rows(node: NodeData, P: np.ndarray, Q: np.ndarray, sense: np.ndarray):
 
 
 def theta_gridpoints(transition: Transition, intervals: int) -> np.ndarray:
-    """toppra gridpoints s_k uniform in the motor angle θ (E2), shape (intervals + 1,).
+    """toppra gridpoints s_k uniform in the motor angle θ (E2), the two end intervals split
+    geometrically _END_SPLITS times; shape (intervals + 1 + 2 _END_SPLITS,).
 
     X ∝ θ² near zero twist, so a grid uniform in s is far too coarse where the string Jacobian
     J is small (1 mm → 45 mm on 100 uniform intervals: +2.3 % t_f; uniform in θ: +0.9 %).
+    Leaving and reaching rest ṡ grows like √t, and the viscous torque can exceed its values at
+    both ends of a coarse end interval; the splits leave that to a negligible back-off
+    (measured: worst t_f error at N = 400 on 12 moves 0.23 % → 0.14 %).
     """
     p = transition.params
     theta = np.linspace(model.theta_of_x(p, transition.start), model.theta_of_x(p, transition.goal), intervals + 1)
+    frac = 0.5 ** np.arange(_END_SPLITS, 0, -1)
+    head = theta[0] + (theta[1] - theta[0]) * frac
+    tail = theta[-1] - (theta[-1] - theta[-2]) * frac[::-1]
+    theta = np.concatenate([theta[:1], head, theta[1:-1], tail, theta[-1:]])
     s = (model.x_of_theta(p, theta) - transition.start) / transition.delta
     s[0], s[-1] = 0.0, 1.0
     return s

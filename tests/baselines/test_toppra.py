@@ -50,11 +50,10 @@ def test_first_iterate_is_feasible(ends):
     traj = plan_toppra(tr, gridpoints=200, max_iterations=1)
     assert traj.info["iterations"] == 1
     assert verify(traj).feasible
-    # re-linearizing only makes it faster (a back-off round of the 1-iterate plan starts warm,
-    # from the previous profile, so the two can agree to rounding)
-    full = plan_toppra(tr, gridpoints=200)
-    assert full.duration <= traj.duration * (1 + 1e-6)
-    assert full.info["first_iterate_duration_s"] >= full.duration
+    # on one limit set (no back-off, whose margins differ between the two), re-linearizing only
+    # makes the plan faster
+    first = toppra_profile(tr, gridpoints=200, max_iterations=1).profile.duration
+    assert toppra_profile(tr, gridpoints=200).profile.duration <= first * (1 + 1e-9)
 
 
 def _exact_check_at_gridpoints(tr, prof, limits):
