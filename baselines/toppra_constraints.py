@@ -29,6 +29,9 @@ def _check_grid(own: np.ndarray, gridpoints: np.ndarray, what: str) -> None:
 class PathSpeedCeiling(LinearConstraint):
     """E13 as a path-varying bound on x = ṡ²: 0 ≤ x ≤ x_max(s_i).
 
+    The planner passes the range its torque/tension rows are proved on: the motor-speed ceiling
+    (J θ̇_n / |Δ|)², lowered to the torque MVC where that is lower, and 0 at the two rest ends.
+
     Parameters
     ----------
     gridpoints : ndarray, shape (N+1,) — path parameters s_i

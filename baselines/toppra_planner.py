@@ -3,10 +3,11 @@ r"""Bang-bang baseline through ``toppra`` (TOPP-RA) with the TSA constraints as 
 The path is the straight 1-DoF line X(s) = X_i + s Δ, s ∈ [0, 1] (a toppra ``SplineInterpolator``
 through the two ends), on toppra gridpoints uniform in the motor angle θ, N intervals with the
 two end ones split 4 times more (:func:`~baselines.toppra_rows.theta_gridpoints`: X ∝ θ² near
-zero twist, where a grid uniform in s is far too coarse; ṡ grows like √t leaving rest). The speed ceiling E13 is a path-varying bound on x = ṡ²; torque and
-tension are toppra ``LinearConstraint`` rows a u + b x + c ≤ 0 (u = s̈, x = ṡ²) that are proved
-conservative for the exact model at every reference profile (:mod:`baselines.toppra_rows`, which
-explains the math). The plan:
+zero twist, where a grid uniform in s is far too coarse; ṡ grows like √t leaving rest). The
+speed ceiling E13 is a path-varying bound on x = ṡ²; torque and tension are toppra
+``LinearConstraint`` rows a u + b x + c ≤ 0 (u = s̈, x = ṡ²) that are proved conservative for
+the exact model at every reference profile (:mod:`baselines.toppra_rows` explains the math).
+The plan:
 
 1. first reference x_r = x_top / 2 at every gridpoint (no solve needed); the first iterate is
    already feasible at the gridpoints, because the rows are;

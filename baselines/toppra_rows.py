@@ -181,13 +181,13 @@ def _prove(c, delta, p, q, w, bound, sense, domain=None):
     """Bound the worst excess of the row Ẍ = p + q w² over the sampled range w (shape (k, M)).
 
     Returns ``excess`` ≥ max sense·(g − bound) over [w[:, 0], w[:, -1]] (≤ 0: the row is
-    proved), with ``sense`` +1 for g ≤ bound and −1 for g ≥ bound, and ``slope`` ≤ min ∂g/∂Ẍ
-    along the row (both rigorous without ``domain``, shape (k,)). On each sample interval of width h the maximum
-    is at most the larger end value plus max|P''| h²/8 (the maximiser is an end point or a
-    stationary point within h/2 of one). ``domain`` = (c_d, value) restricts both to where that
-    (Q) quantity is ≥ value along the row: the torque-upper row only has to hold where it keeps
-    T ≥ T_min, elsewhere the tension row already excludes every point; the domain's end points
-    (roots of a quadratic in w) are then evaluated exactly.
+    proved; ``sense`` +1 for g ≤ bound, −1 for g ≥ bound) and ``slope`` ≤ min ∂g/∂Ẍ along the
+    row, both shape (k,) and rigorous without ``domain``. On each sample interval of width h the
+    maximum is at most the larger end value plus max|P''| h²/8: the maximiser is an end point or
+    a stationary point within h/2 of one. ``domain`` = (c_d, value) restricts the proof to where
+    that (Q) quantity is ≥ value along the row (the torque-upper row only has to hold where it
+    keeps T ≥ T_min; elsewhere the tension row already excludes every point). Its end points,
+    roots of a quadratic in w, become sample points, so each piece is wholly inside or outside.
     """
     P = [sense * v for v in _poly(c, delta, p, q)]
     P[0] = P[0] - sense * bound
