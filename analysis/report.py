@@ -100,12 +100,39 @@ def _table(headers: list[str], rows: list[list[str]]) -> tuple:
     return ("table", headers, rows)
 
 
+def _summary(res: dict[str, Any]) -> list[tuple]:
+    """One line per smooth planner against bang-bang on the longest move, from the table's numbers."""
+    rows = res["table_longest"]
+    bb = rows.get(REFERENCE_PLANNER)
+    smooth = [n for n, d in res["meta"]["planners"].items() if d["smooth"] and "error" not in rows.get(n, {"error": 1})]
+    if not bb or "error" in bb or not smooth:
+        return [("p", "Summary: n/a (needs the bang-bang plan and at least one smooth plan).")]
+    items = []
+    for n in smooth:
+        r, k = rows[n], res["kappa"].get(n, {})
+        text = f"{n}: calculated t_f {fmt(r['tf_over_star'])} × t_f*"
+        if r["source"] == "tracked" and bb["source"] == "tracked":
+            text += (f"; tracked overshoot {fmt(r['overshoot_pct'])} % (bang-bang {fmt(bb['overshoot_pct'])} %), "
+                     f"min tension {fmt(r['tension_min_N'])} N ({fmt(bb['tension_min_N'])} N), slack "
+                     f"{fmt(r['slack_time_s'], 1e3)} ms ({fmt(bb['slack_time_s'], 1e3)} ms), RMS power "
+                     f"{fmt(r['rms_power_W'])} W ({fmt(bb['rms_power_W'])} W); over the sequence "
+                     f"κ_P = {fmt(k.get('kappa_P_tracked'))}, κ_t = {fmt(k.get('kappa_t_tracked'))} "
+                     f"(settled pairs: {fmt(k.get('kappa_t_tracked_settled'))})")
+        else:
+            text += f"; planned RMS power {fmt(r['rms_power_W'])} W (bang-bang {fmt(bb['rms_power_W'])} W); not tracked"
+        items.append(text)
+    head = (f"Summary on the longest move against {REFERENCE_PLANNER} (bang-bang, t_f* = "
+            f"{fmt(res['table_longest'][REFERENCE_PLANNER]['tf_calc_s'], 1e3)} ms):")
+    return [("h", 2, "Summary"), ("p", head), ("list", items)]
+
+
 def _blocks(res: dict[str, Any], figures: dict[str, dict[str, str]]) -> list[tuple]:
     meta = res["meta"]
     B: list[tuple] = [("h", 1, "TSA smooth time-optimal planning: benchmark report")]
     mode = "quick (reduced sequence and sweeps)" if meta["quick"] else "full"
     B.append(("p", f"Generated {meta['generated_utc']} by `{meta['command']}`, mode: {mode}. "
                    "Every number below is in results.json (SI there, display units here)."))
+    B += _summary(res)
     B.append(("h", 2, "What was run"))
     seq = ", ".join(f"{a:g}→{b:g}" for a, b in meta["sequence_mm"])
     B.append(("p", f"Reference sequence (mm, rest to rest, chained): {seq}. The per-planner table is "

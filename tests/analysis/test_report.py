@@ -266,3 +266,25 @@ def test_missing_part_is_labelled_not_faked(tmp_path, monkeypatch):
     head, body = _table_with(md, "actual t_f [ms]")
     assert all(r[head.index("actual t_f [ms]")] == "n/a" for r in body)
     assert all(k["kappa_t_tracked"] is None for k in res["kappa"].values())
+
+
+def _numbers(obj) -> list[float]:
+    if isinstance(obj, dict):
+        return [v for x in obj.values() for v in _numbers(x)]
+    if isinstance(obj, list):
+        return [v for x in obj for v in _numbers(x)]
+    if isinstance(obj, (int, float)) and not isinstance(obj, bool):
+        return [float(obj)]
+    return []
+
+
+def test_summary_numbers_come_from_results_json(report_dir, results):
+    md = (report_dir / "report.md").read_text()
+    summary = md.split("## Summary\n", 1)[1].split("\n## ", 1)[0]
+    items = [line for line in summary.splitlines() if line.startswith("- ")]
+    assert items  # the reference run has smooth planners
+    known = _numbers(results)
+    for line in items:
+        for tok in re.findall(r"(?<![\w.])-?\d+(?:\.\d+)?(?:e[+-]?\d+)?", line):
+            v = float(tok)
+            assert any(abs(v - k * sc) <= 6e-4 * abs(v) + 1e-12 for k in known for sc in (1.0, 1e3)), (tok, line)
