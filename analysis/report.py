@@ -21,7 +21,7 @@ import tempfile
 from pathlib import Path
 from typing import Any
 
-from tsa_topp import InvalidParameterError, Limits, TSAParams
+from tsa_topp import InvalidParameterError, Limits, TSAParams, TSAToppError
 
 from .experiment import KNEE_TOLERANCE, PARTS, REFERENCE_PLANNER, TABLE_KEYS, Experiment, run_experiment
 
@@ -392,7 +392,10 @@ def run_cli(args) -> int:
         params, limits = load_toml(args.params)
         source = f"{args.params}" + ("" if limits else " (no [limits] table: reference limits)")
     command = "tsa-topp report" + (" --quick" if args.quick else "") + (f" --params {args.params}" if args.params else "")
-    res = write_report(args.out, params, limits or Limits(), quick=args.quick, progress=not args.no_progress,
-                       params_source=source, command=command)
+    try:
+        res = write_report(args.out, params, limits or Limits(), quick=args.quick, progress=not args.no_progress,
+                           params_source=source, command=command)
+    except OSError as exc:  # unwritable --out: one line and exit 2 like every other user error
+        raise TSAToppError(f"cannot write the report to {args.out}: {exc.strerror or exc}") from None
     print(f"wrote {Path(args.out).resolve()}: {', '.join(REPORT_FILES)} and {2 * len(res['meta']['figures'])} figure files")
     return 0

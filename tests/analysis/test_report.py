@@ -288,3 +288,13 @@ def test_summary_numbers_come_from_results_json(report_dir, results):
         for tok in re.findall(r"(?<![\w.])-?\d+(?:\.\d+)?(?:e[+-]?\d+)?", line):
             v = float(tok)
             assert any(abs(v - k * sc) <= 6e-4 * abs(v) + 1e-12 for k in known for sc in (1.0, 1e3)), (tok, line)
+
+
+def test_unwritable_out_is_one_line_exit_2(tmp_path, capsys):
+    blocker = tmp_path / "a_file"
+    blocker.write_text("not a directory")
+    assert _run(blocker / "rep") == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("tsa-topp: error: cannot write the report") and "\n" not in err
+    assert _run(blocker) == 2  # --out names an existing file
+    assert blocker.read_text() == "not a directory"
