@@ -59,7 +59,7 @@ class LinearizedTSAConstraint(LinearConstraint):
     Parameters
     ----------
     gridpoints : ndarray, shape (N+1,)
-    a, b, c : ndarray, shape (N+1, m) — row coefficients (units of Ẍ, m/s²)
+    a, b, c : ndarray, shape (N+1, m) — row coefficients (rows in units of s̈, 1/s²)
     names : sequence of str, length m — which model constraint each row stands for
     """
 

@@ -132,6 +132,14 @@ def node_data(tr: Transition, s: np.ndarray, limits: Limits) -> NodeData:
             ok = feasible(mid, bad)
             a, b = np.where(ok, mid, a), np.where(ok, b, mid)
         x_top[bad] = a
+    # Reachability: x(s) = 2 ∫ s̈ ds from rest at either end, so x ≤ 2 min(s, 1 − s) max|s̈|.
+    # Short strokes have speed ceilings (J θ̇_n / Δ)² far above that; proving the rows on the
+    # reachable range keeps the samples where the profile runs. max|s̈| is sampled, with a 1.5
+    # margin: an x bound is a constraint, so a low estimate would cost time, never feasibility.
+    w = np.sqrt(x_top)[:, None] * np.linspace(0.0, 1.0, 9)
+    f, h1, h2 = xdd_bounds(node, w)
+    u_max = 1.5 * np.max(np.abs(np.concatenate([f, np.maximum(h1, h2)]))) / abs(tr.delta)
+    x_top = np.minimum(x_top, 2.0 * np.minimum(s, 1.0 - s) * u_max)
     # rest to rest: x = 0 at the end gridpoints, so their rows only have to hold there (exactly)
     x_top[0] = x_top[-1] = 0.0
     node.x_top = x_top
@@ -242,8 +250,9 @@ def node_rows(node: NodeData, x_ref: np.ndarray):
     x_r = np.clip(np.nan_to_num(x_ref, nan=0.0), 0.0, x_top)
     w_r = np.sqrt(x_r)
     w_s = _samples(w_top, w_r)
-    f_s = xdd_bounds(node, w_s)
-    f_r = xdd_bounds(node, w_r)
+    # the torque-lower boundary is taken as max(h_τ, h_T): finite also where τ ≥ −τ_n for every
+    # Ẍ (then h_τ = −∞), and the row then stays where T > 0, so ∂τ/∂Ẍ > 0 along it
+    f_s, f_r = [(f, np.maximum(h1, h2), h2) for f, h1, h2 in (xdd_bounds(node, w_s), xdd_bounds(node, w_r))]
     c_tau, c_ten = node.coeffs
     checks = ((c_tau, lim.max_torque), (c_tau, -lim.max_torque), (c_ten, lim.min_tension))
     domains = ((c_ten, lim.min_tension), None, None)
@@ -284,12 +293,16 @@ def node_rows(node: NodeData, x_ref: np.ndarray):
 
 
 def stage_rows(node: NodeData, P: np.ndarray, Q: np.ndarray, sense: np.ndarray):
-    """Canonical rows a u + b x + c ≤ 0 of every stage (node k and node k+1 ends), shape (K, 12)."""
+    """Canonical rows a u + b x + c ≤ 0 of every stage (node k and node k+1 ends), shape (K, 12),
+    in units of s̈ [1/s²]."""
     delta = node.transition.delta
-    # sense·(Δu − q x − p) ≤ 0 encodes Ẍ ≤ p + q x (sense +1) or Ẍ ≥ p + q x (sense −1)
-    a = np.broadcast_to(sense * delta, P.shape)
-    b = -sense * Q
-    c = -sense * P
+    # sense·(Δu − q x − p)/|Δ| ≤ 0 encodes Ẍ ≤ p + q x (sense +1) or Ẍ ≥ p + q x (sense −1);
+    # divided by |Δ| the rows bound s̈ itself: seidel's tolerances are absolute (1e-10), and
+    # rows in Ẍ units of a 0.1 mm stroke (a ≈ 1e-4, b ≈ 1e-7) looked parallel to it
+    scale = 1.0 / abs(delta)
+    a = np.broadcast_to(sense * delta * scale, P.shape)
+    b = -sense * Q * scale
+    c = -sense * P * scale
     ds = np.diff(node.s)
     a_next, b_next, c_next = a.copy(), b.copy(), c.copy()
     a_next[:-1] = a[1:] + 2.0 * ds[:, None] * b[1:]

@@ -56,6 +56,24 @@ def test_first_iterate_is_feasible(ends):
     assert toppra_profile(tr, gridpoints=200).profile.duration <= first * (1 + 1e-9)
 
 
+@pytest.mark.parametrize(
+    "ends, limits_name",
+    [
+        ((20e-3, 20.1e-3), "reference"),  # 0.1 mm stroke: speed ceiling ~10⁵ 1/s², rows scaled to s̈
+        ((20.1e-3, 20e-3), "tight"),
+        ((1e-4, 1e-3), "reference"),      # from the smallest admissible contraction
+        ((1e-4, 50e-3), "loose"),         # to 0.3 L, where τ ≥ −τ_n holds for every Ẍ
+        ((50.7e-3, 1e-4), "loose"),
+    ],
+)
+def test_edge_moves_plan_feasibly_near_t_f_star(ends, limits_name):
+    tr = Transition(*ends, limits=LIMIT_SETS[limits_name])
+    traj = plan_toppra(tr)
+    assert verify(traj).feasible
+    assert abs(traj.duration / plan_phase_plane(tr, REF_GRIDPOINTS).duration - 1.0) <= 5e-3
+    assert traj.info["iterations"] <= ITERATION_BOUND
+
+
 def _exact_check_at_gridpoints(tr, prof, limits):
     """Each constant-acceleration interval against the exact s̈ interval at both of its ends."""
     ts = TimeScaling(tr, prof.s, limits)
