@@ -12,6 +12,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
 from tsa_topp.constraints import TimeScaling
@@ -29,8 +30,9 @@ _DWELL = 0.05  # s of rest drawn between moves when a sequence is shown from its
 
 def _figure(rows: int = 1, sharex: bool = True):
     # the object API, not pyplot: no global figure registry, no backend switch (a notebook keeps its
-    # inline backend; files are written by the Agg canvas savefig picks for PNG and SVG)
+    # inline backend and still displays these figures)
     fig = Figure(figsize=FIGSIZE, dpi=DPI)
+    FigureCanvasAgg(fig)  # the Agg canvas, explicitly: no display needed, same pixels everywhere
     axes = fig.subplots(rows, 1, sharex=sharex, squeeze=False)
     return fig, list(axes[:, 0])
 
