@@ -7,6 +7,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from hypothesis import assume, given, settings
+from hypothesis import strategies as st
 
 from analysis import registry
 from analysis.cli import main as cli_main
@@ -95,24 +97,41 @@ def test_every_iterate_keeps_the_exact_bounds_at_the_gridpoints(ends, iterations
     _exact_check_at_gridpoints(tr, tp.profile, tr.limits)
 
 
+def _assert_rows_inside_exact_interval(tr, x_ref_fraction, intervals=60):
+    node = node_data(tr, theta_gridpoints(tr, intervals), tr.limits)
+    P, Q, sense = node_rows(node, node.x_top * x_ref_fraction)
+    x = node.x_top[:, None] * np.linspace(0.0, 1.0, 2001) ** 2  # dense, clustered near 0
+    rows = P[:, None, :] + Q[:, None, :] * x[:, :, None]         # (K, M, 6) Ẍ bounds
+    upper = np.where(sense > 0, rows, np.inf).min(axis=2)
+    lower = np.where(sense < 0, rows, -np.inf).max(axis=2)
+    ts = TimeScaling(tr, node.s, tr.limits)
+    lo, hi = ts.accel_bounds(np.sqrt(x), np.arange(node.s.size)[:, None])
+    x_lo, x_hi = (lo * tr.delta, hi * tr.delta) if tr.delta > 0 else (hi * tr.delta, lo * tr.delta)
+    live = upper >= lower  # where the rows admit any Ẍ, it must be exactly admissible
+    assert live[:, 0].all()  # rest stays admissible at every node
+    tol = 1e-9 * np.maximum(1.0, np.abs(x_hi))
+    assert np.all(upper[live] <= x_hi[live] + tol[live])
+    assert np.all(lower[live] >= x_lo[live] - tol[live])
+
+
 def test_rows_are_inside_the_exact_interval_for_arbitrary_references():
     rng = np.random.default_rng(3)
     for tr in (Transition(3e-3, 40e-3), Transition(35e-3, 6e-3, limits=LIMIT_SETS["loose"])):
-        node = node_data(tr, theta_gridpoints(tr, 60), tr.limits)
-        x_ref = node.x_top * rng.uniform(0.0, 1.0, node.x_top.size)
-        P, Q, sense = node_rows(node, x_ref)
-        x = node.x_top[:, None] * np.linspace(0.0, 1.0, 2001) ** 2  # dense, clustered near 0
-        rows = P[:, None, :] + Q[:, None, :] * x[:, :, None]         # (K, M, 6) Ẍ bounds
-        upper = np.where(sense > 0, rows, np.inf).min(axis=2)
-        lower = np.where(sense < 0, rows, -np.inf).max(axis=2)
-        ts = TimeScaling(tr, node.s, tr.limits)
-        lo, hi = ts.accel_bounds(np.sqrt(x), np.arange(node.s.size)[:, None])
-        x_lo, x_hi = (lo * tr.delta, hi * tr.delta) if tr.delta > 0 else (hi * tr.delta, lo * tr.delta)
-        live = upper >= lower  # where the rows admit any Ẍ, it must be exactly admissible
-        assert live[:, 0].all()  # rest stays admissible at every node
-        tol = 1e-9 * np.maximum(1.0, np.abs(x_hi))
-        assert np.all(upper[live] <= x_hi[live] + tol[live])
-        assert np.all(lower[live] >= x_lo[live] - tol[live])
+        _assert_rows_inside_exact_interval(tr, rng.uniform(0.0, 1.0, 60 + 9))
+
+
+@settings(max_examples=12, deadline=None)
+@given(start=st.floats(1e-4, 48e-3), goal=st.floats(1e-4, 48e-3), limits_name=st.sampled_from(list(LIMIT_SETS)),
+       fraction=st.floats(0.0, 1.0), seed=st.integers(0, 2**16))
+def test_rows_are_inside_the_exact_interval_property(start, goal, limits_name, fraction, seed):
+    assume(abs(goal - start) >= 1e-5)
+    try:
+        tr = Transition(start, goal, limits=LIMIT_SETS[limits_name])
+    except InfeasibleTransitionError:  # an end the limits cannot hold at rest
+        assume(False)
+    # references: one common fraction of the range, jittered per node
+    rng = np.random.default_rng(seed)
+    _assert_rows_inside_exact_interval(tr, np.clip(fraction + rng.normal(0.0, 0.2, 60 + 9), 0.0, 1.0))
 
 
 def test_spline_parametrizer_is_verified_too():
