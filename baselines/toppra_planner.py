@@ -101,11 +101,12 @@ def _check_solver(solver: Any) -> str:
     except (KeyError, TypeError):
         raise InvalidParameterError(f"unknown toppra solver {solver!r}; valid: {', '.join(SOLVERS)}") from None
     toppra, _ = _toppra()
+    # toppra's own availability check (it reports ecos unavailable: "currently failing")
     available = [name for name, ok in toppra.solverwrapper.available_solvers(output_msg=False) if ok]
-    if wrapper not in available or wrapper == "ecos":  # ecos cannot take linear-only problems here
+    if wrapper not in available:
         raise InvalidParameterError(
             f"toppra solver {solver!r} is not available in this environment; available: "
-            f"{', '.join(n for n in available if n in SOLVERS and n != 'ecos')}"
+            f"{', '.join(n for n in available if n in SOLVERS)}"
         )
     return wrapper
 
