@@ -188,7 +188,7 @@ def toppra_profile(
     rtol: float = _RTOL,
     x_ref: np.ndarray | None = None,
 ) -> ToppraProfile:
-    """Re-linearized toppra profile on ``gridpoints`` uniform intervals (no continuous-time check).
+    """Re-linearized toppra profile on ``gridpoints`` intervals (no continuous-time check).
 
     Parameters
     ----------
@@ -199,8 +199,8 @@ def toppra_profile(
     limits : Limits, optional — overrides ``transition.limits`` (back-off margins)
     max_iterations : int — re-linearization rounds allowed (≥ 1); 1 gives the first iterate
     rtol : float — stop when t_f changes by less than this fraction
-    x_ref : ndarray, shape (gridpoints + 1,), optional — first reference ṡ² [1/s²] (e.g. the
-        profile of a previous solve); default x_top / 2 at every gridpoint
+    x_ref : ndarray, shape (gridpoints + 9,), optional — first reference ṡ² [1/s²] at toppra's
+        gridpoints (e.g. the profile of a previous solve); default x_top / 2 at every gridpoint
 
     Raises
     ------
