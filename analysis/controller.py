@@ -44,9 +44,11 @@ import numpy as np
 
 from tsa_topp import InvalidParameterError, TSAParams, model
 
+from .estimators import VelocityEstimator
+
 __all__ = [
     "CONTROL_PERIOD", "ReferenceGains", "ScheduledGains", "Sensors", "UNIT_READINGS",
-    "DEFAULT_VELOCITY_CUTOFF_HZ",
+    "DEFAULT_VELOCITY_CUTOFF_HZ", "DEFAULT_UNITS",
 ]
 
 CONTROL_PERIOD = 1e-3  # s, the 1 kHz firmware loop
@@ -54,10 +56,27 @@ CONTROL_PERIOD = 1e-3  # s, the 1 kHz firmware loop
 #: Velocity-filter cutoff [Hz] chosen with the linearized analysis (analysis.stability).
 DEFAULT_VELOCITY_CUTOFF_HZ: float | None = None
 
-#: Readings of the E17 gain units: (factor on J·P_X and J·D_X, factor on P_θ and D_θ) into SI.
-#: "mm-mNm": X mm, J mm/rad, τ mN·m → 1e-3 · 1e3 · 1e3 = 1e3 and 1e-3;  "SI": all SI → 1, 1;
-#: "mm-Nm": X mm, J mm/rad, τ N·m → 1e6 and 1.
-UNIT_READINGS = {"mm-mNm": (1e3, 1e-3), "SI": (1.0, 1.0), "mm-Nm": (1e6, 1.0)}
+#: Readings of the E17 gain units: factors (on J·P_X, J·D_X, P_θ, D_θ) that turn the published
+#: numbers into SI gains. X is in mm and θ in rad in all but "SI"; the readings differ in the
+#: torque unit (mN·m or N·m), the unit of J (mm/rad, or m/rad: J = r · f(X/L) carries the unit of
+#: r, so firmware holding r in metres gets m/rad whatever unit X has) and the time base of the
+#: velocities (per second, or per 1 ms control tick: Ẋ in mm/ms, θ̇ in rad/ms).
+#: factor(J·P_X) = τ-unit · J-unit · 1e3 (X mm), factor(J·D_X) = that · time base,
+#: factor(P_θ) = τ-unit, factor(D_θ) = τ-unit · time base.
+UNIT_READINGS = {
+    "mNm-Jm": (1.0, 1.0, 1e-3, 1e-3),           # J in m/rad (docs/testbed-calibration.md)
+    "mm-mNm": (1e3, 1e3, 1e-3, 1e-3),           # J in mm/rad: the spec's "consistent" reading
+    "tick": (1e3, 1.0, 1e-3, 1e-6),             # mm-mNm with velocities per control tick
+    "mNm-Jm-tick": (1.0, 1e-3, 1e-3, 1e-6),
+    "mm-Nm": (1e6, 1e6, 1.0, 1.0),              # τ in N·m, J in mm/rad
+    "Nm-Jmm-tick": (1e6, 1e3, 1.0, 1e-3),
+    "Nm-Jm": (1e3, 1e3, 1.0, 1.0),
+    "Nm-Jm-tick": (1e3, 1.0, 1.0, 1e-3),
+    "SI": (1.0, 1.0, 1.0, 1.0),                 # everything SI (X in m)
+}
+
+#: The reading :class:`ReferenceGains` uses unless told otherwise.
+DEFAULT_UNITS = "mm-mNm"
 
 
 @dataclass(frozen=True)
@@ -67,7 +86,7 @@ class ReferenceGains:
     Parameters
     ----------
     P_X, D_X, P_theta, D_theta : float — the published gains, read in ``units``
-    units : str — a key of :data:`UNIT_READINGS` (default "mm-mNm", the consistent reading)
+    units : str — a key of :data:`UNIT_READINGS` (default :data:`DEFAULT_UNITS`)
     scale : float — common factor on all four gains (1 = reference; used by the stability tests)
     params : TSAParams — for J(X)
     """
@@ -76,7 +95,7 @@ class ReferenceGains:
     D_X: float = 5.0
     P_theta: float = 0.3
     D_theta: float = 0.15
-    units: str = "mm-mNm"
+    units: str = DEFAULT_UNITS
     scale: float = 1.0
     params: TSAParams = field(default_factory=TSAParams)
 
@@ -90,11 +109,11 @@ class ReferenceGains:
 
     def __call__(self, X: float) -> tuple[float, float, float, float, float]:
         """SI gains (θ [N·m/rad], ω [N·m·s/rad], X [N·m/m], V [N·m·s/m], previous command [-]) at X [m]."""
-        fx, fth = UNIT_READINGS[self.units]
+        fpx, fdx, fpt, fdt = UNIT_READINGS[self.units]
         J = float(model.jacobian(self.params, max(X, 1e-6)))
         s = self.scale
-        return (s * fth * self.P_theta, s * fth * self.D_theta, s * fx * J * self.P_X,
-                s * fx * J * self.D_X, 0.0)
+        return (s * fpt * self.P_theta, s * fdt * self.D_theta, s * fpx * J * self.P_X,
+                s * fdx * J * self.D_X, 0.0)
 
 
 @dataclass(frozen=True)
@@ -138,7 +157,7 @@ class Sensors:
     counts_per_rev : int — motor encoder counts per revolution (4096 = 1024 CPT ×4); 0 = ideal
     linear_resolution : float — payload encoder resolution [m] (18 µm); 0 = ideal
     velocity_cutoff_hz : float or None — first-order low-pass on the differenced counts [Hz];
-        None = raw backward difference
+        None = raw backward difference (used only when ``velocity`` is None)
     noise_theta, noise_X : float — std of Gaussian position noise [rad], [m] (0 = off)
     seed : int or None — noise generator seed
     """
@@ -149,6 +168,7 @@ class Sensors:
     noise_theta: float = 0.0
     noise_X: float = 0.0
     seed: int | None = 0
+    velocity: VelocityEstimator | None = None
 
     def __post_init__(self) -> None:
         if self.counts_per_rev < 0 or self.linear_resolution < 0:
@@ -163,6 +183,15 @@ class Sensors:
         """Motor angle per count [rad] (0 = ideal)."""
         return 2.0 * math.pi / self.counts_per_rev if self.counts_per_rev else 0.0
 
+    @property
+    def estimator(self) -> VelocityEstimator:
+        """The velocity estimator run on both encoders (``velocity``, else from ``velocity_cutoff_hz``)."""
+        if self.velocity is not None:
+            return self.velocity
+        if self.velocity_cutoff_hz is None:
+            return VelocityEstimator()
+        return VelocityEstimator("lowpass1", self.velocity_cutoff_hz)
+
     def filter_coefficient(self, period: float = CONTROL_PERIOD) -> float:
         """a of the IIR low-pass (1 = raw difference)."""
         if self.velocity_cutoff_hz is None:
@@ -171,4 +200,4 @@ class Sensors:
 
     def ideal(self) -> "Sensors":
         """Same velocity filter, no quantization, no noise."""
-        return Sensors(0, 0.0, self.velocity_cutoff_hz, 0.0, 0.0, self.seed)
+        return Sensors(0, 0.0, self.velocity_cutoff_hz, 0.0, 0.0, self.seed, self.velocity)

@@ -156,7 +156,6 @@ def track(trajectory: Trajectory, gains: Callable[[float], Sequence[float]] | No
     ff_prev = float(rest.torque[0]) if feedforward else 0.0
 
     qth, qx = _quantizer(sens.theta_step), _quantizer(sens.linear_resolution)
-    a = sens.filter_coefficient(period)
     rng = np.random.default_rng(sens.seed)
     nth = rng.normal(0.0, sens.noise_theta, n) if sens.noise_theta > 0 else np.zeros(n)
     nx = rng.normal(0.0, sens.noise_X, n) if sens.noise_X > 0 else np.zeros(n)
@@ -164,19 +163,17 @@ def track(trajectory: Trajectory, gains: Callable[[float], Sequence[float]] | No
     s = initial_state.copy() if initial_state is not None else pl.rest_state(tr.start)
     rows = np.empty((n, 15))
     w = float(rest.torque[0])  # held torque: the controller has been holding the start
-    th_prev = qth(s.theta + nth[0])
-    x_prev = qx(s.X + nx[0])
-    om_est = v_est = 0.0
+    est = sens.estimator    # the firmware has been at rest at its first readings
+    vel_th = est.runner(period, qth(s.theta + nth[0]))
+    vel_x = est.runner(period, qx(s.X + nx[0]))
     Xr, Vr, THr, OMr = ref.X.tolist(), ref.Xd.tolist(), ref.theta.tolist(), ref.theta_dot.tolist()
     ffl = ff.tolist()
-    inv = 1.0 / period
     t0 = time.perf_counter()
     for k in range(n):
         th_m = qth(s.theta + nth[k])
         x_m = qx(s.X + nx[k])
-        om_est += a * ((th_m - th_prev) * inv - om_est)
-        v_est += a * ((x_m - x_prev) * inv - v_est)
-        th_prev, x_prev = th_m, x_m
+        om_est = vel_th(th_m)
+        v_est = vel_x(x_m)
         g = law(x_m)
         v = (ffl[k] + g[0] * (THr[k] - th_m) + g[1] * (OMr[k] - om_est) + g[2] * (Xr[k] - x_m)
              + g[3] * (Vr[k] - v_est) + g[4] * (ff_prev - w))

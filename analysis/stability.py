@@ -27,12 +27,13 @@ import numpy as np
 from tsa_topp import TSAParams
 
 from .controller import CONTROL_PERIOD, UNIT_READINGS, ReferenceGains, ScheduledGains, Sensors
+from .estimators import VelocityEstimator
 from .plant import Plant, PlantConfig, PlantState
 
 __all__ = [
     "linearize_plant", "discrete_plant", "controller_ss", "analyze_point", "LoopAnalysis",
     "stability_sweep", "StabilitySweep", "lqr_schedule", "DEFAULT_SWEEP_MM", "linear_initial_response",
-    "gain_range", "calibration_table",
+    "gain_range", "calibration_table", "least_damped",
 ]
 
 DEFAULT_SWEEP_MM = (1.0, 2.0, 3.0, 5.0, 8.0, 12.0, 16.0, 20.0, 25.0, 30.0, 35.0, 40.0, 45.0, 50.7)
@@ -78,18 +79,48 @@ def discrete_plant(sys_c: ct.StateSpace, period: float = CONTROL_PERIOD) -> ct.S
                  inputs=["v"], outputs=["theta", "X", "w"])
 
 
-def controller_ss(g: Sequence[float], a: float, period: float = CONTROL_PERIOD) -> ct.StateSpace:
+def controller_ss(g: Sequence[float], estimator: VelocityEstimator | float,
+                  period: float = CONTROL_PERIOD) -> ct.StateSpace:
     """Discrete feedback part of the controller: inputs (θ, X, w), output v (deviation coordinates).
 
-    States (θ_{k−1}, X_{k−1}, ω̂_{k−1}, V̂_{k−1}); ``a`` is the low-pass coefficient (1 = raw difference).
+    States: the velocity estimator's on the θ reading, then the same estimator's on the X reading
+    (:meth:`~analysis.estimators.VelocityEstimator.matrices`). ``estimator`` may also be the legacy
+    low-pass coefficient a (1 = raw difference).
     """
+    if not isinstance(estimator, VelocityEstimator):
+        a = float(estimator)
+        estimator = (VelocityEstimator() if a == 1.0 else
+                     VelocityEstimator("lowpass1", -np.log(1.0 - a) / (2 * np.pi * period)))
     kth, kom, kx, kv, kw = g
-    q = a / period
-    A = np.array([[0, 0, 0, 0], [0, 0, 0, 0], [-q, 0, 1 - a, 0], [0, -q, 0, 1 - a]], dtype=float)
-    B = np.array([[1, 0, 0], [0, 1, 0], [q, 0, 0], [0, q, 0]], dtype=float)
-    C = -np.array([[-kom * q, -kv * q, kom * (1 - a), kv * (1 - a)]])
-    D = -np.array([[kth + kom * q, kx + kv * q, kw]])
+    Ae, Be, Ce, De = estimator.matrices(period)
+    n = Ae.shape[0]
+    A = np.zeros((2 * n, 2 * n))
+    A[:n, :n] = A[n:, n:] = Ae
+    B = np.zeros((2 * n, 3))
+    B[:n, 0:1] = Be
+    B[n:, 1:2] = Be
+    C = -np.hstack([kom * Ce, kv * Ce])
+    D = -np.array([[kth + kom * De[0, 0], kx + kv * De[0, 0], kw]])
     return ct.ss(A, B, C, D, period, inputs=["theta", "X", "w"], outputs=["v"])
+
+
+def least_damped(poles: np.ndarray, period: float = CONTROL_PERIOD) -> tuple[float, float]:
+    """(ζ, ω_n [rad/s]) of the least-damped discrete pole, mapped by s = ln(z) / T_s.
+
+    Poles at z ≈ 0 (pure delays, shift registers) have no continuous counterpart and are skipped;
+    a negative real z maps to an oscillation at the Nyquist frequency. The dominant (largest |z|)
+    pole of this loop is usually real and slow (ζ = 1), which says nothing about ringing: this is
+    the mode that rings longest per cycle.
+    """
+    z = np.asarray(poles, dtype=complex)
+    z = z[np.abs(z) > 1e-6]
+    if z.size == 0:
+        return 1.0, 0.0
+    s = np.log(z) / period
+    wn = np.abs(s)
+    zeta = np.where(wn > 0, -s.real / np.where(wn > 0, wn, 1.0), 1.0)
+    i = int(np.argmin(zeta))
+    return float(zeta[i]), float(wn[i])
 
 
 def _freq_response(sys: ct.StateSpace, z: np.ndarray) -> np.ndarray:
@@ -110,7 +141,9 @@ class LoopAnalysis:
     poles : ndarray (complex) — discrete closed-loop poles z (loop with ZOH, delay, filter)
     stable : bool — all |z| < 1
     spectral_radius : float — max |z|
-    wn, zeta : float — natural frequency [rad/s] and damping ratio of the dominant mode
+    wn, zeta : float — natural frequency [rad/s] and damping ratio of the dominant (largest |z|) mode
+    zeta_least, wn_least : float — damping ratio and natural frequency [rad/s] of the least-damped
+        mode (:func:`least_damped`): the one that says how much the loop rings
     gain_margin : float — factor (inf when no phase crossover); phase_margin : float [deg]
     continuous_poles : ndarray — poles of the ideal continuous loop (no delay, true velocities) [1/s]
     closed_loop : ct.StateSpace — discrete closed loop, input v-disturbance, outputs θ, X, w
@@ -126,6 +159,8 @@ class LoopAnalysis:
     phase_margin: float
     continuous_poles: np.ndarray
     closed_loop: ct.StateSpace = field(repr=False)
+    zeta_least: float = float("nan")
+    wn_least: float = float("nan")
 
 
 GainLaw = Callable[[float], Sequence[float]]
@@ -137,7 +172,7 @@ def _loop_parts(X0, gains, config, sensors, period):
     g = np.asarray(gains(X0), dtype=float)
     sys_c = linearize_plant(X0, config)
     pd = discrete_plant(sys_c, period)
-    return sys_c, pd, controller_ss(g, sensors.filter_coefficient(period), period), g
+    return sys_c, pd, controller_ss(g, sensors.estimator, period), g
 
 
 def _radius(X0, gains, config, sensors, period: float = CONTROL_PERIOD) -> float:
@@ -166,7 +201,8 @@ def analyze_point(X0: float, gains: GainLaw | None = None, config: PlantConfig |
     gm, pm, *_ = ct.stability_margins(ct.frd(H, w))
     kx = g[:4]
     cont = np.linalg.eigvals(sys_c.A - sys_c.B @ kx[None, :])
-    return LoopAnalysis(float(X0), poles, rho < 1.0, rho, wn, zeta, float(gm), float(pm), cont, cl)
+    zl, wl = least_damped(poles, period)
+    return LoopAnalysis(float(X0), poles, rho < 1.0, rho, wn, zeta, float(gm), float(pm), cont, cl, zl, wl)
 
 
 @dataclass(frozen=True)
@@ -183,6 +219,16 @@ class StabilitySweep:
     points: tuple[LoopAnalysis, ...] = field(repr=False)
 
     @property
+    def zeta_least(self) -> np.ndarray:
+        """Damping ratio of the least-damped mode at each point, shape (n,)."""
+        return np.array([p.zeta_least for p in self.points])
+
+    @property
+    def wn_least(self) -> np.ndarray:
+        """Natural frequency of the least-damped mode at each point [rad/s], shape (n,)."""
+        return np.array([p.wn_least for p in self.points])
+
+    @property
     def all_stable(self) -> bool:
         return bool(np.all(self.stable))
 
@@ -190,7 +236,8 @@ class StabilitySweep:
         """One dict per point with unit-named keys (for JSON and tables)."""
         return [
             {"X0_mm": float(p.X0 * 1e3), "stable": bool(p.stable), "spectral_radius": p.spectral_radius,
-             "wn_rad_s": p.wn, "zeta": p.zeta, "gain_margin": p.gain_margin, "phase_margin_deg": p.phase_margin,
+             "wn_rad_s": p.wn, "zeta": p.zeta, "zeta_least": p.zeta_least, "wn_least_rad_s": p.wn_least,
+             "gain_margin": p.gain_margin, "phase_margin_deg": p.phase_margin,
              "continuous_max_real_1_s": float(np.max(p.continuous_poles.real))}
             for p in self.points
         ]
@@ -235,9 +282,12 @@ def linear_initial_response(X0: float, dX: float, samples: int, gains: GainLaw |
     the firmware's first reading already taken). The nonlinear counterpart is
     :func:`analysis.simulate.track` with ``initial_state`` (the tests compare the two)."""
     cl = analyze_point(X0, gains, config, sensors, period).closed_loop
+    Ae, Be, _, _ = (sensors or Sensors()).estimator.matrices(period)
+    n = Ae.shape[0]
     x = np.zeros(cl.nstates)
     x[2] = dX      # plant X
-    x[6] = dX      # controller: previous X reading
+    # the X estimator at rest at the displaced reading (plant 5 states, θ estimator n, X estimator n)
+    x[5 + n:5 + 2 * n] = np.linalg.solve(np.eye(n) - Ae, Be[:, 0] * dX)
     out = np.empty(samples)
     for k in range(samples):
         out[k] = x[2]
