@@ -2,13 +2,14 @@
 
 :func:`run_experiment` plans the reference sequence (:mod:`analysis.sequence`) with each planner of
 :data:`analysis.registry.PLANNERS`, judges each plan with :func:`tsa_topp.verify`, tracks it in the
-simulated testbed when that part of ``analysis`` exists (:mod:`analysis.components`), and measures
-plan times and the smoothness/time trade-off. It returns an :class:`Experiment`: ``results`` is a
+simulated testbed and sweeps the linearized loop over the stroke (:mod:`analysis.closed_loop`), and
+measures plan times and the smoothness/time trade-off. It returns an :class:`Experiment`: ``results`` is a
 JSON-ready dict (SI, unit in every key name) holding every number the report prints, the other
 fields keep the trajectories and simulation outputs the figures draw.
 
-Nothing is invented for a missing part: a planner that fails is recorded with its error, a part that
-does not exist yet is recorded as unavailable with the reason.
+A planner that fails on a move with the project's own error (:class:`tsa_topp.TSAToppError`:
+infeasible, solver failure) is a result and is recorded with its message; any other exception is a
+bug and propagates.
 """
 from __future__ import annotations
 
@@ -20,11 +21,15 @@ from typing import Any
 
 import numpy as np
 
-from tsa_topp import InvalidParameterError, Limits, TSAParams, Trajectory, Transition, phase_plane_profile, verify
+from tsa_topp import (InvalidParameterError, Limits, TSAParams, TSAToppError, Trajectory, Transition,
+                      phase_plane_profile, verify)
+from tsa_topp.ocp.pareto import jerk_metrics
 from tsa_topp.phase_plane import PhasePlaneProfile
 
-from . import components, registry
+from . import closed_loop, provenance, registry
 from .sequence import longest_index, reference_sequence
+from .simulate import DEFAULT_HOLD, TrackingResult
+from .stability import StabilitySweep
 
 __all__ = ["ExperimentConfig", "Experiment", "run_experiment", "plan_metrics", "REFERENCE_PLANNER",
            "N_OPTIONS", "SWEEP_OPTIONS", "PARTS", "TABLE_KEYS", "KNEE_TOLERANCE"]
@@ -77,18 +82,18 @@ class Experiment:
     results : dict — JSON-ready numbers (SI), the single source of every number in the report
     transitions : list[Transition] — the sequence that was run
     plans : dict[str, list[Trajectory | None]] — per planner, one plan per transition (None: failed)
-    tracks : dict[str, list[Any]] — per planner, the simulation output per transition (when available)
+    tracks : dict[str, list[TrackingResult | None]] — per planner, the tracked run per transition
+        (None: no plan, or the plant left its range); empty when tracking was not run
     profile : PhasePlaneProfile — the exact bang-bang profile of the longest move
-    stability : Any — the stability sweep object (when available)
+    stability : StabilitySweep or None — the reference gains' sweep (None when not run)
     """
 
     results: dict[str, Any]
     transitions: list[Transition]
     plans: dict[str, list[Trajectory | None]] = field(default_factory=dict)
-    tracks: dict[str, list[Any]] = field(default_factory=dict)
+    tracks: dict[str, list[TrackingResult | None]] = field(default_factory=dict)
     profile: PhasePlaneProfile | None = None
-    stability: Any = None
-    tracking_api: Any = None
+    stability: StabilitySweep | None = None
 
     @property
     def longest(self) -> int:
@@ -134,32 +139,24 @@ def plan_metrics(traj: Trajectory) -> dict[str, Any]:
     }
 
 
-def _jerk(traj: Trajectory) -> dict[str, float | None]:
-    try:
-        from tsa_topp.ocp.pareto import jerk_metrics
-    except ImportError:  # the OCP package is optional for the report
-        return {"jerk_peak_m_s3": None, "jerk_sq_m2_s5": None, "jerk_peak_1khz_m_s3": None,
-                "jerk_sq_1khz_m2_s5": None}
+def _jerk(traj: Trajectory) -> dict[str, float]:
     m = jerk_metrics(traj)
     return {"jerk_peak_m_s3": m["jerk_peak"], "jerk_sq_m2_s5": m["jerk_sq"],
             "jerk_peak_1khz_m_s3": m["jerk_peak_1khz"], "jerk_sq_1khz_m2_s5": m["jerk_sq_1khz"]}
 
 
 def _call(name: str, tr: Transition, **options) -> tuple[Trajectory | None, float, str | None]:
-    """Plan with the registry; (trajectory, wall time [s], error text)."""
+    """Plan with the registry; (trajectory, wall time [s], error text of a TSAToppError)."""
     t0 = time.perf_counter()
     try:
         traj = registry.plan(tr, name, **options)
-    except Exception as exc:  # a planner in progress must not take the report down; it is recorded
+    except TSAToppError as exc:  # the planner's own verdict on this move: a result (anything else: a bug)
         return None, time.perf_counter() - t0, f"{type(exc).__name__}: {exc}"
     return traj, time.perf_counter() - t0, None
 
 
 def _option_default(spec: registry.PlannerSpec, option: str) -> float | None:
-    try:
-        par = inspect.signature(spec.function).parameters.get(option)
-    except (TypeError, ValueError):
-        return None
+    par = inspect.signature(spec.function).parameters.get(option)
     if par is None or not isinstance(par.default, (int, float)) or isinstance(par.default, bool):
         return None
     return float(par.default) if par.default > 0 else None
@@ -198,29 +195,17 @@ def _plan_sequence(exp: Experiment, names: list[str], show: bool, problems: list
 
 def _track_sequence(exp: Experiment, show: bool, problems: list[str]) -> None:
     res = exp.results
-    res["tracking"] = {}
-    api = components.tracking()
-    res["meta"]["components"]["tracking"] = api.status()
-    if not api.available:
-        return
-    exp.tracking_api = api
-    jobs = [(n, i) for n in exp.plans for i, tr in enumerate(exp.plans[n]) if tr is not None]
-    for name in exp.plans:
-        exp.tracks[name] = [None] * len(exp.transitions)
-        res["tracking"][name] = [None] * len(exp.transitions)
-    for name, i in _progress(jobs, "tracking at 1 kHz", show):
-        try:
-            out, metrics = api.track(exp.plans[name][i])
-        except Exception as exc:
-            problems.append(f"tracking {name} move {i + 1}: {type(exc).__name__}: {exc}")
-            continue
-        exp.tracks[name][i] = out
-        res["tracking"][name][i] = metrics
-        if "tracking_setup" not in res["meta"]:
-            res["meta"]["tracking_setup"] = api.describe(out)
+    exp.tracks = closed_loop.track_plans(exp.plans, problems,
+                                         wrap=lambda jobs: _progress(jobs, "tracking at 1 kHz", show))
+    res["tracking"] = {n: [None if r is None else closed_loop.move_metrics(r) for r in runs]
+                       for n, runs in exp.tracks.items()}
+    res["meta"]["hold_s"] = DEFAULT_HOLD
+    first = next((r for runs in exp.tracks.values() for r in runs if r is not None), None)
+    if first is not None:
+        res["meta"]["tracking_setup"] = closed_loop.tracking_setup(first)
 
 
-def _kappas(exp: Experiment, api) -> dict[str, Any]:
+def _kappas(exp: Experiment) -> dict[str, Any]:
     """κ_t (E18) and κ_P (E19) of every other planner against the bang-bang reference."""
     out: dict[str, Any] = {}
     ref = exp.results["plans"].get(REFERENCE_PLANNER)
@@ -232,30 +217,13 @@ def _kappas(exp: Experiment, api) -> dict[str, Any]:
         rows = exp.results["plans"][name]
         pairs = [(b, s) for b, s in zip(ref, rows) if "error" not in b and "error" not in s]
         entry: dict[str, Any] = {"smooth": registry.PLANNERS[name].smooth, "transitions": len(pairs),
-                                 "of": len(rows)}
+                                 "of": len(rows), "kappa_t_plan": None, "kappa_P_plan": None}
         if pairs:
             entry["kappa_t_plan"] = float(np.mean([b["tf_s"] / s["tf_s"] for b, s in pairs]))
             entry["kappa_P_plan"] = float(sum(b["abs_energy_J"] for b, _ in pairs)
                                           / sum(s["abs_energy_J"] for _, s in pairs))
-        entry["kappa_t_tracked"] = entry["kappa_P_tracked"] = entry["kappa_t_tracked_settled"] = None
-        tb, ts = exp.tracks.get(REFERENCE_PLANNER), exp.tracks.get(name)
-        if api is not None and tb and ts:
-            both = [(b, s) for b, s in zip(tb, ts) if b is not None and s is not None]
-            if both:
-                kt, kp = api.kappas([b for b, _ in both], [s for _, s in both])
-                entry.update(tracked_transitions=len(both), kappa_t_tracked=kt, kappa_P_tracked=kp)
-            # E18 over the moves where both settled (labelled as such; κ_t itself needs all of them)
-            settled = [(b, s) for b, s, mb, ms in zip(tb, ts, exp.results["tracking"][REFERENCE_PLANNER],
-                                                      exp.results["tracking"][name])
-                       if mb and ms and mb.get("settled") and ms.get("settled")]
-            entry["settled_pairs"] = len(settled)
-            entry["kappa_t_tracked_settled"] = (api.kappas([b for b, _ in settled], [s for _, s in settled])[0]
-                                                if settled else None)
-            # E18 needs every settling time: say how many moves settled when κ_t is undefined
-            mb = [m for m in exp.results["tracking"][REFERENCE_PLANNER] if m]
-            ms = [m for m in exp.results["tracking"][name] if m]
-            entry["settled_reference"] = sum(bool(m.get("settled")) for m in mb)
-            entry["settled"] = sum(bool(m.get("settled")) for m in ms)
+        none = [None] * len(rows)
+        entry.update(closed_loop.kappas(exp.tracks.get(REFERENCE_PLANNER, none), exp.tracks.get(name, none)))
         out[name] = entry
     return out
 
@@ -346,7 +314,7 @@ def run_experiment(
     planners : list of registry names, optional — default: every registered planner
     config : ExperimentConfig, optional — overrides the sizes chosen by ``quick``
     parts : which parts of :data:`PARTS` to run besides planning the sequence (the notebooks run
-        one or two); the results of a part left out are empty and marked as not run
+        one or two); the results of a part left out are empty, ``meta.parts`` lists those run
 
     Returns
     -------
@@ -355,8 +323,12 @@ def run_experiment(
     Raises
     ------
     InvalidParameterError, InfeasibleTransitionError — the sequence cannot be built for these
-        parameters and limits (e.g. the torque bound cannot hold the payload at 30 mm).
+        parameters and limits (e.g. the torque bound cannot hold the payload at 30 mm), or an
+        unknown part. A planner's TSAToppError on a move is recorded, not raised.
     """
+    unknown = sorted(set(parts) - set(PARTS))
+    if unknown:
+        raise InvalidParameterError(f"unknown experiment part(s) {', '.join(unknown)}; valid: {', '.join(PARTS)}")
     cfg = config or ExperimentConfig.for_mode(quick)
     params, limits = params or TSAParams(), limits or Limits()
     transitions = reference_sequence(params, limits, quick=cfg.quick)
@@ -365,7 +337,7 @@ def run_experiment(
         registry.get_planner(n)
     problems: list[str] = []
     res: dict[str, Any] = {
-        "meta": components.metadata(params, limits, transitions, names, cfg),
+        "meta": provenance.metadata(params, limits, transitions, names, cfg, parts),
         "problems": problems,
     }
     exp = Experiment(res, transitions)
@@ -373,28 +345,17 @@ def run_experiment(
     tf_star = [phase_plane_profile(tr, _TF_STAR_GRIDPOINTS).duration for tr in transitions]
     res["reference"] = {"gridpoints": _TF_STAR_GRIDPOINTS, "tf_star_s": tf_star, "longest_index": exp.longest}
     _plan_sequence(exp, names, progress, problems)
-    unknown = sorted(set(parts) - set(PARTS))
-    if unknown:
-        raise InvalidParameterError(f"unknown experiment part(s) {', '.join(unknown)}; valid: {', '.join(PARTS)}")
-    not_run = {"available": False, "detail": "not run (left out of this experiment)"}
     res["tracking"], res["plan_times"], res["plan_time_vs_n"], res["stability"] = {}, {}, {}, {}
     res["pareto"] = {"tf_star_s": tf_star[exp.longest], "planners": {}}
-    res["meta"]["components"] = {"tracking": dict(not_run), "stability": dict(not_run)}
     if "tracking" in parts:
         _track_sequence(exp, progress, problems)
-    res["kappa"] = _kappas(exp, exp.tracking_api)
+    res["kappa"] = _kappas(exp)
     if "plan_times" in parts:
         _plan_times(exp, cfg, progress, problems)
     if "pareto" in parts:
         _pareto(exp, cfg, progress, problems)
-    stab = components.stability()
     if "stability" in parts:
-        res["meta"]["components"]["stability"] = stab.status()
-    if "stability" in parts and stab.available:
-        try:
-            exp.stability, res["stability"] = stab.sweep(params, 8 if cfg.quick else 40)
-        except Exception as exc:
-            problems.append(f"stability sweep: {type(exc).__name__}: {exc}")
+        exp.stability, res["stability"] = closed_loop.stability_record(params, 8 if cfg.quick else 40)
     res["table_longest"] = _longest_table(exp)
     _knees(exp)
     return exp
@@ -429,11 +390,13 @@ def _longest_table(exp: Experiment) -> dict[str, Any]:
         row = {"tf_calc_s": plan["tf_s"], "source": "tracked" if trk else "plan",
                "tf_over_star": plan["tf_s"] / exp.results["reference"]["tf_star_s"][i]}
         src = trk or plan
-        row["tf_actual_s"] = trk.get("settling_time_s") if trk else None
-        row["overshoot_pct"] = trk.get("overshoot_pct") if trk else None
-        row["slack_time_s"] = trk.get("slack_time_s") if trk else None
+        row["tf_actual_s"] = trk["settling_time_s"] if trk else None
+        row["overshoot_pct"] = trk["overshoot_pct"] if trk else None
+        row["slack_time_s"] = trk["slack_time_s"] if trk else None
+        if trk and not trk["settled"]:  # what the report says instead of an actual t_f
+            row.update(stuck=trk["stuck"], end_error_m=trk["end_error_m"], band_m=trk["band_m"])
         for k in ("tension_min_N", "tension_max_N", "torque_min_Nm", "torque_max_Nm", "rms_power_W"):
-            row[k] = src.get(k)
+            row[k] = src[k]
         rows[name] = row
     return rows
 

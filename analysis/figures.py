@@ -2,8 +2,8 @@
 
 Each ``fig_*`` function returns a matplotlib Figure of :data:`FIGSIZE` inches at :data:`DPI` (so
 every PNG is exactly 800 × 500 px); :func:`save_all` writes them as PNG and SVG. Units at this edge
-only: ms, mm, mN·m. A part the experiment could not run is drawn as an empty panel saying why —
-never as made-up curves. matplotlib is imported here only (object API, no pyplot), and this module
+only: ms, mm, mN·m. A figure draws what the experiment holds: a planner that failed on a move is
+left out of that move (and said so on the figure), never replaced by made-up curves. matplotlib is imported here only (object API, no pyplot), and this module
 only by the report and the notebooks.
 """
 from __future__ import annotations
@@ -37,13 +37,6 @@ def _figure(rows: int = 1, sharex: bool = True):
     return fig, list(axes[:, 0])
 
 
-def _unavailable(ax, text: str) -> None:
-    ax.text(0.5, 0.5, "not available:\n" + text, ha="center", va="center", wrap=True,
-            transform=ax.transAxes, fontsize=9, color="0.3")
-    ax.set_xticks([])
-    ax.set_yticks([])
-
-
 def _label(name: str) -> str:
     return f"{name} (bang-bang)" if name == REFERENCE_PLANNER else name
 
@@ -72,7 +65,7 @@ def fig_phase_plane(exp: Experiment):
         s, sd, _ = traj.path(t)
         ax.plot(s, sd, lw=1.5, label=name)
     if not exp.smooth_planners():
-        ax.text(0.5, 0.04, "no smooth planner registered or none succeeded", transform=ax.transAxes,
+        ax.text(0.5, 0.04, "every smooth planner failed on this move", transform=ax.transAxes,
                 ha="center", fontsize=8, color="0.3")
     top = float(np.nanmax(prof.sd)) * 1.35
     ax.set_ylim(0.0, top)
@@ -114,49 +107,50 @@ def _shown_planners(exp: Experiment) -> list[str]:
 
 
 def _sequence_series(exp: Experiment, name: str, quantity: str, moves: list[int] | None = None):
-    """Concatenated planned and tracked series of one planner over ``moves`` (default: all; t from 0)."""
+    """Planned and tracked series of one planner over ``moves`` (default: all), end to end from t = 0.
+
+    Returns (t_plan, y_plan, t_tracked, y_tracked, failed): the concatenation up to the first move the
+    planner failed on (``failed`` is its index, None if none); tracked arrays are None if not tracked.
+    """
     t_plan, y_plan, t_trk, y_trk = [], [], [], []
-    offset = 0.0
+    offset, failed = 0.0, None
     tracks = exp.tracks.get(name) or [None] * len(exp.transitions)
-    moves = range(len(exp.transitions)) if moves is None else moves
-    for traj, trk in ((exp.plans[name][i], tracks[i]) for i in moves):
+    for i in range(len(exp.transitions)) if moves is None else moves:
+        traj, trk = exp.plans[name][i], tracks[i]
         if traj is None:
-            return None
+            failed = i
+            break
         window = traj.duration + _DWELL
         if trk is not None:
-            window = max(window, float(trk["t"][-1]))
-            t_trk.append(offset + np.asarray(trk["t"]))
-            y_trk.append(np.asarray(trk[quantity]))
+            window = trk.duration
+            t_trk.append(offset + trk.t)
+            y_trk.append(getattr(trk, quantity))
         t = np.linspace(0.0, window, 600)
-        smp = traj.evaluate(t)
         t_plan.append(offset + t)
-        y_plan.append(getattr(smp, quantity))
+        y_plan.append(getattr(traj.evaluate(t), quantity))
         offset += window
-    cat = np.concatenate
-    return cat(t_plan), cat(y_plan), (cat(t_trk) if t_trk else None), (cat(y_trk) if y_trk else None)
+    cat = lambda parts: np.concatenate(parts) if parts else None  # noqa: E731
+    return cat(t_plan), cat(y_plan), cat(t_trk), cat(y_trk), failed
 
 
 def fig_tracking(exp: Experiment):
     """(3) Tracked X(t) against the plans over the whole sequence."""
-    fig, axes = _figure(max(1, len(_shown_planners(exp))))
-    for ax, name in zip(axes, _shown_planners(exp)):
-        ser = _sequence_series(exp, name, "X")
-        if ser is None:
-            _unavailable(ax, f"{name} failed on a move of the sequence")
-            continue
-        tp, yp, tt, yt = ser
-        ax.plot(tp, yp * MM, "k--", lw=1, label=f"{_label(name)} plan")
+    shown = _shown_planners(exp)
+    fig, axes = _figure(max(1, len(shown)))
+    for ax, name in zip(axes, shown):
+        tp, yp, tt, yt, failed = _sequence_series(exp, name, "X")
+        if tp is not None:
+            ax.plot(tp, yp * MM, "k--", lw=1, label=f"{_label(name)} plan")
         if tt is not None:
             ax.plot(tt, yt * MM, lw=1.2, label=f"{name} tracked")
+        if failed is not None:
+            ax.text(0.98, 0.05, f"{name} failed on move {failed + 1}: sequence drawn up to it",
+                    transform=ax.transAxes, ha="right", fontsize=8, color="r")
         ax.set_ylabel("X [mm]")
         ax.legend(fontsize=7, loc="upper right")
         ax.grid(alpha=0.3)
-    if not exp.tracks:
-        axes[0].set_title("Plans over the sequence — tracking not available: "
-                          + exp.results["meta"]["components"]["tracking"]["detail"][:60], fontsize=8)
-    else:
-        axes[0].set_title("Tracked X against the plans over the sequence (each move tracked from rest)",
-                          fontsize=10)
+    axes[0].set_title("Tracked X against the plans over the sequence (each move tracked from rest, "
+                      "records end to end)", fontsize=10)
     axes[-1].set_xlabel("t [s]")
     fig.tight_layout()
     return fig
@@ -168,10 +162,7 @@ def fig_tension_torque(exp: Experiment):
     lim = exp.transitions[0].limits
     for name in _shown_planners(exp)[:2]:
         for ax, q, scale in ((ax_t, "tension", 1.0), (ax_q, "torque", MNM)):
-            ser = _sequence_series(exp, name, q, [exp.longest])
-            if ser is None:
-                continue
-            tp, yp, tt, yt = ser
+            tp, yp, tt, yt, _ = _sequence_series(exp, name, q, [exp.longest])
             (line,) = ax.plot(tp, yp * scale, "--", lw=0.9, label=f"{_label(name)} plan")
             if tt is not None:
                 ax.plot(tt, yt * scale, lw=1.1, color=line.get_color(), label=f"{name} tracked")
@@ -187,41 +178,40 @@ def fig_tension_torque(exp: Experiment):
         ax.legend(fontsize=6, loc="upper right", ncol=2)
         ax.grid(alpha=0.3)
     tr = exp.transitions[exp.longest]
-    ax_t.set_title(f"Tension and torque, {tr.start * MM:g} → {tr.goal * MM:g} mm"
-                   + (" (tracked: driver saturates at its own bound)" if exp.tracks else " (plans only)"), fontsize=10)
+    ax_t.set_title(f"Tension and torque, {tr.start * MM:g} → {tr.goal * MM:g} mm "
+                   "(tracked: the driver saturates at its own bound)", fontsize=10)
     fig.tight_layout()
     return fig
 
 
 def fig_stability(exp: Experiment):
-    """(5) Stability map over the contraction: dominant-mode damping and the loop margins."""
+    """(5) Stability map over the contraction: least-damped mode (ζ, ω_n) and the loop margins."""
     fig, (ax_z, ax_m) = _figure(2)
-    st = exp.results.get("stability") or {}
-    if not st.get("X0_m"):
-        detail = exp.results["meta"]["components"].get("stability", {}).get("detail", "no sweep")
-        _unavailable(ax_z, detail)
-        _unavailable(ax_m, detail)
-        return fig
+    st = exp.results["stability"]
     x = np.asarray(st["X0_m"]) * MM
-    ax_z.plot(x, st["damping_ratio"], "o-", ms=3, label="reference gains: dominant-mode ζ")
-    if st.get("lqr_damping_ratio"):
-        ax_z.plot(x, st["lqr_damping_ratio"], "s-", ms=3, label="LQR schedule: dominant-mode ζ")
+    zeta = np.asarray(st["damping_ratio_least"])
+    ax_z.plot(x, zeta, "o-", ms=3, label="reference gains: least-damped ζ")
+    ax_z.plot(x, st["lqr_damping_ratio_least"], "s-", ms=3, label="LQR schedule: least-damped ζ")
     bad = ~np.asarray(st["stable"], dtype=bool)
     if np.any(bad):
-        ax_z.plot(x[bad], np.asarray(st["damping_ratio"])[bad], "rx", ms=7, label="unstable (|z| ≥ 1)")
+        ax_z.plot(x[bad], zeta[bad], "rx", ms=7, label="unstable (|z| ≥ 1)")
     ax_z.axhline(0.0, color="r", lw=1)
     ax_z.set_ylabel("damping ratio ζ [-]")
+    ax_w = ax_z.twinx()
+    ax_w.plot(x, np.asarray(st["wn_least_rad_s"]) / (2 * np.pi), ":", color="0.4", lw=1.2,
+              label="reference gains: its ω_n / 2π")
+    ax_w.set_ylabel("ω_n / 2π [Hz]")
+    ax_w.legend(fontsize=7, loc="lower right")
     for key, lab, mk in (("gain_margin_dB", "gain margin [dB]", "o-"), ("phase_margin_deg", "phase margin [deg]", "s-"),
                          ("lqr_gain_margin_dB", "LQR gain margin [dB]", "o:"),
                          ("lqr_phase_margin_deg", "LQR phase margin [deg]", "s:")):
-        if st.get(key):
-            y = np.array([np.nan if v is None else v for v in st[key]], dtype=float)
-            ax_m.plot(x, y, mk, ms=3, label=lab)
+        y = np.array([np.nan if v is None else v for v in st[key]], dtype=float)
+        ax_m.plot(x, y, mk, ms=3, label=lab)
     ax_m.axhline(0.0, color="r", lw=1)
     ax_m.set_xlabel("contraction X₀ [mm]")
     ax_m.set_ylabel("margin")
     for ax in (ax_z, ax_m):
-        ax.legend(fontsize=7)
+        ax.legend(fontsize=7, loc="upper left" if ax is ax_z else "best")
         ax.grid(alpha=0.3)
     ax_z.set_title("Linearized closed loop over the stroke (1 kHz ZOH, one-sample delay)", fontsize=10)
     fig.tight_layout()
@@ -233,22 +223,16 @@ def fig_pareto(exp: Experiment):
     fig, (ax,) = _figure()
     par = exp.results["pareto"]
     tf_star = par["tf_star_s"] * MS
-    drawn = False
     for name, e in par["planners"].items():
         pts = [(t, j) for t, j in zip(e["tf_s"], e["jerk_peak_1khz_m_s3"]) if j is not None]
         if pts:
             t, j = np.array(sorted(pts)).T
             ax.plot(t * MS, j, "o-", ms=4, label=f"{name} (sweep of {e['option']})")
-            drawn = True
-    bang = exp.results["plans"].get(REFERENCE_PLANNER, [None] * (exp.longest + 1))[exp.longest]
-    if bang and bang.get("jerk_peak_1khz_m_s3"):
+    bang = exp.results["plans"][REFERENCE_PLANNER][exp.longest]
+    if "error" not in bang:
         ax.plot(bang["tf_s"] * MS, bang["jerk_peak_1khz_m_s3"], "k*", ms=10, label="bang-bang plan")
     ax.axvline(tf_star, color="k", lw=1.5, ls="--", label=f"t_f* = {tf_star:.2f} ms (bang-bang, jerk unbounded)")
-    if drawn:
-        ax.set_yscale("log")
-    else:
-        ax.text(0.5, 0.5, "not available: no registered planner with a smoothing weight or jerk option",
-                transform=ax.transAxes, ha="center", fontsize=9, color="0.3")
+    ax.set_yscale("log")
     ax.set_xlabel("t_f [ms]")
     ax.set_ylabel("peak payload jerk at 1 kHz [m/s³]")
     tr = exp.transitions[exp.longest]
@@ -273,9 +257,6 @@ def fig_plan_time(exp: Experiment):
     for name, e in exp.results["plan_times"].items():
         if name not in exp.results["plan_time_vs_n"] and "median_s" in e:
             ax.axhline(e["median_s"] * MS, ls=":", lw=1.2, label=f"{name} (no N)", color="0.3")
-    if not ax.get_lines():
-        _unavailable(ax, "plan times were not measured in this run")
-        return fig
     ax.set_xscale("log")
     ax.set_yscale("log")
     ax.set_xlabel("N (intervals or gridpoints)")

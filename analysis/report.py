@@ -23,7 +23,7 @@ from typing import Any
 
 from tsa_topp import InvalidParameterError, Limits, TSAParams, TSAToppError
 
-from .experiment import KNEE_TOLERANCE, PARTS, REFERENCE_PLANNER, TABLE_KEYS, Experiment, run_experiment
+from .experiment import KNEE_TOLERANCE, REFERENCE_PLANNER, TABLE_KEYS, Experiment, run_experiment
 
 __all__ = ["write_report", "render_markdown", "render_html", "fmt", "add_arguments", "run_cli",
            "LONGEST_COLUMNS", "KAPPA_COLUMNS", "PLAN_TIME_COLUMNS", "REPORT_FILES"]
@@ -126,6 +126,72 @@ def _summary(res: dict[str, Any]) -> list[tuple]:
     return [("h", 2, "Summary"), ("p", head), ("list", items)]
 
 
+def _tracking_mode(res: dict[str, Any]) -> str:
+    """How the sequence was tracked and how long each record is."""
+    return (f"Each move is tracked from rest at its start; its record lasts the slowest plan of that move "
+            f"plus {fmt(res['meta']['hold_s'])} s, the same for every planner (so RMS power and ∫|τ θ̇| dt are "
+            "over the same window).")
+
+
+def _not_settled(res: dict[str, Any]) -> list[str]:
+    """The longest-move rows without an actual t_f, with how their records end."""
+    out = []
+    for name, r in res["table_longest"].items():
+        if r.get("source") == "tracked" and r["tf_actual_s"] is None:
+            how = ("at rest outside the band (held by friction: a longer record does not settle it)"
+                   if r["stuck"] else "still moving at the end of the record")
+            out.append(f"{name}: not settled, {how}; end error {fmt(r['end_error_m'], 1e6)} µm, "
+                       f"band {fmt(r['band_m'], 1e6)} µm")
+    return out
+
+
+def _stability_blocks(st: dict[str, Any]) -> list[tuple]:
+    B: list[tuple] = [("p", f"Reference gains stable over the whole sweep: {fmt(st['all_stable'])}; LQR schedule: "
+                            f"{fmt(st['lqr_all_stable'])}. Spectral radius = largest closed-loop |z|; ζ and ω_n are "
+                            "those of the least-damped mode (analysis.stability.least_damped: the one that rings; "
+                            "the largest-|z| pole is real and slow, ζ = 1); gain margin as a factor.")]
+    rows = []
+    for i, x in enumerate(st["X0_m"]):
+        rows.append([fmt(x, 1e3), fmt(st["stable"][i]), fmt(st["spectral_radius"][i]),
+                     fmt(st["damping_ratio_least"][i]), fmt(st["wn_least_rad_s"][i]), fmt(st["gain_margin"][i]),
+                     fmt(st["phase_margin_deg"][i]), fmt(st["lqr_stable"][i]), fmt(st["lqr_damping_ratio_least"][i])])
+    B.append(_table(["X₀ [mm]", "stable", "spectral radius [-]", "least-damped ζ [-]", "least-damped ω_n [rad/s]",
+                     "gain margin [-]", "phase margin [deg]", "LQR stable", "LQR least-damped ζ [-]"], rows))
+    B.append(("p", "Sensitivity to the unknown string damping (spec §4.1): the reference gains over the "
+                   "same grid with the plant's damping ratio scaled, all else as configured."))
+    B.append(_table(["damping ratio [-]", "stable over the stroke", "unstable points [-]",
+                     "first unstable X₀ [mm]", "max spectral radius [-]", "min least-damped ζ [-]"],
+                    [[fmt(r["damping_ratio"]), fmt(r["all_stable"]), fmt(r["unstable_points"]),
+                      fmt(r["first_unstable_X0_m"], 1e3), fmt(r["max_spectral_radius"]),
+                      fmt(r["min_damping_ratio_least"])] for r in st["damping_sensitivity"]]))
+    return B
+
+
+def _moves_blocks(res: dict[str, Any]) -> list[tuple]:
+    """Planned and actual t_f of every move, per planner."""
+    names = list(res["plans"])
+    rows = []
+    for i, (a, b) in enumerate(res["meta"]["sequence_mm"]):
+        cells = [f"{a:g}→{b:g}", fmt(res["reference"]["tf_star_s"][i], 1e3)]
+        for n in names:
+            r = res["plans"][n][i]
+            cells.append("failed" if "error" in r else fmt(r["tf_s"], 1e3) + ("" if r["feasible"] else " (infeasible)"))
+        rows.append(cells)
+    B = [_table(["move [mm]", "t_f* [ms]"] + [f"{n} t_f [ms]" for n in names], rows)]
+    B.append(("p", "Actual t_f (tracked settling time from the start of the move); 'not settled (stuck)': at rest "
+                   "outside the band at the end of the record, 'not settled (moving)': still moving; '-': not tracked."))
+    rows = []
+    for i, (a, b) in enumerate(res["meta"]["sequence_mm"]):
+        cells = [f"{a:g}→{b:g}"]
+        for n in names:
+            m = res["tracking"][n][i]
+            cells.append("-" if m is None else fmt(m["settling_time_s"], 1e3) if m["settled"]
+                         else "not settled (stuck)" if m["stuck"] else "not settled (moving)")
+        rows.append(cells)
+    B.append(_table(["move [mm]"] + [f"{n} actual t_f [ms]" for n in names], rows))
+    return B
+
+
 def _blocks(res: dict[str, Any], figures: dict[str, dict[str, str]]) -> list[tuple]:
     meta = res["meta"]
     B: list[tuple] = [("h", 1, "TSA smooth time-optimal planning: benchmark report")]
@@ -147,16 +213,13 @@ def _blocks(res: dict[str, Any], figures: dict[str, dict[str, str]]) -> list[tup
                    f"T ≥ {fmt(lim['min_tension'])} N."))
     B.append(_table(["planner", "smooth", "description"],
                     [[n, fmt(d["smooth"]), d["description"]] for n, d in meta["planners"].items()]))
-    comp = [[k, fmt(v["available"]), v["detail"]] for k, v in meta["components"].items()]
-    B.append(("p", "Optional parts of the experiment (the sections they feed say 'n/a' when absent):"))
-    B.append(_table(["part", "available", "detail"], comp))
     setup = meta.get("tracking_setup")
     if setup:
         def kv(d):
-            return "; ".join(f"{k} = {v}" for k, v in d.items()) if isinstance(d, dict) else str(d)
+            return "; ".join(f"{k} = {v}" for k, v in d.items())
 
-        B.append(("p", f"Simulated testbed (SI): gains {setup['gains']}. Plant: {kv(setup['plant'])}. "
-                       f"Sensors: {kv(setup['sensors'])}."))
+        B.append(("p", f"Simulated testbed (analysis.simulate.track with its defaults, SI): gains {setup['gains']}. "
+                       f"Plant: {kv(setup['plant'])}. Sensors: {kv(setup['sensors'])}. {_tracking_mode(res)}"))
     cfg = meta["config"]
     B.append(("p", f"Sizes: plan times over {cfg['repeats']} repeated calls, N ∈ {cfg['n_values']}; Pareto "
                    f"sweeps at {cfg['sweep_factors']} × each planner's default; t_f* from the phase plane "
@@ -168,9 +231,10 @@ def _blocks(res: dict[str, Any], figures: dict[str, dict[str, str]]) -> list[tup
     B.append(("p", f"t_f* (exact phase-plane bang-bang, K = {res['reference']['gridpoints']}) = "
                    f"{fmt(res['reference']['tf_star_s'][res['reference']['longest_index']], 1e3)} ms. "
                    "Source 'tracked': closed-loop simulation at 1 kHz; 'plan': the planning model along "
-                   "the plan (no actual t_f, overshoot or slack without the simulation). Actual t_f "
-                   "is the settling time of analysis.metrics from the start of the move; 'not settled' "
-                   "means the payload was still outside the band at the end of the record."))
+                   "the plan, where the simulated plant left its valid range (no actual t_f, overshoot or "
+                   "slack then). Actual t_f is the settling time of analysis.metrics from the start of the "
+                   "move; 'not settled' means the payload was outside the band at the end of the record "
+                   "(how each record ends is listed below the table)."))
     rows = []
     for name, row in res["table_longest"].items():
         cells = [fmt(row.get(k), sc) for k, _, sc in LONGEST_COLUMNS]
@@ -178,6 +242,8 @@ def _blocks(res: dict[str, Any], figures: dict[str, dict[str, str]]) -> list[tup
             cells[[k for k, _, _ in LONGEST_COLUMNS].index("tf_actual_s")] = "not settled"
         rows.append([name, row.get("source", "failed")] + cells)
     B.append(_table(["planner", "source"] + [h for _, h, _ in LONGEST_COLUMNS], rows))
+    if _not_settled(res):
+        B.append(("list", _not_settled(res)))
 
     B.append(("h", 2, "Summary ratios over the sequence"))
     B.append(("p", f"Against {REFERENCE_PLANNER} (bang-bang). κ_t = mean of t_f,bang-bang / t_f,smooth "
@@ -187,8 +253,7 @@ def _blocks(res: dict[str, Any], figures: dict[str, dict[str, str]]) -> list[tup
                    "pairs' column is E18 over the moves where both did."))
     rows = [[n, fmt(e["smooth"])] + [fmt(e.get(k), sc) for k, _, sc in KAPPA_COLUMNS]
             for n, e in res["kappa"].items()]
-    B.append(_table(["planner", "smooth"] + [h for _, h, _ in KAPPA_COLUMNS], rows) if rows
-             else ("p", "n/a: no other planner is registered yet."))
+    B.append(_table(["planner", "smooth"] + [h for _, h, _ in KAPPA_COLUMNS], rows))
 
     B.append(("h", 2, "Plan times on the longest move"))
     B.append(("p", "Wall time of one call through the registry (planning plus the planner's own "
@@ -210,45 +275,13 @@ def _blocks(res: dict[str, Any], figures: dict[str, dict[str, str]]) -> list[tup
         rows.append([name, e["option"], fmt(e["default"]), str(len(e["tf_s"]))]
                     + ([fmt(k["value"]), fmt(k["tf_s"], 1e3), fmt(k["jerk_peak_1khz_m_s3"])] if k else ["n/a"] * 3))
     B.append(_table(["planner", "swept option", "default", "plans", "knee value", "knee t_f [ms]",
-                     "knee peak jerk [m/s³]"], rows) if rows else ("p", "n/a: no planner with a smoothing option."))
+                     "knee peak jerk [m/s³]"], rows))
 
     B.append(("h", 2, "Linearized stability over the stroke"))
-    st = res.get("stability") or {}
-    if st.get("X0_m"):
-        lqr = "lqr_stable" in st
-        B.append(("p", f"Reference gains stable over the whole sweep: {fmt(st['all_stable'])}"
-                       + (f"; LQR schedule: {fmt(st['lqr_all_stable'])}." if lqr else ".")
-                       + " Dominant mode = the closed-loop pole of largest modulus (the spectral radius); gain margin as a factor."))
-        rows = []
-        for i, x in enumerate(st["X0_m"]):
-            cells = [fmt(x, 1e3), fmt(st["stable"][i]), fmt(st["spectral_radius"][i]), fmt(st["damping_ratio"][i]),
-                     fmt(st["gain_margin"][i]), fmt(st["phase_margin_deg"][i])]
-            if lqr:
-                cells += [fmt(st["lqr_stable"][i]), fmt(st["lqr_damping_ratio"][i])]
-            rows.append(cells)
-        B.append(_table(["X₀ [mm]", "stable", "spectral radius [-]", "ζ [-]", "gain margin [-]", "phase margin [deg]"]
-                        + (["LQR stable", "LQR ζ [-]"] if lqr else []), rows))
-        sens = st.get("damping_sensitivity") or []
-        if sens:
-            B.append(("p", "Sensitivity to the unknown string damping (spec §4.1): the reference gains over the "
-                           "same grid with the plant's damping ratio scaled, all else as configured."))
-            B.append(_table(["damping ratio [-]", "stable over the stroke", "unstable points [-]",
-                             "first unstable X₀ [mm]", "max spectral radius [-]"],
-                            [[fmt(r["damping_ratio"]), fmt(r["all_stable"]), fmt(r["unstable_points"]),
-                              fmt(r["first_unstable_X0_m"], 1e3), fmt(r["max_spectral_radius"])] for r in sens]))
-    else:
-        B.append(("p", "n/a: " + meta["components"].get("stability", {}).get("detail", "no sweep")))
+    B += _stability_blocks(res["stability"])
 
     B.append(("h", 2, "Every move of the sequence"))
-    names = list(res["plans"])
-    rows = []
-    for i, (a, b) in enumerate(meta["sequence_mm"]):
-        cells = [f"{a:g}→{b:g}", fmt(res["reference"]["tf_star_s"][i], 1e3)]
-        for n in names:
-            r = res["plans"][n][i]
-            cells.append("failed" if "error" in r else fmt(r["tf_s"], 1e3) + ("" if r["feasible"] else " (infeasible)"))
-        rows.append(cells)
-    B.append(_table(["move [mm]", "t_f* [ms]"] + [f"{n} t_f [ms]" for n in names], rows))
+    B += _moves_blocks(res)
 
     B.append(("h", 2, "Figures"))
     for stem, f in figures.items():
@@ -319,7 +352,6 @@ def write_report(
     progress: bool = True,
     params_source: str = "built-in reference testbed (spec table 1.3)",
     command: str = "tsa-topp report",
-    parts: tuple[str, ...] = PARTS,
 ) -> dict[str, Any]:
     """Run the experiment and write the report directory ``out``.
 
@@ -330,7 +362,6 @@ def write_report(
     quick : bool — reduced run (< 60 s)
     progress : bool — tqdm progress bars on stderr
     params_source, command : provenance printed in the report
-    parts : parts of the experiment to run (:data:`analysis.experiment.PARTS`; default all)
 
     Returns
     -------
@@ -346,7 +377,7 @@ def write_report(
     out.parent.mkdir(parents=True, exist_ok=True)
     tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.partial-", dir=out.parent))
     try:
-        exp = run_experiment(params, limits, quick=quick, progress=progress, parts=parts)
+        exp = run_experiment(params, limits, quick=quick, progress=progress)
         exp.results["meta"]["generated_utc"] = _dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
         exp.results["meta"]["command"] = command
         exp.results["meta"]["params_source"] = params_source

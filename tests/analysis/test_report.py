@@ -1,7 +1,8 @@
 """``tsa-topp report``: files, figures, results.json against report.md, user parameters, bad input.
 
 Two quick reports are run in all (the reference one, shared by the module, and one with a user's
-parameter file); the failure cases stop before any planning.
+parameter file); the failure cases stop before any planning or in it; one reduced experiment with a
+test planner checks how a planner's failure is reported.
 """
 from __future__ import annotations
 
@@ -14,12 +15,13 @@ from pathlib import Path
 
 import pytest
 
-from analysis import components
+from analysis import figures, registry
 from analysis.cli import main
-from analysis.report import write_report
+from analysis.experiment import run_experiment
 from analysis.sequence import load_sequence_mm, reference_sequence
+from analysis.simulate import track
 from tests.problems import reference_transition
-from tsa_topp import InvalidParameterError, Limits, TSAParams, Transition, plan_phase_plane, save_toml
+from tsa_topp import InvalidParameterError, Limits, PlannerError, TSAParams, Transition, plan_phase_plane, save_toml
 
 FIGURE_STEMS = ("fig1_phase_plane", "fig2_time_scaling", "fig3_tracking", "fig4_tension_torque",
                 "fig5_stability", "fig6_pareto", "fig7_plan_time")
@@ -164,12 +166,22 @@ def test_report_numbers_are_those_of_results_json(report_dir, results):
         for i, row in enumerate(body):
             _same(row[0], st["X0_m"][i], 1e3)
             _same(row[head.index("spectral radius [-]")], st["spectral_radius"][i], 1.0)
+            _same(row[head.index("least-damped ζ [-]")], st["damping_ratio_least"][i], 1.0)
+            _same(row[head.index("least-damped ω_n [rad/s]")], st["wn_least_rad_s"][i], 1.0)
             assert row[head.index("stable")] == ("yes" if st["stable"][i] else "no")
         head, body = _table_with(md, "max spectral radius [-]")
         assert len(body) == len(st["damping_sensitivity"])
         for row, rec in zip(body, st["damping_sensitivity"]):
             _same(row[0], rec["damping_ratio"], 1.0)
             _same(row[head.index("max spectral radius [-]")], rec["max_spectral_radius"], 1.0)
+    head, body = _table_with(md, "phase-plane actual t_f [ms]")
+    for i, row in enumerate(body):
+        for n, name in enumerate(results["plans"]):
+            m, cell = results["tracking"][name][i], row[1 + n]
+            if m["settled"]:
+                _same(cell, m["settling_time_s"], 1e3)
+            else:
+                assert cell == ("not settled (stuck)" if m["stuck"] else "not settled (moving)"), (name, i)
 
 
 def test_reported_bang_bang_time_is_the_core_planners(results):
@@ -254,18 +266,50 @@ def test_sequence_file_errors(tmp_path):
         load_sequence_mm(broken)
 
 
-def test_missing_part_is_labelled_not_faked(tmp_path, monkeypatch):
-    monkeypatch.setattr(components, "tracking", lambda: components.Part("tracking", False, "absent for this test"))
-    res = write_report(tmp_path / "r", quick=True, progress=False, parts=("tracking",))
-    md = (tmp_path / "r" / "report.md").read_text()
-    assert "absent for this test" in md
-    assert res["tracking"] == {} and res["stability"] == {} and res["plan_times"] == {}
-    for name, row in res["table_longest"].items():
-        assert row["tf_actual_s"] is None and row["overshoot_pct"] is None and row["slack_time_s"] is None
-        assert row.get("source") in ("plan", None), name
-    head, body = _table_with(md, "actual t_f [ms]")
-    assert all(r[head.index("actual t_f [ms]")] == "n/a" for r in body)
-    assert all(k["kappa_t_tracked"] is None for k in res["kappa"].values())
+def _flaky(fail_with: type[Exception]):
+    """A smooth planner that is the phase-plane one except on the 30 -> 12 mm move."""
+    def plan(tr, **options):
+        if tr.goal < tr.start:
+            raise fail_with("flaky: refuses downward moves")
+        return plan_phase_plane(tr)
+    return registry.PlannerSpec("flaky", plan, (), "test planner", smooth=True)
+
+
+def test_planner_error_is_a_result_other_exceptions_propagate(monkeypatch):
+    monkeypatch.setitem(registry.PLANNERS, "flaky", _flaky(PlannerError))
+    exp = run_experiment(quick=True, progress=False, planners=["phase-plane", "flaky"], parts=("tracking",))
+    down = [i for i, tr in enumerate(exp.transitions) if tr.goal < tr.start]
+    assert down and exp.results["plans"]["flaky"][down[0]]["error"].startswith("PlannerError: flaky")
+    assert exp.tracks["flaky"][down[0]] is None and exp.results["tracking"]["flaky"][down[0]] is None
+    assert exp.results["kappa"]["flaky"]["tracked_transitions"] == len(exp.transitions) - len(down)
+    assert any("flaky" in p for p in exp.results["problems"])
+    fig = figures.fig_tracking(exp)  # draws the moves before the failure and says where it stopped
+    texts = [t.get_text() for ax in fig.axes for t in ax.texts]
+    assert f"flaky failed on move {down[0] + 1}: sequence drawn up to it" in texts
+    monkeypatch.setitem(registry.PLANNERS, "flaky", _flaky(ZeroDivisionError))
+    with pytest.raises(ZeroDivisionError, match="flaky"):
+        run_experiment(quick=True, progress=False, planners=["phase-plane", "flaky"], parts=())
+
+
+def test_records_compare_like_with_like_and_not_settled_is_honest(report_dir, results):
+    trk = results["tracking"]
+    for i in range(len(results["meta"]["sequence_mm"])):
+        lengths = [trk[n][i]["record_s"] for n in trk]
+        assert max(lengths) - min(lengths) <= 1.5e-3, (i, lengths)  # within one control period
+        slowest = max(results["plans"][n][i]["tf_s"] for n in trk)
+        assert min(lengths) >= slowest + results["meta"]["hold_s"] - 1e-3
+    md = (report_dir / "report.md").read_text()
+    trs = reference_sequence(quick=True)
+    stuck = [(n, i) for n in trk for i, m in enumerate(trk[n]) if not m["settled"]]
+    for name, i in stuck:
+        m = trk[name][i]
+        assert m["end_error_m"] > m["band_m"] and m["settling_time_s"] is None
+        if i == results["reference"]["longest_index"]:
+            assert f"{name}: not settled" in md
+    for name, i in stuck[:2]:  # the report says a longer record would not settle a stuck move: check it
+        if trk[name][i]["stuck"]:
+            longer = track(registry.plan(trs[i], name), hold=3.0).metrics
+            assert not longer.settled, (name, i)
 
 
 def _numbers(obj) -> list[float]:
