@@ -8,31 +8,43 @@ with the feedforward τ* and the desired state from the plan (:meth:`Trajectory.
 and g the SI gain vector in plant order (θ, ω, X, V, previous command). u_k takes effect one sample
 later (one sample of computation delay) and is held for one period (zero-order hold).
 
-Gain units of E17 (decided here, see the report and :mod:`analysis.stability`)
-------------------------------------------------------------------------------
-:class:`ReferenceGains` reads P_X = 30, D_X = 5, P_θ = 0.3, D_θ = 0.15 in the one consistent set
-the spec names: X in mm, Ẋ in mm/s, θ in rad, θ̇ in rad/s, J in mm/rad, torque in mN·m. In SI:
+Gain units of E17 (decided here; evidence in docs/testbed-calibration.md)
+-----------------------------------------------------------------------
+:class:`ReferenceGains` reads P_X = 30, D_X = 5, P_θ = 0.3, D_θ = 0.15 by default as
+``units="mNm-Jm"``: X in mm, θ in rad, velocities per second, torque in mN·m, and J in m/rad
+(J = r · f(X/L) carries the unit of r; firmware holding r in metres gets m/rad). In SI:
 
-    τ [N·m] = 1e3 P_X J X̃ + 1e3 D_X J Ẋ̃ + 1e-3 P_θ θ̃ + 1e-3 D_θ θ̇̃        (J in m/rad, X̃ in m)
+    τ [N·m] = P_X J X̃ + D_X J Ẋ̃ + 1e-3 P_θ θ̃ + 1e-3 D_θ θ̇̃        (J in m/rad, X̃ in m)
 
-The other readings (``units="SI"``, ``"mm-Nm"``) are kept for the sensitivity study only: at the
-calibrated plant both are violently unstable (spectral radius ~7, :func:`analysis.stability.calibration_table`),
-the consistent one is stable over the whole stroke.
+Why (spec §4.1: "its velocity was filtered, or the units differ"): the rig was stable over the
+stroke with these gains and did not chatter at the torque limit. In the spec's "consistent" reading
+(``"mm-mNm"``, J in mm/rad: the J·P_X, J·D_X terms 1000× larger) one count of the 18 µm encoder
+differenced at 1 kHz commands ~48 mN·m at 30 mm; tracking a slow plan the torque ripples by
+~25 mN·m RMS and touches the 50 mN·m saturation, and the loop is stable only for string damping
+ζ_s in about [0.25, 0.62] at the identified stiffness. No velocity filter a microcontroller would
+run rescues it: every one tested (M-sample difference, 1st/2nd-order low-pass, α–β observer)
+narrows that window or empties it, because the D_X loop's bandwidth (~700 rad/s) sits near the
+Nyquist frequency and any lag destabilizes the string mode. The per-tick reading (``"tick"``:
+velocities per 1 ms) is unstable even as an ideal continuous loop beyond ~8 mm (no damping left for
+the non-collocated P_X). Every N·m reading is unstable. ``"mNm-Jm"`` is stable for every
+ζ_s in [0, 2] over [1 mm, 0.3 L] and its torque ripple is ~0.2 mN·m: so the units differ, and
+this is the reading kept. Its cost, shown and not hidden: the payload terms are weak, so the loop
+is mostly a motor-side PD (P_θ/D_θ ≈ 2 s⁻¹) around the feedforward; tracking errors of fast plans
+decay slowly and stiction can hold the payload outside a 2 % settling band (the friction dead band
+(τ_c + J F_c)/(k_θ/J + k_X), :func:`analysis.calibration.friction_deadband`, is 1.5 mm at 5 mm
+and 5.4 mm at 30 mm; the 5 → 30 mm plans end held 1.1–1.2 mm above the goal). The other readings stay selectable
+(``units=...``) for ablation.
 
-Velocity estimate (decided with the linearized loop). With the consistent reading the payload
-velocity term is large: one count of the 18 µm encoder differenced at 1 kHz (18 mm/s) commands
-~48 mN·m at 30 mm. Filtering it is *not* what made the rig work: a first-order low-pass at 150 Hz or
-below destabilizes the string mode at every string damping (its phase lag eats the lead that D_X
-gives), 300 Hz barely changes the count step. So the default is the raw backward difference (what
-a 1 kHz firmware computes first), and the consequence is shown rather than hidden: the torque
-chatters by one count's worth while the payload moves and stiction quiets it at rest.
+Velocity estimate: the raw backward difference by default (:class:`~analysis.estimators.VelocityEstimator`,
+``Sensors.velocity``); with the chosen reading one count is worth ~0.05 mN·m, nothing to filter.
 
 Sensors (:class:`Sensors`)
 --------------------------
 Motor encoder 1024 CPT in quadrature (4096 counts/rev), linear encoder 18 µm, both floor-quantized;
-velocities by the backward difference of the counts through a first-order IIR low-pass
-v̂_k = v̂_{k−1} + a (Δq_k / T_s − v̂_{k−1}), a = 1 − exp(−2π f_c T_s) (``velocity_cutoff_hz``;
-None = raw difference). Gaussian position noise before quantization: off by default, seedable.
+velocities by ``velocity`` (a :class:`~analysis.estimators.VelocityEstimator`, the same on both
+encoders) or, when that is None, the legacy ``velocity_cutoff_hz``: the backward difference through
+a first-order IIR low-pass (None = raw difference). Gaussian position noise before quantization: off
+by default, seedable.
 """
 from __future__ import annotations
 
@@ -64,7 +76,7 @@ DEFAULT_VELOCITY_CUTOFF_HZ: float | None = None
 #: factor(J·P_X) = τ-unit · J-unit · 1e3 (X mm), factor(J·D_X) = that · time base,
 #: factor(P_θ) = τ-unit, factor(D_θ) = τ-unit · time base.
 UNIT_READINGS = {
-    "mNm-Jm": (1.0, 1.0, 1e-3, 1e-3),           # J in m/rad (docs/testbed-calibration.md)
+    "mNm-Jm": (1.0, 1.0, 1e-3, 1e-3),           # J in m/rad: the default (docs/testbed-calibration.md)
     "mm-mNm": (1e3, 1e3, 1e-3, 1e-3),           # J in mm/rad: the spec's "consistent" reading
     "tick": (1e3, 1.0, 1e-3, 1e-6),             # mm-mNm with velocities per control tick
     "mNm-Jm-tick": (1.0, 1e-3, 1e-3, 1e-6),
@@ -76,7 +88,7 @@ UNIT_READINGS = {
 }
 
 #: The reading :class:`ReferenceGains` uses unless told otherwise.
-DEFAULT_UNITS = "mm-mNm"
+DEFAULT_UNITS = "mNm-Jm"
 
 
 @dataclass(frozen=True)

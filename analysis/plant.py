@@ -60,9 +60,11 @@ from tsa_topp import InvalidParameterError, TSAParams, TSAToppError, model
 
 __all__ = ["PlantConfig", "PlantState", "Plant", "PlantStepStats", "SimulationError", "DEFAULT_DAMPING_RATIO"]
 
-#: String damping ratio ζ_s chosen by the calibration of spec §4.1 (the rig was stable with the
-#: reference gains): the reference loop with raw differenced velocities is stable over the whole
-#: stroke for ζ_s in about [0.25, 0.62] (analysis.stability.calibration_table); 0.4 is mid-band.
+#: String damping ratio ζ_s (spec §4.1). With the gain reading first used ("mm-mNm") the rig's
+#: stability pinned it to about [0.25, 0.62] and 0.4 was mid-band. With the reading now chosen
+#: ("mNm-Jm", docs/testbed-calibration.md) the reference loop is stable over the stroke for every
+#: ζ_s in [0, 2], so the stability fact no longer decides it; 0.4 is kept (no fact about the rig
+#: moves it) and the tracking sensitivity to it is in the calibration document.
 DEFAULT_DAMPING_RATIO = 0.4
 
 

@@ -25,7 +25,7 @@ from tsa_topp import InvalidParameterError, Trajectory
 from .controller import CONTROL_PERIOD, ReferenceGains, Sensors
 from .plant import Plant, PlantConfig, PlantState
 
-__all__ = ["TrackingResult", "track", "DEFAULT_HOLD"]
+__all__ = ["TrackingResult", "track", "track_sequence", "DEFAULT_HOLD"]
 
 DEFAULT_HOLD = 1.0  # s simulated after the plan ends (the reference loop settles with ~0.2 s time constant)
 
@@ -46,7 +46,9 @@ class TrackingResult:
     tension [N] (at t_k); tension_min, tension_max [N]; slack_time [s]; power [W] = torque · ω.
     trajectory : Trajectory; plant : PlantConfig; sensors : Sensors; gains : str (description);
     wall_time_s : float — simulation time on this machine; metrics : TrackingMetrics (filled by
-    :func:`track`).
+    :func:`track`); final_state : PlantState — the plant at the end of the record (t = duration);
+    final_command : float — the command computed at the last sample [N·m] (held over the next
+    period: what :func:`track_sequence` hands to the next move).
     """
 
     t: np.ndarray
@@ -75,6 +77,8 @@ class TrackingResult:
     gains: str = ""
     wall_time_s: float = 0.0
     metrics: Any = None
+    final_state: PlantState | None = field(default=None, repr=False)
+    final_command: float = math.nan
 
     @property
     def power(self) -> np.ndarray:
@@ -109,7 +113,7 @@ def track(trajectory: Trajectory, gains: Callable[[float], Sequence[float]] | No
           plant: PlantConfig | None = None, sensors: Sensors | None = None, hold: float = DEFAULT_HOLD,
           period: float = CONTROL_PERIOD, feedforward: bool = True, preview: int = 0,
           band: float | None = None, initial_state: PlantState | None = None,
-          delay: int = 1) -> TrackingResult:
+          delay: int = 1, initial_command: float | None = None) -> TrackingResult:
     """Track ``trajectory`` in closed loop on the simulated testbed.
 
     Parameters
@@ -124,7 +128,9 @@ def track(trajectory: Trajectory, gains: Callable[[float], Sequence[float]] | No
     preview : int — read the plan this many samples ahead (0 = plain E17)
     band : float, optional — settling band for the metrics [m] (default of :mod:`analysis.metrics`)
     initial_state : PlantState, optional — plant state at t = 0 (default: rest at the start with the
-        string at its reference load); the held torque is still the resting feedforward
+        string at its reference load), e.g. the previous run's ``final_state``
+    initial_command : float, optional — the torque held over the first period [N·m] (default: the
+        plan's resting feedforward at the start), e.g. the previous run's ``final_command``
     delay : int — samples of computation delay, 1 (the firmware, default) or 0 (ablation: the
         command acts over the period it was computed in)
 
@@ -162,7 +168,8 @@ def track(trajectory: Trajectory, gains: Callable[[float], Sequence[float]] | No
 
     s = initial_state.copy() if initial_state is not None else pl.rest_state(tr.start)
     rows = np.empty((n, 15))
-    w = float(rest.torque[0])  # held torque: the controller has been holding the start
+    # held torque: the controller has been holding the start (or the previous move's last command)
+    w = float(rest.torque[0]) if initial_command is None else float(initial_command)
     est = sens.estimator    # the firmware has been at rest at its first readings
     vel_th = est.runner(period, qth(s.theta + nth[0]))
     vel_x = est.runner(period, qx(s.X + nx[0]))
@@ -195,5 +202,53 @@ def track(trajectory: Trajectory, gains: Callable[[float], Sequence[float]] | No
         slack_time=c[12], trajectory=trajectory, plant=cfg, sensors=sens,
         gains=getattr(law, "label", None) or repr(law), wall_time_s=wall,
     )
+    res.final_state = s.copy()
+    res.final_command = float(rows[-1, 8])
     res.metrics = tracking_metrics(res, band=band)
     return res
+
+
+def track_sequence(trajectories: Sequence[Trajectory], holds: float | Sequence[float] = DEFAULT_HOLD,
+                   initial_state: PlantState | None = None, **options: Any) -> list[TrackingResult]:
+    """Track a chain of plans as one continuous run of the testbed.
+
+    Move i + 1 starts from move i's ``final_state`` and with its last command held, so nothing is
+    reset between moves: an overshoot, a stretched string or a payload held off target by stiction
+    is where the next move begins. Only the firmware's velocity estimate restarts at rest on the
+    first reading of each move (the plant is at rest or nearly so after a hold).
+
+    Parameters
+    ----------
+    trajectories : sequence of Trajectory — each should start where the previous one ends
+    holds : float or sequence of float — time simulated after each plan [s] (one value for all, or
+        one per plan)
+    initial_state : PlantState, optional — plant state at the start of the first move
+    **options — passed to every :func:`track` call (gains, plant, sensors, period, band, …)
+
+    Returns
+    -------
+    list of TrackingResult — one per plan, each with its own time axis from 0 and its own metrics
+
+    Raises
+    ------
+    InvalidParameterError — an empty sequence, a ``holds`` of the wrong length, or a plan that does
+        not start where the previous one ends (more than 1 µm apart).
+    """
+    trajs = list(trajectories)
+    if not trajs:
+        raise InvalidParameterError("track_sequence needs at least one trajectory")
+    hs = [float(holds)] * len(trajs) if np.ndim(holds) == 0 else [float(h) for h in holds]
+    if len(hs) != len(trajs):
+        raise InvalidParameterError(f"holds has {len(hs)} values for {len(trajs)} trajectories")
+    for i in range(1, len(trajs)):
+        a, b = trajs[i - 1].transition.goal, trajs[i].transition.start
+        if abs(a - b) > 1e-6:
+            raise InvalidParameterError(
+                f"trajectory {i + 1} starts at {b * 1e3:g} mm but trajectory {i} ends at {a * 1e3:g} mm")
+    out: list[TrackingResult] = []
+    state, command = initial_state, None
+    for traj, h in zip(trajs, hs):
+        res = track(traj, hold=h, initial_state=state, initial_command=command, **options)
+        out.append(res)
+        state, command = res.final_state, res.final_command
+    return out

@@ -131,6 +131,22 @@ def _freq_response(sys: ct.StateSpace, z: np.ndarray) -> np.ndarray:
     return (sys.C @ x)[:, 0, 0] + sys.D[0, 0]
 
 
+def _phase_margin(H: np.ndarray) -> float:
+    """Smallest angular distance of L(e^{jωT}) from −180° (mod 360°) at the gain crossovers [deg].
+
+    ct.stability_margins measures it on its unwrapped phase, which here starts near +360° at low
+    frequency and so reported −132° at 50.7 mm for a crossover at +48° (132° from ±180°) while the
+    closed loop is stable; the distance mod 360° is the phase change (lag or lead) the loop
+    tolerates. inf when |L| never crosses 1. Stability itself is judged by the poles.
+    """
+    m = np.abs(H)
+    idx = np.flatnonzero(np.diff(np.sign(m - 1.0)) != 0)
+    if idx.size == 0:
+        return float("inf")
+    phase = np.degrees(np.angle(H[idx]))          # in (−180, 180]
+    return float(np.min(180.0 - np.abs(phase)))
+
+
 @dataclass(frozen=True)
 class LoopAnalysis:
     """Linearized closed loop at one contraction.
@@ -145,6 +161,7 @@ class LoopAnalysis:
     zeta_least, wn_least : float — damping ratio and natural frequency [rad/s] of the least-damped
         mode (:func:`least_damped`): the one that says how much the loop rings
     gain_margin : float — factor (inf when no phase crossover); phase_margin : float [deg]
+        (:func:`_phase_margin`: distance from −180° mod 360°)
     continuous_poles : ndarray — poles of the ideal continuous loop (no delay, true velocities) [1/s]
     closed_loop : ct.StateSpace — discrete closed loop, input v-disturbance, outputs θ, X, w
     """
@@ -198,7 +215,8 @@ def analyze_point(X0: float, gains: GainLaw | None = None, config: PlantConfig |
     # closed-loop poles stay stable for gains ×0.01…×3.3); on this grid it agrees with gain_range.
     w = np.logspace(-1, np.log10(np.pi / period * 0.99999), _MARGIN_POINTS)
     H = _freq_response(loop, np.exp(1j * w * period))
-    gm, pm, *_ = ct.stability_margins(ct.frd(H, w))
+    gm, *_ = ct.stability_margins(ct.frd(H, w))
+    pm = _phase_margin(H)
     kx = g[:4]
     cont = np.linalg.eigvals(sys_c.A - sys_c.B @ kx[None, :])
     zl, wl = least_damped(poles, period)

@@ -14,12 +14,22 @@ __all__ = ["add_track_arguments", "run_track", "add_stability_arguments", "run_s
 
 
 def _add_loop_args(p: argparse.ArgumentParser) -> None:
+    from .controller import DEFAULT_UNITS, UNIT_READINGS
+    from .estimators import ESTIMATOR_KINDS
+
     p.add_argument("--gains", choices=("reference", "lqr"), default="reference",
-                   help="E17 reference gains (mm, mN·m reading) or the python-control LQR schedule")
+                   help="E17 reference gains or the python-control LQR schedule")
+    p.add_argument("--units", choices=tuple(UNIT_READINGS), default=DEFAULT_UNITS,
+                   help=f"reading of the E17 gain units (default {DEFAULT_UNITS}; docs/testbed-calibration.md)")
+    p.add_argument("--velocity", choices=ESTIMATOR_KINDS, default=None,
+                   help="velocity estimator on both encoders (default: raw difference; "
+                        "--velocity-cutoff alone gives the first-order low-pass)")
+    p.add_argument("--velocity-samples", type=int, default=4, metavar="M",
+                   help="M of --velocity average (default 4)")
     p.add_argument("--damping", type=float, metavar="ZETA",
                    help="string damping ratio of the plant (default: the calibrated value)")
     p.add_argument("--velocity-cutoff", type=float, metavar="HZ",
-                   help="first-order low-pass on the differenced encoders [Hz] (default: raw difference)")
+                   help="cutoff / bandwidth of the velocity filter [Hz] (default: raw difference)")
 
 
 def add_track_arguments(p: argparse.ArgumentParser, add_problem_args) -> None:
@@ -40,13 +50,23 @@ def add_stability_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def _loop(args: argparse.Namespace, params):
+    from tsa_topp import InvalidParameterError
+
     from .controller import ReferenceGains, Sensors
+    from .estimators import VelocityEstimator
     from .plant import PlantConfig
     from .stability import lqr_schedule
 
     cfg = PlantConfig(params=params) if args.damping is None else PlantConfig(params=params, damping_ratio=args.damping)
-    sensors = Sensors(velocity_cutoff_hz=args.velocity_cutoff)
-    gains = lqr_schedule(config=cfg) if args.gains == "lqr" else ReferenceGains(params=params)
+    if args.velocity is None:
+        sensors = Sensors(velocity_cutoff_hz=args.velocity_cutoff)
+    else:
+        try:
+            est = VelocityEstimator(args.velocity, args.velocity_cutoff, args.velocity_samples)
+        except InvalidParameterError as exc:
+            raise SystemExit(f"tsa-topp: {exc}") from None
+        sensors = Sensors(velocity=est)
+    gains = lqr_schedule(config=cfg) if args.gains == "lqr" else ReferenceGains(units=args.units, params=params)
     return cfg, sensors, gains
 
 
@@ -69,7 +89,8 @@ def run_track(args: argparse.Namespace, transition_from_args, method_options, pl
                 hold=DEFAULT_HOLD if args.hold is None else args.hold)
     rec = plan_record(traj, report)
     rec.update({k: _finite(v) for k, v in res.metrics.as_dict().items()})
-    rec.update(gains=args.gains, damping_ratio=cfg.damping_ratio, velocity_cutoff_hz=sensors.velocity_cutoff_hz,
+    rec.update(gains=args.gains, units=args.units, velocity_estimator=sensors.estimator.label,
+               damping_ratio=cfg.damping_ratio, velocity_cutoff_hz=sensors.velocity_cutoff_hz,
                sim_wall_time_s=res.wall_time_s, slack_intervals_s=res.slack_intervals())
     if args.json:
         print(json.dumps(rec, indent=2))
@@ -97,18 +118,21 @@ def run_stability(args: argparse.Namespace) -> int:
     rows = [{k: _finite(v) for k, v in r.items()} for r in sw.records()]
     cal = calibration_table(params=params) if args.calibration else None
     if args.json:
-        rec = {"gains": args.gains, "damping_ratio": cfg.damping_ratio,
-               "velocity_cutoff_hz": sensors.velocity_cutoff_hz, "all_stable": sw.all_stable, "points": rows}
+        rec = {"gains": args.gains, "units": args.units, "velocity_estimator": sensors.estimator.label,
+               "damping_ratio": cfg.damping_ratio, "velocity_cutoff_hz": sensors.velocity_cutoff_hz,
+               "all_stable": sw.all_stable, "points": rows}
         if cal is not None:
             rec["calibration"] = cal
         print(json.dumps(rec, indent=2))
         return 0
-    print(f"linearized loop at rest, ZOH 1 kHz + 1 sample delay, {args.gains} gains, "
-          f"string damping {cfg.damping_ratio:g}, velocity {'raw difference' if sensors.velocity_cutoff_hz is None else f'low-pass {sensors.velocity_cutoff_hz:g} Hz'}")
-    print(f"{'X0 [mm]':>8} {'stable':>6} {'max|z|':>8} {'wn [rad/s]':>10} {'zeta':>6} {'GM [x]':>7} {'PM [deg]':>8}")
+    units = f" ({args.units})" if args.gains == "reference" else ""
+    print(f"linearized loop at rest, ZOH 1 kHz + 1 sample delay, {args.gains} gains{units}, "
+          f"string damping {cfg.damping_ratio:g}, velocity: {sensors.estimator.label}")
+    print("least-damped mode: the closed-loop pole with the smallest damping ratio (s = ln z / T_s)")
+    print(f"{'X0 [mm]':>8} {'stable':>6} {'max|z|':>8} {'zeta least':>10} {'wn least':>9} {'GM [x]':>7} {'PM [deg]':>8}")
     for r in sw.records():
-        print(f"{r['X0_mm']:8.1f} {str(r['stable']):>6} {r['spectral_radius']:8.5f} {r['wn_rad_s']:10.2f} "
-              f"{r['zeta']:6.3f} {r['gain_margin']:7.3f} {r['phase_margin_deg']:8.2f}")
+        print(f"{r['X0_mm']:8.1f} {str(r['stable']):>6} {r['spectral_radius']:8.5f} {r['zeta_least']:10.3f} "
+              f"{r['wn_least_rad_s']:9.1f} {r['gain_margin']:7.3f} {r['phase_margin_deg']:8.2f}")
     print(f"all stable: {sw.all_stable}")
     if cal is not None:
         print("calibration (reference gains): worst max|z| over the stroke; < 1 is stable everywhere")

@@ -11,7 +11,9 @@ from analysis.cli import main
 from analysis.controller import ReferenceGains, Sensors
 from analysis.plant import Plant, PlantConfig
 from analysis.simulate import track
-from analysis.stability import analyze_point, gain_range, linear_initial_response, lqr_schedule, stability_sweep
+from analysis.estimators import VelocityEstimator
+from analysis.stability import (analyze_point, gain_range, least_damped, linear_initial_response, lqr_schedule,
+                                stability_sweep)
 from tsa_topp import TSAParams, Trajectory, Transition
 
 # Coulomb friction has no linearization: the linear-vs-nonlinear checks run without it, in plan and plant.
@@ -19,20 +21,26 @@ P0 = dataclasses.replace(TSAParams(), motor_coulomb=0.0, payload_coulomb=0.0)
 ENDS_MM = (1.0, 5.0, 20.0, 50.7)
 
 
-def _hold_at(X0: float, cfg: PlantConfig, dX: float, seconds: float):
+def _hold_at(X0: float, cfg: PlantConfig, dX: float, seconds: float, gains=None):
     """Nonlinear loop regulating rest at X0 after the payload starts displaced by dX (ideal sensors)."""
     traj = Trajectory(Transition(X0, X0 + 1e-3, P0), [0.0, seconds], [[X0]])
     s0 = Plant(cfg).rest_state(X0)
     s0.X += dX
-    return track(traj, plant=cfg, sensors=Sensors().ideal(), initial_state=s0, hold=0.0)
+    return track(traj, gains=gains or ReferenceGains(params=P0), plant=cfg, sensors=Sensors().ideal(),
+                 initial_state=s0, hold=0.0)
 
 
-def test_reference_gains_stable_over_the_stroke_at_the_calibrated_damping():
+def test_reference_gains_stable_over_the_stroke_for_any_string_damping():
     sw = stability_sweep(np.array(ENDS_MM) * 1e-3)
     assert sw.all_stable
     assert np.all(sw.gain_margin > 1.0) and np.all(sw.phase_margin > 0.0)
-    # the calibration fact of spec §4.1: at low structural damping the same loop is unstable
-    low = stability_sweep(np.array([5e-3, 20e-3]), config=PlantConfig(damping_ratio=0.1))
+    assert np.all(sw.zeta_least > 0.3)                       # nothing rings at the default damping
+    # the reading chosen in docs/testbed-calibration.md: stable from no string damping to ζ_s = 2
+    for z in (0.0, 2.0):
+        assert stability_sweep(np.array(ENDS_MM) * 1e-3, config=PlantConfig(damping_ratio=z)).all_stable
+    # the ablation: the spec's "consistent" reading is unstable at low damping (its narrow window)
+    low = stability_sweep(np.array([5e-3, 20e-3]), gains=ReferenceGains(units="mm-mNm"),
+                          config=PlantConfig(damping_ratio=0.1))
     assert not low.stable.any()
 
 
@@ -51,14 +59,30 @@ def test_linear_model_matches_nonlinear_simulation_on_a_small_step():
     assert abs(lin[-1]) < 0.2 * dX                                # and it is a decaying response
 
 
+@pytest.mark.parametrize("units, est", [("mNm-Jm", VelocityEstimator("alpha-beta", 50.0)),
+                                        ("mm-mNm", VelocityEstimator("lowpass2", 400.0))])
+def test_linear_model_with_a_velocity_filter_matches_simulation(units, est):
+    # the estimator's dynamics enter the linear loop from the same matrices the simulation runs
+    X0, dX, n = 20e-3, 0.2e-3, 300
+    cfg = PlantConfig(params=P0, friction=False)
+    sens = Sensors(0, 0.0, velocity=est)
+    g = ReferenceGains(params=P0, units=units)
+    lin = linear_initial_response(X0, dX, n, g, cfg, sens)
+    traj = Trajectory(Transition(X0, X0 + 1e-3, P0), [0.0, n * 1e-3], [[X0]])
+    s0 = Plant(cfg).rest_state(X0)
+    s0.X += dX
+    nl = track(traj, gains=g, plant=cfg, sensors=sens, initial_state=s0, hold=0.0).X[:n] - X0
+    assert np.max(np.abs(nl - lin)) < 0.02 * dX
+
+
 def test_stable_point_settles_and_unstable_gain_set_diverges():
     X0, dX = 20e-3, 0.2e-3
-    stable = PlantConfig(params=P0, friction=False)
-    unstable = PlantConfig(params=P0, friction=False, damping_ratio=0.05)
-    assert analyze_point(X0, ReferenceGains(params=P0), stable, Sensors().ideal()).stable
-    assert not analyze_point(X0, ReferenceGains(params=P0), unstable, Sensors().ideal()).stable
-    ok = _hold_at(X0, stable, dX, 1.2)
-    bad = _hold_at(X0, unstable, dX, 1.2)
+    cfg = PlantConfig(params=P0, friction=False, damping_ratio=0.05)
+    good, old = ReferenceGains(params=P0), ReferenceGains(params=P0, units="mm-mNm")
+    assert analyze_point(X0, good, cfg, Sensors().ideal()).stable
+    assert not analyze_point(X0, old, cfg, Sensors().ideal()).stable
+    ok = _hold_at(X0, cfg, dX, 2.0, good)                        # slowest mode ~0.4 s
+    bad = _hold_at(X0, cfg, dX, 1.2, old)
     assert np.max(np.abs(ok.X[-200:] - X0)) < 0.05 * dX
     assert np.max(np.abs(bad.X[-200:] - X0)) > 10 * dX
 
@@ -76,8 +100,21 @@ def test_cli_stability_json(capsys):
     assert rec["points"][0]["X0_mm"] == pytest.approx(1.0)
 
 
-def test_other_gain_unit_readings_are_unstable():
-    # the sensitivity to the unit decision: only the consistent (mm, mN·m) reading gives a stable loop
-    for units in ("SI", "mm-Nm"):
-        assert not analyze_point(20e-3, ReferenceGains(units=units)).stable
+def test_gain_unit_readings_against_the_rig_facts():
+    # docs/testbed-calibration.md: the N·m readings and the per-tick one are unstable at the default
+    # damping, the ideal continuous per-tick loop is unstable too (not a matter of sampling), the
+    # spec's "consistent" one is stable there but only in a narrow damping window
+    for units in ("SI", "mm-Nm", "Nm-Jm", "tick"):
+        assert not analyze_point(30e-3, ReferenceGains(units=units)).stable
+    assert np.max(analyze_point(30e-3, ReferenceGains(units="tick")).continuous_poles.real) > 0
     assert analyze_point(20e-3, ReferenceGains(units="mm-mNm")).stable
+    assert not analyze_point(45e-3, ReferenceGains(units="mm-mNm"), PlantConfig(damping_ratio=1.0)).stable
+    assert analyze_point(45e-3, ReferenceGains(), PlantConfig(damping_ratio=1.0)).stable
+
+
+def test_least_damped_mode_of_known_poles():
+    T = 1e-3
+    s = np.array([-5.0, -20.0 + 100.0j, -20.0 - 100.0j, -300.0])
+    zeta, wn = least_damped(np.concatenate([np.exp(s * T), [0.0]]), T)    # z = 0 (a delay) skipped
+    assert wn == pytest.approx(abs(s[1]), rel=1e-9)
+    assert zeta == pytest.approx(20.0 / abs(s[1]), rel=1e-9)

@@ -8,6 +8,8 @@ import pytest
 
 from analysis import registry
 from analysis.cli import main
+from analysis.calibration import chatter, friction_deadband
+from analysis.controller import ReferenceGains
 from analysis.metrics import kappa_p, kappa_t, settling_time
 from analysis.simulate import track
 from tests.problems import min_jerk_trajectory, reference_transition
@@ -28,12 +30,23 @@ def smoothest_plan(transition):
     return min_jerk_trajectory(transition, d)
 
 
-def test_slow_plan_tracked_with_small_error():
-    res = track(min_jerk_trajectory(reference_transition(), 1.0))   # t_f = 1 s vs t_f* = 0.13 s
+def test_slow_plan_tracked_with_small_error_and_no_chatter():
+    # docs/testbed-calibration.md, facts F2/F3. With the chosen gain reading the payload terms are
+    # weak: the error is set by friction against a soft loop, bounded by the friction dead band
+    # (its own formula from the parameters and gains), not by the 0.1 mm of the stiff old reading.
+    traj = min_jerk_trajectory(reference_transition(), 1.0)       # t_f = 1 s vs t_f* = 0.13 s
+    res = track(traj, hold=0.5)
     m = res.metrics
-    assert m.max_tracking_error_m < 0.1e-3                          # < 0.1 mm over a 25 mm stroke
+    assert m.max_tracking_error_m < 1e-3                          # < 4 % of the 25 mm stroke
+    assert abs(res.X[-1] - 30e-3) < friction_deadband(30e-3)
     assert m.overshoot_pct < 0.5 and m.slack_time_s == 0.0
-    assert m.settled and m.settling_time_s < 1.1
+    assert m.settled and m.settling_time_s < traj.duration + 0.5
+    sat, ripple = chatter(res.torque, 50e-3)
+    assert sat == 0.0 and ripple < 1e-3                           # RMS sample-to-sample change < 1 mN·m
+    # the ablation: the spec's "consistent" reading tracks closer but chatters by encoder counts
+    old = track(traj, hold=0.5, gains=ReferenceGains(units="mm-mNm"))
+    assert old.metrics.max_tracking_error_m < 0.1e-3
+    assert chatter(old.torque, 50e-3)[1] > 10e-3 and chatter(old.torque, 50e-3)[0] > 0
 
 
 def test_negative_tension_plan_goes_slack_without_nan():
@@ -61,18 +74,32 @@ def test_bang_bang_vs_smoothest_plan_on_the_reference_move():
     for k in ("planned_tf_s", "settling_time_s", "overshoot_pct", "tension_min_N", "tension_max_N",
               "torque_min_Nm", "torque_max_Nm", "rms_power_W", "energy_J", "slack_time_s"):
         print(f"  {k:16s} {getattr(b, k):10.4g} {getattr(s, k):10.4g}")
-    # The published direction, where the simulation shows it:
-    assert s.overshoot_pct < 0.5 * b.overshoot_pct
-    assert s.rms_power_W < b.rms_power_W
-    assert s.settled and b.settled and s.settling_time_s < b.settling_time_s
-    assert kappa_t([rb], [rs]) > 1.0 and kappa_p([rb], [rs]) > 1.0
-    assert np.isnan(kappa_t([rb, rb], [rs, _unsettled(rs)]))
-    assert kappa_t([rb, rb], [rs, _unsettled(rs)], settled_only=True) == pytest.approx(kappa_t([rb], [rs]))
-    # "Higher minimum tension" is NOT shown: both plans go slack in this plant (the smooth plan
+    # The published direction, where the simulation shows it (re-measured with the gain reading of
+    # docs/testbed-calibration.md: bang-bang 30.1 % overshoot, smooth 27.8 %; RMS power 6.8 vs 5.6 W):
+    assert s.overshoot_pct < b.overshoot_pct
+    assert s.rms_power_W < b.rms_power_W and kappa_p([rb], [rs]) > 1.0
+    # Settling is NOT shown: with the soft reference loop stiction holds both payloads ~1 mm above
+    # the goal, outside the 0.5 mm band but inside the friction dead band, at rest long before the
+    # record ends (a longer record would not settle them), so κ_t is undefined for this pair.
+    for r in (rb, rs):
+        assert not r.metrics.settled
+        assert np.all(r.V[-100:] == 0.0)
+        assert abs(r.X[-1] - tr.goal) < friction_deadband(tr.goal)
+    assert np.isnan(kappa_t([rb], [rs]))
+    # "Higher minimum tension" is NOT shown either: both plans go slack for a moment (the smooth plan
     # rides T_min = 5 N while decelerating, less than the tension error of the compliant string).
     # What the simulation does show on the tension side is much less time slack:
     assert b.tension_min_N == 0.0 and s.tension_min_N == 0.0
     assert s.slack_time_s < 0.5 * b.slack_time_s
+
+
+def test_kappa_t_over_settled_pairs_only_when_asked():
+    res = track(min_jerk_trajectory(reference_transition(), 0.3), hold=0.2)
+    a = _with_settling(res, 0.4)
+    b = _with_settling(res, 0.2)
+    assert kappa_t([a], [b]) == pytest.approx(2.0)
+    assert np.isnan(kappa_t([a, a], [b, _unsettled(b)]))
+    assert kappa_t([a, a], [b, _unsettled(b)], settled_only=True) == pytest.approx(2.0)
 
 
 def test_settling_time_definition():
@@ -93,11 +120,16 @@ def test_cli_track_json(capsys):
 
 def _unsettled(res):
     """A copy of ``res`` whose metrics say it never settled."""
+    return _with_settling(res, float("nan"))
+
+
+def _with_settling(res, t):
+    """A copy of ``res`` whose metrics say it settled at ``t`` [s] (NaN: never)."""
     import copy
     import dataclasses
 
     out = copy.copy(res)
-    out.metrics = dataclasses.replace(res.metrics, settling_time_s=float("nan"), settled=False)
+    out.metrics = dataclasses.replace(res.metrics, settling_time_s=t, settled=bool(np.isfinite(t)))
     return out
 
 
@@ -110,9 +142,11 @@ def test_lqr_schedule_against_reference_gains_in_tracking():
     print(f"\nbang-bang 5->30 mm, reference vs LQR: settle {ref.settling_time_s:.3f} / {lqr.settling_time_s:.3f} s, "
           f"overshoot {ref.overshoot_pct:.1f} / {lqr.overshoot_pct:.1f} %, slack {ref.slack_time_s * 1e3:.0f} / "
           f"{lqr.slack_time_s * 1e3:.0f} ms")
-    assert lqr.settled and ref.settled
-    assert lqr.settling_time_s < 0.5 * ref.settling_time_s     # faster dominant mode (~25 vs ~6 rad/s at 30 mm)
-    assert lqr.slack_time_s < ref.slack_time_s
+    # the soft reference loop leaves the payload held by stiction outside the band; the LQR schedule
+    # (stiff by design) settles it, with less overshoot (it slackens the string longer, 70 vs 8 ms)
+    assert lqr.settled and not ref.settled
+    assert lqr.overshoot_pct < ref.overshoot_pct
+    assert lqr.max_tracking_error_m < ref.max_tracking_error_m
 
 
 def test_sensor_noise_is_off_by_default_and_seeded():
@@ -136,3 +170,22 @@ def test_delay_is_switchable_and_validated():
     assert np.array_equal(b.torque, np.clip(b.command, -50e-3, 50e-3))
     with pytest.raises(InvalidParameterError, match="delay"):
         track(traj, delay=2)
+
+
+def test_sequence_is_one_continuous_run():
+    from analysis.simulate import track_sequence
+    from tsa_topp import InvalidParameterError
+
+    a, b = Transition(5e-3, 30e-3), Transition(30e-3, 12e-3)
+    plans = [min_jerk_trajectory(a, 0.3), min_jerk_trajectory(b, 0.3)]
+    r1, r2 = track_sequence(plans, holds=0.3)
+    end = r1.final_state
+    assert abs(end.X - 30e-3) > 36e-6                   # the first move ends off target (stiction) ...
+    assert (r2.X[0], r2.theta[0], r2.V[0]) == (end.X, end.theta, end.V)   # ... and the second starts there
+    assert r2.torque[0] == pytest.approx(np.clip(r1.command[-1], -50e-3, 50e-3))
+    fresh = track(plans[1], hold=0.3)                   # from rest exactly at 30 mm: a different run
+    assert np.max(np.abs(fresh.X - r2.X)) > 36e-6
+    with pytest.raises(InvalidParameterError, match="starts at"):
+        track_sequence([plans[0], plans[0]])
+    with pytest.raises(InvalidParameterError, match="holds"):
+        track_sequence(plans, holds=[0.1])

@@ -1,0 +1,167 @@
+r"""The testbed calibration of spec §4.1 as data: gain-unit readings and velocity estimators.
+
+The rig is known to have been (F1) stable over the stroke with the reference gains, (F2) free of
+chatter at the torque limit while tracking a slow plan or holding, and (F3) able to track a slow
+plan closely. Each alternative (a reading of the E17 gain units from
+:data:`analysis.controller.UNIT_READINGS`, with a velocity estimator of :mod:`analysis.estimators`)
+is scored on those facts only — never on the planners' comparison:
+
+- F1, linearized loop (:mod:`analysis.stability`, estimator dynamics included): worst spectral
+  radius over X₀ ∈ [1 mm, 0.3 L] at each string damping ratio ζ_s of a grid; the *damping window*
+  is the set of grid values where it is < 1; the least-damped mode's ζ (minimum over the stroke) at
+  the plant's default ζ_s.
+- F2/F3, nonlinear simulation (:func:`analysis.simulate.track`, default plant and sensors): the
+  5 → 30 mm minimum-jerk quintic in :data:`SLOW_PLAN_S` (≈ 8 t_f*), then :data:`HOLD_S` of holding.
+  Chatter metrics: the fraction of samples at the driver saturation and the RMS of the
+  sample-to-sample change of the applied torque [N·m] (while moving, while holding); tracking:
+  max |X − X*| and |X − X_f| at the end [m].
+
+:func:`friction_deadband` bounds how far from its target stiction can hold the payload with given
+gains (the static loop stiffness against the break-away friction referred to the motor).
+
+Run ``python -m analysis.calibration`` for the tables of docs/testbed-calibration.md.
+"""
+from __future__ import annotations
+
+import dataclasses
+import sys
+from typing import Sequence
+
+import numpy as np
+
+from tsa_topp import TSAParams, Transition, model
+
+from .controller import UNIT_READINGS, ReferenceGains, Sensors
+from .estimators import VelocityEstimator
+from .plant import PlantConfig
+from .simulate import track
+from .stability import DEFAULT_SWEEP_MM, _radius, analyze_point
+
+__all__ = ["ALTERNATIVES", "DAMPING_GRID", "SLOW_PLAN_S", "HOLD_S", "score", "alternatives_table",
+           "friction_deadband", "chatter", "markdown", "main"]
+
+DAMPING_GRID = (0.0, 0.05, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.8, 1.0, 1.5, 2.0)
+SLOW_PLAN_S = 1.0
+HOLD_S = 0.5
+
+#: (gain-unit reading, velocity estimator) pairs of the study: every reading with the raw
+#: difference, and the filters a microcontroller would use with the spec's consistent reading.
+ALTERNATIVES: tuple[tuple[str, VelocityEstimator], ...] = (
+    *((u, VelocityEstimator()) for u in UNIT_READINGS),
+    ("mm-mNm", VelocityEstimator("average", samples=2)),
+    ("mm-mNm", VelocityEstimator("average", samples=4)),
+    ("mm-mNm", VelocityEstimator("average", samples=10)),
+    ("mm-mNm", VelocityEstimator("lowpass1", 300.0)),
+    ("mm-mNm", VelocityEstimator("lowpass1", 150.0)),
+    ("mm-mNm", VelocityEstimator("lowpass2", 400.0)),
+    ("mm-mNm", VelocityEstimator("lowpass2", 100.0)),
+    ("mm-mNm", VelocityEstimator("alpha-beta", 300.0)),
+    ("mm-mNm", VelocityEstimator("alpha-beta", 50.0)),
+    ("mNm-Jm", VelocityEstimator("average", samples=4)),
+)
+
+
+def friction_deadband(X: float, gains=None, params: TSAParams | None = None) -> float:
+    """Half-width of the band around the target in which stiction can hold the payload [m].
+
+    At rest with rigid kinematics (θ̃ = X̃ / J) the feedback torque is (k_θ / J + k_X) X̃; the
+    motor and payload can both stay stuck while it is below the break-away torque τ_c + J F_c
+    (payload friction referred to the motor). Feedforward and gravity balance at the target.
+
+    Parameters
+    ----------
+    X : float — contraction [m]; gains : callable X -> SI gains (default :class:`ReferenceGains`);
+    params : TSAParams
+    """
+    p = params or TSAParams()
+    g = gains or ReferenceGains(params=p)
+    k = g(X)
+    J = float(model.jacobian(p, X))
+    return (p.motor_coulomb + J * p.payload_coulomb) / (k[0] / J + k[2])
+
+
+def chatter(torque: np.ndarray, saturation: float) -> tuple[float, float]:
+    """(fraction of samples with |τ| at the saturation, RMS of the sample-to-sample change of τ [N·m])."""
+    tau = np.asarray(torque, dtype=float)
+    sat = float(np.mean(np.abs(tau) >= saturation * (1.0 - 1e-9)))
+    ripple = float(np.sqrt(np.mean(np.diff(tau) ** 2))) if tau.size > 1 else 0.0
+    return sat, ripple
+
+
+def score(units: str, estimator: VelocityEstimator, damping_ratios: Sequence[float] = DAMPING_GRID,
+          X_grid: Sequence[float] | None = None, params: TSAParams | None = None,
+          config: PlantConfig | None = None) -> dict:
+    """The F1–F3 scores of one alternative (see the module docstring); a JSON-ready dict (SI)."""
+    p = params or TSAParams()
+    cfg = config or PlantConfig(params=p)
+    xs = np.asarray(X_grid if X_grid is not None else np.array(DEFAULT_SWEEP_MM) * 1e-3, dtype=float)
+    gains = ReferenceGains(units=units, params=p)
+    sens = Sensors(velocity=estimator)
+    worst = [max(_radius(x, gains, dataclasses.replace(cfg, damping_ratio=z), sens) for x in xs)
+             for z in damping_ratios]
+    least = min(analyze_point(x, gains, cfg, sens).zeta_least for x in xs)
+    tr = Transition(5e-3, 30e-3, p)
+    res = track(_quintic(tr, SLOW_PLAN_S), gains=gains, plant=cfg, sensors=sens, hold=HOLD_S)
+    moving = res.t < SLOW_PLAN_S
+    sat_m, rip_m = chatter(res.torque[moving], cfg.max_torque)
+    sat_h, rip_h = chatter(res.torque[~moving], cfg.max_torque)
+    return {
+        "units": units, "estimator": estimator.label,
+        "damping_ratios": [float(z) for z in damping_ratios],
+        "worst_radius": [float(r) for r in worst],
+        "damping_window": [float(z) for z, r in zip(damping_ratios, worst) if r < 1.0],
+        "zeta_least_min": float(least),
+        "saturated_fraction_moving": sat_m, "torque_ripple_moving_Nm": rip_m,
+        "saturated_fraction_holding": sat_h, "torque_ripple_holding_Nm": rip_h,
+        "max_tracking_error_m": float(np.max(np.abs(res.X - res.X_ref))),
+        "end_error_m": float(abs(res.X[-1] - tr.goal)),
+        "deadband_30mm_m": friction_deadband(30e-3, gains, p),
+    }
+
+
+def _quintic(transition: Transition, duration: float):
+    """Minimum-jerk rest-to-rest plan X = X_i + Δ (10τ³ − 15τ⁴ + 6τ⁵), τ = t / duration."""
+    from tsa_topp import Trajectory
+
+    d = duration
+    c = np.array([6.0 / d**5, -15.0 / d**4, 10.0 / d**3, 0.0, 0.0, 0.0]) * transition.delta
+    c[-1] += transition.start
+    return Trajectory(transition, [0.0, d], c[:, None], {"method": "min-jerk (calibration)"})
+
+
+def alternatives_table(alternatives: Sequence[tuple[str, VelocityEstimator]] = ALTERNATIVES,
+                       **kwargs) -> list[dict]:
+    """:func:`score` of every alternative (keyword arguments passed on)."""
+    return [score(u, e, **kwargs) for u, e in alternatives]
+
+
+def _window(z: list[float]) -> str:
+    if not z:
+        return "none"
+    return f"{z[0]:g}–{z[-1]:g}" if len(z) > 1 else f"{z[0]:g}"
+
+
+def markdown(rows: list[dict]) -> str:
+    """The table of docs/testbed-calibration.md (mm, mN·m at this edge)."""
+    out = ["| reading | velocity | ζ_s window (stable over the stroke) | worst max|z| at ζ_s = 0.4 | "
+           "min ζ least-damped | saturated % (moving) | ripple moving [mN·m] | ripple holding [mN·m] | "
+           "max |X − X*| [mm] | end error [mm] | dead band at 30 mm [mm] |",
+           "|---|---|---|---|---|---|---|---|---|---|---|"]
+    for r in rows:
+        z04 = r["worst_radius"][r["damping_ratios"].index(0.4)] if 0.4 in r["damping_ratios"] else float("nan")
+        out.append(f"| {r['units']} | {r['estimator']} | {_window(r['damping_window'])} | {z04:.4f} | "
+                   f"{r['zeta_least_min']:.3f} | {100 * r['saturated_fraction_moving']:.1f} | "
+                   f"{1e3 * r['torque_ripple_moving_Nm']:.2f} | {1e3 * r['torque_ripple_holding_Nm']:.2f} | "
+                   f"{1e3 * r['max_tracking_error_m']:.3f} | {1e3 * r['end_error_m']:.3f} | "
+                   f"{1e3 * r['deadband_30mm_m']:.2f} |")
+    return "\n".join(out)
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Print the alternatives table as markdown (``python -m analysis.calibration``)."""
+    print(markdown(alternatives_table()))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
