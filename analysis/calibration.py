@@ -19,7 +19,7 @@ is scored on those facts only — never on the planners' comparison:
 :func:`friction_deadband` bounds how far from its target stiction can hold the payload with given
 gains (the static loop stiffness against the break-away friction referred to the motor).
 
-Run ``python -m analysis.calibration`` for the tables of docs/testbed-calibration.md.
+Run ``python -m analysis.calibration --tracking`` for the tables of docs/testbed-calibration.md.
 """
 from __future__ import annotations
 
@@ -38,7 +38,7 @@ from .simulate import track
 from .stability import DEFAULT_SWEEP_MM, _radius, analyze_point
 
 __all__ = ["ALTERNATIVES", "DAMPING_GRID", "SLOW_PLAN_S", "HOLD_S", "score", "alternatives_table",
-           "friction_deadband", "chatter", "markdown", "main"]
+           "friction_deadband", "chatter", "markdown", "tracking_rows", "tracking_markdown", "main"]
 
 DAMPING_GRID = (0.0, 0.05, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.8, 1.0, 1.5, 2.0)
 SLOW_PLAN_S = 1.0
@@ -157,9 +157,56 @@ def markdown(rows: list[dict]) -> str:
     return "\n".join(out)
 
 
+def tracking_rows(planners: Sequence[str] = ("phase-plane", "ocp-jerk", "ruckig"),
+                  settings: Sequence[tuple[str, dict, dict]] | None = None, hold: float = 1.0) -> list[dict]:
+    """5 → 30 mm plans tracked under several testbed settings (the sensitivity of the choice).
+
+    Each setting is (name, ReferenceGains keyword arguments, PlantConfig keyword arguments); every
+    record of one setting lasts max t_f + ``hold``. Returns one dict per (setting, planner) with the
+    metrics of :mod:`analysis.metrics` (SI) and ``end_error_m``.
+    """
+    from . import registry
+
+    settings = settings or (("mNm-Jm, ζ_s 0.4 (default)", {}, {}),
+                            ("mm-mNm, ζ_s 0.4 (before)", {"units": "mm-mNm"}, {}),
+                            ("mNm-Jm, ζ_s 0.1", {}, {"damping_ratio": 0.1}),
+                            ("mNm-Jm, ζ_s 1.0", {}, {"damping_ratio": 1.0}),
+                            ("mNm-Jm, stiffness ×0.5", {}, {"stiffness_scale": 0.5}),
+                            ("mNm-Jm, stiffness ×2", {}, {"stiffness_scale": 2.0}))
+    tr = Transition(5e-3, 30e-3)
+    plans = {n: registry.plan(tr, n) for n in planners}
+    record = max(p.duration for p in plans.values()) + hold
+    rows = []
+    for name, gkw, pkw in settings:
+        for n, traj in plans.items():
+            res = track(traj, gains=ReferenceGains(**gkw), plant=PlantConfig(**pkw), hold=record - traj.duration)
+            row = {"setting": name, "planner": n, **res.metrics.as_dict(),
+                   "end_error_m": float(abs(res.X[-1] - tr.goal))}
+            rows.append(row)
+    return rows
+
+
+def tracking_markdown(rows: list[dict]) -> str:
+    """Tracking rows as a markdown table (ms, mm, mN·m at this edge)."""
+    out = ["| setting | planner | calc t_f [ms] | actual t_f [ms] | overshoot [%] | T min [N] | T max [N] | "
+           "τ min [mN·m] | τ max [mN·m] | RMS power [W] | slack [ms] | end error [mm] |",
+           "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    for r in rows:
+        ts = f"{1e3 * r['settling_time_s']:.0f}" if r["settled"] else "not settled"
+        out.append(f"| {r['setting']} | {r['planner']} | {1e3 * r['planned_tf_s']:.1f} | {ts} | "
+                   f"{r['overshoot_pct']:.2f} | {r['tension_min_N']:.2f} | {r['tension_max_N']:.2f} | "
+                   f"{1e3 * r['torque_min_Nm']:.1f} | {1e3 * r['torque_max_Nm']:.1f} | {r['rms_power_W']:.3f} | "
+                   f"{1e3 * r['slack_time_s']:.2f} | {1e3 * r['end_error_m']:.3f} |")
+    return "\n".join(out)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
-    """Print the alternatives table as markdown (``python -m analysis.calibration``)."""
+    """Print the tables of docs/testbed-calibration.md (``python -m analysis.calibration [--tracking]``)."""
+    args = list(sys.argv[1:] if argv is None else argv)
     print(markdown(alternatives_table()))
+    if "--tracking" in args:
+        print()
+        print(tracking_markdown(tracking_rows()))
     return 0
 
 

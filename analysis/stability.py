@@ -8,12 +8,14 @@ no linearization, stiction only helps at rest; quantization is not linear either
 
 The digital loop: ZOH at T_s = 1 ms (``ct.c2d``), one sample of delay as an extra state w (the
 command applied now is the one computed at the previous sample), the firmware's velocity estimate
-(backward difference + first-order low-pass, 4 more states) and the gains g(X₀):
+(:class:`~analysis.estimators.VelocityEstimator`: its own state-space matrices, one copy per
+encoder, the same ones the simulation runs) and the gains g(X₀):
 
     x_{k+1} = A_d x_k + B_d w_k,   w_{k+1} = v_k,   v_k = −g · [θ_k, ω̂_k, X_k, V̂_k, w_k]
 
 Reported per X₀: closed-loop poles (z), damping ratio and natural frequency of the dominant
-(largest |z|) mode, the margins of the loop broken at the torque input (L = −C·P, gain margin as a
+(largest |z|: with the reference gains a slow real pole, ζ = 1) and of the least-damped mode
+(:func:`least_damped`, the one that rings), the margins of the loop broken at the torque input (L = −C·P, gain margin as a
 factor, phase margin in degrees), and the continuous ideal-feedback poles for comparison.
 """
 from __future__ import annotations
@@ -347,7 +349,9 @@ def calibration_table(damping_ratios: Sequence[float] = (0.1, 0.2, 0.25, 0.3, 0.
 
     The calibration of spec §4.1 as data: the rig was stable with the reference gains, so the
     plant's unknown string damping must lie where every entry of the row of the rig's velocity
-    estimate is < 1. Also the three readings of the gain units at the default damping.
+    estimate is < 1 (with the default gain reading). Also every reading of the gain units at the
+    default damping. The full study, with the nonlinear chatter metrics, is
+    :mod:`analysis.calibration`.
 
     Returns
     -------
