@@ -1,5 +1,5 @@
-"""The closed-loop parts of the experiment: the sequence tracked on the simulated testbed, the
-summary ratios E18–E19, and the linearized stability sweep over the stroke.
+"""The closed-loop parts of the experiment: the sequence tracked on the simulated testbed (one
+chained run per planner), the summary ratios E18–E19, and the linearized stability sweep.
 
 Thin glue over :mod:`analysis.simulate`, :mod:`analysis.metrics` and :mod:`analysis.stability`,
 called directly: every definition (settling, overshoot, κ_t, κ_P, the loop's modes) is theirs, this
@@ -20,10 +20,10 @@ from tsa_topp import TSAParams, Trajectory
 
 from .metrics import kappa_p, kappa_t
 from .plant import PlantConfig, SimulationError
-from .simulate import DEFAULT_HOLD, TrackingResult, track
+from .simulate import DEFAULT_HOLD, TrackingResult, track_sequence
 from .stability import StabilitySweep, lqr_schedule, stability_sweep
 
-__all__ = ["track_plans", "move_metrics", "tracking_setup", "kappas", "stability_record",
+__all__ = ["track_plans", "record_holds", "move_metrics", "tracking_setup", "kappas", "stability_record",
            "SENSITIVITY_FACTORS", "REST_WINDOW_S", "REST_SPEED_M_S"]
 
 #: Multiples of the plant's string damping ratio in the stability sensitivity table.
@@ -34,33 +34,63 @@ REST_WINDOW_S = 0.1
 REST_SPEED_M_S = 1e-4
 
 
+def _segments(trajs: list[Trajectory | None]) -> list[list[int]]:
+    """Runs of consecutive move indices that have a plan (a failed move breaks the chain)."""
+    out: list[list[int]] = []
+    for i, traj in enumerate(trajs):
+        if traj is None:
+            continue
+        if out and out[-1][-1] == i - 1:
+            out[-1].append(i)
+        else:
+            out.append([i])
+    return out
+
+
+def record_holds(plans: dict[str, list[Trajectory | None]], hold: float = DEFAULT_HOLD) -> dict[str, list[float | None]]:
+    """Per planner and move, the time to simulate after the plan so that every planner's record of
+    move i lasts max_p t_f,p(i) + ``hold`` [s] (None where there is no plan)."""
+    moves = len(next(iter(plans.values()), []))
+    record = [max((p[i].duration for p in plans.values() if p[i] is not None), default=0.0) + hold
+              for i in range(moves)]
+    return {n: [None if t is None else record[i] - t.duration for i, t in enumerate(trajs)]
+            for n, trajs in plans.items()}
+
+
 def track_plans(plans: dict[str, list[Trajectory | None]], problems: list[str], hold: float = DEFAULT_HOLD,
                 wrap: Callable[[list], Iterable] = iter) -> dict[str, list[TrackingResult | None]]:
-    """Track every plan from rest at its start, with equal record lengths per move across planners.
+    """Track each planner's plans of the sequence as one continuous chained run of the testbed.
+
+    :func:`analysis.simulate.track_sequence`: move i + 1 starts where the plant ended move i (an
+    overshoot or a payload held off target by stiction is where the next move begins). A move the
+    planner failed on breaks the chain: the next chain starts from rest at its move's start. Record
+    lengths are equal per move across planners: move i lasts max_p t_f,p(i) + ``hold``.
 
     Parameters
     ----------
     plans : planner name -> one Trajectory (or None: the planner failed) per move, same length each
-    problems : list the runs the plant could not complete are appended to (as text)
+    problems : list the chains the plant could not complete are appended to (as text)
     hold : float — time simulated after the slowest plan of each move ends [s]
-    wrap : callable — wraps the list of (planner, move) jobs (a progress bar)
+    wrap : callable — wraps the list of (planner, chain) jobs (a progress bar)
 
     Returns
     -------
-    dict — planner name -> one TrackingResult per move (None where there was no plan, or the plant
-    left its valid range: :class:`analysis.plant.SimulationError`, a result of the plan)
+    dict — planner name -> one TrackingResult per move (None where there was no plan, or where the
+    plant left its valid range in that chain: :class:`analysis.plant.SimulationError`, a result of
+    the plans, recorded in ``problems``)
     """
-    moves = len(next(iter(plans.values()), []))
-    record = [max((p[i].duration for p in plans.values() if p[i] is not None), default=0.0) + hold
-              for i in range(moves)]
-    out: dict[str, list[TrackingResult | None]] = {n: [None] * moves for n in plans}
-    jobs = [(n, i) for n, trajs in plans.items() for i, tr in enumerate(trajs) if tr is not None]
-    for name, i in wrap(jobs):
-        traj = plans[name][i]
+    holds = record_holds(plans, hold)
+    out: dict[str, list[TrackingResult | None]] = {n: [None] * len(h) for n, h in holds.items()}
+    jobs = [(n, seg) for n, trajs in plans.items() for seg in _segments(trajs)]
+    for name, seg in wrap(jobs):
+        trajs = [plans[name][i] for i in seg]
         try:
-            out[name][i] = track(traj, hold=record[i] - traj.duration)
+            runs = track_sequence(trajs, holds=[holds[name][i] for i in seg])
         except SimulationError as exc:
-            problems.append(f"tracking {name} move {i + 1}: {exc}")
+            problems.append(f"tracking {name} moves {seg[0] + 1}-{seg[-1] + 1} (one chained run): {exc}")
+            continue
+        for i, res in zip(seg, runs):
+            out[name][i] = res
     return out
 
 

@@ -149,8 +149,7 @@ def fig_tracking(exp: Experiment):
         ax.set_ylabel("X [mm]")
         ax.legend(fontsize=7, loc="upper right")
         ax.grid(alpha=0.3)
-    axes[0].set_title("Tracked X against the plans over the sequence (each move tracked from rest, "
-                      "records end to end)", fontsize=10)
+    axes[0].set_title("Tracked X against the plans over the sequence (one continuous chained run)", fontsize=10)
     axes[-1].set_xlabel("t [s]")
     fig.tight_layout()
     return fig

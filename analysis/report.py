@@ -128,9 +128,11 @@ def _summary(res: dict[str, Any]) -> list[tuple]:
 
 def _tracking_mode(res: dict[str, Any]) -> str:
     """How the sequence was tracked and how long each record is."""
-    return (f"Each move is tracked from rest at its start; its record lasts the slowest plan of that move "
-            f"plus {fmt(res['meta']['hold_s'])} s, the same for every planner (so RMS power and ∫|τ θ̇| dt are "
-            "over the same window).")
+    return ("Each planner's sequence is tracked as one continuous run (analysis.simulate.track_sequence): "
+            "a move starts where the plant ended the previous one, nothing is reset; a move the planner "
+            "failed on breaks the chain, which restarts from rest. Move i's record lasts the slowest plan "
+            f"of that move plus {fmt(res['meta']['hold_s'])} s, the same for every planner (so RMS power and "
+            "∫|τ θ̇| dt are over the same window).")
 
 
 def _not_settled(res: dict[str, Any]) -> list[str]:

@@ -15,11 +15,11 @@ from pathlib import Path
 
 import pytest
 
-from analysis import figures, registry
+from analysis import closed_loop, figures, registry
 from analysis.cli import main
 from analysis.experiment import run_experiment
 from analysis.sequence import load_sequence_mm, reference_sequence
-from analysis.simulate import track
+from analysis.simulate import track_sequence
 from tests.problems import reference_transition
 from tsa_topp import InvalidParameterError, Limits, PlannerError, TSAParams, Transition, plan_phase_plane, save_toml
 
@@ -306,10 +306,16 @@ def test_records_compare_like_with_like_and_not_settled_is_honest(report_dir, re
         assert m["end_error_m"] > m["band_m"] and m["settling_time_s"] is None
         if i == results["reference"]["longest_index"]:
             assert f"{name}: not settled" in md
-    for name, i in stuck[:2]:  # the report says a longer record would not settle a stuck move: check it
-        if trk[name][i]["stuck"]:
-            longer = track(registry.plan(trs[i], name), hold=3.0).metrics
-            assert not longer.settled, (name, i)
+    # the report says a longer record would not settle a stuck move: re-run its chain with 3 s on it
+    cases = [(n, i) for n, i in stuck if trk[n][i]["stuck"]][:2]
+    if cases:
+        plans = {n: [registry.plan(tr, n) for tr in trs] for n in trk}
+        holds = closed_loop.record_holds(plans, results["meta"]["hold_s"])
+    for name, i in cases:
+        same = track_sequence(plans[name][:i + 1], holds=holds[name][:i + 1])[-1].metrics
+        assert not same.settled and same.record_s == pytest.approx(trk[name][i]["record_s"])  # the report's run
+        longer = track_sequence(plans[name][:i + 1], holds=holds[name][:i] + [3.0])[-1].metrics
+        assert not longer.settled and longer.record_s > same.record_s + 1.5, (name, i)
 
 
 def _numbers(obj) -> list[float]:
