@@ -22,6 +22,8 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
+from analysis.controller import ReferenceGains, Sensors  # noqa: E402
+from analysis.estimators import VelocityEstimator  # noqa: E402
 from analysis.plant import PlantConfig  # noqa: E402
 from analysis.simulate import track  # noqa: E402
 from analysis.stability import lqr_schedule  # noqa: E402
@@ -43,6 +45,9 @@ def main(argv=None) -> int:
         "LQR schedule, 4 substeps": dict(gains=lqr),
         "reference gains, 8 substeps": dict(plant=PlantConfig(substeps=8)),
         "reference gains, 16 substeps": dict(plant=PlantConfig(substeps=16)),
+        # a 2-state velocity filter runs as a generic state-space step in pure Python
+        "reference gains, alpha-beta velocity": dict(sensors=Sensors(velocity=VelocityEstimator("alpha-beta", 100.0))),
+        "old reading mm-mNm (ablation)": dict(gains=ReferenceGains(units="mm-mNm")),
     }
     loop = {k: [] for k in cases}
     total = {k: [] for k in cases}
