@@ -118,3 +118,11 @@ def test_least_damped_mode_of_known_poles():
     zeta, wn = least_damped(np.concatenate([np.exp(s * T), [0.0]]), T)    # z = 0 (a delay) skipped
     assert wn == pytest.approx(abs(s[1]), rel=1e-9)
     assert zeta == pytest.approx(20.0 / abs(s[1]), rel=1e-9)
+
+
+def test_cli_stability_units_option(capsys):
+    # the ablation from the command line: the per-tick reading is unstable over the stroke
+    assert main(["stability", "--json", "--units", "tick"]) == 0
+    rec = json.loads(capsys.readouterr().out)
+    assert rec["units"] == "tick" and rec["all_stable"] is False
+    assert all("zeta_least" in p and "wn_least_rad_s" in p for p in rec["points"])
