@@ -220,7 +220,7 @@ def _blocks(res: dict[str, Any], figures: dict[str, dict[str, str]]) -> list[tup
         def kv(d):
             return "; ".join(f"{k} = {v}" for k, v in d.items())
 
-        B.append(("p", f"Simulated testbed (analysis.simulate.track with its defaults, SI): gains {setup['gains']}. "
+        B.append(("p", f"Simulated testbed (analysis.simulate.track_sequence with the defaults of track, SI): gains {setup['gains']}. "
                        f"Plant: {kv(setup['plant'])}. Sensors: {kv(setup['sensors'])}. {_tracking_mode(res)}"))
     cfg = meta["config"]
     B.append(("p", f"Sizes: plan times over {cfg['repeats']} repeated calls, N ∈ {cfg['n_values']}; Pareto "
