@@ -135,21 +135,25 @@ def alternatives_table(alternatives: Sequence[tuple[str, VelocityEstimator]] = A
     return [score(u, e, **kwargs) for u, e in alternatives]
 
 
-def _window(z: list[float]) -> str:
+def _window(z: list[float], grid: list[float]) -> str:
+    """The stable ζ_s values: a range when they are a contiguous run of the grid, else a list."""
     if not z:
         return "none"
-    return f"{z[0]:g}–{z[-1]:g}" if len(z) > 1 else f"{z[0]:g}"
+    i = grid.index(z[0])
+    if len(z) > 1 and grid[i:i + len(z)] == z:
+        return f"{z[0]:g}–{z[-1]:g}"
+    return ", ".join(f"{v:g}" for v in z)
 
 
 def markdown(rows: list[dict]) -> str:
     """The table of docs/testbed-calibration.md (mm, mN·m at this edge)."""
-    out = ["| reading | velocity | ζ_s window (stable over the stroke) | worst max|z| at ζ_s = 0.4 | "
+    out = ["| reading | velocity | ζ_s window (stable over the stroke) | worst max \\|z\\| at ζ_s = 0.4 | "
            "min ζ least-damped | saturated % (moving) | ripple moving [mN·m] | ripple holding [mN·m] | "
-           "max |X − X*| [mm] | end error [mm] | dead band at 30 mm [mm] |",
+           "max \\|X − X*\\| [mm] | end error [mm] | dead band at 30 mm [mm] |",
            "|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
         z04 = r["worst_radius"][r["damping_ratios"].index(0.4)] if 0.4 in r["damping_ratios"] else float("nan")
-        out.append(f"| {r['units']} | {r['estimator']} | {_window(r['damping_window'])} | {z04:.4f} | "
+        out.append(f"| {r['units']} | {r['estimator']} | {_window(r['damping_window'], r['damping_ratios'])} | {z04:.4f} | "
                    f"{r['zeta_least_min']:.3f} | {100 * r['saturated_fraction_moving']:.1f} | "
                    f"{1e3 * r['torque_ripple_moving_Nm']:.2f} | {1e3 * r['torque_ripple_holding_Nm']:.2f} | "
                    f"{1e3 * r['max_tracking_error_m']:.3f} | {1e3 * r['end_error_m']:.3f} | "
