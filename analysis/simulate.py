@@ -27,7 +27,7 @@ from .plant import Plant, PlantConfig, PlantState
 
 __all__ = ["TrackingResult", "track", "track_sequence", "DEFAULT_HOLD"]
 
-DEFAULT_HOLD = 1.0  # s simulated after the plan ends (the reference loop settles with ~0.2 s time constant)
+DEFAULT_HOLD = 1.0  # s after the plan ends: 5 -> 30 mm runs are at rest by ~0.3 s (docs/testbed-calibration.md)
 
 
 @dataclass
