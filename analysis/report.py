@@ -21,6 +21,8 @@ import tempfile
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from tsa_topp import InvalidParameterError, Limits, TSAParams, TSAToppError
 
 from .experiment import KNEE_TOLERANCE, REFERENCE_PLANNER, TABLE_KEYS, Experiment, run_experiment
@@ -91,7 +93,7 @@ def _clean(obj: Any) -> Any:
         return [_clean(v) for v in obj]
     if isinstance(obj, float):
         return obj if math.isfinite(obj) else None
-    if hasattr(obj, "item") and callable(obj.item):  # numpy scalars
+    if isinstance(obj, np.generic):  # numpy scalars
         return _clean(obj.item())
     return obj
 
