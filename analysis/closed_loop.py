@@ -16,7 +16,7 @@ from typing import Any, Callable, Iterable, Sequence
 
 import numpy as np
 
-from tsa_topp import TSAParams, Trajectory
+from tsa_topp import InvalidParameterError, TSAParams, Trajectory
 
 from .metrics import kappa_p, kappa_t
 from .plant import PlantConfig, SimulationError
@@ -24,7 +24,13 @@ from .simulate import DEFAULT_HOLD, TrackingResult, track_sequence
 from .stability import StabilitySweep, lqr_schedule, stability_sweep
 
 __all__ = ["track_plans", "record_holds", "move_metrics", "tracking_setup", "kappas", "stability_record",
-           "SENSITIVITY_FACTORS", "REST_WINDOW_S", "REST_SPEED_M_S"]
+           "controller_gains", "CONTROLLERS", "SENSITIVITY_FACTORS", "REST_WINDOW_S", "REST_SPEED_M_S"]
+
+#: The controllers the sequence is tracked with: name -> what it is (the report's labels).
+CONTROLLERS = {
+    "reference": "reference gains (E17, the testbed's own; docs/testbed-calibration.md reading)",
+    "lqr": "LQR gain schedule (analysis.stability.lqr_schedule: python-control dlqr per contraction)",
+}
 
 #: Multiples of the plant's string damping ratio in the stability sensitivity table.
 SENSITIVITY_FACTORS = (0.125, 0.25, 0.5, 1.0, 2.0)
@@ -57,8 +63,27 @@ def record_holds(plans: dict[str, list[Trajectory | None]], hold: float = DEFAUL
             for n, trajs in plans.items()}
 
 
+def controller_gains(controller: str, params: TSAParams) -> Callable[[float], Sequence[float]] | None:
+    """The gain law of one of :data:`CONTROLLERS` for the plant of ``params``.
+
+    ``"reference"``: None (track's default, the E17 reference gains in the calibrated reading);
+    ``"lqr"``: :func:`analysis.stability.lqr_schedule` on its default contraction grid, designed on
+    the plant the simulation runs (as ``tsa-topp track --gains lqr`` does).
+
+    Raises
+    ------
+    InvalidParameterError — an unknown controller name.
+    """
+    if controller == "reference":
+        return None
+    if controller == "lqr":
+        return lqr_schedule(config=PlantConfig(params=params))
+    raise InvalidParameterError(f"controller {controller!r} unknown; valid: {', '.join(CONTROLLERS)}")
+
+
 def track_plans(plans: dict[str, list[Trajectory | None]], problems: list[str], hold: float = DEFAULT_HOLD,
-                wrap: Callable[[list], Iterable] = iter) -> dict[str, list[TrackingResult | None]]:
+                wrap: Callable[[list], Iterable] = iter,
+                gains: Callable[[float], Sequence[float]] | None = None) -> dict[str, list[TrackingResult | None]]:
     """Track each planner's plans of the sequence as one continuous chained run of the testbed.
 
     :func:`analysis.simulate.track_sequence`: move i + 1 starts where the plant ended move i (an
@@ -72,6 +97,8 @@ def track_plans(plans: dict[str, list[Trajectory | None]], problems: list[str], 
     problems : list the chains the plant could not complete are appended to (as text)
     hold : float — time simulated after the slowest plan of each move ends [s]
     wrap : callable — wraps the list of (planner, chain) jobs (a progress bar)
+    gains : callable X [m] -> 5 SI gains, optional — the controller (default: the reference gains;
+        see :func:`controller_gains`), the same for every planner
 
     Returns
     -------
@@ -85,7 +112,7 @@ def track_plans(plans: dict[str, list[Trajectory | None]], problems: list[str], 
     for name, seg in wrap(jobs):
         trajs = [plans[name][i] for i in seg]
         try:
-            runs = track_sequence(trajs, holds=[holds[name][i] for i in seg])
+            runs = track_sequence(trajs, holds=[holds[name][i] for i in seg], gains=gains)
         except SimulationError as exc:
             problems.append(f"tracking {name} moves {seg[0] + 1}-{seg[-1] + 1} (one chained run): {exc}")
             continue

@@ -2,7 +2,9 @@
 
 :func:`run_experiment` plans the reference sequence (:mod:`analysis.sequence`) with each planner of
 :data:`analysis.registry.PLANNERS`, judges each plan with :func:`tsa_topp.verify`, tracks it in the
-simulated testbed and sweeps the linearized loop over the stroke (:mod:`analysis.closed_loop`), and
+simulated testbed under each controller of :data:`analysis.closed_loop.CONTROLLERS` (the reference
+gains: the headline keys ``tracking``, ``kappa``, ``table_longest``; the LQR gain schedule: the same
+keys inside ``lqr_schedule``), sweeps the linearized loop over the stroke (:mod:`analysis.closed_loop`), and
 measures plan times and the smoothness/time trade-off. It returns an :class:`Experiment`: ``results`` is a
 JSON-ready dict (SI, unit in every key name) holding every number the report prints, the other
 fields keep the trajectories and simulation outputs the figures draw.
@@ -32,7 +34,7 @@ from .simulate import DEFAULT_HOLD, TrackingResult
 from .stability import StabilitySweep
 
 __all__ = ["ExperimentConfig", "Experiment", "run_experiment", "plan_metrics", "REFERENCE_PLANNER",
-           "N_OPTIONS", "SWEEP_OPTIONS", "PARTS", "TABLE_KEYS", "KNEE_TOLERANCE"]
+           "N_OPTIONS", "SWEEP_OPTIONS", "PARTS", "TABLE_KEYS", "KNEE_TOLERANCE", "LQR_KEY"]
 
 #: The bang-bang plan every ratio is taken against (exact time-optimal, spec §2.3).
 REFERENCE_PLANNER = "phase-plane"
@@ -46,7 +48,9 @@ _TF_STAR_GRIDPOINTS = 2000
 #: The knee of a Pareto sweep: the smoothest plan with t_f ≤ (1 + this) t_f* (issue 4's definition).
 KNEE_TOLERANCE = 0.05
 #: The parts of the experiment after planning the sequence.
-PARTS = ("tracking", "plan_times", "pareto", "stability")
+PARTS = ("tracking", "tracking_lqr", "plan_times", "pareto", "stability")
+#: results.json key of the block tracked under the LQR gain schedule (part ``tracking_lqr``).
+LQR_KEY = "lqr_schedule"
 
 
 @dataclass(frozen=True)
@@ -83,7 +87,8 @@ class Experiment:
     transitions : list[Transition] — the sequence that was run
     plans : dict[str, list[Trajectory | None]] — per planner, one plan per transition (None: failed)
     tracks : dict[str, list[TrackingResult | None]] — per planner, the tracked run per transition
-        (None: no plan, or the plant left its range); empty when tracking was not run
+        under the reference gains (None: no plan, or the plant left its range); empty when not run
+    lqr_tracks : dict[str, list[TrackingResult | None]] — the same under the LQR gain schedule
     profile : PhasePlaneProfile — the exact bang-bang profile of the longest move
     stability : StabilitySweep or None — the reference gains' sweep (None when not run)
     """
@@ -92,6 +97,7 @@ class Experiment:
     transitions: list[Transition]
     plans: dict[str, list[Trajectory | None]] = field(default_factory=dict)
     tracks: dict[str, list[TrackingResult | None]] = field(default_factory=dict)
+    lqr_tracks: dict[str, list[TrackingResult | None]] = field(default_factory=dict)
     profile: PhasePlaneProfile | None = None
     stability: StabilitySweep | None = None
 
@@ -193,20 +199,29 @@ def _plan_sequence(exp: Experiment, names: list[str], show: bool, problems: list
         res["plans"][name][i] = rec
 
 
-def _track_sequence(exp: Experiment, show: bool, problems: list[str]) -> None:
-    res = exp.results
-    exp.tracks = closed_loop.track_plans(exp.plans, problems,
-                                         wrap=lambda jobs: _progress(jobs, "tracking at 1 kHz", show))
-    res["tracking"] = {n: [None if r is None else closed_loop.move_metrics(r) for r in runs]
-                       for n, runs in exp.tracks.items()}
-    res["meta"]["hold_s"] = DEFAULT_HOLD
-    first = next((r for runs in exp.tracks.values() for r in runs if r is not None), None)
-    if first is not None:
-        res["meta"]["tracking_setup"] = closed_loop.tracking_setup(first)
+def _track_sequence(exp: Experiment, show: bool, problems: list[str], controller: str = "reference",
+                    params: TSAParams | None = None) -> tuple[dict, dict[str, Any]]:
+    """Track every planner's sequence under ``controller``: (tracks, per-move metrics) — the
+    chained runs of :func:`analysis.closed_loop.track_plans` and their JSON-ready records."""
+    gains = closed_loop.controller_gains(controller, params or TSAParams())
+    found: list[str] = []
+    tracks = closed_loop.track_plans(exp.plans, found, gains=gains,
+                                     wrap=lambda jobs: _progress(jobs, f"tracking at 1 kHz ({controller})", show))
+    problems += found if controller == "reference" else [f"{controller} gains: {p}" for p in found]
+    exp.results["meta"]["hold_s"] = DEFAULT_HOLD
+    return tracks, {n: [None if r is None else closed_loop.move_metrics(r) for r in runs]
+                    for n, runs in tracks.items()}
 
 
-def _kappas(exp: Experiment) -> dict[str, Any]:
-    """κ_t (E18) and κ_P (E19) of every other planner against the bang-bang reference."""
+def _setup(tracks: dict) -> dict[str, Any] | None:
+    first = next((r for runs in tracks.values() for r in runs if r is not None), None)
+    return None if first is None else closed_loop.tracking_setup(first)
+
+
+def _kappas(exp: Experiment, tracks: dict | None = None) -> dict[str, Any]:
+    """κ_t (E18) and κ_P (E19) of every other planner against the bang-bang reference (tracked
+    values from ``tracks``, default ``exp.tracks``: the reference gains)."""
+    tracks = exp.tracks if tracks is None else tracks
     out: dict[str, Any] = {}
     ref = exp.results["plans"].get(REFERENCE_PLANNER)
     if ref is None:
@@ -223,7 +238,7 @@ def _kappas(exp: Experiment) -> dict[str, Any]:
             entry["kappa_P_plan"] = float(sum(b["abs_energy_J"] for b, _ in pairs)
                                           / sum(s["abs_energy_J"] for _, s in pairs))
         none = [None] * len(rows)
-        entry.update(closed_loop.kappas(exp.tracks.get(REFERENCE_PLANNER, none), exp.tracks.get(name, none)))
+        entry.update(closed_loop.kappas(tracks.get(REFERENCE_PLANNER, none), tracks.get(name, none)))
         out[name] = entry
     return out
 
@@ -347,16 +362,26 @@ def run_experiment(
     _plan_sequence(exp, names, progress, problems)
     res["tracking"], res["plan_times"], res["plan_time_vs_n"], res["stability"] = {}, {}, {}, {}
     res["pareto"] = {"tf_star_s": tf_star[exp.longest], "planners": {}}
+    res[LQR_KEY] = {}
     if "tracking" in parts:
-        _track_sequence(exp, progress, problems)
+        exp.tracks, res["tracking"] = _track_sequence(exp, progress, problems, "reference", params)
+        setup = _setup(exp.tracks)
+        if setup is not None:
+            res["meta"]["tracking_setup"] = setup
     res["kappa"] = _kappas(exp)
+    if "tracking_lqr" in parts:
+        exp.lqr_tracks, tracking = _track_sequence(exp, progress, problems, "lqr", params)
+        res[LQR_KEY] = {"controller": closed_loop.CONTROLLERS["lqr"], "tracking_setup": _setup(exp.lqr_tracks),
+                        "tracking": tracking, "kappa": _kappas(exp, exp.lqr_tracks)}
     if "plan_times" in parts:
         _plan_times(exp, cfg, progress, problems)
     if "pareto" in parts:
         _pareto(exp, cfg, progress, problems)
     if "stability" in parts:
         exp.stability, res["stability"] = closed_loop.stability_record(params, 8 if cfg.quick else 40)
-    res["table_longest"] = _longest_table(exp)
+    res["table_longest"] = _longest_table(exp, res["tracking"])
+    if res[LQR_KEY]:
+        res[LQR_KEY]["table_longest"] = _longest_table(exp, res[LQR_KEY]["tracking"])
     _knees(exp)
     return exp
 
@@ -377,8 +402,9 @@ def _knees(exp: Experiment) -> None:
                                             "jerk_peak_1khz_m_s3": e["jerk_peak_1khz_m_s3"][i]}
 
 
-def _longest_table(exp: Experiment) -> dict[str, Any]:
-    """One row per planner on the longest move: tracked values when tracked, else planned ones."""
+def _longest_table(exp: Experiment, tracking: dict[str, Any]) -> dict[str, Any]:
+    """One row per planner on the longest move: tracked values (from ``tracking``, per-move metrics
+    of one controller) when tracked, else planned ones."""
     i = exp.longest
     rows: dict[str, Any] = {}
     for name in exp.plans:
@@ -386,7 +412,7 @@ def _longest_table(exp: Experiment) -> dict[str, Any]:
         if "error" in plan:
             rows[name] = {"error": plan["error"], "tf_over_star": None, **{k: None for k in TABLE_KEYS}}
             continue
-        trk = (exp.results.get("tracking", {}).get(name) or [None] * (i + 1))[i]
+        trk = (tracking.get(name) or [None] * (i + 1))[i]
         row = {"tf_calc_s": plan["tf_s"], "source": "tracked" if trk else "plan",
                "tf_over_star": plan["tf_s"] / exp.results["reference"]["tf_star_s"][i]}
         src = trk or plan

@@ -106,15 +106,17 @@ def _shown_planners(exp: Experiment) -> list[str]:
     return names + exp.smooth_planners()[:2]
 
 
-def _sequence_series(exp: Experiment, name: str, quantity: str, moves: list[int] | None = None):
-    """Planned and tracked series of one planner over ``moves`` (default: all), end to end from t = 0.
+def _sequence_series(exp: Experiment, name: str, quantity: str, moves: list[int] | None = None,
+                     tracks: dict | None = None):
+    """Planned and tracked series of one planner over ``moves`` (default: all), end to end from t = 0;
+    tracked under ``tracks`` (default ``exp.tracks``, the reference gains; ``exp.lqr_tracks``: LQR).
 
     Returns (t_plan, y_plan, t_tracked, y_tracked, failed): the concatenation up to the first move the
     planner failed on (``failed`` is its index, None if none); tracked arrays are None if not tracked.
     """
     t_plan, y_plan, t_trk, y_trk = [], [], [], []
     offset, failed = 0.0, None
-    tracks = exp.tracks.get(name) or [None] * len(exp.transitions)
+    tracks = (exp.tracks if tracks is None else tracks).get(name) or [None] * len(exp.transitions)
     for i in range(len(exp.transitions)) if moves is None else moves:
         traj, trk = exp.plans[name][i], tracks[i]
         if traj is None:
@@ -134,7 +136,8 @@ def _sequence_series(exp: Experiment, name: str, quantity: str, moves: list[int]
 
 
 def fig_tracking(exp: Experiment):
-    """(3) Tracked X(t) against the plans over the whole sequence."""
+    """(3) Tracked X(t) against the plans over the whole sequence, under the reference gains and
+    (dotted, when run) the LQR gain schedule: both share the plans' time axis (equal records per move)."""
     shown = _shown_planners(exp)
     fig, axes = _figure(max(1, len(shown)))
     for ax, name in zip(axes, shown):
@@ -142,7 +145,11 @@ def fig_tracking(exp: Experiment):
         if tp is not None:
             ax.plot(tp, yp * MM, "k--", lw=1, label=f"{_label(name)} plan")
         if tt is not None:
-            ax.plot(tt, yt * MM, lw=1.2, label=f"{name} tracked")
+            ax.plot(tt, yt * MM, lw=1.2, label=f"{name} tracked, reference gains")
+        if exp.lqr_tracks:
+            _, _, tl, yl, _ = _sequence_series(exp, name, "X", tracks=exp.lqr_tracks)
+            if tl is not None:
+                ax.plot(tl, yl * MM, ":", lw=1.2, label=f"{name} tracked, LQR schedule")
         if failed is not None:
             ax.text(0.98, 0.05, f"{name} failed on move {failed + 1}: sequence drawn up to it",
                     transform=ax.transAxes, ha="right", fontsize=8, color="r")
@@ -271,8 +278,10 @@ def fig_plan_time(exp: Experiment):
 FIGURES: dict[str, tuple[Any, str]] = {
     "fig1_phase_plane": (fig_phase_plane, "Phase plane (s, ṡ) of the bang-bang and smoothed plans"),
     "fig2_time_scaling": (fig_time_scaling, "s(t), ṡ(t), s̈(t) of the plans on the longest move"),
-    "fig3_tracking": (fig_tracking, "Tracked X(t) against the plans over the sequence"),
-    "fig4_tension_torque": (fig_tension_torque, "String tension and motor torque on the longest move, with the limits"),
+    "fig3_tracking": (fig_tracking, "Tracked X(t) against the plans over the sequence, reference gains "
+                                    "and LQR gain schedule"),
+    "fig4_tension_torque": (fig_tension_torque, "String tension and motor torque on the longest move, with the "
+                                                "limits (tracked under the reference gains)"),
     "fig5_stability": (fig_stability, "Stability map over the contraction"),
     "fig6_pareto": (fig_pareto, "Pareto front t_f versus peak jerk, t_f* as the wall"),
     "fig7_plan_time": (fig_plan_time, "Plan time versus N per planner (log-log)"),

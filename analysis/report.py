@@ -2,7 +2,9 @@
 
 :func:`write_report` runs :func:`~analysis.experiment.run_experiment`, draws
 :mod:`analysis.figures`, and renders one list of blocks twice — as Markdown and as a self-contained
-HTML page (figures inlined as base64 PNG). Every number printed comes from ``results.json``; the
+HTML page (figures inlined as base64 PNG). The tracked tables come twice, labelled: under the
+reference gains (the headline, top-level keys of ``results.json``) and under the LQR gain schedule
+(the same keys inside ``results.json["lqr_schedule"]``). Every number printed comes from ``results.json``; the
 tables only scale units (s → ms, N·m → mN·m) and round to four significant digits.
 
 Everything is written into a temporary sibling directory that replaces ``out`` only when complete,
@@ -25,7 +27,7 @@ import numpy as np
 
 from tsa_topp import InvalidParameterError, Limits, TSAParams, TSAToppError
 
-from .experiment import KNEE_TOLERANCE, REFERENCE_PLANNER, TABLE_KEYS, Experiment, run_experiment
+from .experiment import KNEE_TOLERANCE, LQR_KEY, REFERENCE_PLANNER, TABLE_KEYS, Experiment, run_experiment
 
 __all__ = ["write_report", "render_markdown", "render_html", "fmt", "add_arguments", "run_cli",
            "LONGEST_COLUMNS", "KAPPA_COLUMNS", "PLAN_TIME_COLUMNS", "REPORT_FILES"]
@@ -102,26 +104,42 @@ def _table(headers: list[str], rows: list[list[str]]) -> tuple:
     return ("table", headers, rows)
 
 
+def _settle(r: dict[str, Any]) -> str:
+    return "not settled" if r["tf_actual_s"] is None else f"{fmt(r['tf_actual_s'], 1e3)} ms"
+
+
+def _tracked_text(r: dict[str, Any], bb: dict[str, Any], k: dict[str, Any]) -> str:
+    """One controller's tracked numbers of a planner (bang-bang's in brackets)."""
+    return (f"actual t_f {_settle(r)} (bang-bang {_settle(bb)}), overshoot {fmt(r['overshoot_pct'])} % "
+            f"({fmt(bb['overshoot_pct'])} %), min tension {fmt(r['tension_min_N'])} N ({fmt(bb['tension_min_N'])} N), "
+            f"slack {fmt(r['slack_time_s'], 1e3)} ms ({fmt(bb['slack_time_s'], 1e3)} ms), RMS power "
+            f"{fmt(r['rms_power_W'])} W ({fmt(bb['rms_power_W'])} W); over the sequence "
+            f"κ_P = {fmt(k.get('kappa_P_tracked'))}, κ_t = {fmt(k.get('kappa_t_tracked'))} "
+            f"(settled pairs: {fmt(k.get('kappa_t_tracked_settled'))})")
+
+
 def _summary(res: dict[str, Any]) -> list[tuple]:
-    """One line per smooth planner against bang-bang on the longest move, from the table's numbers."""
+    """One line per smooth planner against bang-bang on the longest move, from the tables' numbers:
+    tracked under the reference gains, then under the LQR schedule (when it was run)."""
     rows = res["table_longest"]
+    lqr = res.get(LQR_KEY) or {}
     bb = rows.get(REFERENCE_PLANNER)
     smooth = [n for n, d in res["meta"]["planners"].items() if d["smooth"] and "error" not in rows.get(n, {"error": 1})]
     if not bb or "error" in bb or not smooth:
         return [("p", "Summary: n/a (needs the bang-bang plan and at least one smooth plan).")]
     items = []
     for n in smooth:
-        r, k = rows[n], res["kappa"].get(n, {})
+        r = rows[n]
         text = f"{n}: calculated t_f {fmt(r['tf_over_star'])} × t_f*"
         if r["source"] == "tracked" and bb["source"] == "tracked":
-            text += (f"; tracked overshoot {fmt(r['overshoot_pct'])} % (bang-bang {fmt(bb['overshoot_pct'])} %), "
-                     f"min tension {fmt(r['tension_min_N'])} N ({fmt(bb['tension_min_N'])} N), slack "
-                     f"{fmt(r['slack_time_s'], 1e3)} ms ({fmt(bb['slack_time_s'], 1e3)} ms), RMS power "
-                     f"{fmt(r['rms_power_W'])} W ({fmt(bb['rms_power_W'])} W); over the sequence "
-                     f"κ_P = {fmt(k.get('kappa_P_tracked'))}, κ_t = {fmt(k.get('kappa_t_tracked'))} "
-                     f"(settled pairs: {fmt(k.get('kappa_t_tracked_settled'))})")
+            text += "; reference gains: " + _tracked_text(r, bb, res["kappa"].get(n, {}))
         else:
             text += f"; planned RMS power {fmt(r['rms_power_W'])} W (bang-bang {fmt(bb['rms_power_W'])} W); not tracked"
+        lr, lb = (lqr.get("table_longest") or {}).get(n, {}), (lqr.get("table_longest") or {}).get(REFERENCE_PLANNER, {})
+        if lr.get("source") == "tracked" and lb.get("source") == "tracked":
+            text += "; LQR gain schedule: " + _tracked_text(lr, lb, lqr["kappa"].get(n, {}))
+        elif lqr:
+            text += "; LQR gain schedule: not tracked"
         items.append(text)
     head = (f"Summary on the longest move against {REFERENCE_PLANNER} (bang-bang, t_f* = "
             f"{fmt(res['table_longest'][REFERENCE_PLANNER]['tf_calc_s'], 1e3)} ms):")
@@ -137,10 +155,10 @@ def _tracking_mode(res: dict[str, Any]) -> str:
             "∫|τ θ̇| dt are over the same window).")
 
 
-def _not_settled(res: dict[str, Any]) -> list[str]:
-    """The longest-move rows without an actual t_f, with how their records end."""
+def _not_settled(table: dict[str, Any]) -> list[str]:
+    """The longest-move rows (``table``: one controller's) without an actual t_f, with how their records end."""
     out = []
-    for name, r in res["table_longest"].items():
+    for name, r in table.items():
         if r.get("source") == "tracked" and r["tf_actual_s"] is None:
             how = ("at rest outside the band (held by friction: a longer record does not settle it)"
                    if r["stuck"] else "still moving at the end of the record")
@@ -182,18 +200,42 @@ def _moves_blocks(res: dict[str, Any]) -> list[tuple]:
             cells.append("failed" if "error" in r else fmt(r["tf_s"], 1e3) + ("" if r["feasible"] else " (infeasible)"))
         rows.append(cells)
     B = [_table(["move [mm]", "t_f* [ms]"] + [f"{n} t_f [ms]" for n in names], rows)]
-    B.append(("p", "Actual t_f (tracked settling time from the start of the move); 'not settled (stuck)': at rest "
-                   "outside the band at the end of the record, 'not settled (moving)': still moving; '-': not tracked."))
-    rows = []
-    for i, (a, b) in enumerate(res["meta"]["sequence_mm"]):
-        cells = [f"{a:g}→{b:g}"]
-        for n in names:
-            m = res["tracking"][n][i]
-            cells.append("-" if m is None else fmt(m["settling_time_s"], 1e3) if m["settled"]
-                         else "not settled (stuck)" if m["stuck"] else "not settled (moving)")
-        rows.append(cells)
-    B.append(_table(["move [mm]"] + [f"{n} actual t_f [ms]" for n in names], rows))
+    for tracking, label, tag in ((res["tracking"], "reference gains", ""),
+                                 ((res.get(LQR_KEY) or {}).get("tracking"), "LQR gain schedule", ", LQR")):
+        if not tracking:
+            continue
+        B.append(("p", f"Actual t_f under the {label} (tracked settling time from the start of the move); "
+                       "'not settled (stuck)': at rest outside the band at the end of the record, "
+                       "'not settled (moving)': still moving; '-': not tracked."))
+        rows = []
+        for i, (a, b) in enumerate(res["meta"]["sequence_mm"]):
+            cells = [f"{a:g}→{b:g}"]
+            for n in names:
+                m = tracking[n][i]
+                cells.append("-" if m is None else fmt(m["settling_time_s"], 1e3) if m["settled"]
+                             else "not settled (stuck)" if m["stuck"] else "not settled (moving)")
+            rows.append(cells)
+        B.append(_table(["move [mm]"] + [f"{n} actual t_f{tag} [ms]" for n in names], rows))
     return B
+
+
+def _longest_blocks(table: dict[str, Any]) -> list[tuple]:
+    """The per-planner table on the longest move for one controller, and how unsettled records end."""
+    rows = []
+    for name, row in table.items():
+        cells = [fmt(row.get(k), sc) for k, _, sc in LONGEST_COLUMNS]
+        if row.get("source") == "tracked" and row.get("tf_actual_s") is None:
+            cells[[k for k, _, _ in LONGEST_COLUMNS].index("tf_actual_s")] = "not settled"
+        rows.append([name, row.get("source", "failed")] + cells)
+    B = [_table(["planner", "source"] + [h for _, h, _ in LONGEST_COLUMNS], rows)]
+    if _not_settled(table):
+        B.append(("list", _not_settled(table)))
+    return B
+
+
+def _kappa_table(kappa: dict[str, Any]) -> tuple:
+    rows = [[n, fmt(e["smooth"])] + [fmt(e.get(k), sc) for k, _, sc in KAPPA_COLUMNS] for n, e in kappa.items()]
+    return _table(["planner", "smooth"] + [h for _, h, _ in KAPPA_COLUMNS], rows)
 
 
 def _blocks(res: dict[str, Any], figures: dict[str, dict[str, str]]) -> list[tuple]:
@@ -224,6 +266,12 @@ def _blocks(res: dict[str, Any], figures: dict[str, dict[str, str]]) -> list[tup
 
         B.append(("p", f"Simulated testbed (analysis.simulate.track_sequence with the defaults of track, SI): gains {setup['gains']}. "
                        f"Plant: {kv(setup['plant'])}. Sensors: {kv(setup['sensors'])}. {_tracking_mode(res)}"))
+    lqr_setup = (res.get(LQR_KEY) or {}).get("tracking_setup")
+    if lqr_setup:
+        B.append(("p", f"Second controller: the {res[LQR_KEY]['controller']}, gains {lqr_setup['gains']}, "
+                       "designed on the same plant and run on the same plant and sensors, the same chained "
+                       "runs and record lengths; its tables are labelled 'LQR gain schedule' "
+                       f"(results.json key {LQR_KEY})."))
     cfg = meta["config"]
     B.append(("p", f"Sizes: plan times over {cfg['repeats']} repeated calls, N ∈ {cfg['n_values']}; Pareto "
                    f"sweeps at {cfg['sweep_factors']} × each planner's default; t_f* from the phase plane "
@@ -231,33 +279,34 @@ def _blocks(res: dict[str, Any], figures: dict[str, dict[str, str]]) -> list[tup
     vers = ", ".join(f"{k} {v}" for k, v in meta["versions"].items())
     B.append(("p", f"Versions: {vers}."))
 
-    B.append(("h", 2, "Results on the longest move"))
+    B.append(("h", 2, "Results on the longest move, reference gains"))
     B.append(("p", f"t_f* (exact phase-plane bang-bang, K = {res['reference']['gridpoints']}) = "
                    f"{fmt(res['reference']['tf_star_s'][res['reference']['longest_index']], 1e3)} ms. "
                    "Source 'tracked': closed-loop simulation at 1 kHz; 'plan': the planning model along "
                    "the plan, where the simulated plant left its valid range (no actual t_f, overshoot or "
                    "slack then). Actual t_f is the settling time of analysis.metrics from the start of the "
                    "move; 'not settled' means the payload was outside the band at the end of the record "
-                   "(how each record ends is listed below the table)."))
-    rows = []
-    for name, row in res["table_longest"].items():
-        cells = [fmt(row.get(k), sc) for k, _, sc in LONGEST_COLUMNS]
-        if row.get("source") == "tracked" and row.get("tf_actual_s") is None:
-            cells[[k for k, _, _ in LONGEST_COLUMNS].index("tf_actual_s")] = "not settled"
-        rows.append([name, row.get("source", "failed")] + cells)
-    B.append(_table(["planner", "source"] + [h for _, h, _ in LONGEST_COLUMNS], rows))
-    if _not_settled(res):
-        B.append(("list", _not_settled(res)))
+                   "(how each record ends is listed below the table). Tracked under the reference gains "
+                   "(the headline: the testbed's own controller)."))
+    B += _longest_blocks(res["table_longest"])
+    lqr = res.get(LQR_KEY) or {}
+    if lqr:
+        B.append(("h", 2, "Results on the longest move, LQR gain schedule"))
+        B.append(("p", "The same plans and columns, tracked under the LQR gain schedule instead of the "
+                       "reference gains ('plan' rows and planned columns as above)."))
+        B += _longest_blocks(lqr["table_longest"])
 
-    B.append(("h", 2, "Summary ratios over the sequence"))
+    B.append(("h", 2, "Summary ratios over the sequence, reference gains"))
     B.append(("p", f"Against {REFERENCE_PLANNER} (bang-bang). κ_t = mean of t_f,bang-bang / t_f,smooth "
                    "(tracked: actual settling times, E18; planned: calculated t_f). κ_P = ∫|τ_b θ̇_b| dt / "
                    "∫|τ_s θ̇_s| dt summed over the moves (E19). Tracked κ_t is n/a unless every move of both "
                    "planners settled within the simulated record (the settled columns count them); the 'settled "
-                   "pairs' column is E18 over the moves where both did."))
-    rows = [[n, fmt(e["smooth"])] + [fmt(e.get(k), sc) for k, _, sc in KAPPA_COLUMNS]
-            for n, e in res["kappa"].items()]
-    B.append(_table(["planner", "smooth"] + [h for _, h, _ in KAPPA_COLUMNS], rows))
+                   "pairs' column is E18 over the moves where both did. Tracked under the reference gains."))
+    B.append(_kappa_table(res["kappa"]))
+    if lqr:
+        B.append(("h", 2, "Summary ratios over the sequence, LQR gain schedule"))
+        B.append(("p", "As above, tracked under the LQR gain schedule (planned columns: the same plans)."))
+        B.append(_kappa_table(lqr["kappa"]))
 
     B.append(("h", 2, "Plan times on the longest move"))
     B.append(("p", "Wall time of one call through the registry (planning plus the planner's own "
@@ -343,7 +392,8 @@ def render_html(blocks: list[tuple], figdir: Path) -> str:
 
 
 def _check_table(exp: Experiment) -> None:
-    missing = [k for k in TABLE_KEYS if any(k not in r for r in exp.results["table_longest"].values())]
+    tables = [exp.results["table_longest"]] + ([exp.results[LQR_KEY]["table_longest"]] if exp.results[LQR_KEY] else [])
+    missing = [k for k in TABLE_KEYS if any(k not in r for t in tables for r in t.values())]
     if missing:  # the experiment and the table disagree: a bug, not a user error
         raise RuntimeError(f"table keys missing from results: {missing}")
 

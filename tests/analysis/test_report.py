@@ -78,6 +78,47 @@ def _table_with(text: str, header: str):
     return matches[0]
 
 
+def _section(text: str, title: str) -> str:
+    """The body of the ``## title`` section of report.md."""
+    assert f"\n## {title}\n" in text, f"no section {title!r} in report.md"
+    return text.split(f"\n## {title}\n", 1)[1].split("\n## ", 1)[0]
+
+
+def _check_longest(md: str, table: dict) -> None:
+    """The longest-move table of ``md`` (one section) against one controller's json rows."""
+    head, body = _table_with(md, "calculated t_f [ms]")
+    assert [r[0] for r in body] == list(table)
+    checked = 0
+    for row in body:
+        rec = table[row[0]]
+        for h, cell in zip(head, row):
+            if h in LONGEST:
+                key, scale = LONGEST[h]
+                _same(cell, rec[key], scale)
+                checked += 1
+    assert checked >= len(LONGEST)
+
+
+def _check_kappa(md: str, kappa: dict) -> None:
+    head, body = _table_with(md, "κ_t planned [-]")
+    assert [r[0] for r in body] == list(kappa)
+    for row in body:
+        for h, cell in zip(head, row):
+            if h in KAPPA:
+                _same(cell, kappa[row[0]][KAPPA[h]], 1.0)
+
+
+def _check_moves(md: str, header: str, tracking: dict, names: list) -> None:
+    head, body = _table_with(md, header)
+    for i, row in enumerate(body):
+        for n, name in enumerate(names):
+            m, cell = tracking[name][i], row[1 + n]
+            if m["settled"]:
+                _same(cell, m["settling_time_s"], 1e3)
+            else:
+                assert cell == ("not settled (stuck)" if m["stuck"] else "not settled (moving)"), (name, i)
+
+
 def _same(cell: str, value, scale: float) -> None:
     if value is None:
         assert cell in ("n/a", "not settled")
@@ -125,28 +166,14 @@ def test_results_json_holds_the_table_keys_and_versions(results):
 
 def test_report_numbers_are_those_of_results_json(report_dir, results):
     md = (report_dir / "report.md").read_text()
-    head, body = _table_with(md, "calculated t_f [ms]")
-    assert [r[0] for r in body] == list(results["table_longest"])
-    checked = 0
-    for row in body:
-        rec = results["table_longest"][row[0]]
-        for h, cell in zip(head, row):
-            if h in LONGEST:
-                key, scale = LONGEST[h]
-                _same(cell, rec[key], scale)
-                checked += 1
-    assert checked >= len(LONGEST)
+    _check_longest(_section(md, "Results on the longest move, reference gains"), results["table_longest"])
     head, body = _table_with(md, "median [ms]")
     for row in body:
         for h, cell in zip(head, row):
             if h in TIMES and "error" not in results["plan_times"][row[0]]:
                 _same(cell, results["plan_times"][row[0]][TIMES[h]], 1e3)
     if results["kappa"]:
-        head, body = _table_with(md, "κ_t planned [-]")
-        for row in body:
-            for h, cell in zip(head, row):
-                if h in KAPPA:
-                    _same(cell, results["kappa"][row[0]][KAPPA[h]], 1.0)
+        _check_kappa(_section(md, "Summary ratios over the sequence, reference gains"), results["kappa"])
     head, body = _table_with(md, "t_f* [ms]")
     for i, row in enumerate(body):
         _same(row[head.index("t_f* [ms]")], results["reference"]["tf_star_s"][i], 1e3)
@@ -174,14 +201,41 @@ def test_report_numbers_are_those_of_results_json(report_dir, results):
         for row, rec in zip(body, st["damping_sensitivity"]):
             _same(row[0], rec["damping_ratio"], 1.0)
             _same(row[head.index("max spectral radius [-]")], rec["max_spectral_radius"], 1.0)
-    head, body = _table_with(md, "phase-plane actual t_f [ms]")
-    for i, row in enumerate(body):
-        for n, name in enumerate(results["plans"]):
-            m, cell = results["tracking"][name][i], row[1 + n]
-            if m["settled"]:
-                _same(cell, m["settling_time_s"], 1e3)
-            else:
-                assert cell == ("not settled (stuck)" if m["stuck"] else "not settled (moving)"), (name, i)
+    _check_moves(md, "phase-plane actual t_f [ms]", results["tracking"], list(results["plans"]))
+
+
+def test_lqr_tables_are_those_of_results_json(report_dir, results):
+    lqr = results["lqr_schedule"]
+    assert {"controller", "tracking_setup", "tracking", "kappa", "table_longest"} <= set(lqr)
+    assert lqr["tracking_setup"]["gains"].startswith("dlqr")  # the schedule, not the reference gains
+    assert results["meta"]["tracking_setup"]["gains"].startswith("reference")
+    for name, row in lqr["table_longest"].items():
+        assert {k for k, _ in LONGEST.values()} <= set(row) and row["source"] == "tracked", name
+    md = (report_dir / "report.md").read_text()
+    _check_longest(_section(md, "Results on the longest move, LQR gain schedule"), lqr["table_longest"])
+    _check_kappa(_section(md, "Summary ratios over the sequence, LQR gain schedule"), lqr["kappa"])
+    _check_moves(md, "phase-plane actual t_f, LQR [ms]", lqr["tracking"], list(results["plans"]))
+    # the summary line of each smooth planner names both controllers
+    summary = _section(md, "Summary")
+    items = [line for line in summary.splitlines() if line.startswith("- ")]
+    assert items and all("; reference gains: " in s and "; LQR gain schedule: actual t_f " in s for s in items)
+
+
+def test_lqr_rows_match_tsa_topp_track(results, capsys):
+    # an independent path to the same experiment: `tsa-topp track --gains lqr` on the first move of
+    # the chain (it starts from rest, like the CLI run). Its record is shorter (hold after its own
+    # plan), so only quantities decided before the end of the shorter record are compared.
+    ref, lqr = results["table_longest"]["phase-plane"], results["lqr_schedule"]["table_longest"]["phase-plane"]
+    assert main(["track", "--from", "5", "--to", "30", "--method", "phase-plane", "--gains", "lqr", "--json"]) == 0
+    cli = json.loads(capsys.readouterr().out)
+    assert cli["gains"] == "lqr" and results["reference"]["longest_index"] == 0
+    assert lqr["tf_actual_s"] == pytest.approx(cli["settling_time_s"], abs=1e-9)
+    for key in ("overshoot_pct", "slack_time_s", "tension_max_N", "torque_min_Nm", "torque_max_Nm"):
+        assert lqr[key] == pytest.approx(cli[key], rel=1e-9, abs=1e-12), key
+    # and the second controller is not the first one again: the schedule settles the move that the
+    # reference gains leave stuck outside the band, with clearly less overshoot
+    assert ref["tf_actual_s"] is None and lqr["tf_actual_s"] is not None
+    assert lqr["overshoot_pct"] < ref["overshoot_pct"] - 5.0
 
 
 def test_reported_bang_bang_time_is_the_core_planners(results):
