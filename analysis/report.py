@@ -30,6 +30,7 @@ from tsa_topp import InvalidParameterError, Limits, TSAParams, TSAToppError
 from .experiment import KNEE_TOLERANCE, LQR_KEY, REFERENCE_PLANNER, TABLE_KEYS, Experiment, run_experiment
 
 __all__ = ["write_report", "render_markdown", "render_html", "fmt", "add_arguments", "run_cli",
+           "longest_markdown", "kappa_markdown",
            "LONGEST_COLUMNS", "KAPPA_COLUMNS", "PLAN_TIME_COLUMNS", "REPORT_FILES"]
 
 #: Files every report directory holds besides the figures.
@@ -236,6 +237,18 @@ def _longest_blocks(table: dict[str, Any]) -> list[tuple]:
 def _kappa_table(kappa: dict[str, Any]) -> tuple:
     rows = [[n, fmt(e["smooth"])] + [fmt(e.get(k), sc) for k, _, sc in KAPPA_COLUMNS] for n, e in kappa.items()]
     return _table(["planner", "smooth"] + [h for _, h, _ in KAPPA_COLUMNS], rows)
+
+
+def longest_markdown(table: dict[str, Any]) -> str:
+    """The report's longest-move table of one controller (``results["table_longest"]`` or
+    ``results["lqr_schedule"]["table_longest"]``) as Markdown, with how unsettled records end."""
+    return render_markdown(_longest_blocks(table))
+
+
+def kappa_markdown(kappa: dict[str, Any]) -> str:
+    """The report's κ_t / κ_P table of one controller (``results["kappa"]`` or
+    ``results["lqr_schedule"]["kappa"]``) as Markdown."""
+    return render_markdown([_kappa_table(kappa)])
 
 
 def _blocks(res: dict[str, Any], figures: dict[str, dict[str, str]]) -> list[tuple]:
