@@ -1,5 +1,5 @@
 """The closed-loop parts of the experiment: the sequence tracked on the simulated testbed (one
-chained run per planner), the summary ratios E18–E19, and the linearized stability sweep.
+chained run per planner and controller), the summary ratios E18–E19, and the linearized stability sweep.
 
 Thin glue over :mod:`analysis.simulate`, :mod:`analysis.metrics` and :mod:`analysis.stability`,
 called directly: every definition (settling, overshoot, κ_t, κ_P, the loop's modes) is theirs, this

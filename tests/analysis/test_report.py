@@ -331,11 +331,17 @@ def _flaky(fail_with: type[Exception]):
 
 def test_planner_error_is_a_result_other_exceptions_propagate(monkeypatch):
     monkeypatch.setitem(registry.PLANNERS, "flaky", _flaky(PlannerError))
-    exp = run_experiment(quick=True, progress=False, planners=["phase-plane", "flaky"], parts=("tracking",))
+    exp = run_experiment(quick=True, progress=False, planners=["phase-plane", "flaky"],
+                         parts=("tracking", "tracking_lqr"))
     down = [i for i, tr in enumerate(exp.transitions) if tr.goal < tr.start]
     assert down and exp.results["plans"]["flaky"][down[0]]["error"].startswith("PlannerError: flaky")
-    assert exp.tracks["flaky"][down[0]] is None and exp.results["tracking"]["flaky"][down[0]] is None
-    assert exp.results["kappa"]["flaky"]["tracked_transitions"] == len(exp.transitions) - len(down)
+    lqr = exp.results["lqr_schedule"]
+    for tracks, metrics, kappa in ((exp.tracks, exp.results["tracking"], exp.results["kappa"]),
+                                   (exp.lqr_tracks, lqr["tracking"], lqr["kappa"])):
+        assert tracks["flaky"][down[0]] is None and metrics["flaky"][down[0]] is None
+        assert tracks["phase-plane"][down[0]] is not None
+        assert kappa["flaky"]["tracked_transitions"] == len(exp.transitions) - len(down)
+    assert lqr["table_longest"]["flaky"]["source"] == "tracked"
     assert any("flaky" in p for p in exp.results["problems"])
     fig = figures.fig_tracking(exp)  # draws the moves before the failure and says where it stopped
     texts = [t.get_text() for ax in fig.axes for t in ax.texts]
