@@ -7,6 +7,7 @@ code 2.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import sys
 from typing import Any, Sequence
@@ -74,7 +75,7 @@ def transition_from_args(args: argparse.Namespace) -> Transition:
     if args.tension_min is not None:
         overrides["min_tension"] = args.tension_min
     if overrides:
-        limits = Limits(**{**limits.__dict__, **overrides})
+        limits = dataclasses.replace(limits, **overrides)
     return Transition(args.start_mm * MM, args.goal_mm * MM, params, limits)
 
 
@@ -105,7 +106,7 @@ def plan_record(traj, report) -> dict[str, Any]:
     }
     for k, v in traj.info.items():
         if k not in rec and (v is None or isinstance(v, (int, float, str, bool))):
-            rec.setdefault(k, v)
+            rec[k] = v
     return rec
 
 
