@@ -39,7 +39,7 @@ from tsa_topp.phase_plane import DEFAULT_GRIDPOINTS as PHASE_PLANE_GRIDPOINTS
 from tsa_topp.phase_plane import PhasePlaneProfile, phase_plane_profile, profile_to_trajectory
 from tsa_topp.trajectory import Trajectory
 from tsa_topp.transition import Transition
-from tsa_topp.verify import verify
+from tsa_topp.backoff import plan_with_backoff
 
 from . import toppra_rows as rows
 from .toppra_rows import NodeData, SIDES, theta_gridpoints
@@ -261,7 +261,7 @@ def plan_toppra(
     parametrizer: str = "ParametrizeConstAccel",
     max_iterations: int = MAX_ITERATIONS,
 ) -> Trajectory:
-    """Time-optimal bang-bang plan by toppra, feasible for the exact model by :func:`verify`.
+    """Time-optimal bang-bang plan by toppra, feasible for the exact model by :func:`~tsa_topp.verify.verify`.
 
     Parameters
     ----------
@@ -296,33 +296,26 @@ def plan_toppra(
             f"unknown toppra parametrizer {parametrizer!r}; valid: {', '.join(PARAMETRIZERS)}"
         ) from None
     toppra, _ = _toppra()
-    margin, t_toppra, t_lin = 0.0, 0.0, 0.0
-    x_ref, first = None, None
-    for rounds in range(1, _MAX_MARGIN_ROUNDS + 1):
+    state: dict[str, Any] = {"x_ref": None, "first": None, "toppra": 0.0, "lin": 0.0, "tp": None}
+
+    def plan_at(margin: float) -> Trajectory:
         limits = transition.limits.tightened(margin) if margin else None
         # a back-off round starts from the previous round's profile: the limits barely moved
-        tp = toppra_profile(transition, gridpoints, solver, limits, max_iterations, x_ref=x_ref)
-        x_ref = tp.profile.sd**2
-        first = tp.durations[0] if first is None else first  # the cold start's first iterate
-        t_toppra, t_lin = t_toppra + tp.solve_time_s, t_lin + tp.linearization_time_s
-        traj = convert(transition, tp, toppra)
-        report = verify(traj)
-        if report.feasible:
-            traj.info.update(
-                method="toppra", plan_time_s=time.perf_counter() - t0, iterations=tp.iterations,
-                gridpoints=int(gridpoints), solver=solver, parametrizer=parametrizer, margin=margin,
-                rounds=rounds, toppra_time_s=t_toppra, linearization_time_s=t_lin,
-                first_iterate_duration_s=first,
-                durations_s=list(tp.durations),
-            )
-            return traj
-        if report.max_violation <= 0.0:  # boundary or monotonicity, not a limit: backing off cannot help
-            raise PlannerError(f"toppra plan rejected by the verifier: {'; '.join(report.problems)}")
-        margin = max(2.0 * margin, 2.0 * report.max_violation + 1e-9)
-        if margin >= 0.5:
-            break
-    raise PlannerError(
-        f"toppra plan ({parametrizer}) still breaks a bound after {rounds} plan round(s); the "
-        f"back-off it needs ({margin:.3g} relative) is beyond what this planner tries (0.5): "
-        f"{'; '.join(report.problems)}"
+        tp = toppra_profile(transition, gridpoints, solver, limits, max_iterations, x_ref=state["x_ref"])
+        state["x_ref"] = tp.profile.sd**2
+        if state["first"] is None:
+            state["first"] = tp.durations[0]  # the cold start's first iterate
+        state["toppra"] += tp.solve_time_s
+        state["lin"] += tp.linearization_time_s
+        state["tp"] = tp
+        return convert(transition, tp, toppra)
+
+    traj, margin, rounds = plan_with_backoff(plan_at, f"toppra ({parametrizer})", max_rounds=_MAX_MARGIN_ROUNDS)
+    tp = state["tp"]
+    traj.info.update(
+        method="toppra", plan_time_s=time.perf_counter() - t0, iterations=tp.iterations,
+        gridpoints=int(gridpoints), solver=solver, parametrizer=parametrizer, margin=margin,
+        rounds=rounds, toppra_time_s=state["toppra"], linearization_time_s=state["lin"],
+        first_iterate_duration_s=state["first"], durations_s=list(tp.durations),
     )
+    return traj

@@ -17,7 +17,7 @@ discrete profile converges to the continuous one at first order in Δs (measured
 
 Between nodes the constraints are not imposed; :func:`plan_phase_plane` therefore lets
 :func:`~tsa_topp.verify.verify` judge the result and, if a bound is exceeded in between, backs the
-limits off by a relative margin ε larger than the measured excess and re-plans (ε is reported).
+limits off past the measured excess and re-plans (:mod:`tsa_topp.backoff`; ε is reported).
 """
 from __future__ import annotations
 
@@ -28,11 +28,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from .constraints import TimeScaling
-from .errors import InfeasibleTransitionError, InvalidParameterError, PlannerError
+from .errors import InfeasibleTransitionError, InvalidParameterError
 from .params import Limits
 from .trajectory import Trajectory
 from .transition import Transition
-from .verify import verify
+from .backoff import plan_with_backoff
 
 __all__ = ["PhasePlaneProfile", "phase_plane_profile", "plan_phase_plane", "DEFAULT_GRIDPOINTS"]
 
@@ -220,20 +220,14 @@ def plan_phase_plane(transition: Transition, gridpoints: int = DEFAULT_GRIDPOINT
     InfeasibleTransitionError, PlannerError
     """
     t0 = time.perf_counter()
-    margin = 0.0
-    for rounds in range(1, _MAX_MARGIN_ROUNDS + 1):
+
+    def plan_at(margin: float) -> Trajectory:
         limits = transition.limits.tightened(margin) if margin else None
-        prof = phase_plane_profile(transition, gridpoints, limits)
-        traj = profile_to_trajectory(transition, prof)
-        report = verify(traj)
-        if report.feasible:
-            traj.info.update(
-                method="phase-plane", plan_time_s=time.perf_counter() - t0, gridpoints=int(gridpoints),
-                margin=margin, rounds=rounds,
-            )
-            return traj
-        margin = max(2.0 * margin, 2.0 * report.max_violation + 1e-9)
-    raise PlannerError(
-        f"phase-plane plan still breaks a bound after {_MAX_MARGIN_ROUNDS} back-off rounds "
-        f"(margin {margin:.3g}): {'; '.join(report.problems)}"
+        return profile_to_trajectory(transition, phase_plane_profile(transition, gridpoints, limits))
+
+    traj, margin, rounds = plan_with_backoff(plan_at, "phase-plane", max_rounds=_MAX_MARGIN_ROUNDS)
+    traj.info.update(
+        method="phase-plane", plan_time_s=time.perf_counter() - t0, gridpoints=int(gridpoints),
+        margin=margin, rounds=rounds,
     )
+    return traj

@@ -10,9 +10,9 @@ so the node bounds start backed off by a relative margin ε₀ = MARGIN_AT_100 �
 order in h; MARGIN_AT_100 covers the excess measured at N = 100 for w_x > 0: 1.5e-4 for ``ocp``,
 3.4e-4 for ``ocp-jerk`` at its default weight). Every plan is then judged by
 :func:`~tsa_topp.verify.verify` (dense sampling of the returned polynomials with the exact model);
-if a bound is still exceeded in between, ε is raised to twice the measured excess plus ε and the
-NLP re-solved from its own solution (ε is in ``info["margin"]``), as
-:func:`~tsa_topp.phase_plane.plan_phase_plane` does. The sequence of margins depends only on the
+if a bound is still exceeded in between, ε is raised past the measured excess and the NLP re-solved
+from its own solution (:mod:`tsa_topp.backoff`, shared with the other planners; ε is in
+``info["margin"]``). The sequence of margins depends only on the
 case, never on the warm start.
 """
 from __future__ import annotations
@@ -30,7 +30,7 @@ from ..params import Limits, TSAParams
 from ..phase_plane import phase_plane_profile, profile_to_trajectory
 from ..trajectory import Trajectory
 from ..transition import Transition
-from ..verify import verify
+from ..backoff import plan_with_backoff
 from .problem import DEFAULT_SMOOTHING, OCPProblem, check_weight
 from .transcription import Transcription, build
 
@@ -157,46 +157,45 @@ class OCPPlanner:
             source = "trajectory" if warm_start is not None else "phase-plane"
         abs_delta = abs(transition.delta)
         u_bound = math.inf if max_jerk is None else max_jerk / abs_delta * T**3
-        iterations = 0
-        for rounds in range(1, _MAX_MARGIN_ROUNDS + 1):
+        st: dict[str, Any] = {"x0": x0, "lam_x": lam_x, "lam_g": lam_g, "iterations": 0}
+
+        def plan_at(margin: float) -> Trajectory:
+            # each back-off round re-solves from the previous round's primal-dual solution
             p = [transition.start, transition.delta, transition.direction, T, w, margin]
             lbx, ubx, lbg, ubg = tr.bounds(margin, u_bound)
-            args: dict[str, Any] = dict(x0=np.clip(x0, lbx, ubx), p=p, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
-            if lam_x is not None:
-                args.update(lam_x0=lam_x, lam_g0=lam_g)
+            args: dict[str, Any] = dict(x0=np.clip(st["x0"], lbx, ubx), p=p, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
+            if st["lam_x"] is not None:
+                args.update(lam_x0=st["lam_x"], lam_g0=st["lam_g"])
             try:
-                solver = tr.solver(warm=lam_x is not None)
+                solver = tr.solver(warm=st["lam_x"] is not None)
                 res = solver(**args)
             except RuntimeError as exc:  # CasADi raises on evaluation errors (NaN in the model)
                 raise PlannerError(f"{pb.solver} failed on {pb.variant} (N = {pb.intervals}): {exc}") from None
             stats = solver.stats()
             status = str(stats.get("return_status", stats.get("unified_return_status", "?")))
             n_iter = int(stats.get("iter_count", -1))
-            iterations += max(n_iter, 0)
+            st["iterations"] += max(n_iter, 0)
             if not (stats.get("success", False) or status in _OK_STATUS):
                 raise PlannerError(
                     f"{pb.solver} did not converge on {pb.variant} (N = {pb.intervals}, w_x = {w:g}, "
                     f"margin = {margin:.3g}): status {status} after {n_iter} iterations"
                 )
-            x0 = np.asarray(res["x"]).ravel()
-            lam_x, lam_g = np.asarray(res["lam_x"]).ravel(), np.asarray(res["lam_g"]).ravel()
-            traj = self._trajectory(transition, x0, T)
-            report = verify(traj)
-            if report.feasible:
-                _, t_cost, s_cost = (float(v) for v in tr.extra(x0, p))
-                traj.info.update(
-                    method=pb.variant, plan_time_s=time.perf_counter() - t0, smoothing_weight=w,
-                    iterations=iterations, last_iterations=n_iter, solver=pb.solver, status=status,
-                    cost_time=t_cost, cost_smooth=s_cost, intervals=pb.intervals, margin=margin,
-                    rounds=rounds, warm_start=source, max_jerk=max_jerk,
-                    ocp_solution=OCPSolution(pb, x0, lam_x, lam_g, T, margin, case),
-                )
-                return traj
-            margin = margin + 2.0 * report.max_violation + 1e-9
-        raise PlannerError(
-            f"{pb.variant} plan still breaks a bound after {_MAX_MARGIN_ROUNDS} back-off rounds "
-            f"(margin {margin:.3g}): {'; '.join(report.problems)}"
+            st["x0"] = np.asarray(res["x"]).ravel()
+            st["lam_x"], st["lam_g"] = np.asarray(res["lam_x"]).ravel(), np.asarray(res["lam_g"]).ravel()
+            st.update(p=p, status=status, n_iter=n_iter)
+            return self._trajectory(transition, st["x0"], T)
+
+        traj, margin, rounds = plan_with_backoff(plan_at, pb.variant, margin=margin,
+                                                 max_rounds=_MAX_MARGIN_ROUNDS)
+        _, t_cost, s_cost = (float(v) for v in tr.extra(st["x0"], st["p"]))
+        traj.info.update(
+            method=pb.variant, plan_time_s=time.perf_counter() - t0, smoothing_weight=w,
+            iterations=st["iterations"], last_iterations=st["n_iter"], solver=pb.solver, status=st["status"],
+            cost_time=t_cost, cost_smooth=s_cost, intervals=pb.intervals, margin=margin,
+            rounds=rounds, warm_start=source, max_jerk=max_jerk,
+            ocp_solution=OCPSolution(pb, st["x0"], st["lam_x"], st["lam_g"], T, margin, case),
         )
+        return traj
 
     def _trajectory(self, transition: Transition, x: np.ndarray, T: float) -> Trajectory:
         """The solution's own polynomial pieces of s(t) (degree 2 or 3) as a Trajectory."""
