@@ -41,6 +41,11 @@ _FORWARD_ITERATIONS = 3  # u only decreases: a few steps of min() settle it
 _FIXED_POINT_ITERATIONS = 30  # contraction factor ~ 2 Δs |∂s̈/∂x|: a few steps suffice
 _MAX_MARGIN_ROUNDS = 8
 _END_SPLITS = 12
+#: First back-off. Leaving rest, the torque inside the first pieces exceeds its node values by a
+#: relative ~1.3e-5 whatever the grid (measured on the reference and grid transitions; the excess
+#: is scale-invariant in the geometric end splits), so starting there saves a second plan on most
+#: moves for a t_f longer by ~3e-5 relative, ten times below the K = 2000 discretization error.
+_INITIAL_MARGIN = 3e-5
 
 
 @dataclass(frozen=True)
@@ -225,7 +230,8 @@ def plan_phase_plane(transition: Transition, gridpoints: int = DEFAULT_GRIDPOINT
         limits = transition.limits.tightened(margin) if margin else None
         return profile_to_trajectory(transition, phase_plane_profile(transition, gridpoints, limits))
 
-    traj, margin, rounds = plan_with_backoff(plan_at, "phase-plane", max_rounds=_MAX_MARGIN_ROUNDS)
+    traj, margin, rounds = plan_with_backoff(plan_at, "phase-plane", margin=_INITIAL_MARGIN,
+                                             max_rounds=_MAX_MARGIN_ROUNDS)
     traj.info.update(
         method="phase-plane", plan_time_s=time.perf_counter() - t0, gridpoints=int(gridpoints),
         margin=margin, rounds=rounds,
