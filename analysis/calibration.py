@@ -35,7 +35,7 @@ from .controller import UNIT_READINGS, ReferenceGains, Sensors
 from .estimators import VelocityEstimator
 from .plant import PlantConfig
 from .simulate import track
-from .stability import DEFAULT_SWEEP_MM, _radius, analyze_point
+from .stability import _radius, analyze_point, sweep_grid
 
 __all__ = ["ALTERNATIVES", "DAMPING_GRID", "SLOW_PLAN_S", "HOLD_S", "score", "alternatives_table",
            "friction_deadband", "chatter", "markdown", "tracking_rows", "tracking_markdown", "main"]
@@ -94,7 +94,7 @@ def score(units: str, estimator: VelocityEstimator, damping_ratios: Sequence[flo
     """The F1–F3 scores of one alternative (see the module docstring); a JSON-ready dict (SI)."""
     p = params or TSAParams()
     cfg = config or PlantConfig(params=p)
-    xs = np.asarray(X_grid if X_grid is not None else np.array(DEFAULT_SWEEP_MM) * 1e-3, dtype=float)
+    xs = sweep_grid(X_grid)
     gains = ReferenceGains(units=units, params=p)
     sens = Sensors(velocity=estimator)
     worst = [max(_radius(x, gains, dataclasses.replace(cfg, damping_ratio=z), sens) for x in xs)

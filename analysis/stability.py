@@ -39,6 +39,11 @@ __all__ = [
 ]
 
 DEFAULT_SWEEP_MM = (1.0, 2.0, 3.0, 5.0, 8.0, 12.0, 16.0, 20.0, 25.0, 30.0, 35.0, 40.0, 45.0, 50.7)
+
+
+def sweep_grid(X_grid=None) -> np.ndarray:
+    """Contractions of a sweep [m], shape (K,): ``X_grid`` as given, else DEFAULT_SWEEP_MM in metres."""
+    return np.asarray(X_grid if X_grid is not None else np.array(DEFAULT_SWEEP_MM) * 1e-3, dtype=float)
 _MARGIN_POINTS = 2000
 _STEPS = np.array([1e-5, 1e-3, 1e-8, 1e-6])  # central-difference steps for θ, ω, X, V (SI)
 
@@ -266,7 +271,7 @@ class StabilitySweep:
 def stability_sweep(X_grid: Sequence[float] | None = None, gains: GainLaw | None = None,
                     config: PlantConfig | None = None, sensors: Sensors | None = None) -> StabilitySweep:
     """Analyse the loop at each contraction of ``X_grid`` [m] (default 1 mm … 0.3 L)."""
-    xs = np.asarray(X_grid if X_grid is not None else np.array(DEFAULT_SWEEP_MM) * 1e-3, dtype=float)
+    xs = sweep_grid(X_grid)
     pts = tuple(analyze_point(x, gains, config, sensors) for x in xs)
     arr = lambda name: np.array([getattr(p, name) for p in pts])  # noqa: E731
     return StabilitySweep(xs, arr("stable"), arr("spectral_radius"), arr("wn"), arr("zeta"),
@@ -283,7 +288,7 @@ def lqr_schedule(X_grid: Sequence[float] | None = None, config: PlantConfig | No
     command); the firmware's filtered velocities stand in for ω, V (the sweep checks that loop).
     """
     cfg = config or PlantConfig()
-    xs = np.asarray(X_grid if X_grid is not None else np.array(DEFAULT_SWEEP_MM) * 1e-3, dtype=float)
+    xs = sweep_grid(X_grid)
     Q = np.diag(list(1.0 / np.asarray(x_scale, dtype=float) ** 2) + [1.0 / (10 * u_scale) ** 2])
     R = np.array([[1.0 / u_scale**2]])
     K = []
@@ -359,7 +364,7 @@ def calibration_table(damping_ratios: Sequence[float] = (0.1, 0.2, 0.25, 0.3, 0.
     and ``units`` (reading -> worst radius).
     """
     p = params or TSAParams()
-    xs = np.asarray(X_grid if X_grid is not None else np.array(DEFAULT_SWEEP_MM) * 1e-3, dtype=float)
+    xs = sweep_grid(X_grid)
     rows = []
     for fc in cutoffs_hz:
         sens = Sensors(velocity_cutoff_hz=fc)
