@@ -22,21 +22,16 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from analysis import registry  # noqa: E402
+from timing import median_time  # noqa: E402
 from tsa_topp import PlannerError, Transition, plan_phase_plane  # noqa: E402
 from tsa_topp.ocp import OCPPlanner, knee, pareto_sweep  # noqa: E402
 from tsa_topp.ocp.problem import DEFAULT_SMOOTHING  # noqa: E402
 from tests.problems import reference_transition, spread_transitions  # noqa: E402
 
 
-def median_time(fn, repeats: int) -> float:
-    ts = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        fn()
-        ts.append(time.perf_counter() - t0)
-    return statistics.median(ts)
 
 
 def bench_vs_baselines(tr: Transition, repeats: int) -> dict:

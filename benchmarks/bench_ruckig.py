@@ -20,28 +20,20 @@ import argparse
 import json
 import statistics
 import sys
-import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from analysis import registry  # noqa: E402
 from baselines.ruckig_planner import DEFAULT_MAX_JERK, plan_ruckig  # noqa: E402
 from tests.problems import grid_transitions  # noqa: E402
+from timing import timed_median  # noqa: E402
 from tsa_topp.phase_plane import phase_plane_profile  # noqa: E402
 
 __all__ = ["main"]
 
 NEAR_INFINITE_JERK = 1e5  # m/s³: acceleration ramps of ~0.05 ms, far below every phase here
-
-
-def _median_time(fn, repeats: int):
-    times, out = [], None
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        out = fn()
-        times.append(time.perf_counter() - t0)
-    return statistics.median(times), out
 
 
 def _t_star(tr) -> float:
@@ -75,8 +67,8 @@ def main(argv=None) -> int:
     print(head)
     for tr in trs:
         t_star = _t_star(tr)
-        t_full, traj = _median_time(lambda: plan_ruckig(tr, max_jerk=args.jerk), args.repeats)
-        t_guar, guar = _median_time(lambda: plan_ruckig(tr, max_jerk=args.jerk, expand=False), args.repeats)
+        t_full, traj = timed_median(lambda: plan_ruckig(tr, max_jerk=args.jerk), args.repeats)
+        t_guar, guar = timed_median(lambda: plan_ruckig(tr, max_jerk=args.jerk, expand=False), args.repeats)
         stiff = plan_ruckig(tr, max_jerk=NEAR_INFINITE_JERK)
         row = {
             "from_mm": tr.start * 1e3, "to_mm": tr.goal * 1e3, "t_star_s": t_star,
@@ -91,7 +83,7 @@ def main(argv=None) -> int:
                 f"{row['ratio']:6.3f} {row['stiff_jerk_ratio']:6.3f} {row['guaranteed_ratio']:6.3f} | {t_full * 1e3:9.1f} {t_guar * 1e3:8.1f} "
                 f"{row['search_iterations']:5d}")
         for m in others:
-            t_m, _ = _median_time(lambda: registry.plan(tr, m), args.repeats)
+            t_m, _ = timed_median(lambda: registry.plan(tr, m), args.repeats)
             row[f"{m}_plan_s"] = t_m
             line += f" | {t_m * 1e3:10.1f}"
         rows.append(row)

@@ -21,27 +21,21 @@ from __future__ import annotations
 import argparse
 import statistics
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from baselines.toppra_planner import plan_toppra, theta_gridpoints, toppra_profile  # noqa: E402
+from timing import median_time  # noqa: E402
 from tsa_topp import TSAToppError, Transition, plan_phase_plane  # noqa: E402
 
 GRIDPOINTS = (50, 100, 200, 400, 800)
 TRANSITIONS = ((5e-3, 30e-3), (30e-3, 5e-3), (1e-3, 45e-3), (45e-3, 1e-3), (40e-3, 44e-3))
 
 
-def median_time(fn, repeats: int) -> float:
-    ts = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        fn()
-        ts.append(time.perf_counter() - t0)
-    return statistics.median(ts)
 
 
 def plain_toppra(tr: Transition, N: int):
