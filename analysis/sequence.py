@@ -8,10 +8,10 @@ list is one continuous run of the payload (the tracking figure concatenates it).
 from __future__ import annotations
 
 import math
-import tomllib
 from pathlib import Path
 
 from tsa_topp import InvalidParameterError, Limits, TSAParams, Transition
+from tsa_topp.params import read_toml
 
 __all__ = ["SEQUENCE_FILE", "load_sequence_mm", "reference_sequence", "longest_index"]
 
@@ -40,13 +40,7 @@ def load_sequence_mm(path: str | Path | None = None, quick: bool = False) -> lis
         Unreadable file, unknown or missing key, a non-number, an empty list, or a break in the chain.
     """
     src = str(path or SEQUENCE_FILE)
-    try:
-        with open(src, "rb") as fh:
-            data = tomllib.load(fh)
-    except OSError as exc:
-        raise InvalidParameterError(f"{src}: cannot read sequence file ({exc.strerror})") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise InvalidParameterError(f"{src}: not valid TOML ({exc})") from None
+    data = read_toml(src, "sequence file")
     rows = data.get("transition")
     if not isinstance(rows, list) or not rows:
         raise InvalidParameterError(f"{src}: needs at least one [[transition]] table")

@@ -24,7 +24,7 @@ from typing import Any
 
 from .errors import InvalidParameterError
 
-__all__ = ["TSAParams", "Limits", "load_toml", "save_toml", "GRAVITY"]
+__all__ = ["TSAParams", "Limits", "load_toml", "save_toml", "read_toml", "GRAVITY"]
 
 GRAVITY = 9.81  # m/s², the value the spec uses
 
@@ -159,6 +159,23 @@ def _read_table(table: Any, keys: dict, cls: type, section: str, source: str):
         raise InvalidParameterError(f"{source}: {exc}") from None
 
 
+def read_toml(path: str | Path, what: str) -> dict[str, Any]:
+    """The tables of a TOML file; an unreadable file or a syntax error is an InvalidParameterError.
+
+    Parameters
+    ----------
+    path : str or Path
+    what : str — what the file is, for the message ("parameter file", "sequence file")
+    """
+    try:
+        with open(path, "rb") as fh:
+            return tomllib.load(fh)
+    except OSError as exc:
+        raise InvalidParameterError(f"{path}: cannot read {what} ({exc.strerror})") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise InvalidParameterError(f"{path}: not valid TOML ({exc})") from None
+
+
 def load_toml(path: str | Path) -> tuple[TSAParams, Limits | None]:
     """Read a parameter file.
 
@@ -178,13 +195,7 @@ def load_toml(path: str | Path) -> tuple[TSAParams, Limits | None]:
         Unreadable file, TOML syntax error, missing or unknown key, non-numeric or out-of-range value.
     """
     source = str(path)
-    try:
-        with open(path, "rb") as fh:
-            data = tomllib.load(fh)
-    except OSError as exc:
-        raise InvalidParameterError(f"{source}: cannot read parameter file ({exc.strerror})") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise InvalidParameterError(f"{source}: not valid TOML ({exc})") from None
+    data = read_toml(path, "parameter file")
     extra = sorted(set(data) - {"tsa", "limits"})
     if extra:
         raise InvalidParameterError(f"{source}: unknown table(s) {', '.join(extra)}; valid: tsa, limits")
