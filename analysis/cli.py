@@ -39,12 +39,22 @@ def _add_problem_args(p: argparse.ArgumentParser) -> None:
                    help="payload-space smoothing weight w_x (ocp, ocp-jerk); 0 is pure time-optimal")
     p.add_argument("--jerk", type=float, metavar="M_S3", help="payload jerk limit [m/s³] (ruckig)")
     p.add_argument("--solver", metavar="NAME", help="solver backend of the planner (toppra, ocp)")
+    p.add_argument("--max-iter", dest="max_iter", type=int, metavar="N",
+                   help="solver iterations allowed per NLP solve (ocp, ocp-jerk; default 500)")
     p.add_argument("--parametrizer", metavar="NAME", help="toppra parametrizer")
     p.add_argument("--json", action="store_true", help="print one JSON object instead of a summary")
 
 
+class _Parser(argparse.ArgumentParser):
+    """argparse with the project's error form: one line on stderr, exit code 2 (its default
+    prints the whole usage block first). Subcommand parsers inherit it."""
+
+    def error(self, message: str):  # type: ignore[override]
+        self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="tsa-topp", description=__doc__.splitlines()[0])
+    parser = _Parser(prog="tsa-topp", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True)
     p = sub.add_parser("plan", help="plan one rest-to-rest transition and verify it")
     _add_problem_args(p)
@@ -81,7 +91,7 @@ def transition_from_args(args: argparse.Namespace) -> Transition:
 
 def method_options(args: argparse.Namespace) -> dict[str, Any]:
     """The planner options given on the command line (only those set)."""
-    names = ("gridpoints", "intervals", "smoothing", "jerk", "solver", "parametrizer")
+    names = ("gridpoints", "intervals", "smoothing", "jerk", "solver", "parametrizer", "max_iter")
     opts = {n: getattr(args, n) for n in names if getattr(args, n, None) is not None}
     if "jerk" in opts:
         opts["max_jerk"] = opts.pop("jerk")

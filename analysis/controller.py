@@ -183,12 +183,13 @@ class Sensors:
     velocity: VelocityEstimator | None = None
 
     def __post_init__(self) -> None:
-        if self.counts_per_rev < 0 or self.linear_resolution < 0:
-            raise InvalidParameterError("sensor resolutions must be >= 0")
-        if self.velocity_cutoff_hz is not None and not self.velocity_cutoff_hz > 0:
-            raise InvalidParameterError(f"velocity_cutoff_hz = {self.velocity_cutoff_hz} must be > 0 or None")
-        if self.noise_theta < 0 or self.noise_X < 0:
-            raise InvalidParameterError("sensor noise levels must be >= 0")
+        for name in ("counts_per_rev", "linear_resolution", "noise_theta", "noise_X"):
+            v = getattr(self, name)
+            if not (v >= 0 and math.isfinite(v)):
+                raise InvalidParameterError(f"Sensors.{name} = {v} must be finite and >= 0")
+        fc = self.velocity_cutoff_hz
+        if fc is not None and not (fc > 0 and math.isfinite(fc)):
+            raise InvalidParameterError(f"velocity_cutoff_hz = {fc} Hz must be finite and > 0 (or None: raw difference)")
 
     @property
     def theta_step(self) -> float:

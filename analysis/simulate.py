@@ -145,8 +145,10 @@ def track(trajectory: Trajectory, gains: Callable[[float], Sequence[float]] | No
     """
     from .metrics import tracking_metrics  # metrics reads TrackingResult; imported late to avoid a cycle
 
-    if not (hold >= 0 and period > 0 and preview >= 0):
-        raise InvalidParameterError(f"hold = {hold} s, period = {period} s, preview = {preview} out of range")
+    for name, value, ok, bound in (("hold", hold, hold >= 0, ">= 0 s"), ("period", period, period > 0, "> 0 s"),
+                                   ("preview", preview, preview >= 0, ">= 0 samples")):
+        if not (ok and math.isfinite(value)):
+            raise InvalidParameterError(f"{name} = {value} must be finite and {bound}")
     if delay not in (0, 1):
         raise InvalidParameterError(f"delay = {delay!r} samples; supported: 0, 1")
     tr = trajectory.transition

@@ -50,8 +50,6 @@ def add_stability_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def _loop(args: argparse.Namespace, params):
-    from tsa_topp import InvalidParameterError
-
     from .controller import ReferenceGains, Sensors
     from .estimators import VelocityEstimator
     from .plant import PlantConfig
@@ -60,12 +58,8 @@ def _loop(args: argparse.Namespace, params):
     cfg = PlantConfig(params=params) if args.damping is None else PlantConfig(params=params, damping_ratio=args.damping)
     if args.velocity is None:
         sensors = Sensors(velocity_cutoff_hz=args.velocity_cutoff)
-    else:
-        try:
-            est = VelocityEstimator(args.velocity, args.velocity_cutoff, args.velocity_samples)
-        except InvalidParameterError as exc:
-            raise SystemExit(f"tsa-topp: {exc}") from None
-        sensors = Sensors(velocity=est)
+    else:  # a bad estimator setting is an InvalidParameterError: one line, exit 2, as everywhere
+        sensors = Sensors(velocity=VelocityEstimator(args.velocity, args.velocity_cutoff, args.velocity_samples))
     gains = lqr_schedule(config=cfg) if args.gains == "lqr" else ReferenceGains(units=args.units, params=params)
     return cfg, sensors, gains
 

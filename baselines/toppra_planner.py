@@ -40,6 +40,7 @@ from tsa_topp.phase_plane import PhasePlaneProfile, phase_plane_profile, profile
 from tsa_topp.trajectory import Trajectory
 from tsa_topp.transition import Transition
 from tsa_topp.backoff import plan_with_backoff
+from tsa_topp.checks import require_instance, require_int
 
 from . import toppra_rows as rows
 from .toppra_rows import NodeData, SIDES, theta_gridpoints
@@ -206,6 +207,7 @@ def toppra_profile(
     ------
     InvalidParameterError, InfeasibleTransitionError, PlannerError
     """
+    require_instance("transition", transition, Transition)
     N = _check_int("gridpoints", gridpoints, 10)
     its = _check_int("max_iterations", max_iterations, 1)
     wrapper = _check_solver(solver)
@@ -227,10 +229,7 @@ def toppra_profile(
     return ToppraProfile(prof, tuple(durations), t_lin, t_solve)
 
 
-def _check_int(name: str, value: Any, minimum: int) -> int:
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < minimum:
-        raise InvalidParameterError(f"{name} = {value!r} must be an integer >= {minimum}")
-    return int(value)
+_check_int = require_int
 
 
 # --------------------------------------------------------------------------- trajectory
@@ -289,6 +288,7 @@ def plan_toppra(
     PlannerError — toppra failed, or the continuous plan could not be made feasible
     """
     t0 = time.perf_counter()
+    require_instance("transition", transition, Transition)
     try:
         convert = PARAMETRIZERS[parametrizer]
     except (KeyError, TypeError):

@@ -192,6 +192,9 @@ class TorqueConstraint(_BoundedQuadratic):
     def bounds(self):
         return -self.limits.max_torque, self.limits.max_torque
 
+    def describe(self) -> str:
+        return f"|torque| <= max_torque = {self.limits.max_torque * 1e3:.4g} mN·m"
+
     def ratio(self, p, X, Xd, Xdd, direction):
         """|τ| / τ_n (≤ 1 when kept)."""
         return np.abs(self.quantity(p, X, Xd, Xdd, direction)) / self.limits.max_torque
@@ -209,6 +212,9 @@ class TensionConstraint(_BoundedQuadratic):
 
     def bounds(self):
         return self.limits.min_tension, np.inf
+
+    def describe(self) -> str:
+        return f"tension >= min_tension = {self.limits.min_tension:.4g} N"
 
     def ratio(self, p, X, Xd, Xdd, direction):
         """T / T_min (≥ 1 when kept)."""
@@ -262,6 +268,16 @@ class TimeScaling:
             c_lo, c_hi = con.accel_bounds(sub, sd, coeffs[:, index])
             lo, hi = np.maximum(lo, c_lo), np.minimum(hi, c_hi)
         return lo, hi
+
+    def binding(self, k: int, sd: float, upper: bool = True) -> str:
+        """Which acceleration constraint sets the upper (or lower) s̈ bound at grid point ``k``
+        and path speed ``sd``, described with its limit (for error messages)."""
+        sub = PathGrid(self.transition, self.grid.s[k:k + 1])
+        ends = [con.accel_bounds(sub, sd, coeffs[:, k:k + 1])
+                for con, coeffs in zip(self.acceleration_constraints, self._coeffs)]
+        pick = np.argmin if upper else np.argmax
+        j = int(pick([float(e[1 if upper else 0][0]) for e in ends]))
+        return self.acceleration_constraints[j].describe()
 
     def node_bounds(self, k: int, sd: float) -> tuple[float, float]:
         """:meth:`accel_bounds` at one grid point, on Python floats.

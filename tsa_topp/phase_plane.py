@@ -33,6 +33,7 @@ from .params import Limits
 from .trajectory import Trajectory
 from .transition import Transition
 from .backoff import plan_with_backoff
+from .checks import require_instance, require_int
 
 __all__ = ["PhasePlaneProfile", "phase_plane_profile", "plan_phase_plane", "DEFAULT_GRIDPOINTS"]
 
@@ -127,9 +128,8 @@ def phase_plane_profile(
     ------
     InfeasibleTransitionError — the controllable set empties somewhere along the path.
     """
-    if isinstance(gridpoints, bool) or not isinstance(gridpoints, (int, np.integer)) or gridpoints < 10:
-        raise InvalidParameterError(f"gridpoints = {gridpoints!r} must be an integer >= 10")
-    s = _grid(int(gridpoints))
+    require_instance("transition", transition, Transition)
+    s = _grid(require_int("gridpoints", gridpoints, 10))
     K = s.size - 1
     ds_k = np.diff(s)
     ts = TimeScaling(transition, s, limits)
@@ -179,15 +179,16 @@ def phase_plane_profile(
         if x1 < -1e-12 * max(x0, 1.0):
             raise InfeasibleTransitionError(
                 f"the motion stalls before X = {ts.grid.X[k + 1] * 1e3:.4g} mm (s = {s[k + 1]:.4f}): "
-                f"the largest admissible s̈ there is {u:.4g} 1/s² < 0 (torque bound "
-                f"{ts.limits.max_torque * 1e3:.4g} mN·m too low to carry the payload on)"
+                f"the largest admissible s̈ there is {u:.4g} 1/s² < 0, set by "
+                f"{ts.binding(k + 1, math.sqrt(x0))}"
             )
         x1 = max(x1, 0.0)
         u_k[k] = (x1 - x0) / (2.0 * ds)
         xf[k + 1] = x1
     if xf[1] <= 0.0:
         raise InfeasibleTransitionError(
-            f"the payload cannot leave rest at X = {transition.start * 1e3:.4g} mm within the limits"
+            f"the payload cannot leave rest at X = {transition.start * 1e3:.4g} mm: "
+            f"{ts.binding(0, 0.0)} admits no acceleration towards the goal"
         )
     sd = np.sqrt(xf)
     with np.errstate(divide="ignore"):
@@ -195,7 +196,8 @@ def phase_plane_profile(
     if not np.all(np.isfinite(dt)):
         k = int(np.flatnonzero(~np.isfinite(dt))[0])
         raise InfeasibleTransitionError(
-            f"the profile stalls (ṡ = 0) at X = {ts.grid.X[k] * 1e3:.4g} mm (s = {s[k]:.4f})"
+            f"the profile stalls (ṡ = 0) at X = {ts.grid.X[k] * 1e3:.4g} mm (s = {s[k]:.4f}), held by "
+            f"{ts.binding(k, 0.0)}"
         )
     return PhasePlaneProfile(s, sd, u_k, dt, np.sqrt(x_max), np.sqrt(xb))
 
@@ -225,6 +227,8 @@ def plan_phase_plane(transition: Transition, gridpoints: int = DEFAULT_GRIDPOINT
     InfeasibleTransitionError, PlannerError
     """
     t0 = time.perf_counter()
+    require_instance("transition", transition, Transition)
+    require_int("gridpoints", gridpoints, 10)
 
     def plan_at(margin: float) -> Trajectory:
         limits = transition.limits.tightened(margin) if margin else None

@@ -18,6 +18,7 @@ from typing import Any
 import numpy as np
 
 from . import model
+from .checks import require_instance, require_int
 from .errors import InvalidParameterError
 from .transition import Transition
 
@@ -59,6 +60,7 @@ class Trajectory:
     """
 
     def __init__(self, transition: Transition, breaks, coeffs, info: dict[str, Any] | None = None):
+        require_instance("Trajectory.transition", transition, Transition)
         breaks = np.asarray(breaks, dtype=float)
         coeffs = np.atleast_2d(np.asarray(coeffs, dtype=float))
         if breaks.ndim != 1 or breaks.size < 2 or coeffs.shape[1] != breaks.size - 1:
@@ -133,7 +135,14 @@ class Trajectory:
         )
 
     def evaluate(self, t) -> TrajectorySamples:
-        """States and model quantities at times ``t`` [s] (array_like, shape (M,))."""
+        """States and model quantities at times ``t`` [s] (array_like, shape (M,)); outside
+        [0, t_f] the payload is at rest at the nearer end. Non-finite times are refused."""
+        try:
+            t = np.atleast_1d(np.asarray(t, dtype=float))
+        except (TypeError, ValueError):
+            raise InvalidParameterError(f"Trajectory.evaluate: times must be numbers [s], got {t!r}") from None
+        if not np.all(np.isfinite(t)):
+            raise InvalidParameterError("Trajectory.evaluate: times must be finite [s]")
         return self._samples(t)
 
     def sample(self, rate_hz: float = 1000.0) -> TrajectorySamples:
@@ -156,6 +165,8 @@ class Trajectory:
         min_samples : int — lower bound on the total sample count
         per_piece : int — lower bound on the samples in each piece (≥ 2)
         """
+        require_int("min_samples", min_samples, 1)
+        require_int("per_piece", per_piece, 2)
         n = self.breaks.size - 1
         m = max(per_piece, 2, int(np.ceil(min_samples / n)))
         frac = np.linspace(0.0, 1.0, m)

@@ -5,6 +5,7 @@ import math
 from dataclasses import dataclass, field
 
 from . import model
+from .checks import require_instance
 from .errors import InfeasibleTransitionError, InvalidParameterError
 from .params import Limits, TSAParams
 
@@ -40,6 +41,8 @@ class Transition:
     limits: Limits = field(default_factory=Limits)
 
     def __post_init__(self) -> None:
+        require_instance("Transition.params", self.params, TSAParams)
+        require_instance("Transition.limits", self.limits, Limits)
         lo, hi = MIN_CONTRACTION, self.params.max_contraction
         for name in ("start", "goal"):
             x = getattr(self, name)

@@ -15,7 +15,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .checks import require_instance, require_int
 from .constraints import MotorSpeedConstraint, TensionConstraint, TorqueConstraint
+from .errors import InvalidParameterError
 from .trajectory import Trajectory
 from .transition import Transition
 
@@ -120,7 +122,11 @@ def verify(
     -------
     VerificationReport
     """
-    tr = trajectory.transition if transition is None else transition
+    require_instance("trajectory", trajectory, Trajectory)
+    tr = trajectory.transition if transition is None else require_instance("transition", transition, Transition)
+    if isinstance(tol, bool) or not isinstance(tol, (int, float)) or not 0.0 <= tol < 1.0:
+        raise InvalidParameterError(f"tol = {tol!r} must be a number in [0, 1)")
+    require_int("min_samples", min_samples, 1)
     p, lim, d = tr.params, tr.limits, tr.direction
     smp = trajectory.dense(min_samples)
     checks: dict[str, ConstraintCheck] = {}

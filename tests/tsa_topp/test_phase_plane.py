@@ -4,7 +4,8 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from tsa_topp import InfeasibleTransitionError, InvalidParameterError, Limits, Transition, plan_phase_plane, verify
+from tsa_topp import (InfeasibleTransitionError, InvalidParameterError, Limits, Transition, TSAParams,
+                      plan_phase_plane, verify)
 from tsa_topp.phase_plane import phase_plane_profile
 
 from ..problems import LIMIT_SETS, reference_transition, spread_transitions
@@ -59,11 +60,16 @@ def test_bad_gridpoints():
 
 def test_empty_admissible_set_is_a_typed_error():
     # limits passed past the Transition's own rest check: the planner still refuses, naming where
-    with pytest.raises(InfeasibleTransitionError, match=r"stalls before X = [\d.]+ mm.*torque bound 15 mN"):
+    with pytest.raises(InfeasibleTransitionError, match=r"stalls before X = [\d.]+ mm.*set by \|torque\| <= max_torque = 15 mN"):
         # 15 mN·m cannot hold the payload beyond ~25 mm: momentum alone does not reach 45 mm
         phase_plane_profile(Transition(0.005, 0.045), limits=Limits(max_torque=15e-3))
     with pytest.raises(InfeasibleTransitionError, match=r"no admissible acceleration at rest at X = 5 mm"):
         phase_plane_profile(reference_transition(), limits=Limits(min_tension=30.0))
+    # T_min at the resting tension of a downward move: nothing may accelerate the payload down
+    p = TSAParams()
+    rest = Transition(0.03, 0.005, p, Limits(min_tension=p.mass * p.gravity - p.payload_coulomb))
+    with pytest.raises(InfeasibleTransitionError, match=r"at X = 30 mm: tension >= min_tension = 18 N admits no acceleration"):
+        phase_plane_profile(rest)
 
 
 @pytest.mark.parametrize("K", [20, 100, 300])

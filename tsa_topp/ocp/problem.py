@@ -28,6 +28,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from ..checks import require_instance, require_int
 from ..errors import InvalidParameterError
 from ..params import Limits, TSAParams
 
@@ -68,9 +69,9 @@ class OCPProblem:
     solver: str
 
     def __post_init__(self) -> None:
-        n = self.intervals
-        if isinstance(n, bool) or not isinstance(n, int) or n < MIN_INTERVALS:
-            raise InvalidParameterError(f"intervals = {n!r} must be an integer >= {MIN_INTERVALS}")
+        require_instance("params", self.params, TSAParams)
+        require_instance("limits", self.limits, Limits)
+        require_int("intervals", self.intervals, MIN_INTERVALS)
         if self.variant not in VARIANTS:
             raise InvalidParameterError(
                 f"OCP variant {self.variant!r} unknown; valid: {', '.join(VARIANTS)}"
