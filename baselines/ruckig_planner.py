@@ -74,15 +74,17 @@ from typing import Any, Sequence
 import numpy as np
 import ruckig
 
+from tsa_topp.checks import require_instance, require_int
 from tsa_topp.constraints import TimeScaling
 from tsa_topp.errors import InfeasibleTransitionError, InvalidParameterError, PlannerError
 from tsa_topp.trajectory import Trajectory
 from tsa_topp.transition import Transition
-from tsa_topp.verify import VerificationReport, verify
+from tsa_topp.verify import DEFAULT_TOL, VerificationReport, verify
 
 __all__ = [
     "DEFAULT_MAX_JERK",
     "EXPANSION_RTOL",
+    "JERK_RANGE",
     "RuckigLimits",
     "guaranteed_limits",
     "ruckig_trajectory",
@@ -135,12 +137,24 @@ class RuckigLimits:
         return RuckigLimits(self.max_velocity * fv, self.max_acceleration * fa, self.min_acceleration * fd)
 
 
+#: Jerk range ruckig is trusted with [m/s³]. Its documentation (docs.ruckig.com, "Numerical
+#: Stability") guarantees kinematic limits to 1e-12 absolute and asks for limits below 1e9; a limit
+#: it keeps to our 1e-6 relative tolerance must therefore be at least 1e-12 / 1e-6.
+JERK_RANGE = (1e-12 / DEFAULT_TOL, 1e9)
+
+
 def _check_jerk(max_jerk: Any) -> float:
     if isinstance(max_jerk, bool) or not isinstance(max_jerk, (int, float, np.floating, np.integer)):
         raise InvalidParameterError(f"max_jerk = {max_jerk!r} must be a number [m/s³]")
     j = float(max_jerk)
     if not math.isfinite(j) or j <= 0.0:
         raise InvalidParameterError(f"max_jerk = {j} m/s³ must be finite and > 0")
+    lo, hi = JERK_RANGE
+    if not lo <= j <= hi:
+        raise InvalidParameterError(
+            f"max_jerk = {j:g} m/s³ is outside [{lo:g}, {hi:g}] m/s³, the range in which ruckig keeps "
+            f"its limits to the verifier's relative tolerance {DEFAULT_TOL:g}"
+        )
     return j
 
 
@@ -256,9 +270,9 @@ def guaranteed_limits(transition: Transition, max_jerk: float = DEFAULT_MAX_JERK
         start and stop everywhere on the stroke under the limits).
     """
     j = _check_jerk(max_jerk)
+    require_instance("transition", transition, Transition)
     for name, n in (("x_nodes", x_nodes), ("v_nodes", v_nodes)):
-        if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 2:
-            raise InvalidParameterError(f"{name} = {n!r} must be an integer >= 2")
+        require_int(name, n, 2)
     ts = TimeScaling(transition, np.linspace(0.0, 1.0, int(x_nodes)))
     v_ceiling = float(np.min(ts.sd_max())) * abs(transition.delta)
     speeds = np.linspace(0.0, v_ceiling, int(v_nodes))
@@ -403,7 +417,7 @@ def plan_ruckig(transition: Transition, max_jerk: float = DEFAULT_MAX_JERK, expa
     Parameters
     ----------
     transition : Transition
-    max_jerk : float — payload jerk limit |X⃛| ≤ max_jerk [m/s³]
+    max_jerk : float — payload jerk limit |X⃛| ≤ max_jerk [m/s³], in :data:`JERK_RANGE`
     expand : bool — expand the guaranteed limits up to the verify boundary (module docstring);
         False returns the plan under the guaranteed limits
     rtol : float — relative resolution of the expansion, in (0, 0.1]
@@ -421,12 +435,15 @@ def plan_ruckig(transition: Transition, max_jerk: float = DEFAULT_MAX_JERK, expa
 
     Raises
     ------
-    InvalidParameterError — max_jerk ≤ 0, NaN or infinite; rtol outside (0, 0.1]
+    InvalidParameterError — max_jerk NaN, infinite or outside :data:`JERK_RANGE`; rtol outside (0, 0.1]
     InfeasibleTransitionError — no constant limits keep the constraints on this segment
     PlannerError — ruckig error result (code in the message), or the guaranteed plan fails verify
     """
     t0 = time.perf_counter()
+    require_instance("transition", transition, Transition)
     j = _check_jerk(max_jerk)
+    if not isinstance(expand, bool):
+        raise InvalidParameterError(f"expand = {expand!r} must be True or False")
     if isinstance(rtol, bool) or not isinstance(rtol, (int, float)) or not 0.0 < rtol <= 0.1:
         raise InvalidParameterError(f"rtol = {rtol!r} must be a number in (0, 0.1]")
     base = guaranteed_limits(transition, j)

@@ -31,8 +31,9 @@ from ..phase_plane import phase_plane_profile, profile_to_trajectory
 from ..trajectory import Trajectory
 from ..transition import Transition
 from ..backoff import plan_with_backoff
+from ..checks import require_instance, require_int
 from .problem import DEFAULT_SMOOTHING, OCPProblem, check_weight
-from .transcription import Transcription, build
+from .transcription import DEFAULT_MAX_ITER, Transcription, build
 
 __all__ = ["OCPPlanner", "OCPSolution", "get_planner", "plan_ocp", "plan_ocp_jerk", "initial_guess"]
 
@@ -120,7 +121,8 @@ class OCPPlanner:
 
     # --- solve ---------------------------------------------------------------------------------
     def solve(self, transition: Transition, smoothing_weight: float | None = None,
-              warm_start: Trajectory | None = None, max_jerk: float | None = None) -> Trajectory:
+              warm_start: Trajectory | None = None, max_jerk: float | None = None,
+              max_iter: int = DEFAULT_MAX_ITER) -> Trajectory:
         """Plan ``transition``; see :func:`plan_ocp` for the parameters and the returned info."""
         t0 = time.perf_counter()
         pb = self.problem
@@ -135,6 +137,7 @@ class OCPPlanner:
             if isinstance(max_jerk, bool) or not isinstance(max_jerk, (int, float)) \
                     or not math.isfinite(max_jerk) or max_jerk <= 0:
                 raise InvalidParameterError(f"max_jerk = {max_jerk!r} m/s³ must be finite and > 0")
+        require_int("max_iter", max_iter, 1)
         tr = self.transcription
         case = (transition.start, transition.goal, w, max_jerk)
         margin0 = MARGIN_AT_100 * (100.0 / pb.intervals) ** 2
@@ -167,7 +170,7 @@ class OCPPlanner:
             if st["lam_x"] is not None:
                 args.update(lam_x0=st["lam_x"], lam_g0=st["lam_g"])
             try:
-                solver = tr.solver(warm=st["lam_x"] is not None)
+                solver = tr.solver(warm=st["lam_x"] is not None, max_iter=int(max_iter))
                 res = solver(**args)
             except RuntimeError as exc:  # CasADi raises on evaluation errors (NaN in the model)
                 raise PlannerError(f"{pb.solver} failed on {pb.variant} (N = {pb.intervals}): {exc}") from None
@@ -218,7 +221,8 @@ def get_planner(params: TSAParams, limits: Limits, intervals: int, variant: str,
 
 
 def plan_ocp(transition: Transition, intervals: int = 100, smoothing_weight: float = DEFAULT_SMOOTHING["ocp"],
-             solver: str = "ipopt", warm_start: Trajectory | None = None) -> Trajectory:
+             solver: str = "ipopt", warm_start: Trajectory | None = None,
+             max_iter: int = DEFAULT_MAX_ITER) -> Trajectory:
     """The published smooth time-optimal OCP (double integrator on s̈, cost E16).
 
     Parameters
@@ -229,6 +233,8 @@ def plan_ocp(transition: Transition, intervals: int = 100, smoothing_weight: flo
     solver : str — ``"ipopt"`` or ``"fatrop"``
     warm_start : Trajectory, optional — a previous plan of the same configuration (primal-dual warm
         start) or any plan of the transition (resampled at the nodes); default: phase-plane bang-bang
+    max_iter : int — solver iterations allowed per NLP solve (IPOPT/fatrop ``max_iter``), ≥ 1; a
+        hard cap on the re-planning time, reached it is a PlannerError naming the status
 
     Returns
     -------
@@ -238,18 +244,19 @@ def plan_ocp(transition: Transition, intervals: int = 100, smoothing_weight: flo
 
     Raises
     ------
-    InvalidParameterError — malformed option (negative/NaN weight, N < 10, unknown solver)
+    InvalidParameterError — malformed option (negative/NaN weight, N < 10, unknown solver, max_iter < 1)
     InfeasibleTransitionError — no plan exists within the limits
     PlannerError — the solver did not converge (status and iteration count in the message)
     """
     _check_transition(transition)
     planner = get_planner(transition.params, transition.limits, intervals, "ocp", solver)
-    return planner.solve(transition, smoothing_weight, warm_start)
+    return planner.solve(transition, smoothing_weight, warm_start, max_iter=max_iter)
 
 
 def plan_ocp_jerk(transition: Transition, intervals: int = 100,
                   smoothing_weight: float = DEFAULT_SMOOTHING["ocp-jerk"], max_jerk: float | None = None,
-                  solver: str = "ipopt", warm_start: Trajectory | None = None) -> Trajectory:
+                  solver: str = "ipopt", warm_start: Trajectory | None = None,
+                  max_iter: int = DEFAULT_MAX_ITER) -> Trajectory:
     """The jerk variant: triple integrator on s⃛, s̈ = 0 at both ends, cost t_f + w_x ∫ X⃛² dt.
 
     Parameters
@@ -258,7 +265,7 @@ def plan_ocp_jerk(transition: Transition, intervals: int = 100,
     intervals : int — N equal shooting intervals
     smoothing_weight : float — w_x [s⁶/m²], ≥ 0; the default is the 5 % knee of the Pareto sweep
     max_jerk : float, optional — hard payload jerk bound |X⃛| ≤ max_jerk [m/s³]
-    solver, warm_start : as in :func:`plan_ocp`
+    solver, warm_start, max_iter : as in :func:`plan_ocp`
 
     Returns
     -------
@@ -270,9 +277,8 @@ def plan_ocp_jerk(transition: Transition, intervals: int = 100,
     """
     _check_transition(transition)
     planner = get_planner(transition.params, transition.limits, intervals, "ocp-jerk", solver)
-    return planner.solve(transition, smoothing_weight, warm_start, max_jerk)
+    return planner.solve(transition, smoothing_weight, warm_start, max_jerk, max_iter)
 
 
 def _check_transition(transition: Any) -> None:
-    if not isinstance(transition, Transition):
-        raise InvalidParameterError(f"transition must be a Transition, got {type(transition).__name__}")
+    require_instance("transition", transition, Transition)

@@ -33,19 +33,21 @@ import numpy as np
 from .. import model
 from .problem import OCPProblem
 
-__all__ = ["Transcription", "build", "PARAMETERS"]
+__all__ = ["Transcription", "build", "PARAMETERS", "DEFAULT_MAX_ITER"]
 
 #: names of the entries of the parameter vector p, in order
 PARAMETERS = ("start", "delta", "direction", "t_ref", "weight", "margin")
 
 _H_BOUNDS = (1e-2, 1e2)  # h N / T_ref: the plan may take 1 % … 100 × the reference time
 
+#: Solver iteration cap per solve unless the caller sets one (``max_iter``).
+DEFAULT_MAX_ITER = 500
+
 _IPOPT_COMMON = {
     "print_level": 0,
     "sb": "yes",
     "tol": 1e-9,
     "constr_viol_tol": 1e-9,
-    "max_iter": 500,
     "mu_strategy": "adaptive",
 }
 _IPOPT_WARM = {
@@ -141,23 +143,25 @@ class Transcription:
             ubg += row_hi * n_rows
         return lbx, ubx, np.array(lbg), np.array(ubg)
 
-    def solver(self, warm: bool) -> ca.Function:
-        """The nlpsol for a cold start or a primal-dual warm start (built on first use, kept)."""
-        key = bool(warm) and self.problem.solver == "ipopt"
+    def solver(self, warm: bool, max_iter: int = DEFAULT_MAX_ITER) -> ca.Function:
+        """The nlpsol for a cold start or a primal-dual warm start, capped at ``max_iter``
+        iterations (each combination built on first use and kept: nlpsol options are fixed at
+        construction, and a solver object carries no state from one call to the next)."""
+        key = (bool(warm) and self.problem.solver == "ipopt", int(max_iter))
         if key not in self._solvers:
             _, _, lbg, ubg = self.bounds(0.0)
-            self._solvers[key] = _make_solver(self.problem, self.nlp, key, (lbg == ubg).tolist())
+            self._solvers[key] = _make_solver(self.problem, self.nlp, key[0], (lbg == ubg).tolist(), key[1])
         return self._solvers[key]
 
 
-def _make_solver(problem: OCPProblem, nlp: dict, warm: bool, equality: list) -> ca.Function:
+def _make_solver(problem: OCPProblem, nlp: dict, warm: bool, equality: list, max_iter: int) -> ca.Function:
     opts: dict = {"print_time": False, "error_on_fail": False}
     if problem.solver == "ipopt":
-        opts["ipopt"] = {**_IPOPT_COMMON, **(_IPOPT_WARM if warm else {})}
+        opts["ipopt"] = {**_IPOPT_COMMON, **(_IPOPT_WARM if warm else {}), "max_iter": max_iter}
     else:
         opts["structure_detection"] = "auto"
         opts["equality"] = equality
-        opts["fatrop"] = {"print_level": 0, "max_iter": 500}  # tol 1e-9 stalls its refinement
+        opts["fatrop"] = {"print_level": 0, "max_iter": max_iter}  # tol 1e-9 stalls its refinement
     return ca.nlpsol(f"tsa_{problem.variant.replace('-', '_')}_{problem.solver}_{problem.intervals}", problem.solver, nlp, opts)
 
 
