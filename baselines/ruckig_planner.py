@@ -102,6 +102,7 @@ EXPANSION_RTOL = 1e-3
 
 _X_NODES = 129
 _V_NODES = 65
+_SLOW_NODES = 12  # geometric speeds 1e-4 … 1 × the first uniform speed node
 _GRID_MARGIN = 1e-3  # relative back-off of the grid extrema (module docstring)
 _MAX_SWEEPS = 4
 _MAX_BRACKET_STEPS = 40
@@ -275,14 +276,20 @@ def guaranteed_limits(transition: Transition, max_jerk: float = DEFAULT_MAX_JERK
         require_int(name, n, 2)
     ts = TimeScaling(transition, np.linspace(0.0, 1.0, int(x_nodes)))
     v_ceiling = float(np.min(ts.sd_max())) * abs(transition.delta)
-    speeds = np.linspace(0.0, v_ceiling, int(v_nodes))
+    uniform = np.linspace(0.0, v_ceiling, int(v_nodes))
+    # slow speeds below the first uniform node: where friction and the holding torque leave only a
+    # sliver of acceleration at rest, it can close before v_ceiling / (v_nodes − 1) (extra nodes
+    # only refine the grid, so the running extrema stay exact at every node)
+    speeds = np.union1d(uniform, uniform[1] * np.geomspace(1e-4, 1.0, _SLOW_NODES, endpoint=False))
     a_lo, a_hi = _worst_case_curves(ts, speeds)
     ok = np.flatnonzero((a_lo < 0.0) & (a_hi > 0.0) & (speeds > 0.0))
     if ok.size == 0:
+        at = "at rest" if not (a_lo[0] < 0.0 < a_hi[0]) else f"at {speeds[1]:.3g} m/s (at rest [{a_lo[0]:.4g}, {a_hi[0]:.4g}])"
+        k = 0 if at == "at rest" else 1
         raise InfeasibleTransitionError(
             f"no constant limits keep the TSA's bounds from {transition.start * 1e3:.4g} mm to "
-            f"{transition.goal * 1e3:.4g} mm: at rest the worst-case admissible acceleration over the "
-            f"stroke is [{a_lo[0]:.4g}, {a_hi[0]:.4g}] m/s², which must contain both signs "
+            f"{transition.goal * 1e3:.4g} mm: {at} the worst-case admissible acceleration over the "
+            f"stroke is [{a_lo[k]:.4g}, {a_hi[k]:.4g}] m/s², which must contain both signs "
             f"(max_torque {transition.limits.max_torque * 1e3:.4g} mN·m, min_tension "
             f"{transition.limits.min_tension:.4g} N)"
         )

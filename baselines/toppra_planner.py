@@ -46,11 +46,13 @@ from . import toppra_rows as rows
 from .toppra_rows import NodeData, SIDES, theta_gridpoints
 
 __all__ = ["plan_toppra", "toppra_profile", "theta_gridpoints", "ToppraProfile", "SOLVERS",
-           "PARAMETRIZERS", "DEFAULT_GRIDPOINTS", "MAX_ITERATIONS"]
+           "PARAMETRIZERS", "DEFAULT_GRIDPOINTS", "MAX_ITERATIONS", "RowsTooStrictError", "FALLBACK_FACTOR"]
 
 DEFAULT_GRIDPOINTS = 400
 #: Re-linearization rounds allowed; the tests assert far fewer are used (see ``iterations``).
 MAX_ITERATIONS = 8
+#: grid refinement of the one retry when the rows (not the model) empty the controllable set
+FALLBACK_FACTOR = 2
 _RTOL = 1e-3              # stop when t_f moves by less than 0.1 %
 _MAX_MARGIN_ROUNDS = 8
 
@@ -112,6 +114,11 @@ def _check_solver(solver: Any) -> str:
     return wrapper
 
 
+class RowsTooStrictError(InfeasibleTransitionError):
+    """toppra's controllable set is empty under the conservative linear rows although the exact
+    model admits the move (a grid-specific corner: :func:`plan_toppra` retries on a finer grid)."""
+
+
 def _diagnose(node: NodeData, P, sense, K: np.ndarray, what: str) -> TSAToppError:
     """Typed error for an empty controllable set: where it broke, and whether the exact model
     (the phase-plane profile, same limits) agrees or only the rows fail."""
@@ -126,7 +133,7 @@ def _diagnose(node: NodeData, P, sense, K: np.ndarray, what: str) -> TSAToppErro
         return InfeasibleTransitionError(f"{what}: {where}; the exact model agrees: {exc}")
     upper = np.where(sense > 0, P[k], np.inf).min()
     j_lo = int(np.argmax(np.where(sense < 0, P[k], -np.inf)))
-    return InfeasibleTransitionError(
+    return RowsTooStrictError(
         f"{what}: {where}, although the exact model admits the move (phase-plane t_f = "
         f"{exact.duration * 1e3:.4g} ms): the conservative linear rows are too strict there; at rest "
         f"the torque row allows Ẍ <= {upper:.4g} m/s², the {SIDES[j_lo // 2][0]} row needs "
@@ -275,7 +282,9 @@ def plan_toppra(
     Returns
     -------
     Trajectory — ``info``: ``method`` ("toppra"), ``plan_time_s``, ``iterations`` (of the accepted
-    round; a back-off round starts from the previous profile), ``gridpoints``, ``solver``,
+    round; a back-off round starts from the previous profile), ``gridpoints``, ``gridpoints_used``
+    (``FALLBACK_FACTOR`` × gridpoints when the conservative rows emptied the controllable set on
+    the requested grid although the exact model admits the move; one retry), ``solver``,
     ``parametrizer``, ``margin`` (relative back-off that made
     the continuous plan feasible), ``rounds``, ``toppra_time_s`` (inside toppra),
     ``linearization_time_s`` (rows), ``first_iterate_duration_s``,
@@ -284,7 +293,8 @@ def plan_toppra(
     Raises
     ------
     InvalidParameterError — bad option (unknown solver or parametrizer names list the valid ones)
-    InfeasibleTransitionError — empty controllable set (exact, or only under the conservative rows)
+    InfeasibleTransitionError — empty controllable set (exact, or only under the conservative rows
+        on both grids: :class:`RowsTooStrictError`)
     PlannerError — toppra failed, or the continuous plan could not be made feasible
     """
     t0 = time.perf_counter()
@@ -296,12 +306,24 @@ def plan_toppra(
             f"unknown toppra parametrizer {parametrizer!r}; valid: {', '.join(PARAMETRIZERS)}"
         ) from None
     toppra, _ = _toppra()
-    state: dict[str, Any] = {"x_ref": None, "first": None, "toppra": 0.0, "lin": 0.0, "tp": None}
+    N = _check_int("gridpoints", gridpoints, 10)
+    state: dict[str, Any] = {"x_ref": None, "first": None, "toppra": 0.0, "lin": 0.0, "tp": None, "N": N}
+
+    def profile(limits):
+        # a back-off round starts from the previous round's profile: the limits barely moved
+        try:
+            return toppra_profile(transition, state["N"], solver, limits, max_iterations, x_ref=state["x_ref"])
+        except RowsTooStrictError:
+            # measured in the soak (tests/soak.py): 7 of 1,788 feasible moves, all with the empty set
+            # at the end splits (s > 0.998), each solved on 2 N; the next refusal is final
+            if state["N"] != N:
+                raise
+            state["N"], state["x_ref"] = FALLBACK_FACTOR * N, None
+            return toppra_profile(transition, state["N"], solver, limits, max_iterations)
 
     def plan_at(margin: float) -> Trajectory:
         limits = transition.limits.tightened(margin) if margin else None
-        # a back-off round starts from the previous round's profile: the limits barely moved
-        tp = toppra_profile(transition, gridpoints, solver, limits, max_iterations, x_ref=state["x_ref"])
+        tp = profile(limits)
         state["x_ref"] = tp.profile.sd**2
         if state["first"] is None:
             state["first"] = tp.durations[0]  # the cold start's first iterate
@@ -314,7 +336,7 @@ def plan_toppra(
     tp = state["tp"]
     traj.info.update(
         method="toppra", plan_time_s=time.perf_counter() - t0, iterations=tp.iterations,
-        gridpoints=int(gridpoints), solver=solver, parametrizer=parametrizer, margin=margin,
+        gridpoints=int(gridpoints), gridpoints_used=int(state["N"]), solver=solver, parametrizer=parametrizer, margin=margin,
         rounds=rounds, toppra_time_s=state["toppra"], linearization_time_s=state["lin"],
         first_iterate_duration_s=state["first"], durations_s=list(tp.durations),
     )
