@@ -7,7 +7,7 @@ BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 JOBS ?= 2
 
-.PHONY: report test bench clean
+.PHONY: report test bench soak clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -23,6 +23,10 @@ test: $(STAMP)
 
 bench: $(STAMP)
 	$(BIN)/python benchmarks/run_all.py
+
+# the long run of the planner contract: 2,000 random problems per planner (~30 min on 2 cores)
+soak: $(STAMP)
+	$(BIN)/python -m tests.soak --problems 2000 --workers $(JOBS) --out soak.json
 
 clean:
 	rm -rf $(VENV) report .pytest_cache

@@ -1,9 +1,11 @@
 """Problems shared by every test module: build transitions here, nowhere else."""
 from __future__ import annotations
 
+from dataclasses import dataclass, replace
+
 import numpy as np
 
-from tsa_topp import InfeasibleTransitionError, Limits, TSAParams, Transition
+from tsa_topp import MIN_CONTRACTION, InfeasibleTransitionError, Limits, TSAParams, Transition
 
 REFERENCE = Limits()
 TIGHT = Limits(max_torque=25e-3, max_speed=600.0, min_tension=8.0)
@@ -64,3 +66,135 @@ def min_jerk_trajectory(transition: Transition, duration: float):
     c = np.array([6.0 / d**5, -15.0 / d**4, 10.0 / d**3, 0.0, 0.0, 0.0]) * transition.delta
     c[-1] += transition.start
     return Trajectory(transition, [0.0, d], c[:, None], {"method": "min-jerk (test)"})
+
+
+# --------------------------------------------------------------------------- random problem space
+# One mapping from unit draws to a problem, driven by hypothesis in the suite and by a seeded numpy
+# generator in the soak (tests/soak.py), so both explore exactly the same space.
+
+#: Number of unit draws :func:`problem_from_unit` consumes.
+N_DRAWS = 11
+
+#: Bounds of the random limits: from tight-but-feasible to loose.
+TORQUE_RANGE = (22e-3, 50e-3)     # N·m
+SPEED_RANGE = (400.0, 2000.0)     # rad/s
+TENSION_RANGE = (1.0, 12.0)       # N
+PERTURBATION = 0.3                #: ± relative change of mass, L, r, K_r*, K_L*
+SHORT_STROKE = 0.5e-3             #: "short" strokes are ≤ this [m]
+
+
+@dataclass(frozen=True)
+class Problem:
+    """A generated planning problem, before the Transition checks it.
+
+    ``build()`` gives the Transition or raises the typed error a user would get (an end the limits
+    cannot hold at rest is an InfeasibleTransitionError, not a planner failure).
+    """
+
+    start: float
+    goal: float
+    params: TSAParams
+    limits: Limits
+    label: str
+
+    def build(self) -> Transition:
+        return Transition(self.start, self.goal, self.params, self.limits)
+
+
+def _lerp(lo: float, hi: float, u: float) -> float:
+    return lo + (hi - lo) * u
+
+
+def _log_lerp(lo: float, hi: float, u: float) -> float:
+    return float(np.exp(_lerp(np.log(lo), np.log(hi), u)))
+
+
+def problem_from_unit(u) -> Problem:
+    """Map ``N_DRAWS`` numbers in [0, 1] to a problem.
+
+    Ends: 20 % of starts within 1 mm of X = 0 (log-uniform down to MIN_CONTRACTION, where J → 0),
+    20 % within 2 mm of the 0.3 L bound, the rest uniform; strokes: 30 % short (≤ 0.5 mm,
+    log-uniform down to 1 µm), the rest uniform over the range; up or down with equal odds (the
+    other way when the range ends); limits uniform over the ranges above; in half of the problems
+    mass, L, r and the two stiffnesses are each scaled by a factor in [0.7, 1.3].
+    """
+    u = [min(max(float(v), 0.0), 1.0) for v in u]
+    if len(u) != N_DRAWS:
+        raise ValueError(f"problem_from_unit needs {N_DRAWS} draws, got {len(u)}")
+    nominal = TSAParams()
+    if u[6] < 0.5:
+        params, tag = nominal, "nominal"
+    else:
+        f = [1.0 + PERTURBATION * (2.0 * v - 1.0) for v in u[7:11]]
+        params = replace(nominal, mass=nominal.mass * f[0], length=nominal.length * f[1],
+                         radius=nominal.radius * f[2], k_radial=nominal.k_radial * f[3],
+                         k_axial=nominal.k_axial * f[3])
+        tag = "perturbed"
+    lo, hi = MIN_CONTRACTION, params.max_contraction
+    if u[0] < 0.2:
+        start, where = _log_lerp(lo, 1e-3, u[0] / 0.2), "near 0"
+    elif u[0] > 0.8:
+        start, where = _lerp(hi - 2e-3, hi, (u[0] - 0.8) / 0.2), "near 0.3 L"
+    else:
+        start, where = _lerp(lo, hi, (u[0] - 0.2) / 0.6), "mid"
+    up = u[2] < 0.5
+    room = hi - start if up else start - lo
+    if room < 1e-6:
+        up, room = not up, (hi - start if not up else start - lo)
+    if u[1] < 0.3:
+        stroke, length = min(_log_lerp(1e-6, SHORT_STROKE, u[1] / 0.3), room), "short"
+    else:
+        stroke, length = _lerp(1e-6, room, (u[1] - 0.3) / 0.7), "long"
+    goal = min(max(start + (stroke if up else -stroke), lo), hi)
+    limits = Limits(max_torque=_lerp(*TORQUE_RANGE, u[3]), max_speed=_lerp(*SPEED_RANGE, u[4]),
+                    min_tension=_lerp(*TENSION_RANGE, u[5]))
+    label = f"{where}, {length} {'up' if up else 'down'}, {tag} params"
+    return Problem(float(start), float(goal), params, limits, label)
+
+
+def problem_strategy():
+    """Hypothesis strategy of :class:`Problem` (the same space as the soak)."""
+    from hypothesis import strategies as st
+
+    return st.lists(st.floats(0.0, 1.0), min_size=N_DRAWS, max_size=N_DRAWS).map(problem_from_unit)
+
+
+def random_problems(n: int, seed: int = 0) -> list[Problem]:
+    """``n`` problems from a seeded generator (the soak's driver)."""
+    rng = np.random.default_rng(seed)
+    return [problem_from_unit(rng.uniform(size=N_DRAWS)) for _ in range(n)]
+
+
+#: Fixed cases every planner must handle: (start, goal) [m] under the reference device and limits.
+REFERENCE_CASES = {
+    "spec 5 -> 30 mm": (5e-3, 30e-3),
+    "spec 30 -> 5 mm": (30e-3, 5e-3),
+    "from the lowest end": (MIN_CONTRACTION, 10e-3),
+    "to the lowest end": (10e-3, MIN_CONTRACTION),
+    "1 µm near 0": (MIN_CONTRACTION, MIN_CONTRACTION + 1e-6),
+    "0.5 mm mid-stroke": (20e-3, 20.5e-3),
+    "full holdable stroke up": (1e-3, 48e-3),
+    "from 0.3 L down": (0.3 * 0.169, 40e-3),
+}
+
+
+def reference_cases() -> dict[str, Transition]:
+    return {name: Transition(a, b) for name, (a, b) in REFERENCE_CASES.items()}
+
+
+#: Moves the soak found refused although the exact model admits them (seed 2026; problem index),
+#: kept as regression cases: (start [m], goal [m], Limits), reference device.
+SOAK_FOUND = {
+    "toppra rows empty the end split (#191)": (0.02932370798925312, 0.029322534735005946,
+                                              Limits(0.028762518651209032, 1317.5861423922593, 8.406248222235462)),
+    "toppra rows empty the end split (#1727)": (0.04942317856176317, 0.049424350679787406,
+                                               Limits(0.03791357152812868, 1061.2628724706578, 1.7806362953945816)),
+    "ruckig box closes below the first speed node (#1765)": (0.012464076177603664, 0.04224188818735853,
+                                                             Limits(0.027585554395435696, 859.1816087475328,
+                                                                    3.2160518587454994)),
+}
+
+
+def soak_found(name: str) -> Transition:
+    start, goal, limits = SOAK_FOUND[name]
+    return Transition(start, goal, TSAParams(), limits)

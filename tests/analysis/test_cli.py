@@ -4,7 +4,6 @@ import json
 import subprocess
 import sys
 
-import pytest
 
 from analysis.cli import main
 from tsa_topp import TSAParams, save_toml
@@ -48,20 +47,6 @@ def test_params_file_changes_the_plan(capsys, tmp_path):
     _, out, _ = run(capsys, "plan", "--from", "5", "--to", "30", "--json", "--params", str(f))
     _, ref, _ = run(capsys, "plan", "--from", "5", "--to", "30", "--json")
     assert json.loads(out)["duration_s"] != json.loads(ref)["duration_s"]
-
-
-@pytest.mark.parametrize("argv, needle", [
-    (["--from", "5", "--to", "60"], "outside the operating range"),
-    (["--from", "5", "--to", "5"], "nothing to plan"),
-    (["--from", "5", "--to", "30", "--torque", "10"], "holding torque at the goal"),
-    (["--from", "30", "--to", "5", "--tension-min", "25"], "below min_tension = 25 N"),
-    (["--from", "5", "--to", "30", "--params", "/nonexistent.toml"], "cannot read"),
-    (["--from", "5", "--to", "30", "--intervals", "50"], "do not apply to method 'phase-plane'"),
-])
-def test_bad_input_is_one_line_exit_2(capsys, argv, needle):
-    code, out, err = run(capsys, "plan", *argv)
-    assert code == 2 and out == ""
-    assert len(err.strip().splitlines()) == 1 and needle in err and err.startswith("tsa-topp: error:")
 
 
 def test_console_script_entry_point():

@@ -1,0 +1,410 @@
+"""Bad input everywhere a user can reach it: one table, one expectation.
+
+A library call raises the project's typed error (:mod:`tsa_topp.errors`) with a message naming the
+quantity, its value and its bound; the CLI prints exactly one line on stderr and exits with 2.
+Never a raw exception, never ``None``. Each row below is a test case (its id is the first column;
+``test_the_table_lists_every_case`` keeps this table and the cases in step).
+
+Library
+=======
+=====================================  ================================  ==========================
+id                                     input                             expected
+=====================================  ================================  ==========================
+params-nan-mass                        TSAParams(mass=nan)               Invalid: "not finite"
+params-negative-mass                   TSAParams(mass=-1)                Invalid: "must be > 0"
+params-negative-friction               TSAParams(payload_viscous=-0.1)   Invalid: "must be >= 0"
+params-string-length                   TSAParams(length="169")           Invalid: "must be a number"
+params-none-radius                     TSAParams(radius=None)            Invalid: "must be a number"
+params-bool-mass                       TSAParams(mass=True)              Invalid: "must be a number"
+params-inf-stiffness                   TSAParams(k_axial=inf)            Invalid: "not finite"
+params-radius-above-length             TSAParams(radius=0.2)             Invalid: "below the string length"
+limits-zero-tension                    Limits(min_tension=0)             Invalid: "must be > 0"
+limits-inf-torque                      Limits(max_torque=inf)            Invalid: "not finite"
+limits-nan-speed                       Limits(max_speed=nan)             Invalid: "not finite"
+limits-string-torque                   Limits(max_torque="35e-3")        Invalid: "must be a number"
+transition-nan-start                   Transition(nan, 30 mm)            Invalid: "finite number"
+transition-string-goal                 Transition(5 mm, "30")            Invalid: "finite number"
+transition-at-zero                     Transition(0, 30 mm)              Invalid: "operating range"
+transition-beyond-0.3L                 Transition(5 mm, 60 mm)           Invalid: "operating range"
+transition-no-move                     Transition(5 mm, 5 mm)            Invalid: "nothing to plan"
+transition-params-type                 Transition(.., params="x")        Invalid: "must be a TSAParams"
+transition-limits-none                 Transition(.., limits=None)       Invalid: "must be a Limits"
+transition-cannot-hold                 45 mm under 20 mN·m               Infeasible: "holding torque"
+transition-tension-above-rest          T_min = 30 N                      Infeasible: "below min_tension"
+trajectory-transition-type             Trajectory("x", ..)               Invalid: "must be a Transition"
+trajectory-nan-coeffs                  Trajectory(.., [[nan]])           Invalid: "must be finite"
+trajectory-breaks-not-increasing       breaks [0, 0]                     Invalid: "increase strictly"
+trajectory-shapes                      3 breaks, 1 piece                 Invalid: "breaks of shape"
+evaluate-nan                           traj.evaluate(nan)                Invalid: "finite"
+evaluate-string                        traj.evaluate("x")                Invalid: "numbers"
+sample-zero-rate                       traj.sample(0)                    Invalid: "sample rate"
+csv-negative-rate                      traj.to_csv(f, rate_hz=-1)        Invalid: "sample rate"
+dense-zero                             traj.dense(0)                     Invalid: "min_samples"
+verify-type                            verify("x")                       Invalid: "must be a Trajectory"
+verify-transition-type                 verify(traj, transition="x")      Invalid: "must be a Transition"
+verify-negative-tol                    verify(traj, tol=-1)              Invalid: "tol"
+registry-unknown-planner               registry.plan(tr, "nope")         Invalid: lists the names
+planner-not-a-transition[<name>]       every planner, "x"                Invalid: "must be a Transition"
+planner-unknown-option[<name>]         every planner, bogus=1            Invalid: "do not apply"
+phase-plane-gridpoints-3               gridpoints=3                      Invalid: ">= 10"
+phase-plane-gridpoints-float           gridpoints=100.0                  Invalid: "integer"
+toppra-gridpoints-bool                 gridpoints=True                   Invalid: "integer"
+toppra-unknown-solver                  solver="nope"                     Invalid: lists the solvers
+toppra-solver-int                      solver=3                          Invalid: "unknown toppra solver"
+toppra-unknown-parametrizer            parametrizer="nope"               Invalid: lists them
+toppra-zero-iterations                 plan_toppra(max_iterations=0)     Invalid: "max_iterations"
+ruckig-zero-jerk                       max_jerk=0                        Invalid: "max_jerk"
+ruckig-nan-jerk                        max_jerk=nan                      Invalid: "max_jerk"
+ruckig-string-jerk                     max_jerk="500"                    Invalid: "max_jerk"
+ruckig-vanishing-jerk                  max_jerk=1e-9                     Invalid: "outside [1e-06, 1e+09]"
+ruckig-huge-jerk                       max_jerk=1e10                     Invalid: "outside"
+ruckig-rtol                            plan_ruckig(rtol=0.5)             Invalid: "rtol"
+ruckig-expand-string                   plan_ruckig(expand="no")          Invalid: "True or False"
+ocp-intervals-5                        intervals=5                       Invalid: ">= 10"
+ocp-intervals-float                    intervals=10.0                    Invalid: "integer"
+ocp-negative-weight                    smoothing_weight=-1               Invalid: "smoothing_weight"
+ocp-nan-weight                         smoothing_weight=nan              Invalid: "smoothing_weight"
+ocp-string-weight                      smoothing_weight="1e-7"           Invalid: "smoothing_weight"
+ocp-unknown-solver                     solver="snopt"                    Invalid: lists the solvers
+ocp-zero-max-iter                      max_iter=0                        Invalid: "max_iter"
+ocp-float-max-iter                     max_iter=2.5                      Invalid: "max_iter"
+ocp-warm-start-type                    warm_start="x"                    Invalid: "warm_start"
+ocp-jerk-negative-jerk                 max_jerk=-1                       Invalid: "max_jerk"
+ocp-planner-params-type                OCPPlanner("x", Limits())         Invalid: "must be a TSAParams"
+ocp-planner-other-limits               solve() under other limits        Invalid: "differ"
+plant-negative-damping                 PlantConfig(damping_ratio=-1)     Invalid: ">= 0"
+plant-string-damping                   PlantConfig(damping_ratio="x")    Invalid: ">= 0"
+plant-zero-saturation                  PlantConfig(max_torque=0)         Invalid: "> 0"
+plant-params-type                      PlantConfig(params="x")           Invalid: "must be a TSAParams"
+sensors-negative-counts                Sensors(counts_per_rev=-1)        Invalid: ">= 0"
+sensors-nan-cutoff                     Sensors(velocity_cutoff_hz=nan)   Invalid: "velocity_cutoff_hz"
+estimator-unknown                      VelocityEstimator("x")            Invalid: lists the kinds
+estimator-lowpass-without-cutoff       VelocityEstimator("lowpass1")     Invalid: "cutoff_hz"
+estimator-zero-samples                 ("average", samples=0)            Invalid: "samples"
+gains-unknown-units                    ReferenceGains(units="x")         Invalid: lists the readings
+=====================================  ================================  ==========================
+
+TOML parameter files (load_toml; the same reader behind every --params)
+=======================================================================
+=====================================  ================================  ==========================
+toml-missing-key                       no mass_kg                        Invalid: "missing key"
+toml-string-for-number                 mass_kg = "2 kg"                  Invalid: "must be a number"
+toml-negative                          mass_kg = -2.05                   Invalid: "must be > 0"
+toml-nan                               mass_kg = nan                     Invalid: "not finite"
+toml-inf                               k_axial_N = inf                   Invalid: "not finite"
+toml-bool                              mass_kg = true                    Invalid: "must be a number"
+toml-unknown-key                       mass_g                            Invalid: "unknown key"
+toml-unknown-table                     [extra]                           Invalid: "unknown table"
+toml-limits-missing-key                [limits] without min_tension_N    Invalid: "missing key"
+toml-limits-negative                   max_torque_Nm = -0.035            Invalid: "must be > 0"
+toml-syntax                            "[tsa"                            Invalid: "not valid TOML"
+toml-missing-file                      no such file                      Invalid: "cannot read"
+=====================================  ================================  ==========================
+
+Command line (each: exit 2, one line on stderr, nothing on stdout)
+==================================================================
+=====================================  ================================  ==========================
+cli-from-not-a-number                  plan --from x                     "invalid float value"
+cli-from-missing                       plan --to 30                      "required: --from"
+cli-from-nan                           plan --from nan                   "finite number"
+cli-to-beyond                          plan --to 60                      "operating range"
+cli-same-ends                          plan --from 5 --to 5              "nothing to plan"
+cli-torque-negative                    --torque -5                       "max_torque = -0.005"
+cli-torque-nan                         --torque nan                      "not finite"
+cli-torque-cannot-hold                 --torque 10                       "holding torque at the goal"
+cli-speed-zero                         --speed 0                         "max_speed = 0.0"
+cli-speed-inf                          --speed inf                       "not finite"
+cli-tension-negative                   --tension-min -1                  "min_tension = -1.0"
+cli-tension-above-rest                 --tension-min 25 (down)           "below min_tension = 25 N"
+cli-method-unknown                     --method nope                     "invalid choice"
+cli-gridpoints-small                   --gridpoints 3                    "gridpoints = 3"
+cli-gridpoints-float                   --gridpoints 2.5                  "invalid int value"
+cli-option-not-for-method              --intervals 50 (phase-plane)      "do not apply"
+cli-intervals-small                    --method ocp --intervals 5        "intervals = 5"
+cli-smoothing-negative                 --smoothing -1                    "smoothing_weight"
+cli-jerk-zero                          --method ruckig --jerk 0          "max_jerk"
+cli-jerk-vanishing                     --method ruckig --jerk 1e-9       "outside"
+cli-solver-unknown                     --method ocp --solver snopt       "snopt"
+cli-parametrizer-unknown               --method toppra --parametrizer x  "parametrizer"
+cli-max-iter-zero                      --method ocp --max-iter 0         "max_iter = 0"
+cli-max-iter-one                       --method ocp --max-iter 1         "Maximum_Iterations_Exceeded"
+cli-params-missing                     --params nope.toml                "cannot read"
+cli-params-bad                         --params (string for a number)    "must be a number"
+cli-export-unwritable                  --export /nonexistent/x.csv       "cannot write"
+cli-track-hold-negative                track --hold -1                   "hold = -1.0"
+cli-track-damping-nan                  track --damping nan               "damping_ratio = nan"
+cli-track-cutoff-negative              track --velocity-cutoff -5        "velocity_cutoff_hz"
+cli-track-samples-zero                 track --velocity average --velocity-samples 0   "samples = 0"
+cli-track-lowpass-no-cutoff            track --velocity lowpass1         "cutoff_hz"
+cli-track-gains-unknown                track --gains nope                "invalid choice"
+cli-track-units-unknown                track --units nope                "invalid choice"
+cli-stability-damping                  stability --damping -1            "damping_ratio"
+cli-stability-cutoff                   stability --velocity-cutoff 0     "velocity_cutoff_hz"
+cli-stability-params-bad               stability --params (bad)          "must be a number"
+cli-report-params-bad                  report --params (bad)             "must be a number"
+cli-report-params-missing              report --params nope.toml         "cannot read"
+cli-no-command                         (nothing)                         "required: command"
+cli-unknown-command                    nope                              "invalid choice"
+=====================================  ================================  ==========================
+
+``report --out`` unwritable is tested in tests/analysis/test_report.py (it needs a report run).
+"""
+from __future__ import annotations
+
+import math
+import re
+
+import pytest
+
+from analysis import registry
+from analysis.cli import main as cli_main
+from analysis.controller import ReferenceGains, Sensors
+from analysis.estimators import VelocityEstimator
+from analysis.plant import PlantConfig
+from baselines.ruckig_planner import plan_ruckig
+from baselines.toppra_planner import plan_toppra
+from tsa_topp import (InfeasibleTransitionError, InvalidParameterError, Limits, TSAParams, Trajectory,
+                      Transition, load_toml, plan_phase_plane, save_toml, verify)
+from tsa_topp.ocp.planner import OCPPlanner
+
+from ..problems import reference_transition
+
+Invalid, Infeasible = InvalidParameterError, InfeasibleTransitionError
+NAN, INF = math.nan, math.inf
+
+
+def _tr():
+    return reference_transition()
+
+
+_TRAJ = {}
+
+
+def _traj():
+    if "t" not in _TRAJ:
+        _TRAJ["t"] = plan_phase_plane(_tr(), gridpoints=200)
+    return _TRAJ["t"]
+
+
+LIBRARY = {
+    "params-nan-mass": (lambda: TSAParams(mass=NAN), Invalid, "mass = nan is not finite"),
+    "params-negative-mass": (lambda: TSAParams(mass=-1.0), Invalid, r"mass = -1.0 must be > 0"),
+    "params-negative-friction": (lambda: TSAParams(payload_viscous=-0.1), Invalid, "payload_viscous = -0.1 must be >= 0"),
+    "params-string-length": (lambda: TSAParams(length="169"), Invalid, "length must be a number"),
+    "params-none-radius": (lambda: TSAParams(radius=None), Invalid, "radius must be a number"),
+    "params-bool-mass": (lambda: TSAParams(mass=True), Invalid, "mass must be a number"),
+    "params-inf-stiffness": (lambda: TSAParams(k_axial=INF), Invalid, "k_axial = inf is not finite"),
+    "params-radius-above-length": (lambda: TSAParams(radius=0.2), Invalid, "below the string length"),
+    "limits-zero-tension": (lambda: Limits(min_tension=0.0), Invalid, "min_tension = 0.0 must be > 0"),
+    "limits-inf-torque": (lambda: Limits(max_torque=INF), Invalid, "max_torque = inf is not finite"),
+    "limits-nan-speed": (lambda: Limits(max_speed=NAN), Invalid, "max_speed = nan is not finite"),
+    "limits-string-torque": (lambda: Limits(max_torque="35e-3"), Invalid, "max_torque must be a number"),
+    "transition-nan-start": (lambda: Transition(NAN, 0.03), Invalid, "start = nan must be a finite number"),
+    "transition-string-goal": (lambda: Transition(0.005, "30"), Invalid, "goal = '30' must be a finite number"),
+    "transition-at-zero": (lambda: Transition(0.0, 0.03), Invalid, r"start = 0 mm .*outside the operating range \[0.1 mm"),
+    "transition-beyond-0.3L": (lambda: Transition(0.005, 0.06), Invalid, r"goal = 60 mm .*operating range .*50.7 mm"),
+    "transition-no-move": (lambda: Transition(0.005, 0.005), Invalid, "nothing to plan"),
+    "transition-params-type": (lambda: Transition(0.005, 0.03, "x"), Invalid, "Transition.params must be a TSAParams, got str"),
+    "transition-limits-none": (lambda: Transition(0.005, 0.03, limits=None), Invalid, "Transition.limits must be a Limits"),
+    "transition-cannot-hold": (lambda: Transition(0.005, 0.045, limits=Limits(max_torque=20e-3)), Infeasible,
+                               r"holding torque at the goal \(45 mm\) is [\d.]+ mN·m, beyond max_torque = 20 mN·m"),
+    "transition-tension-above-rest": (lambda: Transition(0.005, 0.03, limits=Limits(min_tension=30.0)), Infeasible,
+                                      r"resting tension at the start \(5 mm\) is [\d.]+ N, below min_tension = 30 N"),
+    "trajectory-transition-type": (lambda: Trajectory("x", [0.0, 1.0], [[1.0]]), Invalid, "Trajectory.transition must be a Transition"),
+    "trajectory-nan-coeffs": (lambda: Trajectory(_tr(), [0.0, 1.0], [[NAN]]), Invalid, "must be finite"),
+    "trajectory-breaks-not-increasing": (lambda: Trajectory(_tr(), [0.0, 0.0], [[1.0]]), Invalid, "increase strictly"),
+    "trajectory-shapes": (lambda: Trajectory(_tr(), [0.0, 1.0, 2.0], [[1.0]]), Invalid, "breaks of shape"),
+    "evaluate-nan": (lambda: _traj().evaluate(NAN), Invalid, "times must be finite"),
+    "evaluate-string": (lambda: _traj().evaluate("x"), Invalid, "times must be numbers"),
+    "sample-zero-rate": (lambda: _traj().sample(0.0), Invalid, "sample rate = 0.0 Hz must be > 0"),
+    "csv-negative-rate": (lambda: _traj().to_csv("/nonexistent/never.csv", rate_hz=-1.0), Invalid, "sample rate = -1.0 Hz"),
+    "dense-zero": (lambda: _traj().dense(0), Invalid, "min_samples = 0 must be an integer >= 1"),
+    "verify-type": (lambda: verify("x"), Invalid, "trajectory must be a Trajectory, got str"),
+    "verify-transition-type": (lambda: verify(_traj(), transition="x"), Invalid, "transition must be a Transition"),
+    "verify-negative-tol": (lambda: verify(_traj(), tol=-1.0), Invalid, r"tol = -1.0 must be a number in \[0, 1\)"),
+    "registry-unknown-planner": (lambda: registry.plan(_tr(), "nope"), Invalid,
+                                 "unknown planner 'nope'; valid: " + ", ".join(registry.planner_names())),
+    "phase-plane-gridpoints-3": (lambda: registry.plan(_tr(), "phase-plane", gridpoints=3), Invalid, "gridpoints = 3 must be an integer >= 10"),
+    "phase-plane-gridpoints-float": (lambda: registry.plan(_tr(), "phase-plane", gridpoints=100.0), Invalid, "gridpoints = 100.0 must be an integer"),
+    "toppra-gridpoints-bool": (lambda: registry.plan(_tr(), "toppra", gridpoints=True), Invalid, "gridpoints = True must be an integer"),
+    "toppra-unknown-solver": (lambda: registry.plan(_tr(), "toppra", solver="nope"), Invalid, "unknown toppra solver 'nope'; valid: seidel"),
+    "toppra-solver-int": (lambda: registry.plan(_tr(), "toppra", solver=3), Invalid, "unknown toppra solver 3"),
+    "toppra-unknown-parametrizer": (lambda: registry.plan(_tr(), "toppra", parametrizer="nope"), Invalid,
+                                    "unknown toppra parametrizer 'nope'; valid: ParametrizeConstAccel, ParametrizeSpline"),
+    "toppra-zero-iterations": (lambda: plan_toppra(_tr(), max_iterations=0), Invalid, "max_iterations = 0 must be an integer >= 1"),
+    "ruckig-zero-jerk": (lambda: registry.plan(_tr(), "ruckig", max_jerk=0.0), Invalid, "max_jerk = 0.0 m/s³ must be finite and > 0"),
+    "ruckig-nan-jerk": (lambda: registry.plan(_tr(), "ruckig", max_jerk=NAN), Invalid, "max_jerk = nan"),
+    "ruckig-string-jerk": (lambda: registry.plan(_tr(), "ruckig", max_jerk="500"), Invalid, "max_jerk = '500' must be a number"),
+    "ruckig-vanishing-jerk": (lambda: registry.plan(_tr(), "ruckig", max_jerk=1e-9), Invalid,
+                              r"max_jerk = 1e-09 m/s³ is outside \[1e-06, 1e\+09\] m/s³"),
+    "ruckig-huge-jerk": (lambda: registry.plan(_tr(), "ruckig", max_jerk=1e10), Invalid, r"max_jerk = 1e\+10 m/s³ is outside"),
+    "ruckig-rtol": (lambda: plan_ruckig(_tr(), rtol=0.5), Invalid, r"rtol = 0.5 must be a number in \(0, 0.1\]"),
+    "ruckig-expand-string": (lambda: plan_ruckig(_tr(), expand="no"), Invalid, "expand = 'no' must be True or False"),
+    "ocp-intervals-5": (lambda: registry.plan(_tr(), "ocp", intervals=5), Invalid, "intervals = 5 must be an integer >= 10"),
+    "ocp-intervals-float": (lambda: registry.plan(_tr(), "ocp", intervals=10.0), Invalid, "intervals = 10.0 must be an integer"),
+    "ocp-negative-weight": (lambda: registry.plan(_tr(), "ocp", smoothing_weight=-1.0), Invalid, "smoothing_weight = -1.0 must be finite and >= 0"),
+    "ocp-nan-weight": (lambda: registry.plan(_tr(), "ocp-jerk", smoothing_weight=NAN), Invalid, "smoothing_weight = nan"),
+    "ocp-string-weight": (lambda: registry.plan(_tr(), "ocp-jerk", smoothing_weight="1e-7"), Invalid, "smoothing_weight = '1e-7' must be a number"),
+    "ocp-unknown-solver": (lambda: registry.plan(_tr(), "ocp", solver="snopt"), Invalid, "OCP solver 'snopt' unknown; valid: ipopt, fatrop"),
+    "ocp-zero-max-iter": (lambda: registry.plan(_tr(), "ocp", max_iter=0), Invalid, "max_iter = 0 must be an integer >= 1"),
+    "ocp-float-max-iter": (lambda: registry.plan(_tr(), "ocp-jerk", max_iter=2.5), Invalid, "max_iter = 2.5 must be an integer"),
+    "ocp-warm-start-type": (lambda: registry.get_planner("ocp").function(_tr(), warm_start="x"), Invalid, "warm_start must be a Trajectory"),
+    "ocp-jerk-negative-jerk": (lambda: registry.plan(_tr(), "ocp-jerk", max_jerk=-1.0), Invalid, "max_jerk = -1.0 m/s³ must be finite and > 0"),
+    "ocp-planner-params-type": (lambda: OCPPlanner("x", Limits()), Invalid, "params must be a TSAParams, got str"),
+    "ocp-planner-other-limits": (lambda: OCPPlanner(TSAParams(), Limits(), 20).solve(_tr().with_limits(Limits(max_torque=40e-3))),
+                                 Invalid, "params/limits differ"),
+    "plant-negative-damping": (lambda: PlantConfig(damping_ratio=-1.0), Invalid, "damping_ratio = -1.0 must be finite and >= 0"),
+    "plant-string-damping": (lambda: PlantConfig(damping_ratio="x"), Invalid, "damping_ratio = 'x' must be finite and >= 0"),
+    "plant-zero-saturation": (lambda: PlantConfig(max_torque=0.0), Invalid, r"max_torque = 0.0 must be > 0"),
+    "plant-params-type": (lambda: PlantConfig(params="x"), Invalid, "PlantConfig.params must be a TSAParams"),
+    "sensors-negative-counts": (lambda: Sensors(counts_per_rev=-1), Invalid, "counts_per_rev = -1 must be finite and >= 0"),
+    "sensors-nan-cutoff": (lambda: Sensors(velocity_cutoff_hz=NAN), Invalid, "velocity_cutoff_hz = nan Hz must be finite and > 0"),
+    "estimator-unknown": (lambda: VelocityEstimator("x"), Invalid, "velocity estimator 'x'; valid: difference"),
+    "estimator-lowpass-without-cutoff": (lambda: VelocityEstimator("lowpass1"), Invalid, "needs cutoff_hz > 0, got None"),
+    "estimator-zero-samples": (lambda: VelocityEstimator("average", samples=0), Invalid, "samples = 0 must be an int >= 1"),
+    "gains-unknown-units": (lambda: ReferenceGains(units="x"), Invalid, "gain units 'x'; valid: mNm-Jm"),
+}
+
+
+@pytest.mark.parametrize("case", list(LIBRARY))
+def test_library_input_is_a_typed_error_naming_value_and_bound(case):
+    call, error, match = LIBRARY[case]
+    with pytest.raises(error, match=match) as info:
+        call()
+    assert type(info.value) is error and "\n" not in str(info.value)
+
+
+@pytest.mark.parametrize("name", registry.planner_names())
+def test_every_planner_refuses_what_is_not_a_transition(name):
+    with pytest.raises(InvalidParameterError, match="transition must be a Transition, got str"):
+        registry.get_planner(name).function("x")
+
+
+@pytest.mark.parametrize("name", registry.planner_names())
+def test_every_planner_refuses_an_option_it_does_not_take(name):
+    with pytest.raises(InvalidParameterError, match=rf"option\(s\) bogus do not apply to method '{name}' \(accepted: "):
+        registry.plan(_tr(), name, bogus=1)
+
+
+# --------------------------------------------------------------------------- TOML
+def _edit(old: str, new: str):
+    return lambda s: s.replace(old, new)
+
+
+TOML = {
+    "toml-missing-key": (_edit("mass_kg = 2.05\n", ""), r"missing key\(s\) in \[tsa\]: mass_kg"),
+    "toml-string-for-number": (_edit("mass_kg = 2.05", 'mass_kg = "2 kg"'), r"TSAParams.mass must be a number, got '2 kg' \(str\)"),
+    "toml-negative": (_edit("mass_kg = 2.05", "mass_kg = -2.05"), "mass = -2.05 must be > 0"),
+    "toml-nan": (_edit("mass_kg = 2.05", "mass_kg = nan"), "mass = nan is not finite"),
+    "toml-inf": (lambda s: re.sub(r"k_axial_N = .*", "k_axial_N = inf", s), "k_axial = inf is not finite"),
+    "toml-bool": (_edit("mass_kg = 2.05", "mass_kg = true"), r"mass must be a number, got True"),
+    "toml-unknown-key": (_edit("mass_kg", "mass_g"), r"unknown key\(s\) in \[tsa\]: mass_g; valid: length_m"),
+    "toml-unknown-table": (lambda s: s + "[extra]\n", "unknown table"),
+    "toml-limits-missing-key": (lambda s: re.sub(r"min_tension_N = .*\n", "", s), r"missing key\(s\) in \[limits\]: min_tension_N"),
+    "toml-limits-negative": (lambda s: re.sub(r"max_torque_Nm = .*", "max_torque_Nm = -0.035", s), "max_torque = -0.035 must be > 0"),
+    "toml-syntax": (_edit("[tsa]", "[tsa"), "not valid TOML"),
+}
+
+
+def _param_file(tmp_path, edit=None):
+    f = tmp_path / "p.toml"
+    save_toml(f, TSAParams(), Limits())
+    if edit is not None:
+        f.write_text(edit(f.read_text()))
+    return f
+
+
+@pytest.mark.parametrize("case", list(TOML))
+def test_bad_parameter_file_is_a_typed_error_naming_file_key_and_value(tmp_path, case):
+    edit, match = TOML[case]
+    f = _param_file(tmp_path, edit)
+    with pytest.raises(InvalidParameterError, match=match) as info:
+        load_toml(f)
+    assert str(info.value).startswith(str(f))
+
+
+def test_toml_missing_file(tmp_path):
+    with pytest.raises(InvalidParameterError, match=r"nope.toml: cannot read parameter file \(No such file"):
+        load_toml(tmp_path / "nope.toml")
+
+
+# --------------------------------------------------------------------------- CLI
+PLAN = ["plan", "--from", "5", "--to", "30"]
+BAD_FILE = "@bad"  # replaced by a parameter file with a string for a number
+
+CLI = {
+    "cli-from-not-a-number": (["plan", "--from", "x", "--to", "30"], "argument --from: invalid float value: 'x'"),
+    "cli-from-missing": (["plan", "--to", "30"], "the following arguments are required: --from"),
+    "cli-from-nan": (["plan", "--from", "nan", "--to", "30"], "start = nan must be a finite number"),
+    "cli-to-beyond": (["plan", "--from", "5", "--to", "60"], "outside the operating range"),
+    "cli-same-ends": (["plan", "--from", "5", "--to", "5"], "nothing to plan"),
+    "cli-torque-negative": (PLAN + ["--torque", "-5"], "max_torque = -0.005 must be > 0"),
+    "cli-torque-nan": (PLAN + ["--torque", "nan"], "max_torque = nan is not finite"),
+    "cli-torque-cannot-hold": (PLAN + ["--torque", "10"], "holding torque at the goal"),
+    "cli-speed-zero": (PLAN + ["--speed", "0"], "max_speed = 0.0 must be > 0"),
+    "cli-speed-inf": (PLAN + ["--speed", "inf"], "max_speed = inf is not finite"),
+    "cli-tension-negative": (PLAN + ["--tension-min", "-1"], "min_tension = -1.0 must be > 0"),
+    "cli-tension-above-rest": (["plan", "--from", "30", "--to", "5", "--tension-min", "25"], "below min_tension = 25 N"),
+    "cli-method-unknown": (PLAN + ["--method", "nope"], "argument --method: invalid choice: 'nope'"),
+    "cli-gridpoints-small": (PLAN + ["--gridpoints", "3"], "gridpoints = 3 must be an integer >= 10"),
+    "cli-gridpoints-float": (PLAN + ["--gridpoints", "2.5"], "argument --gridpoints: invalid int value: '2.5'"),
+    "cli-option-not-for-method": (PLAN + ["--intervals", "50"], "do not apply to method 'phase-plane'"),
+    "cli-intervals-small": (PLAN + ["--method", "ocp", "--intervals", "5"], "intervals = 5 must be an integer >= 10"),
+    "cli-smoothing-negative": (PLAN + ["--method", "ocp", "--smoothing", "-1"], "smoothing_weight = -1.0"),
+    "cli-jerk-zero": (PLAN + ["--method", "ruckig", "--jerk", "0"], "max_jerk = 0.0 m/s³"),
+    "cli-jerk-vanishing": (PLAN + ["--method", "ruckig", "--jerk", "1e-9"], r"max_jerk = 1e-09 m/s³ is outside"),
+    "cli-solver-unknown": (PLAN + ["--method", "ocp", "--solver", "snopt"], "OCP solver 'snopt' unknown"),
+    "cli-parametrizer-unknown": (PLAN + ["--method", "toppra", "--parametrizer", "x"], "unknown toppra parametrizer 'x'"),
+    "cli-max-iter-zero": (PLAN + ["--method", "ocp", "--max-iter", "0"], "max_iter = 0 must be an integer >= 1"),
+    "cli-max-iter-one": (PLAN + ["--method", "ocp", "--max-iter", "1"], "status Maximum_Iterations_Exceeded after 1 iterations"),
+    "cli-params-missing": (PLAN + ["--params", "/nonexistent/nope.toml"], "cannot read parameter file"),
+    "cli-params-bad": (PLAN + ["--params", BAD_FILE], "mass must be a number"),
+    "cli-export-unwritable": (PLAN + ["--export", "/nonexistent/dir/x.csv"], "cannot write /nonexistent/dir/x.csv"),
+    "cli-track-hold-negative": (["track", "--from", "5", "--to", "30", "--hold", "-1"], "hold = -1.0 must be finite and >= 0 s"),
+    "cli-track-damping-nan": (["track", "--from", "5", "--to", "30", "--damping", "nan"], "damping_ratio = nan must be finite"),
+    "cli-track-cutoff-negative": (["track", "--from", "5", "--to", "30", "--velocity-cutoff", "-5"], "velocity_cutoff_hz = -5.0 Hz"),
+    "cli-track-samples-zero": (["track", "--from", "5", "--to", "30", "--velocity", "average", "--velocity-samples", "0"],
+                               "samples = 0 must be an int >= 1"),
+    "cli-track-lowpass-no-cutoff": (["track", "--from", "5", "--to", "30", "--velocity", "lowpass1"], "needs cutoff_hz > 0"),
+    "cli-track-gains-unknown": (["track", "--from", "5", "--to", "30", "--gains", "nope"], "argument --gains: invalid choice"),
+    "cli-track-units-unknown": (["track", "--from", "5", "--to", "30", "--units", "nope"], "argument --units: invalid choice"),
+    "cli-stability-damping": (["stability", "--damping", "-1"], "damping_ratio = -1.0 must be finite and >= 0"),
+    "cli-stability-cutoff": (["stability", "--velocity-cutoff", "0"], "velocity_cutoff_hz = 0.0 Hz"),
+    "cli-stability-params-bad": (["stability", "--params", BAD_FILE], "mass must be a number"),
+    "cli-report-params-bad": (["report", "--params", BAD_FILE, "--out", "@out"], "mass must be a number"),
+    "cli-report-params-missing": (["report", "--params", "/nonexistent/nope.toml", "--out", "@out"], "cannot read"),
+    "cli-no-command": ([], "the following arguments are required: command"),
+    "cli-unknown-command": (["nope"], "argument command: invalid choice: 'nope'"),
+}
+
+
+def _run(capsys, argv) -> tuple[int, str, str]:
+    try:
+        code = cli_main(argv)
+    except SystemExit as exc:  # argparse's own errors
+        code = exc.code
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+@pytest.mark.parametrize("case", list(CLI))
+def test_bad_cli_input_is_one_line_and_exit_2(tmp_path, capsys, case):
+    argv, needle = CLI[case]
+    bad = _param_file(tmp_path, _edit("mass_kg = 2.05", 'mass_kg = "2 kg"'))
+    argv = [str(bad) if a == BAD_FILE else str(tmp_path / "out") if a == "@out" else a for a in argv]
+    code, out, err = _run(capsys, argv)
+    assert code == 2 and out == "", (code, out, err)
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and needle in lines[0], err
+    assert lines[0].startswith("tsa-topp")
+    assert not (tmp_path / "out").exists()  # a bad report run leaves nothing behind
+
+
+def test_the_table_lists_every_case():
+    doc = __doc__
+    ids = set(LIBRARY) | set(TOML) | set(CLI) | {"toml-missing-file"}
+    missing = sorted(i for i in ids if not re.search(rf"^{re.escape(i)}\s", doc, re.M))
+    assert not missing, f"cases not in the module docstring: {missing}"
+    listed = set(re.findall(r"^([a-z][a-z0-9.\-]+(?:\[<name>\])?)\s{2,}", doc, re.M)) - {"id"}
+    extra = sorted(i for i in listed if i not in ids and not i.endswith("[<name>]"))
+    assert not extra, f"docstring rows without a case: {extra}"

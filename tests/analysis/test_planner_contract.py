@@ -1,0 +1,187 @@
+"""One contract for every registered planner (tests/contract.py), over generated problems.
+
+A planner joins these tests by registering in :mod:`analysis.registry`; nothing here names one
+except where a fault is injected into a specific solver. The problems come from the one problem
+space of tests/problems.py; the long run over the same space is ``python -m tests.soak`` (≥ 2,000
+problems per planner, ``make soak``). The in-suite examples are derandomized, so CI runs the
+examples that were run here; the soak varies the seed.
+"""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+
+from analysis import registry
+from baselines.ruckig_planner import plan_ruckig
+from baselines.toppra_planner import plan_toppra, toppra_profile
+from tsa_topp import (InfeasibleTransitionError, InvalidParameterError, Limits, PlannerError, TSAToppError,
+                      TSAParams, Transition, plan_phase_plane)
+from tsa_topp.ocp import plan_ocp, plan_ocp_jerk
+from tsa_topp.ocp.planner import get_planner
+
+from ..contract import ORDERINGS, TimeBound, run_planner, time_bound
+from ..problems import (REFERENCE_CASES, SOAK_FOUND, min_jerk_trajectory, problem_strategy, reference_cases,
+                        reference_transition, soak_found)
+
+PLANNERS = registry.planner_names()
+_EXAMPLES = 12  # per planner; with the OCP builds per random device ~1 s an example for the OCPs
+
+_SETTINGS = settings(max_examples=_EXAMPLES, deadline=None, derandomize=True, database=None,
+                     suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much])
+
+
+def _transition_or_none(problem):
+    try:
+        return problem.build()
+    except TSAToppError:  # the user's error, not the planner's: tests/analysis/test_bad_inputs.py
+        return None
+
+
+@pytest.mark.parametrize("name", PLANNERS)
+@_SETTINGS
+@given(problem=problem_strategy())
+def test_every_planner_plans_verifiably_or_refuses_with_a_typed_error(name, problem):
+    tr = _transition_or_none(problem)
+    if tr is None:
+        return
+    try:
+        bound = time_bound(tr)
+    except TSAToppError:
+        bound = None  # the phase plane refuses it: every planner must refuse or plan verifiably
+    out = run_planner(name, tr, bound)
+    assert out.kind != "violation", f"{problem.label}: {out.problems}"
+
+
+@pytest.mark.parametrize("case", list(REFERENCE_CASES))
+@pytest.mark.parametrize("name", PLANNERS)
+def test_every_planner_plans_the_reference_cases(name, case):
+    tr = reference_cases()[case]
+    out = run_planner(name, tr, time_bound(tr))
+    assert out.kind == "planned", f"{case}: {out.kind} {out.error} {out.message} {out.problems}"
+
+
+@_SETTINGS
+@given(problem=problem_strategy())
+def test_planners_agree_on_the_time_ordering(problem):
+    tr = _transition_or_none(problem)
+    if tr is None:
+        return
+    bound = time_bound(tr)
+    t = {}
+    for name in PLANNERS:
+        out = run_planner(name, tr, bound)
+        assert out.kind == "planned", f"{problem.label}: {name} {out.kind} {out.message} {out.problems}"
+        t[name] = out.duration
+    for fast, slow, slack in ORDERINGS:
+        assert t[slow] >= t[fast] * (1.0 - slack), f"{problem.label}: t_f({slow}) < t_f({fast})(1 - {slack}): {t}"
+    assert t["ruckig"] >= bound.lower
+
+
+# --------------------------------------------------------------------------- determinism
+_DETERMINISM = [reference_transition(), Transition(0.03, 0.005), Transition(0.0201, 0.0204, limits=Limits(min_tension=9.0))]
+
+
+def _plan(name: str, tr: Transition):
+    return registry.plan(tr, name)
+
+
+def _same(name: str, a, b) -> None:
+    if name in ("phase-plane", "toppra", "ruckig"):  # no iterative solver: bit for bit
+        assert np.array_equal(a.breaks, b.breaks) and np.array_equal(a.coeffs, b.coeffs), name
+    else:  # IPOPT: to its tolerance (tol 1e-9 on an O(1) objective)
+        assert abs(a.duration - b.duration) <= 1e-9 * a.duration, (a.duration, b.duration)
+        t = np.linspace(0.0, min(a.duration, b.duration), 500)
+        assert np.max(np.abs(a.evaluate(t).X - b.evaluate(t).X)) < 1e-9
+
+
+@pytest.mark.parametrize("name", PLANNERS)
+def test_same_problem_twice_gives_the_same_plan_in_any_order(name):
+    forward = [_plan(name, tr) for tr in _DETERMINISM]
+    again = _plan(name, _DETERMINISM[0])
+    backward = [_plan(name, tr) for tr in reversed(_DETERMINISM)][::-1]
+    _same(name, forward[0], again)
+    for a, b in zip(forward, backward):
+        _same(name, a, b)
+
+
+# --------------------------------------------------------------------------- solver faults
+@pytest.mark.parametrize("plan", [plan_ocp, plan_ocp_jerk], ids=["ocp", "ocp-jerk"])
+def test_ipopt_stopped_after_one_iteration_is_a_planner_error_and_leaves_the_solver_usable(plan):
+    tr = reference_transition()
+    before = plan(tr)
+    solver = get_planner(tr.params, tr.limits, 100, before.info["method"], "ipopt")
+    with pytest.raises(PlannerError, match=r"status Maximum_Iterations_Exceeded after 1 iterations"):
+        plan(tr, max_iter=1)
+    assert get_planner(tr.params, tr.limits, 100, before.info["method"], "ipopt") is solver  # the same object
+    _same("ocp", before, plan(tr))
+    # a warm start from the plan made before the fault is not spoiled by it either
+    warm = plan(tr, warm_start=before)
+    assert abs(warm.duration - before.duration) <= 1e-6 * before.duration
+
+
+def test_toppra_given_an_impossible_limit_refuses_and_plans_the_next_problem_alike():
+    tr = reference_transition()
+    before = plan_toppra(tr)
+    with pytest.raises(InfeasibleTransitionError, match=r"controllable set empty .*torque"):
+        toppra_profile(Transition(30e-3, 44e-3), limits=Limits(max_torque=20e-3))  # cannot hold 44 mm
+    p = TSAParams()
+    slack_bound = Limits(min_tension=p.mass * p.gravity - p.payload_coulomb)  # T_min = resting tension
+    with pytest.raises(InfeasibleTransitionError, match=r"tension >= min_tension"):
+        plan_toppra(Transition(30e-3, 5e-3, p, slack_bound))  # nothing may accelerate the payload down
+    _same("toppra", before, plan_toppra(tr))
+
+
+def test_ruckig_given_a_vanishing_jerk_refuses_and_plans_the_next_problem_alike():
+    tr = reference_transition()
+    before = plan_ruckig(tr)
+    with pytest.raises(InvalidParameterError, match=r"max_jerk = 1e-09 m/s³ is outside \[1e-06, 1e\+09\]"):
+        plan_ruckig(tr, max_jerk=1e-9)
+    _same("ruckig", before, plan_ruckig(tr))
+
+
+# --------------------------------------------------------------------------- the judge itself
+def _fake(monkeypatch, behaviour):
+    monkeypatch.setitem(registry.PLANNERS, "fake", registry.PlannerSpec("fake", behaviour, (), "test double"))
+
+
+def _raise(exc):
+    def planner(tr):
+        raise exc
+    return planner
+
+
+@pytest.mark.parametrize("behaviour, problem", [
+    (lambda tr: None, "returned NoneType"),
+    (lambda tr: min_jerk_trajectory(tr, 0.05), "verify: "),  # too fast: torque and tension broken
+    (_raise(RuntimeError("solver crashed")), "raw RuntimeError"),
+    (_raise(PlannerError("")), "message names nothing"),
+    (_raise(PlannerError("it went wrong\nbadly")), "message names nothing"),
+], ids=["none", "infeasible", "raw", "empty-message", "two-lines"])
+def test_the_contract_flags_what_it_forbids(monkeypatch, behaviour, problem):
+    _fake(monkeypatch, behaviour)
+    out = run_planner("fake", reference_transition(), None)
+    assert out.kind == "violation" and any(problem in p for p in out.problems), out
+
+
+def test_the_contract_accepts_a_typed_refusal_and_flags_a_plan_beating_t_f_star(monkeypatch):
+    _fake(monkeypatch, _raise(InfeasibleTransitionError("holding torque at the goal is 40 mN·m")))
+    assert run_planner("fake", reference_transition(), None).kind == "refused"
+    tr = reference_transition()
+    slow = min_jerk_trajectory(tr, 1.0)  # feasible, 1 s
+    _fake(monkeypatch, lambda t: slow)
+    assert run_planner("fake", tr, None).kind == "planned"
+    out = run_planner("fake", tr, TimeBound(1.2, 1.2))  # a (made-up) t_f* of 1.2 s, above its 1 s
+    assert out.kind == "violation" and "below t_f* lower bound" in out.problems[0]
+
+
+@pytest.mark.parametrize("case", list(SOAK_FOUND))
+def test_moves_the_soak_found_refused_now_plan(case):
+    tr = soak_found(case)
+    bound = time_bound(tr)
+    name = case.split()[0]
+    out = run_planner(name, tr, bound)
+    assert out.kind == "planned", out.message
+    if name == "toppra":  # planned on the fallback grid, as close to t_f* as on any other move
+        assert out.trajectory.info["gridpoints_used"] == 2 * out.trajectory.info["gridpoints"]
+        assert out.duration <= bound.t_2k * 1.005

@@ -1,0 +1,132 @@
+"""Long soak of the planner contract (tests/contract.py) over the random problem space of
+tests/problems.py: every registered planner on every problem.
+
+    python -m tests.soak --problems 2000 --workers 2 --out soak.json     (or: make soak)
+
+Prints, per planner: problems tried, planned, refused (by error type, with one message each) and
+violations (must be 0), then the cross-planner t_f ordering over the problems every planner
+planned. Exit status 1 when any violation was found.
+"""
+from __future__ import annotations
+
+import argparse
+import collections
+import json
+import multiprocessing as mp
+import sys
+import time
+from pathlib import Path
+
+if __package__ in (None, ""):  # run as a file: make the project importable
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+import numpy as np
+
+from analysis import registry
+from tests.contract import ORDERINGS, run_planner, time_bound
+from tests.problems import random_problems
+from tsa_topp import TSAToppError
+
+def _one(args) -> dict:
+    index, problem, planners = args
+    rec: dict = {"index": index, "label": problem.label, "start": problem.start, "goal": problem.goal}
+    try:
+        tr = problem.build()
+    except TSAToppError as exc:
+        rec["transition_error"] = f"{type(exc).__name__}: {exc}"
+        return rec
+    try:
+        bound = time_bound(tr)
+        rec["t_star_lower"] = bound.lower
+    except TSAToppError as exc:
+        bound = None
+        rec["bound_error"] = f"{type(exc).__name__}: {exc}"
+    out = {}
+    for name in planners:
+        t0 = time.perf_counter()
+        o = run_planner(name, tr, bound)
+        out[name] = {"kind": o.kind, "error": o.error, "message": o.message, "duration": o.duration,
+                     "problems": o.problems, "plan_time": time.perf_counter() - t0}
+    rec["planners"] = out
+    return rec
+
+
+def summarize(records: list[dict], planners: list[str]) -> tuple[str, int]:
+    lines = []
+    built = [r for r in records if "planners" in r]
+    refused_tr = collections.Counter(r["transition_error"].split(":")[0] for r in records if "transition_error" in r)
+    lines.append(f"problems generated: {len(records)}; refused by Transition: {len(records) - len(built)} "
+                 f"({dict(refused_tr)}); handed to the planners: {len(built)}")
+    violations = 0
+    for name in planners:
+        res = [r["planners"][name] for r in built]
+        kinds = collections.Counter(x["kind"] for x in res)
+        errs = collections.Counter(x["error"] for x in res if x["kind"] == "refused")
+        times = np.array([x["plan_time"] for x in res])
+        violations += kinds["violation"]
+        lines.append(f"\n{name}: tried {len(res)}, planned {kinds['planned']}, refused {kinds['refused']}, "
+                     f"violations {kinds['violation']}   (median call {np.median(times) * 1e3:.1f} ms)")
+        for err, n in errs.most_common():
+            example = next(x["message"] for x in res if x["error"] == err)
+            lines.append(f"    refused {n} x {err}, e.g. {example[:160]}")
+        for r in built:
+            x = r["planners"][name]
+            if x["kind"] == "violation":
+                lines.append(f"    VIOLATION #{r['index']} ({r['label']}, {r['start'] * 1e3:.5g} -> "
+                             f"{r['goal'] * 1e3:.5g} mm): {'; '.join(x['problems'])[:300]}")
+    all_planned = [r for r in built if all(r["planners"][n]["kind"] == "planned" for n in planners)]
+    lines.append(f"\nt_f ordering over the {len(all_planned)} problems every planner planned:")
+    for fast, slow, slack in ORDERINGS:
+        if fast not in planners or slow not in planners or not all_planned:
+            continue
+        q = np.array([r["planners"][slow]["duration"] / r["planners"][fast]["duration"] for r in all_planned])
+        broken = int(np.sum(q < 1.0 - slack))
+        lines.append(f"    t_f({slow}) >= t_f({fast}) x (1 - {slack:g}): broken on {broken}; "
+                     f"ratio min {q.min():.5f} median {np.median(q):.5f} max {q.max():.5f}")
+    for name in planners:
+        q = np.array([r["planners"][name]["duration"] / r["t_star_lower"] for r in built
+                      if r["planners"][name]["kind"] == "planned" and "t_star_lower" in r])
+        if q.size:
+            lines.append(f"    {name}: t_f / (t_f* lower bound) min {q.min():.5f} median {np.median(q):.5f} "
+                         f"max {q.max():.4f}")
+    return "\n".join(lines), violations
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--problems", type=int, default=2000, help="problems generated (default 2000)")
+    ap.add_argument("--seed", type=int, default=2026)
+    ap.add_argument("--planners", nargs="+", default=registry.planner_names(), choices=registry.planner_names())
+    ap.add_argument("--workers", type=int, default=2, help="processes (default 2)")
+    ap.add_argument("--out", metavar="FILE.json", help="write every record")
+    ap.add_argument("--summarize", metavar="FILE.json", help="only print the summary of a run written by --out")
+    args = ap.parse_args(argv)
+    if args.summarize:
+        records = json.loads(Path(args.summarize).read_text())
+        names = [n for n in args.planners if all(n in r.get("planners", {n: 0}) for r in records)]
+        text, violations = summarize(records, names)
+        print(f"soak records from {args.summarize}\n{text}")
+        return 1 if violations else 0
+    problems = random_problems(args.problems, args.seed)
+    jobs = [(i, p, args.planners) for i, p in enumerate(problems)]
+    t0 = time.perf_counter()
+    if args.workers > 1:
+        with mp.get_context("spawn").Pool(args.workers) as pool:
+            records = []
+            for k, rec in enumerate(pool.imap_unordered(_one, jobs, chunksize=4), 1):
+                records.append(rec)
+                if k % 100 == 0:
+                    print(f"  {k}/{len(jobs)} problems, {time.perf_counter() - t0:.0f} s", file=sys.stderr)
+    else:
+        records = [_one(j) for j in jobs]
+    records.sort(key=lambda r: r["index"])
+    text, violations = summarize(records, args.planners)
+    print(f"soak: {args.problems} problems, seed {args.seed}, {time.perf_counter() - t0:.0f} s wall, "
+          f"{args.workers} worker(s)\n{text}")
+    if args.out:
+        Path(args.out).write_text(json.dumps(records, indent=1))
+    return 1 if violations else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
