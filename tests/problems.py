@@ -192,6 +192,10 @@ SOAK_FOUND = {
     "ruckig box closes below the first speed node (#1765)": (0.012464076177603664, 0.04224188818735853,
                                                              Limits(0.027585554395435696, 859.1816087475328,
                                                                     3.2160518587454994)),
+    # holding torque at the start is 0.9967 τ_n: the back-off margin 0.0074 used to make the NLP infeasible
+    "ocp-jerk margin at a rest end near the holding limit (#631)": (0.05041235750733143, 0.00022283268949824936,
+                                                                    Limits(0.022881200264998743, 1101.444789662116,
+                                                                           11.12177934328644)),
 }
 
 

@@ -139,6 +139,12 @@ class Transcription:
                 lbg += end
                 ubg += end
             n_rows = per_stage if (k < N or order == 3) else 0
+            if order == 3 and k in (0, N):
+                # rows of a rest node are constants (s, ṡ, s̈ pinned): a margin guards nothing there
+                # and makes the NLP infeasible when the holding torque sits within it of τ_n
+                lbg += [-1.0, 1.0, -math.inf] * n_rows
+                ubg += [1.0, math.inf, 0.0] * n_rows
+                continue
             lbg += row_lo * n_rows
             ubg += row_hi * n_rows
         return lbx, ubx, np.array(lbg), np.array(ubg)
