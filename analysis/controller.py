@@ -55,6 +55,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from tsa_topp import InvalidParameterError, TSAParams, model
+from tsa_topp.checks import require_number
 
 from .estimators import VelocityEstimator
 
@@ -184,12 +185,9 @@ class Sensors:
 
     def __post_init__(self) -> None:
         for name in ("counts_per_rev", "linear_resolution", "noise_theta", "noise_X"):
-            v = getattr(self, name)
-            if not (v >= 0 and math.isfinite(v)):
-                raise InvalidParameterError(f"Sensors.{name} = {v} must be finite and >= 0")
-        fc = self.velocity_cutoff_hz
-        if fc is not None and not (fc > 0 and math.isfinite(fc)):
-            raise InvalidParameterError(f"velocity_cutoff_hz = {fc} Hz must be finite and > 0 (or None: raw difference)")
+            require_number(f"Sensors.{name}", getattr(self, name), 0.0)
+        if self.velocity_cutoff_hz is not None:  # None: the raw difference
+            require_number("velocity_cutoff_hz", self.velocity_cutoff_hz, 0.0, strict=True, unit="Hz")
 
     @property
     def theta_step(self) -> float:

@@ -57,7 +57,7 @@ import math
 from dataclasses import dataclass, field
 
 from tsa_topp import InvalidParameterError, TSAParams, TSAToppError, model
-from tsa_topp.checks import require_instance
+from tsa_topp.checks import require_instance, require_number
 
 __all__ = ["PlantConfig", "PlantState", "Plant", "PlantStepStats", "SimulationError", "DEFAULT_DAMPING_RATIO"]
 
@@ -103,21 +103,13 @@ class PlantConfig:
 
     def __post_init__(self) -> None:
         require_instance("PlantConfig.params", self.params, TSAParams)
-        bounds = {  # name: (lowest admissible, strict, in words); max_torque may be inf (no saturation)
-            "stiffness_scale": (0.0, True, "finite and > 0"),
-            "damping_ratio": (0.0, False, "finite and >= 0"),
-            "stiction_ratio": (1.0, False, "finite and >= 1"),
-            "max_torque": (0.0, True, "> 0 [N·m] (inf: no saturation)"),
-        }
-        for name, (lo, strict, words) in bounds.items():
-            v = getattr(self, name)
-            number = isinstance(v, (int, float)) and not isinstance(v, bool)
-            ok = number and not math.isnan(v) and (v > lo if strict else v >= lo) \
-                and (math.isfinite(v) or name == "max_torque")
-            if not ok:
-                raise InvalidParameterError(f"PlantConfig.{name} = {v!r} must be {words}")
-        if self.reference_load is not None and not (self.reference_load >= 0 and math.isfinite(self.reference_load)):
-            raise InvalidParameterError(f"PlantConfig.reference_load = {self.reference_load} N must be >= 0")
+        require_number("PlantConfig.stiffness_scale", self.stiffness_scale, 0.0, strict=True)
+        require_number("PlantConfig.damping_ratio", self.damping_ratio, 0.0)
+        require_number("PlantConfig.stiction_ratio", self.stiction_ratio, 1.0)
+        require_number("PlantConfig.max_torque", self.max_torque, 0.0, strict=True, unit="N·m",
+                       allow_inf=True)  # inf: no saturation
+        if self.reference_load is not None:  # None: m g
+            require_number("PlantConfig.reference_load", self.reference_load, 0.0, unit="N")
         if not (isinstance(self.substeps, int) and self.substeps >= 1):
             raise InvalidParameterError(f"PlantConfig.substeps = {self.substeps!r} must be an int >= 1")
 

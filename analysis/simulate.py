@@ -21,6 +21,7 @@ from typing import Any, Callable, Sequence
 import numpy as np
 
 from tsa_topp import InvalidParameterError, Trajectory
+from tsa_topp.checks import require_number
 
 from .controller import CONTROL_PERIOD, ReferenceGains, Sensors
 from .plant import Plant, PlantConfig, PlantState
@@ -145,10 +146,9 @@ def track(trajectory: Trajectory, gains: Callable[[float], Sequence[float]] | No
     """
     from .metrics import tracking_metrics  # metrics reads TrackingResult; imported late to avoid a cycle
 
-    for name, value, ok, bound in (("hold", hold, hold >= 0, ">= 0 s"), ("period", period, period > 0, "> 0 s"),
-                                   ("preview", preview, preview >= 0, ">= 0 samples")):
-        if not (ok and math.isfinite(value)):
-            raise InvalidParameterError(f"{name} = {value} must be finite and {bound}")
+    require_number("hold", hold, 0.0, unit="s")
+    require_number("period", period, 0.0, strict=True, unit="s")
+    require_number("preview", preview, 0.0, unit="samples")
     if delay not in (0, 1):
         raise InvalidParameterError(f"delay = {delay!r} samples; supported: 0, 1")
     tr = trajectory.transition

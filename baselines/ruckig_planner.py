@@ -284,8 +284,9 @@ def guaranteed_limits(transition: Transition, max_jerk: float = DEFAULT_MAX_JERK
     a_lo, a_hi = _worst_case_curves(ts, speeds)
     ok = np.flatnonzero((a_lo < 0.0) & (a_hi > 0.0) & (speeds > 0.0))
     if ok.size == 0:
-        at = "at rest" if not (a_lo[0] < 0.0 < a_hi[0]) else f"at {speeds[1]:.3g} m/s (at rest [{a_lo[0]:.4g}, {a_hi[0]:.4g}])"
-        k = 0 if at == "at rest" else 1
+        closed_at_rest = not (a_lo[0] < 0.0 < a_hi[0])
+        k = 0 if closed_at_rest else 1  # else it closes before the slowest speed node
+        at = "at rest" if closed_at_rest else f"at {speeds[1]:.3g} m/s (at rest [{a_lo[0]:.4g}, {a_hi[0]:.4g}])"
         raise InfeasibleTransitionError(
             f"no constant limits keep the TSA's bounds from {transition.start * 1e3:.4g} mm to "
             f"{transition.goal * 1e3:.4g} mm: {at} the worst-case admissible acceleration over the "

@@ -215,8 +215,8 @@ def toppra_profile(
     InvalidParameterError, InfeasibleTransitionError, PlannerError
     """
     require_instance("transition", transition, Transition)
-    N = _check_int("gridpoints", gridpoints, 10)
-    its = _check_int("max_iterations", max_iterations, 1)
+    N = require_int("gridpoints", gridpoints, 10)
+    its = require_int("max_iterations", max_iterations, 1)
     wrapper = _check_solver(solver)
     node = rows.node_data(transition, theta_gridpoints(transition, N), transition.limits if limits is None else limits)
     if x_ref is None:
@@ -234,9 +234,6 @@ def toppra_profile(
             break
         x_ref = sd * sd
     return ToppraProfile(prof, tuple(durations), t_lin, t_solve)
-
-
-_check_int = require_int
 
 
 # --------------------------------------------------------------------------- trajectory
@@ -306,7 +303,7 @@ def plan_toppra(
             f"unknown toppra parametrizer {parametrizer!r}; valid: {', '.join(PARAMETRIZERS)}"
         ) from None
     toppra, _ = _toppra()
-    N = _check_int("gridpoints", gridpoints, 10)
+    N = require_int("gridpoints", gridpoints, 10)
     state: dict[str, Any] = {"x_ref": None, "first": None, "toppra": 0.0, "lin": 0.0, "tp": None, "N": N}
 
     def profile(limits):
