@@ -45,8 +45,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from tsa_topp import model
-from tsa_topp.constraints import MotorSpeedConstraint, PathGrid, TensionConstraint, TorqueConstraint
+from tsa_topp.constraints import (MotorSpeedConstraint, PathGrid, TensionConstraint, TorqueConstraint,
+                                  theta_uniform_grid)
 from tsa_topp.errors import InfeasibleTransitionError, PlannerError
 from tsa_topp.params import Limits
 from tsa_topp.transition import Transition
@@ -320,12 +320,4 @@ def theta_gridpoints(transition: Transition, intervals: int) -> np.ndarray:
     both ends of a coarse end interval; the splits leave that to a negligible back-off
     (measured: worst t_f error at N = 400 on 12 moves 0.23 % → 0.14 %).
     """
-    p = transition.params
-    theta = np.linspace(model.theta_of_x(p, transition.start), model.theta_of_x(p, transition.goal), intervals + 1)
-    frac = 0.5 ** np.arange(_END_SPLITS, 0, -1)
-    head = theta[0] + (theta[1] - theta[0]) * frac
-    tail = theta[-1] - (theta[-1] - theta[-2]) * frac[::-1]
-    theta = np.concatenate([theta[:1], head, theta[1:-1], tail, theta[-1:]])
-    s = (model.x_of_theta(p, theta) - transition.start) / transition.delta
-    s[0], s[-1] = 0.0, 1.0
-    return s
+    return theta_uniform_grid(transition, intervals, _END_SPLITS)

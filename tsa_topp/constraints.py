@@ -39,6 +39,7 @@ from .params import Limits, TSAParams
 from .transition import Transition
 
 __all__ = [
+    "theta_uniform_grid",
     "PathGrid",
     "VelocityConstraint",
     "AccelerationConstraint",
@@ -52,6 +53,27 @@ __all__ = [
 # choice, these only keep the differences well conditioned.
 _V_REF = 0.1  # m/s
 _A_REF = 1.0  # m/s²
+
+
+def theta_uniform_grid(transition: Transition, intervals: int, end_splits: int) -> np.ndarray:
+    """Path parameters s_k uniform in the motor angle θ (E2), the first and last interval halved
+    ``end_splits`` times more; shape (intervals + 1 + 2 end_splits,), s_0 = 0, s_end = 1.
+
+    X ∝ θ² near zero twist (J ∝ √X), so a grid uniform in s is coarse exactly where the speed
+    ceiling J θ̇_n is small: from 0.1 mm, the phase plane's t_f at K = 2000 is 1 % above its limit
+    on a grid uniform in s and 0.15 % on this one. Leaving and reaching rest ṡ grows like √t, and
+    a constraint with a term linear in ṡ (viscous friction) can exceed its values at both ends of
+    a coarse end interval: the splits make that excess negligible at no cost elsewhere.
+    """
+    p = transition.params
+    theta = np.linspace(model.theta_of_x(p, transition.start), model.theta_of_x(p, transition.goal), intervals + 1)
+    frac = 0.5 ** np.arange(end_splits, 0, -1)
+    head = theta[0] + (theta[1] - theta[0]) * frac
+    tail = theta[-1] - (theta[-1] - theta[-2]) * frac[::-1]
+    theta = np.concatenate([theta[:1], head, theta[1:-1], tail, theta[-1:]])
+    s = (model.x_of_theta(p, theta) - transition.start) / transition.delta
+    s[0], s[-1] = 0.0, 1.0
+    return s
 
 
 @dataclass(frozen=True)

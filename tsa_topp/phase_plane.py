@@ -1,7 +1,8 @@
 r"""Exact phase-plane time-optimal plan (bang-bang), the reference t_f* of the project.
 
-Reachability on a grid s_k (uniform, k/K, with the end intervals split geometrically) in the (s, x = ṡ²) plane with s̈ = u_k constant on each
-interval, so x_{k+1} = x_k + 2 u_k Δs_k and the motion is exactly a chain of constant-acceleration
+Reachability on a grid s_k (K intervals uniform in the motor angle θ, the end intervals split
+geometrically: :func:`~tsa_topp.constraints.theta_uniform_grid`) in the (s, x = ṡ²) plane with
+s̈ = u_k constant on each interval, so x_{k+1} = x_k + 2 u_k Δs_k and the motion is exactly a chain of constant-acceleration
 pieces. On every interval u_k must lie in the exact admissible interval
 [s̈_min, s̈_max](s, ṡ) of :mod:`tsa_topp.constraints` (quadratic compliance and viscous terms
 solved, not linearized) **at both of its ends**, and x ≤ x_max(s) = min(ṡ_max², MVC) at the nodes.
@@ -27,7 +28,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .constraints import TimeScaling
+from .constraints import TimeScaling, theta_uniform_grid
 from .errors import InfeasibleTransitionError, InvalidParameterError
 from .params import Limits
 from .trajectory import Trajectory
@@ -45,7 +46,8 @@ _END_SPLITS = 12
 #: First back-off. Leaving rest, the torque inside the first pieces exceeds its node values by a
 #: relative ~1.3e-5 whatever the grid (measured on the reference and grid transitions; the excess
 #: is scale-invariant in the geometric end splits), so starting there saves a second plan on most
-#: moves for a t_f longer by ~3e-5 relative, ten times below the K = 2000 discretization error.
+#: moves for a t_f longer by ~3e-5 relative, eight times below the K = 2000 discretization error
+#: on 5 → 30 mm (on strokes below ~0.5 mm it is the larger one: toppra then plans ~4e-5 faster).
 _INITIAL_MARGIN = 3e-5
 
 
@@ -74,17 +76,6 @@ class PhasePlaneProfile:
     def duration(self) -> float:
         return float(np.sum(self.dt))
 
-
-def _grid(K: int) -> np.ndarray:
-    """Uniform grid of K intervals whose first and last interval are split geometrically.
-
-    Leaving rest, ṡ grows like sqrt(s) across the first interval, so a constraint with a term
-    linear in ṡ (viscous friction) can exceed its value at both ends of a coarse first piece;
-    halving that piece _END_SPLITS times makes the excess negligible at no cost elsewhere.
-    """
-    u = np.linspace(0.0, 1.0, K + 1)
-    head = u[1] * 0.5 ** np.arange(_END_SPLITS, 0, -1)
-    return np.concatenate([[0.0], head, u[1:-1], 1.0 - head[::-1], [1.0]])
 
 
 def _roof(ts: TimeScaling) -> np.ndarray:
@@ -121,7 +112,7 @@ def phase_plane_profile(
     Parameters
     ----------
     transition : Transition
-    gridpoints : int — number of uniform intervals K (≥ 10); the first and last are split further
+    gridpoints : int — number of intervals K (≥ 10), uniform in θ; the first and last are split further
     limits : Limits, optional — overrides ``transition.limits`` (used for back-off margins)
 
     Raises
@@ -129,7 +120,7 @@ def phase_plane_profile(
     InfeasibleTransitionError — the controllable set empties somewhere along the path.
     """
     require_instance("transition", transition, Transition)
-    s = _grid(require_int("gridpoints", gridpoints, 10))
+    s = theta_uniform_grid(transition, require_int("gridpoints", gridpoints, 10), _END_SPLITS)
     K = s.size - 1
     ds_k = np.diff(s)
     ts = TimeScaling(transition, s, limits)

@@ -38,6 +38,20 @@ def test_refinement_converges_at_first_order():
     assert 0 < err_2000 < 5e-4
 
 
+def test_refinement_from_near_zero_twist_converges_at_first_order():
+    # J ∝ √X near X = 0: on a grid uniform in s the K = 2000 plan from 0.11 mm was 1 % above its
+    # limit (found by the soak) and converged below first order; uniform in θ it is first order
+    tr = Transition(0.11e-3, 36e-3)
+    tf = np.array([phase_plane_profile(tr, K).duration for K in (1000, 2000, 4000, 8000)])
+    diffs = -np.diff(tf)
+    ratios = diffs[:-1] / diffs[1:]
+    assert np.all((ratios > 1.6) & (ratios < 2.4)), ratios
+    limit = tf[-1] - diffs[-1]
+    err_2000 = (tf[1] - limit) / limit
+    print(f"t_f(K) = {tf}, limit ≈ {limit:.7f} s, relative error at K=2000: {err_2000:.2e}")
+    assert 0 < err_2000 < 3e-3
+
+
 @pytest.mark.parametrize("field, factor", [("max_torque", 1.1), ("max_speed", 1.2), ("min_tension", 0.5)])
 @pytest.mark.parametrize("up", [True, False])
 def test_loosening_a_limit_never_lengthens(field, factor, up):
