@@ -120,11 +120,11 @@ def main(argv=None) -> int:
     else:
         records = [_one(j) for j in jobs]
     records.sort(key=lambda r: r["index"])
+    if args.out:  # first: the records outlive an interrupted print
+        Path(args.out).write_text(json.dumps(records, indent=1))
     text, violations = summarize(records, args.planners)
     print(f"soak: {args.problems} problems, seed {args.seed}, {time.perf_counter() - t0:.0f} s wall, "
           f"{args.workers} worker(s)\n{text}")
-    if args.out:
-        Path(args.out).write_text(json.dumps(records, indent=1))
     return 1 if violations else 0
 
 
