@@ -25,7 +25,7 @@ from ..problems import (REFERENCE_CASES, SOAK_FOUND, min_jerk_trajectory, proble
                         reference_transition, soak_found)
 
 PLANNERS = registry.planner_names()
-_EXAMPLES = 12  # per planner; with the OCP builds per random device ~1 s an example for the OCPs
+_EXAMPLES = 20  # per planner; an OCP example builds its NLP for the random device and limits (~1 s)
 
 _SETTINGS = settings(max_examples=_EXAMPLES, deadline=None, derandomize=True, database=None,
                      suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much])
@@ -114,7 +114,7 @@ def test_ipopt_stopped_after_one_iteration_is_a_planner_error_and_leaves_the_sol
     with pytest.raises(PlannerError, match=r"status Maximum_Iterations_Exceeded after 1 iterations"):
         plan(tr, max_iter=1)
     assert get_planner(tr.params, tr.limits, 100, before.info["method"], "ipopt") is solver  # the same object
-    _same("ocp", before, plan(tr))
+    _same(before.info["method"], before, plan(tr))
     # a warm start from the plan made before the fault is not spoiled by it either
     warm = plan(tr, warm_start=before)
     assert abs(warm.duration - before.duration) <= 1e-6 * before.duration
