@@ -294,13 +294,19 @@ def guaranteed_limits(transition: Transition, max_jerk: float = DEFAULT_MAX_JERK
             f"(max_torque {transition.limits.max_torque * 1e3:.4g} mN·m, min_tension "
             f"{transition.limits.min_tension:.4g} N)"
         )
-    best, best_t = None, math.inf
+    best, best_t, failure = None, math.inf, None
     for k in ok:
         shrink = 1.0 - _GRID_MARGIN
         lim = RuckigLimits(float(speeds[k]), float(a_hi[k]) * shrink, float(a_lo[k]) * shrink)
-        t = _calculate(_ruckig_input(transition, lim, j)).duration
+        try:
+            t = _calculate(_ruckig_input(transition, lim, j)).duration
+        except PlannerError as exc:  # ruckig rejects this candidate box (seen: step 1 on a 4 µm move); others remain
+            failure = exc
+            continue
         if t < best_t:
             best, best_t = lim, t
+    if best is None:
+        raise failure
     return best
 
 

@@ -182,7 +182,7 @@ def reference_cases() -> dict[str, Transition]:
     return {name: Transition(a, b) for name, (a, b) in REFERENCE_CASES.items()}
 
 
-#: Moves the soak found refused although the exact model admits them (seed 2026; problem index),
+#: Moves the soak found refused although the exact model admits them (seed 2026 unless noted; index),
 #: kept as regression cases: (start [m], goal [m], Limits), reference device.
 SOAK_FOUND = {
     "toppra rows empty the end split (#191)": (0.02932370798925312, 0.029322534735005946,
@@ -196,6 +196,10 @@ SOAK_FOUND = {
     "ocp-jerk margin at a rest end near the holding limit (#631)": (0.05041235750733143, 0.00022283268949824936,
                                                                     Limits(0.022881200264998743, 1101.444789662116,
                                                                            11.12177934328644)),
+    # seed 7: ruckig rejects one of the 74 candidate boxes (ErrorInvalidInput, step 1) of a 4 µm move
+    "ruckig rejects one candidate box (seed 7, #1538)": (0.0003870940647210016, 0.0003915388215894261,
+                                                         Limits(0.049207147400772706, 731.7679674807221,
+                                                                3.2536765388633655)),
 }
 
 
