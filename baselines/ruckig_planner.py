@@ -74,7 +74,7 @@ from typing import Any, Sequence
 import numpy as np
 import ruckig
 
-from tsa_topp.checks import require_instance, require_int
+from tsa_topp.checks import require_instance, require_int, require_positive
 from tsa_topp.constraints import TimeScaling
 from tsa_topp.errors import InfeasibleTransitionError, InvalidParameterError, PlannerError
 from tsa_topp.trajectory import Trajectory
@@ -145,11 +145,7 @@ JERK_RANGE = (1e-12 / DEFAULT_TOL, 1e9)
 
 
 def _check_jerk(max_jerk: Any) -> float:
-    if isinstance(max_jerk, bool) or not isinstance(max_jerk, (int, float, np.floating, np.integer)):
-        raise InvalidParameterError(f"max_jerk = {max_jerk!r} must be a number [m/s³]")
-    j = float(max_jerk)
-    if not math.isfinite(j) or j <= 0.0:
-        raise InvalidParameterError(f"max_jerk = {j} m/s³ must be finite and > 0")
+    j = require_positive("max_jerk", max_jerk, "m/s³")
     lo, hi = JERK_RANGE
     if not lo <= j <= hi:
         raise InvalidParameterError(

@@ -9,7 +9,7 @@ import numpy as np
 
 from .errors import InvalidParameterError
 
-__all__ = ["require_instance", "require_int", "require_number"]
+__all__ = ["require_instance", "require_int", "require_number", "require_positive"]
 
 
 def require_instance(name: str, value: Any, cls: type) -> Any:
@@ -30,6 +30,16 @@ def require_number(name: str, value: Any, minimum: float, strict: bool = False, 
     if not ok:
         raise InvalidParameterError(f"{name} = {value!r} must be {'a number ' if allow_inf else 'finite and '}{bound}")
     return float(value)
+
+
+def require_positive(name: str, value: Any, unit: str) -> float:
+    """``value`` as float if it is a finite number > 0 (a limit such as a jerk bound [``unit``])."""
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
+        raise InvalidParameterError(f"{name} = {value!r} must be a number [{unit}]")
+    v = float(value)
+    if not math.isfinite(v) or v <= 0.0:
+        raise InvalidParameterError(f"{name} = {v} {unit} must be finite and > 0")
+    return v
 
 
 def require_int(name: str, value: Any, minimum: int) -> int:

@@ -31,7 +31,7 @@ from ..phase_plane import phase_plane_profile, profile_to_trajectory
 from ..trajectory import Trajectory
 from ..transition import Transition
 from ..backoff import plan_with_backoff
-from ..checks import require_instance, require_int
+from ..checks import require_instance, require_int, require_positive
 from .problem import DEFAULT_SMOOTHING, OCPProblem, check_weight
 from .transcription import DEFAULT_MAX_ITER, Transcription, build
 
@@ -134,9 +134,7 @@ class OCPPlanner:
         if max_jerk is not None:
             if pb.order != 3:
                 raise InvalidParameterError("max_jerk applies to the ocp-jerk variant only")
-            if isinstance(max_jerk, bool) or not isinstance(max_jerk, (int, float)) \
-                    or not math.isfinite(max_jerk) or max_jerk <= 0:
-                raise InvalidParameterError(f"max_jerk = {max_jerk!r} m/s³ must be finite and > 0")
+            require_positive("max_jerk", max_jerk, "m/s³")
         require_int("max_iter", max_iter, 1)
         tr = self.transcription
         case = (transition.start, transition.goal, w, max_jerk)
@@ -248,7 +246,7 @@ def plan_ocp(transition: Transition, intervals: int = 100, smoothing_weight: flo
     InfeasibleTransitionError — no plan exists within the limits
     PlannerError — the solver did not converge (status and iteration count in the message)
     """
-    _check_transition(transition)
+    require_instance("transition", transition, Transition)
     planner = get_planner(transition.params, transition.limits, intervals, "ocp", solver)
     return planner.solve(transition, smoothing_weight, warm_start, max_iter=max_iter)
 
@@ -275,10 +273,6 @@ def plan_ocp_jerk(transition: Transition, intervals: int = 100,
     ------
     InvalidParameterError, InfeasibleTransitionError, PlannerError — as in :func:`plan_ocp`
     """
-    _check_transition(transition)
+    require_instance("transition", transition, Transition)
     planner = get_planner(transition.params, transition.limits, intervals, "ocp-jerk", solver)
     return planner.solve(transition, smoothing_weight, warm_start, max_jerk, max_iter)
-
-
-def _check_transition(transition: Any) -> None:
-    require_instance("transition", transition, Transition)

@@ -126,8 +126,9 @@ class Transcription:
             lbx[i: i + nz], ubx[i: i + nz] = lbz, ubz
             if k < N:
                 lbx[i + nz], ubx[i + nz] = -control_bound, control_bound
-        row_lo = [-(1.0 - margin), 1.0 + margin, -math.inf]
-        row_hi = [1.0 - margin, math.inf, 0.0]
+        def rows(m: float) -> tuple[list, list]:  # (lo, hi) of torque, tension, speed at margin m
+            return [-(1.0 - m), 1.0 + m, -math.inf], [1.0 - m, math.inf, 0.0]
+
         lbg, ubg = [], []
         per_stage = self.rows // 3
         for k in range(N + 1):
@@ -139,14 +140,11 @@ class Transcription:
                 lbg += end
                 ubg += end
             n_rows = per_stage if (k < N or order == 3) else 0
-            if order == 3 and k in (0, N):
-                # rows of a rest node are constants (s, ṡ, s̈ pinned): a margin guards nothing there
-                # and makes the NLP infeasible when the holding torque sits within it of τ_n
-                lbg += [-1.0, 1.0, -math.inf] * n_rows
-                ubg += [1.0, math.inf, 0.0] * n_rows
-                continue
-            lbg += row_lo * n_rows
-            ubg += row_hi * n_rows
+            # rows of a rest node (ocp-jerk: s, ṡ, s̈ pinned) are constants: a margin guards nothing
+            # there and makes the NLP infeasible when the holding torque sits within it of τ_n
+            lo, hi = rows(0.0 if order == 3 and k in (0, N) else margin)
+            lbg += lo * n_rows
+            ubg += hi * n_rows
         return lbx, ubx, np.array(lbg), np.array(ubg)
 
     def solver(self, warm: bool, max_iter: int = DEFAULT_MAX_ITER) -> ca.Function:
