@@ -1,31 +1,34 @@
 # Two commands do all the set-up on a fresh machine (Debian, Python 3.11):
-#   make report   create .venv, install the project, run its main job
-#   make test     create .venv if missing, run the whole test suite
+#   make report   create .venv, install the project with the report extra, write the report
+#   make test     create .venv if missing, install the test extra, run the whole test suite
 PYTHON ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
-STAMP := $(VENV)/.installed
 JOBS ?= 2
 
 .PHONY: report test bench soak clean
 
-$(STAMP): pyproject.toml
+$(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --upgrade pip
-	$(BIN)/python -m pip install -e '.[test]'
-	touch $(STAMP)
 
-report: $(STAMP)
+# one stamp per extra: each target installs what it needs, reinstalled when pyproject.toml changes
+$(VENV)/.installed-%: pyproject.toml | $(BIN)/python
+	$(BIN)/python -m pip install -e '.[$*]'
+	touch $@
+
+report: $(VENV)/.installed-report
 	$(BIN)/tsa-topp report --out report
 
-test: $(STAMP)
-	$(BIN)/python -m pytest -q -n $(JOBS) tests
+# --dist loadgroup: tests marked xdist_group(name) share one worker (the wheel is built once)
+test: $(VENV)/.installed-test
+	$(BIN)/python -m pytest -q -n $(JOBS) --dist loadgroup tests
 
-bench: $(STAMP)
+bench: $(VENV)/.installed-test
 	$(BIN)/python benchmarks/run_all.py
 
 # the long run of the planner contract: 2,000 random problems per planner (~30 min on 2 cores)
-soak: $(STAMP)
+soak: $(VENV)/.installed-test
 	$(BIN)/python -m tests.soak --problems 2000 --workers $(JOBS) --out soak.json
 
 clean:

@@ -10,8 +10,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any, Callable
 
-from baselines.ruckig_planner import plan_ruckig
-from baselines.toppra_planner import plan_toppra
+from tsa_topp.baselines.ruckig_planner import plan_ruckig
+from tsa_topp.baselines.toppra_planner import plan_toppra
 from tsa_topp import InvalidParameterError, Trajectory, Transition, plan_phase_plane
 from tsa_topp.ocp import plan_ocp, plan_ocp_jerk
 

@@ -2,7 +2,7 @@ r"""Ruckig (jerk-limited, time-optimal under constant limits) made safe for the 
 
 Ruckig plans a rest-to-rest move in payload space X under *constant* limits: |Ẋ| ≤ v̄,
 ā⁻ ≤ Ẍ ≤ ā⁺ (asymmetric, ā⁻ < 0 < ā⁺) and |X⃛| ≤ j̄. The TSA's limits vary along the stroke and
-with speed (spec E13–E15). This module derives constant limits that are guaranteed to keep them,
+with speed (docs/model.md E13–E15). This module derives constant limits that are guaranteed to keep them,
 then expands them as far as the exact :func:`~tsa_topp.verify.verify` allows.
 
 Guaranteed limits (derivation)
@@ -17,7 +17,7 @@ the minimum is at the lower end of the stroke (it is taken over the grid below, 
 both ends, so it is exact).
 
 *Torque and tension (E14, E15).* At fixed (X, Ẋ) the admissible Ẍ is one interval
-[Ẍ_lo, Ẍ_hi](X, Ẋ) (τ increases with Ẍ while T > 0, spec §1.2). It comes from
+[Ẍ_lo, Ẍ_hi](X, Ẋ) (τ increases with Ẍ while T > 0, docs/model.md §1.2). It comes from
 :meth:`TimeScaling.accel_bounds`, which works in s̈: Ẍ = Δ s̈, and the two ends swap for Δ < 0.
 Every Ẍ in [ā⁻, ā⁺] is admissible at every reachable (X, Ẋ) iff
 

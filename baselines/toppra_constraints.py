@@ -1,6 +1,6 @@
 """The TSA constraints as ``toppra`` constraint objects.
 
-Kept apart from :mod:`baselines.toppra_planner` because importing ``toppra`` also imports
+Kept apart from :mod:`tsa_topp.baselines.toppra_planner` because importing ``toppra`` also imports
 matplotlib (``toppra.algorithm`` does so at module level); the planner imports this module only
 when it plans, so importing the planner (and the registry) stays cheap and plot-free.
 

@@ -2,11 +2,11 @@ r"""Bang-bang baseline through ``toppra`` (TOPP-RA) with the TSA constraints as 
 
 The path is the straight 1-DoF line X(s) = X_i + s Δ, s ∈ [0, 1] (a toppra ``SplineInterpolator``
 through the two ends), on toppra gridpoints uniform in the motor angle θ, N intervals with the
-two end ones split 4 times more (:func:`~baselines.toppra_rows.theta_gridpoints`: X ∝ θ² near
+two end ones split 4 times more (:func:`~tsa_topp.baselines.toppra_rows.theta_gridpoints`: X ∝ θ² near
 zero twist, where a grid uniform in s is far too coarse; ṡ grows like √t leaving rest). The
 speed ceiling E13 is a path-varying bound on x = ṡ²; torque and tension are toppra
 ``LinearConstraint`` rows a u + b x + c ≤ 0 (u = s̈, x = ṡ²) that are proved conservative for
-the exact model at every reference profile (:mod:`baselines.toppra_rows` explains the math).
+the exact model at every reference profile (:mod:`tsa_topp.baselines.toppra_rows` explains the math).
 The plan:
 
 1. first reference x_r = x_top / 2 at every gridpoint (no solve needed); the first iterate is
@@ -33,7 +33,8 @@ from typing import Any, Callable
 
 import numpy as np
 
-from tsa_topp.errors import InfeasibleTransitionError, InvalidParameterError, PlannerError, TSAToppError
+from tsa_topp.errors import (InfeasibleTransitionError, InvalidParameterError, PlannerError, TSAToppError,
+                             require_extra)
 from tsa_topp.params import Limits
 from tsa_topp.phase_plane import DEFAULT_GRIDPOINTS as PHASE_PLANE_GRIDPOINTS
 from tsa_topp.phase_plane import PhasePlaneProfile, phase_plane_profile, profile_to_trajectory
@@ -91,6 +92,7 @@ class ToppraProfile:
 
 
 def _toppra():
+    require_extra("toppra", "toppra", "the toppra baseline")
     import toppra  # deferred: toppra imports matplotlib at module level
 
     from . import toppra_constraints
@@ -202,7 +204,7 @@ def toppra_profile(
     ----------
     transition : Transition
     gridpoints : int — number of path intervals N, ≥ 10 (toppra gets N + 9 gridpoints: the end
-        intervals are split further, :func:`~baselines.toppra_rows.theta_gridpoints`)
+        intervals are split further, :func:`~tsa_topp.baselines.toppra_rows.theta_gridpoints`)
     solver : str — toppra solver wrapper, a key of :data:`SOLVERS`
     limits : Limits, optional — overrides ``transition.limits`` (back-off margins)
     max_iterations : int — re-linearization rounds allowed (≥ 1); 1 gives the first iterate

@@ -22,11 +22,11 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from analysis.controller import ReferenceGains, Sensors  # noqa: E402
-from analysis.estimators import VelocityEstimator  # noqa: E402
-from analysis.plant import PlantConfig  # noqa: E402
-from analysis.simulate import track  # noqa: E402
-from analysis.stability import lqr_schedule  # noqa: E402
+from tsa_topp.analysis.testbed.controller import ReferenceGains, Sensors  # noqa: E402
+from tsa_topp.analysis.testbed.estimators import VelocityEstimator  # noqa: E402
+from tsa_topp.analysis.testbed.plant import PlantConfig  # noqa: E402
+from tsa_topp.analysis.testbed.simulate import track  # noqa: E402
+from tsa_topp.analysis.testbed.stability import lqr_schedule  # noqa: E402
 from tests.problems import reference_transition  # noqa: E402
 from tsa_topp import plan_phase_plane  # noqa: E402
 

@@ -28,7 +28,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from baselines.toppra_planner import plan_toppra, theta_gridpoints, toppra_profile  # noqa: E402
+from tsa_topp.baselines.toppra_planner import plan_toppra, theta_gridpoints, toppra_profile  # noqa: E402
 from timing import median_time  # noqa: E402
 from tsa_topp import TSAToppError, Transition, plan_phase_plane  # noqa: E402
 

@@ -18,7 +18,7 @@ from dataclasses import dataclass, field, fields
 
 import numpy as np
 
-from analysis import registry
+from tsa_topp.analysis import registry
 from tsa_topp import (InfeasibleTransitionError, InvalidParameterError, PlannerError, Trajectory,
                       Transition, TSAToppError, phase_plane_profile, verify)
 from tsa_topp.phase_plane import DEFAULT_GRIDPOINTS

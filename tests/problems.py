@@ -12,7 +12,7 @@ TIGHT = Limits(max_torque=25e-3, max_speed=600.0, min_tension=8.0)
 LOOSE = Limits(max_torque=45e-3, max_speed=1500.0, min_tension=2.0)
 LIMIT_SETS = {"reference": REFERENCE, "tight": TIGHT, "loose": LOOSE}
 
-#: The reference transition of the spec (5 mm -> 30 mm).
+#: The reference transition (docs/model.md §5.2) (5 mm -> 30 mm).
 def reference_transition(limits: Limits = REFERENCE, params: TSAParams | None = None) -> Transition:
     return Transition(5e-3, 30e-3, params or TSAParams(), limits)
 
@@ -167,8 +167,8 @@ def random_problems(n: int, seed: int = 0) -> list[Problem]:
 
 #: Fixed cases every planner must handle: (start, goal) [m] under the reference device and limits.
 REFERENCE_CASES = {
-    "spec 5 -> 30 mm": (5e-3, 30e-3),
-    "spec 30 -> 5 mm": (30e-3, 5e-3),
+    "reference 5 -> 30 mm": (5e-3, 30e-3),
+    "reference 30 -> 5 mm": (30e-3, 5e-3),
     "from the lowest end": (MIN_CONTRACTION, 10e-3),
     "to the lowest end": (10e-3, MIN_CONTRACTION),
     "1 µm near 0": (MIN_CONTRACTION, MIN_CONTRACTION + 1e-6),

@@ -22,7 +22,7 @@ if __package__ in (None, ""):  # run as a file: make the project importable
 
 import numpy as np
 
-from analysis import registry
+from tsa_topp.analysis import registry
 from tests.contract import ORDERINGS, run_planner, time_bound
 from tests.problems import random_problems
 from tsa_topp import TSAToppError

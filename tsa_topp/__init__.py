@@ -2,10 +2,17 @@
 
 The core layer: the TSA model, its constraints in time-scaling form, the one :class:`Trajectory`
 type, the exact :func:`verify`, the phase-plane time-optimal limit and the smooth OCP planner.
+The baselines (:mod:`tsa_topp.baselines`) and the analysis layer (:mod:`tsa_topp.analysis`:
+registry, testbed, report, CLI) live in the same namespace and import this core; it never imports
+them.
+
+Equation numbers in docstrings (E1–E19) are those of ``docs/model.md``; the simulated testbed is
+described in ``docs/testbed.md``.
 """
 from __future__ import annotations
 
-from .errors import InfeasibleTransitionError, InvalidParameterError, PlannerError, TSAToppError
+from .errors import (InfeasibleTransitionError, InvalidParameterError, MissingDependencyError, PlannerError,
+                     TSAToppError)
 from .params import Limits, TSAParams, load_toml, save_toml
 from .phase_plane import plan_phase_plane, phase_plane_profile
 from .trajectory import Trajectory, TrajectorySamples
@@ -14,6 +21,7 @@ from .verify import VerificationReport, verify
 
 __all__ = [
     "TSAToppError", "InvalidParameterError", "InfeasibleTransitionError", "PlannerError",
+    "MissingDependencyError",
     "TSAParams", "Limits", "load_toml", "save_toml",
     "Transition", "MIN_CONTRACTION",
     "Trajectory", "TrajectorySamples",

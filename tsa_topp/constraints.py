@@ -1,4 +1,4 @@
-r"""The TSA constraints in time-scaling form (spec E11–E15).
+r"""The TSA constraints in time-scaling form (docs/model.md E11–E15).
 
 Canonical form, written once
 ----------------------------

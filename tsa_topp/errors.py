@@ -10,6 +10,8 @@ result codes):
   tension, an empty controllable set).
 - :class:`PlannerError` — a planner or its solver failed on a problem that may be feasible
   (IPOPT did not converge, toppra returned no trajectory, a ruckig error code).
+- :class:`MissingDependencyError` — a part behind an optional extra was asked for without it
+  (the toppra baseline, the testbed, the report); the message names the extra to install.
 
 Every message names the quantity, its value and the bound it breaks.
 """
@@ -20,6 +22,7 @@ __all__ = [
     "InvalidParameterError",
     "InfeasibleTransitionError",
     "PlannerError",
+    "MissingDependencyError",
 ]
 
 
@@ -37,3 +40,24 @@ class InfeasibleTransitionError(TSAToppError):
 
 class PlannerError(TSAToppError):
     """A planner or its numerical solver failed to return a trajectory."""
+
+
+class MissingDependencyError(TSAToppError, ImportError):
+    """An optional dependency is not installed; the message names the extra that provides it."""
+
+
+def require_extra(module: str, extra: str, what: str) -> None:
+    """Raise :class:`MissingDependencyError` unless ``module`` can be imported.
+
+    Parameters
+    ----------
+    module : str — top-level module name (``"toppra"``, ``"control"``, ``"matplotlib"``)
+    extra : str — the tsa-topp extra that installs it
+    what : str — the part that needs it, for the message
+    """
+    import importlib.util
+
+    if importlib.util.find_spec(module) is None:
+        raise MissingDependencyError(
+            f"{what} needs the {module} package, which is not installed: pip install 'tsa-topp[{extra}]'"
+        )

@@ -1,4 +1,4 @@
-"""The TSA planning model (spec E1–E10), written once.
+"""The TSA planning model (docs/model.md E1–E10), written once.
 
 Every function is plain arithmetic on its arguments, so it evaluates on floats, numpy arrays
 (elementwise, any shape) and CasADi symbols (``SX``/``MX``) alike: the verifier, the phase-plane
@@ -6,7 +6,7 @@ planner, the baselines and the OCP transcription all call these same functions.
 
 Notation: X contraction [m], θ motor angle [rad], J = dX/dθ [m/rad], T string tension [N],
 τ motor torque [N·m]. ``direction`` is the friction sign sgn(X_f − X_i) of a point-to-point move
-(+1 contracting, −1 releasing): the spec evaluates the Coulomb terms with the sign of the move,
+(+1 contracting, −1 releasing): docs/model.md §1.2 evaluates the Coulomb terms with the sign of the move,
 which also keeps the model smooth for the OCP.
 
 J → 0 as X → 0, so functions that need 1/J (θ̇, θ̈, τ) are only valid for X > 0; the planners keep

@@ -1,7 +1,7 @@
 """Physical parameters of a TSA and the limits a motion must respect.
 
 Both are frozen dataclasses in SI units, validated on construction. ``TSAParams()`` is the
-reference testbed of the spec (table 1.3), ``Limits()`` its reference limits
+reference testbed of docs/model.md §1.3, ``Limits()`` its reference limits
 (|τ| ≤ 35 mN·m, |θ̇| ≤ 1000 rad/s, T ≥ 5 N).
 
 Parameter files are TOML with the unit in every key name, so a file can be read without this
@@ -26,7 +26,7 @@ from .errors import InvalidParameterError
 
 __all__ = ["TSAParams", "Limits", "load_toml", "save_toml", "read_toml", "GRAVITY"]
 
-GRAVITY = 9.81  # m/s², the value the spec uses
+GRAVITY = 9.81  # m/s², the value docs/model.md uses
 
 # field name -> (TOML key, must be strictly positive)
 _TSA_KEYS = {
@@ -64,7 +64,7 @@ def _check_number(owner: str, name: str, value: Any, positive: bool) -> None:
 
 @dataclass(frozen=True)
 class TSAParams:
-    """Identified parameters of a twisted string actuator (spec table 1.3), SI units.
+    """Identified parameters of a twisted string actuator (docs/model.md §1.3), SI units.
 
     Parameters
     ----------
@@ -114,7 +114,7 @@ class TSAParams:
 
 @dataclass(frozen=True)
 class Limits:
-    """Bounds every motion must keep (spec E13–E15), SI units.
+    """Bounds every motion must keep (docs/model.md E13–E15), SI units.
 
     Parameters
     ----------

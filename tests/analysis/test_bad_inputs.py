@@ -106,33 +106,33 @@ Command line (each: exit 2, one line on stderr, nothing on stdout)
 =====================================  ================================  ==========================
 cli-from-not-a-number                  plan --from x                     "invalid float value"
 cli-from-missing                       plan --to 30                      "required: --from"
-cli-from-nan                           plan --from nan                   "finite number"
-cli-to-beyond                          plan --to 60                      "operating range"
+cli-from-nan                           plan --from nan                   "--from = nan mm"
+cli-to-beyond                          plan --to 60                      "--to = 60 mm … range"
 cli-same-ends                          plan --from 5 --to 5              "nothing to plan"
-cli-torque-negative                    --torque -5                       "max_torque = -0.005"
-cli-torque-nan                         --torque nan                      "not finite"
+cli-torque-negative                    --torque -5                       "--torque = -5 mN·m"
+cli-torque-nan                         --torque nan                      "--torque = nan mN·m"
 cli-torque-cannot-hold                 --torque 10                       "holding torque at the goal"
-cli-speed-zero                         --speed 0                         "max_speed = 0.0"
-cli-speed-inf                          --speed inf                       "not finite"
-cli-tension-negative                   --tension-min -1                  "min_tension = -1.0"
+cli-speed-zero                         --speed 0                         "--speed = 0 rad/s"
+cli-speed-inf                          --speed inf                       "--speed = inf rad/s"
+cli-tension-negative                   --tension-min -1                  "--tension-min = -1 N"
 cli-tension-above-rest                 --tension-min 25 (down)           "below min_tension = 25 N"
 cli-method-unknown                     --method nope                     "invalid choice"
-cli-gridpoints-small                   --gridpoints 3                    "gridpoints = 3"
+cli-gridpoints-small                   --gridpoints 3                    "--gridpoints = 3"
 cli-gridpoints-float                   --gridpoints 2.5                  "invalid int value"
 cli-option-not-for-method              --intervals 50 (phase-plane)      "do not apply"
-cli-intervals-small                    --method ocp --intervals 5        "intervals = 5"
-cli-smoothing-negative                 --smoothing -1                    "smoothing_weight"
-cli-jerk-zero                          --method ruckig --jerk 0          "max_jerk"
+cli-intervals-small                    --method ocp --intervals 5        "--intervals = 5"
+cli-smoothing-negative                 --smoothing -1                    "--smoothing = -1.0"
+cli-jerk-zero                          --method ruckig --jerk 0          "--jerk = 0.0 m/s³"
 cli-jerk-vanishing                     --method ruckig --jerk 1e-9       "outside"
 cli-solver-unknown                     --method ocp --solver snopt       "snopt"
 cli-parametrizer-unknown               --method toppra --parametrizer x  "parametrizer"
-cli-max-iter-zero                      --method ocp --max-iter 0         "max_iter = 0"
+cli-max-iter-zero                      --method ocp --max-iter 0         "--max-iter = 0"
 cli-max-iter-one                       --method ocp --max-iter 1         "Maximum_Iterations_Exceeded"
 cli-params-missing                     --params nope.toml                "cannot read"
 cli-params-bad                         --params (string for a number)    "must be a number"
 cli-export-unwritable                  --export /nonexistent/x.csv       "cannot write"
-cli-track-hold-negative                track --hold -1                   "hold = -1.0"
-cli-track-damping-nan                  track --damping nan               "damping_ratio = nan"
+cli-track-hold-negative                track --hold -1                   "--hold = -1.0"
+cli-track-damping-nan                  track --damping nan               "--damping = nan"
 cli-track-cutoff-negative              track --velocity-cutoff -5        "velocity_cutoff_hz"
 cli-track-samples-zero                 track --velocity average --velocity-samples 0   "samples = 0"
 cli-track-lowpass-no-cutoff            track --velocity lowpass1         "cutoff_hz"
@@ -156,13 +156,13 @@ import re
 
 import pytest
 
-from analysis import registry
-from analysis.cli import main as cli_main
-from analysis.controller import ReferenceGains, Sensors
-from analysis.estimators import VelocityEstimator
-from analysis.plant import PlantConfig
-from baselines.ruckig_planner import plan_ruckig
-from baselines.toppra_planner import plan_toppra
+from tsa_topp.analysis import registry
+from tsa_topp.analysis.cli.main import main as cli_main
+from tsa_topp.analysis.testbed.controller import ReferenceGains, Sensors
+from tsa_topp.analysis.testbed.estimators import VelocityEstimator
+from tsa_topp.analysis.testbed.plant import PlantConfig
+from tsa_topp.baselines.ruckig_planner import plan_ruckig
+from tsa_topp.baselines.toppra_planner import plan_toppra
 from tsa_topp import (InfeasibleTransitionError, InvalidParameterError, Limits, TSAParams, Trajectory,
                       Transition, load_toml, plan_phase_plane, save_toml, verify)
 from tsa_topp.ocp.planner import OCPPlanner
@@ -335,41 +335,41 @@ BAD_FILE = "@bad"  # replaced by a parameter file with a string for a number
 CLI = {
     "cli-from-not-a-number": (["plan", "--from", "x", "--to", "30"], "argument --from: invalid float value: 'x'"),
     "cli-from-missing": (["plan", "--to", "30"], "the following arguments are required: --from"),
-    "cli-from-nan": (["plan", "--from", "nan", "--to", "30"], "start = nan must be a finite number"),
-    "cli-to-beyond": (["plan", "--from", "5", "--to", "60"], "outside the operating range"),
+    "cli-from-nan": (["plan", "--from", "nan", "--to", "30"], "--from = nan mm must be a finite number"),
+    "cli-to-beyond": (["plan", "--from", "5", "--to", "60"], "--to = 60 mm (35.5% contraction) is outside the operating range"),
     "cli-same-ends": (["plan", "--from", "5", "--to", "5"], "nothing to plan"),
-    "cli-torque-negative": (PLAN + ["--torque", "-5"], "max_torque = -0.005 must be > 0"),
-    "cli-torque-nan": (PLAN + ["--torque", "nan"], "max_torque = nan is not finite"),
+    "cli-torque-negative": (PLAN + ["--torque", "-5"], "--torque = -5 mN·m must be finite and > 0"),
+    "cli-torque-nan": (PLAN + ["--torque", "nan"], "--torque = nan mN·m must be finite and > 0"),
     "cli-torque-cannot-hold": (PLAN + ["--torque", "10"], "holding torque at the goal"),
-    "cli-speed-zero": (PLAN + ["--speed", "0"], "max_speed = 0.0 must be > 0"),
-    "cli-speed-inf": (PLAN + ["--speed", "inf"], "max_speed = inf is not finite"),
-    "cli-tension-negative": (PLAN + ["--tension-min", "-1"], "min_tension = -1.0 must be > 0"),
+    "cli-speed-zero": (PLAN + ["--speed", "0"], "--speed = 0 rad/s must be finite and > 0"),
+    "cli-speed-inf": (PLAN + ["--speed", "inf"], "--speed = inf rad/s must be finite and > 0"),
+    "cli-tension-negative": (PLAN + ["--tension-min", "-1"], "--tension-min = -1 N must be finite and > 0"),
     "cli-tension-above-rest": (["plan", "--from", "30", "--to", "5", "--tension-min", "25"], "below min_tension = 25 N"),
     "cli-method-unknown": (PLAN + ["--method", "nope"], "argument --method: invalid choice: 'nope'"),
-    "cli-gridpoints-small": (PLAN + ["--gridpoints", "3"], "gridpoints = 3 must be an integer >= 10"),
+    "cli-gridpoints-small": (PLAN + ["--gridpoints", "3"], "--gridpoints = 3 must be an integer >= 10"),
     "cli-gridpoints-float": (PLAN + ["--gridpoints", "2.5"], "argument --gridpoints: invalid int value: '2.5'"),
     "cli-option-not-for-method": (PLAN + ["--intervals", "50"], "do not apply to method 'phase-plane'"),
-    "cli-intervals-small": (PLAN + ["--method", "ocp", "--intervals", "5"], "intervals = 5 must be an integer >= 10"),
-    "cli-smoothing-negative": (PLAN + ["--method", "ocp", "--smoothing", "-1"], "smoothing_weight = -1.0"),
-    "cli-jerk-zero": (PLAN + ["--method", "ruckig", "--jerk", "0"], "max_jerk = 0.0 m/s³"),
-    "cli-jerk-vanishing": (PLAN + ["--method", "ruckig", "--jerk", "1e-9"], r"max_jerk = 1e-09 m/s³ is outside"),
+    "cli-intervals-small": (PLAN + ["--method", "ocp", "--intervals", "5"], "--intervals = 5 must be an integer >= 10"),
+    "cli-smoothing-negative": (PLAN + ["--method", "ocp", "--smoothing", "-1"], "--smoothing = -1.0"),
+    "cli-jerk-zero": (PLAN + ["--method", "ruckig", "--jerk", "0"], "--jerk = 0.0 m/s³"),
+    "cli-jerk-vanishing": (PLAN + ["--method", "ruckig", "--jerk", "1e-9"], r"--jerk = 1e-09 m/s³ is outside"),
     "cli-solver-unknown": (PLAN + ["--method", "ocp", "--solver", "snopt"], "OCP solver 'snopt' unknown"),
     "cli-parametrizer-unknown": (PLAN + ["--method", "toppra", "--parametrizer", "x"], "unknown toppra parametrizer 'x'"),
-    "cli-max-iter-zero": (PLAN + ["--method", "ocp", "--max-iter", "0"], "max_iter = 0 must be an integer >= 1"),
+    "cli-max-iter-zero": (PLAN + ["--method", "ocp", "--max-iter", "0"], "--max-iter = 0 must be an integer >= 1"),
     "cli-max-iter-one": (PLAN + ["--method", "ocp", "--max-iter", "1"], "status Maximum_Iterations_Exceeded after 1 iterations"),
     "cli-params-missing": (PLAN + ["--params", "/nonexistent/nope.toml"], "cannot read parameter file"),
     "cli-params-bad": (PLAN + ["--params", BAD_FILE], "mass must be a number"),
     "cli-export-unwritable": (PLAN + ["--export", "/nonexistent/dir/x.csv"], "cannot write /nonexistent/dir/x.csv"),
-    "cli-track-hold-negative": (["track", "--from", "5", "--to", "30", "--hold", "-1"], "hold = -1.0 must be finite and >= 0 s"),
-    "cli-track-damping-nan": (["track", "--from", "5", "--to", "30", "--damping", "nan"], "damping_ratio = nan must be finite"),
-    "cli-track-cutoff-negative": (["track", "--from", "5", "--to", "30", "--velocity-cutoff", "-5"], "velocity_cutoff_hz = -5.0 must be finite and > 0 Hz"),
+    "cli-track-hold-negative": (["track", "--from", "5", "--to", "30", "--hold", "-1"], "--hold = -1.0 must be finite and >= 0 s"),
+    "cli-track-damping-nan": (["track", "--from", "5", "--to", "30", "--damping", "nan"], "--damping = nan must be finite"),
+    "cli-track-cutoff-negative": (["track", "--from", "5", "--to", "30", "--velocity-cutoff", "-5"], "--velocity-cutoff = -5.0 must be finite and > 0 Hz"),
     "cli-track-samples-zero": (["track", "--from", "5", "--to", "30", "--velocity", "average", "--velocity-samples", "0"],
-                               "samples = 0 must be an int >= 1"),
+                               "--velocity-samples = 0 must be an int >= 1"),
     "cli-track-lowpass-no-cutoff": (["track", "--from", "5", "--to", "30", "--velocity", "lowpass1"], "needs cutoff_hz > 0"),
     "cli-track-gains-unknown": (["track", "--from", "5", "--to", "30", "--gains", "nope"], "argument --gains: invalid choice"),
     "cli-track-units-unknown": (["track", "--from", "5", "--to", "30", "--units", "nope"], "argument --units: invalid choice"),
-    "cli-stability-damping": (["stability", "--damping", "-1"], "damping_ratio = -1.0 must be finite and >= 0"),
-    "cli-stability-cutoff": (["stability", "--velocity-cutoff", "0"], "velocity_cutoff_hz = 0.0 must be finite and > 0 Hz"),
+    "cli-stability-damping": (["stability", "--damping", "-1"], "--damping = -1.0 must be finite and >= 0"),
+    "cli-stability-cutoff": (["stability", "--velocity-cutoff", "0"], "--velocity-cutoff = 0.0 must be finite and > 0 Hz"),
     "cli-stability-params-bad": (["stability", "--params", BAD_FILE], "mass must be a number"),
     "cli-report-params-bad": (["report", "--params", BAD_FILE, "--out", "@out"], "mass must be a number"),
     "cli-report-params-missing": (["report", "--params", "/nonexistent/nope.toml", "--out", "@out"], "cannot read"),

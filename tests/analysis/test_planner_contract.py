@@ -1,6 +1,6 @@
 """One contract for every registered planner (tests/contract.py), over generated problems.
 
-A planner joins these tests by registering in :mod:`analysis.registry`; nothing here names one
+A planner joins these tests by registering in :mod:`tsa_topp.analysis.registry`; nothing here names one
 except where a fault is injected into a specific solver. The problems come from the one problem
 space of tests/problems.py; the long run over the same space is ``python -m tests.soak`` (≥ 2,000
 problems per planner, ``make soak``). The in-suite examples are derandomized, so CI runs the
@@ -12,9 +12,9 @@ import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
 
-from analysis import registry
-from baselines.ruckig_planner import plan_ruckig
-from baselines.toppra_planner import plan_toppra, toppra_profile
+from tsa_topp.analysis import registry
+from tsa_topp.baselines.ruckig_planner import plan_ruckig
+from tsa_topp.baselines.toppra_planner import plan_toppra, toppra_profile
 from tsa_topp import (InfeasibleTransitionError, InvalidParameterError, Limits, PlannerError, TSAToppError,
                       TSAParams, Transition, plan_phase_plane)
 from tsa_topp.ocp import plan_ocp, plan_ocp_jerk

@@ -7,9 +7,9 @@ import numpy as np
 import pytest
 import ruckig
 
-from analysis.cli import main as cli_main
-from baselines import ruckig_planner
-from baselines.ruckig_planner import (
+from tsa_topp.analysis.cli.main import main as cli_main
+from tsa_topp.baselines import ruckig_planner
+from tsa_topp.baselines.ruckig_planner import (
     DEFAULT_MAX_JERK, EXPANSION_RTOL, RuckigLimits, guaranteed_limits, plan_ruckig, ruckig_trajectory,
 )
 from tsa_topp import (

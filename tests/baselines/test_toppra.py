@@ -10,11 +10,11 @@ import pytest
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
-from analysis import registry
-from analysis.cli import main as cli_main
-from baselines import toppra_rows
-from baselines.toppra_planner import MAX_ITERATIONS, PARAMETRIZERS, SOLVERS, plan_toppra, toppra_profile
-from baselines.toppra_rows import node_data, node_rows, theta_gridpoints
+from tsa_topp.analysis import registry
+from tsa_topp.analysis.cli.main import main as cli_main
+from tsa_topp.baselines import toppra_rows
+from tsa_topp.baselines.toppra_planner import MAX_ITERATIONS, PARAMETRIZERS, SOLVERS, plan_toppra, toppra_profile
+from tsa_topp.baselines.toppra_rows import node_data, node_rows, theta_gridpoints
 from tsa_topp import InfeasibleTransitionError, InvalidParameterError, Limits, PlannerError, Transition, verify
 from tsa_topp.constraints import TimeScaling
 from tsa_topp.phase_plane import plan_phase_plane
@@ -230,7 +230,7 @@ def test_registry_and_cli(capsys):
 
 def test_importing_the_planner_does_not_import_toppra_or_matplotlib():
     root = Path(__file__).resolve().parents[2]
-    code = ("import sys; import baselines.toppra_planner, baselines.toppra_rows; "
+    code = ("import sys; import tsa_topp.baselines.toppra_planner, tsa_topp.baselines.toppra_rows; "
             "print('toppra' in sys.modules, 'matplotlib' in sys.modules)")
     out = subprocess.run([sys.executable, "-c", code], cwd=root, capture_output=True, text=True, check=True)
     assert out.stdout.split() == ["False", "False"]

@@ -153,7 +153,7 @@ def test_hard_jerk_bound_is_kept(reference):
 
 
 def test_cli_json_reports_the_ocp_fields(capsys):
-    from analysis.cli import main
+    from tsa_topp.analysis.cli.main import main
 
     assert main(["plan", "--from", "30", "--to", "5", "--method", "ocp-jerk", "--smoothing", "2e-7",
                  "--intervals", "60", "--json"]) == 0

@@ -1,4 +1,4 @@
-"""The smooth time-optimal OCP planner (spec §2.4): problem statement, transcription, solve.
+"""The smooth time-optimal OCP planner (docs/model.md §2.4): problem statement, transcription, solve.
 
 - :mod:`.problem` — what is optimized (variants, weights, units)
 - :mod:`.transcription` — multiple shooting into one CasADi nlpsol, built once

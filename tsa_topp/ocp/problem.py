@@ -1,4 +1,4 @@
-r"""The smooth time-optimal OCP as a problem statement (spec §2.4), independent of its transcription.
+r"""The smooth time-optimal OCP as a problem statement (docs/model.md §2.4), independent of its transcription.
 
 Two variants share everything but the order of the integrator chain on the path parameter s(t):
 

@@ -14,13 +14,13 @@ __all__ = ["add_track_arguments", "run_track", "add_stability_arguments", "run_s
 
 
 def _add_loop_args(p: argparse.ArgumentParser) -> None:
-    from .controller import DEFAULT_UNITS, UNIT_READINGS
-    from .estimators import ESTIMATOR_KINDS
+    from ..testbed.controller import DEFAULT_UNITS, UNIT_READINGS
+    from ..testbed.estimators import ESTIMATOR_KINDS
 
     p.add_argument("--gains", choices=("reference", "lqr"), default="reference",
                    help="E17 reference gains or the python-control LQR schedule")
     p.add_argument("--units", choices=tuple(UNIT_READINGS), default=DEFAULT_UNITS,
-                   help=f"reading of the E17 gain units (default {DEFAULT_UNITS}; docs/testbed-calibration.md)")
+                   help=f"reading of the E17 gain units (default {DEFAULT_UNITS}; docs/testbed.md)")
     p.add_argument("--velocity", choices=ESTIMATOR_KINDS, default=None,
                    help="velocity estimator on both encoders (default: raw difference; "
                         "--velocity-cutoff alone gives the first-order low-pass)")
@@ -50,10 +50,10 @@ def add_stability_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def _loop(args: argparse.Namespace, params):
-    from .controller import ReferenceGains, Sensors
-    from .estimators import VelocityEstimator
-    from .plant import PlantConfig
-    from .stability import lqr_schedule
+    from ..testbed.controller import ReferenceGains, Sensors
+    from ..testbed.estimators import VelocityEstimator
+    from ..testbed.plant import PlantConfig
+    from ..testbed.stability import lqr_schedule
 
     cfg = PlantConfig(params=params) if args.damping is None else PlantConfig(params=params, damping_ratio=args.damping)
     if args.velocity is None:
@@ -72,8 +72,8 @@ def run_track(args: argparse.Namespace, transition_from_args, method_options, pl
     """Plan, verify, track in closed loop and print the metrics."""
     from tsa_topp import verify
 
-    from . import registry
-    from .simulate import DEFAULT_HOLD, track
+    from .. import registry
+    from ..testbed.simulate import DEFAULT_HOLD, track
 
     tr = transition_from_args(args)
     traj = registry.plan(tr, args.method, **method_options(args))
@@ -104,7 +104,7 @@ def run_stability(args: argparse.Namespace) -> int:
     """Print the linearized stability sweep over the stroke."""
     from tsa_topp import TSAParams, load_toml
 
-    from .stability import calibration_table, stability_sweep
+    from ..testbed.stability import calibration_table, stability_sweep
 
     params = load_toml(args.params)[0] if args.params else TSAParams()
     cfg, sensors, gains = _loop(args, params)

@@ -3,7 +3,7 @@ r"""Closed-loop simulation: a plan tracked by the 1 kHz E17 controller on the si
 One sample k at t_k = k T_s:
 
 1. the sensors read the plant (noise, then quantization), the firmware differences and filters them;
-2. the controller computes v_k = τ*_k + g(X̂_k)·(r_k − m_k) (:mod:`analysis.controller`);
+2. the controller computes v_k = τ*_k + g(X̂_k)·(r_k − m_k) (:mod:`tsa_topp.analysis.testbed.controller`);
 3. the plant integrates over [t_k, t_{k+1}) under the torque w_k = v_{k−1} (one sample of delay,
    zero-order hold, driver saturation inside the plant).
 
@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, field
 from typing import Any, Callable, Sequence
 
 import numpy as np
@@ -24,84 +23,13 @@ from tsa_topp import InvalidParameterError, Trajectory
 from tsa_topp.checks import require_number
 
 from .controller import CONTROL_PERIOD, ReferenceGains, Sensors
+from .metrics import tracking_metrics
 from .plant import Plant, PlantConfig, PlantState
+from .result import TrackingResult
 
 __all__ = ["TrackingResult", "track", "track_sequence", "DEFAULT_HOLD"]
 
-DEFAULT_HOLD = 1.0  # s after the plan ends: 5 -> 30 mm runs are at rest by ~0.3 s (docs/testbed-calibration.md)
-
-
-@dataclass
-class TrackingResult:
-    """Time series of one tracked plan (python-control style: the data and what was measured).
-
-    All arrays have shape (n,), sample k at t[k] = k T_s; plant quantities are the true states at
-    t[k]; ``torque`` is what the motor applied on [t_k, t_{k+1}) (after the delay and saturation),
-    ``tension_min``/``tension_max``/``slack_time`` are over that period at integrator resolution.
-
-    Attributes
-    ----------
-    t [s]; X [m], V [m/s], theta [rad], omega [rad/s] (true); X_meas [m], theta_meas [rad],
-    V_est [m/s], omega_est [rad/s] (firmware); X_ref [m], V_ref [m/s], theta_ref [rad],
-    omega_ref [rad/s], torque_ff [N·m] (plan); command [N·m] (computed at t_k); torque [N·m];
-    tension [N] (at t_k); tension_min, tension_max [N]; slack_time [s]; power [W] = torque · ω.
-    trajectory : Trajectory; plant : PlantConfig; sensors : Sensors; gains : str (description);
-    wall_time_s : float — simulation time on this machine; metrics : TrackingMetrics (filled by
-    :func:`track`); final_state : PlantState — the plant at the end of the record (t = duration);
-    final_command : float — the command computed at the last sample [N·m] (held over the next
-    period: what :func:`track_sequence` hands to the next move).
-    """
-
-    t: np.ndarray
-    X: np.ndarray
-    V: np.ndarray
-    theta: np.ndarray
-    omega: np.ndarray
-    X_meas: np.ndarray
-    theta_meas: np.ndarray
-    V_est: np.ndarray
-    omega_est: np.ndarray
-    X_ref: np.ndarray
-    V_ref: np.ndarray
-    theta_ref: np.ndarray
-    omega_ref: np.ndarray
-    torque_ff: np.ndarray
-    command: np.ndarray
-    torque: np.ndarray
-    tension: np.ndarray
-    tension_min: np.ndarray
-    tension_max: np.ndarray
-    slack_time: np.ndarray
-    trajectory: Trajectory = field(repr=False)
-    plant: PlantConfig = field(repr=False)
-    sensors: Sensors = field(repr=False)
-    gains: str = ""
-    wall_time_s: float = 0.0
-    metrics: Any = None
-    final_state: PlantState | None = field(default=None, repr=False)
-    final_command: float = math.nan
-
-    @property
-    def power(self) -> np.ndarray:
-        """Motor mechanical power τ ω at the samples [W]."""
-        return self.torque * self.omega
-
-    @property
-    def duration(self) -> float:
-        """Length of the record [s]."""
-        return float(self.t[-1] + (self.t[1] - self.t[0]))
-
-    def slack_intervals(self) -> list[tuple[float, float]]:
-        """Merged [start, end) control periods that contained slack (T = 0) [s]."""
-        out: list[tuple[float, float]] = []
-        dt = self.t[1] - self.t[0]
-        for k in np.flatnonzero(self.slack_time > 0):
-            a, b = float(self.t[k]), float(self.t[k] + dt)
-            if out and abs(out[-1][1] - a) < 1e-12:
-                out[-1] = (out[-1][0], b)
-            else:
-                out.append((a, b))
-        return out
+DEFAULT_HOLD = 1.0  # s after the plan ends: 5 -> 30 mm runs are at rest by ~0.3 s (docs/testbed.md)
 
 
 def _quantizer(step: float) -> Callable[[float], float]:
@@ -121,13 +49,13 @@ def track(trajectory: Trajectory, gains: Callable[[float], Sequence[float]] | No
     ----------
     trajectory : Trajectory — the plan (any Trajectory; it need not be feasible)
     gains : callable X [m] -> 5 SI gains, optional — :class:`ReferenceGains` (default) or a
-        :class:`~analysis.controller.ScheduledGains`
+        :class:`~tsa_topp.analysis.testbed.controller.ScheduledGains`
     plant : PlantConfig, optional; sensors : Sensors, optional
     hold : float — time simulated after t_f [s]
     period : float — control period T_s [s]
     feedforward : bool — add the plan's τ* (E17); False is feedback only
     preview : int — read the plan this many samples ahead (0 = plain E17)
-    band : float, optional — settling band for the metrics [m] (default of :mod:`analysis.metrics`)
+    band : float, optional — settling band for the metrics [m] (default of :mod:`tsa_topp.analysis.testbed.metrics`)
     initial_state : PlantState, optional — plant state at t = 0 (default: rest at the start with the
         string at its reference load), e.g. the previous run's ``final_state``
     initial_command : float, optional — the torque held over the first period [N·m] (default: the
@@ -137,15 +65,13 @@ def track(trajectory: Trajectory, gains: Callable[[float], Sequence[float]] | No
 
     Returns
     -------
-    TrackingResult, with ``metrics`` computed by :func:`analysis.metrics.tracking_metrics`.
+    TrackingResult, with ``metrics`` computed by :func:`tsa_topp.analysis.testbed.metrics.tracking_metrics`.
 
     Raises
     ------
     InvalidParameterError — negative hold, non-positive period, negative preview, delay not 0 or 1.
-    analysis.plant.SimulationError — the plant left its valid range.
+    tsa_topp.analysis.testbed.plant.SimulationError — the plant left its valid range.
     """
-    from .metrics import tracking_metrics  # metrics reads TrackingResult; imported late to avoid a cycle
-
     require_number("hold", hold, 0.0, unit="s")
     require_number("period", period, 0.0, strict=True, unit="s")
     require_number("preview", preview, 0.0, unit="samples")

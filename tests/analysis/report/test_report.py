@@ -15,11 +15,12 @@ from pathlib import Path
 
 import pytest
 
-from analysis import closed_loop, figures, registry
-from analysis.cli import main
-from analysis.experiment import run_experiment
-from analysis.sequence import load_sequence_mm, reference_sequence
-from analysis.simulate import track_sequence
+from tsa_topp.analysis.report import closed_loop, figures
+from tsa_topp.analysis import registry
+from tsa_topp.analysis.cli.main import main
+from tsa_topp.analysis.report.experiment import run_experiment
+from tsa_topp.analysis.report.sequence import load_sequence_mm, reference_sequence
+from tsa_topp.analysis.testbed.simulate import track_sequence
 from tests.problems import reference_transition
 from tsa_topp import InvalidParameterError, Limits, PlannerError, TSAParams, Transition, plan_phase_plane, save_toml
 

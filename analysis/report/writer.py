@@ -1,7 +1,7 @@
-"""``tsa-topp report``: the benchmark report of spec §4 (report.md, report.html, results.json, figures).
+"""``tsa-topp report``: the benchmark report of docs/model.md §5.2 (report.md, report.html, results.json, figures).
 
-:func:`write_report` runs :func:`~analysis.experiment.run_experiment`, draws
-:mod:`analysis.figures`, and renders one list of blocks twice — as Markdown and as a self-contained
+:func:`write_report` runs :func:`~tsa_topp.analysis.report.experiment.run_experiment`, draws
+:mod:`tsa_topp.analysis.report.figures`, and renders one list of blocks twice — as Markdown and as a self-contained
 HTML page (figures inlined as base64 PNG). The tracked tables come twice, labelled: under the
 reference gains (the headline, top-level keys of ``results.json``) and under the LQR gain schedule
 (the same keys inside ``results.json["lqr_schedule"]``). Every number printed comes from ``results.json``; the
@@ -25,11 +25,11 @@ from typing import Any
 
 import numpy as np
 
-from tsa_topp import InvalidParameterError, Limits, TSAParams, TSAToppError
+from tsa_topp import InvalidParameterError, Limits, TSAParams
 
 from .experiment import KNEE_TOLERANCE, LQR_KEY, REFERENCE_PLANNER, TABLE_KEYS, Experiment, run_experiment
 
-__all__ = ["write_report", "render_markdown", "render_html", "fmt", "add_arguments", "run_cli",
+__all__ = ["write_report", "render_markdown", "render_html", "fmt",
            "longest_markdown", "kappa_markdown",
            "LONGEST_COLUMNS", "KAPPA_COLUMNS", "PLAN_TIME_COLUMNS", "REPORT_FILES"]
 
@@ -149,7 +149,7 @@ def _summary(res: dict[str, Any]) -> list[tuple]:
 
 def _tracking_mode(res: dict[str, Any]) -> str:
     """How the sequence was tracked and how long each record is."""
-    return ("Each planner's sequence is tracked as one continuous run (analysis.simulate.track_sequence): "
+    return ("Each planner's sequence is tracked as one continuous run (tsa_topp.analysis.testbed.simulate.track_sequence): "
             "a move starts where the plant ended the previous one, nothing is reset; a move the planner "
             "failed on breaks the chain, which restarts from rest. Move i's record lasts the slowest plan "
             f"of that move plus {fmt(res['meta']['hold_s'])} s, the same for every planner (so RMS power and "
@@ -171,7 +171,7 @@ def _not_settled(table: dict[str, Any]) -> list[str]:
 def _stability_blocks(st: dict[str, Any]) -> list[tuple]:
     B: list[tuple] = [("p", f"Reference gains stable over the whole sweep: {fmt(st['all_stable'])}; LQR schedule: "
                             f"{fmt(st['lqr_all_stable'])}. Spectral radius = largest closed-loop |z|; ζ and ω_n are "
-                            "those of the least-damped mode (analysis.stability.least_damped: the one that rings; "
+                            "those of the least-damped mode (tsa_topp.analysis.testbed.stability.least_damped: the one that rings; "
                             "the largest-|z| pole is real and slow, ζ = 1); gain margin as a factor.")]
     rows = []
     for i, x in enumerate(st["X0_m"]):
@@ -180,7 +180,7 @@ def _stability_blocks(st: dict[str, Any]) -> list[tuple]:
                      fmt(st["phase_margin_deg"][i]), fmt(st["lqr_stable"][i]), fmt(st["lqr_damping_ratio_least"][i])])
     B.append(_table(["X₀ [mm]", "stable", "spectral radius [-]", "least-damped ζ [-]", "least-damped ω_n [rad/s]",
                      "gain margin [-]", "phase margin [deg]", "LQR stable", "LQR least-damped ζ [-]"], rows))
-    B.append(("p", "Sensitivity to the unknown string damping (spec §4.1): the reference gains over the "
+    B.append(("p", "Sensitivity to the unknown string damping (docs/testbed.md): the reference gains over the "
                    "same grid with the plant's damping ratio scaled, all else as configured."))
     B.append(_table(["damping ratio [-]", "stable over the stroke", "unstable points [-]",
                      "first unstable X₀ [mm]", "max spectral radius [-]", "min least-damped ζ [-]"],
@@ -277,7 +277,7 @@ def _blocks(res: dict[str, Any], figures: dict[str, dict[str, str]]) -> list[tup
         def kv(d):
             return "; ".join(f"{k} = {v}" for k, v in d.items())
 
-        B.append(("p", f"Simulated testbed (analysis.simulate.track_sequence with the defaults of track, SI): gains {setup['gains']}. "
+        B.append(("p", f"Simulated testbed (tsa_topp.analysis.testbed.simulate.track_sequence with the defaults of track, SI): gains {setup['gains']}. "
                        f"Plant: {kv(setup['plant'])}. Sensors: {kv(setup['sensors'])}. {_tracking_mode(res)}"))
     lqr_setup = (res.get(LQR_KEY) or {}).get("tracking_setup")
     if lqr_setup:
@@ -297,7 +297,7 @@ def _blocks(res: dict[str, Any], figures: dict[str, dict[str, str]]) -> list[tup
                    f"{fmt(res['reference']['tf_star_s'][res['reference']['longest_index']], 1e3)} ms. "
                    "Source 'tracked': closed-loop simulation at 1 kHz; 'plan': the planning model along "
                    "the plan, where the simulated plant left its valid range (no actual t_f, overshoot or "
-                   "slack then). Actual t_f is the settling time of analysis.metrics from the start of the "
+                   "slack then). Actual t_f is the settling time of tsa_topp.analysis.testbed.metrics from the start of the "
                    "move; 'not settled' means the payload was outside the band at the end of the record "
                    "(how each record ends is listed below the table). Tracked under the reference gains "
                    "(the headline: the testbed's own controller)."))
@@ -417,7 +417,7 @@ def write_report(
     limits: Limits | None = None,
     quick: bool = False,
     progress: bool = True,
-    params_source: str = "built-in reference testbed (spec table 1.3)",
+    params_source: str = "built-in reference testbed (docs/model.md §1.3)",
     command: str = "tsa-topp report",
 ) -> dict[str, Any]:
     """Run the experiment and write the report directory ``out``.
@@ -470,30 +470,3 @@ def write_report(
         shutil.rmtree(tmp, ignore_errors=True)
         raise
     return results
-
-
-def add_arguments(p) -> None:
-    """The options of ``tsa-topp report`` (added to its subparser by :mod:`analysis.cli`)."""
-    p.add_argument("--out", default="report", metavar="DIR",
-                   help="report directory, replaced only once the new report is complete (default report/)")
-    p.add_argument("--quick", action="store_true", help="reduced sequence and sweeps (< 60 s, used by the tests)")
-    p.add_argument("--params", metavar="FILE.toml", help="TSA parameters (and optional [limits]) file")
-    p.add_argument("--no-progress", action="store_true", help="no progress bars on stderr")
-
-
-def run_cli(args) -> int:
-    """``tsa-topp report``: load the parameters first, so a bad file fails before anything is written."""
-    from tsa_topp import load_toml
-
-    params, limits, source = TSAParams(), None, "built-in reference testbed (spec table 1.3)"
-    if args.params:
-        params, limits = load_toml(args.params)
-        source = f"{args.params}" + ("" if limits else " (no [limits] table: reference limits)")
-    command = "tsa-topp report" + (" --quick" if args.quick else "") + (f" --params {args.params}" if args.params else "")
-    try:
-        res = write_report(args.out, params, limits or Limits(), quick=args.quick, progress=not args.no_progress,
-                           params_source=source, command=command)
-    except OSError as exc:  # unwritable --out: one line and exit 2 like every other user error
-        raise TSAToppError(f"cannot write the report to {args.out}: {exc.strerror or exc}") from None
-    print(f"wrote {Path(args.out).resolve()}: {', '.join(REPORT_FILES)} and {2 * len(res['meta']['figures'])} figure files")
-    return 0

@@ -1,10 +1,10 @@
-"""The reference experiment of spec §4, run with every planner the registry knows.
+"""The reference experiment of docs/model.md §5.2, run with every planner the registry knows.
 
-:func:`run_experiment` plans the reference sequence (:mod:`analysis.sequence`) with each planner of
-:data:`analysis.registry.PLANNERS`, judges each plan with :func:`tsa_topp.verify`, tracks it in the
-simulated testbed under each controller of :data:`analysis.closed_loop.CONTROLLERS` (the reference
+:func:`run_experiment` plans the reference sequence (:mod:`tsa_topp.analysis.report.sequence`) with each planner of
+:data:`tsa_topp.analysis.registry.PLANNERS`, judges each plan with :func:`tsa_topp.verify`, tracks it in the
+simulated testbed under each controller of :data:`tsa_topp.analysis.report.closed_loop.CONTROLLERS` (the reference
 gains: the headline keys ``tracking``, ``kappa``, ``table_longest``; the LQR gain schedule: the same
-keys inside ``lqr_schedule``), sweeps the linearized loop over the stroke (:mod:`analysis.closed_loop`), and
+keys inside ``lqr_schedule``), sweeps the linearized loop over the stroke (:mod:`tsa_topp.analysis.report.closed_loop`), and
 measures plan times and the smoothness/time trade-off. It returns an :class:`Experiment`: ``results`` is a
 JSON-ready dict (SI, unit in every key name) holding every number the report prints, the other
 fields keep the trajectories and simulation outputs the figures draw.
@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import inspect
 import statistics
+import sys
 import time
 from dataclasses import dataclass, field
 from typing import Any
@@ -28,15 +29,16 @@ from tsa_topp import (InvalidParameterError, Limits, TSAParams, TSAToppError, Tr
 from tsa_topp.ocp.pareto import jerk_metrics
 from tsa_topp.phase_plane import PhasePlaneProfile
 
-from . import closed_loop, provenance, registry
+from .. import registry
+from ..testbed.simulate import DEFAULT_HOLD, TrackingResult
+from ..testbed.stability import StabilitySweep
+from . import closed_loop, provenance
 from .sequence import longest_index, reference_sequence
-from .simulate import DEFAULT_HOLD, TrackingResult
-from .stability import StabilitySweep
 
 __all__ = ["ExperimentConfig", "Experiment", "run_experiment", "plan_metrics", "REFERENCE_PLANNER",
            "N_OPTIONS", "SWEEP_OPTIONS", "PARTS", "TABLE_KEYS", "KNEE_TOLERANCE", "LQR_KEY"]
 
-#: The bang-bang plan every ratio is taken against (exact time-optimal, spec §2.3).
+#: The bang-bang plan every ratio is taken against (exact time-optimal, docs/model.md §2.3).
 REFERENCE_PLANNER = "phase-plane"
 #: Option that sets a planner's discretization size N, by preference.
 N_OPTIONS = ("intervals", "gridpoints")
@@ -169,7 +171,13 @@ def _option_default(spec: registry.PlannerSpec, option: str) -> float | None:
 
 
 def _progress(iterable, desc: str, enabled: bool, total: int | None = None):
+    """A tqdm bar on a terminal; without one (CI, a log file) one line per stage, never the
+    carriage-return flood of a bar redrawn into a file."""
     if not enabled:
+        return iterable
+    if not sys.stderr.isatty():
+        n = total if total is not None else (len(iterable) if hasattr(iterable, "__len__") else None)
+        print(f"tsa-topp report: {desc}" + (f" ({n} runs)" if n is not None else ""), file=sys.stderr, flush=True)
         return iterable
     from tqdm import tqdm
 
@@ -202,7 +210,7 @@ def _plan_sequence(exp: Experiment, names: list[str], show: bool, problems: list
 def _track_sequence(exp: Experiment, show: bool, problems: list[str], controller: str = "reference",
                     params: TSAParams | None = None) -> tuple[dict, dict[str, Any]]:
     """Track every planner's sequence under ``controller``: (tracks, per-move metrics) — the
-    chained runs of :func:`analysis.closed_loop.track_plans` and their JSON-ready records."""
+    chained runs of :func:`tsa_topp.analysis.report.closed_loop.track_plans` and their JSON-ready records."""
     gains = closed_loop.controller_gains(controller, params or TSAParams())
     found: list[str] = []
     tracks = closed_loop.track_plans(exp.plans, found, gains=gains,
@@ -323,7 +331,7 @@ def run_experiment(
 
     Parameters
     ----------
-    params, limits : the TSA and its limits (defaults: the reference testbed, spec table 1.3)
+    params, limits : the TSA and its limits (defaults: the reference testbed, docs/model.md §1.3)
     quick : bool — the reduced sequence and sweeps
     progress : bool — tqdm progress bars on stderr
     planners : list of registry names, optional — default: every registered planner

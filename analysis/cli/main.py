@@ -9,12 +9,17 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import json
+import math
+import re
 import sys
 from typing import Any, Sequence
 
-from tsa_topp import Limits, TSAParams, TSAToppError, Transition, load_toml, verify
+from tsa_topp import InvalidParameterError, Limits, TSAParams, TSAToppError, Transition, load_toml, verify
+from tsa_topp.errors import require_extra
 
-from . import registry
+from .. import registry
+from . import testbed  # options only; the testbed itself is imported when a command runs
+from .report import add_report_arguments, run_report
 
 __all__ = ["main", "build_parser"]
 
@@ -59,34 +64,61 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("plan", help="plan one rest-to-rest transition and verify it")
     _add_problem_args(p)
     p.add_argument("--export", metavar="FILE.csv", help="write the 1 kHz samples with unit headers")
-    from . import report  # its options live with it; matplotlib is imported only when it runs
+    add_report_arguments(sub.add_parser("report", help="run the benchmark (docs/testbed.md), write the report"))
 
-    report.add_arguments(sub.add_parser("report", help="run the benchmark of spec §4, write the report"))
-    from . import track_cli  # the simulated testbed; control/scipy are imported only when it runs
-
-    track_cli.add_track_arguments(sub.add_parser("track", help="plan, then track it in closed loop on the "
+    testbed.add_track_arguments(sub.add_parser("track", help="plan, then track it in closed loop on the "
                                                  "simulated testbed (1 kHz E17)"), _add_problem_args)
-    track_cli.add_stability_arguments(sub.add_parser("stability", help="linearized stability of the "
+    testbed.add_stability_arguments(sub.add_parser("stability", help="linearized stability of the "
                                                      "tracking loop over the stroke"))
     return parser
 
 
+#: flags whose value is a limit: (Limits field, unit at this edge, SI per unit)
+_LIMIT_FLAGS = {"torque": ("max_torque", "mN·m", MNM), "speed": ("max_speed", "rad/s", 1.0),
+                "tension_min": ("min_tension", "N", 1.0)}
+#: library names of options whose unit is the same at the edge: an error about one names the flag
+FLAG_NAMES = {"Transition.start": "--from", "Transition.goal": "--to", "max_jerk": "--jerk",
+              "smoothing_weight": "--smoothing", "gridpoints": "--gridpoints", "intervals": "--intervals",
+              "max_iter": "--max-iter", "hold": "--hold", "PlantConfig.damping_ratio": "--damping",
+              "velocity_cutoff_hz": "--velocity-cutoff", "samples": "--velocity-samples"}
+
+
+def _flag(name: str) -> str:
+    return "--" + name.replace("_", "-")
+
+
 def transition_from_args(args: argparse.Namespace) -> Transition:
-    """Build the Transition from CLI arguments (mm, mN·m → SI here, once)."""
+    """Build the Transition from CLI arguments (mm, mN·m → SI here, once).
+
+    A bad flag value is refused in the flag's own unit (``--torque = -3 mN·m must be > 0``), before
+    it is converted; the library's messages stay SI."""
+    for name in ("start_mm", "goal_mm"):
+        value = getattr(args, name)
+        if not math.isfinite(value):
+            raise InvalidParameterError(f"{'--from' if name == 'start_mm' else '--to'} = {value:g} mm must be a finite number")
     params, limits = TSAParams(), None
     if args.params:
         params, limits = load_toml(args.params)
     limits = limits or Limits()
     overrides = {}
-    if args.torque is not None:
-        overrides["max_torque"] = args.torque * MNM
-    if args.speed is not None:
-        overrides["max_speed"] = args.speed
-    if args.tension_min is not None:
-        overrides["min_tension"] = args.tension_min
+    for name, (field, unit, si) in _LIMIT_FLAGS.items():
+        value = getattr(args, name)
+        if value is None:
+            continue
+        if not (math.isfinite(value) and value > 0):
+            raise InvalidParameterError(f"{_flag(name)} = {value:g} {unit} must be finite and > 0")
+        overrides[field] = value * si
     if overrides:
         limits = dataclasses.replace(limits, **overrides)
     return Transition(args.start_mm * MM, args.goal_mm * MM, params, limits)
+
+
+def flag_message(message: str) -> str:
+    """An input error's message with library option names replaced by the flags that set them
+    (only names whose unit is the same at the edge and in the library, see :data:`FLAG_NAMES`)."""
+    for name, flag in FLAG_NAMES.items():
+        message = re.sub(rf"(?<![\w.\-]){re.escape(name)} = ", f"{flag} = ", message)
+    return message
 
 
 def method_options(args: argparse.Namespace) -> dict[str, Any]:
@@ -148,21 +180,17 @@ def _cmd_plan(args: argparse.Namespace) -> int:
 
 
 def _cmd_report(args: argparse.Namespace) -> int:
-    from . import report
-
-    return report.run_cli(args)
+    return run_report(args)
 
 
 def _cmd_track(args: argparse.Namespace) -> int:
-    from . import track_cli
-
-    return track_cli.run_track(args, transition_from_args, method_options, plan_record)
+    require_extra("control", "testbed", "tsa-topp track")
+    return testbed.run_track(args, transition_from_args, method_options, plan_record)
 
 
 def _cmd_stability(args: argparse.Namespace) -> int:
-    from . import track_cli
-
-    return track_cli.run_stability(args)
+    require_extra("control", "testbed", "tsa-topp stability")
+    return testbed.run_stability(args)
 
 
 _COMMANDS = {"plan": _cmd_plan, "report": _cmd_report, "track": _cmd_track, "stability": _cmd_stability}
@@ -172,6 +200,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
         return _COMMANDS[args.command](args)
+    except InvalidParameterError as exc:
+        print(f"tsa-topp: error: {flag_message(str(exc))}", file=sys.stderr)
+        return 2
     except TSAToppError as exc:
         print(f"tsa-topp: error: {exc}", file=sys.stderr)
         return 2

@@ -8,7 +8,7 @@ from typing import Any
 
 from tsa_topp import Limits, TSAParams, Transition
 
-from . import registry
+from .. import registry
 
 __all__ = ["versions", "metadata", "VERSIONED_PACKAGES"]
 

@@ -7,12 +7,12 @@ import json
 import numpy as np
 import pytest
 
-from analysis.cli import main
-from analysis.controller import ReferenceGains, Sensors
-from analysis.plant import Plant, PlantConfig
-from analysis.simulate import track
-from analysis.estimators import VelocityEstimator
-from analysis.stability import (analyze_point, gain_range, least_damped, linear_initial_response, lqr_schedule,
+from tsa_topp.analysis.cli.main import main
+from tsa_topp.analysis.testbed.controller import ReferenceGains, Sensors
+from tsa_topp.analysis.testbed.plant import Plant, PlantConfig
+from tsa_topp.analysis.testbed.simulate import track
+from tsa_topp.analysis.testbed.estimators import VelocityEstimator
+from tsa_topp.analysis.testbed.stability import (analyze_point, gain_range, least_damped, linear_initial_response, lqr_schedule,
                                 stability_sweep)
 from tsa_topp import TSAParams, Trajectory, Transition
 
@@ -35,10 +35,10 @@ def test_reference_gains_stable_over_the_stroke_for_any_string_damping():
     assert sw.all_stable
     assert np.all(sw.gain_margin > 1.0) and np.all(sw.phase_margin > 0.0)
     assert np.all(sw.zeta_least > 0.3)                       # nothing rings at the default damping
-    # the reading chosen in docs/testbed-calibration.md: stable from no string damping to ζ_s = 2
+    # the reading chosen in docs/testbed.md: stable from no string damping to ζ_s = 2
     for z in (0.0, 2.0):
         assert stability_sweep(np.array(ENDS_MM) * 1e-3, config=PlantConfig(damping_ratio=z)).all_stable
-    # the ablation: the spec's "consistent" reading is unstable at low damping (its narrow window)
+    # the ablation: the "consistent" reading is unstable at low damping (its narrow window)
     low = stability_sweep(np.array([5e-3, 20e-3]), gains=ReferenceGains(units="mm-mNm"),
                           config=PlantConfig(damping_ratio=0.1))
     assert not low.stable.any()
@@ -101,9 +101,9 @@ def test_cli_stability_json(capsys):
 
 
 def test_gain_unit_readings_against_the_rig_facts():
-    # docs/testbed-calibration.md: the N·m readings and the per-tick one are unstable at the default
+    # docs/testbed.md: the N·m readings and the per-tick one are unstable at the default
     # damping, the ideal continuous per-tick loop is unstable too (not a matter of sampling), the
-    # spec's "consistent" one is stable there but only in a narrow damping window
+    # "consistent" one is stable there but only in a narrow damping window
     for units in ("SI", "mm-Nm", "Nm-Jm", "tick"):
         assert not analyze_point(30e-3, ReferenceGains(units=units)).stable
     assert np.max(analyze_point(30e-3, ReferenceGains(units="tick")).continuous_poles.real) > 0

@@ -6,12 +6,12 @@ import json
 import numpy as np
 import pytest
 
-from analysis import registry
-from analysis.cli import main
-from analysis.calibration import chatter, friction_deadband
-from analysis.controller import ReferenceGains
-from analysis.metrics import kappa_p, kappa_t, settling_time
-from analysis.simulate import track
+from tsa_topp.analysis import registry
+from tsa_topp.analysis.cli.main import main
+from tsa_topp.analysis.testbed.calibration import chatter, friction_deadband
+from tsa_topp.analysis.testbed.controller import ReferenceGains
+from tsa_topp.analysis.testbed.metrics import kappa_p, kappa_t, settling_time
+from tsa_topp.analysis.testbed.simulate import track
 from tests.problems import min_jerk_trajectory, reference_transition
 from tsa_topp import Transition, plan_phase_plane, verify
 
@@ -31,7 +31,7 @@ def smoothest_plan(transition):
 
 
 def test_slow_plan_tracked_with_small_error_and_no_chatter():
-    # docs/testbed-calibration.md, facts F2/F3. With the chosen gain reading the payload terms are
+    # docs/testbed.md, facts F2/F3. With the chosen gain reading the payload terms are
     # weak: the error is set by friction against a soft loop, bounded by the friction dead band
     # (its own formula from the parameters and gains), not by the 0.1 mm of the stiff old reading.
     traj = min_jerk_trajectory(reference_transition(), 1.0)       # t_f = 1 s vs t_f* = 0.13 s
@@ -43,7 +43,7 @@ def test_slow_plan_tracked_with_small_error_and_no_chatter():
     assert m.settled and m.settling_time_s < traj.duration + 0.5
     sat, ripple = chatter(res.torque, 50e-3)
     assert sat == 0.0 and ripple < 1e-3                           # RMS sample-to-sample change < 1 mN·m
-    # the ablation: the spec's "consistent" reading tracks closer but chatters by encoder counts
+    # the ablation: the "consistent" reading tracks closer but chatters by encoder counts
     old = track(traj, hold=0.5, gains=ReferenceGains(units="mm-mNm"))
     assert old.metrics.max_tracking_error_m < 0.1e-3
     assert chatter(old.torque, 50e-3)[1] > 10e-3 and chatter(old.torque, 50e-3)[0] > 0
@@ -75,7 +75,7 @@ def test_bang_bang_vs_smoothest_plan_on_the_reference_move():
               "torque_min_Nm", "torque_max_Nm", "rms_power_W", "energy_J", "slack_time_s"):
         print(f"  {k:16s} {getattr(b, k):10.4g} {getattr(s, k):10.4g}")
     # The published direction, where the simulation shows it (re-measured with the gain reading of
-    # docs/testbed-calibration.md: bang-bang 30.1 % overshoot, smooth 27.8 %; RMS power 6.8 vs 5.6 W):
+    # docs/testbed.md: bang-bang 30.1 % overshoot, smooth 27.8 %; RMS power 6.8 vs 5.6 W):
     assert s.overshoot_pct < b.overshoot_pct
     assert s.rms_power_W < b.rms_power_W and kappa_p([rb], [rs]) > 1.0
     # Settling is NOT shown: with the soft reference loop stiction holds both payloads ~1 mm above
@@ -134,7 +134,7 @@ def _with_settling(res, t):
 
 
 def test_lqr_schedule_against_reference_gains_in_tracking():
-    from analysis.stability import lqr_schedule
+    from tsa_topp.analysis.testbed.stability import lqr_schedule
 
     bang = plan_phase_plane(reference_transition())
     ref = track(bang).metrics
@@ -150,7 +150,7 @@ def test_lqr_schedule_against_reference_gains_in_tracking():
 
 
 def test_sensor_noise_is_off_by_default_and_seeded():
-    from analysis.controller import Sensors
+    from tsa_topp.analysis.testbed.controller import Sensors
 
     traj = min_jerk_trajectory(reference_transition(), 0.3)
     a = track(traj, hold=0.1)
@@ -173,7 +173,7 @@ def test_delay_is_switchable_and_validated():
 
 
 def test_sequence_is_one_continuous_run():
-    from analysis.simulate import track_sequence
+    from tsa_topp.analysis.testbed.simulate import track_sequence
     from tsa_topp import InvalidParameterError
 
     a, b = Transition(5e-3, 30e-3), Transition(30e-3, 12e-3)

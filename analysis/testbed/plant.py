@@ -1,4 +1,4 @@
-r"""The simulated TSA testbed: motor, compliant tension-only string, payload (spec §4.1).
+r"""The simulated TSA testbed: motor, compliant tension-only string, payload (docs/testbed.md).
 
 Richer than the planning model on purpose: it contains what the planner leaves out, each piece
 switchable through :class:`PlantConfig` for ablation.
@@ -61,9 +61,9 @@ from tsa_topp.checks import require_instance, require_number
 
 __all__ = ["PlantConfig", "PlantState", "Plant", "PlantStepStats", "SimulationError", "DEFAULT_DAMPING_RATIO"]
 
-#: String damping ratio ζ_s (spec §4.1). With the gain reading first used ("mm-mNm") the rig's
+#: String damping ratio ζ_s (docs/testbed.md). With the gain reading first used ("mm-mNm") the rig's
 #: stability pinned it to about [0.25, 0.62] and 0.4 was mid-band. With the reading now chosen
-#: ("mNm-Jm", docs/testbed-calibration.md) the reference loop is stable over the stroke for every
+#: ("mNm-Jm", docs/testbed.md) the reference loop is stable over the stroke for every
 #: ζ_s in [0, 2], so the stability fact no longer decides it; 0.4 is kept (no fact about the rig
 #: moves it) and the tracking sensitivity to it is in the calibration document.
 DEFAULT_DAMPING_RATIO = 0.4
@@ -79,7 +79,7 @@ class PlantConfig:
 
     Parameters
     ----------
-    params : TSAParams — identified parameters (spec table 1.3)
+    params : TSAParams — identified parameters (docs/model.md §1.3)
     reference_load : float or None — T_ref [N], the load at which the string sits at the rigid
         kinematics; None means the payload weight m g
     stiffness_scale : float — multiplies the stiffness 1/C(θ) of E10 (1 = as identified)

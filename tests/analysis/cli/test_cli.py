@@ -5,7 +5,7 @@ import subprocess
 import sys
 
 
-from analysis.cli import main
+from tsa_topp.analysis.cli.main import main
 from tsa_topp import TSAParams, save_toml
 
 
@@ -50,6 +50,6 @@ def test_params_file_changes_the_plan(capsys, tmp_path):
 
 
 def test_console_script_entry_point():
-    res = subprocess.run([sys.executable, "-m", "analysis.cli", "plan", "--from", "5", "--to", "60"],
+    res = subprocess.run([sys.executable, "-m", "tsa_topp.analysis.cli", "plan", "--from", "5", "--to", "60"],
                          capture_output=True, text=True)
     assert res.returncode == 2 and "Traceback" not in res.stderr

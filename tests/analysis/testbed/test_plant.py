@@ -7,9 +7,9 @@ import math
 import numpy as np
 import pytest
 
-from analysis.controller import Sensors
-from analysis.plant import Plant, PlantConfig, SimulationError
-from analysis.simulate import track
+from tsa_topp.analysis.testbed.controller import Sensors
+from tsa_topp.analysis.testbed.plant import Plant, PlantConfig, SimulationError
+from tsa_topp.analysis.testbed.simulate import track
 from tests.problems import reference_transition
 from tsa_topp import InvalidParameterError, TSAParams, model, plan_phase_plane
 
@@ -17,7 +17,7 @@ from tsa_topp import InvalidParameterError, TSAParams, model, plan_phase_plane
 @pytest.mark.parametrize("X", [1e-3, 12e-3, 30e-3, 50e-3])
 def test_holding_torque_from_potential_equals_E7_at_rest(X):
     # The plant derives its reaction from ½ e²/C with the reference load m g; at rest that must be
-    # E7's (J + ½ ∂C/∂θ T) T with T = m g (spec §4.1), which is written differently in tsa_topp.model.
+    # E7's (J + ½ ∂C/∂θ T) T with T = m g (docs/testbed.md), which is written differently in tsa_topp.model.
     p = TSAParams()
     assert Plant().holding_torque(X) == pytest.approx(model.motor_torque(p, X, 0.0, 0.0, 0.0), rel=1e-12)
 
@@ -110,7 +110,7 @@ def test_config_validation():
 
 @pytest.mark.parametrize("T", [5.0, 40.0])
 def test_reaction_differs_from_E7_by_the_documented_term(T):
-    # R − (J_k + ½ C′ T) T = −C′ T (T − T_ref): the energy-consistency trap of spec §4.1, quantified.
+    # R − (J_k + ½ C′ T) T = −C′ T (T − T_ref): the energy-consistency trap of docs/testbed.md, quantified.
     p = TSAParams()
     pl = Plant(PlantConfig(damping_ratio=0.0))
     th = 110.0

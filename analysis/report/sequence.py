@@ -1,4 +1,4 @@
-"""The reference sequence of rest-to-rest transitions (spec §4), read from one data file.
+"""The reference sequence of rest-to-rest transitions (docs/model.md §5.2), read from one data file.
 
 ``analysis/data/reference_sequence.toml`` lists the moves in millimetres (unit in the key names);
 the report, the notebooks and the tests all load it through :func:`reference_sequence`, so the

@@ -1,4 +1,4 @@
-"""The seven figures of the report, drawn from an :class:`~analysis.experiment.Experiment`.
+"""The seven figures of the report, drawn from an :class:`~tsa_topp.analysis.report.experiment.Experiment`.
 
 Each ``fig_*`` function returns a matplotlib Figure of :data:`FIGSIZE` inches at :data:`DPI` (so
 every PNG is exactly 800 × 500 px); :func:`save_all` writes them as PNG and SVG. Units at this edge

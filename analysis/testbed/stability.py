@@ -1,6 +1,6 @@
 r"""Linearized stability of plant + E17 controller about rest, with python-control.
 
-At rest at contraction X₀ (θ₀ = θ(X₀), T = T_ref) the plant of :mod:`analysis.plant` is linearized
+At rest at contraction X₀ (θ₀ = θ(X₀), T = T_ref) the plant of :mod:`tsa_topp.analysis.testbed.plant` is linearized
 by central differences of its own equations (friction and saturation left out: Coulomb friction has
 no linearization, stiction only helps at rest; quantization is not linear either):
 
@@ -8,7 +8,7 @@ no linearization, stiction only helps at rest; quantization is not linear either
 
 The digital loop: ZOH at T_s = 1 ms (``ct.c2d``), one sample of delay as an extra state w (the
 command applied now is the one computed at the previous sample), the firmware's velocity estimate
-(:class:`~analysis.estimators.VelocityEstimator`: its own state-space matrices, one copy per
+(:class:`~tsa_topp.analysis.testbed.estimators.VelocityEstimator`: its own state-space matrices, one copy per
 encoder, the same ones the simulation runs) and the gains g(X₀):
 
     x_{k+1} = A_d x_k + B_d w_k,   w_{k+1} = v_k,   v_k = −g · [θ_k, ω̂_k, X_k, V̂_k, w_k]
@@ -91,7 +91,7 @@ def controller_ss(g: Sequence[float], estimator: VelocityEstimator | float,
     """Discrete feedback part of the controller: inputs (θ, X, w), output v (deviation coordinates).
 
     States: the velocity estimator's on the θ reading, then the same estimator's on the X reading
-    (:meth:`~analysis.estimators.VelocityEstimator.matrices`). ``estimator`` may also be the legacy
+    (:meth:`~tsa_topp.analysis.testbed.estimators.VelocityEstimator.matrices`). ``estimator`` may also be the legacy
     low-pass coefficient a (1 = raw difference).
     """
     if not isinstance(estimator, VelocityEstimator):
@@ -305,7 +305,7 @@ def linear_initial_response(X0: float, dX: float, samples: int, gains: GainLaw |
     """Payload deviation X_k − X₀ [m], shape (samples,), of the linear digital loop after the
     payload starts displaced by ``dX`` [m] at rest (motor at θ₀, held torque at its rest value,
     the firmware's first reading already taken). The nonlinear counterpart is
-    :func:`analysis.simulate.track` with ``initial_state`` (the tests compare the two)."""
+    :func:`tsa_topp.analysis.testbed.simulate.track` with ``initial_state`` (the tests compare the two)."""
     cl = analyze_point(X0, gains, config, sensors, period).closed_loop
     Ae, Be, _, _ = (sensors or Sensors()).estimator.matrices(period)
     n = Ae.shape[0]
@@ -352,11 +352,11 @@ def calibration_table(damping_ratios: Sequence[float] = (0.1, 0.2, 0.25, 0.3, 0.
                       X_grid: Sequence[float] | None = None, params: TSAParams | None = None) -> dict:
     """Worst spectral radius over the stroke of the reference loop, per (velocity cutoff, ζ_s).
 
-    The calibration of spec §4.1 as data: the rig was stable with the reference gains, so the
+    The calibration of docs/testbed.md as data: the rig was stable with the reference gains, so the
     plant's unknown string damping must lie where every entry of the row of the rig's velocity
     estimate is < 1 (with the default gain reading). Also every reading of the gain units at the
     default damping. The full study, with the nonlinear chatter metrics, is
-    :mod:`analysis.calibration`.
+    :mod:`tsa_topp.analysis.testbed.calibration`.
 
     Returns
     -------

@@ -4,7 +4,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from analysis.estimators import VelocityEstimator
+from tsa_topp.analysis.testbed.estimators import VelocityEstimator
 from tsa_topp import InvalidParameterError
 
 T = 1e-3

@@ -1,4 +1,4 @@
-r"""The 1 kHz tracking controller of spec §3 (E17), its sensors and a python-control gain schedule.
+r"""The 1 kHz tracking controller of docs/model.md §5.1 (E17), its sensors and a python-control gain schedule.
 
 Control law, on quantized measurements, once per sample k:
 
@@ -8,7 +8,7 @@ with the feedforward τ* and the desired state from the plan (:meth:`Trajectory.
 and g the SI gain vector in plant order (θ, ω, X, V, previous command). u_k takes effect one sample
 later (one sample of computation delay) and is held for one period (zero-order hold).
 
-Gain units of E17 (decided here; evidence in docs/testbed-calibration.md)
+Gain units of E17 (decided here; evidence in docs/testbed.md)
 -----------------------------------------------------------------------
 :class:`ReferenceGains` reads P_X = 30, D_X = 5, P_θ = 0.3, D_θ = 0.15 by default as
 ``units="mNm-Jm"``: X in mm, θ in rad, velocities per second, torque in mN·m, and J in m/rad
@@ -16,8 +16,8 @@ Gain units of E17 (decided here; evidence in docs/testbed-calibration.md)
 
     τ [N·m] = P_X J X̃ + D_X J Ẋ̃ + 1e-3 P_θ θ̃ + 1e-3 D_θ θ̇̃        (J in m/rad, X̃ in m)
 
-Why (spec §4.1: "its velocity was filtered, or the units differ"): the rig was stable over the
-stroke with these gains and did not chatter at the torque limit. In the spec's "consistent" reading
+Why (docs/testbed.md: "its velocity was filtered, or the units differ"): the rig was stable over the
+stroke with these gains and did not chatter at the torque limit. In the "consistent" reading
 (``"mm-mNm"``, J in mm/rad: the J·P_X, J·D_X terms 1000× larger) one count of the 18 µm encoder
 differenced at 1 kHz commands ~48 mN·m at 30 mm; tracking a slow plan the torque ripples by
 ~25 mN·m RMS and touches the 50 mN·m saturation, and the loop is stable only for string damping
@@ -31,17 +31,17 @@ the non-collocated P_X). Every N·m reading is unstable. ``"mNm-Jm"`` is stable 
 this is the reading kept. Its cost, shown and not hidden: the payload terms are weak, so the loop
 is mostly a motor-side PD (P_θ/D_θ ≈ 2 s⁻¹) around the feedforward; tracking errors of fast plans
 decay slowly and stiction can hold the payload outside a 2 % settling band (the friction dead band
-(τ_c + J F_c)/(k_θ/J + k_X), :func:`analysis.calibration.friction_deadband`, is 1.5 mm at 5 mm
+(τ_c + J F_c)/(k_θ/J + k_X), :func:`tsa_topp.analysis.testbed.calibration.friction_deadband`, is 1.5 mm at 5 mm
 and 5.4 mm at 30 mm; the 5 → 30 mm plans end held 1.1–1.2 mm above the goal). The other readings stay selectable
 (``units=...``) for ablation.
 
-Velocity estimate: the raw backward difference by default (:class:`~analysis.estimators.VelocityEstimator`,
+Velocity estimate: the raw backward difference by default (:class:`~tsa_topp.analysis.testbed.estimators.VelocityEstimator`,
 ``Sensors.velocity``); with the chosen reading one count is worth ~0.05 mN·m, nothing to filter.
 
 Sensors (:class:`Sensors`)
 --------------------------
 Motor encoder 1024 CPT in quadrature (4096 counts/rev), linear encoder 18 µm, both floor-quantized;
-velocities by ``velocity`` (a :class:`~analysis.estimators.VelocityEstimator`, the same on both
+velocities by ``velocity`` (a :class:`~tsa_topp.analysis.testbed.estimators.VelocityEstimator`, the same on both
 encoders) or, when that is None, the legacy ``velocity_cutoff_hz``: the backward difference through
 a first-order IIR low-pass (None = raw difference). Gaussian position noise before quantization: off
 by default, seedable.
@@ -66,7 +66,7 @@ __all__ = [
 
 CONTROL_PERIOD = 1e-3  # s, the 1 kHz firmware loop
 
-#: Velocity-filter cutoff [Hz] chosen with the linearized analysis (analysis.stability).
+#: Velocity-filter cutoff [Hz] chosen with the linearized analysis (tsa_topp.analysis.testbed.stability).
 DEFAULT_VELOCITY_CUTOFF_HZ: float | None = None
 
 #: Readings of the E17 gain units: factors (on J·P_X, J·D_X, P_θ, D_θ) that turn the published
@@ -77,8 +77,8 @@ DEFAULT_VELOCITY_CUTOFF_HZ: float | None = None
 #: factor(J·P_X) = τ-unit · J-unit · 1e3 (X mm), factor(J·D_X) = that · time base,
 #: factor(P_θ) = τ-unit, factor(D_θ) = τ-unit · time base.
 UNIT_READINGS = {
-    "mNm-Jm": (1.0, 1.0, 1e-3, 1e-3),           # J in m/rad: the default (docs/testbed-calibration.md)
-    "mm-mNm": (1e3, 1e3, 1e-3, 1e-3),           # J in mm/rad: the spec's "consistent" reading
+    "mNm-Jm": (1.0, 1.0, 1e-3, 1e-3),           # J in m/rad: the default (docs/testbed.md)
+    "mm-mNm": (1e3, 1e3, 1e-3, 1e-3),           # J in mm/rad: the "consistent" reading
     "tick": (1e3, 1.0, 1e-3, 1e-6),             # mm-mNm with velocities per control tick
     "mNm-Jm-tick": (1.0, 1e-3, 1e-3, 1e-6),
     "mm-Nm": (1e6, 1e6, 1.0, 1.0),              # τ in N·m, J in mm/rad

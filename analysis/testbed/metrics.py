@@ -1,6 +1,6 @@
-r"""Tracking metrics of spec §4, one definition each.
+r"""Tracking metrics of docs/model.md §5.2, one definition each.
 
-For one tracked transition (:class:`~analysis.simulate.TrackingResult`), with Δ = X_f − X_i and the
+For one tracked transition (:class:`~tsa_topp.analysis.testbed.simulate.TrackingResult`), with Δ = X_f − X_i and the
 true payload contraction X(t) at the 1 kHz samples:
 
 - ``planned_tf_s`` — calculated t_f: the plan's duration.
@@ -27,14 +27,13 @@ from __future__ import annotations
 
 import math
 from dataclasses import asdict, dataclass
-from typing import TYPE_CHECKING, Sequence
+from typing import Sequence
 
 import numpy as np
 
 from tsa_topp import InvalidParameterError
 
-if TYPE_CHECKING:  # pragma: no cover
-    from .simulate import TrackingResult
+from .result import TrackingResult
 
 __all__ = ["TrackingMetrics", "tracking_metrics", "kappa_t", "kappa_p", "BAND_FRACTION", "BAND_FLOOR"]
 
@@ -77,7 +76,7 @@ def settling_time(t: np.ndarray, X: np.ndarray, goal: float, band: float) -> flo
 
 
 def tracking_metrics(res: "TrackingResult", band: float | None = None) -> TrackingMetrics:
-    """Compute every metric of one :class:`~analysis.simulate.TrackingResult`."""
+    """Compute every metric of one :class:`~tsa_topp.analysis.testbed.simulate.TrackingResult`."""
     tr = res.trajectory.transition
     step = abs(tr.delta)
     if band is None:

@@ -1,4 +1,4 @@
-r"""Velocity estimators a 1 kHz microcontroller would run on a quantized encoder (spec §4.1).
+r"""Velocity estimators a 1 kHz microcontroller would run on a quantized encoder (docs/testbed.md).
 
 Every estimator here is a linear discrete filter from the position reading y_k to the velocity
 estimate v̂_k, written once as a state-space system
@@ -6,7 +6,7 @@ estimate v̂_k, written once as a state-space system
     x_{k+1} = A x_k + B y_k,        v̂_k = C x_k + D y_k                    (T_s = control period)
 
 and used twice from that one definition: the nonlinear simulation runs it sample by sample
-(:meth:`VelocityEstimator.runner`) and the linearized loop of :mod:`analysis.stability` includes
+(:meth:`VelocityEstimator.runner`) and the linearized loop of :mod:`tsa_topp.analysis.testbed.stability` includes
 its dynamics (:meth:`VelocityEstimator.matrices`), so what is analysed is what is simulated.
 
 Kinds (``kind``):

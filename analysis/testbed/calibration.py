@@ -1,16 +1,16 @@
-r"""The testbed calibration of spec §4.1 as data: gain-unit readings and velocity estimators.
+r"""The testbed calibration of docs/testbed.md as data: gain-unit readings and velocity estimators.
 
 The rig is known to have been (F1) stable over the stroke with the reference gains, (F2) free of
 chatter at the torque limit while tracking a slow plan or holding, and (F3) able to track a slow
 plan closely. Each alternative (a reading of the E17 gain units from
-:data:`analysis.controller.UNIT_READINGS`, with a velocity estimator of :mod:`analysis.estimators`)
+:data:`tsa_topp.analysis.testbed.controller.UNIT_READINGS`, with a velocity estimator of :mod:`tsa_topp.analysis.testbed.estimators`)
 is scored on those facts only — never on the planners' comparison:
 
-- F1, linearized loop (:mod:`analysis.stability`, estimator dynamics included): worst spectral
+- F1, linearized loop (:mod:`tsa_topp.analysis.testbed.stability`, estimator dynamics included): worst spectral
   radius over X₀ ∈ [1 mm, 0.3 L] at each string damping ratio ζ_s of a grid; the *damping window*
   is the set of grid values where it is < 1; the least-damped mode's ζ (minimum over the stroke) at
   the plant's default ζ_s.
-- F2/F3, nonlinear simulation (:func:`analysis.simulate.track`, default plant and sensors): the
+- F2/F3, nonlinear simulation (:func:`tsa_topp.analysis.testbed.simulate.track`, default plant and sensors): the
   5 → 30 mm minimum-jerk quintic in :data:`SLOW_PLAN_S` (≈ 8 t_f*), then :data:`HOLD_S` of holding.
   Chatter metrics: the fraction of samples at the driver saturation and the RMS of the
   sample-to-sample change of the applied torque [N·m] (while moving, while holding); tracking:
@@ -19,7 +19,7 @@ is scored on those facts only — never on the planners' comparison:
 :func:`friction_deadband` bounds how far from its target stiction can hold the payload with given
 gains (the static loop stiffness against the break-away friction referred to the motor).
 
-Run ``python -m analysis.calibration --tracking`` for the tables of docs/testbed-calibration.md.
+Run ``python -m tsa_topp.analysis.testbed.calibration --tracking`` for the tables of docs/testbed.md.
 """
 from __future__ import annotations
 
@@ -45,7 +45,7 @@ SLOW_PLAN_S = 1.0
 HOLD_S = 0.5
 
 #: (gain-unit reading, velocity estimator) pairs of the study: every reading with the raw
-#: difference, and the filters a microcontroller would use with the spec's consistent reading.
+#: difference, and the filters a microcontroller would use with the consistent reading.
 ALTERNATIVES: tuple[tuple[str, VelocityEstimator], ...] = (
     *((u, VelocityEstimator()) for u in UNIT_READINGS),
     ("mm-mNm", VelocityEstimator("average", samples=2)),
@@ -146,7 +146,7 @@ def _window(z: list[float], grid: list[float]) -> str:
 
 
 def markdown(rows: list[dict]) -> str:
-    """The table of docs/testbed-calibration.md (mm, mN·m at this edge)."""
+    """The table of docs/testbed.md (mm, mN·m at this edge)."""
     out = ["| reading | velocity | ζ_s window (stable over the stroke) | worst max \\|z\\| at ζ_s = 0.4 | "
            "min ζ least-damped | saturated % (moving) | ripple moving [mN·m] | ripple holding [mN·m] | "
            "max \\|X − X*\\| [mm] | end error [mm] | dead band at 30 mm [mm] |",
@@ -167,9 +167,9 @@ def tracking_rows(planners: Sequence[str] = ("phase-plane", "ocp-jerk", "ruckig"
 
     Each setting is (name, ReferenceGains keyword arguments, PlantConfig keyword arguments); every
     record of one setting lasts max t_f + ``hold``. Returns one dict per (setting, planner) with the
-    metrics of :mod:`analysis.metrics` (SI) and ``end_error_m``.
+    metrics of :mod:`tsa_topp.analysis.testbed.metrics` (SI) and ``end_error_m``.
     """
-    from . import registry
+    from .. import registry
 
     settings = settings or (("mNm-Jm, ζ_s 0.4 (default)", {}, {}),
                             ("mm-mNm, ζ_s 0.4 (before)", {"units": "mm-mNm"}, {}),
@@ -205,7 +205,7 @@ def tracking_markdown(rows: list[dict]) -> str:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Print the tables of docs/testbed-calibration.md (``python -m analysis.calibration [--tracking]``)."""
+    """Print the tables of docs/testbed.md (``python -m tsa_topp.analysis.testbed.calibration [--tracking]``)."""
     args = list(sys.argv[1:] if argv is None else argv)
     print(markdown(alternatives_table()))
     if "--tracking" in args:

@@ -6,8 +6,8 @@ import math
 import numpy as np
 import pytest
 
-from analysis.calibration import chatter, friction_deadband
-from analysis.controller import ReferenceGains
+from tsa_topp.analysis.testbed.calibration import chatter, friction_deadband
+from tsa_topp.analysis.testbed.controller import ReferenceGains
 from tsa_topp import TSAParams
 
 

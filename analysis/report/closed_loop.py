@@ -1,12 +1,12 @@
 """The closed-loop parts of the experiment: the sequence tracked on the simulated testbed (one
 chained run per planner and controller), the summary ratios E18–E19, and the linearized stability sweep.
 
-Thin glue over :mod:`analysis.simulate`, :mod:`analysis.metrics` and :mod:`analysis.stability`,
+Thin glue over :mod:`tsa_topp.analysis.testbed.simulate`, :mod:`tsa_topp.analysis.testbed.metrics` and :mod:`tsa_topp.analysis.testbed.stability`,
 called directly: every definition (settling, overshoot, κ_t, κ_P, the loop's modes) is theirs, this
 module only decides what is run and turns the results into JSON-ready dicts (SI, unit in the key).
 
 Records of plans compared with each other have the same length: every planner's run of move i lasts
-max_p t_f,p(i) + :data:`analysis.simulate.DEFAULT_HOLD`, so RMS power and ∫|τ θ̇| dt are over the
+max_p t_f,p(i) + :data:`tsa_topp.analysis.testbed.simulate.DEFAULT_HOLD`, so RMS power and ∫|τ θ̇| dt are over the
 same window.
 """
 from __future__ import annotations
@@ -18,18 +18,18 @@ import numpy as np
 
 from tsa_topp import InvalidParameterError, TSAParams, Trajectory
 
-from .metrics import kappa_p, kappa_t
-from .plant import PlantConfig, SimulationError
-from .simulate import DEFAULT_HOLD, TrackingResult, track_sequence
-from .stability import StabilitySweep, lqr_schedule, stability_sweep
+from ..testbed.metrics import kappa_p, kappa_t
+from ..testbed.plant import PlantConfig, SimulationError
+from ..testbed.simulate import DEFAULT_HOLD, TrackingResult, track_sequence
+from ..testbed.stability import StabilitySweep, lqr_schedule, stability_sweep
 
 __all__ = ["track_plans", "record_holds", "move_metrics", "tracking_setup", "kappas", "stability_record",
            "controller_gains", "CONTROLLERS", "SENSITIVITY_FACTORS", "REST_WINDOW_S", "REST_SPEED_M_S"]
 
 #: The controllers the sequence is tracked with: name -> what it is (the report's labels).
 CONTROLLERS = {
-    "reference": "reference gains (E17, the testbed's own; docs/testbed-calibration.md reading)",
-    "lqr": "LQR gain schedule (analysis.stability.lqr_schedule: python-control dlqr per contraction)",
+    "reference": "reference gains (E17, the testbed's own; docs/testbed.md reading)",
+    "lqr": "LQR gain schedule (tsa_topp.analysis.testbed.stability.lqr_schedule: python-control dlqr per contraction)",
 }
 
 #: Multiples of the plant's string damping ratio in the stability sensitivity table.
@@ -67,7 +67,7 @@ def controller_gains(controller: str, params: TSAParams) -> Callable[[float], Se
     """The gain law of one of :data:`CONTROLLERS` for the plant of ``params``.
 
     ``"reference"``: None (track's default, the E17 reference gains in the calibrated reading);
-    ``"lqr"``: :func:`analysis.stability.lqr_schedule` on its default contraction grid, designed on
+    ``"lqr"``: :func:`tsa_topp.analysis.testbed.stability.lqr_schedule` on its default contraction grid, designed on
     the plant the simulation runs (as ``tsa-topp track --gains lqr`` does).
 
     Raises
@@ -86,7 +86,7 @@ def track_plans(plans: dict[str, list[Trajectory | None]], problems: list[str], 
                 gains: Callable[[float], Sequence[float]] | None = None) -> dict[str, list[TrackingResult | None]]:
     """Track each planner's plans of the sequence as one continuous chained run of the testbed.
 
-    :func:`analysis.simulate.track_sequence`: move i + 1 starts where the plant ended move i (an
+    :func:`tsa_topp.analysis.testbed.simulate.track_sequence`: move i + 1 starts where the plant ended move i (an
     overshoot or a payload held off target by stiction is where the next move begins). A move the
     planner failed on breaks the chain: the next chain starts from rest at its move's start. Record
     lengths are equal per move across planners: move i lasts max_p t_f,p(i) + ``hold``.
@@ -103,7 +103,7 @@ def track_plans(plans: dict[str, list[Trajectory | None]], problems: list[str], 
     Returns
     -------
     dict — planner name -> one TrackingResult per move (None where there was no plan, or where the
-    plant left its valid range in that chain: :class:`analysis.plant.SimulationError`, a result of
+    plant left its valid range in that chain: :class:`tsa_topp.analysis.testbed.plant.SimulationError`, a result of
     the plans, recorded in ``problems``)
     """
     holds = record_holds(plans, hold)
@@ -122,7 +122,7 @@ def track_plans(plans: dict[str, list[Trajectory | None]], problems: list[str], 
 
 
 def move_metrics(res: TrackingResult) -> dict[str, Any]:
-    """The metrics of :mod:`analysis.metrics` as a dict, plus how the record ends.
+    """The metrics of :mod:`tsa_topp.analysis.testbed.metrics` as a dict, plus how the record ends.
 
     Adds ``abs_energy_J`` (= ``energy_J``, the E19 integrand's name in plan records),
     ``end_error_m`` = |X − X_f| at the end of the record, ``end_speed_m_s`` = max |V| over its
@@ -191,7 +191,7 @@ def stability_record(params: TSAParams, points: int) -> tuple[StabilitySweep, di
     ``damping_ratio_dominant``, ``wn_dominant_rad_s``), ``gain_margin`` (factor), ``gain_margin_dB``,
     ``phase_margin_deg``, ``all_stable``; the same for the LQR schedule prefixed ``lqr_``; and
     ``damping_sensitivity``: the reference gains' verdict with the string damping ratio scaled by
-    :data:`SENSITIVITY_FACTORS` (spec §4.1: the unknown damping decides stability).
+    :data:`SENSITIVITY_FACTORS` (docs/testbed.md: the unknown damping decides stability).
     """
     cfg = PlantConfig(params=params)
     xs = np.linspace(1e-3, params.max_contraction, points)

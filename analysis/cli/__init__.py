@@ -1,0 +1,7 @@
+"""The ``tsa-topp`` command line: :mod:`.main` (parser, ``plan``) and :mod:`.testbed`
+(``track``, ``stability``). Units at this edge only; every error is one line and exit code 2."""
+from __future__ import annotations
+
+from .main import build_parser, main
+
+__all__ = ["main", "build_parser"]

@@ -1,0 +1,92 @@
+"""The record of one tracked plan: :class:`TrackingResult`.
+
+Its own module so that the metrics (:mod:`.metrics`) read the result type and the simulation
+(:mod:`.simulate`) writes it, without either importing the other's dependents.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from tsa_topp import Trajectory
+
+from .controller import Sensors
+from .plant import PlantConfig, PlantState
+
+__all__ = ["TrackingResult"]
+
+
+@dataclass
+class TrackingResult:
+    """Time series of one tracked plan (python-control style: the data and what was measured).
+
+    All arrays have shape (n,), sample k at t[k] = k T_s; plant quantities are the true states at
+    t[k]; ``torque`` is what the motor applied on [t_k, t_{k+1}) (after the delay and saturation),
+    ``tension_min``/``tension_max``/``slack_time`` are over that period at integrator resolution.
+
+    Attributes
+    ----------
+    t [s]; X [m], V [m/s], theta [rad], omega [rad/s] (true); X_meas [m], theta_meas [rad],
+    V_est [m/s], omega_est [rad/s] (firmware); X_ref [m], V_ref [m/s], theta_ref [rad],
+    omega_ref [rad/s], torque_ff [N·m] (plan); command [N·m] (computed at t_k); torque [N·m];
+    tension [N] (at t_k); tension_min, tension_max [N]; slack_time [s]; power [W] = torque · ω.
+    trajectory : Trajectory; plant : PlantConfig; sensors : Sensors; gains : str (description);
+    wall_time_s : float — simulation time on this machine; metrics : TrackingMetrics (filled by
+    :func:`track`); final_state : PlantState — the plant at the end of the record (t = duration);
+    final_command : float — the command computed at the last sample [N·m] (held over the next
+    period: what :func:`track_sequence` hands to the next move).
+    """
+
+    t: np.ndarray
+    X: np.ndarray
+    V: np.ndarray
+    theta: np.ndarray
+    omega: np.ndarray
+    X_meas: np.ndarray
+    theta_meas: np.ndarray
+    V_est: np.ndarray
+    omega_est: np.ndarray
+    X_ref: np.ndarray
+    V_ref: np.ndarray
+    theta_ref: np.ndarray
+    omega_ref: np.ndarray
+    torque_ff: np.ndarray
+    command: np.ndarray
+    torque: np.ndarray
+    tension: np.ndarray
+    tension_min: np.ndarray
+    tension_max: np.ndarray
+    slack_time: np.ndarray
+    trajectory: Trajectory = field(repr=False)
+    plant: PlantConfig = field(repr=False)
+    sensors: Sensors = field(repr=False)
+    gains: str = ""
+    wall_time_s: float = 0.0
+    metrics: Any = None
+    final_state: PlantState | None = field(default=None, repr=False)
+    final_command: float = math.nan
+
+    @property
+    def power(self) -> np.ndarray:
+        """Motor mechanical power τ ω at the samples [W]."""
+        return self.torque * self.omega
+
+    @property
+    def duration(self) -> float:
+        """Length of the record [s]."""
+        return float(self.t[-1] + (self.t[1] - self.t[0]))
+
+    def slack_intervals(self) -> list[tuple[float, float]]:
+        """Merged [start, end) control periods that contained slack (T = 0) [s]."""
+        out: list[tuple[float, float]] = []
+        dt = self.t[1] - self.t[0]
+        for k in np.flatnonzero(self.slack_time > 0):
+            a, b = float(self.t[k]), float(self.t[k] + dt)
+            if out and abs(out[-1][1] - a) < 1e-12:
+                out[-1] = (out[-1][0], b)
+            else:
+                out.append((a, b))
+        return out

@@ -1,0 +1,157 @@
+"""The installed package: a wheel built from the source (no editable install) adds exactly one
+top-level import name, ``tsa_topp``, declares no report-only dependency for the core, and plans a
+move from a fresh virtual environment without loading matplotlib.
+
+The fresh environment sees the wheel and, through a ``.pth`` line, only the distributions the core
+requires (numpy, scipy, casadi, ruckig and what they require), linked from this interpreter's
+site-packages: toppra, python-control, matplotlib and tqdm are absent there, as on a core install.
+The wheel is built once per run (the tests share one xdist worker: ``make test`` uses
+``--dist loadgroup``).
+"""
+from __future__ import annotations
+
+import email.parser
+import json
+import re
+import shutil
+import subprocess
+import sys
+import venv
+import zipfile
+from importlib import metadata
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+pytestmark = [pytest.mark.xdist_group("wheel"), pytest.mark.slow]
+
+REPORT_ONLY = {"matplotlib", "tqdm", "toppra", "control"}
+_TOP_IGNORED = {".git", ".venv", "report", "build", ".pytest_cache", ".hypothesis", "soak.json"}
+
+
+def _ignore(folder: str, names: list[str]) -> set[str]:
+    """What a clean clone does not have: the top level's working folders, caches everywhere."""
+    top = Path(folder) == ROOT
+    return {n for n in names if (top and n in _TOP_IGNORED) or n == "__pycache__" or n.endswith(".egg-info")}
+
+
+def _name(requirement: str) -> str:
+    return re.split(r"[\s;<>=!~\[(]", requirement, maxsplit=1)[0].lower().replace("_", "-")
+
+
+def _core_closure() -> list[metadata.Distribution]:
+    """The distributions a core install of tsa-topp pulls in (requirements without extras, recursively)."""
+    seen: dict[str, metadata.Distribution] = {}
+    todo = [r for r in metadata.requires("tsa-topp") or [] if "extra ==" not in r]
+    while todo:
+        name = _name(todo.pop())
+        if name in seen:
+            continue
+        dist = metadata.distribution(name)
+        seen[name] = dist
+        todo += [r for r in dist.requires or [] if "extra ==" not in r]
+    return list(seen.values())
+
+
+@pytest.fixture(scope="module")
+def wheel(tmp_path_factory) -> Path:
+    src = tmp_path_factory.mktemp("src") / "tsa-topp"
+    shutil.copytree(ROOT, src, ignore=_ignore)
+    out = tmp_path_factory.mktemp("wheel")
+    res = subprocess.run([sys.executable, "-m", "pip", "wheel", "--no-deps", "--no-build-isolation", "-q", "-w",
+                          str(out), str(src)], capture_output=True, text=True)
+    assert res.returncode == 0, res.stderr
+    (whl,) = out.glob("tsa_topp-*.whl")
+    return whl
+
+
+@pytest.fixture(scope="module")
+def fresh(wheel, tmp_path_factory) -> Path:
+    """A new virtual environment with the wheel installed and only the core's dependencies visible."""
+    env = tmp_path_factory.mktemp("venv") / "env"
+    venv.create(env, with_pip=False)
+    py = env / "bin" / "python"
+    subprocess.run([sys.executable, "-m", "pip", "--python", str(py), "install", "--no-deps", "--no-index", "-q",
+                    str(wheel)], check=True, capture_output=True, text=True)
+    deps = env.parent / "core-deps"
+    deps.mkdir()
+    for dist in _core_closure():
+        tops = {Path(str(f)).parts[0] for f in dist.files or [] if not str(f).startswith("..")}
+        for top in tops:
+            target = Path(dist.locate_file(top))
+            if target.exists() and not (deps / top).exists():
+                (deps / top).symlink_to(target)
+    site = Path(subprocess.run([str(py), "-c", "import sysconfig; print(sysconfig.get_path('purelib'))"],
+                               check=True, capture_output=True, text=True).stdout.strip())
+    (site / "core-deps.pth").write_text(f"{deps}\n")
+    return env
+
+
+def _run(env: Path, *argv: str, cwd: Path) -> subprocess.CompletedProcess:
+    return subprocess.run([str(env / "bin" / argv[0]), *argv[1:]], capture_output=True, text=True, cwd=cwd, timeout=300)
+
+
+def test_wheel_adds_only_the_tsa_topp_namespace(wheel):
+    with zipfile.ZipFile(wheel) as z:
+        names = z.namelist()
+        info = next(n for n in names if n.endswith(".dist-info/RECORD")).rpartition("/")[0]
+        top_level = z.read(f"{info}/top_level.txt").decode().split()
+        meta = email.parser.Parser().parsestr(z.read(f"{info}/METADATA").decode())
+    tops = {n.split("/")[0] for n in names if not n.split("/")[0].endswith((".dist-info", ".data"))}
+    assert tops == {"tsa_topp"} and top_level == ["tsa_topp"], (tops, top_level)
+    for part in ("tsa_topp/baselines/toppra_planner.py", "tsa_topp/analysis/testbed/plant.py",
+                 "tsa_topp/analysis/report/data/reference_sequence.toml", "tsa_topp/analysis/cli/__main__.py"):
+        assert part in names
+    core = {_name(r) for r in meta.get_all("Requires-Dist") if "extra ==" not in r}
+    assert core == {"numpy", "scipy", "casadi", "ruckig"}, core
+    assert not core & REPORT_ONLY
+
+
+def test_core_install_lacks_the_report_packages(fresh, tmp_path):
+    probe = "import importlib.util as u; print([m for m in %r if u.find_spec(m)])" % sorted(REPORT_ONLY)
+    res = _run(fresh, "python", "-c", probe, cwd=tmp_path)
+    assert res.returncode == 0 and res.stdout.strip() == "[]", res.stderr
+
+
+def test_cli_plans_from_the_wheel(fresh, tmp_path):
+    res = _run(fresh, "tsa-topp", "plan", "--from", "5", "--to", "30", "--json", cwd=tmp_path)
+    assert res.returncode == 0, res.stderr
+    rec = json.loads(res.stdout)
+    assert rec["feasible"] is True and rec["method"] == "phase-plane" and rec["duration_s"] > 0
+
+
+def test_planning_does_not_load_matplotlib(fresh, tmp_path):
+    code = """
+import sys
+import tsa_topp
+from tsa_topp import Transition, plan_phase_plane, verify
+from tsa_topp.ocp import plan_ocp_jerk
+from tsa_topp.analysis import registry
+from tsa_topp.analysis.cli import main
+tr = Transition(5e-3, 30e-3)
+plans = [plan_phase_plane(tr), plan_ocp_jerk(tr, intervals=40), registry.plan(tr, "ruckig")]
+assert all(verify(p).feasible for p in plans)
+assert main(["plan", "--from", "30", "--to", "5", "--method", "ocp-jerk", "--intervals", "40", "--json"]) == 0
+print(tsa_topp.__file__)
+print(sorted(m for m in sys.modules if m.split(".")[0] in ("matplotlib", "toppra", "control", "tqdm")))
+"""
+    res = _run(fresh, "python", "-c", code, cwd=tmp_path)
+    assert res.returncode == 0, res.stderr
+    lines = res.stdout.strip().splitlines()
+    assert lines[-2].startswith(str(fresh)), lines[-2]  # the wheel's copy, not the source tree
+    assert lines[-1] == "[]", lines[-1]
+
+
+@pytest.mark.parametrize("argv, extra", [
+    (["plan", "--from", "5", "--to", "30", "--method", "toppra"], "toppra"),
+    (["track", "--from", "5", "--to", "30"], "testbed"),
+    (["stability"], "testbed"),
+    (["report", "--quick", "--out", "r"], "report"),
+])
+def test_missing_extra_is_one_line_naming_it(fresh, tmp_path, argv, extra):
+    res = _run(fresh, "tsa-topp", *argv, cwd=tmp_path)
+    lines = res.stderr.strip().splitlines()
+    assert res.returncode == 2 and len(lines) == 1, res.stderr
+    assert f"pip install 'tsa-topp[{extra}]'" in lines[0]
+    assert not (tmp_path / "r").exists()
