@@ -59,12 +59,13 @@ _register(PlannerSpec(
     smooth=True,
 ))
 _register(PlannerSpec(
-    "ocp", plan_ocp, ("intervals", "smoothing_weight", "solver", "max_iter"),
+    "ocp", plan_ocp, ("intervals", "smoothing_weight", "time_budget", "solver", "max_iter"),
     "the published smooth OCP: double integrator on s̈, cost t_f + w_x ∫Ẍ² ds (CasADi, IPOPT/fatrop)",
 ))
 _register(PlannerSpec(
-    "ocp-jerk", plan_ocp_jerk, ("intervals", "smoothing_weight", "solver", "max_jerk", "max_iter"),
-    "jerk OCP: triple integrator on s⃛, s̈ = 0 at both ends, cost t_f + w_x ∫X⃛² dt",
+    "ocp-jerk", plan_ocp_jerk, ("intervals", "time_budget", "smoothing_weight", "solver", "max_jerk", "max_iter"),
+    "jerk OCP: triple integrator on s⃛, s̈ = 0 at both ends: the smoothest plan (∫X⃛² dt) within a time "
+    "budget of t_f* (default 5 %), or cost t_f + w_x ∫X⃛² dt",
     smooth=True,
 ))
 

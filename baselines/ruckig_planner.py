@@ -91,11 +91,10 @@ __all__ = [
     "plan_ruckig",
 ]
 
-#: Default payload jerk limit [m/s³], derived from the OCP's knee plan: ``plan_ocp_jerk`` at its
-#: default smoothing (``tsa_topp.ocp.DEFAULT_SMOOTHING["ocp-jerk"]``, the 5 % knee of its Pareto
-#: sweep) peaks at 1.48e3 m/s³ on 5 → 30 mm and 1.44e3 on 30 → 5 mm (measured with ``verify``);
-#: rounded to 1.5e3, so ruckig and the jerk OCP are compared at equal peak jerk. A test re-derives
-#: it from the live knee plan.
+#: Default payload jerk limit [m/s³], derived from the jerk OCP's default plan of the reference
+#: move: ``plan_ocp_jerk`` at its default 5 % time budget (the knee of its 5 → 30 mm Pareto front)
+#: peaks at 1.48e3 m/s³ on 5 → 30 mm (measured with ``verify``); rounded to 1.5e3, so ruckig and
+#: the jerk OCP are compared at equal peak jerk there. A test re-derives it from the live plan.
 DEFAULT_MAX_JERK = 1.5e3
 #: Relative resolution of the expansion: "one step more" is a factor (1 + EXPANSION_RTOL).
 EXPANSION_RTOL = 1e-3

@@ -16,6 +16,7 @@ from typing import Any, Sequence
 
 from tsa_topp import InvalidParameterError, Limits, TSAParams, TSAToppError, Transition, load_toml, verify
 from tsa_topp.errors import require_extra
+from tsa_topp.ocp.problem import MAX_TIME_BUDGET
 
 from .. import registry
 from . import testbed  # options only; the testbed itself is imported when a command runs
@@ -40,8 +41,12 @@ def _add_problem_args(p: argparse.ArgumentParser) -> None:
                    help="planner (default phase-plane)")
     p.add_argument("--gridpoints", type=int, metavar="K", help="path grid size (phase-plane, toppra)")
     p.add_argument("--intervals", type=int, metavar="N", help="shooting intervals (ocp, ocp-jerk)")
+    p.add_argument("--time-budget", dest="time_budget", type=_percent, metavar="PCT",
+                   help="smoothness as time: the smoothest plan with t_f <= (1 + PCT/100) t_f*, in %% of "
+                        "t_f* (ocp, ocp-jerk; e.g. 5 or 5%%; default 5 for ocp-jerk)")
     p.add_argument("--smoothing", type=float, metavar="W",
-                   help="payload-space smoothing weight w_x (ocp, ocp-jerk); 0 is pure time-optimal")
+                   help="instead of a budget, the smoothing weight w_x of t_f + w_x * smoothing (ocp: s^5/m^2, "
+                        "ocp-jerk: s^6/m^2); 0 is pure time-optimal")
     p.add_argument("--jerk", type=float, metavar="M_S3", help="payload jerk limit [m/s³] (ruckig)")
     p.add_argument("--solver", metavar="NAME", help="solver backend of the planner (toppra, ocp)")
     p.add_argument("--max-iter", dest="max_iter", type=int, metavar="N",
@@ -83,6 +88,14 @@ FLAG_NAMES = {"Transition.start": "--from", "Transition.goal": "--to", "max_jerk
               "velocity_cutoff_hz": "--velocity-cutoff", "samples": "--velocity-samples"}
 
 
+def _percent(text: str) -> float:
+    """``--time-budget``: a percentage ("5" or "5%") as the fraction the library takes, converted once."""
+    try:
+        return float(text.strip().removesuffix("%")) / 100.0
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"invalid percentage: {text!r}") from None
+
+
 def _flag(name: str) -> str:
     return "--" + name.replace("_", "-")
 
@@ -122,13 +135,19 @@ def flag_message(message: str) -> str:
 
 
 def method_options(args: argparse.Namespace) -> dict[str, Any]:
-    """The planner options given on the command line (only those set)."""
-    names = ("gridpoints", "intervals", "smoothing", "jerk", "solver", "parametrizer", "max_iter")
+    """The planner options given on the command line (only those set), in library units."""
+    names = ("gridpoints", "intervals", "smoothing", "time_budget", "jerk", "solver", "parametrizer", "max_iter")
     opts = {n: getattr(args, n) for n in names if getattr(args, n, None) is not None}
     if "jerk" in opts:
         opts["max_jerk"] = opts.pop("jerk")
     if "smoothing" in opts:
         opts["smoothing_weight"] = opts.pop("smoothing")
+    if "time_budget" in opts:
+        pct = 100.0 * opts["time_budget"]
+        if "smoothing_weight" in opts:
+            raise InvalidParameterError("give either --time-budget or --smoothing, not both")
+        if not (math.isfinite(pct) and 0.0 < pct <= 100.0 * MAX_TIME_BUDGET):
+            raise InvalidParameterError(f"--time-budget = {pct:g} % must be in (0, {100 * MAX_TIME_BUDGET:g}] %")
     return opts
 
 

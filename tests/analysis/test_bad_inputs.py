@@ -65,6 +65,11 @@ ocp-intervals-float                    intervals=10.0                    Invalid
 ocp-negative-weight                    smoothing_weight=-1               Invalid: "smoothing_weight"
 ocp-nan-weight                         smoothing_weight=nan              Invalid: "smoothing_weight"
 ocp-string-weight                      smoothing_weight="1e-7"           Invalid: "smoothing_weight"
+ocp-zero-budget                        time_budget=0                     Invalid: "(0, 10]"
+ocp-huge-budget                        time_budget=11                    Invalid: "(0, 10]"
+ocp-string-budget                      time_budget="5%"                  Invalid: "must be a number"
+ocp-budget-and-weight                  time_budget=0.05, w_x=4e-7        Invalid: "either"
+ocp-budget-too-tight                   time_budget=0.005 (N = 100)       Infeasible: "too tight"
 ocp-unknown-solver                     solver="snopt"                    Invalid: lists the solvers
 ocp-zero-max-iter                      max_iter=0                        Invalid: "max_iter"
 ocp-float-max-iter                     max_iter=2.5                      Invalid: "max_iter"
@@ -122,6 +127,10 @@ cli-gridpoints-float                   --gridpoints 2.5                  "invali
 cli-option-not-for-method              --intervals 50 (phase-plane)      "do not apply"
 cli-intervals-small                    --method ocp --intervals 5        "--intervals = 5"
 cli-smoothing-negative                 --smoothing -1                    "--smoothing = -1.0"
+cli-budget-zero                        --time-budget 0                   "--time-budget = 0 %"
+cli-budget-not-a-number                --time-budget x                   "invalid percentage"
+cli-budget-and-smoothing               --time-budget 5 --smoothing 1e-7  "either --time-budget"
+cli-budget-for-phase-plane             --time-budget 5 (phase-plane)     "do not apply"
 cli-jerk-zero                          --method ruckig --jerk 0          "--jerk = 0.0 m/s³"
 cli-jerk-vanishing                     --method ruckig --jerk 1e-9       "outside"
 cli-solver-unknown                     --method ocp --solver snopt       "snopt"
@@ -245,6 +254,13 @@ LIBRARY = {
     "ocp-negative-weight": (lambda: registry.plan(_tr(), "ocp", smoothing_weight=-1.0), Invalid, "smoothing_weight = -1.0 must be finite and >= 0"),
     "ocp-nan-weight": (lambda: registry.plan(_tr(), "ocp-jerk", smoothing_weight=NAN), Invalid, "smoothing_weight = nan"),
     "ocp-string-weight": (lambda: registry.plan(_tr(), "ocp-jerk", smoothing_weight="1e-7"), Invalid, "smoothing_weight = '1e-7' must be a number"),
+    "ocp-zero-budget": (lambda: registry.plan(_tr(), "ocp-jerk", time_budget=0.0), Invalid, r"time_budget = 0.0 must be in \(0, 10\]"),
+    "ocp-huge-budget": (lambda: registry.plan(_tr(), "ocp", time_budget=11.0), Invalid, r"time_budget = 11.0 must be in \(0, 10\]"),
+    "ocp-string-budget": (lambda: registry.plan(_tr(), "ocp-jerk", time_budget="5%"), Invalid, "time_budget = '5%' must be a number"),
+    "ocp-budget-and-weight": (lambda: registry.plan(_tr(), "ocp-jerk", time_budget=0.05, smoothing_weight=4e-7), Invalid,
+                              r"give either time_budget \(0.05\) or smoothing_weight \(4e-07\), not both"),
+    "ocp-budget-too-tight": (lambda: registry.plan(_tr(), "ocp-jerk", time_budget=0.005), Infeasible,
+                             r"time_budget = 0.005 \(0.5 %\) is too tight for ocp-jerk at N = 100: no plan within .* ms keeps the limits"),
     "ocp-unknown-solver": (lambda: registry.plan(_tr(), "ocp", solver="snopt"), Invalid, "OCP solver 'snopt' unknown; valid: ipopt, fatrop"),
     "ocp-zero-max-iter": (lambda: registry.plan(_tr(), "ocp", max_iter=0), Invalid, "max_iter = 0 must be an integer >= 1"),
     "ocp-float-max-iter": (lambda: registry.plan(_tr(), "ocp-jerk", max_iter=2.5), Invalid, "max_iter = 2.5 must be an integer"),
@@ -351,6 +367,11 @@ CLI = {
     "cli-option-not-for-method": (PLAN + ["--intervals", "50"], "do not apply to method 'phase-plane'"),
     "cli-intervals-small": (PLAN + ["--method", "ocp", "--intervals", "5"], "--intervals = 5 must be an integer >= 10"),
     "cli-smoothing-negative": (PLAN + ["--method", "ocp", "--smoothing", "-1"], "--smoothing = -1.0"),
+    "cli-budget-zero": (PLAN + ["--method", "ocp-jerk", "--time-budget", "0"], "--time-budget = 0 % must be in (0, 1000] %"),
+    "cli-budget-not-a-number": (PLAN + ["--method", "ocp-jerk", "--time-budget", "x"], "argument --time-budget: invalid percentage: 'x'"),
+    "cli-budget-and-smoothing": (PLAN + ["--method", "ocp-jerk", "--time-budget", "5", "--smoothing", "1e-7"],
+                                 "give either --time-budget or --smoothing, not both"),
+    "cli-budget-for-phase-plane": (PLAN + ["--time-budget", "5"], "time_budget do not apply to method 'phase-plane'"),
     "cli-jerk-zero": (PLAN + ["--method", "ruckig", "--jerk", "0"], "--jerk = 0.0 m/s³"),
     "cli-jerk-vanishing": (PLAN + ["--method", "ruckig", "--jerk", "1e-9"], r"--jerk = 1e-09 m/s³ is outside"),
     "cli-solver-unknown": (PLAN + ["--method", "ocp", "--solver", "snopt"], "OCP solver 'snopt' unknown"),

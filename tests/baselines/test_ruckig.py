@@ -185,9 +185,9 @@ def test_cli_plans_with_ruckig(capsys):
     assert rec["search_iterations"] >= 1 and rec["velocity_scale"] >= 1.0
 
 
-def test_default_jerk_is_the_peak_jerk_of_the_ocp_knee_plan():
+def test_default_jerk_is_the_peak_jerk_of_the_ocp_default_plan():
     from tsa_topp.ocp import plan_ocp_jerk
 
-    peaks = [verify(plan_ocp_jerk(tr)).jerk_peak for tr in (reference_transition(), Transition(30e-3, 5e-3))]
-    assert all(abs(p / DEFAULT_MAX_JERK - 1) < 0.1 for p in peaks), (
-        f"the OCP knee plan now peaks at {peaks} m/s³: update DEFAULT_MAX_JERK and its comment")
+    peak = verify(plan_ocp_jerk(reference_transition())).jerk_peak
+    assert abs(peak / DEFAULT_MAX_JERK - 1) < 0.05, (
+        f"the default OCP plan of 5 -> 30 mm now peaks at {peak} m/s³: update DEFAULT_MAX_JERK and its comment")

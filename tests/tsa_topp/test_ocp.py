@@ -11,8 +11,11 @@ import math
 import numpy as np
 import pytest
 
-from tsa_topp import InvalidParameterError, model, PlannerError, plan_phase_plane, verify
-from tsa_topp.ocp import DEFAULT_SMOOTHING, get_planner, knee, pareto_sweep, plan_ocp, plan_ocp_jerk
+from tsa_topp import (InfeasibleTransitionError, InvalidParameterError, Transition, model, PlannerError,
+                      phase_plane_profile, plan_phase_plane, verify)
+from tsa_topp.ocp import (DEFAULT_SMOOTHING, DEFAULT_TIME_BUDGET, get_planner, knee, pareto_sweep, plan_ocp,
+                          plan_ocp_jerk)
+from tsa_topp.ocp.pareto import jerk_metrics
 
 from ..problems import reference_transition, spread_transitions
 
@@ -56,10 +59,68 @@ def test_jerk_variant_is_smooth_rest_to_rest(reference):
     tau = traj.evaluate([0.0, traj.duration]).torque
     hold = [model.motor_torque(tr.params, x, 0.0, 0.0, d) for x in (tr.start, tr.goal)]
     assert np.allclose(tau, hold, rtol=0, atol=1e-6 * tr.limits.max_torque)
-    # the default weight is the knee: within 5 % of t_f*, yet clearly slower than the limit
-    assert traj.info["smoothing_weight"] == DEFAULT_SMOOTHING["ocp-jerk"]
-    assert t_star < traj.duration <= 1.05 * t_star
+    # the default is a 5 % time budget: slower than the limit by exactly what it allows
+    assert traj.info["time_budget"] == DEFAULT_TIME_BUDGET["ocp-jerk"] == 0.05
+    assert traj.info["smoothing_weight"] is None
+    assert t_star < traj.duration <= 1.05 * t_star * (1 + 1e-8)
     assert traj.info["cost_smooth"] > 0.0
+
+
+# t_f* of the budget from the phase plane (another algorithm), not from the OCP's own report
+BUDGET_MOVES = [(5e-3, 30e-3), (30e-3, 5e-3), (5e-3, 5.5e-3), (20e-3, 20.01e-3), (1e-3, 40e-3)]
+
+
+@pytest.mark.parametrize("start, goal", BUDGET_MOVES)
+def test_time_budget_sets_the_duration_on_every_stroke(start, goal):
+    # a fixed weight gives +5 % on 5 -> 30 mm but +24 % on 0.5 mm and 2.7 x on 10 µm (measured);
+    # the budget is the same fraction of each move's own limit
+    tr = Transition(start, goal)
+    t_star = phase_plane_profile(tr).duration
+    traj = plan_ocp_jerk(tr)
+    rep = verify(traj)
+    assert rep.feasible and rep.accel_jump_max < 1e-6, rep.summary()
+    assert traj.duration == pytest.approx(1.05 * t_star, rel=1e-7)
+    assert traj.info["t_f_star_s"] == pytest.approx(t_star, rel=1e-12)
+
+
+def test_budget_plan_is_the_smoothest_within_its_time(reference):
+    # any plan no slower than the budget's t_f is a candidate of its NLP, so none is smoother:
+    # the weight plan of the old default (t_f = 1.04991 t_f*) and every faster budget
+    tr, _ = reference
+    budget = plan_ocp_jerk(tr, time_budget=0.05)
+    weight = plan_ocp_jerk(tr, smoothing_weight=4e-7)
+    assert weight.duration <= budget.duration
+    assert jerk_metrics(budget)["jerk_sq"] <= jerk_metrics(weight)["jerk_sq"] * (1 + 1e-6)
+    pts = pareto_sweep(tr, budgets=[0.02, 0.05, 0.1, 0.2])
+    assert all(p.feasible for p in pts) and [p.time_budget for p in pts] == [0.02, 0.05, 0.1, 0.2]
+    assert all(np.diff([p.jerk_sq for p in pts]) < 0) and all(np.diff([p.duration for p in pts]) > 0)
+
+
+def test_budget_below_the_grid_resolution_is_refused_naming_it(reference):
+    # at N = 100 the fastest jerk-continuous plan is ~1 % over t_f* (1.0104 measured, ~1/N)
+    tr, _ = reference
+    with pytest.raises(InfeasibleTransitionError, match=r"time_budget = 0.005 \(0.5 %\) is too tight for ocp-jerk at N = 100"):
+        plan_ocp_jerk(tr, time_budget=0.005)
+    assert plan_ocp_jerk(tr, time_budget=0.005, intervals=400).duration <= 1.005 * phase_plane_profile(tr).duration * (1 + 1e-8)
+
+
+def test_paper_variant_takes_a_budget_too(reference):
+    tr, t_star = reference
+    traj = plan_ocp(tr, time_budget=0.1)
+    assert verify(traj).feasible and traj.info["time_budget"] == 0.1
+    assert traj.duration == pytest.approx(1.1 * phase_plane_profile(tr).duration, rel=1e-7)
+    assert plan_ocp(tr).info["time_budget"] is None  # the paper variant defaults to time-optimal
+
+
+@pytest.mark.parametrize("budget", [0.0, -0.05, 11.0, float("nan"), "5%", True])
+def test_bad_budget_is_a_typed_error(budget):
+    with pytest.raises(InvalidParameterError, match="time_budget"):
+        plan_ocp_jerk(reference_transition(), time_budget=budget)
+
+
+def test_budget_and_weight_together_are_refused():
+    with pytest.raises(InvalidParameterError, match="either time_budget"):
+        plan_ocp_jerk(reference_transition(), time_budget=0.05, smoothing_weight=4e-7)
 
 
 def test_sweep_is_monotone(reference):
@@ -82,8 +143,10 @@ def test_sweep_is_monotone(reference):
 
 @pytest.mark.parametrize("plan", [plan_ocp, plan_ocp_jerk])
 def test_refining_the_grid_converges(reference, plan):
+    # under a weight (under a budget t_f is set by the budget, whatever N)
     tr, t_star = reference
-    t50, t100, t200 = (plan(tr, intervals=n).duration for n in (50, 100, 200))
+    w = DEFAULT_SMOOTHING["ocp" if plan is plan_ocp else "ocp-jerk"]
+    t50, t100, t200 = (plan(tr, intervals=n, smoothing_weight=w).duration for n in (50, 100, 200))
     assert abs(t200 - t100) < abs(t100 - t50)
     assert abs(t200 - t100) < REFINEMENT_TOL * t200
     if plan is plan_ocp:  # approaches the bang-bang limit from above
@@ -141,6 +204,9 @@ def test_bad_options_are_typed_errors():
 def test_solver_failure_is_a_planner_error_with_status():
     # 10 µm/s³ would need ~40 s for 25 mm, beyond the 100 × t_f* the transcription admits
     with pytest.raises(PlannerError, match=r"ipopt did not converge.*status Infeasible_Problem_Detected after \d+ iterations"):
+        plan_ocp_jerk(reference_transition(), smoothing_weight=4e-7, max_jerk=1e-5)
+    # under a budget the same fault is the budget's: a typed infeasibility naming both bounds
+    with pytest.raises(InfeasibleTransitionError, match=r"too tight .* and \|jerk\| <= max_jerk = 1e-05 m/s³"):
         plan_ocp_jerk(reference_transition(), max_jerk=1e-5)
 
 

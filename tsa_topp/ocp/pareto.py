@@ -11,11 +11,13 @@ Jerk metrics, both variants alike:
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Iterable, Sequence
 
 import numpy as np
 
+from ..errors import InvalidParameterError
 from ..trajectory import Trajectory
 from ..transition import Transition
 from ..verify import verify
@@ -32,7 +34,7 @@ class ParetoPoint:
 
     Attributes
     ----------
-    weight : float — w_x
+    weight : float — w_x (NaN for a point of a budget sweep)
     duration : float — t_f [s]
     jerk_peak, jerk_sq : float — max |X⃛| [m/s³], ∫ X⃛² dt [m²/s⁵] (inf if Ẍ jumps)
     jerk_peak_1khz, jerk_sq_1khz : float — the same from 1 kHz samples of Ẍ
@@ -40,6 +42,7 @@ class ParetoPoint:
     feasible : bool — verify() verdict
     iterations : int — solver iterations
     plan_time : float — wall time of the plan [s]
+    time_budget : float or None — b of a budget sweep (None for a weight sweep)
     """
 
     weight: float
@@ -52,6 +55,7 @@ class ParetoPoint:
     feasible: bool
     iterations: int
     plan_time: float
+    time_budget: float | None = None
 
 
 def jerk_metrics(traj: Trajectory, rate_hz: float = 1000.0) -> dict[str, float]:
@@ -75,32 +79,43 @@ def jerk_metrics(traj: Trajectory, rate_hz: float = 1000.0) -> dict[str, float]:
     )
 
 
-def pareto_sweep(transition: Transition, weights: Iterable[float], variant: str = "ocp-jerk",
-                 intervals: int = 100, solver: str = "ipopt") -> list[ParetoPoint]:
-    """Plan ``transition`` for each weight (in the given order, each warm-started from the last).
+def pareto_sweep(transition: Transition, weights: Iterable[float] | None = None, variant: str = "ocp-jerk",
+                 intervals: int = 100, solver: str = "ipopt",
+                 budgets: Iterable[float] | None = None) -> list[ParetoPoint]:
+    """Plan ``transition`` for each weight, or for each time budget (in the given order, each
+    warm-started from the last).
 
     Parameters
     ----------
     transition : Transition
-    weights : iterable of float — w_x values (units of the variant, see :mod:`.problem`)
+    weights : iterable of float, optional — w_x values (units of the variant, see :mod:`.problem`)
     variant : str — ``"ocp"`` or ``"ocp-jerk"``
     intervals, solver : as in :func:`~tsa_topp.ocp.plan_ocp`
+    budgets : iterable of float, optional — time budgets b (instead of ``weights``): the front in
+        the units a user thinks in, t_f = (1 + b) t_f* against smoothness
 
     Returns
     -------
-    list[ParetoPoint], one per weight
+    list[ParetoPoint], one per weight or budget
+
+    Raises
+    ------
+    InvalidParameterError — neither or both of ``weights`` and ``budgets``
     """
     from .planner import get_planner  # planner imports this module's package
 
+    if (weights is None) == (budgets is None):
+        raise InvalidParameterError("pareto_sweep needs either weights or budgets")
     planner = get_planner(transition.params, transition.limits, intervals, variant, solver)
     out: list[ParetoPoint] = []
     prev = None
-    for w in weights:
-        traj = planner.solve(transition, float(w), warm_start=prev)
+    sweep = [(float(w), None) for w in weights] if weights is not None else [(None, float(b)) for b in budgets]
+    for w, b in sweep:
+        traj = planner.solve(transition, w, warm_start=prev, time_budget=b)
         m = jerk_metrics(traj)
         out.append(ParetoPoint(
-            weight=float(w), duration=traj.duration, iterations=int(traj.info["iterations"]),
-            plan_time=float(traj.info["plan_time_s"]), **m,
+            weight=math.nan if w is None else w, duration=traj.duration, iterations=int(traj.info["iterations"]),
+            plan_time=float(traj.info["plan_time_s"]), time_budget=b, **m,
         ))
         prev = traj
     return out

@@ -32,10 +32,11 @@ from ..trajectory import Trajectory
 from ..transition import Transition
 from ..backoff import plan_with_backoff
 from ..checks import require_instance, require_int, require_positive
-from .problem import DEFAULT_SMOOTHING, OCPProblem, check_weight
+from .problem import DEFAULT_SMOOTHING, DEFAULT_TIME_BUDGET, OCPProblem, check_budget, check_weight
 from .transcription import DEFAULT_MAX_ITER, Transcription, build
 
-__all__ = ["OCPPlanner", "OCPSolution", "get_planner", "plan_ocp", "plan_ocp_jerk", "initial_guess"]
+__all__ = ["OCPPlanner", "OCPSolution", "get_planner", "plan_ocp", "plan_ocp_jerk", "initial_guess",
+           "reference_duration"]
 
 _MAX_MARGIN_ROUNDS = 6
 #: initial relative back-off at N = 100 (scaled by (100/N)², see the module docstring)
@@ -44,6 +45,11 @@ MARGIN_AT_100 = 5e-4
 #: one does not, so the finer ones are the fallback)
 _GUESS_GRIDS = (200, 500, 2000)
 _OK_STATUS = {"Solve_Succeeded", "Solved_To_Acceptable_Level", "Success"}
+_INFEASIBLE_STATUS = {"Infeasible_Problem_Detected", "Restoration_Failed", "Local_Infeasibility"}
+#: ∫ (d^order s/dt^order)² dt of the minimum-effort rest-to-rest polynomial on [0, 1] (order 2:
+#: ∫ s̈² of the cubic 3t² − 2t³ = 12; order 3: ∫ s⃛² of the quintic 10t³ − 15t⁴ + 6t⁵ = 720): the
+#: scale of the smoothing cost, so a time-budget objective is O(1) for any stroke and duration
+_QUINTIC_COST = {2: 12.0, 3: 720.0}
 
 
 @dataclass(frozen=True)
@@ -68,6 +74,13 @@ class OCPSolution:
     t_ref: float
     margin: float
     case: tuple
+
+
+@functools.lru_cache(maxsize=256)
+def reference_duration(transition: Transition) -> float:
+    """t_f* a time budget refers to: the phase-plane time-optimal duration at its default grid [s]
+    (first order in the grid, about 0.03 % above the continuous limit on 5 → 30 mm)."""
+    return phase_plane_profile(transition).duration
 
 
 def initial_guess(transition: Transition) -> Trajectory:
@@ -122,23 +135,37 @@ class OCPPlanner:
     # --- solve ---------------------------------------------------------------------------------
     def solve(self, transition: Transition, smoothing_weight: float | None = None,
               warm_start: Trajectory | None = None, max_jerk: float | None = None,
-              max_iter: int = DEFAULT_MAX_ITER) -> Trajectory:
-        """Plan ``transition``; see :func:`plan_ocp` for the parameters and the returned info."""
+              max_iter: int = DEFAULT_MAX_ITER, time_budget: float | None = None) -> Trajectory:
+        """Plan ``transition``; see :func:`plan_ocp` for the parameters and the returned info.
+
+        Smoothness: ``time_budget`` b (the smoothest plan with t_f ≤ (1 + b) t_f*) or
+        ``smoothing_weight`` w_x (cost t_f + w_x · smoothing), not both; with neither, the variant's
+        default (:data:`DEFAULT_TIME_BUDGET`, else :data:`DEFAULT_SMOOTHING`).
+        """
         t0 = time.perf_counter()
         pb = self.problem
         if transition.params != pb.params or transition.limits != pb.limits:
             raise InvalidParameterError(
                 "transition params/limits differ from the ones this OCPPlanner was built for"
             )
-        w = check_weight(DEFAULT_SMOOTHING[pb.variant] if smoothing_weight is None else smoothing_weight)
+        if time_budget is not None and smoothing_weight is not None:
+            raise InvalidParameterError(
+                f"give either time_budget ({time_budget!r}) or smoothing_weight ({smoothing_weight!r}), not both"
+            )
+        if time_budget is None and smoothing_weight is None:
+            time_budget = DEFAULT_TIME_BUDGET[pb.variant]
+        budget = None if time_budget is None else check_budget(time_budget)
+        w = None if budget is not None else check_weight(
+            DEFAULT_SMOOTHING[pb.variant] if smoothing_weight is None else smoothing_weight)
         if max_jerk is not None:
             if pb.order != 3:
                 raise InvalidParameterError("max_jerk applies to the ocp-jerk variant only")
             require_positive("max_jerk", max_jerk, "m/s³")
         require_int("max_iter", max_iter, 1)
         tr = self.transcription
-        case = (transition.start, transition.goal, w, max_jerk)
+        case = (transition.start, transition.goal, w, budget, max_jerk)
         margin0 = MARGIN_AT_100 * (100.0 / pb.intervals) ** 2
+        t_star = reference_duration(transition) if budget is not None else None
         sol = None
         if warm_start is not None:
             if not isinstance(warm_start, Trajectory):
@@ -158,12 +185,19 @@ class OCPPlanner:
             source = "trajectory" if warm_start is not None else "phase-plane"
         abs_delta = abs(transition.delta)
         u_bound = math.inf if max_jerk is None else max_jerk / abs_delta * T**3
+        if budget is None:
+            weight, time_weight, h_max = w, 1.0, math.inf
+        else:
+            # smoothing alone, scaled so that a minimum-jerk quintic of duration T costs ~1
+            weight, time_weight, h_max = T ** (2 * pb.order) / (abs_delta**2 * _QUINTIC_COST[pb.order]), 0.0, \
+                (1.0 + budget) * t_star / T
         st: dict[str, Any] = {"x0": x0, "lam_x": lam_x, "lam_g": lam_g, "iterations": 0}
+        what = f"w_x = {w:g}" if budget is None else f"time budget {budget:.3g}"
 
         def plan_at(margin: float) -> Trajectory:
             # each back-off round re-solves from the previous round's primal-dual solution
-            p = [transition.start, transition.delta, transition.direction, T, w, margin]
-            lbx, ubx, lbg, ubg = tr.bounds(margin, u_bound)
+            p = [transition.start, transition.delta, transition.direction, T, weight, margin, time_weight]
+            lbx, ubx, lbg, ubg = tr.bounds(margin, u_bound, h_max)
             args: dict[str, Any] = dict(x0=np.clip(st["x0"], lbx, ubx), p=p, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
             if st["lam_x"] is not None:
                 args.update(lam_x0=st["lam_x"], lam_g0=st["lam_g"])
@@ -177,8 +211,16 @@ class OCPPlanner:
             n_iter = int(stats.get("iter_count", -1))
             st["iterations"] += max(n_iter, 0)
             if not (stats.get("success", False) or status in _OK_STATUS):
+                if budget is not None and status in _INFEASIBLE_STATUS:
+                    jerk = "" if max_jerk is None else f" and |jerk| <= max_jerk = {max_jerk:g} m/s³"
+                    raise InfeasibleTransitionError(
+                        f"time_budget = {budget:.4g} ({100 * budget:.3g} %) is too tight for {pb.variant} at "
+                        f"N = {pb.intervals}: no plan within (1 + {budget:.4g}) t_f* = {(1.0 + budget) * t_star * 1e3:.4g} ms "
+                        f"keeps the limits{jerk} (t_f* = {t_star * 1e3:.4g} ms, margin {margin:.3g}); raise the "
+                        f"budget or the intervals"
+                    )
                 raise PlannerError(
-                    f"{pb.solver} did not converge on {pb.variant} (N = {pb.intervals}, w_x = {w:g}, "
+                    f"{pb.solver} did not converge on {pb.variant} (N = {pb.intervals}, {what}, "
                     f"margin = {margin:.3g}): status {status} after {n_iter} iterations"
                 )
             st["x0"] = np.asarray(res["x"]).ravel()
@@ -190,10 +232,10 @@ class OCPPlanner:
                                                  max_rounds=_MAX_MARGIN_ROUNDS)
         _, t_cost, s_cost = (float(v) for v in tr.extra(st["x0"], st["p"]))
         traj.info.update(
-            method=pb.variant, plan_time_s=time.perf_counter() - t0, smoothing_weight=w,
-            iterations=st["iterations"], last_iterations=st["n_iter"], solver=pb.solver, status=st["status"],
-            cost_time=t_cost, cost_smooth=s_cost, intervals=pb.intervals, margin=margin,
-            rounds=rounds, warm_start=source, max_jerk=max_jerk,
+            method=pb.variant, plan_time_s=time.perf_counter() - t0, smoothing_weight=w, time_budget=budget,
+            t_f_star_s=t_star, iterations=st["iterations"], last_iterations=st["n_iter"], solver=pb.solver,
+            status=st["status"], cost_time=t_cost, cost_smooth=s_cost if budget is None else s_cost / weight,
+            intervals=pb.intervals, margin=margin, rounds=rounds, warm_start=source, max_jerk=max_jerk,
             ocp_solution=OCPSolution(pb, st["x0"], st["lam_x"], st["lam_g"], T, margin, case),
         )
         return traj
@@ -218,50 +260,59 @@ def get_planner(params: TSAParams, limits: Limits, intervals: int, variant: str,
     return OCPPlanner(params, limits, intervals, variant, solver)
 
 
-def plan_ocp(transition: Transition, intervals: int = 100, smoothing_weight: float = DEFAULT_SMOOTHING["ocp"],
+def plan_ocp(transition: Transition, intervals: int = 100, smoothing_weight: float | None = None,
              solver: str = "ipopt", warm_start: Trajectory | None = None,
-             max_iter: int = DEFAULT_MAX_ITER) -> Trajectory:
+             max_iter: int = DEFAULT_MAX_ITER, time_budget: float | None = None) -> Trajectory:
     """The published smooth time-optimal OCP (double integrator on s̈, cost E16).
 
     Parameters
     ----------
     transition : Transition
     intervals : int — N equal shooting intervals
-    smoothing_weight : float — payload-space weight w_x of w_x ∫ Ẍ² ds [s⁵/m²], ≥ 0 (0: time-optimal)
+    smoothing_weight : float, optional — payload-space weight w_x of t_f + w_x ∫ Ẍ² ds [s⁵/m²], ≥ 0;
+        default 0 (time-optimal) unless ``time_budget`` is given
     solver : str — ``"ipopt"`` or ``"fatrop"``
     warm_start : Trajectory, optional — a previous plan of the same configuration (primal-dual warm
         start) or any plan of the transition (resampled at the nodes); default: phase-plane bang-bang
     max_iter : int — solver iterations allowed per NLP solve (IPOPT/fatrop ``max_iter``), ≥ 1; a
         hard cap on the re-planning time, reached it is a PlannerError naming the status
+    time_budget : float, optional — b in (0, 10]: the plan with the least ∫ Ẍ² ds whose
+        t_f ≤ (1 + b) t_f* (t_f* of the move, :func:`reference_duration`); not with ``smoothing_weight``
 
     Returns
     -------
     Trajectory — quadratic pieces, one per interval. ``info``: method, plan_time_s [s],
-    smoothing_weight, iterations (total over back-off rounds), solver, status, cost_time [s],
-    cost_smooth [s], intervals, margin, rounds, warm_start, ocp_solution.
+    smoothing_weight (None under a budget), time_budget (None under a weight), t_f_star_s (the
+    budget's reference, None under a weight), iterations (total over back-off rounds), solver,
+    status, cost_time [s], cost_smooth (w_x · smoothing [s] under a weight, the smoothing integral
+    [m²/s³] under a budget), intervals, margin, rounds, warm_start, ocp_solution.
 
     Raises
     ------
-    InvalidParameterError — malformed option (negative/NaN weight, N < 10, unknown solver, max_iter < 1)
-    InfeasibleTransitionError — no plan exists within the limits
+    InvalidParameterError — malformed option (negative/NaN weight, a budget outside (0, 10], both a
+        budget and a weight, N < 10, unknown solver, max_iter < 1)
+    InfeasibleTransitionError — no plan exists within the limits (or within the time budget)
     PlannerError — the solver did not converge (status and iteration count in the message)
     """
     require_instance("transition", transition, Transition)
     planner = get_planner(transition.params, transition.limits, intervals, "ocp", solver)
-    return planner.solve(transition, smoothing_weight, warm_start, max_iter=max_iter)
+    return planner.solve(transition, smoothing_weight, warm_start, max_iter=max_iter, time_budget=time_budget)
 
 
-def plan_ocp_jerk(transition: Transition, intervals: int = 100,
-                  smoothing_weight: float = DEFAULT_SMOOTHING["ocp-jerk"], max_jerk: float | None = None,
+def plan_ocp_jerk(transition: Transition, intervals: int = 100, time_budget: float | None = None,
+                  smoothing_weight: float | None = None, max_jerk: float | None = None,
                   solver: str = "ipopt", warm_start: Trajectory | None = None,
                   max_iter: int = DEFAULT_MAX_ITER) -> Trajectory:
-    """The jerk variant: triple integrator on s⃛, s̈ = 0 at both ends, cost t_f + w_x ∫ X⃛² dt.
+    """The jerk variant: triple integrator on s⃛, s̈ = 0 at both ends: torque continuous rest to rest.
 
     Parameters
     ----------
     transition : Transition
     intervals : int — N equal shooting intervals
-    smoothing_weight : float — w_x [s⁶/m²], ≥ 0; the default is the 5 % knee of the Pareto sweep
+    time_budget : float, optional — b in (0, 10]: the smoothest plan (least ∫ X⃛² dt) whose
+        t_f ≤ (1 + b) t_f* of the move; default 0.05 (5 %) unless ``smoothing_weight`` is given
+    smoothing_weight : float, optional — instead of a budget, the weight w_x of the cost
+        t_f + w_x ∫ X⃛² dt [s⁶/m²], ≥ 0 (4e-7 is the knee of the 5 → 30 mm Pareto front)
     max_jerk : float, optional — hard payload jerk bound |X⃛| ≤ max_jerk [m/s³]
     solver, warm_start, max_iter : as in :func:`plan_ocp`
 
@@ -275,4 +326,4 @@ def plan_ocp_jerk(transition: Transition, intervals: int = 100,
     """
     require_instance("transition", transition, Transition)
     planner = get_planner(transition.params, transition.limits, intervals, "ocp-jerk", solver)
-    return planner.solve(transition, smoothing_weight, warm_start, max_jerk, max_iter)
+    return planner.solve(transition, smoothing_weight, warm_start, max_jerk, max_iter, time_budget)

@@ -15,6 +15,18 @@ Two variants share everything but the order of the integrator chain on the path 
   rather than along s: weighting by ds = ṡ dt would leave the jerk unpenalized exactly where the
   payload leaves and reaches rest (ṡ = 0), which is where a smooth plan must spend its jerk.
 
+Smoothness is set one of two ways:
+
+* **time budget** b (default of ``ocp-jerk``, 5 %): the smoothest plan within (1 + b) of the
+  move's own limit t_f*,
+
+      min  ∫ X⃛² dt  (ocp-jerk)  or  ∫₀¹ Ẍ² ds  (ocp)     s.t.  t_f ≤ (1 + b) t_f*, E13–E15
+
+  with t_f* the phase-plane time-optimal duration of the move at its default grid (about 0.03 %
+  above the continuous limit). The duration bound is a bound on the interval duration h (a
+  variable bound, no new row); the time term drops out of the cost (its weight is a parameter).
+* **weight** w_x: the costs above, a fixed trade-off in payload-space units.
+
 Constraints E13–E15 are built from :mod:`tsa_topp.model` on CasADi symbols (the verifier's own
 functions), each normalized by its bound so that every constraint row is O(1).
 
@@ -32,7 +44,8 @@ from ..checks import require_instance, require_int
 from ..errors import InvalidParameterError
 from ..params import Limits, TSAParams
 
-__all__ = ["OCPProblem", "VARIANTS", "SOLVERS", "DEFAULT_SMOOTHING", "MIN_INTERVALS"]
+__all__ = ["OCPProblem", "VARIANTS", "SOLVERS", "DEFAULT_SMOOTHING", "DEFAULT_TIME_BUDGET", "MAX_TIME_BUDGET",
+           "MIN_INTERVALS", "check_weight", "check_budget"]
 
 #: integrator order per variant: 2 = control s̈ (double integrator), 3 = control s⃛ (triple)
 VARIANTS = {"ocp": 2, "ocp-jerk": 3}
@@ -47,6 +60,14 @@ MIN_INTERVALS = 10
 #: measured +2.5 % … +10.4 % over t_f* on 11 strokes of 1 … 36 mm (shorter moves are slowed relatively more,
 #: since the jerk needed for a given relative ramp grows as t_f shrinks).
 DEFAULT_SMOOTHING = {"ocp": 0.0, "ocp-jerk": 4e-7}
+
+#: Default smoothness as a time budget (a number a user can read): ``ocp-jerk`` plans the smoothest
+#: move (least ∫ X⃛² dt) whose t_f ≤ (1 + 0.05) t_f* of that move, whatever its stroke, where a
+#: fixed weight gives +2.5 … +10 % on 1 … 36 mm strokes and 2–4 × t_f* on µm strokes. ``ocp``
+#: keeps the pure time-optimal default (None: no budget, weight mode).
+DEFAULT_TIME_BUDGET = {"ocp": None, "ocp-jerk": 0.05}
+#: The largest budget accepted (t_f up to 11 t_f*): beyond that a plan is not "time-optimal" at all.
+MAX_TIME_BUDGET = 10.0
 
 
 @dataclass(frozen=True)
@@ -92,3 +113,14 @@ def check_weight(weight: float) -> float:
     if not math.isfinite(weight) or weight < 0:
         raise InvalidParameterError(f"smoothing_weight = {weight} must be finite and >= 0")
     return float(weight)
+
+
+def check_budget(budget: float) -> float:
+    """A time budget b as float; InvalidParameterError unless 0 < b ≤ MAX_TIME_BUDGET."""
+    if isinstance(budget, bool) or not isinstance(budget, (int, float)):
+        raise InvalidParameterError(f"time_budget = {budget!r} must be a number (a fraction of t_f*, 0.05 = 5 %)")
+    if not (math.isfinite(budget) and 0.0 < budget <= MAX_TIME_BUDGET):
+        raise InvalidParameterError(
+            f"time_budget = {budget} must be in (0, {MAX_TIME_BUDGET:g}] (a fraction of t_f*, 0.05 = 5 %)"
+        )
+    return float(budget)

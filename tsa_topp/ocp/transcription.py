@@ -36,7 +36,8 @@ from .problem import OCPProblem
 __all__ = ["Transcription", "build", "PARAMETERS", "DEFAULT_MAX_ITER"]
 
 #: names of the entries of the parameter vector p, in order
-PARAMETERS = ("start", "delta", "direction", "t_ref", "weight", "margin")
+#: ``time_weight`` is 1 for the cost t_f + smoothing, 0 for a time budget (smoothing alone)
+PARAMETERS = ("start", "delta", "direction", "t_ref", "weight", "margin", "time_weight")
 
 _H_BOUNDS = (1e-2, 1e2)  # h N / T_ref: the plan may take 1 % … 100 × the reference time
 
@@ -115,11 +116,12 @@ class Transcription:
         return x
 
     # --- bounds --------------------------------------------------------------------------------
-    def bounds(self, margin: float, control_bound: float = math.inf):
-        """(lbx, ubx, lbg, ubg) for a relative back-off ``margin`` and |u| ≤ ``control_bound``."""
+    def bounds(self, margin: float, control_bound: float = math.inf, h_max: float = math.inf):
+        """(lbx, ubx, lbg, ubg) for a relative back-off ``margin``, |u| ≤ ``control_bound`` and a
+        scaled duration h N / T_ref ≤ ``h_max`` (a time budget: t_f ≤ h_max T_ref)."""
         N, nz, order = self.problem.intervals, self.nz, self.problem.order
         lbz = np.r_[0.0, 0.0, [-math.inf] * (order - 2), _H_BOUNDS[0]]
-        ubz = np.r_[1.0, math.inf, [math.inf] * (order - 2), _H_BOUNDS[1]]
+        ubz = np.r_[1.0, math.inf, [math.inf] * (order - 2), min(_H_BOUNDS[1], h_max)]
         lbx, ubx = np.empty(self.nx), np.empty(self.nx)
         for k in range(N + 1):
             i = self.z_index(k)
@@ -174,7 +176,7 @@ def build(problem: OCPProblem) -> Transcription:
     N, order, pr, lim = problem.intervals, problem.order, problem.params, problem.limits
     nz = order + 1
     p = ca.SX.sym("p", len(PARAMETERS))
-    start, delta, direction, T, weight, margin = (p[i] for i in range(len(PARAMETERS)))
+    start, delta, direction, T, weight, margin, time_weight = (p[i] for i in range(len(PARAMETERS)))
     abs_delta = delta * direction
 
     def path_rows(y, acc):
@@ -213,7 +215,7 @@ def build(problem: OCPProblem) -> Transcription:
     g += [zs[N][i] for i in range(order)]
     if order == 3:
         g += path_rows(zs[N], zs[N][2])
-    f = (t_cost + s_cost) / T  # O(1) objective
+    f = (time_weight * t_cost + s_cost) / T  # O(1) objective
     xv, gv = ca.vertcat(*x), ca.vertcat(*g)
     nlp = {"x": xv, "p": p, "f": f, "g": gv}
     extra = ca.Function("ocp_costs", [xv, p], [t_cost, t_cost, s_cost])
