@@ -1,0 +1,115 @@
+"""Benchmark of the two references every planner leans on (issue 14): the phase-plane t_f* and the
+exact verifier, at their defaults.
+
+For each move, the median wall time over ``--repeats`` runs (after one untimed warm-up call) of
+
+* ``profile`` — ``phase_plane_profile(tr)`` (K = ``DEFAULT_GRIDPOINTS`` = 2000 intervals);
+* ``plan``    — ``plan_phase_plane(tr)`` (profile, trajectory, verify-driven back-off);
+* ``verify``  — ``verify(plan)`` (``min_samples`` = 20000);
+
+with the t_f of the profile and of the plan. ``--baseline REV`` runs the same measurement on the
+``tsa_topp`` package of a git revision (extracted with ``git archive`` into a temporary directory,
+measured in its own process) and prints both side by side with the relative change of t_f: the
+accuracy check of a speed-up. The two sides run one after the other and share the machine with
+whatever else runs: read medians, and rerun on a quiet machine before trusting small differences.
+
+Run:  .venv/bin/python benchmarks/bench_references.py [--repeats 41] [--baseline main]
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+import tarfile
+import tempfile
+from io import BytesIO
+from pathlib import Path
+
+HERE = Path(__file__).resolve().parent
+ROOT = HERE.parent
+
+#: (label, start [m], goal [m], limits overrides) — the spec's reference move first.
+MOVES = (
+    ("5 -> 30 mm", 5e-3, 30e-3, {}),
+    ("30 -> 5 mm", 30e-3, 5e-3, {}),
+    ("0.11 -> 36 mm", 0.11e-3, 36e-3, {}),
+    ("45 -> 1 mm", 45e-3, 1e-3, {}),
+    ("5 -> 30 mm tight", 5e-3, 30e-3, dict(max_torque=25e-3, max_speed=600.0, min_tension=8.0)),
+)
+
+
+def measure(repeats: int) -> dict:
+    """Medians [s] and t_f [s] per move for the ``tsa_topp`` first on ``sys.path``."""
+    sys.path.insert(0, str(HERE))
+    from timing import timed_median
+
+    from tsa_topp import Limits, Transition, phase_plane_profile, plan_phase_plane, verify
+
+    out = {}
+    for label, start, goal, lim in MOVES:
+        tr = Transition(start, goal, limits=Limits(**lim))
+        plan = plan_phase_plane(tr)  # warm-up: imports, caches
+        verify(plan)
+        t_prof, prof = timed_median(lambda: phase_plane_profile(tr), repeats)
+        t_plan, plan = timed_median(lambda: plan_phase_plane(tr), repeats)
+        t_ver, report = timed_median(lambda: verify(plan), repeats)
+        out[label] = dict(profile=t_prof, plan=t_plan, verify=t_ver, tf_profile=prof.duration,
+                          tf_plan=plan.duration, n_samples=report.n_samples, rounds=plan.info["rounds"])
+    return out
+
+
+def run_side(pythonpath: Path, repeats: int) -> dict:
+    """:func:`measure` in a fresh process with ``pythonpath`` first on the path."""
+    env = dict(os.environ, PYTHONPATH=f"{pythonpath}{os.pathsep}{os.environ.get('PYTHONPATH', '')}")
+    res = subprocess.run([sys.executable, str(Path(__file__).resolve()), "--measure-json", "--repeats", str(repeats)],
+                         env=env, capture_output=True, text=True, check=True)
+    return json.loads(res.stdout)
+
+
+def extract(rev: str, into: Path) -> None:
+    """The ``tsa_topp`` package of git revision ``rev`` under ``into``."""
+    blob = subprocess.run(["git", "-C", str(ROOT), "archive", rev, "tsa_topp"], capture_output=True, check=True).stdout
+    with tarfile.open(fileobj=BytesIO(blob)) as tar:
+        tar.extractall(into, filter="data")
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--repeats", type=int, default=41)
+    ap.add_argument("--baseline", metavar="REV", help="also measure the tsa_topp of this git revision")
+    ap.add_argument("--measure-json", action="store_true", help=argparse.SUPPRESS)
+    args = ap.parse_args(argv)
+    if args.measure_json:
+        print(json.dumps(measure(args.repeats)))
+        return 0
+
+    sides = {}
+    if args.baseline:
+        with tempfile.TemporaryDirectory() as tmp:
+            extract(args.baseline, Path(tmp))
+            sides[args.baseline] = run_side(Path(tmp), args.repeats)
+    sides["this tree"] = run_side(ROOT, args.repeats)
+
+    ms = 1e3
+    print(f"medians of {args.repeats} runs [ms]; targets: profile and plan <= 5 ms, verify <= 0.5 ms")
+    head = f"{'move':18s} {'side':>10s} {'profile':>8s} {'plan':>8s} {'verify':>8s} {'rounds':>6s} {'t_f profile [s]':>17s} {'t_f plan [s]':>15s}"
+    print(head)
+    print("-" * len(head))
+    base = sides.get(args.baseline) if args.baseline else None
+    for label, *_ in MOVES:
+        for name, res in sides.items():
+            r = res[label]
+            print(f"{label:18s} {name[:10]:>10s} {r['profile'] * ms:8.2f} {r['plan'] * ms:8.2f} {r['verify'] * ms:8.3f} "
+                  f"{r['rounds']:6d} {r['tf_profile']:17.12f} {r['tf_plan']:15.12f}")
+        if base is not None:
+            b, a = base[label], sides["this tree"][label]
+            print(f"{'':18s} {'speed-up':>10s} {b['profile'] / a['profile']:7.1f}x {b['plan'] / a['plan']:7.1f}x "
+                  f"{b['verify'] / a['verify']:7.1f}x {'':6s} {a['tf_profile'] / b['tf_profile'] - 1:+17.2e} "
+                  f"{a['tf_plan'] / b['tf_plan'] - 1:+15.2e}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
