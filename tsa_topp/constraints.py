@@ -95,18 +95,20 @@ class PathGrid:
         return self.transition.start + self.s * self.transition.delta
 
     def quadratic(self, fun) -> np.ndarray:
-        """Coefficients of (Q) for ``fun(params, X, Xd, Xdd, direction)``, shape (6, K).
+        """Coefficients of (Q) for ``fun(params, X, Xd, Xdd, direction)``, shape (6,) + s.shape.
 
         Rows: c_aa, c_av, c_vv, c_a, c_v, c_0 (SI units of g divided by those of Ẍ², ẊẌ, …).
+        ``fun`` is called once, on the six (Ẋ, Ẍ) points broadcast against X, so the terms that
+        depend on X alone (J, θ, ∂C/∂θ) are computed once per node, not six times.
         """
         tr = self.transition
         X, v, a = self.X, _V_REF, _A_REF
-
-        def g(vv: float, aa: float) -> np.ndarray:
-            return np.asarray(fun(tr.params, X, vv, aa, tr.direction), dtype=float)
-
-        g00, g0p, g0m = g(0.0, 0.0), g(0.0, a), g(0.0, -a)
-        gp0, gm0, gpp = g(v, 0.0), g(-v, 0.0), g(v, a)
+        probe = (6,) + (1,) * X.ndim
+        vv = np.reshape([0.0, 0.0, 0.0, v, -v, v], probe)
+        aa = np.reshape([0.0, a, -a, 0.0, 0.0, a], probe)
+        g = np.broadcast_to(np.asarray(fun(tr.params, X[np.newaxis], vv, aa, tr.direction), dtype=float),
+                            (6,) + X.shape)
+        g00, g0p, g0m, gp0, gm0, gpp = g
         c0 = g00
         ca = (g0p - g0m) / (2 * a)
         caa = (g0p + g0m - 2 * g00) / (2 * a * a)
@@ -116,13 +118,36 @@ class PathGrid:
         return np.array([caa, cav, cvv, ca, cv, c0])
 
 
-def _solve_increasing(alpha, beta, gamma, value):
-    """Ẍ where α Ẍ² + β Ẍ + γ = value on the increasing branch; NaN where no root exists."""
-    rhs = value - gamma
-    disc = beta * beta + 4.0 * alpha * rhs
+def _xdd_end(coeffs, g_end, Xd, slope: bool):
+    """The Ẍ where g = ``g_end`` on the branch where g increases with Ẍ, and ∂Ẍ/∂Ẋ along it.
+
+    α Ẍ² + β Ẍ + γ = g_end with α = c_aa, β = c_av Ẋ + c_a, γ = c_vv Ẋ² + c_v Ẋ + c_0 is solved
+    as Ẍ = 2 (g_end − γ) / (β + sqrt(D)), D = β² + 4 α (g_end − γ): the form without cancellation
+    for α → 0 (the tension constraint has α = 0 up to rounding). sqrt(D) is ∂g/∂Ẍ = 2 α Ẍ + β at that root, so
+    the slope is −(∂g/∂Ẋ) / sqrt(D) (implicit differentiation of g(Ẋ, Ẍ(Ẋ)) = g_end).
+
+    Parameters
+    ----------
+    coeffs : ndarray, shape (6, ...) — (Q) coefficients; several constraints may be stacked
+    g_end : float or ndarray — the bound, broadcast against ``coeffs[0]``
+    Xd : float or ndarray — Ẋ [m/s]
+    slope : bool — also return ∂Ẍ/∂Ẋ [1/s]
+
+    Returns
+    -------
+    end : ndarray — Ẍ [m/s²]; −inf where no real root exists (g > g_end for every Ẍ)
+    d_end : ndarray — only with ``slope``; not finite where ``end`` is not
+    """
+    caa, cav, cvv, ca, cv, c0 = coeffs
+    beta = cav * Xd + ca
+    rhs = g_end - ((cvv * Xd + cv) * Xd + c0)
     with np.errstate(invalid="ignore", divide="ignore"):
-        root = 2.0 * rhs / (beta + np.sqrt(disc))
-    return np.where(disc >= 0.0, root, np.nan)
+        dg_dxdd = np.sqrt(beta * beta + 4.0 * caa * rhs)  # NaN where D < 0
+        root = 2.0 * rhs / (beta + dg_dxdd)
+        end = np.fmax(root, -np.inf)  # NaN (no root) -> -inf
+        if not slope:
+            return end
+        return end, -(cav * root + 2.0 * cvv * Xd + cv) / dg_dxdd
 
 
 class VelocityConstraint(Protocol):
@@ -171,22 +196,37 @@ class _BoundedQuadratic:
     def coefficients(self, grid: PathGrid) -> np.ndarray:
         return grid.quadratic(self.quantity)
 
+    def xdd_end(self, coeffs, Xd, upper: bool, slope: bool = False):
+        """One end of the admissible Ẍ interval of this constraint at Ẋ = ``Xd``.
+
+        Parameters
+        ----------
+        coeffs : ndarray, shape (6, ...) — coefficients of (Q) at the nodes
+        Xd : float or ndarray — payload speed Ẋ [m/s], broadcast against ``coeffs[0]``
+        upper : bool — the largest Ẍ with g ≤ g_hi (True) or the smallest with g ≥ g_lo (False)
+        slope : bool — also return the end's slope ∂Ẍ/∂Ẋ
+
+        Returns
+        -------
+        end : ndarray or None — Ẍ [m/s²]; −inf where g > g_hi for every Ẍ (upper: nothing is
+            admissible) or g > g_lo for every Ẍ (lower: no bound); None when that g bound is infinite
+        d_end : ndarray or None — ∂end/∂Ẋ [1/s], not finite where ``end`` is not (only with ``slope``)
+        """
+        g_end = self.bounds()[1 if upper else 0]
+        if not np.isfinite(g_end):
+            return (None, None) if slope else None
+        return _xdd_end(coeffs, g_end, Xd, slope)
+
     def accel_bounds(self, grid: PathGrid, sd, coeffs=None):
         """Exact admissible (lo, hi) of s̈ at (grid.s, sd); arrays broadcast with ``grid.s``."""
-        caa, cav, cvv, ca, cv, c0 = self.coefficients(grid) if coeffs is None else coeffs
+        coeffs = self.coefficients(grid) if coeffs is None else coeffs
         delta = grid.transition.delta
         Xd = delta * np.asarray(sd, dtype=float)
-        alpha, beta, gamma = caa, cav * Xd + ca, (cvv * Xd + cv) * Xd + c0
-        g_lo, g_hi = self.bounds()
-        shape = np.broadcast(alpha, beta, gamma).shape
-        a_hi = np.full(shape, np.inf)
-        a_lo = np.full(shape, -np.inf)
-        if np.isfinite(g_hi):
-            a_hi = _solve_increasing(alpha, beta, gamma, g_hi)
-            a_hi = np.where(np.isnan(a_hi), -np.inf, a_hi)  # g > g_hi for every Ẍ: empty
-        if np.isfinite(g_lo):
-            a_lo = _solve_increasing(alpha, beta, gamma, g_lo)
-            a_lo = np.where(np.isnan(a_lo), -np.inf, a_lo)  # g > g_lo for every Ẍ: no lower bound
+        shape = np.broadcast(coeffs[0], coeffs[1] * Xd).shape
+        a_hi = self.xdd_end(coeffs, Xd, upper=True)
+        a_lo = self.xdd_end(coeffs, Xd, upper=False)
+        a_hi = np.full(shape, np.inf) if a_hi is None else a_hi
+        a_lo = np.full(shape, -np.inf) if a_lo is None else a_lo
         if delta > 0:
             return a_lo / delta, a_hi / delta
         return a_hi / delta, a_lo / delta
@@ -261,12 +301,21 @@ class TimeScaling:
         self.velocity_constraints = (MotorSpeedConstraint(lim),)
         self.acceleration_constraints = (TorqueConstraint(lim), TensionConstraint(lim))
         self._coeffs = [c.coefficients(self.grid) for c in self.acceleration_constraints]
+        # per end of the Ẍ interval (upper: True), the constraints that bound it (the torque bounds
+        # both), stacked so that one array expression solves them all: coefficients (6, n, K) and
+        # their g bounds (n, 1)
+        self._xdd_ends = {}
+        for xdd_upper in (True, False):
+            cons = [(c.bounds()[xdd_upper], k) for c, k in zip(self.acceleration_constraints, self._coeffs)
+                    if np.isfinite(c.bounds()[xdd_upper])]
+            self._xdd_ends[xdd_upper] = (np.stack([k for _, k in cons], axis=1), np.array([[g] for g, _ in cons]))
         bounds = [c.bounds() for c in self.acceleration_constraints]
         per_node = [coeffs.T.tolist() for coeffs in self._coeffs]
         self._node_data = [
             [(tuple(per_node[j][k]), bounds[j]) for j in range(len(bounds))]
             for k in range(len(self.grid.s))
         ]
+
 
     def sd_max(self) -> np.ndarray:
         """Speed ceiling ṡ_max at the grid points, shape (K,)."""
@@ -322,3 +371,60 @@ class TimeScaling:
         if delta > 0:
             return a_lo / delta, a_hi / delta
         return a_hi / delta, a_lo / delta
+
+    def sdd_limit(self, sd, upper: bool, index=slice(None), slope: bool = False):
+        """One end of :meth:`accel_bounds` (and its slope along ṡ).
+
+        Parameters
+        ----------
+        sd : float or ndarray — path speed ṡ [1/s], broadcast against ``s[index]``
+        upper : bool — s̈_max (True) or s̈_min (False)
+        index : slice — which grid points
+        slope : bool — also return ∂end/∂ṡ [1/s] of the constraint that sets the end
+
+        Returns
+        -------
+        end : ndarray — ``accel_bounds(sd, index)[1 if upper else 0]`` [1/s²]
+        d_end : ndarray — only with ``slope``; not finite where ``end`` is not
+        """
+        return self.sdd_end(upper, index)(sd, slope)
+
+    def sdd_end(self, upper: bool, index=slice(None), reverse: bool = False) -> "SddEnd":
+        """:meth:`sdd_limit` at fixed grid points as a function of ṡ alone, for the folds of
+        :mod:`~tsa_topp.reachability`, which evaluate it once per sweep.
+
+        ``reverse`` orders the points from the last to the first (the backward pass walks from the
+        goal), with contiguous copies of the coefficients so that no sweep reads reversed views.
+        """
+        xdd_upper = upper == (self.transition.delta > 0)  # Ẍ = Δ s̈ (E11): Δ < 0 flips the ends
+        coeffs, g_end = self._xdd_ends[xdd_upper]
+        coeffs = coeffs[..., index]
+        if reverse:
+            coeffs = np.ascontiguousarray(coeffs[..., ::-1])
+        return SddEnd(coeffs, g_end, self.transition.delta, xdd_upper)
+
+
+class SddEnd:
+    """s̈_max or s̈_min of fixed grid points as a function of ṡ (made by :meth:`TimeScaling.sdd_end`).
+
+    Calling it with ṡ (shape (n,), or a float) returns the end [1/s²] and, with ``slope``, its
+    derivative ∂end/∂ṡ [1/s] (= ∂Ẍ/∂Ẋ: Ẍ = Δ s̈ and Ẋ = Δ ṡ scale alike) of the constraint that
+    sets it; the slope is not finite where the end is not.
+    """
+
+    def __init__(self, coeffs: np.ndarray, g_end: np.ndarray, delta: float, xdd_upper: bool):
+        self._coeffs, self._g_end, self._delta, self._upper = coeffs, g_end, delta, xdd_upper
+
+    def __call__(self, sd, slope: bool = True):
+        Xd = self._delta * np.asarray(sd, dtype=float)
+        ends = _xdd_end(self._coeffs, self._g_end, Xd, slope)
+        if slope:
+            ends, slopes = ends
+        end = ends[0]
+        d_end = slopes[0] if slope else None
+        for j in range(1, ends.shape[0]):  # the tightest constraint sets the end
+            take = ends[j] < end if self._upper else ends[j] > end
+            end = np.where(take, ends[j], end)
+            if slope:
+                d_end = np.where(take, slopes[j], d_end)
+        return (end / self._delta, d_end) if slope else end / self._delta

@@ -43,6 +43,23 @@ def test_quadratic_form_reproduces_the_model(x, v, a, up):
     assert q == pytest.approx(model.motor_torque(tr.params, x, v, a, tr.direction), rel=1e-9, abs=1e-12)
 
 
+@pytest.mark.parametrize("tr", [reference_transition(), Transition(0.03, 0.005, limits=Limits(max_torque=25e-3))])
+def test_one_end_and_its_slope_match_the_interval(tr):
+    # the reachability folds use one end at a time, with its slope along ṡ for Newton's method
+    ts = TimeScaling(tr, S)
+    sd = np.linspace(0.05, 1.0, S.size) * ts.sd_max()
+    lo, hi = ts.accel_bounds(sd)
+    for upper, ref in ((True, hi), (False, lo)):
+        end, slope = ts.sdd_limit(sd, upper, slope=True)
+        np.testing.assert_array_equal(end, ref)
+        np.testing.assert_array_equal(ts.sdd_end(upper, reverse=True)(sd[::-1])[0], ref[::-1])
+        np.testing.assert_array_equal(ts.sdd_limit(sd[5:9], upper, index=slice(5, 9)), ref[5:9])
+        h = 1e-6 * sd
+        fd = (ts.sdd_limit(sd + h, upper) - ts.sdd_limit(sd - h, upper)) / (2 * h)
+        np.testing.assert_allclose(slope, fd, rtol=1e-6, atol=1e-9 * np.max(np.abs(fd)))
+    assert np.ptp(ts.sdd_limit(sd, False, slope=True)[1]) > 1.0  # the slopes are not all alike
+
+
 def test_node_bounds_match_vectorized():
     for tr in (reference_transition(), Transition(0.03, 0.005, limits=Limits(max_torque=25e-3))):
         ts = TimeScaling(tr, S)
