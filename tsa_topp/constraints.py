@@ -28,7 +28,6 @@ see these arrays, never which constraint produced them.
 """
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from typing import Protocol
 
@@ -232,15 +231,6 @@ class _BoundedQuadratic:
         return a_hi / delta, a_lo / delta
 
 
-def _root_scalar(alpha: float, beta: float, gamma: float, value: float) -> float | None:
-    """Scalar twin of :func:`_solve_increasing` for the phase-plane loops (None: no root)."""
-    rhs = value - gamma
-    disc = beta * beta + 4.0 * alpha * rhs
-    if disc < 0.0:
-        return None
-    return 2.0 * rhs / (beta + math.sqrt(disc))
-
-
 @dataclass(frozen=True)
 class TorqueConstraint(_BoundedQuadratic):
     """E14: −τ_n ≤ τ(X, Ẋ, Ẍ) ≤ τ_n with the full model (quadratic compliance term included)."""
@@ -309,13 +299,6 @@ class TimeScaling:
             cons = [(c.bounds()[xdd_upper], k) for c, k in zip(self.acceleration_constraints, self._coeffs)
                     if np.isfinite(c.bounds()[xdd_upper])]
             self._xdd_ends[xdd_upper] = (np.stack([k for _, k in cons], axis=1), np.array([[g] for g, _ in cons]))
-        bounds = [c.bounds() for c in self.acceleration_constraints]
-        per_node = [coeffs.T.tolist() for coeffs in self._coeffs]
-        self._node_data = [
-            [(tuple(per_node[j][k]), bounds[j]) for j in range(len(bounds))]
-            for k in range(len(self.grid.s))
-        ]
-
 
     def sd_max(self) -> np.ndarray:
         """Speed ceiling ṡ_max at the grid points, shape (K,)."""
@@ -349,28 +332,6 @@ class TimeScaling:
         pick = np.argmin if upper else np.argmax
         j = int(pick([float(e[1 if upper else 0][0]) for e in ends]))
         return self.acceleration_constraints[j].describe()
-
-    def node_bounds(self, k: int, sd: float) -> tuple[float, float]:
-        """:meth:`accel_bounds` at one grid point, on Python floats.
-
-        The phase-plane passes call this once per node and step; numpy's per-call overhead on
-        scalars would dominate their run time. ``tests`` check it against :meth:`accel_bounds`.
-        """
-        delta = self.transition.delta
-        Xd = delta * sd
-        a_lo, a_hi = -math.inf, math.inf
-        for (caa, cav, cvv, ca, cv, c0), (g_lo, g_hi) in self._node_data[k]:
-            alpha, beta, gamma = caa, cav * Xd + ca, (cvv * Xd + cv) * Xd + c0
-            if g_hi != math.inf:
-                r = _root_scalar(alpha, beta, gamma, g_hi)
-                a_hi = min(a_hi, -math.inf if r is None else r)
-            if g_lo != -math.inf:
-                r = _root_scalar(alpha, beta, gamma, g_lo)
-                if r is not None:
-                    a_lo = max(a_lo, r)
-        if delta > 0:
-            return a_lo / delta, a_hi / delta
-        return a_hi / delta, a_lo / delta
 
     def sdd_limit(self, sd, upper: bool, index=slice(None), slope: bool = False):
         """One end of :meth:`accel_bounds` (and its slope along ṡ).

@@ -9,9 +9,17 @@ solved, not linearized) **at both of its ends**, and x ≤ x_max(s) = min(ṡ_ma
 
 1. Backward pass (maximal deceleration from rest at the goal): the largest x_k from which the
    controllable x_{k+1} ≤ x̄_{k+1} is reachable, x_k = x̄_{k+1} − 2 u Δs with
-   u = max(s̈_min(s_k, x_k), s̈_min(s_{k+1}, x̄_{k+1})) solved by fixed-point iteration.
+   u = max(s̈_min(s_k, x_k), s̈_min(s_{k+1}, x̄_{k+1})).
 2. Forward pass (maximal acceleration from rest at the start), roofed by the backward curve:
    u_k = min(s̈_max(s_k, x_k), s̈_max(s_{k+1}, x_{k+1}), (x̄_{k+1} − x_k)/(2Δs)).
+
+Each step is implicit (u depends on the x it produces); both passes are the one fold of
+:mod:`tsa_topp.reachability`, solved for all nodes at once by Newton sweeps to 1e-13 instead of
+node by node in Python (``benchmarks/bench_references.py`` times it). The forward step is its
+exact fixed point; until issue 14 it stopped after three decreasing min() iterations, which
+undershoot that fixed point wherever s̈_max falls with speed, and made t_f longer by up to ~4e-6
+relative on the suite's moves (median 2e-8; ~100 times below the discretization error at K = 2000,
+whose first-order convergence is unchanged).
 
 The switch is where the two curves meet; the speed ceiling and the torque MVC are the roof. The
 discrete profile converges to the continuous one at first order in Δs (measured in the tests).
@@ -29,6 +37,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .constraints import TimeScaling, theta_uniform_grid
+from .reachability import solve_fold
 from .errors import InfeasibleTransitionError, InvalidParameterError
 from .params import Limits
 from .trajectory import Trajectory
@@ -39,8 +48,8 @@ from .checks import require_instance, require_int
 __all__ = ["PhasePlaneProfile", "phase_plane_profile", "plan_phase_plane", "DEFAULT_GRIDPOINTS"]
 
 DEFAULT_GRIDPOINTS = 2000
-_FORWARD_ITERATIONS = 3  # u only decreases: a few steps of min() settle it
-_FIXED_POINT_ITERATIONS = 30  # contraction factor ~ 2 Δs |∂s̈/∂x|: a few steps suffice
+#: A forward step may end this far below x = 0 (relative to max(x, 1)) before it counts as a stall.
+_STALL_TOL = 1e-12
 _MAX_MARGIN_ROUNDS = 8
 _END_SPLITS = 12
 #: First back-off. Leaving rest, the torque inside the first pieces exceeds its node values by a
@@ -104,6 +113,67 @@ def _roof(ts: TimeScaling) -> np.ndarray:
     return x_ceil
 
 
+def _backward_pass(ts: TimeScaling, ds_k: np.ndarray, x_max: np.ndarray) -> np.ndarray:
+    """Maximal-deceleration curve x̄ (shape (K+1,)) from rest at the goal, roofed by ``x_max``.
+
+    The fold (R) of :mod:`~tsa_topp.reachability` walked from the goal with the rate −s̈_min:
+    x_k = min(x_max,k, x̄_{k+1} − 2 Δs_k max(s̈_min(s_k, x_k), s̈_min(s_{k+1}, x̄_{k+1}))).
+    """
+    lower = ts.sdd_end(upper=False, reverse=True)
+
+    def rate(sd_from_goal):
+        lo, slope = lower(sd_from_goal)
+        return -lo, -slope
+
+    ceiling = x_max[::-1].copy()
+    ceiling[0] = 0.0  # at rest at the goal
+    fold = solve_fold(rate, ceiling, ds_k[::-1])
+    if fold.failed is not None:
+        k = ds_k.size - fold.failed  # grid index of the first node the goal cannot be reached from
+        u = -fold.rate[fold.failed - 1]
+        raise InfeasibleTransitionError(
+            f"cannot decelerate to rest at the goal: controllable set empty at "
+            f"X = {ts.grid.X[k] * 1e3:.4g} mm (s = {ts.grid.s[k]:.4f}); the minimum admissible s̈ there "
+            f"is {u:.4g} 1/s² (tension >= {ts.limits.min_tension:.4g} N and torque "
+            f">= -{ts.limits.max_torque * 1e3:.4g} mN·m)"
+        )
+    return fold.x[::-1]
+
+
+def _forward_pass(ts: TimeScaling, ds_k: np.ndarray, xb: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Maximal-acceleration curve x (shape (K+1,)) from rest at the start, roofed by ``xb``, and
+    the constant s̈ of each interval (shape (K,)).
+
+    The fold (R) with the rate s̈_max:
+    x_{k+1} = min(x̄_{k+1}, x_k + 2 Δs_k min(s̈_max(s_k, x_k), s̈_max(s_{k+1}, x_{k+1}))).
+    """
+    ceiling = xb.copy()
+    ceiling[0] = 0.0  # at rest at the start
+    fold = solve_fold(ts.sdd_end(upper=True), ceiling, ds_k, floor_rel=_STALL_TOL)
+    x = fold.x
+    last = ds_k.size if fold.failed is None else fold.failed  # steps 0 … last-1 are defined
+    u = (x[1:last + 1] - x[:last]) / (2.0 * ds_k[:last])
+    x0 = np.maximum(x[:last], 0.0)
+    lo0 = ts.sdd_limit(np.sqrt(x0), upper=False, index=slice(0, last))
+    # the s̈ the forward pass takes may undercut s̈_min only by the backward fold's residual
+    below = np.flatnonzero(u < lo0 - 1e-6 * np.maximum(1.0, np.abs(lo0)))
+    if below.size:
+        k = int(below[0])
+        raise InfeasibleTransitionError(
+            f"forward pass left the controllable set at X = {ts.grid.X[k] * 1e3:.4g} mm "
+            f"(s = {ts.grid.s[k]:.4f}): s̈ = {u[k]:.4g} below its minimum {lo0[k]:.4g} 1/s²"
+        )
+    if fold.failed is not None:
+        k = fold.failed - 1
+        raise InfeasibleTransitionError(
+            f"the motion stalls before X = {ts.grid.X[k + 1] * 1e3:.4g} mm (s = {ts.grid.s[k + 1]:.4f}): "
+            f"the largest admissible s̈ there is {u[k]:.4g} 1/s² < 0, set by "
+            f"{ts.binding(k + 1, math.sqrt(x0[k]))}"
+        )
+    xf = np.maximum(x, 0.0)
+    return xf, (xf[1:] - xf[:-1]) / (2.0 * ds_k)
+
+
 def phase_plane_profile(
     transition: Transition, gridpoints: int = DEFAULT_GRIDPOINTS, limits: Limits | None = None
 ) -> PhasePlaneProfile:
@@ -118,64 +188,15 @@ def phase_plane_profile(
     Raises
     ------
     InfeasibleTransitionError — the controllable set empties somewhere along the path.
+    PlannerError — the reachability sweeps did not settle (:data:`~tsa_topp.reachability.MAX_SWEEPS`).
     """
     require_instance("transition", transition, Transition)
     s = theta_uniform_grid(transition, require_int("gridpoints", gridpoints, 10), _END_SPLITS)
-    K = s.size - 1
     ds_k = np.diff(s)
     ts = TimeScaling(transition, s, limits)
     x_max = _roof(ts)
-    bounds = ts.node_bounds
-
-    xb = np.empty(K + 1)
-    xb[K] = 0.0
-    for k in range(K - 1, -1, -1):
-        ds = ds_k[k]
-        xn = xb[k + 1]
-        lo_next = bounds(k + 1, math.sqrt(xn))[0]
-        x = min(xn, x_max[k])
-        for _ in range(_FIXED_POINT_ITERATIONS):
-            u = max(bounds(k, math.sqrt(max(x, 0.0)))[0], lo_next)
-            x_new = min(xn - 2.0 * u * ds, x_max[k])
-            converged = abs(x_new - x) <= 1e-12 * xn
-            x = x_new
-            if converged:
-                break
-        if x < 0.0:
-            raise InfeasibleTransitionError(
-                f"cannot decelerate to rest at the goal: controllable set empty at "
-                f"X = {ts.grid.X[k] * 1e3:.4g} mm (s = {s[k]:.4f}); the minimum admissible s̈ there "
-                f"is {u:.4g} 1/s² (tension >= {ts.limits.min_tension:.4g} N and torque "
-                f">= -{ts.limits.max_torque * 1e3:.4g} mN·m)"
-            )
-        xb[k] = x
-
-    xf = np.empty(K + 1)
-    u_k = np.empty(K)
-    xf[0] = 0.0
-    for k in range(K):
-        ds = ds_k[k]
-        x0 = xf[k]
-        lo0, hi0 = bounds(k, math.sqrt(x0))
-        u = min(hi0, (xb[k + 1] - x0) / (2.0 * ds))
-        for _ in range(_FORWARD_ITERATIONS):
-            x1 = max(x0 + 2.0 * u * ds, 0.0)
-            u = min(u, bounds(k + 1, math.sqrt(x1))[1])
-        if u < lo0 - 1e-6 * max(1.0, abs(lo0)):  # fixed-point residual of the backward pass
-            raise InfeasibleTransitionError(
-                f"forward pass left the controllable set at X = {ts.grid.X[k] * 1e3:.4g} mm "
-                f"(s = {s[k]:.4f}): s̈ = {u:.4g} below its minimum {lo0:.4g} 1/s²"
-            )
-        x1 = x0 + 2.0 * u * ds
-        if x1 < -1e-12 * max(x0, 1.0):
-            raise InfeasibleTransitionError(
-                f"the motion stalls before X = {ts.grid.X[k + 1] * 1e3:.4g} mm (s = {s[k + 1]:.4f}): "
-                f"the largest admissible s̈ there is {u:.4g} 1/s² < 0, set by "
-                f"{ts.binding(k + 1, math.sqrt(x0))}"
-            )
-        x1 = max(x1, 0.0)
-        u_k[k] = (x1 - x0) / (2.0 * ds)
-        xf[k + 1] = x1
+    xb = _backward_pass(ts, ds_k, x_max)
+    xf, u_k = _forward_pass(ts, ds_k, xb)
     if xf[1] <= 0.0:
         raise InfeasibleTransitionError(
             f"the payload cannot leave rest at X = {transition.start * 1e3:.4g} mm: "

@@ -60,16 +60,6 @@ def test_one_end_and_its_slope_match_the_interval(tr):
     assert np.ptp(ts.sdd_limit(sd, False, slope=True)[1]) > 1.0  # the slopes are not all alike
 
 
-def test_node_bounds_match_vectorized():
-    for tr in (reference_transition(), Transition(0.03, 0.005, limits=Limits(max_torque=25e-3))):
-        ts = TimeScaling(tr, S)
-        sd = np.linspace(0, 1, S.size) * ts.sd_max()
-        lo, hi = ts.accel_bounds(sd)
-        scalar = np.array([ts.node_bounds(k, float(sd[k])) for k in range(S.size)])
-        np.testing.assert_allclose(scalar[:, 0], lo, rtol=1e-13)
-        np.testing.assert_allclose(scalar[:, 1], hi, rtol=1e-13)
-
-
 def test_speed_ceiling_is_j_times_max_speed():
     tr = reference_transition()
     ts = TimeScaling(tr, S)

@@ -4,11 +4,13 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from tsa_topp import (InfeasibleTransitionError, InvalidParameterError, Limits, Transition, TSAParams,
-                      plan_phase_plane, verify)
-from tsa_topp.phase_plane import phase_plane_profile
+from tsa_topp import (MIN_CONTRACTION, InfeasibleTransitionError, InvalidParameterError, Limits, Transition,
+                      TSAParams, plan_phase_plane, verify)
+from tsa_topp.constraints import theta_uniform_grid
+from tsa_topp.phase_plane import _END_SPLITS, phase_plane_profile
 
 from ..problems import LIMIT_SETS, reference_transition, spread_transitions
+from .phase_plane_reference import Failure, ReferenceProfile
 
 
 @pytest.mark.parametrize("limits_name", list(LIMIT_SETS))
@@ -93,3 +95,53 @@ def test_coarse_grids_stay_consistent(K):
 
     for tr in grid_transitions()[::3]:
         assert phase_plane_profile(tr, K).duration > 0
+
+
+# --- the vectorized passes against the slow scalar reference (tests/tsa_topp/phase_plane_reference.py)
+_P0 = TSAParams()
+#: the device ±30 % (mass, L, r and the stiffnesses, each the way that keeps the ends holdable)
+_HEAVY = replace(_P0, mass=_P0.mass * 1.3, length=_P0.length * 1.3, radius=_P0.radius * 0.7,
+                 k_radial=_P0.k_radial * 0.7, k_axial=_P0.k_axial * 0.7)
+_LIGHT = replace(_P0, mass=_P0.mass * 0.7, length=_P0.length * 0.7, radius=_P0.radius * 1.3,
+                 k_radial=_P0.k_radial * 1.3, k_axial=_P0.k_axial * 1.3)
+REFERENCE_MOVES = {
+    "5 -> 30 mm": (Transition(5e-3, 30e-3), 2000),
+    "30 -> 5 mm": (Transition(30e-3, 5e-3), 2000),
+    "0.11 -> 36 mm (near zero twist)": (Transition(0.11e-3, 36e-3), 2000),
+    "10 mm -> lowest end": (Transition(10e-3, MIN_CONTRACTION), 2000),
+    "1 µm at the lowest end": (Transition(MIN_CONTRACTION, MIN_CONTRACTION + 1e-6), 2000),
+    "45 -> 1 mm": (Transition(45e-3, 1e-3), 2000),
+    "tight limits 30 -> 2 mm": (Transition(30e-3, 2e-3, limits=LIMIT_SETS["tight"]), 2000),
+    "loose limits 1 -> 45 mm": (Transition(1e-3, 45e-3, limits=LIMIT_SETS["loose"]), 2000),
+    "device heavier, 3 -> 40 mm": (Transition(3e-3, 40e-3, _HEAVY), 2000),
+    "device lighter, 30 -> 3 mm": (Transition(30e-3, 3e-3, _LIGHT), 2000),
+    "coarse grid 5 -> 30 mm": (Transition(5e-3, 30e-3), 20),
+    "fine grid 30 -> 5 mm": (Transition(30e-3, 5e-3), 8000),
+}
+
+
+@pytest.mark.parametrize("name", list(REFERENCE_MOVES))
+def test_profile_is_the_scalar_reference(name):
+    tr, K = REFERENCE_MOVES[name]
+    ref = ReferenceProfile(tr, K)
+    prof = phase_plane_profile(tr, K)
+    assert prof.duration == pytest.approx(ref.duration, rel=1e-10)
+    np.testing.assert_allclose(prof.sd_ceiling ** 2, ref.x_max, rtol=1e-12)
+    np.testing.assert_allclose(prof.sd_backward ** 2, ref.xb, rtol=1e-10, atol=1e-12 * ref.xb.max())
+    np.testing.assert_allclose(prof.sd, ref.sd, rtol=1e-10, atol=1e-12 * ref.sd.max())
+    np.testing.assert_allclose(prof.sdd, ref.sdd, rtol=1e-7, atol=1e-9 * np.abs(ref.sdd).max())
+
+
+@pytest.mark.parametrize("tr, limits, kind", [
+    # the forward pass stalls where 15 mN·m no longer holds the payload (see the test above)
+    (Transition(0.005, 0.045), Limits(max_torque=15e-3), "stall"),
+    # T_min above the resting tension: an upward move must keep accelerating, so it cannot stop
+    (Transition(0.005, 0.03), Limits(min_tension=_P0.mass * _P0.gravity + _P0.payload_coulomb + 0.3), "backward"),
+])
+def test_failures_are_where_the_reference_fails(tr, limits, kind):
+    with pytest.raises(Failure) as ref:
+        ReferenceProfile(tr, 2000, limits)
+    assert ref.value.kind == kind
+    X = tr.start + theta_uniform_grid(tr, 2000, _END_SPLITS)[ref.value.k] * tr.delta
+    with pytest.raises(InfeasibleTransitionError, match=f"X = {X * 1e3:.4g} mm"):
+        phase_plane_profile(tr, limits=limits)
