@@ -29,13 +29,16 @@ see these arrays, never which constraint produced them.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Protocol
+from typing import TYPE_CHECKING, Protocol
 
 import numpy as np
 
 from . import model
-from .params import Limits, TSAParams
+from .params import Limits
 from .transition import Transition
+
+if TYPE_CHECKING:
+    from .trajectory import TrajectorySamples
 
 __all__ = [
     "theta_uniform_grid",
@@ -154,7 +157,7 @@ class VelocityConstraint(Protocol):
 
     def sd_max(self, grid: PathGrid) -> np.ndarray: ...
 
-    def ratio(self, p: TSAParams, X, Xd, Xdd, direction: float) -> np.ndarray: ...
+    def ratio(self, samples: TrajectorySamples) -> np.ndarray: ...
 
 
 class AccelerationConstraint(Protocol):
@@ -162,7 +165,7 @@ class AccelerationConstraint(Protocol):
 
     def accel_bounds(self, grid: PathGrid, sd: np.ndarray, coeffs: np.ndarray | None = None): ...
 
-    def ratio(self, p: TSAParams, X, Xd, Xdd, direction: float) -> np.ndarray: ...
+    def ratio(self, samples: TrajectorySamples) -> np.ndarray: ...
 
 
 @dataclass(frozen=True)
@@ -176,9 +179,9 @@ class MotorSpeedConstraint:
         J = model.jacobian(grid.transition.params, grid.X)
         return J * self.limits.max_speed / abs(grid.transition.delta)
 
-    def ratio(self, p, X, Xd, Xdd, direction):
-        """|θ̇| / θ̇_n (≤ 1 when kept)."""
-        return np.abs(Xd) / (model.jacobian(p, X) * self.limits.max_speed)
+    def ratio(self, samples: TrajectorySamples) -> np.ndarray:
+        """|θ̇| / θ̇_n at the samples (≤ 1 when kept), shape (M,)."""
+        return np.abs(samples.theta_dot) / self.limits.max_speed
 
 
 class _BoundedQuadratic:
@@ -247,9 +250,9 @@ class TorqueConstraint(_BoundedQuadratic):
     def describe(self) -> str:
         return f"|torque| <= max_torque = {self.limits.max_torque * 1e3:.4g} mN·m"
 
-    def ratio(self, p, X, Xd, Xdd, direction):
-        """|τ| / τ_n (≤ 1 when kept)."""
-        return np.abs(self.quantity(p, X, Xd, Xdd, direction)) / self.limits.max_torque
+    def ratio(self, samples: TrajectorySamples) -> np.ndarray:
+        """|τ| / τ_n at the samples (≤ 1 when kept), shape (M,)."""
+        return np.abs(samples.torque) / self.limits.max_torque
 
 
 @dataclass(frozen=True)
@@ -268,9 +271,9 @@ class TensionConstraint(_BoundedQuadratic):
     def describe(self) -> str:
         return f"tension >= min_tension = {self.limits.min_tension:.4g} N"
 
-    def ratio(self, p, X, Xd, Xdd, direction):
-        """T / T_min (≥ 1 when kept)."""
-        return self.quantity(p, X, Xd, Xdd, direction) / self.limits.min_tension
+    def ratio(self, samples: TrajectorySamples) -> np.ndarray:
+        """T / T_min at the samples (≥ 1 when kept), shape (M,)."""
+        return samples.tension / self.limits.min_tension
 
 
 class TimeScaling:

@@ -14,7 +14,7 @@ X ≥ :data:`tsa_topp.transition.MIN_CONTRACTION`.
 """
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -32,6 +32,8 @@ __all__ = [
     "torque_from_motor",
     "motor_torque",
     "motor_power",
+    "MotorState",
+    "motor_state",
 ]
 
 Scalar = Any  # float, ndarray or casadi SX/MX
@@ -45,9 +47,18 @@ def _sqrt(x: Scalar) -> Scalar:
     return np.sqrt(x)
 
 
+def _helix(p: TSAParams, X: Scalar) -> tuple[Scalar, Scalar]:
+    """The legs of the unrolled helix (E1): θ r = sqrt(X (2L − X)) and L − X [m].
+
+    θ, J and dJ/dX are all written in them; functions that need several of those compute the legs
+    once (:func:`motor_state`) instead of once per quantity.
+    """
+    return _sqrt(X * (2.0 * p.length - X)), p.length - X
+
+
 def theta_of_x(p: TSAParams, X: Scalar) -> Scalar:
     """Motor angle for a contraction, θ = sqrt(X (2L − X)) / r (E2) [rad]."""
-    return _sqrt(X * (2.0 * p.length - X)) / p.radius
+    return _helix(p, X)[0] / p.radius
 
 
 def x_of_theta(p: TSAParams, theta: Scalar) -> Scalar:
@@ -55,15 +66,24 @@ def x_of_theta(p: TSAParams, theta: Scalar) -> Scalar:
     return p.length - _sqrt(p.length**2 - (theta * p.radius) ** 2)
 
 
+def _jacobian(p: TSAParams, twist: Scalar, axial: Scalar) -> Scalar:
+    """E3 from the helix legs θ r and L − X."""
+    return p.radius * twist / axial
+
+
+def _jacobian_dx(p: TSAParams, twist: Scalar, axial: Scalar) -> Scalar:
+    """E5 from the helix legs θ r and L − X."""
+    return p.radius * p.length**2 / (twist * axial**2)
+
+
 def jacobian(p: TSAParams, X: Scalar) -> Scalar:
     """String Jacobian J = dX/dθ = r sqrt(X (2L − X)) / (L − X) (E3) [m/rad]."""
-    return p.radius * _sqrt(X * (2.0 * p.length - X)) / (p.length - X)
+    return _jacobian(p, *_helix(p, X))
 
 
 def jacobian_dx(p: TSAParams, X: Scalar) -> Scalar:
     """dJ/dX = r L² / (u (L − X)²), u = sqrt(X (2L − X)) (E5) [1/rad]; singular at X = 0."""
-    u = _sqrt(X * (2.0 * p.length - X))
-    return p.radius * p.length**2 / (u * (p.length - X) ** 2)
+    return _jacobian_dx(p, *_helix(p, X))
 
 
 def compliance(p: TSAParams, theta: Scalar) -> Scalar:
@@ -82,6 +102,11 @@ def compliance_dtheta(p: TSAParams, theta: Scalar) -> Scalar:
     )
 
 
+def _motor_rates(J: Scalar, dJ_dX: Scalar, Xd: Scalar, Xdd: Scalar) -> tuple[Scalar, Scalar]:
+    """E6: θ̇ = Ẋ/J and θ̈ = Ẍ/J − (dJ/dX) Ẋ²/J²."""
+    return Xd / J, Xdd / J - dJ_dX * Xd**2 / J**2
+
+
 def motor_kinematics(p: TSAParams, X: Scalar, Xd: Scalar, Xdd: Scalar) -> tuple:
     """Motor angle, speed and acceleration for a payload state (E2, E6).
 
@@ -93,10 +118,8 @@ def motor_kinematics(p: TSAParams, X: Scalar, Xd: Scalar, Xdd: Scalar) -> tuple:
     -------
     theta [rad], theta_dot = Ẋ/J [rad/s], theta_ddot = Ẍ/J − (dJ/dX) Ẋ²/J² [rad/s²]
     """
-    J = jacobian(p, X)
-    theta_dot = Xd / J
-    theta_ddot = Xdd / J - jacobian_dx(p, X) * Xd**2 / J**2
-    return theta_of_x(p, X), theta_dot, theta_ddot
+    twist, axial = _helix(p, X)
+    return (twist / p.radius, *_motor_rates(_jacobian(p, twist, axial), _jacobian_dx(p, twist, axial), Xd, Xdd))
 
 
 def tension(p: TSAParams, X: Scalar, Xd: Scalar, Xdd: Scalar, direction: float) -> Scalar:
@@ -104,14 +127,9 @@ def tension(p: TSAParams, X: Scalar, Xd: Scalar, Xdd: Scalar, direction: float) 
     return p.mass * Xdd + p.payload_viscous * Xd + p.mass * p.gravity + p.payload_coulomb * direction
 
 
-def torque_from_motor(
-    p: TSAParams, theta: Scalar, theta_dot: Scalar, theta_ddot: Scalar, T: Scalar, direction: float
-) -> Scalar:
-    """Motor torque of E7 in motor variables [N·m].
-
-    τ = I θ̈ + b_θ θ̇ + (J + ½ ∂C/∂θ · T) T + τ_c sgn, with J evaluated at X(θ).
-    """
-    J = jacobian(p, x_of_theta(p, theta))
+def _torque(p: TSAParams, theta: Scalar, theta_dot: Scalar, theta_ddot: Scalar, J: Scalar, T: Scalar,
+            direction: float) -> Scalar:
+    """E7: τ = I θ̈ + b_θ θ̇ + (J + ½ ∂C/∂θ · T) T + τ_c sgn [N·m]."""
     return (
         p.inertia * theta_ddot
         + p.motor_viscous * theta_dot
@@ -120,22 +138,47 @@ def torque_from_motor(
     )
 
 
+def torque_from_motor(
+    p: TSAParams, theta: Scalar, theta_dot: Scalar, theta_ddot: Scalar, T: Scalar, direction: float
+) -> Scalar:
+    """Motor torque of E7 in motor variables [N·m], with J evaluated at X(θ)."""
+    return _torque(p, theta, theta_dot, theta_ddot, jacobian(p, x_of_theta(p, theta)), T, direction)
+
+
+class MotorState(NamedTuple):
+    """Motor-side quantities of a payload state: θ [rad], θ̇ [rad/s], θ̈ [rad/s²], T [N], τ [N·m]."""
+
+    theta: Scalar
+    theta_dot: Scalar
+    theta_ddot: Scalar
+    tension: Scalar
+    torque: Scalar
+
+
+def motor_state(p: TSAParams, X: Scalar, Xd: Scalar, Xdd: Scalar, direction: float) -> MotorState:
+    """θ, θ̇, θ̈ (E2, E6), T (E8) and τ (E7) of a payload state, sharing J, dJ/dX and θ.
+
+    The same values as :func:`motor_kinematics`, :func:`tension` and :func:`motor_torque`; one
+    call instead of three when all are needed (the verifier, trajectory samples).
+    """
+    twist, axial = _helix(p, X)
+    J = _jacobian(p, twist, axial)
+    theta = twist / p.radius
+    theta_dot, theta_ddot = _motor_rates(J, _jacobian_dx(p, twist, axial), Xd, Xdd)
+    T = tension(p, X, Xd, Xdd, direction)
+    return MotorState(theta, theta_dot, theta_ddot, T, _torque(p, theta, theta_dot, theta_ddot, J, T, direction))
+
+
 def motor_torque(p: TSAParams, X: Scalar, Xd: Scalar, Xdd: Scalar, direction: float) -> Scalar:
     """Inverse dynamics τ(X, Ẋ, Ẍ): E7 with θ, θ̇, θ̈ from E2/E6 and T from E8 [N·m].
 
     Quadratic in Ẍ (through ½ ∂C/∂θ T²) and with terms linear in Ẋ (viscous friction): the
     constraint code relies on τ being a quadratic polynomial in (Ẋ, Ẍ) at fixed X.
     """
-    theta, theta_dot, theta_ddot = motor_kinematics(p, X, Xd, Xdd)
-    T = tension(p, X, Xd, Xdd, direction)
-    return (
-        p.inertia * theta_ddot
-        + p.motor_viscous * theta_dot
-        + (jacobian(p, X) + 0.5 * compliance_dtheta(p, theta) * T) * T
-        + p.motor_coulomb * direction
-    )
+    return motor_state(p, X, Xd, Xdd, direction).torque
 
 
 def motor_power(p: TSAParams, X: Scalar, Xd: Scalar, Xdd: Scalar, direction: float) -> Scalar:
     """Mechanical motor power τ θ̇ [W]."""
-    return motor_torque(p, X, Xd, Xdd, direction) * Xd / jacobian(p, X)
+    state = motor_state(p, X, Xd, Xdd, direction)
+    return state.torque * state.theta_dot

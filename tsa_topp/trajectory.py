@@ -99,10 +99,13 @@ class Trajectory:
         return c
 
     @staticmethod
-    def _horner(c: np.ndarray, piece: np.ndarray, tau: np.ndarray) -> np.ndarray:
-        out = np.zeros_like(tau)
-        for row in c:
-            out = out * tau + row[piece]
+    def _horner(c: np.ndarray, tau: np.ndarray) -> np.ndarray:
+        """Σ_k c[k] tau^(deg−k) by Horner's rule; the rows of c broadcast against tau (a constant
+        polynomial keeps the shape of its row: the dense samples of a piecewise-constant Ẍ stay
+        one value per piece until the model needs them)."""
+        out = c[0]
+        for row in c[1:]:
+            out = out * tau + row
         return out
 
     def derivatives(self, t, piece=None) -> tuple[np.ndarray, ...]:
@@ -116,21 +119,32 @@ class Trajectory:
         if piece is None:
             piece = np.clip(np.searchsorted(self.breaks, tc, side="right") - 1, 0, self.breaks.size - 2)
         tau = tc - self.breaks[piece]
-        out = [self._horner(self._derivative_coeffs(k), piece, tau) for k in range(4)]
+        out = [self._horner(self._derivative_coeffs(k)[:, piece], tau) for k in range(4)]
         outside = (t < 0.0) | (t > self.duration)
         for k in range(1, 4):
             out[k] = np.where(outside, 0.0, out[k])
         return tuple(out)
 
-    def _samples(self, t, piece=None) -> TrajectorySamples:
-        X, Xd, Xdd, Xddd = self.derivatives(t, piece)
+    def piece_ends(self, order: int) -> tuple[np.ndarray, np.ndarray]:
+        """The ``order``-th derivative of X at the start and at the end of every piece, each shape
+        (n,) (the one-sided values at the breaks, as :meth:`derivatives` gives them)."""
+        c = self._derivative_coeffs(order)
+        return c[-1].copy(), self._horner(c, np.diff(self.breaks))
+
+    def _samples(self, t, X, Xd, Xdd, Xddd) -> TrajectorySamples:
+        """Samples at times ``t`` from the payload states there (arrays of one shape or broadcast
+        against ``t``); the motor side from the model in one pass (:func:`~tsa_topp.model.motor_state`)."""
         p, d = self.transition.params, self.transition.direction
-        theta, theta_dot, theta_ddot = model.motor_kinematics(p, X, Xd, Xdd)
-        torque = model.motor_torque(p, X, Xd, Xdd, d)
-        T = model.tension(p, X, Xd, Xdd, d)
+        state = model.motor_state(p, X, Xd, Xdd, d)
+
+        def flat(v):
+            v = np.asarray(v)
+            return (v if v.shape == t.shape else np.broadcast_to(v, t.shape).copy()).ravel()
+
+        t, X, Xd, Xdd, Xddd, theta, theta_dot, theta_ddot, torque, T = map(flat, (
+            t, X, Xd, Xdd, Xddd, state.theta, state.theta_dot, state.theta_ddot, state.torque, state.tension))
         return TrajectorySamples(
-            t=np.atleast_1d(np.asarray(t, dtype=float)), X=X, Xd=Xd, Xdd=Xdd, Xddd=Xddd,
-            theta=theta, theta_dot=theta_dot, theta_ddot=theta_ddot,
+            t=t, X=X, Xd=Xd, Xdd=Xdd, Xddd=Xddd, theta=theta, theta_dot=theta_dot, theta_ddot=theta_ddot,
             torque=torque, tension=T, power=torque * theta_dot,
         )
 
@@ -143,7 +157,7 @@ class Trajectory:
             raise InvalidParameterError(f"Trajectory.evaluate: times must be numbers [s], got {t!r}") from None
         if not np.all(np.isfinite(t)):
             raise InvalidParameterError("Trajectory.evaluate: times must be finite [s]")
-        return self._samples(t)
+        return self._samples(t, *self.derivatives(t))
 
     def sample(self, rate_hz: float = 1000.0) -> TrajectorySamples:
         """Samples at a fixed rate from t = 0, with the last sample at or after t_f (at rest).
@@ -155,7 +169,8 @@ class Trajectory:
         if not (np.isfinite(rate_hz) and rate_hz > 0):
             raise InvalidParameterError(f"sample rate = {rate_hz} Hz must be > 0")
         n = int(np.ceil(self.duration * rate_hz - 1e-9)) + 1
-        return self._samples(np.arange(n) / rate_hz)
+        t = np.arange(n) / rate_hz
+        return self._samples(t, *self.derivatives(t))
 
     def dense(self, min_samples: int = 20000, per_piece: int = 5) -> TrajectorySamples:
         """Samples covering every piece from its left to its right end (both one-sided values).
@@ -170,12 +185,13 @@ class Trajectory:
         n = self.breaks.size - 1
         m = max(per_piece, 2, int(np.ceil(min_samples / n)))
         frac = np.linspace(0.0, 1.0, m)
-        h = np.diff(self.breaks)
-        piece = np.repeat(np.arange(n), m)
-        t = self.breaks[piece] + np.tile(frac, n) * h[piece]
-        # keep t inside the piece so the explicit piece index is consistent
-        t = np.minimum(t, self.breaks[piece + 1])
-        return self._samples(t, piece)
+        # one row per piece, so that each piece's coefficients broadcast along its row instead of
+        # being gathered per sample; keep t inside the piece so that it is that piece's value
+        start, end = self.breaks[:-1, np.newaxis], self.breaks[1:, np.newaxis]
+        t = np.minimum(start + frac * (end - start), end)
+        tau = t - start
+        X, Xd, Xdd, Xddd = (self._horner(self._derivative_coeffs(k)[:, :, np.newaxis], tau) for k in range(4))
+        return self._samples(t, X, Xd, Xdd, Xddd)
 
     def path(self, t) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Path parameter s, ṡ, s̈ at times ``t`` (E11 inverted): s = (X − X_i)/Δ."""

@@ -127,7 +127,7 @@ def verify(
     if isinstance(tol, bool) or not isinstance(tol, (int, float)) or not 0.0 <= tol < 1.0:
         raise InvalidParameterError(f"tol = {tol!r} must be a number in [0, 1)")
     require_int("min_samples", min_samples, 1)
-    p, lim, d = tr.params, tr.limits, tr.direction
+    lim, d = tr.limits, tr.direction
     smp = trajectory.dense(min_samples)
     checks: dict[str, ConstraintCheck] = {}
     problems: list[str] = []
@@ -140,21 +140,21 @@ def verify(
         if viol > tol:
             problems.append(f"{name} ratio {r:.9g} breaks its limit at t = {smp.t[i]:.6g} s")
 
-    add("torque", smp.torque, TorqueConstraint(lim).ratio(p, smp.X, smp.Xd, smp.Xdd, d), True, lim.max_torque)
-    add("speed", smp.theta_dot, MotorSpeedConstraint(lim).ratio(p, smp.X, smp.Xd, smp.Xdd, d), True, lim.max_speed)
-    add("tension", smp.tension, TensionConstraint(lim).ratio(p, smp.X, smp.Xd, smp.Xdd, d), False, lim.min_tension)
+    add("torque", smp.torque, TorqueConstraint(lim).ratio(smp), True, lim.max_torque)
+    add("speed", smp.theta_dot, MotorSpeedConstraint(lim).ratio(smp), True, lim.max_speed)
+    add("tension", smp.tension, TensionConstraint(lim).ratio(smp), False, lim.min_tension)
 
     tf = trajectory.duration
-    X0, Xd0, Xdd0, _ = (v[0] for v in trajectory.derivatives([0.0], piece=np.array([0])))
-    last = np.array([trajectory.breaks.size - 2])
-    X1, Xd1, Xdd1, _ = (v[0] for v in trajectory.derivatives([tf], piece=last))
+    # one-sided values at the breaks, from the pieces' coefficients (not the samples, whose last
+    # time in a piece may round one ulp below its break)
+    (X_first, X_last), (Xd_first, Xd_last), (Xdd_first, Xdd_last) = (trajectory.piece_ends(k) for k in range(3))
     boundary = {
-        "start_position_m": abs(X0 - tr.start),
-        "goal_position_m": abs(X1 - tr.goal),
-        "start_velocity_m_s": abs(Xd0),
-        "goal_velocity_m_s": abs(Xd1),
-        "start_acceleration_m_s2": abs(Xdd0),
-        "goal_acceleration_m_s2": abs(Xdd1),
+        "start_position_m": abs(X_first[0] - tr.start),
+        "goal_position_m": abs(X_last[-1] - tr.goal),
+        "start_velocity_m_s": abs(Xd_first[0]),
+        "goal_velocity_m_s": abs(Xd_last[-1]),
+        "start_acceleration_m_s2": abs(Xdd_first[0]),
+        "goal_acceleration_m_s2": abs(Xdd_last[-1]),
     }
     for key in ("start_position_m", "goal_position_m"):
         if boundary[key] > POSITION_TOL:
@@ -166,15 +166,8 @@ def verify(
     if not monotone:
         problems.append(f"motion reverses: min sgn(Δ)·Ẋ = {np.min(d * smp.Xd):.3g} m/s")
 
-    # acceleration jumps across breaks: left limit of piece i+1 start vs right end of piece i
-    n = trajectory.breaks.size - 1
-    if n > 1:
-        inner = trajectory.breaks[1:-1]
-        left = trajectory.derivatives(inner, piece=np.arange(n - 1))[2]
-        right = trajectory.derivatives(inner, piece=np.arange(1, n))[2]
-        jump = float(np.max(np.abs(right - left)))
-    else:
-        jump = 0.0
+    # acceleration jumps across breaks: start of piece i+1 against the end of piece i
+    jump = float(np.max(np.abs(Xdd_first[1:] - Xdd_last[:-1]))) if Xdd_first.size > 1 else 0.0
     return VerificationReport(
         feasible=not problems,
         checks=checks,

@@ -84,3 +84,19 @@ def test_numpy_and_casadi_agree_on_dynamics(direction):
         assert tau == pytest.approx(model.motor_torque(P, xi, vi, ai, direction), rel=1e-12, abs=1e-15)
         assert T == pytest.approx(model.tension(P, xi, vi, ai, direction), rel=1e-12)
         assert pw == pytest.approx(model.motor_power(P, xi, vi, ai, direction), rel=1e-12, abs=1e-15)
+
+
+@pytest.mark.parametrize("direction", [1.0, -1.0])
+def test_motor_state_is_e2_e6_e7_e8(direction):
+    # the one-pass evaluation the verifier uses, against the quantities one by one (E7 through
+    # the motor-variable form, whose J comes from X(θ): an independent path)
+    rng = np.random.default_rng(2)
+    x, v, a = rng.uniform(1e-3, 0.05, 50), rng.uniform(-0.4, 0.4, 50), rng.uniform(-8, 8, 50)
+    st = model.motor_state(P, x, v, a, direction)
+    th, thd, thdd = model.motor_kinematics(P, x, v, a)
+    np.testing.assert_array_equal(st.theta, model.theta_of_x(P, x))
+    np.testing.assert_array_equal(st.theta_dot, thd)
+    np.testing.assert_array_equal(st.theta_ddot, thdd)
+    np.testing.assert_array_equal(st.tension, model.tension(P, x, v, a, direction))
+    np.testing.assert_allclose(st.torque, model.torque_from_motor(P, th, thd, thdd, st.tension, direction),
+                               rtol=1e-12, atol=1e-15)

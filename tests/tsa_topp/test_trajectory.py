@@ -57,3 +57,45 @@ def test_malformed_pieces_are_refused():
         Trajectory(tr, [0.0, 1.0, 0.5], np.zeros((3, 2)))
     with pytest.raises(InvalidParameterError):
         Trajectory(tr, [0.0, 1.0], np.zeros((3, 2)))
+
+
+def _pieces(tr):
+    """A motion of 60 cubic pieces with acceleration jumps at the breaks."""
+    rng = np.random.default_rng(5)
+    breaks = np.concatenate([[0.0], np.cumsum(rng.uniform(1e-3, 1e-2, 60))])
+    c = rng.normal(0.0, 1e-2, (4, 60))
+    c[2] = 0.1 + 0.01 * rng.normal(size=60)
+    c[3] = tr.start + np.linspace(0.0, 0.02, 60)
+    return Trajectory(tr, breaks, c)
+
+
+@pytest.mark.parametrize("min_samples, per_piece", [(20000, 5), (100, 7)])
+def test_dense_samples_every_piece_from_end_to_end(min_samples, per_piece):
+    tr = reference_transition()
+    tj = _pieces(tr)
+    smp = tj.dense(min_samples, per_piece)
+    n, m = 60, max(per_piece, int(np.ceil(min_samples / 60)))
+    assert smp.t.shape == (n * m,)
+    t = smp.t.reshape(n, m)
+    np.testing.assert_array_equal(t[:, 0], tj.breaks[:-1])  # left end of every piece ...
+    np.testing.assert_allclose(t[:, -1], tj.breaks[1:], rtol=1e-15)  # ... to its right end
+    # the polynomial of each piece at its own samples, evaluated piece by piece
+    for k, name in enumerate(("X", "Xd", "Xdd", "Xddd")):
+        ref = np.array([np.polyval(np.polyder(tj.coeffs[:, i], k), t[i] - tj.breaks[i]) for i in range(n)])
+        np.testing.assert_allclose(getattr(smp, name).reshape(n, m), ref, rtol=1e-13, atol=1e-15)
+    p = tr.params
+    th, thd, thdd = model.motor_kinematics(p, smp.X, smp.Xd, smp.Xdd)
+    np.testing.assert_array_equal(smp.theta_dot, thd)
+    np.testing.assert_array_equal(smp.tension, model.tension(p, smp.X, smp.Xd, smp.Xdd, 1.0))
+    np.testing.assert_allclose(smp.torque, model.torque_from_motor(p, th, thd, thdd, smp.tension, 1.0),
+                               rtol=1e-12, atol=1e-15)
+    np.testing.assert_array_equal(smp.power, smp.torque * smp.theta_dot)
+
+
+def test_piece_ends_are_the_one_sided_values():
+    tj = _pieces(reference_transition())
+    for k in range(4):
+        first, last = tj.piece_ends(k)
+        np.testing.assert_array_equal(first, tj.derivatives(tj.breaks[:-1], piece=np.arange(60))[k])
+        np.testing.assert_array_equal(last, tj.derivatives(tj.breaks[1:], piece=np.arange(60))[k])
+    assert np.max(np.abs(tj.piece_ends(2)[0][1:] - tj.piece_ends(2)[1][:-1])) > 1e-3  # Ẍ jumps

@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from tsa_topp import Limits, Trajectory, plan_phase_plane, verify
+from tsa_topp import Limits, Trajectory, model, plan_phase_plane, verify
 
 from ..problems import reference_transition
 from .test_trajectory import quintic
@@ -48,3 +48,35 @@ def test_wrong_goal_and_reversal_are_flagged():
     assert not r.feasible and r.boundary["goal_position_m"] == pytest.approx(0.02 * 0.025, rel=1e-6)
     back = Trajectory(TR, [0.0, 1.0], [[-0.05], [0.05], [0.005]])  # X = 5 mm + 0.05 t − 0.05 t²
     assert not verify(back).monotone
+
+
+@pytest.mark.parametrize("limits", [None, Limits(max_torque=34.5e-3, max_speed=990.0, min_tension=5.1)])
+def test_report_is_the_model_on_every_piece_from_end_to_end(bang, limits):
+    # the same samples evaluated the straightforward way: per-sample piece index, the general
+    # Trajectory.derivatives and the model functions one by one
+    tr = TR if limits is None else TR.with_limits(limits)
+    r = verify(bang, tr)
+    n = bang.breaks.size - 1
+    m = max(5, int(np.ceil(20000 / n)))
+    piece = np.repeat(np.arange(n), m)
+    h = np.diff(bang.breaks)
+    t = np.minimum(bang.breaks[piece] + np.tile(np.linspace(0, 1, m), n) * h[piece], bang.breaks[piece + 1])
+    X, Xd, Xdd, Xddd = bang.derivatives(t, piece)
+    p, lim = tr.params, tr.limits
+    tau = model.motor_torque(p, X, Xd, Xdd, tr.direction)
+    T = model.tension(p, X, Xd, Xdd, tr.direction)
+    speed = np.abs(Xd) / (model.jacobian(p, X) * lim.max_speed)
+    assert r.n_samples == t.size
+    assert r.checks["torque"].ratio == np.max(np.abs(tau)) / lim.max_torque
+    assert r.checks["torque"].t_worst == t[np.argmax(np.abs(tau))]
+    assert r.checks["speed"].ratio == pytest.approx(np.max(speed), rel=1e-15)
+    assert r.checks["tension"].ratio == np.min(T) / lim.min_tension
+    assert r.checks["tension"].X_worst == X[np.argmin(T)]
+    assert r.jerk_peak == np.max(np.abs(Xddd))
+    inner = bang.breaks[1:-1]
+    jumps = bang.derivatives(inner, piece=np.arange(1, n))[2] - bang.derivatives(inner, piece=np.arange(n - 1))[2]
+    assert r.accel_jump_max == np.max(np.abs(jumps))
+    end = bang.derivatives([bang.duration], piece=np.array([n - 1]))
+    assert r.boundary["goal_position_m"] == abs(end[0][0] - TR.goal)
+    assert r.boundary["goal_velocity_m_s"] == abs(end[1][0])
+    assert r.feasible == (limits is None)
