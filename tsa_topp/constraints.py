@@ -125,8 +125,8 @@ def _xdd_end(coeffs, g_end, Xd, slope: bool):
 
     α Ẍ² + β Ẍ + γ = g_end with α = c_aa, β = c_av Ẋ + c_a, γ = c_vv Ẋ² + c_v Ẋ + c_0 is solved
     as Ẍ = 2 (g_end − γ) / (β + sqrt(D)), D = β² + 4 α (g_end − γ): the form without cancellation
-    for α → 0 (the tension constraint has α = 0 up to rounding). sqrt(D) is ∂g/∂Ẍ = 2 α Ẍ + β at that root, so
-    the slope is −(∂g/∂Ẋ) / sqrt(D) (implicit differentiation of g(Ẋ, Ẍ(Ẋ)) = g_end).
+    for α → 0 (the tension constraint has α = 0 up to rounding). sqrt(D) is ∂g/∂Ẍ = 2 α Ẍ + β at
+    that root, so the slope is −(∂g/∂Ẋ) / sqrt(D) (implicit differentiation of g(Ẋ, Ẍ(Ẋ)) = g_end).
 
     Parameters
     ----------
@@ -296,12 +296,12 @@ class TimeScaling:
         self._coeffs = [c.coefficients(self.grid) for c in self.acceleration_constraints]
         # per end of the Ẍ interval (upper: True), the constraints that bound it (the torque bounds
         # both), stacked so that one array expression solves them all: coefficients (6, n, K) and
-        # their g bounds (n, 1)
+        # their g bounds (n,)
         self._xdd_ends = {}
         for xdd_upper in (True, False):
             cons = [(c.bounds()[xdd_upper], k) for c, k in zip(self.acceleration_constraints, self._coeffs)
                     if np.isfinite(c.bounds()[xdd_upper])]
-            self._xdd_ends[xdd_upper] = (np.stack([k for _, k in cons], axis=1), np.array([[g] for g, _ in cons]))
+            self._xdd_ends[xdd_upper] = (np.stack([k for _, k in cons], axis=1), np.array([g for g, _ in cons]))
 
     def sd_max(self) -> np.ndarray:
         """Speed ceiling ṡ_max at the grid points, shape (K,)."""
@@ -313,18 +313,13 @@ class TimeScaling:
         Parameters
         ----------
         sd : float or ndarray — path speed ṡ, broadcast against ``s[index]``
-        index : slice, int or int array — which grid points
+        index : slice or int array — which grid points
 
         Returns
         -------
         lo, hi : ndarray — s̈ bounds; lo > hi where no s̈ is admissible.
         """
-        sub = PathGrid(self.transition, self.grid.s[index])
-        lo, hi = -np.inf, np.inf
-        for con, coeffs in zip(self.acceleration_constraints, self._coeffs):
-            c_lo, c_hi = con.accel_bounds(sub, sd, coeffs[:, index])
-            lo, hi = np.maximum(lo, c_lo), np.minimum(hi, c_hi)
-        return lo, hi
+        return self.sdd_limit(sd, False, index), self.sdd_limit(sd, True, index)
 
     def binding(self, k: int, sd: float, upper: bool = True) -> str:
         """Which acceleration constraint sets the upper (or lower) s̈ bound at grid point ``k``
@@ -343,7 +338,7 @@ class TimeScaling:
         ----------
         sd : float or ndarray — path speed ṡ [1/s], broadcast against ``s[index]``
         upper : bool — s̈_max (True) or s̈_min (False)
-        index : slice — which grid points
+        index : slice or int array — which grid points
         slope : bool — also return ∂end/∂ṡ [1/s] of the constraint that sets the end
 
         Returns
@@ -381,7 +376,12 @@ class SddEnd:
 
     def __call__(self, sd, slope: bool = True):
         Xd = self._delta * np.asarray(sd, dtype=float)
-        ends = _xdd_end(self._coeffs, self._g_end, Xd, slope)
+        # the constraints' axis in front of the shape ṡ and the grid points broadcast to
+        grid = self._coeffs.shape[2:]
+        lead = (1,) * max(Xd.ndim - len(grid), 0)
+        coeffs = self._coeffs.reshape(self._coeffs.shape[:2] + lead + grid)
+        g_end = self._g_end.reshape((-1,) + (1,) * (len(lead) + len(grid)))
+        ends = _xdd_end(coeffs, g_end, Xd, slope)
         if slope:
             ends, slopes = ends
         end = ends[0]

@@ -73,3 +73,25 @@ def test_compliance_term_matters_at_the_limits():
     T = model.tension(p, X, 0.0, 5.0, 1.0)
     term = 0.5 * model.compliance_dtheta(p, model.theta_of_x(p, X)) * T**2
     assert term > 0.01 * tr.limits.max_torque
+
+
+@pytest.mark.parametrize("tr", [reference_transition(), Transition(0.03, 0.005)])
+def test_interval_is_the_tightest_constraint_for_any_speed_shape(tr):
+    # TimeScaling solves each end for all its constraints at once; the constraints one by one
+    # must give the same interval, for speeds per node, a column of speeds against every node
+    # (the ruckig baseline) and a 2-D index (the toppra rows)
+    ts = TimeScaling(tr, S)
+    grid = PathGrid(tr, S)
+    cases = [(np.linspace(0.1, 1.0, S.size) * ts.sd_max(), slice(None)),
+             (np.linspace(0.0, 1.5, 7)[:, None] * ts.sd_max().max(), slice(None)),
+             (np.linspace(0.0, 1.0, 5)[None, :] * ts.sd_max()[:, None], np.arange(S.size)[:, None])]
+    for sd, index in cases:
+        lo, hi = -np.inf, np.inf
+        for con, c in zip(ts.acceleration_constraints, ts._coeffs):
+            sub = PathGrid(tr, grid.s[index])
+            c_lo, c_hi = con.accel_bounds(sub, sd, c[:, index])
+            lo, hi = np.maximum(lo, c_lo), np.minimum(hi, c_hi)
+        got_lo, got_hi = ts.accel_bounds(sd, index)
+        assert got_lo.shape == np.broadcast(sd, grid.s[index]).shape
+        np.testing.assert_array_equal(got_lo, lo)
+        np.testing.assert_array_equal(got_hi, hi)
