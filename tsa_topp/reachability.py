@@ -19,11 +19,14 @@ which happens only where ṡ → 0 and ∂F/∂x ∝ 1/ṡ) the node keeps the r
 (a Picard step), so the sweeps contract there too.
 
 A fixed point of the sweeps satisfies (R) exactly — the linearization is exact at its own
-iterate — so the sweeps stop when no node moves by more than ``TOLERANCE`` times the largest x
-reached so far along the pass (the resolution of the fold's own running sums, which a sequential
-loop shares), which certifies the solution of (R) to that precision; they take 4–6 sweeps on the
-moves of the test suite. Nodes past the first failure (a step ending below −floor: the controllable set is empty
-or the motion stalls) do not take part in that test: the fold is undefined there, and the caller
+iterate — so the sweeps stop when no node would move by more than ``TOLERANCE`` times the largest
+x reached so far along the pass (the resolution of the fold's own running sums, which a
+sequential loop shares): either measured, or, once the change is below 3e-7, extrapolated from
+the last two changes c_n² / c_{n−1} (an upper estimate of the next change while the sweeps
+converge at least linearly; Newton's converge quadratically, 1 → 1e-1 → 1e-3 → 1e-9). That
+certifies the solution of (R) to that precision; it takes 3–5 sweeps on the moves of the suite.
+Nodes past the first failure (a step ending below −floor: the controllable set is empty or the
+motion stalls) do not take part in that test: the fold is undefined there, and the caller
 reports the failure.
 """
 from __future__ import annotations
@@ -39,12 +42,14 @@ __all__ = ["Fold", "solve_fold", "min_affine_scan", "TOLERANCE", "MAX_SWEEPS"]
 
 #: Relative change of every node between two sweeps at which the fold counts as solved.
 TOLERANCE = 1e-13
-#: Sweeps before giving up (Newton takes 4–6; a Picard-only fold contracts factorially).
+#: Sweeps before giving up (Newton takes 3–5; a Picard-only fold contracts factorially).
 MAX_SWEEPS = 60
-#: Largest |2 Δs ∂F/∂x| linearized; beyond it the node takes a Picard step (keeps a_j in [2/3, 2]).
+#: Largest |2 Δs ∂F/∂x| linearized; beyond it the node takes a Picard step (keeps a_j in [1/2, 2]).
 _LINEARIZE_MAX = 0.5
 #: Smallest ṡ² scale [1/s²] of the settling test, for a pass that has not left rest yet.
 _X_FLOOR = 1e-12
+#: Below this change, the next one may be extrapolated (saves the sweep that would only confirm).
+_EXTRAPOLATE_BELOW = 3e-7
 
 
 @dataclass(frozen=True)
@@ -54,7 +59,8 @@ class Fold:
     Attributes
     ----------
     x : ndarray, shape (n+1,) — x_j = ṡ² at the nodes in pass order [1/s²]; past ``failed`` undefined
-    rate : ndarray, shape (n,) — min(F_j(x_j), F_{j+1}(x_{j+1})), the rate each step may use [1/s²]
+    rate : ndarray, shape (n,) — min(F_j(x_j), F_{j+1}(x_{j+1})), the rate each step may use, at
+        the iterate before ``x`` (the same to the tolerance) [1/s²]
     failed : int or None — first node j ≥ 1 with x_j < −floor_j (see :func:`solve_fold`), or None
     sweeps : int — Newton sweeps taken
     """
@@ -118,32 +124,36 @@ def solve_fold(rate: Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]], ceil
     x = np.zeros(ceiling.size)
     x[0] = ceiling[0]
     ds2 = 2.0 * ds
-    failed_before = -1
+    failed_before, change_before = -1, np.inf
     with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
         for sweep in range(1, MAX_SWEEPS + 1):
             sd = np.sqrt(np.maximum(x, 0.0))
             F, dF = rate(sd)
-            dF_dx = dF / sd  # ∂F/∂x · 2: x = ṡ²; not finite at rest
             later = F[1:] <= F[:-1]  # the step's rate is set at its far end
-            u = np.where(later, F[1:], F[:-1])
-            lin = ds * np.where(later, dF_dx[1:], dF_dx[:-1])  # 2 Δs ∂F/∂x at that end
-            lin = np.where(np.abs(lin) <= _LINEARIZE_MAX, lin, 0.0)  # NaN, ±inf: Picard step
+            u = np.minimum(F[1:], F[:-1])
+            lin = ds * np.where(later, dF[1:] / sd[1:], dF[:-1] / sd[:-1])  # 2 Δs ∂F/∂x (x = ṡ²)
+            lin = np.where(np.abs(lin) <= _LINEARIZE_MAX, lin, 0.0)  # NaN, ±inf (at rest): Picard
             # far end:  x_{j+1} (1 − lin) = x_j + 2 Δs F − lin x̂_{j+1}
             # near end: x_{j+1} = (1 + lin) x_j + 2 Δs F − lin x̂_j
             b = ds2 * u - lin * np.where(later, x[1:], x[:-1])
             a = np.where(later, 1.0 / (1.0 - lin), 1.0 + lin)
-            b = np.where(later, b * a, b)
-            x_new = min_affine_scan(ceiling, a, b)
-            bad = ~(x_new[1:] >= -floor_rel * np.maximum(x_new[:-1], 1.0))
-            failed = int(np.argmax(bad)) + 1 if bad.any() else None
+            x_new = min_affine_scan(ceiling, a, np.where(later, b * a, b))
+            failed = None
+            if not x_new.min() >= 0.0:  # NaN counts as a failure too
+                bad = ~(x_new[1:] >= -floor_rel * np.maximum(x_new[:-1], 1.0))
+                failed = int(np.argmax(bad)) + 1 if bad.any() else None
             # nodes up to the first failure (itself excluded: there only the sign of x counts)
             end = x_new.size if failed is None else failed
             scale = np.maximum(np.maximum.accumulate(x_new[:end]), _X_FLOOR)
             change = float(np.max(np.abs(x_new[:end] - x[:end]) / scale))
             x = x_new
-            if change <= TOLERANCE and failed == failed_before:
+            # the next change, extrapolated at the rate of the last two (an upper estimate while
+            # the sweeps converge at least linearly; Newton's converge quadratically)
+            settled = change <= TOLERANCE or (
+                change <= _EXTRAPOLATE_BELOW and change * change <= TOLERANCE * change_before)
+            if settled and failed == failed_before:
                 return Fold(x, u, failed, sweep)
-            failed_before = failed
+            failed_before, change_before = failed, change
     raise PlannerError(
         f"phase-plane reachability did not settle in {MAX_SWEEPS} Newton sweeps "
         f"(largest change of a node {change:.3g} of the largest ṡ² before it, tolerance {TOLERANCE:g})"
