@@ -119,7 +119,8 @@ def motor_kinematics(p: TSAParams, X: Scalar, Xd: Scalar, Xdd: Scalar) -> tuple:
     theta [rad], theta_dot = Ẋ/J [rad/s], theta_ddot = Ẍ/J − (dJ/dX) Ẋ²/J² [rad/s²]
     """
     twist, axial = _helix(p, X)
-    return (twist / p.radius, *_motor_rates(_jacobian(p, twist, axial), _jacobian_dx(p, twist, axial), Xd, Xdd))
+    theta_dot, theta_ddot = _motor_rates(_jacobian(p, twist, axial), _jacobian_dx(p, twist, axial), Xd, Xdd)
+    return twist / p.radius, theta_dot, theta_ddot
 
 
 def tension(p: TSAParams, X: Scalar, Xd: Scalar, Xdd: Scalar, direction: float) -> Scalar:
@@ -166,7 +167,8 @@ def motor_state(p: TSAParams, X: Scalar, Xd: Scalar, Xdd: Scalar, direction: flo
     theta = twist / p.radius
     theta_dot, theta_ddot = _motor_rates(J, _jacobian_dx(p, twist, axial), Xd, Xdd)
     T = tension(p, X, Xd, Xdd, direction)
-    return MotorState(theta, theta_dot, theta_ddot, T, _torque(p, theta, theta_dot, theta_ddot, J, T, direction))
+    tau = _torque(p, theta, theta_dot, theta_ddot, J, T, direction)
+    return MotorState(theta, theta_dot, theta_ddot, T, tau)
 
 
 def motor_torque(p: TSAParams, X: Scalar, Xd: Scalar, Xdd: Scalar, direction: float) -> Scalar:

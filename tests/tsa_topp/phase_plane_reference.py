@@ -6,9 +6,10 @@ constraint (themselves checked against the model in ``test_constraints``):
 
 * the admissible s̈ interval at a node is solved from the coefficients with ``math``;
 * the roof is the speed ceiling, lowered by bisection to where the interval stays non-empty;
-* the backward pass solves x_k = min(x_max,k, x̄_{k+1} − 2 Δs max(s̈_min(s_k, x_k), s̈_min(s_{k+1}, x̄_{k+1})))
-  and the forward pass x_{k+1} = min(x̄_{k+1}, x_k + 2 Δs min(s̈_max(s_k, x_k), s̈_max(s_{k+1}, x_{k+1})))
-  at each node by fixed-point iteration until it stops moving.
+* the backward pass solves, node by node from the goal, by fixed-point iteration until it stops
+  moving, x_k = min(x_max,k, x̄_{k+1} − 2 Δs max(s̈_min(s_k, x_k), s̈_min(s_{k+1}, x̄_{k+1})));
+* the forward pass, from the start, x_{k+1} = min(x̄_{k+1}, x_k + 2 Δs min(s̈_max(s_k, x_k),
+  s̈_max(s_{k+1}, x_{k+1}))), likewise.
 
 A failure raises :class:`Failure` with the grid index where the library must report it.
 """
