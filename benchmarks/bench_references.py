@@ -13,7 +13,7 @@ measured in its own process) and prints both side by side with the relative chan
 accuracy check of a speed-up. The two sides run one after the other and share the machine with
 whatever else runs: read medians, and rerun on a quiet machine before trusting small differences.
 
-Run:  .venv/bin/python benchmarks/bench_references.py [--repeats 41] [--baseline main]
+Run:  .venv/bin/python benchmarks/bench_references.py [--repeats 41] [--quick] [--baseline main]
 """
 from __future__ import annotations
 
@@ -78,9 +78,12 @@ def extract(rev: str, into: Path) -> None:
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeats", type=int, default=41)
+    ap.add_argument("--quick", action="store_true", help="11 repeats")
     ap.add_argument("--baseline", metavar="REV", help="also measure the tsa_topp of this git revision")
     ap.add_argument("--measure-json", action="store_true", help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
+    if args.quick:
+        args.repeats = 11
     if args.measure_json:
         print(json.dumps(measure(args.repeats)))
         return 0
