@@ -7,19 +7,24 @@ For each move, the median wall time over ``--repeats`` runs (after one untimed w
 * ``plan``    — ``plan_phase_plane(tr)`` (profile, trajectory, verify-driven back-off);
 * ``verify``  — ``verify(plan)`` (``min_samples`` = 20000);
 
-with the t_f of the profile and of the plan. ``--baseline REV`` runs the same measurement on the
+with the t_f of the profile and of the plan. ``--breakdown`` adds where verify's time goes on the
+reference move: its parts, the model evaluation alone (E2–E10 on every sample, one pass:
+``model.motor_state``), a floor for comparison (as many chained numpy multiplications on arrays of
+the same size as the model has operations) and the minor page faults per call.
+``--baseline REV`` runs the same measurement on the
 ``tsa_topp`` package of a git revision (extracted with ``git archive`` into a temporary directory,
 measured in its own process) and prints both side by side with the relative change of t_f: the
 accuracy check of a speed-up. The two sides run one after the other and share the machine with
 whatever else runs: read medians, and rerun on a quiet machine before trusting small differences.
 
-Run:  .venv/bin/python benchmarks/bench_references.py [--repeats 41] [--quick] [--baseline main]
+Run:  .venv/bin/python benchmarks/bench_references.py [--repeats 41] [--quick] [--baseline main] [--breakdown]
 """
 from __future__ import annotations
 
 import argparse
 import json
 import os
+import resource
 import subprocess
 import sys
 import tarfile
@@ -60,6 +65,44 @@ def measure(repeats: int) -> dict:
     return out
 
 
+def breakdown(repeats: int) -> None:
+    """Where :func:`verify`'s time goes on the reference move (medians of wall time, as everywhere here)."""
+    import numpy as np
+
+    sys.path.insert(0, str(HERE))
+    from timing import median_time
+
+    from tsa_topp import Transition, model, plan_phase_plane, verify
+
+    tr = Transition(5e-3, 30e-3)
+    traj = plan_phase_plane(tr)
+    smp = traj.dense(20000)
+    X, Xd, Xdd = smp.X.copy(), smp.Xd.copy(), smp.Xdd.copy()
+    # operations of model.motor_state on arrays (E2, E3, E5, E6, E7, E8, E9), counted by hand
+    model_ops = 49
+
+    def chain():
+        y = X
+        for _ in range(model_ops):
+            y = y * Xd
+        return y
+
+    parts = {
+        "verify": lambda: verify(traj),
+        "Trajectory.dense (samples + model)": lambda: traj.dense(20000),
+        "model.motor_state alone": lambda: model.motor_state(tr.params, X, Xd, Xdd, tr.direction),
+        f"floor: {model_ops} chained multiplies": chain,
+        "piece_ends (boundary, jumps)": lambda: [traj.piece_ends(k) for k in range(3)],
+    }
+    print(f"\nverify breakdown, 5 -> 30 mm, {smp.t.size} samples, medians of {repeats} runs:")
+    for name, fn in parts.items():
+        fn()
+        before = resource.getrusage(resource.RUSAGE_SELF).ru_minflt
+        t = median_time(fn, repeats)
+        faults = (resource.getrusage(resource.RUSAGE_SELF).ru_minflt - before) / repeats
+        print(f"  {name:38s} {t * 1e3:7.3f} ms  {faults:6.0f} minor page faults per call")
+
+
 def run_side(pythonpath: Path, repeats: int) -> dict:
     """:func:`measure` in a fresh process with ``pythonpath`` first on the path."""
     env = dict(os.environ, PYTHONPATH=f"{pythonpath}{os.pathsep}{os.environ.get('PYTHONPATH', '')}")
@@ -80,6 +123,7 @@ def main(argv=None) -> int:
     ap.add_argument("--repeats", type=int, default=41)
     ap.add_argument("--quick", action="store_true", help="11 repeats")
     ap.add_argument("--baseline", metavar="REV", help="also measure the tsa_topp of this git revision")
+    ap.add_argument("--breakdown", action="store_true", help="where verify's time goes (this tree)")
     ap.add_argument("--measure-json", action="store_true", help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
     if args.quick:
@@ -111,6 +155,8 @@ def main(argv=None) -> int:
             print(f"{'':18s} {'speed-up':>10s} {b['profile'] / a['profile']:7.1f}x {b['plan'] / a['plan']:7.1f}x "
                   f"{b['verify'] / a['verify']:7.1f}x {'':6s} {a['tf_profile'] / b['tf_profile'] - 1:+17.2e} "
                   f"{a['tf_plan'] / b['tf_plan'] - 1:+15.2e}")
+    if args.breakdown:
+        breakdown(args.repeats)
     return 0
 
 
