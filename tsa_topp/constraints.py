@@ -313,7 +313,7 @@ class TimeScaling:
         Parameters
         ----------
         sd : float or ndarray — path speed ṡ, broadcast against ``s[index]``
-        index : slice or int array — which grid points
+        index : slice, int or int array — which grid points
 
         Returns
         -------
@@ -338,7 +338,7 @@ class TimeScaling:
         ----------
         sd : float or ndarray — path speed ṡ [1/s], broadcast against ``s[index]``
         upper : bool — s̈_max (True) or s̈_min (False)
-        index : slice or int array — which grid points
+        index : slice, int or int array — which grid points
         slope : bool — also return ∂end/∂ṡ [1/s] of the constraint that sets the end
 
         Returns
