@@ -49,6 +49,7 @@ __all__ = [
     "TorqueConstraint",
     "TensionConstraint",
     "TimeScaling",
+    "SddEnd",
 ]
 
 # Reference magnitudes for reading off the polynomial coefficients: the values are exact for any
@@ -352,8 +353,17 @@ class TimeScaling:
         """:meth:`sdd_limit` at fixed grid points as a function of ṡ alone, for the folds of
         :mod:`~tsa_topp.reachability`, which evaluate it once per sweep.
 
-        ``reverse`` orders the points from the last to the first (the backward pass walks from the
-        goal), with contiguous copies of the coefficients so that no sweep reads reversed views.
+        Parameters
+        ----------
+        upper : bool — s̈_max (True) or s̈_min (False)
+        index : slice, int or int array — which grid points
+        reverse : bool — order the points from the last to the first (the backward pass walks
+            from the goal), with contiguous copies of the coefficients so that no sweep reads
+            reversed views
+
+        Returns
+        -------
+        SddEnd — ``f(sd, slope=True) -> (end, d_end)``, as :meth:`sdd_limit`
         """
         xdd_upper = upper == (self.transition.delta > 0)  # Ẍ = Δ s̈ (E11): Δ < 0 flips the ends
         coeffs, g_end = self._xdd_ends[xdd_upper]
