@@ -17,7 +17,11 @@ measured in its own process) and prints both side by side with the relative chan
 accuracy check of a speed-up. The two sides run one after the other and share the machine with
 whatever else runs: read medians, and rerun on a quiet machine before trusting small differences.
 
-Run:  .venv/bin/python benchmarks/bench_references.py [--repeats 41] [--quick] [--baseline main] [--breakdown]
+``--clock cpu`` times CPU time of the process instead of wall time, for a machine whose cores other
+jobs compete for (it still shares caches and memory bandwidth with them).
+
+Run:  .venv/bin/python benchmarks/bench_references.py [--repeats 41] [--quick] [--baseline main]
+      [--breakdown] [--clock wall|cpu]
 """
 from __future__ import annotations
 
@@ -29,6 +33,7 @@ import subprocess
 import sys
 import tarfile
 import tempfile
+import time
 from io import BytesIO
 from pathlib import Path
 
@@ -45,10 +50,15 @@ MOVES = (
 )
 
 
-def measure(repeats: int) -> dict:
+CLOCKS = {"wall": time.perf_counter, "cpu": time.process_time}
+
+
+def measure(repeats: int, clock: str) -> dict:
     """Medians [s] and t_f [s] per move for the ``tsa_topp`` first on ``sys.path``."""
     sys.path.insert(0, str(HERE))
     from timing import timed_median
+
+    tick = CLOCKS[clock]
 
     from tsa_topp import Limits, Transition, phase_plane_profile, plan_phase_plane, verify
 
@@ -57,16 +67,16 @@ def measure(repeats: int) -> dict:
         tr = Transition(start, goal, limits=Limits(**lim))
         plan = plan_phase_plane(tr)  # warm-up: imports, caches
         verify(plan)
-        t_prof, prof = timed_median(lambda: phase_plane_profile(tr), repeats)
-        t_plan, plan = timed_median(lambda: plan_phase_plane(tr), repeats)
-        t_ver, report = timed_median(lambda: verify(plan), repeats)
+        t_prof, prof = timed_median(lambda: phase_plane_profile(tr), repeats, tick)
+        t_plan, plan = timed_median(lambda: plan_phase_plane(tr), repeats, tick)
+        t_ver, report = timed_median(lambda: verify(plan), repeats, tick)
         out[label] = dict(profile=t_prof, plan=t_plan, verify=t_ver, tf_profile=prof.duration,
                           tf_plan=plan.duration, n_samples=report.n_samples, rounds=plan.info["rounds"])
     return out
 
 
-def breakdown(repeats: int) -> None:
-    """Where :func:`verify`'s time goes on the reference move (medians of wall time, as everywhere here)."""
+def breakdown(repeats: int, clock: str) -> None:
+    """Where :func:`verify`'s time goes on the reference move (medians on ``clock``)."""
     import numpy as np
 
     sys.path.insert(0, str(HERE))
@@ -94,20 +104,20 @@ def breakdown(repeats: int) -> None:
         f"floor: {model_ops} chained multiplies": chain,
         "piece_ends (boundary, jumps)": lambda: [traj.piece_ends(k) for k in range(3)],
     }
-    print(f"\nverify breakdown, 5 -> 30 mm, {smp.t.size} samples, medians of {repeats} runs:")
+    print(f"\nverify breakdown, 5 -> 30 mm, {smp.t.size} samples, medians of {repeats} runs ({clock} time):")
     for name, fn in parts.items():
         fn()
         before = resource.getrusage(resource.RUSAGE_SELF).ru_minflt
-        t = median_time(fn, repeats)
+        t = median_time(fn, repeats, CLOCKS[clock])
         faults = (resource.getrusage(resource.RUSAGE_SELF).ru_minflt - before) / repeats
         print(f"  {name:38s} {t * 1e3:7.3f} ms  {faults:6.0f} minor page faults per call")
 
 
-def run_side(pythonpath: Path, repeats: int) -> dict:
+def run_side(pythonpath: Path, repeats: int, clock: str) -> dict:
     """:func:`measure` in a fresh process with ``pythonpath`` first on the path."""
     env = dict(os.environ, PYTHONPATH=f"{pythonpath}{os.pathsep}{os.environ.get('PYTHONPATH', '')}")
-    res = subprocess.run([sys.executable, str(Path(__file__).resolve()), "--measure-json", "--repeats", str(repeats)],
-                         env=env, capture_output=True, text=True, check=True)
+    res = subprocess.run([sys.executable, str(Path(__file__).resolve()), "--measure-json", "--repeats", str(repeats),
+                          "--clock", clock], env=env, capture_output=True, text=True, check=True)
     return json.loads(res.stdout)
 
 
@@ -124,23 +134,26 @@ def main(argv=None) -> int:
     ap.add_argument("--quick", action="store_true", help="11 repeats")
     ap.add_argument("--baseline", metavar="REV", help="also measure the tsa_topp of this git revision")
     ap.add_argument("--breakdown", action="store_true", help="where verify's time goes (this tree)")
+    ap.add_argument("--clock", choices=sorted(CLOCKS), default="wall",
+                    help="wall time (default) or CPU time of the process (robust to a busy machine)")
     ap.add_argument("--measure-json", action="store_true", help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
     if args.quick:
         args.repeats = 11
     if args.measure_json:
-        print(json.dumps(measure(args.repeats)))
+        print(json.dumps(measure(args.repeats, args.clock)))
         return 0
 
     sides = {}
     if args.baseline:
         with tempfile.TemporaryDirectory() as tmp:
             extract(args.baseline, Path(tmp))
-            sides[args.baseline] = run_side(Path(tmp), args.repeats)
-    sides["this tree"] = run_side(ROOT, args.repeats)
+            sides[args.baseline] = run_side(Path(tmp), args.repeats, args.clock)
+    sides["this tree"] = run_side(ROOT, args.repeats, args.clock)
 
     ms = 1e3
-    print(f"medians of {args.repeats} runs [ms]; targets: profile and plan <= 5 ms, verify <= 0.5 ms")
+    print(f"medians of {args.repeats} runs [ms, {args.clock} time, load average {os.getloadavg()[0]:.1f}]; "
+          f"targets: profile and plan <= 5 ms, verify <= 0.5 ms")
     head = f"{'move':18s} {'side':>10s} {'profile':>8s} {'plan':>8s} {'verify':>8s} {'rounds':>6s} {'t_f profile [s]':>17s} {'t_f plan [s]':>15s}"
     print(head)
     print("-" * len(head))
@@ -156,7 +169,7 @@ def main(argv=None) -> int:
                   f"{b['verify'] / a['verify']:7.1f}x {'':6s} {a['tf_profile'] / b['tf_profile'] - 1:+17.2e} "
                   f"{a['tf_plan'] / b['tf_plan'] - 1:+15.2e}")
     if args.breakdown:
-        breakdown(args.repeats)
+        breakdown(args.repeats, args.clock)
     return 0
 
 

@@ -6,16 +6,21 @@ import time
 from typing import Any, Callable
 
 
-def timed_median(fn: Callable[[], Any], repeats: int) -> tuple[float, Any]:
-    """Median wall time [s] of ``repeats`` calls of ``fn`` and the last call's result."""
+def timed_median(fn: Callable[[], Any], repeats: int, clock: Callable[[], float] = time.perf_counter
+                 ) -> tuple[float, Any]:
+    """Median time [s] of ``repeats`` calls of ``fn`` and the last call's result.
+
+    ``clock`` is wall time by default; ``time.process_time`` (CPU time of this process) is less
+    sensitive to other processes competing for the cores.
+    """
     times, out = [], None
     for _ in range(repeats):
-        t0 = time.perf_counter()
+        t0 = clock()
         out = fn()
-        times.append(time.perf_counter() - t0)
+        times.append(clock() - t0)
     return statistics.median(times), out
 
 
-def median_time(fn: Callable[[], Any], repeats: int) -> float:
-    """Median wall time [s] of ``repeats`` calls of ``fn``."""
-    return timed_median(fn, repeats)[0]
+def median_time(fn: Callable[[], Any], repeats: int, clock: Callable[[], float] = time.perf_counter) -> float:
+    """Median time [s] of ``repeats`` calls of ``fn`` (see :func:`timed_median`)."""
+    return timed_median(fn, repeats, clock)[0]
