@@ -38,6 +38,7 @@ from .params import Limits
 from .transition import Transition
 
 if TYPE_CHECKING:
+    from .model import MotorState
     from .trajectory import TrajectorySamples
 
 __all__ = [
@@ -158,7 +159,7 @@ class VelocityConstraint(Protocol):
 
     def sd_max(self, grid: PathGrid) -> np.ndarray: ...
 
-    def ratio(self, samples: TrajectorySamples) -> np.ndarray: ...
+    def ratio(self, samples: TrajectorySamples | MotorState) -> np.ndarray: ...
 
 
 class AccelerationConstraint(Protocol):
@@ -166,7 +167,7 @@ class AccelerationConstraint(Protocol):
 
     def accel_bounds(self, grid: PathGrid, sd: np.ndarray, coeffs: np.ndarray | None = None): ...
 
-    def ratio(self, samples: TrajectorySamples) -> np.ndarray: ...
+    def ratio(self, samples: TrajectorySamples | MotorState) -> np.ndarray: ...
 
 
 @dataclass(frozen=True)
@@ -180,8 +181,8 @@ class MotorSpeedConstraint:
         J = model.jacobian(grid.transition.params, grid.X)
         return J * self.limits.max_speed / abs(grid.transition.delta)
 
-    def ratio(self, samples: TrajectorySamples) -> np.ndarray:
-        """|θ̇| / θ̇_n at the samples (≤ 1 when kept), shape (M,)."""
+    def ratio(self, samples: TrajectorySamples | MotorState) -> np.ndarray:
+        """|θ̇| / θ̇_n at the samples (≤ 1 when kept), the shape of ``samples.theta_dot``."""
         return np.abs(samples.theta_dot) / self.limits.max_speed
 
 
@@ -251,8 +252,8 @@ class TorqueConstraint(_BoundedQuadratic):
     def describe(self) -> str:
         return f"|torque| <= max_torque = {self.limits.max_torque * 1e3:.4g} mN·m"
 
-    def ratio(self, samples: TrajectorySamples) -> np.ndarray:
-        """|τ| / τ_n at the samples (≤ 1 when kept), shape (M,)."""
+    def ratio(self, samples: TrajectorySamples | MotorState) -> np.ndarray:
+        """|τ| / τ_n at the samples (≤ 1 when kept), the shape of ``samples.torque``."""
         return np.abs(samples.torque) / self.limits.max_torque
 
 
@@ -272,8 +273,8 @@ class TensionConstraint(_BoundedQuadratic):
     def describe(self) -> str:
         return f"tension >= min_tension = {self.limits.min_tension:.4g} N"
 
-    def ratio(self, samples: TrajectorySamples) -> np.ndarray:
-        """T / T_min at the samples (≥ 1 when kept), shape (M,)."""
+    def ratio(self, samples: TrajectorySamples | MotorState) -> np.ndarray:
+        """T / T_min at the samples (≥ 1 when kept), the shape of ``samples.tension``."""
         return samples.tension / self.limits.min_tension
 
 

@@ -13,7 +13,7 @@ from __future__ import annotations
 import csv
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, Iterator, NamedTuple
 
 import numpy as np
 
@@ -22,7 +22,7 @@ from .checks import require_instance, require_int
 from .errors import InvalidParameterError
 from .transition import Transition
 
-__all__ = ["Trajectory", "TrajectorySamples"]
+__all__ = ["Trajectory", "TrajectorySamples", "DenseBlock"]
 
 
 @dataclass(frozen=True)
@@ -46,6 +46,26 @@ class TrajectorySamples:
     torque: np.ndarray
     tension: np.ndarray
     power: np.ndarray
+
+
+class DenseBlock(NamedTuple):
+    """The dense samples of consecutive whole pieces (:meth:`Trajectory.dense_blocks`), unflattened.
+
+    Every array has one row per piece and one column per sample of the piece, shape (pieces, m),
+    or one column only where the value is constant along a piece (a piecewise-constant Ẍ or X⃛):
+    broadcast it against ``t``. Flattened in C order they are in time order, as :meth:`dense`.
+
+    Attributes
+    ----------
+    t [s]; X [m], Xd [m/s], Xdd [m/s²], Xddd [m/s³]; state : model.MotorState — θ, θ̇, θ̈, T, τ
+    """
+
+    t: np.ndarray
+    X: np.ndarray
+    Xd: np.ndarray
+    Xdd: np.ndarray
+    Xddd: np.ndarray
+    state: model.MotorState
 
 
 class Trajectory:
@@ -131,11 +151,12 @@ class Trajectory:
         c = self._derivative_coeffs(order)
         return c[-1].copy(), self._horner(c, np.diff(self.breaks))
 
-    def _samples(self, t, X, Xd, Xdd, Xddd) -> TrajectorySamples:
+    def _samples(self, t, X, Xd, Xdd, Xddd, state: model.MotorState | None = None) -> TrajectorySamples:
         """Samples at times ``t`` from the payload states there (arrays of one shape or broadcast
-        against ``t``); the motor side from the model in one pass (:func:`~tsa_topp.model.motor_state`)."""
-        p, d = self.transition.params, self.transition.direction
-        state = model.motor_state(p, X, Xd, Xdd, d)
+        against ``t``) and their motor side (computed here in one pass if not given:
+        :func:`~tsa_topp.model.motor_state`)."""
+        if state is None:
+            state = model.motor_state(self.transition.params, X, Xd, Xdd, self.transition.direction)
 
         def flat(v):
             v = np.asarray(v)
@@ -180,18 +201,41 @@ class Trajectory:
         min_samples : int — lower bound on the total sample count
         per_piece : int — lower bound on the samples in each piece (≥ 2)
         """
+        (block,) = self.dense_blocks(min_samples, per_piece, block=None)
+        return self._samples(*block)
+
+    def dense_blocks(self, min_samples: int = 20000, per_piece: int = 5,
+                     block: int | None = 4096) -> Iterator[DenseBlock]:
+        """The samples of :meth:`dense` with their model state, in time order, as consecutive
+        blocks of whole pieces of about ``block`` samples each (all pieces in one with None).
+
+        For reductions over the samples (the verifier). Small blocks keep a call's memory small:
+        glibc hands freed memory above its trim threshold back to the system, so a call whose
+        arrays add up to megabytes (11 arrays of 20k samples, and the model's temporaries) faults
+        all of it in again on the next call, and that costs more than the arithmetic.
+
+        Parameters
+        ----------
+        min_samples, per_piece : int — as for :meth:`dense`
+        block : int or None — samples per block (≥ 1; a block holds at least one piece)
+        """
         require_int("min_samples", min_samples, 1)
         require_int("per_piece", per_piece, 2)
         n = self.breaks.size - 1
         m = max(per_piece, 2, int(np.ceil(min_samples / n)))
+        rows = n if block is None else max(1, require_int("block", block, 1) // m)
         frac = np.linspace(0.0, 1.0, m)
-        # one row per piece, so that each piece's coefficients broadcast along its row instead of
-        # being gathered per sample; keep t inside the piece so that it is that piece's value
-        start, end = self.breaks[:-1, np.newaxis], self.breaks[1:, np.newaxis]
-        t = np.minimum(start + frac * (end - start), end)
-        tau = t - start
-        X, Xd, Xdd, Xddd = (self._horner(self._derivative_coeffs(k)[:, :, np.newaxis], tau) for k in range(4))
-        return self._samples(t, X, Xd, Xdd, Xddd)
+        coeffs = [self._derivative_coeffs(k) for k in range(4)]
+        p, d = self.transition.params, self.transition.direction
+        for first in range(0, n, rows):
+            pieces = slice(first, min(first + rows, n))
+            # one row per piece, so that each piece's coefficients broadcast along its row instead
+            # of being gathered per sample; keep t inside the piece so that it is that piece's value
+            start, end = self.breaks[:-1][pieces, np.newaxis], self.breaks[1:][pieces, np.newaxis]
+            t = np.minimum(start + frac * (end - start), end)
+            tau = t - start
+            X, Xd, Xdd, Xddd = (self._horner(c[:, pieces, np.newaxis], tau) for c in coeffs)
+            yield DenseBlock(t, X, Xd, Xdd, Xddd, model.motor_state(p, X, Xd, Xdd, d))
 
     def path(self, t) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Path parameter s, ṡ, s̈ at times ``t`` (E11 inverted): s = (X − X_i)/Δ."""

@@ -2,8 +2,8 @@
 
 :func:`verify` samples a :class:`~tsa_topp.trajectory.Trajectory` densely (every piece from its
 left to its right end, so both sides of an acceleration jump are seen), evaluates the full planning
-model (E2–E10, no term dropped) and reports, per constraint, the worst value and how it stands
-against its limit, plus the boundary conditions, monotonicity and jerk.
+model (E2–E10, no term dropped, once per sample) and reports, per constraint, the worst value and
+how it stands against its limit, plus the boundary conditions, monotonicity and jerk.
 
 Ratios are "worst value as a fraction of the limit": max |τ|/τ_n and max |θ̇|/θ̇_n must be ≤ 1,
 min T/T_min must be ≥ 1. A trajectory is *feasible* when each holds within ``tol`` (relative) and
@@ -128,21 +128,35 @@ def verify(
         raise InvalidParameterError(f"tol = {tol!r} must be a number in [0, 1)")
     require_int("min_samples", min_samples, 1)
     lim, d = tr.limits, tr.direction
-    smp = trajectory.dense(min_samples)
+    # (constraint, worst is the largest ratio, the model quantity reported, its limit)
+    judged = ((TorqueConstraint(lim), True, "torque", lim.max_torque),
+              (MotorSpeedConstraint(lim), True, "theta_dot", lim.max_speed),
+              (TensionConstraint(lim), False, "tension", lim.min_tension))
+    # reductions over the samples block by block (Trajectory.dense_blocks: small blocks keep the
+    # call's memory small), with the semantics of one reduction over all of them: the first worst
+    # sample wins, NaN is the worst (np.argmax and np.argmin pick it) and propagates through min, max
+    worst: dict[str, tuple] = {}
+    n_samples, min_along, jerk_peak = 0, np.inf, 0.0
+    for blk in trajectory.dense_blocks(min_samples):
+        for con, upper, quantity, _ in judged:
+            ratio = con.ratio(blk.state)
+            i = int(np.argmax(ratio)) if upper else int(np.argmin(ratio))
+            r, best = float(ratio.flat[i]), worst.get(con.name)
+            if best is None or (not np.isnan(best[0]) and (np.isnan(r) or (r > best[0] if upper else r < best[0]))):
+                worst[con.name] = (r, float(getattr(blk.state, quantity).flat[i]), float(blk.t.flat[i]),
+                                   float(blk.X.flat[i]))
+        n_samples += blk.t.size
+        min_along = np.minimum(min_along, np.min(d * blk.Xd))
+        jerk_peak = np.maximum(jerk_peak, np.max(np.abs(blk.Xddd)))
+
     checks: dict[str, ConstraintCheck] = {}
     problems: list[str] = []
-
-    def add(name, values, ratio, upper: bool, limit):
-        i = int(np.argmax(ratio)) if upper else int(np.argmin(ratio))
-        r = float(ratio[i])
+    for con, upper, _, limit in judged:
+        r, value, t_worst, X_worst = worst[con.name]
         viol = r - 1.0 if upper else 1.0 - r
-        checks[name] = ConstraintCheck(name, float(values[i]), limit, r, viol, float(smp.t[i]), float(smp.X[i]))
+        checks[con.name] = ConstraintCheck(con.name, value, limit, r, viol, t_worst, X_worst)
         if viol > tol:
-            problems.append(f"{name} ratio {r:.9g} breaks its limit at t = {smp.t[i]:.6g} s")
-
-    add("torque", smp.torque, TorqueConstraint(lim).ratio(smp), True, lim.max_torque)
-    add("speed", smp.theta_dot, MotorSpeedConstraint(lim).ratio(smp), True, lim.max_speed)
-    add("tension", smp.tension, TensionConstraint(lim).ratio(smp), False, lim.min_tension)
+            problems.append(f"{con.name} ratio {r:.9g} breaks its limit at t = {t_worst:.6g} s")
 
     tf = trajectory.duration
     # one-sided values at the breaks, from the pieces' coefficients (not the samples, whose last
@@ -162,9 +176,10 @@ def verify(
     for key in ("start_velocity_m_s", "goal_velocity_m_s"):
         if boundary[key] > VELOCITY_TOL:
             problems.append(f"{key} error {boundary[key]:.3g} m/s exceeds {VELOCITY_TOL:g} m/s")
-    monotone = bool(np.min(d * smp.Xd) >= -VELOCITY_TOL)
+    min_along = float(min_along)
+    monotone = bool(min_along >= -VELOCITY_TOL)
     if not monotone:
-        problems.append(f"motion reverses: min sgn(Δ)·Ẋ = {np.min(d * smp.Xd):.3g} m/s")
+        problems.append(f"motion reverses: min sgn(Δ)·Ẋ = {min_along:.3g} m/s")
 
     # acceleration jumps across breaks: start of piece i+1 against the end of piece i
     jump = float(np.max(np.abs(Xdd_first[1:] - Xdd_last[:-1]))) if Xdd_first.size > 1 else 0.0
@@ -173,10 +188,10 @@ def verify(
         checks=checks,
         boundary=boundary,
         monotone=monotone,
-        jerk_peak=float(np.max(np.abs(smp.Xddd))),
+        jerk_peak=float(jerk_peak),
         accel_jump_max=jump,
         duration=tf,
-        n_samples=int(smp.t.size),
+        n_samples=n_samples,
         tol=tol,
         problems=tuple(problems),
     )

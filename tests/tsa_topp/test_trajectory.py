@@ -99,3 +99,19 @@ def test_piece_ends_are_the_one_sided_values():
         np.testing.assert_array_equal(first, tj.derivatives(tj.breaks[:-1], piece=np.arange(60))[k])
         np.testing.assert_array_equal(last, tj.derivatives(tj.breaks[1:], piece=np.arange(60))[k])
     assert np.max(np.abs(tj.piece_ends(2)[0][1:] - tj.piece_ends(2)[1][:-1])) > 1e-3  # Ẍ jumps
+
+
+@pytest.mark.parametrize("block", [1, 500, 4096, None])
+def test_dense_blocks_are_dense_in_pieces(block):
+    tj = _pieces(reference_transition())
+    full = tj.dense(3000)
+    blocks = list(tj.dense_blocks(3000, block=block))
+    m = 50  # ceil(3000 / 60) samples per piece
+    assert len(blocks) == (1 if block is None else -(-60 // max(1, block // m)))
+    assert all(b.t.shape[1] == m for b in blocks)
+    fields = {"t": lambda b: b.t, "X": lambda b: b.X, "Xd": lambda b: b.Xd, "Xdd": lambda b: b.Xdd,
+              "Xddd": lambda b: b.Xddd, "torque": lambda b: b.state.torque, "tension": lambda b: b.state.tension,
+              "theta_dot": lambda b: b.state.theta_dot, "theta_ddot": lambda b: b.state.theta_ddot}
+    for name, get in fields.items():
+        joined = np.concatenate([np.broadcast_to(get(b), b.t.shape).ravel() for b in blocks])
+        np.testing.assert_array_equal(joined, getattr(full, name))
