@@ -13,7 +13,7 @@ from __future__ import annotations
 import csv
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, Iterator, NamedTuple
 
 import numpy as np
 
@@ -22,7 +22,7 @@ from .checks import require_instance, require_int
 from .errors import InvalidParameterError
 from .transition import Transition
 
-__all__ = ["Trajectory", "TrajectorySamples"]
+__all__ = ["Trajectory", "TrajectorySamples", "DenseBlock"]
 
 
 @dataclass(frozen=True)
@@ -46,6 +46,26 @@ class TrajectorySamples:
     torque: np.ndarray
     tension: np.ndarray
     power: np.ndarray
+
+
+class DenseBlock(NamedTuple):
+    """The dense samples of consecutive whole pieces (:meth:`Trajectory.dense_blocks`), unflattened.
+
+    Every array has one row per piece and one column per sample of the piece, shape (pieces, m),
+    or one column only where the value is constant along a piece (a piecewise-constant Ẍ or X⃛):
+    broadcast it against ``t``. Flattened in C order they are in time order, as :meth:`dense`.
+
+    Attributes
+    ----------
+    t [s]; X [m], Xd [m/s], Xdd [m/s²], Xddd [m/s³]; state : model.MotorState — θ, θ̇, θ̈, T, τ
+    """
+
+    t: np.ndarray
+    X: np.ndarray
+    Xd: np.ndarray
+    Xdd: np.ndarray
+    Xddd: np.ndarray
+    state: model.MotorState
 
 
 class Trajectory:
@@ -99,10 +119,13 @@ class Trajectory:
         return c
 
     @staticmethod
-    def _horner(c: np.ndarray, piece: np.ndarray, tau: np.ndarray) -> np.ndarray:
-        out = np.zeros_like(tau)
-        for row in c:
-            out = out * tau + row[piece]
+    def _horner(c: np.ndarray, tau: np.ndarray) -> np.ndarray:
+        """Σ_k c[k] tau^(deg−k) by Horner's rule; the rows of c broadcast against tau (a constant
+        polynomial keeps the shape of its row: the dense samples of a piecewise-constant Ẍ stay
+        one value per piece until the model needs them)."""
+        out = c[0]
+        for row in c[1:]:
+            out = out * tau + row
         return out
 
     def derivatives(self, t, piece=None) -> tuple[np.ndarray, ...]:
@@ -116,21 +139,33 @@ class Trajectory:
         if piece is None:
             piece = np.clip(np.searchsorted(self.breaks, tc, side="right") - 1, 0, self.breaks.size - 2)
         tau = tc - self.breaks[piece]
-        out = [self._horner(self._derivative_coeffs(k), piece, tau) for k in range(4)]
+        out = [self._horner(self._derivative_coeffs(k)[:, piece], tau) for k in range(4)]
         outside = (t < 0.0) | (t > self.duration)
         for k in range(1, 4):
             out[k] = np.where(outside, 0.0, out[k])
         return tuple(out)
 
-    def _samples(self, t, piece=None) -> TrajectorySamples:
-        X, Xd, Xdd, Xddd = self.derivatives(t, piece)
-        p, d = self.transition.params, self.transition.direction
-        theta, theta_dot, theta_ddot = model.motor_kinematics(p, X, Xd, Xdd)
-        torque = model.motor_torque(p, X, Xd, Xdd, d)
-        T = model.tension(p, X, Xd, Xdd, d)
+    def piece_ends(self, order: int) -> tuple[np.ndarray, np.ndarray]:
+        """The ``order``-th derivative of X at the start and at the end of every piece, each shape
+        (n,) (the one-sided values at the breaks, as :meth:`derivatives` gives them)."""
+        c = self._derivative_coeffs(order)
+        return c[-1].copy(), self._horner(c, np.diff(self.breaks))
+
+    def _samples(self, t, X, Xd, Xdd, Xddd, state: model.MotorState | None = None) -> TrajectorySamples:
+        """Samples at times ``t`` from the payload states there (arrays of one shape or broadcast
+        against ``t``) and their motor side (computed here in one pass if not given:
+        :func:`~tsa_topp.model.motor_state`)."""
+        if state is None:
+            state = model.motor_state(self.transition.params, X, Xd, Xdd, self.transition.direction)
+
+        def flat(v):
+            v = np.asarray(v)
+            return (v if v.shape == t.shape else np.broadcast_to(v, t.shape).copy()).ravel()
+
+        t, X, Xd, Xdd, Xddd, theta, theta_dot, theta_ddot, torque, T = map(flat, (
+            t, X, Xd, Xdd, Xddd, state.theta, state.theta_dot, state.theta_ddot, state.torque, state.tension))
         return TrajectorySamples(
-            t=np.atleast_1d(np.asarray(t, dtype=float)), X=X, Xd=Xd, Xdd=Xdd, Xddd=Xddd,
-            theta=theta, theta_dot=theta_dot, theta_ddot=theta_ddot,
+            t=t, X=X, Xd=Xd, Xdd=Xdd, Xddd=Xddd, theta=theta, theta_dot=theta_dot, theta_ddot=theta_ddot,
             torque=torque, tension=T, power=torque * theta_dot,
         )
 
@@ -143,7 +178,7 @@ class Trajectory:
             raise InvalidParameterError(f"Trajectory.evaluate: times must be numbers [s], got {t!r}") from None
         if not np.all(np.isfinite(t)):
             raise InvalidParameterError("Trajectory.evaluate: times must be finite [s]")
-        return self._samples(t)
+        return self._samples(t, *self.derivatives(t))
 
     def sample(self, rate_hz: float = 1000.0) -> TrajectorySamples:
         """Samples at a fixed rate from t = 0, with the last sample at or after t_f (at rest).
@@ -155,7 +190,8 @@ class Trajectory:
         if not (np.isfinite(rate_hz) and rate_hz > 0):
             raise InvalidParameterError(f"sample rate = {rate_hz} Hz must be > 0")
         n = int(np.ceil(self.duration * rate_hz - 1e-9)) + 1
-        return self._samples(np.arange(n) / rate_hz)
+        t = np.arange(n) / rate_hz
+        return self._samples(t, *self.derivatives(t))
 
     def dense(self, min_samples: int = 20000, per_piece: int = 5) -> TrajectorySamples:
         """Samples covering every piece from its left to its right end (both one-sided values).
@@ -165,17 +201,41 @@ class Trajectory:
         min_samples : int — lower bound on the total sample count
         per_piece : int — lower bound on the samples in each piece (≥ 2)
         """
+        (block,) = self.dense_blocks(min_samples, per_piece, block=None)
+        return self._samples(*block)
+
+    def dense_blocks(self, min_samples: int = 20000, per_piece: int = 5,
+                     block: int | None = 4096) -> Iterator[DenseBlock]:
+        """The samples of :meth:`dense` with their model state, in time order, as consecutive
+        blocks of whole pieces of about ``block`` samples each (all pieces in one with None).
+
+        For reductions over the samples (the verifier). Small blocks keep a call's memory small:
+        glibc hands freed memory above its trim threshold back to the system, so a call whose
+        arrays add up to megabytes (11 arrays of 20k samples, and the model's temporaries) faults
+        all of it in again on the next call, and that costs more than the arithmetic.
+
+        Parameters
+        ----------
+        min_samples, per_piece : int — as for :meth:`dense`
+        block : int or None — samples per block (≥ 1; a block holds at least one piece)
+        """
         require_int("min_samples", min_samples, 1)
         require_int("per_piece", per_piece, 2)
         n = self.breaks.size - 1
         m = max(per_piece, 2, int(np.ceil(min_samples / n)))
+        rows = n if block is None else max(1, require_int("block", block, 1) // m)
         frac = np.linspace(0.0, 1.0, m)
-        h = np.diff(self.breaks)
-        piece = np.repeat(np.arange(n), m)
-        t = self.breaks[piece] + np.tile(frac, n) * h[piece]
-        # keep t inside the piece so the explicit piece index is consistent
-        t = np.minimum(t, self.breaks[piece + 1])
-        return self._samples(t, piece)
+        coeffs = [self._derivative_coeffs(k) for k in range(4)]
+        p, d = self.transition.params, self.transition.direction
+        for first in range(0, n, rows):
+            pieces = slice(first, min(first + rows, n))
+            # one row per piece, so that each piece's coefficients broadcast along its row instead
+            # of being gathered per sample; keep t inside the piece so that it is that piece's value
+            start, end = self.breaks[:-1][pieces, np.newaxis], self.breaks[1:][pieces, np.newaxis]
+            t = np.minimum(start + frac * (end - start), end)
+            tau = t - start
+            X, Xd, Xdd, Xddd = (self._horner(c[:, pieces, np.newaxis], tau) for c in coeffs)
+            yield DenseBlock(t, X, Xd, Xdd, Xddd, model.motor_state(p, X, Xd, Xdd, d))
 
     def path(self, t) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Path parameter s, ṡ, s̈ at times ``t`` (E11 inverted): s = (X − X_i)/Δ."""

@@ -43,14 +43,21 @@ def test_quadratic_form_reproduces_the_model(x, v, a, up):
     assert q == pytest.approx(model.motor_torque(tr.params, x, v, a, tr.direction), rel=1e-9, abs=1e-12)
 
 
-def test_node_bounds_match_vectorized():
-    for tr in (reference_transition(), Transition(0.03, 0.005, limits=Limits(max_torque=25e-3))):
-        ts = TimeScaling(tr, S)
-        sd = np.linspace(0, 1, S.size) * ts.sd_max()
-        lo, hi = ts.accel_bounds(sd)
-        scalar = np.array([ts.node_bounds(k, float(sd[k])) for k in range(S.size)])
-        np.testing.assert_allclose(scalar[:, 0], lo, rtol=1e-13)
-        np.testing.assert_allclose(scalar[:, 1], hi, rtol=1e-13)
+@pytest.mark.parametrize("tr", [reference_transition(), Transition(0.03, 0.005, limits=Limits(max_torque=25e-3))])
+def test_one_end_and_its_slope_match_the_interval(tr):
+    # the reachability folds use one end at a time, with its slope along ṡ for Newton's method
+    ts = TimeScaling(tr, S)
+    sd = np.linspace(0.05, 1.0, S.size) * ts.sd_max()
+    lo, hi = ts.accel_bounds(sd)
+    for upper, ref in ((True, hi), (False, lo)):
+        end, slope = ts.sdd_limit(sd, upper, slope=True)
+        np.testing.assert_array_equal(end, ref)
+        np.testing.assert_array_equal(ts.sdd_end(upper, reverse=True)(sd[::-1])[0], ref[::-1])
+        np.testing.assert_array_equal(ts.sdd_limit(sd[5:9], upper, index=slice(5, 9)), ref[5:9])
+        h = 1e-6 * sd
+        fd = (ts.sdd_limit(sd + h, upper) - ts.sdd_limit(sd - h, upper)) / (2 * h)
+        np.testing.assert_allclose(slope, fd, rtol=1e-6, atol=1e-9 * np.max(np.abs(fd)))
+    assert np.ptp(ts.sdd_limit(sd, False, slope=True)[1]) > 1.0  # the slopes are not all alike
 
 
 def test_speed_ceiling_is_j_times_max_speed():
@@ -66,3 +73,25 @@ def test_compliance_term_matters_at_the_limits():
     T = model.tension(p, X, 0.0, 5.0, 1.0)
     term = 0.5 * model.compliance_dtheta(p, model.theta_of_x(p, X)) * T**2
     assert term > 0.01 * tr.limits.max_torque
+
+
+@pytest.mark.parametrize("tr", [reference_transition(), Transition(0.03, 0.005)])
+def test_interval_is_the_tightest_constraint_for_any_speed_shape(tr):
+    # TimeScaling solves each end for all its constraints at once; the constraints one by one
+    # must give the same interval, for speeds per node, a column of speeds against every node
+    # (the ruckig baseline) and a 2-D index (the toppra rows)
+    ts = TimeScaling(tr, S)
+    grid = PathGrid(tr, S)
+    cases = [(np.linspace(0.1, 1.0, S.size) * ts.sd_max(), slice(None)),
+             (np.linspace(0.0, 1.5, 7)[:, None] * ts.sd_max().max(), slice(None)),
+             (np.linspace(0.0, 1.0, 5)[None, :] * ts.sd_max()[:, None], np.arange(S.size)[:, None])]
+    for sd, index in cases:
+        lo, hi = -np.inf, np.inf
+        for con, c in zip(ts.acceleration_constraints, ts._coeffs):
+            sub = PathGrid(tr, grid.s[index])
+            c_lo, c_hi = con.accel_bounds(sub, sd, c[:, index])
+            lo, hi = np.maximum(lo, c_lo), np.minimum(hi, c_hi)
+        got_lo, got_hi = ts.accel_bounds(sd, index)
+        assert got_lo.shape == np.broadcast(sd, grid.s[index]).shape
+        np.testing.assert_array_equal(got_lo, lo)
+        np.testing.assert_array_equal(got_hi, hi)
