@@ -38,7 +38,7 @@ import numpy as np
 
 from .constraints import TimeScaling, theta_uniform_grid
 from .reachability import solve_fold
-from .errors import InfeasibleTransitionError, InvalidParameterError
+from .errors import InfeasibleTransitionError
 from .params import Limits
 from .trajectory import Trajectory
 from .transition import Transition
