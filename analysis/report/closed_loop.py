@@ -12,16 +12,19 @@ same window.
 from __future__ import annotations
 
 from dataclasses import asdict, replace
-from typing import Any, Callable, Iterable, Sequence
+from typing import Any, Callable, Sequence
 
 import numpy as np
 
-from tsa_topp import InvalidParameterError, TSAParams, Trajectory
+from tsa_topp import InvalidParameterError, TSAParams
 
 from ..testbed.metrics import kappa_p, kappa_t
-from ..testbed.plant import PlantConfig, SimulationError
-from ..testbed.simulate import DEFAULT_HOLD, TrackingResult, track_sequence
-from ..testbed.stability import StabilitySweep, lqr_schedule, stability_sweep
+from ..testbed.plant import PlantConfig
+from ..testbed.chains import record_holds, track_plans
+from ..testbed.simulate import TrackingResult
+from ..testbed.facts import Rig
+from ..testbed.stability import (StabilitySweep, closed_loop_matrix, least_damped, lqr_schedule, stability_sweep,
+                                 worst_radius)
 
 __all__ = ["track_plans", "record_holds", "move_metrics", "tracking_setup", "kappas", "stability_record",
            "controller_gains", "CONTROLLERS", "SENSITIVITY_FACTORS", "REST_WINDOW_S", "REST_SPEED_M_S"]
@@ -40,29 +43,6 @@ REST_WINDOW_S = 0.1
 REST_SPEED_M_S = 1e-4
 
 
-def _segments(trajs: list[Trajectory | None]) -> list[list[int]]:
-    """Runs of consecutive move indices that have a plan (a failed move breaks the chain)."""
-    out: list[list[int]] = []
-    for i, traj in enumerate(trajs):
-        if traj is None:
-            continue
-        if out and out[-1][-1] == i - 1:
-            out[-1].append(i)
-        else:
-            out.append([i])
-    return out
-
-
-def record_holds(plans: dict[str, list[Trajectory | None]], hold: float = DEFAULT_HOLD) -> dict[str, list[float | None]]:
-    """Per planner and move, the time to simulate after the plan so that every planner's record of
-    move i lasts max_p t_f,p(i) + ``hold`` [s] (None where there is no plan)."""
-    moves = len(next(iter(plans.values()), []))
-    record = [max((p[i].duration for p in plans.values() if p[i] is not None), default=0.0) + hold
-              for i in range(moves)]
-    return {n: [None if t is None else record[i] - t.duration for i, t in enumerate(trajs)]
-            for n, trajs in plans.items()}
-
-
 def controller_gains(controller: str, params: TSAParams) -> Callable[[float], Sequence[float]] | None:
     """The gain law of one of :data:`CONTROLLERS` for the plant of ``params``.
 
@@ -79,46 +59,6 @@ def controller_gains(controller: str, params: TSAParams) -> Callable[[float], Se
     if controller == "lqr":
         return lqr_schedule(config=PlantConfig(params=params))
     raise InvalidParameterError(f"controller {controller!r} unknown; valid: {', '.join(CONTROLLERS)}")
-
-
-def track_plans(plans: dict[str, list[Trajectory | None]], problems: list[str], hold: float = DEFAULT_HOLD,
-                wrap: Callable[[list], Iterable] = iter,
-                gains: Callable[[float], Sequence[float]] | None = None) -> dict[str, list[TrackingResult | None]]:
-    """Track each planner's plans of the sequence as one continuous chained run of the testbed.
-
-    :func:`tsa_topp.analysis.testbed.simulate.track_sequence`: move i + 1 starts where the plant ended move i (an
-    overshoot or a payload held off target by stiction is where the next move begins). A move the
-    planner failed on breaks the chain: the next chain starts from rest at its move's start. Record
-    lengths are equal per move across planners: move i lasts max_p t_f,p(i) + ``hold``.
-
-    Parameters
-    ----------
-    plans : planner name -> one Trajectory (or None: the planner failed) per move, same length each
-    problems : list the chains the plant could not complete are appended to (as text)
-    hold : float — time simulated after the slowest plan of each move ends [s]
-    wrap : callable — wraps the list of (planner, chain) jobs (a progress bar)
-    gains : callable X [m] -> 5 SI gains, optional — the controller (default: the reference gains;
-        see :func:`controller_gains`), the same for every planner
-
-    Returns
-    -------
-    dict — planner name -> one TrackingResult per move (None where there was no plan, or where the
-    plant left its valid range in that chain: :class:`tsa_topp.analysis.testbed.plant.SimulationError`, a result of
-    the plans, recorded in ``problems``)
-    """
-    holds = record_holds(plans, hold)
-    out: dict[str, list[TrackingResult | None]] = {n: [None] * len(h) for n, h in holds.items()}
-    jobs = [(n, seg) for n, trajs in plans.items() for seg in _segments(trajs)]
-    for name, seg in wrap(jobs):
-        trajs = [plans[name][i] for i in seg]
-        try:
-            runs = track_sequence(trajs, holds=[holds[name][i] for i in seg], gains=gains)
-        except SimulationError as exc:
-            problems.append(f"tracking {name} moves {seg[0] + 1}-{seg[-1] + 1} (one chained run): {exc}")
-            continue
-        for i, res in zip(seg, runs):
-            out[name][i] = res
-    return out
 
 
 def move_metrics(res: TrackingResult) -> dict[str, Any]:
@@ -190,8 +130,9 @@ def stability_record(params: TSAParams, points: int) -> tuple[StabilitySweep, di
     ``wn_least_rad_s``: the one that rings) and the dominant one (largest |z|, usually real and slow:
     ``damping_ratio_dominant``, ``wn_dominant_rad_s``), ``gain_margin`` (factor), ``gain_margin_dB``,
     ``phase_margin_deg``, ``all_stable``; the same for the LQR schedule prefixed ``lqr_``; and
-    ``damping_sensitivity``: the reference gains' verdict with the string damping ratio scaled by
-    :data:`SENSITIVITY_FACTORS` (docs/testbed.md: the unknown damping decides stability).
+    ``damping_sensitivity``: the default rig's verdict with its string damping ratio scaled by
+    :data:`SENSITIVITY_FACTORS` (plant and the Kalman filter's design model, as in the calibration;
+    docs/testbed.md: the unknown damping decides stability).
     """
     cfg = PlantConfig(params=params)
     xs = np.linspace(1e-3, params.max_contraction, points)
@@ -199,12 +140,15 @@ def stability_record(params: TSAParams, points: int) -> tuple[StabilitySweep, di
     out = _record(sw)
     out.update(_record(stability_sweep(xs, gains=lqr_schedule(xs, cfg), config=cfg), "lqr_"))
     sens = []
+    base = Rig(params=params)
     for factor in SENSITIVITY_FACTORS:
-        s = stability_sweep(xs, config=replace(cfg, damping_ratio=cfg.damping_ratio * factor))
-        bad = [float(x) for x, ok in zip(s.X0, s.stable) if not ok]
-        sens.append({"damping_ratio": cfg.damping_ratio * factor, "all_stable": s.all_stable,
-                     "max_spectral_radius": float(np.max(s.spectral_radius)),
-                     "min_damping_ratio_least": float(np.min(s.zeta_least)),
+        rig = replace(base, damping_ratio=base.damping_ratio * factor)   # the estimator designed with it
+        _, radius = worst_radius(rig.gains(), rig.plant(), rig.sensors(), xs)
+        zeta = [least_damped(np.linalg.eigvals(closed_loop_matrix(x, rig.gains(), rig.plant(), rig.sensors())))[0]
+                for x in xs]
+        bad = [float(x) for x, r in zip(xs, radius) if r >= 1.0]
+        sens.append({"damping_ratio": rig.damping_ratio, "all_stable": not bad,
+                     "max_spectral_radius": float(np.max(radius)), "min_damping_ratio_least": float(np.min(zeta)),
                      "unstable_points": len(bad), "first_unstable_X0_m": bad[0] if bad else None})
     out["damping_sensitivity"] = sens
     return sw, out

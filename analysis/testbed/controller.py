@@ -8,43 +8,33 @@ with the feedforward τ* and the desired state from the plan (:meth:`Trajectory.
 and g the SI gain vector in plant order (θ, ω, X, V, previous command). u_k takes effect one sample
 later (one sample of computation delay) and is held for one period (zero-order hold).
 
-Gain units of E17 (decided here; evidence in docs/testbed.md)
------------------------------------------------------------------------
+Gain units of E17 and the state estimate (settled in docs/testbed.md §6)
+--------------------------------------------------------------------------
 :class:`ReferenceGains` reads P_X = 30, D_X = 5, P_θ = 0.3, D_θ = 0.15 by default as
-``units="mNm-Jm"``: X in mm, θ in rad, velocities per second, torque in mN·m, and J in m/rad
-(J = r · f(X/L) carries the unit of r; firmware holding r in metres gets m/rad). In SI:
+``units="mm-mNm"``, the consistent reading: X in mm, θ in rad, velocities per second, torque in mN·m
+and J in mm/rad. In SI:
 
-    τ [N·m] = P_X J X̃ + D_X J Ẋ̃ + 1e-3 P_θ θ̃ + 1e-3 D_θ θ̇̃        (J in m/rad, X̃ in m)
+    τ [N·m] = 1e3 P_X J X̃ + 1e3 D_X J Ẋ̃ + 1e-3 P_θ θ̃ + 1e-3 D_θ θ̇̃        (J in m/rad, X̃ in m)
 
-Why (docs/testbed.md: "its velocity was filtered, or the units differ"): the rig was stable over the
-stroke with these gains and did not chatter at the torque limit. In the "consistent" reading
-(``"mm-mNm"``, J in mm/rad: the J·P_X, J·D_X terms 1000× larger) one count of the 18 µm encoder
-differenced at 1 kHz commands ~48 mN·m at 30 mm; tracking a slow plan the torque ripples by
-~25 mN·m RMS and touches the 50 mN·m saturation, and the loop is stable only for string damping
-ζ_s in about [0.25, 0.62] at the identified stiffness. No velocity filter a microcontroller would
-run rescues it: every one tested (M-sample difference, 1st/2nd-order low-pass, α–β observer)
-narrows that window or empties it, because the D_X loop's bandwidth (~700 rad/s) sits near the
-Nyquist frequency and any lag destabilizes the string mode. The per-tick reading (``"tick"``:
-velocities per 1 ms) is unstable even as an ideal continuous loop beyond ~8 mm (no damping left for
-the non-collocated P_X). Every N·m reading is unstable. ``"mNm-Jm"`` is stable for every
-ζ_s in [0, 2] over [1 mm, 0.3 L] and its torque ripple is ~0.2 mN·m: so the units differ, and
-this is the reading kept. Its cost, shown and not hidden: the payload terms are weak, so the loop
-is mostly a motor-side PD (P_θ/D_θ ≈ 2 s⁻¹) around the feedforward; tracking errors of fast plans
-decay slowly and stiction can hold the payload outside a 2 % settling band (the friction dead band
-(τ_c + J F_c)/(k_θ/J + k_X), :func:`tsa_topp.analysis.testbed.calibration.friction_deadband`, is 1.5 mm at 5 mm
-and 5.4 mm at 30 mm; the 5 → 30 mm plans end held 1.1–1.2 mm above the goal). The other readings stay selectable
-(``units=...``) for ablation.
-
-Velocity estimate: the raw backward difference by default (:class:`~tsa_topp.analysis.testbed.estimators.VelocityEstimator`,
-``Sensors.velocity``); with the chosen reading one count is worth ~0.05 mN·m, nothing to filter.
+and the controller acts on the firmware's state estimate (θ̂, ω̂, X̂, V̂) — by default the
+disturbance-augmented steady-state Kalman filter of :mod:`.kalman`, which fuses both encoders
+through a model of the string. Both were chosen by a stated rule from the configurations of the
+rig's unknowns (gain reading × estimator × string damping × stiffness × friction) that meet the four
+facts the source gives about its rig: stable over the stroke, no chatter, close tracking of a slow
+plan, every move settled (docs/testbed.md §6; ``tsa-topp calibrate``). With the raw difference of the
+18 µm encoder this reading chatters (one count at 1 kHz is ~48 mN·m through J·D_X at 30 mm); the
+model-free filters that quiet it lag enough to destabilize the string mode; the Kalman filter does
+neither. The reading that used to be the default, ``"mNm-Jm"`` (J in m/rad: the payload terms 1000×
+weaker), is quiet but tracks a slow plan only to ~0.6 mm and leaves the payload held by stiction far
+outside the settling band (it fails F3 and F4). Every reading stays selectable (``units=...``) for
+ablation.
 
 Sensors (:class:`Sensors`)
 --------------------------
 Motor encoder 1024 CPT in quadrature (4096 counts/rev), linear encoder 18 µm, both floor-quantized;
-velocities by ``velocity`` (a :class:`~tsa_topp.analysis.testbed.estimators.VelocityEstimator`, the same on both
-encoders) or, when that is None, the legacy ``velocity_cutoff_hz``: the backward difference through
-a first-order IIR low-pass (None = raw difference). Gaussian position noise before quantization: off
-by default, seedable.
+the estimate by ``estimator`` (a :class:`~.kalman.KalmanEstimator` or a velocity filter on both
+encoders, :class:`~.estimators.VelocityEstimator`, whose positions are the readings themselves).
+Gaussian position noise before quantization: off by default, seedable.
 """
 from __future__ import annotations
 
@@ -58,16 +48,14 @@ from tsa_topp import InvalidParameterError, TSAParams, model
 from tsa_topp.checks import require_number
 
 from .estimators import VelocityEstimator
+from .kalman import KalmanEstimator
+from .plant import CONTROL_PERIOD
 
 __all__ = [
     "CONTROL_PERIOD", "ReferenceGains", "ScheduledGains", "Sensors", "UNIT_READINGS",
-    "DEFAULT_VELOCITY_CUTOFF_HZ", "DEFAULT_UNITS",
+    "DEFAULT_UNITS", "DEFAULT_ESTIMATOR", "Estimator",
 ]
 
-CONTROL_PERIOD = 1e-3  # s, the 1 kHz firmware loop
-
-#: Velocity-filter cutoff [Hz] chosen with the linearized analysis (tsa_topp.analysis.testbed.stability).
-DEFAULT_VELOCITY_CUTOFF_HZ: float | None = None
 
 #: Readings of the E17 gain units: factors (on J·P_X, J·D_X, P_θ, D_θ) that turn the published
 #: numbers into SI gains. X is in mm and θ in rad in all but "SI"; the readings differ in the
@@ -77,8 +65,8 @@ DEFAULT_VELOCITY_CUTOFF_HZ: float | None = None
 #: factor(J·P_X) = τ-unit · J-unit · 1e3 (X mm), factor(J·D_X) = that · time base,
 #: factor(P_θ) = τ-unit, factor(D_θ) = τ-unit · time base.
 UNIT_READINGS = {
-    "mNm-Jm": (1.0, 1.0, 1e-3, 1e-3),           # J in m/rad: the default (docs/testbed.md)
-    "mm-mNm": (1e3, 1e3, 1e-3, 1e-3),           # J in mm/rad: the "consistent" reading
+    "mNm-Jm": (1.0, 1.0, 1e-3, 1e-3),           # J in m/rad (the default before issue 13)
+    "mm-mNm": (1e3, 1e3, 1e-3, 1e-3),           # J in mm/rad: the consistent reading, the default
     "tick": (1e3, 1.0, 1e-3, 1e-6),             # mm-mNm with velocities per control tick
     "mNm-Jm-tick": (1.0, 1e-3, 1e-3, 1e-6),
     "mm-Nm": (1e6, 1e6, 1.0, 1.0),              # τ in N·m, J in mm/rad
@@ -89,7 +77,7 @@ UNIT_READINGS = {
 }
 
 #: The reading :class:`ReferenceGains` uses unless told otherwise.
-DEFAULT_UNITS = "mNm-Jm"
+DEFAULT_UNITS = "mm-mNm"
 
 
 @dataclass(frozen=True)
@@ -161,33 +149,43 @@ class ScheduledGains:
         return tuple((1.0 - w) * a[j] + w * b[j] for j in range(5))
 
 
+#: What a state estimator offers the loop (both kinds: :class:`~.estimators.VelocityEstimator`,
+#: :class:`~.kalman.KalmanEstimator`): ``start(period, θ_m, X_m, params, steps)`` returns a running
+#: estimate with ``correct(θ_m, X_m) -> (θ̂, ω̂, X̂, V̂)`` and ``predict(torque)``;
+#: ``loop_matrices(X0, period, params)`` is the same estimate as a linear system.
+Estimator = VelocityEstimator | KalmanEstimator
+
+#: The estimator the firmware runs unless told otherwise (docs/testbed.md §6).
+DEFAULT_ESTIMATOR: Estimator = KalmanEstimator()
+
+
 @dataclass(frozen=True)
 class Sensors:
-    """Quantized position sensors and the firmware's velocity estimate.
+    """Quantized position sensors and the firmware's state estimate.
 
     Parameters
     ----------
     counts_per_rev : int — motor encoder counts per revolution (4096 = 1024 CPT ×4); 0 = ideal
     linear_resolution : float — payload encoder resolution [m] (18 µm); 0 = ideal
-    velocity_cutoff_hz : float or None — first-order low-pass on the differenced counts [Hz];
-        None = raw backward difference (used only when ``velocity`` is None)
+    estimator : VelocityEstimator or KalmanEstimator — what the firmware computes (θ̂, ω̂, X̂, V̂)
+        from the two readings (default :data:`DEFAULT_ESTIMATOR`)
     noise_theta, noise_X : float — std of Gaussian position noise [rad], [m] (0 = off)
     seed : int or None — noise generator seed
     """
 
     counts_per_rev: int = 4096
     linear_resolution: float = 18e-6
-    velocity_cutoff_hz: float | None = DEFAULT_VELOCITY_CUTOFF_HZ
+    estimator: Estimator = DEFAULT_ESTIMATOR
     noise_theta: float = 0.0
     noise_X: float = 0.0
     seed: int | None = 0
-    velocity: VelocityEstimator | None = None
 
     def __post_init__(self) -> None:
         for name in ("counts_per_rev", "linear_resolution", "noise_theta", "noise_X"):
             require_number(f"Sensors.{name}", getattr(self, name), 0.0)
-        if self.velocity_cutoff_hz is not None:  # None: the raw difference
-            require_number("velocity_cutoff_hz", self.velocity_cutoff_hz, 0.0, strict=True, unit="Hz")
+        if not isinstance(self.estimator, (VelocityEstimator, KalmanEstimator)):
+            raise InvalidParameterError(
+                f"Sensors.estimator must be a VelocityEstimator or a KalmanEstimator, got {type(self.estimator).__name__}")
 
     @property
     def theta_step(self) -> float:
@@ -195,20 +193,10 @@ class Sensors:
         return 2.0 * math.pi / self.counts_per_rev if self.counts_per_rev else 0.0
 
     @property
-    def estimator(self) -> VelocityEstimator:
-        """The velocity estimator run on both encoders (``velocity``, else from ``velocity_cutoff_hz``)."""
-        if self.velocity is not None:
-            return self.velocity
-        if self.velocity_cutoff_hz is None:
-            return VelocityEstimator()
-        return VelocityEstimator("lowpass1", self.velocity_cutoff_hz)
-
-    def filter_coefficient(self, period: float = CONTROL_PERIOD) -> float:
-        """a of the IIR low-pass (1 = raw difference)."""
-        if self.velocity_cutoff_hz is None:
-            return 1.0
-        return 1.0 - math.exp(-2.0 * math.pi * self.velocity_cutoff_hz * period)
+    def steps(self) -> tuple[float, float]:
+        """Count sizes (motor [rad], payload [m]) the readings are quantized to (0 = ideal)."""
+        return self.theta_step, self.linear_resolution
 
     def ideal(self) -> "Sensors":
-        """Same velocity filter, no quantization, no noise."""
-        return Sensors(0, 0.0, self.velocity_cutoff_hz, 0.0, 0.0, self.seed, self.velocity)
+        """Same estimator, no quantization, no noise."""
+        return Sensors(0, 0.0, self.estimator, 0.0, 0.0, self.seed)

@@ -1,5 +1,10 @@
 r"""Velocity estimators a 1 kHz microcontroller would run on a quantized encoder (docs/testbed.md).
 
+(The model-based state estimator, the disturbance-augmented Kalman filter, is :mod:`.kalman`; both
+kinds offer the same two methods to the loop: :meth:`VelocityEstimator.start`, a running estimate
+of (θ, ω, X, V) from the two readings, and :meth:`VelocityEstimator.loop_matrices`, that estimate
+as a linear system for :mod:`.stability`.)
+
 Every estimator here is a linear discrete filter from the position reading y_k to the velocity
 estimate v̂_k, written once as a state-space system
 
@@ -33,6 +38,7 @@ from typing import Callable
 import numpy as np
 
 from tsa_topp import InvalidParameterError
+from tsa_topp.checks import require_number
 
 __all__ = ["VelocityEstimator", "ESTIMATOR_KINDS"]
 
@@ -74,6 +80,8 @@ class VelocityEstimator:
     def __post_init__(self) -> None:
         if self.kind not in ESTIMATOR_KINDS:
             raise InvalidParameterError(f"velocity estimator {self.kind!r}; valid: {', '.join(ESTIMATOR_KINDS)}")
+        if self.cutoff_hz is not None:
+            require_number("cutoff_hz", self.cutoff_hz, 0.0, strict=True, unit="Hz")
         needs_fc = self.kind in ("lowpass1", "lowpass2") or (self.kind == "alpha-beta" and self.alpha is None)
         if needs_fc and not (self.cutoff_hz is not None and self.cutoff_hz > 0):
             raise InvalidParameterError(f"velocity estimator {self.kind!r} needs cutoff_hz > 0, got {self.cutoff_hz}")
@@ -129,6 +137,37 @@ class VelocityEstimator:
         A2, B2, C2, D2 = signal.tf2ss(b, a)
         return _series(diff, (A2, B2, C2, D2))
 
+    # --- the estimator interface shared with KalmanEstimator ----------------------------------
+    def start(self, period: float, theta_m: float, X_m: float, params=None,
+              steps: tuple[float, float] = (0.0, 0.0)) -> "_VelocityRun":
+        """A running estimate at rest at the readings: positions are the readings themselves,
+        velocities this filter on each (``params`` and ``steps`` are not used: no model)."""
+        return _VelocityRun(self.runner(period, theta_m), self.runner(period, X_m))
+
+    def loop_matrices(self, X0: float, period: float, params=None):
+        """(A, B, C, D) of the estimate as a linear system: inputs (θ reading, X reading, applied
+        torque w), outputs (θ̂, ω̂, X̂, V̂) — one copy of the filter per encoder."""
+        Ae, Be, Ce, De = self.matrices(period)
+        n = Ae.shape[0]
+        A = np.zeros((2 * n, 2 * n))
+        A[:n, :n] = A[n:, n:] = Ae
+        B = np.zeros((2 * n, 3))
+        B[:n, 0:1] = Be
+        B[n:, 1:2] = Be
+        C = np.zeros((4, 2 * n))
+        C[1, :n] = Ce[0]
+        C[3, n:] = Ce[0]
+        D = np.zeros((4, 3))
+        D[0, 0] = D[2, 1] = 1.0
+        D[1, 0] = D[3, 1] = De[0, 0]
+        return A, B, C, D
+
+    def loop_initial(self, theta_m: float, X_m: float, period: float) -> np.ndarray:
+        """The state of :meth:`loop_matrices` that :meth:`start` begins in at the readings (deviations)."""
+        Ae, Be, _, _ = self.matrices(period)
+        rest = np.linalg.solve(np.eye(Ae.shape[0]) - Ae, Be[:, 0])
+        return np.concatenate([rest * theta_m, rest * X_m])
+
     def runner(self, period: float, y0: float) -> Callable[[float], float]:
         """A per-sample function y_k ↦ v̂_k, started at rest at the reading y0 (steady state, v̂ = 0).
 
@@ -170,3 +209,16 @@ class VelocityEstimator:
             state[:] = new
             return v
         return step
+
+
+class _VelocityRun:
+    """Two velocity filters, one per encoder; positions pass through."""
+
+    def __init__(self, theta: Callable[[float], float], X: Callable[[float], float]):
+        self._th, self._x = theta, X
+
+    def correct(self, theta_m: float, X_m: float) -> tuple[float, float, float, float]:
+        return theta_m, self._th(theta_m), X_m, self._x(X_m)
+
+    def predict(self, torque: float) -> None:
+        """No model: nothing to predict."""

@@ -27,7 +27,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import asdict, dataclass
-from typing import Sequence
+from typing import Any, Sequence
 
 import numpy as np
 
@@ -35,7 +35,7 @@ from tsa_topp import InvalidParameterError
 
 from .result import TrackingResult
 
-__all__ = ["TrackingMetrics", "tracking_metrics", "kappa_t", "kappa_p", "BAND_FRACTION", "BAND_FLOOR"]
+__all__ = ["TrackingMetrics", "tracking_metrics", "kappa_t", "kappa_p", "BAND_FRACTION", "BAND_FLOOR", "json_ready"]
 
 BAND_FRACTION = 0.02   # of the step |Δ|
 BAND_FLOOR = 36e-6     # m: two counts of the 18 µm linear encoder
@@ -126,3 +126,17 @@ def kappa_p(bang: Sequence["TrackingResult"], smooth: Sequence["TrackingResult"]
     """E19: Σ ∫|τ θ̇| dt of the bang-bang records over that of the smooth ones."""
     _pairs(bang, smooth)
     return float(sum(b.metrics.energy_J for b in bang) / sum(s.metrics.energy_J for s in smooth))
+
+
+def json_ready(obj: Any) -> Any:
+    """A JSON-safe copy of nested dicts/lists of numbers: non-finite floats become None (JSON has no
+    NaN or infinity), numpy scalars become Python numbers, tuples lists, keys strings."""
+    if isinstance(obj, dict):
+        return {str(k): json_ready(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [json_ready(v) for v in obj]
+    if isinstance(obj, np.generic):
+        return json_ready(obj.item())
+    if isinstance(obj, float):
+        return obj if math.isfinite(obj) else None
+    return obj

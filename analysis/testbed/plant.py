@@ -34,6 +34,9 @@ term with J at the rigid geometry; elsewhere R − (J_k + ½ C′ T) T = −C′
 at the payload's X, which differs from X_k(θ) by the stretch C (T − T_ref)). The planner keeps E7;
 the difference is model error the controller absorbs: zero at rest, about +0.9 mN·m at T = 5 N and
 −9.6 mN·m at T = 40 N at θ = 110 rad (25 mm), i.e. largest in the accelerating phase of a fast plan.
+``reaction="E7"`` (ablation) puts E7's term (J_k + ½ C′ T) T on the motor at every tension instead,
+so the plant's reaction is the planner's model and no longer conserves energy; docs/testbed.md shows
+how much the mismatch matters.
 
 Motor and payload
 -----------------
@@ -59,14 +62,25 @@ from dataclasses import dataclass, field
 from tsa_topp import InvalidParameterError, TSAParams, TSAToppError, model
 from tsa_topp.checks import require_instance, require_number
 
-__all__ = ["PlantConfig", "PlantState", "Plant", "PlantStepStats", "SimulationError", "DEFAULT_DAMPING_RATIO"]
+__all__ = ["PlantConfig", "PlantState", "Plant", "PlantStepStats", "SimulationError", "DEFAULT_DAMPING_RATIO",
+           "DEFAULT_STICTION_RATIO", "DEFAULT_COULOMB_SCALE", "DEFAULT_STIFFNESS_SCALE", "REACTIONS",
+           "CONTROL_PERIOD"]
 
-#: String damping ratio ζ_s (docs/testbed.md). With the gain reading first used ("mm-mNm") the rig's
-#: stability pinned it to about [0.25, 0.62] and 0.4 was mid-band. With the reading now chosen
-#: ("mNm-Jm", docs/testbed.md) the reference loop is stable over the stroke for every
-#: ζ_s in [0, 2], so the stability fact no longer decides it; 0.4 is kept (no fact about the rig
-#: moves it) and the tracking sensitivity to it is in the calibration document.
-DEFAULT_DAMPING_RATIO = 0.4
+#: How the string's reaction torque on the motor is computed (``PlantConfig.reaction``):
+#: "potential" — from the plant's own stored energy (the default: its energy balances);
+#: "E7" — E7's string term (J_k + ½ C′ T) T at every tension (ablation: the planner's model).
+REACTIONS = ("potential", "E7")
+
+#: The period the plant is commanded at [s]: the 1 kHz firmware loop (re-exported by :mod:`.controller`).
+CONTROL_PERIOD = 1e-3
+
+#: The default rig's unknowns (docs/testbed.md §6: chosen by the stated rule from the configurations
+#: that meet the four rig facts; ``tsa-topp calibrate`` recomputes them): string damping ratio ζ_s,
+#: break-away / sliding friction, true / identified Coulomb friction and string stiffness.
+DEFAULT_DAMPING_RATIO = 0.35
+DEFAULT_STICTION_RATIO = 1.25
+DEFAULT_COULOMB_SCALE = 0.75
+DEFAULT_STIFFNESS_SCALE = 1.0
 
 
 class SimulationError(TSAToppError):
@@ -83,29 +97,38 @@ class PlantConfig:
     reference_load : float or None — T_ref [N], the load at which the string sits at the rigid
         kinematics; None means the payload weight m g
     stiffness_scale : float — multiplies the stiffness 1/C(θ) of E10 (1 = as identified)
-    damping_ratio : float — structural string damping ζ_s (0 switches it off)
+    damping_ratio : float — structural string damping ζ_s (0 switches it off; default: the calibrated value)
     friction : bool — Coulomb friction with stiction on motor and payload (τ_c, F_c)
     stiction_ratio : float — break-away level / sliding level (≥ 1; 1 = no separate stiction peak)
     viscous : bool — viscous friction b_θ, b_X
     max_torque : float — driver saturation τ_sat [N·m] (math.inf switches it off)
     substeps : int — integrator steps per control period
+    coulomb_scale : float — multiplies both Coulomb levels τ_c, F_c of ``params`` in the plant only
+        (the planner and controller keep the identified values; default: the calibrated value, docs/testbed.md §6)
+    reaction : str — one of :data:`REACTIONS`: the reaction torque from the plant's potential
+        (default) or E7's at every tension (ablation)
     """
 
     params: TSAParams = field(default_factory=TSAParams)
     reference_load: float | None = None
-    stiffness_scale: float = 1.0
+    stiffness_scale: float = DEFAULT_STIFFNESS_SCALE
     damping_ratio: float = DEFAULT_DAMPING_RATIO
     friction: bool = True
-    stiction_ratio: float = 1.0
+    stiction_ratio: float = DEFAULT_STICTION_RATIO
     viscous: bool = True
     max_torque: float = 50e-3
     substeps: int = 4
+    coulomb_scale: float = DEFAULT_COULOMB_SCALE
+    reaction: str = "potential"
 
     def __post_init__(self) -> None:
         require_instance("PlantConfig.params", self.params, TSAParams)
         require_number("PlantConfig.stiffness_scale", self.stiffness_scale, 0.0, strict=True)
         require_number("PlantConfig.damping_ratio", self.damping_ratio, 0.0)
         require_number("PlantConfig.stiction_ratio", self.stiction_ratio, 1.0)
+        require_number("PlantConfig.coulomb_scale", self.coulomb_scale, 0.0)
+        if self.reaction not in REACTIONS:
+            raise InvalidParameterError(f"PlantConfig.reaction = {self.reaction!r}; valid: {', '.join(REACTIONS)}")
         require_number("PlantConfig.max_torque", self.max_torque, 0.0, strict=True, unit="N·m",
                        allow_inf=True)  # inf: no saturation
         if self.reference_load is not None:  # None: m g
@@ -122,7 +145,7 @@ class PlantConfig:
     def ideal(self) -> "PlantConfig":
         """The same string without friction, damping or saturation (energy checks)."""
         return PlantConfig(self.params, self.reference_load, self.stiffness_scale, 0.0, False, 1.0,
-                           False, math.inf, self.substeps)
+                           False, math.inf, self.substeps, reaction=self.reaction)
 
 
 @dataclass
@@ -172,8 +195,9 @@ class Plant:
         self._zeta2sqm = 2.0 * c.damping_ratio * math.sqrt(p.mass)
         self._bth = p.motor_viscous if c.viscous else 0.0
         self._bx = p.payload_viscous if c.viscous else 0.0
-        self._tc = p.motor_coulomb if c.friction else 0.0
-        self._fc = p.payload_coulomb if c.friction else 0.0
+        self._tc = c.coulomb_scale * p.motor_coulomb if c.friction else 0.0
+        self._fc = c.coulomb_scale * p.payload_coulomb if c.friction else 0.0
+        self._e7 = c.reaction == "E7"
         self._stick = c.stiction_ratio
         self._last: tuple | None = None  # (state, T, R) at the end of the last step
 
@@ -198,6 +222,8 @@ class Plant:
         te = e / C
         xu_d = jk + dC * self._tref
         T = te + self._zeta2sqm / math.sqrt(C) * (xu_d * omega - V)
+        if self._e7:  # ablation: E7's (J + ½ C′ T) T at the rigid geometry, whatever the tension
+            return (T, te, (jk + 0.5 * dC * T) * T) if T > 0.0 else (0.0, te, 0.0)
         if T <= 0.0:
             return 0.0, te, -0.5 * dC * te * te
         return T, te, xu_d * T - 0.5 * dC * te * te

@@ -29,15 +29,16 @@ class TrackingResult:
 
     Attributes
     ----------
-    t [s]; X [m], V [m/s], theta [rad], omega [rad/s] (true); X_meas [m], theta_meas [rad],
-    V_est [m/s], omega_est [rad/s] (firmware); X_ref [m], V_ref [m/s], theta_ref [rad],
+    t [s]; X [m], V [m/s], theta [rad], omega [rad/s] (true); X_meas [m], theta_meas [rad]
+    (readings), X_est [m], theta_est [rad], V_est [m/s], omega_est [rad/s] (the firmware's estimate); X_ref [m], V_ref [m/s], theta_ref [rad],
     omega_ref [rad/s], torque_ff [N·m] (plan); command [N·m] (computed at t_k); torque [N·m];
     tension [N] (at t_k); tension_min, tension_max [N]; slack_time [s]; power [W] = torque · ω.
     trajectory : Trajectory; plant : PlantConfig; sensors : Sensors; gains : str (description);
     wall_time_s : float — simulation time on this machine; metrics : TrackingMetrics (filled by
     :func:`track`); final_state : PlantState — the plant at the end of the record (t = duration);
     final_command : float — the command computed at the last sample [N·m] (held over the next
-    period: what :func:`track_sequence` hands to the next move).
+    period: what :func:`track_sequence` hands to the next move); final_estimate — the firmware's
+    running estimator at the end of the record (continued by the next move of a sequence).
     """
 
     t: np.ndarray
@@ -49,6 +50,8 @@ class TrackingResult:
     theta_meas: np.ndarray
     V_est: np.ndarray
     omega_est: np.ndarray
+    X_est: np.ndarray
+    theta_est: np.ndarray
     X_ref: np.ndarray
     V_ref: np.ndarray
     theta_ref: np.ndarray
@@ -68,6 +71,7 @@ class TrackingResult:
     metrics: Any = None
     final_state: PlantState | None = field(default=None, repr=False)
     final_command: float = math.nan
+    final_estimate: Any = field(default=None, repr=False)
 
     @property
     def power(self) -> np.ndarray:

@@ -8,7 +8,8 @@ One sample k at t_k = k T_s:
    zero-order hold, driver saturation inside the plant).
 
 Before t = 0 the loop has been at rest at the start for long: the first held torque w_0 is the
-plan's resting feedforward at the start. The record runs to t_f + ``hold`` so that settling,
+plan's holding torque at the start (E7 at rest; no friction term on a reference at rest: see
+``rest_friction``). The record runs to t_f + ``hold`` so that settling,
 overshoot and slack after the plan ends are seen.
 """
 from __future__ import annotations
@@ -19,7 +20,7 @@ from typing import Any, Callable, Sequence
 
 import numpy as np
 
-from tsa_topp import InvalidParameterError, Trajectory
+from tsa_topp import InvalidParameterError, Trajectory, model
 from tsa_topp.checks import require_number
 
 from .controller import CONTROL_PERIOD, ReferenceGains, Sensors
@@ -42,7 +43,8 @@ def track(trajectory: Trajectory, gains: Callable[[float], Sequence[float]] | No
           plant: PlantConfig | None = None, sensors: Sensors | None = None, hold: float = DEFAULT_HOLD,
           period: float = CONTROL_PERIOD, feedforward: bool = True, preview: int = 0,
           band: float | None = None, initial_state: PlantState | None = None,
-          delay: int = 1, initial_command: float | None = None) -> TrackingResult:
+          delay: int = 1, initial_command: float | None = None, initial_estimate: Any = None,
+          rest_friction: bool = False) -> TrackingResult:
     """Track ``trajectory`` in closed loop on the simulated testbed.
 
     Parameters
@@ -59,9 +61,15 @@ def track(trajectory: Trajectory, gains: Callable[[float], Sequence[float]] | No
     initial_state : PlantState, optional — plant state at t = 0 (default: rest at the start with the
         string at its reference load), e.g. the previous run's ``final_state``
     initial_command : float, optional — the torque held over the first period [N·m] (default: the
-        plan's resting feedforward at the start), e.g. the previous run's ``final_command``
+        holding torque at the start), e.g. the previous run's ``final_command``
     delay : int — samples of computation delay, 1 (the firmware, default) or 0 (ablation: the
         command acts over the period it was computed in)
+    initial_estimate : optional — the firmware's running estimator to continue (the previous run's
+        ``final_estimate``); default: the sensors' estimator started at rest at the first readings
+    rest_friction : bool — keep the plan's friction terms (τ_c, F_c in the move's direction) in the
+        feedforward while the reference is at rest, before t = 0 and from t_f on (the testbed before
+        issue 13; ablation). Default False: there τ* is E7 at rest with sgn(θ̇*) = sgn(0) = 0, the
+        holding torque — a firmware does not push against friction on a reference that stands still.
 
     Returns
     -------
@@ -86,8 +94,11 @@ def track(trajectory: Trajectory, gains: Callable[[float], Sequence[float]] | No
     t = np.arange(n) * period
     ref = trajectory.evaluate(t + preview * period)
     rest = trajectory.evaluate(np.array([-period]))
-    ff = ref.torque if feedforward else np.zeros(n)
+    ff = ref.torque.copy() if feedforward else np.zeros(n)
     ff_prev = float(rest.torque[0]) if feedforward else 0.0
+    if feedforward and not rest_friction:   # E7 on a reference at rest: sgn(θ̇*) = 0, no friction term
+        ff[t + preview * period >= trajectory.duration] = float(model.motor_torque(tr.params, tr.goal, 0.0, 0.0, 0.0))
+        ff_prev = float(model.motor_torque(tr.params, tr.start, 0.0, 0.0, 0.0))
 
     qth, qx = _quantizer(sens.theta_step), _quantizer(sens.linear_resolution)
     rng = np.random.default_rng(sens.seed)
@@ -95,28 +106,30 @@ def track(trajectory: Trajectory, gains: Callable[[float], Sequence[float]] | No
     nx = rng.normal(0.0, sens.noise_X, n) if sens.noise_X > 0 else np.zeros(n)
 
     s = initial_state.copy() if initial_state is not None else pl.rest_state(tr.start)
-    rows = np.empty((n, 15))
+    rows = np.empty((n, 16))
     # held torque: the controller has been holding the start (or the previous move's last command)
-    w = float(rest.torque[0]) if initial_command is None else float(initial_command)
-    est = sens.estimator    # the firmware has been at rest at its first readings
-    vel_th = est.runner(period, qth(s.theta + nth[0]))
-    vel_x = est.runner(period, qx(s.X + nx[0]))
+    w = (ff_prev if feedforward else float(rest.torque[0])) if initial_command is None else float(initial_command)
+    est = initial_estimate   # the firmware's estimator: continued, or at rest at its first readings
+    if est is None:
+        est = sens.estimator.start(period, qth(s.theta + nth[0]), qx(s.X + nx[0]), tr.params, sens.steps)
+    correct, predict = est.correct, est.predict
     Xr, Vr, THr, OMr = ref.X.tolist(), ref.Xd.tolist(), ref.theta.tolist(), ref.theta_dot.tolist()
     ffl = ff.tolist()
     t0 = time.perf_counter()
     for k in range(n):
         th_m = qth(s.theta + nth[k])
         x_m = qx(s.X + nx[k])
-        om_est = vel_th(th_m)
-        v_est = vel_x(x_m)
-        g = law(x_m)
-        v = (ffl[k] + g[0] * (THr[k] - th_m) + g[1] * (OMr[k] - om_est) + g[2] * (Xr[k] - x_m)
+        th_est, om_est, x_est, v_est = correct(th_m, x_m)
+        g = law(x_est)
+        v = (ffl[k] + g[0] * (THr[k] - th_est) + g[1] * (OMr[k] - om_est) + g[2] * (Xr[k] - x_est)
              + g[3] * (Vr[k] - v_est) + g[4] * (ff_prev - w))
         row = rows[k]
         row[0], row[1], row[2], row[3] = s.X, s.V, s.theta, s.omega
         row[4], row[5], row[6], row[7], row[8] = x_m, th_m, v_est, om_est, v
+        row[14], row[15] = x_est, th_est
         if delay == 0:
             w = v
+        predict(w)            # the estimator's model sees the torque applied over this period
         st = pl.step(s, w, period)
         row[9], row[10], row[11], row[12] = st.torque, st.tension_min, st.tension_max, st.slack_time
         row[13] = st.tension_start
@@ -125,13 +138,15 @@ def track(trajectory: Trajectory, gains: Callable[[float], Sequence[float]] | No
     c = rows.T
     res = TrackingResult(
         t=t, X=c[0], V=c[1], theta=c[2], omega=c[3], X_meas=c[4], theta_meas=c[5], V_est=c[6],
-        omega_est=c[7], X_ref=ref.X, V_ref=ref.Xd, theta_ref=ref.theta, omega_ref=ref.theta_dot,
+        omega_est=c[7], X_est=c[14], theta_est=c[15], X_ref=ref.X, V_ref=ref.Xd, theta_ref=ref.theta,
+        omega_ref=ref.theta_dot,
         torque_ff=ff, command=c[8], torque=c[9], tension=c[13], tension_min=c[10], tension_max=c[11],
         slack_time=c[12], trajectory=trajectory, plant=cfg, sensors=sens,
         gains=getattr(law, "label", None) or repr(law), wall_time_s=wall,
     )
     res.final_state = s.copy()
     res.final_command = float(rows[-1, 8])
+    res.final_estimate = est
     res.metrics = tracking_metrics(res, band=band)
     return res
 
@@ -140,10 +155,9 @@ def track_sequence(trajectories: Sequence[Trajectory], holds: float | Sequence[f
                    initial_state: PlantState | None = None, **options: Any) -> list[TrackingResult]:
     """Track a chain of plans as one continuous run of the testbed.
 
-    Move i + 1 starts from move i's ``final_state`` and with its last command held, so nothing is
-    reset between moves: an overshoot, a stretched string or a payload held off target by stiction
-    is where the next move begins. Only the firmware's velocity estimate restarts at rest on the
-    first reading of each move (the plant is at rest or nearly so after a hold).
+    Move i + 1 starts from move i's ``final_state``, with its last command held and the firmware's
+    estimator running on, so nothing is reset between moves: an overshoot, a stretched string or a
+    payload held off target by stiction is where the next move begins.
 
     Parameters
     ----------
@@ -174,9 +188,10 @@ def track_sequence(trajectories: Sequence[Trajectory], holds: float | Sequence[f
             raise InvalidParameterError(
                 f"trajectory {i + 1} starts at {b * 1e3:g} mm but trajectory {i} ends at {a * 1e3:g} mm")
     out: list[TrackingResult] = []
-    state, command = initial_state, None
+    state, command, estimate = initial_state, None, None
     for traj, h in zip(trajs, hs):
-        res = track(traj, hold=h, initial_state=state, initial_command=command, **options)
+        res = track(traj, hold=h, initial_state=state, initial_command=command, initial_estimate=estimate,
+                    **options)
         out.append(res)
-        state, command = res.final_state, res.final_command
+        state, command, estimate = res.final_state, res.final_command, res.final_estimate
     return out

@@ -28,14 +28,14 @@ import numpy as np
 
 from tsa_topp import TSAParams
 
-from .controller import CONTROL_PERIOD, UNIT_READINGS, ReferenceGains, ScheduledGains, Sensors
-from .estimators import VelocityEstimator
-from .plant import Plant, PlantConfig, PlantState
+from .controller import CONTROL_PERIOD, UNIT_READINGS, Estimator, ReferenceGains, ScheduledGains, Sensors
+from .linear import discrete_delay_plant, discrete_plant, linearize_plant
+from .plant import PlantConfig
 
 __all__ = [
     "linearize_plant", "discrete_plant", "controller_ss", "analyze_point", "LoopAnalysis",
     "stability_sweep", "StabilitySweep", "lqr_schedule", "DEFAULT_SWEEP_MM", "linear_initial_response",
-    "gain_range", "calibration_table", "least_damped",
+    "gain_range", "calibration_table", "least_damped", "closed_loop_matrix", "worst_radius",
 ]
 
 DEFAULT_SWEEP_MM = (1.0, 2.0, 3.0, 5.0, 8.0, 12.0, 16.0, 20.0, 25.0, 30.0, 35.0, 40.0, 45.0, 50.7)
@@ -45,70 +45,21 @@ def sweep_grid(X_grid=None) -> np.ndarray:
     """Contractions of a sweep [m], shape (K,): ``X_grid`` as given, else DEFAULT_SWEEP_MM in metres."""
     return np.asarray(X_grid if X_grid is not None else np.array(DEFAULT_SWEEP_MM) * 1e-3, dtype=float)
 _MARGIN_POINTS = 2000
-_STEPS = np.array([1e-5, 1e-3, 1e-8, 1e-6])  # central-difference steps for θ, ω, X, V (SI)
 
 
-def linearize_plant(X0: float, config: PlantConfig | None = None) -> ct.StateSpace:
-    """Continuous linear plant about rest at X₀ [m]: states (θ, ω, X, V), input u [N·m], outputs θ, X."""
-    cfg = config or PlantConfig()
-    plant = Plant(PlantConfig(cfg.params, cfg.reference_load, cfg.stiffness_scale, cfg.damping_ratio,
-                              False, 1.0, cfg.viscous, np.inf, cfg.substeps))
-    rest = plant.rest_state(X0)
-    u0 = plant.holding_torque(X0)
-    x0 = np.array([rest.theta, rest.omega, rest.X, rest.V])
+def controller_ss(g: Sequence[float], estimator: Estimator, period: float = CONTROL_PERIOD,
+                  X0: float = 20e-3, params: TSAParams | None = None) -> ct.StateSpace:
+    """Discrete feedback part of the controller at X₀ [m]: inputs (θ, X, w), output v (deviations).
 
-    def f(x: np.ndarray, u: float) -> np.ndarray:
-        a_th, a_x, _ = plant.accelerations(PlantState(*x), u)
-        return np.array([x[1], a_th, x[3], a_x])
-
-    A = np.zeros((4, 4))
-    for j in range(4):
-        d = np.zeros(4)
-        d[j] = _STEPS[j]
-        A[:, j] = (f(x0 + d, u0) - f(x0 - d, u0)) / (2 * _STEPS[j])
-    B = ((f(x0, u0 + 1e-6) - f(x0, u0 - 1e-6)) / 2e-6)[:, None]
-    C = np.array([[1.0, 0, 0, 0], [0, 0, 1.0, 0]])
-    return ct.ss(A, B, C, np.zeros((2, 1)), states=["theta", "omega", "X", "V"], inputs=["u"],
-                 outputs=["theta", "X"])
-
-
-def discrete_plant(sys_c: ct.StateSpace, period: float = CONTROL_PERIOD) -> ct.StateSpace:
-    """ZOH discretization plus one sample of delay: states (θ, ω, X, V, w), input v, outputs θ, X, w."""
-    d = ct.c2d(sys_c, period, "zoh")
-    A = np.zeros((5, 5))
-    A[:4, :4] = d.A
-    A[:4, 4:] = d.B
-    B = np.zeros((5, 1))
-    B[4, 0] = 1.0
-    C = np.zeros((3, 5))
-    C[0, 0] = C[1, 2] = C[2, 4] = 1.0
-    return ct.ss(A, B, C, np.zeros((3, 1)), period, states=["theta", "omega", "X", "V", "w"],
-                 inputs=["v"], outputs=["theta", "X", "w"])
-
-
-def controller_ss(g: Sequence[float], estimator: VelocityEstimator | float,
-                  period: float = CONTROL_PERIOD) -> ct.StateSpace:
-    """Discrete feedback part of the controller: inputs (θ, X, w), output v (deviation coordinates).
-
-    States: the velocity estimator's on the θ reading, then the same estimator's on the X reading
-    (:meth:`~tsa_topp.analysis.testbed.estimators.VelocityEstimator.matrices`). ``estimator`` may also be the legacy
-    low-pass coefficient a (1 = raw difference).
+    The estimator's own linear system (``estimator.loop_matrices``: a velocity filter per encoder,
+    or the Kalman filter with its model of the design ``params``) followed by the gains:
+    v = −g · [θ̂, ω̂, X̂, V̂, w].
     """
-    if not isinstance(estimator, VelocityEstimator):
-        a = float(estimator)
-        estimator = (VelocityEstimator() if a == 1.0 else
-                     VelocityEstimator("lowpass1", -np.log(1.0 - a) / (2 * np.pi * period)))
-    kth, kom, kx, kv, kw = g
-    Ae, Be, Ce, De = estimator.matrices(period)
-    n = Ae.shape[0]
-    A = np.zeros((2 * n, 2 * n))
-    A[:n, :n] = A[n:, n:] = Ae
-    B = np.zeros((2 * n, 3))
-    B[:n, 0:1] = Be
-    B[n:, 1:2] = Be
-    C = -np.hstack([kom * Ce, kv * Ce])
-    D = -np.array([[kth + kom * De[0, 0], kx + kv * De[0, 0], kw]])
-    return ct.ss(A, B, C, D, period, inputs=["theta", "X", "w"], outputs=["v"])
+    Ae, Be, Ce, De = estimator.loop_matrices(X0, period, params or TSAParams())
+    gx, kw = np.asarray(g[:4], dtype=float)[None, :], float(g[4])
+    D = -(gx @ De)
+    D[0, 2] -= kw
+    return ct.ss(Ae, Be, -(gx @ Ce), D, period, inputs=["theta", "X", "w"], outputs=["v"])
 
 
 def least_damped(poles: np.ndarray, period: float = CONTROL_PERIOD) -> tuple[float, float]:
@@ -190,19 +141,58 @@ class LoopAnalysis:
 GainLaw = Callable[[float], Sequence[float]]
 
 
-def _loop_parts(X0, gains, config, sensors, period):
-    gains = gains or ReferenceGains(params=(config or PlantConfig()).params)
+def _loop_parts(X0, gains, config, sensors, period, design=None):
+    """The linear loop's parts; ``design`` are the parameters the controller and estimator were
+    designed with (default: the plant's — they differ under model error)."""
+    design = design or (config or PlantConfig()).params
+    gains = gains or ReferenceGains(params=design)
     sensors = sensors or Sensors()
     g = np.asarray(gains(X0), dtype=float)
     sys_c = linearize_plant(X0, config)
     pd = discrete_plant(sys_c, period)
-    return sys_c, pd, controller_ss(g, sensors.estimator, period), g
+    return sys_c, pd, controller_ss(g, sensors.estimator, period, X0, design), g
 
 
-def _radius(X0, gains, config, sensors, period: float = CONTROL_PERIOD) -> float:
+def closed_loop_matrix(X0: float, gains: GainLaw | None = None, config: PlantConfig | None = None,
+                       sensors: Sensors | None = None, period: float = CONTROL_PERIOD,
+                       design: TSAParams | None = None) -> np.ndarray:
+    """State matrix of the digital closed loop at X₀ [m], shape (5 + n_e, 5 + n_e): plant with ZOH
+    and delay (θ, ω, X, V, w), then the estimator's n_e states; the same loop as
+    :func:`analyze_point` (``ct.feedback``) assembled with numpy alone, for sweeps.
+
+    ``design`` are the parameters the gains and estimator were designed with (default: the plant's).
+    """
+    cfg = config or PlantConfig()
+    design = design or cfg.params
+    g = np.asarray((gains or ReferenceGains(params=design))(X0), dtype=float)
+    Ap, Bp = discrete_delay_plant(X0, cfg, period)
+    Ae, Be, Ce, De = (sensors or Sensors()).estimator.loop_matrices(X0, period, design)
+    gx = g[None, :4]
+    Dk = -(gx @ De)                     # v = Ck ξ + Dk y,  y = (θ, X, w) = states 0, 2, 4
+    Dk[0, 2] -= g[4]
+    Ck = -(gx @ Ce)
+    Cp = np.zeros((3, 5))
+    Cp[0, 0] = Cp[1, 2] = Cp[2, 4] = 1.0
+    n = Ae.shape[0]
+    A = np.zeros((5 + n, 5 + n))
+    A[:5, :5] = Ap + Bp @ Dk @ Cp
+    A[:5, 5:] = Bp @ Ck
+    A[5:, :5] = Be @ Cp
+    A[5:, 5:] = Ae
+    return A
+
+
+def _radius(X0, gains, config, sensors, period: float = CONTROL_PERIOD, design=None) -> float:
     """Spectral radius of the digital closed loop (poles only, no margins)."""
-    _, pd, kc, _ = _loop_parts(X0, gains, config, sensors, period)
-    return float(np.max(np.abs(ct.poles(ct.feedback(pd, kc, sign=1)))))
+    return float(np.max(np.abs(np.linalg.eigvals(closed_loop_matrix(X0, gains, config, sensors, period, design)))))
+
+
+def worst_radius(gains: GainLaw | None = None, config: PlantConfig | None = None, sensors: Sensors | None = None,
+                 X_grid: Sequence[float] | None = None, design: TSAParams | None = None) -> tuple[float, np.ndarray]:
+    """(max over the grid, per-point) spectral radius of the digital loop over ``X_grid`` [m]
+    (default 1 mm … 0.3 L): < 1 is F1 of docs/testbed.md, stable over the stroke."""
+    r = np.array([_radius(x, gains, config, sensors, CONTROL_PERIOD, design) for x in sweep_grid(X_grid)])
+    return float(np.max(r)), r
 
 
 def analyze_point(X0: float, gains: GainLaw | None = None, config: PlantConfig | None = None,
@@ -307,12 +297,11 @@ def linear_initial_response(X0: float, dX: float, samples: int, gains: GainLaw |
     the firmware's first reading already taken). The nonlinear counterpart is
     :func:`tsa_topp.analysis.testbed.simulate.track` with ``initial_state`` (the tests compare the two)."""
     cl = analyze_point(X0, gains, config, sensors, period).closed_loop
-    Ae, Be, _, _ = (sensors or Sensors()).estimator.matrices(period)
-    n = Ae.shape[0]
+    est = (sensors or Sensors()).estimator
     x = np.zeros(cl.nstates)
     x[2] = dX      # plant X
-    # the X estimator at rest at the displaced reading (plant 5 states, θ estimator n, X estimator n)
-    x[5 + n:5 + 2 * n] = np.linalg.solve(np.eye(n) - Ae, Be[:, 0] * dX)
+    # the estimator as track() starts it, at rest at the displaced reading (after the 5 plant states)
+    x[5:] = est.loop_initial(0.0, dX, period)
     out = np.empty(samples)
     for k in range(samples):
         out[k] = x[2]
@@ -347,30 +336,37 @@ def gain_range(X0: float, gains: GainLaw | None = None, config: PlantConfig | No
     return edge(1.0, lo), edge(1.0, hi)
 
 
-def calibration_table(damping_ratios: Sequence[float] = (0.1, 0.2, 0.25, 0.3, 0.4, 0.5, 0.6, 0.7),
-                      cutoffs_hz: Sequence[float | None] = (None, 300.0, 150.0, 50.0),
+def calibration_table(damping_ratios: Sequence[float] = (0.1, 0.2, 0.25, 0.3, 0.4, 0.5, 0.6, 0.8),
+                      estimators: dict[str, Estimator] | None = None,
                       X_grid: Sequence[float] | None = None, params: TSAParams | None = None) -> dict:
-    """Worst spectral radius over the stroke of the reference loop, per (velocity cutoff, ζ_s).
+    """Worst spectral radius over the stroke of the reference loop, per (estimator, ζ_s) — F1 alone.
 
-    The calibration of docs/testbed.md as data: the rig was stable with the reference gains, so the
-    plant's unknown string damping must lie where every entry of the row of the rig's velocity
-    estimate is < 1 (with the default gain reading). Also every reading of the gain units at the
-    default damping. The full study, with the nonlinear chatter metrics, is
-    :mod:`tsa_topp.analysis.testbed.calibration`.
+    With the default gain reading; a Kalman filter is designed with the row's ζ_s (as in the
+    calibration). Also every reading of the gain units at the default damping and estimator. The
+    full study (F1–F4 over every unknown) is :mod:`tsa_topp.analysis.testbed.calibration`.
 
     Returns
     -------
-    dict with ``damping_ratios``, ``cutoffs_hz``, ``worst_radius`` (list of rows, one per cutoff)
-    and ``units`` (reading -> worst radius).
+    dict with ``damping_ratios``, ``estimators`` (labels), ``worst_radius`` (list of rows, one per
+    estimator) and ``units`` (reading -> worst radius).
     """
+    from dataclasses import replace
+
+    from .estimators import VelocityEstimator
+    from .kalman import KalmanEstimator
+
     p = params or TSAParams()
-    xs = sweep_grid(X_grid)
+    ests = estimators or {"raw difference": VelocityEstimator(), "lowpass1 300 Hz": VelocityEstimator("lowpass1", 300.0),
+                          "Kalman filter (default)": Sensors().estimator}
     rows = []
-    for fc in cutoffs_hz:
-        sens = Sensors(velocity_cutoff_hz=fc)
-        rows.append([max(_radius(x, ReferenceGains(params=p), PlantConfig(params=p, damping_ratio=z), sens)
-                         for x in xs) for z in damping_ratios])
-    units = {u: max(_radius(x, ReferenceGains(units=u, params=p), PlantConfig(params=p), Sensors()) for x in xs)
+    for est in ests.values():
+        row = []
+        for z in damping_ratios:
+            e = replace(est, damping_ratio=z) if isinstance(est, KalmanEstimator) and est.damping_ratio is None else est
+            row.append(worst_radius(ReferenceGains(params=p), PlantConfig(params=p, damping_ratio=z),
+                                    Sensors(estimator=e), X_grid)[0])
+        rows.append(row)
+    units = {u: worst_radius(ReferenceGains(units=u, params=p), PlantConfig(params=p), Sensors(), X_grid)[0]
              for u in UNIT_READINGS}
-    return {"damping_ratios": list(map(float, damping_ratios)), "cutoffs_hz": list(cutoffs_hz),
+    return {"damping_ratios": list(map(float, damping_ratios)), "estimators": list(ests),
             "worst_radius": rows, "units": units}

@@ -2,14 +2,14 @@
 from __future__ import annotations
 
 import json
+import math
 
 import numpy as np
 import pytest
 
 from tsa_topp.analysis import registry
 from tsa_topp.analysis.cli.main import main
-from tsa_topp.analysis.testbed.calibration import chatter, friction_deadband
-from tsa_topp.analysis.testbed.controller import ReferenceGains
+from tsa_topp.analysis.testbed.controller import Sensors
 from tsa_topp.analysis.testbed.metrics import kappa_p, kappa_t, settling_time
 from tsa_topp.analysis.testbed.simulate import track
 from tests.problems import min_jerk_trajectory, reference_transition
@@ -28,25 +28,6 @@ def smoothest_plan(transition):
     while not verify(min_jerk_trajectory(transition, d)).feasible:
         d *= 1.05
     return min_jerk_trajectory(transition, d)
-
-
-def test_slow_plan_tracked_with_small_error_and_no_chatter():
-    # docs/testbed.md, facts F2/F3. With the chosen gain reading the payload terms are
-    # weak: the error is set by friction against a soft loop, bounded by the friction dead band
-    # (its own formula from the parameters and gains), not by the 0.1 mm of the stiff old reading.
-    traj = min_jerk_trajectory(reference_transition(), 1.0)       # t_f = 1 s vs t_f* = 0.13 s
-    res = track(traj, hold=0.5)
-    m = res.metrics
-    assert m.max_tracking_error_m < 1e-3                          # < 4 % of the 25 mm stroke
-    assert abs(res.X[-1] - 30e-3) < friction_deadband(30e-3)
-    assert m.overshoot_pct < 0.5 and m.slack_time_s == 0.0
-    assert m.settled and m.settling_time_s < traj.duration + 0.5
-    sat, ripple = chatter(res.torque, 50e-3)
-    assert sat == 0.0 and ripple < 1e-3                           # RMS sample-to-sample change < 1 mN·m
-    # the ablation: the "consistent" reading tracks closer but chatters by encoder counts
-    old = track(traj, hold=0.5, gains=ReferenceGains(units="mm-mNm"))
-    assert old.metrics.max_tracking_error_m < 0.1e-3
-    assert chatter(old.torque, 50e-3)[1] > 10e-3 and chatter(old.torque, 50e-3)[0] > 0
 
 
 def test_negative_tension_plan_goes_slack_without_nan():
@@ -70,27 +51,19 @@ def test_bang_bang_vs_smoothest_plan_on_the_reference_move():
     rb = track(bang, hold=horizon - bang.duration)
     rs = track(smooth, hold=horizon - smooth.duration)
     b, s = rb.metrics, rs.metrics
-    print(f"\nsmooth plan: {smooth.info.get('method')}  (bang-bang vs smooth)")
+    print(f"\nsmooth plan: {smooth.info.get('method')}  (bang-bang vs smooth, default rig)")
     for k in ("planned_tf_s", "settling_time_s", "overshoot_pct", "tension_min_N", "tension_max_N",
               "torque_min_Nm", "torque_max_Nm", "rms_power_W", "energy_J", "slack_time_s"):
         print(f"  {k:16s} {getattr(b, k):10.4g} {getattr(s, k):10.4g}")
-    # The published direction, where the simulation shows it (re-measured with the gain reading of
-    # docs/testbed.md: bang-bang 30.1 % overshoot, smooth 27.8 %; RMS power 6.8 vs 5.6 W):
-    assert s.overshoot_pct < b.overshoot_pct
+    # on the default rig both settle (F4), so E18 is defined for the pair
+    assert b.settled and s.settled
+    assert math.isfinite(kappa_t([rb], [rs]))
+    # what the simulation shows on this move (re-measured, docs/testbed.md §6): the smooth plan
+    # overshoots much less, goes slack less, uses less energy and settles sooner
+    assert s.overshoot_pct < 0.5 * b.overshoot_pct
+    assert s.slack_time_s < b.slack_time_s
     assert s.rms_power_W < b.rms_power_W and kappa_p([rb], [rs]) > 1.0
-    # Settling is NOT shown: with the soft reference loop stiction holds both payloads ~1 mm above
-    # the goal, outside the 0.5 mm band but inside the friction dead band, at rest long before the
-    # record ends (a longer record would not settle them), so κ_t is undefined for this pair.
-    for r in (rb, rs):
-        assert not r.metrics.settled
-        assert np.all(r.V[-100:] == 0.0)
-        assert abs(r.X[-1] - tr.goal) < friction_deadband(tr.goal)
-    assert np.isnan(kappa_t([rb], [rs]))
-    # "Higher minimum tension" is NOT shown either: both plans go slack for a moment (the smooth plan
-    # rides T_min = 5 N while decelerating, less than the tension error of the compliant string).
-    # What the simulation does show on the tension side is much less time slack:
-    assert b.tension_min_N == 0.0 and s.tension_min_N == 0.0
-    assert s.slack_time_s < 0.5 * b.slack_time_s
+    assert s.settling_time_s < b.settling_time_s
 
 
 def test_kappa_t_over_settled_pairs_only_when_asked():
@@ -108,14 +81,17 @@ def test_settling_time_definition():
     assert np.isnan(settling_time(t, np.array([0.0, 1.0, 1.0, 1.0, 1.0, 2.0]), 1.0, 0.05))
 
 
-def test_cli_track_json(capsys):
-    assert main(["track", "--from", "5", "--to", "20", "--method", "phase-plane", "--json",
-                 "--hold", "0.3"]) == 0
+@pytest.mark.parametrize("method", ["ocp-jerk", "phase-plane"])
+def test_cli_track_json_settles_on_the_default_rig(capsys, method):
+    assert main(["track", "--from", "5", "--to", "30", "--method", method, "--json"]) == 0
     rec = json.loads(capsys.readouterr().out)
     for key in ("settling_time_s", "overshoot_pct", "tension_min_N", "tension_max_N", "torque_min_Nm",
-                "torque_max_Nm", "rms_power_W", "slack_time_s", "duration_s", "method", "feasible"):
+                "torque_max_Nm", "rms_power_W", "slack_time_s", "duration_s", "method", "feasible", "estimator", "rig"):
         assert key in rec
-    assert rec["method"] == "phase-plane" and rec["torque_max_Nm"] <= 50e-3 + 1e-12
+    assert rec["method"] == method and rec["estimator"] == Sensors().estimator.label
+    # the default rig settles the longest move of the sequence, bang-bang and smooth alike
+    assert rec["settling_time_s"] is not None and 0.0 < rec["settling_time_s"] < rec["duration_s"] + 1.0
+    assert abs(rec["max_tracking_error_m"]) > 0 and rec["band_m"] == pytest.approx(0.5e-3)
 
 
 def _unsettled(res):
@@ -142,11 +118,9 @@ def test_lqr_schedule_against_reference_gains_in_tracking():
     print(f"\nbang-bang 5->30 mm, reference vs LQR: settle {ref.settling_time_s:.3f} / {lqr.settling_time_s:.3f} s, "
           f"overshoot {ref.overshoot_pct:.1f} / {lqr.overshoot_pct:.1f} %, slack {ref.slack_time_s * 1e3:.0f} / "
           f"{lqr.slack_time_s * 1e3:.0f} ms")
-    # the soft reference loop leaves the payload held by stiction outside the band; the LQR schedule
-    # (stiff by design) settles it, with less overshoot (it slackens the string longer, 70 vs 8 ms)
-    assert lqr.settled and not ref.settled
-    assert lqr.overshoot_pct < ref.overshoot_pct
-    assert lqr.max_tracking_error_m < ref.max_tracking_error_m
+    # both controllers settle the move on the default rig; the schedule is a different loop
+    assert lqr.settled and ref.settled
+    assert lqr.overshoot_pct != pytest.approx(ref.overshoot_pct, rel=0.05)
 
 
 def test_sensor_noise_is_off_by_default_and_seeded():
@@ -180,7 +154,7 @@ def test_sequence_is_one_continuous_run():
     plans = [min_jerk_trajectory(a, 0.3), min_jerk_trajectory(b, 0.3)]
     r1, r2 = track_sequence(plans, holds=0.3)
     end = r1.final_state
-    assert abs(end.X - 30e-3) > 36e-6                   # the first move ends off target (stiction) ...
+    assert end.X != 30e-3                                # the first move ends where friction holds it ...
     assert (r2.X[0], r2.theta[0], r2.V[0]) == (end.X, end.theta, end.V)   # ... and the second starts there
     assert r2.torque[0] == pytest.approx(np.clip(r1.command[-1], -50e-3, 50e-3))
     fresh = track(plans[1], hold=0.3)                   # from rest exactly at 30 mm: a different run

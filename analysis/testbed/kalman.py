@@ -1,0 +1,301 @@
+r"""A firmware-grade state estimator: the disturbance-augmented steady-state Kalman filter.
+
+What a 1 kHz firmware engineer with two encoders reaches for first (docs/testbed.md §2): a
+model-based observer that fuses the motor encoder and the linear encoder through a model of the
+series-elastic string, so that neither velocity is a finite difference of one quantized reading.
+
+Design model (stated, as the firmware would hold it)
+----------------------------------------------------
+- **Plant:** the frictionless testbed plant of :mod:`.plant` with the *identified* parameters
+  (those the planner and controller use: stiffness scale 1), a string damping ratio
+  ``damping_ratio`` (default: the testbed's ζ_s) and the driver saturation of the rig; linearized
+  at rest over a grid of contractions (:func:`tsa_topp.analysis.testbed.linear.linearize_plant`) and
+  sampled with a zero-order hold at the control period — the same discrete plant the stability
+  analysis judges (:func:`~tsa_topp.analysis.testbed.linear.discrete_plant`).
+- **Disturbance states:** two random walks, a torque d_τ on the motor (I ω̇ += d_τ) and a force
+  d_F on the payload (m V̇ += d_F). They take up what the model leaves out — Coulomb friction and
+  stiction, the reaction-torque mismatch, a wrong stiffness — so that none of it biases the
+  position and velocity estimates (without them friction biases the payload estimate by a
+  fraction of a millimetre: the ablation ``disturbances=False``). They are estimated, not fed back:
+  the controller is E17 as published, on the estimate.
+- **Noise:** measurement noise is the quantization of each encoder, variance q²/12 (q = 2π/4096 rad,
+  18 µm); the encoder count is read at the centre of its cell (+q/2), as firmware does with a floor
+  count. Process noise enters only the disturbance increments, with per-sample standard deviations
+  a fixed fraction ``disturbance_noise`` of the identified Coulomb levels (σ_dτ = α τ_c,
+  σ_dF = α F_c; the reference rig's levels if the design parameters have none): friction is the largest thing the model leaves out, so its level sets the scale;
+  α trades how fast the disturbance estimate follows a change (a friction reversal is 2 τ_c) against
+  how much encoder noise reaches the velocity estimates (and through D_X the torque). α is one of the
+  estimator's unknowns in the calibration (docs/testbed.md §6), not tuned on any comparison.
+- **Left out:** friction (as a model; it is a disturbance), the load cell (fusing it made the
+  estimate sensitive to the damping mismatch in the prototype), quantization as anything but white
+  noise, the slack of the string in the gains (the prediction below keeps it).
+
+Filter (current-estimator form, gains scheduled over X)
+-------------------------------------------------------
+The steady-state Kalman gain of the augmented discrete plant (:func:`control.dlqe` on
+(Φ, G, C, Q, R); current form M = P Cᵀ (C P Cᵀ + R)⁻¹ from its a-priori covariance P) is tabulated
+over :data:`SCHEDULE_MM` and interpolated linearly in the predicted X. Once per sample k:
+
+    correct:  x̂_k = ξ_k + M(ξ_X) (y_k − C ξ_k)          y = (θ reading, X reading) + q/2
+    predict:  ξ_{k+1} = x̂_k + Γ(X̂_k) f(x̂_k, sat(w_k))
+
+with f the frictionless nonlinear plant model (string slack included) plus the disturbance
+estimates, w_k the torque applied over the coming period (the previous command: one sample of
+delay) and Γ = ∫₀ᵀ e^{A τ} dτ of the augmented linear model (:func:`~.linear.zoh_pair`): at rest this
+is exactly the linear filter the gain was designed for, so the linearized loop of
+:mod:`.stability` is the loop that runs.
+"""
+from __future__ import annotations
+
+import bisect
+import math
+from dataclasses import dataclass
+from functools import lru_cache
+
+import numpy as np
+
+from tsa_topp import InvalidParameterError, TSAParams
+from tsa_topp.checks import require_number
+
+from .plant import DEFAULT_DAMPING_RATIO, Plant, PlantConfig, PlantState
+
+__all__ = ["KalmanEstimator", "KalmanDesign", "SCHEDULE_MM", "ENCODER_COUNTS", "LINEAR_RESOLUTION",
+           "DEFAULT_DISTURBANCE_NOISE"]
+
+#: The rig's encoders (docs/testbed.md): motor counts per revolution, payload resolution [m].
+ENCODER_COUNTS = 4096
+LINEAR_RESOLUTION = 18e-6
+#: α of the default filter (docs/testbed.md §6: chosen from the admissible set).
+DEFAULT_DISTURBANCE_NOISE = 0.01
+#: Contractions the gains are designed at [mm] (interpolated in between, held beyond the ends).
+SCHEDULE_MM = (0.5, 1.0, 1.5, 2.0, 3.0, 4.0, 5.0, 6.5, 8.0, 10.0, 12.0, 14.0, 17.0, 20.0, 23.0, 26.0,
+               30.0, 34.0, 38.0, 42.0, 46.0, 50.7)
+
+
+@dataclass(frozen=True)
+class KalmanEstimator:
+    """Disturbance-augmented steady-state Kalman filter (see the module docstring).
+
+    Parameters
+    ----------
+    disturbance_noise : float — α: per-sample std of the disturbance increments as a fraction of
+        the design parameters' Coulomb levels (σ_dτ = α τ_c [N·m], σ_dF = α F_c [N]); > 0
+    theta_noise : float — motor-encoder measurement std [rad] (default q/√12, q = 2π/4096)
+    X_noise : float — linear-encoder measurement std [m] (default 18 µm/√12)
+    damping_ratio : float or None — string damping ratio of the design model (None: the testbed's
+        default ζ_s, :data:`~tsa_topp.analysis.testbed.plant.DEFAULT_DAMPING_RATIO`)
+    disturbances : bool — with the two disturbance states (False: ablation)
+    """
+
+    disturbance_noise: float = DEFAULT_DISTURBANCE_NOISE
+    theta_noise: float = 2.0 * math.pi / ENCODER_COUNTS / math.sqrt(12.0)
+    X_noise: float = LINEAR_RESOLUTION / math.sqrt(12.0)
+    damping_ratio: float | None = None
+    disturbances: bool = True
+
+    kind = "kalman"
+
+    def __post_init__(self) -> None:
+        if self.damping_ratio is not None:
+            require_number("KalmanEstimator.damping_ratio", self.damping_ratio, 0.0)
+        for name in ("disturbance_noise", "theta_noise", "X_noise"):
+            require_number(f"KalmanEstimator.{name}", getattr(self, name), 0.0, strict=True)
+        if not isinstance(self.disturbances, bool):
+            raise InvalidParameterError(f"KalmanEstimator.disturbances = {self.disturbances!r} must be True or False")
+
+    @property
+    def label(self) -> str:
+        parts = [f"α={self.disturbance_noise:g}"]
+        if self.damping_ratio is not None:
+            parts.append(f"design ζ_s={self.damping_ratio:g}")
+        if not self.disturbances:
+            parts.append("no disturbance states")
+        return f"Kalman filter ({'; '.join(parts)})"
+
+    def design(self, params: TSAParams, period: float) -> "KalmanDesign":
+        """The gain schedule for the design parameters ``params`` at the period [s] (cached)."""
+        return _design(self, params, float(period))
+
+    # --- the estimator interface shared with VelocityEstimator --------------------------------
+    def start(self, period: float, theta_m: float, X_m: float, params: TSAParams,
+              steps: tuple[float, float] = (0.0, 0.0)) -> "_KalmanRun":
+        """A running filter at rest at the readings (θ_m [rad], X_m [m]); ``steps`` are the encoders'
+        count sizes (q_θ [rad], q_X [m]; 0 = ideal), whose half is added to each reading."""
+        return _KalmanRun(self.design(params, period), theta_m, X_m, steps)
+
+    def loop_matrices(self, X0: float, period: float, params: TSAParams):
+        """(A, B, C, D) of the filter as it runs at X₀ [m], linearized: inputs (θ reading, X reading,
+        applied torque w), outputs (θ̂, ω̂, X̂, V̂); shapes (6, 6), (6, 3), (4, 6), (4, 3)."""
+        return self.design(params, period).loop_matrices(X0)
+
+    def loop_initial(self, theta_m: float, X_m: float, period: float) -> np.ndarray:
+        """The state of :meth:`loop_matrices` that :meth:`start` begins in at the readings (deviations):
+        the prediction at the readings, at rest, no disturbance."""
+        x = np.zeros(6 if self.disturbances else 4)
+        x[0], x[2] = theta_m, X_m
+        return x
+
+
+def _augment(A: np.ndarray, B: np.ndarray, inertia: float, mass: float, disturbances: bool):
+    """Continuous (A, B) of (θ, ω, X, V[, d_τ, d_F]): the disturbances enter ω̇ by 1/I, V̇ by 1/m."""
+    if not disturbances:
+        return A, B
+    Aa = np.zeros((6, 6))
+    Aa[:4, :4] = A
+    Aa[1, 4] = 1.0 / inertia
+    Aa[3, 5] = 1.0 / mass
+    return Aa, np.vstack([B, np.zeros((2, 1))])
+
+
+@dataclass(frozen=True)
+class KalmanDesign:
+    """The gain schedule of one :class:`KalmanEstimator` for one set of design parameters.
+
+    Attributes
+    ----------
+    X_grid : ndarray, shape (K,) — design contractions [m]
+    gains : ndarray, shape (K, n, 2) — current-estimator gains M (n = 6 with disturbances, else 4)
+    gammas : ndarray, shape (K, n, n) — Γ = ∫₀ᵀ e^{Aτ}dτ of the augmented model
+    A, B : ndarray, shapes (K, n, n), (K, n, 1) — the continuous augmented model at each X
+    poles : ndarray, shape (K, n) — estimator poles eig(Φ − L C) from ``ct.dlqe``
+    plant : Plant — the frictionless design plant the prediction runs
+    max_torque : float — the driver saturation the prediction applies [N·m]
+    period : float [s]
+    """
+
+    X_grid: np.ndarray
+    gains: np.ndarray
+    gammas: np.ndarray
+    A: np.ndarray
+    B: np.ndarray
+    poles: np.ndarray
+    plant: Plant
+    max_torque: float
+    period: float
+
+    @property
+    def n(self) -> int:
+        return self.gains.shape[1]
+
+    def at(self, X: float) -> tuple[np.ndarray, np.ndarray]:
+        """(M, Γ) interpolated linearly at X [m] (held beyond the grid), as the filter runs them."""
+        xs = self.X_grid
+        i = int(np.clip(np.searchsorted(xs, X, side="right") - 1, 0, xs.size - 2))
+        w = float(np.clip((X - xs[i]) / (xs[i + 1] - xs[i]), 0.0, 1.0))
+        return ((1 - w) * self.gains[i] + w * self.gains[i + 1],
+                (1 - w) * self.gammas[i] + w * self.gammas[i + 1])
+
+    def loop_matrices(self, X0: float):
+        """See :meth:`KalmanEstimator.loop_matrices`."""
+        from .linear import linear_AB
+
+        M, G = self.at(X0)
+        p = self.plant.config.params
+        Aa, Ba = _augment(*linear_AB(float(X0), self.plant.config), p.inertia, p.mass, self.n == 6)
+        n = self.n
+        Phi = np.eye(n) + G @ Aa          # the prediction x̂ + Γ f(x̂) linearized at rest
+        Bd = G @ Ba
+        C = np.zeros((2, n))
+        C[0, 0] = C[1, 2] = 1.0
+        IMC = np.eye(n) - M @ C
+        # state ξ (the prediction for this sample): x̂ = (I − M C) ξ + M y; ξ⁺ = Φ x̂ + Bd w
+        A = Phi @ IMC
+        B = np.hstack([Phi @ M, Bd])
+        Cout = IMC[:4]
+        D = np.hstack([M[:4], np.zeros((4, 1))])
+        return A, B, Cout, D
+
+
+@lru_cache(maxsize=64)
+def _design(est: KalmanEstimator, params: TSAParams, period: float) -> KalmanDesign:
+    import control as ct
+
+    from .linear import linear_AB, zoh_pair
+
+    zeta = DEFAULT_DAMPING_RATIO if est.damping_ratio is None else est.damping_ratio
+    cfg = PlantConfig(params=params, damping_ratio=zeta, friction=False)
+    xs = np.array([x for x in SCHEDULE_MM if x * 1e-3 <= params.max_contraction + 1e-12]) * 1e-3
+    ref = TSAParams()   # a frictionless design model still needs a disturbance scale: the reference rig's
+    st = est.disturbance_noise * (params.motor_coulomb or ref.motor_coulomb)
+    sf = est.disturbance_noise * (params.payload_coulomb or ref.payload_coulomb)
+    R = np.diag([est.theta_noise**2, est.X_noise**2])
+    gains, gammas, As, Bs, poles = [], [], [], [], []
+    for X in xs:
+        Aa, Ba = _augment(*linear_AB(float(X), cfg), params.inertia, params.mass, est.disturbances)
+        n = Aa.shape[0]
+        Phi, Gam = zoh_pair(Aa, period)
+        C = np.zeros((2, n))
+        C[0, 0] = C[1, 2] = 1.0
+        if est.disturbances:
+            G = np.zeros((n, 2))
+            G[4, 0] = G[5, 1] = 1.0
+            Q = np.diag([st**2, sf**2])
+        else:  # no disturbance states: the same increments as accelerations on ω and V
+            G = np.zeros((n, 2))
+            G[1, 0] = period / params.inertia
+            G[3, 1] = period / params.mass
+            Q = np.diag([st**2, sf**2])
+        _, P, E = ct.dlqe(Phi, G, C, Q, R)
+        M = P @ C.T @ np.linalg.inv(C @ P @ C.T + R)
+        gains.append(M)
+        gammas.append(Gam)
+        As.append(Aa)
+        Bs.append(Ba)
+        poles.append(E)
+    return KalmanDesign(xs, np.array(gains), np.array(gammas), np.array(As), np.array(Bs),
+                        np.array(poles), Plant(cfg), cfg.max_torque, period)
+
+
+class _KalmanRun:
+    """The filter running sample by sample (plain Python floats: it runs at 1 kHz in the loop)."""
+
+    def __init__(self, design: KalmanDesign, theta_m: float, X_m: float, steps: tuple[float, float]):
+        self._xs = design.X_grid.tolist()
+        self._M = [m.ravel().tolist() for m in design.gains]         # row-major (n, 2)
+        self._G = [g[:, :4].ravel().tolist() for g in design.gammas]  # only f's first 4 are nonzero
+        self._n = design.n
+        self._plant = design.plant
+        p = design.plant.config.params
+        self._inv_i, self._inv_m = 1.0 / p.inertia, 1.0 / p.mass
+        self._sat = design.max_torque
+        self._h = (0.5 * steps[0], 0.5 * steps[1])
+        self.xi = [theta_m + self._h[0], 0.0, X_m + self._h[1], 0.0] + [0.0] * (self._n - 4)
+        self.xh = list(self.xi)
+
+    def _weights(self, X: float) -> tuple[int, float]:
+        xs = self._xs
+        i = min(max(bisect.bisect_right(xs, X) - 1, 0), len(xs) - 2)
+        return i, min(max((X - xs[i]) / (xs[i + 1] - xs[i]), 0.0), 1.0)
+
+    def correct(self, theta_m: float, X_m: float) -> tuple[float, float, float, float]:
+        """x̂_k from the readings; returns (θ̂ [rad], ω̂ [rad/s], X̂ [m], V̂ [m/s])."""
+        xi, n = self.xi, self._n
+        r0 = theta_m + self._h[0] - xi[0]
+        r1 = X_m + self._h[1] - xi[2]
+        i, w = self._weights(xi[2])
+        a, b = self._M[i], self._M[i + 1]
+        v = 1.0 - w
+        xh = [xi[j] + (v * a[2 * j] + w * b[2 * j]) * r0 + (v * a[2 * j + 1] + w * b[2 * j + 1]) * r1
+              for j in range(n)]
+        self.xh = xh
+        return xh[0], xh[1], xh[2], xh[3]
+
+    def predict(self, torque: float) -> None:
+        """ξ_{k+1} from x̂_k under the torque applied over the coming period [N·m]."""
+        xh, n = self.xh, self._n
+        u = max(-self._sat, min(self._sat, torque))
+        a_th, a_x, _ = self._plant.accelerations(PlantState(xh[0], xh[1], xh[2], xh[3]), u)
+        if n == 6:
+            a_th += xh[4] * self._inv_i
+            a_x += xh[5] * self._inv_m
+        f = (xh[1], a_th, xh[3], a_x)
+        i, w = self._weights(xh[2])
+        a, b = self._G[i], self._G[i + 1]
+        v = 1.0 - w
+        self.xi = [xh[j] + sum((v * a[4 * j + c] + w * b[4 * j + c]) * f[c] for c in range(4))
+                   for j in range(n)]
+
+    @property
+    def disturbance(self) -> tuple[float, float]:
+        """Current disturbance estimates (d_τ [N·m], d_F [N]); (0, 0) without disturbance states."""
+        return (self.xh[4], self.xh[5]) if self._n == 6 else (0.0, 0.0)
