@@ -101,7 +101,8 @@ def test_wheel_adds_only_the_tsa_topp_namespace(wheel):
     tops = {n.split("/")[0] for n in names if not n.split("/")[0].endswith((".dist-info", ".data"))}
     assert tops == {"tsa_topp"} and top_level == ["tsa_topp"], (tops, top_level)
     for part in ("tsa_topp/baselines/toppra_planner.py", "tsa_topp/analysis/testbed/plant.py",
-                 "tsa_topp/analysis/report/data/reference_sequence.toml", "tsa_topp/analysis/cli/__main__.py"):
+                 "tsa_topp/analysis/report/data/reference_sequence.toml", "tsa_topp/analysis/cli/__main__.py",
+                 "tsa_topp/analysis/testbed/data/calibration.json.gz"):
         assert part in names
     core = {_name(r) for r in meta.get_all("Requires-Dist") if "extra ==" not in r}
     assert core == {"numpy", "scipy", "casadi", "ruckig"}, core

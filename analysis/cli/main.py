@@ -19,6 +19,7 @@ from tsa_topp.errors import require_extra
 
 from .. import registry
 from . import testbed  # options only; the testbed itself is imported when a command runs
+from .calibrate import add_calibrate_arguments, run_calibrate
 from .report import add_report_arguments, run_report
 
 __all__ = ["main", "build_parser"]
@@ -70,6 +71,8 @@ def build_parser() -> argparse.ArgumentParser:
                                                  "simulated testbed (1 kHz E17)"), _add_problem_args)
     testbed.add_stability_arguments(sub.add_parser("stability", help="linearized stability of the "
                                                      "tracking loop over the stroke"))
+    add_calibrate_arguments(sub.add_parser("calibrate", help="judge the rig's unknowns on the rig facts "
+                                             "F1-F4, write the admissible set and the default (tens of minutes)"))
     return parser
 
 
@@ -80,7 +83,10 @@ _LIMIT_FLAGS = {"torque": ("max_torque", "mN·m", MNM), "speed": ("max_speed", "
 FLAG_NAMES = {"Transition.start": "--from", "Transition.goal": "--to", "max_jerk": "--jerk",
               "smoothing_weight": "--smoothing", "gridpoints": "--gridpoints", "intervals": "--intervals",
               "max_iter": "--max-iter", "hold": "--hold", "PlantConfig.damping_ratio": "--damping",
-              "velocity_cutoff_hz": "--velocity-cutoff", "samples": "--velocity-samples"}
+              "cutoff_hz": "--velocity-cutoff", "samples": "--velocity-samples",
+              "KalmanEstimator.disturbance_noise": "--kalman-noise",
+              "PlantConfig.stiffness_scale": "--stiffness-scale", "PlantConfig.coulomb_scale": "--coulomb-scale",
+              "PlantConfig.stiction_ratio": "--stiction-ratio"}
 
 
 def _flag(name: str) -> str:
@@ -193,7 +199,8 @@ def _cmd_stability(args: argparse.Namespace) -> int:
     return testbed.run_stability(args)
 
 
-_COMMANDS = {"plan": _cmd_plan, "report": _cmd_report, "track": _cmd_track, "stability": _cmd_stability}
+_COMMANDS = {"plan": _cmd_plan, "report": _cmd_report, "track": _cmd_track, "stability": _cmd_stability,
+             "calibrate": run_calibrate}
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -1,5 +1,8 @@
 """``tsa-topp track`` and ``tsa-topp stability``: the simulated testbed from the command line.
 
+Both run the default rig of docs/testbed.md §6 (gain reading, estimator, plant unknowns as
+calibrated) unless an option changes one of its parts.
+
 Units at this edge: positions in mm, torque in mN·m in the text output; the JSON keys name their
 unit (SI values).
 """
@@ -13,23 +16,38 @@ from typing import Any
 __all__ = ["add_track_arguments", "run_track", "add_stability_arguments", "run_stability"]
 
 
+ESTIMATOR_CHOICES = ("kalman", "difference", "average", "lowpass1", "lowpass2", "alpha-beta")
+
+
 def _add_loop_args(p: argparse.ArgumentParser) -> None:
     from ..testbed.controller import DEFAULT_UNITS, UNIT_READINGS
-    from ..testbed.estimators import ESTIMATOR_KINDS
+    from ..testbed.plant import REACTIONS
 
     p.add_argument("--gains", choices=("reference", "lqr"), default="reference",
                    help="E17 reference gains or the python-control LQR schedule")
     p.add_argument("--units", choices=tuple(UNIT_READINGS), default=DEFAULT_UNITS,
                    help=f"reading of the E17 gain units (default {DEFAULT_UNITS}; docs/testbed.md)")
-    p.add_argument("--velocity", choices=ESTIMATOR_KINDS, default=None,
-                   help="velocity estimator on both encoders (default: raw difference; "
-                        "--velocity-cutoff alone gives the first-order low-pass)")
+    p.add_argument("--estimator", "--velocity", dest="estimator", choices=ESTIMATOR_CHOICES, default=None,
+                   help="the firmware's state estimate: the disturbance-augmented Kalman filter (the default "
+                        "rig's) or a velocity filter on both encoders (ablation)")
+    p.add_argument("--kalman-noise", type=float, metavar="ALPHA",
+                   help="Kalman filter: disturbance increments per sample as a fraction of the Coulomb levels "
+                        "(default: the calibrated value)")
     p.add_argument("--velocity-samples", type=int, default=4, metavar="M",
-                   help="M of --velocity average (default 4)")
-    p.add_argument("--damping", type=float, metavar="ZETA",
-                   help="string damping ratio of the plant (default: the calibrated value)")
+                   help="M of --estimator average (default 4)")
     p.add_argument("--velocity-cutoff", type=float, metavar="HZ",
-                   help="cutoff / bandwidth of the velocity filter [Hz] (default: raw difference)")
+                   help="cutoff / bandwidth of --estimator lowpass1, lowpass2, alpha-beta [Hz]")
+    p.add_argument("--damping", type=float, metavar="ZETA",
+                   help="string damping ratio of the rig: the plant's, and the Kalman filter's design model "
+                        "(default: the calibrated value)")
+    p.add_argument("--stiffness-scale", type=float, metavar="K",
+                   help="true / identified string stiffness of the plant (default: the calibrated value)")
+    p.add_argument("--coulomb-scale", type=float, metavar="C",
+                   help="true / identified Coulomb friction of the plant (default: the calibrated value)")
+    p.add_argument("--stiction-ratio", type=float, metavar="S",
+                   help="break-away / sliding friction of the plant (default: the calibrated value)")
+    p.add_argument("--reaction", choices=REACTIONS, default="potential",
+                   help="reaction torque of the string: from the plant's potential (default) or E7's (ablation)")
 
 
 def add_track_arguments(p: argparse.ArgumentParser, add_problem_args) -> None:
@@ -45,23 +63,43 @@ def add_stability_arguments(p: argparse.ArgumentParser) -> None:
     _add_loop_args(p)
     p.add_argument("--params", metavar="FILE.toml", help="TSA parameters file")
     p.add_argument("--calibration", action="store_true",
-                   help="also the calibration table: worst max|z| per velocity cutoff and string damping")
+                   help="also F1 alone: worst max|z| per estimator and string damping (the full "
+                        "calibration is tsa-topp calibrate)")
     p.add_argument("--json", action="store_true", help="print one JSON object instead of a table")
 
 
 def _loop(args: argparse.Namespace, params):
-    from ..testbed.controller import ReferenceGains, Sensors
+    """(plant, sensors, gains, rig) of the command line: the default rig with the options given."""
+    import dataclasses
+
+    from tsa_topp import InvalidParameterError
+
+    from ..testbed.controller import Sensors
     from ..testbed.estimators import VelocityEstimator
-    from ..testbed.plant import PlantConfig
+    from ..testbed.facts import Rig
+    from ..testbed.kalman import KalmanEstimator
     from ..testbed.stability import lqr_schedule
 
-    cfg = PlantConfig(params=params) if args.damping is None else PlantConfig(params=params, damping_ratio=args.damping)
-    if args.velocity is None:
-        sensors = Sensors(velocity_cutoff_hz=args.velocity_cutoff)
-    else:  # a bad estimator setting is an InvalidParameterError: one line, exit 2, as everywhere
-        sensors = Sensors(velocity=VelocityEstimator(args.velocity, args.velocity_cutoff, args.velocity_samples))
-    gains = lqr_schedule(config=cfg) if args.gains == "lqr" else ReferenceGains(units=args.units, params=params)
-    return cfg, sensors, gains
+    rig = Rig(params=params, units=args.units, reaction=args.reaction)
+    changes = {k: v for k, v in (("damping_ratio", args.damping), ("stiffness_scale", args.stiffness_scale),
+                                 ("coulomb_scale", args.coulomb_scale), ("stiction_ratio", args.stiction_ratio))
+               if v is not None}
+    est = Sensors().estimator
+    kalman = args.estimator == "kalman" or (args.estimator is None and isinstance(est, KalmanEstimator))
+    if args.kalman_noise is not None and not kalman:
+        raise InvalidParameterError(f"--kalman-noise applies to --estimator kalman, not {args.estimator}")
+    if args.velocity_cutoff is not None and kalman:
+        raise InvalidParameterError("--velocity-cutoff applies to the velocity filters, not the Kalman filter "
+                                    "(--estimator lowpass1, lowpass2, alpha-beta)")
+    if kalman:
+        if args.kalman_noise is not None or args.estimator == "kalman":
+            est = KalmanEstimator() if args.kalman_noise is None else KalmanEstimator(disturbance_noise=args.kalman_noise)
+    elif args.estimator is not None:  # a bad estimator setting is an InvalidParameterError: one line, exit 2
+        est = VelocityEstimator(args.estimator, args.velocity_cutoff, args.velocity_samples)
+    rig = dataclasses.replace(rig, estimator=est, **changes)
+    cfg, sensors = rig.plant(), rig.sensors()
+    gains = lqr_schedule(config=cfg) if args.gains == "lqr" else rig.gains()
+    return cfg, sensors, gains, rig
 
 
 def _finite(v: Any) -> Any:
@@ -78,20 +116,21 @@ def run_track(args: argparse.Namespace, transition_from_args, method_options, pl
     tr = transition_from_args(args)
     traj = registry.plan(tr, args.method, **method_options(args))
     report = verify(traj)
-    cfg, sensors, gains = _loop(args, tr.params)
+    cfg, sensors, gains, rig = _loop(args, tr.params)
     res = track(traj, gains=gains, plant=cfg, sensors=sensors,
                 hold=DEFAULT_HOLD if args.hold is None else args.hold)
     rec = plan_record(traj, report)
     rec.update({k: _finite(v) for k, v in res.metrics.as_dict().items()})
-    rec.update(gains=args.gains, units=args.units, velocity_estimator=sensors.estimator.label,
-               damping_ratio=cfg.damping_ratio, velocity_cutoff_hz=sensors.velocity_cutoff_hz,
+    rec.update(gains=args.gains, estimator=sensors.estimator.label, rig=rig.as_dict(),
+               units=args.units, damping_ratio=cfg.damping_ratio,
                sim_wall_time_s=res.wall_time_s, slack_intervals_s=res.slack_intervals())
     if args.json:
         print(json.dumps(rec, indent=2))
         return 0
     m = res.metrics
     ts = f"{m.settling_time_s * 1e3:.1f} ms" if m.settled else "not settled"
-    print(f"{rec['method']} tracked ({args.gains} gains, 1 kHz): {rec['from_mm']:g} mm -> {rec['to_mm']:g} mm")
+    print(f"{rec['method']} tracked ({args.gains} gains, 1 kHz, {rec['estimator']}): "
+          f"{rec['from_mm']:g} mm -> {rec['to_mm']:g} mm")
     print(f"  t_f calc   = {m.planned_tf_s * 1e3:.1f} ms   t_f actual = {ts} (band {m.band_m * 1e3:.3g} mm)")
     print(f"  overshoot  = {m.overshoot_pct:.2f} %   max |X - X*| = {m.max_tracking_error_m * 1e3:.2f} mm")
     print(f"  tension    = [{m.tension_min_N:.2f}, {m.tension_max_N:.2f}] N   slack {m.slack_time_s * 1e3:.1f} ms")
@@ -107,21 +146,20 @@ def run_stability(args: argparse.Namespace) -> int:
     from ..testbed.stability import calibration_table, stability_sweep
 
     params = load_toml(args.params)[0] if args.params else TSAParams()
-    cfg, sensors, gains = _loop(args, params)
+    cfg, sensors, gains, rig = _loop(args, params)
     sw = stability_sweep(gains=gains, config=cfg, sensors=sensors)
     rows = [{k: _finite(v) for k, v in r.items()} for r in sw.records()]
     cal = calibration_table(params=params) if args.calibration else None
     if args.json:
-        rec = {"gains": args.gains, "units": args.units, "velocity_estimator": sensors.estimator.label,
-               "damping_ratio": cfg.damping_ratio, "velocity_cutoff_hz": sensors.velocity_cutoff_hz,
-               "all_stable": sw.all_stable, "points": rows}
+        rec = {"gains": args.gains, "estimator": sensors.estimator.label, "rig": rig.as_dict(),
+               "units": args.units, "damping_ratio": cfg.damping_ratio, "all_stable": sw.all_stable, "points": rows}
         if cal is not None:
             rec["calibration"] = cal
         print(json.dumps(rec, indent=2))
         return 0
     units = f" ({args.units})" if args.gains == "reference" else ""
     print(f"linearized loop at rest, ZOH 1 kHz + 1 sample delay, {args.gains} gains{units}, "
-          f"string damping {cfg.damping_ratio:g}, velocity: {sensors.estimator.label}")
+          f"string damping {cfg.damping_ratio:g}, estimator: {sensors.estimator.label}")
     print("least-damped mode: the closed-loop pole with the smallest damping ratio (s = ln z / T_s)")
     print(f"{'X0 [mm]':>8} {'stable':>6} {'max|z|':>8} {'zeta least':>10} {'wn least':>9} {'GM [x]':>7} {'PM [deg]':>8}")
     for r in sw.records():
@@ -129,11 +167,10 @@ def run_stability(args: argparse.Namespace) -> int:
               f"{r['wn_least_rad_s']:9.1f} {r['gain_margin']:7.3f} {r['phase_margin_deg']:8.2f}")
     print(f"all stable: {sw.all_stable}")
     if cal is not None:
-        print("calibration (reference gains): worst max|z| over the stroke; < 1 is stable everywhere")
-        print(f"{'velocity':>14} " + " ".join(f"z={z:<5g}" for z in cal["damping_ratios"]))
-        for fc, row in zip(cal["cutoffs_hz"], cal["worst_radius"]):
-            name = "raw diff" if fc is None else f"LP {fc:g} Hz"
-            print(f"{name:>14} " + " ".join(f"{v:7.4f}" for v in row))
+        print("F1 alone (reference gains): worst max|z| over the stroke; < 1 is stable everywhere")
+        print(f"{'estimator':>24} " + " ".join(f"z={z:<5g}" for z in cal["damping_ratios"]))
+        for name, row in zip(cal["estimators"], cal["worst_radius"]):
+            print(f"{name:>24} " + " ".join(f"{v:7.4f}" for v in row))
         print("gain-unit readings at the default damping: "
               + ", ".join(f"{u}: {v:.4f}" for u, v in cal["units"].items()))
     return 0

@@ -1,64 +1,89 @@
-r"""The testbed calibration of docs/testbed.md as data: gain-unit readings and velocity estimators.
+r"""Calibration of the simulated rig against the four rig facts: the admissible set and the default.
 
-The rig is known to have been (F1) stable over the stroke with the reference gains, (F2) free of
-chatter at the torque limit while tracking a slow plan or holding, and (F3) able to track a slow
-plan closely. Each alternative (a reading of the E17 gain units from
-:data:`tsa_topp.analysis.testbed.controller.UNIT_READINGS`, with a velocity estimator of :mod:`tsa_topp.analysis.testbed.estimators`)
-is scored on those facts only — never on the planners' comparison:
+The unknowns (:data:`GRID`): the reading of the E17 gain units × the firmware's estimator × the
+string damping ζ_s × the string stiffness scale × the Coulomb friction scale × the stiction ratio.
+Every configuration is judged on F1–F4 (:mod:`.facts`) — facts about the rig, never the planners'
+comparison — and those that meet all four are the **admissible set**. The default configuration is
+then chosen from it by :func:`choose_default`, a rule that looks only at admissibility:
 
-- F1, linearized loop (:mod:`tsa_topp.analysis.testbed.stability`, estimator dynamics included): worst spectral
-  radius over X₀ ∈ [1 mm, 0.3 L] at each string damping ratio ζ_s of a grid; the *damping window*
-  is the set of grid values where it is < 1; the least-damped mode's ζ (minimum over the stroke) at
-  the plant's default ζ_s.
-- F2/F3, nonlinear simulation (:func:`tsa_topp.analysis.testbed.simulate.track`, default plant and sensors): the
-  5 → 30 mm minimum-jerk quintic in :data:`SLOW_PLAN_S` (≈ 8 t_f*), then :data:`HOLD_S` of holding.
-  Chatter metrics: the fraction of samples at the driver saturation and the RMS of the
-  sample-to-sample change of the applied torque [N·m] (while moving, while holding); tracking:
-  max |X − X*| and |X − X_f| at the end [m].
+1. the (gain reading, estimator) pair with the most admissible configurations — the firmware the
+   facts admit over the widest range of plants (ties: grid order);
+2. for it, the stiffness and Coulomb scales nearest the identified values (smallest
+   |log k| + |log c|; ties: the smaller scale) — they were identified, the facts only bound them;
+3. at those, the centre of the admissible string-damping window and then of the admissible
+   stiction ratios (the middle value of each admissible list, the lower one of an even count).
+
+The comparison of planners over the admissible configurations is computed from the same F4 runs
+(each planner alone, records as in the report) and stored beside them, for the report to read;
+nothing in the choice reads it. :func:`sweep` runs everything and returns one JSON-ready dict,
+``tsa-topp calibrate`` writes it to :data:`DATA_FILE`, which the report and docs/testbed.md read.
 
 :func:`friction_deadband` bounds how far from its target stiction can hold the payload with given
 gains (the static loop stiffness against the break-away friction referred to the motor).
-
-Run ``python -m tsa_topp.analysis.testbed.calibration --tracking`` for the tables of docs/testbed.md.
 """
 from __future__ import annotations
 
-import dataclasses
-import sys
-from typing import Sequence
+import datetime as _dt
+import gzip
+import itertools
+import json
+import math
+import time
+from dataclasses import asdict
+from pathlib import Path
+from typing import Any, Callable, Iterable, Sequence
 
-import numpy as np
+from tsa_topp import Limits, TSAParams, Trajectory, model
 
-from tsa_topp import TSAParams, Transition, model
-
-from .controller import UNIT_READINGS, ReferenceGains, Sensors
+from .controller import UNIT_READINGS, Estimator, ReferenceGains
 from .estimators import VelocityEstimator
-from .plant import PlantConfig
-from .simulate import track
-from .stability import _radius, analyze_point, sweep_grid
+from .facts import RIPPLE_LIMIT, TRACKING_LIMIT, Rig, fact_f1, fact_f2_f3, fact_f4
+from .kalman import KalmanEstimator
+from .metrics import json_ready, kappa_p, kappa_t
+from .simulate import DEFAULT_HOLD
 
-__all__ = ["ALTERNATIVES", "DAMPING_GRID", "SLOW_PLAN_S", "HOLD_S", "score", "alternatives_table",
-           "friction_deadband", "chatter", "markdown", "tracking_rows", "tracking_markdown", "main"]
+__all__ = ["GRID", "ESTIMATORS", "DATA_FILE", "friction_deadband", "estimator_named", "sweep",
+           "choose_default", "comparison", "load", "write", "configuration_rows", "markdown_tables", "RULE",
+           "COMPARED_KEYS"]
 
-DAMPING_GRID = (0.0, 0.05, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.8, 1.0, 1.5, 2.0)
-SLOW_PLAN_S = 1.0
-HOLD_S = 0.5
+#: Where ``tsa-topp calibrate`` stores its result (package data, read by the report; gzip-compressed
+#: JSON — ``zcat`` shows it — since the table of every configuration is a few MB as text).
+DATA_FILE = Path(__file__).resolve().parent / "data" / "calibration.json.gz"
 
-#: (gain-unit reading, velocity estimator) pairs of the study: every reading with the raw
-#: difference, and the filters a microcontroller would use with the consistent reading.
-ALTERNATIVES: tuple[tuple[str, VelocityEstimator], ...] = (
-    *((u, VelocityEstimator()) for u in UNIT_READINGS),
-    ("mm-mNm", VelocityEstimator("average", samples=2)),
-    ("mm-mNm", VelocityEstimator("average", samples=4)),
-    ("mm-mNm", VelocityEstimator("average", samples=10)),
-    ("mm-mNm", VelocityEstimator("lowpass1", 300.0)),
-    ("mm-mNm", VelocityEstimator("lowpass1", 150.0)),
-    ("mm-mNm", VelocityEstimator("lowpass2", 400.0)),
-    ("mm-mNm", VelocityEstimator("lowpass2", 100.0)),
-    ("mm-mNm", VelocityEstimator("alpha-beta", 300.0)),
-    ("mm-mNm", VelocityEstimator("alpha-beta", 50.0)),
-    ("mNm-Jm", VelocityEstimator("average", samples=4)),
-)
+#: The firmware's estimators of the sweep, by name: the raw difference and the model-free filters a
+#: microcontroller would use (kept for ablation), and the disturbance-augmented Kalman filter at
+#: three process-noise levels α (fraction of the Coulomb levels per sample).
+ESTIMATORS: dict[str, Estimator] = {
+    "difference": VelocityEstimator(),
+    "average-2": VelocityEstimator("average", samples=2),
+    "lowpass1-300Hz": VelocityEstimator("lowpass1", 300.0),
+    "lowpass2-400Hz": VelocityEstimator("lowpass2", 400.0),
+    "alpha-beta-300Hz": VelocityEstimator("alpha-beta", 300.0),
+    "kalman-0.01": KalmanEstimator(disturbance_noise=0.01),
+    "kalman-0.03": KalmanEstimator(disturbance_noise=0.03),
+    "kalman-0.1": KalmanEstimator(disturbance_noise=0.1),
+}
+
+#: The unknowns and the values swept (the issue's ranges: stiffness 0.5–3, Coulomb 0.5–2,
+#: stiction 1–1.5).
+GRID: dict[str, tuple] = {
+    "units": tuple(UNIT_READINGS),
+    "estimator": tuple(ESTIMATORS),
+    "damping_ratio": (0.1, 0.15, 0.2, 0.25, 0.3, 0.35, 0.4, 0.5, 0.6, 0.8, 1.0),
+    "stiffness_scale": (0.5, 0.75, 1.0, 1.5, 2.0, 3.0),
+    "coulomb_scale": (0.5, 0.75, 1.0, 1.5, 2.0),
+    "stiction_ratio": (1.0, 1.25, 1.5),
+}
+
+#: The rule of :func:`choose_default`, as the report and the docs print it.
+RULE = ("(1) the (gain reading, estimator) pair with the most admissible configurations; (2) for it, the "
+        "stiffness and Coulomb scales nearest the identified values (smallest |log k| + |log c|, ties to the "
+        "smaller); (3) at those, the middle of the admissible string-damping values, then of the admissible "
+        "stiction ratios (the lower middle of an even count). The rule reads admissibility only, never the "
+        "planners' comparison.")
+
+#: Per-planner quantities of the comparison stored for every admissible configuration (5 → 30 mm).
+COMPARED_KEYS = ("settling_time_s", "overshoot_pct", "tension_min_N", "slack_time_s", "rms_power_W")
 
 
 def friction_deadband(X: float, gains=None, params: TSAParams | None = None) -> float:
@@ -80,139 +105,315 @@ def friction_deadband(X: float, gains=None, params: TSAParams | None = None) -> 
     return (p.motor_coulomb + J * p.payload_coulomb) / (k[0] / J + k[2])
 
 
-def chatter(torque: np.ndarray, saturation: float) -> tuple[float, float]:
-    """(fraction of samples with |τ| at the saturation, RMS of the sample-to-sample change of τ [N·m])."""
-    tau = np.asarray(torque, dtype=float)
-    sat = float(np.mean(np.abs(tau) >= saturation * (1.0 - 1e-9)))
-    ripple = float(np.sqrt(np.mean(np.diff(tau) ** 2))) if tau.size > 1 else 0.0
-    return sat, ripple
+def estimator_named(name: str) -> Estimator:
+    """The estimator of :data:`ESTIMATORS` called ``name`` (InvalidParameterError otherwise)."""
+    from tsa_topp import InvalidParameterError
+
+    try:
+        return ESTIMATORS[name]
+    except KeyError:
+        raise InvalidParameterError(f"estimator {name!r}; valid: {', '.join(ESTIMATORS)}") from None
 
 
-def score(units: str, estimator: VelocityEstimator, damping_ratios: Sequence[float] = DAMPING_GRID,
-          X_grid: Sequence[float] | None = None, params: TSAParams | None = None,
-          config: PlantConfig | None = None) -> dict:
-    """The F1–F3 scores of one alternative (see the module docstring); a JSON-ready dict (SI)."""
-    p = params or TSAParams()
-    cfg = config or PlantConfig(params=p)
-    xs = sweep_grid(X_grid)
-    gains = ReferenceGains(units=units, params=p)
-    sens = Sensors(velocity=estimator)
-    worst = [max(_radius(x, gains, dataclasses.replace(cfg, damping_ratio=z), sens) for x in xs)
-             for z in damping_ratios]
-    least = min(analyze_point(x, gains, cfg, sens).zeta_least for x in xs)
-    tr = Transition(5e-3, 30e-3, p)
-    res = track(_quintic(tr, SLOW_PLAN_S), gains=gains, plant=cfg, sensors=sens, hold=HOLD_S)
-    moving = res.t < SLOW_PLAN_S
-    sat_m, rip_m = chatter(res.torque[moving], cfg.max_torque)
-    sat_h, rip_h = chatter(res.torque[~moving], cfg.max_torque)
-    return {
-        "units": units, "estimator": estimator.label,
-        "damping_ratios": [float(z) for z in damping_ratios],
-        "worst_radius": [float(r) for r in worst],
-        "damping_window": [float(z) for z, r in zip(damping_ratios, worst) if r < 1.0],
-        "zeta_least_min": float(least),
-        "saturated_fraction_moving": sat_m, "torque_ripple_moving_Nm": rip_m,
-        "saturated_fraction_holding": sat_h, "torque_ripple_holding_Nm": rip_h,
-        "max_tracking_error_m": float(np.max(np.abs(res.X - res.X_ref))),
-        "end_error_m": float(abs(res.X[-1] - tr.goal)),
-        "deadband_30mm_m": friction_deadband(30e-3, gains, p),
-    }
+def _rig(cfg: dict[str, Any], params: TSAParams) -> Rig:
+    return Rig(units=cfg["units"], estimator=estimator_named(cfg["estimator"]), damping_ratio=cfg["damping_ratio"],
+               stiffness_scale=cfg["stiffness_scale"], coulomb_scale=cfg["coulomb_scale"],
+               stiction_ratio=cfg["stiction_ratio"], params=params)
 
 
-def _quintic(transition: Transition, duration: float):
-    """Minimum-jerk rest-to-rest plan X = X_i + Δ (10τ³ − 15τ⁴ + 6τ⁵), τ = t / duration."""
-    from tsa_topp import Trajectory
+def comparison(tracks: dict[str, list], reference: str = "phase-plane", longest: int = 0) -> dict[str, Any]:
+    """The planners' comparison from one configuration's F4 runs (every move of every planner run).
 
-    d = duration
-    c = np.array([6.0 / d**5, -15.0 / d**4, 10.0 / d**3, 0.0, 0.0, 0.0]) * transition.delta
-    c[-1] += transition.start
-    return Trajectory(transition, [0.0, d], c[:, None], {"method": "min-jerk (calibration)"})
-
-
-def alternatives_table(alternatives: Sequence[tuple[str, VelocityEstimator]] = ALTERNATIVES,
-                       **kwargs) -> list[dict]:
-    """:func:`score` of every alternative (keyword arguments passed on)."""
-    return [score(u, e, **kwargs) for u, e in alternatives]
-
-
-def _window(z: list[float], grid: list[float]) -> str:
-    """The stable ζ_s values: a range when they are a contiguous run of the grid, else a list."""
-    if not z:
-        return "none"
-    i = grid.index(z[0])
-    if len(z) > 1 and grid[i:i + len(z)] == z:
-        return f"{z[0]:g}–{z[-1]:g}"
-    return ", ".join(f"{v:g}" for v in z)
-
-
-def markdown(rows: list[dict]) -> str:
-    """The table of docs/testbed.md (mm, mN·m at this edge)."""
-    out = ["| reading | velocity | ζ_s window (stable over the stroke) | worst max \\|z\\| at ζ_s = 0.4 | "
-           "min ζ least-damped | saturated % (moving) | ripple moving [mN·m] | ripple holding [mN·m] | "
-           "max \\|X − X*\\| [mm] | end error [mm] | dead band at 30 mm [mm] |",
-           "|---|---|---|---|---|---|---|---|---|---|---|"]
-    for r in rows:
-        z04 = r["worst_radius"][r["damping_ratios"].index(0.4)] if 0.4 in r["damping_ratios"] else float("nan")
-        out.append(f"| {r['units']} | {r['estimator']} | {_window(r['damping_window'], r['damping_ratios'])} | {z04:.4f} | "
-                   f"{r['zeta_least_min']:.3f} | {100 * r['saturated_fraction_moving']:.1f} | "
-                   f"{1e3 * r['torque_ripple_moving_Nm']:.2f} | {1e3 * r['torque_ripple_holding_Nm']:.2f} | "
-                   f"{1e3 * r['max_tracking_error_m']:.3f} | {1e3 * r['end_error_m']:.3f} | "
-                   f"{1e3 * r['deadband_30mm_m']:.2f} |")
-    return "\n".join(out)
-
-
-def tracking_rows(planners: Sequence[str] = ("phase-plane", "ocp-jerk", "ruckig"),
-                  settings: Sequence[tuple[str, dict, dict]] | None = None, hold: float = 1.0) -> list[dict]:
-    """5 → 30 mm plans tracked under several testbed settings (the sensitivity of the choice).
-
-    Each setting is (name, ReferenceGains keyword arguments, PlantConfig keyword arguments); every
-    record of one setting lasts max t_f + ``hold``. Returns one dict per (setting, planner) with the
-    metrics of :mod:`tsa_topp.analysis.testbed.metrics` (SI) and ``end_error_m``.
+    Returns a JSON-ready dict: ``longest`` — per planner, :data:`COMPARED_KEYS` of its run of move
+    ``longest`` (5 → 30 mm); ``kappa`` — per planner other than ``reference``, κ_t (E18, actual
+    settling times over the whole sequence) and κ_P (E19) against ``reference``.
     """
+    out: dict[str, Any] = {"longest": {}, "kappa": {}}
+    for name, runs in tracks.items():
+        m = runs[longest].metrics
+        out["longest"][name] = {k: getattr(m, k) for k in COMPARED_KEYS}
+        if name != reference:
+            out["kappa"][name] = {"kappa_t": kappa_t(tracks[reference], runs), "kappa_P": kappa_p(tracks[reference], runs)}
+    return out
+
+
+# --- the sweep -------------------------------------------------------------------------------------
+_PLANS: dict[str, list[Trajectory]] | None = None   # the worker's copy of the sequence's plans
+
+
+def _init(plans: dict[str, list[Trajectory]]) -> None:
+    global _PLANS
+    _PLANS = plans
+
+
+def _friction_cases(grid: dict[str, tuple]) -> list[tuple[float, float]]:
+    return list(itertools.product(grid["coulomb_scale"], grid["stiction_ratio"]))
+
+
+def _combo_job(args: tuple) -> list[dict[str, Any]]:
+    """F1 once for (units, estimator, ζ_s, k), then F2–F4 for every friction case that reaches them."""
+    base, frictions, params, longest = args
+    rig = _rig({**base, "coulomb_scale": 1.0, "stiction_ratio": 1.0}, params)
+    f1 = fact_f1(rig)
+    head = {**base, "worst_radius": f1["worst_radius"]}
+    if not f1["pass"]:
+        return [{**head, "coulomb_scale": c, "stiction_ratio": s, "fails": "F1"} for c, s in frictions]
+    out = []
+    for c, s in frictions:
+        rec: dict[str, Any] = {**head, "coulomb_scale": c, "stiction_ratio": s}
+        r = _rig(rec, params)
+        f23 = fact_f2_f3(r)
+        rec.update(ripple_max_Nm=max([f23["ripple_moving_Nm"]] + f23["ripple_holding_Nm"]),
+                   saturated_samples=f23["saturated_samples"], max_error_m=f23["max_error_m"])
+        if not (f23["f2"] and f23["f3"]):
+            rec["fails"] = "F2" if not f23["f2"] else "F3"
+            out.append(rec)
+            continue
+        f4, tracks = fact_f4(r, _PLANS)
+        rec.update(worst_end_ratio=f4["worst_end_ratio"], f4_failure=(f4["failures"] or [None])[0])
+        rec["worst_radius"] = f1["worst_radius"]
+        rec["fails"] = None if f4["pass"] else "F4"
+        if f4["pass"]:
+            rec["comparison"] = comparison(tracks, longest=longest)
+        out.append(rec)
+    return out
+
+
+def _sequence_plans(params: TSAParams, limits: Limits) -> tuple[dict[str, list[Trajectory]], list, int]:
+    """Every registered planner's plans of the reference sequence (F4 needs all of them)."""
     from .. import registry
+    from ..report.sequence import longest_index, reference_sequence
 
-    settings = settings or (("mNm-Jm, ζ_s 0.4 (default)", {}, {}),
-                            ("mm-mNm, ζ_s 0.4 (before)", {"units": "mm-mNm"}, {}),
-                            ("mNm-Jm, ζ_s 0.1", {}, {"damping_ratio": 0.1}),
-                            ("mNm-Jm, ζ_s 1.0", {}, {"damping_ratio": 1.0}),
-                            ("mNm-Jm, stiffness ×0.5", {}, {"stiffness_scale": 0.5}),
-                            ("mNm-Jm, stiffness ×2", {}, {"stiffness_scale": 2.0}))
-    tr = Transition(5e-3, 30e-3)
-    plans = {n: registry.plan(tr, n) for n in planners}
-    record = max(p.duration for p in plans.values()) + hold
-    rows = []
-    for name, gkw, pkw in settings:
-        for n, traj in plans.items():
-            res = track(traj, gains=ReferenceGains(**gkw), plant=PlantConfig(**pkw), hold=record - traj.duration)
-            row = {"setting": name, "planner": n, **res.metrics.as_dict(),
-                   "end_error_m": float(abs(res.X[-1] - tr.goal))}
-            rows.append(row)
-    return rows
+    seq = reference_sequence(params, limits)
+    plans = {n: [registry.plan(tr, n) for tr in seq] for n in registry.planner_names()}
+    return plans, seq, longest_index(seq)
 
 
-def tracking_markdown(rows: list[dict]) -> str:
-    """Tracking rows as a markdown table (ms, mm, mN·m at this edge)."""
-    out = ["| setting | planner | calc t_f [ms] | actual t_f [ms] | overshoot [%] | T min [N] | T max [N] | "
-           "τ min [mN·m] | τ max [mN·m] | RMS power [W] | slack [ms] | end error [mm] |",
-           "|---|---|---|---|---|---|---|---|---|---|---|---|"]
-    for r in rows:
-        ts = f"{1e3 * r['settling_time_s']:.0f}" if r["settled"] else "not settled"
-        out.append(f"| {r['setting']} | {r['planner']} | {1e3 * r['planned_tf_s']:.1f} | {ts} | "
-                   f"{r['overshoot_pct']:.2f} | {r['tension_min_N']:.2f} | {r['tension_max_N']:.2f} | "
-                   f"{1e3 * r['torque_min_Nm']:.1f} | {1e3 * r['torque_max_Nm']:.1f} | {r['rms_power_W']:.3f} | "
-                   f"{1e3 * r['slack_time_s']:.2f} | {1e3 * r['end_error_m']:.3f} |")
-    return "\n".join(out)
+def sweep(grid: dict[str, tuple] | None = None, params: TSAParams | None = None, limits: Limits | None = None,
+          workers: int = 2, progress: Callable[[int, int], None] | None = None) -> dict[str, Any]:
+    """Judge every configuration of ``grid`` on F1–F4 and choose the default.
+
+    Parameters
+    ----------
+    grid : dict — values per unknown (default :data:`GRID`; keys as there)
+    params, limits : the identified parameters and the reference limits (defaults: the reference rig)
+    workers : int — processes (1: in this process)
+    progress : callable (done, total), optional — called after every (reading, estimator, ζ_s,
+        stiffness) combination
+
+    Returns
+    -------
+    dict — JSON-ready (SI): ``meta`` (grid, limits of the facts, sequence, planners, run time),
+    ``f1`` (``columns`` and ``rows``: the worst spectral radius of each (reading, estimator, ζ_s,
+    stiffness)), ``configurations`` (one row per configuration that passed F1: the fact it fails first
+    or None and its numbers; :func:`configuration_rows` expands both into every configuration), ``admissible`` (``count`` and ``configurations``, each with its
+    ``comparison``), ``default`` (the configuration and the rule), ``fails`` (counts per fact).
+    """
+    from tsa_topp.errors import InvalidParameterError
+
+    grid = dict(GRID if grid is None else grid)
+    unknown = set(grid) ^ set(GRID)
+    if unknown:
+        raise InvalidParameterError(f"calibration grid keys {sorted(unknown)} do not match {sorted(GRID)}")
+    for name in grid["estimator"]:
+        estimator_named(name)
+    params, limits = params or TSAParams(), limits or Limits()
+    t0 = time.perf_counter()
+    plans, seq, longest = _sequence_plans(params, limits)
+    frictions = _friction_cases(grid)
+    combos = [dict(zip(("units", "estimator", "damping_ratio", "stiffness_scale"), c))
+              for c in itertools.product(grid["units"], grid["estimator"], grid["damping_ratio"], grid["stiffness_scale"])]
+    jobs = [(c, frictions, params, longest) for c in combos]
+    rows: list[dict[str, Any]] = []
+    for done, recs in enumerate(_run(jobs, plans, workers), 1):
+        rows += recs
+        if progress:
+            progress(done, len(jobs))
+    order = {k: {v: i for i, v in enumerate(vals)} for k, vals in grid.items()}
+    rows.sort(key=lambda r: tuple(order[k][r[k]] for k in GRID))
+    f1_rows = [{**r, "f1_pass": r["fails"] != "F1"} for r in rows if r["coulomb_scale"] == grid["coulomb_scale"][0]
+               and r["stiction_ratio"] == grid["stiction_ratio"][0]]
+    admissible = [r for r in rows if r["fails"] is None]
+    result = {
+        "meta": {"generated_utc": _dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%d %H:%M UTC"),
+                 "runtime_s": time.perf_counter() - t0, "workers": workers,
+                 "grid": {k: list(v) for k, v in grid.items()},
+                 "estimators": {n: estimator_named(n).label for n in grid["estimator"]},
+                 "limits": {"ripple_Nm": RIPPLE_LIMIT, "tracking_error_m": TRACKING_LIMIT, "hold_s": DEFAULT_HOLD},
+                 "params_SI": asdict(params), "limits_SI": asdict(limits),
+                 "sequence_mm": [[t.start * 1e3, t.goal * 1e3] for t in seq], "longest_index": longest,
+                 "planners": list(plans)},
+        "f1": _table(f1_rows, _F1_COLUMNS),
+        "configurations": _table([r for r in rows if r["fails"] != "F1"], _COLUMNS),
+        "admissible": {"count": len(admissible),
+                       "configurations": [{k: r[k] for k in GRID} | {"comparison": r["comparison"]} for r in admissible]},
+        "fails": {f: sum(r["fails"] == f for r in rows) for f in ("F1", "F2", "F3", "F4")},
+    }
+    result["default"] = {"rule": RULE, "configuration": choose_default(result["admissible"]["configurations"], grid)}
+    return result
 
 
-def main(argv: Sequence[str] | None = None) -> int:
-    """Print the tables of docs/testbed.md (``python -m tsa_topp.analysis.testbed.calibration [--tracking]``)."""
-    args = list(sys.argv[1:] if argv is None else argv)
-    print(markdown(alternatives_table()))
-    if "--tracking" in args:
-        print()
-        print(tracking_markdown(tracking_rows()))
-    return 0
+def _run(jobs: list, plans: dict, workers: int) -> Iterable[list[dict[str, Any]]]:
+    if workers <= 1:
+        _init(plans)
+        yield from map(_combo_job, jobs)
+        return
+    import multiprocessing as mp
+    from concurrent.futures import ProcessPoolExecutor
+
+    # fork: the workers inherit the imported solvers; each gets the plans once
+    with ProcessPoolExecutor(workers, mp_context=mp.get_context("fork"), initializer=_init,
+                             initargs=(plans,)) as pool:
+        yield from pool.map(_combo_job, jobs, chunksize=4)
 
 
-if __name__ == "__main__":
-    sys.exit(main())
+#: Columns of the stored tables: F1 once per (reading, estimator, ζ_s, stiffness) — friction does not
+#: enter the linear loop — and F2–F4 per configuration that passed F1.
+_F1_COLUMNS = ("units", "estimator", "damping_ratio", "stiffness_scale", "worst_radius", "f1_pass")
+_COLUMNS = ("units", "estimator", "damping_ratio", "stiffness_scale", "coulomb_scale", "stiction_ratio", "fails",
+            "ripple_max_Nm", "saturated_samples", "max_error_m", "worst_end_ratio", "f4_failure")
+
+
+def _table(rows: list[dict[str, Any]], columns: Sequence[str]) -> dict[str, Any]:
+    def cell(v):
+        return float(f"{v:.4g}") if isinstance(v, float) and math.isfinite(v) else (None if isinstance(v, float) else v)
+
+    return {"columns": list(columns), "rows": [[cell(r.get(c)) for c in columns] for r in rows]}
+
+
+def choose_default(admissible: Sequence[dict[str, Any]], grid: dict[str, tuple] | None = None) -> dict[str, Any] | None:
+    """The default configuration by :data:`RULE` (None when the admissible set is empty).
+
+    ``admissible``: configurations as dicts with the keys of :data:`GRID` (extra keys ignored).
+    """
+    grid = GRID if grid is None else grid
+    if not admissible:
+        return None
+    order = {k: {v: i for i, v in enumerate(vals)} for k, vals in grid.items()}
+    pairs: dict[tuple, list] = {}
+    for c in admissible:
+        pairs.setdefault((c["units"], c["estimator"]), []).append(c)
+    pair = max(pairs, key=lambda p: (len(pairs[p]), -order["units"][p[0]], -order["estimator"][p[1]]))
+    cands = pairs[pair]
+    k, c = min({(x["stiffness_scale"], x["coulomb_scale"]) for x in cands},
+               key=lambda kc: (abs(math.log(kc[0])) + abs(math.log(kc[1])), kc))
+    cands = [x for x in cands if (x["stiffness_scale"], x["coulomb_scale"]) == (k, c)]
+    zetas = sorted({x["damping_ratio"] for x in cands})
+    zeta = zetas[(len(zetas) - 1) // 2]
+    cands = [x for x in cands if x["damping_ratio"] == zeta]
+    stictions = sorted({x["stiction_ratio"] for x in cands})
+    stiction = stictions[(len(stictions) - 1) // 2]
+    return {"units": pair[0], "estimator": pair[1], "damping_ratio": zeta, "stiffness_scale": k,
+            "coulomb_scale": c, "stiction_ratio": stiction}
+
+
+def write(result: dict[str, Any], path: str | Path = DATA_FILE) -> Path:
+    """Write a :func:`sweep` result as JSON (non-finite numbers as null); returns the path."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    text = json.dumps(json_ready(result), indent=None, separators=(",", ":"), ensure_ascii=False) + "\n"
+    opener = gzip.open if path.suffix == ".gz" else open
+    with opener(path, "wt", encoding="utf-8") as f:
+        f.write(text)
+    return path
+
+
+def load(path: str | Path = DATA_FILE) -> dict[str, Any] | None:
+    """The stored calibration (None if there is none)."""
+    path = Path(path)
+    if not path.exists():
+        return None
+    opener = gzip.open if path.suffix == ".gz" else open
+    with opener(path, "rt", encoding="utf-8") as f:
+        return json.load(f)
+
+
+def configuration_rows(result: dict[str, Any]) -> list[dict[str, Any]]:
+    """Every configuration of a result as one dict (F1 failures expanded over the friction cases)."""
+    grid = result["meta"]["grid"]
+    cols, f1cols = result["configurations"]["columns"], result["f1"]["columns"]
+    out = [dict(zip(cols, r)) for r in result["configurations"]["rows"]]
+    for r in result["f1"]["rows"]:
+        rec = dict(zip(f1cols, r))
+        if rec["f1_pass"]:
+            continue
+        out += [{**rec, "coulomb_scale": c, "stiction_ratio": st, "fails": "F1"}
+                for c in grid["coulomb_scale"] for st in grid["stiction_ratio"]]
+    key = {k: {v: i for i, v in enumerate(vals)} for k, vals in grid.items()}
+    out.sort(key=lambda r: tuple(key[k][r[k]] for k in GRID))
+    return out
+
+
+# --- the tables of docs/testbed.md §6 --------------------------------------------------------------
+def _cell(recs: list[dict[str, Any]]) -> str:
+    """A cell over friction cases: 'A n/m' when n of m are admissible, else the fact most of them fail first."""
+    n = sum(r["fails"] is None for r in recs)
+    if n:
+        return f"**A {n}/{len(recs)}**"
+    fails = [r["fails"] for r in recs]
+    return max(sorted(set(fails)), key=fails.count)
+
+
+def markdown_tables(result: dict[str, Any]) -> str:
+    """The calibration as the Markdown tables of docs/testbed.md §6 (from a :func:`sweep` result)."""
+    rows = configuration_rows(result)
+    grid = result["meta"]["grid"]
+    out = [f"Configurations: {len(rows)}; admissible: {result['admissible']['count']}; first fact failed by the "
+           "others: " + ", ".join(f"{f} {c}" for f, c in result["fails"].items())
+           + f". Run time {result['meta']['runtime_s']:.0f} s on {result['meta']['workers']} workers "
+           f"({result['meta'].get('command', 'tsa-topp calibrate')}, {result['meta']['generated_utc']}).", ""]
+    # per firmware: how far each gets
+    order = ("F1", "F2", "F3", "F4")
+    dead = [u for u in grid["units"] if all(r["fails"] == "F1" for r in rows if r["units"] == u)]
+    if dead:
+        out += [f"F1 fails at every configuration of the readings {', '.join(dead)} (every estimator).", ""]
+    out += ["| gain reading | estimator | configurations | pass F1 | pass F1–F2 | pass F1–F3 | admissible (F1–F4) |",
+            "|---|---|---|---|---|---|---|"]
+    for u in grid["units"]:
+        if u in dead:
+            continue
+        for e in grid["estimator"]:
+            rs = [r for r in rows if r["units"] == u and r["estimator"] == e]
+            passed = [sum(r["fails"] is None or order.index(r["fails"]) > i for r in rs) for i in range(4)]
+            out.append(f"| {u} | {e} | {len(rs)} | " + " | ".join(str(p) for p in passed) + " |")
+    out.append("")
+    default = result["default"]["configuration"]
+    with_admissible = {(r["units"], r["estimator"]) for r in rows if r["fails"] is None}
+    pairs = sorted(with_admissible or {(r["units"], r["estimator"]) for r in rows if r["fails"] == "F4"})
+    for u, e in pairs:
+        rs = [r for r in rows if r["units"] == u and r["estimator"] == e]
+        out += [f"{u}, {e}: over string damping ζ_s (columns) and stiffness scale (rows); a cell is **A n/m** "
+                f"when n of its m friction cases (Coulomb scale × stiction ratio) are admissible, else the fact "
+                f"most of them fail first.", "",
+                "| stiffness \\ ζ_s | " + " | ".join(f"{z:g}" for z in grid["damping_ratio"]) + " |",
+                "|---|" + "---|" * len(grid["damping_ratio"])]
+        for k in grid["stiffness_scale"]:
+            cells = [_cell([r for r in rs if r["stiffness_scale"] == k and r["damping_ratio"] == z])
+                     for z in grid["damping_ratio"]]
+            out.append(f"| ×{k:g} | " + " | ".join(cells) + " |")
+        out.append("")
+    if default:
+        rs = [r for r in rows if all(r[k] == default[k] for k in ("units", "estimator", "stiffness_scale"))]
+        out += [f"{default['units']}, {default['estimator']}, stiffness ×{default['stiffness_scale']:g}: over "
+                "Coulomb scale (rows) and ζ_s (columns), each cell the stiction ratios admissible (or the fact the "
+                "first of them fails), with the worst end error of F4 over its band.", "",
+                "| Coulomb \\ ζ_s | " + " | ".join(f"{z:g}" for z in grid["damping_ratio"]) + " |",
+                "|---|" + "---|" * len(grid["damping_ratio"])]
+        for c in grid["coulomb_scale"]:
+            cells = []
+            for z in grid["damping_ratio"]:
+                sub = [r for r in rs if r["coulomb_scale"] == c and r["damping_ratio"] == z]
+                ok = [f"{r['stiction_ratio']:g}" for r in sub if r["fails"] is None]
+                worst = [r["worst_end_ratio"] for r in sub if r.get("worst_end_ratio") is not None]
+                tail = f" ({min(worst):.2f})" if worst else ""
+                cells.append(("s " + ", ".join(ok) if ok else _cell(sub)) + tail)
+            out.append(f"| ×{c:g} | " + " | ".join(cells) + " |")
+        out.append("")
+        out.append(f"Default (the rule: {result['default']['rule']}): {default}.")
+        out.append("")
+    out += ["The admissible configurations:", "",
+            "| gain reading | estimator | ζ_s | stiffness | Coulomb | stiction |", "|---|---|---|---|---|---|"]
+    for c in result["admissible"]["configurations"]:
+        out.append(f"| {c['units']} | {c['estimator']} | {c['damping_ratio']:g} | ×{c['stiffness_scale']:g} | "
+                   f"×{c['coulomb_scale']:g} | {c['stiction_ratio']:g} |")
+    return "\n".join(out) + "\n"

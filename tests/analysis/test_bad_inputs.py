@@ -76,11 +76,25 @@ plant-negative-damping                 PlantConfig(damping_ratio=-1)     Invalid
 plant-string-damping                   PlantConfig(damping_ratio="x")    Invalid: ">= 0"
 plant-zero-saturation                  PlantConfig(max_torque=0)         Invalid: "> 0"
 plant-params-type                      PlantConfig(params="x")           Invalid: "must be a TSAParams"
+plant-negative-coulomb-scale           PlantConfig(coulomb_scale=-1)     Invalid: ">= 0"
+plant-unknown-reaction                 PlantConfig(reaction="x")         Invalid: lists the reactions
 sensors-negative-counts                Sensors(counts_per_rev=-1)        Invalid: ">= 0"
-sensors-nan-cutoff                     Sensors(velocity_cutoff_hz=nan)   Invalid: "velocity_cutoff_hz"
+sensors-estimator-type                 Sensors(estimator="kalman")       Invalid: "must be a"
 estimator-unknown                      VelocityEstimator("x")            Invalid: lists the kinds
 estimator-lowpass-without-cutoff       VelocityEstimator("lowpass1")     Invalid: "cutoff_hz"
+estimator-nan-cutoff                   ("lowpass1", cutoff_hz=nan)       Invalid: "cutoff_hz = nan"
 estimator-zero-samples                 ("average", samples=0)            Invalid: "samples"
+kalman-zero-noise                      KalmanEstimator(disturbance_noise=0)  Invalid: "> 0"
+kalman-string-noise                    KalmanEstimator(disturbance_noise="x")  Invalid: "> 0"
+kalman-negative-measurement-noise      KalmanEstimator(X_noise=-1e-6)    Invalid: "> 0"
+kalman-nan-damping                     KalmanEstimator(damping_ratio=nan)  Invalid: ">= 0"
+kalman-disturbances-type               KalmanEstimator(disturbances=1)   Invalid: "True or False"
+rig-unknown-units                      Rig(units="x")                    Invalid: lists the readings
+rig-estimator-type                     Rig(estimator="kalman")           Invalid: "must be a"
+rig-negative-stiffness                 Rig(stiffness_scale=-1)           Invalid: "> 0"
+rig-stiction-below-one                 Rig(stiction_ratio=0.5)           Invalid: ">= 1"
+calibration-unknown-estimator          estimator_named("x")              Invalid: lists the names
+calibration-grid-keys                  sweep(grid={"units": ...})        Invalid: "do not match"
 gains-unknown-units                    ReferenceGains(units="x")         Invalid: lists the readings
 =====================================  ================================  ==========================
 
@@ -133,13 +147,23 @@ cli-params-bad                         --params (string for a number)    "must b
 cli-export-unwritable                  --export /nonexistent/x.csv       "cannot write"
 cli-track-hold-negative                track --hold -1                   "--hold = -1.0"
 cli-track-damping-nan                  track --damping nan               "--damping = nan"
-cli-track-cutoff-negative              track --velocity-cutoff -5        "velocity_cutoff_hz"
-cli-track-samples-zero                 track --velocity average --velocity-samples 0   "samples = 0"
-cli-track-lowpass-no-cutoff            track --velocity lowpass1         "cutoff_hz"
+cli-track-cutoff-negative              track --estimator lowpass1 --velocity-cutoff -5   "--velocity-cutoff = -5.0"
+cli-track-samples-zero                 track --estimator average --velocity-samples 0   "samples = 0"
+cli-track-lowpass-no-cutoff            track --estimator lowpass1        "cutoff_hz"
+cli-track-estimator-unknown            track --estimator nope            "invalid choice"
+cli-track-kalman-noise-zero            track --kalman-noise 0            "--kalman-noise = 0.0"
+cli-track-kalman-noise-not-kalman      track --estimator difference --kalman-noise 0.1   "applies to --estimator kalman"
+cli-track-cutoff-for-kalman            track --estimator kalman --velocity-cutoff 100    "applies to the velocity filters"
+cli-track-coulomb-negative             track --coulomb-scale -1          "--coulomb-scale = -1.0"
+cli-track-stiffness-zero               track --stiffness-scale 0         "--stiffness-scale = 0.0"
+cli-track-stiction-below-one           track --stiction-ratio 0.9        "--stiction-ratio = 0.9"
+cli-track-reaction-unknown             track --reaction nope             "invalid choice"
 cli-track-gains-unknown                track --gains nope                "invalid choice"
 cli-track-units-unknown                track --units nope                "invalid choice"
 cli-stability-damping                  stability --damping -1            "damping_ratio"
-cli-stability-cutoff                   stability --velocity-cutoff 0     "velocity_cutoff_hz"
+cli-stability-cutoff                   stability --estimator alpha-beta --velocity-cutoff 0   "--velocity-cutoff = 0.0"
+cli-calibrate-workers-zero             calibrate --workers 0             "--workers = 0"
+cli-calibrate-params-bad               calibrate --params (bad)          "must be a number"
 cli-stability-params-bad               stability --params (bad)          "must be a number"
 cli-report-params-bad                  report --params (bad)             "must be a number"
 cli-report-params-missing              report --params nope.toml         "cannot read"
@@ -159,7 +183,10 @@ import pytest
 from tsa_topp.analysis import registry
 from tsa_topp.analysis.cli.main import main as cli_main
 from tsa_topp.analysis.testbed.controller import ReferenceGains, Sensors
+from tsa_topp.analysis.testbed import calibration
 from tsa_topp.analysis.testbed.estimators import VelocityEstimator
+from tsa_topp.analysis.testbed.facts import Rig
+from tsa_topp.analysis.testbed.kalman import KalmanEstimator
 from tsa_topp.analysis.testbed.plant import PlantConfig
 from tsa_topp.baselines.ruckig_planner import plan_ruckig
 from tsa_topp.baselines.toppra_planner import plan_toppra
@@ -257,11 +284,27 @@ LIBRARY = {
     "plant-string-damping": (lambda: PlantConfig(damping_ratio="x"), Invalid, "damping_ratio = 'x' must be finite and >= 0"),
     "plant-zero-saturation": (lambda: PlantConfig(max_torque=0.0), Invalid, r"max_torque = 0.0 must be a number > 0 N·m"),
     "plant-params-type": (lambda: PlantConfig(params="x"), Invalid, "PlantConfig.params must be a TSAParams"),
+    "plant-negative-coulomb-scale": (lambda: PlantConfig(coulomb_scale=-1.0), Invalid, "coulomb_scale = -1.0 must be finite and >= 0"),
+    "plant-unknown-reaction": (lambda: PlantConfig(reaction="x"), Invalid, "reaction = 'x'; valid: potential, E7"),
     "sensors-negative-counts": (lambda: Sensors(counts_per_rev=-1), Invalid, "counts_per_rev = -1 must be finite and >= 0"),
-    "sensors-nan-cutoff": (lambda: Sensors(velocity_cutoff_hz=NAN), Invalid, "velocity_cutoff_hz = nan must be finite and > 0 Hz"),
+    "sensors-estimator-type": (lambda: Sensors(estimator="kalman"), Invalid,
+                               "Sensors.estimator must be a VelocityEstimator or a KalmanEstimator, got str"),
     "estimator-unknown": (lambda: VelocityEstimator("x"), Invalid, "velocity estimator 'x'; valid: difference"),
     "estimator-lowpass-without-cutoff": (lambda: VelocityEstimator("lowpass1"), Invalid, "needs cutoff_hz > 0, got None"),
+    "estimator-nan-cutoff": (lambda: VelocityEstimator("lowpass1", NAN), Invalid, "cutoff_hz = nan must be finite and > 0 Hz"),
     "estimator-zero-samples": (lambda: VelocityEstimator("average", samples=0), Invalid, "samples = 0 must be an int >= 1"),
+    "kalman-zero-noise": (lambda: KalmanEstimator(disturbance_noise=0.0), Invalid,
+                          "disturbance_noise = 0.0 must be finite and > 0"),
+    "kalman-string-noise": (lambda: KalmanEstimator(disturbance_noise="x"), Invalid, "disturbance_noise = 'x' must be finite"),
+    "kalman-negative-measurement-noise": (lambda: KalmanEstimator(X_noise=-1e-6), Invalid, "X_noise = -1e-06 must be finite and > 0"),
+    "kalman-nan-damping": (lambda: KalmanEstimator(damping_ratio=NAN), Invalid, "damping_ratio = nan must be finite and >= 0"),
+    "kalman-disturbances-type": (lambda: KalmanEstimator(disturbances=1), Invalid, "disturbances = 1 must be True or False"),
+    "rig-unknown-units": (lambda: Rig(units="x"), Invalid, "gain units 'x'; valid: mNm-Jm"),
+    "rig-estimator-type": (lambda: Rig(estimator="kalman"), Invalid, "Rig.estimator must be a VelocityEstimator or a KalmanEstimator"),
+    "rig-negative-stiffness": (lambda: Rig(stiffness_scale=-1.0), Invalid, "stiffness_scale = -1.0 must be finite and > 0"),
+    "rig-stiction-below-one": (lambda: Rig(stiction_ratio=0.5), Invalid, "stiction_ratio = 0.5 must be finite and >= 1"),
+    "calibration-unknown-estimator": (lambda: calibration.estimator_named("x"), Invalid, "estimator 'x'; valid: difference"),
+    "calibration-grid-keys": (lambda: calibration.sweep(grid={"units": ("mm-mNm",)}), Invalid, "do not match"),
     "gains-unknown-units": (lambda: ReferenceGains(units="x"), Invalid, "gain units 'x'; valid: mNm-Jm"),
 }
 
@@ -330,6 +373,7 @@ def test_toml_missing_file(tmp_path):
 
 # --------------------------------------------------------------------------- CLI
 PLAN = ["plan", "--from", "5", "--to", "30"]
+TRACK = ["track", "--from", "5", "--to", "30"]
 BAD_FILE = "@bad"  # replaced by a parameter file with a string for a number
 
 CLI = {
@@ -362,14 +406,28 @@ CLI = {
     "cli-export-unwritable": (PLAN + ["--export", "/nonexistent/dir/x.csv"], "cannot write /nonexistent/dir/x.csv"),
     "cli-track-hold-negative": (["track", "--from", "5", "--to", "30", "--hold", "-1"], "--hold = -1.0 must be finite and >= 0 s"),
     "cli-track-damping-nan": (["track", "--from", "5", "--to", "30", "--damping", "nan"], "--damping = nan must be finite"),
-    "cli-track-cutoff-negative": (["track", "--from", "5", "--to", "30", "--velocity-cutoff", "-5"], "--velocity-cutoff = -5.0 must be finite and > 0 Hz"),
-    "cli-track-samples-zero": (["track", "--from", "5", "--to", "30", "--velocity", "average", "--velocity-samples", "0"],
+    "cli-track-cutoff-negative": (TRACK + ["--estimator", "lowpass1", "--velocity-cutoff", "-5"],
+                                  "--velocity-cutoff = -5.0 must be finite and > 0 Hz"),
+    "cli-track-samples-zero": (TRACK + ["--estimator", "average", "--velocity-samples", "0"],
                                "--velocity-samples = 0 must be an int >= 1"),
-    "cli-track-lowpass-no-cutoff": (["track", "--from", "5", "--to", "30", "--velocity", "lowpass1"], "needs cutoff_hz > 0"),
+    "cli-track-lowpass-no-cutoff": (TRACK + ["--estimator", "lowpass1"], "needs cutoff_hz > 0"),
+    "cli-track-estimator-unknown": (TRACK + ["--estimator", "nope"], "argument --estimator/--velocity: invalid choice: 'nope'"),
+    "cli-track-kalman-noise-zero": (TRACK + ["--kalman-noise", "0"], "--kalman-noise = 0.0 must be finite and > 0"),
+    "cli-track-kalman-noise-not-kalman": (TRACK + ["--estimator", "difference", "--kalman-noise", "0.1"],
+                                          "--kalman-noise applies to --estimator kalman, not difference"),
+    "cli-track-cutoff-for-kalman": (TRACK + ["--estimator", "kalman", "--velocity-cutoff", "100"],
+                                    "--velocity-cutoff applies to the velocity filters"),
+    "cli-track-coulomb-negative": (TRACK + ["--coulomb-scale", "-1"], "--coulomb-scale = -1.0 must be finite and >= 0"),
+    "cli-track-stiffness-zero": (TRACK + ["--stiffness-scale", "0"], "--stiffness-scale = 0.0 must be finite and > 0"),
+    "cli-track-stiction-below-one": (TRACK + ["--stiction-ratio", "0.9"], "--stiction-ratio = 0.9 must be finite and >= 1"),
+    "cli-track-reaction-unknown": (TRACK + ["--reaction", "nope"], "argument --reaction: invalid choice: 'nope'"),
     "cli-track-gains-unknown": (["track", "--from", "5", "--to", "30", "--gains", "nope"], "argument --gains: invalid choice"),
     "cli-track-units-unknown": (["track", "--from", "5", "--to", "30", "--units", "nope"], "argument --units: invalid choice"),
     "cli-stability-damping": (["stability", "--damping", "-1"], "--damping = -1.0 must be finite and >= 0"),
-    "cli-stability-cutoff": (["stability", "--velocity-cutoff", "0"], "--velocity-cutoff = 0.0 must be finite and > 0 Hz"),
+    "cli-stability-cutoff": (["stability", "--estimator", "alpha-beta", "--velocity-cutoff", "0"],
+                             "--velocity-cutoff = 0.0 must be finite and > 0 Hz"),
+    "cli-calibrate-workers-zero": (["calibrate", "--workers", "0", "--out", "@out"], "--workers = 0 must be an integer >= 1"),
+    "cli-calibrate-params-bad": (["calibrate", "--params", BAD_FILE, "--out", "@out"], "mass must be a number"),
     "cli-stability-params-bad": (["stability", "--params", BAD_FILE], "mass must be a number"),
     "cli-report-params-bad": (["report", "--params", BAD_FILE, "--out", "@out"], "mass must be a number"),
     "cli-report-params-missing": (["report", "--params", "/nonexistent/nope.toml", "--out", "@out"], "cannot read"),
