@@ -30,9 +30,10 @@ from tsa_topp.ocp.pareto import jerk_metrics
 from tsa_topp.phase_plane import PhasePlaneProfile
 
 from .. import registry
+from ..testbed.facts import Rig
 from ..testbed.simulate import DEFAULT_HOLD, TrackingResult
 from ..testbed.stability import StabilitySweep
-from . import closed_loop, provenance
+from . import claims, closed_loop, provenance
 from .sequence import longest_index, reference_sequence
 
 __all__ = ["ExperimentConfig", "Experiment", "run_experiment", "plan_metrics", "REFERENCE_PLANNER",
@@ -50,7 +51,7 @@ _TF_STAR_GRIDPOINTS = 2000
 #: The knee of a Pareto sweep: the smoothest plan with t_f ≤ (1 + this) t_f* (issue 4's definition).
 KNEE_TOLERANCE = 0.05
 #: The parts of the experiment after planning the sequence.
-PARTS = ("tracking", "tracking_lqr", "plan_times", "pareto", "stability")
+PARTS = ("tracking", "tracking_lqr", "plan_times", "pareto", "stability", "admissible", "model_error", "ablation")
 #: results.json key of the block tracked under the LQR gain schedule (part ``tracking_lqr``).
 LQR_KEY = "lqr_schedule"
 
@@ -65,17 +66,24 @@ class ExperimentConfig:
     repeats : int — timed repetitions per plan-time measurement
     n_values : tuple[int, ...] — discretization sizes N of the plan-time figure
     sweep_factors : tuple[float, ...] — multiples of a planner's default swept option (Pareto)
+    model_error_plants : int — seeded plants of the model-error set (:mod:`.claims`)
+    ablations : tuple[str, ...] — names of :data:`.claims.ABLATIONS` to run
+    workers : int — processes for the model-error and ablation runs
     """
 
     quick: bool = False
     repeats: int = 5
     n_values: tuple[int, ...] = (50, 100, 200, 400, 800)
     sweep_factors: tuple[float, ...] = (0.01, 0.03, 0.1, 0.3, 1.0, 3.0, 10.0, 30.0, 100.0)
+    model_error_plants: int = claims.MODEL_ERROR_PLANTS
+    ablations: tuple[str, ...] = tuple(claims.ABLATIONS)
+    workers: int = 2
 
     @classmethod
     def for_mode(cls, quick: bool) -> "ExperimentConfig":
         if quick:
-            return cls(quick=True, repeats=2, n_values=(50, 200), sweep_factors=(0.1, 1.0, 10.0))
+            return cls(quick=True, repeats=2, n_values=(50, 200), sweep_factors=(0.1, 1.0, 10.0),
+                       model_error_plants=4, ablations=("default", "E7 reaction"))
         return cls()
 
 
@@ -387,6 +395,7 @@ def run_experiment(
         _pareto(exp, cfg, progress, problems)
     if "stability" in parts:
         exp.stability, res["stability"] = closed_loop.stability_record(params, 8 if cfg.quick else 40)
+    _claims(exp, cfg, parts, params, limits, progress, problems)
     res["table_longest"] = _longest_table(exp, res["tracking"])
     if res[LQR_KEY]:
         res[LQR_KEY]["table_longest"] = _longest_table(exp, res[LQR_KEY]["tracking"])
@@ -397,6 +406,46 @@ def run_experiment(
 #: Columns of the per-planner table on the longest move: (key, source preference).
 TABLE_KEYS = ("tf_calc_s", "tf_over_star", "tf_actual_s", "overshoot_pct", "tension_min_N", "tension_max_N",
               "torque_min_Nm", "torque_max_Nm", "rms_power_W", "slack_time_s")
+
+
+def _claims(exp: Experiment, cfg: ExperimentConfig, parts: tuple[str, ...], params: TSAParams, limits: Limits,
+            show: bool, problems: list[str]) -> None:
+    """The comparison beyond the default rig (:mod:`.claims`): over the admissible set (stored
+    calibration), under model error, ablation. ``default_comparison`` is the default rig's own."""
+    res = exp.results
+    res["meta"]["rig"] = Rig(params=params).as_dict()
+    res["default_comparison"], res["claims_default"] = None, {}
+    smooth = [n for n in claims.compared_planners(exp.plans, REFERENCE_PLANNER) if n != REFERENCE_PLANNER]
+    if exp.tracks and REFERENCE_PLANNER in exp.tracks:
+        res["default_comparison"] = claims.comparison_of(exp.tracks, REFERENCE_PLANNER, exp.longest)
+        res["claims_default"] = {n: claims.claim_counts([res["default_comparison"]], n, REFERENCE_PLANNER)
+                                 for n in smooth}
+    res["admissible"], res["model_error"], res["ablation"] = {}, {}, {}
+    if "admissible" in parts:
+        res["admissible"] = claims.admissible_block(params, limits, list(exp.plans), res["default_comparison"],
+                                                    sequence_mm=res["meta"]["sequence_mm"])
+        problems += [f"admissible set: {n}" for n in res["admissible"].get("notes", [])]
+        if res["admissible"].get("available"):
+            recs = res["admissible"]["records"]
+            res["admissible"]["claims"] = {n: claims.claim_counts(recs, n, REFERENCE_PLANNER) for n in smooth}
+    usable = all(exp.plans.get(n) and all(t is not None for t in exp.plans[n])
+                 for n in claims.compared_planners(exp.plans, REFERENCE_PLANNER)) and REFERENCE_PLANNER in exp.plans
+    if not usable and ("model_error" in parts or "ablation" in parts):
+        problems.append("model error and ablation not run: a compared planner failed on a move of the sequence")
+        return
+    if "model_error" in parts:
+        for _ in _progress([0], f"model error ({cfg.model_error_plants} plants)", show):
+            res["model_error"] = claims.model_error(exp.plans, REFERENCE_PLANNER, exp.longest, cfg.model_error_plants,
+                                                    params, workers=cfg.workers)
+        res["model_error"]["distribution"] = claims.distribution(
+            res["model_error"]["records"], res["default_comparison"])
+        res["model_error"]["claims"] = {n: claims.claim_counts(res["model_error"]["records"], n, REFERENCE_PLANNER)
+                                        for n in smooth}
+        problems += [f"model error: {p}" for p in res["model_error"]["problems"]]
+    if "ablation" in parts:
+        for _ in _progress([0], f"ablation ({len(cfg.ablations)} variants)", show):
+            res["ablation"] = claims.ablation(exp.plans, REFERENCE_PLANNER, exp.longest, cfg.ablations, params,
+                                              workers=cfg.workers)
 
 
 def _knees(exp: Experiment) -> None:

@@ -1,4 +1,4 @@
-"""The seven figures of the report, drawn from an :class:`~tsa_topp.analysis.report.experiment.Experiment`.
+"""The nine figures of the report, drawn from an :class:`~tsa_topp.analysis.report.experiment.Experiment`.
 
 Each ``fig_*`` function returns a matplotlib Figure of :data:`FIGSIZE` inches at :data:`DPI` (so
 every PNG is exactly 800 × 500 px); :func:`save_all` writes them as PNG and SVG. Units at this edge
@@ -19,8 +19,8 @@ from tsa_topp.constraints import TimeScaling
 
 from .experiment import REFERENCE_PLANNER, Experiment
 
-__all__ = ["FIGSIZE", "DPI", "FIGURES", "save_all", "fig_phase_plane", "fig_time_scaling",
-           "fig_tracking", "fig_tension_torque", "fig_stability", "fig_pareto", "fig_plan_time"]
+__all__ = ["FIGSIZE", "DPI", "FIGURES", "save_all", "fig_headline", "fig_distributions", "fig_phase_plane",
+           "fig_time_scaling", "fig_tracking", "fig_torque_power", "fig_stability", "fig_pareto", "fig_plan_time"]
 
 FIGSIZE = (8.0, 5.0)  # inches
 DPI = 100
@@ -41,8 +41,85 @@ def _label(name: str) -> str:
     return f"{name} (bang-bang)" if name == REFERENCE_PLANNER else name
 
 
+def fig_headline(exp: Experiment):
+    """(1) Bang-bang against the smooth plans on the longest move: tracked X(t) against each plan,
+    with the string tension beneath (default rig, reference gains)."""
+    fig, (ax_x, ax_t) = _figure(2)
+    ax_x.get_figure().subplots_adjust(hspace=0.08)
+    i = exp.longest
+    tr = exp.transitions[i]
+    lim = tr.limits
+    for name in _shown_planners(exp):
+        traj, trk = exp.plans[name][i], (exp.tracks.get(name) or [None] * (i + 1))[i]
+        if traj is None:
+            continue
+        t = np.linspace(0.0, traj.duration if trk is None else trk.duration, 800)
+        (line,) = ax_x.plot(t, traj.evaluate(t).X * MM, "--", lw=0.9, label=f"{_label(name)} plan")
+        if trk is not None:
+            ax_x.plot(trk.t, trk.X * MM, lw=1.4, color=line.get_color(), label=f"{name} tracked")
+            ax_t.plot(trk.t, trk.tension, lw=1.2, color=line.get_color(), label=f"{name} tracked")
+    ax_x.axhline(tr.goal * MM, color="0.5", lw=0.6)
+    ax_t.axhline(lim.min_tension, color="r", lw=1, label=f"T_min = {lim.min_tension:g} N")
+    ax_t.axhline(0.0, color="0.5", lw=0.6)
+    ax_x.set_ylabel("X [mm]")
+    ax_t.set_ylabel("tension T [N]")
+    ax_t.set_xlabel("t [s]")
+    for ax in (ax_x, ax_t):
+        ax.legend(fontsize=6, loc="lower right" if ax is ax_x else "upper right", ncol=2)
+        ax.grid(alpha=0.3)
+    ax_x.set_xlim(0.0, min(0.8, max((r[i].duration for r in exp.tracks.values() if r and r[i] is not None),
+                                    default=0.8)))
+    ax_x.set_title(f"{tr.start * MM:g} → {tr.goal * MM:g} mm on the default rig: bang-bang against smooth plans",
+                   fontsize=10)
+    fig.tight_layout()
+    return fig
+
+
+#: (key, part, axis label, scale) of the distribution figure's panels
+_DIST_PANELS = (("kappa_t", "kappa", "κ_t [-]", 1.0), ("kappa_P", "kappa", "κ_P [-]", 1.0),
+                ("overshoot_pct", "longest", "overshoot [%]", 1.0), ("slack_time_s", "longest", "slack [ms]", MS),
+                ("tension_min_N", "longest", "min tension [N]", 1.0))
+
+
+def fig_distributions(exp: Experiment):
+    """(2) The comparison over the admissible rigs (blue) and the model-error plants (orange), per
+    planner: every configuration a dot, the default rig a black diamond."""
+    fig = Figure(figsize=FIGSIZE, dpi=DPI)
+    FigureCanvasAgg(fig)
+    axes = fig.subplots(1, len(_DIST_PANELS), squeeze=False)[0]
+    res = exp.results
+    default = res.get("default_comparison") or {}
+    sets = (("admissible", (res.get("admissible") or {}).get("records", []), "tab:blue"),
+            ("model error", (res.get("model_error") or {}).get("records", []), "tab:orange"))
+    names = [n for n in _shown_planners(exp)] or [REFERENCE_PLANNER]
+    rng = np.random.default_rng(0)   # jitter only
+    for ax, (key, part, label, scale) in zip(axes, _DIST_PANELS):
+        shown = [n for n in names if part == "longest" or n != REFERENCE_PLANNER]
+        for j, name in enumerate(shown):
+            for off, (set_name, records, colour) in zip((-0.17, 0.17), sets):
+                vals = [r[part][name][key] for r in records if name in r.get(part, {})]
+                vals = np.array([v for v in vals if v is not None], dtype=float) * scale
+                if vals.size:
+                    ax.plot(j + off + rng.uniform(-0.07, 0.07, vals.size), vals, "o", ms=2.5, alpha=0.5,
+                            color=colour, label=set_name if j == 0 else None)
+            d = default.get(part, {}).get(name, {}).get(key)
+            if d is not None:
+                ax.plot(j, d * scale, "kD", ms=5, label="default rig" if j == 0 else None)
+        ax.set_xticks(range(len(shown)))
+        ax.set_xticklabels(["bang-bang" if n == REFERENCE_PLANNER else n for n in shown], rotation=45, fontsize=7)
+        ax.set_title(label, fontsize=8)
+        ax.tick_params(axis="y", labelsize=7)
+        ax.grid(alpha=0.3)
+    handles, labels = axes[0].get_legend_handles_labels()
+    if handles:
+        fig.legend(handles, labels, loc="lower center", ncol=3, fontsize=7)
+    fig.suptitle("The comparison over every admissible rig and under model error", fontsize=10)
+    fig.tight_layout(rect=(0, 0.06, 1, 0.95))
+    return fig
+
+
 def fig_phase_plane(exp: Experiment):
-    """(1) Phase plane (s, ṡ): admissible region shaded, constraint curves dashed, the plans solid."""
+    """(5) Phase plane (s, ṡ): admissible region shaded, constraint curves dashed, the plans solid."""
     fig, (ax,) = _figure()
     prof, tr = exp.profile, exp.transitions[exp.longest]
     speed = TimeScaling(tr, prof.s).sd_max()
@@ -79,7 +156,7 @@ def fig_phase_plane(exp: Experiment):
 
 
 def fig_time_scaling(exp: Experiment):
-    """(2) s(t), ṡ(t), s̈(t) of every plan of the longest move."""
+    """(6) s(t), ṡ(t), s̈(t) of every plan of the longest move."""
     fig, axes = _figure(3)
     for name, plans in exp.plans.items():
         traj = plans[exp.longest]
@@ -162,36 +239,34 @@ def fig_tracking(exp: Experiment):
     return fig
 
 
-def fig_tension_torque(exp: Experiment):
-    """(4) String tension and motor torque on the longest move (plan and tracked), with the limits."""
-    fig, (ax_t, ax_q) = _figure(2)
+def fig_torque_power(exp: Experiment):
+    """(4) Motor torque and mechanical power on the longest move (plan and tracked), with the limits."""
+    fig, (ax_q, ax_p) = _figure(2)
     lim = exp.transitions[0].limits
-    for name in _shown_planners(exp)[:2]:
-        for ax, q, scale in ((ax_t, "tension", 1.0), (ax_q, "torque", MNM)):
+    for name in _shown_planners(exp):
+        for ax, q, scale in ((ax_q, "torque", MNM), (ax_p, "power", 1.0)):
             tp, yp, tt, yt, _ = _sequence_series(exp, name, q, [exp.longest])
             (line,) = ax.plot(tp, yp * scale, "--", lw=0.9, label=f"{_label(name)} plan")
             if tt is not None:
                 ax.plot(tt, yt * scale, lw=1.1, color=line.get_color(), label=f"{name} tracked")
-    ax_t.axhline(lim.min_tension, color="r", lw=1, label=f"T_min = {lim.min_tension:g} N")
-    ax_t.axhline(0.0, color="0.5", lw=0.6)
     for sgn in (1, -1):
         ax_q.axhline(sgn * lim.max_torque * MNM, color="r", lw=1,
                      label=f"±τₙ = {lim.max_torque * MNM:g} mN·m" if sgn > 0 else None)
-    ax_t.set_ylabel("tension T [N]")
     ax_q.set_ylabel("torque τ [mN·m]")
-    ax_q.set_xlabel("t [s]")
-    for ax in (ax_t, ax_q):
+    ax_p.set_ylabel("power τ θ̇ [W]")
+    ax_p.set_xlabel("t [s]")
+    for ax in (ax_q, ax_p):
         ax.legend(fontsize=6, loc="upper right", ncol=2)
         ax.grid(alpha=0.3)
     tr = exp.transitions[exp.longest]
-    ax_t.set_title(f"Tension and torque, {tr.start * MM:g} → {tr.goal * MM:g} mm "
+    ax_q.set_title(f"Motor torque and power, {tr.start * MM:g} → {tr.goal * MM:g} mm "
                    "(tracked: the driver saturates at its own bound)", fontsize=10)
     fig.tight_layout()
     return fig
 
 
 def fig_stability(exp: Experiment):
-    """(5) Stability map over the contraction: least-damped mode (ζ, ω_n) and the loop margins."""
+    """(7) Stability map over the contraction: least-damped mode (ζ, ω_n) and the loop margins."""
     fig, (ax_z, ax_m) = _figure(2)
     st = exp.results["stability"]
     x = np.asarray(st["X0_m"]) * MM
@@ -225,7 +300,7 @@ def fig_stability(exp: Experiment):
 
 
 def fig_pareto(exp: Experiment):
-    """(6) Pareto front t_f versus peak jerk, with the bang-bang t_f* as the wall."""
+    """(8) Pareto front t_f versus peak jerk, with the bang-bang t_f* as the wall."""
     fig, (ax,) = _figure()
     par = exp.results["pareto"]
     tf_star = par["tf_star_s"] * MS
@@ -250,7 +325,7 @@ def fig_pareto(exp: Experiment):
 
 
 def fig_plan_time(exp: Experiment):
-    """(7) Plan time versus discretization size N, per planner (log-log, median with min–max)."""
+    """(9) Plan time versus discretization size N, per planner (log-log, median with min–max)."""
     fig, (ax,) = _figure()
     for name, e in exp.results["plan_time_vs_n"].items():
         if not e["n"]:
@@ -274,17 +349,21 @@ def fig_plan_time(exp: Experiment):
     return fig
 
 
-#: Figure file stem -> (drawing function, caption).
+#: Figure file stem -> (drawing function, caption); the report places each beside its section.
 FIGURES: dict[str, tuple[Any, str]] = {
-    "fig1_phase_plane": (fig_phase_plane, "Phase plane (s, ṡ) of the bang-bang and smoothed plans"),
-    "fig2_time_scaling": (fig_time_scaling, "s(t), ṡ(t), s̈(t) of the plans on the longest move"),
-    "fig3_tracking": (fig_tracking, "Tracked X(t) against the plans over the sequence, reference gains "
+    "fig1_tracking": (fig_headline, "Bang-bang against smooth plans on 5 → 30 mm, default rig: tracked X(t) "
+                                    "against each plan, string tension beneath"),
+    "fig2_distributions": (fig_distributions, "κ_t, κ_P, overshoot, slack and minimum tension over every "
+                                              "admissible rig and the model-error plants, the default rig marked"),
+    "fig3_sequence": (fig_tracking, "Tracked X(t) against the plans over the sequence, reference gains "
                                     "and LQR gain schedule"),
-    "fig4_tension_torque": (fig_tension_torque, "String tension and motor torque on the longest move, with the "
-                                                "limits (tracked under the reference gains)"),
-    "fig5_stability": (fig_stability, "Stability map over the contraction"),
-    "fig6_pareto": (fig_pareto, "Pareto front t_f versus peak jerk, t_f* as the wall"),
-    "fig7_plan_time": (fig_plan_time, "Plan time versus N per planner (log-log)"),
+    "fig4_torque_power": (fig_torque_power, "Motor torque and power on the longest move, with the torque limit "
+                                            "(tracked under the reference gains)"),
+    "fig5_phase_plane": (fig_phase_plane, "Phase plane (s, ṡ) of the bang-bang and smoothed plans"),
+    "fig6_time_scaling": (fig_time_scaling, "s(t), ṡ(t), s̈(t) of the plans on the longest move"),
+    "fig7_stability": (fig_stability, "Stability map over the contraction (the loop with its estimator)"),
+    "fig8_pareto": (fig_pareto, "Pareto front t_f versus peak jerk, t_f* as the wall"),
+    "fig9_plan_time": (fig_plan_time, "Plan time versus N per planner (log-log)"),
 }
 
 

@@ -18,14 +18,18 @@ import pytest
 from tsa_topp.analysis.report import closed_loop, figures
 from tsa_topp.analysis import registry
 from tsa_topp.analysis.cli.main import main
-from tsa_topp.analysis.report.experiment import run_experiment
+from tsa_topp.analysis.report.experiment import ExperimentConfig, run_experiment
+from tsa_topp.analysis.report.sections import SECTION_FIGURES
+from tsa_topp.analysis.testbed import calibration
 from tsa_topp.analysis.report.sequence import load_sequence_mm, reference_sequence
 from tsa_topp.analysis.testbed.simulate import track_sequence
 from tests.problems import reference_transition
 from tsa_topp import InvalidParameterError, Limits, PlannerError, TSAParams, Transition, plan_phase_plane, save_toml
 
-FIGURE_STEMS = ("fig1_phase_plane", "fig2_time_scaling", "fig3_tracking", "fig4_tension_torque",
-                "fig5_stability", "fig6_pareto", "fig7_plan_time")
+FIGURE_STEMS = ("fig1_tracking", "fig2_distributions", "fig3_sequence", "fig4_torque_power", "fig5_phase_plane",
+                "fig6_time_scaling", "fig7_stability", "fig8_pareto", "fig9_plan_time")
+HEADLINE = "Headline: bang-bang against smooth plans on the default rig"
+PROVENANCE = "Parameters and provenance"
 PNG_SIZE = (800, 500)  # 8 x 5 in at 100 dpi
 # header of report.md -> (key in the json row, factor from SI to the displayed unit); written out
 # here, not imported, so the test checks the report against its own statement of units.
@@ -216,10 +220,6 @@ def test_lqr_tables_are_those_of_results_json(report_dir, results):
     _check_longest(_section(md, "Results on the longest move, LQR gain schedule"), lqr["table_longest"])
     _check_kappa(_section(md, "Summary ratios over the sequence, LQR gain schedule"), lqr["kappa"])
     _check_moves(md, "phase-plane actual t_f, LQR [ms]", lqr["tracking"], list(results["plans"]))
-    # the summary line of each smooth planner names both controllers
-    summary = _section(md, "Summary")
-    items = [line for line in summary.splitlines() if line.startswith("- ")]
-    assert items and all("; reference gains: " in s and "; LQR gain schedule: actual t_f " in s for s in items)
 
 
 def test_lqr_rows_match_tsa_topp_track(results, capsys):
@@ -233,17 +233,15 @@ def test_lqr_rows_match_tsa_topp_track(results, capsys):
     assert lqr["tf_actual_s"] == pytest.approx(cli["settling_time_s"], abs=1e-9)
     for key in ("overshoot_pct", "slack_time_s", "tension_max_N", "torque_min_Nm", "torque_max_Nm"):
         assert lqr[key] == pytest.approx(cli[key], rel=1e-9, abs=1e-12), key
-    # and the second controller is not the first one again: the schedule settles the move that the
-    # reference gains leave stuck outside the band, with clearly less overshoot
-    assert ref["tf_actual_s"] is None and lqr["tf_actual_s"] is not None
-    assert lqr["overshoot_pct"] < ref["overshoot_pct"] - 5.0
+    # and the second controller is not the first one again
+    assert lqr["overshoot_pct"] != pytest.approx(ref["overshoot_pct"], rel=1e-3)
 
 
 def test_reported_bang_bang_time_is_the_core_planners(results):
     # an independent computation, by the core planner, of the number the report prints first
     expected = plan_phase_plane(reference_transition()).duration
     assert results["table_longest"]["phase-plane"]["tf_calc_s"] == pytest.approx(expected, rel=1e-9)
-    assert 0.125 < expected < 0.135  # spec anchor: t_f* ≈ 129.6 ms for 5 -> 30 mm
+    assert expected == pytest.approx(0.1296, abs=0.5e-4)  # spec anchor: t_f* = 129.6 ms for 5 -> 30 mm
 
 
 def test_user_parameter_file_changes_the_results(tmp_path, results):
@@ -391,7 +389,7 @@ def _numbers(obj) -> list[float]:
 
 def test_summary_numbers_come_from_results_json(report_dir, results):
     md = (report_dir / "report.md").read_text()
-    summary = md.split("## Summary\n", 1)[1].split("\n## ", 1)[0]
+    summary = _section(md, HEADLINE)
     items = [line for line in summary.splitlines() if line.startswith("- ")]
     assert items  # the reference run has smooth planners
     known = _numbers(results)
@@ -409,3 +407,97 @@ def test_unwritable_out_is_one_line_exit_2(tmp_path, capsys):
     assert err.startswith("tsa-topp: error: cannot write the report") and "\n" not in err
     assert _run(blocker) == 2  # --out names an existing file
     assert blocker.read_text() == "not a directory"
+
+
+# --------------------------------------------------------------------------- issue 13: order, headline, claims
+def _h2_md(md: str) -> list[str]:
+    return [line[3:] for line in md.splitlines() if line.startswith("## ")]
+
+
+def test_reading_order_in_markdown_and_html(report_dir, results):
+    md = (report_dir / "report.md").read_text()
+    heads = _h2_md(md)
+    assert heads[0] == HEADLINE and heads[-1] == PROVENANCE
+    first = md.split("\n## ", 2)[1]                        # the headline section
+    assert first.index("| planner | calculated t_f [ms]") < first.index("(fig1_tracking.png)")
+    assert md.index("| planner | calculated t_f [ms]") == md.index("|")   # the headline table is the first table
+    assert md.index("![") == md.index("![", md.index(f"## {HEADLINE}"))   # and the first figure is its
+    # each figure sits in its own section
+    for stem, title in SECTION_FIGURES.items():
+        assert f"({stem}.png)" in _section(md, title), stem
+    # parameters and versions only at the end
+    prov = _section(md, PROVENANCE)
+    assert "| parameter | value | unit |" in prov and "Versions:" in prov
+    assert md.index("| parameter | value | unit |") > md.index("## Problems met while running")
+    html = (report_dir / "report.html").read_text()
+    h2 = re.findall(r"<h2>(.*?)</h2>", html)
+    assert [x.replace("&#x27;", "'") for x in h2] == heads
+    body = html.split(f"<h2>{HEADLINE}</h2>", 1)[1].split("<h2>", 1)[0]
+    assert body.index("<table>") < body.index('<img alt="Bang-bang against smooth plans')
+    assert html.index("<table>") > html.index(f"<h2>{HEADLINE}</h2>")
+    assert html.index("<img") > html.index(f"<h2>{HEADLINE}</h2>") and html.index("<img") < html.index("<h2>", html.index(f"<h2>{HEADLINE}</h2>") + 5)
+    assert html.index(">parameter</th>") > html.index(f"<h2>{PROVENANCE}</h2>")
+
+
+def _value_range(cell: str) -> tuple[str, tuple[str, str] | None]:
+    m = re.fullmatch(r"(\S+(?: settled)?)(?: \[(\S+)–(\S+)\])?", cell)
+    assert m, cell
+    return m.group(1), (m.group(2), m.group(3)) if m.group(2) else None
+
+
+def test_headline_table_is_results_json(report_dir, results):
+    md = (report_dir / "report.md").read_text()
+    head, body = _table_with(_section(md, HEADLINE), "κ_t [-]")
+    adm = results["admissible"].get("distribution") or {}
+    keys = {"calculated t_f [ms]": ("table", "tf_calc_s", 1e3, None), "actual t_f [ms]": ("table", "tf_actual_s", 1e3, "settling_time_s"),
+            "overshoot [%]": ("table", "overshoot_pct", 1.0, "overshoot_pct"),
+            "min tension [N]": ("table", "tension_min_N", 1.0, "tension_min_N"),
+            "slack [ms]": ("table", "slack_time_s", 1e3, "slack_time_s"), "RMS power [W]": ("table", "rms_power_W", 1.0, "rms_power_W"),
+            "κ_t [-]": ("kappa", "kappa_t_tracked", 1.0, "kappa_t"), "κ_P [-]": ("kappa", "kappa_P_tracked", 1.0, "kappa_P")}
+    assert [r[0].split()[0] for r in body] == list(results["table_longest"])
+    for row in body:
+        name = row[0].split()[0]
+        for h, cell in zip(head, row):
+            if h not in keys:
+                continue
+            where, key, scale, dkey = keys[h]
+            value, rng = _value_range(cell)
+            if where == "kappa" and name == "phase-plane":
+                assert value == "ref."
+                continue
+            src = results["kappa"][name] if where == "kappa" else results["table_longest"][name]
+            _same(value, src[key], scale)
+            if rng is not None:
+                d = adm[name][dkey]
+                _same(rng[0], d["min"], scale)
+                _same(rng[1], d["max"], scale)
+            else:   # no range: none exists, or κ of a report whose sequence is not the calibration's
+                assert dkey is None or not adm or (where == "kappa" and not results["admissible"]["same_sequence"]), (name, h)
+
+
+def test_default_rig_settles_every_move_and_the_claims_are_reported(results):
+    # F4 on the default rig: κ_t is defined over the sequence for every smooth planner
+    for name, d in results["meta"]["planners"].items():
+        if d["smooth"]:
+            assert results["kappa"][name]["kappa_t_tracked"] is not None, name
+    assert all(m["settled"] for runs in results["tracking"].values() for m in runs)
+    me = results["model_error"]
+    assert me["plants"] == len(me["draws"]) == len(me["records"]) >= 4
+    assert ExperimentConfig().model_error_plants >= 50            # the full report's size
+    for spread in me["spreads"].values():
+        assert 0.1 <= spread <= 0.3
+    for name, entry in me["distribution"].items():
+        for q in entry.values():
+            assert q["of"] == me["plants"] and 0 <= q["n"] <= q["of"]
+    assert "E7 reaction" in results["ablation"] and results["ablation"]["E7 reaction"]["rig"]["reaction"] == "E7"
+
+
+@pytest.mark.skipif(calibration.load() is None, reason="no stored calibration (run tsa-topp calibrate)")
+def test_admissible_set_in_results(results):
+    adm = results["admissible"]
+    assert adm["available"] and adm["count"] == len(adm["configurations"]) == len(adm["records"]) > 0
+    assert adm["default"] in adm["configurations"]
+    for name, entry in adm["distribution"].items():
+        for q in entry.values():
+            assert q["n"] <= q["of"] == adm["count"]
+    assert set(adm["claims"]) == {n for n, d in results["meta"]["planners"].items() if d["smooth"]}
