@@ -41,13 +41,15 @@ def main(argv=None) -> int:
     traj = plan_phase_plane(reference_transition())
     lqr = lqr_schedule()
     cases = {
-        "reference gains, 4 substeps (default)": dict(),
+        "reference gains, Kalman filter, 4 substeps (default)": dict(),
         "LQR schedule, 4 substeps": dict(gains=lqr),
         "reference gains, 8 substeps": dict(plant=PlantConfig(substeps=8)),
         "reference gains, 16 substeps": dict(plant=PlantConfig(substeps=16)),
-        # a 2-state velocity filter runs as a generic state-space step in pure Python
-        "reference gains, alpha-beta velocity": dict(sensors=Sensors(velocity=VelocityEstimator("alpha-beta", 100.0))),
-        "old reading mm-mNm (ablation)": dict(gains=ReferenceGains(units="mm-mNm")),
+        # the raw difference and a 2-state velocity filter (a generic state-space step) in place of the
+        # Kalman filter's correct/predict (one plant-model evaluation per sample)
+        "reference gains, raw difference": dict(sensors=Sensors(estimator=VelocityEstimator())),
+        "reference gains, alpha-beta velocity": dict(sensors=Sensors(estimator=VelocityEstimator("alpha-beta", 100.0))),
+        "old reading mNm-Jm (ablation)": dict(gains=ReferenceGains(units="mNm-Jm")),
     }
     loop = {k: [] for k in cases}
     total = {k: [] for k in cases}

@@ -138,7 +138,7 @@ def _map(func: Callable, items: list, workers: int, state: dict[str, Any]) -> li
 
 def model_error(plans: dict[str, list[Trajectory | None]], reference: str, longest: int, n: int,
                 params: TSAParams | None = None, seed: int = MODEL_ERROR_SEED, workers: int = 2,
-                rig: Rig | None = None) -> dict[str, Any]:
+                rig: Rig | None = None, default: dict[str, Any] | None = None) -> dict[str, Any]:
     """The comparison on ``n`` drawn plants (:func:`draw_plants`), the default rig's firmware.
 
     Parameters
@@ -148,6 +148,7 @@ def model_error(plans: dict[str, list[Trajectory | None]], reference: str, longe
     reference : the bang-bang planner; longest : index of the 5 → 30 mm move
     n, seed : plants and seed; params : the identified parameters; workers : processes
     rig : the rig whose plant is perturbed (default: the default rig)
+    default : the default rig's own comparison record (the ``default`` of the distribution)
 
     Returns
     -------
@@ -165,7 +166,7 @@ def model_error(plans: dict[str, list[Trajectory | None]], reference: str, longe
     return {"plants": n, "seed": seed, "spreads": dict(SPREADS), "base_rig": rig.as_dict(),
             "draws": [{f: getattr(p, f) for f in SPREADS} for p in draws],
             "records": [{k: r[k] for k in ("longest", "kappa")} for r in records],
-            "distribution": distribution(records),
+            "distribution": distribution(records, default),
             "settled_all": sum(bool(r.get("settled_all")) and all(r["settled_all"].values()) for r in records),
             "problems": [p for r in records for p in r["problems"]]}
 

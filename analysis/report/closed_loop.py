@@ -23,8 +23,7 @@ from ..testbed.plant import PlantConfig
 from ..testbed.chains import record_holds, track_plans
 from ..testbed.simulate import TrackingResult
 from ..testbed.facts import Rig
-from ..testbed.stability import (StabilitySweep, closed_loop_matrix, least_damped, lqr_schedule, stability_sweep,
-                                 worst_radius)
+from ..testbed.stability import StabilitySweep, closed_loop_matrix, least_damped, lqr_schedule, stability_sweep
 
 __all__ = ["track_plans", "record_holds", "move_metrics", "tracking_setup", "kappas", "stability_record",
            "controller_gains", "CONTROLLERS", "SENSITIVITY_FACTORS", "REST_WINDOW_S", "REST_SPEED_M_S"]
@@ -143,9 +142,10 @@ def stability_record(params: TSAParams, points: int) -> tuple[StabilitySweep, di
     base = Rig(params=params)
     for factor in SENSITIVITY_FACTORS:
         rig = replace(base, damping_ratio=base.damping_ratio * factor)   # the estimator designed with it
-        _, radius = worst_radius(rig.gains(), rig.plant(), rig.sensors(), xs)
-        zeta = [least_damped(np.linalg.eigvals(closed_loop_matrix(x, rig.gains(), rig.plant(), rig.sensors())))[0]
-                for x in xs]
+        gains, plant, sensors = rig.gains(), rig.plant(), rig.sensors()
+        poles = [np.linalg.eigvals(closed_loop_matrix(x, gains, plant, sensors)) for x in xs]
+        radius = [float(np.max(np.abs(z))) for z in poles]
+        zeta = [least_damped(z)[0] for z in poles]
         bad = [float(x) for x, r in zip(xs, radius) if r >= 1.0]
         sens.append({"damping_ratio": rig.damping_ratio, "all_stable": not bad,
                      "max_spectral_radius": float(np.max(radius)), "min_damping_ratio_least": float(np.min(zeta)),

@@ -192,6 +192,12 @@ def _progress(iterable, desc: str, enabled: bool, total: int | None = None):
     return tqdm(iterable, desc=desc, total=total, leave=False, unit="run")
 
 
+def _stage(desc: str, enabled: bool) -> None:
+    """One progress line for a stage that runs in worker processes (no per-run bar)."""
+    if enabled:
+        print(f"tsa-topp report: {desc}", file=sys.stderr, flush=True)
+
+
 def _plan_sequence(exp: Experiment, names: list[str], show: bool, problems: list[str]) -> None:
     res = exp.results
     res["plans"] = {}
@@ -434,18 +440,16 @@ def _claims(exp: Experiment, cfg: ExperimentConfig, parts: tuple[str, ...], para
         problems.append("model error and ablation not run: a compared planner failed on a move of the sequence")
         return
     if "model_error" in parts:
-        for _ in _progress([0], f"model error ({cfg.model_error_plants} plants)", show):
-            res["model_error"] = claims.model_error(exp.plans, REFERENCE_PLANNER, exp.longest, cfg.model_error_plants,
-                                                    params, workers=cfg.workers)
-        res["model_error"]["distribution"] = claims.distribution(
-            res["model_error"]["records"], res["default_comparison"])
+        _stage(f"model error ({cfg.model_error_plants} plants)", show)
+        res["model_error"] = claims.model_error(exp.plans, REFERENCE_PLANNER, exp.longest, cfg.model_error_plants,
+                                                params, workers=cfg.workers, default=res["default_comparison"])
         res["model_error"]["claims"] = {n: claims.claim_counts(res["model_error"]["records"], n, REFERENCE_PLANNER)
                                         for n in smooth}
         problems += [f"model error: {p}" for p in res["model_error"]["problems"]]
     if "ablation" in parts:
-        for _ in _progress([0], f"ablation ({len(cfg.ablations)} variants)", show):
-            res["ablation"] = claims.ablation(exp.plans, REFERENCE_PLANNER, exp.longest, cfg.ablations, params,
-                                              workers=cfg.workers)
+        _stage(f"ablation ({len(cfg.ablations)} variants)", show)
+        res["ablation"] = claims.ablation(exp.plans, REFERENCE_PLANNER, exp.longest, cfg.ablations, params,
+                                          workers=cfg.workers)
 
 
 def _knees(exp: Experiment) -> None:

@@ -213,7 +213,7 @@ def _design(est: KalmanEstimator, params: TSAParams, period: float) -> KalmanDes
     from .linear import linear_AB, zoh_pair
 
     zeta = DEFAULT_DAMPING_RATIO if est.damping_ratio is None else est.damping_ratio
-    cfg = PlantConfig(params=params, damping_ratio=zeta, friction=False)
+    cfg = PlantConfig(params=params, damping_ratio=zeta, friction=False, stiffness_scale=1.0, reaction="potential")
     xs = np.array([x for x in SCHEDULE_MM if x * 1e-3 <= params.max_contraction + 1e-12]) * 1e-3
     ref = TSAParams()   # a frictionless design model still needs a disturbance scale: the reference rig's
     st = est.disturbance_noise * (params.motor_coulomb or ref.motor_coulomb)

@@ -26,6 +26,8 @@ from tsa_topp.analysis.testbed.simulate import track_sequence
 from tests.problems import reference_transition
 from tsa_topp import InvalidParameterError, Limits, PlannerError, TSAParams, Transition, plan_phase_plane, save_toml
 
+pytestmark = pytest.mark.xdist_group("report")   # one worker builds the module's quick report once
+
 FIGURE_STEMS = ("fig1_tracking", "fig2_distributions", "fig3_sequence", "fig4_torque_power", "fig5_phase_plane",
                 "fig6_time_scaling", "fig7_stability", "fig8_pareto", "fig9_plan_time")
 HEADLINE = "Headline: bang-bang against smooth plans on the default rig"
@@ -429,13 +431,17 @@ def test_reading_order_in_markdown_and_html(report_dir, results):
     prov = _section(md, PROVENANCE)
     assert "| parameter | value | unit |" in prov and "Versions:" in prov
     assert md.index("| parameter | value | unit |") > md.index("## Problems met while running")
+    # the same order in the HTML page: headings, the headline table and figure first, parameters last
     html = (report_dir / "report.html").read_text()
-    h2 = re.findall(r"<h2>(.*?)</h2>", html)
-    assert [x.replace("&#x27;", "'") for x in h2] == heads
-    body = html.split(f"<h2>{HEADLINE}</h2>", 1)[1].split("<h2>", 1)[0]
-    assert body.index("<table>") < body.index('<img alt="Bang-bang against smooth plans')
-    assert html.index("<table>") > html.index(f"<h2>{HEADLINE}</h2>")
-    assert html.index("<img") > html.index(f"<h2>{HEADLINE}</h2>") and html.index("<img") < html.index("<h2>", html.index(f"<h2>{HEADLINE}</h2>") + 5)
+    assert [h.replace("&#x27;", "'") for h in re.findall(r"<h2>(.*?)</h2>", html)] == heads
+    head_at = html.index(f"<h2>{HEADLINE}</h2>")
+    next_at = html.index("<h2>", head_at + 1)
+    assert head_at < html.index("<table>") < html.index('<img alt="Bang-bang against smooth plans') < next_at
+    assert html.index("<img") == html.index('<img alt="Bang-bang against smooth plans')
+    for stem, title in SECTION_FIGURES.items():           # each figure inside its own section
+        at = html.index(f"<h2>{title}</h2>")
+        end = html.find("<h2>", at + 1)
+        assert f"({stem}.png, {stem}.svg)" in html[at:end if end > 0 else None], stem
     assert html.index(">parameter</th>") > html.index(f"<h2>{PROVENANCE}</h2>")
 
 
