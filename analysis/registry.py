@@ -4,6 +4,10 @@ Every planner takes a :class:`~tsa_topp.Transition` plus keyword options and ret
 :class:`~tsa_topp.Trajectory`; the CLI, the report, the notebooks and the tests look planners up
 here and nowhere else. An entry names the options it accepts, so a caller gets a typed error for an
 option that does not apply instead of having it silently ignored.
+
+The antagonistic pair has its own table, :data:`PAIR_PLANNERS` (same entries: a pair planner takes
+a :class:`~tsa_topp.pair.PairTransition` and returns a :class:`~tsa_topp.pair.PairTrajectory`),
+looked up with :func:`get_pair_planner` and :func:`plan_pair`.
 """
 from __future__ import annotations
 
@@ -11,11 +15,15 @@ from dataclasses import dataclass
 from typing import Any, Callable
 
 from tsa_topp.baselines.ruckig_planner import plan_ruckig
+from tsa_topp.baselines.toppra_pair import plan_toppra_pair
 from tsa_topp.baselines.toppra_planner import plan_toppra
 from tsa_topp import InvalidParameterError, Trajectory, Transition, plan_phase_plane
 from tsa_topp.ocp import plan_ocp, plan_ocp_jerk
+from tsa_topp.pair import PairTrajectory, PairTransition, plan_pair_phase_plane
+from tsa_topp.pair.ocp import plan_pair_ocp, plan_pair_ocp_jerk
 
-__all__ = ["PlannerSpec", "PLANNERS", "planner_names", "get_planner", "plan"]
+__all__ = ["PlannerSpec", "PLANNERS", "planner_names", "get_planner", "plan",
+           "PAIR_PLANNERS", "pair_planner_names", "get_pair_planner", "plan_pair"]
 
 
 @dataclass(frozen=True)
@@ -39,10 +47,11 @@ class PlannerSpec:
 
 
 PLANNERS: dict[str, PlannerSpec] = {}
+PAIR_PLANNERS: dict[str, PlannerSpec] = {}
 
 
-def _register(spec: PlannerSpec) -> None:
-    PLANNERS[spec.name] = spec
+def _register(spec: PlannerSpec, table: dict[str, PlannerSpec] = PLANNERS) -> None:
+    table[spec.name] = spec
 
 
 _register(PlannerSpec(
@@ -69,27 +78,66 @@ _register(PlannerSpec(
 ))
 
 
+_register(PlannerSpec(
+    "phase-plane", plan_pair_phase_plane, ("gridpoints",),
+    "exact time-optimal bang-bang of the pair, co-contraction chosen by the exact projection (the pair's t_f*)",
+), PAIR_PLANNERS)
+_register(PlannerSpec(
+    "toppra-min-tension", plan_toppra_pair, ("gridpoints", "solver"),
+    "baseline: bang-bang by toppra with the lower tension held at T_min (proved conservative linear rows)",
+), PAIR_PLANNERS)
+_register(PlannerSpec(
+    "ocp", plan_pair_ocp, ("intervals", "smoothing_weight", "cocontraction_weight", "solver", "max_iter"),
+    "the published smooth OCP for the pair: double integrator on s̈, T₂ free at both ends of every interval",
+), PAIR_PLANNERS)
+_register(PlannerSpec(
+    "ocp-jerk", plan_pair_ocp_jerk,
+    ("intervals", "smoothing_weight", "tension_rate_weight", "cocontraction_weight", "solver", "max_iter"),
+    "jerk OCP for the pair: triple integrator on s⃛, T₂ a state with its rate penalized, both torques continuous",
+    smooth=True,
+), PAIR_PLANNERS)
+
+
 def planner_names() -> list[str]:
     return list(PLANNERS)
 
 
+def pair_planner_names() -> list[str]:
+    return list(PAIR_PLANNERS)
+
+
+def _lookup(table: dict[str, PlannerSpec], name: str, what: str) -> PlannerSpec:
+    try:
+        return table[name]
+    except (KeyError, TypeError):
+        raise InvalidParameterError(f"unknown {what} {name!r}; valid: {', '.join(table)}") from None
+
+
 def get_planner(name: str) -> PlannerSpec:
     """The planner called ``name``; raises InvalidParameterError listing the valid names."""
-    try:
-        return PLANNERS[name]
-    except KeyError:
+    return _lookup(PLANNERS, name, "planner")
+
+
+def get_pair_planner(name: str) -> PlannerSpec:
+    """The pair planner called ``name``; raises InvalidParameterError listing the valid names."""
+    return _lookup(PAIR_PLANNERS, name, "pair planner")
+
+
+def _call(spec: PlannerSpec, transition: Any, options: dict[str, Any]):
+    extra = sorted(set(options) - set(spec.options))
+    if extra:
         raise InvalidParameterError(
-            f"unknown planner {name!r}; valid: {', '.join(PLANNERS)}"
-        ) from None
+            f"option(s) {', '.join(extra)} do not apply to method {spec.name!r} "
+            f"(accepted: {', '.join(spec.options) or 'none'})"
+        )
+    return spec.function(transition, **options)
 
 
 def plan(transition: Transition, method: str, **options: Any) -> Trajectory:
     """Plan ``transition`` with the planner ``method``; options it does not accept are refused."""
-    spec = get_planner(method)
-    extra = sorted(set(options) - set(spec.options))
-    if extra:
-        raise InvalidParameterError(
-            f"option(s) {', '.join(extra)} do not apply to method {method!r} "
-            f"(accepted: {', '.join(spec.options) or 'none'})"
-        )
-    return spec.function(transition, **options)
+    return _call(get_planner(method), transition, options)
+
+
+def plan_pair(transition: PairTransition, method: str, **options: Any) -> PairTrajectory:
+    """Plan a pair move with the pair planner ``method``; options it does not accept are refused."""
+    return _call(get_pair_planner(method), transition, options)

@@ -12,7 +12,7 @@ mend — a boundary condition or monotonicity, with every constraint kept — is
 """
 from __future__ import annotations
 
-from typing import Callable
+from typing import Any, Callable
 
 from .errors import PlannerError
 from .trajectory import Trajectory
@@ -27,6 +27,7 @@ def plan_with_backoff(
     margin: float = 0.0,
     max_rounds: int = 8,
     max_margin: float = 0.5,
+    judge: Callable[[Any], Any] = verify,
 ) -> tuple[Trajectory, float, int]:
     """Plan, verify, back off, until the continuous plan keeps every bound.
 
@@ -38,6 +39,9 @@ def plan_with_backoff(
     margin : float — first relative margin ε₀ (≥ 0)
     max_rounds : int — plans tried at most
     max_margin : float — give up once the needed margin reaches this
+    judge : callable — the verifier of the plans (default :func:`~tsa_topp.verify.verify`; the pair
+        planners pass :func:`~tsa_topp.pair.verify.verify_pair`), returning a report with
+        ``feasible``, ``max_violation``, ``tol`` and ``problems``
 
     Returns
     -------
@@ -53,7 +57,7 @@ def plan_with_backoff(
     report = None
     for rounds in range(1, max_rounds + 1):
         traj = plan_at(margin)
-        report = verify(traj)
+        report = judge(traj)
         if report.feasible:
             return traj, margin, rounds
         if report.max_violation <= report.tol:

@@ -18,6 +18,7 @@ from tsa_topp import InvalidParameterError, Limits, TSAParams, TSAToppError, Tra
 from tsa_topp.errors import require_extra
 
 from .. import registry
+from . import pair as pair_cli
 from . import testbed  # options only; the testbed itself is imported when a command runs
 from .report import add_report_arguments, run_report
 
@@ -27,17 +28,20 @@ MM = 1e-3      # m per mm
 MNM = 1e-3     # N·m per mN·m
 
 
-def _add_problem_args(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--from", dest="start_mm", type=float, required=True, metavar="MM",
+def _add_problem_args(p: argparse.ArgumentParser, required: bool = True) -> None:
+    # ``plan`` takes either device: there --from/--to are checked by the command (see _cmd_plan)
+    p.add_argument("--from", dest="start_mm", type=float, required=required, metavar="MM",
                    help="start contraction X_i [mm]")
-    p.add_argument("--to", dest="goal_mm", type=float, required=True, metavar="MM",
+    p.add_argument("--to", dest="goal_mm", type=float, required=required, metavar="MM",
                    help="goal contraction X_f [mm]")
-    p.add_argument("--params", metavar="FILE.toml", help="TSA parameters (and optional limits) file")
+    p.add_argument("--params", metavar="FILE.toml", help="TSA parameters (and optional limits) file "
+                   "(--device pair: a pair file, [pair] and [tsa] or [tsa_1]/[tsa_2])")
     p.add_argument("--torque", type=float, metavar="MNM", help="motor torque bound [mN·m] (default 35)")
     p.add_argument("--speed", type=float, metavar="RAD_S", help="motor speed bound [rad/s] (default 1000)")
     p.add_argument("--tension-min", type=float, metavar="N", help="minimum string tension [N] (default 5)")
-    p.add_argument("--method", default="phase-plane", choices=registry.planner_names(),
-                   help="planner (default phase-plane)")
+    p.add_argument("--method", default="phase-plane",
+                   choices=list(dict.fromkeys(registry.planner_names() + registry.pair_planner_names())),
+                   help=f"planner (default phase-plane); --device pair: {', '.join(registry.pair_planner_names())}")
     p.add_argument("--gridpoints", type=int, metavar="K", help="path grid size (phase-plane, toppra)")
     p.add_argument("--intervals", type=int, metavar="N", help="shooting intervals (ocp, ocp-jerk)")
     p.add_argument("--smoothing", type=float, metavar="W",
@@ -62,8 +66,13 @@ def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="tsa-topp", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True)
     p = sub.add_parser("plan", help="plan one rest-to-rest transition and verify it")
-    _add_problem_args(p)
+    p.add_argument("--device", choices=("single", "pair"), default="single",
+                   help="single: one TSA lifting a payload (--from/--to in mm); pair: the antagonistic pair "
+                        "(--from-deg/--to-deg)")
+    _add_problem_args(p, required=False)
+    pair_cli.add_pair_arguments(p)
     p.add_argument("--export", metavar="FILE.csv", help="write the 1 kHz samples with unit headers")
+    p.set_defaults(parser=p)
     add_report_arguments(sub.add_parser("report", help="run the benchmark (docs/testbed.md), write the report"))
 
     testbed.add_track_arguments(sub.add_parser("track", help="plan, then track it in closed loop on the "
@@ -153,6 +162,18 @@ def plan_record(traj, report) -> dict[str, Any]:
 
 
 def _cmd_plan(args: argparse.Namespace) -> int:
+    single, pair = ("start_mm", "goal_mm"), ("start_deg", "goal_deg", "tension_max")
+    if args.device == "pair":
+        given = [n for n in single if getattr(args, n) is not None]
+        if given:
+            args.parser.error("--from/--to are the single device's contractions [mm]; --device pair takes "
+                              "--from-deg/--to-deg")
+        return pair_cli.run_pair_plan(args, method_options(args))
+    if any(getattr(args, n) is not None for n in pair):
+        args.parser.error("--from-deg/--to-deg/--tension-max apply to --device pair only")
+    missing = [f for n, f in zip(single, ("--from", "--to")) if getattr(args, n) is None]
+    if missing:
+        args.parser.error(f"the following arguments are required: {', '.join(missing)}")
     tr = transition_from_args(args)
     traj = registry.plan(tr, args.method, **method_options(args))
     report = verify(traj)

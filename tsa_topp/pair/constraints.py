@@ -1,0 +1,415 @@
+r"""The pair's constraints and the exact admissible joint acceleration (docs/model.md §6.4).
+
+At a joint angle q, moving at q̇ in direction d, every quantity of E20–E22 is a polynomial in the
+joint acceleration a = q̈ and the string tensions, read off the model functions themselves
+(:func:`joint_nodes`, as :class:`tsa_topp.constraints.PathGrid` does for one string):
+
+    τ_i = μ_i a + c_i + φ_i(T_i),   φ_i(T) = J_i T + k_i T²       (E21; k_i = ½ ∂C/∂θ ≥ 0)
+    T₁ − T₂ = D(a) = γ a + δ                                       (E22; γ = I_q/ρ > 0)
+
+with μ₁ = I ρ/J₁ > 0 and μ₂ = −I ρ/J₂ < 0 (string 2 releases as q grows), c_i the velocity,
+friction and centripetal terms, J_i the string Jacobian. The constraints are |τ_i| ≤ τ_n,i,
+T_min,i ≤ T_i ≤ T_max,i and the speed bound |q̇| ≤ J_i θ̇_n,i / ρ.
+
+The exact projection over the free tension
+------------------------------------------
+At fixed (q, q̇) the admissible set is the (a, T₂) that meet all of these; its projection on a is
+an **interval** [a⁻, a⁺], computed exactly. For T ≥ T_min > 0, φ_i is increasing, so each string's
+own constraints bound its tension to [ℓ_i(a), υ_i(a)] with
+
+    ℓ_i = max(T_min,i, ψ_i(−τ_n,i − μ_i a − c_i)),   υ_i = min(T_max,i, ψ_i(τ_n,i − μ_i a − c_i)),
+
+ψ_i the increasing inverse of φ_i (−∞ where φ_i never reaches the value). A T₂ exists iff
+ℓ₂ ≤ υ₂, ℓ₁ ≤ υ₁, ℓ₂ + D ≤ υ₁ and ℓ₁ − D ≤ υ₂. Since μ₁ > 0 > μ₂ and γ > 0, ℓ₂ and υ₂ rise
+with a, ℓ₁, υ₁ and T − D fall, so each of these conditions is one-sided in a: "ℓ₂ + D ≤ υ₁"
+holds for a ≤ a⁺ and "ℓ₁ − D ≤ υ₂" for a ≥ a⁻. With the min/max inside ℓ and υ split into its
+terms, every bound is the minimum (maximum) of the accelerations at the *corners* where one
+constraint of each string is active, T₁ − T₂ = D(a) tying them:
+
+* both tensions at a bound (T_i = T_min or T_max): a is linear;
+* one tension at a bound, the other string's torque at its limit: a quadratic in that tension,
+  solved on its increasing branch (closed form);
+* both torques at their limits (τ₁ = τ_n,1 with τ₂ = −τ_n,2 for a⁺: the co-contraction corner,
+  where string 2's tension helps its motor untwist): parametrized by one tension T_p, the other
+  tension and a are quadratic in it and the remaining condition H(T_p) = 0 is a quartic; H is
+  convex and increasing on T_p, T_o ≥ T_min, so Newton from the linearized (k = 0) corner converges
+  to it (to rounding in 3 steps; :data:`NEWTON_STEPS` are taken). A corner whose tension would lie
+  below T_min is implied by the corner with that tension at T_min and drops out.
+
+Nothing is linearized: the interval is the exact projection (checked against brute force over a
+(a, T₂) grid in the tests). The same corners give the co-contraction *policies* of the baselines
+(the lower tension held at T_min: :func:`policy_interval`).
+
+Every function evaluates on Python floats (the phase-plane loops) and numpy arrays (any shape,
+broadcast) alike: the arithmetic is written once, the few non-arithmetic steps go through
+:class:`_Ops`.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import NamedTuple
+
+import numpy as np
+
+from .. import model
+from .model import SIDES, string_motion, string_torque, tension_difference
+from .params import PairLimits, PairParams
+
+__all__ = ["JointNodes", "NodeCoeffs", "joint_nodes", "accel_interval", "policy_interval", "lowest_tension",
+           "speed_ceiling", "LimitValues", "NEWTON_STEPS", "POLICIES"]
+
+#: Newton steps on the co-contraction corner's quartic (converged to rounding after 3 on every node
+#: of the tests' moves; the rest cost nothing measurable)
+NEWTON_STEPS = 5
+#: co-contraction choices: "optimal" (the planner's, exact projection) or a policy of a baseline
+POLICIES = ("optimal", "min-tension")
+
+# reference magnitudes for reading off the coefficients (exact for any choice; conditioning only)
+_QD_REF = 10.0    # rad/s
+_QDD_REF = 100.0  # rad/s²
+_T_REF = 10.0     # N
+
+
+class _Ops:
+    """numpy or scalar versions of the few non-arithmetic steps."""
+
+    def __init__(self, scalar: bool):
+        self.scalar = scalar
+
+    def sqrt(self, x):
+        if self.scalar:
+            return math.sqrt(x) if x >= 0.0 else math.nan
+        with np.errstate(invalid="ignore"):
+            return np.sqrt(x)
+
+    def where(self, c, a, b):
+        return (a if c else b) if self.scalar else np.where(c, a, b)
+
+    def fill(self, x, value):
+        """``x`` with NaN replaced by ``value``."""
+        if self.scalar:
+            return value if x != x else x
+        return np.where(np.isnan(x), value, x)
+
+    def minimum(self, *xs):
+        return min(xs) if self.scalar else np.minimum.reduce(np.broadcast_arrays(*xs))
+
+    def maximum(self, *xs):
+        return max(xs) if self.scalar else np.maximum.reduce(np.broadcast_arrays(*xs))
+
+    def argmin(self, *xs):
+        return int(np.argmin(xs)) if self.scalar else np.argmin(np.broadcast_arrays(*xs), axis=0)
+
+    def argmax(self, *xs):
+        return int(np.argmax(xs)) if self.scalar else np.argmax(np.broadcast_arrays(*xs), axis=0)
+
+
+def _ops(*xs) -> _Ops:
+    return _Ops(all(isinstance(x, (float, int)) for x in xs))
+
+
+@dataclass(frozen=True)
+class LimitValues:
+    """The limits of both sides as plain floats (index 0: side 1)."""
+
+    max_torque: tuple[float, float]
+    min_tension: tuple[float, float]
+    max_tension: tuple[float, float]
+    max_speed: tuple[float, float]
+
+    @classmethod
+    def of(cls, limits: PairLimits) -> "LimitValues":
+        s1, s2 = limits.sides
+        return cls((s1.max_torque, s2.max_torque), (s1.min_tension, s2.min_tension),
+                   tuple(float(t) for t in limits.max_tensions), (s1.max_speed, s2.max_speed))
+
+
+class NodeCoeffs(NamedTuple):
+    """Coefficients at one joint speed (floats or arrays): τ_i = mu[i] a + c[i] + J[i] T + k[i] T²,
+    T₁ − T₂ = gam a + dlt."""
+
+    mu: tuple
+    c: tuple
+    J: tuple
+    k: tuple
+    gam: object
+    dlt: object
+
+
+@dataclass(frozen=True)
+class JointNodes:
+    """Coefficients of E21–E22 at joint angles ``q`` for one direction of motion.
+
+    Attributes (arrays of shape (K,), per string shape (2, K))
+    ----------
+    q : joint angles [rad]; direction : friction sign d of the move
+    mu : ∂τ_i/∂q̈ [N·m·s²/rad]; c0, c1, c2 : τ_i at T = 0, q̈ = 0 is c0 + c1 q̇ + c2 q̇² [N·m]
+    J, k : φ_i(T) = J_i T + k_i T² [m/rad, m/(N·rad)]
+    gam, d0, d1 : T₁ − T₂ = gam q̈ + d0 + d1 q̇ [N]
+    jacobian : string Jacobians J_i(X_i) of the speed bound [m/rad]
+    """
+
+    q: np.ndarray
+    direction: float
+    mu: np.ndarray
+    c0: np.ndarray
+    c1: np.ndarray
+    c2: np.ndarray
+    J: np.ndarray
+    k: np.ndarray
+    gam: np.ndarray
+    d0: np.ndarray
+    d1: np.ndarray
+    jacobian: np.ndarray
+
+    def at(self, qd, index=slice(None)) -> NodeCoeffs:
+        """Coefficients at joint speed ``qd`` (broadcast against the nodes ``index``)."""
+        c = tuple(self.c0[i, index] + (self.c1[i, index] + self.c2[i, index] * qd) * qd for i in (0, 1))
+        return NodeCoeffs(tuple(self.mu[:, index]), c, tuple(self.J[:, index]), tuple(self.k[:, index]),
+                          self.gam[index], self.d0[index] + self.d1[index] * qd)
+
+    def scalars(self) -> list[tuple]:
+        """Per node: the float coefficients (mu, c0, c1, c2, J, k, gam, d0, d1) for fast loops."""
+        cols = [self.mu[0], self.mu[1], self.c0[0], self.c0[1], self.c1[0], self.c1[1], self.c2[0], self.c2[1],
+                self.J[0], self.J[1], self.k[0], self.k[1], self.gam, self.d0, self.d1]
+        return list(zip(*(c.tolist() for c in cols)))
+
+
+def node_at(data: tuple, qd: float) -> NodeCoeffs:
+    """:meth:`JointNodes.at` for one node of :meth:`JointNodes.scalars` on floats."""
+    mu1, mu2, a1, a2, b1, b2, e1, e2, J1, J2, k1, k2, gam, d0, d1 = data
+    return NodeCoeffs((mu1, mu2), (a1 + (b1 + e1 * qd) * qd, a2 + (b2 + e2 * qd) * qd), (J1, J2), (k1, k2),
+                      gam, d0 + d1 * qd)
+
+
+def joint_nodes(pp: PairParams, q, direction: float) -> JointNodes:
+    """Read the coefficients of :class:`JointNodes` off the model functions at angles ``q``."""
+    q = np.atleast_1d(np.asarray(q, dtype=float))
+    v, a, T = _QD_REF, _QDD_REF, _T_REF
+    per = {name: np.empty((2, q.size)) for name in ("mu", "c0", "c1", "c2", "J", "k", "jac")}
+    for i, p in enumerate(pp.strings):
+        sign = SIDES[i] * direction
+
+        def tau(qd, qdd, tension):
+            return np.asarray(string_torque(p, *string_motion(pp, i + 1, q, qd, qdd), tension, sign), dtype=float)
+
+        t00, tp, tm, ta = tau(0.0, 0.0, 0.0), tau(v, 0.0, 0.0), tau(-v, 0.0, 0.0), tau(0.0, a, 0.0)
+        tTp, tTm = tau(0.0, 0.0, T), tau(0.0, 0.0, -T)
+        per["c0"][i], per["c1"][i], per["c2"][i] = t00, (tp - tm) / (2 * v), (tp + tm - 2 * t00) / (2 * v * v)
+        per["mu"][i] = (ta - t00) / a
+        per["J"][i], per["k"][i] = (tTp - tTm) / (2 * T), (tTp + tTm - 2 * t00) / (2 * T * T)
+        per["jac"][i] = model.jacobian(p, string_motion(pp, i + 1, q, 0.0, 0.0)[0])
+
+    def diff(qd, qdd):
+        return np.asarray(tension_difference(pp, q, qd, qdd, direction), dtype=float) + 0.0 * q
+
+    D0 = diff(0.0, 0.0)
+    return JointNodes(q, float(direction), per["mu"], per["c0"], per["c1"], per["c2"], per["J"], per["k"],
+                      (diff(0.0, a) - D0) / a, D0, (diff(v, 0.0) - diff(-v, 0.0)) / (2 * v), per["jac"])
+
+
+def speed_ceiling(nodes: JointNodes, pp: PairParams, limits: PairLimits) -> np.ndarray:
+    """|q̇| ≤ min_i J_i θ̇_n,i / ρ at the nodes [rad/s], shape (K,) (E13 per motor, J multiplied)."""
+    lv = LimitValues.of(limits)
+    return np.min(nodes.jacobian * np.array(lv.max_speed)[:, None], axis=0) / pp.pulley_radius
+
+
+# --------------------------------------------------------------------------- corners
+def _phi(n: NodeCoeffs, i: int, T):
+    return (n.J[i] + n.k[i] * T) * T
+
+
+def _psi(o: _Ops, n: NodeCoeffs, i: int, value):
+    """Increasing inverse of φ_i: T with J T + k T² = value; NaN where none."""
+    return 2.0 * value / (n.J[i] + o.sqrt(n.J[i] * n.J[i] + 4.0 * n.k[i] * value))
+
+
+def _root(o: _Ops, alpha, beta, gamma0):
+    """Root of α x² + β x + γ₀ = 0 on the increasing branch (α ≥ 0, β > 0); NaN where none."""
+    return -2.0 * gamma0 / (beta + o.sqrt(beta * beta - 4.0 * alpha * gamma0))
+
+
+def _both_tensions(n: NodeCoeffs, T1, T2):
+    """a with T₁, T₂ given (E22 inverted)."""
+    return (T1 - T2 - n.dlt) / n.gam
+
+
+def _single(n: NodeCoeffs, i: int, tau, T):
+    """a where τ_i = ``tau`` at tension T (string i alone; τ_i is affine in a)."""
+    return (tau - n.c[i] - _phi(n, i, T)) / n.mu[i]
+
+
+def _tension_torque(o: _Ops, n: NodeCoeffs, f: int, tau, T_other, tmin_f=None):
+    """a at the corner τ_f = ``tau`` with the other string's tension fixed at ``T_other``.
+
+    T_f solves k_f T² + (J_f + |μ_f|/γ) T + c_f − τ − |μ_f| (T_other + e_f δ)/γ = 0 (increasing
+    root). With ``tmin_f`` (a torque *lower* bound, whose inverse may fall below T_min) a corner
+    with T_f < T_min,f is implied by T_f = T_min,f: NaN is returned, as where no root exists.
+    """
+    e, mu = SIDES[f], abs(n.mu[f]) if o.scalar else np.abs(n.mu[f])
+    Tf = _root(o, n.k[f], n.J[f] + mu / n.gam, n.c[f] - tau - mu * (T_other + e * n.dlt) / n.gam)
+    a = e * (Tf - T_other - e * n.dlt) / n.gam
+    if tmin_f is None:
+        return a
+    return o.where(Tf >= tmin_f, a, math.nan)
+
+
+def _torque_torque(o: _Ops, n: NodeCoeffs, p: int, tau_p, tau_o, tmin_p, tmin_o, a_best=None):
+    """a at the corner where both torques are at a limit (τ_p = ``tau_p``, τ_o = ``tau_o``).
+
+    Parametrized by T_p: a(T_p) = (τ_p − c_p − φ_p(T_p))/μ_p, T_o = T_p + e_o (γ a + δ) and
+    H(T_p) = μ_o a + c_o + φ_o(T_o) − τ_o, convex and increasing for T_p ≥ T_min,p, T_o ≥ T_min,o.
+    NaN where H ≥ 0 already at the start of that domain (the corner is implied by the ones with a
+    tension at T_min). ``a_best`` (floats only): the bound the other corners give; NaN, without the
+    Newton solve, when the corner does not cut it (H ≤ 0 at the T_p that puts τ_p at its limit there).
+    """
+    oi = 1 - p
+    e_o = SIDES[oi]
+    g = e_o * n.gam / n.mu[p]  # < 0: T_o = κ T_p² + λ T_p + ν
+    base = g * (tau_p - n.c[p]) + e_o * n.dlt
+    kappa, lam = -g * n.k[p], 1.0 - g * n.J[p]
+    start = o.maximum(tmin_p, o.fill(_root(o, kappa, lam, base - tmin_o), -math.inf))
+    # the k = 0 corner: H is then linear in T_p
+    slope = -n.mu[oi] * n.J[p] / n.mu[p] + n.J[oi] * (1.0 - g * n.J[p])
+    icpt = n.mu[oi] * (tau_p - n.c[p]) / n.mu[p] + n.c[oi] + n.J[oi] * base - tau_o
+
+    def H(Tp):
+        a = (tau_p - n.c[p] - _phi(n, p, Tp)) / n.mu[p]
+        To = Tp + e_o * (n.gam * a + n.dlt)
+        da = -(n.J[p] + 2.0 * n.k[p] * Tp) / n.mu[p]
+        value = n.mu[oi] * a + n.c[oi] + _phi(n, oi, To) - tau_o
+        deriv = n.mu[oi] * da + (n.J[oi] + 2.0 * n.k[oi] * To) * (1.0 + e_o * n.gam * da)
+        return value, deriv, a
+
+    h0 = H(start)[0]
+    if o.scalar and not h0 < 0.0:
+        return math.nan
+    if a_best is not None and math.isfinite(a_best):
+        Tp = _psi(o, n, p, tau_p - n.c[p] - n.mu[p] * a_best)
+        if not Tp >= start or H(Tp)[0] <= 0.0:
+            return math.nan
+    Tp = o.maximum(start, -icpt / slope)
+    for _ in range(NEWTON_STEPS):
+        value, deriv, _ = H(Tp)
+        step = value / deriv
+        Tp = Tp - step
+        if o.scalar and abs(step) <= 1e-14 * Tp:
+            break
+    return o.where(h0 < 0.0, H(Tp)[2], math.nan)
+
+
+# --------------------------------------------------------------------------- intervals
+def _upper_candidates(o: _Ops, n: NodeCoeffs, lv: LimitValues):
+    tn, tmin, tmax = lv.max_torque, lv.min_tension, lv.max_tension
+    inf = math.inf
+    out = [
+        (_single(n, 0, tn[0], tmin[0]), -inf, "torque_1 <= max_torque_1 with string 1 at min_tension_1"),
+        (_tension_torque(o, n, 0, tn[0], tmin[1]), -inf, "torque_1 <= max_torque_1 with string 2 at min_tension_2"),
+    ]
+    if math.isfinite(tmax[1]):
+        out.append((_single(n, 1, -tn[1], tmax[1]), inf, "torque_2 >= -max_torque_2 with string 2 at max_tension_2"))
+    if math.isfinite(tmax[0]):
+        out += [(_both_tensions(n, tmax[0], tmin[1]), inf, "tension_1 <= max_tension_1 with string 2 at min_tension_2"),
+                (_tension_torque(o, n, 1, -tn[1], tmax[0], tmin[1]), inf,
+                 "torque_2 >= -max_torque_2 with string 1 at max_tension_1")]
+    best = _reduce(o, out, upper=True) if o.scalar else None
+    out.append((_torque_torque(o, n, 1, -tn[1], tn[0], tmin[1], tmin[0], best), inf,
+                "torque_1 <= max_torque_1 and torque_2 >= -max_torque_2 (co-contraction)"))
+    return out
+
+
+def _lower_candidates(o: _Ops, n: NodeCoeffs, lv: LimitValues):
+    tn, tmin, tmax = lv.max_torque, lv.min_tension, lv.max_tension
+    inf = math.inf
+    out = [
+        (_single(n, 1, tn[1], tmin[1]), inf, "torque_2 <= max_torque_2 with string 2 at min_tension_2"),
+        (_tension_torque(o, n, 1, tn[1], tmin[0]), inf, "torque_2 <= max_torque_2 with string 1 at min_tension_1"),
+    ]
+    if math.isfinite(tmax[0]):
+        out.append((_single(n, 0, -tn[0], tmax[0]), -inf, "torque_1 >= -max_torque_1 with string 1 at max_tension_1"))
+    if math.isfinite(tmax[1]):
+        out += [(_both_tensions(n, tmin[0], tmax[1]), -inf, "tension_2 <= max_tension_2 with string 1 at min_tension_1"),
+                (_tension_torque(o, n, 0, -tn[0], tmax[1], tmin[0]), -inf,
+                 "torque_1 >= -max_torque_1 with string 2 at max_tension_2")]
+    best = _reduce(o, out, upper=False) if o.scalar else None
+    out.append((_torque_torque(o, n, 0, -tn[0], tn[1], tmin[0], tmin[1], best), -inf,
+                "torque_2 <= max_torque_2 and torque_1 >= -max_torque_1 (co-contraction)"))
+    return out
+
+
+def _policy_candidates(o: _Ops, n: NodeCoeffs, lv: LimitValues):
+    """(upper, lower) candidates when the lower tension is held at T_min: T₂ = max(T_min,2, T_min,1 − D)."""
+    tn, tmin, tmax = lv.max_torque, lv.min_tension, lv.max_tension
+    inf = math.inf
+    switch = _both_tensions(n, tmin[0], tmin[1])  # a where both strings sit at T_min
+    # τ₂ ≥ −τ_n,2 (falls with a): on the T₂ = T_min,2 branch (a ≥ switch) or on T₁ = T_min,1
+    tau2_sw = n.mu[1] * switch + n.c[1] + _phi(n, 1, tmin[1])
+    up_2 = o.where(tau2_sw >= -tn[1], _single(n, 1, -tn[1], tmin[1]), _tension_torque(o, n, 1, -tn[1], tmin[0]))
+    tau1_sw = n.mu[0] * switch + n.c[0] + _phi(n, 0, tmin[0])
+    lo_1 = o.where(tau1_sw <= -tn[0], _tension_torque(o, n, 0, -tn[0], tmin[1]), _single(n, 0, -tn[0], tmin[0]))
+    upper = [
+        (_single(n, 0, tn[0], tmin[0]), -inf, "torque_1 <= max_torque_1 with string 1 at min_tension_1"),
+        (_tension_torque(o, n, 0, tn[0], tmin[1]), -inf, "torque_1 <= max_torque_1 with string 2 at min_tension_2"),
+        (up_2, inf, "torque_2 >= -max_torque_2 with the lower tension at its minimum"),
+    ]
+    lower = [
+        (_single(n, 1, tn[1], tmin[1]), inf, "torque_2 <= max_torque_2 with string 2 at min_tension_2"),
+        (_tension_torque(o, n, 1, tn[1], tmin[0]), inf, "torque_2 <= max_torque_2 with string 1 at min_tension_1"),
+        (lo_1, -inf, "torque_1 >= -max_torque_1 with the lower tension at its minimum"),
+    ]
+    if math.isfinite(tmax[0]):
+        upper.append((_both_tensions(n, tmax[0], tmin[1]), inf, "tension_1 <= max_tension_1"))
+    if math.isfinite(tmax[1]):
+        lower.append((_both_tensions(n, tmin[0], tmax[1]), -inf, "tension_2 <= max_tension_2"))
+    return upper, lower
+
+
+def _reduce(o: _Ops, candidates, upper: bool):
+    values = [o.fill(v, nan_as) for v, nan_as, _ in candidates]
+    return o.minimum(*values) if upper else o.maximum(*values)
+
+
+def _candidates(o: _Ops, n: NodeCoeffs, lv: LimitValues, policy: str):
+    if policy == "optimal":
+        return _upper_candidates(o, n, lv), _lower_candidates(o, n, lv)
+    return _policy_candidates(o, n, lv)
+
+
+def accel_interval(n: NodeCoeffs, lv: LimitValues, policy: str = "optimal"):
+    """Exact admissible joint acceleration [a⁻, a⁺] [rad/s²] at the coefficients ``n``.
+
+    ``policy`` "optimal": the projection over the free tension (module docstring); "min-tension":
+    the lower tension held at T_min (the baseline's co-contraction). Empty where a⁻ > a⁺.
+    Floats in, floats out (the phase-plane loops); arrays broadcast.
+    """
+    o = _ops(n.gam, n.dlt)
+    upper, lower = _candidates(o, n, lv, policy)
+    return _reduce(o, lower, upper=False), _reduce(o, upper, upper=True)
+
+
+def binding(n: NodeCoeffs, lv: LimitValues, upper: bool, policy: str = "optimal") -> str:
+    """Which corner sets a⁺ (``upper``) or a⁻ at one node (floats), for error messages."""
+    o = _Ops(True)
+    cands = _candidates(o, n, lv, policy)[0 if upper else 1]
+    values = [o.fill(v, nan_as) for v, nan_as, _ in cands]
+    j = o.argmin(*values) if upper else o.argmax(*values)
+    return cands[j][2]
+
+
+def lowest_tension(n: NodeCoeffs, lv: LimitValues, a, policy: str = "optimal", which: bool = False):
+    """The free tension T₂ [N] a plan uses at acceleration ``a``: the lowest admissible one (the
+    least co-contraction that meets every constraint) or the policy's (T₂ = max(T_min,2, T_min,1 − D)).
+
+    With ``which``, also the index of the lower bound that sets it (0: T₂ = T_min,2, 1: T₁ = T_min,1,
+    2: τ₂ = −τ_n,2, 3: τ₁ = −τ_n,1): T₂ is smooth in the state where that index does not change.
+    """
+    o = _ops(n.gam, n.dlt, a)
+    tmin, tn = lv.min_tension, lv.max_torque
+    D = n.gam * a + n.dlt
+    terms = [tmin[1] + 0.0 * D, tmin[0] - D]
+    if policy == "optimal":
+        A2, A1 = n.mu[1] * a + n.c[1], n.mu[0] * a + n.c[0]
+        terms += [o.fill(_psi(o, n, 1, -tn[1] - A2), -math.inf), o.fill(_psi(o, n, 0, -tn[0] - A1), -math.inf) - D]
+    value = o.maximum(*terms)
+    return (value, o.argmax(*terms)) if which else value

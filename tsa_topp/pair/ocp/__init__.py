@@ -1,0 +1,15 @@
+"""The pair's smooth time-optimal OCPs (docs/model.md §6.5): problem statement, transcription, solve, sweep.
+
+- :mod:`.problem` — what is optimized (variants, weights, units)
+- :mod:`.transcription` — multiple shooting into one CasADi nlpsol, built once
+- :mod:`.planner` — warm start, back-off loop, :func:`plan_pair_ocp`, :func:`plan_pair_ocp_jerk`
+- :mod:`.pareto` — the w_x sweep (Pareto front t_f vs jerk)
+"""
+from __future__ import annotations
+
+from .pareto import pair_jerk_metrics, pair_pareto_sweep
+from .planner import PairOCPPlanner, get_pair_planner, pair_initial_guess, plan_pair_ocp, plan_pair_ocp_jerk
+from .problem import DEFAULT_SMOOTHING, PairOCPProblem
+
+__all__ = ["PairOCPPlanner", "PairOCPProblem", "get_pair_planner", "pair_initial_guess", "plan_pair_ocp",
+           "plan_pair_ocp_jerk", "DEFAULT_SMOOTHING", "pair_pareto_sweep", "pair_jerk_metrics"]

@@ -1,0 +1,91 @@
+r"""The pair's smooth time-optimal OCPs as a problem statement (docs/model.md §6.5), independent of
+their transcription.
+
+As for the single device (:mod:`tsa_topp.ocp.problem`), two variants differ in the order of the
+integrator chain on the path parameter s(t) of q = q_i + s Δq; in both, the free tension T₂ is a
+decision variable (E22 then fixes T₁):
+
+* ``"ocp"`` (the published formulation): state (s, ṡ), control s̈ piecewise constant on N equal
+  time intervals, and T₂ at both ends of every interval (so a plan can co-contract exactly where
+  the phase plane's corners ask for it; T₂ may jump at a break, as s̈ and the torques do). Cost
+
+      J = t_f + w_x ∫₀¹ Ẍ² ds + w_c ∫ T₂ dt           (Ẍ = ρ Δq s̈, the strings' acceleration)
+
+* ``"ocp-jerk"``: state (s, ṡ, s̈, T₂), control (s⃛, Ṫ₂), s̈ = 0 at both ends. T₂ is continuous
+  (piecewise linear), so both torques are continuous from rest to rest; its rate is penalized:
+
+      J = t_f + w_x ∫ X⃛² dt + w_T ∫ Ṫ₂² dt + w_c ∫ T₂ dt
+
+w_x acts in string space (X = ρ q: the same units, s⁵/m² or s⁶/m², as the single device's), w_T
+in s²/N². w_c [1/N] is a tie-breaker: where the constraints leave T₂ free it picks the least
+co-contraction (∫ T₂ dt ≡ ∫ T₁ dt + a constant of the motion); its default 1e-6 1/N moves t_f by
+< 1e-6 relative (the cost of a 10 N co-contraction over 0.1 s is 1e-6 s).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from ...checks import require_instance, require_int
+from ...errors import InvalidParameterError
+from ...ocp.problem import MIN_INTERVALS, VARIANTS, check_weight
+from ..params import PairLimits, PairParams
+
+__all__ = ["PairOCPProblem", "VARIANTS", "SOLVERS", "DEFAULT_SMOOTHING", "DEFAULT_TENSION_RATE_WEIGHT",
+           "DEFAULT_COCONTRACTION_WEIGHT", "check_weight"]
+
+SOLVERS = ("ipopt",)
+
+#: Default string-space smoothing w_x per variant. ``ocp``: the pure time-optimal problem, as for the
+#: single device. ``ocp-jerk``: the knee of the Pareto sweep on the reference move (−45° → +45°,
+#: N = 100; tests/tsa_topp/pair/test_ocp.py measures it): the smoothest plan within 5 % of t_f*.
+DEFAULT_SMOOTHING = {"ocp": 0.0, "ocp-jerk": 4e-7}
+#: w_T [s²/N²] of the jerk variant: keeps Ṫ₂ bounded where the constraints leave it free
+DEFAULT_TENSION_RATE_WEIGHT = 1e-9
+#: w_c [1/N]: the least-co-contraction tie-breaker of both variants
+DEFAULT_COCONTRACTION_WEIGHT = 1e-6
+
+
+@dataclass(frozen=True)
+class PairOCPProblem:
+    """What is built once: the pair, its limits, the grid and the variant.
+
+    Parameters
+    ----------
+    params : PairParams
+    limits : PairLimits — the bounds imposed at the nodes (a back-off margin tightens them at solve time)
+    intervals : int — N equal shooting intervals (≥ 10)
+    variant : str — ``"ocp"`` or ``"ocp-jerk"``
+    solver : str — ``"ipopt"``
+    """
+
+    params: PairParams
+    limits: PairLimits
+    intervals: int
+    variant: str
+    solver: str = "ipopt"
+
+    def __post_init__(self) -> None:
+        require_instance("params", self.params, PairParams)
+        require_instance("limits", self.limits, PairLimits)
+        require_int("intervals", self.intervals, MIN_INTERVALS)
+        if self.variant not in VARIANTS:
+            raise InvalidParameterError(f"pair OCP variant {self.variant!r} unknown; valid: {', '.join(VARIANTS)}")
+        if self.solver not in SOLVERS:
+            raise InvalidParameterError(f"pair OCP solver {self.solver!r} unknown; valid: {', '.join(SOLVERS)}")
+
+    @property
+    def order(self) -> int:
+        """Order of the integrator chain on s (2 or 3)."""
+        return VARIANTS[self.variant]
+
+
+def check_weights(smoothing: float, tension_rate: float, cocontraction: float) -> tuple[float, float, float]:
+    """The three weights as floats (InvalidParameterError naming the bad one)."""
+    out = []
+    for name, w in (("smoothing_weight", smoothing), ("tension_rate_weight", tension_rate),
+                    ("cocontraction_weight", cocontraction)):
+        try:
+            out.append(check_weight(w))
+        except InvalidParameterError as exc:
+            raise InvalidParameterError(str(exc).replace("smoothing_weight", name)) from None
+    return out[0], out[1], out[2]

@@ -1,0 +1,352 @@
+r"""Exact phase-plane time-optimal plan of the pair (bang-bang): the pair's reference t_f*.
+
+The joint moves along q(s) = q_i + s Δq; at every (s, ṡ) the admissible s̈ is the exact projection
+over the free tension of :mod:`tsa_topp.pair.constraints` (q̈ = Δq s̈, q̇ = Δq ṡ), the speed
+ceiling is ṡ ≤ min_i J_i θ̇_n,i / (ρ |Δq|). Reachability on a grid s_k in the (s, x = ṡ²) plane,
+s̈ = u_k constant per interval and inside the exact interval at both of its ends, x at the nodes
+under x_max = min(ṡ_max², MVC) — the algorithm of :mod:`tsa_topp.phase_plane`:
+
+1. backward pass: the largest x_k from which rest at the goal is reachable (maximal deceleration,
+   fixed-point iteration on the interval's lower end);
+2. forward pass from rest at the start (maximal acceleration), roofed by the backward curve.
+
+The grid is uniform in the motors' total rotation |θ₁ − θ₁(0)| + |θ₂ − θ₂(0)| (fine where either
+string is near zero twist, where J → 0), the first and last intervals split geometrically.
+
+The free tension of the plan is, at both ends of every interval, the lowest that meets every
+constraint with that interval's s̈ (:func:`~tsa_topp.pair.constraints.lowest_tension`): the
+least co-contraction the motion needs; at the acceleration bound it is the corner's tension, the
+only admissible one. T₂ is the quadratic in time through its values at both ends and the middle
+of each piece (it may jump at a break, as the torques of a bang-bang plan do). That tension is
+smooth in the state except where the constraint that sets it changes (a kink, e.g. where string 1
+reaches T_min on the deceleration arc): a piece holding such a switch is split there first
+(bisection in time), so no polynomial straddles a kink. Measured on the reference move at K = 1000:
+a linear T₂ let T₁ = T₂ + ΔT dip 1.8e-4 below T_min (the gravity torque's curvature over the long
+pieces leaving rest), a quadratic straddling the kinks 4.7e-4; split and quadratic, the plan keeps
+every bound within the single device's first back-off. Between nodes nothing is imposed: :func:`plan_pair_phase_plane` lets
+:func:`~tsa_topp.pair.verify.verify_pair` judge the plan and backs the limits off past the measured
+excess (:func:`tsa_topp.backoff.plan_with_backoff`), as the single device's phase plane does.
+
+``policy="min-tension"`` plans the baseline's co-contraction instead (the lower tension held at
+T_min, exact, no linearization): the time limit of that policy, which the toppra baseline
+approaches from above.
+"""
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from .. import model
+from ..backoff import plan_with_backoff
+from ..checks import require_instance, require_int
+from ..errors import InfeasibleTransitionError, InvalidParameterError
+from .constraints import (POLICIES, LimitValues, accel_interval, binding, joint_nodes, lowest_tension, node_at,
+                          speed_ceiling)
+from .model import string_motion
+from .params import PairLimits
+from .trajectory import PairTrajectory
+from .transition import PairTransition, angle_text
+from .verify import verify_pair
+
+__all__ = ["PairTimeScaling", "PairProfile", "pair_profile", "plan_pair_phase_plane", "rotation_grid",
+           "profile_to_pair_trajectory", "DEFAULT_GRIDPOINTS"]
+
+DEFAULT_GRIDPOINTS = 1000
+_END_SPLITS = 12
+_FORWARD_ITERATIONS = 3
+_FIXED_POINT_ITERATIONS = 30
+_MAX_MARGIN_ROUNDS = 8
+#: first back-off: the single device's measured rest-leaving excess (tsa_topp.phase_plane)
+_INITIAL_MARGIN = 3e-5
+
+
+def rotation_grid(transition: PairTransition, intervals: int, end_splits: int = _END_SPLITS) -> np.ndarray:
+    """Path parameters uniform in the motors' total rotation, the end intervals halved
+    ``end_splits`` times more; shape (intervals + 1 + 2 end_splits,), s_0 = 0, s_end = 1."""
+    pp = transition.params
+    fine = np.linspace(0.0, 1.0, 16 * intervals + 1)
+    q = transition.start + fine * transition.delta
+    total = np.zeros_like(fine)
+    for i, p in enumerate(pp.strings, 1):
+        theta = model.theta_of_x(p, string_motion(pp, i, q, 0.0, 0.0)[0])
+        total += np.abs(theta - theta[0])
+    s = np.interp(np.linspace(0.0, total[-1], intervals + 1), total, fine)
+    frac = 0.5 ** np.arange(end_splits, 0, -1)
+    head, tail = s[0] + (s[1] - s[0]) * frac, s[-1] - (s[-1] - s[-2]) * frac[::-1]
+    s = np.concatenate([s[:1], head, s[1:-1], tail, s[-1:]])
+    s[0], s[-1] = 0.0, 1.0
+    return s
+
+
+class PairTimeScaling:
+    """The pair's constraints on one path grid: the speed ceiling and the exact s̈ interval.
+
+    Parameters
+    ----------
+    transition : PairTransition
+    s : ndarray, shape (K,) — path parameters
+    limits : PairLimits, optional — overrides ``transition.limits`` (back-off margins)
+    policy : str — "optimal" (the free tension chosen, exact projection) or "min-tension"
+    """
+
+    def __init__(self, transition: PairTransition, s: np.ndarray, limits: PairLimits | None = None,
+                 policy: str = "optimal"):
+        if policy not in POLICIES:
+            raise InvalidParameterError(f"co-contraction policy {policy!r} unknown; valid: {', '.join(POLICIES)}")
+        self.transition, self.policy = transition, policy
+        self.limits = transition.limits if limits is None else limits
+        self.s = np.asarray(s, dtype=float)
+        self.q = transition.start + self.s * transition.delta
+        self.nodes = joint_nodes(transition.params, self.q, transition.direction)
+        self.lv = LimitValues.of(self.limits)
+        self._node = self.nodes.scalars()
+
+    def sd_max(self) -> np.ndarray:
+        """Speed ceiling ṡ_max at the nodes, shape (K,)."""
+        return speed_ceiling(self.nodes, self.transition.params, self.limits) / abs(self.transition.delta)
+
+    def _to_path(self, lo, hi):
+        dq = self.transition.delta
+        return (lo / dq, hi / dq) if dq > 0 else (hi / dq, lo / dq)
+
+    def accel_bounds(self, sd, index=slice(None)):
+        """Exact (lo, hi) of s̈ at (s[index], sd), arrays; lo > hi where empty."""
+        dq = self.transition.delta
+        return self._to_path(*accel_interval(self.nodes.at(dq * np.asarray(sd, dtype=float), index), self.lv,
+                                             self.policy))
+
+    def node_bounds(self, k: int, sd: float) -> tuple[float, float]:
+        """:meth:`accel_bounds` at node ``k`` on floats (the reachability loops)."""
+        dq = self.transition.delta
+        return self._to_path(*accel_interval(node_at(self._node[k], dq * sd), self.lv, self.policy))
+
+    def binding(self, k: int, sd: float, upper: bool = True) -> str:
+        """The corner that sets the upper (or lower) s̈ bound at node ``k``, named by its limits."""
+        dq = self.transition.delta
+        return binding(node_at(self._node[k], dq * sd), self.lv, upper == (dq > 0), self.policy)
+
+    def tension(self, s, sd, sdd, which: bool = False):
+        """The plan's free tension T₂ [N] at path states (s, ṡ, s̈) (arrays, any s in [0, 1]): the
+        least co-contraction that meets every constraint, or the policy's (``which``: with the index
+        of the constraint that sets it, :func:`~tsa_topp.pair.constraints.lowest_tension`)."""
+        tr = self.transition
+        nodes = joint_nodes(tr.params, tr.start + np.asarray(s, dtype=float) * tr.delta, tr.direction)
+        return lowest_tension(nodes.at(tr.delta * np.asarray(sd, dtype=float)), self.lv,
+                              tr.delta * np.asarray(sdd, dtype=float), self.policy, which)
+
+    def where(self, k: int) -> str:
+        return f"q = {angle_text(float(self.q[k]))} (s = {self.s[k]:.4f})"
+
+
+@dataclass(frozen=True)
+class PairProfile:
+    """The discrete time-optimal profile of a pair move (arrays as :class:`tsa_topp.PhasePlaneProfile`),
+    with the limits and co-contraction policy it was planned under (the free tension follows from them)."""
+
+    s: np.ndarray
+    sd: np.ndarray
+    sdd: np.ndarray
+    dt: np.ndarray
+    sd_ceiling: np.ndarray
+    sd_backward: np.ndarray
+    limits: PairLimits
+    policy: str
+
+    @property
+    def duration(self) -> float:
+        return float(np.sum(self.dt))
+
+
+def _roof(ts: PairTimeScaling) -> np.ndarray:
+    """x_max per node: the speed ceiling squared, lowered to the MVC where the interval empties."""
+    x_ceil = ts.sd_max() ** 2
+    lo, hi = ts.accel_bounds(0.0)
+    bad = np.flatnonzero(~(lo <= hi))
+    if bad.size:
+        k = int(bad[0])
+        raise InfeasibleTransitionError(
+            f"no admissible acceleration at rest at {ts.where(k)}: "
+            f"{ts.binding(k, 0.0, upper=True)} leaves none that {ts.binding(k, 0.0, upper=False)} allows")
+    lo, hi = ts.accel_bounds(np.sqrt(x_ceil))
+    idx = np.flatnonzero(~(lo <= hi))
+    if idx.size:
+        a, b = np.zeros(idx.size), x_ceil[idx]
+        for _ in range(60):
+            mid = 0.5 * (a + b)
+            lo, hi = ts.accel_bounds(np.sqrt(mid), idx)
+            ok = lo <= hi
+            a, b = np.where(ok, mid, a), np.where(ok, b, mid)
+        x_ceil = x_ceil.copy()
+        x_ceil[idx] = a
+    return x_ceil
+
+
+def reachability(ts: PairTimeScaling, x_max: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Backward then forward pass on ``ts`` under the roof ``x_max``: (x forward, u per interval,
+    x backward). Works for any object with ``s``, ``node_bounds(k, sd)``, ``binding`` and ``where``."""
+    s = ts.s
+    K = s.size - 1
+    ds_k = np.diff(s)
+    bounds = ts.node_bounds
+    xb = np.empty(K + 1)
+    xb[K] = 0.0
+    for k in range(K - 1, -1, -1):
+        ds, xn = ds_k[k], xb[k + 1]
+        lo_next = bounds(k + 1, math.sqrt(xn))[0]
+        x = min(xn, x_max[k])
+        for _ in range(_FIXED_POINT_ITERATIONS):
+            u = max(bounds(k, math.sqrt(max(x, 0.0)))[0], lo_next)
+            x_new = min(xn - 2.0 * u * ds, x_max[k])
+            converged = abs(x_new - x) <= 1e-12 * xn
+            x = x_new
+            if converged:
+                break
+        if not x >= 0.0:
+            raise InfeasibleTransitionError(
+                f"cannot decelerate to rest at the goal: controllable set empty at {ts.where(k)}; the "
+                f"minimum admissible s̈ there is {u:.4g} 1/s², set by {ts.binding(k, math.sqrt(max(x_max[k], 0.0)), False)}")
+        xb[k] = x
+    xf = np.empty(K + 1)
+    u_k = np.empty(K)
+    xf[0] = 0.0
+    for k in range(K):
+        ds, x0 = ds_k[k], xf[k]
+        lo0, hi0 = bounds(k, math.sqrt(x0))
+        u = min(hi0, (xb[k + 1] - x0) / (2.0 * ds))
+        for _ in range(_FORWARD_ITERATIONS):
+            x1 = max(x0 + 2.0 * u * ds, 0.0)
+            u = min(u, bounds(k + 1, math.sqrt(x1))[1])
+        if u < lo0 - 1e-6 * max(1.0, abs(lo0)):
+            raise InfeasibleTransitionError(
+                f"forward pass left the controllable set at {ts.where(k)}: s̈ = {u:.4g} below its minimum "
+                f"{lo0:.4g} 1/s², set by {ts.binding(k, math.sqrt(x0), False)}")
+        x1 = x0 + 2.0 * u * ds
+        if x1 < -1e-12 * max(x0, 1.0):
+            raise InfeasibleTransitionError(
+                f"the motion stalls before {ts.where(k + 1)}: the largest admissible s̈ there is {u:.4g} 1/s² "
+                f"< 0, set by {ts.binding(k + 1, math.sqrt(x0), True)}")
+        x1 = max(x1, 0.0)
+        u_k[k] = (x1 - x0) / (2.0 * ds)
+        xf[k + 1] = x1
+    if xf[1] <= 0.0:
+        raise InfeasibleTransitionError(
+            f"the joint cannot leave rest at {ts.where(0)}: {ts.binding(0, 0.0, True)} admits no acceleration "
+            f"towards the goal")
+    return xf, u_k, xb
+
+
+def pair_profile(transition: PairTransition, gridpoints: int = DEFAULT_GRIDPOINTS, limits: PairLimits | None = None,
+                 policy: str = "optimal") -> PairProfile:
+    """Discrete time-optimal profile of a pair move on ``gridpoints`` intervals (no back-off).
+
+    Parameters
+    ----------
+    transition : PairTransition
+    gridpoints : int — number of intervals K (≥ 10), uniform in the motors' total rotation
+    limits : PairLimits, optional — overrides ``transition.limits``
+    policy : str — "optimal" or "min-tension" (module docstring)
+
+    Raises
+    ------
+    InfeasibleTransitionError — the controllable set empties somewhere (the message names where
+        and the corner, i.e. the limits, that bind)
+    """
+    require_instance("transition", transition, PairTransition)
+    s = rotation_grid(transition, require_int("gridpoints", gridpoints, 10))
+    ts = PairTimeScaling(transition, s, limits, policy)
+    x_max = _roof(ts)
+    xf, u_k, xb = reachability(ts, x_max)
+    sd = np.sqrt(xf)
+    with np.errstate(divide="ignore"):
+        dt = 2.0 * np.diff(s) / (sd[:-1] + sd[1:])
+    if not np.all(np.isfinite(dt)):
+        k = int(np.flatnonzero(~np.isfinite(dt))[0])
+        raise InfeasibleTransitionError(f"the profile stalls (ṡ = 0) at {ts.where(k)}, held by {ts.binding(k, 0.0)}")
+    return PairProfile(s, sd, u_k, dt, np.sqrt(x_max), np.sqrt(xb), ts.limits, policy)
+
+
+def _kinks(tension, s0, sd0, u, h) -> np.ndarray:
+    """Per piece, the time in (0, h) where the constraint setting T₂ switches (h where none)."""
+    def label(tau):
+        return tension(s0 + (sd0 + 0.5 * u * tau) * tau, sd0 + u * tau, u)[1]
+
+    first, mid, last = label(0.0 * h), label(0.5 * h), label(h)
+    kinked = np.flatnonzero((first != mid) | (mid != last))
+    out = h.copy()
+    if kinked.size:
+        lo, hi = np.zeros(kinked.size), h[kinked]
+        args = (s0[kinked], sd0[kinked], u[kinked])
+        for _ in range(40):
+            tau = 0.5 * (lo + hi)
+            same = tension(args[0] + (args[1] + 0.5 * args[2] * tau) * tau, args[1] + args[2] * tau, args[2])[1] \
+                == first[kinked]
+            lo, hi = np.where(same, tau, lo), np.where(same, hi, tau)
+        out[kinked] = hi
+    return out
+
+
+def profile_to_pair_trajectory(transition: PairTransition, prof: PairProfile, info=None) -> PairTrajectory:
+    """The constant-acceleration pieces of a profile as a :class:`PairTrajectory`: a piece whose
+    free tension switches constraint is split at the switch, T₂ is quadratic on every piece."""
+    ts = PairTimeScaling(transition, prof.s, prof.limits, prof.policy)
+
+    def tension(s, sd, u):
+        return ts.tension(s, sd, u, which=True)
+
+    s0, sd0, u, h = prof.s[:-1], prof.sd[:-1], prof.sdd, prof.dt
+    cut = _kinks(tension, s0, sd0, u, h)
+    split = cut < h
+    # sub-pieces: every piece from its start (to the kink), and the rest of the split ones
+    start = np.concatenate([np.zeros(h.size), cut[split]])
+    length = np.concatenate([cut, h[split] - cut[split]])
+    owner = np.concatenate([np.arange(h.size), np.flatnonzero(split)])
+    order = np.lexsort((start, owner))
+    start, length, owner = start[order], length[order], owner[order]
+    s_a = s0[owner] + (sd0[owner] + 0.5 * u[owner] * start) * start
+    sd_a, u_a = sd0[owner] + u[owner] * start, u[owner]
+    T = [tension(s_a + (sd_a + 0.5 * u_a * tau) * tau, sd_a + u_a * tau, u_a)[0]
+         for tau in (0.0 * length, 0.5 * length, length)]
+    breaks = np.concatenate([[0.0], np.cumsum(length)])
+    s_coeffs = np.vstack([0.5 * u_a, sd_a, s_a])
+    tl, tm, tr = T
+    t_coeffs = np.vstack([2.0 * (tl - 2.0 * tm + tr) / length**2, (4.0 * tm - 3.0 * tl - tr) / length, tl])
+    return PairTrajectory.from_path_pieces(transition, breaks, s_coeffs, t_coeffs, info)
+
+
+def plan_pair_phase_plane(transition: PairTransition, gridpoints: int = DEFAULT_GRIDPOINTS,
+                          policy: str = "optimal") -> PairTrajectory:
+    """Time-optimal bang-bang plan of a pair move, feasible in continuous time by :func:`verify_pair`.
+
+    Parameters
+    ----------
+    transition : PairTransition
+    gridpoints : int — number of path intervals K
+    policy : str — "optimal" (the time-optimal co-contraction, the pair's t_f*) or "min-tension"
+
+    Returns
+    -------
+    PairTrajectory — ``info``: ``method``, ``plan_time_s``, ``gridpoints``, ``policy``, ``margin``
+    (relative back-off that made the states between nodes feasible), ``rounds``
+
+    Raises
+    ------
+    InvalidParameterError, InfeasibleTransitionError, PlannerError
+    """
+    t0 = time.perf_counter()
+    require_instance("transition", transition, PairTransition)
+    require_int("gridpoints", gridpoints, 10)
+    if policy not in POLICIES:
+        raise InvalidParameterError(f"co-contraction policy {policy!r} unknown; valid: {', '.join(POLICIES)}")
+
+    def plan_at(margin: float) -> PairTrajectory:
+        limits = transition.limits.tightened(margin) if margin else None
+        return profile_to_pair_trajectory(transition, pair_profile(transition, gridpoints, limits, policy))
+
+    traj, margin, rounds = plan_with_backoff(plan_at, "pair phase-plane", margin=_INITIAL_MARGIN,
+                                             max_rounds=_MAX_MARGIN_ROUNDS, judge=verify_pair)
+    traj.info.update(method="phase-plane", plan_time_s=time.perf_counter() - t0, gridpoints=int(gridpoints),
+                     policy=policy, margin=margin, rounds=rounds)
+    return traj

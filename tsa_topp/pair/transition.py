@@ -1,0 +1,116 @@
+"""A rest-to-rest move of the pair's joint, checked on construction."""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..checks import require_instance
+from ..errors import InfeasibleTransitionError, InvalidParameterError
+from .constraints import LimitValues, joint_nodes, lowest_tension
+from .model import motor_torques
+from .params import PairLimits, PairParams
+
+__all__ = ["PairTransition", "angle_text"]
+
+
+def angle_text(q: float) -> str:
+    """``0.7854 rad (45°)`` — an angle for a message."""
+    return f"{q:.4g} rad ({math.degrees(q):.4g}°)"
+
+
+@dataclass(frozen=True)
+class PairTransition:
+    """Move the pair's joint from rest at ``start`` to rest at ``goal``.
+
+    Parameters
+    ----------
+    start, goal : float — joint angles q_i, q_f [rad], distinct, inside
+        :attr:`PairParams.angle_range` (the joint range and both strings' operating ranges)
+    params : PairParams
+    limits : PairLimits
+
+    Raises
+    ------
+    InvalidParameterError
+        An end outside the admissible range (the message names the bound: the joint range, or the
+        string that would leave its operating range), NaN, or start == goal.
+    InfeasibleTransitionError
+        The joint cannot be held at rest at an end: even the least co-contraction that keeps both
+        tensions ≥ T_min asks a motor for more than its torque bound (or a string beyond T_max);
+        the message names the motor, the torque and the bound.
+    """
+
+    start: float
+    goal: float
+    params: PairParams = field(default_factory=PairParams)
+    limits: PairLimits = field(default_factory=PairLimits)
+
+    def __post_init__(self) -> None:
+        require_instance("PairTransition.params", self.params, PairParams)
+        require_instance("PairTransition.limits", self.limits, PairLimits)
+        for name in ("start", "goal"):
+            q = getattr(self, name)
+            if isinstance(q, bool) or not isinstance(q, (int, float)) or not math.isfinite(q):
+                raise InvalidParameterError(f"PairTransition.{name} = {q!r} must be a finite number [rad]")
+            self._check_range(name, q)
+        if self.start == self.goal:
+            raise InvalidParameterError(f"PairTransition.start == PairTransition.goal = {angle_text(self.start)}: "
+                                        f"nothing to plan")
+        for name in ("start", "goal"):
+            self._check_rest(name, getattr(self, name))
+
+    def _check_range(self, name: str, q: float) -> None:
+        pp = self.params
+        lows = [(pp.min_angle, "the joint range ends (min_angle)")]
+        highs = [(pp.max_angle, "the joint range ends (max_angle)")]
+        for i in (1, 2):
+            lo, hi, lo_s, hi_s = pp.string_limits(i)
+            lows.append((lo, lo_s))
+            highs.append((hi, hi_s))
+        lo, lo_s = max(lows)
+        hi, hi_s = min(highs)
+        if q < lo or q > hi:
+            bound, why = (lo, lo_s) if q < lo else (hi, hi_s)
+            raise InvalidParameterError(
+                f"PairTransition.{name} = {angle_text(q)} is outside the admissible joint range "
+                f"[{lo:.4g}, {hi:.4g}] rad ([{math.degrees(lo):.4g}°, {math.degrees(hi):.4g}°]): "
+                f"{'below' if q < lo else 'beyond'} {angle_text(bound)} {why}")
+
+    def _check_rest(self, name: str, q: float) -> None:
+        d, lv = self.direction, LimitValues.of(self.limits)
+        n = joint_nodes(self.params, [q], d).at(0.0, 0)
+        T2 = float(lowest_tension(n, lv, 0.0))
+        tau1, tau2, T1 = (float(v) for v in motor_torques(self.params, q, 0.0, 0.0, T2, d))
+        where = f"the {name} ({angle_text(q)})"
+        held = f"(tension_1 = {T1:.4g} N, tension_2 = {T2:.4g} N, the least co-contraction that holds it)"
+        for i, (tau, T) in enumerate(((tau1, T1), (tau2, T2)), 1):
+            side, t_max = self.limits.sides[i - 1], self.limits.max_tensions[i - 1]
+            if abs(tau) > side.max_torque:
+                raise InfeasibleTransitionError(
+                    f"holding torque_{i} at {where} is {tau * 1e3:.4g} mN·m {held}, beyond "
+                    f"max_torque_{i} = {side.max_torque * 1e3:.4g} mN·m")
+            if T > t_max:
+                raise InfeasibleTransitionError(
+                    f"holding tension_{i} at {where} is {T:.4g} N {held}, beyond max_tension_{i} = {t_max:.4g} N")
+
+    @property
+    def direction(self) -> float:
+        """Friction sign d = sgn(q_f − q_i)."""
+        return 1.0 if self.goal > self.start else -1.0
+
+    @property
+    def delta(self) -> float:
+        """Signed stroke Δq = q_f − q_i [rad]."""
+        return self.goal - self.start
+
+    def with_limits(self, limits: PairLimits) -> "PairTransition":
+        """The same move under other limits."""
+        return PairTransition(self.start, self.goal, self.params, limits)
+
+    def rest_tension(self, at_goal: bool) -> float:
+        """The least co-contraction T₂ [N] holding the joint at rest at an end."""
+        q = self.goal if at_goal else self.start
+        n = joint_nodes(self.params, [q], self.direction).at(0.0, 0)
+        return float(np.asarray(lowest_tension(n, LimitValues.of(self.limits), 0.0)))
