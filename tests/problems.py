@@ -1,6 +1,7 @@
 """Problems shared by every test module: build transitions here, nowhere else."""
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -206,3 +207,150 @@ SOAK_FOUND = {
 def soak_found(name: str) -> Transition:
     start, goal, limits = SOAK_FOUND[name]
     return Transition(start, goal, TSAParams(), limits)
+
+
+# --------------------------------------------------------------------------- the antagonistic pair
+# One mapping from unit draws to a pair problem, driven by hypothesis in the suite and by a seeded
+# numpy generator in the pair soak (tests/pair_soak.py), as for the single device.
+
+def pair_transition(start_deg: float, goal_deg: float, params=None, limits=None):
+    """A pair move between joint angles given in degrees (reference pair and limits by default)."""
+    import math
+
+    from tsa_topp.pair import PairLimits, PairParams, PairTransition
+
+    return PairTransition(math.radians(start_deg), math.radians(goal_deg), params or PairParams(),
+                          limits or PairLimits())
+
+
+def reference_pair_transitions():
+    """The reference moves of docs/model.md §6.3: −45° → +45° and back."""
+    return [pair_transition(-45.0, 45.0), pair_transition(45.0, -45.0)]
+
+
+#: Number of unit draws :func:`pair_problem_from_unit` consumes.
+N_PAIR_DRAWS = 14
+PULLEY_RANGE = (8e-3, 20e-3)        # ρ [m]
+REST_RANGE = (8e-3, 30e-3)          # X⁰ [m]
+GRAVITY_FACTORS = (0.3, 1.5)        # G₀ / (m g ρ) when gravity is on
+MAX_TENSION_RANGE = (30.0, 80.0)    # T_max [N] when set
+SHORT_ANGLE = 0.01                  #: "short" moves are ≤ this [rad]
+
+
+@dataclass(frozen=True)
+class PairProblem:
+    """A generated pair planning problem; ``build()`` gives the PairTransition or the typed error a
+    user would get (an end the limits cannot hold at rest is an InfeasibleTransitionError)."""
+
+    start: float
+    goal: float
+    params: object
+    limits: object
+    label: str
+
+    def build(self):
+        from tsa_topp.pair import PairTransition
+
+        return PairTransition(self.start, self.goal, self.params, self.limits)
+
+
+def pair_problem_from_unit(u):
+    """Map ``N_PAIR_DRAWS`` numbers in [0, 1] to a pair problem.
+
+    Pulley radius and X⁰ uniform over their ranges, the joint's inertia and friction the reference
+    payload reflected through that pulley; gravity off in half of the problems, else G₀ = f m g ρ;
+    in half of them string 2 differs from string 1 (L, r, motor inertia each scaled in [0.7, 1.3]);
+    T_max set in a fifth; limits as the single device's space. Ends: 20 % within 2 % of an end of
+    the admissible range (where a string is nearly released or the joint range ends), strokes 30 %
+    short (log-uniform from 1e-5 rad), up or down with equal odds.
+    """
+    from tsa_topp.pair import PairLimits, PairParams
+
+    u = [min(max(float(v), 0.0), 1.0) for v in u]
+    if len(u) != N_PAIR_DRAWS:
+        raise ValueError(f"pair_problem_from_unit needs {N_PAIR_DRAWS} draws, got {len(u)}")
+    ref = TSAParams()
+    rho, x0 = _lerp(*PULLEY_RANGE, u[6]), _lerp(*REST_RANGE, u[7])
+    tags = []
+    gravity = 0.0
+    if u[8] >= 0.5:
+        gravity = _lerp(*GRAVITY_FACTORS, (u[8] - 0.5) / 0.5) * ref.mass * ref.gravity * rho
+        tags.append("gravity")
+    else:
+        tags.append("no gravity")
+    tsa_2 = ref
+    if u[9] >= 0.5:
+        f = [1.0 + PERTURBATION * (2.0 * v - 1.0) for v in u[11:14]]
+        tsa_2 = replace(ref, length=ref.length * f[0], radius=ref.radius * f[1], inertia=ref.inertia * f[2])
+        tags.append("different strings")
+    params = PairParams(ref, tsa_2, rho, x0, ref.mass * rho**2, ref.payload_viscous * rho**2,
+                        ref.payload_coulomb * rho, gravity)
+    t_max = math.inf
+    if u[10] >= 0.8:
+        t_max = _lerp(*MAX_TENSION_RANGE, (u[10] - 0.8) / 0.2)
+        tags.append("T_max")
+    side = Limits(max_torque=_lerp(*TORQUE_RANGE, u[3]), max_speed=_lerp(*SPEED_RANGE, u[4]),
+                  min_tension=_lerp(*TENSION_RANGE, u[5]))
+    limits = PairLimits.both(side, t_max)
+    lo, hi = params.angle_range
+    span = hi - lo
+    if u[0] < 0.1:
+        start, where = lo + 0.02 * span * u[0] / 0.1, "near the low end"
+    elif u[0] > 0.9:
+        start, where = hi - 0.02 * span * (u[0] - 0.9) / 0.1, "near the high end"
+    else:
+        start, where = _lerp(lo, hi, (u[0] - 0.1) / 0.8), "mid"
+    up = u[2] < 0.5
+    room = hi - start if up else start - lo
+    if room < 1e-5:
+        up, room = not up, (start - lo if up else hi - start)
+    if u[1] < 0.3:
+        stroke, length = min(_log_lerp(1e-5, SHORT_ANGLE, u[1] / 0.3), room), "short"
+    else:
+        stroke, length = _lerp(1e-5, room, (u[1] - 0.3) / 0.7), "long"
+    goal = min(max(start + (stroke if up else -stroke), lo), hi)
+    label = f"{where}, {length} {'up' if up else 'down'}, {', '.join(tags)}"
+    return PairProblem(float(start), float(goal), params, limits, label)
+
+
+def pair_problem_strategy():
+    """Hypothesis strategy of :class:`PairProblem` (the same space as the pair soak)."""
+    from hypothesis import strategies as st
+
+    return st.lists(st.floats(0.0, 1.0), min_size=N_PAIR_DRAWS, max_size=N_PAIR_DRAWS).map(pair_problem_from_unit)
+
+
+def random_pair_problems(n: int, seed: int = 0) -> list:
+    """``n`` pair problems from a seeded generator (the pair soak's driver)."""
+    rng = np.random.default_rng(seed)
+    return [pair_problem_from_unit(rng.uniform(size=N_PAIR_DRAWS)) for _ in range(n)]
+
+
+def pair_reference_cases() -> dict:
+    """Fixed moves every pair planner must plan (reference pair and limits unless named)."""
+    from tsa_topp.pair import PairLimits, PairParams
+
+    diff = PairParams(tsa_2=replace(TSAParams(), length=0.14, radius=0.6e-3, inertia=25e-7))
+    return {
+        "reference -45° -> +45°": pair_transition(-45.0, 45.0),
+        "reference +45° -> -45°": pair_transition(45.0, -45.0),
+        "no gravity -45° -> +45°": pair_transition(-45.0, 45.0, PairParams(gravity_torque=0.0)),
+        "1° at 10°": pair_transition(10.0, 11.0),
+        "0.001 rad near 0": pair_transition(0.0, math.degrees(1e-3)),
+        "whole range down": pair_transition(math.degrees(1.0), math.degrees(-1.0)),
+        "different strings -30° -> +50°": pair_transition(-30.0, 50.0, diff),
+        "T_max 40 N": pair_transition(-45.0, 45.0, limits=PairLimits.both(Limits(), 40.0)),
+    }
+
+
+#: Near the edges (the issue's bars): each planner plans or refuses naming the binding limit.
+def pair_edge_cases() -> dict:
+    from tsa_topp.pair import PairParams
+
+    return {
+        # holding torque_1 at 0.8 rad is 34.6 mN·m of 35 (measured; G₀ = 0.52 N·m cannot be held)
+        "heavy gravity, holding torque near the limit": pair_transition(0.0, math.degrees(0.8),
+                                                                         PairParams(gravity_torque=0.51)),
+        # X₂ = 12.6 mm − 12.5 mm = 0.1 mm at the goal: string 2 almost fully released
+        "string 2 almost fully released": pair_transition(0.0, math.degrees(1.0), PairParams(rest_contraction=12.6e-3)),
+    }

@@ -51,7 +51,10 @@ def _one(args) -> dict:
     return rec
 
 
-def summarize(records: list[dict], planners: list[str]) -> tuple[str, int]:
+def summarize(records: list[dict], planners: list[str], orderings=ORDERINGS, unit: str = "mm") -> tuple[str, int]:
+    """Summary text and violation count; ``orderings`` and the ends' ``unit`` ("mm" or "rad") let
+    the pair soak (tests/pair_soak.py) print its records the same way."""
+    scale = 1e3 if unit == "mm" else 1.0
     lines = []
     built = [r for r in records if "planners" in r]
     refused_tr = collections.Counter(r["transition_error"].split(":")[0] for r in records if "transition_error" in r)
@@ -72,11 +75,11 @@ def summarize(records: list[dict], planners: list[str]) -> tuple[str, int]:
         for r in built:
             x = r["planners"][name]
             if x["kind"] == "violation":
-                lines.append(f"    VIOLATION #{r['index']} ({r['label']}, {r['start'] * 1e3:.5g} -> "
-                             f"{r['goal'] * 1e3:.5g} mm): {'; '.join(x['problems'])[:300]}")
+                lines.append(f"    VIOLATION #{r['index']} ({r['label']}, {r['start'] * scale:.5g} -> "
+                             f"{r['goal'] * scale:.5g} {unit}): {'; '.join(x['problems'])[:300]}")
     all_planned = [r for r in built if all(r["planners"][n]["kind"] == "planned" for n in planners)]
     lines.append(f"\nt_f ordering over the {len(all_planned)} problems every planner planned:")
-    for fast, slow, slack in ORDERINGS:
+    for fast, slow, slack in orderings:
         if fast not in planners or slow not in planners or not all_planned:
             continue
         q = np.array([r["planners"][slow]["duration"] / r["planners"][fast]["duration"] for r in all_planned])

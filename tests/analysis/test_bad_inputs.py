@@ -82,6 +82,33 @@ estimator-unknown                      VelocityEstimator("x")            Invalid
 estimator-lowpass-without-cutoff       VelocityEstimator("lowpass1")     Invalid: "cutoff_hz"
 estimator-zero-samples                 ("average", samples=0)            Invalid: "samples"
 gains-unknown-units                    ReferenceGains(units="x")         Invalid: lists the readings
+pair-params-negative-pulley            PairParams(pulley_radius=-0.01)   Invalid: "must be > 0"
+pair-params-nan-gravity                PairParams(gravity_torque=nan)    Invalid: "not finite"
+pair-params-rest-beyond-0.3L           PairParams(rest_contraction=0.06) Invalid: "operating range"
+pair-params-angle-order                min_angle=1 > max_angle=0         Invalid: "below max_angle"
+pair-params-tsa-type                   PairParams(tsa_1="x")             Invalid: "must be a TSAParams"
+pair-limits-side-type                  PairLimits(side_1="x")            Invalid: "must be a Limits"
+pair-limits-max-below-min              PairLimits(max_tension_1=3)       Invalid: "above min_tension"
+pair-limits-max-nan                    PairLimits(max_tension_2=nan)     Invalid: "must be a number"
+pair-transition-nan-start              PairTransition(nan, 0.5)          Invalid: "finite number"
+pair-transition-out-of-range           PairTransition(0, 1.2 rad)        Invalid: "joint range ends"
+pair-transition-released               goal where string 2 < 0.1 mm      Invalid: "released below"
+pair-transition-no-move                PairTransition(0.3, 0.3)          Invalid: "nothing to plan"
+pair-transition-params-type            PairTransition(.., params="x")    Invalid: "must be a PairParams"
+pair-transition-cannot-hold            G₀ = 0.52 N·m at 0.8 rad          Infeasible: "holding torque_1"
+pair-transition-cannot-hold-tmax       T_max = 20 N at 0.8 rad           Infeasible: "holding tension_1"
+pair-trajectory-transition-type        PairTrajectory("x", ..)           Invalid: "PairTransition"
+pair-trajectory-tension-shape          tension_coeffs of 2 pieces        Invalid: "tension_coeffs"
+pair-verify-type                       verify_pair("x")                  Invalid: "PairTrajectory"
+pair-registry-unknown-planner          registry.plan_pair(tr, "nope")    Invalid: lists the names
+pair-planner-not-a-transition[<name>]  every pair planner, "x"           Invalid: "PairTransition"
+pair-planner-unknown-option[<name>]    every pair planner, bogus=1       Invalid: "do not apply"
+pair-phase-plane-policy                policy="x"                        Invalid: lists the policies
+pair-ocp-negative-tension-rate         tension_rate_weight=-1            Invalid: "tension_rate_weight"
+pair-ocp-solver                        solver="fatrop"                   Invalid: lists the solvers
+pair-ocp-warm-start-type               warm_start="x"                    Invalid: "warm_start"
+pair-ocp-planner-other-limits          solve() under other limits        Invalid: "differ"
+pair-toppra-gridpoints                 gridpoints=3                      Invalid: ">= 10"
 =====================================  ================================  ==========================
 
 TOML parameter files (load_toml; the same reader behind every --params)
@@ -99,6 +126,14 @@ toml-limits-missing-key                [limits] without min_tension_N    Invalid
 toml-limits-negative                   max_torque_Nm = -0.035            Invalid: "must be > 0"
 toml-syntax                            "[tsa"                            Invalid: "not valid TOML"
 toml-missing-file                      no such file                      Invalid: "cannot read"
+pair-toml-single-device-file           a [tsa]-only file                 Invalid: "missing table [pair]"
+pair-toml-mixed-tables                 [tsa] and [tsa_1]                 Invalid: "cannot be mixed"
+pair-toml-one-side                     [tsa_1] without [tsa_2]           Invalid: "missing table [tsa_2]"
+pair-toml-payload-key                  mass_kg in [tsa]                  Invalid: "unknown key"
+pair-toml-missing-key                  no gravity_torque_Nm              Invalid: "missing key"
+pair-toml-negative-pulley              pulley_radius_m = -0.0125         Invalid: "must be > 0"
+pair-toml-max-tension-string           max_tension_N = "60"              Invalid: "must be a number"
+pair-toml-unknown-table                [joint]                           Invalid: "unknown table"
 =====================================  ================================  ==========================
 
 Command line (each: exit 2, one line on stderr, nothing on stdout)
@@ -145,6 +180,18 @@ cli-report-params-bad                  report --params (bad)             "must b
 cli-report-params-missing              report --params nope.toml         "cannot read"
 cli-no-command                         (nothing)                         "required: command"
 cli-unknown-command                    nope                              "invalid choice"
+cli-pair-from-missing                  --device pair --to-deg 45         "needs --from-deg"
+cli-pair-mm-flags                      --device pair --from 5 --to 30    "takes --from-deg"
+cli-pair-deg-for-single                --from 5 --to 30 --from-deg 3     "--device pair only"
+cli-pair-nan-deg                       --from-deg nan                    "--from-deg = nan°"
+cli-pair-out-of-range                  --to-deg 70                       "--to-deg = 70° is outside"
+cli-pair-cannot-hold                   --torque 10                       "holding torque_2 at the start"
+cli-pair-method-single-only            --method ruckig                   "unknown pair planner"
+cli-pair-option-not-for-method         --jerk 100                        "do not apply"
+cli-pair-tension-max-negative          --tension-max -1                  "--tension-max = -1 N"
+cli-pair-tension-max-below-min         --tension-max 3                   "above min_tension"
+cli-pair-params-single-file            --device pair --params (single)   "missing table [pair]"
+cli-params-pair-file-for-single        --params (pair file)              "unknown table"
 =====================================  ================================  ==========================
 
 ``report --out`` unwritable is tested in tests/analysis/test_report.py (it needs a report run).
@@ -166,8 +213,13 @@ from tsa_topp.baselines.toppra_planner import plan_toppra
 from tsa_topp import (InfeasibleTransitionError, InvalidParameterError, Limits, TSAParams, Trajectory,
                       Transition, load_toml, plan_phase_plane, save_toml, verify)
 from tsa_topp.ocp.planner import OCPPlanner
+from tsa_topp.baselines.toppra_pair import plan_toppra_pair
+from tsa_topp.pair import (PairLimits, PairParams, PairTrajectory, PairTransition, load_pair_toml,
+                           plan_pair_phase_plane, save_pair_toml, verify_pair)
+from tsa_topp.pair.ocp import plan_pair_ocp, plan_pair_ocp_jerk
+from tsa_topp.pair.ocp.planner import PairOCPPlanner
 
-from ..problems import reference_transition
+from ..problems import pair_transition, reference_transition
 
 Invalid, Infeasible = InvalidParameterError, InfeasibleTransitionError
 NAN, INF = math.nan, math.inf
@@ -178,6 +230,10 @@ def _tr():
 
 
 _TRAJ = {}
+
+
+def _ptr():
+    return pair_transition(-45.0, 45.0)
 
 
 def _traj():
@@ -263,6 +319,45 @@ LIBRARY = {
     "estimator-lowpass-without-cutoff": (lambda: VelocityEstimator("lowpass1"), Invalid, "needs cutoff_hz > 0, got None"),
     "estimator-zero-samples": (lambda: VelocityEstimator("average", samples=0), Invalid, "samples = 0 must be an int >= 1"),
     "gains-unknown-units": (lambda: ReferenceGains(units="x"), Invalid, "gain units 'x'; valid: mNm-Jm"),
+    "pair-params-negative-pulley": (lambda: PairParams(pulley_radius=-0.01), Invalid, "pulley_radius = -0.01 must be > 0"),
+    "pair-params-nan-gravity": (lambda: PairParams(gravity_torque=NAN), Invalid, "gravity_torque = nan is not finite"),
+    "pair-params-rest-beyond-0.3L": (lambda: PairParams(rest_contraction=0.06), Invalid,
+                                     r"rest_contraction = 60 mm must be inside the operating range .* of string 1"),
+    "pair-params-angle-order": (lambda: PairParams(min_angle=1.0, max_angle=0.0), Invalid,
+                                "min_angle = 1.0 rad must be below max_angle = 0.0 rad"),
+    "pair-params-tsa-type": (lambda: PairParams(tsa_1="x"), Invalid, "PairParams.tsa_1 must be a TSAParams, got str"),
+    "pair-limits-side-type": (lambda: PairLimits(side_1="x"), Invalid, "PairLimits.side_1 must be a Limits"),
+    "pair-limits-max-below-min": (lambda: PairLimits(max_tension_1=3.0), Invalid,
+                                  "max_tension_1 = 3 N must be above min_tension = 5 N"),
+    "pair-limits-max-nan": (lambda: PairLimits(max_tension_2=NAN), Invalid, "max_tension_2 must be a number"),
+    "pair-transition-nan-start": (lambda: PairTransition(NAN, 0.5), Invalid, "start = nan must be a finite number"),
+    "pair-transition-out-of-range": (lambda: PairTransition(0.0, 1.2), Invalid,
+                                     r"goal = 1.2 rad \(68.75°\) is outside the admissible joint range .* the joint range ends"),
+    "pair-transition-released": (lambda: PairTransition(0.0, 1.2, PairParams(rest_contraction=12.6e-3, max_angle=1.5)),
+                                 Invalid, "beyond 1 rad .* string 2 would be released below 0.1 mm"),
+    "pair-transition-no-move": (lambda: PairTransition(0.3, 0.3), Invalid, "nothing to plan"),
+    "pair-transition-params-type": (lambda: PairTransition(0.0, 0.5, "x"), Invalid, "params must be a PairParams"),
+    "pair-transition-cannot-hold": (lambda: PairTransition(0.0, 0.8, PairParams(gravity_torque=0.52)), Infeasible,
+                                    r"holding torque_1 at the goal \(0.8 rad .* beyond max_torque_1 = 35 mN·m"),
+    "pair-transition-cannot-hold-tmax": (lambda: PairTransition(0.0, 0.8, limits=PairLimits(max_tension_1=20.0)),
+                                         Infeasible, r"holding tension_1 at the goal .* beyond max_tension_1 = 20 N"),
+    "pair-trajectory-transition-type": (lambda: PairTrajectory("x", [0.0, 1.0], [[1.0]], [[5.0]]), Invalid,
+                                        "transition must be a PairTransition"),
+    "pair-trajectory-tension-shape": (lambda: PairTrajectory(_ptr(), [0.0, 1.0], [[0.1]], [[5.0, 6.0]]), Invalid,
+                                      r"tension_coeffs must have shape \(deg\+1, 1\)"),
+    "pair-verify-type": (lambda: verify_pair("x"), Invalid, "trajectory must be a PairTrajectory, got str"),
+    "pair-registry-unknown-planner": (lambda: registry.plan_pair(_ptr(), "nope"), Invalid,
+                                      "unknown pair planner 'nope'; valid: " + ", ".join(registry.pair_planner_names())),
+    "pair-phase-plane-policy": (lambda: plan_pair_phase_plane(_ptr(), policy="x"), Invalid,
+                                "co-contraction policy 'x' unknown; valid: optimal, min-tension"),
+    "pair-ocp-negative-tension-rate": (lambda: plan_pair_ocp_jerk(_ptr(), intervals=10, tension_rate_weight=-1.0), Invalid,
+                                       "tension_rate_weight = -1.0 must be finite and >= 0"),
+    "pair-ocp-solver": (lambda: plan_pair_ocp(_ptr(), solver="fatrop"), Invalid, "pair OCP solver 'fatrop' unknown; valid: ipopt"),
+    "pair-ocp-warm-start-type": (lambda: plan_pair_ocp(_ptr(), intervals=10, warm_start="x"), Invalid,
+                                 "warm_start must be a PairTrajectory"),
+    "pair-ocp-planner-other-limits": (lambda: PairOCPPlanner(PairParams(), PairLimits(), 10).solve(
+        _ptr().with_limits(PairLimits.both(Limits(max_torque=30e-3)))), Invalid, "params/limits differ"),
+    "pair-toppra-gridpoints": (lambda: plan_toppra_pair(_ptr(), gridpoints=3), Invalid, "gridpoints = 3 must be an integer >= 10"),
 }
 
 
@@ -284,6 +379,20 @@ def test_every_planner_refuses_what_is_not_a_transition(name):
 def test_every_planner_refuses_an_option_it_does_not_take(name):
     with pytest.raises(InvalidParameterError, match=rf"option\(s\) bogus do not apply to method '{name}' \(accepted: "):
         registry.plan(_tr(), name, bogus=1)
+
+
+@pytest.mark.parametrize("name", registry.pair_planner_names())
+def test_every_pair_planner_refuses_what_is_not_a_pair_transition(name):
+    with pytest.raises(InvalidParameterError, match="transition must be a PairTransition, got str"):
+        registry.get_pair_planner(name).function("x")
+    with pytest.raises(InvalidParameterError, match="transition must be a PairTransition, got Transition"):
+        registry.get_pair_planner(name).function(_tr())
+
+
+@pytest.mark.parametrize("name", registry.pair_planner_names())
+def test_every_pair_planner_refuses_an_option_it_does_not_take(name):
+    with pytest.raises(InvalidParameterError, match=rf"option\(s\) bogus do not apply to method '{name}' \(accepted: "):
+        registry.plan_pair(_ptr(), name, bogus=1)
 
 
 # --------------------------------------------------------------------------- TOML
@@ -323,6 +432,43 @@ def test_bad_parameter_file_is_a_typed_error_naming_file_key_and_value(tmp_path,
     assert str(info.value).startswith(str(f))
 
 
+def _pair_file(tmp_path, edit=None, params=None):
+    f = tmp_path / "pair.toml"
+    save_pair_toml(f, params or PairParams(), PairLimits(max_tension_1=60.0, max_tension_2=60.0))
+    if edit is not None:
+        f.write_text(edit(f.read_text()))
+    return f
+
+
+PAIR_TOML = {
+    "pair-toml-mixed-tables": (lambda s: s + "\n[tsa_1]\nlength_m = 0.169\n", r"\[tsa\] \(both sides\) and \[tsa_1\]/\[tsa_2\] .* cannot be mixed"),
+    "pair-toml-one-side": (lambda s: s.replace("[tsa]", "[tsa_1]"), r"missing table \[tsa_2\]"),
+    "pair-toml-payload-key": (lambda s: s.replace("[tsa]\n", "[tsa]\nmass_kg = 2.05\n"),
+                              r"unknown key\(s\) in \[tsa\]: mass_kg; valid: length_m.* the joint's inertia"),
+    "pair-toml-missing-key": (lambda s: re.sub(r"gravity_torque_Nm = .*\n", "", s), r"missing key\(s\) in \[pair\]: gravity_torque_Nm"),
+    "pair-toml-negative-pulley": (lambda s: s.replace("pulley_radius_m = 0.0125", "pulley_radius_m = -0.0125"),
+                                  "pulley_radius = -0.0125 must be > 0"),
+    "pair-toml-max-tension-string": (lambda s: s.replace("max_tension_N = 60.0", 'max_tension_N = "60"'),
+                                     "max_tension_1 must be a number"),
+    "pair-toml-unknown-table": (lambda s: s + "\n[joint]\n", r"unknown table\(s\) joint; valid"),
+}
+
+
+@pytest.mark.parametrize("case", list(PAIR_TOML))
+def test_bad_pair_parameter_file_is_a_typed_error_naming_file_table_and_key(tmp_path, case):
+    edit, match = PAIR_TOML[case]
+    f = _pair_file(tmp_path, edit)
+    with pytest.raises(InvalidParameterError, match=match) as info:
+        load_pair_toml(f)
+    assert str(info.value).startswith(str(f)) and "\n" not in str(info.value)
+
+
+def test_a_single_device_file_is_not_a_pair_file(tmp_path):  # pair-toml-single-device-file
+    f = _param_file(tmp_path)
+    with pytest.raises(InvalidParameterError, match=r"missing table \[pair\] .* a single-device file"):
+        load_pair_toml(f)
+
+
 def test_toml_missing_file(tmp_path):
     with pytest.raises(InvalidParameterError, match=r"nope.toml: cannot read parameter file \(No such file"):
         load_toml(tmp_path / "nope.toml")
@@ -330,7 +476,10 @@ def test_toml_missing_file(tmp_path):
 
 # --------------------------------------------------------------------------- CLI
 PLAN = ["plan", "--from", "5", "--to", "30"]
+PAIR = ["plan", "--device", "pair", "--from-deg", "-45", "--to-deg", "45"]
 BAD_FILE = "@bad"  # replaced by a parameter file with a string for a number
+SINGLE_FILE = "@single"  # a valid single-device file
+PAIR_FILE = "@pair"  # a valid pair file
 
 CLI = {
     "cli-from-not-a-number": (["plan", "--from", "x", "--to", "30"], "argument --from: invalid float value: 'x'"),
@@ -373,6 +522,18 @@ CLI = {
     "cli-stability-params-bad": (["stability", "--params", BAD_FILE], "mass must be a number"),
     "cli-report-params-bad": (["report", "--params", BAD_FILE, "--out", "@out"], "mass must be a number"),
     "cli-report-params-missing": (["report", "--params", "/nonexistent/nope.toml", "--out", "@out"], "cannot read"),
+    "cli-pair-from-missing": (["plan", "--device", "pair", "--to-deg", "45"], "--device pair needs --from-deg [deg]"),
+    "cli-pair-mm-flags": (["plan", "--device", "pair", "--from", "5", "--to", "30"], "--device pair takes --from-deg/--to-deg"),
+    "cli-pair-deg-for-single": (PLAN + ["--from-deg", "3"], "apply to --device pair only"),
+    "cli-pair-nan-deg": (PAIR + ["--from-deg", "nan"], "--from-deg = nan° must be a finite number"),
+    "cli-pair-out-of-range": (PAIR + ["--to-deg", "70"], "--to-deg = 70° is outside the admissible joint range"),
+    "cli-pair-cannot-hold": (PAIR + ["--torque", "10"], "holding torque_2 at the start (-0.7854 rad (-45°)) is 10.07 mN·m"),
+    "cli-pair-method-single-only": (PAIR + ["--method", "ruckig"], "unknown pair planner 'ruckig'"),
+    "cli-pair-option-not-for-method": (PAIR + ["--jerk", "100"], "option(s) max_jerk do not apply to method 'phase-plane'"),
+    "cli-pair-tension-max-negative": (PAIR + ["--tension-max", "-1"], "--tension-max = -1 N must be finite and > 0"),
+    "cli-pair-tension-max-below-min": (PAIR + ["--tension-max", "3"], "max_tension_1 = 3 N must be above min_tension = 5 N"),
+    "cli-pair-params-single-file": (PAIR + ["--params", SINGLE_FILE], "missing table [pair]"),
+    "cli-params-pair-file-for-single": (PLAN + ["--params", PAIR_FILE], "unknown table(s) pair"),
     "cli-no-command": ([], "the following arguments are required: command"),
     "cli-unknown-command": (["nope"], "argument command: invalid choice: 'nope'"),
 }
@@ -390,8 +551,11 @@ def _run(capsys, argv) -> tuple[int, str, str]:
 @pytest.mark.parametrize("case", list(CLI))
 def test_bad_cli_input_is_one_line_and_exit_2(tmp_path, capsys, case):
     argv, needle = CLI[case]
-    bad = _param_file(tmp_path, _edit("mass_kg = 2.05", 'mass_kg = "2 kg"'))
-    argv = [str(bad) if a == BAD_FILE else str(tmp_path / "out") if a == "@out" else a for a in argv]
+    files = {BAD_FILE: _param_file(tmp_path, _edit("mass_kg = 2.05", 'mass_kg = "2 kg"')), "@out": tmp_path / "out"}
+    if SINGLE_FILE in argv or PAIR_FILE in argv:
+        (tmp_path / "ok").mkdir()
+        files.update({SINGLE_FILE: _param_file(tmp_path / "ok"), PAIR_FILE: _pair_file(tmp_path / "ok")})
+    argv = [str(files[a]) if a in files else a for a in argv]
     code, out, err = _run(capsys, argv)
     assert code == 2 and out == "", (code, out, err)
     lines = err.strip().splitlines()
@@ -402,7 +566,7 @@ def test_bad_cli_input_is_one_line_and_exit_2(tmp_path, capsys, case):
 
 def test_the_table_lists_every_case():
     doc = __doc__
-    ids = set(LIBRARY) | set(TOML) | set(CLI) | {"toml-missing-file"}
+    ids = set(LIBRARY) | set(TOML) | set(PAIR_TOML) | set(CLI) | {"toml-missing-file", "pair-toml-single-device-file"}
     missing = sorted(i for i in ids if not re.search(rf"^{re.escape(i)}\s", doc, re.M))
     assert not missing, f"cases not in the module docstring: {missing}"
     listed = set(re.findall(r"^([a-z][a-z0-9.\-]+(?:\[<name>\])?)\s{2,}", doc, re.M)) - {"id"}

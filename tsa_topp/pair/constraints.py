@@ -38,7 +38,7 @@ constraint of each string is active, T₁ − T₂ = D(a) tying them:
 
 Nothing is linearized: the interval is the exact projection (checked against brute force over a
 (a, T₂) grid in the tests). The same corners give the co-contraction *policies* of the baselines
-(the lower tension held at T_min: :func:`policy_interval`).
+(the lower tension held at T_min: ``policy="min-tension"``).
 
 Every function evaluates on Python floats (the phase-plane loops) and numpy arrays (any shape,
 broadcast) alike: the arithmetic is written once, the few non-arithmetic steps go through
@@ -56,7 +56,7 @@ from .. import model
 from .model import SIDES, string_motion, string_torque, tension_difference
 from .params import PairLimits, PairParams
 
-__all__ = ["JointNodes", "NodeCoeffs", "joint_nodes", "accel_interval", "policy_interval", "lowest_tension",
+__all__ = ["JointNodes", "NodeCoeffs", "joint_nodes", "node_at", "accel_interval", "binding", "lowest_tension",
            "speed_ceiling", "LimitValues", "NEWTON_STEPS", "POLICIES"]
 
 #: Newton steps on the co-contraction corner's quartic (converged to rounding after 3 on every node

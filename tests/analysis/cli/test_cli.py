@@ -1,5 +1,6 @@
 """The tsa-topp CLI contract: summary, JSON keys, export, one-line errors with exit code 2."""
 import csv
+import math
 import json
 import subprocess
 import sys
@@ -53,3 +54,42 @@ def test_console_script_entry_point():
     res = subprocess.run([sys.executable, "-m", "tsa_topp.analysis.cli", "plan", "--from", "5", "--to", "60"],
                          capture_output=True, text=True)
     assert res.returncode == 2 and "Traceback" not in res.stderr
+
+
+# --------------------------------------------------------------------------- the pair
+PAIR = ("plan", "--device", "pair", "--from-deg", "-45", "--to-deg", "45")
+
+
+def test_pair_plan_prints_both_sides(capsys):
+    code, out, _ = run(capsys, *PAIR)
+    assert code == 0
+    assert "phase-plane (pair): -45° -> 45°" in out and "feasible   = True" in out
+    assert "side 1:" in out and "side 2:" in out
+
+
+def test_pair_plan_json_keys_per_side(capsys):
+    code, out, _ = run(capsys, *PAIR, "--method", "ocp-jerk", "--json", "--torque", "30")
+    rec = json.loads(out)
+    assert code == 0 and rec["device"] == "pair" and rec["method"] == "ocp-jerk"
+    assert {"method", "duration_s", "plan_time_s", "feasible", "margins"} <= set(rec)
+    assert set(rec["margins"]) == {"torque_1", "torque_2", "speed_1", "speed_2", "tension_1", "tension_2"}
+    assert rec["feasible"] is True and max(rec["margins"]["torque_1"], rec["margins"]["torque_2"]) <= 1 + 1e-6
+    assert rec["torque_jump_max_Nm"] < 1e-9  # the jerk variant: both torques continuous
+    _, ref, _ = run(capsys, *PAIR, "--method", "ocp-jerk", "--json")
+    assert json.loads(ref)["duration_s"] < rec["duration_s"]  # 35 mN·m is faster than 30
+
+
+def test_pair_export_and_params_file(capsys, tmp_path):
+    from tsa_topp.pair import PairLimits, PairParams, save_pair_toml
+
+    f = tmp_path / "pair.csv"
+    code, out, _ = run(capsys, *PAIR, "--method", "toppra-min-tension", "--export", str(f), "--json")
+    rows = list(csv.reader(open(f)))
+    rec = json.loads(out)
+    assert code == 0 and rows[0][:2] == ["t_s", "q_rad"] and "torque_2_Nm" in rows[0] and "tension_1_N" in rows[0]
+    assert len(rows) - 1 == rec["export_rows"] == math.ceil(rec["duration_s"] * 1e3 - 1e-9) + 1  # 1 kHz
+    p = tmp_path / "pair.toml"
+    save_pair_toml(p, PairParams(gravity_torque=0.0), PairLimits(max_tension_1=60.0, max_tension_2=60.0))
+    _, out_p, _ = run(capsys, *PAIR, "--params", str(p), "--json")
+    assert json.loads(out_p)["duration_s"] != json.loads(out)["duration_s"]
+    assert "tension_max_1" in json.loads(out_p)["margins"]

@@ -36,9 +36,10 @@ __all__ = ["PairOCPProblem", "VARIANTS", "SOLVERS", "DEFAULT_SMOOTHING", "DEFAUL
 SOLVERS = ("ipopt",)
 
 #: Default string-space smoothing w_x per variant. ``ocp``: the pure time-optimal problem, as for the
-#: single device. ``ocp-jerk``: the knee of the Pareto sweep on the reference move (−45° → +45°,
-#: N = 100; tests/tsa_topp/pair/test_ocp.py measures it): the smoothest plan within 5 % of t_f*.
-DEFAULT_SMOOTHING = {"ocp": 0.0, "ocp-jerk": 4e-7}
+#: single device. ``ocp-jerk``: the knee of the Pareto sweep on the reference moves (−45° ↔ +45°,
+#: N = 100, 10 weights per decade; tests/tsa_topp/pair/test_ocp.py checks it): the smoothest plan
+#: within 5 % of t_f* (+4.65 %, peak string jerk 2.0e3 m/s³ instead of 6.0e3 at w_x → 0).
+DEFAULT_SMOOTHING = {"ocp": 0.0, "ocp-jerk": 2e-7}
 #: w_T [s²/N²] of the jerk variant: keeps Ṫ₂ bounded where the constraints leave it free
 DEFAULT_TENSION_RATE_WEIGHT = 1e-9
 #: w_c [1/N]: the least-co-contraction tie-breaker of both variants

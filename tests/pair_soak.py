@@ -1,0 +1,84 @@
+"""Long soak of the pair planner contract (tests/pair_contract.py) over the pair problem space of
+tests/problems.py: every registered pair planner on every problem.
+
+    python -m tests.pair_soak --problems 500 --workers 2 --out pair_soak.json     (or: make soak-pair)
+
+Prints, per planner: problems tried, planned, refused (by error type, one message each) and
+violations (must be 0), the cross-planner t_f orderings and t_f against the t_f* lower bound.
+Exit status 1 when any violation was found.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import multiprocessing as mp
+import sys
+import time
+from pathlib import Path
+
+if __package__ in (None, ""):  # run as a file: make the project importable
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from tsa_topp import TSAToppError
+from tsa_topp.analysis import registry
+from tests.pair_contract import PAIR_ORDERINGS, pair_time_bound, run_pair_planner
+from tests.problems import random_pair_problems
+from tests.soak import summarize
+
+
+def _one(args) -> dict:
+    index, problem, planners = args
+    rec: dict = {"index": index, "label": problem.label, "start": problem.start, "goal": problem.goal}
+    try:
+        tr = problem.build()
+    except TSAToppError as exc:
+        rec["transition_error"] = f"{type(exc).__name__}: {exc}"
+        return rec
+    try:
+        bound = pair_time_bound(tr)
+        rec["t_star_lower"] = bound.lower
+    except TSAToppError as exc:
+        bound = None
+        rec["bound_error"] = f"{type(exc).__name__}: {exc}"
+    out = {}
+    for name in planners:
+        t0 = time.perf_counter()
+        o = run_pair_planner(name, tr, bound)
+        out[name] = {"kind": o.kind, "error": o.error, "message": o.message, "duration": o.duration,
+                     "problems": o.problems, "plan_time": time.perf_counter() - t0}
+    rec["planners"] = out
+    return rec
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--problems", type=int, default=500, help="problems generated (default 500)")
+    ap.add_argument("--seed", type=int, default=2026)
+    ap.add_argument("--planners", nargs="+", default=registry.pair_planner_names(),
+                    choices=registry.pair_planner_names())
+    ap.add_argument("--workers", type=int, default=2, help="processes (default 2)")
+    ap.add_argument("--out", metavar="FILE.json", help="write every record")
+    args = ap.parse_args(argv)
+    problems = random_pair_problems(args.problems, args.seed)
+    jobs = [(i, p, args.planners) for i, p in enumerate(problems)]
+    t0 = time.perf_counter()
+    if args.workers > 1:
+        with mp.get_context("spawn").Pool(args.workers) as pool:
+            records = []
+            for k, rec in enumerate(pool.imap_unordered(_one, jobs, chunksize=2), 1):
+                records.append(rec)
+                if k % 50 == 0:
+                    print(f"  {k}/{len(jobs)} problems, {time.perf_counter() - t0:.0f} s", file=sys.stderr)
+    else:
+        records = [_one(j) for j in jobs]
+    records.sort(key=lambda r: r["index"])
+    if args.out:
+        Path(args.out).write_text(json.dumps(records, indent=1))
+    text, violations = summarize(records, args.planners, PAIR_ORDERINGS, unit="rad")
+    print(f"pair soak: {args.problems} problems, seed {args.seed}, {time.perf_counter() - t0:.0f} s wall, "
+          f"{args.workers} worker(s)\n{text}")
+    return 1 if violations else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,66 @@
+"""verify_pair flags every broken constraint on its own side and passes a motion that keeps them."""
+import math
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from tsa_topp import Limits
+from tsa_topp.pair import PairLimits, PairTrajectory, plan_pair_phase_plane, verify_pair
+from tsa_topp.pair.verify import CHECKS
+
+from ...problems import pair_transition
+from .test_trajectory import slow_move
+
+TR = pair_transition(-45.0, 45.0)
+
+
+@pytest.fixture(scope="module")
+def bang():
+    return plan_pair_phase_plane(TR)
+
+
+def test_slow_motion_passes_and_reports_every_side():
+    r = verify_pair(slow_move(TR, 1.0))
+    assert r.feasible, r.summary()
+    assert tuple(r.margins) == CHECKS
+    assert all(r.margins[k] < 1 for k in CHECKS if not k.startswith("tension")) and r.margins["tension_2"] > 1
+    assert r.accel_jump_max == 0.0 and r.torque_jump_max == 0.0
+
+
+@pytest.mark.parametrize("side", [1, 2])
+@pytest.mark.parametrize("name, change", [
+    ("torque", dict(max_torque=34.8e-3)), ("speed", dict(max_speed=995.0)), ("tension", dict(min_tension=5.05)),
+])
+def test_each_broken_constraint_is_flagged_on_its_side(bang, side, name, change):
+    if name == "speed" and side == 1:
+        change = dict(max_speed=0.9 * 1000)  # motor 1 peaks at 0.92 of the speed limit on this move
+    lim = TR.limits
+    sides = [lim.side_1, lim.side_2]
+    sides[side - 1] = replace(sides[side - 1], **change)
+    r = verify_pair(bang, TR.with_limits(PairLimits(*sides)))
+    key = f"{name}_{side}"
+    assert not r.feasible and r.checks[key].violation > 1e-4
+    assert any(p.startswith(key) for p in r.problems)
+    assert all(c.violation <= 1e-6 for k, c in r.checks.items() if k != key)
+
+
+def test_max_tension_is_judged_only_when_set(bang):
+    assert "tension_max_1" not in verify_pair(bang).checks
+    t_max = float(np.max(bang.dense().tension_1))
+    r = verify_pair(bang, TR.with_limits(PairLimits(max_tension_1=0.99 * t_max)))
+    assert not r.feasible and r.checks["tension_max_1"].ratio == pytest.approx(1 / 0.99)
+    assert verify_pair(bang, TR.with_limits(PairLimits(max_tension_1=1.01 * t_max))).feasible
+
+
+def test_wrong_goal_reversal_and_jumps_are_flagged(bang):
+    good = slow_move(TR, 0.5)
+    c = good.q_coeffs.copy()
+    c[:-1] *= 0.99  # stops 1 % short of the goal
+    r = verify_pair(PairTrajectory(TR, good.breaks, c, good.tension_coeffs))
+    assert not r.feasible and r.boundary["goal_position_rad"] == pytest.approx(0.01 * TR.delta)
+    back = PairTrajectory(TR, [0.0, 1.0], [[-0.5], [0.5], [TR.start]], [[10.0]])  # q̇ = 0.5 − t
+    r = verify_pair(back)
+    assert not r.monotone and any("reverses" in p for p in r.problems)
+    rb = verify_pair(bang)
+    assert rb.accel_jump_max > 100.0 and rb.torque_jump_max > 30e-3  # bang-bang: torque ±τ_n jumps
