@@ -6,7 +6,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 JOBS ?= 2
 
-.PHONY: report test bench soak clean
+.PHONY: report test bench soak soak-pair clean
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -30,6 +30,10 @@ bench: $(VENV)/.installed-test
 # the long run of the planner contract: 2,000 random problems per planner (~30 min on 2 cores)
 soak: $(VENV)/.installed-test
 	$(BIN)/python -m tests.soak --problems 2000 --workers $(JOBS) --out soak.json
+
+# the pair's planner contract over its problem space: 500 random pair problems per pair planner
+soak-pair: $(VENV)/.installed-test
+	$(BIN)/python -m tests.pair_soak --problems 500 --workers $(JOBS) --out pair_soak.json
 
 clean:
 	rm -rf $(VENV) report .pytest_cache

@@ -33,7 +33,7 @@ constraint of each string is active, T₁ − T₂ = D(a) tying them:
   where string 2's tension helps its motor untwist): parametrized by one tension T_p, the other
   tension and a are quadratic in it and the remaining condition H(T_p) = 0 is a quartic; H is
   convex and increasing on T_p, T_o ≥ T_min, so Newton from the linearized (k = 0) corner converges
-  to it (to rounding in 3 steps; :data:`NEWTON_STEPS` are taken). A corner whose tension would lie
+  to it, quadratically (:data:`NEWTON_STEPS`). A corner whose tension would lie
   below T_min is implied by the corner with that tension at T_min and drops out.
 
 Nothing is linearized: the interval is the exact projection (checked against brute force over a
@@ -59,8 +59,9 @@ from .params import PairLimits, PairParams
 __all__ = ["JointNodes", "NodeCoeffs", "joint_nodes", "node_at", "accel_interval", "binding", "lowest_tension",
            "speed_ceiling", "LimitValues", "NEWTON_STEPS", "POLICIES"]
 
-#: Newton steps on the co-contraction corner's quartic (converged to rounding after 3 on every node
-#: of the tests' moves; the rest cost nothing measurable)
+#: Newton steps on the co-contraction corner's quartic: relative error in a after 1…4 steps 1e-1,
+#: 2e-3, 1e-6, 2e-13 on the reference pair (201 angles × 21 speeds), rounding after 5; the scalar
+#: path stops earlier once a step is below rounding
 NEWTON_STEPS = 5
 #: co-contraction choices: "optimal" (the planner's, exact projection) or a policy of a baseline
 POLICIES = ("optimal", "min-tension")

@@ -19,7 +19,7 @@ decision variable (E22 then fixes T₁):
 w_x acts in string space (X = ρ q: the same units, s⁵/m² or s⁶/m², as the single device's), w_T
 in s²/N². w_c [1/N] is a tie-breaker: where the constraints leave T₂ free it picks the least
 co-contraction (∫ T₂ dt ≡ ∫ T₁ dt + a constant of the motion); its default 1e-6 1/N moves t_f by
-< 1e-6 relative (the cost of a 10 N co-contraction over 0.1 s is 1e-6 s).
+−4e-8 (``ocp``) and +1.0e-6 (``ocp-jerk``) relative on the reference move (measured).
 """
 from __future__ import annotations
 
@@ -40,7 +40,8 @@ SOLVERS = ("ipopt",)
 #: N = 100, 10 weights per decade; tests/tsa_topp/pair/test_ocp.py checks it): the smoothest plan
 #: within 5 % of t_f* (+4.65 %, peak string jerk 2.0e3 m/s³ instead of 6.0e3 at w_x → 0).
 DEFAULT_SMOOTHING = {"ocp": 0.0, "ocp-jerk": 2e-7}
-#: w_T [s²/N²] of the jerk variant: keeps Ṫ₂ bounded where the constraints leave it free
+#: w_T [s²/N²] of the jerk variant: keeps Ṫ₂ bounded where the constraints leave it free (peak
+#: 2.2e3 N/s on the reference move instead of 4.1e3 at w_T = 0, for +0.01 % t_f)
 DEFAULT_TENSION_RATE_WEIGHT = 1e-9
 #: w_c [1/N]: the least-co-contraction tie-breaker of both variants
 DEFAULT_COCONTRACTION_WEIGHT = 1e-6
