@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import multiprocessing as mp
 import sys
 import time
 from pathlib import Path
@@ -19,35 +18,15 @@ from pathlib import Path
 if __package__ in (None, ""):  # run as a file: make the project importable
     sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from tsa_topp import TSAToppError
 from tsa_topp.analysis import registry
 from tests.pair_contract import PAIR_ORDERINGS, pair_time_bound, run_pair_planner
 from tests.problems import random_pair_problems
-from tests.soak import summarize
+from tests.soak import run_jobs, run_problem, summarize
 
 
 def _one(args) -> dict:
     index, problem, planners = args
-    rec: dict = {"index": index, "label": problem.label, "start": problem.start, "goal": problem.goal}
-    try:
-        tr = problem.build()
-    except TSAToppError as exc:
-        rec["transition_error"] = f"{type(exc).__name__}: {exc}"
-        return rec
-    try:
-        bound = pair_time_bound(tr)
-        rec["t_star_lower"] = bound.lower
-    except TSAToppError as exc:
-        bound = None
-        rec["bound_error"] = f"{type(exc).__name__}: {exc}"
-    out = {}
-    for name in planners:
-        t0 = time.perf_counter()
-        o = run_pair_planner(name, tr, bound)
-        out[name] = {"kind": o.kind, "error": o.error, "message": o.message, "duration": o.duration,
-                     "problems": o.problems, "plan_time": time.perf_counter() - t0}
-    rec["planners"] = out
-    return rec
+    return run_problem(index, problem, planners, pair_time_bound, run_pair_planner)
 
 
 def main(argv=None) -> int:
@@ -62,16 +41,7 @@ def main(argv=None) -> int:
     problems = random_pair_problems(args.problems, args.seed)
     jobs = [(i, p, args.planners) for i, p in enumerate(problems)]
     t0 = time.perf_counter()
-    if args.workers > 1:
-        with mp.get_context("spawn").Pool(args.workers) as pool:
-            records = []
-            for k, rec in enumerate(pool.imap_unordered(_one, jobs, chunksize=2), 1):
-                records.append(rec)
-                if k % 50 == 0:
-                    print(f"  {k}/{len(jobs)} problems, {time.perf_counter() - t0:.0f} s", file=sys.stderr)
-    else:
-        records = [_one(j) for j in jobs]
-    records.sort(key=lambda r: r["index"])
+    records = run_jobs(_one, jobs, args.workers, chunksize=2, every=50)
     if args.out:
         Path(args.out).write_text(json.dumps(records, indent=1))
     text, violations = summarize(records, args.planners, PAIR_ORDERINGS, unit="rad")

@@ -27,8 +27,9 @@ from tests.contract import ORDERINGS, run_planner, time_bound
 from tests.problems import random_problems
 from tsa_topp import TSAToppError
 
-def _one(args) -> dict:
-    index, problem, planners = args
+def run_problem(index: int, problem, planners, bound_of=time_bound, runner=run_planner) -> dict:
+    """The record of one problem: its transition error, or the t_f* bound and every planner's outcome.
+    ``bound_of`` and ``runner`` are the contract's (the pair soak passes the pair's)."""
     rec: dict = {"index": index, "label": problem.label, "start": problem.start, "goal": problem.goal}
     try:
         tr = problem.build()
@@ -36,7 +37,7 @@ def _one(args) -> dict:
         rec["transition_error"] = f"{type(exc).__name__}: {exc}"
         return rec
     try:
-        bound = time_bound(tr)
+        bound = bound_of(tr)
         rec["t_star_lower"] = bound.lower
     except TSAToppError as exc:
         bound = None
@@ -44,11 +45,30 @@ def _one(args) -> dict:
     out = {}
     for name in planners:
         t0 = time.perf_counter()
-        o = run_planner(name, tr, bound)
+        o = runner(name, tr, bound)
         out[name] = {"kind": o.kind, "error": o.error, "message": o.message, "duration": o.duration,
                      "problems": o.problems, "plan_time": time.perf_counter() - t0}
     rec["planners"] = out
     return rec
+
+
+def _one(args) -> dict:
+    return run_problem(*args)
+
+
+def run_jobs(worker, jobs: list, workers: int, chunksize: int = 4, every: int = 100) -> list[dict]:
+    """``worker(job)`` for every job, on ``workers`` spawned processes; the records by index."""
+    t0 = time.perf_counter()
+    if workers > 1:
+        with mp.get_context("spawn").Pool(workers) as pool:
+            records = []
+            for k, rec in enumerate(pool.imap_unordered(worker, jobs, chunksize=chunksize), 1):
+                records.append(rec)
+                if k % every == 0:
+                    print(f"  {k}/{len(jobs)} problems, {time.perf_counter() - t0:.0f} s", file=sys.stderr)
+    else:
+        records = [worker(j) for j in jobs]
+    return sorted(records, key=lambda r: r["index"])
 
 
 def summarize(records: list[dict], planners: list[str], orderings=ORDERINGS, unit: str = "mm") -> tuple[str, int]:
@@ -113,16 +133,7 @@ def main(argv=None) -> int:
     problems = random_problems(args.problems, args.seed)
     jobs = [(i, p, args.planners) for i, p in enumerate(problems)]
     t0 = time.perf_counter()
-    if args.workers > 1:
-        with mp.get_context("spawn").Pool(args.workers) as pool:
-            records = []
-            for k, rec in enumerate(pool.imap_unordered(_one, jobs, chunksize=4), 1):
-                records.append(rec)
-                if k % 100 == 0:
-                    print(f"  {k}/{len(jobs)} problems, {time.perf_counter() - t0:.0f} s", file=sys.stderr)
-    else:
-        records = [_one(j) for j in jobs]
-    records.sort(key=lambda r: r["index"])
+    records = run_jobs(_one, jobs, args.workers)
     if args.out:  # first: the records outlive an interrupted print
         Path(args.out).write_text(json.dumps(records, indent=1))
     text, violations = summarize(records, args.planners)

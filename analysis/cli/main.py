@@ -19,6 +19,7 @@ from tsa_topp.errors import require_extra
 
 from .. import registry
 from . import pair as pair_cli
+from .output import add_info, write_export
 from . import testbed  # options only; the testbed itself is imported when a command runs
 from .report import add_report_arguments, run_report
 
@@ -155,10 +156,7 @@ def plan_record(traj, report) -> dict[str, Any]:
         "jerk_peak_m_s3": report.jerk_peak,
         "accel_jump_max_m_s2": report.accel_jump_max,
     }
-    for k, v in traj.info.items():
-        if k not in rec and (v is None or isinstance(v, (int, float, str, bool))):
-            rec[k] = v
-    return rec
+    return add_info(rec, traj.info)
 
 
 def _cmd_plan(args: argparse.Namespace) -> int:
@@ -179,11 +177,7 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     report = verify(traj)
     rec = plan_record(traj, report)
     if args.export:
-        try:
-            rec["export_rows"] = traj.to_csv(args.export)
-        except OSError as exc:
-            raise TSAToppError(f"cannot write {args.export}: {exc.strerror}") from None
-        rec["export"] = args.export
+        write_export(traj, args.export, rec)
     if args.json:
         print(json.dumps(rec, indent=2))
     else:

@@ -13,10 +13,11 @@ import math
 import re
 from typing import Any
 
-from tsa_topp import InvalidParameterError, TSAToppError
+from tsa_topp import InvalidParameterError
 from tsa_topp.pair import PairLimits, PairParams, PairTransition, load_pair_toml, verify_pair
 
 from .. import registry
+from .output import add_info, write_export
 
 __all__ = ["add_pair_arguments", "pair_transition_from_args", "pair_plan_record", "run_pair_plan"]
 
@@ -88,10 +89,7 @@ def pair_plan_record(traj, report) -> dict[str, Any]:
         "torque_jump_max_Nm": report.torque_jump_max,
         "tension_jump_max_N": report.tension_jump_max,
     }
-    for k, v in traj.info.items():
-        if k not in rec and (v is None or isinstance(v, (int, float, str, bool))):
-            rec[k] = v
-    return rec
+    return add_info(rec, traj.info)
 
 
 def run_pair_plan(args: argparse.Namespace, options: dict[str, Any]) -> int:
@@ -100,11 +98,7 @@ def run_pair_plan(args: argparse.Namespace, options: dict[str, Any]) -> int:
     report = verify_pair(traj)
     rec = pair_plan_record(traj, report)
     if args.export:
-        try:
-            rec["export_rows"] = traj.to_csv(args.export)
-        except OSError as exc:
-            raise TSAToppError(f"cannot write {args.export}: {exc.strerror}") from None
-        rec["export"] = args.export
+        write_export(traj, args.export, rec)
     if args.json:
         print(json.dumps(rec, indent=2))
         return 0
