@@ -35,7 +35,7 @@ from ..checks import require_instance, require_int, require_positive
 from .problem import DEFAULT_SMOOTHING, OCPProblem, check_weight
 from .transcription import DEFAULT_MAX_ITER, Transcription, build
 
-__all__ = ["OCPPlanner", "OCPSolution", "get_planner", "plan_ocp", "plan_ocp_jerk", "initial_guess"]
+__all__ = ["OCPPlanner", "OCPSolution", "get_planner", "plan_ocp", "plan_ocp_jerk", "initial_guess", "solve_round"]
 
 _MAX_MARGIN_ROUNDS = 6
 #: initial relative back-off at N = 100 (scaled by (100/N)², see the module docstring)
@@ -68,6 +68,43 @@ class OCPSolution:
     t_ref: float
     margin: float
     case: tuple
+
+
+def solve_round(transcription, st: dict[str, Any], p: list, bounds: tuple, max_iter: int, label: str,
+                detail: str) -> None:
+    """One NLP solve of a back-off round, from ``st``'s primal(-dual) point; ``st`` gets the solution.
+
+    Parameters
+    ----------
+    transcription : the built NLP (``solver(warm, max_iter)`` and ``problem.solver``)
+    st : dict — ``x0``, ``lam_x``, ``lam_g`` (None for a primal start) and the running ``iterations``;
+        on return also ``p``, ``status``, ``n_iter``
+    p : list — the parameter vector; bounds : (lbx, ubx, lbg, ubg)
+    label, detail : message parts naming the problem ("ocp (N = 100") and the case (", w_x = …")
+
+    Raises
+    ------
+    PlannerError — CasADi raised (NaN in the model) or the solver did not converge (status named)
+    """
+    lbx, ubx, lbg, ubg = bounds
+    name = transcription.problem.solver
+    args: dict[str, Any] = dict(x0=np.clip(st["x0"], lbx, ubx), p=p, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
+    if st["lam_x"] is not None:
+        args.update(lam_x0=st["lam_x"], lam_g0=st["lam_g"])
+    try:
+        solver = transcription.solver(warm=st["lam_x"] is not None, max_iter=int(max_iter))
+        res = solver(**args)
+    except RuntimeError as exc:  # CasADi raises on evaluation errors (NaN in the model)
+        raise PlannerError(f"{name} failed on {label}): {exc}") from None
+    stats = solver.stats()
+    status = str(stats.get("return_status", stats.get("unified_return_status", "?")))
+    n_iter = int(stats.get("iter_count", -1))
+    st["iterations"] += max(n_iter, 0)
+    if not (stats.get("success", False) or status in _OK_STATUS):
+        raise PlannerError(f"{name} did not converge on {label}{detail}): status {status} after {n_iter} iterations")
+    st["x0"] = np.asarray(res["x"]).ravel()
+    st["lam_x"], st["lam_g"] = np.asarray(res["lam_x"]).ravel(), np.asarray(res["lam_g"]).ravel()
+    st.update(p=p, status=status, n_iter=n_iter)
 
 
 def initial_guess(transition: Transition) -> Trajectory:
@@ -163,27 +200,8 @@ class OCPPlanner:
         def plan_at(margin: float) -> Trajectory:
             # each back-off round re-solves from the previous round's primal-dual solution
             p = [transition.start, transition.delta, transition.direction, T, w, margin]
-            lbx, ubx, lbg, ubg = tr.bounds(margin, u_bound)
-            args: dict[str, Any] = dict(x0=np.clip(st["x0"], lbx, ubx), p=p, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
-            if st["lam_x"] is not None:
-                args.update(lam_x0=st["lam_x"], lam_g0=st["lam_g"])
-            try:
-                solver = tr.solver(warm=st["lam_x"] is not None, max_iter=int(max_iter))
-                res = solver(**args)
-            except RuntimeError as exc:  # CasADi raises on evaluation errors (NaN in the model)
-                raise PlannerError(f"{pb.solver} failed on {pb.variant} (N = {pb.intervals}): {exc}") from None
-            stats = solver.stats()
-            status = str(stats.get("return_status", stats.get("unified_return_status", "?")))
-            n_iter = int(stats.get("iter_count", -1))
-            st["iterations"] += max(n_iter, 0)
-            if not (stats.get("success", False) or status in _OK_STATUS):
-                raise PlannerError(
-                    f"{pb.solver} did not converge on {pb.variant} (N = {pb.intervals}, w_x = {w:g}, "
-                    f"margin = {margin:.3g}): status {status} after {n_iter} iterations"
-                )
-            st["x0"] = np.asarray(res["x"]).ravel()
-            st["lam_x"], st["lam_g"] = np.asarray(res["lam_x"]).ravel(), np.asarray(res["lam_g"]).ravel()
-            st.update(p=p, status=status, n_iter=n_iter)
+            solve_round(tr, st, p, tr.bounds(margin, u_bound), max_iter, f"{pb.variant} (N = {pb.intervals}",
+                        f", w_x = {w:g}, margin = {margin:.3g}")
             return self._trajectory(transition, st["x0"], T)
 
         traj, margin, rounds = plan_with_backoff(plan_at, pb.variant, margin=margin,

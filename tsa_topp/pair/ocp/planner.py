@@ -18,8 +18,8 @@ import numpy as np
 
 from ...backoff import plan_with_backoff
 from ...checks import require_instance, require_int
-from ...errors import InfeasibleTransitionError, InvalidParameterError, PlannerError
-from ...ocp.planner import _OK_STATUS, MARGIN_AT_100, OCPSolution
+from ...errors import InfeasibleTransitionError, InvalidParameterError
+from ...ocp.planner import MARGIN_AT_100, OCPSolution, solve_round
 from ..params import PairLimits, PairParams
 from ..phase_plane import pair_profile, profile_to_pair_trajectory
 from ..trajectory import PairTrajectory
@@ -124,25 +124,8 @@ class PairOCPPlanner:
 
         def plan_at(m: float) -> PairTrajectory:
             p = [transition.start, transition.delta, transition.direction, T, w, w_T, w_c, m]
-            lbx, ubx, lbg, ubg = tr.bounds(m)
-            args: dict[str, Any] = dict(x0=np.clip(st["x0"], lbx, ubx), p=p, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
-            if st["lam_x"] is not None:
-                args.update(lam_x0=st["lam_x"], lam_g0=st["lam_g"])
-            try:
-                solver = tr.solver(warm=st["lam_x"] is not None, max_iter=int(max_iter))
-                res = solver(**args)
-            except RuntimeError as exc:
-                raise PlannerError(f"{pb.solver} failed on pair {pb.variant} (N = {pb.intervals}): {exc}") from None
-            stats = solver.stats()
-            status = str(stats.get("return_status", "?"))
-            n_iter = int(stats.get("iter_count", -1))
-            st["iterations"] += max(n_iter, 0)
-            if not (stats.get("success", False) or status in _OK_STATUS):
-                raise PlannerError(f"{pb.solver} did not converge on pair {pb.variant} (N = {pb.intervals}, "
-                                   f"w_x = {w:g}, margin = {m:.3g}): status {status} after {n_iter} iterations")
-            st["x0"] = np.asarray(res["x"]).ravel()
-            st["lam_x"], st["lam_g"] = np.asarray(res["lam_x"]).ravel(), np.asarray(res["lam_g"]).ravel()
-            st.update(p=p, status=status, n_iter=n_iter)
+            solve_round(tr, st, p, tr.bounds(m), max_iter, f"pair {pb.variant} (N = {pb.intervals}",
+                        f", w_x = {w:g}, margin = {m:.3g}")
             return self._trajectory(transition, st["x0"], T)
 
         traj, margin, rounds = plan_with_backoff(plan_at, f"pair {pb.variant}", margin=margin,
