@@ -207,7 +207,7 @@ def reachability(ts: PairTimeScaling, x_max: np.ndarray) -> tuple[np.ndarray, np
         if not x >= 0.0:
             raise InfeasibleTransitionError(
                 f"cannot decelerate to rest at the goal: controllable set empty at {ts.where(k)}; the "
-                f"minimum admissible s̈ there is {u:.4g} 1/s², set by {ts.binding(k, math.sqrt(max(x_max[k], 0.0)), False)}")
+                f"minimum admissible s̈ there is {u:.4g} 1/s², set by {ts.binding(k, math.sqrt(max(x, 0.0)), False)}")
         xb[k] = x
     xf = np.empty(K + 1)
     u_k = np.empty(K)
