@@ -40,7 +40,7 @@ from tsa_topp.checks import require_instance, require_int
 from tsa_topp.errors import InfeasibleTransitionError, PlannerError, TSAToppError
 from tsa_topp.pair.constraints import LimitValues, joint_nodes
 from tsa_topp.pair.params import PairLimits
-from tsa_topp.pair.phase_plane import (PairProfile, PairTimeScaling, _roof, pair_profile, profile_to_pair_trajectory,
+from tsa_topp.pair.phase_plane import (PairProfile, PairTimeScaling, pair_profile, profile_to_pair_trajectory, roof,
                                        rotation_grid)
 from tsa_topp.pair.trajectory import PairTrajectory
 from tsa_topp.pair.transition import PairTransition, angle_text
@@ -123,7 +123,7 @@ def pair_rows(transition: PairTransition, s: np.ndarray, limits: PairLimits) -> 
                       _quadratic(zero, n.d0 - tmin1, n.d1, zero, zero, zero, zero, zero, zero, rho) +
                       np.array([zero, zero, zero, n.gam / rho, zero, zero]), -t_max[1], -1.0))
     ts = PairTimeScaling(transition, s, limits, POLICY)
-    x_top = _roof(ts)  # the speed ceiling, lowered to the policy's exact MVC
+    x_top = roof(ts)  # the speed ceiling, lowered to the policy's exact MVC
     lo, hi = ts.accel_bounds(np.sqrt(x_top)[:, None] * np.linspace(0.0, 1.0, 9), np.arange(s.size)[:, None])
     u_max = 1.5 * np.max(np.abs(np.concatenate([lo, hi])))
     x_top = np.minimum(x_top, 2.0 * np.minimum(s, 1.0 - s) * u_max)  # reachable from rest (toppra_rows.node_data)

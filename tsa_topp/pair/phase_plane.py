@@ -51,8 +51,8 @@ from .trajectory import PairTrajectory
 from .transition import PairTransition, angle_text
 from .verify import verify_pair
 
-__all__ = ["PairTimeScaling", "PairProfile", "pair_profile", "plan_pair_phase_plane", "rotation_grid",
-           "profile_to_pair_trajectory", "DEFAULT_GRIDPOINTS"]
+__all__ = ["PairTimeScaling", "PairProfile", "pair_profile", "plan_pair_phase_plane", "rotation_grid", "roof",
+           "reachability", "profile_to_pair_trajectory", "DEFAULT_GRIDPOINTS"]
 
 DEFAULT_GRIDPOINTS = 1000
 _END_SPLITS = 12
@@ -160,7 +160,7 @@ class PairProfile:
         return float(np.sum(self.dt))
 
 
-def _roof(ts: PairTimeScaling) -> np.ndarray:
+def roof(ts: PairTimeScaling) -> np.ndarray:
     """x_max per node: the speed ceiling squared, lowered to the MVC where the interval empties."""
     x_ceil = ts.sd_max() ** 2
     lo, hi = ts.accel_bounds(0.0)
@@ -257,7 +257,7 @@ def pair_profile(transition: PairTransition, gridpoints: int = DEFAULT_GRIDPOINT
     require_instance("transition", transition, PairTransition)
     s = rotation_grid(transition, require_int("gridpoints", gridpoints, 10))
     ts = PairTimeScaling(transition, s, limits, policy)
-    x_max = _roof(ts)
+    x_max = roof(ts)
     xf, u_k, xb = reachability(ts, x_max)
     sd = np.sqrt(xf)
     with np.errstate(divide="ignore"):
