@@ -35,11 +35,16 @@ PAIR_PLANNER_OPTIONS: dict[str, dict] = {name: {} for name in registry.pair_plan
 #: (faster, slower, relative slack): t_f(slower) ≥ t_f(faster)(1 − slack) on a problem both planned.
 #: The min-tension policy restricts the optimum's set, so its planner is never faster than the
 #: optimal phase plane beyond their discretizations; the OCP at w_x = 0 is not faster than the
-#: phase plane beyond that; the jerk OCP (w_x > 0) is slower than the OCP.
+#: phase plane beyond that, nor is the jerk OCP. The jerk OCP (w_x > 0) is slower than the published
+#: OCP only up to the latter's discretization: on long moves at N = 100 the published OCP (rows at
+#: both ends of every interval with a constant s̈) is up to 2.3 % above t_f*, more than the jerk
+#: OCP's smoothing costs there (pair soak, seed 2026: ocp-jerk faster on 2 of 479 long moves, by up
+#: to 0.67 %; the single device's soak never saw it).
 PAIR_ORDERINGS = (
     ("phase-plane", "toppra-min-tension", 0.005),
     ("phase-plane", "ocp", 0.005),
-    ("ocp", "ocp-jerk", 0.0),
+    ("phase-plane", "ocp-jerk", 0.005),
+    ("ocp", "ocp-jerk", 0.01),
 )
 
 _NAMES = {
