@@ -21,7 +21,7 @@ import functools
 import math
 import time
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Callable
 
 import numpy as np
 
@@ -36,7 +36,7 @@ from .problem import DEFAULT_SMOOTHING, DEFAULT_TIME_BUDGET, OCPProblem, check_b
 from .transcription import DEFAULT_MAX_ITER, Transcription, build
 
 __all__ = ["OCPPlanner", "OCPSolution", "get_planner", "plan_ocp", "plan_ocp_jerk", "initial_guess",
-           "reference_duration"]
+           "reference_duration", "solve_round"]
 
 _MAX_MARGIN_ROUNDS = 6
 #: initial relative back-off at N = 100 (scaled by (100/N)², see the module docstring)
@@ -81,6 +81,47 @@ def reference_duration(transition: Transition) -> float:
     """t_f* a time budget refers to: the phase-plane time-optimal duration at its default grid [s]
     (first order in the grid, about 0.03 % above the continuous limit on 5 → 30 mm)."""
     return phase_plane_profile(transition).duration
+
+
+def solve_round(transcription, st: dict[str, Any], p: list, bounds: tuple, max_iter: int, label: str,
+                detail: str) -> None:
+    """One NLP solve of a back-off round, from ``st``'s primal(-dual) point; ``st`` gets the solution.
+
+    Parameters
+    ----------
+    transcription : the built NLP (``solver(warm, max_iter)`` and ``problem.solver``)
+    st : dict — ``x0``, ``lam_x``, ``lam_g`` (None for a primal start) and the running ``iterations``;
+        on return also ``p``, ``status``, ``n_iter``
+    p : list — the parameter vector; bounds : (lbx, ubx, lbg, ubg)
+    label, detail : message parts naming the problem ("ocp (N = 100") and the case (", w_x = …")
+    infeasible : callable, optional — the error to raise when the solver reports the problem
+        infeasible (a time budget the grid cannot meet is the caller's to explain)
+
+    Raises
+    ------
+    PlannerError — CasADi raised (NaN in the model) or the solver did not converge (status named)
+    """
+    lbx, ubx, lbg, ubg = bounds
+    name = transcription.problem.solver
+    args: dict[str, Any] = dict(x0=np.clip(st["x0"], lbx, ubx), p=p, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
+    if st["lam_x"] is not None:
+        args.update(lam_x0=st["lam_x"], lam_g0=st["lam_g"])
+    try:
+        solver = transcription.solver(warm=st["lam_x"] is not None, max_iter=int(max_iter))
+        res = solver(**args)
+    except RuntimeError as exc:  # CasADi raises on evaluation errors (NaN in the model)
+        raise PlannerError(f"{name} failed on {label}): {exc}") from None
+    stats = solver.stats()
+    status = str(stats.get("return_status", stats.get("unified_return_status", "?")))
+    n_iter = int(stats.get("iter_count", -1))
+    st["iterations"] += max(n_iter, 0)
+    if not (stats.get("success", False) or status in _OK_STATUS):
+        if infeasible is not None and status in _INFEASIBLE_STATUS:
+            raise infeasible()
+        raise PlannerError(f"{name} did not converge on {label}{detail}): status {status} after {n_iter} iterations")
+    st["x0"] = np.asarray(res["x"]).ravel()
+    st["lam_x"], st["lam_g"] = np.asarray(res["lam_x"]).ravel(), np.asarray(res["lam_g"]).ravel()
+    st.update(p=p, status=status, n_iter=n_iter)
 
 
 def initial_guess(transition: Transition) -> Trajectory:
@@ -197,35 +238,18 @@ class OCPPlanner:
         def plan_at(margin: float) -> Trajectory:
             # each back-off round re-solves from the previous round's primal-dual solution
             p = [transition.start, transition.delta, transition.direction, T, weight, margin, time_weight]
-            lbx, ubx, lbg, ubg = tr.bounds(margin, u_bound, h_max)
-            args: dict[str, Any] = dict(x0=np.clip(st["x0"], lbx, ubx), p=p, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
-            if st["lam_x"] is not None:
-                args.update(lam_x0=st["lam_x"], lam_g0=st["lam_g"])
-            try:
-                solver = tr.solver(warm=st["lam_x"] is not None, max_iter=int(max_iter))
-                res = solver(**args)
-            except RuntimeError as exc:  # CasADi raises on evaluation errors (NaN in the model)
-                raise PlannerError(f"{pb.solver} failed on {pb.variant} (N = {pb.intervals}): {exc}") from None
-            stats = solver.stats()
-            status = str(stats.get("return_status", stats.get("unified_return_status", "?")))
-            n_iter = int(stats.get("iter_count", -1))
-            st["iterations"] += max(n_iter, 0)
-            if not (stats.get("success", False) or status in _OK_STATUS):
-                if budget is not None and status in _INFEASIBLE_STATUS:
-                    jerk = "" if max_jerk is None else f" and |jerk| <= max_jerk = {max_jerk:g} m/s³"
-                    raise InfeasibleTransitionError(
-                        f"time_budget = {budget:.4g} ({100 * budget:.3g} %) is too tight for {pb.variant} at "
-                        f"N = {pb.intervals}: no plan within (1 + {budget:.4g}) t_f* = {(1.0 + budget) * t_star * 1e3:.4g} ms "
-                        f"keeps the limits{jerk} (t_f* = {t_star * 1e3:.4g} ms, margin {margin:.3g}); raise the "
-                        f"budget or the intervals"
-                    )
-                raise PlannerError(
-                    f"{pb.solver} did not converge on {pb.variant} (N = {pb.intervals}, {what}, "
-                    f"margin = {margin:.3g}): status {status} after {n_iter} iterations"
+
+            def too_tight() -> Exception:
+                jerk = "" if max_jerk is None else f" and |jerk| <= max_jerk = {max_jerk:g} m/s³"
+                return InfeasibleTransitionError(
+                    f"time_budget = {budget:.4g} ({100 * budget:.3g} %) is too tight for {pb.variant} at "
+                    f"N = {pb.intervals}: no plan within (1 + {budget:.4g}) t_f* = {(1.0 + budget) * t_star * 1e3:.4g} ms "
+                    f"keeps the limits{jerk} (t_f* = {t_star * 1e3:.4g} ms, margin {margin:.3g}); raise the "
+                    f"budget or the intervals"
                 )
-            st["x0"] = np.asarray(res["x"]).ravel()
-            st["lam_x"], st["lam_g"] = np.asarray(res["lam_x"]).ravel(), np.asarray(res["lam_g"]).ravel()
-            st.update(p=p, status=status, n_iter=n_iter)
+
+            solve_round(tr, st, p, tr.bounds(margin, u_bound, h_max), max_iter, f"{pb.variant} (N = {pb.intervals}",
+                        f", {what}, margin = {margin:.3g}", None if budget is None else too_tight)
             return self._trajectory(transition, st["x0"], T)
 
         traj, margin, rounds = plan_with_backoff(plan_at, pb.variant, margin=margin,
