@@ -84,7 +84,7 @@ def reference_duration(transition: Transition) -> float:
 
 
 def solve_round(transcription, st: dict[str, Any], p: list, bounds: tuple, max_iter: int, label: str,
-                detail: str) -> None:
+                detail: str, infeasible: Callable[[], Exception] | None = None) -> None:
     """One NLP solve of a back-off round, from ``st``'s primal(-dual) point; ``st`` gets the solution.
 
     Parameters
