@@ -113,8 +113,10 @@ def verify(
     Parameters
     ----------
     trajectory : Trajectory
-    transition : Transition, optional — defaults to ``trajectory.transition``; pass another to judge
-        the same motion under other limits
+    transition : Transition, optional — the move to judge the motion X(t) against; defaults to
+        ``trajectory.transition``. Pass the requested move to judge a planner by what it was asked
+        for, not by what its plan says: the model is evaluated with *this* transition's device
+        parameters and friction sign, the limits and boundary conditions are this transition's
     tol : float — relative tolerance on each constraint
     min_samples : int — lower bound on the number of samples (each piece gets ≥ 5)
 
@@ -127,6 +129,8 @@ def verify(
     if isinstance(tol, bool) or not isinstance(tol, (int, float)) or not 0.0 <= tol < 1.0:
         raise InvalidParameterError(f"tol = {tol!r} must be a number in [0, 1)")
     require_int("min_samples", min_samples, 1)
+    if tr != trajectory.transition:  # the same pieces, evaluated with the judged move's device and sign
+        trajectory = Trajectory(tr, trajectory.breaks, trajectory.coeffs, trajectory.info)
     lim, d = tr.limits, tr.direction
     # (constraint, worst is the largest ratio, the model quantity reported, its limit)
     judged = ((TorqueConstraint(lim), True, "torque", lim.max_torque),

@@ -1,8 +1,10 @@
 """The verifier flags every broken constraint and passes a motion that keeps them."""
+import math
+
 import numpy as np
 import pytest
 
-from tsa_topp import Limits, Trajectory, model, plan_phase_plane, verify
+from tsa_topp import Limits, Trajectory, Transition, model, plan_phase_plane, verify
 
 from ..problems import reference_transition
 from .test_trajectory import quintic
@@ -80,3 +82,106 @@ def test_report_is_the_model_on_every_piece_from_end_to_end(bang, limits):
     assert r.boundary["goal_position_m"] == abs(end[0][0] - TR.goal)
     assert r.boundary["goal_velocity_m_s"] == abs(end[1][0])
     assert r.feasible == (limits is None)
+
+
+# --------------------------------------------------------------------------- the tolerance, pinned
+# A rest-to-rest quintic X(t) of 250 ms on 5 -> 30 mm, cut into three pieces so that the worst point of
+# the judged constraint lies strictly inside the middle piece, at 0.37 of it (no node, and none of
+# the points of a sparse 5-per-piece sampling, lands on it). Its worst value is found here without
+# verify's sampling: by a bounded scalar optimization of the model along the polynomial, evaluated
+# with numpy's own polyval; the limit is then set to put the worst point exactly k·tol beyond it.
+_TF = 0.25  # s: fast enough that the torque peaks while accelerating, not at the goal
+_QUINTIC = np.array([6.0, -15.0, 10.0, 0.0, 0.0, 0.0]) / np.array([_TF**5, _TF**4, _TF**3, 1.0, 1.0, 1.0])
+
+
+def _state(t):
+    """X, Ẋ, Ẍ of the quintic at times t (global polynomial, numpy.polyval)."""
+    c = _QUINTIC * TR.delta + np.array([0, 0, 0, 0, 0, TR.start])
+    return tuple(np.polyval(np.polyder(c, k), t) for k in range(3))
+
+
+def _quantity(name, t):
+    """The judged model quantity at times t: |τ| [N·m], |θ̇| [rad/s] or −T [N] (larger is worse)."""
+    X, Xd, Xdd = _state(np.asarray(t, float))
+    st = model.motor_state(TR.params, X, Xd, Xdd, TR.direction)
+    return {"torque": np.abs(st.torque), "speed": np.abs(st.theta_dot), "tension": -st.tension}[name]
+
+
+def _true_worst(name):
+    from scipy.optimize import minimize_scalar
+
+    grid = np.linspace(0.0, _TF, 2001)
+    i = int(np.argmax(_quantity(name, grid)))
+    lo, hi = grid[max(i - 1, 0)], grid[min(i + 1, grid.size - 1)]
+    res = minimize_scalar(lambda t: -float(_quantity(name, t)), bounds=(lo, hi), method="bounded",
+                          options={"xatol": 1e-13})
+    return float(res.x), -float(res.fun)
+
+
+def _cut_around(t_star, where=0.37):
+    """The quintic as three pieces with t_star at ``where`` of the middle one (local coefficients)."""
+    h = min(0.2, 0.8 * t_star / where, 0.8 * (_TF - t_star) / (1.0 - where))
+    a = t_star - where * h
+    breaks = np.array([0.0, a, a + h, _TF])
+    c = _QUINTIC * TR.delta + np.array([0, 0, 0, 0, 0, TR.start])
+    local = []
+    for b in breaks[:-1]:  # Taylor shift of the global polynomial to the piece's left end
+        local.append([np.polyval(np.polyder(c, k), b) / math.factorial(k) for k in range(5, -1, -1)])
+    return Trajectory(TR, breaks, np.array(local).T, {"method": "quintic in three pieces (test)"})
+
+
+def _limits_for(name, worst, excess):
+    """Limits putting the worst value ``excess`` (relative) beyond the judged bound, the others slack."""
+    loose = dict(max_torque=1.0, max_speed=1e5, min_tension=1e-3)
+    if name == "torque":
+        loose["max_torque"] = worst / (1.0 + excess)
+    elif name == "speed":
+        loose["max_speed"] = worst / (1.0 + excess)
+    else:  # T_min = −worst is the lowest tension: ratio T/T_min = 1 − excess
+        loose["min_tension"] = -worst / (1.0 - excess)
+    return Limits(**loose)
+
+
+@pytest.mark.parametrize("name", ["torque", "speed", "tension"])
+def test_a_violation_of_twice_tol_strictly_inside_a_piece_is_flagged_and_half_tol_is_not(name):
+    t_star, worst = _true_worst(name)
+    traj = _cut_around(t_star)
+    h = np.diff(traj.breaks)
+    inside = (t_star - traj.breaks[1]) / h[1]
+    assert 0.3 < inside < 0.45, inside  # away from the nodes
+    tol = 1e-6
+    for excess, flagged in ((2.0 * tol, True), (0.5 * tol, False)):
+        tr = TR.with_limits(_limits_for(name, worst, excess))
+        # the construction: neither the nodes nor 5 evenly spaced samples per piece see it
+        sparse = (traj.breaks[:-1, None] + np.linspace(0.0, 1.0, 5) * h[:, None]).ravel()
+        limit_value = {"torque": tr.limits.max_torque, "speed": tr.limits.max_speed,
+                       "tension": -tr.limits.min_tension}[name]
+        assert np.max(_quantity(name, sparse)) < limit_value * (1.0 - 1e-4 if name != "tension" else 1.0 + 1e-4)
+        r = verify(traj, tr, tol=tol)
+        assert any(p.startswith(name) for p in r.problems) is flagged, (excess, r.summary())
+        assert r.feasible is not flagged, r.summary()
+        # the reported worst is the true one to far better than tol (dense sampling)
+        assert r.checks[name].violation == pytest.approx(excess, abs=0.1 * tol)
+        assert traj.breaks[1] < r.checks[name].t_worst < traj.breaks[2]
+
+
+def test_the_tolerance_is_the_callers():
+    # the same 2·tol violation is accepted under a tolerance of 4·tol: tol is what decides
+    t_star, worst = _true_worst("torque")
+    tr = TR.with_limits(_limits_for("torque", worst, 2e-6))
+    assert not verify(_cut_around(t_star), tr, tol=1e-6).feasible
+    assert verify(_cut_around(t_star), tr, tol=4e-6).feasible
+
+
+def test_the_requested_device_is_judged_not_the_plans_own():
+    # a plan made for the nominal device, judged as the move of a 30 % heavier payload: verify
+    # evaluates the model with the requested device, so the heavier payload's torque is seen
+    from dataclasses import replace
+
+    plan = plan_phase_plane(TR)
+    heavy = Transition(TR.start, TR.goal, replace(TR.params, mass=1.3 * TR.params.mass), TR.limits)
+    assert verify(plan).feasible
+    r = verify(plan, heavy)
+    assert not r.feasible and r.checks["torque"].violation > 0.01, r.summary()
+    # and the nominal judged as nominal through the argument is the plan's own verdict
+    assert verify(plan, TR).checks["torque"].ratio == verify(plan).checks["torque"].ratio
