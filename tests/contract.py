@@ -2,13 +2,17 @@
 
 For a problem, a registered planner either
 
-* returns a :class:`~tsa_topp.Trajectory` that :func:`~tsa_topp.verify` accepts (every bound within
-  1e-6 relative, at rest at both ends, monotone), with finite samples and a duration no shorter
-  than the time-optimal limit t_f* minus the phase plane's measured discretization error, or
+* returns a :class:`~tsa_topp.Trajectory` *of the requested move* — its transition equal to the
+  one asked for (start, goal, device parameters and limits exactly) — that :func:`~tsa_topp.verify`
+  accepts when judged against the requested move (every bound within 1e-6 relative, at rest at both
+  ends, monotone), with finite samples and a duration no shorter than the time-optimal limit t_f*
+  minus the phase plane's measured discretization error and no longer than what the planner
+  promises (:data:`UPPER_BOUNDS`, a sanity factor for a planner that promises nothing), or
 * raises one of the project's typed errors, whose message names what stopped it.
 
-Anything else — a raw exception, ``None``, a plan the verifier rejects, NaN, a plan faster than
-physics allows — is a *violation*.
+Anything else — a raw exception, ``None``, a plan of another move or for another device, a plan the
+verifier rejects, NaN, a plan faster than physics allows or slower than its planner promises — is a
+*violation*.
 """
 from __future__ import annotations
 
@@ -20,21 +24,25 @@ import numpy as np
 
 from tsa_topp.analysis import registry
 from tsa_topp import (InfeasibleTransitionError, InvalidParameterError, PlannerError, Trajectory,
-                      Transition, TSAToppError, phase_plane_profile, verify)
+                      Transition, TSAToppError, model, phase_plane_profile, verify)
 from tsa_topp.phase_plane import DEFAULT_GRIDPOINTS
 
-__all__ = ["Outcome", "TimeBound", "time_bound", "run_planner", "PLANNER_OPTIONS", "ORDERINGS"]
+__all__ = ["Outcome", "TimeBound", "time_bound", "run_planner", "PLANNER_OPTIONS", "ORDERINGS", "UpperBound",
+           "UPPER_BOUNDS", "SANITY_FACTOR", "upper_bound", "names_its_cause", "transition_differences",
+           "bounds_without_a_planner"]
 
 #: Options each planner is run with in the contract checks (defaults unless listed).
 PLANNER_OPTIONS: dict[str, dict] = {name: {} for name in registry.planner_names()}
 
 #: t_f orderings on a problem every planner planned, as (faster, slower, relative slack):
-#: t_f(slower) ≥ t_f(faster) (1 − slack). Phase plane and toppra agree within 0.5 %; the OCP at
-#: w_x = 0 is not faster than either beyond that; the jerk OCP (w_x > 0) is slower than the OCP.
-#: (Every planner is also held above the t_f* lower bound by the contract itself.)
+#: t_f(slower) ≥ t_f(faster) (1 − slack). toppra is not faster than the phase plane beyond 0.5 %
+#: (its rows are inside the exact set); the OCP at w_x = 0 is not faster than either beyond that;
+#: the jerk OCP (w_x > 0) is slower than the OCP. How much *slower* toppra may be is its upper
+#: bound in :data:`UPPER_BOUNDS` (its grid's discretization error, measured on the move), not a
+#: fixed slack: on long strokes from near zero twist that error alone is ~0.8 %.
+#: (Every planner is also held between the t_f* bounds by the contract itself.)
 ORDERINGS = (
     ("phase-plane", "toppra", 0.005),
-    ("toppra", "phase-plane", 0.005),
     ("phase-plane", "ocp", 0.005),
     ("toppra", "ocp", 0.005),
     ("ocp", "ocp-jerk", 0.0),
@@ -70,11 +78,132 @@ class TimeBound:
     def lower(self) -> float:
         return self.t_2k - 2.0 * self.error
 
+    @property
+    def upper(self) -> float:
+        """The same bound from above: t_f* ≤ t(2K) + 2 |t(K) − t(2K)| [s]."""
+        return self.t_2k + 2.0 * self.error
+
 
 def time_bound(transition: Transition, gridpoints: int = DEFAULT_GRIDPOINTS) -> TimeBound:
     """:class:`TimeBound` of a feasible transition (raises the phase plane's typed errors)."""
     return TimeBound(phase_plane_profile(transition, gridpoints).duration,
                      phase_plane_profile(transition, 2 * gridpoints).duration)
+
+
+@dataclass(frozen=True)
+class UpperBound:
+    """What a planner promises about its t_f, as an upper bound on a problem.
+
+    ``t_f ≤ (1 + floor) · t_f*⁺ + (K / N) · 2 |t(K) − t(2K)|  ·[grid]``  and/or
+    ``t_f ≤ factor · (1 + b) · t(K)``, where t_f*⁺ = :attr:`TimeBound.upper`, K the bound's grid and
+    N the planner's (its ``gridpoints`` option, else ``gridpoints``): a grid planner's discretization
+    error is first order, so at N intervals it is K/N times the phase plane's at K, which is
+    2 |t(K) − t(2K)| measured on the move (tests/tsa_topp/test_phase_plane.py). ``b`` is the
+    planner's time budget (its ``budget_option``, else ``budget``); a budget-based planner run with a
+    weight instead promises nothing and gets :data:`SANITY_FACTOR`.
+
+    Attributes
+    ----------
+    why : str — where the promise comes from (printed with a violation)
+    factor : float — multiplies t_f*⁺ (or (1 + b) t(K) for a budget-based planner)
+    floor : float — relative allowance of a grid planner (stopping tolerances, back-off margins)
+    gridpoints : int or None — the planner's default grid N (None: not a grid planner)
+    budget_option : str or None — the option naming its time budget b
+    budget : float — b when that option is not given
+    """
+
+    why: str
+    factor: float = 1.0
+    floor: float = 0.0
+    gridpoints: int | None = None
+    budget_option: str | None = None
+    budget: float = 0.0
+
+    def limit(self, bound: TimeBound, options: dict, grid: int = DEFAULT_GRIDPOINTS) -> tuple[float, str]:
+        """The bound on t_f [s] for a problem and the options the planner was run with, and why."""
+        if self.budget_option is not None:
+            if "smoothing_weight" in options and options.get(self.budget_option) is None:
+                return SANITY_FACTOR * bound.upper, f"a weight, no time budget: sanity factor {SANITY_FACTOR:g}"
+            b = options.get(self.budget_option, self.budget)
+            return self.factor * (1.0 + b) * bound.t_k, f"{self.why} (b = {b:g})"
+        if self.gridpoints is not None:
+            n = options.get("gridpoints", self.gridpoints)
+            return ((1.0 + self.floor) * self.factor * bound.upper + grid / n * 2.0 * bound.error,
+                    f"{self.why} (N = {n})")
+        return self.factor * bound.upper, self.why
+
+
+#: Upper bound on t_f of any planner not in :data:`UPPER_BOUNDS`, as a multiple of t_f*⁺: no
+#: planner of the project but ruckig on µm strokes comes near it (docs/model.md §3).
+SANITY_FACTOR = 10.0
+
+#: What each planner promises about t_f (measured numbers: docs/model.md §3 and the commands there).
+UPPER_BOUNDS: dict[str, UpperBound] = {
+    # the profile at K plus its back-off margin (measured t_f / t_f*⁺ ≤ 1 + 2.6e-4 on 265 random problems)
+    "phase-plane": UpperBound("phase plane: its grid's first-order error plus 0.1 % for the back-off",
+                              floor=1e-3, gridpoints=DEFAULT_GRIDPOINTS),
+    # N = 400 intervals: up to 0.59 % above t_f*⁺ on long strokes from near zero twist, 0.53 of the
+    # grid term beyond the 0.1 % floor (265 random problems, seed 2026); the floor is the
+    # re-linearization's stopping tolerance (t_f moves < 0.1 %)
+    "toppra": UpperBound("toppra: its grid's first-order error plus its 0.1 % re-linearization tolerance",
+                         floor=1e-3, gridpoints=400),
+    # the weight-based published OCP at N = 100: 1.0002 … 1.063 t_f* over 1,788 soak problems
+    "ocp": UpperBound("ocp (w_x = 0, N = 100): 1.10 t_f* (measured at most 1.063)", factor=1.10),
+    # the smoothest plan with t_f ≤ (1 + b) t(K): the budget is a bound of the NLP (IPOPT's bound tolerance)
+    "ocp-jerk": UpperBound("ocp-jerk: its time budget, t_f ≤ (1 + b) t_f*(K)", factor=1.0 + 1e-6,
+                           budget_option="time_budget", budget=0.05),
+    # a budget-based online re-planner (issue 11), promised within 1.03 × ocp-jerk's bound
+    "online": UpperBound("online: 1.03 × the jerk OCP's time budget", factor=1.03 * (1.0 + 1e-6),
+                         budget_option="time_budget", budget=0.05),
+    # constant limits over the stroke: median 1.22, up to 67 on µm strokes from near zero twist (1,788 soak problems)
+    "ruckig": UpperBound("ruckig: 100 t_f* (measured at most 67, on µm strokes near zero twist)", factor=100.0),
+}
+
+
+def upper_bound(name: str, bound: TimeBound, options: dict | None = None) -> tuple[float, str]:
+    """Upper bound on t_f [s] of planner ``name`` run with ``options`` on the problem of ``bound``."""
+    spec = UPPER_BOUNDS.get(name, UpperBound(f"no promise: sanity factor {SANITY_FACTOR:g}", factor=SANITY_FACTOR))
+    return spec.limit(bound, options or {})
+
+
+def transition_differences(requested, got) -> list[str]:
+    """What differs between the requested move and a plan's own (empty when they are equal): a
+    :class:`~tsa_topp.Transition` or a pair's, field by field (start, goal, params, limits).
+
+    Exact equality: a planner plans the move it was given, so a rounded end or a changed limit is
+    another move, however small the change.
+    """
+    if type(got) is not type(requested):
+        return [f"its transition is a {type(got).__name__}, not a {type(requested).__name__}"]
+    return [f"{f.name} {getattr(got, f.name)!r} instead of {getattr(requested, f.name)!r}"
+            for f in fields(requested) if getattr(got, f.name) != getattr(requested, f.name)]
+
+
+def names_its_cause(exc: TSAToppError) -> bool:
+    """A refusal's message is one line and names a limit, a quantity of the move or the solver."""
+    msg = str(exc)
+    kind = next((t for t in _NAMES if isinstance(exc, t)), None)
+    return kind is not None and "\n" not in msg and bool(_NAMES[kind].search(msg))
+
+
+def bounds_without_a_planner(transition: Transition, resolution: float = 1e-3) -> tuple[float, float]:
+    """Bounds on t_f* [s] computed without any planner of the project.
+
+    Below: the motor must turn θ(X_f) − θ(X_i) (E2) at no more than θ̇_n. Above: the shortest
+    rest-to-rest quintic (:func:`tests.problems.min_jerk_trajectory`) that :func:`verify` accepts,
+    by bisection to ``resolution`` [s] (a feasible plan, so t_f* is at most its duration).
+    """
+    from .problems import min_jerk_trajectory
+
+    p, lim = transition.params, transition.limits
+    lower = abs(float(model.theta_of_x(p, transition.goal) - model.theta_of_x(p, transition.start))) / lim.max_speed
+    lo, hi = lower, max(1.0, 4.0 * lower)
+    while not verify(min_jerk_trajectory(transition, hi)).feasible:
+        lo, hi = hi, 2.0 * hi
+    while hi - lo > resolution:
+        mid = 0.5 * (lo + hi)
+        lo, hi = (lo, mid) if verify(min_jerk_trajectory(transition, mid)).feasible else (mid, hi)
+    return lower, hi
 
 
 @dataclass
@@ -97,11 +226,14 @@ class Outcome:
     trajectory: Trajectory | None = None
 
 
-def _judge_plan(name: str, traj, bound: TimeBound | None) -> Outcome:
+def _judge_plan(name: str, traj, transition: Transition, bound: TimeBound | None, options: dict) -> Outcome:
     if not isinstance(traj, Trajectory):
         return Outcome(name, "violation", problems=[f"returned {type(traj).__name__}, not a Trajectory"])
     problems = []
-    rep = verify(traj)
+    other = transition_differences(transition, traj.transition)
+    if other:
+        problems.append("planned another move: " + "; ".join(other))
+    rep = verify(traj, transition)  # the requested move, whatever the plan says it is
     if not rep.feasible:
         problems.append("verify: " + "; ".join(rep.problems))
     samples = traj.dense(2000)
@@ -112,22 +244,27 @@ def _judge_plan(name: str, traj, bound: TimeBound | None) -> Outcome:
         problems.append(f"duration {traj.duration!r}")
     if bound is not None and traj.duration < bound.lower:
         problems.append(f"t_f = {traj.duration * 1e3:.6g} ms below t_f* lower bound {bound.lower * 1e3:.6g} ms")
+    if bound is not None:
+        limit, why = upper_bound(name, bound, options)
+        if not traj.duration <= limit:
+            problems.append(f"t_f = {traj.duration * 1e3:.6g} ms above its upper bound {limit * 1e3:.6g} ms "
+                            f"(t_f*⁺ = {bound.upper * 1e3:.6g} ms; {why})")
     kind = "violation" if problems else "planned"
     return Outcome(name, kind, duration=traj.duration, problems=problems, trajectory=traj)
 
 
 def run_planner(name: str, transition: Transition, bound: TimeBound | None, **options) -> Outcome:
     """Plan ``transition`` with the registered planner ``name`` and judge the result."""
+    options = {**PLANNER_OPTIONS.get(name, {}), **options}
     try:
-        traj = registry.plan(transition, name, **{**PLANNER_OPTIONS.get(name, {}), **options})
+        traj = registry.plan(transition, name, **options)
     except TSAToppError as exc:
         msg = str(exc)
-        kind = next((t for t in _NAMES if isinstance(exc, t)), None)
-        if kind is None or "\n" in msg or not _NAMES[kind].search(msg):
+        if not names_its_cause(exc):
             return Outcome(name, "violation", type(exc).__name__, msg,
                            problems=[f"{type(exc).__name__} message names nothing: {msg!r}"])
         return Outcome(name, "refused", type(exc).__name__, msg)
     except Exception as exc:  # noqa: BLE001 — exactly what the contract forbids
         return Outcome(name, "violation", type(exc).__name__, str(exc),
                        problems=[f"raw {type(exc).__name__}: {exc}"])
-    return _judge_plan(name, traj, bound)
+    return _judge_plan(name, traj, transition, bound, options)

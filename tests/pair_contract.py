@@ -4,10 +4,11 @@
 For a pair problem, a registered pair planner (:data:`tsa_topp.analysis.registry.PAIR_PLANNERS`)
 either
 
-* returns a :class:`~tsa_topp.pair.PairTrajectory` that :func:`~tsa_topp.pair.verify_pair` accepts
-  (both motors, both strings within 1e-6 relative, at rest at both ends, monotone), with finite
-  samples and a duration no shorter than the pair's time-optimal limit t_f* minus the pair phase
-  plane's measured discretization error, or
+* returns a :class:`~tsa_topp.pair.PairTrajectory` of the requested move (its transition equal to
+  the one asked for, field by field) that :func:`~tsa_topp.pair.verify_pair` accepts when judged
+  against the requested move (both motors, both strings within 1e-6 relative, at rest at both
+  ends, monotone), with finite samples and a duration no shorter than the pair's time-optimal
+  limit t_f* minus the pair phase plane's measured discretization error, or
 * raises one of the project's typed errors, whose message (one line) names what stopped it.
 
 Anything else is a *violation*.
@@ -25,7 +26,7 @@ from tsa_topp.analysis import registry
 from tsa_topp.pair import PairTrajectory, PairTransition, pair_profile, verify_pair
 from tsa_topp.pair.phase_plane import DEFAULT_GRIDPOINTS
 
-from .contract import Outcome, TimeBound
+from .contract import Outcome, TimeBound, transition_differences
 
 __all__ = ["pair_time_bound", "run_pair_planner", "PAIR_PLANNER_OPTIONS", "PAIR_ORDERINGS"]
 
@@ -65,11 +66,14 @@ def pair_time_bound(transition: PairTransition, gridpoints: int = BOUND_GRIDPOIN
     return TimeBound(pair_profile(transition, gridpoints).duration, pair_profile(transition, 2 * gridpoints).duration)
 
 
-def _judge(name: str, traj, bound: TimeBound | None) -> Outcome:
+def _judge(name: str, traj, transition: PairTransition, bound: TimeBound | None) -> Outcome:
     if not isinstance(traj, PairTrajectory):
         return Outcome(name, "violation", problems=[f"returned {type(traj).__name__}, not a PairTrajectory"])
     problems = []
-    rep = verify_pair(traj)
+    other = transition_differences(transition, traj.transition)
+    if other:
+        problems.append("planned another move: " + "; ".join(other))
+    rep = verify_pair(traj, transition)  # the requested move, whatever the plan says it is
     if not rep.feasible:
         problems.append("verify_pair: " + "; ".join(rep.problems))
     samples = traj.dense(2000)
@@ -98,4 +102,4 @@ def run_pair_planner(name: str, transition: PairTransition, bound: TimeBound | N
         return Outcome(name, "refused", type(exc).__name__, msg)
     except Exception as exc:  # noqa: BLE001 — exactly what the contract forbids
         return Outcome(name, "violation", type(exc).__name__, str(exc), problems=[f"raw {type(exc).__name__}: {exc}"])
-    return _judge(name, traj, bound)
+    return _judge(name, traj, transition, bound)

@@ -166,6 +166,36 @@ def random_problems(n: int, seed: int = 0) -> list[Problem]:
     return [problem_from_unit(rng.uniform(size=N_DRAWS)) for _ in range(n)]
 
 
+def refused_problem_from_unit(u) -> Problem:
+    """Map ``N_DRAWS`` numbers in [0, 1] to a move every planner must refuse.
+
+    A downward move whose tension floor T_min is the resting tension m g − F_c (the friction sign
+    of a release) of the drawn device: both ends hold at rest, but the payload cannot accelerate
+    down without the tension dropping below T_min, so no motion exists. The ends, torque and speed
+    limits and the device (half of the problems perturbed) are drawn as in
+    :func:`problem_from_unit`; the torque limit is raised to hold the drawn ends.
+    """
+    base = problem_from_unit(u)
+    p = base.params
+    hi, lo = max(base.start, base.goal), min(base.start, base.goal)
+    # the resting tension as Transition checks it (same expression, same rounding), so T_min = it exactly
+    from tsa_topp import model
+
+    resting = float(model.tension(p, hi, 0.0, 0.0, -1.0))
+    holding = float(model.motor_torque(p, hi, 0.0, 0.0, -1.0))
+    limits = Limits(max_torque=max(base.limits.max_torque, 1.05 * holding), max_speed=base.limits.max_speed,
+                    min_tension=resting)
+    label = f"down {hi * 1e3:.4g} -> {lo * 1e3:.4g} mm at T_min = the resting tension, {base.label.split(', ')[-1]}"
+    return Problem(float(hi), float(lo), p, limits, label)
+
+
+def refused_problem_strategy():
+    """Hypothesis strategy of moves no planner can plan (:func:`refused_problem_from_unit`)."""
+    from hypothesis import strategies as st
+
+    return st.lists(st.floats(0.0, 1.0), min_size=N_DRAWS, max_size=N_DRAWS).map(refused_problem_from_unit)
+
+
 #: Fixed cases every planner must handle: (start, goal) [m] under the reference device and limits.
 REFERENCE_CASES = {
     "reference 5 -> 30 mm": (5e-3, 30e-3),

@@ -7,6 +7,8 @@ radius, X⁰, gravity on and off, different strings, T_max); the long run over t
 """
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
@@ -16,7 +18,8 @@ from tsa_topp.analysis import registry
 
 from ..contract import TimeBound
 from ..pair_contract import PAIR_ORDERINGS, pair_time_bound, run_pair_planner
-from ..problems import pair_edge_cases, pair_problem_strategy, pair_reference_cases, reference_pair_transitions
+from ..problems import (pair_edge_cases, pair_problem_strategy, pair_reference_cases, pair_transition,
+                        reference_pair_transitions)
 from ..tsa_topp.pair.test_trajectory import slow_move
 
 PLANNERS = registry.pair_planner_names()
@@ -132,3 +135,33 @@ def test_the_pair_contract_accepts_a_named_refusal_and_flags_a_plan_beating_t_f_
     assert run_pair_planner("fake", tr, None).kind == "planned"
     out = run_pair_planner("fake", tr, TimeBound(1.2, 1.2))
     assert out.kind == "violation" and "below the pair's t_f* lower bound" in out.problems[0]
+
+
+def _no_gravity(tr):
+    from tsa_topp.pair import PairTransition
+
+    return PairTransition(tr.start, tr.goal, replace(tr.params, gravity_torque=0.0), tr.limits)
+
+
+@pytest.mark.parametrize("case, behaviour, says", [
+    ("another move", lambda tr: slow_move(pair_transition(-45.0, 44.0), 1.0),
+     ["planned another move: goal", "verify_pair: goal"]),
+    ("no gravity", lambda tr: registry.plan_pair(_no_gravity(tr), "phase-plane"),
+     ["planned another move: params", "verify_pair: torque_1"]),
+    ("no gravity, relabelled", lambda tr: _relabelled(registry.plan_pair(_no_gravity(tr), "phase-plane"), tr),
+     ["verify_pair: torque_1"]),
+])
+def test_the_pair_contract_judges_the_requested_move(monkeypatch, case, behaviour, says):
+    # a plan of another move, or for the pair without gravity when asked for the reference pair,
+    # whether or not it is claimed as the requested move
+    _fake(monkeypatch, behaviour)
+    out = run_pair_planner("fake", reference_pair_transitions()[0], None)
+    assert out.kind == "violation", out
+    for what in says:
+        assert any(what in p for p in out.problems), (what, out.problems)
+
+
+def _relabelled(traj, tr):
+    from tsa_topp.pair import PairTrajectory
+
+    return PairTrajectory(tr, traj.breaks, traj.q_coeffs, traj.tension_coeffs)
