@@ -100,3 +100,45 @@ def test_motor_state_is_e2_e6_e7_e8(direction):
     np.testing.assert_array_equal(st.tension, model.tension(P, x, v, a, direction))
     np.testing.assert_allclose(st.torque, model.torque_from_motor(P, th, thd, thdd, st.tension, direction),
                                rtol=1e-12, atol=1e-15)
+
+
+@pytest.mark.parametrize("start, goal, tf", [(5e-3, 30e-3, 0.2), (40e-3, 8e-3, 0.25)], ids=["up", "down"])
+def test_e7_motor_work_is_the_energy_balance_along_a_moving_trajectory(start, goal, tf):
+    # Work of the motor ∫ τ θ̇ dt (τ = model.motor_torque, the verifier's inverse dynamics) against
+    # an energy account written here from the physics, at every time of a rest-to-rest quintic:
+    #   motor kinetic ½ I θ̇² + payload kinetic ½ m Ẋ² + potential m g X
+    #   + dissipation ∫ (b_θ θ̇² + τ_c |θ̇| + b_X Ẋ² + F_c |Ẋ|) dt
+    #   + work on the string's compliance ∫ ½ T² dC/dt dt (E7's ½ ∂C/∂θ T² θ̇ term)
+    # with θ̇ and dC/dt by finite differences of θ(X(t)) and C(θ(t)) (E2, E10 only) and the tension
+    # T = m Ẍ + b_X Ẋ + m g + F_c written out here (Newton on the payload), not model.tension.
+    d = 1.0 if goal > start else -1.0
+    t, h = np.linspace(0.0, tf, 40001), 1e-6
+
+    def X_of(tt):
+        s = np.clip(tt / tf, 0.0, 1.0)
+        return start + (goal - start) * (10 * s**3 - 15 * s**4 + 6 * s**5)
+
+    X = X_of(t)
+    Xd = (X_of(t + h) - X_of(t - h)) / (2 * h)
+    Xdd = (X_of(t + h) - 2 * X + X_of(t - h)) / h**2
+    th = lambda tt: model.theta_of_x(P, X_of(tt))  # noqa: E731
+    thd = (th(t + h) - th(t - h)) / (2 * h)
+    Cd = (model.compliance(P, th(t + h)) - model.compliance(P, th(t - h))) / (2 * h)
+    T = P.mass * Xdd + P.payload_viscous * Xd + P.mass * P.gravity + P.payload_coulomb * d
+    tau = model.motor_torque(P, X, Xd, Xdd, d)
+
+    def cumulative(f):  # trapezoid from 0 to each t
+        return np.concatenate([[0.0], np.cumsum(0.5 * (f[1:] + f[:-1]) * np.diff(t))])
+
+    work = cumulative(tau * thd)
+    stored = 0.5 * P.inertia * thd**2 + 0.5 * P.mass * Xd**2 + P.mass * P.gravity * (X - start)
+    dissipated = cumulative(P.motor_viscous * thd**2 + P.motor_coulomb * np.abs(thd)
+                            + P.payload_viscous * Xd**2 + P.payload_coulomb * np.abs(Xd))
+    compliance_work = cumulative(0.5 * T**2 * Cd)
+    account = stored + dissipated + compliance_work
+    # every term of the account is large against the tolerance (so that dropping or flipping any
+    # term of E7 or E8 breaks the balance): smallest is the compliance work
+    scale = np.max(np.abs(work))
+    assert min(np.max(np.abs(compliance_work)), np.max(0.5 * P.inertia * thd**2),
+               np.max(cumulative(P.motor_coulomb * np.abs(thd)))) > 1e-3 * scale
+    np.testing.assert_allclose(work, account, rtol=0, atol=1e-6 * scale)

@@ -123,3 +123,29 @@ def test_reaction_differs_from_E7_by_the_documented_term(T):
     assert Tp == pytest.approx(T, rel=1e-9)
     e7 = (float(model.jacobian(p, Xk)) + 0.5 * dC * T) * T
     assert R - e7 == pytest.approx(-dC * T * (T - p.resting_tension), rel=1e-9)
+
+
+@pytest.mark.parametrize("u_offset, direction", [(8e-3, 1.0), (-12e-3, -1.0)], ids=["rising", "falling"])
+def test_e8_tension_is_the_plants_force_balance_on_a_moving_payload(u_offset, direction):
+    # E8 (model.tension) against the plant's own payload law m V̇ = T − m g − b_X V − F_c sgn V,
+    # with viscous and Coulomb friction on (Coulomb at its identified level, no stiction peak) and
+    # the payload moving throughout: Ẍ is read off the simulated V by central differences, T is
+    # the plant's string tension. Nothing here evaluates E8's terms but model.tension.
+    p = TSAParams()
+    plant = Plant(PlantConfig(p, coulomb_scale=1.0, stiction_ratio=1.0, max_torque=math.inf, substeps=20))
+    X0, V0 = 20e-3, 0.1 * direction
+    s = plant.rest_state(X0)
+    s.V, s.omega = V0, V0 / float(model.jacobian(p, X0))
+    u = plant.holding_torque(X0) + u_offset
+    dt, X, V, T = 2e-4, [], [], []
+    for _ in range(150):  # 30 ms
+        X.append(s.X), V.append(s.V), T.append(plant.string(s.theta, s.X, s.omega, s.V)[0])
+        plant.step(s, u, dt)
+    X, V, T = np.array(X), np.array(V), np.array(T)
+    assert np.all(direction * V > 0.02), "the payload must keep moving one way (Coulomb sign fixed)"
+    Vd = (V[2:] - V[:-2]) / (2.0 * dt)
+    got = model.tension(p, X[1:-1], V[1:-1], Vd, direction)
+    assert np.max(p.mass * np.abs(Vd)) > 0.1  # N: a real acceleration, ten times the tolerance
+    # the friction terms are large against the tolerance (b_X V ≥ 0.15 N, F_c = 2.11 N)
+    assert np.min(p.payload_viscous * np.abs(V)) > 0.1
+    np.testing.assert_allclose(got, T[1:-1], atol=0.01)
