@@ -37,7 +37,7 @@ def test_refinement_converges_at_first_order():
     limit = tf[-1] - diffs[-1]  # Richardson extrapolation
     err_2000 = (tf[3] - limit) / limit
     print(f"t_f(K) = {tf}, limit ≈ {limit:.7f} s, relative error at K=2000: {err_2000:.2e}")
-    assert 0 < err_2000 < 5e-4
+    assert 0 < err_2000 < 2.55e-4  # docs/model.md and README: +0.025 % at K = 2000 on 5 -> 30 mm
 
 
 def test_refinement_from_near_zero_twist_converges_at_first_order():
@@ -51,7 +51,7 @@ def test_refinement_from_near_zero_twist_converges_at_first_order():
     limit = tf[-1] - diffs[-1]
     err_2000 = (tf[1] - limit) / limit
     print(f"t_f(K) = {tf}, limit ≈ {limit:.7f} s, relative error at K=2000: {err_2000:.2e}")
-    assert 0 < err_2000 < 3e-3
+    assert 0 < err_2000 < 1.25e-3  # docs/model.md and README: +0.12 % from 0.1 mm
 
 
 @pytest.mark.parametrize("field, factor", [("max_torque", 1.1), ("max_speed", 1.2), ("min_tension", 0.5)])
@@ -90,11 +90,15 @@ def test_empty_admissible_set_is_a_typed_error():
 
 @pytest.mark.parametrize("K", [20, 100, 300])
 def test_coarse_grids_stay_consistent(K):
-    # the backward fixed point must converge so the forward pass never leaves the controllable set
+    # the backward fixed point must converge so the forward pass never leaves the controllable set;
+    # a coarse grid's t_f lies between the t_f* bounds measured at K0 = 2000 and 4000 and that upper
+    # bound plus the first-order error at K, (K0 / K) · 2 |t(K0) − t(2K0)| (measured: at most 0.8 of it)
+    from ..contract import time_bound
     from ..problems import grid_transitions
 
     for tr in grid_transitions()[::3]:
-        assert phase_plane_profile(tr, K).duration > 0
+        b, t = time_bound(tr), phase_plane_profile(tr, K).duration
+        assert b.lower <= t <= b.upper + 2000 / K * 2.0 * b.error, (K, tr.start, tr.goal, t, b)
 
 
 # --- the vectorized passes against the slow scalar reference (tests/tsa_topp/phase_plane_reference.py)

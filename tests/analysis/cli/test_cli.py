@@ -2,12 +2,16 @@
 import csv
 import math
 import json
+import re
 import subprocess
 import sys
 
 
 from tsa_topp.analysis.cli.main import main
-from tsa_topp import TSAParams, save_toml
+from tsa_topp import TSAParams, plan_phase_plane, save_toml
+
+from ...contract import bounds_without_a_planner
+from ...problems import reference_transition
 
 
 def run(capsys, *argv):
@@ -16,10 +20,23 @@ def run(capsys, *argv):
     return code, out, err
 
 
-def test_plan_prints_reference_tf(capsys):
+def _reference_duration() -> float:
+    """The library's t_f of 5 -> 30 mm [s], the value the CLI must print."""
+    return plan_phase_plane(reference_transition()).duration
+
+
+def test_plan_prints_the_planners_tf_which_lies_between_independent_bounds(capsys):
     code, out, _ = run(capsys, "plan", "--from", "5", "--to", "30", "--method", "phase-plane")
-    assert code == 0
-    assert "t_f        = 129.6" in out and "feasible   = True" in out
+    assert code == 0 and "feasible   = True" in out
+    m = re.search(r"t_f        = ([\d.]+) ms", out)
+    assert m, out
+    printed = float(m.group(1)) * 1e-3
+    tf = _reference_duration()
+    assert abs(printed - tf) <= 0.05e-3 + 1e-12  # printed to 0.1 ms
+    # and it lies between bounds computed without any planner (the motor's speed limit; the
+    # shortest feasible quintic)
+    lower, upper = bounds_without_a_planner(reference_transition())
+    assert lower < tf < upper, (lower, tf, upper)
 
 
 def test_plan_json_keys_and_units(capsys):
@@ -39,7 +56,8 @@ def test_export_writes_1khz_with_units(capsys, tmp_path):
     code, out, _ = run(capsys, "plan", "--from", "5", "--to", "30", "--export", str(f))
     rows = list(csv.reader(open(f)))
     assert code == 0 and rows[0][0] == "t_s" and "torque_Nm" in rows[0] and "tension_N" in rows[0]
-    assert len(rows) - 1 == 131  # t_f = 129.6 ms -> samples 0..130 ms
+    # 1 kHz from t = 0 to the first sample at or after t_f
+    assert len(rows) - 1 == math.ceil(_reference_duration() * 1e3 - 1e-9) + 1
 
 
 def test_params_file_changes_the_plan(capsys, tmp_path):

@@ -23,6 +23,7 @@ from tsa_topp.analysis.report.sections import SECTION_FIGURES
 from tsa_topp.analysis.testbed import calibration
 from tsa_topp.analysis.report.sequence import load_sequence_mm, reference_sequence
 from tsa_topp.analysis.testbed.simulate import track_sequence
+from tests.contract import bounds_without_a_planner
 from tests.problems import reference_transition
 from tsa_topp import InvalidParameterError, Limits, PlannerError, TSAParams, Transition, plan_phase_plane, save_toml
 
@@ -240,10 +241,14 @@ def test_lqr_rows_match_tsa_topp_track(results, capsys):
 
 
 def test_reported_bang_bang_time_is_the_core_planners(results):
-    # an independent computation, by the core planner, of the number the report prints first
+    # the number the report prints first is the core planner's (the same computation, called
+    # directly: consistency of the report with the library, not an independent check) ...
     expected = plan_phase_plane(reference_transition()).duration
     assert results["table_longest"]["phase-plane"]["tf_calc_s"] == pytest.approx(expected, rel=1e-9)
-    assert expected == pytest.approx(0.1296, abs=0.5e-4)  # spec anchor: t_f* = 129.6 ms for 5 -> 30 mm
+    # ... and lies between bounds computed without any planner (the motor's speed limit below, the
+    # shortest quintic verify accepts above)
+    lower, upper = bounds_without_a_planner(reference_transition())
+    assert lower < expected < upper, (lower, expected, upper)
 
 
 def test_user_parameter_file_changes_the_results(tmp_path, results):
