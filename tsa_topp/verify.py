@@ -68,6 +68,12 @@ class VerificationReport:
     duration : float — t_f [s]
     n_samples : int
     tol : float
+    sampling_error : dict[str, float] — per constraint, how far the true worst ratio can lie beyond
+        the sampled one between two samples of a piece: for a smooth r with its worst between
+        samples δ apart the miss is at most max |r''| δ² / 8, and the samples' second difference
+        Δ²r ≈ r'' δ²; so each piece can reach its sampled worst ± max |Δ²r| / 8, and this is how far
+        the worst of those lies beyond the reported worst (an estimate from the samples, not a
+        proof — docs/model.md §4)
     """
 
     feasible: bool
@@ -80,6 +86,7 @@ class VerificationReport:
     n_samples: int
     tol: float
     problems: tuple[str, ...] = field(default=())
+    sampling_error: dict[str, float] = field(default_factory=dict)
 
     @property
     def margins(self) -> dict[str, float]:
@@ -136,14 +143,25 @@ def verify(
     judged = ((TorqueConstraint(lim), True, "torque", lim.max_torque),
               (MotorSpeedConstraint(lim), True, "theta_dot", lim.max_speed),
               (TensionConstraint(lim), False, "tension", lim.min_tension))
+    con_limit = {con.name: limit for con, _, _, limit in judged}
     # reductions over the samples block by block (Trajectory.dense_blocks: small blocks keep the
     # call's memory small), with the semantics of one reduction over all of them: the first worst
     # sample wins, NaN is the worst (np.argmax and np.argmin pick it) and propagates through min, max
     worst: dict[str, tuple] = {}
+    # per constraint, the worst of (a piece's sampled worst ± its curvature bound) over the pieces
+    reach = {con.name: (-np.inf if upper else np.inf) for con, upper, *_ in judged}
     n_samples, min_along, jerk_peak = 0, np.inf, 0.0
     for blk in trajectory.dense_blocks(min_samples):
         for con, upper, quantity, _ in judged:
             ratio = con.ratio(blk.state)
+            if ratio.ndim == 2 and ratio.shape[1] > 2:  # rows are pieces: second differences inside each
+                # of the signed quantity over the limit (|τ| has a kink where τ crosses zero, far from its worst)
+                q = getattr(blk.state, quantity) / con_limit[con.name]
+                miss = np.max(np.abs(q[:, 2:] - 2.0 * q[:, 1:-1] + q[:, :-2]), axis=1) / 8.0
+                if upper:
+                    reach[con.name] = max(reach[con.name], float(np.max(np.max(ratio, axis=1) + miss)))
+                else:
+                    reach[con.name] = min(reach[con.name], float(np.min(np.min(ratio, axis=1) - miss)))
             i = int(np.argmax(ratio)) if upper else int(np.argmin(ratio))
             r, best = float(ratio.flat[i]), worst.get(con.name)
             if best is None or (not np.isnan(best[0]) and (np.isnan(r) or (r > best[0] if upper else r < best[0]))):
@@ -198,4 +216,6 @@ def verify(
         n_samples=n_samples,
         tol=tol,
         problems=tuple(problems),
+        sampling_error={k: max(0.0, abs(reach[k] - checks[k].ratio)) if np.isfinite(reach[k]) else 0.0
+                        for k in checks},
     )

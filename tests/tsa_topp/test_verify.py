@@ -185,3 +185,20 @@ def test_the_requested_device_is_judged_not_the_plans_own():
     assert not r.feasible and r.checks["torque"].violation > 0.01, r.summary()
     # and the nominal judged as nominal through the argument is the plan's own verdict
     assert verify(plan, TR).checks["torque"].ratio == verify(plan).checks["torque"].ratio
+
+
+@pytest.mark.parametrize("name", ["torque", "speed", "tension"])
+@pytest.mark.parametrize("min_samples", [15, 60, 20000])
+def test_the_sampling_error_estimate_covers_what_the_samples_miss(name, min_samples):
+    # between samples the true worst ratio can exceed the sampled one; verify's estimate of that
+    # (|Δ²r| / 8) must cover the miss measured against the true worst, on sparse and dense sampling
+    t_star, worst = _true_worst(name)
+    traj = _cut_around(t_star)
+    tr = TR.with_limits(_limits_for(name, worst, 0.0))  # true worst ratio exactly 1
+    r = verify(traj, tr, min_samples=min_samples)
+    miss = r.checks[name].violation - 0.0  # ≤ 0: the sampled worst falls short of the true one
+    assert -miss <= r.sampling_error[name] * (1 + 1e-9) + 1e-12, (miss, r.sampling_error[name])
+    if min_samples == 20000:
+        assert r.sampling_error[name] < 0.1 * r.tol  # dense sampling: far below the tolerance
+    else:
+        assert -miss > 1e-7  # the sparse samples do miss it
