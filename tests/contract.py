@@ -139,14 +139,19 @@ SANITY_FACTOR = 10.0
 
 #: What each planner promises about t_f (measured numbers: docs/model.md §3 and the commands there).
 UPPER_BOUNDS: dict[str, UpperBound] = {
-    # the profile at K plus its back-off margin (measured t_f / t_f*⁺ ≤ 1 + 2.6e-4 on 265 random problems)
-    "phase-plane": UpperBound("phase plane: its grid's first-order error plus 0.1 % for the back-off",
-                              floor=1e-3, gridpoints=DEFAULT_GRIDPOINTS),
+    # the profile at K with the limits backed off by a margin ε ≥ 3e-5: t_f / t_f*⁺ ≤ 1 + 2.6e-4 on
+    # 265 random problems (seed 2026), but 1 + 1.8e-3 on a 0.3 mm move ending where the holding
+    # torque is 0.9994 τ_n (soak seed 99, #123): there ε is 5 % of the torque left to brake with.
+    # The floor 0.5 % is that measured price of the back-off with headroom, not a derived bound:
+    # a goal still closer to the holding limit can cost more (the soak is where it would show)
+    "phase-plane": UpperBound("phase plane: its grid's first-order error plus 0.5 % for the back-off",
+                              floor=5e-3, gridpoints=DEFAULT_GRIDPOINTS),
     # N = 400 intervals: up to 0.59 % above t_f*⁺ on long strokes from near zero twist, 0.53 of the
-    # grid term beyond the 0.1 % floor (265 random problems, seed 2026); the floor is the
-    # re-linearization's stopping tolerance (t_f moves < 0.1 %)
-    "toppra": UpperBound("toppra: its grid's first-order error plus its 0.1 % re-linearization tolerance",
-                         floor=1e-3, gridpoints=400),
+    # grid term beyond a 0.1 % floor (265 random problems, seed 2026; soak seed 99: at most 0.69 %
+    # above the t_f* lower bound over 529 problems); the floor: its 0.1 % re-linearization stopping
+    # tolerance plus the back-off's price near the holding limit, as for the phase plane
+    "toppra": UpperBound("toppra: its grid's first-order error plus 0.5 % (re-linearization tolerance, back-off)",
+                         floor=5e-3, gridpoints=400),
     # the weight-based published OCP at N = 100: 1.0002 … 1.063 t_f* over 1,788 soak problems
     "ocp": UpperBound("ocp (w_x = 0, N = 100): 1.10 t_f* (measured at most 1.063)", factor=1.10),
     # the smoothest plan with t_f ≤ (1 + b) t(K): the budget is a bound of the NLP (IPOPT's bound tolerance)
