@@ -28,7 +28,7 @@ from .metrics import tracking_metrics
 from .plant import Plant, PlantConfig, PlantState
 from .result import TrackingResult
 
-__all__ = ["TrackingResult", "track", "track_sequence", "DEFAULT_HOLD"]
+__all__ = ["TrackingResult", "track", "track_sequence", "sequence_holds", "DEFAULT_HOLD"]
 
 DEFAULT_HOLD = 1.0  # s after the plan ends: 5 -> 30 mm runs are at rest by ~0.3 s (docs/testbed.md)
 
@@ -151,6 +151,18 @@ def track(trajectory: Trajectory, gains: Callable[[float], Sequence[float]] | No
     return res
 
 
+def sequence_holds(who: str, trajs: Sequence[Any], holds: float | Sequence[float]) -> list[float]:
+    """The hold after each plan of a chained run [s] (one value for all, or one per plan).
+
+    Raises InvalidParameterError for an empty sequence or a ``holds`` of the wrong length."""
+    if not trajs:
+        raise InvalidParameterError(f"{who} needs at least one trajectory")
+    hs = [float(holds)] * len(trajs) if np.ndim(holds) == 0 else [float(h) for h in holds]
+    if len(hs) != len(trajs):
+        raise InvalidParameterError(f"holds has {len(hs)} values for {len(trajs)} trajectories")
+    return hs
+
+
 def track_sequence(trajectories: Sequence[Trajectory], holds: float | Sequence[float] = DEFAULT_HOLD,
                    initial_state: PlantState | None = None, **options: Any) -> list[TrackingResult]:
     """Track a chain of plans as one continuous run of the testbed.
@@ -177,11 +189,7 @@ def track_sequence(trajectories: Sequence[Trajectory], holds: float | Sequence[f
         not start where the previous one ends (more than 1 µm apart).
     """
     trajs = list(trajectories)
-    if not trajs:
-        raise InvalidParameterError("track_sequence needs at least one trajectory")
-    hs = [float(holds)] * len(trajs) if np.ndim(holds) == 0 else [float(h) for h in holds]
-    if len(hs) != len(trajs):
-        raise InvalidParameterError(f"holds has {len(hs)} values for {len(trajs)} trajectories")
+    hs = sequence_holds("track_sequence", trajs, holds)
     for i in range(1, len(trajs)):
         a, b = trajs[i - 1].transition.goal, trajs[i].transition.start
         if abs(a - b) > 1e-6:
