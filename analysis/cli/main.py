@@ -82,8 +82,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(parser=p)
     add_report_arguments(sub.add_parser("report", help="run the benchmark (docs/testbed.md), write the report"))
 
-    testbed.add_track_arguments(sub.add_parser("track", help="plan, then track it in closed loop on the "
-                                                 "simulated testbed (1 kHz E17)"), _add_problem_args)
+    p = sub.add_parser("track", help="plan, then track it in closed loop on the simulated testbed (1 kHz E17)")
+    p.add_argument("--device", choices=("single", "pair"), default="single",
+                   help="single: the single rig (--from/--to in mm); pair: the antagonistic pair (--from-deg/--to-deg)")
+    testbed.add_track_arguments(p, lambda q: _add_problem_args(q, required=False))
+    pair_cli.add_pair_arguments(p)
+    p.set_defaults(parser=p)
     testbed.add_stability_arguments(sub.add_parser("stability", help="linearized stability of the "
                                                      "tracking loop over the stroke"))
     add_calibrate_arguments(sub.add_parser("calibrate", help="judge the rig's unknowns on the rig facts "
@@ -184,19 +188,26 @@ def plan_record(traj, report) -> dict[str, Any]:
     return add_info(rec, traj.info)
 
 
-def _cmd_plan(args: argparse.Namespace) -> int:
+def _device_flags(args: argparse.Namespace) -> bool:
+    """True for ``--device pair``; refuses (one line, exit 2) the other device's position flags."""
     single, pair = ("start_mm", "goal_mm"), ("start_deg", "goal_deg", "tension_max")
     if args.device == "pair":
         given = [n for n in single if getattr(args, n) is not None]
         if given:
             args.parser.error("--from/--to are the single device's contractions [mm]; --device pair takes "
                               "--from-deg/--to-deg")
-        return pair_cli.run_pair_plan(args, method_options(args))
+        return True
     if any(getattr(args, n) is not None for n in pair):
         args.parser.error("--from-deg/--to-deg/--tension-max apply to --device pair only")
     missing = [f for n, f in zip(single, ("--from", "--to")) if getattr(args, n) is None]
     if missing:
         args.parser.error(f"the following arguments are required: {', '.join(missing)}")
+    return False
+
+
+def _cmd_plan(args: argparse.Namespace) -> int:
+    if _device_flags(args):
+        return pair_cli.run_pair_plan(args, method_options(args))
     tr = transition_from_args(args)
     traj = registry.plan(tr, args.method, **method_options(args))
     report = verify(traj)
@@ -225,6 +236,8 @@ def _cmd_report(args: argparse.Namespace) -> int:
 
 def _cmd_track(args: argparse.Namespace) -> int:
     require_extra("control", "testbed", "tsa-topp track")
+    if _device_flags(args):
+        return testbed.run_pair_track(args, method_options(args))
     return testbed.run_track(args, transition_from_args, method_options, plan_record)
 
 

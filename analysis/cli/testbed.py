@@ -13,7 +13,7 @@ import json
 import math
 from typing import Any
 
-__all__ = ["add_track_arguments", "run_track", "add_stability_arguments", "run_stability"]
+__all__ = ["add_track_arguments", "run_track", "run_pair_track", "add_stability_arguments", "run_stability"]
 
 
 ESTIMATOR_CHOICES = ("kalman", "difference", "average", "lowpass1", "lowpass2", "alpha-beta")
@@ -136,6 +136,56 @@ def run_track(args: argparse.Namespace, transition_from_args, method_options, pl
     print(f"  tension    = [{m.tension_min_N:.2f}, {m.tension_max_N:.2f}] N   slack {m.slack_time_s * 1e3:.1f} ms")
     print(f"  torque     = [{m.torque_min_Nm * 1e3:.1f}, {m.torque_max_Nm * 1e3:.1f}] mN·m   "
           f"RMS power {m.rms_power_W:.3f} W   ∫|τθ̇| {m.energy_J:.3f} J")
+    return 0
+
+
+def run_pair_track(args: argparse.Namespace, options: dict[str, Any]) -> int:
+    """``track --device pair``: plan the pair move, verify it, track it on the simulated pair with the
+    single rig's unknowns (docs/testbed.md §8) and print the metrics (per side where they are)."""
+    from tsa_topp import InvalidParameterError, TSAParams
+    from tsa_topp.checks import require_number
+    from tsa_topp.pair import verify_pair
+
+    from .. import registry
+    from ..testbed.pair_simulate import pair_rig, track_pair
+    from ..testbed.simulate import DEFAULT_HOLD
+    from .pair import pair_plan_record, pair_transition_from_args
+
+    if args.gains != "reference":
+        raise InvalidParameterError(f"--gains {args.gains} is the single device's schedule; --device pair runs "
+                                    "the reference E17 gains on each motor")
+    if args.estimator not in (None, "kalman"):
+        raise InvalidParameterError(f"--estimator {args.estimator} is the single device's; --device pair runs "
+                                    "the pair's Kalman filter (--estimator kalman)")
+    if args.hold is not None:  # refused before the planner runs
+        require_number("hold", args.hold, 0.0, unit="s")
+    tr = pair_transition_from_args(args)
+    traj = registry.plan_pair(tr, args.method, **options)
+    report = verify_pair(traj)
+    _, _, _, rig = _loop(args, TSAParams())
+    res = track_pair(traj, hold=DEFAULT_HOLD if args.hold is None else args.hold, **pair_rig(rig, tr.params))
+    m = res.metrics
+    rec = pair_plan_record(traj, report)
+    rec.update({k: _finite(v) for k, v in m.as_dict().items()})
+    rec.update(tension_min_N=min(m.tension_min_1_N, m.tension_min_2_N),
+               tension_max_N=max(m.tension_max_1_N, m.tension_max_2_N),
+               torque_min_Nm=min(m.torque_min_1_Nm, m.torque_min_2_Nm),
+               torque_max_Nm=max(m.torque_max_1_Nm, m.torque_max_2_Nm),
+               gains=args.gains, estimator=f"pair {res.sensors.estimator.label}", rig=rig.as_dict(), units=args.units,
+               damping_ratio=res.plant.damping_ratio, sim_wall_time_s=res.wall_time_s)
+    if args.json:
+        print(json.dumps(rec, indent=2))
+        return 0
+    ts = f"{m.settling_time_s * 1e3:.1f} ms" if m.settled else "not settled"
+    print(f"{rec['method']} (pair) tracked (reference gains per motor, 1 kHz, {rec['estimator']}): "
+          f"{rec['from_deg']:g}° -> {rec['to_deg']:g}°")
+    print(f"  t_f calc   = {m.planned_tf_s * 1e3:.1f} ms   t_f actual = {ts} (band {math.degrees(m.band_rad):.3g}°)")
+    print(f"  overshoot  = {m.overshoot_pct:.2f} %   max |q - q*| = {math.degrees(m.max_tracking_error_rad):.2f}°")
+    for i in (1, 2):
+        g = lambda k: getattr(m, k.format(i))  # noqa: E731
+        print(f"  side {i}: tension [{g('tension_min_{}_N'):.2f}, {g('tension_max_{}_N'):.2f}] N   slack "
+              f"{g('slack_time_{}_s') * 1e3:.1f} ms   torque [{g('torque_min_{}_Nm') * 1e3:.1f}, "
+              f"{g('torque_max_{}_Nm') * 1e3:.1f}] mN·m   ∫|τθ̇| {g('energy_{}_J'):.3f} J")
     return 0
 
 

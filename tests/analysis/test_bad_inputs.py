@@ -128,6 +128,12 @@ pair-ocp-solver                        solver="fatrop"                   Invalid
 pair-ocp-warm-start-type               warm_start="x"                    Invalid: "warm_start"
 pair-ocp-planner-other-limits          solve() under other limits        Invalid: "differ"
 pair-toppra-gridpoints                 gridpoints=3                      Invalid: ">= 10"
+pair-plant-params-type                 PairPlantConfig(params="x")       Invalid: "must be a PairParams"
+pair-plant-damping-negative            PairPlantConfig(damping_ratio=-1) Invalid: "damping_ratio"
+pair-sensors-velocity-filter           PairSensors(VelocityEstimator())  Invalid: "KalmanEstimator"
+pair-sensors-joint-step-negative       PairSensors(joint_step=-1e-3)     Invalid: "joint_step"
+pair-track-hold-negative               track_pair(.., hold=-1)           Invalid: "hold = -1"
+pair-track-sequence-gap                two moves that do not chain       Invalid: "starts at"
 =====================================  ================================  ==========================
 
 TOML parameter files (load_toml; the same reader behind every --params)
@@ -225,6 +231,13 @@ cli-pair-tension-max-negative          --tension-max -1                  "--tens
 cli-pair-tension-max-below-min         --tension-max 3                   "above min_tension"
 cli-pair-params-single-file            --device pair --params (single)   "missing table [pair]"
 cli-params-pair-file-for-single        --params (pair file)              "unknown table"
+cli-track-pair-mm-flags                track --device pair --from 5      "takes --from-deg"
+cli-track-pair-deg-for-single          track --from 5 --to 30 --to-deg 3 "--device pair only"
+cli-track-pair-out-of-range            track --device pair --to-deg 70   "--to-deg = 70° is outside"
+cli-track-pair-gains-lqr               track --device pair --gains lqr   "single device's schedule"
+cli-track-pair-estimator               track --device pair --estimator difference   "pair's Kalman filter"
+cli-track-pair-hold-negative           track --device pair --hold -1     "--hold = -1.0"
+cli-track-pair-method-single-only      track --device pair --method ruckig   "unknown pair planner"
 =====================================  ================================  ==========================
 
 ``report --out`` unwritable is tested in tests/analysis/test_report.py (it needs a report run).
@@ -243,6 +256,8 @@ from tsa_topp.analysis.testbed import calibration
 from tsa_topp.analysis.testbed.estimators import VelocityEstimator
 from tsa_topp.analysis.testbed.facts import Rig
 from tsa_topp.analysis.testbed.kalman import KalmanEstimator
+from tsa_topp.analysis.testbed.pair_plant import PairPlantConfig
+from tsa_topp.analysis.testbed.pair_simulate import PairSensors, track_pair, track_pair_sequence
 from tsa_topp.analysis.testbed.plant import PlantConfig
 from tsa_topp.baselines.ruckig_planner import plan_ruckig
 from tsa_topp.baselines.toppra_planner import plan_toppra
@@ -270,6 +285,13 @@ _TRAJ = {}
 
 def _ptr():
     return pair_transition(-45.0, 45.0)
+
+
+def _pair_traj():
+    """A planned pair move −45° → +45° (coarse phase plane), planned once."""
+    if "pair" not in _TRAJ:
+        _TRAJ["pair"] = plan_pair_phase_plane(_ptr(), gridpoints=100)
+    return _TRAJ["pair"]
 
 
 def _traj():
@@ -417,6 +439,16 @@ LIBRARY = {
     "pair-ocp-planner-other-limits": (lambda: PairOCPPlanner(PairParams(), PairLimits(), 10).solve(
         _ptr().with_limits(PairLimits.both(Limits(max_torque=30e-3)))), Invalid, "params/limits differ"),
     "pair-toppra-gridpoints": (lambda: plan_toppra_pair(_ptr(), gridpoints=3), Invalid, "gridpoints = 3 must be an integer >= 10"),
+    "pair-plant-params-type": (lambda: PairPlantConfig(params="x"), Invalid, "PairPlantConfig.params must be a PairParams"),
+    "pair-plant-damping-negative": (lambda: PairPlantConfig(damping_ratio=-1.0), Invalid,
+                                    r"PlantConfig.damping_ratio = -1.0 must be finite and >= 0"),
+    "pair-sensors-velocity-filter": (lambda: PairSensors(estimator=VelocityEstimator()), Invalid,
+                                     "PairSensors.estimator must be a KalmanEstimator"),
+    "pair-sensors-joint-step-negative": (lambda: PairSensors(joint_step=-1e-3), Invalid,
+                                         r"PairSensors.joint_step = -0.001 must be finite and >= 0 rad"),
+    "pair-track-hold-negative": (lambda: track_pair(_pair_traj(), hold=-1.0), Invalid, r"hold = -1.0 must be finite and >= 0 s"),
+    "pair-track-sequence-gap": (lambda: track_pair_sequence([_pair_traj(), _pair_traj()]), Invalid,
+                                r"trajectory 2 starts at -0.785398 rad but trajectory 1 ends at 0.785398 rad"),
 }
 
 
@@ -537,6 +569,7 @@ def test_toml_missing_file(tmp_path):
 PLAN = ["plan", "--from", "5", "--to", "30"]
 TRACK = ["track", "--from", "5", "--to", "30"]
 PAIR = ["plan", "--device", "pair", "--from-deg", "-45", "--to-deg", "45"]
+TRACK_PAIR = ["track", "--device", "pair", "--from-deg", "-45", "--to-deg", "45"]
 BAD_FILE = "@bad"  # replaced by a parameter file with a string for a number
 SINGLE_FILE = "@single"  # a valid single-device file
 PAIR_FILE = "@pair"  # a valid pair file
@@ -613,6 +646,13 @@ CLI = {
     "cli-pair-tension-max-below-min": (PAIR + ["--tension-max", "3"], "max_tension_1 = 3 N must be above min_tension = 5 N"),
     "cli-pair-params-single-file": (PAIR + ["--params", SINGLE_FILE], "missing table [pair]"),
     "cli-params-pair-file-for-single": (PLAN + ["--params", PAIR_FILE], "unknown table(s) pair"),
+    "cli-track-pair-mm-flags": (["track", "--device", "pair", "--from", "5", "--to", "30"], "--device pair takes --from-deg/--to-deg"),
+    "cli-track-pair-deg-for-single": (TRACK + ["--to-deg", "3"], "apply to --device pair only"),
+    "cli-track-pair-out-of-range": (TRACK_PAIR + ["--to-deg", "70"], "--to-deg = 70° is outside the admissible joint range"),
+    "cli-track-pair-gains-lqr": (TRACK_PAIR + ["--gains", "lqr"], "--gains lqr is the single device's schedule"),
+    "cli-track-pair-estimator": (TRACK_PAIR + ["--estimator", "difference"], "runs the pair's Kalman filter"),
+    "cli-track-pair-hold-negative": (TRACK_PAIR + ["--hold", "-1"], "--hold = -1.0 must be finite and >= 0 s"),
+    "cli-track-pair-method-single-only": (TRACK_PAIR + ["--method", "ruckig"], "unknown pair planner 'ruckig'"),
     "cli-no-command": ([], "the following arguments are required: command"),
     "cli-unknown-command": (["nope"], "argument command: invalid choice: 'nope'"),
 }

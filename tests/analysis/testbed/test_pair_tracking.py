@@ -76,3 +76,27 @@ def test_bad_inputs_are_typed(plans):
         track_pair(plans["bang"][0], hold=-1.0)
     with pytest.raises(InvalidParameterError, match="starts at"):
         track_pair_sequence([plans["bang"][0], plans["bang"][0]])
+
+
+def test_cli_track_pair_json(capsys):
+    """``tsa-topp track --device pair --json``: the single device's keys where they apply, per-side ones,
+    and the numbers of the library's own run of the same move."""
+    import json
+
+    from tsa_topp.analysis.cli.main import main
+
+    argv = ["track", "--device", "pair", "--from-deg", "-45", "--to-deg", "45", "--gridpoints", "250",
+            "--hold", "0.4", "--json"]
+    assert main(argv) == 0
+    rec = json.loads(capsys.readouterr().out)
+    for k in ("method", "duration_s", "plan_time_s", "feasible", "settling_time_s", "settled", "overshoot_pct",
+              "tension_min_N", "torque_max_Nm", "energy_J", "rig", "units", "estimator"):
+        assert k in rec, k
+    assert set(rec["margins"]) >= {"torque_1", "torque_2", "speed_1", "speed_2", "tension_1", "tension_2"}
+    for k in ("slack_time_1_s", "slack_time_2_s", "tension_min_1_N", "tension_min_2_N", "energy_1_J", "energy_2_J"):
+        assert k in rec, k
+    assert rec["method"] == "phase-plane" and rec["feasible"]
+    lib = track_pair(registry.plan_pair(reference_pair_transitions()[0], "phase-plane", gridpoints=250), hold=0.4)
+    assert rec["overshoot_pct"] == pytest.approx(lib.metrics.overshoot_pct)
+    assert rec["slack_time_2_s"] == pytest.approx(lib.metrics.slack_time_2_s)
+    assert rec["tension_min_N"] == min(lib.metrics.tension_min_1_N, lib.metrics.tension_min_2_N)
