@@ -51,7 +51,8 @@ _TF_STAR_GRIDPOINTS = 2000
 #: The knee of a Pareto sweep: the smoothest plan with t_f ≤ (1 + this) t_f* (issue 4's definition).
 KNEE_TOLERANCE = 0.05
 #: The parts of the experiment after planning the sequence.
-PARTS = ("tracking", "tracking_lqr", "plan_times", "pareto", "stability", "admissible", "model_error", "ablation")
+PARTS = ("tracking", "tracking_lqr", "plan_times", "pareto", "stability", "admissible", "model_error", "ablation",
+         "pair")
 #: results.json key of the block tracked under the LQR gain schedule (part ``tracking_lqr``).
 LQR_KEY = "lqr_schedule"
 
@@ -101,6 +102,8 @@ class Experiment:
     lqr_tracks : dict[str, list[TrackingResult | None]] — the same under the LQR gain schedule
     profile : PhasePlaneProfile — the exact bang-bang profile of the longest move
     stability : StabilitySweep or None — the reference gains' sweep (None when not run)
+    pair_plans, pair_tracks : dict[str, list] — the antagonistic pair's plans and tracked runs per
+        planner (part ``pair``, :mod:`.pair`; empty when not run)
     """
 
     results: dict[str, Any]
@@ -110,6 +113,8 @@ class Experiment:
     lqr_tracks: dict[str, list[TrackingResult | None]] = field(default_factory=dict)
     profile: PhasePlaneProfile | None = None
     stability: StabilitySweep | None = None
+    pair_plans: dict[str, list[Any]] = field(default_factory=dict)
+    pair_tracks: dict[str, list[Any]] = field(default_factory=dict)
 
     @property
     def longest(self) -> int:
@@ -402,6 +407,12 @@ def run_experiment(
     if "stability" in parts:
         exp.stability, res["stability"] = closed_loop.stability_record(params, 8 if cfg.quick else 40)
     _claims(exp, cfg, parts, params, limits, progress, problems)
+    res["pair"] = {}
+    if "pair" in parts:
+        from .pair import run_pair
+
+        _stage("the antagonistic pair: plans tracked on the simulated pair", progress)
+        res["pair"], exp.pair_plans, exp.pair_tracks = run_pair(cfg.quick, problems)
     res["table_longest"] = _longest_table(exp, res["tracking"])
     if res[LQR_KEY]:
         res[LQR_KEY]["table_longest"] = _longest_table(exp, res[LQR_KEY]["tracking"])

@@ -1,4 +1,4 @@
-"""The nine figures of the report, drawn from an :class:`~tsa_topp.analysis.report.experiment.Experiment`.
+"""The ten figures of the report, drawn from an :class:`~tsa_topp.analysis.report.experiment.Experiment`.
 
 Each ``fig_*`` function returns a matplotlib Figure of :data:`FIGSIZE` inches at :data:`DPI` (so
 every PNG is exactly 800 × 500 px); :func:`save_all` writes them as PNG and SVG. Units at this edge
@@ -7,6 +7,8 @@ left out of that move (and said so on the figure), never replaced by made-up cur
 only by the report and the notebooks.
 """
 from __future__ import annotations
+
+import math
 
 from pathlib import Path
 from typing import Any
@@ -20,7 +22,8 @@ from tsa_topp.constraints import TimeScaling
 from .experiment import REFERENCE_PLANNER, Experiment
 
 __all__ = ["FIGSIZE", "DPI", "FIGURES", "save_all", "fig_headline", "fig_distributions", "fig_phase_plane",
-           "fig_time_scaling", "fig_tracking", "fig_torque_power", "fig_stability", "fig_pareto", "fig_plan_time"]
+           "fig_time_scaling", "fig_tracking", "fig_torque_power", "fig_stability", "fig_pareto", "fig_plan_time",
+           "fig_pair"]
 
 FIGSIZE = (8.0, 5.0)  # inches
 DPI = 100
@@ -349,6 +352,43 @@ def fig_plan_time(exp: Experiment):
     return fig
 
 
+def fig_pair(exp: Experiment):
+    """(10) The antagonistic pair on its first reference move: q(t) tracked against each plan, both
+    tensions, both motor torques, bang-bang against smooth (part ``pair``)."""
+    fig, (ax_q, ax_t, ax_u) = _figure(3)
+    shown = [n for n in ("phase-plane", "ocp-jerk") if n in exp.pair_tracks]
+    if not shown:
+        ax_q.text(0.5, 0.5, "pair part not run", ha="center", va="center", transform=ax_q.transAxes)
+    for name in shown:
+        trk = exp.pair_tracks[name][0]
+        label = _label(name)
+        (line,) = ax_q.plot(trk.t, np.degrees(trk.q_ref), "--", lw=0.9, label=f"{label} plan")
+        c = line.get_color()
+        ax_q.plot(trk.t, np.degrees(trk.q), lw=1.3, color=c, label=f"{name} tracked")
+        for i, style in ((0, "-"), (1, ":")):
+            ax_t.plot(trk.t, trk.tension[:, i], style, lw=1.1, color=c, label=f"{name} T{i + 1}")
+            ax_u.plot(trk.t, trk.torque[:, i] * MNM, style, lw=1.0, color=c, label=f"{name} τ{i + 1}")
+    if shown:
+        trk = exp.pair_tracks[shown[0]][0]
+        tr = trk.trajectory.transition
+        ax_t.axhline(tr.limits.side_1.min_tension, color="r", lw=0.8, label=f"T_min = {tr.limits.side_1.min_tension:g} N")
+        for sgn in (1, -1):
+            ax_u.axhline(sgn * tr.limits.side_1.max_torque * MNM, color="r", lw=0.8,
+                         label=f"±τₙ = {tr.limits.side_1.max_torque * MNM:g} mN·m" if sgn > 0 else None)
+        ax_q.set_title(f"Antagonistic pair, {math.degrees(tr.start):g}° → {math.degrees(tr.goal):g}°, default rig "
+                       "(string 1 solid, string 2 dotted)", fontsize=10)
+        ax_q.set_xlim(0.0, min(trk.duration, 4.0 * trk.trajectory.duration))
+    ax_q.set_ylabel("q [deg]")
+    ax_t.set_ylabel("tension [N]")
+    ax_u.set_ylabel("torque [mN·m]")
+    ax_u.set_xlabel("t [s]")
+    for ax in (ax_q, ax_t, ax_u):
+        ax.legend(fontsize=5, loc="upper right", ncol=3)
+        ax.grid(alpha=0.3)
+    fig.tight_layout()
+    return fig
+
+
 #: Figure file stem -> (drawing function, caption); the report places each beside its section.
 FIGURES: dict[str, tuple[Any, str]] = {
     "fig1_tracking": (fig_headline, "Bang-bang against smooth plans on 5 → 30 mm, default rig: tracked X(t) "
@@ -364,6 +404,8 @@ FIGURES: dict[str, tuple[Any, str]] = {
     "fig7_stability": (fig_stability, "Stability map over the contraction (the loop with its estimator)"),
     "fig8_pareto": (fig_pareto, "Pareto front t_f versus peak jerk, t_f* as the wall"),
     "fig9_plan_time": (fig_plan_time, "Plan time versus N per planner (log-log)"),
+    "fig10_pair": (fig_pair, "The antagonistic pair, bang-bang against smooth: tracked q(t) against each plan, "
+                             "both tensions, both motor torques (default rig)"),
 }
 
 

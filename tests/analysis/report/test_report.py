@@ -29,7 +29,7 @@ from tsa_topp import InvalidParameterError, Limits, PlannerError, TSAParams, Tra
 pytestmark = pytest.mark.xdist_group("report")   # one worker builds the module's quick report once
 
 FIGURE_STEMS = ("fig1_tracking", "fig2_distributions", "fig3_sequence", "fig4_torque_power", "fig5_phase_plane",
-                "fig6_time_scaling", "fig7_stability", "fig8_pareto", "fig9_plan_time")
+                "fig6_time_scaling", "fig7_stability", "fig8_pareto", "fig9_plan_time", "fig10_pair")
 HEADLINE = "Headline: bang-bang against smooth plans on the default rig"
 PROVENANCE = "Parameters and provenance"
 PNG_SIZE = (800, 500)  # 8 x 5 in at 100 dpi
@@ -507,3 +507,45 @@ def test_admissible_set_in_results(results):
         for q in entry.values():
             assert q["n"] <= q["of"] == adm["count"]
     assert set(adm["claims"]) == {n for n, d in results["meta"]["planners"].items() if d["smooth"]}
+
+
+# header of the pair table -> (key in results.json "pair" move rows, SI -> displayed unit), written out here
+PAIR = {"calculated t_f [ms]": ("planned_tf_s", 1e3), "actual t_f [ms]": ("settling_time_s", 1e3),
+        "overshoot [%]": ("overshoot_pct", 1.0), "max tracking error of q [°]": ("max_tracking_error_rad", 57.29577951308232),
+        "T₁ min [N]": ("tension_min_1_N", 1.0), "T₂ min [N]": ("tension_min_2_N", 1.0),
+        "slack 1 [ms]": ("slack_time_1_s", 1e3), "slack 2 [ms]": ("slack_time_2_s", 1e3),
+        "motor energy, both [J]": ("energy_J", 1.0)}
+
+
+def test_pair_section_is_results_json(report_dir, results):
+    """The pair section (after the single device's) prints results.json's "pair" numbers, and its κ
+    are recomputed here from the per-move rows (E18 mean of ratios, E19 ratio of the sums)."""
+    md = (report_dir / "report.md").read_text()
+    pair = results["pair"]
+    assert set(pair["planners"]) == {"phase-plane", "toppra-min-tension", "ocp-jerk"}
+    heads = _h2_md(md)
+    at = heads.index("The antagonistic pair tracked on the testbed")
+    assert at > heads.index("Results on the longest move, reference gains") and heads[at + 1] == "Problems met while running"
+    sec = _section(md, "The antagonistic pair tracked on the testbed")
+    head, body = _table_with(sec, "T₂ min [N]")
+    n = 0
+    for row in body:
+        moves = pair["planners"][row[0]]["moves"]
+        i = [f"{a:g}° → {b:g}°" for a, b in pair["moves_deg"]].index(row[1])
+        for h, cell in zip(head, row):
+            if h in PAIR:
+                key, scale = PAIR[h]
+                _same(cell, moves[i][key], scale)
+                n += 1
+    assert n == len(PAIR) * len(pair["planners"]) * len(pair["moves_deg"])
+    head, body = _table_with(sec, "κ_P tracked (E19) [-]")
+    smooth = pair["planners"][pair["smooth"]]["moves"]
+    for row in body:
+        bang = pair["planners"][row[0]]["moves"]
+        kp = sum(m["energy_J"] for m in bang) / sum(m["energy_J"] for m in smooth)
+        kt = sum(b["settling_time_s"] / s["settling_time_s"] for b, s in zip(bang, smooth)) / len(bang)
+        assert pair["kappa"][row[0]]["kappa_P_tracked"] == pytest.approx(kp, rel=1e-12)
+        assert pair["kappa"][row[0]]["kappa_t_tracked"] == pytest.approx(kt, rel=1e-12)
+        _same(row[head.index("κ_P tracked (E19) [-]")], kp, 1.0)
+        _same(row[head.index("κ_t tracked (E18) [-]")], kt, 1.0)
+    assert "(fig10_pair.png)" in sec
