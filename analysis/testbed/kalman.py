@@ -59,7 +59,7 @@ from tsa_topp.checks import require_number
 
 from .plant import DEFAULT_DAMPING_RATIO, Plant, PlantConfig, PlantState
 
-__all__ = ["KalmanEstimator", "KalmanDesign", "SCHEDULE_MM", "ENCODER_COUNTS", "LINEAR_RESOLUTION",
+__all__ = ["KalmanEstimator", "KalmanDesign", "steady_state_gain", "SCHEDULE_MM", "ENCODER_COUNTS", "LINEAR_RESOLUTION",
            "DEFAULT_DISTURBANCE_NOISE"]
 
 #: The rig's encoders (docs/testbed.md): motor counts per revolution, payload resolution [m].
@@ -206,10 +206,19 @@ class KalmanDesign:
         return A, B, Cout, D
 
 
-@lru_cache(maxsize=64)
-def _design(est: KalmanEstimator, params: TSAParams, period: float) -> KalmanDesign:
+def steady_state_gain(Phi: np.ndarray, G: np.ndarray, C: np.ndarray, Q: np.ndarray, R: np.ndarray
+                      ) -> tuple[np.ndarray, np.ndarray]:
+    """The filter's gain: ``ct.dlqe`` on the discrete (Φ, G, C, Q, R), in current-estimator form
+    M = P Cᵀ (C P Cᵀ + R)⁻¹ from its a-priori covariance P; returns (M (n, p), poles eig(Φ − L C)).
+    One definition for the single rig's filter and the pair's (:mod:`.pair_kalman`)."""
     import control as ct
 
+    _, P, E = ct.dlqe(Phi, G, C, Q, R)
+    return P @ C.T @ np.linalg.inv(C @ P @ C.T + R), E
+
+
+@lru_cache(maxsize=64)
+def _design(est: KalmanEstimator, params: TSAParams, period: float) -> KalmanDesign:
     from .linear import linear_AB, zoh_pair
 
     zeta = DEFAULT_DAMPING_RATIO if est.damping_ratio is None else est.damping_ratio
@@ -235,8 +244,7 @@ def _design(est: KalmanEstimator, params: TSAParams, period: float) -> KalmanDes
             G[1, 0] = period / params.inertia
             G[3, 1] = period / params.mass
             Q = np.diag([st**2, sf**2])
-        _, P, E = ct.dlqe(Phi, G, C, Q, R)
-        M = P @ C.T @ np.linalg.inv(C @ P @ C.T + R)
+        M, E = steady_state_gain(Phi, G, C, Q, R)
         gains.append(M)
         gammas.append(Gam)
         As.append(Aa)

@@ -32,7 +32,7 @@ import numpy as np
 
 from tsa_topp.pair import PairParams
 
-from .kalman import KalmanEstimator
+from .kalman import KalmanEstimator, steady_state_gain
 from .linear import zoh_pair
 from .plant import DEFAULT_DAMPING_RATIO
 from .pair_plant import PairPlant, PairPlantConfig, PairPlantState
@@ -115,8 +115,6 @@ def design_pair_kalman(est: KalmanEstimator, pp: PairParams, period: float, thet
         by the joint encoder's, ``joint_step``² / 12)
     pp : PairParams; period : float [s]; theta_step, joint_step : float — counts [rad] (0: ideal)
     """
-    import control as ct
-
     zeta = DEFAULT_DAMPING_RATIO if est.damping_ratio is None else est.damping_ratio
     plant = PairPlant(PairPlantConfig(params=pp, damping_ratio=zeta, friction=False, stiffness_scale=1.0))
     lo, hi = pp.angle_range
@@ -149,8 +147,8 @@ def design_pair_kalman(est: KalmanEstimator, pp: PairParams, period: float, thet
         Phi, Gam = zoh_pair(Aa, period)
         C = np.zeros((3, n))
         C[0, 0] = C[1, 2] = C[2, 4] = 1.0
-        _, P, E = ct.dlqe(Phi, G, C, Q, R)
-        gains.append(P @ C.T @ np.linalg.inv(C @ P @ C.T + R))
+        M, E = steady_state_gain(Phi, G, C, Q, R)
+        gains.append(M)
         gammas.append(Gam)
         poles.append(E)
     return PairKalmanDesign(qs, np.array(gains), np.array(gammas), np.array(poles), plant,
