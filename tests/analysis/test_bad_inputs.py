@@ -77,6 +77,12 @@ ocp-warm-start-type                    warm_start="x"                    Invalid
 ocp-jerk-negative-jerk                 max_jerk=-1                       Invalid: "max_jerk"
 ocp-planner-params-type                OCPPlanner("x", Limits())         Invalid: "must be a TSAParams"
 ocp-planner-other-limits               solve() under other limits        Invalid: "differ"
+online-zero-budget                     online, time_budget=0             Invalid: "(0, 10]"
+online-unknown-check                   online, check="fast"              Invalid: "unknown"
+online-atlas-type                      online, atlas=(7, 25)             Invalid: "must be an AtlasSpec"
+online-atlas-one-position              AtlasSpec(positions=1)            Invalid: ">= 2"
+online-atlas-zero-twist                AtlasSpec(min_twist=0)            Invalid: "min_twist"
+online-cache-not-writable              TSA_TOPP_CACHE is a file          Invalid: "not writable"
 plant-negative-damping                 PlantConfig(damping_ratio=-1)     Invalid: ">= 0"
 plant-string-damping                   PlantConfig(damping_ratio="x")    Invalid: ">= 0"
 plant-zero-saturation                  PlantConfig(max_torque=0)         Invalid: "> 0"
@@ -237,6 +243,7 @@ import re
 import pytest
 
 from tsa_topp.analysis import registry
+from tsa_topp.online import AtlasSpec
 from tsa_topp.analysis.cli.main import main as cli_main
 from tsa_topp.analysis.testbed.controller import ReferenceGains, Sensors
 from tsa_topp.analysis.testbed import calibration
@@ -270,6 +277,21 @@ _TRAJ = {}
 
 def _ptr():
     return pair_transition(-45.0, 45.0)
+
+
+def _online_unwritable_cache():
+    import os
+    import tempfile
+
+    with tempfile.NamedTemporaryFile() as blocker:
+        old = os.environ.get("TSA_TOPP_CACHE")
+        os.environ["TSA_TOPP_CACHE"] = blocker.name
+        try:
+            return registry.plan(_tr(), "online", atlas=AtlasSpec(positions=2, strokes=3))
+        finally:
+            os.environ["TSA_TOPP_CACHE"] = old if old is not None else ""
+            if old is None:
+                del os.environ["TSA_TOPP_CACHE"]
 
 
 def _traj():
@@ -348,6 +370,13 @@ LIBRARY = {
     "ocp-zero-max-iter": (lambda: registry.plan(_tr(), "ocp", max_iter=0), Invalid, "max_iter = 0 must be an integer >= 1"),
     "ocp-float-max-iter": (lambda: registry.plan(_tr(), "ocp-jerk", max_iter=2.5), Invalid, "max_iter = 2.5 must be an integer"),
     "ocp-warm-start-type": (lambda: registry.get_planner("ocp").function(_tr(), warm_start="x"), Invalid, "warm_start must be a Trajectory"),
+    "online-zero-budget": (lambda: registry.plan(_tr(), "online", time_budget=0.0), Invalid, r"time_budget = 0.0 must be in \(0, 10\]"),
+    "online-unknown-check": (lambda: registry.plan(_tr(), "online", check="fast"), Invalid,
+                             "check = 'fast' is unknown; valid: sampled, dense"),
+    "online-atlas-type": (lambda: registry.plan(_tr(), "online", atlas=(7, 25)), Invalid, "atlas spec must be an AtlasSpec, got tuple"),
+    "online-atlas-one-position": (lambda: AtlasSpec(positions=1), Invalid, "AtlasSpec.positions = 1 must be an integer >= 2"),
+    "online-atlas-zero-twist": (lambda: AtlasSpec(min_twist=0.0), Invalid, "AtlasSpec.min_twist = 0.0 must be finite and > 0"),
+    "online-cache-not-writable": (_online_unwritable_cache, Invalid, "atlas cache directory .* is not writable .*; set TSA_TOPP_CACHE"),
     "ocp-jerk-negative-jerk": (lambda: registry.plan(_tr(), "ocp-jerk", max_jerk=-1.0), Invalid, "max_jerk = -1.0 m/s³ must be finite and > 0"),
     "ocp-planner-params-type": (lambda: OCPPlanner("x", Limits()), Invalid, "params must be a TSAParams, got str"),
     "ocp-planner-other-limits": (lambda: OCPPlanner(TSAParams(), Limits(), 20).solve(_tr().with_limits(Limits(max_torque=40e-3))),

@@ -1,0 +1,207 @@
+"""Tests of the online planner (tsa_topp.online), issue 14.
+
+The references are other code: the exact ``ocp-jerk`` plan of the same move (t_f) and the dense
+:func:`~tsa_topp.verify` (feasibility). The atlases are computed lazily into the session's private
+cache (tests/conftest.py): a test only pays the ``ocp-jerk`` nodes around the moves it plans, and
+the cache tests use a coarse spec so that a rebuild costs a few nodes.
+"""
+from __future__ import annotations
+
+import os
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from tsa_topp import InvalidParameterError, Limits, TSAParams, Transition, verify
+from tsa_topp.ocp import plan_ocp_jerk
+from tsa_topp.online import CACHE_ENV, MAX_DILATION, MIN_DILATION, Atlas, AtlasSpec, SampledCheck, get_atlas, plan_online
+from tsa_topp.online import cache
+from tsa_topp.online.planner import _trajectory
+
+from ..problems import reference_transition
+
+COARSE = AtlasSpec(positions=2, strokes=4)
+
+
+@pytest.mark.parametrize("ends", [(5e-3, 30e-3), (30e-3, 5e-3), (20e-3, 20.5e-3), (1e-3, 1.002e-3)])
+def test_online_plans_are_feasible_smooth_and_close_to_ocp_jerk(ends):
+    tr = Transition(*ends)
+    traj = plan_online(tr)
+    rep = verify(traj)
+    assert rep.feasible, rep.problems
+    assert traj.info["source"] == "atlas", traj.info["reason"]
+    assert rep.accel_jump_max < 1e-6 * max(rep.jerk_peak, 1.0)  # Ẍ continuous across the breaks
+    assert rep.boundary["start_acceleration_m_s2"] < 1e-9 and rep.boundary["goal_acceleration_m_s2"] < 1e-9
+    ratio = traj.duration / plan_ocp_jerk(tr).duration
+    assert 0.97 < ratio <= 1.03, ratio
+
+
+def test_the_sampled_check_never_passes_what_the_dense_verify_rejects():
+    # durations across the feasibility edge of coarse blends (their shapes are off, so the edge is
+    # where a dilation is needed): every duration the check passes, the dense verify accepts
+    moves = [Transition(5e-3, 30e-3), Transition(40e-3, 12e-3), Transition(2e-3, 2.4e-3),
+             Transition(30e-3, 29.9e-3)]
+    at = get_atlas(TSAParams(), Limits(), 0.05, COARSE)
+    passed = 0
+    for tr in moves:
+        blend = at.blend(tr)
+        assert blend is not None
+        check = SampledCheck(tr, blend.coeffs)
+        edge = []
+        for f in np.linspace(0.9, 1.2, 31):
+            res = check(blend.duration * f)
+            dense = verify(_trajectory(tr, blend.coeffs, blend.duration * f, {})).feasible
+            assert dense or not res.passed, (tr, f, res.bounds)
+            passed += res.passed
+            edge.append((f, res.passed, dense))
+        # not uselessly conservative: it passes within 1 % of where the dense verify first does
+        first_dense = min(f for f, _, d in edge if d)
+        first_check = min(f for f, c, _ in edge if c)
+        assert first_check <= first_dense * 1.01 + 1e-9, edge
+    assert passed > 0
+
+
+def test_a_blend_at_a_node_is_the_node():
+    at = get_atlas(TSAParams(), Limits(), 0.05, COARSE)
+    start, goal = at.node_move(0, 1, 2)
+    tr = Transition(start, goal)
+    blend = at.blend(tr)
+    exact = plan_ocp_jerk(tr)
+    assert blend.duration == pytest.approx(exact.duration, rel=1e-6)
+    t = np.linspace(0.0, exact.duration, 50)
+    X = _trajectory(tr, blend.coeffs, blend.duration, {}).derivatives(t)[0]
+    assert np.max(np.abs(X - exact.derivatives(t)[0])) < 1e-6 * abs(tr.delta)
+
+
+def test_dilation_restores_feasibility_where_the_static_values_keep_the_limits():
+    # a blend run 20 % too fast breaks a limit; the ladder's slowest rung is not enough, a longer
+    # dilation is (every quantity tends to its static value, which the ends keep)
+    tr = reference_transition()
+    blend = get_atlas(TSAParams(), Limits(), 0.05, COARSE).blend(tr)
+    check = SampledCheck(tr, blend.coeffs)
+    assert not check(0.8 * blend.duration).passed
+    assert check(3.0 * blend.duration).passed
+    assert verify(_trajectory(tr, blend.coeffs, 3.0 * blend.duration, {})).feasible
+
+
+def test_moves_ending_near_the_holding_torque_edge_go_to_the_exact_planner():
+    # where the static torque is at its bound no dilation helps (slowing down tends to it, not
+    # below it): the atlas's range stops 2 % of the holding torque below τ_n, and a move ending
+    # beyond is planned (or refused, typed) by the exact ocp-jerk
+    from tsa_topp import TSAToppError
+
+    lim = Limits(max_torque=25e-3)
+    at = get_atlas(TSAParams(), lim, 0.05, COARSE)
+    top = at.ranges[0][1]
+    lo, hi = top, TSAParams().max_contraction
+    for _ in range(40):  # the true edge: the last goal a Transition accepts
+        mid = 0.5 * (lo + hi)
+        try:
+            Transition(top - 5e-3, mid, TSAParams(), lim)
+            lo = mid
+        except TSAToppError:
+            hi = mid
+    assert lo > top
+    tr = Transition(top - 5e-3, 0.5 * (top + lo), TSAParams(), lim)
+    assert at.locate(tr) is None
+    try:
+        traj = plan_online(tr, atlas=COARSE)
+    except TSAToppError:
+        return
+    assert traj.info["source"] == "ocp-jerk" and verify(traj).feasible
+
+
+def test_moves_below_the_atlas_twist_fall_back_to_the_exact_planner():
+    tr = Transition(30e-3, 30e-3 + 2e-7)  # |Δθ| ≈ 3e-4 rad < min_twist
+    traj = plan_online(tr, atlas=COARSE)
+    assert traj.info["source"] == "ocp-jerk" and "outside the atlas" in traj.info["reason"]
+    assert verify(traj).feasible
+
+
+# --- the cache --------------------------------------------------------------------------------
+def test_the_cache_lives_where_TSA_TOPP_CACHE_says(tmp_path, monkeypatch):
+    monkeypatch.setenv(CACHE_ENV, str(tmp_path / "here"))
+    plan_online(Transition(10e-3, 20e-3), atlas=COARSE)
+    files = list((tmp_path / "here").glob("atlas-*.npz"))
+    assert len(files) == 1
+    again = Atlas(TSAParams(), Limits(), 0.05, COARSE)
+    assert again.origin == "disk" and np.any(again.status == 1)
+
+
+@pytest.mark.parametrize("change", ["mass", "k_radial", "max_torque", "budget", "spec"])
+def test_changing_any_parameter_rebuilds(tmp_path, monkeypatch, change):
+    monkeypatch.setenv(CACHE_ENV, str(tmp_path))
+    tr = Transition(10e-3, 20e-3)
+    first = plan_online(tr, atlas=COARSE)
+    assert Atlas(TSAParams(), Limits(), 0.05, COARSE).origin == "disk"
+    params, limits, budget, spec = TSAParams(), Limits(), 0.05, COARSE
+    if change == "mass":
+        params = replace(params, mass=params.mass * 1.1)
+    elif change == "k_radial":
+        params = replace(params, k_radial=params.k_radial * (1 + 1e-12))  # the smallest change counts
+    elif change == "max_torque":
+        limits = replace(limits, max_torque=limits.max_torque * 0.9)
+    elif change == "budget":
+        budget = 0.1
+    else:
+        spec = replace(COARSE, strokes=5)
+    fresh = Atlas(params, limits, budget, spec)
+    assert fresh.origin == "new" and fresh.key != first.info["atlas_key"]
+    # and the planner answers from the new atlas (its nodes computed for the new parameters)
+    tr2 = Transition(10e-3, 20e-3, params, limits)
+    plan = plan_online(tr2, time_budget=budget, atlas=spec)
+    assert plan.info["atlas_key"] == fresh.key
+    assert verify(plan).feasible
+    if change in ("mass", "max_torque", "budget"):
+        assert plan.duration != pytest.approx(first.duration, rel=1e-4)
+    assert len(list(tmp_path.glob("atlas-*.npz"))) == 2
+
+
+def test_a_file_that_does_not_match_its_key_is_never_read(tmp_path, monkeypatch):
+    monkeypatch.setenv(CACHE_ENV, str(tmp_path))
+    at = Atlas(TSAParams(), Limits(), 0.05, COARSE)
+    # a file under this key that describes another configuration (a collision or a copied file)
+    other = cache.describe(replace(TSAParams(), mass=3.0), Limits(), 0.05, COARSE)
+    path = cache.save(other, {"status": np.ones_like(at.status), "t_f": np.ones(at.t_f.shape),
+                              "coeffs": np.zeros_like(at.coeffs)})
+    os.replace(path, tmp_path / f"atlas-{at.key}.npz")
+    assert cache.load(at.description) is None
+    assert Atlas(TSAParams(), Limits(), 0.05, COARSE).origin == "new"
+
+
+def test_an_unwritable_cache_is_a_typed_error(tmp_path, monkeypatch):
+    blocker = tmp_path / "file"
+    blocker.write_text("not a directory")
+    monkeypatch.setenv(CACHE_ENV, str(blocker))
+    with pytest.raises(InvalidParameterError, match="not writable.*TSA_TOPP_CACHE"):
+        plan_online(Transition(10e-3, 20e-3), atlas=COARSE)
+
+
+# --- bad input --------------------------------------------------------------------------------
+@pytest.mark.parametrize("kwargs, match", [
+    (dict(time_budget=0.0), r"time_budget = 0.0 must be in \(0, 10\]"),
+    (dict(time_budget="5%"), "must be a number"),
+    (dict(check="fast"), "check = 'fast' is unknown"),
+    (dict(atlas=(7, 25)), "must be an AtlasSpec"),
+])
+def test_bad_options_are_typed_errors(kwargs, match):
+    with pytest.raises(InvalidParameterError, match=match):
+        plan_online(reference_transition(), **kwargs)
+
+
+@pytest.mark.parametrize("kwargs, match", [
+    (dict(positions=1), "positions = 1 must be an integer >= 2"),
+    (dict(strokes=2.5), "strokes = 2.5 must be an integer"),
+    (dict(min_twist=0.0), "min_twist = 0.0 must be"),
+    (dict(intervals=5), "intervals = 5 must be an integer >= 10"),
+])
+def test_bad_atlas_specs_are_typed_errors(kwargs, match):
+    with pytest.raises(InvalidParameterError, match=match):
+        AtlasSpec(**kwargs)
+
+
+def test_the_dense_check_option_gives_a_dense_verified_plan():
+    traj = plan_online(Transition(12e-3, 25e-3), atlas=COARSE, check="dense")
+    assert traj.info["check"] == "dense" and verify(traj).feasible
+    assert traj.info["source"] == "ocp-jerk" or MIN_DILATION <= traj.info["dilation"] <= MAX_DILATION

@@ -1,0 +1,16 @@
+"""The online planner (docs/model.md §7): a smooth plan of any move inside one 1 kHz control period.
+
+- :mod:`.cache` — the on-disk cache of prepared atlases (``TSA_TOPP_CACHE``), keyed by every parameter
+- :mod:`.atlas` — ``ocp-jerk`` plans over (position, stroke) of one device and their blend
+- :mod:`.check` — the sampled feasibility check and the time dilation
+- :mod:`.planner` — :func:`plan_online`, :func:`prepare`
+"""
+from __future__ import annotations
+
+from .atlas import DEFAULT_SPEC, Atlas, AtlasSpec, Blend, get_atlas, holdable_range
+from .cache import CACHE_ENV, cache_dir
+from .check import CheckResult, SampledCheck
+from .planner import DEFAULT_TIME_BUDGET, MAX_DILATION, MIN_DILATION, plan_online, prepare
+
+__all__ = ["plan_online", "prepare", "DEFAULT_TIME_BUDGET", "MIN_DILATION", "MAX_DILATION", "Atlas", "AtlasSpec", "Blend",
+           "DEFAULT_SPEC", "get_atlas", "holdable_range", "SampledCheck", "CheckResult", "CACHE_ENV", "cache_dir"]

@@ -1,0 +1,272 @@
+"""The plan atlas: ``ocp-jerk`` plans over (position, stroke) of one device, blended for any move.
+
+A rest-to-rest move of one device has two free numbers. The atlas parametrizes them per direction
+of motion (the friction sign) in the motor angle θ (E2), where the speed bound is the same
+everywhere (in X it is J θ̇_n, and J ∝ √X near zero: a grid uniform in X would be far too coarse
+there): by the twist a = |Δθ| on a logarithmic grid from ``min_twist`` to the whole holdable range,
+and by the position c ∈ [0, 1] of the move's lower end within the room the twist leaves:
+θ_lower = θ_lo + c (θ_hi − θ_lo − a). Every grid node is a valid move, so the grid is a full
+rectangle. A node stores the exact ``ocp-jerk`` plan of its move at the atlas's time budget
+as a normalized time-scaling: the path parameter s as cubic pieces in τ = t / t_f on N equal
+intervals (the OCP's own pieces), and t_f.
+
+The blend of a move is the bilinear interpolation (in c and log a) of the four nodes around it:
+the coefficients of s(τ) linearly, t_f in log (exact for t_f ∝ a^p). A convex combination of
+rest-to-rest, monotone time-scalings with continuous s̈ and s̈ = 0 at both ends is again one: the
+blend is smooth like the nodes. Its feasibility is *not* inherited (the constraints are nonlinear
+in the move): :mod:`.check` judges it and dilates it.
+
+Nodes are computed on demand (a query computes the missing corners of its cell) or all at once
+(:meth:`Atlas.prepare`), and saved in the disk cache (:mod:`.cache`).
+"""
+from __future__ import annotations
+
+import functools
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .. import model
+from ..checks import require_int, require_number
+from ..errors import InvalidParameterError, TSAToppError
+from ..params import Limits, TSAParams
+from ..transition import MIN_CONTRACTION, Transition
+from . import cache
+
+__all__ = ["AtlasSpec", "DEFAULT_SPEC", "Atlas", "Blend", "get_atlas", "holdable_range"]
+
+_UNKNOWN, _OK, _FAILED = 0, 1, -1
+#: directions in the atlas's first axis: index 0 contracting (+1), index 1 releasing (−1)
+_DIRECTIONS = (1.0, -1.0)
+#: relative margin of the holding torque at the top of the atlas's range (see holdable_range)
+_HOLD_MARGIN = 0.02
+
+
+@dataclass(frozen=True)
+class AtlasSpec:
+    """The atlas's resolution.
+
+    Parameters
+    ----------
+    positions : int — nodes over the position c ∈ [0, 1] (≥ 2)
+    strokes : int — nodes over log stroke (≥ 2)
+    min_twist : float — the smallest motor-angle stroke |Δθ| the atlas covers [rad]; shorter moves
+        are planned by the exact ``ocp-jerk`` (1e-3 rad is 0.8 µm at 0.3 L, 27 nm at 0.1 mm)
+    intervals : int — N of the ``ocp-jerk`` plans it stores
+    """
+
+    positions: int = 7
+    strokes: int = 25
+    min_twist: float = 1e-3
+    intervals: int = 100
+
+    def __post_init__(self) -> None:
+        require_int("AtlasSpec.positions", self.positions, 2)
+        require_int("AtlasSpec.strokes", self.strokes, 2)
+        require_number("AtlasSpec.min_twist", self.min_twist, 0.0, strict=True, unit="rad")
+        require_int("AtlasSpec.intervals", self.intervals, 10)
+
+
+DEFAULT_SPEC = AtlasSpec()
+
+
+def holdable_range(params: TSAParams, limits: Limits, direction: float) -> tuple[float, float] | None:
+    """[X_lo, X_hi] [m] where the payload can be held at rest with the friction sign ``direction``
+    (the checks :class:`~tsa_topp.Transition` makes at its ends), or None where it cannot anywhere.
+
+    The resting tension does not depend on X and the holding torque J T + ½ ∂C/∂θ T² + τ_c sgn
+    grows with X (J and ∂C/∂θ do), so the set is an interval from MIN_CONTRACTION up; its top is
+    found by bisection with the holding torque kept :data:`_HOLD_MARGIN` (relative) inside τ_n:
+    ``ocp-jerk`` backs its bounds off by a margin, so it cannot reach a goal held at τ_n exactly.
+    """
+    lo, hi = MIN_CONTRACTION, params.max_contraction
+
+    def holds(x: float) -> bool:
+        return (model.tension(params, x, 0.0, 0.0, direction) >= limits.min_tension
+                and abs(model.motor_torque(params, x, 0.0, 0.0, direction)) <= limits.max_torque * (1 - _HOLD_MARGIN))
+
+    if not holds(lo):
+        return None
+    if holds(hi):
+        return lo, hi
+    a, b = lo, hi
+    for _ in range(60):
+        m = 0.5 * (a + b)
+        a, b = (m, b) if holds(m) else (a, m)
+    return (lo, a) if a > lo else None
+
+
+@dataclass(frozen=True)
+class Blend:
+    """A move's normalized time-scaling from the atlas.
+
+    Attributes
+    ----------
+    coeffs : ndarray, shape (4, N) — s on piece k as Σ_j coeffs[j, k] σ^(3−j), σ = τ − k/N
+    duration : float — the blended t_f [s]
+    cell : tuple — (direction index, i0, j0) of the cell's lower corner
+    """
+
+    coeffs: np.ndarray
+    duration: float
+    cell: tuple
+
+
+class Atlas:
+    """The atlas of one (device, limits, time budget, spec); see the module docstring.
+
+    Parameters
+    ----------
+    params, limits : the device
+    time_budget : float — the ``ocp-jerk`` time budget of every node
+    spec : AtlasSpec
+    """
+
+    def __init__(self, params: TSAParams, limits: Limits, time_budget: float, spec: AtlasSpec = DEFAULT_SPEC):
+        self.params, self.limits, self.time_budget, self.spec = params, limits, float(time_budget), spec
+        self.description = cache.describe(params, limits, self.time_budget, spec)
+        self.key = cache.cache_key(self.description)
+        self.ranges = tuple(holdable_range(params, limits, d) for d in _DIRECTIONS)
+        shape = (2, spec.positions, spec.strokes)
+        stored = cache.load(self.description)
+        #: "disk" when read from the cache, "new" when started empty (what the cache tests observe)
+        self.origin = "disk" if stored is not None else "new"
+        if stored is not None and stored["status"].shape == shape:
+            self.status, self.t_f, self.coeffs = stored["status"], stored["t_f"], stored["coeffs"]
+        else:
+            self.status = np.zeros(shape, dtype=np.int8)
+            self.t_f = np.full(shape, np.nan)
+            self.coeffs = np.zeros(shape + (4, spec.intervals))
+        self.computed = 0  # nodes computed by this instance (not read from disk)
+        self._solved: dict[tuple, object] = {}  # node -> its ocp-jerk Trajectory (warm starts)
+        self._c = np.linspace(0.0, 1.0, spec.positions)
+        #: per direction (θ_lo, θ_hi) [rad] and the log-twist grid, or None
+        self._theta = tuple(None if r is None else tuple(float(model.theta_of_x(params, x)) for x in r)
+                            for r in self.ranges)
+        self._grids = tuple(None if th is None or th[1] - th[0] <= spec.min_twist else
+                            np.linspace(math.log(spec.min_twist), math.log(th[1] - th[0]), spec.strokes)
+                            for th in self._theta)
+
+    # --- nodes ---------------------------------------------------------------------------------
+    def node_move(self, k: int, i: int, j: int) -> tuple[float, float]:
+        """(start, goal) [m] of node (direction index k, position i, stroke j)."""
+        (lo, hi), (th_lo, th_hi) = self.ranges[k], self._theta[k]
+        a = min(math.exp(self._grids[k][j]), th_hi - th_lo)
+        lower = th_lo + self._c[i] * (th_hi - th_lo - a)
+        x0, x1 = (min(max(float(model.x_of_theta(self.params, th)), lo), hi) for th in (lower, lower + a))
+        return (x0, x1) if _DIRECTIONS[k] > 0 else (x1, x0)
+
+    def _compute(self, k: int, i: int, j: int) -> None:
+        from ..ocp import plan_ocp_jerk  # the exact reference (import here: the OCP pulls in CasADi)
+
+        start, goal = self.node_move(k, i, j)
+        # warm start from an adjacent node this instance solved (a primal-dual start from another
+        # move: about half the time of a cold start; the back-off margins never depend on it, the
+        # solution only to the solver's tolerance); where that start does not converge, a cold one
+        try:
+            tr = Transition(start, goal, self.params, self.limits)
+        except TSAToppError:  # not expected inside the holdable range; a refused node either way
+            self.status[k, i, j] = _FAILED
+            return
+        near = [self._solved[n] for n in ((k, i, j - 1), (k, i - 1, j), (k, i, j + 1), (k, i + 1, j))
+                if n in self._solved]
+        traj = None
+        for warm in near[:1] + [None]:
+            try:
+                traj = plan_ocp_jerk(tr, self.spec.intervals, time_budget=self.time_budget, warm_start=warm)
+                break
+            except TSAToppError:
+                continue
+        if traj is None:
+            self.status[k, i, j] = _FAILED
+            return
+        tf, delta = traj.duration, goal - start
+        c = traj.coeffs / delta
+        c[-1] = (traj.coeffs[-1] - start) / delta
+        self.coeffs[k, i, j] = c * tf ** np.arange(3, -1, -1)[:, None]  # local time σ = (t − t_k) / t_f
+        self.t_f[k, i, j] = tf
+        self.status[k, i, j] = _OK
+        self.computed += 1
+        self._solved[(k, i, j)] = traj
+
+    def _ensure(self, nodes) -> bool:
+        """Compute the missing ``nodes`` ((k, i, j) tuples); save if any was new; True when all are OK."""
+        missing = [n for n in nodes if self.status[n] == _UNKNOWN]
+        for n in missing:
+            self._compute(*n)
+        if missing:
+            self.save()
+        return all(self.status[n] == _OK for n in nodes)
+
+    def prepare(self) -> "Atlas":
+        """Compute every missing node (the one-time preparation) and save; returns self."""
+        nodes = [(k, i, j) for k in range(2) if self._grids[k] is not None
+                 for i in range(self.spec.positions) for j in range(self.spec.strokes)]
+        self._ensure(nodes)
+        return self
+
+    def save(self) -> None:
+        """Write the atlas to the cache, keeping nodes another process computed meanwhile."""
+        other = cache.load(self.description)
+        if other is not None and other["status"].shape == self.status.shape:
+            take = (self.status == _UNKNOWN) & (other["status"] != _UNKNOWN)
+            self.status[take], self.t_f[take], self.coeffs[take] = \
+                other["status"][take], other["t_f"][take], other["coeffs"][take]
+        cache.save(self.description, {"status": self.status, "t_f": self.t_f, "coeffs": self.coeffs})
+
+    @property
+    def complete(self) -> bool:
+        """Every node of every holdable direction computed."""
+        return all(g is None or bool(np.all(self.status[k] != _UNKNOWN)) for k, g in enumerate(self._grids))
+
+    # --- queries -------------------------------------------------------------------------------
+    def locate(self, transition: Transition) -> tuple | None:
+        """(k, i0, wi, j0, wj): the cell of a move and its bilinear weights, or None where the
+        atlas does not cover it (a twist below ``min_twist``, an end above the atlas's range)."""
+        k = 0 if transition.direction > 0 else 1
+        grid = self._grids[k]
+        if grid is None or max(transition.start, transition.goal) > self.ranges[k][1]:
+            return None
+        th_lo, th_hi = self._theta[k]
+        ends = sorted(float(model.theta_of_x(self.params, x)) for x in (transition.start, transition.goal))
+        lower, a = ends[0], ends[1] - ends[0]
+        if a < self.spec.min_twist:
+            return None
+        room = th_hi - th_lo - a
+        c = min(max((lower - th_lo) / room, 0.0), 1.0) if room > 0.0 else 0.0
+        u = (min(math.log(a), grid[-1]) - grid[0]) / (grid[1] - grid[0])
+        v = c * (self.spec.positions - 1)
+        j0, i0 = min(int(u), self.spec.strokes - 2), min(int(v), self.spec.positions - 2)
+        return k, i0, v - i0, j0, u - j0
+
+    def blend(self, transition: Transition) -> Blend | None:
+        """The move's blended normalized time-scaling, or None where the atlas cannot give one (not
+        covered, or a corner whose ``ocp-jerk`` plan was refused)."""
+        where = self.locate(transition)
+        if where is None:
+            return None
+        k, i0, wi, j0, wj = where
+        corners = ((k, i0, j0), (k, i0 + 1, j0), (k, i0, j0 + 1), (k, i0 + 1, j0 + 1))
+        if not self._ensure(corners):
+            return None
+        w = ((1 - wi) * (1 - wj), wi * (1 - wj), (1 - wi) * wj, wi * wj)
+        coeffs = sum(wk * self.coeffs[n] for wk, n in zip(w, corners))
+        log_tf = sum(wk * math.log(self.t_f[n]) for wk, n in zip(w, corners))
+        # s(1) = 1 exactly (each node meets it to the solver's tolerance): scale s, which keeps
+        # ṡ = s̈ = 0 at both ends and the shape
+        end = float(np.sum(coeffs[:, -1] * (1.0 / self.spec.intervals) ** np.arange(3, -1, -1)))
+        return Blend(coeffs / end, math.exp(log_tf), (k, i0, j0))
+
+
+@functools.lru_cache(maxsize=16)
+def _atlas(params: TSAParams, limits: Limits, time_budget: float, spec: AtlasSpec, where: str) -> Atlas:
+    return Atlas(params, limits, time_budget, spec)
+
+
+def get_atlas(params: TSAParams, limits: Limits, time_budget: float, spec: AtlasSpec = DEFAULT_SPEC) -> Atlas:
+    """The process's :class:`Atlas` of a configuration (read from the disk cache on first use;
+    another cache directory, another atlas)."""
+    if not isinstance(spec, AtlasSpec):
+        raise InvalidParameterError(f"atlas spec must be an AtlasSpec, got {type(spec).__name__}")
+    return _atlas(params, limits, float(time_budget), spec, str(cache.cache_dir()))

@@ -1,0 +1,110 @@
+"""The online planner's feasibility check of a blended time-scaling, and its time dilation.
+
+Sampled check
+-------------
+The blend X(t) = X_i + Δ s(t/T) is cubic on each of N pieces. On every piece the check samples m
+points including both ends (as :meth:`~tsa_topp.Trajectory.dense` does, with m fixed instead of
+≥ 20,000 in all) and evaluates the full model there (:func:`~tsa_topp.model.motor_state`, the
+function :func:`~tsa_topp.verify` uses). Each judged ratio r(t) — τ/τ_n (both signs), sgn(Δ) θ̇/θ̇_n,
+T/T_min — is smooth inside a piece, and between two samples δ apart it exceeds the larger of them
+by at most δ²/8 · max |r̈| (the error of linear interpolation). The second differences of the
+samples are r̈ δ² at some point of each window, so the check bounds the excess by
+κ/8 · max |Δ²r| over the piece's samples, κ = :data:`CURVATURE_FACTOR`, and passes only where the
+worst sample *plus that bound* keeps the limit. The guarantee assumes r̈ does not vary by more than
+a factor κ within two sample spacings; it is not proved, it is tested against the dense verify
+(tests/tsa_topp/test_online.py: every plan the check passes, the dense verify passes, including
+durations at the feasibility edge) and the soak judges every online plan with the dense verify.
+
+Dilation
+--------
+Running the same path slower, t → t/λ (duration T/λ), scales ṡ by λ and s̈ by λ² at every s. The
+judged quantities are, at fixed X, polynomials in (Ẋ, Ẍ) (docs/model.md (Q)): the speed θ̇ = Ẋ/J
+scales by λ; the tension T − T_static = λ² m Ẍ₀ + λ b_X Ẋ₀; the torque is a quartic in λ whose
+constant term is the static holding torque. As λ → 0 every one of them tends to its static value,
+so where the static values keep the limits strictly along the whole path (the resting tension and
+a holding torque below τ_n, which grows with X, so the ends decide) a small enough λ restores
+feasibility. It is *not* monotone in λ in general (a releasing move's tension: λ² m Ẍ₀ with Ẍ₀ > 0
+braking against λ b_X Ẋ₀ < 0 can dip below its λ = 1 value for λ < 1), so each candidate duration
+is checked exactly, never inferred from another.
+"""
+from __future__ import annotations
+
+import functools
+from dataclasses import dataclass
+
+import numpy as np
+
+from .. import model
+from ..transition import Transition
+
+__all__ = ["CURVATURE_FACTOR", "SAMPLES_PER_PIECE", "SampledCheck", "CheckResult"]
+
+#: κ: the bound on the excess between samples is κ/8 times the largest second difference
+CURVATURE_FACTOR = 2.0
+#: m: samples per piece, both ends included
+SAMPLES_PER_PIECE = 8
+
+
+@functools.lru_cache(maxsize=8)
+def _basis(intervals: int, m: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Powers of σ ∈ [0, 1/N] for s, s′ and s″ of a cubic piece, each shape (4, m)."""
+    sig = np.linspace(0.0, 1.0 / intervals, m)
+    one, zero = np.ones(m), np.zeros(m)
+    return (np.array([sig**3, sig**2, sig, one]), np.array([3 * sig**2, 2 * sig, one, zero]),
+            np.array([6 * sig, 2 * one, zero, zero]))
+
+
+@dataclass(frozen=True)
+class CheckResult:
+    """One duration judged by the sampled check.
+
+    Attributes
+    ----------
+    passed : bool
+    bounds : dict[str, float] — per constraint, the worst sampled ratio with the between-sample
+        bound added ("torque" max |τ|/τ_n, "speed" max |θ̇|/θ̇_n ≤ 1 to pass; "tension" min T/T_min ≥ 1)
+    """
+
+    passed: bool
+    bounds: dict
+
+
+def _excess(r: np.ndarray) -> float:
+    """κ/8 · max |second difference| of r (shape (N, m)) along each piece."""
+    d2 = r[:, 2:] - 2.0 * r[:, 1:-1]
+    d2 += r[:, :-2]
+    return CURVATURE_FACTOR / 8.0 * float(np.abs(d2).max())
+
+
+class SampledCheck:
+    """The sampled check of one transition's blended time-scaling at any duration.
+
+    Parameters
+    ----------
+    transition : Transition
+    coeffs : ndarray, shape (4, N) — the normalized time-scaling (:class:`~tsa_topp.online.atlas.Blend`)
+    samples_per_piece : int, optional — m ≥ 3 (default :data:`SAMPLES_PER_PIECE`)
+    """
+
+    def __init__(self, transition: Transition, coeffs: np.ndarray, samples_per_piece: int | None = None):
+        P0, P1, P2 = _basis(coeffs.shape[1], SAMPLES_PER_PIECE if samples_per_piece is None else samples_per_piece)
+        self.transition = transition
+        c = coeffs.T  # (N, 4)
+        d = transition.delta
+        self._X = transition.start + d * (c @ P0)
+        self._v, self._a = d * (c @ P1), d * (c @ P2)  # Ẋ T and Ẍ T², per sample
+
+    def __call__(self, duration: float) -> CheckResult:
+        """Judge the time-scaling run in ``duration`` [s]."""
+        tr = self.transition
+        lim = tr.limits
+        st = model.motor_state(tr.params, self._X, self._v / duration, self._a / duration**2, tr.direction)
+        tau = st.torque / lim.max_torque
+        spd = tr.direction * st.theta_dot / lim.max_speed
+        ten = st.tension / lim.min_tension
+        e_tau = _excess(tau)
+        bounds = {"torque": max(float(tau.max()), -float(tau.min())) + e_tau,
+                  "speed": float(spd.max()) + _excess(spd),
+                  "tension": float(ten.min()) - _excess(ten)}
+        ok = bounds["torque"] <= 1.0 and bounds["speed"] <= 1.0 and bounds["tension"] >= 1.0
+        return CheckResult(bool(ok and np.all(np.isfinite(list(bounds.values())))), bounds)

@@ -1,0 +1,180 @@
+"""``plan_online``: a smooth plan of any move from the prepared atlas in well under a millisecond.
+
+The query blends the atlas's neighbouring ``ocp-jerk`` time-scalings (:mod:`.atlas`) and runs the
+blended shape at the shortest duration the sampled check (:mod:`.check`) passes, searched by uniform
+dilation around the blended duration (:func:`_shortest_duration`: a few checks), and returns it as
+cubic pieces (continuous Ẍ, Ẍ = 0 at both ends, like ``ocp-jerk``). Every node's plan is at its
+time budget with its limits active, so the blend's shortest feasible duration tracks the exact
+plan's t_f more closely than the interpolated t_f does. Where the atlas does not cover the move (a
+stroke below its ``min_stroke``, a corner ``ocp-jerk`` refused) or no duration of the ladder passes,
+the answer is the exact ``ocp-jerk`` plan of the move (slow, but never a worse guarantee), or its
+typed refusal.
+"""
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+
+from ..checks import require_instance
+from ..errors import InvalidParameterError
+from ..trajectory import Trajectory
+from ..transition import Transition
+from .atlas import DEFAULT_SPEC, AtlasSpec, get_atlas
+from .check import SampledCheck
+
+__all__ = ["plan_online", "prepare", "DEFAULT_TIME_BUDGET", "MIN_DILATION", "MAX_DILATION"]
+
+#: the default smoothness: the smoothest plan within 5 % of t_f* (as ``ocp-jerk``)
+DEFAULT_TIME_BUDGET = 0.05
+#: the range of duration factors (uniform dilation t → t/λ, factor 1/λ) searched around the blended
+#: duration; beyond MAX_DILATION the exact ``ocp-jerk`` plans the move (t_f within 1.03 of it)
+MIN_DILATION, MAX_DILATION = 0.9, 1.03
+#: the search stops when the shortest passing factor is known to this relative accuracy
+DURATION_TOL = 2e-3
+_MAX_EVALUATIONS = 4
+_CHECKS = ("sampled", "dense")
+
+
+def _budget(time_budget) -> float:
+    from ..ocp.problem import check_budget
+
+    return check_budget(DEFAULT_TIME_BUDGET if time_budget is None else time_budget)
+
+
+def prepare(params, limits, time_budget: float | None = None, atlas: AtlasSpec = DEFAULT_SPEC):
+    """Compute (or read from the cache) the whole atlas of a device; returns the Atlas.
+
+    Parameters
+    ----------
+    params : TSAParams; limits : Limits
+    time_budget : float, optional — as for :func:`plan_online`
+    atlas : AtlasSpec — the resolution
+    """
+    return get_atlas(params, limits, _budget(time_budget), atlas).prepare()
+
+
+def _trajectory(transition: Transition, coeffs: np.ndarray, duration: float, info: dict) -> Trajectory:
+    N = coeffs.shape[1]
+    scale = duration ** -np.arange(3, -1, -1, dtype=float)[:, None]  # σ = (t − t_k)/T
+    return Trajectory.from_path_pieces(transition, duration / N * np.arange(N + 1), coeffs * scale, info)
+
+
+def _violation(bounds: dict) -> float:
+    """The largest relative excess of the check's bounds (≤ 0 where every limit is kept)."""
+    return max(bounds["torque"] - 1.0, bounds["speed"] - 1.0, 1.0 - bounds["tension"])
+
+
+def _sampled_judge(transition: Transition, blend):
+    check = SampledCheck(transition, blend.coeffs)
+
+    def judge(duration: float) -> tuple[bool, float, dict]:
+        res = check(duration)
+        return res.passed, _violation(res.bounds), res.bounds
+    return judge
+
+
+def _dense_judge(transition: Transition, blend):
+    from ..verify import verify
+
+    def judge(duration: float) -> tuple[bool, float, dict]:
+        rep = verify(_trajectory(transition, blend.coeffs, duration, {}))
+        m = rep.margins
+        return rep.feasible, _violation(m), m
+    return judge
+
+
+def _guess(f: float, bounds: dict) -> float:
+    """The factor at which the binding bound would just hold, from the bounds at factor f: the
+    speed scales as 1/f, the dynamic part of the torque about as 1/f² (a guess, never trusted)."""
+    g = max(bounds["speed"], math.sqrt(max(bounds["torque"], 0.0)), 2.0 - bounds["tension"])
+    return f * g * (1.0 + 0.5 * DURATION_TOL)
+
+
+def _shortest_duration(judge, duration: float):
+    """The shortest duration of the blended shape the judge passes, searched in
+    [MIN_DILATION, MAX_DILATION] × ``duration`` to :data:`DURATION_TOL` relative, with at most
+    :data:`_MAX_EVALUATIONS` judgements; (duration, bounds, evaluations), or None if none passed.
+
+    Guesses come from the bounds (:func:`_guess`) until a failing and a passing factor bracket the
+    edge, then regula falsi on the violation. Only a factor the judge passed is returned.
+    """
+    fail = hold = None  # (factor, violation) of the longest failing, (factor, violation, bounds) of the shortest passing
+    f = 1.0
+    for n in range(1, _MAX_EVALUATIONS + 1):
+        passed, v, bounds = judge(duration * f)
+        if passed and (hold is None or f < hold[0]):
+            hold = (f, v, bounds)
+        elif not passed and (fail is None or f > fail[0]):
+            fail = (f, v)
+        if hold is not None and (hold[0] <= MIN_DILATION or (fail is not None and hold[0] - fail[0] <= DURATION_TOL * hold[0])):
+            break
+        if hold is None and fail[0] >= MAX_DILATION:
+            break
+        if fail is not None and hold is not None:
+            (f0, v0), (f1, v1) = fail, hold[:2]
+            f = f0 + (f1 - f0) * v0 / (v0 - v1) if v0 > v1 else 0.5 * (f0 + f1)
+            f = min(max(f, f0 + 0.1 * (f1 - f0)), f1 - 0.1 * (f1 - f0))
+        else:
+            f = min(max(_guess(f, bounds), MIN_DILATION), MAX_DILATION)
+            if hold is not None and f >= hold[0]:
+                f = hold[0] * (1.0 - DURATION_TOL)
+            if fail is not None and f <= fail[0]:
+                f = min(fail[0] * (1.0 + 2.0 * DURATION_TOL), MAX_DILATION)
+    return None if hold is None else (duration * hold[0], hold[2], n)
+
+
+def plan_online(transition: Transition, time_budget: float | None = None, atlas: AtlasSpec = DEFAULT_SPEC,
+                check: str = "sampled") -> Trajectory:
+    """Plan a smooth rest-to-rest move from the prepared atlas of its device.
+
+    Parameters
+    ----------
+    transition : Transition
+    time_budget : float, optional — b in (0, 10] of the ``ocp-jerk`` plans the atlas holds (the
+        smoothest plan with t_f ≤ (1 + b) t_f*); default 0.05. One atlas per budget.
+    atlas : AtlasSpec — the atlas resolution (default :data:`~tsa_topp.online.atlas.DEFAULT_SPEC`)
+    check : str — ``"sampled"`` (the check of :mod:`.check`, its guarantee tested against the
+        dense verify) or ``"dense"`` (:func:`~tsa_topp.verify` itself at each candidate; slower)
+
+    Returns
+    -------
+    Trajectory — N cubic pieces with continuous Ẍ. ``info``: method "online", plan_time_s [s],
+    source ("atlas" or "ocp-jerk", the exact fallback), reason (why the fallback, else ""),
+    time_budget, dilation (t_f / the blended t_f), blend_duration_s, check, bounds (the check's
+    per-constraint bounds at the returned duration), evaluations (checks made), atlas_key.
+
+    Raises
+    ------
+    InvalidParameterError — malformed option (a budget outside (0, 10], an unknown check, a spec
+        that is not an AtlasSpec)
+    InfeasibleTransitionError, PlannerError — from the exact ``ocp-jerk`` where it plans the move
+    """
+    t0 = time.perf_counter()
+    require_instance("transition", transition, Transition)
+    budget = _budget(time_budget)
+    if check not in _CHECKS:
+        raise InvalidParameterError(f"check = {check!r} is unknown; valid: {', '.join(_CHECKS)}")
+    at = get_atlas(transition.params, transition.limits, budget, atlas)
+    blend = at.blend(transition)
+    reason = "stroke outside the atlas" if at.locate(transition) is None else "a corner ocp-jerk refused"
+    if blend is not None:
+        judge = _sampled_judge(transition, blend) if check == "sampled" else _dense_judge(transition, blend)
+        found = _shortest_duration(judge, blend.duration)
+        if found is not None:
+            duration, bounds, evaluations = found
+            info = dict(method="online", source="atlas", reason="", time_budget=budget,
+                        dilation=duration / blend.duration, blend_duration_s=blend.duration, check=check,
+                        bounds=bounds, evaluations=evaluations, atlas_key=at.key)
+            traj = _trajectory(transition, blend.coeffs, duration, info)
+            traj.info["plan_time_s"] = time.perf_counter() - t0
+            return traj
+        reason = f"no duration up to {MAX_DILATION} x the blended one passes the {check} check"
+    from ..ocp import plan_ocp_jerk
+
+    traj = plan_ocp_jerk(transition, atlas.intervals, time_budget=budget)
+    traj.info.update(method="online", source="ocp-jerk", reason=reason, time_budget=budget, dilation=1.0,
+                     blend_duration_s=None if blend is None else blend.duration, check="dense",
+                     bounds=None, atlas_key=at.key, plan_time_s=time.perf_counter() - t0)
+    return traj
