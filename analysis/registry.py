@@ -79,7 +79,7 @@ _register(PlannerSpec(
     smooth=True,
 ))
 _register(PlannerSpec(
-    "online", plan_online, ("time_budget", "atlas", "check"),
+    "online", plan_online, ("time_budget", "atlas", "check", "max_dilation"),
     "online: the blend of the device's prepared ocp-jerk atlas (cached on disk), checked and dilated in "
     "well under a millisecond; the exact ocp-jerk where the atlas does not cover the move",
     smooth=True,

@@ -80,6 +80,8 @@ ocp-planner-other-limits               solve() under other limits        Invalid
 online-zero-budget                     online, time_budget=0             Invalid: "(0, 10]"
 online-unknown-check                   online, check="fast"              Invalid: "unknown"
 online-atlas-type                      online, atlas=(7, 25)             Invalid: "must be an AtlasSpec"
+online-dilation-below-one              online, max_dilation=0.9          Invalid: ">= 1"
+online-dilation-huge                   online, max_dilation=3            Invalid: "[1, 2]"
 online-atlas-one-position              AtlasSpec(positions=1)            Invalid: ">= 2"
 online-atlas-zero-twist                AtlasSpec(min_twist=0)            Invalid: "min_twist"
 online-cache-not-writable              TSA_TOPP_CACHE is a file          Invalid: "not writable"
@@ -374,6 +376,10 @@ LIBRARY = {
     "online-unknown-check": (lambda: registry.plan(_tr(), "online", check="fast"), Invalid,
                              "check = 'fast' is unknown; valid: sampled, dense"),
     "online-atlas-type": (lambda: registry.plan(_tr(), "online", atlas=(7, 25)), Invalid, "atlas spec must be an AtlasSpec, got tuple"),
+    "online-dilation-below-one": (lambda: registry.plan(_tr(), "online", max_dilation=0.9), Invalid,
+                                  "max_dilation = 0.9 must be finite and >= 1"),
+    "online-dilation-huge": (lambda: registry.plan(_tr(), "online", max_dilation=3.0), Invalid,
+                             r"max_dilation = 3.0 must be in \[1, 2\]"),
     "online-atlas-one-position": (lambda: AtlasSpec(positions=1), Invalid, "AtlasSpec.positions = 1 must be an integer >= 2"),
     "online-atlas-zero-twist": (lambda: AtlasSpec(min_twist=0.0), Invalid, "AtlasSpec.min_twist = 0.0 must be finite and > 0"),
     "online-cache-not-writable": (_online_unwritable_cache, Invalid, "atlas cache directory .* is not writable .*; set TSA_TOPP_CACHE"),

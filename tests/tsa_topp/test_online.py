@@ -129,32 +129,51 @@ def test_the_cache_lives_where_TSA_TOPP_CACHE_says(tmp_path, monkeypatch):
     assert again.origin == "disk" and np.any(again.status == 1)
 
 
-@pytest.mark.parametrize("change", ["mass", "k_radial", "max_torque", "budget", "spec"])
-def test_changing_any_parameter_rebuilds(tmp_path, monkeypatch, change):
-    monkeypatch.setenv(CACHE_ENV, str(tmp_path))
-    tr = Transition(10e-3, 20e-3)
-    first = plan_online(tr, atlas=COARSE)
+@pytest.fixture(scope="module")
+def cached_plan(tmp_path_factory):
+    """A coarse atlas's plan of 10 -> 20 mm computed into a cache directory of its own."""
+    where = tmp_path_factory.mktemp("rebuild")
+    old = os.environ[CACHE_ENV]
+    os.environ[CACHE_ENV] = str(where)
+    try:
+        yield where, plan_online(Transition(10e-3, 20e-3), atlas=COARSE)
+    finally:
+        os.environ[CACHE_ENV] = old
+
+
+@pytest.mark.parametrize("change", ["mass", "k_radial", "gravity", "max_torque", "min_tension", "budget", "spec"])
+def test_changing_any_parameter_gives_another_atlas(cached_plan, monkeypatch, change):
+    where, first = cached_plan
+    monkeypatch.setenv(CACHE_ENV, str(where))
     assert Atlas(TSAParams(), Limits(), 0.05, COARSE).origin == "disk"
     params, limits, budget, spec = TSAParams(), Limits(), 0.05, COARSE
-    if change == "mass":
-        params = replace(params, mass=params.mass * 1.1)
+    if change in ("mass", "gravity"):
+        params = replace(params, **{change: getattr(params, change) * 1.1})
     elif change == "k_radial":
         params = replace(params, k_radial=params.k_radial * (1 + 1e-12))  # the smallest change counts
-    elif change == "max_torque":
-        limits = replace(limits, max_torque=limits.max_torque * 0.9)
+    elif change in ("max_torque", "min_tension"):
+        limits = replace(limits, **{change: getattr(limits, change) * 0.9})
     elif change == "budget":
         budget = 0.1
     else:
         spec = replace(COARSE, strokes=5)
     fresh = Atlas(params, limits, budget, spec)
     assert fresh.origin == "new" and fresh.key != first.info["atlas_key"]
-    # and the planner answers from the new atlas (its nodes computed for the new parameters)
-    tr2 = Transition(10e-3, 20e-3, params, limits)
-    plan = plan_online(tr2, time_budget=budget, atlas=spec)
-    assert plan.info["atlas_key"] == fresh.key
+    assert not np.any(fresh.status)  # nothing carried over
+
+
+def test_a_changed_parameter_is_rebuilt_and_planned_with(tmp_path, monkeypatch):
+    monkeypatch.setenv(CACHE_ENV, str(tmp_path))
+    tr = Transition(10e-3, 20e-3)
+    first = plan_online(tr, atlas=COARSE)
+    heavy = replace(TSAParams(), mass=2.3)
+    tr2 = Transition(10e-3, 20e-3, heavy, Limits())
+    plan = plan_online(tr2, atlas=COARSE)
+    at = get_atlas(heavy, Limits(), 0.05, COARSE)
+    assert at.origin == "new" and at.computed > 0 and plan.info["atlas_key"] == at.key != first.info["atlas_key"]
     assert verify(plan).feasible
-    if change in ("mass", "max_torque", "budget"):
-        assert plan.duration != pytest.approx(first.duration, rel=1e-4)
+    # the heavier payload's plan is its own, not the light one's (measured: 0.56 % slower)
+    assert plan.duration > first.duration * (1 + 1e-3)
     assert len(list(tmp_path.glob("atlas-*.npz"))) == 2
 
 

@@ -5,12 +5,13 @@ of motion (the friction sign) in the motor angle θ (E2), where the speed bound 
 everywhere (in X it is J θ̇_n, and J ∝ √X near zero: a grid uniform in X would be far too coarse
 there): by the twist a = |Δθ| on a logarithmic grid from ``min_twist`` to the whole holdable range,
 and by the position c ∈ [0, 1] of the move's lower end within the room the twist leaves:
-θ_lower = θ_lo + c (θ_hi − θ_lo − a). Every grid node is a valid move, so the grid is a full
-rectangle. A node stores the exact ``ocp-jerk`` plan of its move at the atlas's time budget
+θ_lower = θ_lo + c (θ_hi − θ_lo − a), with the nodes of c crowded towards the top of the range (the
+holding-torque edge, where t_f changes fastest). Every grid node is a valid move, so the grid is a
+full rectangle; the blend weights are bilinear in the grid's own coordinates (log a and arcsin c). A node stores the exact ``ocp-jerk`` plan of its move at the atlas's time budget
 as a normalized time-scaling: the path parameter s as cubic pieces in τ = t / t_f on N equal
 intervals (the OCP's own pieces), and t_f.
 
-The blend of a move is the bilinear interpolation (in c and log a) of the four nodes around it:
+The blend of a move is the bilinear interpolation (in arcsin c and log a) of the four nodes around it:
 the coefficients of s(τ) linearly, t_f in log (exact for t_f ∝ a^p). A convex combination of
 rest-to-rest, monotone time-scalings with continuous s̈ and s̈ = 0 at both ends is again one: the
 blend is smooth like the nodes. Its feasibility is *not* inherited (the constraints are nonlinear
@@ -140,7 +141,9 @@ class Atlas:
             self.coeffs = np.zeros(shape + (4, spec.intervals))
         self.computed = 0  # nodes computed by this instance (not read from disk)
         self._solved: dict[tuple, object] = {}  # node -> its ocp-jerk Trajectory (warm starts)
-        self._c = np.linspace(0.0, 1.0, spec.positions)
+        # positions crowd towards the top (c = 1, the holding-torque edge), where little torque is
+        # left for accelerating and t_f grows quickly: c = sin(π/2 · u), u uniform
+        self._c = np.sin(0.5 * np.pi * np.linspace(0.0, 1.0, spec.positions))
         #: per direction (θ_lo, θ_hi) [rad] and the log-twist grid, or None
         self._theta = tuple(None if r is None else tuple(float(model.theta_of_x(params, x)) for x in r)
                             for r in self.ranges)
@@ -236,7 +239,7 @@ class Atlas:
         room = th_hi - th_lo - a
         c = min(max((lower - th_lo) / room, 0.0), 1.0) if room > 0.0 else 0.0
         u = (min(math.log(a), grid[-1]) - grid[0]) / (grid[1] - grid[0])
-        v = c * (self.spec.positions - 1)
+        v = math.asin(c) / (0.5 * math.pi) * (self.spec.positions - 1)
         j0, i0 = min(int(u), self.spec.strokes - 2), min(int(v), self.spec.positions - 2)
         return k, i0, v - i0, j0, u - j0
 
@@ -248,11 +251,11 @@ class Atlas:
             return None
         k, i0, wi, j0, wj = where
         corners = ((k, i0, j0), (k, i0 + 1, j0), (k, i0, j0 + 1), (k, i0 + 1, j0 + 1))
-        if not self._ensure(corners):
+        if not (bool(np.all(self.status[k, i0:i0 + 2, j0:j0 + 2] == _OK)) or self._ensure(corners)):
             return None
-        w = ((1 - wi) * (1 - wj), wi * (1 - wj), (1 - wi) * wj, wi * wj)
-        coeffs = sum(wk * self.coeffs[n] for wk, n in zip(w, corners))
-        log_tf = sum(wk * math.log(self.t_f[n]) for wk, n in zip(w, corners))
+        w = np.array([[(1 - wi) * (1 - wj), (1 - wi) * wj], [wi * (1 - wj), wi * wj]])  # [i, j]
+        coeffs = np.tensordot(w, self.coeffs[k, i0:i0 + 2, j0:j0 + 2], axes=([0, 1], [0, 1]))
+        log_tf = float(np.sum(w * np.log(self.t_f[k, i0:i0 + 2, j0:j0 + 2])))
         # s(1) = 1 exactly (each node meets it to the solver's tolerance): scale s, which keeps
         # ṡ = s̈ = 0 at both ends and the shape
         end = float(np.sum(coeffs[:, -1] * (1.0 / self.spec.intervals) ** np.arange(3, -1, -1)))

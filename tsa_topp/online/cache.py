@@ -30,7 +30,7 @@ __all__ = ["CACHE_ENV", "FORMAT_VERSION", "cache_dir", "cache_key", "load", "sav
 #: environment variable overriding the cache directory
 CACHE_ENV = "TSA_TOPP_CACHE"
 #: bumped whenever what a node stores or how it is computed changes: old files are then never read
-FORMAT_VERSION = 1
+FORMAT_VERSION = 2
 
 
 def cache_dir() -> Path:

@@ -63,10 +63,12 @@ class CheckResult:
     passed : bool
     bounds : dict[str, float] — per constraint, the worst sampled ratio with the between-sample
         bound added ("torque" max |τ|/τ_n, "speed" max |θ̇|/θ̇_n ≤ 1 to pass; "tension" min T/T_min ≥ 1)
+    torque_worst : tuple[float, float] — (signed τ/τ_n, X [m]) at the sample of the largest |τ|
     """
 
     passed: bool
     bounds: dict
+    torque_worst: tuple = (0.0, 0.0)
 
 
 def _excess(r: np.ndarray) -> float:
@@ -107,4 +109,6 @@ class SampledCheck:
                   "speed": float(spd.max()) + _excess(spd),
                   "tension": float(ten.min()) - _excess(ten)}
         ok = bounds["torque"] <= 1.0 and bounds["speed"] <= 1.0 and bounds["tension"] >= 1.0
-        return CheckResult(bool(ok and np.all(np.isfinite(list(bounds.values())))), bounds)
+        i = int(np.argmax(np.abs(tau)))
+        return CheckResult(bool(ok and np.all(np.isfinite(list(bounds.values())))), bounds,
+                           (float(tau.flat[i]), float(self._X.flat[i])))

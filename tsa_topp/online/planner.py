@@ -17,23 +17,27 @@ import time
 
 import numpy as np
 
-from ..checks import require_instance
+from .. import model
+from ..checks import require_instance, require_number
 from ..errors import InvalidParameterError
 from ..trajectory import Trajectory
 from ..transition import Transition
 from .atlas import DEFAULT_SPEC, AtlasSpec, get_atlas
-from .check import SampledCheck
+from .check import CheckResult, SampledCheck
 
 __all__ = ["plan_online", "prepare", "DEFAULT_TIME_BUDGET", "MIN_DILATION", "MAX_DILATION"]
 
 #: the default smoothness: the smoothest plan within 5 % of t_f* (as ``ocp-jerk``)
 DEFAULT_TIME_BUDGET = 0.05
 #: the range of duration factors (uniform dilation t → t/λ, factor 1/λ) searched around the blended
-#: duration; beyond MAX_DILATION the exact ``ocp-jerk`` plans the move (t_f within 1.03 of it)
-MIN_DILATION, MAX_DILATION = 0.9, 1.03
-#: the search stops when the shortest passing factor is known to this relative accuracy
+#: duration; beyond the largest (``max_dilation``, default MAX_DILATION) the exact ``ocp-jerk`` plans
+#: the move. 1.1: measured on 300 random moves, 9 % of the blends need more than 1.03 (shapes near
+#: the holding-torque edge and on long strokes), and the exact fallback costs ~100x the query
+MIN_DILATION, MAX_DILATION = 0.5, 1.1
+#: the search stops when the shortest passing factor is known to this relative accuracy, or when a
+#: passing duration has its binding bound within this (relative) of its limit
 DURATION_TOL = 2e-3
-_MAX_EVALUATIONS = 4
+_MAX_EVALUATIONS = 6
 _CHECKS = ("sampled", "dense")
 
 
@@ -69,64 +73,83 @@ def _violation(bounds: dict) -> float:
 def _sampled_judge(transition: Transition, blend):
     check = SampledCheck(transition, blend.coeffs)
 
-    def judge(duration: float) -> tuple[bool, float, dict]:
+    def judge(duration: float) -> tuple[bool, float, dict, CheckResult]:
         res = check(duration)
-        return res.passed, _violation(res.bounds), res.bounds
+        return res.passed, _violation(res.bounds), res.bounds, res
     return judge
 
 
 def _dense_judge(transition: Transition, blend):
     from ..verify import verify
 
-    def judge(duration: float) -> tuple[bool, float, dict]:
-        rep = verify(_trajectory(transition, blend.coeffs, duration, {}))
+    def judge(duration: float) -> tuple[bool, float, dict, CheckResult]:
+        traj = _trajectory(transition, blend.coeffs, duration, {})
+        rep = verify(traj)
         m = rep.margins
-        return rep.feasible, _violation(m), m
+        tq = rep.checks["torque"]
+        return rep.feasible, _violation(m), m, CheckResult(rep.feasible, m, (tq.worst / tq.limit, tq.X_worst))
     return judge
 
 
-def _guess(f: float, bounds: dict) -> float:
-    """The factor at which the binding bound would just hold, from the bounds at factor f: the
-    speed scales as 1/f, the dynamic part of the torque about as 1/f² (a guess, never trusted)."""
-    g = max(bounds["speed"], math.sqrt(max(bounds["torque"], 0.0)), 2.0 - bounds["tension"])
-    return f * g * (1.0 + 0.5 * DURATION_TOL)
+def _guess(transition: Transition, f: float, res: CheckResult) -> float:
+    """The factor at which the binding bound would just hold, from the check at factor f (a guess,
+    never trusted): the speed scales as 1/f; torque and tension as their static value plus a
+    dynamic part scaling as 1/f² (the viscous terms scale as 1/f: ignored here)."""
+    p, lim, d = transition.params, transition.limits, transition.direction
+    b = res.bounds
+    need = [b["speed"]]
+    r, X = res.torque_worst
+    s = float(model.motor_torque(p, X, 0.0, 0.0, d)) / lim.max_torque
+    edge = math.copysign(1.0, r) * (b["torque"] - abs(r)) + r  # the bound, signed like the worst sample
+    if abs(math.copysign(1.0, r) - s) > 1e-9:
+        need.append(math.sqrt(max((edge - s) / (math.copysign(1.0, r) - s), 1e-6)))
+    s_t = float(model.tension(p, X, 0.0, 0.0, d)) / lim.min_tension
+    if s_t - 1.0 > 1e-9:
+        need.append(math.sqrt(max((s_t - b["tension"]) / (s_t - 1.0), 1e-6)))
+    return f * max(need) * (1.0 + 0.5 * DURATION_TOL)
 
 
-def _shortest_duration(judge, duration: float):
+def _shortest_duration(transition: Transition, judge, duration: float, max_dilation: float = MAX_DILATION):
     """The shortest duration of the blended shape the judge passes, searched in
-    [MIN_DILATION, MAX_DILATION] × ``duration`` to :data:`DURATION_TOL` relative, with at most
+    [MIN_DILATION, max_dilation] × ``duration`` to :data:`DURATION_TOL` relative, with at most
     :data:`_MAX_EVALUATIONS` judgements; (duration, bounds, evaluations), or None if none passed.
 
     Guesses come from the bounds (:func:`_guess`) until a failing and a passing factor bracket the
-    edge, then regula falsi on the violation. Only a factor the judge passed is returned.
+    edge, then regula falsi on the violation; a passing factor whose binding bound is within
+    DURATION_TOL of its limit ends the search (typically after two checks). Only a factor the
+    judge passed is returned.
     """
     fail = hold = None  # (factor, violation) of the longest failing, (factor, violation, bounds) of the shortest passing
     f = 1.0
     for n in range(1, _MAX_EVALUATIONS + 1):
-        passed, v, bounds = judge(duration * f)
+        passed, v, bounds, res = judge(duration * f)
         if passed and (hold is None or f < hold[0]):
             hold = (f, v, bounds)
         elif not passed and (fail is None or f > fail[0]):
             fail = (f, v)
-        if hold is not None and (hold[0] <= MIN_DILATION or (fail is not None and hold[0] - fail[0] <= DURATION_TOL * hold[0])):
+        if hold is not None and (hold[0] <= MIN_DILATION or hold[1] >= -DURATION_TOL
+                                 or (fail is not None and hold[0] - fail[0] <= DURATION_TOL * hold[0])):
             break
-        if hold is None and fail[0] >= MAX_DILATION:
+        if hold is None and fail[0] >= max_dilation:
             break
+        f_was = f
         if fail is not None and hold is not None:
             (f0, v0), (f1, v1) = fail, hold[:2]
             f = f0 + (f1 - f0) * v0 / (v0 - v1) if v0 > v1 else 0.5 * (f0 + f1)
             f = min(max(f, f0 + 0.1 * (f1 - f0)), f1 - 0.1 * (f1 - f0))
         else:
-            f = min(max(_guess(f, bounds), MIN_DILATION), MAX_DILATION)
+            f = min(max(_guess(transition, f, res), MIN_DILATION), max_dilation)
             if hold is not None and f >= hold[0]:
                 f = hold[0] * (1.0 - DURATION_TOL)
             if fail is not None and f <= fail[0]:
-                f = min(fail[0] * (1.0 + 2.0 * DURATION_TOL), MAX_DILATION)
+                f = min(fail[0] * (1.0 + 2.0 * DURATION_TOL), max_dilation)
+        if hold is not None and abs(f - f_was) <= 0.25 * DURATION_TOL * f_was:
+            break  # the guess stands still: the binding bound is not one the guess models
     return None if hold is None else (duration * hold[0], hold[2], n)
 
 
 def plan_online(transition: Transition, time_budget: float | None = None, atlas: AtlasSpec = DEFAULT_SPEC,
-                check: str = "sampled") -> Trajectory:
+                check: str = "sampled", max_dilation: float = MAX_DILATION) -> Trajectory:
     """Plan a smooth rest-to-rest move from the prepared atlas of its device.
 
     Parameters
@@ -137,6 +160,9 @@ def plan_online(transition: Transition, time_budget: float | None = None, atlas:
     atlas : AtlasSpec — the atlas resolution (default :data:`~tsa_topp.online.atlas.DEFAULT_SPEC`)
     check : str — ``"sampled"`` (the check of :mod:`.check`, its guarantee tested against the
         dense verify) or ``"dense"`` (:func:`~tsa_topp.verify` itself at each candidate; slower)
+    max_dilation : float — in [1, 2]: the longest duration tried, as a factor of the blended one;
+        beyond it the exact ``ocp-jerk`` plans the move (1.03 keeps t_f within ~3 % of the exact
+        plan's everywhere, at the price of the exact plan's time on ~9 % of moves)
 
     Returns
     -------
@@ -156,12 +182,16 @@ def plan_online(transition: Transition, time_budget: float | None = None, atlas:
     budget = _budget(time_budget)
     if check not in _CHECKS:
         raise InvalidParameterError(f"check = {check!r} is unknown; valid: {', '.join(_CHECKS)}")
+    max_dilation = require_number("max_dilation", max_dilation, 1.0)
+    if max_dilation > 2.0:
+        raise InvalidParameterError(f"max_dilation = {max_dilation} must be in [1, 2]")
     at = get_atlas(transition.params, transition.limits, budget, atlas)
     blend = at.blend(transition)
-    reason = "stroke outside the atlas" if at.locate(transition) is None else "a corner ocp-jerk refused"
-    if blend is not None:
+    if blend is None:
+        reason = "stroke outside the atlas" if at.locate(transition) is None else "a corner ocp-jerk refused"
+    else:
         judge = _sampled_judge(transition, blend) if check == "sampled" else _dense_judge(transition, blend)
-        found = _shortest_duration(judge, blend.duration)
+        found = _shortest_duration(transition, judge, blend.duration, max_dilation)
         if found is not None:
             duration, bounds, evaluations = found
             info = dict(method="online", source="atlas", reason="", time_budget=budget,
@@ -170,7 +200,7 @@ def plan_online(transition: Transition, time_budget: float | None = None, atlas:
             traj = _trajectory(transition, blend.coeffs, duration, info)
             traj.info["plan_time_s"] = time.perf_counter() - t0
             return traj
-        reason = f"no duration up to {MAX_DILATION} x the blended one passes the {check} check"
+        reason = f"no duration up to max_dilation = {max_dilation:g} x the blended one passes the {check} check"
     from ..ocp import plan_ocp_jerk
 
     traj = plan_ocp_jerk(transition, atlas.intervals, time_budget=budget)
