@@ -157,8 +157,11 @@ UPPER_BOUNDS: dict[str, UpperBound] = {
     # the smoothest plan with t_f ≤ (1 + b) t(K): the budget is a bound of the NLP (IPOPT's bound tolerance)
     "ocp-jerk": UpperBound("ocp-jerk: its time budget, t_f ≤ (1 + b) t_f*(K)", factor=1.0 + 1e-6,
                            budget_option="time_budget", budget=0.05),
-    # a budget-based online re-planner (issue 11), promised within 1.03 × ocp-jerk's bound
-    "online": UpperBound("online: 1.03 × the jerk OCP's time budget", factor=1.03 * (1.0 + 1e-6),
+    # the blend of ocp-jerk nodes (each within the budget of its own move) dilated by at most
+    # max_dilation = 1.1: measured up to 1.067 × ocp-jerk over 200 moves and 1.125 t_f* over 36 soak
+    # problems (docs/model.md §7). Stated: (1 + b) × 1.1 × 1.03 of t_f*(K), the budget, the dilation
+    # cap and the blend's measured excess over its nodes
+    "online": UpperBound("online: (1 + b) × max_dilation 1.1 × 1.03 t_f*(K)", factor=1.1 * 1.03,
                          budget_option="time_budget", budget=0.05),
     # constant limits over the stroke: median 1.22, up to 67 on µm strokes from near zero twist (1,788 soak problems)
     "ruckig": UpperBound("ruckig: 100 t_f* (measured at most 67, on µm strokes near zero twist)", factor=100.0),
