@@ -154,11 +154,13 @@ def test_sequence_is_one_continuous_run():
     plans = [min_jerk_trajectory(a, 0.3), min_jerk_trajectory(b, 0.3)]
     r1, r2 = track_sequence(plans, holds=0.3)
     end = r1.final_state
-    assert end.X != 30e-3                                # the first move ends where friction holds it ...
+    gap = abs(end.X - 30e-3)
+    assert gap > 1e-6                                    # the first move ends where friction holds it ...
     assert (r2.X[0], r2.theta[0], r2.V[0]) == (end.X, end.theta, end.V)   # ... and the second starts there
     assert r2.torque[0] == pytest.approx(np.clip(r1.command[-1], -50e-3, 50e-3))
     fresh = track(plans[1], hold=0.3)                   # from rest exactly at 30 mm: a different run
-    assert np.max(np.abs(fresh.X - r2.X)) > 36e-6
+    # (the default rig holds 5 → 30 mm a few µm off: the runs differ by at least that start offset)
+    assert np.max(np.abs(fresh.X - r2.X)) >= 0.99 * gap
     with pytest.raises(InvalidParameterError, match="starts at"):
         track_sequence([plans[0], plans[0]])
     with pytest.raises(InvalidParameterError, match="holds"):
