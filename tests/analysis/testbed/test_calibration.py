@@ -111,7 +111,7 @@ def test_default_rig_meets_every_fact(plans):
             for key, value in row.items():
                 tol = dict(abs=2.5e-3) if key.endswith("_time_s") else dict(rel=1e-3, abs=1e-9)
                 assert now["longest"][name][key] == pytest.approx(value, **tol), (name, key)
-        # Over the chained sequence κ_P moved by up to 1 % and κ_t by up to 25 % between those machines
+        # Over the chained sequence κ_P moved by up to 1 % and κ_t by up to 28 % between those machines
         # (docs/testbed.md §7: κ_t hinges on whether stiction stops a move inside the band or just
         # outside): κ_P is compared to 3 %, κ_t only for being defined where it was.
         for name, k in stored["kappa"].items():
