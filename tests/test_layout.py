@@ -125,7 +125,11 @@ def test_matplotlib_only_in_report_figures():
     assert users == ["tsa_topp.analysis.report.figures"], users
 
 
-@pytest.mark.parametrize("pattern", ["../shared", "shared/spec", "shared/notes"])
+# the workspace's folder outside the repository, spelled in parts so this file does not name it
+_OUTSIDE = "shared"
+
+
+@pytest.mark.parametrize("pattern", ["../" + _OUTSIDE, _OUTSIDE + "/spec", _OUTSIDE + "/notes"])
 def test_nothing_points_outside_the_repository(pattern):
     files = [p for p in ROOT.rglob("*") if p.is_file() and p.suffix in {".py", ".md", ".ipynb", ".toml", ".txt"}
              and not any(part.startswith(".") for part in p.relative_to(ROOT).parts)

@@ -29,7 +29,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 
 from scipy.optimize import brentq
 
@@ -87,10 +87,9 @@ class PairPlantConfig:
 
     def side(self, i: int) -> PlantConfig:
         """Side ``i`` as the single rig's plant configuration (see the module docstring)."""
-        return PlantConfig(params=side_params(self.params, i), stiffness_scale=self.stiffness_scale,
-                           damping_ratio=self.damping_ratio, friction=self.friction,
-                           stiction_ratio=self.stiction_ratio, viscous=self.viscous, max_torque=self.max_torque,
-                           substeps=self.substeps, coulomb_scale=self.coulomb_scale, reaction=self.reaction)
+        # every field the two configurations share, by name: a new plant option reaches both sides
+        shared = {f.name: getattr(self, f.name) for f in fields(self) if f.name != "params"}
+        return PlantConfig(params=side_params(self.params, i), **shared)
 
     def ideal(self) -> "PairPlantConfig":
         """The same pair without friction, damping or saturation (energy checks)."""
