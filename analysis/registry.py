@@ -19,6 +19,7 @@ from tsa_topp.baselines.toppra_pair import plan_toppra_pair
 from tsa_topp.baselines.toppra_planner import plan_toppra
 from tsa_topp import InvalidParameterError, Trajectory, Transition, plan_phase_plane
 from tsa_topp.ocp import plan_ocp, plan_ocp_jerk
+from tsa_topp.online import plan_online
 from tsa_topp.pair import PairTrajectory, PairTransition, plan_pair_phase_plane
 from tsa_topp.pair.ocp import plan_pair_ocp, plan_pair_ocp_jerk
 
@@ -75,6 +76,12 @@ _register(PlannerSpec(
     "ocp-jerk", plan_ocp_jerk, ("intervals", "time_budget", "smoothing_weight", "solver", "max_jerk", "max_iter"),
     "jerk OCP: triple integrator on s⃛, s̈ = 0 at both ends: the smoothest plan (∫X⃛² dt) within a time "
     "budget of t_f* (default 5 %), or cost t_f + w_x ∫X⃛² dt",
+    smooth=True,
+))
+_register(PlannerSpec(
+    "online", plan_online, ("time_budget", "atlas", "check", "max_dilation"),
+    "ocp-jerk plans of the device prepared once (an atlas, cached on disk), blended for the move and run at the "
+    "shortest duration a sampled check passes; the exact ocp-jerk where the atlas does not cover the move",
     smooth=True,
 ))
 

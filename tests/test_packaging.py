@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import email.parser
 import json
+import os
 import re
 import shutil
 import subprocess
@@ -102,7 +103,8 @@ def test_wheel_adds_only_the_tsa_topp_namespace(wheel):
     assert tops == {"tsa_topp"} and top_level == ["tsa_topp"], (tops, top_level)
     for part in ("tsa_topp/baselines/toppra_planner.py", "tsa_topp/analysis/testbed/plant.py",
                  "tsa_topp/analysis/report/data/reference_sequence.toml", "tsa_topp/analysis/cli/__main__.py",
-                 "tsa_topp/analysis/testbed/data/calibration.json.gz"):
+                 "tsa_topp/analysis/testbed/data/calibration.json.gz", "tsa_topp/online/c/online.c.in",
+                 "tsa_topp/online/c/online.h.in"):
         assert part in names
     core = {_name(r) for r in meta.get_all("Requires-Dist") if "extra ==" not in r}
     assert core == {"numpy", "scipy", "casadi", "ruckig"}, core
@@ -120,6 +122,16 @@ def test_cli_plans_from_the_wheel(fresh, tmp_path):
     assert res.returncode == 0, res.stderr
     rec = json.loads(res.stdout)
     assert rec["feasible"] is True and rec["method"] == "phase-plane" and rec["duration_s"] > 0
+
+
+def test_export_c_from_the_wheel(fresh, tmp_path):
+    # the C templates are package data: the installed command finds them (a tiny atlas, own cache)
+    env = {**os.environ, "TSA_TOPP_CACHE": str(tmp_path / "cache")}
+    res = subprocess.run([str(fresh / "bin" / "tsa-topp"), "export-c", "--out", str(tmp_path / "c"),
+                          "--atlas-positions", "2", "--atlas-strokes", "2", "--intervals", "40"],
+                         capture_output=True, text=True, cwd=tmp_path, timeout=300, env=env)
+    assert res.returncode == 0, res.stderr
+    assert "tsa_online_plan_move" in (tmp_path / "c" / "tsa_online.c").read_text()
 
 
 def test_planning_does_not_load_matplotlib(fresh, tmp_path):

@@ -23,6 +23,7 @@ from . import pair as pair_cli
 from .output import add_info, write_export
 from . import testbed  # options only; the testbed itself is imported when a command runs
 from .calibrate import add_calibrate_arguments, run_calibrate
+from .export_c import add_export_arguments, run_export
 from .report import add_report_arguments, run_report
 
 __all__ = ["main", "build_parser"]
@@ -92,6 +93,9 @@ def build_parser() -> argparse.ArgumentParser:
                                                      "tracking loop over the stroke"))
     add_calibrate_arguments(sub.add_parser("calibrate", help="judge the rig's unknowns on the rig facts "
                                              "F1-F4, write the admissible set and the default (tens of minutes)"))
+    p = sub.add_parser("export-c", help="write the online planner of a device as C99 (tables, no malloc, math.h "
+                                        "only) for the rig's microcontroller")
+    add_export_arguments(p, _percent)
     return parser
 
 
@@ -99,7 +103,8 @@ def build_parser() -> argparse.ArgumentParser:
 _LIMIT_FLAGS = {"torque": ("max_torque", "mN·m", MNM), "speed": ("max_speed", "rad/s", 1.0),
                 "tension_min": ("min_tension", "N", 1.0)}
 #: library names of options whose unit is the same at the edge: an error about one names the flag
-FLAG_NAMES = {"Transition.start": "--from", "Transition.goal": "--to", "max_jerk": "--jerk",
+FLAG_NAMES = {"AtlasSpec.positions": "--atlas-positions", "AtlasSpec.strokes": "--atlas-strokes",
+              "AtlasSpec.intervals": "--intervals", "Transition.start": "--from", "Transition.goal": "--to", "max_jerk": "--jerk",
               "smoothing_weight": "--smoothing", "gridpoints": "--gridpoints", "intervals": "--intervals",
               "max_iter": "--max-iter", "hold": "--hold", "PlantConfig.damping_ratio": "--damping",
               "cutoff_hz": "--velocity-cutoff", "samples": "--velocity-samples",
@@ -129,6 +134,13 @@ def transition_from_args(args: argparse.Namespace) -> Transition:
         value = getattr(args, name)
         if not math.isfinite(value):
             raise InvalidParameterError(f"{'--from' if name == 'start_mm' else '--to'} = {value:g} mm must be a finite number")
+    params, limits = device_from_args(args)
+    return Transition(args.start_mm * MM, args.goal_mm * MM, params, limits)
+
+
+def device_from_args(args: argparse.Namespace) -> tuple[TSAParams, Limits]:
+    """The device of ``--params`` (default the reference rig) with the limit flags applied (mN·m → N·m
+    here, once); a bad flag value is refused in the flag's own unit."""
     params, limits = TSAParams(), None
     if args.params:
         params, limits = load_toml(args.params)
@@ -143,7 +155,7 @@ def transition_from_args(args: argparse.Namespace) -> Transition:
         overrides[field] = value * si
     if overrides:
         limits = dataclasses.replace(limits, **overrides)
-    return Transition(args.start_mm * MM, args.goal_mm * MM, params, limits)
+    return params, limits
 
 
 def flag_message(message: str) -> str:
@@ -163,12 +175,19 @@ def method_options(args: argparse.Namespace) -> dict[str, Any]:
     if "smoothing" in opts:
         opts["smoothing_weight"] = opts.pop("smoothing")
     if "time_budget" in opts:
-        pct = 100.0 * opts["time_budget"]
         if "smoothing_weight" in opts:
             raise InvalidParameterError("give either --time-budget or --smoothing, not both")
+        check_budget_flag(opts["time_budget"])
+    return opts
+
+
+def check_budget_flag(budget: float | None) -> float | None:
+    """``--time-budget`` (a fraction here, given in %) refused in its own unit when out of range."""
+    if budget is not None:
+        pct = 100.0 * budget
         if not (math.isfinite(pct) and 0.0 < pct <= 100.0 * MAX_TIME_BUDGET):
             raise InvalidParameterError(f"--time-budget = {pct:g} % must be in (0, {100 * MAX_TIME_BUDGET:g}] %")
-    return opts
+    return budget
 
 
 def plan_record(traj, report) -> dict[str, Any]:
@@ -247,7 +266,7 @@ def _cmd_stability(args: argparse.Namespace) -> int:
 
 
 _COMMANDS = {"plan": _cmd_plan, "report": _cmd_report, "track": _cmd_track, "stability": _cmd_stability,
-             "calibrate": run_calibrate}
+             "calibrate": run_calibrate, "export-c": lambda args: run_export(args, device_from_args, check_budget_flag)}
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -224,6 +224,12 @@ cli-calibrate-workers-zero             calibrate --workers 0             "--work
 cli-calibrate-params-bad               calibrate --params (bad)          "must be a number"
 cli-stability-params-bad               stability --params (bad)          "must be a number"
 cli-report-params-bad                  report --params (bad)             "must be a number"
+cli-export-out-missing                 export-c (no --out)               "required: --out"
+cli-export-positions-one               export-c --atlas-positions 1      "--atlas-positions = 1"
+cli-export-torque-negative             export-c --torque -5              "--torque = -5 mN·m"
+cli-export-budget-zero                 export-c --time-budget 0          "--time-budget = 0 %"
+cli-export-params-bad                  export-c --params (bad)           "must be a number"
+cli-export-unwritable                  export-c --out /proc/x            "cannot write the C export"
 cli-report-params-missing              report --params nope.toml         "cannot read"
 cli-no-command                         (nothing)                         "required: command"
 cli-unknown-command                    nope                              "invalid choice"
@@ -669,6 +675,13 @@ CLI = {
     "cli-stability-params-bad": (["stability", "--params", BAD_FILE], "mass must be a number"),
     "cli-report-params-bad": (["report", "--params", BAD_FILE, "--out", "@out"], "mass must be a number"),
     "cli-report-params-missing": (["report", "--params", "/nonexistent/nope.toml", "--out", "@out"], "cannot read"),
+    "cli-export-out-missing": (["export-c"], "the following arguments are required: --out"),
+    "cli-export-positions-one": (["export-c", "--out", "@out", "--atlas-positions", "1"],
+                                 "--atlas-positions = 1 must be an integer >= 2"),
+    "cli-export-torque-negative": (["export-c", "--out", "@out", "--torque", "-5"], "--torque = -5 mN·m must be finite and > 0"),
+    "cli-export-budget-zero": (["export-c", "--out", "@out", "--time-budget", "0"], "--time-budget = 0 % must be in (0, 1000] %"),
+    "cli-export-params-bad": (["export-c", "--out", "@out", "--params", BAD_FILE], "mass must be a number"),
+    "cli-export-unwritable": (["export-c", "--out", "/proc/tsa-topp-export"], "cannot write the C export to /proc/tsa-topp-export"),
     "cli-pair-from-missing": (["plan", "--device", "pair", "--to-deg", "45"], "--device pair needs --from-deg [deg]"),
     "cli-pair-mm-flags": (["plan", "--device", "pair", "--from", "5", "--to", "30"], "--device pair takes --from-deg/--to-deg"),
     "cli-pair-deg-for-single": (PLAN + ["--from-deg", "3"], "apply to --device pair only"),

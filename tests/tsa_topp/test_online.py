@@ -224,14 +224,3 @@ def test_the_dense_check_option_gives_a_dense_verified_plan():
     traj = plan_online(Transition(12e-3, 25e-3), atlas=COARSE, check="dense")
     assert traj.info["check"] == "dense" and verify(traj).feasible
     assert traj.info["source"] == "ocp-jerk" or MIN_DILATION <= traj.info["dilation"] <= MAX_DILATION
-
-
-@pytest.mark.parametrize("ends_mm", [(5.0, 30.0), (30.0, 12.0), (12.0, 20.0), (0.2, 35.0), (35.0, 34.9)])
-def test_the_planner_contract_judges_online_plans(ends_mm):
-    # not in the registry yet (docs/model.md §7): the contract's judge on the requested move, its t_f
-    # bounds included, applied to plan_online directly
-    from ..contract import _judge_plan, time_bound
-
-    tr = Transition(ends_mm[0] * 1e-3, ends_mm[1] * 1e-3)
-    out = _judge_plan("online", plan_online(tr), tr, time_bound(tr), {})
-    assert out.kind == "planned", out.problems

@@ -4,6 +4,7 @@
 - :mod:`.atlas` — ``ocp-jerk`` plans over (position, stroke) of one device and their blend
 - :mod:`.check` — the sampled feasibility check and the time dilation
 - :mod:`.planner` — :func:`plan_online`, :func:`prepare`
+- :mod:`.export` — :func:`~.export.export_c`: the same planner as C99 for the rig's microcontroller
 """
 from __future__ import annotations
 

@@ -38,6 +38,10 @@ MIN_DILATION, MAX_DILATION = 0.5, 1.1
 #: passing duration has its binding bound within this (relative) of its limit
 DURATION_TOL = 2e-3
 _MAX_EVALUATIONS = 6
+#: a bracket this narrow (relative) ends the search: DURATION_TOL with room for rounding, since the
+#: search itself places a failing factor exactly DURATION_TOL below a passing one, and a tie decided
+#: by the last bit would differ between this code and the exported C (:mod:`.export`)
+_BRACKET = DURATION_TOL * (1.0 + 1e-9)
 _CHECKS = ("sampled", "dense")
 
 

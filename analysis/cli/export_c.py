@@ -1,0 +1,50 @@
+"""``tsa-topp export-c``: the online planner of a device as C99 for its microcontroller.
+
+Prepares (or reads from the cache) the device's atlas and writes ``<name>.h`` and ``<name>.c`` with
+:func:`tsa_topp.online.export.export_c` (docs/model.md §7.4).
+"""
+from __future__ import annotations
+
+import argparse
+from typing import Callable
+
+__all__ = ["add_export_arguments", "run_export"]
+
+
+def add_export_arguments(p: argparse.ArgumentParser, percent: Callable[[str], float]) -> None:
+    """The options of ``tsa-topp export-c``."""
+    from tsa_topp.online import DEFAULT_SPEC
+
+    p.add_argument("--out", metavar="DIR", required=True, help="directory for <name>.h and <name>.c")
+    p.add_argument("--params", metavar="FILE.toml", help="TSA parameters (and optional [limits]) file")
+    p.add_argument("--torque", type=float, metavar="MNM", help="motor torque bound [mN·m] (default 35)")
+    p.add_argument("--speed", type=float, metavar="RAD_S", help="motor speed bound [rad/s] (default 1000)")
+    p.add_argument("--tension-min", type=float, metavar="N", help="minimum string tension [N] (default 5)")
+    p.add_argument("--time-budget", dest="time_budget", type=percent, metavar="PCT",
+                   help="the atlas's ocp-jerk time budget in %% of t_f* (default 5)")
+    p.add_argument("--float", dest="real", action="store_const", const="float", default="double",
+                   help="float tables and arithmetic (default double)")
+    p.add_argument("--name", default="tsa_online", help="C prefix and file name (default tsa_online)")
+    p.add_argument("--atlas-positions", type=int, default=DEFAULT_SPEC.positions, metavar="P",
+                   help=f"atlas nodes over the position of a move (default {DEFAULT_SPEC.positions})")
+    p.add_argument("--atlas-strokes", type=int, default=DEFAULT_SPEC.strokes, metavar="S",
+                   help=f"atlas nodes over the log stroke (default {DEFAULT_SPEC.strokes})")
+    p.add_argument("--intervals", type=int, default=DEFAULT_SPEC.intervals, metavar="N",
+                   help=f"pieces of every plan (default {DEFAULT_SPEC.intervals})")
+
+
+def run_export(args: argparse.Namespace, device_from_args: Callable, check_budget: Callable) -> int:
+    """Export, then print what was written and the size of its tables (``device_from_args``: the
+    device and limits of ``--params`` and the limit flags; ``check_budget``: ``--time-budget``)."""
+    from dataclasses import replace
+
+    from tsa_topp.online import DEFAULT_SPEC
+    from tsa_topp.online.export import export_c
+
+    params, limits = device_from_args(args)
+    spec = replace(DEFAULT_SPEC, positions=args.atlas_positions, strokes=args.atlas_strokes, intervals=args.intervals)
+    exp = export_c(args.out, params, limits, time_budget=check_budget(args.time_budget), atlas=spec, real=args.real,
+                   name=args.name)
+    print(f"wrote {exp.header} and {exp.source} ({exp.real}): tables {exp.table_bytes / 1024:.1f} kB, "
+          f"{exp.nodes} nodes planned, {exp.refused} refused by ocp-jerk (moves in their cells: plan on the host)")
+    return 0

@@ -1,0 +1,214 @@
+"""The online planner as C99 for a microcontroller: the prepared atlas as constant tables.
+
+:func:`export_c` writes ``<name>.h`` and ``<name>.c`` (templates in ``c/``): the atlas of one
+(device, limits, time budget) as constant tables, the model as CasADi's C code of
+:func:`tsa_topp.model.motor_state` with the device's parameters folded in (the model is written once,
+in Python; the C is generated from it), and the query of :func:`~tsa_topp.online.plan_online` —
+locate the cell, blend, the duration search with the sampled check — plus the reference at a time
+(X, Ẋ, Ẍ, θ, θ̇, τ*, T). No dynamic allocation; ``math.h`` only; ``double`` or ``float``.
+
+A node is stored by its values s((k+1)/N), k = 0 … N−1, only: an ``ocp-jerk`` plan is a clamped
+cubic spline in t (piecewise-constant jerk, s, ṡ, s̈ continuous, ṡ = 0 at both ends), so the
+clamped spline through those values is the plan again (measured: 1.6e-11 relative on 5 → 30 mm),
+and the tables hold N numbers per node instead of 4 N. The C blends the values and rebuilds the
+spline (a tridiagonal solve); Python blends the pieces. Both are linear, so they agree to rounding.
+
+What the C cannot do is the Python planner's fallback, the exact ``ocp-jerk`` (an NLP solver): where
+the Python planner would fall back, the C returns a status saying so (plan that move on the host).
+"""
+from __future__ import annotations
+
+import math
+import shutil
+import string
+import subprocess
+import tempfile
+from dataclasses import asdict, dataclass
+from importlib import resources
+from pathlib import Path
+
+import numpy as np
+
+from .. import __version__, model
+from ..checks import require_instance
+from ..errors import InvalidParameterError, MissingDependencyError, PlannerError
+from ..params import Limits, TSAParams
+from .atlas import _OK, DEFAULT_SPEC, AtlasSpec, get_atlas
+from .check import CURVATURE_FACTOR, SAMPLES_PER_PIECE
+from .planner import _BRACKET, _MAX_EVALUATIONS, DURATION_TOL, MAX_DILATION, MIN_DILATION, _budget
+
+__all__ = ["CExport", "export_c", "compile_c", "REALS", "C_FLAGS"]
+
+#: the flags the export is tested with: strict C99, every warning of -Wall and -pedantic an error
+C_FLAGS = ("-std=c99", "-O2", "-Wall", "-pedantic", "-Werror")
+
+#: the scalar types the C can be generated for
+REALS = ("double", "float")
+
+
+@dataclass(frozen=True)
+class CExport:
+    """What :func:`export_c` wrote.
+
+    Attributes
+    ----------
+    header, source : Path — ``<name>.h`` and ``<name>.c``
+    real : str — "double" or "float"
+    table_bytes : int — the constant tables (node values, log t_f, status) [bytes]
+    nodes : int — nodes planned by ``ocp-jerk``; refused : int — nodes it refused
+    atlas_key : str — the cache key of the atlas exported
+    """
+
+    header: Path
+    source: Path
+    real: str
+    table_bytes: int
+    nodes: int
+    refused: int
+    atlas_key: str
+
+
+def _num(x: float, real: str) -> str:
+    text = repr(float(x)) if math.isfinite(x) else "0.0"
+    if "e" not in text and "." not in text:
+        text += ".0"
+    return text + ("f" if real == "float" else "")
+
+
+def _nums(values, real: str, per_line: int = 6) -> str:
+    items = [_num(v, real) for v in np.ravel(values)]
+    return ",\n    ".join(", ".join(items[i:i + per_line]) for i in range(0, len(items), per_line))
+
+
+def _model_code(params: TSAParams, name: str) -> str:
+    """CasADi's C of motor_state(X, Ẋ, Ẍ, direction) -> (θ, θ̇, T, τ) for these parameters."""
+    import casadi as ca
+
+    X, Xd, Xdd, d = (ca.SX.sym(n) for n in ("X", "Xd", "Xdd", "direction"))
+    st = model.motor_state(params, X, Xd, Xdd, d)
+    f = ca.Function(f"{name}_model", [X, Xd, Xdd, d], [st.theta, st.theta_dot, st.tension, st.torque],
+                    ["X", "Xd", "Xdd", "direction"], ["theta", "theta_dot", "tension", "torque"])
+    cg = ca.CodeGenerator(f"{name}_model.c", {"with_header": False, "casadi_real": f"{name}_real",
+                                              "casadi_int": "int", "prefix": f"{name}_m_"})
+    cg.add(f)
+    return cg.dump()
+
+
+def _node_values(coeffs: np.ndarray) -> np.ndarray:
+    """s at τ = (k+1)/N of a node's pieces (shape (4, N), σ-local): the next piece's start, and the
+    last piece's end."""
+    N = coeffs.shape[1]
+    end = float(np.polyval(coeffs[:, -1], 1.0 / N))
+    return np.append(coeffs[3, 1:], end)
+
+
+def export_c(out_dir: str | Path, params: TSAParams | None = None, limits: Limits | None = None,
+             time_budget: float | None = None, atlas: AtlasSpec = DEFAULT_SPEC, real: str = "double",
+             name: str = "tsa_online") -> CExport:
+    """Write the online planner of a device as C99 (``<name>.h``, ``<name>.c``) into ``out_dir``.
+
+    The atlas is prepared first (read from the cache, or computed: minutes for the default spec).
+
+    Parameters
+    ----------
+    out_dir : path — created if missing
+    params : TSAParams; limits : Limits — the device (defaults: the reference rig)
+    time_budget : float, optional — as for :func:`~tsa_topp.online.plan_online` (default 0.05)
+    atlas : AtlasSpec — the resolution
+    real : str — "double" or "float": the type of the tables and of every computation
+    name : str — the C identifier prefix and file name (letters, digits, underscores)
+
+    Returns
+    -------
+    CExport
+    """
+    params = TSAParams() if params is None else params
+    limits = Limits() if limits is None else limits
+    require_instance("params", params, TSAParams)
+    require_instance("limits", limits, Limits)
+    if real not in REALS:
+        raise InvalidParameterError(f"real = {real!r} is unknown; valid: {', '.join(REALS)}")
+    if not (isinstance(name, str) and name.isidentifier() and name.isascii()):
+        raise InvalidParameterError(f"name = {name!r} must be a C identifier (letters, digits, underscores)")
+    budget = _budget(time_budget)
+    out = Path(out_dir)
+    try:  # before the preparation (minutes): a directory that cannot be written fails now
+        out.mkdir(parents=True, exist_ok=True)
+        with tempfile.TemporaryFile(dir=out):
+            pass
+    except OSError as exc:
+        raise InvalidParameterError(f"cannot write the C export to {out}: {exc.strerror or exc}") from None
+    at = get_atlas(params, limits, budget, atlas)
+    at.prepare()
+    grid_ok = [g is not None for g in at._grids]
+    if not any(grid_ok):
+        raise InvalidParameterError("the device holds its payload nowhere in its range: no atlas to export")
+    ok = at.status == _OK
+    values = np.zeros(at.status.shape + (atlas.intervals,))
+    log_tf = np.zeros(at.status.shape)
+    for idx in zip(*np.nonzero(ok)):
+        values[idx] = _node_values(at.coeffs[idx])
+        log_tf[idx] = math.log(at.t_f[idx])
+
+    def pair(f) -> str:
+        return ", ".join(_num(f(k) if grid_ok[k] else 0.0, real) for k in range(2))
+
+    size = 8 if real == "double" else 4
+    fields = dict(
+        prefix=name, PREFIX=name.upper(), guard=f"{name.upper()}_H", version=__version__, real=real,
+        device=f"TSAParams {asdict(params)}; Limits {asdict(limits)}; time budget {at.time_budget:g}; "
+               f"atlas {asdict(atlas)}; cache key {at.key}",
+        intervals=atlas.intervals, positions=atlas.positions, strokes=atlas.strokes, samples=SAMPLES_PER_PIECE,
+        max_torque=_num(limits.max_torque, real), max_speed=_num(limits.max_speed, real),
+        min_tension=_num(limits.min_tension, real), min_twist=_num(atlas.min_twist, real),
+        curvature=_num(CURVATURE_FACTOR, real), min_dilation=_num(MIN_DILATION, real),
+        max_dilation=_num(MAX_DILATION, real), duration_tol=_num(DURATION_TOL, real),
+        max_evaluations=_MAX_EVALUATIONS, bracket=_num(_BRACKET, real),
+        grid_ok=", ".join(str(int(g)) for g in grid_ok),
+        range_hi=pair(lambda k: at.ranges[k][1]), theta_lo=pair(lambda k: at._theta[k][0]),
+        theta_hi=pair(lambda k: at._theta[k][1]), grid_first=pair(lambda k: at._grids[k][0]),
+        grid_step=pair(lambda k: at._grids[k][1] - at._grids[k][0]), grid_last=pair(lambda k: at._grids[k][-1]),
+        status=", ".join(str(int(s)) for s in np.where(ok, 1, -1).ravel()),
+        log_tf=_nums(log_tf, real), knots=_nums(values, real),
+        model=_model_code(params, name),
+    )
+    templates = resources.files("tsa_topp.online") / "c"
+    paths = []
+    for suffix in ("h", "c"):
+        text = string.Template((templates / f"online.{suffix}.in").read_text(encoding="utf-8")).substitute(fields)
+        path = out / f"{name}.{suffix}"
+        try:
+            path.write_text(text, encoding="utf-8")
+        except OSError as exc:
+            raise InvalidParameterError(f"cannot write {path}: {exc.strerror or exc}") from None
+        paths.append(path)
+    n = int(ok.sum())
+    refused = int(sum(np.sum(at.status[k] != _OK) for k in range(2) if grid_ok[k]))
+    return CExport(paths[0], paths[1], real, table_bytes=values.size * size + log_tf.size * size + ok.size,
+                   nodes=n, refused=refused, atlas_key=at.key)
+
+
+def compile_c(export: CExport, main_source: str | Path, output: str | Path, compiler: str | None = None,
+              flags: tuple[str, ...] = C_FLAGS) -> Path:
+    """Compile an export with a program's ``main`` (a test or timing harness) into ``output``.
+
+    Parameters
+    ----------
+    export : CExport; main_source : path of the C file with ``main``; output : the executable
+    compiler : str, optional — the C compiler (default ``$CC``, else ``cc``)
+    flags : the compiler flags (default :data:`C_FLAGS`)
+
+    Raises
+    ------
+    MissingDependencyError — no such compiler; PlannerError — the compiler refused (its messages)
+    """
+    import os
+
+    cc = compiler or os.environ.get("CC") or "cc"
+    if shutil.which(cc) is None:
+        raise MissingDependencyError(f"C compiler {cc!r} not found (set CC)")
+    cmd = [cc, *flags, "-I", str(export.header.parent), "-o", str(output), str(export.source), str(main_source), "-lm"]
+    run = subprocess.run(cmd, capture_output=True, text=True)
+    if run.returncode != 0:
+        raise PlannerError(f"{' '.join(cmd)} failed ({run.returncode}): {run.stderr.strip()[:2000]}")
+    return Path(output)
