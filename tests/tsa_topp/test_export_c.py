@@ -39,6 +39,11 @@ def moves() -> list[Transition]:
     return spread_transitions(20, seed=14)
 
 
+@pytest.fixture(scope="module")
+def python_plans(moves):
+    return [plan_online(tr, atlas=SPEC) for tr in moves]
+
+
 @pytest.fixture(scope="module", params=["double", "float"])
 def built(request, tmp_path_factory):
     out = tmp_path_factory.mktemp(f"export-{request.param}")
@@ -62,13 +67,12 @@ def _run(exe: Path, ends: list[tuple[float, float]]) -> list[tuple[int, float, n
     return out
 
 
-def _errors(moves, results) -> tuple[dict[str, float], int]:
+def _errors(moves, plans, results) -> tuple[dict[str, float], int]:
     """Per quantity, the largest |C − Python| over the move's samples relative to the largest |Python|
     value of that quantity in the move; and the number of moves both planned from the atlas."""
     worst = dict.fromkeys(("duration",) + FIELDS, 0.0)
     planned = 0
-    for tr, (status, duration, rows) in zip(moves, results):
-        py = plan_online(tr, atlas=SPEC)
+    for tr, py, (status, duration, rows) in zip(moves, plans, results):
         # the C plans exactly the moves the Python planner answers from the atlas: the others are
         # the exact ocp-jerk's, which the C leaves to the host
         assert (status == OK) == (py.info["source"] == "atlas"), (tr, status, py.info["reason"])
@@ -95,9 +99,9 @@ def test_the_export_is_strict_c99_with_math_h_only(built):
     assert exp.nodes + exp.refused == n_nodes and exp.nodes > 0
 
 
-def test_the_c_planner_agrees_with_the_python_planner_at_1khz(built, moves):
+def test_the_c_planner_agrees_with_the_python_planner_at_1khz(built, moves, python_plans):
     exp, exe = built
-    worst, planned = _errors(moves, _run(exe, [(t.start, t.goal) for t in moves]))
+    worst, planned = _errors(moves, python_plans, _run(exe, [(t.start, t.goal) for t in moves]))
     assert planned >= 10, planned
     if exp.real == "double":
         assert max(worst.values()) <= 1e-6, worst
@@ -110,8 +114,11 @@ def test_the_c_planner_agrees_with_the_python_planner_at_1khz(built, moves):
 def test_the_c_refuses_what_it_cannot_plan(built):
     _, exe = built
     at = get_atlas(TSAParams(), Limits(), 0.05, SPEC)
-    res = _run(exe, [(5e-3, 5e-3), (float("nan"), 5e-3), (20e-3, 20e-3 + 1e-9), (5e-3, at.ranges[0][1] + 1e-4)])
-    assert [r[0] for r in res] == [BAD_INPUT, BAD_INPUT, NOT_COVERED, NOT_COVERED]
+    # equal ends, a non-finite end; a stroke below min_twist, an end above the atlas's range, an end
+    # below the operating range (where J = 0: the Python Transition refuses it)
+    res = _run(exe, [(5e-3, 5e-3), (float("nan"), 5e-3), (20e-3, 20e-3 + 1e-9), (5e-3, at.ranges[0][1] + 1e-4),
+                     (0.0, 10e-3), (10e-3, 0.5 * at.ranges[1][0])])
+    assert [r[0] for r in res] == [BAD_INPUT, BAD_INPUT, NOT_COVERED, NOT_COVERED, NOT_COVERED, NOT_COVERED]
 
 
 def test_export_c_from_the_command_line(tmp_path, capsys):

@@ -219,6 +219,16 @@ class Atlas:
         cache.save(self.description, {"status": self.status, "t_f": self.t_f, "coeffs": self.coeffs})
 
     @property
+    def theta_ranges(self) -> tuple:
+        """Per direction (θ_lo, θ_hi) [rad] of the range, or None where it holds nowhere."""
+        return self._theta
+
+    @property
+    def twist_grids(self) -> tuple:
+        """Per direction the log-twist grid (ndarray, shape (strokes,), log rad), or None."""
+        return self._grids
+
+    @property
     def complete(self) -> bool:
         """Every node of every holdable direction computed."""
         return all(g is None or bool(np.all(self.status[k] != _UNKNOWN)) for k, g in enumerate(self._grids))

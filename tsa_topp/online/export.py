@@ -140,7 +140,7 @@ def export_c(out_dir: str | Path, params: TSAParams | None = None, limits: Limit
         raise InvalidParameterError(f"cannot write the C export to {out}: {exc.strerror or exc}") from None
     at = get_atlas(params, limits, budget, atlas)
     at.prepare()
-    grid_ok = [g is not None for g in at._grids]
+    grid_ok = [g is not None for g in at.twist_grids]
     if not any(grid_ok):
         raise InvalidParameterError("the device holds its payload nowhere in its range: no atlas to export")
     ok = at.status == _OK
@@ -165,9 +165,9 @@ def export_c(out_dir: str | Path, params: TSAParams | None = None, limits: Limit
         max_dilation=_num(MAX_DILATION, real), duration_tol=_num(DURATION_TOL, real),
         max_evaluations=_MAX_EVALUATIONS, bracket=_num(_BRACKET, real),
         grid_ok=", ".join(str(int(g)) for g in grid_ok),
-        range_hi=pair(lambda k: at.ranges[k][1]), theta_lo=pair(lambda k: at._theta[k][0]),
-        theta_hi=pair(lambda k: at._theta[k][1]), grid_first=pair(lambda k: at._grids[k][0]),
-        grid_step=pair(lambda k: at._grids[k][1] - at._grids[k][0]), grid_last=pair(lambda k: at._grids[k][-1]),
+        range_lo=pair(lambda k: at.ranges[k][0]), range_hi=pair(lambda k: at.ranges[k][1]), theta_lo=pair(lambda k: at.theta_ranges[k][0]),
+        theta_hi=pair(lambda k: at.theta_ranges[k][1]), grid_first=pair(lambda k: at.twist_grids[k][0]),
+        grid_step=pair(lambda k: at.twist_grids[k][1] - at.twist_grids[k][0]), grid_last=pair(lambda k: at.twist_grids[k][-1]),
         status=", ".join(str(int(s)) for s in np.where(ok, 1, -1).ravel()),
         log_tf=_nums(log_tf, real), knots=_nums(values, real),
         model=_model_code(params, name),
