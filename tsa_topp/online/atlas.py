@@ -57,7 +57,7 @@ class AtlasSpec:
     intervals : int — N of the ``ocp-jerk`` plans it stores
     """
 
-    positions: int = 7
+    positions: int = 11
     strokes: int = 25
     min_twist: float = 1e-3
     intervals: int = 100
