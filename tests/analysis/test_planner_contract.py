@@ -28,7 +28,10 @@ from ..problems import (REFERENCE_CASES, SOAK_FOUND, min_jerk_trajectory, proble
                         reference_transition, refused_problem_strategy, soak_found)
 
 PLANNERS = registry.planner_names()
-_EXAMPLES = 20  # per planner; an OCP example builds its NLP for the random device and limits (~1 s)
+_EXAMPLES = 16  # per planner; an OCP example builds its NLP for the random device and limits (~1 s)
+#: the time-ordering examples run every planner each (with online's nodes on demand): fewer of them,
+#: to keep the suite under 10 minutes on 2 cores; the soak (make soak) runs thousands
+_ORDERING_EXAMPLES = 10
 
 _SETTINGS = settings(max_examples=_EXAMPLES, deadline=None, derandomize=True, database=None,
                      suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much])
@@ -86,7 +89,7 @@ def test_every_planner_plans_the_reference_cases(name, case):
     assert out.kind == "planned", f"{case}: {out.kind} {out.error} {out.message} {out.problems}"
 
 
-@_SETTINGS
+@settings(_SETTINGS, max_examples=_ORDERING_EXAMPLES)
 @given(problem=problem_strategy())
 def test_planners_agree_on_the_time_ordering(problem):
     tr = _transition_or_none(problem)

@@ -106,8 +106,8 @@ def test_the_c_planner_agrees_with_the_python_planner_at_1khz(built, moves, pyth
     if exp.real == "double":
         assert max(worst.values()) <= 1e-6, worst
     else:
-        # float32 tables and arithmetic (measured 2026-12: torque 3.3e-3, duration 1.5e-4 of the
-        # Python plan's; the note and docs/model.md §7 state it): a bound, not a tolerance to meet
+        # float32 tables and arithmetic (measured 2026-12 on these moves: torque 2.1e-3, Ẍ 1.8e-3,
+        # duration 7.2e-5 of the Python plan's; docs/model.md §7.1 states it): a bound, not a target
         assert max(worst.values()) <= 1e-2, worst
 
 
