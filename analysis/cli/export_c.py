@@ -11,15 +11,15 @@ from typing import Callable
 __all__ = ["add_export_arguments", "run_export"]
 
 
-def add_export_arguments(p: argparse.ArgumentParser, percent: Callable[[str], float]) -> None:
-    """The options of ``tsa-topp export-c``."""
+def add_export_arguments(p: argparse.ArgumentParser, percent: Callable[[str], float],
+                         add_limit_arguments: Callable[[argparse.ArgumentParser], None]) -> None:
+    """The options of ``tsa-topp export-c`` (``percent``: the ``--time-budget`` type; ``add_limit_arguments``:
+    the limit flags, shared with ``plan``)."""
     from tsa_topp.online import DEFAULT_SPEC
 
     p.add_argument("--out", metavar="DIR", required=True, help="directory for <name>.h and <name>.c")
     p.add_argument("--params", metavar="FILE.toml", help="TSA parameters (and optional [limits]) file")
-    p.add_argument("--torque", type=float, metavar="MNM", help="motor torque bound [mN·m] (default 35)")
-    p.add_argument("--speed", type=float, metavar="RAD_S", help="motor speed bound [rad/s] (default 1000)")
-    p.add_argument("--tension-min", type=float, metavar="N", help="minimum string tension [N] (default 5)")
+    add_limit_arguments(p)
     p.add_argument("--time-budget", dest="time_budget", type=percent, metavar="PCT",
                    help="the atlas's ocp-jerk time budget in %% of t_f* (default 5)")
     p.add_argument("--float", dest="real", action="store_const", const="float", default="double",

@@ -32,6 +32,13 @@ MM = 1e-3      # m per mm
 MNM = 1e-3     # N·m per mN·m
 
 
+def _add_limit_args(p: argparse.ArgumentParser) -> None:
+    """The limit flags (in their edge units; :func:`device_from_args` converts them)."""
+    p.add_argument("--torque", type=float, metavar="MNM", help="motor torque bound [mN·m] (default 35)")
+    p.add_argument("--speed", type=float, metavar="RAD_S", help="motor speed bound [rad/s] (default 1000)")
+    p.add_argument("--tension-min", type=float, metavar="N", help="minimum string tension [N] (default 5)")
+
+
 def _add_problem_args(p: argparse.ArgumentParser, required: bool = True) -> None:
     # ``plan`` takes either device: there --from/--to are checked by the command (see _cmd_plan)
     p.add_argument("--from", dest="start_mm", type=float, required=required, metavar="MM",
@@ -40,9 +47,7 @@ def _add_problem_args(p: argparse.ArgumentParser, required: bool = True) -> None
                    help="goal contraction X_f [mm]")
     p.add_argument("--params", metavar="FILE.toml", help="TSA parameters (and optional limits) file "
                    "(--device pair: a pair file, [pair] and [tsa] or [tsa_1]/[tsa_2])")
-    p.add_argument("--torque", type=float, metavar="MNM", help="motor torque bound [mN·m] (default 35)")
-    p.add_argument("--speed", type=float, metavar="RAD_S", help="motor speed bound [rad/s] (default 1000)")
-    p.add_argument("--tension-min", type=float, metavar="N", help="minimum string tension [N] (default 5)")
+    _add_limit_args(p)
     p.add_argument("--method", default="phase-plane",
                    choices=list(dict.fromkeys(registry.planner_names() + registry.pair_planner_names())),
                    help=f"planner (default phase-plane); --device pair: {', '.join(registry.pair_planner_names())}")
@@ -95,7 +100,7 @@ def build_parser() -> argparse.ArgumentParser:
                                              "F1-F4, write the admissible set and the default (tens of minutes)"))
     p = sub.add_parser("export-c", help="write the online planner of a device as C99 (tables, no malloc, math.h "
                                         "only) for the rig's microcontroller")
-    add_export_arguments(p, _percent)
+    add_export_arguments(p, _percent, _add_limit_args)
     return parser
 
 

@@ -19,6 +19,7 @@ the Python planner would fall back, the C returns a status saying so (plan that 
 from __future__ import annotations
 
 import math
+import os
 import shutil
 import string
 import subprocess
@@ -202,8 +203,6 @@ def compile_c(export: CExport, main_source: str | Path, output: str | Path, comp
     ------
     MissingDependencyError — no such compiler; PlannerError — the compiler refused (its messages)
     """
-    import os
-
     cc = compiler or os.environ.get("CC") or "cc"
     if shutil.which(cc) is None:
         raise MissingDependencyError(f"C compiler {cc!r} not found (set CC)")
