@@ -40,6 +40,8 @@ import numpy as np
 from tsa_topp import InvalidParameterError
 from tsa_topp.checks import require_number
 
+from . import loop
+
 __all__ = ["VelocityEstimator", "ESTIMATOR_KINDS"]
 
 ESTIMATOR_KINDS = ("difference", "average", "lowpass1", "lowpass2", "alpha-beta")
@@ -142,7 +144,7 @@ class VelocityEstimator:
               steps: tuple[float, float] = (0.0, 0.0)) -> "_VelocityRun":
         """A running estimate at rest at the readings: positions are the readings themselves,
         velocities this filter on each (``params`` and ``steps`` are not used: no model)."""
-        return _VelocityRun(self.runner(period, theta_m), self.runner(period, X_m))
+        return _VelocityRun(self, period, theta_m, X_m)
 
     def loop_matrices(self, X0: float, period: float, params=None):
         """(A, B, C, D) of the estimate as a linear system: inputs (θ reading, X reading, applied
@@ -168,57 +170,48 @@ class VelocityEstimator:
         rest = np.linalg.solve(np.eye(Ae.shape[0]) - Ae, Be[:, 0])
         return np.concatenate([rest * theta_m, rest * X_m])
 
-    def runner(self, period: float, y0: float) -> Callable[[float], float]:
-        """A per-sample function y_k ↦ v̂_k, started at rest at the reading y0 (steady state, v̂ = 0).
-
-        Plain Python floats: it runs once per 1 kHz sample in the simulation loop.
-        """
-        q = 1.0 / period
-        if self.kind == "difference" or (self.kind == "average" and self.samples == 1):
-            last = [y0]
-
-            def diff(y: float) -> float:
-                v = (y - last[0]) * q
-                last[0] = y
-                return v
-            return diff
-        if self.kind == "average":             # a ring buffer, not the dense shift matrix
-            M, buf, pos = self.samples, [y0] * self.samples, [0]
-            qm = q / M
-
-            def average(y: float) -> float:
-                i = pos[0]
-                v = (y - buf[i]) * qm              # buf[i] holds y_{k−M}
-                buf[i] = y
-                pos[0] = (i + 1) % M
-                return v
-            return average
+    def kernel_matrices(self, period: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
+        """(A, B[:, 0], C[0], D[0, 0]) contiguous, as :func:`.loop.filter_step` takes them."""
         A, B, C, D = self.matrices(period)
-        x0 = np.linalg.solve(np.eye(A.shape[0]) - A, B[:, 0] * y0)   # rest at y0
-        Al, Bl, Cl, Dl = A.tolist(), B[:, 0].tolist(), C[0].tolist(), float(D[0, 0])
-        n = len(Bl)
-        state = x0.tolist()
-        rng = range(n)
+        return (np.ascontiguousarray(A, dtype=float), np.ascontiguousarray(B[:, 0], dtype=float),
+                np.ascontiguousarray(C[0], dtype=float), float(D[0, 0]))
+
+    def rest(self, period: float, y0: float) -> np.ndarray:
+        """The filter state at rest at the reading y0 (steady state, v̂ = 0)."""
+        A, B, _, _ = self.matrices(period)
+        return np.linalg.solve(np.eye(A.shape[0]) - A, B[:, 0] * y0)
+
+    def runner(self, period: float, y0: float) -> Callable[[float], float]:
+        """A per-sample function y_k ↦ v̂_k, started at rest at the reading y0 (steady state, v̂ = 0);
+        the compiled :func:`.loop.filter_step`, as the closed-loop kernel runs it."""
+        A, B, C, D = self.kernel_matrices(period)
+        state = self.rest(period, y0)
 
         def step(y: float) -> float:
-            x = state
-            v = Dl * y
-            for i in rng:
-                v += Cl[i] * x[i]
-            new = [Bl[i] * y + sum(Al[i][j] * x[j] for j in rng) for i in rng]
-            state[:] = new
-            return v
+            return float(loop.filter_step(A, B, C, D, state, float(y)))
         return step
 
 
 class _VelocityRun:
-    """Two velocity filters, one per encoder; positions pass through."""
+    """Two velocity filters, one per encoder (states in [0:6] and [6:12] of :attr:`state`);
+    positions pass through."""
 
-    def __init__(self, theta: Callable[[float], float], X: Callable[[float], float]):
-        self._th, self._x = theta, X
+    kind = loop.LINEAR
+
+    def __init__(self, est: VelocityEstimator, period: float, theta_m: float, X_m: float):
+        self.tables = est.kernel_matrices(period)
+        ne = self.tables[1].size
+        if ne > 6:
+            raise InvalidParameterError(f"velocity estimator {est.label!r} has {ne} states; at most 6 are supported")
+        self.state = np.zeros(loop.ESTIMATE_SIZE)
+        self.state[:ne] = est.rest(period, theta_m)
+        self.state[6:6 + ne] = est.rest(period, X_m)
 
     def correct(self, theta_m: float, X_m: float) -> tuple[float, float, float, float]:
-        return theta_m, self._th(theta_m), X_m, self._x(X_m)
+        A, B, C, D = self.tables
+        om = loop.filter_step(A, B, C, D, self.state[0:6], float(theta_m))
+        v = loop.filter_step(A, B, C, D, self.state[6:12], float(X_m))
+        return float(theta_m), float(om), float(X_m), float(v)
 
     def predict(self, torque: float) -> None:
         """No model: nothing to predict."""

@@ -47,7 +47,6 @@ is exactly the linear filter the gain was designed for, so the linearized loop o
 """
 from __future__ import annotations
 
-import bisect
 import math
 from dataclasses import dataclass
 from functools import lru_cache
@@ -57,7 +56,8 @@ import numpy as np
 from tsa_topp import InvalidParameterError, TSAParams
 from tsa_topp.checks import require_number
 
-from .plant import DEFAULT_DAMPING_RATIO, Plant, PlantConfig, PlantState
+from . import loop, physics
+from .plant import DEFAULT_DAMPING_RATIO, Plant, PlantConfig, SimulationError
 
 __all__ = ["KalmanEstimator", "KalmanDesign", "steady_state_gain", "SCHEDULE_MM", "ENCODER_COUNTS", "LINEAR_RESOLUTION",
            "DEFAULT_DISTURBANCE_NOISE"]
@@ -255,55 +255,38 @@ def _design(est: KalmanEstimator, params: TSAParams, period: float) -> KalmanDes
 
 
 class _KalmanRun:
-    """The filter running sample by sample (plain Python floats: it runs at 1 kHz in the loop)."""
+    """The filter running sample by sample: its state vector (ξ, then the last x̂; layout of
+    :data:`.loop.ESTIMATE_SIZE`) and the compiled correct/predict of :mod:`.loop`, which the
+    closed-loop kernel runs on the same tables (:attr:`tables`)."""
+
+    kind = loop.KALMAN
 
     def __init__(self, design: KalmanDesign, theta_m: float, X_m: float, steps: tuple[float, float]):
-        self._xs = design.X_grid.tolist()
-        self._M = [m.ravel().tolist() for m in design.gains]         # row-major (n, 2)
-        self._G = [g[:, :4].ravel().tolist() for g in design.gammas]  # only f's first 4 are nonzero
-        self._n = design.n
-        self._plant = design.plant
-        p = design.plant.config.params
-        self._inv_i, self._inv_m = 1.0 / p.inertia, 1.0 / p.mass
-        self._sat = design.max_torque
-        self._h = (0.5 * steps[0], 0.5 * steps[1])
-        self.xi = [theta_m + self._h[0], 0.0, X_m + self._h[1], 0.0] + [0.0] * (self._n - 4)
-        self.xh = list(self.xi)
-
-    def _weights(self, X: float) -> tuple[int, float]:
-        xs = self._xs
-        i = min(max(bisect.bisect_right(xs, X) - 1, 0), len(xs) - 2)
-        return i, min(max((X - xs[i]) / (xs[i + 1] - xs[i]), 0.0), 1.0)
+        self.design = design
+        n = design.n
+        self.n = n
+        half = np.array([0.5 * steps[0], 0.5 * steps[1]])
+        self.tables = (np.ascontiguousarray(design.X_grid), np.ascontiguousarray(design.gains),
+                       np.ascontiguousarray(design.gammas[:, :, :4]), n, half, physics.constants(design.plant.config))
+        self.state = np.zeros(loop.ESTIMATE_SIZE)
+        self.state[0], self.state[2] = theta_m + half[0], X_m + half[1]
+        self.state[6:6 + n] = self.state[:n]
 
     def correct(self, theta_m: float, X_m: float) -> tuple[float, float, float, float]:
         """x̂_k from the readings; returns (θ̂ [rad], ω̂ [rad/s], X̂ [m], V̂ [m/s])."""
-        xi, n = self.xi, self._n
-        r0 = theta_m + self._h[0] - xi[0]
-        r1 = X_m + self._h[1] - xi[2]
-        i, w = self._weights(xi[2])
-        a, b = self._M[i], self._M[i + 1]
-        v = 1.0 - w
-        xh = [xi[j] + (v * a[2 * j] + w * b[2 * j]) * r0 + (v * a[2 * j + 1] + w * b[2 * j + 1]) * r1
-              for j in range(n)]
-        self.xh = xh
-        return xh[0], xh[1], xh[2], xh[3]
+        xs, Mt, _, n, half, _ = self.tables
+        xh = np.zeros(loop.ESTIMATE_SIZE)
+        loop.kalman_correct(xs, Mt, n, half, self.state, float(theta_m), float(X_m), xh)
+        self.state[6:6 + n] = xh[:n]
+        return float(xh[0]), float(xh[1]), float(xh[2]), float(xh[3])
 
     def predict(self, torque: float) -> None:
         """ξ_{k+1} from x̂_k under the torque applied over the coming period [N·m]."""
-        xh, n = self.xh, self._n
-        u = max(-self._sat, min(self._sat, torque))
-        a_th, a_x, _ = self._plant.accelerations(PlantState(xh[0], xh[1], xh[2], xh[3]), u)
-        if n == 6:
-            a_th += xh[4] * self._inv_i
-            a_x += xh[5] * self._inv_m
-        f = (xh[1], a_th, xh[3], a_x)
-        i, w = self._weights(xh[2])
-        a, b = self._G[i], self._G[i + 1]
-        v = 1.0 - w
-        self.xi = [xh[j] + sum((v * a[4 * j + c] + w * b[4 * j + c]) * f[c] for c in range(4))
-                   for j in range(n)]
+        xs, _, Gt, n, _, pcd = self.tables
+        if not loop.kalman_predict(xs, Gt, n, pcd, self.state[6:12], float(torque), self.state):
+            raise SimulationError("the estimator's model twisted the string beyond its length")
 
     @property
     def disturbance(self) -> tuple[float, float]:
         """Current disturbance estimates (d_τ [N·m], d_F [N]); (0, 0) without disturbance states."""
-        return (self.xh[4], self.xh[5]) if self._n == 6 else (0.0, 0.0)
+        return (float(self.state[10]), float(self.state[11])) if self.n == 6 else (0.0, 0.0)

@@ -21,7 +21,7 @@ scale (on τ_c, and on τ_cq at the joint) and the stiction ratio are the single
 docs/testbed.md §6 — nothing is re-tuned for the pair.
 
 Integration: the velocity Verlet of :mod:`.plant` with the implicit (Moreau) friction in the kicks
-(:meth:`.plant.Plant._kick`) for both motors and the joint, ``substeps`` per control period.
+(:func:`.physics.kick`) for both motors and the joint, ``substeps`` per control period.
 The energy ½ΣIω_i² + ½I_q q̇² − G₀ cos q + ΣV_s,i − Σu_i θ_i is conserved to O(h²) without
 friction, damping or saturation (tested).
 """
@@ -38,6 +38,7 @@ from tsa_topp.checks import require_instance, require_number
 from tsa_topp.pair import PairParams
 from tsa_topp.pair.model import SIDES
 
+from . import physics
 from .plant import (DEFAULT_COULOMB_SCALE, DEFAULT_DAMPING_RATIO, DEFAULT_STICTION_RATIO, DEFAULT_STIFFNESS_SCALE,
                     Plant, PlantConfig, SimulationError)
 
@@ -194,8 +195,8 @@ class PairPlant:
         the viscous terms as configured): the model the pair's Kalman filter predicts with."""
         T1, R1, T2, R2 = self.strings(s)
         a, b = self._sides
-        return ((u[0] - a._bth * s.omega_1 - R1) / a.config.params.inertia,
-                (u[1] - b._bth * s.omega_2 - R2) / b.config.params.inertia,
+        return ((u[0] - a.motor_viscous * s.omega_1 - R1) / a.config.params.inertia,
+                (u[1] - b.motor_viscous * s.omega_2 - R2) / b.config.params.inertia,
                 (self._rho * (T1 - T2) - self._bq * s.qd - self._g0 * math.sin(s.q)) / self._iq)
 
     def step(self, s: PairPlantState, u: tuple[float, float], period: float) -> PairStepStats:
@@ -206,11 +207,11 @@ class PairPlant:
         n = c.substeps
         h = period / n
         hh = 0.5 * h
-        kick = Plant._kick
+        kick = physics.kick
         p1, p2 = self._sides[0].config.params, self._sides[1].config.params
         st = c.stiction_ratio
-        I1, I2, b1, b2 = p1.inertia, p2.inertia, self._sides[0]._bth, self._sides[1]._bth
-        f1, f2 = self._sides[0]._tc / I1, self._sides[1]._tc / I2
+        I1, I2, b1, b2 = p1.inertia, p2.inertia, self._sides[0].motor_viscous, self._sides[1].motor_viscous
+        f1, f2 = self._sides[0].motor_coulomb / I1, self._sides[1].motor_coulomb / I2
         iq, bq, fq, g0, rho = self._iq, self._bq, self._fq / self._iq, self._g0, self._rho
         th1, om1, th2, om2, q, qd = s.theta_1, s.omega_1, s.theta_2, s.omega_2, s.q, s.qd
         T1, R1, T2, R2 = self.strings(s)

@@ -59,8 +59,12 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
+import numpy as np
+
 from tsa_topp import InvalidParameterError, TSAParams, TSAToppError, model
 from tsa_topp.checks import require_instance, require_number
+
+from . import physics
 
 __all__ = ["PlantConfig", "PlantState", "Plant", "PlantStepStats", "SimulationError", "DEFAULT_DAMPING_RATIO",
            "DEFAULT_STICTION_RATIO", "DEFAULT_COULOMB_SCALE", "DEFAULT_STIFFNESS_SCALE", "REACTIONS",
@@ -188,51 +192,30 @@ class Plant:
         self.config = config or PlantConfig()
         c, p = self.config, self.config.params
         self._p = p
-        self._L2 = p.length**2
-        self._r2 = p.radius**2
-        self._tref = c.t_ref
-        self._kscale = c.stiffness_scale
-        self._zeta2sqm = 2.0 * c.damping_ratio * math.sqrt(p.mass)
-        self._bth = p.motor_viscous if c.viscous else 0.0
-        self._bx = p.payload_viscous if c.viscous else 0.0
-        self._tc = c.coulomb_scale * p.motor_coulomb if c.friction else 0.0
-        self._fc = c.coulomb_scale * p.payload_coulomb if c.friction else 0.0
-        self._e7 = c.reaction == "E7"
-        self._stick = c.stiction_ratio
+        self.constants = physics.constants(c)   # the vector the compiled arithmetic takes
+        pc = self.constants
+        #: effective viscous and Coulomb levels of the motor (0 where switched off) [N·m·s/rad], [N·m]
+        self.motor_viscous = float(pc[physics.PC.B_TH])
+        self.motor_coulomb = float(pc[physics.PC.TAU_C])
         self._last: tuple | None = None  # (state, T, R) at the end of the last step
 
     # --- string -------------------------------------------------------------------------------
     def string(self, theta: float, X: float, omega: float = 0.0, V: float = 0.0) -> tuple[float, float, float]:
         """Tension T [N], elastic tension T_e [N] and reaction torque R on the motor [N·m].
 
-        See the module docstring for the equations; T = T_e = R = 0 when slack.
+        See the module docstring for the equations (:func:`.physics.string` computes them); T = T_e
+        = R = 0 when slack.
         """
-        p = self._p
-        w = self._L2 - self._r2 * theta * theta
-        if w <= 0.01 * self._L2:  # beyond 99.5 % of the string length twisted: out of any valid range
+        T, te, R, ok = physics.string(self.constants, float(theta), float(X), float(omega), float(V))
+        if not ok:  # beyond 99.5 % of the string length twisted: out of any valid range
             raise SimulationError(f"motor angle θ = {theta:.4g} rad twists the string beyond its length")
-        sq = math.sqrt(w)
-        xk = p.length - sq                        # E2 (rigid kinematics), X_k(θ)
-        jk = theta * self._r2 / sq                # E3 written in θ: dX_k/dθ
-        C = model.compliance(p, theta) / self._kscale
-        dC = model.compliance_dtheta(p, theta) / self._kscale
-        e = xk + C * self._tref - X
-        if e <= 0.0:
-            return 0.0, 0.0, 0.0
-        te = e / C
-        xu_d = jk + dC * self._tref
-        T = te + self._zeta2sqm / math.sqrt(C) * (xu_d * omega - V)
-        if self._e7:  # ablation: E7's (J + ½ C′ T) T at the rigid geometry, whatever the tension
-            return (T, te, (jk + 0.5 * dC * T) * T) if T > 0.0 else (0.0, te, 0.0)
-        if T <= 0.0:
-            return 0.0, te, -0.5 * dC * te * te
-        return T, te, xu_d * T - 0.5 * dC * te * te
+        return T, te, R
 
     def potential(self, theta: float, X: float) -> float:
         """Stored string energy V_s = e² / (2 C) for e > 0, else 0 [J]."""
         p = self._p
-        C = model.compliance(p, theta) / self._kscale
-        e = model.x_of_theta(p, theta) + C * self._tref - X
+        C = model.compliance(p, theta) / self.config.stiffness_scale
+        e = model.x_of_theta(p, theta) + C * self.config.t_ref - X
         return float(e * e / (2.0 * C)) if e > 0 else 0.0
 
     def energy(self, s: PlantState, torque: float = 0.0) -> float:
@@ -252,55 +235,27 @@ class Plant:
 
     def accelerations(self, s: PlantState, u: float) -> tuple[float, float, float]:
         """Friction-free accelerations (ω̇ [rad/s²], V̇ [m/s²]) and tension T [N] at input u [N·m]."""
-        p = self._p
+        p, pc = self._p, self.constants
         T, _, R = self.string(s.theta, s.X, s.omega, s.V)
-        return ((u - self._bth * s.omega - R) / p.inertia,
-                (T - p.mass * p.gravity - self._bx * s.V) / p.mass, T)
+        return ((u - pc[physics.PC.B_TH] * s.omega - R) / p.inertia,
+                (T - pc[physics.PC.MG] - pc[physics.PC.B_X] * s.V) / p.mass, T)
 
     # --- integration --------------------------------------------------------------------------
-    @staticmethod
-    def _kick(v: float, acc: float, dt: float, fric_acc: float, stick_acc: float) -> float:
-        """v + dt·acc with Coulomb friction as an implicit set-valued law (exact stop and hold)."""
-        vs = v + dt * acc
-        limit = dt * (stick_acc if v == 0.0 else fric_acc)
-        if abs(vs) <= limit:
-            return 0.0
-        return vs - math.copysign(dt * fric_acc, vs)
-
     def step(self, s: PlantState, u: float, period: float) -> PlantStepStats:
-        """Advance ``s`` in place by ``period`` [s] under the held torque u [N·m]."""
-        c, p = self.config, self._p
-        u = max(-c.max_torque, min(c.max_torque, u))
-        n = c.substeps
-        h = period / n
-        hh = 0.5 * h
-        fth, fx = self._tc / p.inertia, self._fc / p.mass
-        sth, sx = fth * self._stick, fx * self._stick
-        th, om, X, V = s.theta, s.omega, s.X, s.V
-        I, m, mg, bth, bx = p.inertia, p.mass, p.mass * p.gravity, self._bth, self._bx
-        key = (th, om, X, V)
+        """Advance ``s`` in place by ``period`` [s] under the held torque u [N·m] (:func:`.physics.step`)."""
+        key = (s.theta, s.omega, s.X, s.V)
         if self._last is not None and self._last[0] == key:  # the state this method left: reuse its forces
             T, R = self._last[1], self._last[2]
         else:
-            T, _, R = self.string(th, X, om, V)
-        t_start = tmin = tmax = T
-        slack = 0.0
-        for _ in range(n):
-            om = self._kick(om, (u - bth * om - R) / I, hh, fth, sth)
-            V = self._kick(V, (T - mg - bx * V) / m, hh, fx, sx)
-            th += h * om
-            X += h * V
-            T, _, R = self.string(th, X, om, V)
-            om = self._kick(om, (u - bth * om - R) / I, hh, fth, sth)
-            V = self._kick(V, (T - mg - bx * V) / m, hh, fx, sx)
-            if T < tmin:
-                tmin = T
-            if T > tmax:
-                tmax = T
-            if T == 0.0:
-                slack += h
-        if not (math.isfinite(th) and math.isfinite(om) and math.isfinite(X) and math.isfinite(V)):
+            T, _, R = self.string(s.theta, s.X, s.omega, s.V)
+        x = np.array(key)
+        T1, R1, tmin, tmax, slack, u_sat, status = physics.step(self.constants, self.config.substeps, x, T, R,
+                                                                 float(u), float(period))
+        th, om, X, V = (float(v) for v in x)
+        if status == 1:
+            raise SimulationError(f"motor angle θ = {th:.4g} rad twists the string beyond its length")
+        if status == 2:
             raise SimulationError(f"non-finite plant state θ={th}, ω={om}, X={X}, V={V}")
         s.theta, s.omega, s.X, s.V = th, om, X, V
-        self._last = ((th, om, X, V), T, R)
-        return PlantStepStats(tmin, tmax, slack, u, t_start)
+        self._last = ((th, om, X, V), T1, R1)
+        return PlantStepStats(tmin, tmax, slack, u_sat, T)
