@@ -18,11 +18,12 @@ The comparison of planners over the admissible configurations is computed from t
 nothing in the choice reads it. :func:`sweep` runs everything and returns one JSON-ready dict,
 ``tsa-topp calibrate`` writes it to :data:`DATA_FILE`, which the report and docs/testbed.md read.
 
-:func:`friction_deadband` bounds how far from its target stiction can hold the payload with given
+:func:`~.metrics.friction_deadband` bounds how far from its target stiction can hold the payload with given
 gains (the static loop stiffness against the break-away friction referred to the motor).
 """
 from __future__ import annotations
 
+import dataclasses
 import datetime as _dt
 import gzip
 import itertools
@@ -33,17 +34,18 @@ from dataclasses import asdict
 from pathlib import Path
 from typing import Any, Callable, Iterable, Sequence
 
-from tsa_topp import Limits, TSAParams, Trajectory, model
+from tsa_topp import Limits, TSAParams, Trajectory
 
-from .controller import UNIT_READINGS, Estimator, ReferenceGains
+from .controller import UNIT_READINGS, Estimator
 from .estimators import VelocityEstimator
-from .facts import RIPPLE_LIMIT, TRACKING_LIMIT, Rig, fact_f1, fact_f2_f3, fact_f4
+from .draws import Draws
+from .facts import MARGIN, RADIUS_LIMIT, RIPPLE_LIMIT, TRACKING_LIMIT, Rig, deadband_bound, fact_f1, fact_f2_f3, fact_f4
 from .kalman import KalmanEstimator
 from .metrics import json_ready, kappa_p, kappa_t
 from .simulate import DEFAULT_HOLD
 
-__all__ = ["GRID", "ESTIMATORS", "DATA_FILE", "friction_deadband", "estimator_named", "sweep",
-           "choose_default", "comparison", "load", "write", "configuration_rows", "markdown_tables", "RULE",
+__all__ = ["GRID", "ESTIMATORS", "DATA_FILE", "estimator_named", "sweep",
+           "choose_default", "comparison", "comparison_draws", "load", "write", "configuration_rows", "markdown_tables", "RULE",
            "COMPARED_KEYS"]
 
 #: Where ``tsa-topp calibrate`` stores its result (package data, read by the report; gzip-compressed
@@ -86,25 +88,6 @@ RULE = ("(1) the (gain reading, estimator) pair with the most admissible configu
 COMPARED_KEYS = ("settling_time_s", "overshoot_pct", "tension_min_N", "slack_time_s", "rms_power_W")
 
 
-def friction_deadband(X: float, gains=None, params: TSAParams | None = None) -> float:
-    """Half-width of the band around the target in which stiction can hold the payload [m].
-
-    At rest with rigid kinematics (θ̃ = X̃ / J) the feedback torque is (k_θ / J + k_X) X̃; the
-    motor and payload can both stay stuck while it is below the break-away torque τ_c + J F_c
-    (payload friction referred to the motor). Feedforward and gravity balance at the target.
-
-    Parameters
-    ----------
-    X : float — contraction [m]; gains : callable X -> SI gains (default :class:`ReferenceGains`);
-    params : TSAParams
-    """
-    p = params or TSAParams()
-    g = gains or ReferenceGains(params=p)
-    k = g(X)
-    J = float(model.jacobian(p, X))
-    return (p.motor_coulomb + J * p.payload_coulomb) / (k[0] / J + k[2])
-
-
 def estimator_named(name: str) -> Estimator:
     """The estimator of :data:`ESTIMATORS` called ``name`` (InvalidParameterError otherwise)."""
     from tsa_topp import InvalidParameterError
@@ -137,6 +120,39 @@ def comparison(tracks: dict[str, list], reference: str = "phase-plane", longest:
     return out
 
 
+def comparison_draws(runs: dict[str, list[list]], reference: str = "phase-plane", longest: int = 0) -> dict[str, Any]:
+    """:func:`comparison` over realizations: ``runs`` planner -> per draw -> per move (every run
+    exists: F4 passed). Each stored number is the median over the draws, with its p5–p95 interval
+    beside it (``longest_spread``, ``kappa_spread``); settling times are censored at the record
+    (``settling_bound_s``), κ_t per draw by :func:`~.metrics.kappa_t_bound` (its kinds counted in
+    ``kappa_t_kinds``); ``held`` gives per planner the fraction of draws on which κ_t > 1 and κ_P > 1
+    hold (a lower bound above 1 holds; an upper bound does not tell)."""
+    from .draws import spread
+    from .metrics import kappa_t_bound
+
+    out: dict[str, Any] = {"longest": {}, "longest_spread": {}, "kappa": {}, "kappa_spread": {}, "held": {},
+                           "draws": len(runs[reference])}
+    for name, chains in runs.items():
+        row, band = {}, {}
+        for k in COMPARED_KEYS:
+            attr = "settling_bound_s" if k == "settling_time_s" else k
+            sp = spread([getattr(ch[longest].metrics, attr) for ch in chains],
+                        censored=sum(not ch[longest].metrics.settled for ch in chains) if attr != k else 0)
+            row[k], band[k] = sp.median, [sp.low, sp.high]
+        out["longest"][name], out["longest_spread"][name] = row, band
+        if name == reference:
+            continue
+        kt = [kappa_t_bound(b, s) for b, s in zip(runs[reference], chains)]
+        kp = [kappa_p(b, s) for b, s in zip(runs[reference], chains)]
+        st, sp = spread([v for v, _ in kt]), spread(kp)
+        out["kappa"][name] = {"kappa_t": st.median, "kappa_P": sp.median}
+        out["kappa_spread"][name] = {"kappa_t": [st.low, st.high], "kappa_P": [sp.low, sp.high]}
+        out["kappa"][name]["kappa_t_kinds"] = {kind: sum(k == kind for _, k in kt) for kind in ("exact", "lower", "upper", "undefined")}
+        out["held"][name] = {"kappa_t": sum(v > 1.0 and k in ("exact", "lower") for v, k in kt) / len(kt),
+                             "kappa_P": sum(v > 1.0 for v in kp) / len(kp)}
+    return out
+
+
 # --- the sweep -------------------------------------------------------------------------------------
 _PLANS: dict[str, list[Trajectory]] | None = None   # the worker's copy of the sequence's plans
 
@@ -151,30 +167,38 @@ def _friction_cases(grid: dict[str, tuple]) -> list[tuple[float, float]]:
 
 
 def _combo_job(args: tuple) -> list[dict[str, Any]]:
-    """F1 once for (units, estimator, ζ_s, k), then F2–F4 for every friction case that reaches them."""
-    base, frictions, params, longest = args
+    """F1 once for (units, estimator, ζ_s, k), then, per friction case, F4's dead-band bound and
+    F2–F4 over the draws for every case that reaches them."""
+    base, frictions, params, longest, draws = args
     rig = _rig({**base, "coulomb_scale": 1.0, "stiction_ratio": 1.0}, params)
     f1 = fact_f1(rig)
     head = {**base, "worst_radius": f1["worst_radius"]}
     if not f1["pass"]:
         return [{**head, "coulomb_scale": c, "stiction_ratio": s, "fails": "F1"} for c, s in frictions]
+    transitions = [t.transition for t in next(iter(_PLANS.values()))]
     out = []
     for c, s in frictions:
         rec: dict[str, Any] = {**head, "coulomb_scale": c, "stiction_ratio": s}
         r = _rig(rec, params)
-        f23 = fact_f2_f3(r)
-        rec.update(ripple_max_Nm=max([f23["ripple_moving_Nm"]] + f23["ripple_holding_Nm"]),
-                   saturated_samples=f23["saturated_samples"], max_error_m=f23["max_error_m"])
+        bound = deadband_bound(r, transitions)
+        rec["deadband_ratio"] = bound["ratio"]
+        if not bound["pass"]:
+            rec["fails"] = "F4"
+            rec["f4_failure"] = f"dead band {bound['ratio']:.3g} x the band of move {bound['move'] + 1}"
+            out.append(rec)
+            continue
+        f23 = fact_f2_f3(r, draws)
+        rec.update(ripple_max_Nm=f23["ripple_max_Nm"], saturated_samples=f23["saturated_samples"],
+                   max_error_m=f23["max_error_m"])
         if not (f23["f2"] and f23["f3"]):
             rec["fails"] = "F2" if not f23["f2"] else "F3"
             out.append(rec)
             continue
-        f4, tracks = fact_f4(r, _PLANS)
+        f4, runs = fact_f4(r, _PLANS, draws)
         rec.update(worst_end_ratio=f4["worst_end_ratio"], f4_failure=(f4["failures"] or [None])[0])
-        rec["worst_radius"] = f1["worst_radius"]
         rec["fails"] = None if f4["pass"] else "F4"
         if f4["pass"]:
-            rec["comparison"] = comparison(tracks, longest=longest)
+            rec["comparison"] = comparison_draws(runs, longest=longest)
         out.append(rec)
     return out
 
@@ -190,7 +214,8 @@ def _sequence_plans(params: TSAParams, limits: Limits) -> tuple[dict[str, list[T
 
 
 def sweep(grid: dict[str, tuple] | None = None, params: TSAParams | None = None, limits: Limits | None = None,
-          workers: int = 2, progress: Callable[[int, int], None] | None = None) -> dict[str, Any]:
+          workers: int = 2, progress: Callable[[int, int], None] | None = None,
+          draws: Draws | None = None) -> dict[str, Any]:
     """Judge every configuration of ``grid`` on F1–F4 and choose the default.
 
     Parameters
@@ -200,6 +225,7 @@ def sweep(grid: dict[str, tuple] | None = None, params: TSAParams | None = None,
     workers : int — processes (1: in this process)
     progress : callable (done, total), optional — called after every (reading, estimator, ζ_s,
         stiffness) combination
+    draws : Draws, optional — the realizations every simulated fact holds on (default :class:`~.draws.Draws` ())
 
     Returns
     -------
@@ -218,12 +244,13 @@ def sweep(grid: dict[str, tuple] | None = None, params: TSAParams | None = None,
     for name in grid["estimator"]:
         estimator_named(name)
     params, limits = params or TSAParams(), limits or Limits()
+    draws = draws or Draws()
     t0 = time.perf_counter()
     plans, seq, longest = _sequence_plans(params, limits)
     frictions = _friction_cases(grid)
     combos = [dict(zip(("units", "estimator", "damping_ratio", "stiffness_scale"), c))
               for c in itertools.product(grid["units"], grid["estimator"], grid["damping_ratio"], grid["stiffness_scale"])]
-    jobs = [(c, frictions, params, longest) for c in combos]
+    jobs = [(c, frictions, params, longest, draws) for c in combos]
     rows: list[dict[str, Any]] = []
     for done, recs in enumerate(_run(jobs, plans, workers), 1):
         rows += recs
@@ -239,7 +266,9 @@ def sweep(grid: dict[str, tuple] | None = None, params: TSAParams | None = None,
                  "runtime_s": time.perf_counter() - t0, "workers": workers,
                  "grid": {k: list(v) for k, v in grid.items()},
                  "estimators": {n: estimator_named(n).label for n in grid["estimator"]},
-                 "limits": {"ripple_Nm": RIPPLE_LIMIT, "tracking_error_m": TRACKING_LIMIT, "hold_s": DEFAULT_HOLD},
+                 "limits": {"ripple_Nm": RIPPLE_LIMIT, "tracking_error_m": TRACKING_LIMIT, "hold_s": DEFAULT_HOLD,
+                            "radius": RADIUS_LIMIT, "margin": MARGIN},
+                 "draws": dataclasses.asdict(draws),
                  "params_SI": asdict(params), "limits_SI": asdict(limits),
                  "sequence_mm": [[t.start * 1e3, t.goal * 1e3] for t in seq], "longest_index": longest,
                  "planners": list(plans)},
@@ -271,7 +300,7 @@ def _run(jobs: list, plans: dict, workers: int) -> Iterable[list[dict[str, Any]]
 #: enter the linear loop — and F2–F4 per configuration that passed F1.
 _F1_COLUMNS = ("units", "estimator", "damping_ratio", "stiffness_scale", "worst_radius", "f1_pass")
 _COLUMNS = ("units", "estimator", "damping_ratio", "stiffness_scale", "coulomb_scale", "stiction_ratio", "fails",
-            "ripple_max_Nm", "saturated_samples", "max_error_m", "worst_end_ratio", "f4_failure")
+            "deadband_ratio", "ripple_max_Nm", "saturated_samples", "max_error_m", "worst_end_ratio", "f4_failure")
 
 
 def _table(rows: list[dict[str, Any]], columns: Sequence[str]) -> dict[str, Any]:

@@ -39,14 +39,23 @@ from .chains import record_holds
 from .controller import DEFAULT_ESTIMATOR, DEFAULT_UNITS, UNIT_READINGS, Estimator, ReferenceGains, Sensors
 from .estimators import VelocityEstimator
 from .kalman import KalmanEstimator
+from .draws import Draws, track_chains
+from .metrics import friction_deadband, settling_band
 from .plant import (DEFAULT_COULOMB_SCALE, DEFAULT_DAMPING_RATIO, DEFAULT_STICTION_RATIO, DEFAULT_STIFFNESS_SCALE,
-                    REACTIONS, PlantConfig, SimulationError)
-from .simulate import DEFAULT_HOLD, track
+                    REACTIONS, PlantConfig)
+from .result import TrackingResult
+from .simulate import DEFAULT_HOLD
 
-__all__ = ["Rig", "RIPPLE_LIMIT", "TRACKING_LIMIT", "SLOW_PLAN_S", "HOLD_S", "HOLD_TARGETS_MM", "chatter",
-           "slow_plans", "fact_f1", "fact_f2_f3", "fact_f4", "check", "quintic"]
+__all__ = ["Rig", "RIPPLE_LIMIT", "TRACKING_LIMIT", "RADIUS_LIMIT", "MARGIN", "SLOW_PLAN_S", "HOLD_S",
+           "HOLD_TARGETS_MM", "chatter", "slow_plans", "fact_f1", "fact_f2_f3", "deadband_bound", "fact_f4", "check",
+           "quintic"]
 
 RIPPLE_LIMIT = 2e-3       # N·m: RMS sample-to-sample change of the applied torque (F2)
+RADIUS_LIMIT = 0.999      # F1: worst closed-loop |z| over the stroke (a pole there decays within 1 s)
+#: F2–F4 hold on every draw with this fraction of their limit to spare (ripple, tracking error, end
+#: error against the band): the worst of R = 16 draws is about the 94th percentile of a run, and a
+#: fact of the rig must not hinge on the tail beyond it.
+MARGIN = 0.2
 TRACKING_LIMIT = 0.2e-3   # m: max |X − X*| on the slow plan (F3)
 SLOW_PLAN_S = 1.0         # s: the slow 5 → 30 mm plan (≈ 8 t_f*)
 HOLD_S = 0.5              # s: holding after each slow move (F2)
@@ -144,129 +153,164 @@ def slow_plans(params: TSAParams | None = None) -> list[Trajectory]:
 
 
 def fact_f1(rig: Rig, X_grid: Sequence[float] | None = None) -> dict[str, Any]:
-    """F1: worst spectral radius over the stroke (< 1 passes); JSON-ready, SI."""
+    """F1: worst spectral radius over the stroke (≤ :data:`RADIUS_LIMIT` passes); JSON-ready, SI.
+
+    The linear loop is deterministic (no draw changes it); its margin is that a pole at the limit
+    still decays within a record's 1 s hold (1/(1 − 0.999) = 1,000 samples)."""
     from .stability import worst_radius  # python-control only where the linear loop is built
 
     worst, per_point = worst_radius(rig.gains(), rig.plant(), rig.sensors(), X_grid, rig.params)
-    return {"pass": worst < 1.0, "worst_radius": worst, "radius": [float(r) for r in per_point]}
+    return {"pass": worst <= RADIUS_LIMIT, "worst_radius": worst, "margin": RADIUS_LIMIT - worst,
+            "radius": [float(r) for r in per_point]}
 
 
-def fact_f2_f3(rig: Rig, stop_early: bool = True) -> dict[str, Any]:
-    """F2 and F3 from one chained run of :func:`slow_plans` (each followed by :data:`HOLD_S`).
+def _options(rig: Rig, params: TSAParams | None = None) -> dict[str, Any]:
+    o = rig.options(params)
+    return {"gains": o["gains"], "plant": o["plant"], "sensors": o["sensors"]}
 
-    The first move is judged first (F3, F2 moving and holding at 30 mm); with ``stop_early`` the
-    other two moves are not run when it fails. JSON-ready dict, SI: ``f2``, ``f3`` (pass),
-    ``ripple_moving_Nm``, ``ripple_holding_Nm`` (one per hold run), ``saturated_samples``,
-    ``max_error_m``, ``end_error_m`` (one per hold), ``holds_run``.
+
+def fact_f2_f3(rig: Rig, draws: Draws | None = None) -> dict[str, Any]:
+    """F2 and F3 from the chained run of :func:`slow_plans` (each followed by :data:`HOLD_S`), per draw.
+
+    JSON-ready dict, SI: ``f2``, ``f3`` (pass: on every draw, with :data:`MARGIN` of the limit to
+    spare), ``ripple_max_Nm`` and ``max_error_m`` (the worst draw), ``saturated_samples`` (summed
+    over the draws), ``f2_margin``, ``f3_margin`` (1 − worst / limit), ``draws``; per draw
+    ``ripple_Nm`` (the worst window) and ``error_m``; ``end_error_m`` (per hold, the worst draw).
     """
+    dr = draws or Draws()
+    plans = slow_plans(rig.params)
     sat_limit = rig.plant().max_torque
-    out: dict[str, Any] = {"ripple_holding_Nm": [], "end_error_m": [], "saturated_samples": 0}
-    state = command = estimate = None
-    try:
-        for i, plan in enumerate(slow_plans(rig.params)):
-            res = track(plan, hold=HOLD_S, initial_state=state, initial_command=command,
-                        initial_estimate=estimate, **rig.options())
-            state, command, estimate = res.final_state, res.final_command, res.final_estimate
-            moving = res.t < plan.duration
-            if i == 0:
-                sat, ripple = chatter(res.torque[moving], sat_limit)
-                out["saturated_samples"] += sat
-                out["ripple_moving_Nm"] = ripple
-                out["max_error_m"] = float(np.max(np.abs(res.X - res.X_ref)[moving]))
-            sat, ripple = chatter(res.torque[~moving], sat_limit)
-            out["saturated_samples"] += sat
-            out["ripple_holding_Nm"].append(ripple)
-            out["end_error_m"].append(float(abs(res.X[-1] - plan.transition.goal)))
-            if i == 0 and stop_early and not all(_f2_f3_pass(out)):
+    runs = track_chains({"slow": plans}, {"slow": [HOLD_S] * len(plans)}, dr, **_options(rig))["slow"]
+    ripples, errors, ends, saturated, problems = [], [], [[] for _ in plans], 0, []
+    for chain in runs:
+        worst_ripple, err = 0.0, math.inf
+        for i, (plan, res) in enumerate(zip(plans, chain)):
+            if not isinstance(res, TrackingResult):   # the plant left its range: chatter of the worst kind
+                problems.append(str(res))
+                worst_ripple, saturated = math.inf, saturated + 1
                 break
-    except SimulationError as exc:  # the plant left its range on a slow plan: chatter of the worst kind
-        out.update(error=str(exc), ripple_moving_Nm=out.get("ripple_moving_Nm", math.inf),
-                   max_error_m=out.get("max_error_m", math.inf))
-        out["saturated_samples"] = max(out["saturated_samples"], 1)
-    out["holds_run"] = len(out["ripple_holding_Nm"])
-    out["f2"], out["f3"] = _f2_f3_pass(out)
+            moving = res.t < plan.duration
+            windows = [~moving] if i else [moving, ~moving]
+            for win in windows:
+                sat, ripple = chatter(res.torque[win], sat_limit)
+                saturated += sat
+                worst_ripple = max(worst_ripple, ripple)
+            if i == 0:
+                err = float(np.max(np.abs(res.X - res.X_ref)[moving]))
+            ends[i].append(float(abs(res.X[-1] - plan.transition.goal)))
+        ripples.append(worst_ripple)
+        errors.append(err)
+    out: dict[str, Any] = {
+        "draws": dr.count, "ripple_Nm": ripples, "error_m": errors, "saturated_samples": saturated,
+        "ripple_max_Nm": max(ripples), "max_error_m": max(errors),
+        "end_error_m": [max(e) if e else math.inf for e in ends],
+        "f2_margin": 1.0 - max(ripples) / RIPPLE_LIMIT, "f3_margin": 1.0 - max(errors) / TRACKING_LIMIT,
+    }
+    if problems:
+        out["error"] = problems[0]
+    out["f2"] = bool(saturated == 0 and out["f2_margin"] >= MARGIN)
+    out["f3"] = bool(out["f3_margin"] >= MARGIN)
     return out
 
 
-def _f2_f3_pass(rec: dict[str, Any]) -> tuple[bool, bool]:
-    ripples = [rec.get("ripple_moving_Nm", math.inf)] + rec["ripple_holding_Nm"]
-    f2 = rec["saturated_samples"] == 0 and max(ripples) < RIPPLE_LIMIT
-    f3 = rec.get("max_error_m", math.inf) < TRACKING_LIMIT
-    return bool(f2), bool(f3)
+def deadband_bound(rig: Rig, transitions: Sequence[Transition], gains: Any = None) -> dict[str, Any]:
+    """F4's physical necessary condition, before any simulation: at every move's goal the plant's
+    friction dead band (its true break-away friction: Coulomb scale × stiction ratio × the identified
+    levels) fits inside the move's settling band. Where it does not, whether the move settles is
+    decided by where stiction catches the payload — by what no rig controls — so F4 is no property of
+    that rig. Returns ``pass``, ``ratio`` (the largest dead band / band) and ``move`` (its index)."""
+    p = rig.params
+    f = rig.coulomb_scale * rig.stiction_ratio
+    true = dataclasses.replace(p, motor_coulomb=f * p.motor_coulomb, payload_coulomb=f * p.payload_coulomb)
+    law = gains or rig.gains()
+    ratios = [friction_deadband(tr.goal, law, true) / settling_band(tr) for tr in transitions]
+    worst = int(np.argmax(ratios))
+    return {"pass": bool(ratios[worst] <= 1.0), "ratio": float(ratios[worst]), "move": worst}
 
 
-def fact_f4(rig: Rig, plans: dict[str, list[Trajectory | None]], stop_early: bool = True,
+def fact_f4(rig: Rig, plans: dict[str, list[Trajectory | None]], draws: Draws | None = None,
             params: TSAParams | None = None, hold: float = DEFAULT_HOLD) -> tuple[dict[str, Any], dict[str, list]]:
-    """F4: every planner's chained run of the sequence settles at every move.
+    """F4: on every draw, every planner's chained run of the sequence settles at every move and
+    ends within :data:`MARGIN` of its band to spare.
 
     Parameters
     ----------
     rig : Rig
     plans : planner name -> one Trajectory per move of the sequence (None: the planner failed on
         that move, which fails F4 for that planner)
-    stop_early : bool — stop at the first move that does not settle (the verdict is already known)
+    draws : Draws, optional — the realizations (default :class:`~.draws.Draws` ())
     params : TSAParams, optional — the plant's parameters (model error; default the rig's)
     hold : float — time after the slowest plan of each move in every record [s] (record lengths are
         those of the report, :func:`~.chains.record_holds`, so the runs serve its comparison too)
 
     Returns
     -------
-    (record, tracks) — record: ``pass``, ``failures`` (text, one per failing planner: first move
-    that does not settle and by how much), ``worst_end_ratio`` (max over moves and planners of the
-    final |X − X_f| over the band); tracks: planner -> the TrackingResults that were run.
+    (record, tracks) — record: ``pass``, ``failures`` (text, one per failing planner: the first
+    draw and move that does not settle or ends too near its band's edge), ``worst_end_ratio`` (max
+    over draws, moves and planners of the final |X − X_f| over the band), ``margin`` (1 − that),
+    ``unsettled`` (draws × moves that did not settle), ``draws``; tracks: planner -> per draw the
+    TrackingResults (:func:`~.draws.track_chains`).
     """
+    dr = draws or Draws()
     holds = record_holds(plans, hold)
-    failures, tracks, worst = [], {}, 0.0
-    order = sorted(plans, key=lambda n: n != "phase-plane")   # bang-bang first: it fails first, if any
-    for name in order:
-        runs: list = []
-        tracks[name] = runs
-        state = command = estimate = None
-        for i, traj in enumerate(plans[name]):
-            if traj is None:
-                failures.append(f"{name} move {i + 1}: no plan")
-                break
-            try:
-                res = track(traj, hold=holds[name][i], initial_state=state, initial_command=command,
-                            initial_estimate=estimate, **rig.options(params))
-            except SimulationError as exc:
-                failures.append(f"{name} move {i + 1}: the plant left its range ({exc})")
-                break
-            runs.append(res)
-            state, command, estimate = res.final_state, res.final_command, res.final_estimate
-            m = res.metrics
-            worst = max(worst, abs(res.X[-1] - traj.transition.goal) / m.band_m)
-            if not m.settled:
-                failures.append(f"{name} move {i + 1} ({traj.transition.start * 1e3:g}→{traj.transition.goal * 1e3:g} mm): "
-                                f"not settled, end error {abs(res.X[-1] - traj.transition.goal) * 1e3:.3g} mm, "
-                                f"band {m.band_m * 1e3:.3g} mm")
-                break
-        if failures and stop_early:
-            break
-    return {"pass": not failures, "failures": failures, "worst_end_ratio": float(worst)}, tracks
+    runs = track_chains(plans, holds, dr, **_options(rig, params))
+    failures, worst, unsettled = [], 0.0, 0
+    for name in sorted(plans, key=lambda n: n != "phase-plane"):   # bang-bang first
+        first = None
+        for d, chain in enumerate(runs[name]):
+            for i, (traj, res) in enumerate(zip(plans[name], chain)):
+                if traj is None:
+                    first = first or f"{name} move {i + 1}: no plan"
+                    continue
+                if not isinstance(res, TrackingResult):
+                    first = first or f"{name} draw {d} move {i + 1}: {res or 'not run (the plant left its range before)'}"
+                    break
+                m = res.metrics
+                ratio = abs(res.X[-1] - traj.transition.goal) / m.band_m
+                worst = max(worst, ratio)
+                if not m.settled or ratio > 1.0 - MARGIN:
+                    unsettled += not m.settled
+                    first = first or (f"{name} draw {d} move {i + 1} ({traj.transition.start * 1e3:g}→"
+                                      f"{traj.transition.goal * 1e3:g} mm): {'not settled' if not m.settled else 'settled'}, "
+                                      f"end error {abs(res.X[-1] - traj.transition.goal) * 1e3:.3g} mm, band {m.band_m * 1e3:.3g} mm")
+        if first:
+            failures.append(first)
+    return ({"pass": not failures, "failures": failures, "worst_end_ratio": float(worst), "margin": 1.0 - float(worst),
+             "unsettled": unsettled, "draws": dr.count}, runs)
 
 
-def check(rig: Rig, plans: dict[str, list[Trajectory | None]] | None = None, stop_early: bool = True) -> dict[str, Any]:
-    """F1–F4 of one configuration, in order, stopping at the first fact that fails.
+def check(rig: Rig, plans: dict[str, list[Trajectory | None]] | None = None, draws: Draws | None = None,
+          transitions: Sequence[Transition] | None = None) -> dict[str, Any]:
+    """F1–F4 of one configuration over the draws, in order, stopping at the first fact that fails.
 
-    ``plans`` are the registered planners' plans of the reference sequence (needed for F4; without
-    them F4 is not evaluated). Returns a JSON-ready dict: the rig (:meth:`Rig.as_dict`), ``f1`` …
-    ``f4`` (each fact's record, absent where not reached), ``admissible`` (all four hold) and
-    ``fails`` (the first fact that failed, or None).
+    F4's dead-band bound (:func:`deadband_bound`, no simulation) is judged right after F1, before
+    the simulated facts. ``plans`` are the registered planners' plans of the reference sequence
+    (needed for F4; without them F4 is not evaluated); ``transitions`` the sequence's moves (default:
+    those of ``plans``). Returns a JSON-ready dict: the rig (:meth:`Rig.as_dict`), ``f1``,
+    ``f4_bound``, ``f2_f3``, ``f4`` (each fact's record, absent where not reached), ``admissible``
+    and ``fails`` (the first fact that failed, or None).
     """
     out: dict[str, Any] = {"rig": rig.as_dict(), "fails": None, "admissible": False}
     out["f1"] = fact_f1(rig)
     if not out["f1"]["pass"]:
         out["fails"] = "F1"
         return out
-    out["f2_f3"] = fact_f2_f3(rig, stop_early)
+    if transitions is None and plans:
+        first = next(iter(plans.values()))
+        transitions = [t.transition for t in first if t is not None]
+    if transitions:
+        out["f4_bound"] = deadband_bound(rig, transitions)
+        if not out["f4_bound"]["pass"]:
+            out["fails"] = "F4"
+            return out
+    out["f2_f3"] = fact_f2_f3(rig, draws)
     for fact in ("f2", "f3"):
         if not out["f2_f3"][fact]:
             out["fails"] = fact.upper()
             return out
     if plans is None:
         return out
-    out["f4"], _ = fact_f4(rig, plans, stop_early)
+    out["f4"], _ = fact_f4(rig, plans, draws)
     if not out["f4"]["pass"]:
         out["fails"] = "F4"
         return out

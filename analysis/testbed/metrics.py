@@ -6,9 +6,12 @@ true payload contraction X(t) at the 1 kHz samples:
 - ``planned_tf_s`` — calculated t_f: the plan's duration.
 - ``settling_time_s`` — actual t_f: the first sample time after which |X − X_f| stays within the
   band until the end of the record, measured from the start of the move (t = 0). Band: ``band`` if
-  given, else max(:data:`BAND_FRACTION` · |Δ|, :data:`BAND_FLOOR`) — 2 % of the step with a floor of
-  two counts of the 18 µm linear encoder (the smallest band the rig could resolve). NaN with
-  ``settled = False`` if X is outside the band at the end of the record.
+  given, else :func:`settling_band` — 2 % of the step, but not below two counts of the 18 µm linear
+  encoder (the smallest band the rig could resolve) nor below the reference loop's friction dead
+  band at the goal (the band inside which the identified stiction can hold the payload against the
+  E17 feedback: where it stops in there is decided by no planner and by no rig, docs/testbed.md §4). NaN with
+  ``settled = False`` if X is outside the band at the end of the record; ``settling_bound_s`` is
+  then the record's length (the settling time is at least that: a censored value).
 - ``overshoot_pct`` — 100 · max(0, max over the record of (X − X_f) sgn Δ) / |Δ|.
 - ``tension_min_N`` / ``tension_max_N`` — extremes of the plant's string tension at integrator
   resolution over the record.
@@ -21,7 +24,9 @@ true payload contraction X(t) at the 1 kHz samples:
 - ``max_tracking_error_m`` — max |X − X*| over the record.
 
 Over a sequence of (bang-bang, smooth) pairs: κ_t = mean(t_settle,b / t_settle,s) (E18) and
-κ_P = Σ∫|τ_b θ̇_b| dt / Σ∫|τ_s θ̇_s| dt (E19).
+κ_P = Σ∫|τ_b θ̇_b| dt / Σ∫|τ_s θ̇_s| dt (E19). With censored settling times κ_t is a bound
+(:func:`kappa_t_bound`): a lower bound where only bang-bang moves did not settle, an upper one
+where only smooth moves did not, undefined where both.
 """
 from __future__ import annotations
 
@@ -31,14 +36,18 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from tsa_topp import InvalidParameterError
+from tsa_topp import InvalidParameterError, TSAParams, model
 
 from .result import TrackingResult
 
-__all__ = ["TrackingMetrics", "tracking_metrics", "kappa_t", "kappa_p", "BAND_FRACTION", "BAND_FLOOR", "json_ready"]
+__all__ = ["TrackingMetrics", "tracking_metrics", "kappa_t", "kappa_t_bound", "kappa_p", "BAND_FRACTION", "BAND_FLOOR",
+           "BAND_READING", "json_ready", "friction_deadband", "settling_band"]
 
 BAND_FRACTION = 0.02   # of the step |Δ|
 BAND_FLOOR = 36e-6     # m: two counts of the 18 µm linear encoder
+#: The gain reading whose friction dead band floors the settling band: the consistent reading of
+#: docs/model.md §5.1 (X in mm, torque in mN·m, J in mm/rad), whatever reading a rig is judged with.
+BAND_READING = "mm-mNm"
 
 
 @dataclass(frozen=True)
@@ -60,10 +69,46 @@ class TrackingMetrics:
     max_tracking_error_m: float
     record_s: float
 
+    @property
+    def settling_bound_s(self) -> float:
+        """The settling time, or the record's length where the move did not settle (censored: the
+        settling time is at least that) [s]."""
+        return self.settling_time_s if self.settled else self.record_s
+
     def as_dict(self) -> dict:
         """JSON-ready dict; non-finite numbers become None."""
         return {k: (None if isinstance(v, float) and not math.isfinite(v) else v)
                 for k, v in asdict(self).items()}
+
+
+def friction_deadband(X: float, gains=None, params: TSAParams | None = None) -> float:
+    """Half-width of the band around the target in which stiction can hold the payload [m].
+
+    At rest with rigid kinematics (θ̃ = X̃ / J) the feedback torque is (k_θ / J + k_X) X̃; the
+    motor and payload can both stay stuck while it is below the break-away torque τ_c + J F_c
+    (payload friction referred to the motor). Feedforward and gravity balance at the target.
+
+    Parameters
+    ----------
+    X : float — contraction [m]; gains : callable X -> SI gains (default the reference E17 gains);
+    params : TSAParams — whose Coulomb levels (default the identified ones)
+    """
+    p = params or TSAParams()
+    if gains is None:
+        from .controller import ReferenceGains
+        gains = ReferenceGains(units=BAND_READING, params=p)
+    k = gains(X)
+    J = float(model.jacobian(p, X))
+    return (p.motor_coulomb + J * p.payload_coulomb) / (k[0] / J + k[2])
+
+
+def settling_band(transition) -> float:
+    """The settling band of a move [m]: max(2 % of the step, two linear-encoder counts, the
+    friction dead band at the goal of the reference E17 gains read consistently (:data:`BAND_READING`)
+    with the identified friction of ``transition.params``). A function of the move alone: the same
+    band for every planner, controller and rig judged on it."""
+    step = abs(transition.delta)
+    return max(BAND_FRACTION * step, BAND_FLOOR, friction_deadband(transition.goal, None, transition.params))
 
 
 def settling_time(t: np.ndarray, X: np.ndarray, goal: float, band: float) -> float:
@@ -80,7 +125,7 @@ def tracking_metrics(res: "TrackingResult", band: float | None = None) -> Tracki
     tr = res.trajectory.transition
     step = abs(tr.delta)
     if band is None:
-        band = max(BAND_FRACTION * step, BAND_FLOOR)
+        band = res.settling_band if res.settling_band is not None else max(BAND_FRACTION * step, BAND_FLOOR)
     if not band > 0:
         raise InvalidParameterError(f"settling band = {band} m must be > 0")
     ts = settling_time(res.t, res.X, tr.goal, band)
@@ -120,6 +165,19 @@ def kappa_t(bang: Sequence["TrackingResult"], smooth: Sequence["TrackingResult"]
     r = [b.metrics.settling_time_s / s.metrics.settling_time_s for b, s in zip(bang, smooth)
          if not settled_only or (b.metrics.settled and s.metrics.settled)]
     return float(np.mean(r)) if r else math.nan
+
+
+def kappa_t_bound(bang: Sequence["TrackingResult"], smooth: Sequence["TrackingResult"]) -> tuple[float, str]:
+    """E18 with censored settling times: (value, kind), kind "exact" where every move settled,
+    "lower" where only bang-bang moves did not (their settling time is at least the record),
+    "upper" where only smooth moves did not, and (NaN, "undefined") where both."""
+    _pairs(bang, smooth)
+    cb = any(not b.metrics.settled for b in bang)
+    cs = any(not s.metrics.settled for s in smooth)
+    if cb and cs:
+        return math.nan, "undefined"
+    r = [b.metrics.settling_bound_s / s.metrics.settling_bound_s for b, s in zip(bang, smooth)]
+    return float(np.mean(r)), ("lower" if cb else "upper" if cs else "exact")
 
 
 def kappa_p(bang: Sequence["TrackingResult"], smooth: Sequence["TrackingResult"]) -> float:

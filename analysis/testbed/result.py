@@ -72,6 +72,7 @@ class TrackingResult:
     final_state: PlantState | None = field(default=None, repr=False)
     final_command: float = math.nan
     final_estimate: Any = field(default=None, repr=False)
+    settling_band: float | None = None
 
     @property
     def power(self) -> np.ndarray:

@@ -26,7 +26,7 @@ from tsa_topp.checks import require_number
 
 from . import loop, physics
 from .controller import CONTROL_PERIOD, UNIT_READINGS, ReferenceGains, ScheduledGains, Sensors
-from .metrics import tracking_metrics
+from .metrics import settling_band, tracking_metrics
 from .plant import Plant, PlantConfig, PlantState, SimulationError
 from .result import TrackingResult
 
@@ -102,7 +102,8 @@ def track_lanes(lanes: Sequence[Lane], gains: ReferenceGains | ScheduledGains | 
     law = gains or ReferenceGains(params=lanes[0].trajectory.transition.params)
     gain_kind, gc, gxs, gK = _gain_tables(law)
     label = getattr(law, "label", None) or repr(law)
-    prepared = [_prepare(ln, period, feedforward, preview, rest_friction) for ln in lanes]
+    memo: dict[tuple, Any] = {}   # lanes of one plan share its evaluation
+    prepared = [_prepare(ln, period, feedforward, preview, rest_friction, memo) for ln in lanes]
     kinds = {p["run"].kind for p in prepared}
     if len(kinds) != 1:
         raise InvalidParameterError("lanes of one batch must share the estimator")
@@ -150,7 +151,7 @@ def track_lanes(lanes: Sequence[Lane], gains: ReferenceGains | ScheduledGains | 
                 out[i] = SimulationError(f"the simulated plant stopped: {loop.STATUS[int(status[j])]}")
                 continue
             p["run"].state[:] = est[j]
-            out[i] = _result(ln, p, rows[j], state[j], float(cmd[j]), label, wall, band)
+            out[i] = _result(ln, p, rows[j], state[j], float(cmd[j]), law, label, wall, band)
     return out  # type: ignore[return-value]
 
 
@@ -162,20 +163,25 @@ def _same_tables(a: Any, b: Any) -> bool:
     return all(np.array_equal(x, y) for x, y in zip(a.tables, b.tables))
 
 
-def _prepare(ln: Lane, period: float, feedforward: bool, preview: int, rest_friction: bool) -> dict[str, Any]:
+def _prepare(ln: Lane, period: float, feedforward: bool, preview: int, rest_friction: bool,
+             memo: dict[tuple, Any]) -> dict[str, Any]:
     """The arrays of one lane: record length, reference, feedforward, noise, start and estimator."""
     trajectory, sens = ln.trajectory, ln.sensors
     tr = trajectory.transition
     n = int(math.ceil((trajectory.duration + ln.hold) / period - 1e-9)) + 1
-    t = np.arange(n) * period
-    ref = trajectory.evaluate(t + preview * period)
-    rest = trajectory.evaluate(np.array([-period]))
-    ff = ref.torque.copy() if feedforward else np.zeros(n)
-    ff_prev = float(rest.torque[0]) if feedforward else 0.0
-    if feedforward and not rest_friction:   # E7 on a reference at rest: sgn(θ̇*) = 0, no friction term
-        ff[t + preview * period >= trajectory.duration] = float(model.motor_torque(tr.params, tr.goal, 0.0, 0.0, 0.0))
-        ff_prev = float(model.motor_torque(tr.params, tr.start, 0.0, 0.0, 0.0))
-    ff *= ln.feedforward_factor
+    key = (id(trajectory), n)
+    if key not in memo:
+        t = np.arange(n) * period
+        ref = trajectory.evaluate(t + preview * period)
+        rest = trajectory.evaluate(np.array([-period]))
+        ff = ref.torque.copy() if feedforward else np.zeros(n)
+        ff_prev = float(rest.torque[0]) if feedforward else 0.0
+        if feedforward and not rest_friction:   # E7 on a reference at rest: sgn(θ̇*) = 0, no friction term
+            ff[t + preview * period >= trajectory.duration] = float(model.motor_torque(tr.params, tr.goal, 0.0, 0.0, 0.0))
+            ff_prev = float(model.motor_torque(tr.params, tr.start, 0.0, 0.0, 0.0))
+        memo[key] = (t, ref, rest, ff, ff_prev, trajectory)   # the trajectory kept alive: its id stays its own
+    t, ref, rest, ff, ff_prev, _ = memo[key]
+    ff = ff * ln.feedforward_factor
     ff_prev *= ln.feedforward_factor
     rng = ln.rng if ln.rng is not None else np.random.default_rng(sens.seed)
     nth = rng.normal(0.0, sens.noise_theta, n) if sens.noise_theta > 0 else np.zeros(n)
@@ -192,8 +198,8 @@ def _prepare(ln: Lane, period: float, feedforward: bool, preview: int, rest_fric
                 noise=np.ascontiguousarray(np.stack([nth, nx])), state=s, run=run, steps=sens.steps)
 
 
-def _result(ln: Lane, p: dict[str, Any], rows: np.ndarray, state: np.ndarray, command: float, label: str,
-            wall: float, band: float | None) -> TrackingResult:
+def _result(ln: Lane, p: dict[str, Any], rows: np.ndarray, state: np.ndarray, command: float, law: Any,
+            label: str, wall: float, band: float | None) -> TrackingResult:
     c, ref, R = rows.T, p["ref"], loop.ROW
     res = TrackingResult(
         t=p["t"], X=c[R["X"]], V=c[R["V"]], theta=c[R["theta"]], omega=c[R["omega"]], X_meas=c[R["X_meas"]],
@@ -206,6 +212,7 @@ def _result(ln: Lane, p: dict[str, Any], rows: np.ndarray, state: np.ndarray, co
     res.final_state = PlantState(*(float(v) for v in state))
     res.final_command = command
     res.final_estimate = p["run"]
+    res.settling_band = settling_band(ln.trajectory.transition)
     res.metrics = tracking_metrics(res, band=band)
     return res
 

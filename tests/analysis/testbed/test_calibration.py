@@ -13,7 +13,8 @@ import pytest
 from tsa_topp import TSAParams, Transition, plan_phase_plane
 from tsa_topp.analysis import registry
 from tsa_topp.analysis.testbed import calibration
-from tsa_topp.analysis.testbed.calibration import choose_default, friction_deadband
+from tsa_topp.analysis.testbed.calibration import choose_default
+from tsa_topp.analysis.testbed.metrics import friction_deadband
 from tsa_topp.analysis.testbed.controller import ReferenceGains
 from tsa_topp.analysis.testbed.estimators import VelocityEstimator
 from tsa_topp.analysis.testbed.facts import (RIPPLE_LIMIT, TRACKING_LIMIT, Rig, chatter, check, fact_f1, fact_f2_f3,
