@@ -96,6 +96,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(parser=p)
     testbed.add_stability_arguments(sub.add_parser("stability", help="linearized stability of the "
                                                      "tracking loop over the stroke"))
+    testbed.add_facts_arguments(sub.add_parser("facts", help="judge one configuration of the rig on the rig facts "
+                                               "F1-F4 over its draws; exit 0 exactly when it is admissible"))
     add_calibrate_arguments(sub.add_parser("calibrate", help="judge the rig's unknowns on the rig facts "
                                              "F1-F4, write the admissible set and the default (tens of minutes)"))
     p = sub.add_parser("export-c", help="write the online planner of a device as C99 (tables, no malloc, math.h "
@@ -115,7 +117,7 @@ FLAG_NAMES = {"AtlasSpec.positions": "--atlas-positions", "AtlasSpec.strokes": "
               "cutoff_hz": "--velocity-cutoff", "samples": "--velocity-samples",
               "KalmanEstimator.disturbance_noise": "--kalman-noise",
               "PlantConfig.stiffness_scale": "--stiffness-scale", "PlantConfig.coulomb_scale": "--coulomb-scale",
-              "PlantConfig.stiction_ratio": "--stiction-ratio"}
+              "PlantConfig.stiction_ratio": "--stiction-ratio", "realizations": "--realizations", "seed": "--seed"}
 
 
 def _percent(text: str) -> float:
@@ -265,12 +267,17 @@ def _cmd_track(args: argparse.Namespace) -> int:
     return testbed.run_track(args, transition_from_args, method_options, plan_record)
 
 
+def _cmd_facts(args: argparse.Namespace) -> int:
+    require_extra("control", "testbed", "tsa-topp facts")
+    return testbed.run_facts(args)
+
+
 def _cmd_stability(args: argparse.Namespace) -> int:
     require_extra("control", "testbed", "tsa-topp stability")
     return testbed.run_stability(args)
 
 
-_COMMANDS = {"plan": _cmd_plan, "report": _cmd_report, "track": _cmd_track, "stability": _cmd_stability,
+_COMMANDS = {"plan": _cmd_plan, "report": _cmd_report, "track": _cmd_track, "stability": _cmd_stability, "facts": _cmd_facts,
              "calibrate": run_calibrate, "export-c": lambda args: run_export(args, device_from_args, check_budget_flag)}
 
 

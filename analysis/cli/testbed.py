@@ -13,7 +13,8 @@ import json
 import math
 from typing import Any
 
-__all__ = ["add_track_arguments", "run_track", "run_pair_track", "add_stability_arguments", "run_stability"]
+__all__ = ["add_track_arguments", "run_track", "run_pair_track", "add_stability_arguments", "run_stability",
+           "add_facts_arguments", "run_facts"]
 
 
 ESTIMATOR_CHOICES = ("kalman", "difference", "average", "lowpass1", "lowpass2", "alpha-beta")
@@ -50,12 +51,40 @@ def _add_loop_args(p: argparse.ArgumentParser) -> None:
                    help="reaction torque of the string: from the plant's potential (default) or E7's (ablation)")
 
 
+def _add_draw_args(p: argparse.ArgumentParser) -> None:
+    from ..testbed.draws import DEFAULT_DRAWS
+
+    p.add_argument("--realizations", type=int, default=DEFAULT_DRAWS, metavar="N",
+                   help=f"draws of sensor noise, start offset and last-bit jitter (default {DEFAULT_DRAWS}; "
+                        "docs/testbed.md §4.1): every tracked number is the median over them, with its p5-p95 spread")
+    p.add_argument("--seed", type=int, default=0, metavar="S", help="seed of the draws (default 0)")
+
+
+def _draws(args: argparse.Namespace):
+    from tsa_topp.checks import require_int
+
+    from ..testbed.draws import Draws
+
+    require_int("--realizations", args.realizations, 1)
+    require_int("--seed", args.seed, 0)
+    return Draws(args.realizations, args.seed)
+
+
 def add_track_arguments(p: argparse.ArgumentParser, add_problem_args) -> None:
     """Options of ``track``: the problem options of ``plan`` plus the loop's."""
     add_problem_args(p)
     _add_loop_args(p)
+    _add_draw_args(p)
     p.add_argument("--hold", type=float, default=None, metavar="S",
                    help="time simulated after the plan ends [s] (default 1.0)")
+
+
+def add_facts_arguments(p: argparse.ArgumentParser) -> None:
+    """Options of ``facts``: the rig (the loop's options) and the draws."""
+    _add_loop_args(p)
+    _add_draw_args(p)
+    p.add_argument("--params", metavar="FILE.toml", help="TSA parameters (and optional [limits]) file")
+    p.add_argument("--json", action="store_true", help="print one JSON object instead of the verdicts")
 
 
 def add_stability_arguments(p: argparse.ArgumentParser) -> None:
@@ -111,32 +140,125 @@ def run_track(args: argparse.Namespace, transition_from_args, method_options, pl
     from tsa_topp import verify
 
     from .. import registry
-    from ..testbed.simulate import DEFAULT_HOLD, track
+    from ..testbed.draws import spread, track_draws
+    from ..testbed.simulate import DEFAULT_HOLD
 
     tr = transition_from_args(args)
+    draws = _draws(args)
     traj = registry.plan(tr, args.method, **method_options(args))
     report = verify(traj)
     cfg, sensors, gains, rig = _loop(args, tr.params)
-    res = track(traj, gains=gains, plant=cfg, sensors=sensors,
-                hold=DEFAULT_HOLD if args.hold is None else args.hold)
+    runs = track_draws(traj, draws, gains=gains, plant=cfg, sensors=sensors,
+                       hold=DEFAULT_HOLD if args.hold is None else args.hold)
     rec = plan_record(traj, report)
-    rec.update({k: _finite(v) for k, v in res.metrics.as_dict().items()})
+    metrics = [r.metrics.as_dict() for r in runs]
+    spreads: dict[str, list] = {}
+    for key, value in metrics[0].items():
+        if isinstance(value, bool) or not isinstance(value, (int, float)) and value is not None:
+            continue
+        if key == "settling_time_s":    # censored at the record where a draw did not settle
+            sp = spread([r.metrics.settling_bound_s for r in runs], censored=sum(not r.metrics.settled for r in runs))
+        else:
+            sp = spread([m[key] if m[key] is not None else float("nan") for m in metrics])
+        rec[key] = _finite(sp.median)
+        spreads[key] = [_finite(sp.low), _finite(sp.high)]
+    rec["settled"] = all(r.metrics.settled for r in runs)
+    rec["settled_draws"] = sum(r.metrics.settled for r in runs)
+    rec.update(realizations=draws.count, seed=draws.seed, spread=spreads)
     rec.update(gains=args.gains, estimator=sensors.estimator.label, rig=rig.as_dict(),
                units=args.units, damping_ratio=cfg.damping_ratio,
-               sim_wall_time_s=res.wall_time_s, slack_intervals_s=res.slack_intervals())
+               sim_wall_time_s=sum(r.wall_time_s for r in runs), slack_intervals_s=runs[0].slack_intervals())
     if args.json:
         print(json.dumps(rec, indent=2))
         return 0
-    m = res.metrics
-    ts = f"{m.settling_time_s * 1e3:.1f} ms" if m.settled else "not settled"
+
+    def show(key: str, scale: float, fmt: str) -> str:
+        lo, hi = spreads[key]
+        if rec[key] is None:
+            return "n/a"
+        return f"{rec[key] * scale:{fmt}} [{(lo or 0) * scale:{fmt}}-{(hi or 0) * scale:{fmt}}]"
+
+    ts = show("settling_time_s", 1e3, ".1f") + " ms"
+    if rec["settled_draws"] < draws.count:
+        ts += f" ({draws.count - rec['settled_draws']} of {draws.count} draws not settled: at least the record)"
     print(f"{rec['method']} tracked ({args.gains} gains, 1 kHz, {rec['estimator']}): "
-          f"{rec['from_mm']:g} mm -> {rec['to_mm']:g} mm")
-    print(f"  t_f calc   = {m.planned_tf_s * 1e3:.1f} ms   t_f actual = {ts} (band {m.band_m * 1e3:.3g} mm)")
-    print(f"  overshoot  = {m.overshoot_pct:.2f} %   max |X - X*| = {m.max_tracking_error_m * 1e3:.2f} mm")
-    print(f"  tension    = [{m.tension_min_N:.2f}, {m.tension_max_N:.2f}] N   slack {m.slack_time_s * 1e3:.1f} ms")
-    print(f"  torque     = [{m.torque_min_Nm * 1e3:.1f}, {m.torque_max_Nm * 1e3:.1f}] mN·m   "
-          f"RMS power {m.rms_power_W:.3f} W   ∫|τθ̇| {m.energy_J:.3f} J")
+          f"{rec['from_mm']:g} mm -> {rec['to_mm']:g} mm; median [p5-p95] over {draws.count} draws (seed {draws.seed})")
+    print(f"  t_f calc   = {rec['planned_tf_s'] * 1e3:.1f} ms   t_f actual = {ts} (band {rec['band_m'] * 1e3:.3g} mm)")
+    print(f"  overshoot  = {show('overshoot_pct', 1.0, '.2f')} %   max |X - X*| = {show('max_tracking_error_m', 1e3, '.2f')} mm")
+    print(f"  tension    = min {show('tension_min_N', 1.0, '.2f')} N, max {show('tension_max_N', 1.0, '.2f')} N   "
+          f"slack {show('slack_time_s', 1e3, '.1f')} ms")
+    print(f"  torque     = min {show('torque_min_Nm', 1e3, '.1f')}, max {show('torque_max_Nm', 1e3, '.1f')} mN·m   "
+          f"RMS power {show('rms_power_W', 1.0, '.3f')} W   ∫|τθ̇| {show('energy_J', 1.0, '.3f')} J")
     return 0
+
+
+def run_facts(args: argparse.Namespace) -> int:
+    """F1–F4 of a configuration over its draws; exit 0 exactly when it is admissible, 3 when not."""
+    from tsa_topp import Limits, TSAParams, load_toml
+
+    from ..testbed import calibration, facts
+
+    params, limits = (load_toml(args.params) if args.params else (TSAParams(), None))
+    draws = _draws(args)
+    _, _, _, rig = _loop(args, params)
+    plans, seq, _ = calibration.sequence_plans(params, limits or Limits())
+    runs: dict[str, Any] = {}
+    rec = facts.check(rig, plans, draws, seq, runs)
+    verdicts = _fact_verdicts(rec)
+    out = {"admissible": rec["admissible"], "fails": rec["fails"], "realizations": draws.count, "seed": draws.seed,
+           "rig": rec["rig"], "facts": verdicts, "required_margin": {"F1": facts.RADIUS_LIMIT, "F2-F4": facts.MARGIN},
+           "records": rec}
+    if rec["admissible"]:   # the headline of the comparison on this rig, from F4's runs
+        from ..report.sequence import longest_index
+
+        comp = calibration.comparison_draws(runs["f4"], longest=longest_index(seq))
+        out["headline"] = {name: {key: {"median": k[key], "interval": comp["kappa_spread"][name][key],
+                                        "held_fraction": comp["held"][name][key]} for key in ("kappa_t", "kappa_P")}
+                           for name, k in comp["kappa"].items()}
+    if args.json:
+        from ..testbed.metrics import json_ready
+
+        print(json.dumps(json_ready(out), indent=2))
+    else:
+        print(f"rig facts of {', '.join(f'{k}={v}' for k, v in rec['rig'].items())} over {draws.count} draws "
+              f"(seed {draws.seed}):")
+        for name, v in verdicts.items():
+            state = "not judged (an earlier fact fails)" if v["pass"] is None else ("holds" if v["pass"] else "FAILS")
+            print(f"  {name:<8} {state:<10} {v['text']}")
+        print("admissible" if rec["admissible"] else f"not admissible: {rec['fails']} fails")
+        for name, h in out.get("headline", {}).items():
+            print(f"  against phase-plane, {name}: κ_t {h['kappa_t']['median']:.3f} "
+                  f"[{h['kappa_t']['interval'][0]:.3f}-{h['kappa_t']['interval'][1]:.3f}], κ_P {h['kappa_P']['median']:.3f} "
+                  f"[{h['kappa_P']['interval'][0]:.3f}-{h['kappa_P']['interval'][1]:.3f}] (median [p5-p95] over the draws)")
+    return 0 if rec["admissible"] else 3
+
+
+def _fact_verdicts(rec: dict[str, Any]) -> dict[str, dict[str, Any]]:
+    """Per fact: pass (None where not reached), margin (room left: F1 in |z| to its limit, F2–F4 as a
+    fraction of the limit) and one line of text."""
+    from ..testbed.facts import MARGIN, RADIUS_LIMIT
+
+    out: dict[str, dict[str, Any]] = {}
+    f1 = rec["f1"]
+    out["F1"] = {"pass": f1["pass"], "margin": f1["margin"],
+                 "text": f"worst closed-loop |z| {f1['worst_radius']:.5f} (limit {RADIUS_LIMIT})"}
+    b = rec.get("f4_bound")
+    out["F4-bound"] = {"pass": None if b is None else b["pass"], "margin": None if b is None else 1.0 - b["ratio"],
+                       "text": "" if b is None else f"largest friction dead band {b['ratio']:.3f} x its move's settling band "
+                                                     f"(move {b['move'] + 1}; must be <= 1)"}
+    f = rec.get("f2_f3")
+    out["F2"] = {"pass": None if f is None else f["f2"], "margin": None if f is None else f["f2_margin"],
+                 "text": "" if f is None else f"worst torque ripple {f['ripple_max_Nm'] * 1e3:.3f} mN·m of 2 mN·m, "
+                                              f"{f['saturated_samples']} saturated samples (room required {MARGIN:.0%})"}
+    out["F3"] = {"pass": None if f is None else f["f3"], "margin": None if f is None else f["f3_margin"],
+                 "text": "" if f is None else f"worst slow-plan error {f['max_error_m'] * 1e3:.4f} mm of 0.2 mm "
+                                              f"(room required {MARGIN:.0%})"}
+    f4 = rec.get("f4")
+    out["F4"] = {"pass": None if f4 is None else f4["pass"], "margin": None if f4 is None else f4["margin"],
+                 "text": "" if f4 is None else (f"worst end error {f4['worst_end_ratio']:.3f} of the band, "
+                                                f"{f4['unsettled']} unsettled (room required {MARGIN:.0%})"
+                                                + (f"; first: {f4['failures'][0]}" if f4["failures"] else ""))}
+    return out
 
 
 def run_pair_track(args: argparse.Namespace, options: dict[str, Any]) -> int:

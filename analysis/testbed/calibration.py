@@ -45,7 +45,7 @@ from .metrics import json_ready, kappa_p, kappa_t
 from .simulate import DEFAULT_HOLD
 
 __all__ = ["GRID", "ESTIMATORS", "DATA_FILE", "estimator_named", "sweep",
-           "choose_default", "comparison", "comparison_draws", "load", "write", "configuration_rows", "markdown_tables", "RULE",
+           "choose_default", "comparison", "comparison_draws", "sequence_plans", "load", "write", "configuration_rows", "markdown_tables", "RULE", "STAGES",
            "COMPARED_KEYS"]
 
 #: Where ``tsa-topp calibrate`` stores its result (package data, read by the report; gzip-compressed
@@ -203,7 +203,7 @@ def _combo_job(args: tuple) -> list[dict[str, Any]]:
     return out
 
 
-def _sequence_plans(params: TSAParams, limits: Limits) -> tuple[dict[str, list[Trajectory]], list, int]:
+def sequence_plans(params: TSAParams, limits: Limits) -> tuple[dict[str, list[Trajectory]], list, int]:
     """Every registered planner's plans of the reference sequence (F4 needs all of them)."""
     from .. import registry
     from ..report.sequence import longest_index, reference_sequence
@@ -246,7 +246,7 @@ def sweep(grid: dict[str, tuple] | None = None, params: TSAParams | None = None,
     params, limits = params or TSAParams(), limits or Limits()
     draws = draws or Draws()
     t0 = time.perf_counter()
-    plans, seq, longest = _sequence_plans(params, limits)
+    plans, seq, longest = sequence_plans(params, limits)
     frictions = _friction_cases(grid)
     combos = [dict(zip(("units", "estimator", "damping_ratio", "stiffness_scale"), c))
               for c in itertools.product(grid["units"], grid["estimator"], grid["damping_ratio"], grid["stiffness_scale"])]
@@ -374,12 +374,25 @@ def configuration_rows(result: dict[str, Any]) -> list[dict[str, Any]]:
 
 
 # --- the tables of docs/testbed.md §6 --------------------------------------------------------------
+#: The steps of :func:`~.facts.check` in the order they are judged (a row fails at one of them).
+STAGES = ("F1", "F4 dead band", "F2", "F3", "F4")
+
+
+def _stage(r: dict[str, Any]) -> int:
+    """Index in :data:`STAGES` of the step a configuration failed at (len(STAGES) if admissible)."""
+    if r["fails"] is None:
+        return len(STAGES)
+    if r["fails"] == "F4" and (r.get("deadband_ratio") or 0.0) > 1.0:
+        return 1
+    return {"F1": 0, "F2": 2, "F3": 3, "F4": 4}[r["fails"]]
+
+
 def _cell(recs: list[dict[str, Any]]) -> str:
-    """A cell over friction cases: 'A n/m' when n of m are admissible, else the fact most of them fail first."""
+    """A cell over friction cases: 'A n/m' when n of m are admissible, else the step most of them fail at."""
     n = sum(r["fails"] is None for r in recs)
     if n:
         return f"**A {n}/{len(recs)}**"
-    fails = [r["fails"] for r in recs]
+    fails = [STAGES[_stage(r)] for r in recs]
     return max(sorted(set(fails)), key=fails.count)
 
 
@@ -391,19 +404,20 @@ def markdown_tables(result: dict[str, Any]) -> str:
            "others: " + ", ".join(f"{f} {c}" for f, c in result["fails"].items())
            + f". Run time {result['meta']['runtime_s']:.0f} s on {result['meta']['workers']} workers "
            f"({result['meta'].get('command', 'tsa-topp calibrate')}, {result['meta']['generated_utc']}).", ""]
+    stages = [sum(_stage(r) == i for r in rows) for i in range(len(STAGES))]
+    out += ["In the order judged: " + ", ".join(f"{name} fails {n}" for name, n in zip(STAGES, stages)) + ".", ""]
     # per firmware: how far each gets
-    order = ("F1", "F2", "F3", "F4")
     dead = [u for u in grid["units"] if all(r["fails"] == "F1" for r in rows if r["units"] == u)]
     if dead:
         out += [f"F1 fails at every configuration of the readings {', '.join(dead)} (every estimator).", ""]
-    out += ["| gain reading | estimator | configurations | pass F1 | pass F1–F2 | pass F1–F3 | admissible (F1–F4) |",
-            "|---|---|---|---|---|---|---|"]
+    out += ["| gain reading | estimator | configurations | pass F1 | and F4's dead-band bound | and F2 | and F3 | "
+            "admissible (and F4 on every draw) |", "|---|---|---|---|---|---|---|---|"]
     for u in grid["units"]:
         if u in dead:
             continue
         for e in grid["estimator"]:
             rs = [r for r in rows if r["units"] == u and r["estimator"] == e]
-            passed = [sum(r["fails"] is None or order.index(r["fails"]) > i for r in rs) for i in range(4)]
+            passed = [sum(_stage(r) > i for r in rs) for i in range(len(STAGES))]
             out.append(f"| {u} | {e} | {len(rs)} | " + " | ".join(str(p) for p in passed) + " |")
     out.append("")
     default = result["default"]["configuration"]

@@ -175,7 +175,8 @@ def track_chains(plans: dict[str, Sequence[Trajectory | None]], holds: dict[str,
     if len(moves) != 1:
         raise InvalidParameterError("every chain needs the same number of moves")
     nmoves = moves.pop()
-    streams = [dr.streams(d) for d in range(dr.count)]
+    # each (name, draw) lane its own generators: the same draw of every chain sees the same noise
+    streams = {n: [dr.streams(d) for d in range(dr.count)] for n in names}
     out: dict[str, list[list[Any]]] = {n: [[None] * nmoves for _ in range(dr.count)] for n in names}
     # the carried state of each (name, draw) lane: (plant state, last command, estimator) or None
     carry: dict[tuple[str, int], Any] = {}
@@ -192,7 +193,7 @@ def track_chains(plans: dict[str, Sequence[Trajectory | None]], holds: dict[str,
             for d in range(dr.count):
                 if (n, d) in broken:
                     continue
-                rng, offset, gf, ff = streams[d]
+                rng, offset, gf, ff = streams[n][d]
                 c = carry.get((n, d))
                 if c is None:
                     state = Plant(cfg).rest_state(traj.transition.start + offset)

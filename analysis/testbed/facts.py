@@ -15,8 +15,13 @@ simulated testbed may use (never the planners' comparison):
 - **F3** it tracks the slow plan closely: max |X − X*| < :data:`TRACKING_LIMIT` during the plan.
 - **F4** it settles: every move of the reference sequence, planned by every registered planner
   under the reference limits and tracked as one chained run per planner, ends inside the settling
-  band (:mod:`tsa_topp.analysis.testbed.metrics`) and stays there to the end of its record. Each
-  planner is judged alone; planners are never compared here.
+  band (:func:`~.metrics.settling_band`) and stays there to the end of its record. Each planner is
+  judged alone; planners are never compared here. Necessary before any simulation
+  (:func:`deadband_bound`): the plant's friction dead band fits inside every move's band.
+
+Every simulated fact is judged over realizations (:mod:`.draws`: sensor noise, a start offset,
+last-bit jitter) and holds only where it holds on every draw with :data:`MARGIN` of its limit to
+spare; F1 (the linear loop, which no draw changes) needs a worst |z| ≤ :data:`RADIUS_LIMIT`.
 
 A configuration (:class:`Rig`) is a reading of the gain units, an estimator and the plant's
 unknowns; the planner, the controller and the estimator's design model keep the identified
@@ -280,13 +285,14 @@ def fact_f4(rig: Rig, plans: dict[str, list[Trajectory | None]], draws: Draws | 
 
 
 def check(rig: Rig, plans: dict[str, list[Trajectory | None]] | None = None, draws: Draws | None = None,
-          transitions: Sequence[Transition] | None = None) -> dict[str, Any]:
+          transitions: Sequence[Transition] | None = None, runs: dict[str, Any] | None = None) -> dict[str, Any]:
     """F1–F4 of one configuration over the draws, in order, stopping at the first fact that fails.
 
     F4's dead-band bound (:func:`deadband_bound`, no simulation) is judged right after F1, before
     the simulated facts. ``plans`` are the registered planners' plans of the reference sequence
     (needed for F4; without them F4 is not evaluated); ``transitions`` the sequence's moves (default:
-    those of ``plans``). Returns a JSON-ready dict: the rig (:meth:`Rig.as_dict`), ``f1``,
+    those of ``plans``); ``runs``, if given, receives F4's tracked runs under ``"f4"``. Returns a
+    JSON-ready dict: the rig (:meth:`Rig.as_dict`), ``f1``,
     ``f4_bound``, ``f2_f3``, ``f4`` (each fact's record, absent where not reached), ``admissible``
     and ``fails`` (the first fact that failed, or None).
     """
@@ -310,7 +316,9 @@ def check(rig: Rig, plans: dict[str, list[Trajectory | None]] | None = None, dra
             return out
     if plans is None:
         return out
-    out["f4"], _ = fact_f4(rig, plans, draws)
+    out["f4"], tracked = fact_f4(rig, plans, draws)
+    if runs is not None:
+        runs["f4"] = tracked
     if not out["f4"]["pass"]:
         out["fails"] = "F4"
         return out

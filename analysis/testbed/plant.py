@@ -81,7 +81,7 @@ CONTROL_PERIOD = 1e-3
 #: The default rig's unknowns (docs/testbed.md §6: chosen by the stated rule from the configurations
 #: that meet the four rig facts; ``tsa-topp calibrate`` recomputes them): string damping ratio ζ_s,
 #: break-away / sliding friction, true / identified Coulomb friction and string stiffness.
-DEFAULT_DAMPING_RATIO = 0.4
+DEFAULT_DAMPING_RATIO = 0.5
 DEFAULT_STICTION_RATIO = 1.0
 DEFAULT_COULOMB_SCALE = 1.0
 DEFAULT_STIFFNESS_SCALE = 1.0

@@ -10,15 +10,16 @@ import math
 import numpy as np
 import pytest
 
-from tsa_topp import TSAParams, Transition, plan_phase_plane
+from tsa_topp import TSAParams, Transition, model, plan_phase_plane
 from tsa_topp.analysis import registry
 from tsa_topp.analysis.testbed import calibration
 from tsa_topp.analysis.testbed.calibration import choose_default
-from tsa_topp.analysis.testbed.metrics import friction_deadband
+from tsa_topp.analysis.testbed.metrics import friction_deadband, settling_band
 from tsa_topp.analysis.testbed.controller import ReferenceGains
 from tsa_topp.analysis.testbed.estimators import VelocityEstimator
-from tsa_topp.analysis.testbed.facts import (RIPPLE_LIMIT, TRACKING_LIMIT, Rig, chatter, check, fact_f1, fact_f2_f3,
-                                             fact_f4)
+from tsa_topp.analysis.testbed.draws import Draws
+from tsa_topp.analysis.testbed.facts import (MARGIN, RIPPLE_LIMIT, TRACKING_LIMIT, Rig, chatter, check, deadband_bound,
+                                             fact_f1, fact_f2_f3, fact_f4)
 
 pytestmark = pytest.mark.xdist_group("calibration")   # share the plans of the sequence in one worker
 
@@ -30,7 +31,7 @@ def plans():
     """Every registered planner's plans of the reference sequence (as F4 and the report use them)."""
     from tsa_topp import Limits
 
-    return calibration._sequence_plans(TSAParams(), Limits())[0]
+    return calibration.sequence_plans(TSAParams(), Limits())[0]
 
 
 def test_friction_deadband_by_hand():
@@ -62,62 +63,74 @@ def test_f1_judges_the_loop_with_its_estimator():
 
 def test_raw_difference_with_the_consistent_reading_fails_f2():
     # one 18 µm count differenced at 1 kHz is tens of mN·m through D_X: chatter
-    rec = check(Rig(units="mm-mNm", estimator=VelocityEstimator(), damping_ratio=0.4))
+    rec = check(Rig(units="mm-mNm", estimator=VelocityEstimator(), damping_ratio=0.4), draws=Draws(2))
     assert rec["fails"] == "F2"
     f = rec["f2_f3"]
-    assert f["ripple_moving_Nm"] > 5 * RIPPLE_LIMIT and f["saturated_samples"] > 0
-    assert f["f3"]                                          # it does track closely: F2 is what fails
+    assert f["ripple_max_Nm"] > 5 * RIPPLE_LIMIT and f["saturated_samples"] > 0
+    assert f["draws"] == 2 and len(f["ripple_Nm"]) == 2
 
 
 def test_soft_reading_fails_f3():
-    rec = fact_f2_f3(Rig(units="mNm-Jm"))
+    rec = fact_f2_f3(Rig(units="mNm-Jm"), Draws(2))
     assert rec["f2"] and not rec["f3"] and rec["max_error_m"] > TRACKING_LIMIT
-    assert rec["holds_run"] == 1                            # stopped after the first move (verdict known)
+    assert rec["f3_margin"] < 0
+
+
+def test_deadband_bound_by_hand():
+    # the plant's dead band (its Coulomb levels × stiction) against each move's band, no simulation
+    p, tr = TSAParams(), Transition(20e-3, 5e-3)
+    J = float(model.jacobian(p, 5e-3))
+    deadband = (p.motor_coulomb + J * p.payload_coulomb) / (0.3e-3 / J + 3e4 * J)     # mm-mNm gains
+    assert settling_band(tr) == pytest.approx(max(0.02 * 15e-3, deadband), rel=1e-12)
+    for c, s, ok in ((1.0, 1.0, True), (0.75, 1.25, True), (1.0, 1.25, False), (2.0, 1.0, False)):
+        rec = deadband_bound(Rig(coulomb_scale=c, stiction_ratio=s), [tr])
+        assert rec["ratio"] == pytest.approx(c * s * deadband / settling_band(tr), rel=1e-9)
+        assert rec["pass"] is ok
+    # a weak gain reading's dead band is far wider than any move's band
+    assert not deadband_bound(Rig(units="mNm-Jm"), [tr])["pass"]
 
 
 def test_f4_settles_or_names_the_move_that_does_not():
-    bang = [plan_phase_plane(Transition(12e-3, 20e-3))]
-    ok, tracks = fact_f4(Rig(), {"phase-plane": bang})
-    assert ok["pass"] and tracks["phase-plane"][0].metrics.settled and ok["worst_end_ratio"] < 1.0
-    # with twice the identified Coulomb friction the stiction dead band of the loop is far wider
-    # than this move's 2 % band: the payload is held outside it
-    assert friction_deadband(20e-3, Rig().gains(), TSAParams(motor_coulomb=2 * 1.97e-3, payload_coulomb=2 * 2.11)) \
-        > 2 * tracks["phase-plane"][0].metrics.band_m
-    bad, runs = fact_f4(Rig(coulomb_scale=2.0), {"phase-plane": bang})
-    assert not bad["pass"] and bad["failures"][0].startswith("phase-plane move 1 (12→20 mm): not settled")
-    assert not runs["phase-plane"][0].metrics.settled and bad["worst_end_ratio"] > 1.0
+    bang = [plan_phase_plane(Transition(20e-3, 5e-3))]
+    ok, runs = fact_f4(Rig(coulomb_scale=0.5), {"phase-plane": bang}, Draws(4))
+    assert ok["pass"] and ok["draws"] == 4 and ok["worst_end_ratio"] < 1.0 - MARGIN and ok["unsettled"] == 0
+    assert len(runs["phase-plane"]) == 4 and all(ch[0].metrics.settled for ch in runs["phase-plane"])
+    # with twice the identified Coulomb friction the loop's dead band is twice the move's band
+    # (the bound refuses it before any simulation): the payload is held outside the band on every draw
+    assert not deadband_bound(Rig(coulomb_scale=2.0), [bang[0].transition])["pass"]
+    bad, runs = fact_f4(Rig(coulomb_scale=2.0), {"phase-plane": bang}, Draws(4))
+    assert not bad["pass"] and bad["failures"][0].startswith("phase-plane draw 0 move 1 (20→5 mm): not settled")
+    assert bad["worst_end_ratio"] > 1.5 and bad["unsettled"] == 4
 
 
 def test_default_rig_meets_every_fact(plans):
-    # F1–F4 of the default configuration, by the code the calibration runs (every planner, every move)
+    # F1–F4 of the default configuration over the draws, by the code the calibration runs (every
+    # planner, every move, every draw, with the margins)
     rig = Rig()
-    assert fact_f1(rig)["pass"]
-    f23 = fact_f2_f3(rig)
-    assert f23["f2"] and f23["f3"] and f23["holds_run"] == 3
-    rec, tracks = fact_f4(rig, plans, stop_early=False)
-    assert rec["pass"], rec["failures"]
-    assert set(tracks) == set(registry.planner_names())
-    assert all(r.metrics.settled for runs in tracks.values() for r in runs)
+    rec = check(rig, plans, Draws())
+    assert rec["admissible"], rec
+    assert rec["f2_f3"]["f2_margin"] >= MARGIN and rec["f2_f3"]["f3_margin"] >= MARGIN
+    assert rec["f4"]["margin"] >= MARGIN and rec["f4"]["unsettled"] == 0
     if STORED is not None:   # and the stored comparison of the default configuration is these runs'
         d = STORED["default"]["configuration"]
         stored = next(c["comparison"] for c in STORED["admissible"]["configurations"]
                       if {k: c[k] for k in calibration.GRID} == d)
-        now = calibration.comparison(tracks, longest=STORED["meta"]["longest_index"])
-        # The same code on two machines (2026-12: this sandbox vs CI) gave settling 0.757 vs 0.758 s and
-        # RMS power 11.11764 vs 11.11797 W on unchanged plans: floating-point noise moves the 1 kHz
-        # record's discrete events (a stiction stop, the first sample in the band) by a sample. So the
-        # times are compared to two control periods and the continuous quantities to 1e-3 — still an
-        # order of magnitude tighter than what a stale calibration shows (ocp-jerk overshoot 1.3 %).
+        _, runs = fact_f4(rig, plans, Draws())
+        assert set(runs) == set(registry.planner_names())
+        now = calibration.comparison_draws(runs, longest=STORED["meta"]["longest_index"])
+        # The same draws on another machine differ in their last bits, which move a stiction stop
+        # or the first sample in the band: each median of this run lies within the stored
+        # interval (and the stored median within this run's), widened by one control period for
+        # the times and by 1e-9 relative for the rest.
         for name, row in stored["longest"].items():
             for key, value in row.items():
-                tol = dict(abs=2.5e-3) if key.endswith("_time_s") else dict(rel=1e-3, abs=1e-9)
-                assert now["longest"][name][key] == pytest.approx(value, **tol), (name, key)
-        # Over the chained sequence κ_P moved by up to 1 % and κ_t by up to 28 % between those machines
-        # (docs/testbed.md §7: κ_t hinges on whether stiction stops a move inside the band or just
-        # outside): κ_P is compared to 3 %, κ_t only for being defined where it was.
+                lo, hi = stored["longest_spread"][name][key]
+                pad = 1e-3 if key.endswith("_time_s") else 1e-9 * max(abs(lo), abs(hi), 1e-12)
+                assert lo - pad <= now["longest"][name][key] <= hi + pad, (name, key)
         for name, k in stored["kappa"].items():
-            assert now["kappa"][name]["kappa_P"] == pytest.approx(k["kappa_P"], rel=3e-2), name
-            assert math.isfinite(now["kappa"][name]["kappa_t"]) == (k["kappa_t"] is not None), name
+            for key in ("kappa_t", "kappa_P"):
+                lo, hi = stored["kappa_spread"][name][key]
+                assert lo - 1e-9 <= now["kappa"][name][key] <= hi + 1e-9, (name, key)
 
 
 def test_rule_on_a_made_up_admissible_set():
