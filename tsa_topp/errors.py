@@ -46,18 +46,19 @@ class MissingDependencyError(TSAToppError, ImportError):
     """An optional dependency is not installed; the message names the extra that provides it."""
 
 
-def require_extra(module: str, extra: str, what: str) -> None:
-    """Raise :class:`MissingDependencyError` unless ``module`` can be imported.
+def require_extra(module: str | tuple[str, ...], extra: str, what: str) -> None:
+    """Raise :class:`MissingDependencyError` unless ``module`` (each of them) can be imported.
 
     Parameters
     ----------
-    module : str — top-level module name (``"toppra"``, ``"control"``, ``"matplotlib"``)
+    module : str or tuple of str — top-level module names (``"toppra"``, ``"control"``, ``"matplotlib"``)
     extra : str — the tsa-topp extra that installs it
     what : str — the part that needs it, for the message
     """
     import importlib.util
 
-    if importlib.util.find_spec(module) is None:
-        raise MissingDependencyError(
-            f"{what} needs the {module} package, which is not installed: pip install 'tsa-topp[{extra}]'"
-        )
+    for name in (module,) if isinstance(module, str) else module:
+        if importlib.util.find_spec(name) is None:
+            raise MissingDependencyError(
+                f"{what} needs the {name} package, which is not installed: pip install 'tsa-topp[{extra}]'"
+            )

@@ -16,6 +16,8 @@ from tsa_topp import Limits, TSAParams, TSAToppError, load_toml
 from tsa_topp.checks import require_int
 from tsa_topp.errors import require_extra
 
+from ..testbed import MODULES as TESTBED_MODULES
+
 __all__ = ["add_calibrate_arguments", "run_calibrate"]
 
 
@@ -32,7 +34,7 @@ def add_calibrate_arguments(p: argparse.ArgumentParser) -> None:
 
 def run_calibrate(args: argparse.Namespace) -> int:
     """Sweep, choose the default, write the file, print the verdict in a few lines."""
-    require_extra("control", "testbed", "tsa-topp calibrate")
+    require_extra(TESTBED_MODULES, "testbed", "tsa-topp calibrate")
     require_int("--workers", args.workers, 1)
     params, limits = TSAParams(), None
     if args.params:

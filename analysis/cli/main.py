@@ -16,6 +16,8 @@ from typing import Any, Sequence
 
 from tsa_topp import InvalidParameterError, Limits, TSAParams, TSAToppError, Transition, load_toml, verify
 from tsa_topp.errors import require_extra
+
+from ..testbed import MODULES as TESTBED_MODULES
 from tsa_topp.ocp.problem import MAX_TIME_BUDGET
 
 from .. import registry
@@ -261,19 +263,19 @@ def _cmd_report(args: argparse.Namespace) -> int:
 
 
 def _cmd_track(args: argparse.Namespace) -> int:
-    require_extra("control", "testbed", "tsa-topp track")
+    require_extra(TESTBED_MODULES, "testbed", "tsa-topp track")
     if _device_flags(args):
         return testbed.run_pair_track(args, method_options(args))
     return testbed.run_track(args, transition_from_args, method_options, plan_record)
 
 
 def _cmd_facts(args: argparse.Namespace) -> int:
-    require_extra("control", "testbed", "tsa-topp facts")
+    require_extra(TESTBED_MODULES, "testbed", "tsa-topp facts")
     return testbed.run_facts(args)
 
 
 def _cmd_stability(args: argparse.Namespace) -> int:
-    require_extra("control", "testbed", "tsa-topp stability")
+    require_extra(TESTBED_MODULES, "testbed", "tsa-topp stability")
     return testbed.run_stability(args)
 
 

@@ -31,7 +31,7 @@ def run_report(args: argparse.Namespace) -> int:
     if args.params:
         params, limits = load_toml(args.params)
         source = f"{args.params}" + ("" if limits else " (no [limits] table: reference limits)")
-    for module in ("matplotlib", "tqdm", "toppra", "control"):
+    for module in ("matplotlib", "tqdm", "toppra", "control", "numba"):
         require_extra(module, "report", "tsa-topp report")
     from ..report.writer import REPORT_FILES, write_report
 

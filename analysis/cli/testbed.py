@@ -52,7 +52,7 @@ def _add_loop_args(p: argparse.ArgumentParser) -> None:
 
 
 def _add_draw_args(p: argparse.ArgumentParser) -> None:
-    from ..testbed.draws import DEFAULT_DRAWS
+    from ..testbed import DEFAULT_DRAWS
 
     p.add_argument("--realizations", type=int, default=DEFAULT_DRAWS, metavar="N",
                    help=f"draws of sensor noise, start offset and last-bit jitter (default {DEFAULT_DRAWS}; "

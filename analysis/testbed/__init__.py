@@ -11,10 +11,23 @@
 - :mod:`.metrics` — settling, overshoot, tension, torque, power, κ_t and κ_P
 - :mod:`.linear` — the plant linearized at rest and sampled (python-control)
 - :mod:`.stability` — the linearized loop over the stroke with its estimator, the LQR schedule
-- :mod:`.facts` — the four rig facts F1–F4 of one configuration of the rig's unknowns
+- :mod:`.physics` — the plant's arithmetic, compiled (numba): string, friction, one period of integration
+- :mod:`.loop` — the 1 kHz closed loop, compiled, over many runs (lanes) side by side
+- :mod:`.draws` — realizations (sensor noise, start offset, last-bit jitter) and spreads of tracked numbers
+- :mod:`.facts` — the four rig facts F1–F4 of one configuration of the rig's unknowns, over its draws
 - :mod:`.calibration` — the sweep over the unknowns, the admissible set, the default and its rule
 
-Importing :mod:`.controller` or :mod:`.simulate` does not import python-control; designing the
+Importing :mod:`.controller` or :mod:`.simulate` does not import python-control (they need numba, which
+compiles the loop on first use and caches it); designing the
 Kalman filter (the default estimator, on first use), :mod:`.linear`, :mod:`.stability`,
 :mod:`.facts` and :mod:`.calibration` do.
 """
+from __future__ import annotations
+
+__all__ = ["DEFAULT_DRAWS", "MODULES"]
+
+#: Realizations per tracked number unless told otherwise (the report, ``track``, ``facts``):
+#: here, where importing it costs nothing, so the CLI can say it without loading the simulator.
+DEFAULT_DRAWS = 16
+#: The packages the testbed needs (its extra ``tsa-topp[testbed]``).
+MODULES = ("control", "numba")

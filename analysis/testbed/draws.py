@@ -32,15 +32,13 @@ import numpy as np
 from tsa_topp import InvalidParameterError, Trajectory
 from tsa_topp.checks import require_number
 
+from . import DEFAULT_DRAWS
 from .controller import Sensors
 from .plant import Plant, PlantConfig, SimulationError
 from .result import TrackingResult
 from .simulate import DEFAULT_HOLD, Lane, track_lanes
 
 __all__ = ["Draws", "DEFAULT_DRAWS", "Spread", "spread", "track_draws", "track_chains"]
-
-#: Realizations per tracked number unless told otherwise (the report, ``track``, ``facts``).
-DEFAULT_DRAWS = 16
 
 
 @dataclass(frozen=True)
