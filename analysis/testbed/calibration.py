@@ -449,10 +449,12 @@ def markdown_tables(result: dict[str, Any]) -> str:
                 ok = [f"{r['stiction_ratio']:g}" for r in sub if r["fails"] is None]
                 worst = [r["worst_end_ratio"] for r in sub if r.get("worst_end_ratio") is not None]
                 tail = f" ({min(worst):.2f})" if worst else ""
-                cells.append(("s " + ", ".join(ok) if ok else _cell(sub)) + tail)
+                first = STAGES[_stage(sub[0])] if sub and not ok else ""
+                cells.append(("s " + ", ".join(ok) if ok else first) + tail)
             out.append(f"| ×{c:g} | " + " | ".join(cells) + " |")
         out.append("")
-        out.append(f"Default (the rule: {result['default']['rule']}): {default}.")
+        out.append(f"Default (the rule: {result['default']['rule']}): "
+                   + ", ".join(f"{k} {v:g}" if isinstance(v, float) else f"{k} {v}" for k, v in default.items()) + ".")
         out.append("")
     out += ["The admissible configurations:", "",
             "| gain reading | estimator | ζ_s | stiffness | Coulomb | stiction |", "|---|---|---|---|---|---|"]
