@@ -44,3 +44,17 @@ def test_facts_and_headline_agree_between_blas_kernels():
                 for key in ("kappa_t", "kappa_P"):
                     lo, hi = b["headline"][name][key]["interval"]
                     assert lo - 1e-9 <= a["headline"][name][key]["median"] <= hi + 1e-9, (name, key)
+
+
+def test_facts_exit_code_is_the_verdict(capsys):
+    from tsa_topp.analysis.cli.main import main
+
+    # the previous default rig (ζ_s 0.4) ends its 20 -> 5 mm moves at the edge of the band: not admissible
+    assert main(["facts", "--damping", "0.4", "--realizations", "4", "--json"]) == 3
+    rec = json.loads(capsys.readouterr().out)
+    assert rec["admissible"] is False and rec["fails"] == "F4" and rec["facts"]["F4"]["pass"] is False
+    assert rec["facts"]["F4"]["margin"] < 0.2 and rec["realizations"] == 4
+    # twice the identified friction is refused by the dead-band bound before any simulation
+    assert main(["facts", "--coulomb-scale", "2", "--realizations", "2"]) == 3
+    out = capsys.readouterr().out
+    assert "F4-bound FAILS" in out and "F2       not judged" in out and out.rstrip().endswith("F4 fails")

@@ -92,6 +92,28 @@ def test_cli_track_json_settles_on_the_default_rig(capsys, method):
     # the default rig settles the longest move of the sequence, bang-bang and smooth alike
     assert rec["settling_time_s"] is not None and 0.0 < rec["settling_time_s"] < rec["duration_s"] + 1.0
     assert abs(rec["max_tracking_error_m"]) > 0 and rec["band_m"] == pytest.approx(0.5e-3)
+    # every tracked number is the median over the draws, its spread beside it
+    assert rec["realizations"] == 16 and rec["seed"] == 0 and rec["settled_draws"] == 16 and rec["settled"]
+    for key in ("settling_time_s", "overshoot_pct", "tension_min_N", "rms_power_W", "slack_time_s"):
+        lo, hi = rec["spread"][key]
+        assert lo <= rec[key] <= hi
+
+
+def test_cli_track_medians_are_those_of_the_draws(capsys):
+    from tsa_topp.analysis.testbed.draws import Draws, track_draws
+    from tsa_topp.analysis.testbed.facts import Rig
+
+    assert main(["track", "--from", "5", "--to", "30", "--method", "phase-plane", "--json",
+                 "--realizations", "5", "--seed", "7"]) == 0
+    rec = json.loads(capsys.readouterr().out)
+    runs = track_draws(plan_phase_plane(reference_transition()), Draws(5, seed=7), **Rig().options())
+    over = sorted(r.metrics.overshoot_pct for r in runs)
+    assert rec["realizations"] == 5 and rec["overshoot_pct"] == pytest.approx(over[2], rel=1e-12)   # the middle of 5
+    assert rec["spread"]["overshoot_pct"][0] == pytest.approx(over[0] + 0.2 * (over[1] - over[0]), rel=1e-12)
+    assert len(set(over)) == 5                                  # the draws differ
+    for bad in (["--realizations", "0"], ["--seed", "-1"]):
+        assert main(["track", "--from", "5", "--to", "30", *bad]) == 2
+        assert capsys.readouterr().err.startswith(f"tsa-topp: error: {bad[0]}")
 
 
 def _unsettled(res):
