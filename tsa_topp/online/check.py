@@ -26,6 +26,13 @@ a holding torque below τ_n, which grows with X, so the ends decide) a small eno
 feasibility. It is *not* monotone in λ in general (a releasing move's tension: λ² m Ẍ₀ with Ẍ₀ > 0
 braking against λ b_X Ẋ₀ < 0 can dip below its λ = 1 value for λ < 1), so each candidate duration
 is checked exactly, never inferred from another.
+
+Rest to rest and monotone
+-------------------------
+A convex combination of monotone rest-to-rest time-scalings is one, but the planner does not take
+that on trust (the nodes come from disk): :func:`rest_to_rest_problems` checks the pieces
+themselves — s and ṡ at both ends, their continuity across the breaks, ṡ ≥ 0 on every piece (the
+exact minimum of a quadratic) — in :func:`~tsa_topp.verify`'s own tolerances, in O(N).
 """
 from __future__ import annotations
 
@@ -36,8 +43,9 @@ import numpy as np
 
 from .. import model
 from ..transition import Transition
+from ..verify import POSITION_TOL, VELOCITY_TOL
 
-__all__ = ["CURVATURE_FACTOR", "SAMPLES_PER_PIECE", "SampledCheck", "CheckResult"]
+__all__ = ["CURVATURE_FACTOR", "SAMPLES_PER_PIECE", "SampledCheck", "CheckResult", "rest_to_rest_problems"]
 
 #: κ: the bound on the excess between samples is κ/8 times the largest second difference
 CURVATURE_FACTOR = 2.0
@@ -112,3 +120,52 @@ class SampledCheck:
         i = int(np.argmax(np.abs(tau)))
         return CheckResult(bool(ok and np.all(np.isfinite(list(bounds.values())))), bounds,
                            (float(tau.flat[i]), float(self._X.flat[i])))
+
+
+def rest_to_rest_problems(coeffs: np.ndarray, delta, duration) -> tuple[str, ...]:
+    """What keeps normalized time-scalings from being monotone rest-to-rest moves.
+
+    Judged in :func:`~tsa_topp.verify`'s tolerances on the motion X = X_i + Δ s(t/T): the ends'
+    position (:data:`~tsa_topp.verify.POSITION_TOL`) and velocity
+    (:data:`~tsa_topp.verify.VELOCITY_TOL`), the jumps of X and Ẋ across the breaks (the same
+    tolerances) and monotonicity (sgn(Δ) Ẋ ≥ −VELOCITY_TOL, from the exact minimum of each piece's
+    quadratic ṡ). NaN fails every test.
+
+    Parameters
+    ----------
+    coeffs : ndarray, shape (..., 4, N) — s(τ) on N equal pieces of τ = t/T, σ-local (as
+        :class:`~tsa_topp.online.atlas.Blend`); leading axes are several time-scalings
+    delta : float or ndarray (...) — their strokes Δ [m]
+    duration : float or ndarray (...) — their durations T [s]
+
+    Returns
+    -------
+    tuple[str, ...] — one message per test failed (by the worst time-scaling), empty when all pass
+    """
+    h = 1.0 / coeffs.shape[-1]
+    a, b, c, d = (coeffs[..., r, :] for r in range(4))
+    s0, s1 = d, ((a * h + b) * h + c) * h + d
+    v0, v1 = c, (3.0 * a * h + 2.0 * b) * h + c
+    with np.errstate(divide="ignore", invalid="ignore"):
+        vertex = -b / (3.0 * a)
+        inner = np.where((a > 0.0) & (vertex > 0.0) & (vertex < h), c - b * b / (3.0 * a), np.inf)
+    v_min = np.minimum(np.minimum(v0, v1), inner).min(axis=-1)
+    pos = np.abs(np.asarray(delta, dtype=float))
+    vel = pos / np.asarray(duration, dtype=float)
+    s_jump = np.abs(s1[..., :-1] - s0[..., 1:]).max(axis=-1, initial=0.0)
+    v_jump = np.abs(v1[..., :-1] - v0[..., 1:]).max(axis=-1, initial=0.0)
+    errors = (("start_position_m", pos * np.abs(s0[..., 0]), POSITION_TOL, "m"),
+              ("goal_position_m", pos * np.abs(s1[..., -1] - 1.0), POSITION_TOL, "m"),
+              ("start_velocity_m_s", vel * np.abs(v0[..., 0]), VELOCITY_TOL, "m/s"),
+              ("goal_velocity_m_s", vel * np.abs(v1[..., -1]), VELOCITY_TOL, "m/s"),
+              ("position_jump_m", pos * s_jump, POSITION_TOL, "m"),
+              ("velocity_jump_m_s", vel * v_jump, VELOCITY_TOL, "m/s"),
+              ("reverse", -vel * v_min, VELOCITY_TOL, "m/s"))
+    problems = []
+    for key, err, tol, unit in errors:
+        err = np.asarray(err, dtype=float)
+        if not np.all(err <= tol):  # NaN fails
+            worst = np.nan if np.any(np.isnan(err)) else float(err.max())
+            problems.append(f"motion reverses: min sgn(Δ)·Ẋ = {-worst:.3g} m/s" if key == "reverse" else
+                            f"{key} error {worst:.3g} {unit} exceeds {tol:g} {unit}")
+    return tuple(problems)

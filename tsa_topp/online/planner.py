@@ -5,10 +5,11 @@ blended shape at the shortest duration the sampled check (:mod:`.check`) passes,
 dilation around the blended duration (:func:`_shortest_duration`: a few checks), and returns it as
 cubic pieces (continuous Ẍ, Ẍ = 0 at both ends, like ``ocp-jerk``). Every node's plan is at its
 time budget with its limits active, so the blend's shortest feasible duration tracks the exact
-plan's t_f more closely than the interpolated t_f does. Where the atlas does not cover the move (a
-stroke below its ``min_stroke``, a corner ``ocp-jerk`` refused) or no duration of the ladder passes,
-the answer is the exact ``ocp-jerk`` plan of the move (slow, but never a worse guarantee), or its
-typed refusal.
+plan's t_f more closely than the interpolated t_f does. Rest at both ends and monotone motion are
+checked on every blend (:func:`~.check.rest_to_rest_problems`, O(N)), not assumed. Where the atlas
+does not cover the move (a twist below its ``min_twist``, a refused corner), no duration of the
+search passes or the blend fails that check, the answer is the exact ``ocp-jerk`` plan of the move
+(slow, but never a worse guarantee), or its typed refusal.
 """
 from __future__ import annotations
 
@@ -23,7 +24,7 @@ from ..errors import InvalidParameterError
 from ..trajectory import Trajectory
 from ..transition import Transition
 from .atlas import DEFAULT_SPEC, AtlasSpec, get_atlas
-from .check import CheckResult, SampledCheck
+from .check import CheckResult, SampledCheck, rest_to_rest_problems
 
 __all__ = ["plan_online", "prepare", "DEFAULT_TIME_BUDGET", "MIN_DILATION", "MAX_DILATION"]
 
@@ -192,19 +193,25 @@ def plan_online(transition: Transition, time_budget: float | None = None, atlas:
     at = get_atlas(transition.params, transition.limits, budget, atlas)
     blend = at.blend(transition)
     if blend is None:
-        reason = "stroke outside the atlas" if at.locate(transition) is None else "a corner ocp-jerk refused"
+        reason = "stroke outside the atlas" if at.locate(transition) is None else "a corner of its cell was refused"
     else:
         judge = _sampled_judge(transition, blend) if check == "sampled" else _dense_judge(transition, blend)
         found = _shortest_duration(transition, judge, blend.duration, max_dilation)
-        if found is not None:
+        if found is None:
+            reason = f"no duration up to max_dilation = {max_dilation:g} x the blended one passes the {check} check"
+        else:
             duration, bounds, evaluations = found
-            info = dict(method="online", source="atlas", reason="", time_budget=budget,
-                        dilation=duration / blend.duration, blend_duration_s=blend.duration, check=check,
-                        bounds=bounds, evaluations=evaluations, atlas_key=at.key)
-            traj = _trajectory(transition, blend.coeffs, duration, info)
-            traj.info["plan_time_s"] = time.perf_counter() - t0
-            return traj
-        reason = f"no duration up to max_dilation = {max_dilation:g} x the blended one passes the {check} check"
+            # the check judges the limits only: rest at both ends and monotone motion are checked
+            # here, not taken from how the nodes were made
+            shape = rest_to_rest_problems(blend.coeffs, transition.delta, duration)
+            if not shape:
+                info = dict(method="online", source="atlas", reason="", time_budget=budget,
+                            dilation=duration / blend.duration, blend_duration_s=blend.duration, check=check,
+                            bounds=bounds, evaluations=evaluations, atlas_key=at.key)
+                traj = _trajectory(transition, blend.coeffs, duration, info)
+                traj.info["plan_time_s"] = time.perf_counter() - t0
+                return traj
+            reason = f"the blend is not a monotone rest-to-rest move ({'; '.join(shape)})"
     from ..ocp import plan_ocp_jerk
 
     traj = plan_ocp_jerk(transition, atlas.intervals, time_budget=budget)
