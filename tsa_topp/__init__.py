@@ -16,14 +16,14 @@ from .errors import (InfeasibleTransitionError, InvalidParameterError, MissingDe
 from .params import Limits, TSAParams, load_toml, save_toml
 from .phase_plane import plan_phase_plane, phase_plane_profile
 from .trajectory import Trajectory, TrajectorySamples
-from .transition import MIN_CONTRACTION, Transition
+from .transition import MIN_CONTRACTION, MIN_STROKE, Transition
 from .verify import VerificationReport, verify
 
 __all__ = [
     "TSAToppError", "InvalidParameterError", "InfeasibleTransitionError", "PlannerError",
     "MissingDependencyError",
     "TSAParams", "Limits", "load_toml", "save_toml",
-    "Transition", "MIN_CONTRACTION",
+    "Transition", "MIN_CONTRACTION", "MIN_STROKE",
     "Trajectory", "TrajectorySamples",
     "verify", "VerificationReport",
     "plan_phase_plane", "phase_plane_profile",

@@ -9,11 +9,24 @@ from .checks import require_instance
 from .errors import InfeasibleTransitionError, InvalidParameterError
 from .params import Limits, TSAParams
 
-__all__ = ["Transition", "MIN_CONTRACTION"]
+__all__ = ["Transition", "MIN_CONTRACTION", "MIN_STROKE", "POSITION_TOL"]
 
 #: Smallest admissible end point [m]. At X = 0 the string Jacobian J vanishes: the motor speed
 #: ceiling J θ̇_n is zero and θ̈ = Ẍ/J is singular, so no finite-torque plan can leave or reach it.
 MIN_CONTRACTION = 1e-4
+#: The end tolerance of :func:`~tsa_topp.verify` [m]: a plan may end this far from its goal (far
+#: below the 18 µm linear encoder and any firmware resolution). Defined here because the minimum
+#: stroke is derived from it; :mod:`tsa_topp.verify` uses this one.
+POSITION_TOL = 1e-7
+#: The shortest stroke a Transition accepts is longer than this [m]: the verifier's end tolerance.
+#: A stroke within it cannot be told from standing still (a plan that never moves passes), and
+#: far below it the planners' arithmetic breaks down (NaN inside the phase plane and the OCPs at
+#: 10 pm, toppra 7.7× over its promise at 1–10 nm, ruckig's profile at 1 nm). From it up every
+#: planner plans within its promise or refuses typed: measured on 38 problems of the contract's
+#: random space (tests/problems.py, seed 7) with strokes log-uniform in 0.1–1 µm, toppra refused
+#: 10 (all below 0.21 µm: an empty controllable set of its linear rows), the others planned all;
+#: the soaks cover 1 µm and up.
+MIN_STROKE = POSITION_TOL
 
 
 @dataclass(frozen=True)
@@ -22,14 +35,16 @@ class Transition:
 
     Parameters
     ----------
-    start, goal : float — contractions X_i, X_f [m], in [MIN_CONTRACTION, 0.3 L], distinct.
+    start, goal : float — contractions X_i, X_f [m], in [MIN_CONTRACTION, 0.3 L], more than
+        :data:`MIN_STROKE` (0.1 µm) apart.
     params : TSAParams
     limits : Limits
 
     Raises
     ------
     InvalidParameterError
-        An end outside the operating range, NaN, or start == goal.
+        An end outside the operating range, NaN, start == goal, or a stroke |goal − start| of
+        at most :data:`MIN_STROKE`.
     InfeasibleTransitionError
         The payload cannot be held at rest at an end within the limits (E14, E15 at Ẋ = Ẍ = 0
         with the friction sign of the move).
@@ -56,6 +71,12 @@ class Transition:
         if self.start == self.goal:
             raise InvalidParameterError(
                 f"Transition.start == Transition.goal = {self.start * 1e3:.4g} mm: nothing to plan"
+            )
+        if not abs(self.goal - self.start) > MIN_STROKE:
+            raise InvalidParameterError(
+                f"Transition stroke |goal - start| = {abs(self.goal - self.start) * 1e3:.3g} mm must exceed "
+                f"MIN_STROKE = {MIN_STROKE * 1e3:g} mm (the verifier's end tolerance: a shorter move cannot be "
+                f"told from standing still)"
             )
         for name in ("start", "goal"):
             self._check_rest(name, getattr(self, name))

@@ -19,13 +19,13 @@ from .checks import require_instance, require_int
 from .constraints import MotorSpeedConstraint, TensionConstraint, TorqueConstraint
 from .errors import InvalidParameterError
 from .trajectory import Trajectory
-from .transition import Transition
+from .transition import POSITION_TOL, Transition
 
-__all__ = ["verify", "VerificationReport", "ConstraintCheck", "DEFAULT_TOL"]
+__all__ = ["verify", "VerificationReport", "ConstraintCheck", "DEFAULT_TOL", "POSITION_TOL", "VELOCITY_TOL"]
 
 DEFAULT_TOL = 1e-6
-#: Boundary tolerances: far below the 18 µm linear encoder and any firmware resolution.
-POSITION_TOL = 1e-7  # m
+#: Boundary tolerances: far below the 18 µm linear encoder and any firmware resolution (POSITION_TOL
+#: [m] is defined in :mod:`tsa_topp.transition`, where the minimum stroke derives from it).
 VELOCITY_TOL = 1e-6  # m/s
 
 

@@ -109,7 +109,8 @@ _LIMIT_FLAGS = {"torque": ("max_torque", "mN·m", MNM), "speed": ("max_speed", "
                 "tension_min": ("min_tension", "N", 1.0)}
 #: library names of options whose unit is the same at the edge: an error about one names the flag
 FLAG_NAMES = {"AtlasSpec.positions": "--atlas-positions", "AtlasSpec.strokes": "--atlas-strokes",
-              "AtlasSpec.intervals": "--intervals", "Transition.start": "--from", "Transition.goal": "--to", "max_jerk": "--jerk",
+              "AtlasSpec.intervals": "--intervals", "Transition.start": "--from", "Transition.goal": "--to",
+              "Transition stroke |goal - start|": "stroke |--to - --from|", "max_jerk": "--jerk",
               "smoothing_weight": "--smoothing", "gridpoints": "--gridpoints", "intervals": "--intervals",
               "max_iter": "--max-iter", "hold": "--hold", "PlantConfig.damping_ratio": "--damping",
               "cutoff_hz": "--velocity-cutoff", "samples": "--velocity-samples",

@@ -38,6 +38,12 @@ def _angle_flag(message: str, name: str, flag: str) -> str:
     return re.sub(rf"PairTransition\.{name} = \S+ rad \(([^)]*)°\)", rf"{flag} = \1°", message)
 
 
+def _stroke_flag(message: str) -> str:
+    """A PairTransition minimum-stroke message in the flags' degrees."""
+    pattern = r"PairTransition stroke \|goal - start\| = \S+ rad \(([^)]*)°\) must exceed (.*?) = \S+ rad \(([^)]*)°\)"
+    return re.sub(pattern, r"stroke |--to-deg - --from-deg| = \1° must exceed \3° (\2)", message)
+
+
 def pair_transition_from_args(args: argparse.Namespace) -> PairTransition:
     """The PairTransition of the command line (deg, mN·m → SI here, once)."""
     for name, flag in (("start_deg", "--from-deg"), ("goal_deg", "--to-deg")):
@@ -68,7 +74,7 @@ def pair_transition_from_args(args: argparse.Namespace) -> PairTransition:
     try:
         return PairTransition(math.radians(args.start_deg), math.radians(args.goal_deg), params, limits)
     except InvalidParameterError as exc:
-        msg = _angle_flag(_angle_flag(str(exc), "start", "--from-deg"), "goal", "--to-deg")
+        msg = _stroke_flag(_angle_flag(_angle_flag(str(exc), "start", "--from-deg"), "goal", "--to-deg"))
         raise InvalidParameterError(msg) from None
 
 

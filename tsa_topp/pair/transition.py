@@ -8,6 +8,7 @@ import numpy as np
 
 from ..checks import require_instance
 from ..errors import InfeasibleTransitionError, InvalidParameterError
+from ..transition import MIN_STROKE
 from .constraints import LimitValues, joint_nodes, lowest_tension
 from .model import motor_torques
 from .params import PairLimits, PairParams
@@ -26,8 +27,8 @@ class PairTransition:
 
     Parameters
     ----------
-    start, goal : float — joint angles q_i, q_f [rad], distinct, inside
-        :attr:`PairParams.angle_range` (the joint range and both strings' operating ranges)
+    start, goal : float — joint angles q_i, q_f [rad], inside :attr:`PairParams.angle_range` (the
+        joint range and both strings' operating ranges), more than :meth:`min_stroke` apart
     params : PairParams
     limits : PairLimits
 
@@ -35,7 +36,8 @@ class PairTransition:
     ------
     InvalidParameterError
         An end outside the admissible range (the message names the bound: the joint range, or the
-        string that would leave its operating range), NaN, or start == goal.
+        string that would leave its operating range), NaN, start == goal, or a stroke of at most
+        :meth:`min_stroke`.
     InfeasibleTransitionError
         The joint cannot be held at rest at an end: even the least co-contraction that keeps both
         tensions ≥ T_min asks a motor for more than its torque bound (or a string beyond T_max);
@@ -58,6 +60,13 @@ class PairTransition:
         if self.start == self.goal:
             raise InvalidParameterError(f"PairTransition.start == PairTransition.goal = {angle_text(self.start)}: "
                                         f"nothing to plan")
+        least = self.min_stroke(self.params)
+        if not abs(self.delta) > least:
+            stroke = abs(self.delta)
+            raise InvalidParameterError(
+                f"PairTransition stroke |goal - start| = {stroke:.3g} rad ({math.degrees(stroke):.3g}°) must exceed "
+                f"MIN_STROKE / pulley_radius = {least:.3g} rad ({math.degrees(least):.3g}°) (the pair verifier's end "
+                f"tolerance: a shorter move cannot be told from standing still)")
         for name in ("start", "goal"):
             self._check_rest(name, getattr(self, name))
 
@@ -99,6 +108,13 @@ class PairTransition:
     def direction(self) -> float:
         """Friction sign d = sgn(q_f − q_i)."""
         return 1.0 if self.goal > self.start else -1.0
+
+    @staticmethod
+    def min_stroke(params: PairParams) -> float:
+        """The joint stroke a move must exceed [rad]: :data:`~tsa_topp.transition.MIN_STROKE` at the
+        strings (each string moves ρ Δq to first order, ρ the pulley radius), the pair verifier's
+        end tolerance in q (8e-6 rad, 4.6e-4°, on the reference pair)."""
+        return MIN_STROKE / params.pulley_radius
 
     @property
     def delta(self) -> float:
