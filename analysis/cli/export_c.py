@@ -46,5 +46,6 @@ def run_export(args: argparse.Namespace, device_from_args: Callable, check_budge
     exp = export_c(args.out, params, limits, time_budget=check_budget(args.time_budget), atlas=spec, real=args.real,
                    name=args.name)
     print(f"wrote {exp.header} and {exp.source} ({exp.real}): tables {exp.table_bytes / 1024:.1f} kB, "
-          f"{exp.nodes} nodes planned, {exp.refused} refused by ocp-jerk (moves in their cells: plan on the host)")
+          f"{exp.nodes} nodes planned, {exp.refused} refused (by ocp-jerk, or a stroke below MIN_STROKE: moves in "
+          f"their cells are planned on the host)")
     return 0

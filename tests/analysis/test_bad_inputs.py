@@ -84,7 +84,6 @@ online-dilation-below-one              online, max_dilation=0.9          Invalid
 online-dilation-huge                   online, max_dilation=3            Invalid: "[1, 2]"
 online-atlas-one-position              AtlasSpec(positions=1)            Invalid: ">= 2"
 online-atlas-zero-twist                AtlasSpec(min_twist=0)            Invalid: "min_twist"
-online-cache-not-writable              TSA_TOPP_CACHE is a file          Invalid: "not writable"
 plant-negative-damping                 PlantConfig(damping_ratio=-1)     Invalid: ">= 0"
 plant-string-damping                   PlantConfig(damping_ratio="x")    Invalid: ">= 0"
 plant-zero-saturation                  PlantConfig(max_torque=0)         Invalid: "> 0"
@@ -309,21 +308,6 @@ def _pair_traj():
     return _TRAJ["pair"]
 
 
-def _online_unwritable_cache():
-    import os
-    import tempfile
-
-    with tempfile.NamedTemporaryFile() as blocker:
-        old = os.environ.get("TSA_TOPP_CACHE")
-        os.environ["TSA_TOPP_CACHE"] = blocker.name
-        try:
-            return plan_online(_tr(), atlas=AtlasSpec(positions=2, strokes=3))
-        finally:
-            os.environ["TSA_TOPP_CACHE"] = old if old is not None else ""
-            if old is None:
-                del os.environ["TSA_TOPP_CACHE"]
-
-
 def _traj():
     if "t" not in _TRAJ:
         _TRAJ["t"] = plan_phase_plane(_tr(), gridpoints=200)
@@ -410,7 +394,6 @@ LIBRARY = {
                              r"max_dilation = 3.0 must be in \[1, 2\]"),
     "online-atlas-one-position": (lambda: AtlasSpec(positions=1), Invalid, "AtlasSpec.positions = 1 must be an integer >= 2"),
     "online-atlas-zero-twist": (lambda: AtlasSpec(min_twist=0.0), Invalid, "AtlasSpec.min_twist = 0.0 must be finite and > 0"),
-    "online-cache-not-writable": (_online_unwritable_cache, Invalid, "atlas cache directory .* is not writable .*; set TSA_TOPP_CACHE"),
     "ocp-jerk-negative-jerk": (lambda: registry.plan(_tr(), "ocp-jerk", max_jerk=-1.0), Invalid, "max_jerk = -1.0 m/s³ must be finite and > 0"),
     "ocp-planner-params-type": (lambda: OCPPlanner("x", Limits()), Invalid, "params must be a TSAParams, got str"),
     "ocp-planner-other-limits": (lambda: OCPPlanner(TSAParams(), Limits(), 20).solve(_tr().with_limits(Limits(max_torque=40e-3))),

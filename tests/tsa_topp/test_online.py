@@ -130,15 +130,9 @@ def test_the_cache_lives_where_TSA_TOPP_CACHE_says(tmp_path, monkeypatch):
 
 
 @pytest.fixture(scope="module")
-def cached_plan(tmp_path_factory):
+def cached_plan(module_atlas_cache):
     """A coarse atlas's plan of 10 -> 20 mm computed into a cache directory of its own."""
-    where = tmp_path_factory.mktemp("rebuild")
-    old = os.environ[CACHE_ENV]
-    os.environ[CACHE_ENV] = str(where)
-    try:
-        yield where, plan_online(Transition(10e-3, 20e-3), atlas=COARSE)
-    finally:
-        os.environ[CACHE_ENV] = old
+    return module_atlas_cache, plan_online(Transition(10e-3, 20e-3), atlas=COARSE)
 
 
 @pytest.mark.parametrize("change", ["mass", "k_radial", "gravity", "max_torque", "min_tension", "budget", "spec"])
@@ -187,14 +181,6 @@ def test_a_file_that_does_not_match_its_key_is_never_read(tmp_path, monkeypatch)
     os.replace(path, tmp_path / f"atlas-{at.key}.npz")
     assert cache.load(at.description) is None
     assert Atlas(TSAParams(), Limits(), 0.05, COARSE).origin == "new"
-
-
-def test_an_unwritable_cache_is_a_typed_error(tmp_path, monkeypatch):
-    blocker = tmp_path / "file"
-    blocker.write_text("not a directory")
-    monkeypatch.setenv(CACHE_ENV, str(blocker))
-    with pytest.raises(InvalidParameterError, match="not writable.*TSA_TOPP_CACHE"):
-        plan_online(Transition(10e-3, 20e-3), atlas=COARSE)
 
 
 # --- bad input --------------------------------------------------------------------------------

@@ -6,10 +6,12 @@ everywhere (in X it is J θ̇_n, and J ∝ √X near zero: a grid uniform in X w
 there): by the twist a = |Δθ| on a logarithmic grid from ``min_twist`` to the whole holdable range,
 and by the position c ∈ [0, 1] of the move's lower end within the room the twist leaves:
 θ_lower = θ_lo + c (θ_hi − θ_lo − a), with the nodes of c crowded towards the top of the range (the
-holding-torque edge, where t_f changes fastest). Every grid node is a valid move, so the grid is a
-full rectangle; the blend weights are bilinear in the grid's own coordinates (log a and arcsin c). A node stores the exact ``ocp-jerk`` plan of its move at the atlas's time budget
-as a normalized time-scaling: the path parameter s as cubic pieces in τ = t / t_f on N equal
-intervals (the OCP's own pieces), and t_f.
+holding-torque edge, where t_f changes fastest). Every grid node is a move inside the range, so the
+grid is a full rectangle (the few whose stroke is below ``MIN_STROKE``, the smallest twists at the
+bottom of the range, are refused nodes); the blend weights are bilinear in the grid's own
+coordinates (log a and arcsin c). A node stores the exact ``ocp-jerk`` plan of its move at the
+atlas's time budget as a normalized time-scaling: the path parameter s as cubic pieces in
+τ = t / t_f on N equal intervals (the OCP's own pieces), its t_f and the t_f* its budget refers to.
 
 The blend of a move is the bilinear interpolation (in arcsin c and log a) of the four nodes around it:
 the coefficients of s(τ) linearly, t_f in log (exact for t_f ∝ a^p). A convex combination of
@@ -18,11 +20,16 @@ blend is smooth like the nodes. Its feasibility is *not* inherited (the constrai
 in the move): :mod:`.check` judges it and dilates it.
 
 Nodes are computed on demand (a query computes the missing corners of its cell) or all at once
-(:meth:`Atlas.prepare`), and saved in the disk cache (:mod:`.cache`).
+(:meth:`Atlas.prepare`), each cold-started so that it is a function of its move alone: the atlas a
+query grows and the one ``prepare`` makes hold the same numbers, and every answer is fixed by the
+parameters. They are saved in the disk cache (:mod:`.cache`), which checks every file it reads
+against :meth:`Atlas.stored_problem` and rebuilds what fails; a cache that cannot be written leaves
+the atlas in memory (one warning).
 """
 from __future__ import annotations
 
 import functools
+import logging
 import math
 from dataclasses import dataclass
 
@@ -34,6 +41,7 @@ from ..errors import InvalidParameterError, TSAToppError
 from ..params import Limits, TSAParams
 from ..transition import MIN_CONTRACTION, Transition
 from . import cache
+from .check import rest_to_rest_problems
 
 __all__ = ["AtlasSpec", "DEFAULT_SPEC", "Atlas", "Blend", "get_atlas", "holdable_range"]
 
@@ -42,6 +50,12 @@ _UNKNOWN, _OK, _FAILED = 0, 1, -1
 _DIRECTIONS = (1.0, -1.0)
 #: relative margin of the holding torque at the top of the atlas's range (see holdable_range)
 _HOLD_MARGIN = 0.02
+#: the arrays an atlas stores (cache file members)
+_ARRAYS = ("status", "t_f", "t_f_star", "coeffs")
+#: how far below its t_f* (the phase plane's, first order in the grid: ≤ 0.12 % measured) a node's
+#: t_f may lie and still be read from disk
+_T_STAR_SLACK = 0.01
+_LOG = logging.getLogger(__name__)
 
 
 @dataclass(frozen=True)
@@ -129,18 +143,6 @@ class Atlas:
         self.description = cache.describe(params, limits, self.time_budget, spec)
         self.key = cache.cache_key(self.description)
         self.ranges = tuple(holdable_range(params, limits, d) for d in _DIRECTIONS)
-        shape = (2, spec.positions, spec.strokes)
-        stored = cache.load(self.description)
-        #: "disk" when read from the cache, "new" when started empty (what the cache tests observe)
-        self.origin = "disk" if stored is not None else "new"
-        if stored is not None and stored["status"].shape == shape:
-            self.status, self.t_f, self.coeffs = stored["status"], stored["t_f"], stored["coeffs"]
-        else:
-            self.status = np.zeros(shape, dtype=np.int8)
-            self.t_f = np.full(shape, np.nan)
-            self.coeffs = np.zeros(shape + (4, spec.intervals))
-        self.computed = 0  # nodes computed by this instance (not read from disk)
-        self._solved: dict[tuple, object] = {}  # node -> its ocp-jerk Trajectory (warm starts)
         # positions crowd towards the top (c = 1, the holding-torque edge), where little torque is
         # left for accelerating and t_f grows quickly: c = sin(π/2 · u), u uniform
         self._c = np.sin(0.5 * np.pi * np.linspace(0.0, 1.0, spec.positions))
@@ -150,6 +152,19 @@ class Atlas:
         self._grids = tuple(None if th is None or th[1] - th[0] <= spec.min_twist else
                             np.linspace(math.log(spec.min_twist), math.log(th[1] - th[0]), spec.strokes)
                             for th in self._theta)
+        self._unsaved = False  # a save failed (warned once): the atlas lives in memory only
+        stored = cache.load(self.description, self.stored_problem)
+        #: "disk" when read from the cache, "new" when started empty (what the cache tests observe)
+        self.origin = "disk" if stored is not None else "new"
+        shape = (2, spec.positions, spec.strokes)
+        if stored is not None:
+            self.status, self.t_f, self.t_f_star, self.coeffs = (stored[k] for k in _ARRAYS)
+        else:
+            self.status = np.zeros(shape, dtype=np.int8)
+            self.t_f = np.full(shape, np.nan)
+            self.t_f_star = np.full(shape, np.nan)
+            self.coeffs = np.zeros(shape + (4, spec.intervals))
+        self.computed = 0  # nodes computed by this instance (not read from disk)
 
     # --- nodes ---------------------------------------------------------------------------------
     def node_move(self, k: int, i: int, j: int) -> tuple[float, float]:
@@ -164,24 +179,14 @@ class Atlas:
         from ..ocp import plan_ocp_jerk  # the exact reference (import here: the OCP pulls in CasADi)
 
         start, goal = self.node_move(k, i, j)
-        # warm start from an adjacent node this instance solved (a primal-dual start from another
-        # move: about half the time of a cold start; the back-off margins never depend on it, the
-        # solution only to the solver's tolerance); where that start does not converge, a cold one
+        # a cold start (ocp-jerk's own phase-plane guess) for every node, never a warm start from a
+        # neighbour: the node is then a function of its move alone, whatever else this process
+        # computed or read, so a lazily grown atlas and a prepared one hold the same numbers (a
+        # warm start converged elsewhere, up to 1.7 % in t_f, and was not faster)
         try:
-            tr = Transition(start, goal, self.params, self.limits)
-        except TSAToppError:  # not expected inside the holdable range; a refused node either way
-            self.status[k, i, j] = _FAILED
-            return
-        near = [self._solved[n] for n in ((k, i, j - 1), (k, i - 1, j), (k, i, j + 1), (k, i + 1, j))
-                if n in self._solved]
-        traj = None
-        for warm in near[:1] + [None]:
-            try:
-                traj = plan_ocp_jerk(tr, self.spec.intervals, time_budget=self.time_budget, warm_start=warm)
-                break
-            except TSAToppError:
-                continue
-        if traj is None:
+            traj = plan_ocp_jerk(Transition(start, goal, self.params, self.limits), self.spec.intervals,
+                                 time_budget=self.time_budget)
+        except TSAToppError:  # a stroke below MIN_STROKE, or a move ocp-jerk refuses: a refused node
             self.status[k, i, j] = _FAILED
             return
         tf, delta = traj.duration, goal - start
@@ -189,9 +194,9 @@ class Atlas:
         c[-1] = (traj.coeffs[-1] - start) / delta
         self.coeffs[k, i, j] = c * tf ** np.arange(3, -1, -1)[:, None]  # local time σ = (t − t_k) / t_f
         self.t_f[k, i, j] = tf
+        self.t_f_star[k, i, j] = traj.info["t_f_star_s"]
         self.status[k, i, j] = _OK
         self.computed += 1
-        self._solved[(k, i, j)] = traj
 
     def _ensure(self, nodes) -> bool:
         """Compute the missing ``nodes`` ((k, i, j) tuples); save if any was new; True when all are OK."""
@@ -210,13 +215,60 @@ class Atlas:
         return self
 
     def save(self) -> None:
-        """Write the atlas to the cache, keeping nodes another process computed meanwhile."""
-        other = cache.load(self.description)
-        if other is not None and other["status"].shape == self.status.shape:
+        """Write the atlas to the cache, keeping nodes another process computed meanwhile (every
+        node is a function of its move alone: whose copy is kept does not matter). Where the cache
+        cannot be written the atlas goes on from memory, with one warning."""
+        other = cache.load(self.description, self.stored_problem)
+        if other is not None:
             take = (self.status == _UNKNOWN) & (other["status"] != _UNKNOWN)
-            self.status[take], self.t_f[take], self.coeffs[take] = \
-                other["status"][take], other["t_f"][take], other["coeffs"][take]
-        cache.save(self.description, {"status": self.status, "t_f": self.t_f, "coeffs": self.coeffs})
+            for name in _ARRAYS:
+                getattr(self, name)[take] = other[name][take]
+        try:
+            cache.save(self.description, {name: getattr(self, name) for name in _ARRAYS})
+        except InvalidParameterError as exc:  # the one error cache.save raises: an unwritable cache
+            if not self._unsaved:
+                _LOG.warning("tsa-topp: %s; planning from the atlas in memory", exc)
+            self._unsaved = True
+
+    def stored_problem(self, arrays: dict) -> str:
+        """What is wrong with atlas arrays read from disk ("" when nothing is): the shapes, the
+        status codes, and every computed node finite, rest to rest, monotone and continuous
+        (:func:`~.check.rest_to_rest_problems`), its t_f* above the motor-speed bound of its move and
+        its t_f within [t_f* (1 − 1 %), (1 + b) t_f*] (the 1 %: the phase plane's first-order error).
+
+        Parameters
+        ----------
+        arrays : dict[str, ndarray] — ``status``, ``t_f``, ``t_f_star``, ``coeffs`` as
+            :func:`~.cache.load` read them
+        """
+        shape = (2, self.spec.positions, self.spec.strokes)
+        shapes = {"status": shape, "t_f": shape, "t_f_star": shape, "coeffs": shape + (4, self.spec.intervals)}
+        if set(arrays) != set(shapes):
+            return f"arrays {', '.join(sorted(arrays))}, not {', '.join(sorted(shapes))}"
+        for name, want in shapes.items():
+            if arrays[name].shape != want:
+                return f"{name} has shape {arrays[name].shape}, not {want}"
+        status = arrays["status"]
+        if status.dtype != np.int8 or not np.all(np.isin(status, (_UNKNOWN, _OK, _FAILED))):
+            return "status codes other than int8 -1, 0, 1"
+        if any(g is None and np.any(status[k] != _UNKNOWN) for k, g in enumerate(self._grids)):
+            return "nodes in a direction the device cannot hold"
+        ok = status == _OK
+        if not ok.any():
+            return ""
+        t_f, t_star, coeffs = arrays["t_f"][ok], arrays["t_f_star"][ok], arrays["coeffs"][ok]
+        if not (np.all(np.isfinite(t_f)) and np.all(np.isfinite(t_star)) and np.all(np.isfinite(coeffs))):
+            return "a computed node is not finite"
+        moves = np.array([self.node_move(*n) for n in zip(*np.nonzero(ok))])  # (start, goal) per node
+        twist = np.abs(model.theta_of_x(self.params, moves[:, 1]) - model.theta_of_x(self.params, moves[:, 0]))
+        if not np.all(t_star >= twist / self.limits.max_speed * (1.0 - 1e-9)):  # 1e-9: rounding
+            return "a node's t_f* is below the motor-speed bound of its move"
+        # the budget is a bound of ocp-jerk's NLP, kept to IPOPT's bound tolerance (1e-6: the contract's)
+        lower, upper = (1.0 - _T_STAR_SLACK) * t_star, (1.0 + self.time_budget) * t_star * (1.0 + 1e-6)
+        if not np.all((t_f >= lower) & (t_f <= upper)):
+            return "a node's t_f is outside [t_f*, (1 + b) t_f*]"
+        problems = rest_to_rest_problems(coeffs, moves[:, 1] - moves[:, 0], t_f)
+        return f"a node is not a monotone rest-to-rest move: {'; '.join(problems)}" if problems else ""
 
     @property
     def theta_ranges(self) -> tuple:
