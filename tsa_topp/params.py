@@ -24,7 +24,7 @@ from typing import Any
 
 from .errors import InvalidParameterError
 
-__all__ = ["TSAParams", "Limits", "load_toml", "save_toml", "read_toml", "GRAVITY"]
+__all__ = ["TSAParams", "Limits", "load_toml", "save_toml", "read_toml", "GRAVITY", "LIMIT_RANGES"]
 
 GRAVITY = 9.81  # m/s², the value docs/model.md uses
 
@@ -46,6 +46,19 @@ _LIMIT_KEYS = {
     "max_torque": ("max_torque_Nm", True),
     "max_speed": ("max_speed_rad_s", True),
     "min_tension": ("min_tension_N", True),
+}
+#: field -> (lowest, highest, unit, why): the closed range each limit must lie in [SI]. Far beyond
+#: any TSA motor the planners' arithmetic breaks down (1e308 overflows their squares: NaN, raw
+#: warnings, solver failures; ruckig's constant limits lose their meaning from 1e9 rad/s); every
+#: planner plans the reference moves at 1e3 N·m, and all but toppra at 1e6 rad/s (measured). The
+#: tension floor is what the verifier can judge: it holds T ≥ T_min to 1e-6 relative, 1e-12 N at
+#: the floor, about 100 times the float64 rounding of a tension of tens of newtons after the
+#: model's arithmetic (the phase plane's plans, on T_min along their descents, fail that judgement
+#: from T_min = 1e-12 N on).
+LIMIT_RANGES = {
+    "max_torque": (0.0, 1e3, "N·m", "no TSA motor comes near it"),
+    "max_speed": (0.0, 1e6, "rad/s", "no motor comes near it (9.5 million rpm)"),
+    "min_tension": (1e-6, math.inf, "N", "below it the verifier cannot judge T >= T_min in float64"),
 }
 
 
@@ -121,6 +134,8 @@ class Limits:
     max_torque : float — motor torque bound τ_n, |τ| ≤ τ_n [N·m]
     max_speed : float — motor speed bound θ̇_n, |θ̇| ≤ θ̇_n [rad/s]
     min_tension : float — minimum string tension T_min > 0, T ≥ T_min [N]
+
+    Each lies in its :data:`LIMIT_RANGES` (τ_n ≤ 1e3 N·m, θ̇_n ≤ 1e6 rad/s, T_min ≥ 1e-6 N).
     """
 
     max_torque: float = 35e-3
@@ -129,7 +144,13 @@ class Limits:
 
     def __post_init__(self) -> None:
         for name, (_, positive) in _LIMIT_KEYS.items():
-            _check_number("Limits", name, getattr(self, name), positive)
+            value = getattr(self, name)
+            _check_number("Limits", name, value, positive)
+            lo, hi, unit, why = LIMIT_RANGES[name]
+            if not lo <= value <= hi:
+                raise InvalidParameterError(
+                    f"Limits.{name} = {value:.4g} {unit} is {'below' if value < lo else 'beyond'} "
+                    f"{lo if value < lo else hi:g} {unit}: {why}")
 
     def tightened(self, margin: float) -> "Limits":
         """The same limits backed off by the relative ``margin`` (torque, speed down; tension up)."""

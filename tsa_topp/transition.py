@@ -65,7 +65,7 @@ class Transition:
                 raise InvalidParameterError(f"Transition.{name} = {x!r} must be a finite number [m]")
             if not lo <= x <= hi:
                 raise InvalidParameterError(
-                    f"Transition.{name} = {x * 1e3:.4g} mm ({x / self.params.length:.1%} contraction) "
+                    f"Transition.{name} = {x * 1e3:.4g} mm ({100 * x / self.params.length:.3g}% contraction) "
                     f"is outside the operating range [{lo * 1e3:.4g} mm, {hi * 1e3:.4g} mm] (0.3 L)"
                 )
         if self.start == self.goal:
@@ -84,13 +84,13 @@ class Transition:
     def _check_rest(self, name: str, x: float) -> None:
         p, lim, d = self.params, self.limits, self.direction
         T = model.tension(p, x, 0.0, 0.0, d)
-        if T < lim.min_tension:
+        if not T >= lim.min_tension:  # NaN fails
             raise InfeasibleTransitionError(
                 f"resting tension at the {name} ({x * 1e3:.4g} mm) is {T:.4g} N, below "
                 f"min_tension = {lim.min_tension:.4g} N"
             )
         tau = model.motor_torque(p, x, 0.0, 0.0, d)
-        if abs(tau) > lim.max_torque:
+        if not abs(tau) <= lim.max_torque:
             raise InfeasibleTransitionError(
                 f"holding torque at the {name} ({x * 1e3:.4g} mm) is {tau * 1e3:.4g} mN·m, beyond "
                 f"max_torque = {lim.max_torque * 1e3:.4g} mN·m"

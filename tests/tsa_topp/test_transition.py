@@ -7,7 +7,7 @@ from tsa_topp import InfeasibleTransitionError, InvalidParameterError, Limits, T
 
 
 def test_goal_beyond_30_percent():
-    with pytest.raises(InvalidParameterError, match=r"goal = 59.15 mm \(35.0% contraction\).*50.7 mm"):
+    with pytest.raises(InvalidParameterError, match=r"goal = 59.15 mm \(35% contraction\).*50.7 mm"):
         Transition(5e-3, 0.35 * 0.169)
 
 

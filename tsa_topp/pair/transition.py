@@ -89,25 +89,24 @@ class PairTransition:
 
     def _check_rest(self, name: str, q: float) -> None:
         d, lv = self.direction, LimitValues.of(self.limits)
-        n = joint_nodes(self.params, [q], d).at(0.0, 0)
-        T2 = float(lowest_tension(n, lv, 0.0))
-        tau1, tau2, T1 = (float(v) for v in motor_torques(self.params, q, 0.0, 0.0, T2, d))
+        # an extreme device (gravity_torque = 1e308 N·m) overflows here: the non-finite values are
+        # refused below as the holding torque they are, without numpy's warnings on the way
+        with np.errstate(over="ignore", invalid="ignore"):
+            n = joint_nodes(self.params, [q], d).at(0.0, 0)
+            T2 = float(lowest_tension(n, lv, 0.0))
+            tau1, tau2, T1 = (float(v) for v in motor_torques(self.params, q, 0.0, 0.0, T2, d))
         where = f"the {name} ({angle_text(q)})"
         held = f"(tension_1 = {T1:.4g} N, tension_2 = {T2:.4g} N, the least co-contraction that holds it)"
         for i, (tau, T) in enumerate(((tau1, T1), (tau2, T2)), 1):
             side, t_max = self.limits.sides[i - 1], self.limits.max_tensions[i - 1]
-            if abs(tau) > side.max_torque:
+            if not abs(tau) <= side.max_torque:  # NaN fails
+                value = f"{tau * 1e3:.4g} mN·m" if math.isfinite(tau) else "not finite (the model overflows)"
                 raise InfeasibleTransitionError(
-                    f"holding torque_{i} at {where} is {tau * 1e3:.4g} mN·m {held}, beyond "
+                    f"holding torque_{i} at {where} is {value} {held}, beyond "
                     f"max_torque_{i} = {side.max_torque * 1e3:.4g} mN·m")
-            if T > t_max:
+            if not T <= t_max:
                 raise InfeasibleTransitionError(
                     f"holding tension_{i} at {where} is {T:.4g} N {held}, beyond max_tension_{i} = {t_max:.4g} N")
-
-    @property
-    def direction(self) -> float:
-        """Friction sign d = sgn(q_f − q_i)."""
-        return 1.0 if self.goal > self.start else -1.0
 
     @staticmethod
     def min_stroke(params: PairParams) -> float:
@@ -115,6 +114,11 @@ class PairTransition:
         strings (each string moves ρ Δq to first order, ρ the pulley radius), the pair verifier's
         end tolerance in q (8e-6 rad, 4.6e-4°, on the reference pair)."""
         return MIN_STROKE / params.pulley_radius
+
+    @property
+    def direction(self) -> float:
+        """Friction sign d = sgn(q_f − q_i)."""
+        return 1.0 if self.goal > self.start else -1.0
 
     @property
     def delta(self) -> float:
