@@ -1,8 +1,9 @@
 """The ``tsa-topp`` command line.
 
 Units at this edge only, converted once on the way in: positions in mm, torque in mN·m, speed in
-rad/s, tension in N. Every error of the project's hierarchy becomes one line on stderr and exit
-code 2.
+rad/s, tension in N. Every error of the project's hierarchy becomes one line on stderr and its exit
+code (:mod:`.exit_codes`: 2 bad input, 3 infeasible or refused); a plan that fails verify for the
+move requested exits 3; a reader that closes stdout ends the command quietly.
 """
 from __future__ import annotations
 
@@ -10,6 +11,7 @@ import argparse
 import dataclasses
 import json
 import math
+import os
 import re
 import sys
 from typing import Any, Sequence
@@ -20,7 +22,8 @@ from tsa_topp.ocp.problem import MAX_TIME_BUDGET
 
 from .. import registry
 from . import pair as pair_cli
-from .output import add_info, write_export
+from .exit_codes import ExitCode, exit_code_of, table
+from .output import add_info, limit_flag, verdict, write_export
 from . import testbed  # options only; the testbed itself is imported when a command runs
 from .calibrate import add_calibrate_arguments, run_calibrate
 from .export_c import add_export_arguments, run_export
@@ -76,7 +79,8 @@ class _Parser(argparse.ArgumentParser):
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = _Parser(prog="tsa-topp", description=__doc__.splitlines()[0])
+    parser = _Parser(prog="tsa-topp", description=__doc__.splitlines()[0], epilog=table(),
+                     formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = parser.add_subparsers(dest="command", required=True)
     p = sub.add_parser("plan", help="plan one rest-to-rest transition and verify it")
     p.add_argument("--device", choices=("single", "pair"), default="single",
@@ -154,11 +158,8 @@ def device_from_args(args: argparse.Namespace) -> tuple[TSAParams, Limits]:
     overrides = {}
     for name, (field, unit, si) in _LIMIT_FLAGS.items():
         value = getattr(args, name)
-        if value is None:
-            continue
-        if not (math.isfinite(value) and value > 0):
-            raise InvalidParameterError(f"{_flag(name)} = {value:g} {unit} must be finite and > 0")
-        overrides[field] = value * si
+        if value is not None:
+            overrides[field] = limit_flag(_flag(name), value, field, unit, si)
     if overrides:
         limits = dataclasses.replace(limits, **overrides)
     return params, limits
@@ -235,7 +236,7 @@ def _cmd_plan(args: argparse.Namespace) -> int:
         return pair_cli.run_pair_plan(args, method_options(args))
     tr = transition_from_args(args)
     traj = registry.plan(tr, args.method, **method_options(args))
-    report = verify(traj)
+    report = verify(traj, tr)  # judged as the move requested, not as the plan says it is
     rec = plan_record(traj, report)
     if args.export:
         write_export(traj, args.export, rec)
@@ -252,7 +253,7 @@ def _cmd_plan(args: argparse.Namespace) -> int:
             print(f"  problem: {p}")
         if args.export:
             print(f"  wrote {rec['export_rows']} samples at 1 kHz to {args.export}")
-    return 0
+    return verdict(report)
 
 
 def _cmd_report(args: argparse.Namespace) -> int:
@@ -275,16 +276,37 @@ _COMMANDS = {"plan": _cmd_plan, "report": _cmd_report, "track": _cmd_track, "sta
              "calibrate": run_calibrate, "export-c": lambda args: run_export(args, device_from_args, check_budget_flag)}
 
 
+def _stdout_to_devnull() -> None:
+    """Point stdout at /dev/null, so that the interpreter's flush at exit cannot fail again (the
+    Python documentation's note on SIGPIPE)."""
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+    except (OSError, ValueError, AttributeError):  # a stdout without a file descriptor (embedded, tests)
+        pass
+
+
 def main(argv: Sequence[str] | None = None) -> int:
+    """Run one command; returns its :class:`~.exit_codes.ExitCode` (the table in ``--help``)."""
     args = build_parser().parse_args(argv)
     try:
-        return _COMMANDS[args.command](args)
-    except InvalidParameterError as exc:
-        print(f"tsa-topp: error: {flag_message(str(exc))}", file=sys.stderr)
-        return 2
+        code = _COMMANDS[args.command](args)
+        sys.stdout.flush()  # a closed or full stdout fails here, inside the guard, not at exit
+        return code
+    except BrokenPipeError:
+        _stdout_to_devnull()
+        return ExitCode.CLOSED_PIPE
     except TSAToppError as exc:
-        print(f"tsa-topp: error: {exc}", file=sys.stderr)
-        return 2
+        text = flag_message(str(exc)) if isinstance(exc, InvalidParameterError) else str(exc)
+        print(f"tsa-topp: error: {text}", file=sys.stderr)
+        return exit_code_of(exc)
+    except OSError as exc:
+        if exc.filename is not None:  # a file the library should have named in a typed error: a bug
+            raise
+        # every file the commands write is the library's (typed errors); one without a name is stdout
+        _stdout_to_devnull()
+        print(f"tsa-topp: error: cannot write the output: {exc.strerror or exc}", file=sys.stderr)
+        return ExitCode.BAD_INPUT
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -1,11 +1,17 @@
-"""What ``plan`` writes for either device: the planner's scalar report in the JSON record, the CSV."""
+"""What ``plan`` writes for either device — the planner's scalar report in the JSON record, the CSV,
+the exit code of the plan's verdict — and the limit flags both devices read."""
 from __future__ import annotations
 
+import math
+import sys
 from typing import Any
 
-from tsa_topp import TSAToppError
+from tsa_topp import InvalidParameterError, TSAToppError
+from tsa_topp.params import LIMIT_RANGES
 
-__all__ = ["add_info", "write_export"]
+from .exit_codes import ExitCode
+
+__all__ = ["add_info", "write_export", "verdict", "limit_flag"]
 
 
 def add_info(rec: dict[str, Any], info: dict[str, Any]) -> dict[str, Any]:
@@ -23,3 +29,27 @@ def write_export(traj, path: str, rec: dict[str, Any]) -> None:
     except OSError as exc:
         raise TSAToppError(f"cannot write {path}: {exc.strerror}") from None
     rec["export"] = path
+
+
+def verdict(report) -> ExitCode:
+    """The exit code of a plan from its verify report against the *requested* move: OK when it
+    passes, else INFEASIBLE with one line on stderr naming the first problem (the summary or the
+    JSON on stdout says the rest)."""
+    if report.feasible:
+        return ExitCode.OK
+    more = f" (and {len(report.problems) - 1} more)" if len(report.problems) > 1 else ""
+    print(f"tsa-topp: error: the plan fails verify for the move requested: {report.problems[0]}{more}", file=sys.stderr)
+    return ExitCode.INFEASIBLE
+
+
+def limit_flag(flag: str, value: float, field: str, unit: str, si: float) -> float:
+    """A limit flag's value in SI (``si`` per ``unit``), refused in the flag's own unit when it is not
+    finite and > 0 or outside the limit's :data:`~tsa_topp.params.LIMIT_RANGES`."""
+    if not (math.isfinite(value) and value > 0):
+        raise InvalidParameterError(f"{flag} = {value:g} {unit} must be finite and > 0")
+    lo, hi, _, why = LIMIT_RANGES[field]
+    if not lo <= value * si <= hi:
+        low = value * si < lo
+        raise InvalidParameterError(f"{flag} = {value:g} {unit} is {'below' if low else 'beyond'} "
+                                    f"{(lo if low else hi) / si:g} {unit}: {why}")
+    return value * si

@@ -17,7 +17,7 @@ from tsa_topp import InvalidParameterError
 from tsa_topp.pair import PairLimits, PairParams, PairTransition, load_pair_toml, verify_pair
 
 from .. import registry
-from .output import add_info, write_export
+from .output import add_info, limit_flag, verdict, write_export
 
 __all__ = ["add_pair_arguments", "pair_transition_from_args", "pair_plan_record", "run_pair_plan"]
 
@@ -62,12 +62,12 @@ def pair_transition_from_args(args: argparse.Namespace) -> PairTransition:
         value = getattr(args, flag)
         if value is None:
             continue
-        if not (math.isfinite(value) and value > 0):
-            raise InvalidParameterError(f"--{flag.replace('_', '-')} = {value:g} {unit} must be finite and > 0")
-        if field is None:
-            limits = dataclasses.replace(limits, max_tension_1=value, max_tension_2=value)
+        if field is not None:
+            side[field] = limit_flag(f"--{flag.replace('_', '-')}", value, field, unit, si)
+        elif not (math.isfinite(value) and value > 0):
+            raise InvalidParameterError(f"--tension-max = {value:g} {unit} must be finite and > 0")
         else:
-            side[field] = value * si
+            limits = dataclasses.replace(limits, max_tension_1=value, max_tension_2=value)
     if side:
         limits = dataclasses.replace(limits, side_1=dataclasses.replace(limits.side_1, **side),
                                      side_2=dataclasses.replace(limits.side_2, **side))
@@ -101,13 +101,13 @@ def pair_plan_record(traj, report) -> dict[str, Any]:
 def run_pair_plan(args: argparse.Namespace, options: dict[str, Any]) -> int:
     tr = pair_transition_from_args(args)
     traj = registry.plan_pair(tr, args.method, **options)
-    report = verify_pair(traj)
+    report = verify_pair(traj, tr)  # judged as the move requested, not as the plan says it is
     rec = pair_plan_record(traj, report)
     if args.export:
         write_export(traj, args.export, rec)
     if args.json:
         print(json.dumps(rec, indent=2))
-        return 0
+        return verdict(report)
     m = report.margins
     print(f"{rec['method']} (pair): {rec['from_deg']:g}° -> {rec['to_deg']:g}°")
     print(f"  t_f        = {traj.duration * 1e3:.3f} ms   (planned in {rec['plan_time_s'] * 1e3:.1f} ms)")
@@ -119,4 +119,4 @@ def run_pair_plan(args: argparse.Namespace, options: dict[str, Any]) -> int:
         print(f"  problem: {p}")
     if args.export:
         print(f"  wrote {rec['export_rows']} samples at 1 kHz to {args.export}")
-    return 0
+    return verdict(report)

@@ -13,6 +13,8 @@ import json
 import math
 from typing import Any
 
+from .output import verdict
+
 __all__ = ["add_track_arguments", "run_track", "run_pair_track", "add_stability_arguments", "run_stability"]
 
 
@@ -115,7 +117,7 @@ def run_track(args: argparse.Namespace, transition_from_args, method_options, pl
 
     tr = transition_from_args(args)
     traj = registry.plan(tr, args.method, **method_options(args))
-    report = verify(traj)
+    report = verify(traj, tr)
     cfg, sensors, gains, rig = _loop(args, tr.params)
     res = track(traj, gains=gains, plant=cfg, sensors=sensors,
                 hold=DEFAULT_HOLD if args.hold is None else args.hold)
@@ -126,7 +128,7 @@ def run_track(args: argparse.Namespace, transition_from_args, method_options, pl
                sim_wall_time_s=res.wall_time_s, slack_intervals_s=res.slack_intervals())
     if args.json:
         print(json.dumps(rec, indent=2))
-        return 0
+        return verdict(report)
     m = res.metrics
     ts = f"{m.settling_time_s * 1e3:.1f} ms" if m.settled else "not settled"
     print(f"{rec['method']} tracked ({args.gains} gains, 1 kHz, {rec['estimator']}): "
@@ -136,7 +138,7 @@ def run_track(args: argparse.Namespace, transition_from_args, method_options, pl
     print(f"  tension    = [{m.tension_min_N:.2f}, {m.tension_max_N:.2f}] N   slack {m.slack_time_s * 1e3:.1f} ms")
     print(f"  torque     = [{m.torque_min_Nm * 1e3:.1f}, {m.torque_max_Nm * 1e3:.1f}] mN·m   "
           f"RMS power {m.rms_power_W:.3f} W   ∫|τθ̇| {m.energy_J:.3f} J")
-    return 0
+    return verdict(report)
 
 
 def run_pair_track(args: argparse.Namespace, options: dict[str, Any]) -> int:
@@ -161,7 +163,7 @@ def run_pair_track(args: argparse.Namespace, options: dict[str, Any]) -> int:
         require_number("hold", args.hold, 0.0, unit="s")
     tr = pair_transition_from_args(args)
     traj = registry.plan_pair(tr, args.method, **options)
-    report = verify_pair(traj)
+    report = verify_pair(traj, tr)
     _, _, _, rig = _loop(args, TSAParams())
     res = track_pair(traj, hold=DEFAULT_HOLD if args.hold is None else args.hold, **pair_rig(rig, tr.params))
     m = res.metrics
@@ -175,7 +177,7 @@ def run_pair_track(args: argparse.Namespace, options: dict[str, Any]) -> int:
                damping_ratio=res.plant.damping_ratio, sim_wall_time_s=res.wall_time_s)
     if args.json:
         print(json.dumps(rec, indent=2))
-        return 0
+        return verdict(report)
     ts = f"{m.settling_time_s * 1e3:.1f} ms" if m.settled else "not settled"
     print(f"{rec['method']} (pair) tracked (reference gains per motor, 1 kHz, {rec['estimator']}): "
           f"{rec['from_deg']:g}° -> {rec['to_deg']:g}°")
@@ -186,7 +188,7 @@ def run_pair_track(args: argparse.Namespace, options: dict[str, Any]) -> int:
         print(f"  side {i}: tension [{g('tension_min_{}_N'):.2f}, {g('tension_max_{}_N'):.2f}] N   slack "
               f"{g('slack_time_{}_s') * 1e3:.1f} ms   torque [{g('torque_min_{}_Nm') * 1e3:.1f}, "
               f"{g('torque_max_{}_Nm') * 1e3:.1f}] mN·m   ∫|τθ̇| {g('energy_{}_J'):.3f} J")
-    return 0
+    return verdict(report)
 
 
 def run_stability(args: argparse.Namespace) -> int:

@@ -168,8 +168,8 @@ pair-toml-max-tension-string           max_tension_N = "60"              Invalid
 pair-toml-unknown-table                [joint]                           Invalid: "unknown table"
 =====================================  ================================  ==========================
 
-Command line (each: exit 2, one line on stderr, nothing on stdout)
-==================================================================
+Command line (each: exit 2, one line on stderr, nothing on stdout; "exit 3": the move is infeasible or refused)
+================================================================================================
 =====================================  ================================  ==========================
 cli-from-not-a-number                  plan --from x                     "invalid float value"
 cli-from-missing                       plan --to 30                      "required: --from"
@@ -178,11 +178,11 @@ cli-to-beyond                          plan --to 60                      "--to =
 cli-same-ends                          plan --from 5 --to 5              "nothing to plan"
 cli-torque-negative                    --torque -5                       "--torque = -5 mN·m"
 cli-torque-nan                         --torque nan                      "--torque = nan mN·m"
-cli-torque-cannot-hold                 --torque 10                       "holding torque at the goal"
+cli-torque-cannot-hold                 --torque 10                       "holding torque at the goal"  (exit 3)
 cli-speed-zero                         --speed 0                         "--speed = 0 rad/s"
 cli-speed-inf                          --speed inf                       "--speed = inf rad/s"
 cli-tension-negative                   --tension-min -1                  "--tension-min = -1 N"
-cli-tension-above-rest                 --tension-min 25 (down)           "below min_tension = 25 N"
+cli-tension-above-rest                 --tension-min 25 (down)           "below min_tension = 25 N"  (exit 3)
 cli-method-unknown                     --method nope                     "invalid choice"
 cli-gridpoints-small                   --gridpoints 3                    "--gridpoints = 3"
 cli-gridpoints-float                   --gridpoints 2.5                  "invalid int value"
@@ -198,7 +198,7 @@ cli-jerk-vanishing                     --method ruckig --jerk 1e-9       "outsid
 cli-solver-unknown                     --method ocp --solver snopt       "snopt"
 cli-parametrizer-unknown               --method toppra --parametrizer x  "parametrizer"
 cli-max-iter-zero                      --method ocp --max-iter 0         "--max-iter = 0"
-cli-max-iter-one                       --method ocp --max-iter 1         "Maximum_Iterations_Exceeded"
+cli-max-iter-one                       --method ocp --max-iter 1         "Maximum_Iterations_Exceeded"  (exit 3)
 cli-params-missing                     --params nope.toml                "cannot read"
 cli-params-bad                         --params (string for a number)    "must be a number"
 cli-export-unwritable                  --export /nonexistent/x.csv       "cannot write"
@@ -237,7 +237,7 @@ cli-pair-mm-flags                      --device pair --from 5 --to 30    "takes 
 cli-pair-deg-for-single                --from 5 --to 30 --from-deg 3     "--device pair only"
 cli-pair-nan-deg                       --from-deg nan                    "--from-deg = nan°"
 cli-pair-out-of-range                  --to-deg 70                       "--to-deg = 70° is outside"
-cli-pair-cannot-hold                   --torque 10                       "holding torque_2 at the start"
+cli-pair-cannot-hold                   --torque 10                       "holding torque_2 at the start"  (exit 3)
 cli-pair-method-single-only            --method ruckig                   "unknown pair planner"
 cli-pair-option-not-for-method         --jerk 100                        "do not apply"
 cli-pair-tension-max-negative          --tension-max -1                  "--tension-max = -1 N"
@@ -689,6 +689,10 @@ CLI = {
 }
 
 
+#: rows whose move is infeasible or refused by its planner: exit 3 (analysis/cli/exit_codes.py)
+REFUSED = {"cli-torque-cannot-hold", "cli-tension-above-rest", "cli-max-iter-one", "cli-pair-cannot-hold"}
+
+
 def _run(capsys, argv) -> tuple[int, str, str]:
     try:
         code = cli_main(argv)
@@ -699,7 +703,7 @@ def _run(capsys, argv) -> tuple[int, str, str]:
 
 
 @pytest.mark.parametrize("case", list(CLI))
-def test_bad_cli_input_is_one_line_and_exit_2(tmp_path, capsys, case):
+def test_bad_cli_input_is_one_line_and_exit_2_or_3(tmp_path, capsys, case):
     argv, needle = CLI[case]
     files = {BAD_FILE: _param_file(tmp_path, _edit("mass_kg = 2.05", 'mass_kg = "2 kg"')), "@out": tmp_path / "out"}
     if SINGLE_FILE in argv or PAIR_FILE in argv:
@@ -707,7 +711,7 @@ def test_bad_cli_input_is_one_line_and_exit_2(tmp_path, capsys, case):
         files.update({SINGLE_FILE: _param_file(tmp_path / "ok"), PAIR_FILE: _pair_file(tmp_path / "ok")})
     argv = [str(files[a]) if a in files else a for a in argv]
     code, out, err = _run(capsys, argv)
-    assert code == 2 and out == "", (code, out, err)
+    assert code == (3 if case in REFUSED else 2) and out == "", (code, out, err)
     lines = err.strip().splitlines()
     assert len(lines) == 1 and needle in lines[0], err
     assert lines[0].startswith("tsa-topp")
