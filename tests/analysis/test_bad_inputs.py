@@ -1,9 +1,12 @@
 """Bad input everywhere a user can reach it: one table, one expectation.
 
 A library call raises the project's typed error (:mod:`tsa_topp.errors`) with a message naming the
-quantity, its value and its bound; the CLI prints exactly one line on stderr and exits with 2.
-Never a raw exception, never ``None``. Each row below is a test case (its id is the first column;
-``test_the_table_lists_every_case`` keeps this table and the cases in step).
+quantity, its value and its bound; the CLI prints exactly one line on stderr and exits with 2 (3
+where the input is well formed but the move cannot be planned: analysis/cli/exit_codes.py). Never a
+raw exception, never ``None``. Each row below is a test case (its id is the first column;
+``test_the_table_lists_every_case`` keeps this table and the cases in step). Faults that are not
+bad input — a damaged cache, a closed pipe, strokes and limits at the edge of what the planners
+represent — are the table of tests/analysis/test_faults.py.
 
 Library
 =======
