@@ -42,6 +42,8 @@ cache-unwritable                       TSA_TOPP_CACHE is a file                 
 cache-killed-save                      SIGKILL inside a save                     the old file intact and read;
                                                                                  the orphan deleted once old
 cache-young-temporary                  a temporary file younger than ORPHAN_AGE  kept (a live writer's)
+cache-node-checked-on-write            ocp-jerk nodes outside [t_f*, (1+b) t_f*]  refused, 1 warning each, the
+                                       (patched)                                 file written reads back valid
 online-blend-checked                   a blend whose end is off (patched)        the exact ocp-jerk, the reason
 =====================================  ========================================  ==========================
 
@@ -317,6 +319,29 @@ def test_a_young_temporary_file_is_kept(tmp_path, monkeypatch):  # cache-young-t
     assert young.exists()
 
 
+def test_a_node_the_read_check_would_reject_is_refused_when_computed(tmp_path, monkeypatch, caplog):
+    # cache-node-checked-on-write: were such a node stored, every read would discard the whole file
+    import tsa_topp.ocp
+
+    real = tsa_topp.ocp.plan_ocp_jerk
+
+    def wrong_reference(*args, **kwargs):
+        traj = real(*args, **kwargs)
+        traj.info["t_f_star_s"] *= 1.2  # t_f = 1.05 / 1.2 = 0.875 of it: below t_f*
+        return traj
+
+    monkeypatch.setenv(CACHE_ENV, str(tmp_path))
+    monkeypatch.setattr(tsa_topp.ocp, "plan_ocp_jerk", wrong_reference)
+    with caplog.at_level(logging.WARNING):
+        traj = _plan()
+    warned = [r.getMessage() for r in caplog.records]
+    assert len(warned) == 4 and all("refused: a node's t_f is outside [t_f*, (1 + b) t_f*]" in w for w in warned)
+    assert traj.info["source"] == "ocp-jerk" and traj.info["reason"] == "a corner of its cell was refused"
+    caplog.clear()
+    again = Atlas(TSAParams(), Limits(), 0.05, SMALL)
+    assert again.origin == "disk" and not caplog.records and np.sum(again.status == -1) == 4
+
+
 def test_the_online_planner_checks_rest_and_monotony_of_every_blend(prepared, tmp_path, monkeypatch):  # online-blend-checked
     intact, _ = prepared
     monkeypatch.setenv(CACHE_ENV, str(tmp_path))
@@ -528,6 +553,7 @@ def test_the_table_lists_every_case():
     doc = __doc__
     ids = set(DAMAGES) | set(CLI) | set(LIBRARY) | {
         "cache-lazy-equals-prepared", "cache-race", "cache-unwritable", "cache-killed-save", "cache-young-temporary",
+        "cache-node-checked-on-write",
         "online-blend-checked", "cli-cache-truncated", "cli-cache-unwritable", "cli-plan-of-another-move",
         "cli-closed-pipe", "cli-full-disk", "cli-help-exit-codes", "stroke-above-minimum[<name>]",
         "pair-stroke-above-minimum[<name>]", "limits-at-the-edges[<name>]"}

@@ -189,12 +189,18 @@ class Atlas:
         except TSAToppError:  # a stroke below MIN_STROKE, or a move ocp-jerk refuses: a refused node
             self.status[k, i, j] = _FAILED
             return
-        tf, delta = traj.duration, goal - start
+        tf, delta, t_star = traj.duration, goal - start, traj.info["t_f_star_s"]
         c = traj.coeffs / delta
         c[-1] = (traj.coeffs[-1] - start) / delta
-        self.coeffs[k, i, j] = c * tf ** np.arange(3, -1, -1)[:, None]  # local time σ = (t − t_k) / t_f
-        self.t_f[k, i, j] = tf
-        self.t_f_star[k, i, j] = traj.info["t_f_star_s"]
+        c *= tf ** np.arange(3, -1, -1)[:, None]  # local time σ = (t − t_k) / t_f
+        # the check every read makes, made on the way in: a node it would reject is refused now,
+        # never stored to make the whole file fail on every read
+        problem = self._nodes_problem(np.array([tf]), np.array([t_star]), c[None], np.array([[start, goal]]))
+        if problem:
+            _LOG.warning("tsa-topp: atlas node %s refused: %s", (k, i, j), problem)
+            self.status[k, i, j] = _FAILED
+            return
+        self.coeffs[k, i, j], self.t_f[k, i, j], self.t_f_star[k, i, j] = c, tf, t_star
         self.status[k, i, j] = _OK
         self.computed += 1
 
@@ -256,10 +262,14 @@ class Atlas:
         ok = status == _OK
         if not ok.any():
             return ""
-        t_f, t_star, coeffs = arrays["t_f"][ok], arrays["t_f_star"][ok], arrays["coeffs"][ok]
+        moves = np.array([self.node_move(*n) for n in zip(*np.nonzero(ok))])  # (start, goal) per node
+        return self._nodes_problem(arrays["t_f"][ok], arrays["t_f_star"][ok], arrays["coeffs"][ok], moves)
+
+    def _nodes_problem(self, t_f: np.ndarray, t_star: np.ndarray, coeffs: np.ndarray, moves: np.ndarray) -> str:
+        """What is wrong with computed nodes ("" when nothing is): t_f, t_star shape (n,) [s], coeffs
+        (n, 4, N), moves (n, 2) (start, goal) [m]; the node checks of :meth:`stored_problem`."""
         if not (np.all(np.isfinite(t_f)) and np.all(np.isfinite(t_star)) and np.all(np.isfinite(coeffs))):
             return "a computed node is not finite"
-        moves = np.array([self.node_move(*n) for n in zip(*np.nonzero(ok))])  # (start, goal) per node
         twist = np.abs(model.theta_of_x(self.params, moves[:, 1]) - model.theta_of_x(self.params, moves[:, 0]))
         if not np.all(t_star >= twist / self.limits.max_speed * (1.0 - 1e-9)):  # 1e-9: rounding
             return "a node's t_f* is below the motor-speed bound of its move"
