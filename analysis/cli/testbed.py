@@ -13,6 +13,9 @@ import json
 import math
 from typing import Any
 
+from .exit_codes import ExitCode
+from .output import verdict
+
 __all__ = ["add_track_arguments", "run_track", "run_pair_track", "add_stability_arguments", "run_stability",
            "add_facts_arguments", "run_facts"]
 
@@ -146,7 +149,7 @@ def run_track(args: argparse.Namespace, transition_from_args, method_options, pl
     tr = transition_from_args(args)
     draws = _draws(args)
     traj = registry.plan(tr, args.method, **method_options(args))
-    report = verify(traj)
+    report = verify(traj, tr)
     cfg, sensors, gains, rig = _loop(args, tr.params)
     runs = track_draws(traj, draws, gains=gains, plant=cfg, sensors=sensors,
                        hold=DEFAULT_HOLD if args.hold is None else args.hold)
@@ -170,7 +173,7 @@ def run_track(args: argparse.Namespace, transition_from_args, method_options, pl
                sim_wall_time_s=sum(r.wall_time_s for r in runs), slack_intervals_s=runs[0].slack_intervals())
     if args.json:
         print(json.dumps(rec, indent=2))
-        return 0
+        return verdict(report)
 
     def show(key: str, scale: float, fmt: str) -> str:
         lo, hi = spreads[key]
@@ -189,7 +192,7 @@ def run_track(args: argparse.Namespace, transition_from_args, method_options, pl
           f"slack {show('slack_time_s', 1e3, '.1f')} ms")
     print(f"  torque     = min {show('torque_min_Nm', 1e3, '.1f')}, max {show('torque_max_Nm', 1e3, '.1f')} mN·m   "
           f"RMS power {show('rms_power_W', 1.0, '.3f')} W   ∫|τθ̇| {show('energy_J', 1.0, '.3f')} J")
-    return 0
+    return verdict(report)
 
 
 def run_facts(args: argparse.Namespace) -> int:
@@ -230,7 +233,7 @@ def run_facts(args: argparse.Namespace) -> int:
             print(f"  against phase-plane, {name}: κ_t {h['kappa_t']['median']:.3f} "
                   f"[{h['kappa_t']['interval'][0]:.3f}-{h['kappa_t']['interval'][1]:.3f}], κ_P {h['kappa_P']['median']:.3f} "
                   f"[{h['kappa_P']['interval'][0]:.3f}-{h['kappa_P']['interval'][1]:.3f}] (median [p5-p95] over the draws)")
-    return 0 if rec["admissible"] else 3
+    return ExitCode.OK if rec["admissible"] else ExitCode.INFEASIBLE
 
 
 def _fact_verdicts(rec: dict[str, Any]) -> dict[str, dict[str, Any]]:
@@ -283,7 +286,7 @@ def run_pair_track(args: argparse.Namespace, options: dict[str, Any]) -> int:
         require_number("hold", args.hold, 0.0, unit="s")
     tr = pair_transition_from_args(args)
     traj = registry.plan_pair(tr, args.method, **options)
-    report = verify_pair(traj)
+    report = verify_pair(traj, tr)
     _, _, _, rig = _loop(args, TSAParams())
     res = track_pair(traj, hold=DEFAULT_HOLD if args.hold is None else args.hold, **pair_rig(rig, tr.params))
     m = res.metrics
@@ -297,7 +300,7 @@ def run_pair_track(args: argparse.Namespace, options: dict[str, Any]) -> int:
                damping_ratio=res.plant.damping_ratio, sim_wall_time_s=res.wall_time_s)
     if args.json:
         print(json.dumps(rec, indent=2))
-        return 0
+        return verdict(report)
     ts = f"{m.settling_time_s * 1e3:.1f} ms" if m.settled else "not settled"
     print(f"{rec['method']} (pair) tracked (reference gains per motor, 1 kHz, {rec['estimator']}): "
           f"{rec['from_deg']:g}° -> {rec['to_deg']:g}°")
@@ -308,7 +311,7 @@ def run_pair_track(args: argparse.Namespace, options: dict[str, Any]) -> int:
         print(f"  side {i}: tension [{g('tension_min_{}_N'):.2f}, {g('tension_max_{}_N'):.2f}] N   slack "
               f"{g('slack_time_{}_s') * 1e3:.1f} ms   torque [{g('torque_min_{}_Nm') * 1e3:.1f}, "
               f"{g('torque_max_{}_Nm') * 1e3:.1f}] mN·m   ∫|τθ̇| {g('energy_{}_J'):.3f} J")
-    return 0
+    return verdict(report)
 
 
 def run_stability(args: argparse.Namespace) -> int:

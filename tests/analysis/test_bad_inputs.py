@@ -1,9 +1,12 @@
 """Bad input everywhere a user can reach it: one table, one expectation.
 
 A library call raises the project's typed error (:mod:`tsa_topp.errors`) with a message naming the
-quantity, its value and its bound; the CLI prints exactly one line on stderr and exits with 2.
-Never a raw exception, never ``None``. Each row below is a test case (its id is the first column;
-``test_the_table_lists_every_case`` keeps this table and the cases in step).
+quantity, its value and its bound; the CLI prints exactly one line on stderr and exits with 2 (3
+where the input is well formed but the move cannot be planned: analysis/cli/exit_codes.py). Never a
+raw exception, never ``None``. Each row below is a test case (its id is the first column;
+``test_the_table_lists_every_case`` keeps this table and the cases in step). Faults that are not
+bad input — a damaged cache, a closed pipe, strokes and limits at the edge of what the planners
+represent — are the table of tests/analysis/test_faults.py.
 
 Library
 =======
@@ -84,7 +87,6 @@ online-dilation-below-one              online, max_dilation=0.9          Invalid
 online-dilation-huge                   online, max_dilation=3            Invalid: "[1, 2]"
 online-atlas-one-position              AtlasSpec(positions=1)            Invalid: ">= 2"
 online-atlas-zero-twist                AtlasSpec(min_twist=0)            Invalid: "min_twist"
-online-cache-not-writable              TSA_TOPP_CACHE is a file          Invalid: "not writable"
 plant-negative-damping                 PlantConfig(damping_ratio=-1)     Invalid: ">= 0"
 plant-string-damping                   PlantConfig(damping_ratio="x")    Invalid: ">= 0"
 plant-zero-saturation                  PlantConfig(max_torque=0)         Invalid: "> 0"
@@ -169,8 +171,8 @@ pair-toml-max-tension-string           max_tension_N = "60"              Invalid
 pair-toml-unknown-table                [joint]                           Invalid: "unknown table"
 =====================================  ================================  ==========================
 
-Command line (each: exit 2, one line on stderr, nothing on stdout)
-==================================================================
+Command line (each: exit 2, one line on stderr, nothing on stdout; "exit 3": the move is infeasible or refused)
+================================================================================================
 =====================================  ================================  ==========================
 cli-from-not-a-number                  plan --from x                     "invalid float value"
 cli-from-missing                       plan --to 30                      "required: --from"
@@ -179,11 +181,11 @@ cli-to-beyond                          plan --to 60                      "--to =
 cli-same-ends                          plan --from 5 --to 5              "nothing to plan"
 cli-torque-negative                    --torque -5                       "--torque = -5 mN·m"
 cli-torque-nan                         --torque nan                      "--torque = nan mN·m"
-cli-torque-cannot-hold                 --torque 10                       "holding torque at the goal"
+cli-torque-cannot-hold                 --torque 10                       "holding torque at the goal"  (exit 3)
 cli-speed-zero                         --speed 0                         "--speed = 0 rad/s"
 cli-speed-inf                          --speed inf                       "--speed = inf rad/s"
 cli-tension-negative                   --tension-min -1                  "--tension-min = -1 N"
-cli-tension-above-rest                 --tension-min 25 (down)           "below min_tension = 25 N"
+cli-tension-above-rest                 --tension-min 25 (down)           "below min_tension = 25 N"  (exit 3)
 cli-method-unknown                     --method nope                     "invalid choice"
 cli-gridpoints-small                   --gridpoints 3                    "--gridpoints = 3"
 cli-gridpoints-float                   --gridpoints 2.5                  "invalid int value"
@@ -199,7 +201,7 @@ cli-jerk-vanishing                     --method ruckig --jerk 1e-9       "outsid
 cli-solver-unknown                     --method ocp --solver snopt       "snopt"
 cli-parametrizer-unknown               --method toppra --parametrizer x  "parametrizer"
 cli-max-iter-zero                      --method ocp --max-iter 0         "--max-iter = 0"
-cli-max-iter-one                       --method ocp --max-iter 1         "Maximum_Iterations_Exceeded"
+cli-max-iter-one                       --method ocp --max-iter 1         "Maximum_Iterations_Exceeded"  (exit 3)
 cli-params-missing                     --params nope.toml                "cannot read"
 cli-params-bad                         --params (string for a number)    "must be a number"
 cli-export-unwritable                  --export /nonexistent/x.csv       "cannot write"
@@ -238,7 +240,7 @@ cli-pair-mm-flags                      --device pair --from 5 --to 30    "takes 
 cli-pair-deg-for-single                --from 5 --to 30 --from-deg 3     "--device pair only"
 cli-pair-nan-deg                       --from-deg nan                    "--from-deg = nan°"
 cli-pair-out-of-range                  --to-deg 70                       "--to-deg = 70° is outside"
-cli-pair-cannot-hold                   --torque 10                       "holding torque_2 at the start"
+cli-pair-cannot-hold                   --torque 10                       "holding torque_2 at the start"  (exit 3)
 cli-pair-method-single-only            --method ruckig                   "unknown pair planner"
 cli-pair-option-not-for-method         --jerk 100                        "do not apply"
 cli-pair-tension-max-negative          --tension-max -1                  "--tension-max = -1 N"
@@ -307,21 +309,6 @@ def _pair_traj():
     if "pair" not in _TRAJ:
         _TRAJ["pair"] = plan_pair_phase_plane(_ptr(), gridpoints=100)
     return _TRAJ["pair"]
-
-
-def _online_unwritable_cache():
-    import os
-    import tempfile
-
-    with tempfile.NamedTemporaryFile() as blocker:
-        old = os.environ.get("TSA_TOPP_CACHE")
-        os.environ["TSA_TOPP_CACHE"] = blocker.name
-        try:
-            return plan_online(_tr(), atlas=AtlasSpec(positions=2, strokes=3))
-        finally:
-            os.environ["TSA_TOPP_CACHE"] = old if old is not None else ""
-            if old is None:
-                del os.environ["TSA_TOPP_CACHE"]
 
 
 def _traj():
@@ -410,7 +397,6 @@ LIBRARY = {
                              r"max_dilation = 3.0 must be in \[1, 2\]"),
     "online-atlas-one-position": (lambda: AtlasSpec(positions=1), Invalid, "AtlasSpec.positions = 1 must be an integer >= 2"),
     "online-atlas-zero-twist": (lambda: AtlasSpec(min_twist=0.0), Invalid, "AtlasSpec.min_twist = 0.0 must be finite and > 0"),
-    "online-cache-not-writable": (_online_unwritable_cache, Invalid, "atlas cache directory .* is not writable .*; set TSA_TOPP_CACHE"),
     "ocp-jerk-negative-jerk": (lambda: registry.plan(_tr(), "ocp-jerk", max_jerk=-1.0), Invalid, "max_jerk = -1.0 m/s³ must be finite and > 0"),
     "ocp-planner-params-type": (lambda: OCPPlanner("x", Limits()), Invalid, "params must be a TSAParams, got str"),
     "ocp-planner-other-limits": (lambda: OCPPlanner(TSAParams(), Limits(), 20).solve(_tr().with_limits(Limits(max_torque=40e-3))),
@@ -706,6 +692,10 @@ CLI = {
 }
 
 
+#: rows whose move is infeasible or refused by its planner: exit 3 (analysis/cli/exit_codes.py)
+REFUSED = {"cli-torque-cannot-hold", "cli-tension-above-rest", "cli-max-iter-one", "cli-pair-cannot-hold"}
+
+
 def _run(capsys, argv) -> tuple[int, str, str]:
     try:
         code = cli_main(argv)
@@ -716,7 +706,7 @@ def _run(capsys, argv) -> tuple[int, str, str]:
 
 
 @pytest.mark.parametrize("case", list(CLI))
-def test_bad_cli_input_is_one_line_and_exit_2(tmp_path, capsys, case):
+def test_bad_cli_input_is_one_line_and_exit_2_or_3(tmp_path, capsys, case):
     argv, needle = CLI[case]
     files = {BAD_FILE: _param_file(tmp_path, _edit("mass_kg = 2.05", 'mass_kg = "2 kg"')), "@out": tmp_path / "out"}
     if SINGLE_FILE in argv or PAIR_FILE in argv:
@@ -724,7 +714,7 @@ def test_bad_cli_input_is_one_line_and_exit_2(tmp_path, capsys, case):
         files.update({SINGLE_FILE: _param_file(tmp_path / "ok"), PAIR_FILE: _pair_file(tmp_path / "ok")})
     argv = [str(files[a]) if a in files else a for a in argv]
     code, out, err = _run(capsys, argv)
-    assert code == 2 and out == "", (code, out, err)
+    assert code == (3 if case in REFUSED else 2) and out == "", (code, out, err)
     lines = err.strip().splitlines()
     assert len(lines) == 1 and needle in lines[0], err
     assert lines[0].startswith("tsa-topp")
