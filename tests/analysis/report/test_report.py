@@ -285,11 +285,13 @@ def _bad_files(tmp_path: Path) -> dict[str, Path]:
     return out
 
 
-@pytest.mark.parametrize("case", ["missing key", "wrong type", "out of range", "infeasible"])
-def test_bad_params_exit_2_and_leave_no_report(tmp_path, capsys, case):
+@pytest.mark.parametrize("case, code", [("missing key", 2), ("wrong type", 2), ("out of range", 2),
+                                        ("infeasible", 3)])
+def test_bad_params_exit_2_and_leave_no_report(tmp_path, capsys, case, code):
+    # bad input exits 2; a device whose limits cannot hold the payload is infeasible: 3 (exit_codes)
     path = _bad_files(tmp_path)[case]
     out = tmp_path / "rep"
-    assert _run(out, "--params", str(path)) == 2
+    assert _run(out, "--params", str(path)) == code
     err = capsys.readouterr().err.strip()
     assert err.startswith("tsa-topp: error:") and "\n" not in err
     assert not out.exists()
@@ -300,7 +302,7 @@ def test_failed_run_keeps_the_previous_report_untouched(tmp_path):
     out = tmp_path / "rep"
     out.mkdir()
     (out / "marker").write_text("old")
-    assert _run(out, "--params", str(_bad_files(tmp_path)["infeasible"])) == 2
+    assert _run(out, "--params", str(_bad_files(tmp_path)["infeasible"])) == 3
     assert [p.name for p in out.iterdir()] == ["marker"]
 
 
