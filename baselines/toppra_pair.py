@@ -18,7 +18,7 @@ policy's torques are maxima of (Q)-quadratics of the single device's form (φ_i 
 
 Every side becomes two linear rows in (s̈, ṡ²) through its exact boundary at a reference ṡ²,
 **proved** conservative along the row with the single device's machinery
-(:mod:`tsa_topp.baselines.toppra_rows`: ``_samples``, ``_lines``, ``_prove``), and re-linearized
+(:mod:`tsa_topp.baselines.toppra_rows`: ``samples``, ``lines``, ``prove``), and re-linearized
 around the solution until t_f moves < 0.1 %. The "⇐" rows are sufficient, not necessary (where the
 other branch is active at a lower torque bound they are stricter than the policy): with the rows'
 own conservatism, toppra's t_f is ≥ the policy's exact limit
@@ -47,7 +47,7 @@ from tsa_topp.pair.transition import PairTransition, angle_text
 from tsa_topp.pair.verify import verify_pair
 
 from . import toppra_rows as rows
-from .toppra_planner import FALLBACK_FACTOR, MAX_ITERATIONS, RowsTooStrictError, _check_solver, _toppra
+from .toppra_planner import FALLBACK_FACTOR, MAX_ITERATIONS, RowsTooStrictError, check_solver, import_toppra
 
 __all__ = ["plan_toppra_pair", "pair_rows", "PairRows", "POLICY", "DEFAULT_GRIDPOINTS"]
 
@@ -146,7 +146,7 @@ def node_rows(data: PairRows, x_ref: np.ndarray):
     w_top = np.sqrt(data.x_top)
     x_r = np.clip(np.nan_to_num(x_ref, nan=0.0), 0.0, data.x_top)
     w_r = np.sqrt(x_r)
-    w_s = rows._samples(w_top, w_r)
+    w_s = rows.samples(w_top, w_r)
     m = len(data.sides)
     P, Q = np.empty((K, 2 * m)), np.empty((K, 2 * m))
     zeros = np.zeros(K)
@@ -158,13 +158,13 @@ def node_rows(data: PairRows, x_ref: np.ndarray):
             raise InfeasibleTransitionError(
                 f"under the min-tension co-contraction {name} admits no acceleration at "
                 f"q = {angle_text(tr.start + data.s[k] * tr.delta)}")
-        q1, q2, split = rows._lines(w_s * w_s, fs, x_r, fr, upper=sense > 0)
+        q1, q2, split = rows.lines(w_s * w_s, fs, x_r, fr, upper=sense > 0)
         for r, (q, w_a, w_b) in enumerate(((q1, zeros, np.where(split, w_r, w_top)),
                                            (q2, np.where(split, w_r, zeros), w_top))):
-            p = fr - q * x_r - sense * rows._NUDGE * (1.0 + np.abs(fr))
+            p = fr - q * x_r - sense * rows.NUDGE * (1.0 + np.abs(fr))
             w_row = np.clip(w_s, w_a[:, None], w_b[:, None])
-            for _ in range(rows._MAX_SHIFTS):
-                excess, slope = rows._prove(c, delta, p, q, w_row, bound, sense)
+            for _ in range(rows.MAX_SHIFTS):
+                excess, slope = rows.prove(c, delta, p, q, w_row, bound, sense)
                 if np.all(excess <= 0.0):
                     break
                 step = 1.25 * excess / np.maximum(slope, 1e-12) + 1e-12 * (1.0 + np.abs(p))
@@ -177,7 +177,7 @@ def node_rows(data: PairRows, x_ref: np.ndarray):
 
 
 def _solve_once(data: PairRows, x_ref: np.ndarray, wrapper: str):
-    toppra, tc = _toppra()
+    toppra, tc = import_toppra()
     P, Q, sense = node_rows(data, x_ref)
     # the single device's stage assembly, which reads only the path's Δ (here Δ_Y) and the grid
     a, b, c = rows.stage_rows(SimpleNamespace(transition=SimpleNamespace(delta=data.delta), s=data.s), P, Q, sense)
@@ -246,7 +246,7 @@ def plan_toppra_pair(transition: PairTransition, gridpoints: int = DEFAULT_GRIDP
     require_instance("transition", transition, PairTransition)
     N = require_int("gridpoints", gridpoints, 10)
     its = require_int("max_iterations", max_iterations, 1)
-    wrapper = _check_solver(solver)
+    wrapper = check_solver(solver)
     state: dict[str, Any] = {"x_ref": None, "N": N, "durations": []}
 
     def profile(limits: PairLimits) -> PairProfile:

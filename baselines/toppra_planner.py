@@ -91,7 +91,7 @@ class ToppraProfile:
         return len(self.durations)
 
 
-def _toppra():
+def import_toppra():
     require_extra("toppra", "toppra", "the toppra baseline")
     import toppra  # deferred: toppra imports matplotlib at module level
 
@@ -100,12 +100,12 @@ def _toppra():
     return toppra, toppra_constraints
 
 
-def _check_solver(solver: Any) -> str:
+def check_solver(solver: Any) -> str:
     try:
         wrapper = SOLVERS[solver]
     except (KeyError, TypeError):
         raise InvalidParameterError(f"unknown toppra solver {solver!r}; valid: {', '.join(SOLVERS)}") from None
-    toppra, _ = _toppra()
+    toppra, _ = import_toppra()
     # toppra's own availability check (it reports ecos unavailable: "currently failing")
     available = [name for name, ok in toppra.solverwrapper.available_solvers(output_msg=False) if ok]
     if wrapper not in available:
@@ -145,7 +145,7 @@ def _diagnose(node: NodeData, P, sense, K: np.ndarray, what: str) -> TSAToppErro
 
 def _solve_once(node: NodeData, x_ref: np.ndarray, wrapper: str):
     """One linearize-and-solve: (ṡ at the gridpoints, controllable sets, row time, toppra time)."""
-    toppra, tc = _toppra()
+    toppra, tc = import_toppra()
     t0 = time.perf_counter()
     P, Q, sense = rows.node_rows(node, x_ref)
     a, b, c = rows.stage_rows(node, P, Q, sense)
@@ -219,7 +219,7 @@ def toppra_profile(
     require_instance("transition", transition, Transition)
     N = require_int("gridpoints", gridpoints, 10)
     its = require_int("max_iterations", max_iterations, 1)
-    wrapper = _check_solver(solver)
+    wrapper = check_solver(solver)
     node = rows.node_data(transition, theta_gridpoints(transition, N), transition.limits if limits is None else limits)
     if x_ref is None:
         x_ref = 0.5 * node.x_top
@@ -304,7 +304,7 @@ def plan_toppra(
         raise InvalidParameterError(
             f"unknown toppra parametrizer {parametrizer!r}; valid: {', '.join(PARAMETRIZERS)}"
         ) from None
-    toppra, _ = _toppra()
+    toppra, _ = import_toppra()
     N = require_int("gridpoints", gridpoints, 10)
     state: dict[str, Any] = {"x_ref": None, "first": None, "toppra": 0.0, "lin": 0.0, "tp": None, "N": N}
 

@@ -55,9 +55,9 @@ __all__ = ["NodeData", "node_data", "node_rows", "stage_rows", "xdd_bounds", "th
 
 _SAMPLES = 16             # uniform samples of each boundary per node (in w = √x)
 _CLUSTER = 6              # geometric samples each side of the reference (16, 6: t_f within 0.01 % of 32, 10)
-_MAX_SHIFTS = 6
+MAX_SHIFTS = 6
 _END_SPLITS = 4           # geometric splits of the first and last grid interval
-_NUDGE = 1e-5             # relative safe-side offset of the touching point (saves a proof pass on most rows)
+NUDGE = 1e-5             # relative safe-side offset of the touching point (saves a proof pass on most rows)
 
 #: Row order: (name, +1 upper bound on Ẍ / −1 lower bound); rows 2j and 2j+1 stand for side j.
 SIDES = (("torque <= +max_torque", 1.0), ("torque >= -max_torque", -1.0), ("tension >= min_tension", -1.0))
@@ -175,7 +175,7 @@ def _horner(coef, w):
     return out
 
 
-def _samples(w_top: np.ndarray, w_r: np.ndarray) -> np.ndarray:
+def samples(w_top: np.ndarray, w_r: np.ndarray) -> np.ndarray:
     """Per-node samples of w = √x in [0, w_top], shape (K, M), sorted: uniform, plus a
     geometric cluster around the reference w_r where the rows touch the exact boundary."""
     uniform = np.linspace(0.0, 1.0, _SAMPLES + 1)
@@ -185,7 +185,7 @@ def _samples(w_top: np.ndarray, w_r: np.ndarray) -> np.ndarray:
     return np.sort(np.clip(w, 0.0, w_top[:, None]), axis=1)
 
 
-def _prove(c, delta, p, q, w, bound, sense, domain=None):
+def prove(c, delta, p, q, w, bound, sense, domain=None):
     """Bound the worst excess of the row Ẍ = p + q w² over the sampled range w (shape (k, M)).
 
     Returns ``excess`` ≥ max sense·(g − bound) over [w[:, 0], w[:, -1]] (≤ 0: the row is
@@ -223,7 +223,7 @@ def _prove(c, delta, p, q, w, bound, sense, domain=None):
     return np.where(keep, iv_P, -np.inf).max(axis=1), np.where(keep, iv_S, np.inf).min(axis=1)
 
 
-def _lines(x: np.ndarray, f: np.ndarray, x_r: np.ndarray, f_r: np.ndarray, upper: bool):
+def lines(x: np.ndarray, f: np.ndarray, x_r: np.ndarray, f_r: np.ndarray, upper: bool):
     """Two rows (q1, q2) through (x_r, f_r) and the split flag (two distinct rows)."""
     sign = 1.0 if upper else -1.0
     dx = x - x_r[:, None]
@@ -249,7 +249,7 @@ def node_rows(node: NodeData, x_ref: np.ndarray):
     w_top = np.sqrt(x_top)
     x_r = np.clip(np.nan_to_num(x_ref, nan=0.0), 0.0, x_top)
     w_r = np.sqrt(x_r)
-    w_s = _samples(w_top, w_r)
+    w_s = samples(w_top, w_r)
     # the torque-lower boundary is taken as max(h_τ, h_T): finite also where τ ≥ −τ_n for every
     # Ẍ (then h_τ = −∞), and the row then stays where T > 0, so ∂τ/∂Ẍ > 0 along it
     f_s, f_r = [(f, np.maximum(h1, h2), h2) for f, h1, h2 in (xdd_bounds(node, w_s), xdd_bounds(node, w_r))]
@@ -260,15 +260,15 @@ def node_rows(node: NodeData, x_ref: np.ndarray):
     Q = np.empty((K, 6))
     zeros = np.zeros(K)
     for j, ((name, sense), fs, fr, (c, bound)) in enumerate(zip(SIDES, f_s, f_r, checks)):
-        q1, q2, split = _lines(w_s * w_s, fs, x_r, fr, upper=sense > 0)
+        q1, q2, split = lines(w_s * w_s, fs, x_r, fr, upper=sense > 0)
         for r, (q, w_a, w_b) in enumerate(((q1, zeros, np.where(split, w_r, w_top)),
                                            (q2, np.where(split, w_r, zeros), w_top))):
             # through the exact boundary point, moved 1e-5 (relative) to the safe side: exactly
             # through it the proof's pad there always fails the first pass (+0.0005 % t_f measured)
-            p = fr - q * x_r - sense * _NUDGE * (1.0 + np.abs(fr))
+            p = fr - q * x_r - sense * NUDGE * (1.0 + np.abs(fr))
             w_row = np.clip(w_s, w_a[:, None], w_b[:, None])  # this row's range, still sorted
-            for _ in range(_MAX_SHIFTS):
-                excess, slope = _prove(c, delta, p, q, w_row, bound, sense, domains[j])
+            for _ in range(MAX_SHIFTS):
+                excess, slope = prove(c, delta, p, q, w_row, bound, sense, domains[j])
                 if j == 1 and np.any(slope <= 0.0):  # the lower torque row needs ∂τ/∂Ẍ > 0 on it
                     k = int(np.flatnonzero(slope <= 0.0)[0])
                     raise PlannerError(

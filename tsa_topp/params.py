@@ -29,7 +29,7 @@ __all__ = ["TSAParams", "Limits", "load_toml", "save_toml", "read_toml", "GRAVIT
 GRAVITY = 9.81  # m/s², the value docs/model.md uses
 
 # field name -> (TOML key, must be strictly positive)
-_TSA_KEYS = {
+TSA_KEYS = {
     "length": ("length_m", True),
     "radius": ("radius_m", True),
     "mass": ("mass_kg", True),
@@ -42,7 +42,7 @@ _TSA_KEYS = {
     "k_axial": ("k_axial_N", True),
     "gravity": ("gravity_m_s2", True),
 }
-_LIMIT_KEYS = {
+LIMIT_KEYS = {
     "max_torque": ("max_torque_Nm", True),
     "max_speed": ("max_speed_rad_s", True),
     "min_tension": ("min_tension_N", True),
@@ -107,7 +107,7 @@ class TSAParams:
     gravity: float = GRAVITY
 
     def __post_init__(self) -> None:
-        for name, (_, positive) in _TSA_KEYS.items():
+        for name, (_, positive) in TSA_KEYS.items():
             _check_number("TSAParams", name, getattr(self, name), positive)
         if self.radius >= self.length:
             raise InvalidParameterError(
@@ -143,7 +143,7 @@ class Limits:
     min_tension: float = 5.0
 
     def __post_init__(self) -> None:
-        for name, (_, positive) in _LIMIT_KEYS.items():
+        for name, (_, positive) in LIMIT_KEYS.items():
             value = getattr(self, name)
             _check_number("Limits", name, value, positive)
             lo, hi, unit, why = LIMIT_RANGES[name]
@@ -222,10 +222,10 @@ def load_toml(path: str | Path) -> tuple[TSAParams, Limits | None]:
         raise InvalidParameterError(f"{source}: unknown table(s) {', '.join(extra)}; valid: tsa, limits")
     if "tsa" not in data:
         raise InvalidParameterError(f"{source}: missing table [tsa]")
-    params = _read_table(data["tsa"], _TSA_KEYS, TSAParams, "tsa", source)
+    params = _read_table(data["tsa"], TSA_KEYS, TSAParams, "tsa", source)
     limits = None
     if "limits" in data:
-        limits = _read_table(data["limits"], _LIMIT_KEYS, Limits, "limits", source)
+        limits = _read_table(data["limits"], LIMIT_KEYS, Limits, "limits", source)
     return params, limits
 
 
@@ -233,10 +233,10 @@ def save_toml(path: str | Path, params: TSAParams, limits: Limits | None = None)
     """Write ``params`` (and ``limits`` if given) in the format :func:`load_toml` reads."""
     lines = ["[tsa]"]
     values = asdict(params)
-    lines += [f"{key} = {float(values[f])!r}" for f, (key, _) in _TSA_KEYS.items()]
+    lines += [f"{key} = {float(values[f])!r}" for f, (key, _) in TSA_KEYS.items()]
     if limits is not None:
         lines += ["", "[limits]"]
         values = asdict(limits)
-        lines += [f"{key} = {float(values[f])!r}" for f, (key, _) in _LIMIT_KEYS.items()]
+        lines += [f"{key} = {float(values[f])!r}" for f, (key, _) in LIMIT_KEYS.items()]
     Path(path).write_text("\n".join(lines) + "\n")
 

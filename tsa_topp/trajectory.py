@@ -151,7 +151,7 @@ class Trajectory:
         c = self._derivative_coeffs(order)
         return c[-1].copy(), self._horner(c, np.diff(self.breaks))
 
-    def _samples(self, t, X, Xd, Xdd, Xddd, state: model.MotorState | None = None) -> TrajectorySamples:
+    def samples_at(self, t, X, Xd, Xdd, Xddd, state: model.MotorState | None = None) -> TrajectorySamples:
         """Samples at times ``t`` from the payload states there (arrays of one shape or broadcast
         against ``t``) and their motor side (computed here in one pass if not given:
         :func:`~tsa_topp.model.motor_state`)."""
@@ -178,7 +178,7 @@ class Trajectory:
             raise InvalidParameterError(f"Trajectory.evaluate: times must be numbers [s], got {t!r}") from None
         if not np.all(np.isfinite(t)):
             raise InvalidParameterError("Trajectory.evaluate: times must be finite [s]")
-        return self._samples(t, *self.derivatives(t))
+        return self.samples_at(t, *self.derivatives(t))
 
     def sample(self, rate_hz: float = 1000.0) -> TrajectorySamples:
         """Samples at a fixed rate from t = 0, with the last sample at or after t_f (at rest).
@@ -191,7 +191,7 @@ class Trajectory:
             raise InvalidParameterError(f"sample rate = {rate_hz} Hz must be > 0")
         n = int(np.ceil(self.duration * rate_hz - 1e-9)) + 1
         t = np.arange(n) / rate_hz
-        return self._samples(t, *self.derivatives(t))
+        return self.samples_at(t, *self.derivatives(t))
 
     def dense(self, min_samples: int = 20000, per_piece: int = 5) -> TrajectorySamples:
         """Samples covering every piece from its left to its right end (both one-sided values).
@@ -202,7 +202,7 @@ class Trajectory:
         per_piece : int — lower bound on the samples in each piece (≥ 2)
         """
         (block,) = self.dense_blocks(min_samples, per_piece, block=None)
-        return self._samples(*block)
+        return self.samples_at(*block)
 
     def dense_blocks(self, min_samples: int = 20000, per_piece: int = 5,
                      block: int | None = 4096) -> Iterator[DenseBlock]:

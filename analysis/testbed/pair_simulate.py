@@ -40,7 +40,7 @@ from .kalman import ENCODER_COUNTS, KalmanEstimator, LINEAR_RESOLUTION
 from .metrics import BAND_FRACTION, settling_time
 from .pair_kalman import design_pair_kalman
 from .pair_plant import PairPlant, PairPlantConfig, PairPlantState
-from .simulate import DEFAULT_HOLD, _quantizer, sequence_holds
+from .simulate import DEFAULT_HOLD, quantizer, sequence_holds
 
 __all__ = ["PairSensors", "PairTrackingResult", "PairTrackingMetrics", "track_pair", "track_pair_sequence",
            "pair_metrics", "pair_rig", "REFERENCE_PAIR_MOVES_DEG"]
@@ -272,7 +272,7 @@ def track_pair(trajectory: PairTrajectory, plant: PairPlantConfig | None = None,
     w = list(ff_prev) if initial_command is None else [float(v) for v in initial_command]
 
     th_step, jstep = sens.theta_step, sens.joint_count(pp)
-    qth, qq = _quantizer(th_step), _quantizer(jstep)
+    qth, qq = quantizer(th_step), quantizer(jstep)
     rho, x0 = pp.pulley_radius, pp.rest_contraction
     est = initial_estimate
     if est is None:

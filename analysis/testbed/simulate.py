@@ -30,12 +30,12 @@ from .metrics import settling_band, tracking_metrics
 from .plant import Plant, PlantConfig, PlantState, SimulationError
 from .result import TrackingResult
 
-__all__ = ["TrackingResult", "Lane", "track", "track_lanes", "track_sequence", "sequence_holds", "DEFAULT_HOLD"]
+__all__ = ["TrackingResult", "Lane", "track", "track_lanes", "quantizer", "track_sequence", "sequence_holds", "DEFAULT_HOLD"]
 
 DEFAULT_HOLD = 1.0  # s after the plan ends: 5 -> 30 mm runs are at rest by ~0.3 s (docs/testbed.md)
 
 
-def _quantizer(step: float) -> Callable[[float], float]:
+def quantizer(step: float) -> Callable[[float], float]:
     if step <= 0:
         return lambda x: x
     return lambda x: math.floor(x / step) * step
@@ -186,7 +186,7 @@ def _prepare(ln: Lane, period: float, feedforward: bool, preview: int, rest_fric
     rng = ln.rng if ln.rng is not None else np.random.default_rng(sens.seed)
     nth = rng.normal(0.0, sens.noise_theta, n) if sens.noise_theta > 0 else np.zeros(n)
     nx = rng.normal(0.0, sens.noise_X, n) if sens.noise_X > 0 else np.zeros(n)
-    qth, qx = _quantizer(sens.theta_step), _quantizer(sens.linear_resolution)
+    qth, qx = quantizer(sens.theta_step), quantizer(sens.linear_resolution)
     s = ln.initial_state.copy() if ln.initial_state is not None else Plant(ln.plant).rest_state(tr.start)
     # held torque: the controller has been holding the start (or the previous move's last command)
     w0 = (ff_prev if feedforward else float(rest.torque[0])) if ln.initial_command is None else float(ln.initial_command)

@@ -4,7 +4,7 @@ from dataclasses import fields
 import pytest
 
 from tsa_topp import Limits, TSAParams, load_toml, save_toml
-from tsa_topp.params import _LIMIT_KEYS, _TSA_KEYS
+from tsa_topp.params import LIMIT_KEYS, TSA_KEYS
 
 
 def test_defaults_are_the_spec_table_in_si():
@@ -16,8 +16,8 @@ def test_defaults_are_the_spec_table_in_si():
 
 
 def test_every_field_has_a_toml_key():
-    assert {f.name for f in fields(TSAParams)} == set(_TSA_KEYS)
-    assert {f.name for f in fields(Limits)} == set(_LIMIT_KEYS)
+    assert {f.name for f in fields(TSAParams)} == set(TSA_KEYS)
+    assert {f.name for f in fields(Limits)} == set(LIMIT_KEYS)
 
 
 def test_toml_round_trip(tmp_path):

@@ -25,7 +25,7 @@ from ..verify import verify
 __all__ = ["ParetoPoint", "pareto_sweep", "jerk_metrics", "knee"]
 
 #: Ẍ jumps below this [m/s²] count as continuous (solver round-off at the breaks)
-_JUMP_TOL = 1e-6
+JUMP_TOL = 1e-6
 
 
 @dataclass(frozen=True)
@@ -61,7 +61,7 @@ class ParetoPoint:
 def jerk_metrics(traj: Trajectory, rate_hz: float = 1000.0) -> dict[str, float]:
     """Continuous-time and sampled jerk measures of a trajectory (see the module docstring)."""
     rep = verify(traj)
-    if rep.accel_jump_max > _JUMP_TOL:
+    if rep.accel_jump_max > JUMP_TOL:
         peak, sq = np.inf, np.inf
     else:
         smp = traj.dense(min_samples=20000)

@@ -39,7 +39,7 @@ __all__ = ["Transcription", "build", "PARAMETERS", "DEFAULT_MAX_ITER"]
 #: ``time_weight`` is 1 for the cost t_f + smoothing, 0 for a time budget (smoothing alone)
 PARAMETERS = ("start", "delta", "direction", "t_ref", "weight", "margin", "time_weight")
 
-_H_BOUNDS = (1e-2, 1e2)  # h N / T_ref: the plan may take 1 % … 100 × the reference time
+H_BOUNDS = (1e-2, 1e2)  # h N / T_ref: the plan may take 1 % … 100 × the reference time
 
 #: Solver iteration cap per solve unless the caller sets one (``max_iter``).
 DEFAULT_MAX_ITER = 500
@@ -60,7 +60,7 @@ _IPOPT_WARM = {
 }
 
 
-def _flow(y, u, tau: float, order: int) -> list:
+def flow(y, u, tau: float, order: int) -> list:
     """Exact state after time ``tau`` of y^(order) = u from y = (y_0, …, y_{order−1})."""
     out = []
     for i in range(order):
@@ -120,8 +120,8 @@ class Transcription:
         """(lbx, ubx, lbg, ubg) for a relative back-off ``margin``, |u| ≤ ``control_bound`` and a
         scaled duration h N / T_ref ≤ ``h_max`` (a time budget: t_f ≤ h_max T_ref)."""
         N, nz, order = self.problem.intervals, self.nz, self.problem.order
-        lbz = np.r_[0.0, 0.0, [-math.inf] * (order - 2), _H_BOUNDS[0]]
-        ubz = np.r_[1.0, math.inf, [math.inf] * (order - 2), min(_H_BOUNDS[1], h_max)]
+        lbz = np.r_[0.0, 0.0, [-math.inf] * (order - 2), H_BOUNDS[0]]
+        ubz = np.r_[1.0, math.inf, [math.inf] * (order - 2), min(H_BOUNDS[1], h_max)]
         lbx, ubx = np.empty(self.nx), np.empty(self.nx)
         for k in range(N + 1):
             i = self.z_index(k)
@@ -156,11 +156,11 @@ class Transcription:
         key = (bool(warm) and self.problem.solver == "ipopt", int(max_iter))
         if key not in self._solvers:
             _, _, lbg, ubg = self.bounds(0.0)
-            self._solvers[key] = _make_solver(self.problem, self.nlp, key[0], (lbg == ubg).tolist(), key[1])
+            self._solvers[key] = make_solver(self.problem, self.nlp, key[0], (lbg == ubg).tolist(), key[1])
         return self._solvers[key]
 
 
-def _make_solver(problem: OCPProblem, nlp: dict, warm: bool, equality: list, max_iter: int) -> ca.Function:
+def make_solver(problem: OCPProblem, nlp: dict, warm: bool, equality: list, max_iter: int) -> ca.Function:
     opts: dict = {"print_time": False, "error_on_fail": False}
     if problem.solver == "ipopt":
         opts["ipopt"] = {**_IPOPT_COMMON, **(_IPOPT_WARM if warm else {}), "max_iter": max_iter}
@@ -198,7 +198,7 @@ def build(problem: OCPProblem) -> Transcription:
     for k in range(N):
         z, u = zs[k], us[k]
         h = z[order]  # h N / T
-        y_next = _flow([z[i] for i in range(order)], u, h / N, order)
+        y_next = flow([z[i] for i in range(order)], u, h / N, order)
         x += [z, u]
         g += [zs[k + 1] - ca.vertcat(*y_next, h)]
         if k == 0:  # boundary rows, not fixed bounds: fatrop wants them as stage equalities

@@ -45,7 +45,7 @@ from .check import rest_to_rest_problems
 
 __all__ = ["AtlasSpec", "DEFAULT_SPEC", "Atlas", "Blend", "get_atlas", "holdable_range"]
 
-_UNKNOWN, _OK, _FAILED = 0, 1, -1
+UNKNOWN, OK, FAILED = 0, 1, -1
 #: directions in the atlas's first axis: index 0 contracting (+1), index 1 releasing (−1)
 _DIRECTIONS = (1.0, -1.0)
 #: relative margin of the holding torque at the top of the atlas's range (see holdable_range)
@@ -187,7 +187,7 @@ class Atlas:
             traj = plan_ocp_jerk(Transition(start, goal, self.params, self.limits), self.spec.intervals,
                                  time_budget=self.time_budget)
         except TSAToppError:  # a stroke below MIN_STROKE, or a move ocp-jerk refuses: a refused node
-            self.status[k, i, j] = _FAILED
+            self.status[k, i, j] = FAILED
             return
         tf, delta, t_star = traj.duration, goal - start, traj.info["t_f_star_s"]
         c = traj.coeffs / delta
@@ -198,20 +198,20 @@ class Atlas:
         problem = self._nodes_problem(np.array([tf]), np.array([t_star]), c[None], np.array([[start, goal]]))
         if problem:
             _LOG.warning("tsa-topp: atlas node %s refused: %s", (k, i, j), problem)
-            self.status[k, i, j] = _FAILED
+            self.status[k, i, j] = FAILED
             return
         self.coeffs[k, i, j], self.t_f[k, i, j], self.t_f_star[k, i, j] = c, tf, t_star
-        self.status[k, i, j] = _OK
+        self.status[k, i, j] = OK
         self.computed += 1
 
     def _ensure(self, nodes) -> bool:
         """Compute the missing ``nodes`` ((k, i, j) tuples); save if any was new; True when all are OK."""
-        missing = [n for n in nodes if self.status[n] == _UNKNOWN]
+        missing = [n for n in nodes if self.status[n] == UNKNOWN]
         for n in missing:
             self._compute(*n)
         if missing:
             self.save()
-        return all(self.status[n] == _OK for n in nodes)
+        return all(self.status[n] == OK for n in nodes)
 
     def prepare(self) -> "Atlas":
         """Compute every missing node (the one-time preparation) and save; returns self."""
@@ -226,7 +226,7 @@ class Atlas:
         cannot be written the atlas goes on from memory, with one warning."""
         other = cache.load(self.description, self.stored_problem)
         if other is not None:
-            take = (self.status == _UNKNOWN) & (other["status"] != _UNKNOWN)
+            take = (self.status == UNKNOWN) & (other["status"] != UNKNOWN)
             for name in _ARRAYS:
                 getattr(self, name)[take] = other[name][take]
         try:
@@ -255,11 +255,11 @@ class Atlas:
             if arrays[name].shape != want:
                 return f"{name} has shape {arrays[name].shape}, not {want}"
         status = arrays["status"]
-        if status.dtype != np.int8 or not np.all(np.isin(status, (_UNKNOWN, _OK, _FAILED))):
+        if status.dtype != np.int8 or not np.all(np.isin(status, (UNKNOWN, OK, FAILED))):
             return "status codes other than int8 -1, 0, 1"
-        if any(g is None and np.any(status[k] != _UNKNOWN) for k, g in enumerate(self._grids)):
+        if any(g is None and np.any(status[k] != UNKNOWN) for k, g in enumerate(self._grids)):
             return "nodes in a direction the device cannot hold"
-        ok = status == _OK
+        ok = status == OK
         if not ok.any():
             return ""
         moves = np.array([self.node_move(*n) for n in zip(*np.nonzero(ok))])  # (start, goal) per node
@@ -293,7 +293,7 @@ class Atlas:
     @property
     def complete(self) -> bool:
         """Every node of every holdable direction computed."""
-        return all(g is None or bool(np.all(self.status[k] != _UNKNOWN)) for k, g in enumerate(self._grids))
+        return all(g is None or bool(np.all(self.status[k] != UNKNOWN)) for k, g in enumerate(self._grids))
 
     # --- queries -------------------------------------------------------------------------------
     def locate(self, transition: Transition) -> tuple | None:
@@ -323,7 +323,7 @@ class Atlas:
             return None
         k, i0, wi, j0, wj = where
         corners = ((k, i0, j0), (k, i0 + 1, j0), (k, i0, j0 + 1), (k, i0 + 1, j0 + 1))
-        if not (bool(np.all(self.status[k, i0:i0 + 2, j0:j0 + 2] == _OK)) or self._ensure(corners)):
+        if not (bool(np.all(self.status[k, i0:i0 + 2, j0:j0 + 2] == OK)) or self._ensure(corners)):
             return None
         w = np.array([[(1 - wi) * (1 - wj), (1 - wi) * wj], [wi * (1 - wj), wi * wj]])  # [i, j]
         coeffs = np.tensordot(w, self.coeffs[k, i0:i0 + 2, j0:j0 + 2], axes=([0, 1], [0, 1]))

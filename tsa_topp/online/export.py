@@ -34,9 +34,9 @@ from .. import __version__, model
 from ..checks import require_instance
 from ..errors import InvalidParameterError, MissingDependencyError, PlannerError
 from ..params import Limits, TSAParams
-from .atlas import _OK, DEFAULT_SPEC, AtlasSpec, get_atlas
+from .atlas import OK, DEFAULT_SPEC, AtlasSpec, get_atlas
 from .check import CURVATURE_FACTOR, SAMPLES_PER_PIECE
-from .planner import _BRACKET, _MAX_EVALUATIONS, DURATION_TOL, MAX_DILATION, MIN_DILATION, _budget
+from .planner import BRACKET, MAX_EVALUATIONS, DURATION_TOL, MAX_DILATION, MIN_DILATION, checked_budget
 
 __all__ = ["CExport", "export_c", "compile_c", "REALS", "C_FLAGS"]
 
@@ -132,7 +132,7 @@ def export_c(out_dir: str | Path, params: TSAParams | None = None, limits: Limit
         raise InvalidParameterError(f"real = {real!r} is unknown; valid: {', '.join(REALS)}")
     if not (isinstance(name, str) and name.isidentifier() and name.isascii()):
         raise InvalidParameterError(f"name = {name!r} must be a C identifier (letters, digits, underscores)")
-    budget = _budget(time_budget)
+    budget = checked_budget(time_budget)
     out = Path(out_dir)
     try:  # before the preparation (minutes): a directory that cannot be written fails now
         out.mkdir(parents=True, exist_ok=True)
@@ -145,7 +145,7 @@ def export_c(out_dir: str | Path, params: TSAParams | None = None, limits: Limit
     grid_ok = [g is not None for g in at.twist_grids]
     if not any(grid_ok):
         raise InvalidParameterError("the device holds its payload nowhere in its range: no atlas to export")
-    ok = at.status == _OK
+    ok = at.status == OK
     values = np.zeros(at.status.shape + (atlas.intervals,))
     log_tf = np.zeros(at.status.shape)
     for idx in zip(*np.nonzero(ok)):
@@ -165,7 +165,7 @@ def export_c(out_dir: str | Path, params: TSAParams | None = None, limits: Limit
         min_tension=_num(limits.min_tension, real), min_twist=_num(atlas.min_twist, real),
         curvature=_num(CURVATURE_FACTOR, real), min_dilation=_num(MIN_DILATION, real),
         max_dilation=_num(MAX_DILATION, real), duration_tol=_num(DURATION_TOL, real),
-        max_evaluations=_MAX_EVALUATIONS, bracket=_num(_BRACKET, real),
+        max_evaluations=MAX_EVALUATIONS, bracket=_num(BRACKET, real),
         grid_ok=", ".join(str(int(g)) for g in grid_ok),
         range_lo=pair(lambda k: at.ranges[k][0]), range_hi=pair(lambda k: at.ranges[k][1]), theta_lo=pair(lambda k: at.theta_ranges[k][0]),
         theta_hi=pair(lambda k: at.theta_ranges[k][1]), grid_first=pair(lambda k: at.twist_grids[k][0]),
@@ -185,7 +185,7 @@ def export_c(out_dir: str | Path, params: TSAParams | None = None, limits: Limit
             raise InvalidParameterError(f"cannot write {path}: {exc.strerror or exc}") from None
         paths.append(path)
     n = int(ok.sum())
-    refused = int(sum(np.sum(at.status[k] != _OK) for k in range(2) if grid_ok[k]))
+    refused = int(sum(np.sum(at.status[k] != OK) for k in range(2) if grid_ok[k]))
     return CExport(paths[0], paths[1], real, table_bytes=values.size * size + log_tf.size * size + ok.size,
                    nodes=n, refused=refused, atlas_key=at.key)
 

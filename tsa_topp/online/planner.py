@@ -38,15 +38,15 @@ MIN_DILATION, MAX_DILATION = 0.5, 1.1
 #: the search stops when the shortest passing factor is known to this relative accuracy, or when a
 #: passing duration has its binding bound within this (relative) of its limit
 DURATION_TOL = 2e-3
-_MAX_EVALUATIONS = 6
+MAX_EVALUATIONS = 6
 #: a bracket this narrow (relative) ends the search: DURATION_TOL with room for rounding, since the
 #: search itself places a failing factor exactly DURATION_TOL below a passing one, and a tie decided
 #: by the last bit would differ between this code and the exported C (:mod:`.export`)
-_BRACKET = DURATION_TOL * (1.0 + 1e-9)
+BRACKET = DURATION_TOL * (1.0 + 1e-9)
 _CHECKS = ("sampled", "dense")
 
 
-def _budget(time_budget) -> float:
+def checked_budget(time_budget) -> float:
     from ..ocp.problem import check_budget
 
     return check_budget(DEFAULT_TIME_BUDGET if time_budget is None else time_budget)
@@ -61,7 +61,7 @@ def prepare(params, limits, time_budget: float | None = None, atlas: AtlasSpec =
     time_budget : float, optional — as for :func:`plan_online`
     atlas : AtlasSpec — the resolution
     """
-    return get_atlas(params, limits, _budget(time_budget), atlas).prepare()
+    return get_atlas(params, limits, checked_budget(time_budget), atlas).prepare()
 
 
 def _trajectory(transition: Transition, coeffs: np.ndarray, duration: float, info: dict) -> Trajectory:
@@ -117,7 +117,7 @@ def _guess(transition: Transition, f: float, res: CheckResult) -> float:
 def _shortest_duration(transition: Transition, judge, duration: float, max_dilation: float = MAX_DILATION):
     """The shortest duration of the blended shape the judge passes, searched in
     [MIN_DILATION, max_dilation] × ``duration`` to :data:`DURATION_TOL` relative, with at most
-    :data:`_MAX_EVALUATIONS` judgements; (duration, bounds, evaluations), or None if none passed.
+    :data:`MAX_EVALUATIONS` judgements; (duration, bounds, evaluations), or None if none passed.
 
     Guesses come from the bounds (:func:`_guess`) until a failing and a passing factor bracket the
     edge, then regula falsi on the violation; a passing factor whose binding bound is within
@@ -126,7 +126,7 @@ def _shortest_duration(transition: Transition, judge, duration: float, max_dilat
     """
     fail = hold = None  # (factor, violation) of the longest failing, (factor, violation, bounds) of the shortest passing
     f = 1.0
-    for n in range(1, _MAX_EVALUATIONS + 1):
+    for n in range(1, MAX_EVALUATIONS + 1):
         passed, v, bounds, res = judge(duration * f)
         if passed and (hold is None or f < hold[0]):
             hold = (f, v, bounds)
@@ -184,7 +184,7 @@ def plan_online(transition: Transition, time_budget: float | None = None, atlas:
     """
     t0 = time.perf_counter()
     require_instance("transition", transition, Transition)
-    budget = _budget(time_budget)
+    budget = checked_budget(time_budget)
     if check not in _CHECKS:
         raise InvalidParameterError(f"check = {check!r} is unknown; valid: {', '.join(_CHECKS)}")
     max_dilation = require_number("max_dilation", max_dilation, 1.0)

@@ -35,7 +35,7 @@ from typing import Any
 
 from ..checks import require_instance
 from ..errors import InvalidParameterError
-from ..params import _LIMIT_KEYS, _TSA_KEYS, GRAVITY, Limits, TSAParams, read_toml
+from ..params import LIMIT_KEYS, TSA_KEYS, GRAVITY, Limits, TSAParams, read_toml
 from ..transition import MIN_CONTRACTION
 
 __all__ = ["PairParams", "PairLimits", "load_pair_toml", "save_pair_toml", "STRING_FIELDS"]
@@ -45,7 +45,7 @@ _RHO = 12.5e-3
 
 #: The TSAParams fields a pair string uses (the rest describe the single device's payload).
 STRING_FIELDS = ("length", "radius", "inertia", "motor_coulomb", "motor_viscous", "k_radial", "k_axial")
-_STRING_KEYS = {f: _TSA_KEYS[f] for f in STRING_FIELDS}
+_STRING_KEYS = {f: TSA_KEYS[f] for f in STRING_FIELDS}
 
 # field -> (TOML key, lower bound: "positive", "nonnegative" or None for any finite number)
 _PAIR_KEYS = {
@@ -261,7 +261,7 @@ def load_pair_toml(path: str | Path) -> tuple[PairParams, PairLimits | None]:
             sides, t_max = [], []
             for i, table in enumerate(tables, 1):
                 section = "limits" if "limits" in data else f"limits_{i}"
-                keys = {**{f: k for f, (k, _) in _LIMIT_KEYS.items()}, "max_tension": _MAX_TENSION_KEY}
+                keys = {**{f: k for f, (k, _) in LIMIT_KEYS.items()}, "max_tension": _MAX_TENSION_KEY}
                 values = _read(table, keys, section, source, optional=(_MAX_TENSION_KEY,))
                 t_max.append(values.pop("max_tension", math.inf))
                 sides.append(Limits(**values))
@@ -288,7 +288,7 @@ def save_pair_toml(path: str | Path, params: PairParams, limits: PairLimits | No
         lines += ["", f"[{name}]"] + _lines(values, string_keys)
     if limits is not None:
         require_instance("limits", limits, PairLimits)
-        limit_keys = {f.name: _LIMIT_KEYS[f.name][0] for f in fields(Limits)}
+        limit_keys = {f.name: LIMIT_KEYS[f.name][0] for f in fields(Limits)}
         sides = [(asdict(s), t) for s, t in zip(limits.sides, limits.max_tensions)]
         named = [("limits", sides[0])] if sides[0] == sides[1] else [("limits_1", sides[0]), ("limits_2", sides[1])]
         for name, (values, t_max) in named:

@@ -151,7 +151,7 @@ class PairTrajectory:
         rate = _horner(_derivative(self.tension_coeffs, 1), piece, tau)
         return T2, np.where((t < 0.0) | (t > self.duration), 0.0, rate)
 
-    def _samples(self, t, piece=None) -> PairSamples:
+    def samples_at(self, t, piece=None) -> PairSamples:
         q, qd, qdd, qddd = self.derivatives(t, piece)
         T2, T2d = self.tension(t, piece)
         tr = self.transition
@@ -175,14 +175,14 @@ class PairTrajectory:
             raise InvalidParameterError(f"PairTrajectory.evaluate: times must be numbers [s], got {t!r}") from None
         if not np.all(np.isfinite(t)):
             raise InvalidParameterError("PairTrajectory.evaluate: times must be finite [s]")
-        return self._samples(t)
+        return self.samples_at(t)
 
     def sample(self, rate_hz: float = 1000.0) -> PairSamples:
         """Samples at a fixed rate from t = 0, the last at or after t_f (at rest) [Hz]."""
         if not (isinstance(rate_hz, (int, float)) and np.isfinite(rate_hz) and rate_hz > 0):
             raise InvalidParameterError(f"sample rate = {rate_hz} Hz must be > 0")
         n = int(np.ceil(self.duration * rate_hz - 1e-9)) + 1
-        return self._samples(np.arange(n) / rate_hz)
+        return self.samples_at(np.arange(n) / rate_hz)
 
     def dense(self, min_samples: int = 20000, per_piece: int = 5) -> PairSamples:
         """Samples covering every piece from its left to its right end (both one-sided values)."""
@@ -193,7 +193,7 @@ class PairTrajectory:
         h = np.diff(self.breaks)
         piece = np.repeat(np.arange(n), m)
         t = np.minimum(self.breaks[piece] + np.tile(np.linspace(0.0, 1.0, m), n) * h[piece], self.breaks[piece + 1])
-        return self._samples(t, piece)
+        return self.samples_at(t, piece)
 
     def path(self, t) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Path parameter s = (q − q_i)/Δq, ṡ, s̈ at times ``t``."""

@@ -111,7 +111,7 @@ def verify_pair(trajectory: PairTrajectory, transition: PairTransition | None = 
     jumps = {"qdd": 0.0, "torque": 0.0, "tension": 0.0}
     if n > 1:
         inner = trajectory.breaks[1:-1]
-        left, right = trajectory._samples(inner, np.arange(n - 1)), trajectory._samples(inner, np.arange(1, n))
+        left, right = trajectory.samples_at(inner, np.arange(n - 1)), trajectory.samples_at(inner, np.arange(1, n))
         jumps["qdd"] = float(np.max(np.abs(right.qdd - left.qdd)))
         jumps["torque"] = float(max(np.max(np.abs(right.torque_1 - left.torque_1)),
                                     np.max(np.abs(right.torque_2 - left.torque_2))))

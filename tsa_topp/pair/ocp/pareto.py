@@ -10,7 +10,7 @@ from typing import Iterable
 
 import numpy as np
 
-from ...ocp.pareto import _JUMP_TOL, ParetoPoint
+from ...ocp.pareto import JUMP_TOL, ParetoPoint
 from ..trajectory import PairTrajectory
 from ..transition import PairTransition
 from ..verify import verify_pair
@@ -22,7 +22,7 @@ def pair_jerk_metrics(traj: PairTrajectory, rate_hz: float = 1000.0) -> dict[str
     """Continuous-time and 1 kHz string-space jerk of a pair plan, with its ``verify_pair`` verdict."""
     rep = verify_pair(traj)
     rho = traj.transition.params.pulley_radius
-    if rep.accel_jump_max * rho > _JUMP_TOL:
+    if rep.accel_jump_max * rho > JUMP_TOL:
         peak, sq = np.inf, np.inf
     else:
         smp = traj.dense(min_samples=20000)

@@ -9,7 +9,7 @@ time in units of a reference duration T_ref, tension in units of 10 N, so every 
 * ``ocp-jerk``: z_k = (s, ṡ T_ref, s̈ T_ref², T₂/10 N, h N/T_ref), u_k = (s⃛ T_ref³, Ṫ₂ T_ref/10 N).
 
 The flow over an interval is exact (the integrator chain under constant controls, the single
-device's ``_flow``; T₂ is linear in time in the jerk variant). Path rows, normalized by their
+device's ``flow``; T₂ is linear in time in the jerk variant). Path rows, normalized by their
 bound (margins enter through the bounds): τ₁/τ_n,1, τ₂/τ_n,2 ∈ [−(1−ε), 1−ε];
 T_i/T_min,i ∈ [1+ε, (1−ε) T_max,i/T_min,i]; speed ṡ T_ref − (1−ε) θ̇_n,i J_i T_ref/(ρ|Δq|) ≤ 0 —
 from :func:`tsa_topp.pair.model.motor_torques` on CasADi symbols, the verifier's own model. For
@@ -25,7 +25,7 @@ import casadi as ca
 import numpy as np
 
 from ... import model
-from ...ocp.transcription import _H_BOUNDS, DEFAULT_MAX_ITER, _flow, _make_solver
+from ...ocp.transcription import H_BOUNDS, DEFAULT_MAX_ITER, flow, make_solver
 from ..model import motor_torques, string_motion
 from .problem import PairOCPProblem
 
@@ -84,8 +84,8 @@ class PairTranscription:
         """(lbx, ubx, lbg, ubg) for a relative back-off ``margin``."""
         pb = self.problem
         N, order, lim = pb.intervals, pb.order, pb.limits
-        lbz = [0.0, 0.0] + [-math.inf] * (order - 2) + [0.0] * (order == 3) + [_H_BOUNDS[0]]
-        ubz = [1.0, math.inf] + [math.inf] * (order - 2) + [math.inf] * (order == 3) + [_H_BOUNDS[1]]
+        lbz = [0.0, 0.0] + [-math.inf] * (order - 2) + [0.0] * (order == 3) + [H_BOUNDS[0]]
+        ubz = [1.0, math.inf] + [math.inf] * (order - 2) + [math.inf] * (order == 3) + [H_BOUNDS[1]]
         lbu = [-math.inf] + ([0.0, 0.0] if order == 2 else [-math.inf])
         ubu = [math.inf] * self.nu
         lbx = np.concatenate([lbz + (lbu if k < N else []) for k in range(N + 1)])
@@ -115,7 +115,7 @@ class PairTranscription:
         key = (bool(warm), int(max_iter))
         if key not in self._solvers:
             _, _, lbg, ubg = self.bounds(0.0)
-            self._solvers[key] = _make_solver(self.problem, self.nlp, key[0], (lbg == ubg).tolist(), key[1])
+            self._solvers[key] = make_solver(self.problem, self.nlp, key[0], (lbg == ubg).tolist(), key[1])
         return self._solvers[key]
 
 
@@ -146,7 +146,7 @@ def build(problem: PairOCPProblem) -> PairTranscription:
         z, u = zs[k], us[k]
         h = z[nz - 1]
         dtau = h / N  # interval length in units of T
-        y_next = _flow([z[i] for i in range(order)], u[0], dtau, order)
+        y_next = flow([z[i] for i in range(order)], u[0], dtau, order)
         x += [z, u]
         if order == 2:
             g += [zs[k + 1] - ca.vertcat(*y_next, h)]
