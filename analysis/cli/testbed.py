@@ -204,7 +204,7 @@ def run_facts(args: argparse.Namespace) -> int:
     plans, seq, _ = calibration.sequence_plans(params, limits or Limits())
     runs: dict[str, Any] = {}
     rec = facts.check(rig, plans, draws, seq, runs)
-    verdicts = _fact_verdicts(rec)
+    verdicts = facts.verdicts(rec)
     out = {"admissible": rec["admissible"], "fails": rec["fails"], "realizations": draws.count, "seed": draws.seed,
            "rig": rec["rig"], "facts": verdicts, "required_margin": {"F1": facts.RADIUS_LIMIT, "F2-F4": facts.MARGIN},
            "records": rec}
@@ -231,34 +231,6 @@ def run_facts(args: argparse.Namespace) -> int:
                   f"[{h['kappa_t']['interval'][0]:.3f}-{h['kappa_t']['interval'][1]:.3f}], κ_P {h['kappa_P']['median']:.3f} "
                   f"[{h['kappa_P']['interval'][0]:.3f}-{h['kappa_P']['interval'][1]:.3f}] (median [p5-p95] over the draws)")
     return 0 if rec["admissible"] else 3
-
-
-def _fact_verdicts(rec: dict[str, Any]) -> dict[str, dict[str, Any]]:
-    """Per fact: pass (None where not reached), margin (room left: F1 in |z| to its limit, F2–F4 as a
-    fraction of the limit) and one line of text."""
-    from ..testbed.facts import MARGIN, RADIUS_LIMIT
-
-    out: dict[str, dict[str, Any]] = {}
-    f1 = rec["f1"]
-    out["F1"] = {"pass": f1["pass"], "margin": f1["margin"],
-                 "text": f"worst closed-loop |z| {f1['worst_radius']:.5f} (limit {RADIUS_LIMIT})"}
-    b = rec.get("f4_bound")
-    out["F4-bound"] = {"pass": None if b is None else b["pass"], "margin": None if b is None else 1.0 - b["ratio"],
-                       "text": "" if b is None else f"largest friction dead band {b['ratio']:.3f} x its move's settling band "
-                                                     f"(move {b['move'] + 1}; must be <= 1)"}
-    f = rec.get("f2_f3")
-    out["F2"] = {"pass": None if f is None else f["f2"], "margin": None if f is None else f["f2_margin"],
-                 "text": "" if f is None else f"worst torque ripple {f['ripple_max_Nm'] * 1e3:.3f} mN·m of 2 mN·m, "
-                                              f"{f['saturated_samples']} saturated samples (room required {MARGIN:.0%})"}
-    out["F3"] = {"pass": None if f is None else f["f3"], "margin": None if f is None else f["f3_margin"],
-                 "text": "" if f is None else f"worst slow-plan error {f['max_error_m'] * 1e3:.4f} mm of 0.2 mm "
-                                              f"(room required {MARGIN:.0%})"}
-    f4 = rec.get("f4")
-    out["F4"] = {"pass": None if f4 is None else f4["pass"], "margin": None if f4 is None else f4["margin"],
-                 "text": "" if f4 is None else (f"worst end error {f4['worst_end_ratio']:.3f} of the band, "
-                                                f"{f4['unsettled']} unsettled (room required {MARGIN:.0%})"
-                                                + (f"; first: {f4['failures'][0]}" if f4["failures"] else ""))}
-    return out
 
 
 def run_pair_track(args: argparse.Namespace, options: dict[str, Any]) -> int:

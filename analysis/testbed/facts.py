@@ -53,7 +53,7 @@ from .simulate import DEFAULT_HOLD
 
 __all__ = ["Rig", "RIPPLE_LIMIT", "TRACKING_LIMIT", "RADIUS_LIMIT", "MARGIN", "SLOW_PLAN_S", "HOLD_S",
            "HOLD_TARGETS_MM", "chatter", "slow_plans", "fact_f1", "fact_f2_f3", "deadband_bound", "fact_f4", "check",
-           "quintic"]
+           "quintic", "verdicts"]
 
 RIPPLE_LIMIT = 2e-3       # N·m: RMS sample-to-sample change of the applied torque (F2)
 RADIUS_LIMIT = 0.999      # F1: worst closed-loop |z| over the stroke (a pole there decays within 1 s)
@@ -323,4 +323,32 @@ def check(rig: Rig, plans: dict[str, list[Trajectory | None]] | None = None, dra
         out["fails"] = "F4"
         return out
     out["admissible"] = True
+    return out
+
+
+def verdicts(rec: dict[str, Any]) -> dict[str, dict[str, Any]]:
+    """Per fact of a :func:`check` record (keys F1, F4-bound, F2, F3, F4): ``pass`` (None where not
+    reached: :func:`check` stops at the first fact that fails), ``margin`` (room left: F1 in |z| to
+    its limit, F2–F4 as a fraction of the limit) and one line of ``text`` (display units). One
+    formatting for ``tsa-topp facts`` and the report."""
+    out: dict[str, dict[str, Any]] = {}
+    f1 = rec["f1"]
+    out["F1"] = {"pass": f1["pass"], "margin": f1["margin"],
+                 "text": f"worst closed-loop |z| {f1['worst_radius']:.5f} (limit {RADIUS_LIMIT})"}
+    b = rec.get("f4_bound")
+    out["F4-bound"] = {"pass": None if b is None else b["pass"], "margin": None if b is None else 1.0 - b["ratio"],
+                       "text": "" if b is None else f"largest friction dead band {b['ratio']:.3f} x its move's settling band "
+                                                     f"(move {b['move'] + 1}; must be <= 1)"}
+    f = rec.get("f2_f3")
+    out["F2"] = {"pass": None if f is None else f["f2"], "margin": None if f is None else f["f2_margin"],
+                 "text": "" if f is None else f"worst torque ripple {f['ripple_max_Nm'] * 1e3:.3f} mN·m of {RIPPLE_LIMIT * 1e3:g} mN·m, "
+                                              f"{f['saturated_samples']} saturated samples (room required {MARGIN:.0%})"}
+    out["F3"] = {"pass": None if f is None else f["f3"], "margin": None if f is None else f["f3_margin"],
+                 "text": "" if f is None else f"worst slow-plan error {f['max_error_m'] * 1e3:.4f} mm of {TRACKING_LIMIT * 1e3:g} mm "
+                                              f"(room required {MARGIN:.0%})"}
+    f4 = rec.get("f4")
+    out["F4"] = {"pass": None if f4 is None else f4["pass"], "margin": None if f4 is None else f4["margin"],
+                 "text": "" if f4 is None else (f"worst end error {f4['worst_end_ratio']:.3f} of the band, "
+                                                f"{f4['unsettled']} unsettled (room required {MARGIN:.0%})"
+                                                + (f"; first: {f4['failures'][0]}" if f4["failures"] else ""))}
     return out
