@@ -14,9 +14,12 @@
   torque E7's, the estimator, the friction feedforward at rest, the gain reading, the identified
   friction).
 
-Each yields, per configuration, the same comparison record
-(:func:`tsa_topp.analysis.testbed.calibration.comparison`); :func:`distribution` turns a list of them
-into min / median / max with their sizes.
+Every configuration is tracked over the same realizations (:class:`~tsa_topp.analysis.testbed.draws.Draws`:
+sensor noise, start offset, last-bit jitter) and yields the same comparison record
+(:func:`tsa_topp.analysis.testbed.calibration.comparison_draws`: the medians over the draws, with their
+p5–p95 intervals); a claim holds on a configuration when it holds on its medians
+(:func:`claim_counts`), and :func:`distribution` turns a list of records into min / median / max with
+their sizes.
 """
 from __future__ import annotations
 
@@ -31,14 +34,18 @@ from tsa_topp import TSAParams, Trajectory
 
 from .. import registry
 from ..testbed import calibration
-from ..testbed.chains import record_holds, track_plans
+from ..testbed.chains import record_holds
+from ..testbed.draws import Draws, track_chains
 from ..testbed.estimators import VelocityEstimator
 from ..testbed.facts import Rig
 from ..testbed.kalman import KalmanEstimator
+from ..testbed.simulate import TrackingResult
+from .closed_loop import chain_problems, kappa_t_kind, move_record, quantile_bounds
 
 __all__ = ["MODEL_ERROR_PLANTS", "MODEL_ERROR_SEED", "SPREADS", "QUANTITIES", "draw_plants", "model_error",
-           "admissible_block", "distribution", "ablation", "ABLATIONS", "compared_planners", "comparison_of",
-           "CLAIMS", "claim_counts"]
+           "admissible_block", "distribution", "ablation", "ABLATIONS", "SLACK_ABLATIONS", "SOURCE_TRACKED", "LOOP_KEYS",
+           "compared_planners", "comparison_of", "CLAIMS", "claim_counts", "claim_draws", "kappa_t_holds",
+           "RECORD_KEYS", "median_is_bound"]
 
 #: Plants of the model-error set (full report; the quick one runs 4) and the seed of their draws.
 MODEL_ERROR_PLANTS = 50
@@ -63,39 +70,70 @@ def compared_planners(names: Iterable[str], reference: str) -> list[str]:
     return [n for n in names if n == reference or registry.PLANNERS[n].smooth]
 
 
+def median_is_bound(record: dict[str, Any], name: str, key: str) -> bool:
+    """Whether a record's median of ``key`` for ``name`` is a bound rather than a value: κ_t unless
+    it is exact on every draw (:func:`~.closed_loop.kappa_t_kind`), the settling time where the
+    median reads a censored draw (:func:`~.closed_loop.quantile_bounds`). Records without the counts
+    (the calibration's: F4 passed, every draw settled) hold values."""
+    if key == "kappa_t":
+        return kappa_t_kind(record.get("kappa", {}).get(name, {}).get("kappa_t_kinds")) not in (None, "exact")
+    if key == "settling_time_s":
+        censored = record.get("longest_censored", {}).get(name, 0)
+        return quantile_bounds(record.get("draws", 1), censored)[1]
+    return False
+
+
 def distribution(records: Sequence[dict[str, Any]], default: dict[str, Any] | None = None) -> dict[str, Any]:
     """Per planner and quantity of :data:`QUANTITIES`: ``default`` (from ``default``, a comparison
-    record, if given), ``min``, ``median``, ``max`` over the defined values of ``records`` and ``n``
-    (how many were defined: κ_t is undefined when a move did not settle)."""
+    record, if given), ``min``, ``median``, ``max`` over the defined values of ``records`` (each a
+    configuration's median over its draws), ``n`` (how many were defined), ``bounds`` (how many were
+    left out because the configuration's median is a bound: κ_t where a draw's moves did not all
+    settle, an actual t_f where the median draw did not settle) and ``of`` (records compared)."""
     out: dict[str, Any] = {}
     names = list(dict.fromkeys(n for r in records for part in ("longest", "kappa") for n in r.get(part, {})))
     for name in names:
         entry = {}
         for key, part, _, _ in QUANTITIES:
-            vals = [r[part][name][key] for r in records if name in r.get(part, {})]
-            vals = [float(v) for v in vals if v is not None and np.isfinite(v)]
-            if not vals and not (default and name in default.get(part, {})):
+            vals, bounds = [], 0
+            for r in records:
+                v = r.get(part, {}).get(name, {}).get(key)
+                if v is None or not np.isfinite(v):
+                    continue
+                if median_is_bound(r, name, key):
+                    bounds += 1
+                else:
+                    vals.append(float(v))
+            if not vals and not bounds and not (default and name in default.get(part, {})):
                 continue
             d = (default or {}).get(part, {}).get(name, {}).get(key)
-            entry[key] = {"default": d, "n": len(vals), "of": sum(name in r.get(part, {}) for r in records),
+            entry[key] = {"default": d, "n": len(vals), "bounds": bounds,
+                          "of": sum(name in r.get(part, {}) for r in records),
                           "min": min(vals) if vals else None, "median": statistics.median(vals) if vals else None,
                           "max": max(vals) if vals else None}
         out[name] = entry
     return out
 
 
-def comparison_of(tracks: dict[str, list], reference: str, longest: int) -> dict[str, Any]:
-    """:func:`calibration.comparison` where every run exists; κ_t left undefined (None) when a move
-    of either side did not settle (E18 needs every settling time)."""
-    ok = {n: runs for n, runs in tracks.items() if runs and all(r is not None for r in runs)}
+#: The keys of a comparison record that the model-error records keep (JSON-ready, no runs).
+RECORD_KEYS = ("longest", "longest_spread", "longest_censored", "kappa", "kappa_spread", "held", "draws")
+
+
+def comparison_of(runs: dict[str, list[list]], reference: str, longest: int) -> dict[str, Any]:
+    """:func:`calibration.comparison_draws` over the planners whose every draw tracked every move
+    (``runs``: planner -> per draw -> per move, as :func:`~tsa_topp.analysis.testbed.draws.track_chains`
+    returns), with ``settled_all`` (per planner: every move settled on every draw) and
+    ``longest_censored`` (per planner: draws on which move ``longest`` did not settle), and per κ
+    entry ``kappa_t_kind`` (:func:`~.closed_loop.kappa_t_kind`). Empty
+    ``longest`` and ``kappa`` when the reference did not track every move on every draw."""
+    ok = {n: chains for n, chains in runs.items()
+          if chains and all(isinstance(r, TrackingResult) for ch in chains for r in ch)}
     if reference not in ok:
-        return {"longest": {}, "kappa": {}}
-    out = calibration.comparison(ok, reference, longest)
-    settled = {n: all(r.metrics.settled for r in runs) for n, runs in ok.items()}
-    for name, k in out["kappa"].items():
-        if not (settled[name] and settled[reference]):
-            k["kappa_t"] = None
-    out["settled_all"] = settled
+        return {"longest": {}, "kappa": {}, "draws": len(next(iter(runs.values()), []))}
+    out = calibration.comparison_draws(ok, reference, longest)
+    for k in out["kappa"].values():
+        k["kappa_t_kind"] = kappa_t_kind(k["kappa_t_kinds"])
+    out["settled_all"] = {n: all(r.metrics.settled for ch in chains for r in ch) for n, chains in ok.items()}
+    out["longest_censored"] = {n: sum(not ch[longest].metrics.settled for ch in chains) for n, chains in ok.items()}
     return out
 
 
@@ -117,10 +155,9 @@ _JOB: dict[str, Any] = {}
 
 def _plant_job(plant: TSAParams) -> dict[str, Any]:
     j = _JOB
-    problems: list[str] = []
-    tracks = track_plans(j["plans"], problems, holds=j["holds"], **j["rig"].options(plant))
-    rec = comparison_of(tracks, j["reference"], j["longest"])
-    rec["problems"] = problems
+    runs = track_chains(j["plans"], j["holds"], j["draws"], **j["rig"].options(plant))
+    rec = comparison_of(runs, j["reference"], j["longest"])
+    rec["problems"] = chain_problems(runs)
     return rec
 
 
@@ -138,8 +175,10 @@ def _map(func: Callable, items: list, workers: int, state: dict[str, Any]) -> li
 
 def model_error(plans: dict[str, list[Trajectory | None]], reference: str, longest: int, n: int,
                 params: TSAParams | None = None, seed: int = MODEL_ERROR_SEED, workers: int = 2,
-                rig: Rig | None = None, default: dict[str, Any] | None = None) -> dict[str, Any]:
-    """The comparison on ``n`` drawn plants (:func:`draw_plants`), the default rig's firmware.
+                rig: Rig | None = None, default: dict[str, Any] | None = None,
+                draws: Draws | None = None) -> dict[str, Any]:
+    """The comparison on ``n`` drawn plants (:func:`draw_plants`), the default rig's firmware, each
+    plant over the same realizations.
 
     Parameters
     ----------
@@ -149,23 +188,26 @@ def model_error(plans: dict[str, list[Trajectory | None]], reference: str, longe
     n, seed : plants and seed; params : the identified parameters; workers : processes
     rig : the rig whose plant is perturbed (default: the default rig)
     default : the default rig's own comparison record (the ``default`` of the distribution)
+    draws : Draws, optional — the realizations every plant is tracked over (default :class:`Draws` ())
 
     Returns
     -------
-    dict — ``plants`` (n), ``seed``, ``spreads``, ``draws`` (the drawn fields per plant, SI),
-    ``records`` (one comparison per plant), ``distribution`` (:func:`distribution`), ``settled_all``
-    (plants on which every move of every compared planner settled), ``problems``.
+    dict — ``plants`` (n), ``seed``, ``spreads``, ``draws`` (the drawn fields per plant, SI; the
+    name predates realizations), ``realizations`` (R per plant), ``records`` (one comparison per
+    plant: :data:`RECORD_KEYS`), ``distribution`` (:func:`distribution`), ``settled_all`` (plants on
+    which every move of every compared planner settled on every draw), ``problems``.
     """
     params = params or TSAParams()
     rig = rig or Rig(params=params)
-    draws = draw_plants(n, seed, params)
+    realizations = draws or Draws()
+    plants = draw_plants(n, seed, params)
     names = compared_planners(plans, reference)
     state = {"plans": {k: plans[k] for k in names}, "holds": {k: v for k, v in record_holds(plans).items() if k in names},
-             "rig": rig, "reference": reference, "longest": longest}
-    records = _map(_plant_job, draws, workers, state)
+             "rig": rig, "reference": reference, "longest": longest, "draws": realizations}
+    records = _map(_plant_job, plants, workers, state)
     return {"plants": n, "seed": seed, "spreads": dict(SPREADS), "base_rig": rig.as_dict(),
-            "draws": [{f: getattr(p, f) for f in SPREADS} for p in draws],
-            "records": [{k: r[k] for k in ("longest", "kappa")} for r in records],
+            "draws": [{f: getattr(p, f) for f in SPREADS} for p in plants], "realizations": realizations.count,
+            "records": [{k: r[k] for k in RECORD_KEYS if k in r} for r in records],
             "distribution": distribution(records, default),
             "settled_all": sum(bool(r.get("settled_all")) and all(r["settled_all"].values()) for r in records),
             "problems": [p for r in records for p in r["problems"]]}
@@ -180,7 +222,8 @@ def admissible_block(params: TSAParams, limits, planners: Sequence[str], default
     Returns a dict with ``available`` (False: no data, or other parameters or limits — with
     ``reason``), ``count``, ``configurations`` (the unknowns of each), ``records`` (the comparison on
     each, same order), ``fails`` (configurations per first failing fact), ``default`` and ``rule``,
-    ``distribution``, ``source`` (when and how the data was made, how long it ran), ``same_sequence``
+    ``distribution``, ``draws`` (the realizations each configuration was judged over), ``source``
+    (when and how the data was made, how long it ran), ``same_sequence``
     (the report ran the calibration's sequence; ``sequence_mm``: the report's, default: assumed the
     same) and ``notes`` (where the data is older than the code or not comparable).
     """
@@ -209,7 +252,7 @@ def admissible_block(params: TSAParams, limits, planners: Sequence[str], default
             "configurations": [{k: c[k] for k in calibration.GRID} for c in confs],
             "total": len(calibration.configuration_rows(data)), "fails": data["fails"],
             "default": data["default"]["configuration"], "rule": data["default"]["rule"],
-            "grid": meta["grid"],
+            "grid": meta["grid"], "draws": meta.get("draws"),
             "source": {k: meta.get(k) for k in ("generated_utc", "command", "runtime_s", "workers")},
             "distribution": distribution([c["comparison"] for c in confs], default_record),
             "notes": notes, "records": [c["comparison"] for c in confs]}
@@ -234,7 +277,19 @@ def _no_disturbances(rig: Rig) -> tuple[Rig, dict[str, Any]]:
     return dataclasses.replace(rig, estimator=dataclasses.replace(est, disturbances=False)), {}
 
 
-#: The default rig with one thing changed: name -> (what changed, rig -> (changed rig, track options)).
+def _gain_scale(scale: float) -> Callable[[Rig], tuple[Rig, dict[str, Any]]]:
+    # the rig's own E17 law with every feedback gain scaled; τ* is untouched
+    return lambda rig: (rig, {"gains": dataclasses.replace(rig.gains(), scale=scale)})
+
+
+def _ideal_sensors(rig: Rig) -> tuple[Rig, dict[str, Any]]:
+    # both encoders without quantization, and no noise drawn on them (the draws' own noise level)
+    return rig, {"sensors": rig.sensors().ideal(), "draws": {"encoder_noise": 0.0}}
+
+
+#: The default rig with one thing changed: name -> (what changed, rig -> (changed rig, track
+#: options)). The options are those of :func:`~tsa_topp.analysis.testbed.draws.track_chains` and
+#: replace the rig's own (``gains``, ``sensors``); ``draws`` holds changed fields of the draws.
 ABLATIONS: dict[str, tuple[str, Callable[[Rig], tuple[Rig, dict[str, Any]]]]] = {
     "default": ("the default rig", _replace()),
     "E7 reaction": ("the plant's reaction torque is E7's (J + ½ C′ T) T at every tension, not its potential's",
@@ -247,37 +302,81 @@ ABLATIONS: dict[str, tuple[str, Callable[[Rig], tuple[Rig, dict[str, Any]]]]] = 
     "identified Coulomb friction": ("Coulomb scale 1: the identified τ_c, F_c", _replace(coulomb_scale=1.0)),
     "gain reading mNm-Jm": ("the E17 gains read with J in m/rad (the previous default reading)",
                             _replace(units="mNm-Jm")),
+    "feedback ×0.5": ("every E17 feedback gain halved (the reference gains with scale 0.5), τ* unchanged",
+                      _gain_scale(0.5)),
+    "feedforward only": ("no feedback at all (gains scale 0): the plan's τ* alone", _gain_scale(0.0)),
+    "no computation delay": ("the command acts over the period it was computed in (no sample of delay)",
+                             lambda rig: (rig, {"delay": 0})),
+    "ideal sensors": ("both encoders ideal: no quantization and no sensor noise", _ideal_sensors),
+    "string damping ζ_s 0.4": ("string damping ζ_s 0.4 in the plant and the Kalman filter's design (the "
+                               "previous default, which F4 now rejects)", _replace(damping_ratio=0.4)),
 }
+#: The ablations that look for what drives the string slack on the smooth plan (issue 20): name ->
+#: the part of the loop it takes away or weakens (the report's words).
+SLACK_ABLATIONS = {
+    "feedback ×0.5": "half the feedback",
+    "feedforward only": "no feedback",
+    "no computation delay": "no computation delay",
+    "ideal sensors": "no sensor noise or quantization",
+    "string damping ζ_s 0.4": "less string damping",
+}
+#: What the source reports for its tracked smooth plan (issue 20): the string taut, the torque
+#: within the motor's rating — the disagreement the slack ablations explain.
+SOURCE_TRACKED = {"tension_min_N": 4.0, "torque_abs_max_Nm": 35e-3}
+#: Quantities of the longest move kept per planner and ablation (``loop``): what the loop did.
+LOOP_KEYS = ("slack_time_s", "slack_after_tf_s", "tension_min_N", "feedback_max_Nm", "saturated_samples",
+             "torque_min_Nm", "torque_max_Nm", "overshoot_pct", "settling_time_s")
+
+
+def _loop_record(runs: Sequence[Any]) -> dict[str, Any] | None:
+    """:data:`LOOP_KEYS` of one move over the draws (medians, ``spread``, the draws' counts)."""
+    rec = move_record(runs)
+    if rec is None:
+        return None
+    return {**{k: rec[k] for k in LOOP_KEYS}, "spread": {k: rec["spread"][k] for k in LOOP_KEYS},
+            **{k: rec[k] for k in ("slack_draws", "settled_draws", "settling_bounds", "draws")}}
 
 
 def _ablation_job(name: str) -> dict[str, Any]:
     j = _JOB
     rig, options = ABLATIONS[name][1](j["rig"])
-    problems: list[str] = []
-    tracks = track_plans(j["plans"], problems, holds=j["holds"], **rig.options(), **options)
-    rec = comparison_of(tracks, j["reference"], j["longest"])
-    rec["problems"] = problems
-    rec["settled"] = {n: sum(r is not None and r.metrics.settled for r in runs) for n, runs in tracks.items()}
+    opts = {**rig.options(), **options}   # an ablation's option replaces the rig's (its gains, its sensors)
+    draws = dataclasses.replace(j["draws"], **opts.pop("draws", {}))
+    runs = track_chains(j["plans"], j["holds"], draws, **opts)
+    rec = comparison_of(runs, j["reference"], j["longest"])
+    rec["problems"] = chain_problems(runs)
+    rec["settled"] = {n: sum(isinstance(r, TrackingResult) and r.metrics.settled for ch in chains for r in ch)
+                      for n, chains in runs.items()}
     rec["moves"] = len(next(iter(j["plans"].values())))
+    rec["draws"] = draws.count
+    rec["loop"] = {n: _loop_record([ch[j["longest"]] for ch in chains]) for n, chains in runs.items()}
     rec["rig"] = rig.as_dict()
+    rec["options"] = sorted(options)
     return rec
 
 
 def ablation(plans: dict[str, list[Trajectory | None]], reference: str, longest: int,
-             names: Sequence[str] | None = None, params: TSAParams | None = None, workers: int = 2) -> dict[str, Any]:
-    """The comparison with one part of the default rig changed at a time (:data:`ABLATIONS`).
+             names: Sequence[str] | None = None, params: TSAParams | None = None, workers: int = 2,
+             draws: Draws | None = None) -> dict[str, Any]:
+    """The comparison with one part of the default rig changed at a time (:data:`ABLATIONS`), each
+    over the same realizations ``draws`` (default :class:`Draws` (); an ablation may change them).
 
-    Returns name -> {``change`` (text), ``rig``, ``longest``, ``kappa`` (κ_t None where a move did not
-    settle), ``settled`` (moves settled per planner), ``moves``, ``problems``}.
+    Returns name -> {``change`` (text), ``rig``, ``options`` (the track options it changed),
+    ``longest``, ``longest_spread``, ``longest_censored``, ``kappa`` (medians over the draws, κ_t's
+    kinds), ``kappa_spread``, ``held``, ``settled`` (move-draws settled per planner), ``moves``,
+    ``draws``, ``loop`` (per planner, :data:`LOOP_KEYS` of the longest move over the draws),
+    ``problems``}.
     """
     names = list(names or ABLATIONS)
     compared = compared_planners(plans, reference)
     state = {"plans": {k: plans[k] for k in compared},
              "holds": {k: v for k, v in record_holds(plans).items() if k in compared},
-             "rig": Rig(params=params or TSAParams()), "reference": reference, "longest": longest}
+             "rig": Rig(params=params or TSAParams()), "reference": reference, "longest": longest,
+             "draws": draws or Draws()}
     recs = _map(_ablation_job, names, workers, state)
-    return {n: {"change": ABLATIONS[n][0], **{k: r[k] for k in ("rig", "longest", "kappa", "settled", "moves", "problems")}}
-            for n, r in zip(names, recs)}
+    keys = ("rig", "options", "longest", "longest_spread", "longest_censored", "kappa", "kappa_spread", "held",
+            "settled", "moves", "draws", "loop", "problems")
+    return {n: {"change": ABLATIONS[n][0], **{k: r.get(k, {}) for k in keys}} for n, r in zip(names, recs)}
 
 
 #: The published claims, checked per configuration: (name, key, part, test against the bang-bang
@@ -292,17 +391,59 @@ CLAIMS = (
 )
 
 
+def kappa_t_holds(value: float | None, kinds: dict[str, int] | None) -> bool | None:
+    """Whether κ_t > 1 holds for a median over draws that may be a bound (:func:`~.closed_loop.kappa_t_kind`):
+    an exact median decides; a lower bound decides only above 1, an upper bound only at or below 1;
+    None where the median does not tell (or there is none)."""
+    if value is None or not np.isfinite(value):
+        return None
+    kind = kappa_t_kind(kinds) or "exact"   # a record without kinds holds exact values
+    if kind == "exact":
+        return value > 1.0
+    if kind == "lower":
+        return True if value > 1.0 else None
+    if kind == "upper":
+        return False if value <= 1.0 else None
+    return None
+
+
 def claim_counts(records: Sequence[dict[str, Any]], planner: str, reference: str) -> dict[str, list[int]]:
-    """Per claim of :data:`CLAIMS`: [configurations where ``planner`` holds it, where it is defined]."""
+    """Per claim of :data:`CLAIMS`: [configurations where ``planner`` holds it on the medians over the
+    draws, where it is decided there] (κ_t: :func:`kappa_t_holds`)."""
     out = {}
     for name, key, part, test, _ in CLAIMS:
         k = n = 0
         for r in records:
             v = r.get(part, {}).get(planner, {}).get(key)
             b = r.get("longest", {}).get(reference, {}).get(key) if part == "longest" else None
-            if v is None or (part == "longest" and b is None):
+            if key == "kappa_t":
+                verdict = kappa_t_holds(v, r.get("kappa", {}).get(planner, {}).get("kappa_t_kinds"))
+            else:
+                verdict = None if v is None or (part == "longest" and b is None) else bool(test(v, b))
+            if verdict is None:
                 continue
             n += 1
-            k += bool(test(v, b))
+            k += verdict
         out[name] = [k, n]
+    return out
+
+
+def claim_draws(runs: dict[str, list[list]], record: dict[str, Any], planner: str, reference: str,
+                longest: int) -> dict[str, list[int] | None]:
+    """Per claim of :data:`CLAIMS`, on one configuration: [draws on which ``planner`` holds it, draws].
+
+    κ claims from the record's ``held`` (:func:`calibration.comparison_draws`: κ_t > 1 counts where
+    the draw's κ_t is exact or a lower bound); the claims on move ``longest`` compared draw by draw
+    with the reference's same draw (the same noise: common random numbers). None where ``planner``
+    has no record (a run of it did not complete)."""
+    if planner not in record.get("kappa", {}):
+        return {name: None for name, *_ in CLAIMS}
+    draws = record["draws"]
+    out: dict[str, list[int] | None] = {}
+    for name, key, part, test, _ in CLAIMS:
+        if part == "kappa":
+            out[name] = [int(round(record["held"][planner][key] * draws)), draws]
+            continue
+        pairs = [(s[longest].metrics, b[longest].metrics) for s, b in zip(runs[planner], runs[reference])]
+        out[name] = [sum(bool(test(getattr(s, key), getattr(b, key))) for s, b in pairs), len(pairs)]
     return out

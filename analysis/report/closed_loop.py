@@ -1,32 +1,39 @@
 """The closed-loop parts of the experiment: the sequence tracked on the simulated testbed (one
-chained run per planner and controller), the summary ratios E18–E19, and the linearized stability sweep.
+chained run per planner, controller and draw), the summary ratios E18–E19 over the draws, and the
+linearized stability sweep.
 
-Thin glue over :mod:`tsa_topp.analysis.testbed.simulate`, :mod:`tsa_topp.analysis.testbed.metrics` and :mod:`tsa_topp.analysis.testbed.stability`,
-called directly: every definition (settling, overshoot, κ_t, κ_P, the loop's modes) is theirs, this
-module only decides what is run and turns the results into JSON-ready dicts (SI, unit in the key).
+Thin glue over :mod:`tsa_topp.analysis.testbed.draws`, :mod:`tsa_topp.analysis.testbed.metrics` and
+:mod:`tsa_topp.analysis.testbed.stability`, called directly: every definition (settling, overshoot,
+κ_t, κ_P, censoring, the loop's modes) is theirs, this module only decides what is run and turns the
+results into JSON-ready dicts (SI, unit in the key).
 
 Records of plans compared with each other have the same length: every planner's run of move i lasts
 max_p t_f,p(i) + :data:`tsa_topp.analysis.testbed.simulate.DEFAULT_HOLD`, so RMS power and ∫|τ θ̇| dt are over the
-same window.
+same window. Every tracked number is a median over the draws (:mod:`tsa_topp.analysis.testbed.draws`)
+with its p5–p95 interval; a settling time of a draw that did not settle is censored at its record
+(at least that), never dropped.
 """
 from __future__ import annotations
 
+import math
 from dataclasses import asdict, replace
-from typing import Any, Callable, Sequence
+from typing import Any, Callable, Mapping, Sequence
 
 import numpy as np
 
 from tsa_topp import InvalidParameterError, TSAParams
 
-from ..testbed.metrics import kappa_p, kappa_t
-from ..testbed.plant import PlantConfig
-from ..testbed.chains import record_holds, track_plans
+from ..testbed.calibration import comparison_draws
+from ..testbed.draws import spread
+from ..testbed.plant import PlantConfig, SimulationError
+from ..testbed.chains import record_holds
 from ..testbed.simulate import TrackingResult
 from ..testbed.facts import Rig
 from ..testbed.stability import StabilitySweep, closed_loop_matrix, least_damped, lqr_schedule, stability_sweep
 
-__all__ = ["track_plans", "record_holds", "move_metrics", "tracking_setup", "kappas", "stability_record",
-           "controller_gains", "CONTROLLERS", "SENSITIVITY_FACTORS", "REST_WINDOW_S", "REST_SPEED_M_S"]
+__all__ = ["record_holds", "move_metrics", "move_record", "chain_problems", "quantile_bounds", "kappa_t_kind", "tracking_setup",
+           "kappas", "stability_record", "controller_gains", "CONTROLLERS", "SENSITIVITY_FACTORS", "REST_WINDOW_S",
+           "REST_SPEED_M_S", "QUANTILES"]
 
 #: The controllers the sequence is tracked with: name -> what it is (the report's labels).
 CONTROLLERS = {
@@ -61,11 +68,15 @@ def controller_gains(controller: str, params: TSAParams) -> Callable[[float], Se
 
 
 def move_metrics(res: TrackingResult) -> dict[str, Any]:
-    """The metrics of :mod:`tsa_topp.analysis.testbed.metrics` as a dict, plus how the record ends.
+    """The metrics of :mod:`tsa_topp.analysis.testbed.metrics` as a dict, plus how the record ends and
+    what the loop commanded.
 
     Adds ``abs_energy_J`` (= ``energy_J``, the E19 integrand's name in plan records),
     ``end_error_m`` = |X − X_f| at the end of the record, ``end_speed_m_s`` = max |V| over its
-    last :data:`REST_WINDOW_S`, and ``stuck`` (not settled while at rest: see :data:`REST_SPEED_M_S`).
+    last :data:`REST_WINDOW_S`, ``stuck`` (not settled while at rest: see :data:`REST_SPEED_M_S`),
+    ``feedback_max_Nm`` = max |v − τ*| (the feedback the controller commanded on top of the plan's
+    torque, before the driver's saturation), ``saturated_samples`` (samples of applied torque at the
+    driver's saturation) and ``slack_after_tf_s`` (slack time from the end of the plan on).
     """
     m = res.metrics.as_dict()
     m["abs_energy_J"] = m["energy_J"]
@@ -73,7 +84,74 @@ def move_metrics(res: TrackingResult) -> dict[str, Any]:
     m["end_error_m"] = float(abs(res.X[-1] - res.trajectory.transition.goal))
     m["end_speed_m_s"] = float(np.max(np.abs(res.V[tail])))
     m["stuck"] = bool(not m["settled"] and m["end_speed_m_s"] < REST_SPEED_M_S)
+    m["feedback_max_Nm"] = float(np.max(np.abs(res.command - res.torque_ff)))
+    # the saturation clips to exactly ±max_torque; the tolerance only absorbs its last bit
+    m["saturated_samples"] = int(np.count_nonzero(np.abs(res.torque) >= res.plant.max_torque * (1.0 - 1e-9)))
+    m["slack_after_tf_s"] = float(np.sum(res.slack_time[res.t >= res.trajectory.duration]))
     return m
+
+
+#: The quantiles every tracked number is summarized by [%]: the interval's ends and the median.
+QUANTILES = (5.0, 50.0, 95.0)
+
+
+def quantile_bounds(count: int, censored: int) -> list[bool]:
+    """For each of :data:`QUANTILES` of ``count`` values whose ``censored`` largest are censored from
+    above (a settling time of at least the record: the record is the largest value a move can have),
+    whether the quantile reads a censored value — then it is a lower bound, not a value.
+
+    numpy's linear interpolation reads the sorted values at floor(h) and ceil(h), h = q (count − 1);
+    the censored ones are the last ``censored`` of them."""
+    if censored <= 0:
+        return [False] * len(QUANTILES)
+    return [math.ceil(q / 100.0 * (count - 1) - 1e-12) >= count - censored for q in QUANTILES]
+
+
+def move_record(runs: Sequence[TrackingResult | Exception | None]) -> dict[str, Any] | None:
+    """One move tracked over the draws as a JSON-ready record: every number of :func:`move_metrics`
+    as its median over the draws that ran, its [p5, p95] interval under ``spread``.
+
+    ``settling_time_s`` is the median of the censored settling times (``settling_bound_s``: the
+    record's length where a draw did not settle), ``settling_bounds`` says which of p5, median, p95
+    are lower bounds (:func:`quantile_bounds`); ``settled`` is true when every draw settled,
+    ``settled_draws``, ``stuck_draws`` and ``slack_draws`` (draws with any slack) count them,
+    ``stuck`` is true when every unsettled draw ended at rest; ``draws`` ran of ``of``. None when no
+    draw ran the move (no plan, or the plant left its range earlier in every draw's chain)."""
+    done = [r for r in runs if isinstance(r, TrackingResult)]
+    if not done:
+        return None
+    per = [move_metrics(r) for r in done]
+    out: dict[str, Any] = {}
+    band: dict[str, list] = {}
+    for key, value in per[0].items():
+        if isinstance(value, bool):
+            continue
+        if key == "settling_time_s":
+            vals = [r.metrics.settling_bound_s for r in done]
+        else:
+            vals = [math.nan if m[key] is None else m[key] for m in per]
+        sp = spread(vals, low=QUANTILES[0], high=QUANTILES[2])
+        out[key], band[key] = sp.median, [sp.low, sp.high]
+    unsettled = sum(not m["settled"] for m in per)
+    stuck = sum(m["stuck"] for m in per)
+    out.update(settled=unsettled == 0, settled_draws=len(per) - unsettled, stuck_draws=stuck,
+               stuck=bool(unsettled) and stuck == unsettled, slack_draws=sum(m["slack_time_s"] > 0 for m in per),
+               settling_bounds=quantile_bounds(len(per), unsettled), draws=len(per), of=len(runs), spread=band)
+    return out
+
+
+def chain_problems(runs: Mapping[str, Sequence[Sequence[Any]]], label: str = "") -> list[str]:
+    """One line per planner whose chain stopped on some draw (a SimulationError: the plant left its
+    valid range, a result of the plans, not an error of the run); ``runs`` as
+    :func:`~tsa_topp.analysis.testbed.draws.track_chains` returns them, ``label`` prefixes each line."""
+    out = []
+    for name, chains in runs.items():
+        bad = [(d, i, r) for d, ch in enumerate(chains) for i, r in enumerate(ch) if isinstance(r, SimulationError)]
+        if bad:
+            d, i, err = bad[0]
+            out.append(f"{label}tracking {name}: the plant left its valid range on {len(bad)} of {len(chains)} draws "
+                       f"(first: draw {d}, move {i + 1}: {err}); those draws' chains stop there")
+    return out
 
 
 def tracking_setup(res: TrackingResult) -> dict[str, Any]:
@@ -82,29 +160,57 @@ def tracking_setup(res: TrackingResult) -> dict[str, Any]:
     return {"gains": res.gains, "plant": plant, "sensors": asdict(res.sensors)}
 
 
-def kappas(bang: Sequence[TrackingResult | None], smooth: Sequence[TrackingResult | None]) -> dict[str, Any]:
-    """E18 and E19 of ``smooth`` against ``bang`` over the moves both tracked.
+def kappa_t_kind(kinds: Mapping[str, int] | None) -> str | None:
+    """What the median of per-draw κ_t values (:func:`~tsa_topp.analysis.testbed.metrics.kappa_t_bound`,
+    kinds counted per draw) is: "exact" (every draw exact), "lower" (some draws lower bounds, none
+    upper or undefined: every true value is at least its draw's, so the median is a lower bound),
+    "upper" (likewise), "mixed" (bounds both ways or undefined draws: the median bounds nothing).
+    None without kinds."""
+    if not kinds:
+        return None
+    if kinds.get("undefined", 0) or (kinds.get("lower", 0) and kinds.get("upper", 0)):
+        return "mixed"
+    return "lower" if kinds.get("lower", 0) else "upper" if kinds.get("upper", 0) else "exact"
+
+
+def kappas(bang: Sequence[Sequence[Any]], smooth: Sequence[Sequence[Any]]) -> dict[str, Any]:
+    """E18 and E19 of ``smooth`` against ``bang`` per draw, over the moves both tracked on every draw.
+
+    Parameters
+    ----------
+    bang, smooth : per draw, per move: a TrackingResult (anything else: the move was not tracked)
 
     Returns
     -------
-    dict — ``tracked_transitions``; ``kappa_t_tracked`` (None unless every one of those records
-    settled: E18 needs all settling times), ``kappa_t_tracked_settled`` (E18 over the pairs where
-    both settled, None if none) and ``settled_pairs``; ``kappa_P_tracked``; ``settled_reference``
-    and ``settled`` (settled records of each side).
+    dict — ``tracked_transitions`` (moves both tracked on every draw), ``draws``; ``kappa_t_tracked``
+    (median over the draws of κ_t per draw, each :func:`~tsa_topp.analysis.testbed.metrics.kappa_t_bound`
+    with censored settling times), ``kappa_t_interval`` ([p5, p95]), ``kappa_t_kinds`` (draws per
+    kind) and ``kappa_t_kind`` (:func:`kappa_t_kind`); ``kappa_P_tracked`` and ``kappa_P_interval``;
+    ``held`` (fraction of the draws on which κ_t > 1 and κ_P > 1 hold); ``settled_reference``,
+    ``settled`` (move-draws settled of each side) of ``move_draws``. None values where nothing was
+    tracked.
     """
-    pairs = [(b, s) for b, s in zip(bang, smooth) if b is not None and s is not None]
-    out: dict[str, Any] = {"tracked_transitions": len(pairs), "kappa_t_tracked": None,
-                           "kappa_t_tracked_settled": None, "kappa_P_tracked": None,
-                           "settled_pairs": sum(b.metrics.settled and s.metrics.settled for b, s in pairs),
-                           "settled_reference": sum(b.metrics.settled for b, _ in pairs),
-                           "settled": sum(s.metrics.settled for _, s in pairs)}
-    if not pairs:
+    draws = len(bang)
+    moves = len(bang[0]) if draws else 0
+    common = [i for i in range(moves)
+              if all(isinstance(b[i], TrackingResult) and isinstance(s[i], TrackingResult) for b, s in zip(bang, smooth))]
+    out: dict[str, Any] = {"tracked_transitions": len(common), "draws": draws, "kappa_t_tracked": None,
+                           "kappa_t_interval": None, "kappa_t_kinds": None, "kappa_t_kind": None,
+                           "kappa_P_tracked": None, "kappa_P_interval": None, "held": None,
+                           "settled_reference": sum(b[i].metrics.settled for b in bang for i in common),
+                           "settled": sum(s[i].metrics.settled for s in smooth for i in common),
+                           "move_draws": len(common) * draws}
+    if not common:
         return out
-    bs, ss = [b for b, _ in pairs], [s for _, s in pairs]
-    finite = lambda v: v if np.isfinite(v) else None  # noqa: E731 (NaN: undefined, JSON null)
-    out["kappa_t_tracked"] = finite(kappa_t(bs, ss))
-    out["kappa_t_tracked_settled"] = finite(kappa_t(bs, ss, settled_only=True))
-    out["kappa_P_tracked"] = finite(kappa_p(bs, ss))
+    # the one definition of the comparison over draws (the calibration's), on the common moves
+    sub = {"bang": [[b[i] for i in common] for b in bang], "smooth": [[s[i] for i in common] for s in smooth]}
+    comp = comparison_draws(sub, reference="bang", longest=0)
+    k, sp = comp["kappa"]["smooth"], comp["kappa_spread"]["smooth"]
+    finite = lambda v: v if v is not None and np.isfinite(v) else None  # noqa: E731 (NaN: undefined, JSON null)
+    out.update(kappa_t_tracked=finite(k["kappa_t"]), kappa_t_interval=[finite(v) for v in sp["kappa_t"]],
+               kappa_t_kinds=k["kappa_t_kinds"], kappa_t_kind=kappa_t_kind(k["kappa_t_kinds"]),
+               kappa_P_tracked=finite(k["kappa_P"]), kappa_P_interval=[finite(v) for v in sp["kappa_P"]],
+               held=comp["held"]["smooth"])
     return out
 
 

@@ -4,10 +4,13 @@
 :data:`tsa_topp.analysis.registry.PLANNERS`, judges each plan with :func:`tsa_topp.verify`, tracks it in the
 simulated testbed under each controller of :data:`tsa_topp.analysis.report.closed_loop.CONTROLLERS` (the reference
 gains: the headline keys ``tracking``, ``kappa``, ``table_longest``; the LQR gain schedule: the same
-keys inside ``lqr_schedule``), sweeps the linearized loop over the stroke (:mod:`tsa_topp.analysis.report.closed_loop`), and
-measures plan times and the smoothness/time trade-off. It returns an :class:`Experiment`: ``results`` is a
-JSON-ready dict (SI, unit in every key name) holding every number the report prints, the other
-fields keep the trajectories and simulation outputs the figures draw.
+keys inside ``lqr_schedule``) over R realizations (:class:`~tsa_topp.analysis.testbed.draws.Draws`,
+``ExperimentConfig.draws``: every tracked number is the median over the draws with its p5–p95
+interval), judges the default rig's facts F1–F4 on this machine (``facts``), sweeps the linearized
+loop over the stroke (:mod:`tsa_topp.analysis.report.closed_loop`), and measures plan times and the
+smoothness/time trade-off. It returns an :class:`Experiment`: ``results`` is a JSON-ready dict (SI,
+unit in every key name) holding every number the report prints, the other fields keep the
+trajectories and simulation outputs the figures draw (draw 0 of the R).
 
 A planner that fails on a move with the project's own error (:class:`tsa_topp.TSAToppError`:
 infeasible, solver failure) is a result and is recorded with its message; any other exception is a
@@ -15,6 +18,7 @@ bug and propagates.
 """
 from __future__ import annotations
 
+import dataclasses
 import inspect
 import statistics
 import sys
@@ -30,6 +34,9 @@ from tsa_topp.ocp.pareto import jerk_metrics
 from tsa_topp.phase_plane import PhasePlaneProfile
 
 from .. import registry
+from ..testbed import DEFAULT_DRAWS, facts
+from ..testbed.chains import record_holds
+from ..testbed.draws import Draws, track_chains
 from ..testbed.facts import Rig
 from ..testbed.simulate import DEFAULT_HOLD, TrackingResult
 from ..testbed.stability import StabilitySweep
@@ -37,7 +44,8 @@ from . import claims, closed_loop, provenance
 from .sequence import longest_index, reference_sequence
 
 __all__ = ["ExperimentConfig", "Experiment", "run_experiment", "plan_metrics", "REFERENCE_PLANNER",
-           "N_OPTIONS", "SWEEP_OPTIONS", "PARTS", "TABLE_KEYS", "KNEE_TOLERANCE", "LQR_KEY"]
+           "N_OPTIONS", "SWEEP_OPTIONS", "PARTS", "TABLE_KEYS", "TRACKED_KEYS", "KNEE_TOLERANCE", "LQR_KEY",
+           "fact_problems"]
 
 #: The bang-bang plan every ratio is taken against (exact time-optimal, docs/model.md §2.3).
 REFERENCE_PLANNER = "phase-plane"
@@ -51,7 +59,7 @@ _TF_STAR_GRIDPOINTS = 2000
 #: The knee of a Pareto sweep: the smoothest plan with t_f ≤ (1 + this) t_f* (issue 4's definition).
 KNEE_TOLERANCE = 0.05
 #: The parts of the experiment after planning the sequence.
-PARTS = ("tracking", "tracking_lqr", "plan_times", "pareto", "stability", "admissible", "model_error", "ablation",
+PARTS = ("facts", "tracking", "tracking_lqr", "plan_times", "pareto", "stability", "admissible", "model_error", "ablation",
          "pair")
 #: results.json key of the block tracked under the LQR gain schedule (part ``tracking_lqr``).
 LQR_KEY = "lqr_schedule"
@@ -70,6 +78,8 @@ class ExperimentConfig:
     model_error_plants : int — seeded plants of the model-error set (:mod:`.claims`)
     ablations : tuple[str, ...] — names of :data:`.claims.ABLATIONS` to run
     workers : int — processes for the model-error and ablation runs
+    draws : int — realizations R of every tracked run (default, model error, ablation, the facts):
+        sensor noise, start offset and last-bit jitter drawn from seed 0
     """
 
     quick: bool = False
@@ -79,12 +89,13 @@ class ExperimentConfig:
     model_error_plants: int = claims.MODEL_ERROR_PLANTS
     ablations: tuple[str, ...] = tuple(claims.ABLATIONS)
     workers: int = 2
+    draws: int = DEFAULT_DRAWS
 
     @classmethod
     def for_mode(cls, quick: bool) -> "ExperimentConfig":
-        if quick:
+        if quick:   # 4 draws keep the test suite's report fast; the report states R wherever it prints a spread
             return cls(quick=True, repeats=2, n_values=(50, 200), sweep_factors=(0.1, 1.0, 10.0),
-                       model_error_plants=4, ablations=("default", "E7 reaction"))
+                       model_error_plants=4, ablations=("default", "E7 reaction", "feedback ×0.5"), draws=4)
         return cls()
 
 
@@ -97,9 +108,11 @@ class Experiment:
     results : dict — JSON-ready numbers (SI), the single source of every number in the report
     transitions : list[Transition] — the sequence that was run
     plans : dict[str, list[Trajectory | None]] — per planner, one plan per transition (None: failed)
-    tracks : dict[str, list[TrackingResult | None]] — per planner, the tracked run per transition
+    tracks : dict[str, list[TrackingResult | None]] — per planner, draw 0's tracked run per transition
         under the reference gains (None: no plan, or the plant left its range); empty when not run
     lqr_tracks : dict[str, list[TrackingResult | None]] — the same under the LQR gain schedule
+    runs : dict[str, list[list]] — per planner, per draw, per transition: every draw's run under the
+        reference gains (as :func:`~tsa_topp.analysis.testbed.draws.track_chains` returns them)
     profile : PhasePlaneProfile — the exact bang-bang profile of the longest move
     stability : StabilitySweep or None — the reference gains' sweep (None when not run)
     pair_plans, pair_tracks : dict[str, list] — the antagonistic pair's plans and tracked runs per
@@ -111,6 +124,7 @@ class Experiment:
     plans: dict[str, list[Trajectory | None]] = field(default_factory=dict)
     tracks: dict[str, list[TrackingResult | None]] = field(default_factory=dict)
     lqr_tracks: dict[str, list[TrackingResult | None]] = field(default_factory=dict)
+    runs: dict[str, list[list[Any]]] = field(default_factory=dict)
     profile: PhasePlaneProfile | None = None
     stability: StabilitySweep | None = None
     pair_plans: dict[str, list[Any]] = field(default_factory=dict)
@@ -226,18 +240,32 @@ def _plan_sequence(exp: Experiment, names: list[str], show: bool, problems: list
         res["plans"][name][i] = rec
 
 
-def _track_sequence(exp: Experiment, show: bool, problems: list[str], controller: str = "reference",
-                    params: TSAParams | None = None) -> tuple[dict, dict[str, Any]]:
-    """Track every planner's sequence under ``controller``: (tracks, per-move metrics) — the
-    chained runs of :func:`tsa_topp.analysis.report.closed_loop.track_plans` and their JSON-ready records."""
-    gains = closed_loop.controller_gains(controller, params or TSAParams())
-    found: list[str] = []
-    tracks = closed_loop.track_plans(exp.plans, found, gains=gains,
-                                     wrap=lambda jobs: _progress(jobs, f"tracking at 1 kHz ({controller})", show))
+def _track_sequence(exp: Experiment, draws: Draws, show: bool, problems: list[str], controller: str = "reference",
+                    params: TSAParams | None = None, runs: dict | None = None) -> tuple[dict, dict[str, Any]]:
+    """Track every planner's sequence under ``controller`` over ``draws``: (runs, per-move records).
+
+    One :func:`~tsa_topp.analysis.testbed.draws.track_chains` call (every planner's chains and draws
+    side by side) on the default rig with the controller's gains; the records are
+    :func:`~.closed_loop.move_record` (medians over the draws, intervals, censored settling).
+    ``runs``: the same call already made (F4's runs of the default rig, :func:`_facts`)."""
+    if runs is None:
+        opts = Rig(params=params or TSAParams()).options()
+        if controller != "reference":
+            opts["gains"] = closed_loop.controller_gains(controller, params or TSAParams())
+        _stage(f"tracking at 1 kHz ({controller} gains, {len(exp.plans)} planners x {draws.count} draws)", show)
+        runs = track_chains(exp.plans, record_holds(exp.plans, DEFAULT_HOLD), draws, **opts)
+    else:
+        _stage(f"tracking at 1 kHz ({controller} gains): F4's runs of the default rig", show)
+    found = closed_loop.chain_problems(runs)
     problems += found if controller == "reference" else [f"{controller} gains: {p}" for p in found]
     exp.results["meta"]["hold_s"] = DEFAULT_HOLD
-    return tracks, {n: [None if r is None else closed_loop.move_metrics(r) for r in runs]
-                    for n, runs in tracks.items()}
+    moves = range(len(exp.transitions))
+    return runs, {n: [closed_loop.move_record([ch[i] for ch in chains]) for i in moves] for n, chains in runs.items()}
+
+
+def _draw0(runs: dict[str, list[list]]) -> dict[str, list[TrackingResult | None]]:
+    """Draw 0's runs (what the figures draw): None where that draw did not track the move."""
+    return {n: [r if isinstance(r, TrackingResult) else None for r in chains[0]] for n, chains in runs.items()}
 
 
 def _setup(tracks: dict) -> dict[str, Any] | None:
@@ -245,10 +273,9 @@ def _setup(tracks: dict) -> dict[str, Any] | None:
     return None if first is None else closed_loop.tracking_setup(first)
 
 
-def _kappas(exp: Experiment, tracks: dict | None = None) -> dict[str, Any]:
-    """κ_t (E18) and κ_P (E19) of every other planner against the bang-bang reference (tracked
-    values from ``tracks``, default ``exp.tracks``: the reference gains)."""
-    tracks = exp.tracks if tracks is None else tracks
+def _kappas(exp: Experiment, runs: dict[str, list[list]]) -> dict[str, Any]:
+    """κ_t (E18) and κ_P (E19) of every other planner against the bang-bang reference: planned from
+    the plans, tracked per draw from ``runs`` (one controller's) and summarized over the draws."""
     out: dict[str, Any] = {}
     ref = exp.results["plans"].get(REFERENCE_PLANNER)
     if ref is None:
@@ -264,10 +291,37 @@ def _kappas(exp: Experiment, tracks: dict | None = None) -> dict[str, Any]:
             entry["kappa_t_plan"] = float(np.mean([b["tf_s"] / s["tf_s"] for b, s in pairs]))
             entry["kappa_P_plan"] = float(sum(b["abs_energy_J"] for b, _ in pairs)
                                           / sum(s["abs_energy_J"] for _, s in pairs))
-        none = [None] * len(rows)
-        entry.update(closed_loop.kappas(tracks.get(REFERENCE_PLANNER, none), tracks.get(name, none)))
+        entry.update(closed_loop.kappas(runs.get(REFERENCE_PLANNER, []), runs.get(name, [])))
         out[name] = entry
     return out
+
+
+def _facts(exp: Experiment, params: TSAParams, draws: Draws, show: bool,
+           problems: list[str]) -> tuple[dict[str, Any], dict | None]:
+    """F1–F4 of the default rig judged on this machine over ``draws`` (:func:`~tsa_topp.analysis.testbed.facts.check`,
+    F4 over this report's planners and sequence): (record, F4's runs or None). Every fact that fails
+    is a problem of the run: the stored calibration admitted this rig on the machine that wrote it."""
+    _stage(f"the default rig's facts F1-F4 over {draws.count} draws", show)
+    found: dict[str, Any] = {}
+    rec = facts.check(Rig(params=params), exp.plans, draws, exp.transitions, found)
+    verdicts = facts.verdicts(rec)
+    out = {"admissible": rec["admissible"], "fails": rec["fails"], "draws": draws.count, "seed": draws.seed,
+           "verdicts": verdicts, "required_margin": {"F1": facts.RADIUS_LIMIT, "F2-F4": facts.MARGIN},
+           "planners": list(exp.plans), "records": rec}
+    problems += fact_problems(out)
+    return out, found.get("f4")
+
+
+def fact_problems(record: dict[str, Any]) -> list[str]:
+    """One line per fact of a ``results["facts"]`` record that fails (the Problems of a run; the
+    report prints them from the record too, so a stored results.json says what it holds)."""
+    if not record:
+        return []
+    verdicts = record["verdicts"]
+    unjudged = [n for n, v in verdicts.items() if v["pass"] is None]
+    return [f"the default rig fails fact {name} on this machine ({record['draws']} draws): {v['text']}"
+            + (f"; not judged after it: {', '.join(unjudged)}" if unjudged else "")
+            for name, v in verdicts.items() if v["pass"] is False]
 
 
 def _timed(name: str, tr: Transition, repeats: int, **options) -> dict[str, Any]:
@@ -390,23 +444,32 @@ def run_experiment(
     res["tracking"], res["plan_times"], res["plan_time_vs_n"], res["stability"] = {}, {}, {}, {}
     res["pareto"] = {"tf_star_s": tf_star[exp.longest], "planners": {}}
     res[LQR_KEY] = {}
+    draws = Draws(cfg.draws)
+    res["meta"]["draws"] = dataclasses.asdict(draws)
+    res["facts"], f4_runs = {}, None
+    if "facts" in parts:
+        res["facts"], f4_runs = _facts(exp, params, draws, progress, problems)
     if "tracking" in parts:
-        exp.tracks, res["tracking"] = _track_sequence(exp, progress, problems, "reference", params)
+        # F4's runs are this very call (the default rig, these plans, draws and record lengths)
+        exp.runs, res["tracking"] = _track_sequence(exp, draws, progress, problems, "reference", params, f4_runs)
+        exp.tracks = _draw0(exp.runs)
         setup = _setup(exp.tracks)
         if setup is not None:
             res["meta"]["tracking_setup"] = setup
-    res["kappa"] = _kappas(exp)
+    res["kappa"] = _kappas(exp, exp.runs)
     if "tracking_lqr" in parts:
-        exp.lqr_tracks, tracking = _track_sequence(exp, progress, problems, "lqr", params)
+        lqr_runs, tracking = _track_sequence(exp, draws, progress, problems, "lqr", params)
+        exp.lqr_tracks = _draw0(lqr_runs)
         res[LQR_KEY] = {"controller": closed_loop.CONTROLLERS["lqr"], "tracking_setup": _setup(exp.lqr_tracks),
-                        "tracking": tracking, "kappa": _kappas(exp, exp.lqr_tracks)}
+                        "tracking": tracking, "kappa": _kappas(exp, lqr_runs)}
+        del lqr_runs   # every draw's arrays: only draw 0's are drawn
     if "plan_times" in parts:
         _plan_times(exp, cfg, progress, problems)
     if "pareto" in parts:
         _pareto(exp, cfg, progress, problems)
     if "stability" in parts:
         exp.stability, res["stability"] = closed_loop.stability_record(params, 8 if cfg.quick else 40)
-    _claims(exp, cfg, parts, params, limits, progress, problems)
+    _claims(exp, cfg, parts, params, limits, progress, problems, draws)
     res["pair"] = {}
     if "pair" in parts:
         from .pair import run_pair
@@ -426,17 +489,24 @@ TABLE_KEYS = ("tf_calc_s", "tf_over_star", "tf_actual_s", "overshoot_pct", "tens
 
 
 def _claims(exp: Experiment, cfg: ExperimentConfig, parts: tuple[str, ...], params: TSAParams, limits: Limits,
-            show: bool, problems: list[str]) -> None:
+            show: bool, problems: list[str], draws: Draws) -> None:
     """The comparison beyond the default rig (:mod:`.claims`): over the admissible set (stored
-    calibration), under model error, ablation. ``default_comparison`` is the default rig's own."""
+    calibration), under model error, ablation, each over ``draws``. ``default_comparison`` is the
+    default rig's own (medians over the draws); ``claims_default`` counts a claim held on it when it
+    holds on the medians, ``claims_default_draws`` on how many of its draws it holds."""
     res = exp.results
     res["meta"]["rig"] = Rig(params=params).as_dict()
-    res["default_comparison"], res["claims_default"] = None, {}
+    res["default_comparison"], res["claims_default"], res["claims_default_draws"] = None, {}, {}
     smooth = [n for n in claims.compared_planners(exp.plans, REFERENCE_PLANNER) if n != REFERENCE_PLANNER]
-    if exp.tracks and REFERENCE_PLANNER in exp.tracks:
-        res["default_comparison"] = claims.comparison_of(exp.tracks, REFERENCE_PLANNER, exp.longest)
-        res["claims_default"] = {n: claims.claim_counts([res["default_comparison"]], n, REFERENCE_PLANNER)
-                                 for n in smooth}
+    # the planner the slack finding is told for: the first smooth planner of the figures' order
+    res["ablation_focus"] = next((n for n in exp.smooth_planners() if n in smooth), None)
+    res["ablation_source"] = dict(claims.SOURCE_TRACKED)
+    if exp.runs and REFERENCE_PLANNER in exp.runs:
+        rec = claims.comparison_of(exp.runs, REFERENCE_PLANNER, exp.longest)
+        res["default_comparison"] = rec
+        res["claims_default"] = {n: claims.claim_counts([rec], n, REFERENCE_PLANNER) for n in smooth}
+        res["claims_default_draws"] = {n: claims.claim_draws(exp.runs, rec, n, REFERENCE_PLANNER, exp.longest)
+                                       for n in smooth}
     res["admissible"], res["model_error"], res["ablation"] = {}, {}, {}
     if "admissible" in parts:
         res["admissible"] = claims.admissible_block(params, limits, list(exp.plans), res["default_comparison"],
@@ -451,16 +521,18 @@ def _claims(exp: Experiment, cfg: ExperimentConfig, parts: tuple[str, ...], para
         problems.append("model error and ablation not run: a compared planner failed on a move of the sequence")
         return
     if "model_error" in parts:
-        _stage(f"model error ({cfg.model_error_plants} plants)", show)
+        _stage(f"model error ({cfg.model_error_plants} plants x {draws.count} draws)", show)
         res["model_error"] = claims.model_error(exp.plans, REFERENCE_PLANNER, exp.longest, cfg.model_error_plants,
-                                                params, workers=cfg.workers, default=res["default_comparison"])
+                                                params, workers=cfg.workers, default=res["default_comparison"],
+                                                draws=draws)
         res["model_error"]["claims"] = {n: claims.claim_counts(res["model_error"]["records"], n, REFERENCE_PLANNER)
                                         for n in smooth}
         problems += [f"model error: {p}" for p in res["model_error"]["problems"]]
     if "ablation" in parts:
-        _stage(f"ablation ({len(cfg.ablations)} variants)", show)
+        _stage(f"ablation ({len(cfg.ablations)} variants x {draws.count} draws)", show)
         res["ablation"] = claims.ablation(exp.plans, REFERENCE_PLANNER, exp.longest, cfg.ablations, params,
-                                          workers=cfg.workers)
+                                          workers=cfg.workers, draws=draws)
+        problems += [f"ablation {n}: {p}" for n, a in res["ablation"].items() for p in a["problems"]]
 
 
 def _knees(exp: Experiment) -> None:
@@ -474,9 +546,17 @@ def _knees(exp: Experiment) -> None:
                                             "jerk_peak_1khz_m_s3": e["jerk_peak_1khz_m_s3"][i]}
 
 
+#: The tracked columns of the longest-move table: table key -> key of a move record.
+TRACKED_KEYS = {"tf_actual_s": "settling_time_s", "overshoot_pct": "overshoot_pct", "slack_time_s": "slack_time_s",
+                "tension_min_N": "tension_min_N", "tension_max_N": "tension_max_N", "torque_min_Nm": "torque_min_Nm",
+                "torque_max_Nm": "torque_max_Nm", "rms_power_W": "rms_power_W"}
+
+
 def _longest_table(exp: Experiment, tracking: dict[str, Any]) -> dict[str, Any]:
-    """One row per planner on the longest move: tracked values (from ``tracking``, per-move metrics
-    of one controller) when tracked, else planned ones."""
+    """One row per planner on the longest move: tracked values (from ``tracking``, per-move records
+    of one controller: medians over the draws, their [p5, p95] under ``spread``) when tracked, else
+    planned ones. ``tf_actual_s`` is the median of the censored settling times (``settling_bounds``:
+    which of p5, median, p95 are lower bounds); ``settled_draws`` of ``draws`` settled."""
     i = exp.longest
     rows: dict[str, Any] = {}
     for name in exp.plans:
@@ -487,14 +567,14 @@ def _longest_table(exp: Experiment, tracking: dict[str, Any]) -> dict[str, Any]:
         trk = (tracking.get(name) or [None] * (i + 1))[i]
         row = {"tf_calc_s": plan["tf_s"], "source": "tracked" if trk else "plan",
                "tf_over_star": plan["tf_s"] / exp.results["reference"]["tf_star_s"][i]}
-        src = trk or plan
-        row["tf_actual_s"] = trk["settling_time_s"] if trk else None
-        row["overshoot_pct"] = trk["overshoot_pct"] if trk else None
-        row["slack_time_s"] = trk["slack_time_s"] if trk else None
-        if trk and not trk["settled"]:  # what the report says instead of an actual t_f
-            row.update(stuck=trk["stuck"], end_error_m=trk["end_error_m"], band_m=trk["band_m"])
-        for k in ("tension_min_N", "tension_max_N", "torque_min_Nm", "torque_max_Nm", "rms_power_W"):
-            row[k] = src[k]
+        for key, mkey in TRACKED_KEYS.items():   # no actual t_f, overshoot or slack from a plan
+            row[key] = trk[mkey] if trk else plan.get(mkey) if mkey.startswith(("tension", "torque", "rms")) else None
+        if trk:
+            row["spread"] = {key: trk["spread"][mkey] for key, mkey in TRACKED_KEYS.items()}
+            row.update({k: trk[k] for k in ("settled", "settled_draws", "draws", "settling_bounds", "slack_draws")})
+            if not trk["settled"]:  # how the unsettled draws end (medians over all draws)
+                row.update(stuck=trk["stuck"], stuck_draws=trk["stuck_draws"], end_error_m=trk["end_error_m"],
+                           band_m=trk["band_m"])
         rows[name] = row
     return rows
 

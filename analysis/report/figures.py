@@ -19,6 +19,7 @@ from matplotlib.figure import Figure
 
 from tsa_topp.constraints import TimeScaling
 
+from .claims import median_is_bound
 from .experiment import REFERENCE_PLANNER, Experiment
 
 __all__ = ["FIGSIZE", "DPI", "FIGURES", "save_all", "fig_headline", "fig_distributions", "fig_phase_plane",
@@ -72,8 +73,9 @@ def fig_headline(exp: Experiment):
         ax.grid(alpha=0.3)
     ax_x.set_xlim(0.0, min(0.8, max((r[i].duration for r in exp.tracks.values() if r and r[i] is not None),
                                     default=0.8)))
-    ax_x.set_title(f"{tr.start * MM:g} → {tr.goal * MM:g} mm on the default rig: bang-bang against smooth plans",
-                   fontsize=10)
+    R = (exp.results.get("meta", {}).get("draws") or {}).get("count")
+    ax_x.set_title(f"{tr.start * MM:g} → {tr.goal * MM:g} mm on the default rig: bang-bang against smooth plans"
+                   + (f" (draw 0 of {R})" if R else ""), fontsize=10)
     fig.tight_layout()
     return fig
 
@@ -100,7 +102,9 @@ def fig_distributions(exp: Experiment):
         shown = [n for n in names if part == "longest" or n != REFERENCE_PLANNER]
         for j, name in enumerate(shown):
             for off, (set_name, records, colour) in zip((-0.17, 0.17), sets):
-                vals = [r[part][name][key] for r in records if name in r.get(part, {})]
+                # a configuration whose median is a bound (censored draws) is not a value to plot
+                vals = [r[part][name][key] for r in records
+                        if name in r.get(part, {}) and not median_is_bound(r, name, key)]
                 vals = np.array([v for v in vals if v is not None], dtype=float) * scale
                 if vals.size:
                     ax.plot(j + off + rng.uniform(-0.07, 0.07, vals.size), vals, "o", ms=2.5, alpha=0.5,
@@ -390,15 +394,18 @@ def fig_pair(exp: Experiment):
 
 
 #: Figure file stem -> (drawing function, caption); the report places each beside its section.
+#: ``{draws}`` in a caption is the number of realizations R (the tracked figures draw draw 0).
 FIGURES: dict[str, tuple[Any, str]] = {
     "fig1_tracking": (fig_headline, "Bang-bang against smooth plans on 5 → 30 mm, default rig: tracked X(t) "
-                                    "against each plan, string tension beneath"),
+                                    "against each plan, string tension beneath (draw 0 of the {draws} draws)"),
     "fig2_distributions": (fig_distributions, "κ_t, κ_P, overshoot, slack and minimum tension over every "
-                                              "admissible rig and the model-error plants, the default rig marked"),
+                                              "admissible rig and the model-error plants (each a configuration's "
+                                              "median over its draws; medians that are bounds left out), the "
+                                              "default rig's median over {draws} draws marked"),
     "fig3_sequence": (fig_tracking, "Tracked X(t) against the plans over the sequence, reference gains "
-                                    "and LQR gain schedule"),
+                                    "and LQR gain schedule (draw 0 of the {draws} draws)"),
     "fig4_torque_power": (fig_torque_power, "Motor torque and power on the longest move, with the torque limit "
-                                            "(tracked under the reference gains)"),
+                                            "(tracked under the reference gains, draw 0 of the {draws} draws)"),
     "fig5_phase_plane": (fig_phase_plane, "Phase plane (s, ṡ) of the bang-bang and smoothed plans"),
     "fig6_time_scaling": (fig_time_scaling, "s(t), ṡ(t), s̈(t) of the plans on the longest move"),
     "fig7_stability": (fig_stability, "Stability map over the contraction (the loop with its estimator)"),
@@ -418,9 +425,10 @@ def save_all(exp: Experiment, outdir: str | Path) -> dict[str, dict[str, str]]:
     """
     out = Path(outdir)
     written = {}
+    draws = (exp.results.get("meta", {}).get("draws") or {}).get("count", "n/a")
     for stem, (draw, caption) in FIGURES.items():
         fig = draw(exp)
         fig.savefig(out / f"{stem}.png", dpi=DPI)
         fig.savefig(out / f"{stem}.svg")
-        written[stem] = {"png": f"{stem}.png", "svg": f"{stem}.svg", "caption": caption}
+        written[stem] = {"png": f"{stem}.png", "svg": f"{stem}.svg", "caption": caption.format(draws=draws)}
     return written

@@ -32,7 +32,8 @@ def metadata(params: TSAParams, limits: Limits, transitions: list[Transition], n
     return {
         "quick": cfg.quick,
         "config": {"repeats": cfg.repeats, "n_values": list(cfg.n_values),
-                   "sweep_factors": list(cfg.sweep_factors)},
+                   "sweep_factors": list(cfg.sweep_factors), "model_error_plants": cfg.model_error_plants,
+                   "ablations": list(cfg.ablations), "draws": cfg.draws},
         "parts": list(parts),
         "params_SI": asdict(params),
         "limits_SI": asdict(limits),

@@ -2,7 +2,9 @@
 
 Two quick reports are run in all (the reference one, shared by the module, and one with a user's
 parameter file); the failure cases stop before any planning or in it; one reduced experiment with a
-test planner checks how a planner's failure is reported.
+test planner checks how a planner's failure is reported. The quick report tracks over 4 draws (the
+full one over 16); its tracked cells are 'median [p5–p95]' and are checked against results.json,
+and its medians against ``tsa-topp track`` over the same draws.
 """
 from __future__ import annotations
 
@@ -18,11 +20,12 @@ import pytest
 from tsa_topp.analysis.report import closed_loop, figures
 from tsa_topp.analysis import registry
 from tsa_topp.analysis.cli.main import main
+from tsa_topp.analysis.report.claims import claim_counts, kappa_t_holds
 from tsa_topp.analysis.report.experiment import ExperimentConfig, run_experiment
-from tsa_topp.analysis.report.sections import SECTION_FIGURES
-from tsa_topp.analysis.testbed import calibration
+from tsa_topp.analysis.report.sections import SECTION_FIGURES, blocks, render_markdown
+from tsa_topp.analysis.testbed import DEFAULT_DRAWS, calibration
 from tsa_topp.analysis.report.sequence import load_sequence_mm, reference_sequence
-from tsa_topp.analysis.testbed.simulate import track_sequence
+from tsa_topp.analysis.testbed.draws import Draws, track_chains
 from tests.contract import bounds_without_a_planner
 from tests.problems import reference_transition
 from tsa_topp import InvalidParameterError, Limits, PlannerError, TSAParams, Transition, plan_phase_plane, save_toml
@@ -43,9 +46,11 @@ LONGEST = {
     "τ min [mN·m]": ("torque_min_Nm", 1e3), "τ max [mN·m]": ("torque_max_Nm", 1e3),
     "RMS power [W]": ("rms_power_W", 1.0), "slack time [ms]": ("slack_time_s", 1e3),
 }
-KAPPA = {"κ_t tracked (E18) [-]": "kappa_t_tracked", "κ_P tracked (E19) [-]": "kappa_P_tracked",
-         "κ_t tracked, settled pairs [-]": "kappa_t_tracked_settled",
-         "κ_t planned [-]": "kappa_t_plan", "κ_P planned [-]": "kappa_P_plan"}
+# header -> (median key, interval key or None)
+KAPPA = {"κ_t tracked (E18) [-]": ("kappa_t_tracked", "kappa_t_interval"),
+         "κ_P tracked (E19) [-]": ("kappa_P_tracked", "kappa_P_interval"),
+         "κ_t planned [-]": ("kappa_t_plan", None), "κ_P planned [-]": ("kappa_P_plan", None)}
+QUICK_DRAWS = 4   # the quick report's R (ExperimentConfig.for_mode(True)), written out here
 TIMES = {"median [ms]": "median_s", "min [ms]": "min_s", "max [ms]": "max_s", "first call [ms]": "first_call_s"}
 
 
@@ -92,6 +97,27 @@ def _section(text: str, title: str) -> str:
     return text.split(f"\n## {title}\n", 1)[1].split("\n## ", 1)[0]
 
 
+def _spread_cell(cell: str) -> tuple[str, tuple[str, str] | None, str, str]:
+    """A tracked cell 'median [p5–p95] (k/R not settled…)': (median, (p5, p95) or None, the marks
+    before the three, the tail in brackets)."""
+    num = r"([≥≤]?)([^\s–\[\]()]+)"
+    m = re.fullmatch(num + r"(?: \[" + num + "–" + num + r"\])?(?: \((.*)\))?", cell)
+    assert m, cell
+    g = m.groups()
+    return g[1], ((g[3], g[5]) if g[3] is not None else None), g[0] + (g[2] or "") + (g[4] or ""), g[6] or ""
+
+
+def _same_spread(cell: str, value, interval, scale: float) -> str:
+    """A tracked cell against its median and [p5, p95] in results.json; returns its tail."""
+    med, rng, _, tail = _spread_cell(cell)
+    _same(med, value, scale)
+    if value is not None:
+        assert rng is not None, cell
+        _same(rng[0], interval[0], scale)
+        _same(rng[1], interval[1], scale)
+    return tail
+
+
 def _check_longest(md: str, table: dict) -> None:
     """The longest-move table of ``md`` (one section) against one controller's json rows."""
     head, body = _table_with(md, "calculated t_f [ms]")
@@ -102,7 +128,13 @@ def _check_longest(md: str, table: dict) -> None:
         for h, cell in zip(head, row):
             if h in LONGEST:
                 key, scale = LONGEST[h]
-                _same(cell, rec[key], scale)
+                if key in (rec.get("spread") or {}):
+                    tail = _same_spread(cell, rec[key], rec["spread"][key], scale)
+                    if key == "tf_actual_s":   # the draws that did not settle are said, never dropped
+                        assert tail == ("" if rec["settled"] else
+                                        f"{rec['draws'] - rec['settled_draws']}/{rec['draws']} not settled"), cell
+                else:
+                    _same(cell, rec[key], scale)
                 checked += 1
     assert checked >= len(LONGEST)
 
@@ -113,7 +145,17 @@ def _check_kappa(md: str, kappa: dict) -> None:
     for row in body:
         for h, cell in zip(head, row):
             if h in KAPPA:
-                _same(cell, kappa[row[0]][KAPPA[h]], 1.0)
+                key, interval = KAPPA[h]
+                e = kappa[row[0]]
+                if interval is None:
+                    _same(cell, e[key], 1.0)
+                else:
+                    _same_spread(cell, e[key], e[interval], 1.0)
+        e = kappa[row[0]]
+        kinds = e["kappa_t_kinds"]
+        assert row[head.index("κ_t draws exact/lower/upper/undefined")] == \
+            f"{kinds['exact']}/{kinds['lower']}/{kinds['upper']}/{kinds['undefined']}"
+        assert sum(kinds.values()) == e["draws"]
 
 
 def _check_moves(md: str, header: str, tracking: dict, names: list) -> None:
@@ -121,15 +163,14 @@ def _check_moves(md: str, header: str, tracking: dict, names: list) -> None:
     for i, row in enumerate(body):
         for n, name in enumerate(names):
             m, cell = tracking[name][i], row[1 + n]
-            if m["settled"]:
-                _same(cell, m["settling_time_s"], 1e3)
-            else:
-                assert cell == ("not settled (stuck)" if m["stuck"] else "not settled (moving)"), (name, i)
+            tail = _same_spread(cell, m["settling_time_s"], m["spread"]["settling_time_s"], 1e3)
+            assert tail == ("" if m["settled"] else f"{m['draws'] - m['settled_draws']}/{m['draws']} not settled, "
+                                                     f"{m['stuck_draws']} stuck"), (name, i)
 
 
 def _same(cell: str, value, scale: float) -> None:
     if value is None:
-        assert cell in ("n/a", "not settled")
+        assert cell in ("n/a", "not settled", "failed")
     else:
         assert float(cell) == pytest.approx(value * scale, rel=6e-4, abs=1e-12), (cell, value)
 
@@ -162,7 +203,7 @@ def test_results_json_holds_the_table_keys_and_versions(results):
     for name, row in results["table_longest"].items():
         assert {k for k, _ in LONGEST.values()} <= set(row), name
     for name, row in results["kappa"].items():
-        assert set(KAPPA.values()) <= set(row), name
+        assert {k for k, _ in KAPPA.values()} | {i for _, i in KAPPA.values() if i} <= set(row), name
     for name, row in results["plan_times"].items():
         assert set(TIMES.values()) <= set(row) or "error" in row, name
     for pkg in ("tsa-topp", "numpy", "scipy", "casadi", "toppra", "ruckig", "control"):
@@ -225,19 +266,36 @@ def test_lqr_tables_are_those_of_results_json(report_dir, results):
     _check_moves(md, "phase-plane actual t_f, LQR [ms]", lqr["tracking"], list(results["plans"]))
 
 
-def test_lqr_rows_match_tsa_topp_track(results, capsys):
-    # an independent path to the same experiment: `tsa-topp track --gains lqr` on the first move of
-    # the chain (it starts from rest, like the CLI run). Its record is shorter (hold after its own
-    # plan), so only quantities decided before the end of the shorter record are compared.
-    ref, lqr = results["table_longest"]["phase-plane"], results["lqr_schedule"]["table_longest"]["phase-plane"]
-    assert main(["track", "--from", "5", "--to", "30", "--method", "phase-plane", "--gains", "lqr", "--json"]) == 0
+@pytest.mark.parametrize("gains, method", [("lqr", "phase-plane"), ("reference", "ocp-jerk")])
+def test_tracked_rows_match_tsa_topp_track(results, capsys, gains, method):
+    # an independent path to the same numbers: `tsa-topp track` on the first move of the chain (it
+    # starts from rest, like the CLI run) over the report's draws — the same seed gives every draw the
+    # same noise streams, start offset and jitter — and with the report's record for this planner's
+    # move (the slowest plan of the move plus the hold, so the hold after its own plan is the
+    # difference), so each draw's noise arrays have the same length and the runs are the same runs.
+    # The report runs these lanes in one batch with the other planners', the CLI alone: the compiled
+    # loop computes every lane on its own (no fastmath), so they agree to the last bit (rel 1e-12).
+    draws = results["meta"]["draws"]
+    assert draws["count"] == QUICK_DRAWS and draws["seed"] == 0 and results["reference"]["longest_index"] == 0
+    slowest = max(results["plans"][n][0]["tf_s"] for n in results["plans"])
+    hold = slowest + results["meta"]["hold_s"] - results["plans"][method][0]["tf_s"]
+    assert main(["track", "--from", "5", "--to", "30", "--method", method, "--gains", gains, "--json",
+                 "--realizations", str(QUICK_DRAWS), "--seed", "0", "--hold", repr(hold)]) == 0
     cli = json.loads(capsys.readouterr().out)
-    assert cli["gains"] == "lqr" and results["reference"]["longest_index"] == 0
-    assert lqr["tf_actual_s"] == pytest.approx(cli["settling_time_s"], abs=1e-9)
-    for key in ("overshoot_pct", "slack_time_s", "tension_max_N", "torque_min_Nm", "torque_max_Nm"):
-        assert lqr[key] == pytest.approx(cli[key], rel=1e-9, abs=1e-12), key
-    # and the second controller is not the first one again
-    assert lqr["overshoot_pct"] != pytest.approx(ref["overshoot_pct"], rel=1e-3)
+    assert cli["gains"] == gains and cli["realizations"] == QUICK_DRAWS
+    rec = (results["lqr_schedule"] if gains == "lqr" else results)["tracking"][method][0]
+    assert rec["draws"] == QUICK_DRAWS and rec["record_s"] == pytest.approx(cli["record_s"], abs=1e-12)
+    keys = [k for k in cli["spread"] if k != "record_s"]
+    assert {"settling_time_s", "overshoot_pct", "tension_min_N", "slack_time_s", "rms_power_W", "energy_J"} <= set(keys)
+    for key in keys:
+        assert rec[key] == pytest.approx(cli[key], rel=1e-12, abs=1e-15), key
+        assert rec["spread"][key] == pytest.approx(cli["spread"][key], rel=1e-12, abs=1e-15), key
+    assert rec["settled_draws"] == cli["settled_draws"]
+    # the table row is that record
+    row = (results["lqr_schedule"] if gains == "lqr" else results)["table_longest"][method]
+    assert row["tf_actual_s"] == rec["settling_time_s"] and row["spread"]["tf_actual_s"] == rec["spread"]["settling_time_s"]
+    if gains == "lqr":   # and the second controller is not the first one again
+        assert rec["overshoot_pct"] != pytest.approx(results["tracking"][method][0]["overshoot_pct"], rel=1e-3)
 
 
 def test_reported_bang_bang_time_is_the_core_planners(results):
@@ -364,24 +422,30 @@ def test_records_compare_like_with_like_and_not_settled_is_honest(report_dir, re
         assert max(lengths) - min(lengths) <= 1.5e-3, (i, lengths)  # within one control period
         slowest = max(results["plans"][n][i]["tf_s"] for n in trk)
         assert min(lengths) >= slowest + results["meta"]["hold_s"] - 1e-3
+        for n in trk:   # every draw ran; unsettled ones are counted, censored at the record
+            m = trk[n][i]
+            assert m["draws"] == m["of"] == QUICK_DRAWS and 0 <= m["settled_draws"] <= m["draws"]
+            assert m["settling_time_s"] <= m["record_s"] + 1e-12
+            assert m["settled"] == (m["settled_draws"] == m["draws"])
     md = (report_dir / "report.md").read_text()
     trs = reference_sequence(quick=True)
-    stuck = [(n, i) for n in trk for i, m in enumerate(trk[n]) if not m["settled"]]
-    for name, i in stuck:
+    unsettled = [(n, i) for n in trk for i, m in enumerate(trk[n]) if not m["settled"]]
+    for name, i in unsettled:
         m = trk[name][i]
-        assert m["end_error_m"] > m["band_m"] and m["settling_time_s"] is None
+        assert m["settling_bounds"][2]          # the p95 reads a draw at its record: a bound
         if i == results["reference"]["longest_index"]:
-            assert f"{name}: not settled" in md
-    # the report says a longer record would not settle a stuck move: re-run its chain with 3 s on it
-    cases = [(n, i) for n, i in stuck if trk[n][i]["stuck"]][:2]
+            assert f"{name}: not settled on {m['draws'] - m['settled_draws']} of {m['draws']} draws" in md
+    # the report says a longer record would not settle a stuck draw: re-run its chain with 3 s on it
+    cases = [(n, i) for n, i in unsettled if trk[n][i]["stuck_draws"]][:2]
     if cases:
         plans = {n: [registry.plan(tr, n) for tr in trs] for n in trk}
         holds = closed_loop.record_holds(plans, results["meta"]["hold_s"])
     for name, i in cases:
-        same = track_sequence(plans[name][:i + 1], holds=holds[name][:i + 1])[-1].metrics
-        assert not same.settled and same.record_s == pytest.approx(trk[name][i]["record_s"])  # the report's run
-        longer = track_sequence(plans[name][:i + 1], holds=holds[name][:i] + [3.0])[-1].metrics
-        assert not longer.settled and longer.record_s > same.record_s + 1.5, (name, i)
+        same = track_chains({name: plans[name][:i + 1]}, {name: holds[name][:i + 1]}, Draws(QUICK_DRAWS))[name]
+        assert sum(not ch[i].metrics.settled for ch in same) == QUICK_DRAWS - trk[name][i]["settled_draws"]
+        longer = track_chains({name: plans[name][:i + 1]}, {name: holds[name][:i] + [3.0]}, Draws(QUICK_DRAWS))[name]
+        assert any(not ch[i].metrics.settled and ch[i].metrics.record_s > same[0][i].metrics.record_s + 1.5
+                   for ch in longer), (name, i)
 
 
 def _numbers(obj) -> list[float]:
@@ -450,57 +514,190 @@ def test_reading_order_in_markdown_and_html(report_dir, results):
     assert html.index(">parameter</th>") > html.index(f"<h2>{PROVENANCE}</h2>")
 
 
-def _value_range(cell: str) -> tuple[str, tuple[str, str] | None]:
-    m = re.fullmatch(r"(\S+(?: settled)?)(?: \[(\S+)–(\S+)\])?", cell)
-    assert m, cell
-    return m.group(1), (m.group(2), m.group(3)) if m.group(2) else None
+HEADLINE_KEYS = {"calculated t_f [ms]": ("table", "tf_calc_s", 1e3, None),
+                 "actual t_f [ms]": ("table", "tf_actual_s", 1e3, "settling_time_s"),
+                 "overshoot [%]": ("table", "overshoot_pct", 1.0, "overshoot_pct"),
+                 "min tension [N]": ("table", "tension_min_N", 1.0, "tension_min_N"),
+                 "slack [ms]": ("table", "slack_time_s", 1e3, "slack_time_s"),
+                 "RMS power [W]": ("table", "rms_power_W", 1.0, "rms_power_W"),
+                 "κ_t [-]": ("kappa", "kappa_t_tracked", 1.0, "kappa_t"),
+                 "κ_P [-]": ("kappa", "kappa_P_tracked", 1.0, "kappa_P")}
 
 
 def test_headline_table_is_results_json(report_dir, results):
     md = (report_dir / "report.md").read_text()
-    head, body = _table_with(_section(md, HEADLINE), "κ_t [-]")
-    adm = results["admissible"].get("distribution") or {}
-    keys = {"calculated t_f [ms]": ("table", "tf_calc_s", 1e3, None), "actual t_f [ms]": ("table", "tf_actual_s", 1e3, "settling_time_s"),
-            "overshoot [%]": ("table", "overshoot_pct", 1.0, "overshoot_pct"),
-            "min tension [N]": ("table", "tension_min_N", 1.0, "tension_min_N"),
-            "slack [ms]": ("table", "slack_time_s", 1e3, "slack_time_s"), "RMS power [W]": ("table", "rms_power_W", 1.0, "rms_power_W"),
-            "κ_t [-]": ("kappa", "kappa_t_tracked", 1.0, "kappa_t"), "κ_P [-]": ("kappa", "kappa_P_tracked", 1.0, "kappa_P")}
+    sec = _section(md, HEADLINE)
+    assert f"median [p5–p95] over {QUICK_DRAWS} draws (seed 0)" in sec   # R beside the spreads
+    tables = [t for t in _md_tables(sec) if "κ_t [-]" in t[0]]
+    (head, body), ranges = tables[0], tables[1:]
     assert [r[0].split()[0] for r in body] == list(results["table_longest"])
     for row in body:
         name = row[0].split()[0]
         for h, cell in zip(head, row):
-            if h not in keys:
+            if h not in HEADLINE_KEYS:
                 continue
-            where, key, scale, dkey = keys[h]
-            value, rng = _value_range(cell)
+            where, key, scale, _ = HEADLINE_KEYS[h]
             if where == "kappa" and name == "phase-plane":
-                assert value == "ref."
+                assert cell == "ref."
                 continue
-            src = results["kappa"][name] if where == "kappa" else results["table_longest"][name]
-            _same(value, src[key], scale)
-            if rng is not None:
-                d = adm[name][dkey]
-                _same(rng[0], d["min"], scale)
-                _same(rng[1], d["max"], scale)
-            else:   # no range: none exists, or κ of a report whose sequence is not the calibration's
-                assert dkey is None or not adm or (where == "kappa" and not results["admissible"]["same_sequence"]), (name, h)
+            if where == "kappa":
+                k = results["kappa"][name]
+                interval = k["kappa_t_interval"] if key == "kappa_t_tracked" else k["kappa_P_interval"]
+                _same_spread(cell, k[key], interval, scale)
+            elif key == "tf_calc_s":
+                _same(cell, results["table_longest"][name][key], scale)
+            else:
+                r = results["table_longest"][name]
+                _same_spread(cell, r[key], r["spread"][key], scale)
+    adm = results["admissible"].get("distribution") or {}
+    if not results["admissible"].get("available"):
+        assert not ranges
+        return
+    head, body = ranges[0]    # min–max over the admissible rigs, each rig's median
+    for row in body:
+        for h, cell in zip(head, row):
+            if h not in HEADLINE_KEYS or cell == "ref.":
+                continue
+            _, _, scale, dkey = HEADLINE_KEYS[h]
+            d = adm.get(row[0], {}).get(dkey)
+            if d is None:
+                assert cell == "n/a", (row[0], h)
+                continue
+            lo, hi = cell.split(" (")[0].split("–")
+            _same(lo, d["min"], scale)
+            _same(hi, d["max"], scale)
 
 
 def test_default_rig_settles_every_move_and_the_claims_are_reported(results):
-    # F4 on the default rig: κ_t is defined over the sequence for every smooth planner
+    # F4 on the default rig: κ_t is exact on every draw over the sequence for every smooth planner
     for name, d in results["meta"]["planners"].items():
         if d["smooth"]:
-            assert results["kappa"][name]["kappa_t_tracked"] is not None, name
+            k = results["kappa"][name]
+            assert k["kappa_t_tracked"] is not None and k["kappa_t_kind"] == "exact", name
+            assert k["kappa_t_kinds"]["exact"] == QUICK_DRAWS, name
     assert all(m["settled"] for runs in results["tracking"].values() for m in runs)
+    assert results["facts"]["admissible"] and all(v["pass"] for v in results["facts"]["verdicts"].values())
+    assert results["meta"]["draws"]["count"] == QUICK_DRAWS and ExperimentConfig().draws == DEFAULT_DRAWS >= 16
     me = results["model_error"]
-    assert me["plants"] == len(me["draws"]) == len(me["records"]) >= 4
+    assert me["plants"] == len(me["draws"]) == len(me["records"]) >= 4 and me["realizations"] == QUICK_DRAWS
     assert ExperimentConfig().model_error_plants >= 50            # the full report's size
     for spread in me["spreads"].values():
         assert 0.1 <= spread <= 0.3
     for name, entry in me["distribution"].items():
         for q in entry.values():
-            assert q["of"] == me["plants"] and 0 <= q["n"] <= q["of"]
+            assert q["of"] == me["plants"] and 0 <= q["n"] + q["bounds"] <= q["of"]
     assert "E7 reaction" in results["ablation"] and results["ablation"]["E7 reaction"]["rig"]["reaction"] == "E7"
+    # the claims on the default rig: on the medians, and on how many draws
+    for name, counts in results["claims_default"].items():
+        per = results["claims_default_draws"][name]
+        for claim, (k, n) in counts.items():
+            assert per[claim][1] == QUICK_DRAWS and 0 <= per[claim][0] <= QUICK_DRAWS
+            if n and per[claim][0] in (0, QUICK_DRAWS):   # every draw agrees: so does the median
+                assert k == (per[claim][0] == QUICK_DRAWS), (name, claim)
+
+
+def test_report_prints_R_and_the_intervals(report_dir, results):
+    md = (report_dir / "report.md").read_text()
+    over = f"median [p5–p95] over {QUICK_DRAWS} draws (seed 0)"
+    for title in (HEADLINE, "Results on the longest move, reference gains", "Every move of the sequence",
+                  "Summary ratios over the sequence, reference gains", "Ablation: one part of the default rig changed at a time"):
+        assert over in _section(md, title), title
+    assert f"{QUICK_DRAWS} draws of every tracked run" in _section(md, PROVENANCE)
+    # the tracked figures say which draw they show
+    for stem in ("fig1_tracking", "fig3_sequence", "fig4_torque_power"):
+        assert f"draw 0 of the {QUICK_DRAWS} draws" in results["meta"]["figures"][stem]["caption"], stem
+    # the ablation's table prints each variant's median and interval of results.json
+    sec = _section(md, "Ablation: one part of the default rig changed at a time")
+    head, body = _table_with(sec, "variant")
+    for row in body:
+        a = results["ablation"][row[0]]
+        lo, sp = a["longest"][row[1]], a["longest_spread"][row[1]]
+        _same_spread(row[head.index("min tension [N]")], lo["tension_min_N"], sp["tension_min_N"], 1.0)
+        _same_spread(row[head.index("slack [ms]")], lo["slack_time_s"], sp["slack_time_s"], 1e3)
+    # the slack finding: its table and its sentences from the same numbers
+    focus = results["ablation_focus"]
+    assert focus == "ocp-jerk" and f"What drives the string slack: {focus}" in md
+    head, body = _table_with(sec, "draws with slack")
+    for row in body:
+        lp = results["ablation"][row[0]]["loop"][focus]
+        assert row[1] == f"{lp['slack_draws']}/{lp['draws']}"
+        _same_spread(row[head.index("peak feedback v − τ* [mN·m]")], lp["feedback_max_Nm"], lp["spread"]["feedback_max_Nm"], 1e3)
+    half = results["ablation"]["feedback ×0.5"]["loop"][focus]
+    assert half["slack_draws"] == QUICK_DRAWS       # the quick report's own finding, re-said from the json below
+    assert (f"half the feedback (feedback ×0.5): slack on {half['slack_draws']} of {half['draws']} draws"
+            in sec.replace("\n", " "))
+
+
+def _made_up(results: dict) -> dict:
+    return json.loads(json.dumps(results))   # a copy to change
+
+
+def test_a_failing_fact_of_results_json_is_under_problems(results):
+    res = _made_up(results)
+    res["facts"]["verdicts"]["F2"] = {"pass": False, "margin": -0.25, "text": "made-up ripple 2.5 mN·m"}
+    res["facts"]["verdicts"]["F3"] = {"pass": None, "margin": None, "text": ""}
+    res["facts"]["admissible"], res["facts"]["fails"] = False, "F2"
+    md = render_markdown(blocks(res, {}))
+    problems = _section(md, "Problems met while running")
+    lines = [line for line in problems.splitlines() if "F2" in line]
+    assert len(lines) == 1 and "made-up ripple 2.5 mN·m" in lines[0] and "F3" in lines[0]
+    facts = _section(md, "The rig: calibrated against the four rig facts")
+    head, body = _table_with(facts, "verdict")
+    assert [r[:2] for r in body if r[0] in ("F2", "F3")] == [["F2", "FAILS"], ["F3", "not judged"]]
+    assert "not admissible: F2 fails" in facts
+    # a run that listed it already lists it once
+    res["problems"].append(lines[0][2:])
+    assert render_markdown(blocks(res, {})).count("made-up ripple") == 2   # the facts table and Problems
+
+
+def test_censored_numbers_are_printed_as_bounds(results):
+    res = _made_up(results)
+    k = res["kappa"]["ocp-jerk"]
+    k.update(kappa_t_tracked=2.1, kappa_t_interval=[2.0, 2.3], kappa_t_kind="lower",
+             kappa_t_kinds={"exact": 1, "lower": 3, "upper": 0, "undefined": 0})
+    row = res["table_longest"]["ocp-jerk"]
+    row.update(tf_actual_s=1.15, settled=False, settled_draws=1, settling_bounds=[False, True, True],
+               stuck=True, stuck_draws=3, end_error_m=0.6e-3, band_m=0.5e-3)
+    row["spread"]["tf_actual_s"] = [0.2, 1.15]
+    m = dict(res["tracking"]["ocp-jerk"][0])
+    m.update(settled=False, settled_draws=1, stuck_draws=3, settling_bounds=[False, True, True], settling_time_s=1.15,
+             spread={**m["spread"], "settling_time_s": [0.2, 1.15]})
+    res["tracking"]["ocp-jerk"][0] = m
+    res["kappa"]["online"].update(kappa_t_kind="mixed", kappa_t_kinds={"exact": 2, "lower": 1, "upper": 1, "undefined": 0})
+    md = render_markdown(blocks(res, {}))
+    head, body = _table_with(_section(md, HEADLINE), "κ_t [-]")
+    cells = {r[0]: dict(zip(head, r)) for r in body}
+    assert cells["ocp-jerk"]["κ_t [-]"] == "≥2.1 [≥2–≥2.3]"
+    assert cells["ocp-jerk"]["actual t_f [ms]"] == "≥1150 [200–≥1150] (3/4 not settled)"
+    assert cells["online"]["κ_t [-]"] == "n/a"
+    assert "ocp-jerk: not settled on 3 of 4 draws, every one at rest outside the band" in md
+    kappa = _section(md, "Summary ratios over the sequence, reference gains")
+    head, body = _table_with(kappa, "κ_t planned [-]")
+    jerk = next(r for r in body if r[0] == "ocp-jerk")
+    assert jerk[head.index("κ_t draws exact/lower/upper/undefined")] == "1/3/0/0"
+    moves = _section(md, "Every move of the sequence")
+    assert "≥1150 [200–≥1150] (3/4 not settled, 3 stuck)" in moves
+
+
+def test_bounds_and_claims_on_bounds():
+    # which quantiles of R = 16 values read a censored one (numpy's linear interpolation reads the
+    # sorted values at floor and ceil of q (R - 1)): written out by hand
+    assert closed_loop.quantile_bounds(16, 0) == [False, False, False]
+    assert closed_loop.quantile_bounds(16, 1) == [False, False, True]     # p95 at 14.25: reads value 15
+    assert closed_loop.quantile_bounds(16, 7) == [False, False, True]     # median at 7.5: values 7 and 8
+    assert closed_loop.quantile_bounds(16, 8) == [False, True, True]
+    assert closed_loop.quantile_bounds(16, 16) == [True, True, True]
+    assert closed_loop.kappa_t_kind({"exact": 3, "lower": 1, "upper": 0, "undefined": 0}) == "lower"
+    assert closed_loop.kappa_t_kind({"exact": 3, "lower": 0, "upper": 1, "undefined": 0}) == "upper"
+    assert closed_loop.kappa_t_kind({"exact": 3, "lower": 0, "upper": 0, "undefined": 1}) == "mixed"
+    lower, upper = {"exact": 1, "lower": 1, "upper": 0, "undefined": 0}, {"exact": 1, "lower": 0, "upper": 1, "undefined": 0}
+    assert [kappa_t_holds(1.2, lower), kappa_t_holds(0.9, lower), kappa_t_holds(0.9, upper),
+            kappa_t_holds(1.2, upper), kappa_t_holds(1.2, None), kappa_t_holds(None, lower)] == \
+        [True, None, False, None, True, None]
+    recs = [{"kappa": {"s": {"kappa_t": 1.2, "kappa_t_kinds": lower}}},
+            {"kappa": {"s": {"kappa_t": 1.2, "kappa_t_kinds": upper}}},     # not decided: left out
+            {"kappa": {"s": {"kappa_t": 0.8, "kappa_t_kinds": upper}}}]
+    assert claim_counts(recs, "s", "b")["settles sooner"] == [1, 2]
 
 
 @pytest.mark.skipif(calibration.load() is None, reason="no stored calibration (run tsa-topp calibrate)")
