@@ -24,6 +24,7 @@ their sizes.
 from __future__ import annotations
 
 import dataclasses
+import math
 import statistics
 from dataclasses import asdict
 from typing import Any, Callable, Iterable, Sequence
@@ -45,7 +46,7 @@ from .closed_loop import chain_problems, kappa_t_kind, move_record, quantile_bou
 __all__ = ["MODEL_ERROR_PLANTS", "MODEL_ERROR_SEED", "SPREADS", "QUANTITIES", "draw_plants", "model_error",
            "admissible_block", "distribution", "ablation", "ABLATIONS", "SLACK_ABLATIONS", "SOURCE_TRACKED", "LOOP_KEYS",
            "compared_planners", "comparison_of", "CLAIMS", "claim_counts", "claim_draws", "kappa_t_holds",
-           "RECORD_KEYS", "median_is_bound"]
+           "RECORD_KEYS", "median_is_bound", "record_differences"]
 
 #: Plants of the model-error set (full report; the quick one runs 4) and the seed of their draws.
 MODEL_ERROR_PLANTS = 50
@@ -248,6 +249,13 @@ def admissible_block(params: TSAParams, limits, planners: Sequence[str], default
                      "full reference sequence, and their default is the calibration's own run of the default rig")
         default_record = next((c["comparison"] for c in confs
                                if {k: c[k] for k in calibration.GRID} == data["default"]["configuration"]), None)
+    stored = next((c["comparison"] for c in confs if {k: c[k] for k in calibration.GRID} == code_default), None)
+    if same and stored is not None and default_record:
+        diff = record_differences(stored, default_record)
+        if diff:   # the stored data and this run disagree on the same rig: say where, largest first
+            notes.append("the stored calibration's run of the default rig is not this run's (other code, another "
+                         "machine or other draws wrote it; the admissible-set numbers are the stored ones): "
+                         + "; ".join(diff[:4]) + (f"; {len(diff) - 4} more values differ" if len(diff) > 4 else ""))
     return {"available": True, "same_sequence": same, "count": data["admissible"]["count"],
             "configurations": [{k: c[k] for k in calibration.GRID} for c in confs],
             "total": len(calibration.configuration_rows(data)), "fails": data["fails"],
@@ -256,6 +264,26 @@ def admissible_block(params: TSAParams, limits, planners: Sequence[str], default
             "source": {k: meta.get(k) for k in ("generated_utc", "command", "runtime_s", "workers")},
             "distribution": distribution([c["comparison"] for c in confs], default_record),
             "notes": notes, "records": [c["comparison"] for c in confs]}
+
+
+def record_differences(stored: dict[str, Any], mine: dict[str, Any], rel: float = 1e-9) -> list[str]:
+    """Where two comparison records of one configuration disagree beyond ``rel`` (the last bits a
+    JSON round trip keeps exactly): one text per value, the largest relative difference first;
+    a different number of draws is said first."""
+    out: list[tuple[float, str]] = []
+    if stored.get("draws") != mine.get("draws"):
+        out.append((math.inf, f"draws {stored.get('draws')} stored, {mine.get('draws')} here"))
+    labels = {"kappa_t": "κ_t", "kappa_P": "κ_P", "settling_time_s": "actual t_f [s]", "overshoot_pct": "overshoot [%]",
+              "tension_min_N": "min tension [N]", "slack_time_s": "slack [s]", "rms_power_W": "RMS power [W]"}
+    for part, keys in (("kappa", ("kappa_t", "kappa_P")), ("longest", calibration.COMPARED_KEYS)):
+        for name, rec in stored.get(part, {}).items():
+            for key in keys:
+                a, b = rec.get(key), mine.get(part, {}).get(name, {}).get(key)
+                if a is None or b is None or abs(a - b) <= rel * max(abs(a), abs(b)):
+                    continue
+                what = labels.get(key, key) + (" of " if part == "kappa" else " on the longest move of ")
+                out.append((abs(a - b) / max(abs(a), abs(b)), f"{what}{name} {a:.4g} stored, {b:.4g} here"))
+    return [text for _, text in sorted(out, key=lambda x: -x[0])]
 
 
 def _code_default() -> dict[str, Any]:

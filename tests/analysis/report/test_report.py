@@ -20,7 +20,7 @@ import pytest
 from tsa_topp.analysis.report import closed_loop, figures
 from tsa_topp.analysis import registry
 from tsa_topp.analysis.cli.main import main
-from tsa_topp.analysis.report.claims import claim_counts, kappa_t_holds
+from tsa_topp.analysis.report.claims import claim_counts, kappa_t_holds, record_differences
 from tsa_topp.analysis.report.experiment import ExperimentConfig, run_experiment
 from tsa_topp.analysis.report.sections import SECTION_FIGURES, blocks, render_markdown
 from tsa_topp.analysis.testbed import DEFAULT_DRAWS, calibration
@@ -698,6 +698,20 @@ def test_bounds_and_claims_on_bounds():
             {"kappa": {"s": {"kappa_t": 1.2, "kappa_t_kinds": upper}}},     # not decided: left out
             {"kappa": {"s": {"kappa_t": 0.8, "kappa_t_kinds": upper}}}]
     assert claim_counts(recs, "s", "b")["settles sooner"] == [1, 2]
+
+
+def test_a_stored_default_that_is_not_this_run_is_said():
+    stored = {"draws": 16, "kappa": {"s": {"kappa_t": 3.708, "kappa_P": 1.7}},
+              "longest": {"s": {"settling_time_s": 0.118, "tension_min_N": 2.0}}}
+    mine = json.loads(json.dumps(stored))
+    assert record_differences(stored, mine) == []
+    mine["kappa"]["s"]["kappa_t"] = 3.768
+    mine["longest"]["s"]["tension_min_N"] = 2.0 * (1 + 1e-12)       # the last bits: the same value
+    mine["longest"]["s"]["settling_time_s"] = 0.117
+    assert record_differences(stored, mine) == ["κ_t of s 3.708 stored, 3.768 here",
+                                                "actual t_f [s] on the longest move of s 0.118 stored, 0.117 here"]
+    mine["draws"] = 4
+    assert record_differences(stored, mine)[0] == "draws 16 stored, 4 here"
 
 
 @pytest.mark.skipif(calibration.load() is None, reason="no stored calibration (run tsa-topp calibrate)")
