@@ -12,7 +12,9 @@
   the bang-bang and the smooth planners' sequences.
 - **Ablation** (:func:`ablation`): the default rig with one part changed at a time (the reaction
   torque E7's, the estimator, the friction feedforward at rest, the gain reading, the identified
-  friction).
+  friction), and the parts of the loop that could drive the string slack on the smooth plan
+  (:data:`SLACK_ABLATIONS`: less or no feedback, no computation delay, ideal sensors, less string
+  damping), with what the loop did on the longest move (:data:`LOOP_KEYS`).
 
 Every configuration is tracked over the same realizations (:class:`~tsa_topp.analysis.testbed.draws.Draws`:
 sensor noise, start offset, last-bit jitter) and yields the same comparison record
