@@ -416,7 +416,7 @@ def _summary_items(res: dict[str, Any]) -> list[str]:
                 f"({_row_cell(bb, 'tension_min_N', 1.0)} N); over the sequence κ_t = {kappa_t_text(k)}, "
                 f"κ_P = {spread_text(k.get('kappa_P_tracked'), k.get('kappa_P_interval'))}")
         if res.get("claims_default", {}).get(n):
-            text += (f". Claims on the default rig (on the medians; on how many draws): "
+            text += (". Claims on the default rig (on the medians; on how many draws): "
                      + _held_text(res["claims_default"][n], (res.get("claims_default_draws") or {}).get(n)))
         for label, block in (("admissible rigs", adm), ("model-error plants", me)):
             counts = (block.get("claims") or {}).get(n)
