@@ -40,7 +40,8 @@ from tsa_topp.checks import require_instance, require_int
 from tsa_topp.errors import InfeasibleTransitionError, PlannerError, TSAToppError
 from tsa_topp.pair.constraints import LimitValues, joint_nodes
 from tsa_topp.pair.params import PairLimits
-from tsa_topp.pair.phase_plane import (PairProfile, PairTimeScaling, pair_profile, profile_to_pair_trajectory, roof,
+from tsa_topp.phase_plane import roof
+from tsa_topp.pair.phase_plane import (PairProfile, PairTimeScaling, pair_profile, profile_to_pair_trajectory,
                                        rotation_grid)
 from tsa_topp.pair.trajectory import PairTrajectory
 from tsa_topp.pair.transition import PairTransition, angle_text

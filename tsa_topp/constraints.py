@@ -305,6 +305,15 @@ class TimeScaling:
                     if np.isfinite(c.bounds()[xdd_upper])]
             self._xdd_ends[xdd_upper] = (np.stack([k for _, k in cons], axis=1), np.array([g for g, _ in cons]))
 
+    @property
+    def s(self) -> np.ndarray:
+        """The grid of path parameters, shape (K,)."""
+        return self.grid.s
+
+    def where(self, k: int) -> str:
+        """Grid point ``k`` in the user's words (for error messages)."""
+        return f"X = {self.grid.X[k] * 1e3:.4g} mm (s = {self.grid.s[k]:.4f})"
+
     def sd_max(self) -> np.ndarray:
         """Speed ceiling ṡ_max at the grid points, shape (K,)."""
         return np.min([c.sd_max(self.grid) for c in self.velocity_constraints], axis=0)

@@ -45,7 +45,8 @@ from .transition import Transition
 from .backoff import plan_with_backoff
 from .checks import require_instance, require_int
 
-__all__ = ["PhasePlaneProfile", "phase_plane_profile", "plan_phase_plane", "DEFAULT_GRIDPOINTS"]
+__all__ = ["PhasePlaneProfile", "phase_plane_profile", "plan_phase_plane", "DEFAULT_GRIDPOINTS", "roof",
+           "backward_pass", "forward_pass", "reachable_profile", "NumericEnd"]
 
 DEFAULT_GRIDPOINTS = 2000
 #: A forward step may end this far below x = 0 (relative to max(x, 1)) before it counts as a stall.
@@ -87,20 +88,22 @@ class PhasePlaneProfile:
 
 
 
-def _roof(ts: TimeScaling) -> np.ndarray:
-    """x_max per node: the speed ceiling, lowered to the torque MVC where the interval empties."""
+def roof(ts) -> np.ndarray:
+    """x_max per node: the speed ceiling squared, lowered to the MVC where the interval empties.
+
+    ``ts`` is any device's constraints on one grid (:class:`~tsa_topp.constraints.TimeScaling`,
+    :class:`~tsa_topp.pair.phase_plane.PairTimeScaling`): ``sd_max()``, ``accel_bounds(sd, index)``,
+    ``binding(k, sd, upper)`` and ``where(k)``; the algorithm never knows which device it holds."""
     x_ceil = ts.sd_max() ** 2
     lo, hi = ts.accel_bounds(0.0)
-    bad = np.flatnonzero(lo > hi)
+    bad = np.flatnonzero(~(lo <= hi))
     if bad.size:
         k = int(bad[0])
         raise InfeasibleTransitionError(
-            f"no admissible acceleration at rest at X = {ts.grid.X[k] * 1e3:.4g} mm (s = {ts.grid.s[k]:.4f}): "
-            f"torque bound {ts.limits.max_torque * 1e3:.4g} mN·m or min_tension "
-            f"{ts.limits.min_tension:.4g} N cannot be met there"
-        )
+            f"no admissible acceleration at rest at {ts.where(k)}: "
+            f"{ts.binding(k, 0.0, upper=True)} leaves none that {ts.binding(k, 0.0, upper=False)} allows")
     lo, hi = ts.accel_bounds(np.sqrt(x_ceil))
-    idx = np.flatnonzero(lo > hi)
+    idx = np.flatnonzero(~(lo <= hi))
     if idx.size:  # bisection on x where the ceiling itself is inadmissible
         a, b = np.zeros(idx.size), x_ceil[idx]
         for _ in range(60):
@@ -113,12 +116,15 @@ def _roof(ts: TimeScaling) -> np.ndarray:
     return x_ceil
 
 
-def _backward_pass(ts: TimeScaling, ds_k: np.ndarray, x_max: np.ndarray) -> np.ndarray:
+def backward_pass(ts, x_max: np.ndarray) -> np.ndarray:
     """Maximal-deceleration curve x̄ (shape (K+1,)) from rest at the goal, roofed by ``x_max``.
 
     The fold (R) of :mod:`~tsa_topp.reachability` walked from the goal with the rate −s̈_min:
     x_k = min(x_max,k, x̄_{k+1} − 2 Δs_k max(s̈_min(s_k, x_k), s̈_min(s_{k+1}, x̄_{k+1}))).
+    ``ts`` also gives ``s`` (the grid) and ``sdd_end(upper, reverse=...)`` (one end of the interval
+    as a function of ṡ with its slope).
     """
+    ds_k = np.diff(ts.s)
     lower = ts.sdd_end(upper=False, reverse=True)
 
     def rate(sd_from_goal):
@@ -132,21 +138,19 @@ def _backward_pass(ts: TimeScaling, ds_k: np.ndarray, x_max: np.ndarray) -> np.n
         k = ds_k.size - fold.failed  # grid index of the first node the goal cannot be reached from
         u = -fold.rate[fold.failed - 1]
         raise InfeasibleTransitionError(
-            f"cannot decelerate to rest at the goal: controllable set empty at "
-            f"X = {ts.grid.X[k] * 1e3:.4g} mm (s = {ts.grid.s[k]:.4f}); the minimum admissible s̈ there "
-            f"is {u:.4g} 1/s² (tension >= {ts.limits.min_tension:.4g} N and torque "
-            f">= -{ts.limits.max_torque * 1e3:.4g} mN·m)"
-        )
+            f"cannot decelerate to rest at the goal: controllable set empty at {ts.where(k)}; the minimum "
+            f"admissible s̈ there is {u:.4g} 1/s², set by {ts.binding(k, 0.0, upper=False)}")
     return fold.x[::-1]
 
 
-def _forward_pass(ts: TimeScaling, ds_k: np.ndarray, xb: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def forward_pass(ts, xb: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Maximal-acceleration curve x (shape (K+1,)) from rest at the start, roofed by ``xb``, and
     the constant s̈ of each interval (shape (K,)).
 
     The fold (R) with the rate s̈_max:
     x_{k+1} = min(x̄_{k+1}, x_k + 2 Δs_k min(s̈_max(s_k, x_k), s̈_max(s_{k+1}, x_{k+1}))).
     """
+    ds_k = np.diff(ts.s)
     ceiling = xb.copy()
     ceiling[0] = 0.0  # at rest at the start
     fold = solve_fold(ts.sdd_end(upper=True), ceiling, ds_k, floor_rel=_STALL_TOL)
@@ -154,24 +158,72 @@ def _forward_pass(ts: TimeScaling, ds_k: np.ndarray, xb: np.ndarray) -> tuple[np
     last = ds_k.size if fold.failed is None else fold.failed  # steps 0 … last-1 are defined
     u = (x[1:last + 1] - x[:last]) / (2.0 * ds_k[:last])
     x0 = np.maximum(x[:last], 0.0)
-    lo0 = ts.sdd_limit(np.sqrt(x0), upper=False, index=slice(0, last))
+    lo0 = ts.sdd_end(upper=False, index=slice(0, last))(np.sqrt(x0), slope=False)
     # the s̈ the forward pass takes may undercut s̈_min only by the backward fold's residual
     below = np.flatnonzero(u < lo0 - 1e-6 * np.maximum(1.0, np.abs(lo0)))
     if below.size:
         k = int(below[0])
         raise InfeasibleTransitionError(
-            f"forward pass left the controllable set at X = {ts.grid.X[k] * 1e3:.4g} mm "
-            f"(s = {ts.grid.s[k]:.4f}): s̈ = {u[k]:.4g} below its minimum {lo0[k]:.4g} 1/s²"
-        )
+            f"forward pass left the controllable set at {ts.where(k)}: s̈ = {u[k]:.4g} below its minimum "
+            f"{lo0[k]:.4g} 1/s², set by {ts.binding(k, math.sqrt(x0[k]), upper=False)}")
     if fold.failed is not None:
         k = fold.failed - 1
         raise InfeasibleTransitionError(
-            f"the motion stalls before X = {ts.grid.X[k + 1] * 1e3:.4g} mm (s = {ts.grid.s[k + 1]:.4f}): "
-            f"the largest admissible s̈ there is {u[k]:.4g} 1/s² < 0, set by "
-            f"{ts.binding(k + 1, math.sqrt(x0[k]))}"
-        )
+            f"the motion stalls before {ts.where(k + 1)}: the largest admissible s̈ there is {u[k]:.4g} 1/s² "
+            f"< 0, set by {ts.binding(k + 1, math.sqrt(x0[k]))}")
     xf = np.maximum(x, 0.0)
     return xf, (xf[1:] - xf[:-1]) / (2.0 * ds_k)
+
+
+class NumericEnd:
+    """One end of a device's s̈ interval at fixed grid points as a function of ṡ, with its slope by a
+    forward difference: the ``sdd_end`` of a device whose interval has no closed-form slope (the
+    pair's projection over its free tension). The slope only steers the fold's Newton sweeps; their
+    fixed point is the exact interval's (:mod:`~tsa_topp.reachability`).
+
+    Parameters
+    ----------
+    ts : object with ``s`` and ``accel_bounds(sd, index)``; upper : bool — s̈_max or s̈_min
+    index : slice or int array — which grid points; reverse : bool — from the last to the first
+    """
+
+    def __init__(self, ts, upper: bool, index=slice(None), reverse: bool = False):
+        idx = np.arange(np.asarray(ts.s).size)[index]
+        self._ts, self._upper, self._idx = ts, upper, idx[::-1] if reverse else idx
+
+    def _end(self, sd):
+        lo, hi = self._ts.accel_bounds(sd, self._idx)
+        return hi if self._upper else lo
+
+    def __call__(self, sd, slope: bool = True):
+        sd = np.asarray(sd, dtype=float)
+        end = self._end(sd)
+        if not slope:
+            return end
+        h = 1e-7 * (1.0 + np.abs(sd))
+        with np.errstate(invalid="ignore"):
+            return end, (self._end(sd + h) - end) / h
+
+
+def reachable_profile(ts) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The discrete time-optimal profile on ``ts``'s grid, for any device's constraints:
+    (ṡ at the nodes, s̈ per interval, Δt per interval, the roof x_max, the backward curve x̄).
+
+    Raises InfeasibleTransitionError where the controllable set empties or the motion stalls (the
+    message names where, :meth:`where`, and the constraint that binds, :meth:`binding`)."""
+    x_max = roof(ts)
+    xb = backward_pass(ts, x_max)
+    xf, u_k = forward_pass(ts, xb)
+    if xf[1] <= 0.0:
+        raise InfeasibleTransitionError(
+            f"cannot leave rest at {ts.where(0)}: {ts.binding(0, 0.0)} admits no acceleration towards the goal")
+    sd = np.sqrt(xf)
+    with np.errstate(divide="ignore"):
+        dt = 2.0 * np.diff(ts.s) / (sd[:-1] + sd[1:])
+    if not np.all(np.isfinite(dt)):
+        k = int(np.flatnonzero(~np.isfinite(dt))[0])
+        raise InfeasibleTransitionError(f"the profile stalls (ṡ = 0) at {ts.where(k)}, held by {ts.binding(k, 0.0)}")
+    return sd, u_k, dt, x_max, xb
 
 
 def phase_plane_profile(
@@ -192,25 +244,7 @@ def phase_plane_profile(
     """
     require_instance("transition", transition, Transition)
     s = theta_uniform_grid(transition, require_int("gridpoints", gridpoints, 10), _END_SPLITS)
-    ds_k = np.diff(s)
-    ts = TimeScaling(transition, s, limits)
-    x_max = _roof(ts)
-    xb = _backward_pass(ts, ds_k, x_max)
-    xf, u_k = _forward_pass(ts, ds_k, xb)
-    if xf[1] <= 0.0:
-        raise InfeasibleTransitionError(
-            f"the payload cannot leave rest at X = {transition.start * 1e3:.4g} mm: "
-            f"{ts.binding(0, 0.0)} admits no acceleration towards the goal"
-        )
-    sd = np.sqrt(xf)
-    with np.errstate(divide="ignore"):
-        dt = 2.0 * ds_k / (sd[:-1] + sd[1:])
-    if not np.all(np.isfinite(dt)):
-        k = int(np.flatnonzero(~np.isfinite(dt))[0])
-        raise InfeasibleTransitionError(
-            f"the profile stalls (ṡ = 0) at X = {ts.grid.X[k] * 1e3:.4g} mm (s = {s[k]:.4f}), held by "
-            f"{ts.binding(k, 0.0)}"
-        )
+    sd, u_k, dt, x_max, xb = reachable_profile(TimeScaling(transition, s, limits))
     return PhasePlaneProfile(s, sd, u_k, dt, np.sqrt(x_max), np.sqrt(xb))
 
 

@@ -84,7 +84,7 @@ def test_empty_admissible_set_is_a_typed_error():
     # T_min at the resting tension of a downward move: nothing may accelerate the payload down
     p = TSAParams()
     rest = Transition(0.03, 0.005, p, Limits(min_tension=p.mass * p.gravity - p.payload_coulomb))
-    with pytest.raises(InfeasibleTransitionError, match=r"at X = 30 mm: tension >= min_tension = 18 N admits no acceleration"):
+    with pytest.raises(InfeasibleTransitionError, match=r"at X = 30 mm \(s = 0\.0000\): tension >= min_tension = 18 N admits no acceleration"):
         phase_plane_profile(rest)
 
 

@@ -6,9 +6,12 @@ ceiling is ṡ ≤ min_i J_i θ̇_n,i / (ρ |Δq|). Reachability on a grid s_k i
 s̈ = u_k constant per interval and inside the exact interval at both of its ends, x at the nodes
 under x_max = min(ṡ_max², MVC) — the algorithm of :mod:`tsa_topp.phase_plane`:
 
-1. backward pass: the largest x_k from which rest at the goal is reachable (maximal deceleration,
-   fixed-point iteration on the interval's lower end);
-2. forward pass from rest at the start (maximal acceleration), roofed by the backward curve.
+1. backward pass: the largest x_k from which rest at the goal is reachable (maximal deceleration);
+2. forward pass from rest at the start (maximal acceleration), roofed by the backward curve —
+   both the one fold of :mod:`tsa_topp.reachability`, solved exactly by Newton sweeps
+   (:func:`tsa_topp.phase_plane.reachable_profile`: the same code as the single device, on this
+   device's arrays; until issue 22 the pair had a copy of the loop whose forward step stopped after
+   three iterations).
 
 The grid is uniform in the motors' total rotation |θ₁ − θ₁(0)| + |θ₂ − θ₂(0)| (fine where either
 string is near zero twist, where J → 0), the first and last intervals split geometrically.
@@ -33,7 +36,6 @@ approaches from above.
 """
 from __future__ import annotations
 
-import math
 import time
 from dataclasses import dataclass
 
@@ -42,7 +44,8 @@ import numpy as np
 from .. import model
 from ..backoff import plan_with_backoff
 from ..checks import require_instance, require_int
-from ..errors import InfeasibleTransitionError, InvalidParameterError
+from ..phase_plane import NumericEnd, reachable_profile
+from ..errors import InvalidParameterError
 from .constraints import (POLICIES, LimitValues, accel_interval, binding, joint_nodes, lowest_tension, node_at,
                           speed_ceiling)
 from .model import string_motion
@@ -51,13 +54,11 @@ from .trajectory import PairTrajectory
 from .transition import PairTransition, angle_text
 from .verify import verify_pair
 
-__all__ = ["PairTimeScaling", "PairProfile", "pair_profile", "plan_pair_phase_plane", "rotation_grid", "roof",
-           "reachability", "profile_to_pair_trajectory", "DEFAULT_GRIDPOINTS"]
+__all__ = ["PairTimeScaling", "PairProfile", "pair_profile", "plan_pair_phase_plane", "rotation_grid",
+           "profile_to_pair_trajectory", "DEFAULT_GRIDPOINTS"]
 
 DEFAULT_GRIDPOINTS = 1000
 _END_SPLITS = 12
-_FORWARD_ITERATIONS = 3
-_FIXED_POINT_ITERATIONS = 30
 _MAX_MARGIN_ROUNDS = 8
 #: first back-off: the single device's measured rest-leaving excess (tsa_topp.phase_plane)
 _INITIAL_MARGIN = 3e-5
@@ -118,10 +119,10 @@ class PairTimeScaling:
         return self._to_path(*accel_interval(self.nodes.at(dq * np.asarray(sd, dtype=float), index), self.lv,
                                              self.policy))
 
-    def node_bounds(self, k: int, sd: float) -> tuple[float, float]:
-        """:meth:`accel_bounds` at node ``k`` on floats (the reachability loops)."""
-        dq = self.transition.delta
-        return self._to_path(*accel_interval(node_at(self._node[k], dq * sd), self.lv, self.policy))
+    def sdd_end(self, upper: bool, index=slice(None), reverse: bool = False) -> NumericEnd:
+        """One end of :meth:`accel_bounds` as a function of ṡ with its slope (the folds of
+        :mod:`tsa_topp.reachability`, through :func:`tsa_topp.phase_plane.reachable_profile`)."""
+        return NumericEnd(self, upper, index, reverse)
 
     def binding(self, k: int, sd: float, upper: bool = True) -> str:
         """The corner that sets the upper (or lower) s̈ bound at node ``k``, named by its limits."""
@@ -160,84 +161,6 @@ class PairProfile:
         return float(np.sum(self.dt))
 
 
-def roof(ts: PairTimeScaling) -> np.ndarray:
-    """x_max per node: the speed ceiling squared, lowered to the MVC where the interval empties."""
-    x_ceil = ts.sd_max() ** 2
-    lo, hi = ts.accel_bounds(0.0)
-    bad = np.flatnonzero(~(lo <= hi))
-    if bad.size:
-        k = int(bad[0])
-        raise InfeasibleTransitionError(
-            f"no admissible acceleration at rest at {ts.where(k)}: "
-            f"{ts.binding(k, 0.0, upper=True)} leaves none that {ts.binding(k, 0.0, upper=False)} allows")
-    lo, hi = ts.accel_bounds(np.sqrt(x_ceil))
-    idx = np.flatnonzero(~(lo <= hi))
-    if idx.size:
-        a, b = np.zeros(idx.size), x_ceil[idx]
-        for _ in range(60):
-            mid = 0.5 * (a + b)
-            lo, hi = ts.accel_bounds(np.sqrt(mid), idx)
-            ok = lo <= hi
-            a, b = np.where(ok, mid, a), np.where(ok, b, mid)
-        x_ceil = x_ceil.copy()
-        x_ceil[idx] = a
-    return x_ceil
-
-
-def reachability(ts: PairTimeScaling, x_max: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Backward then forward pass on ``ts`` under the roof ``x_max``: (x forward, u per interval,
-    x backward). Works for any object with ``s``, ``node_bounds(k, sd)``, ``binding`` and ``where``."""
-    s = ts.s
-    K = s.size - 1
-    ds_k = np.diff(s)
-    bounds = ts.node_bounds
-    xb = np.empty(K + 1)
-    xb[K] = 0.0
-    for k in range(K - 1, -1, -1):
-        ds, xn = ds_k[k], xb[k + 1]
-        lo_next = bounds(k + 1, math.sqrt(xn))[0]
-        x = min(xn, x_max[k])
-        for _ in range(_FIXED_POINT_ITERATIONS):
-            u = max(bounds(k, math.sqrt(max(x, 0.0)))[0], lo_next)
-            x_new = min(xn - 2.0 * u * ds, x_max[k])
-            converged = abs(x_new - x) <= 1e-12 * xn
-            x = x_new
-            if converged:
-                break
-        if not x >= 0.0:
-            raise InfeasibleTransitionError(
-                f"cannot decelerate to rest at the goal: controllable set empty at {ts.where(k)}; the "
-                f"minimum admissible s̈ there is {u:.4g} 1/s², set by {ts.binding(k, math.sqrt(max(x, 0.0)), False)}")
-        xb[k] = x
-    xf = np.empty(K + 1)
-    u_k = np.empty(K)
-    xf[0] = 0.0
-    for k in range(K):
-        ds, x0 = ds_k[k], xf[k]
-        lo0, hi0 = bounds(k, math.sqrt(x0))
-        u = min(hi0, (xb[k + 1] - x0) / (2.0 * ds))
-        for _ in range(_FORWARD_ITERATIONS):
-            x1 = max(x0 + 2.0 * u * ds, 0.0)
-            u = min(u, bounds(k + 1, math.sqrt(x1))[1])
-        if u < lo0 - 1e-6 * max(1.0, abs(lo0)):
-            raise InfeasibleTransitionError(
-                f"forward pass left the controllable set at {ts.where(k)}: s̈ = {u:.4g} below its minimum "
-                f"{lo0:.4g} 1/s², set by {ts.binding(k, math.sqrt(x0), False)}")
-        x1 = x0 + 2.0 * u * ds
-        if x1 < -1e-12 * max(x0, 1.0):
-            raise InfeasibleTransitionError(
-                f"the motion stalls before {ts.where(k + 1)}: the largest admissible s̈ there is {u:.4g} 1/s² "
-                f"< 0, set by {ts.binding(k + 1, math.sqrt(x0), True)}")
-        x1 = max(x1, 0.0)
-        u_k[k] = (x1 - x0) / (2.0 * ds)
-        xf[k + 1] = x1
-    if xf[1] <= 0.0:
-        raise InfeasibleTransitionError(
-            f"the joint cannot leave rest at {ts.where(0)}: {ts.binding(0, 0.0, True)} admits no acceleration "
-            f"towards the goal")
-    return xf, u_k, xb
-
-
 def pair_profile(transition: PairTransition, gridpoints: int = DEFAULT_GRIDPOINTS, limits: PairLimits | None = None,
                  policy: str = "optimal") -> PairProfile:
     """Discrete time-optimal profile of a pair move on ``gridpoints`` intervals (no back-off).
@@ -257,14 +180,7 @@ def pair_profile(transition: PairTransition, gridpoints: int = DEFAULT_GRIDPOINT
     require_instance("transition", transition, PairTransition)
     s = rotation_grid(transition, require_int("gridpoints", gridpoints, 10))
     ts = PairTimeScaling(transition, s, limits, policy)
-    x_max = roof(ts)
-    xf, u_k, xb = reachability(ts, x_max)
-    sd = np.sqrt(xf)
-    with np.errstate(divide="ignore"):
-        dt = 2.0 * np.diff(s) / (sd[:-1] + sd[1:])
-    if not np.all(np.isfinite(dt)):
-        k = int(np.flatnonzero(~np.isfinite(dt))[0])
-        raise InfeasibleTransitionError(f"the profile stalls (ṡ = 0) at {ts.where(k)}, held by {ts.binding(k, 0.0)}")
+    sd, u_k, dt, x_max, xb = reachable_profile(ts)   # the single device's algorithm, on the pair's arrays
     return PairProfile(s, sd, u_k, dt, np.sqrt(x_max), np.sqrt(xb), ts.limits, policy)
 
 
