@@ -102,7 +102,8 @@ class FitOptions:
     bounds : mapping field -> (low, high) [SI] — replaces :func:`default_bounds` for that field
     window_s : float — Savitzky–Golay window [s] (rates and filtering; default 0.05 s)
     polyorder : int — its polynomial order (default 5: a cubic bends the fast moves' accelerations)
-    rate_hz : float — the rate the filtered samples are fitted at [Hz] (decimation; default 200)
+    rate_hz : float — the rate the filtered samples are fitted at [Hz] (decimation after the
+        filter; default 100: the residuals are correlated over the window anyway)
     min_motor_speed : float — |θ̇| below which the torque relation is left out [rad/s]
     min_payload_speed : float — |Ẋ| below which the tension relation is left out [m/s]
     reaction : str — "potential" (default) or "E7", see the module docstring
@@ -113,13 +114,17 @@ class FitOptions:
     torque_hold : bool — the torque logged at t_k is the command held over [t_k, t_k + Δt), as a
         driver's command log is (default): its value at t_k is the mean of the commands either side.
         Taken at t_k instead, the half-sample lead reads as −25 % motor viscous friction.
+    filter_check : float — the fit is repeated with the window × this factor and the change of each
+        estimate is its systematic error (0 switches the check off). Filtering a nonlinear relation
+        biases it by a few tenths of a percent, ten times the statistical error of a minute of data:
+        without this term the intervals miss the truth on most draws.
     """
 
     known: Mapping[str, float] = field(default_factory=dict)
     bounds: Mapping[str, tuple[float, float]] = field(default_factory=dict)
     window_s: float = 0.05
     polyorder: int = 5
-    rate_hz: float = 200.0
+    rate_hz: float = 100.0
     min_motor_speed: float = 5.0
     min_payload_speed: float = 2e-3
     reaction: str = "potential"
@@ -127,6 +132,7 @@ class FitOptions:
     block_s: float = 0.5
     condition_limit: float = 1e4
     torque_hold: bool = True
+    filter_check: float = 0.7
 
     def __post_init__(self) -> None:
         for name in ("window_s", "rate_hz", "min_motor_speed", "min_payload_speed", "block_s", "condition_limit"):
@@ -137,6 +143,9 @@ class FitOptions:
             raise InvalidParameterError(f"FitOptions.polyorder = {self.polyorder!r} must be an integer in [2, 5]")
         if not (isinstance(self.level, float) and 0.5 <= self.level < 1.0):
             raise InvalidParameterError(f"FitOptions.level = {self.level!r} must be in [0.5, 1)")
+        if isinstance(self.filter_check, bool) or not isinstance(self.filter_check, (int, float)) \
+                or not 0.0 <= self.filter_check < 1.0:
+            raise InvalidParameterError(f"FitOptions.filter_check = {self.filter_check!r} must be in [0, 1)")
         if not isinstance(self.torque_hold, bool):
             raise InvalidParameterError(f"FitOptions.torque_hold = {self.torque_hold!r} must be a bool")
         if self.reaction not in REACTIONS:
@@ -163,8 +172,10 @@ class Estimate:
 
     Attributes
     ----------
-    name, unit : str; value : float; std : float — standard error (NaN where not estimated);
-    low, high : float — the interval at the fit's level; status : "identified", "known" (fixed by
+    name, unit : str; value : float; std : float — standard error (NaN where not estimated): the
+    statistical one and ``systematic`` in quadrature; low, high : float — the interval at the fit's
+    level; systematic : float — how far the estimate moves when the derivative filter's window is
+    shortened (:attr:`FitOptions.filter_check`), the filter's share of the error; status : "identified", "known" (fixed by
     the user), "not identified" (the data cannot tell it apart: kept at its initial value) or
     "at bound" (the estimate rests on a bound: its interval is not a confidence interval)
     """
@@ -176,6 +187,7 @@ class Estimate:
     low: float
     high: float
     status: str
+    systematic: float = 0.0
 
     @property
     def relative_std(self) -> float:
@@ -482,7 +494,7 @@ def _solve(problem: _Problem, x0: np.ndarray):
     from scipy.optimize import least_squares
 
     return least_squares(problem, x0, bounds=(problem.lo, problem.hi), method="trf", x_scale="jac",
-                         xtol=1e-10, ftol=1e-10, gtol=1e-10, max_nfev=100 * (x0.size + 1))
+                         xtol=1e-9, ftol=1e-9, gtol=1e-9, max_nfev=100 * (x0.size + 1))
 
 
 def _sensitivity(jac: np.ndarray, x: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -590,6 +602,21 @@ def identify(logs: Sequence[RigLog], initial: TSAParams | None = None,
     np.add.at(G, problem.blocks, J * r[:, np.newaxis])
     used = int(np.count_nonzero(np.any(G != 0, axis=1)))
     cov = H_inv @ (G.T @ G * (used / max(used - 1, 1))) @ H_inv * np.outer(problem.scale, problem.scale)
+    systematic = np.zeros(len(free))
+    if opt.filter_check > 0:   # the filter's share: the same fit on the data filtered over a shorter window
+        short = dataclasses.replace(opt, window_s=opt.window_s * opt.filter_check)
+        try:
+            data2 = [_prepare(log, short) for log in logs]
+        except LogError:
+            data2 = None
+        if data2 is not None:
+            check = _Problem(base, values, free, data2, short, problem.sigma, bounds)
+            sol2 = _solve(check, check.x0())
+            v2 = check.values(sol2.x)
+            # a filter's bias grows as the window squared: the change over the shorter window is
+            # (1 − f²) of the whole bias (measured on the simulated rig: about half at f = 0.7)
+            systematic = np.array([abs(v2[f] - values[f]) for f in free]) / (1.0 - opt.filter_check**2)
+    cov = cov + np.diag(systematic**2)
     z = float(norm.ppf(0.5 + opt.level / 2.0))
     estimates: dict[str, Estimate] = {}
     for f in names_all:
@@ -603,7 +630,8 @@ def identify(logs: Sequence[RigLog], initial: TSAParams | None = None,
             s = float(math.sqrt(max(cov[j, j], 0.0)))
             lo, hi = bounds[f]
             on_bound = min(v - lo, hi - v) <= 1e-6 * max(abs(v), hi - lo)
-            estimates[f] = Estimate(f, UNITS[f], v, s, v - z * s, v + z * s, "at bound" if on_bound else "identified")
+            estimates[f] = Estimate(f, UNITS[f], v, s, v - z * s, v + z * s, "at bound" if on_bound else "identified",
+                                    float(systematic[j]))
             if on_bound:
                 warnings.append(f"{f} = {v:.6g} {UNITS[f]} rests on its bound [{lo:.6g}, {hi:.6g}]: its interval "
                                 "is no confidence interval (widen the bound or fix it as known)")
