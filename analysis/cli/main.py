@@ -29,6 +29,7 @@ from .output import add_info, limit_flag, verdict, write_export
 from . import testbed  # options only; the testbed itself is imported when a command runs
 from .calibrate import add_calibrate_arguments, run_calibrate
 from .export_c import add_export_arguments, run_export
+from .identify import add_excite_arguments, add_identify_arguments, run_excite, run_identify
 from .report import add_report_arguments, run_report
 
 __all__ = ["main", "build_parser"]
@@ -99,6 +100,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="single: the single rig (--from/--to in mm); pair: the antagonistic pair (--from-deg/--to-deg)")
     testbed.add_track_arguments(p, lambda q: _add_problem_args(q, required=False))
     pair_cli.add_pair_arguments(p)
+    testbed.add_track_plan_arguments(p)
     p.set_defaults(parser=p)
     testbed.add_stability_arguments(sub.add_parser("stability", help="linearized stability of the "
                                                      "tracking loop over the stroke"))
@@ -106,6 +108,10 @@ def build_parser() -> argparse.ArgumentParser:
                                                "F1-F4 over its draws; exit 0 exactly when it is admissible"))
     add_calibrate_arguments(sub.add_parser("calibrate", help="judge the rig's unknowns on the rig facts "
                                              "F1-F4, write the admissible set and the default (tens of minutes)"))
+    add_excite_arguments(sub.add_parser("excite", help="plan the identification experiments for your rig (verified, "
+                                        "one 1 kHz CSV)"), _add_limit_args)
+    add_identify_arguments(sub.add_parser("identify", help="fit the model to your rig's logs: a parameter file with "
+                                          "intervals, and the planning margin they mean"))
     p = sub.add_parser("export-c", help="write the online planner of a device as C99 (tables, no malloc, math.h "
                                         "only) for the rig's microcontroller")
     add_export_arguments(p, _percent, _add_limit_args)
@@ -266,6 +272,8 @@ def _cmd_report(args: argparse.Namespace) -> int:
 
 def _cmd_track(args: argparse.Namespace) -> int:
     require_extra(TESTBED_MODULES, "testbed", "tsa-topp track")
+    if args.plan is not None or args.true_params is not None or args.log is not None:
+        return testbed.run_track_plan(args)
     if _device_flags(args):
         return testbed.run_pair_track(args, method_options(args))
     return testbed.run_track(args, transition_from_args, method_options, plan_record)
@@ -282,7 +290,8 @@ def _cmd_stability(args: argparse.Namespace) -> int:
 
 
 _COMMANDS = {"plan": _cmd_plan, "report": _cmd_report, "track": _cmd_track, "stability": _cmd_stability, "facts": _cmd_facts,
-             "calibrate": run_calibrate, "export-c": lambda args: run_export(args, device_from_args, check_budget_flag)}
+             "calibrate": run_calibrate, "identify": run_identify,
+             "excite": lambda args: run_excite(args, device_from_args), "export-c": lambda args: run_export(args, device_from_args, check_budget_flag)}
 
 
 def _stdout_to_devnull() -> None:

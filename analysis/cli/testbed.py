@@ -16,7 +16,7 @@ from typing import Any
 from .exit_codes import ExitCode
 from .output import verdict
 
-__all__ = ["add_track_arguments", "run_track", "run_pair_track", "add_stability_arguments", "run_stability",
+__all__ = ["add_track_arguments", "run_track", "add_track_plan_arguments", "run_track_plan", "run_pair_track", "add_stability_arguments", "run_stability",
            "add_facts_arguments", "run_facts"]
 
 
@@ -349,3 +349,63 @@ def run_stability(args: argparse.Namespace) -> int:
         print("gain-unit readings at the default damping: "
               + ", ".join(f"{u}: {v:.4f}" for u, v in cal["units"].items()))
     return 0
+
+
+def add_track_plan_arguments(p: argparse.ArgumentParser) -> None:
+    """``track --plan PLAN.csv --true-params HIDDEN.toml --log LOG.csv``: a planned CSV on the rig
+    built from hidden parameters, logged as the rig's sensors measure (docs/identification.md §5)."""
+    p.add_argument("--plan", metavar="PLAN.csv", help="track this plan CSV (excite's or plan --export's) instead "
+                   "of planning --from/--to; needs --true-params and --log")
+    p.add_argument("--true-params", dest="true_params", metavar="HIDDEN.toml",
+                   help="with --plan: the device the simulated rig is built from (the controller keeps --params)")
+    p.add_argument("--log", metavar="LOG.csv", help="with --plan: write what the rig's sensors measured (log format)")
+    p.add_argument("--feedback", choices=("full", "motor"), default="full",
+                   help="with --plan: E17 as the rig runs it, or its motor gains only (identification runs "
+                        "of a device far from the model)")
+    p.add_argument("--no-load-cell", dest="no_load_cell", action="store_true",
+                   help="with --plan: the log has no tension_N column")
+
+
+def run_track_plan(args: argparse.Namespace) -> int:
+    """Track a plan CSV on the rig built from ``--true-params``; write the sensors' log."""
+    from tsa_topp import InvalidParameterError, Limits, TSAParams, load_toml
+
+    from ..identify.experiments import read_plan
+    from ..identify.logs import SLACK_TENSION, write_log
+    from ..identify.simulated import LogSensors, rig_log, track_plan
+
+    missing = [f for f, v in (("--plan", args.plan), ("--true-params", args.true_params), ("--log", args.log)) if v is None]
+    if missing:
+        raise InvalidParameterError(f"track --plan needs --plan, --true-params and --log together; missing {', '.join(missing)}")
+    given = [f for f, v in (("--from", args.start_mm), ("--to", args.goal_mm)) if v is not None]
+    if given or args.device != "single":
+        raise InvalidParameterError(f"--plan tracks the plan file on the single rig: drop {', '.join(given) or '--device pair'}")
+    if args.seed < 0:
+        raise InvalidParameterError(f"--seed = {args.seed} must be >= 0")
+    params, limits = (load_toml(args.params) if args.params else (TSAParams(), None))
+    true, _ = load_toml(args.true_params)
+    moves, rests = read_plan(args.plan, params, limits or Limits())
+    _, _, _, rig = _loop(args, params)
+    results = track_plan(moves, rests, true, controller_params=params, feedback=args.feedback, seed=args.seed, rig=rig)
+    log = rig_log(results, LogSensors(load_cell=not args.no_load_cell), seed=args.seed, source=args.log)
+    rows = write_log(args.log, log)
+    tension = [float(r.tension_min.min()) for r in results]
+    rec = {"plan": args.plan, "log": args.log, "rows": rows, "duration_s": log.duration, "moves": len(moves),
+           "feedback": args.feedback, "seed": args.seed, "tension_min_N": min(tension),
+           "slack_time_s": float(sum(r.slack_time.sum() for r in results)),
+           "saturated_samples": int(sum((abs(r.torque) >= rig.plant().max_torque * (1 - 1e-9)).sum() for r in results)),
+           "load_cell": not args.no_load_cell}
+    if args.json:
+        print(json.dumps(rec, indent=2))
+    else:
+        print(f"tracked {len(moves)} moves of {args.plan} on the rig of {args.true_params} ({args.feedback} feedback, "
+              f"seed {args.seed}): {log.duration:.2f} s")
+        print(f"  min tension {rec['tension_min_N']:.2f} N, slack {rec['slack_time_s'] * 1e3:.1f} ms, "
+              f"{rec['saturated_samples']} samples at the driver's saturation")
+        print(f"  wrote {rows} samples of t_s, theta_rad, X_m, torque_Nm{'' if args.no_load_cell else ', tension_N'} "
+              f"to {args.log}")
+    if rec["tension_min_N"] <= SLACK_TENSION:
+        print(f"tsa-topp: error: the string went slack on the rig (min tension {rec['tension_min_N']:.3g} N): "
+              "identify refuses this log", file=__import__("sys").stderr)
+        return ExitCode.INFEASIBLE
+    return ExitCode.OK

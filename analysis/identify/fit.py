@@ -50,7 +50,7 @@ from tsa_topp import InvalidParameterError, TSAParams, TSAToppError, model
 from .logs import LogError, RigLog
 
 __all__ = ["FIT_FIELDS", "NUISANCE", "UNITS", "FitOptions", "Estimate", "ChannelFit", "IdentificationResult",
-           "InsufficientExcitationError", "identify", "channel_fit", "default_bounds", "REACTIONS"]
+           "InsufficientExcitationError", "identify", "channel_fit", "fit_series", "FitSeries", "default_bounds", "REACTIONS"]
 
 #: the TSAParams fields the fit can estimate (g is never fitted: it is where the rig stands)
 FIT_FIELDS = ("length", "radius", "mass", "inertia", "motor_coulomb", "motor_viscous", "payload_coulomb",
@@ -418,6 +418,32 @@ def _quality(data: Sequence[_Prepared], rels: Sequence[dict]) -> list[ChannelFit
     return out
 
 
+@dataclass(frozen=True, eq=False)
+class FitSeries:
+    """One relation on one log, for figures: filtered samples t [s], the measured channel and the
+    model's, and where the relation holds (shape (m,) each; the unit is the channel's)."""
+
+    log: str
+    channel: str
+    unit: str
+    t: np.ndarray
+    measured: np.ndarray
+    model: np.ndarray
+    used: np.ndarray
+
+
+def fit_series(result: "IdentificationResult", logs: Sequence[RigLog]) -> list[FitSeries]:
+    """Measured and model series of every relation on ``logs`` with the identified device."""
+    opt = result.options
+    zeta, x0 = result.estimates["string_damping"].value, result.estimates["x_offset"].value
+    out = []
+    for log in logs:
+        d = _prepare(log, opt)
+        for ch, (meas, mod, k) in _relations(result.params, zeta, x0, d, opt.reaction).items():
+            out.append(FitSeries(d.source, ch, _CHANNEL_UNIT[ch], d.t, meas, mod, k))
+    return out
+
+
 def channel_fit(result: "IdentificationResult", logs: Sequence[RigLog]) -> list[ChannelFit]:
     """Fit quality of an identified device on ``logs`` (the validation on logs the fit did not use),
     with the fit's own options."""
@@ -553,7 +579,7 @@ def identify(logs: Sequence[RigLog], initial: TSAParams | None = None,
         if f not in opt.known and not bounds[f][0] <= v <= bounds[f][1]:
             raise InvalidParameterError(f"initial {f} = {v:.6g} {UNITS[f]} is outside its bounds "
                                         f"[{bounds[f][0]:.6g}, {bounds[f][1]:.6g}]")
-    data = [_prepare(log, opt) for log in logs]
+    data = [_prepare(log.check_taut(), opt) for log in logs]
     _check_excitation(data, base.gravity)
 
     names_all = FIT_FIELDS + NUISANCE

@@ -150,13 +150,6 @@ class RigLog:
             i = int(back[0])
             raise LogError(f"{self.source}: t_s must increase strictly; row {i + 2} has t = {self.t[i + 1]:.9g} s "
                            f"after {self.t[i]:.9g} s")
-        if self.tension is not None:
-            slack = np.flatnonzero(self.tension <= SLACK_TENSION)
-            if slack.size:
-                i = int(slack[0])
-                raise LogError(f"{self.source}: the string went slack: tension_N = {self.tension[i]:.3g} N <= "
-                               f"{SLACK_TENSION} N at t = {self.t[i]:.6g} s ({slack.size} samples); the model "
-                               "holds only while the string pulls: cut the log or re-run with more tension")
 
     @property
     def n(self) -> int:
@@ -175,6 +168,19 @@ class RigLog:
     @property
     def has_tension(self) -> bool:
         return self.tension is not None
+
+    def check_taut(self) -> "RigLog":
+        """``self`` if the load cell (where there is one) never reads a slack string; else LogError.
+
+        Not part of construction, so that a slack run can still be written and read back as what it is."""
+        if self.tension is not None:
+            slack = np.flatnonzero(self.tension <= SLACK_TENSION)
+            if slack.size:
+                i = int(slack[0])
+                raise LogError(f"{self.source}: the string went slack: tension_N = {self.tension[i]:.3g} N <= "
+                               f"{SLACK_TENSION} N at t = {self.t[i]:.6g} s ({slack.size} samples); the model "
+                               "holds only while the string pulls: cut the log or re-run with more tension")
+        return self
 
     def window(self, start: float, stop: float) -> "RigLog":
         """The samples with start ≤ t < stop [s] (same source name with the window appended)."""

@@ -23,7 +23,7 @@ from .experiment import REFERENCE_PLANNER, Experiment
 
 __all__ = ["FIGSIZE", "DPI", "FIGURES", "save_all", "fig_headline", "fig_distributions", "fig_phase_plane",
            "fig_time_scaling", "fig_tracking", "fig_torque_power", "fig_stability", "fig_pareto", "fig_plan_time",
-           "fig_pair"]
+           "fig_pair", "fig_identification_fit", "fig_identification_residuals", "save_identification"]
 
 FIGSIZE = (8.0, 5.0)  # inches
 DPI = 100
@@ -424,3 +424,61 @@ def save_all(exp: Experiment, outdir: str | Path) -> dict[str, dict[str, str]]:
         fig.savefig(out / f"{stem}.svg")
         written[stem] = {"png": f"{stem}.png", "svg": f"{stem}.svg", "caption": caption}
     return written
+
+
+# --- identification (tsa-topp identify --report): drawn from analysis.identify.fit.fit_series --------
+
+_ID_SCALE = {"m": (MM, "mm"), "N": (1.0, "N"), "N·m": (MNM, "mN·m")}
+
+
+def fig_identification_fit(series: list, title: str = "identification: measured and model"):
+    """Measured and identified model of each relation over time (one panel per channel), the
+    samples the fit used drawn solid. ``series``: :class:`~tsa_topp.analysis.identify.fit.FitSeries`."""
+    channels = list(dict.fromkeys(s.channel for s in series))
+    fig, axes = _figure(len(channels))
+    for ax, ch in zip(axes, channels):
+        for s in (s for s in series if s.channel == ch):
+            k, (unit, name) = s.used, _ID_SCALE[s.unit]
+            ax.plot(s.t, s.measured * unit, lw=0.6, color="0.6", label=f"{s.log}: measured")
+            ax.plot(s.t, np.where(k, s.model, np.nan) * unit, lw=0.8, label="model (samples fitted)")
+            ax.set_ylabel(f"{ch} [{name}]")
+    axes[0].set_title(title)
+    axes[0].legend(fontsize=7, loc="upper right")
+    axes[-1].set_xlabel("t [s]")
+    fig.tight_layout()
+    return fig
+
+
+def fig_identification_residuals(series: list, title: str = "identification: residuals"):
+    """Residual (measured − model) of each relation over time on the samples fitted, per log."""
+    channels = list(dict.fromkeys(s.channel for s in series))
+    fig, axes = _figure(len(channels))
+    for ax, ch in zip(axes, channels):
+        for s in (s for s in series if s.channel == ch):
+            unit, name = _ID_SCALE[s.unit]
+            r = np.where(s.used, s.measured - s.model, np.nan) * unit
+            rms = float(np.sqrt(np.nanmean(r**2))) if np.any(s.used) else math.nan
+            ax.plot(s.t, r, lw=0.6, label=f"{s.log}: RMS {rms:.3g} {name}")
+            ax.set_ylabel(f"{ch} residual [{name}]")
+        ax.axhline(0.0, color="k", lw=0.5)
+        ax.legend(fontsize=7, loc="upper right")
+    axes[0].set_title(title)
+    axes[-1].set_xlabel("t [s]")
+    fig.tight_layout()
+    return fig
+
+
+def save_identification(fit: list, validation: list, outdir: str | Path) -> list[str]:
+    """Write the fit and residual figures (and the validation's, if any) as PNG; returns the paths."""
+    out = Path(outdir)
+    out.mkdir(parents=True, exist_ok=True)
+    figs = {"fit": fig_identification_fit(fit), "residuals": fig_identification_residuals(fit)}
+    if validation:
+        figs["validation"] = fig_identification_fit(validation, "validation (a log the fit did not use)")
+        figs["validation_residuals"] = fig_identification_residuals(validation, "validation: residuals")
+    paths = []
+    for name, fig in figs.items():
+        path = out / f"identification_{name}.png"
+        fig.savefig(path)
+        paths.append(str(path))
+    return paths
