@@ -144,8 +144,13 @@ class Excitation:
         rows, t0 = [], 0.0
         for move, rest in zip(self.moves, self.rests):
             n = int(round(move.duration * rate_hz)) + int(round(rest * rate_hz))
-            s = move.evaluate(np.arange(n) / rate_hz)
-            block = np.column_stack([t0 + s.t, s.X, s.Xd, s.Xdd, s.theta, s.theta_dot, s.torque, s.tension])
+            t = np.arange(n) / rate_hz
+            # rows from the move's end on are at rest exactly: a sample a rounding short of t_f would
+            # keep a speed of 1e-18 m/s and lengthen the move by a sample when read back
+            t = np.where(t >= move.duration - 0.5 / rate_hz, move.duration + 1.0, t)
+            s = move.evaluate(t)
+            block = np.column_stack([t0 + np.arange(n) / rate_hz, s.X, s.Xd, s.Xdd, s.theta, s.theta_dot, s.torque,
+                                     s.tension])
             rows.append(block)
             t0 += n / rate_hz
         last = self.moves[-1].evaluate(np.array([self.moves[-1].duration + 1.0]))

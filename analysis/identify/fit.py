@@ -130,7 +130,7 @@ class FitOptions:
     reaction: str = "potential"
     level: float = 0.95
     block_s: float = 0.5
-    condition_limit: float = 1e4
+    condition_limit: float = 1e3
     torque_hold: bool = True
     filter_check: float = 0.7
 
@@ -661,7 +661,7 @@ def identify(logs: Sequence[RigLog], initial: TSAParams | None = None,
             if on_bound:
                 warnings.append(f"{f} = {v:.6g} {UNITS[f]} rests on its bound [{lo:.6g}, {hi:.6g}]: its interval "
                                 "is no confidence interval (widen the bound or fix it as known)")
-            elif s > 0.5 * abs(v) and f in FIT_FIELDS:
+            elif s > 0.25 * abs(v) and f in FIT_FIELDS:
                 warnings.append(f"{f} is poorly determined: {v:.4g} ± {z * s:.2g} {UNITS[f]} ({opt.level:.0%})")
     if not any(d.tension is not None for d in data):
         warnings.append("no load cell (tension_N) in the logs: the tension is E8's from the payload's rates")
