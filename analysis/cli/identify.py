@@ -168,7 +168,7 @@ def _print_table(res, validation, margin, rec, args) -> None:
     lvl = res.options.level
     print(f"identified from {len(res.logs)} log(s), {res.samples} residuals, in {res.fit_time_s:.1f} s "
           f"(sensitivity: condition {res.condition:.3g}, rank {res.rank} of {len(res.estimates) - sum(e.status == 'known' for e in res.estimates.values())})")
-    print(f"  {'parameter':<17}{'value':>13}  {'unit':<10}{lvl:.0%} interval{"":>24}status")
+    print(f"  {'parameter':<17}{'value':>13}  {'unit':<10}{lvl:.0%} interval{'':>24}status")
     for e in res.estimates.values():
         ci = "" if not math.isfinite(e.std) else f"[{e.low:.6g}, {e.high:.6g}] (±{100 * (e.high - e.value) / abs(e.value) if e.value else math.inf:.2g} %)"
         print(f"  {e.name:<17}{e.value:>13.6g}  {e.unit:<10}{ci:<44}{e.status}")
