@@ -1,4 +1,4 @@
-"""The three comparison notebooks run top to bottom on this checkout (nbclient).
+"""The notebooks run top to bottom on this checkout (nbclient).
 
 The kernel is this test's own interpreter: a kernelspec written into a temporary directory that
 ``JUPYTER_PATH`` puts first, so neither a user-wide ``python3`` kernel of another Python nor a
@@ -35,10 +35,10 @@ def kernel_env(tmp_path_factory):
     mp.undo()
 
 
-def test_four_notebooks_without_outputs():
+def test_five_notebooks_without_outputs():
     assert [p.name for p in NOTEBOOKS] == [
         "01_bang_bang_vs_smooth.ipynb", "02_tracking_comparison.ipynb", "03_stability_over_stroke.ipynb",
-        "04_antagonistic_pair.ipynb"]
+        "04_antagonistic_pair.ipynb", "05_identify_your_actuator.ipynb"]
     for path in NOTEBOOKS:
         nb = nbformat.read(path, as_version=4)
         nbformat.validate(nb)
