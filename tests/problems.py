@@ -103,7 +103,8 @@ class Problem:
 
 
 def _lerp(lo: float, hi: float, u: float) -> float:
-    return lo + (hi - lo) * u
+    # clipped: lo + (hi − lo)·1 can round past hi (50.700000000000016 mm against 50.7 mm)
+    return min(max(lo + (hi - lo) * u, min(lo, hi)), max(lo, hi))
 
 
 def _log_lerp(lo: float, hi: float, u: float) -> float:

@@ -64,8 +64,11 @@ class Transition:
             if isinstance(x, bool) or not isinstance(x, (int, float)) or not math.isfinite(x):
                 raise InvalidParameterError(f"Transition.{name} = {x!r} must be a finite number [m]")
             if not lo <= x <= hi:
+                # as many digits as tell the value from the bound it passes (rounding must not print it inside)
+                edge = lo if x < lo else hi
+                digits = 4 if abs(x - edge) >= 1e-3 * abs(edge) else min(17, 4 + int(-math.log10(abs(x - edge) / abs(edge))))
                 raise InvalidParameterError(
-                    f"Transition.{name} = {x * 1e3:.4g} mm ({100 * x / self.params.length:.3g}% contraction) "
+                    f"Transition.{name} = {x * 1e3:.{digits}g} mm ({100 * x / self.params.length:.3g}% contraction) "
                     f"is outside the operating range [{lo * 1e3:.4g} mm, {hi * 1e3:.4g} mm] (0.3 L)"
                 )
         if self.start == self.goal:

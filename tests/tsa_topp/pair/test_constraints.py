@@ -6,6 +6,8 @@ constraint of the model, just outside none does.
 """
 import math
 
+import zlib
+
 import numpy as np
 import pytest
 
@@ -55,7 +57,8 @@ def test_interval_is_the_exact_projection(name, policy):
     pp, lim = PAIRS[name]
     lv = LimitValues.of(lim)
     checked = 0
-    for q, qd, d, nodes in _states(pp, lim, 25, seed=hash(name) % 1000):
+    # a seed fixed by the name (hash() of a str differs between processes: PYTHONHASHSEED)
+    for q, qd, d, nodes in _states(pp, lim, 25, seed=zlib.crc32(name.encode()) % 1000):
         lo, hi = accel_interval(nodes.at(qd, 0), lv, policy)
         if not lo <= hi:
             continue
