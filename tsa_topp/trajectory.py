@@ -18,7 +18,7 @@ from typing import Any, Iterator, NamedTuple
 import numpy as np
 
 from . import model
-from .checks import require_instance, require_int
+from .checks import require_instance, require_int, require_number
 from .errors import InvalidParameterError
 from .transition import Transition
 
@@ -267,6 +267,16 @@ class Trajectory:
             f"Trajectory({self.info.get('method', '?')}, {tr.start * 1e3:.4g} mm -> "
             f"{tr.goal * 1e3:.4g} mm, t_f = {self.duration * 1e3:.4g} ms, {self.breaks.size - 1} pieces)"
         )
+
+    @classmethod
+    def min_jerk(cls, transition: Transition, duration: float, method: str = "min-jerk") -> "Trajectory":
+        """The minimum-jerk rest-to-rest quintic X = X_i + Δ (10τ³ − 15τ⁴ + 6τ⁵), τ = t / duration
+        [s] (not time-optimal: the slow plans of the rig facts and the identification's moves)."""
+        require_number("duration", duration, 0.0, strict=True, unit="s")
+        d = float(duration)
+        c = np.array([6.0 / d**5, -15.0 / d**4, 10.0 / d**3, 0.0, 0.0, 0.0]) * transition.delta
+        c[-1] += transition.start
+        return cls(transition, [0.0, d], c[:, None], {"method": method})
 
     @classmethod
     def from_path_pieces(cls, transition: Transition, breaks, s_coeffs, info=None) -> "Trajectory":

@@ -45,12 +45,8 @@ RATE_HZ = 1000.0
 
 
 def quintic(transition: Transition, duration: float) -> Trajectory:
-    """Minimum-jerk rest-to-rest plan X = X_i + Δ (10τ³ − 15τ⁴ + 6τ⁵), τ = t / duration [s]."""
-    require_number("duration", duration, 0.0, strict=True, unit="s")
-    d = duration
-    c = np.array([6.0 / d**5, -15.0 / d**4, 10.0 / d**3, 0.0, 0.0, 0.0]) * transition.delta
-    c[-1] += transition.start
-    return Trajectory(transition, [0.0, d], c[:, None], {"method": "min-jerk (excitation)"})
+    """The minimum-jerk move of :meth:`tsa_topp.Trajectory.min_jerk` [s]."""
+    return Trajectory.min_jerk(transition, duration, "min-jerk (excitation)")
 
 
 @dataclass(frozen=True)

@@ -38,7 +38,7 @@ from typing import Any, Sequence
 import numpy as np
 
 from tsa_topp import InvalidParameterError, TSAParams, Trajectory, Transition
-from tsa_topp.checks import require_instance, require_number
+from tsa_topp.checks import require_instance
 
 from .chains import record_holds
 from .controller import DEFAULT_ESTIMATOR, DEFAULT_UNITS, UNIT_READINGS, Estimator, ReferenceGains, Sensors
@@ -141,12 +141,8 @@ def chatter(torque: np.ndarray, saturation: float) -> tuple[int, float]:
 
 
 def quintic(transition: Transition, duration: float) -> Trajectory:
-    """Minimum-jerk rest-to-rest plan X = X_i + Δ (10τ³ − 15τ⁴ + 6τ⁵), τ = t / duration [s]."""
-    require_number("duration", duration, 0.0, strict=True, unit="s")
-    d = duration
-    c = np.array([6.0 / d**5, -15.0 / d**4, 10.0 / d**3, 0.0, 0.0, 0.0]) * transition.delta
-    c[-1] += transition.start
-    return Trajectory(transition, [0.0, d], c[:, None], {"method": "min-jerk (rig facts)"})
+    """The minimum-jerk move of :meth:`tsa_topp.Trajectory.min_jerk` [s]."""
+    return Trajectory.min_jerk(transition, duration, "min-jerk (rig facts)")
 
 
 def slow_plans(params: TSAParams | None = None) -> list[Trajectory]:
