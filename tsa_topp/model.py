@@ -28,6 +28,7 @@ __all__ = [
     "compliance",
     "compliance_dtheta",
     "motor_kinematics",
+    "load_force",
     "tension",
     "torque_from_motor",
     "motor_torque",
@@ -123,9 +124,21 @@ def motor_kinematics(p: TSAParams, X: Scalar, Xd: Scalar, Xdd: Scalar) -> tuple:
     return twist / p.radius, theta_dot, theta_ddot
 
 
+def load_force(p: TSAParams, X: Scalar) -> Scalar:
+    """The load the string holds at rest, F_L(X) = m g + k_L (X − X_L) [N] (weight and load spring).
+
+    With no load spring (k_L = 0, the payload of docs/model.md) it is the constant m g, returned as
+    a float whatever X is, so a payload's numbers stay exactly those of E8.
+    """
+    if p.load_stiffness == 0.0:
+        return p.mass * p.gravity
+    return p.mass * p.gravity + p.load_stiffness * (X - p.load_free_contraction)
+
+
 def tension(p: TSAParams, X: Scalar, Xd: Scalar, Xdd: Scalar, direction: float) -> Scalar:
-    """String tension T = m Ẍ + b_X Ẋ + m g + F_c sgn (E8) [N]; X enters only through the caller."""
-    return p.mass * Xdd + p.payload_viscous * Xd + p.mass * p.gravity + p.payload_coulomb * direction
+    """String tension T = m Ẍ + b_X Ẋ + F_L(X) + F_c sgn (E8) [N], F_L = :func:`load_force`
+    (m g for a payload: X then enters only through the caller)."""
+    return p.mass * Xdd + p.payload_viscous * Xd + load_force(p, X) + p.payload_coulomb * direction
 
 
 def _torque(p: TSAParams, theta: Scalar, theta_dot: Scalar, theta_ddot: Scalar, J: Scalar, T: Scalar,

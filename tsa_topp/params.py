@@ -40,7 +40,13 @@ TSA_KEYS = {
     "payload_viscous": ("payload_viscous_Ns_per_m", False),
     "k_radial": ("k_radial_N", True),
     "k_axial": ("k_axial_N", True),
-    "gravity": ("gravity_m_s2", True),
+    "gravity": ("gravity_m_s2", False),
+}
+#: Optional [tsa] keys (field -> (TOML key, default)): a linear spring on the load, absent from a
+#: payload's file (and not written by :func:`save_toml` while it is zero).
+TSA_OPTIONAL_KEYS = {
+    "load_stiffness": ("load_stiffness_N_per_m", 0.0),
+    "load_free_contraction": ("load_free_contraction_m", 0.0),
 }
 LIMIT_KEYS = {
     "max_torque": ("max_torque_Nm", True),
@@ -91,7 +97,14 @@ class TSAParams:
     payload_viscous : float — payload viscous friction b_X [N·s/m]
     k_radial : float — normalized radial stiffness K_r* [N] (acts as a force in E9–E10)
     k_axial : float — normalized axial stiffness K_L* [N]
-    gravity : float — gravitational acceleration g [m/s²]
+    gravity : float — gravitational acceleration g [m/s²], ≥ 0 (0: a horizontal load, held
+        only by a load spring)
+    load_stiffness : float — stiffness k_L of a linear spring on the load [N/m], ≥ 0 (0: none)
+    load_free_contraction : float — contraction X_L where that spring's force is zero [m] (any
+        finite value; may lie outside the operating range: a preloaded spring)
+
+    The load the string holds at rest is :func:`tsa_topp.model.load_force`,
+    m g + k_L (X − X_L); with k_L = 0 (the default) it is the payload's weight m g.
     """
 
     length: float = 0.169
@@ -105,10 +118,20 @@ class TSAParams:
     k_radial: float = 11.67e3
     k_axial: float = 10.02e3
     gravity: float = GRAVITY
+    load_stiffness: float = 0.0
+    load_free_contraction: float = 0.0
 
     def __post_init__(self) -> None:
         for name, (_, positive) in TSA_KEYS.items():
             _check_number("TSAParams", name, getattr(self, name), positive)
+        _check_number("TSAParams", "load_stiffness", self.load_stiffness, False)
+        x_l = self.load_free_contraction
+        if isinstance(x_l, bool) or not isinstance(x_l, (int, float)) or not math.isfinite(x_l):
+            raise InvalidParameterError(f"TSAParams.load_free_contraction = {x_l!r} must be a finite number [m]")
+        if self.mass * self.gravity == 0.0 and self.load_stiffness == 0.0:
+            raise InvalidParameterError(
+                f"TSAParams.gravity = {self.gravity} m/s² with load_stiffness = 0 N/m: nothing loads the string "
+                f"(a horizontal load needs a load spring, load_stiffness > 0)")
         if self.radius >= self.length:
             raise InvalidParameterError(
                 f"TSAParams.radius = {self.radius} m must be below the string length {self.length} m"
@@ -120,9 +143,9 @@ class TSAParams:
         return 0.3 * self.length
 
     @property
-    def resting_tension(self) -> float:
-        """String tension m g holding the payload still, without friction [N]."""
-        return self.mass * self.gravity
+    def has_load_spring(self) -> bool:
+        """True when a spring loads the string (k_L > 0): the load then depends on X."""
+        return self.load_stiffness != 0.0
 
 
 @dataclass(frozen=True)
@@ -161,17 +184,18 @@ class Limits:
         )
 
 
-def _read_table(table: Any, keys: dict, cls: type, section: str, source: str):
+def _read_table(table: Any, keys: dict, cls: type, section: str, source: str, optional: dict | None = None):
     if not isinstance(table, dict):
         raise InvalidParameterError(f"{source}: [{section}] must be a table")
-    toml_to_field = {k: f for f, (k, _) in keys.items()}
+    optional = optional or {}
+    toml_to_field = {k: f for f, (k, _) in keys.items()} | {k: f for f, (k, _) in optional.items()}
     unknown = sorted(set(table) - set(toml_to_field))
     if unknown:
         raise InvalidParameterError(
             f"{source}: unknown key(s) in [{section}]: {', '.join(unknown)}; "
             f"valid: {', '.join(toml_to_field)}"
         )
-    missing = [k for k in toml_to_field if k not in table]
+    missing = [k for k, f in toml_to_field.items() if k not in table and f not in optional]
     if missing:
         raise InvalidParameterError(f"{source}: missing key(s) in [{section}]: {', '.join(missing)}")
     try:
@@ -202,7 +226,8 @@ def load_toml(path: str | Path) -> tuple[TSAParams, Limits | None]:
 
     Parameters
     ----------
-    path : str or Path — TOML file with a ``[tsa]`` table (all keys required) and an optional
+    path : str or Path — TOML file with a ``[tsa]`` table (all keys required but the two of a load
+        spring, :data:`TSA_OPTIONAL_KEYS`, default 0) and an optional
         ``[limits]`` table (all keys required when present).
 
     Returns
@@ -222,7 +247,7 @@ def load_toml(path: str | Path) -> tuple[TSAParams, Limits | None]:
         raise InvalidParameterError(f"{source}: unknown table(s) {', '.join(extra)}; valid: tsa, limits")
     if "tsa" not in data:
         raise InvalidParameterError(f"{source}: missing table [tsa]")
-    params = _read_table(data["tsa"], TSA_KEYS, TSAParams, "tsa", source)
+    params = _read_table(data["tsa"], TSA_KEYS, TSAParams, "tsa", source, TSA_OPTIONAL_KEYS)
     limits = None
     if "limits" in data:
         limits = _read_table(data["limits"], LIMIT_KEYS, Limits, "limits", source)
@@ -234,6 +259,8 @@ def save_toml(path: str | Path, params: TSAParams, limits: Limits | None = None)
     lines = ["[tsa]"]
     values = asdict(params)
     lines += [f"{key} = {float(values[f])!r}" for f, (key, _) in TSA_KEYS.items()]
+    lines += [f"{key} = {float(values[f])!r}" for f, (key, default) in TSA_OPTIONAL_KEYS.items()
+              if values[f] != default]
     if limits is not None:
         lines += ["", "[limits]"]
         values = asdict(limits)

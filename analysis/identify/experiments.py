@@ -34,7 +34,7 @@ from pathlib import Path
 import numpy as np
 
 from tsa_topp import (InfeasibleTransitionError, InvalidParameterError, Limits, Trajectory, TSAParams, TSAToppError,
-                      Transition, VerificationReport, verify)
+                      Transition, VerificationReport, model, verify)
 from tsa_topp.checks import require_int, require_number
 
 __all__ = ["ExcitationSpec", "Excitation", "excitation", "read_plan", "PLAN_COLUMNS", "RATE_HZ", "quintic"]
@@ -168,7 +168,9 @@ class Excitation:
 
 
 def _identification_limits(params: TSAParams, limits: Limits, spec: ExcitationSpec) -> Limits:
-    floor = max(limits.min_tension, spec.tension_fraction * params.resting_tension)
+    # the least load over the range (m g for a payload; a load spring's force is linear in X)
+    rest = min(model.load_force(params, 0.0), model.load_force(params, params.max_contraction))
+    floor = max(limits.min_tension, spec.tension_fraction * rest)
     return Limits(max_torque=spec.torque_fraction * limits.max_torque, max_speed=spec.torque_fraction * limits.max_speed,
                   min_tension=floor)
 

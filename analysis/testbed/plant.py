@@ -3,6 +3,11 @@ r"""The simulated TSA testbed: motor, compliant tension-only string, payload (do
 Richer than the planning model on purpose: it contains what the planner leaves out, each piece
 switchable through :class:`PlantConfig` for ablation.
 
+Payload only: the load is the weight m g. A load spring (``TSAParams.load_stiffness`` > 0, the
+spring-return joint of :mod:`tsa_topp.devices.spring_return`) is not simulated yet, and
+:class:`PlantConfig` refuses such parameters with an InvalidParameterError rather than simulate
+them as a payload.
+
 States ``(θ, ω, X, V)``: motor angle [rad] and speed [rad/s], payload contraction [m] and its rate
 [m/s]. The input is the motor torque u [N·m] (current-driven motor: the ESCON current loop is taken
 as ideal, its bandwidth being far above the 1 kHz control rate).
@@ -127,6 +132,10 @@ class PlantConfig:
 
     def __post_init__(self) -> None:
         require_instance("PlantConfig.params", self.params, TSAParams)
+        if self.params.has_load_spring:
+            raise InvalidParameterError(
+                f"PlantConfig.params.load_stiffness = {self.params.load_stiffness:.6g} N/m: the testbed plant "
+                f"simulates a payload only (load_stiffness = 0); a spring-loaded load is not simulated yet")
         require_number("PlantConfig.stiffness_scale", self.stiffness_scale, 0.0, strict=True)
         require_number("PlantConfig.damping_ratio", self.damping_ratio, 0.0)
         require_number("PlantConfig.stiction_ratio", self.stiction_ratio, 1.0)

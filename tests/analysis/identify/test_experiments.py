@@ -15,7 +15,7 @@ def test_every_move_is_verified_monotone_and_keeps_the_backed_off_limits(short_p
     for move, kind in zip(short_plan.moves, short_plan.kinds):
         tr = move.transition
         # judged independently here against the limits the spec promises (not the plan's own reports)
-        floor = max(lim.min_tension, 0.6 * p.resting_tension)
+        floor = max(lim.min_tension, 0.6 * (p.mass * p.gravity))
         judge = tr if kind == "sweep" else Transition(tr.start, tr.goal, p, Limits(0.6 * lim.max_torque,
                                                                                    0.6 * lim.max_speed, floor))
         assert verify(move, judge).feasible

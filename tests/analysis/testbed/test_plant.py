@@ -69,7 +69,7 @@ def test_rest_holds_with_predicted_tension_and_stiction():
     for _ in range(500):                                     # 0.5 s, torque 0.8 τ_c off the holding value
         pl.step(s, pl.holding_torque(X) + 0.8 * tau_c, 1e-3)
     assert s.X == X and s.omega == 0.0 and s.V == 0.0      # stiction holds exactly
-    assert pl.string(s.theta, s.X)[0] == pytest.approx(TSAParams().resting_tension, rel=1e-12)
+    assert pl.string(s.theta, s.X)[0] == pytest.approx((TSAParams().mass * TSAParams().gravity), rel=1e-12)
     for _ in range(20):
         pl.step(s, pl.holding_torque(X) + 1.5 * tau_c, 1e-3)
     assert s.omega > 0                                       # beyond break-away the motor slides
@@ -118,11 +118,11 @@ def test_reaction_differs_from_E7_by_the_documented_term(T):
     th = 110.0
     C, dC = model.compliance(p, th), model.compliance_dtheta(p, th)
     Xk = float(model.x_of_theta(p, th))
-    X = Xk + C * (p.resting_tension - T)                       # stretch that gives tension T
+    X = Xk + C * ((p.mass * p.gravity) - T)                       # stretch that gives tension T
     Tp, _, R = pl.string(th, X)
     assert Tp == pytest.approx(T, rel=1e-9)
     e7 = (float(model.jacobian(p, Xk)) + 0.5 * dC * T) * T
-    assert R - e7 == pytest.approx(-dC * T * (T - p.resting_tension), rel=1e-9)
+    assert R - e7 == pytest.approx(-dC * T * (T - (p.mass * p.gravity)), rel=1e-9)
 
 
 @pytest.mark.parametrize("u_offset, direction", [(8e-3, 1.0), (-12e-3, -1.0)], ids=["rising", "falling"])
