@@ -24,6 +24,7 @@ from tsa_topp.ocp.problem import MAX_TIME_BUDGET
 
 from .. import registry
 from . import pair as pair_cli
+from . import spring_return as spring_cli
 from .exit_codes import ExitCode, exit_code_of, table
 from .output import add_info, limit_flag, verdict, write_export
 from . import testbed  # options only; the testbed itself is imported when a command runs
@@ -86,9 +87,10 @@ def build_parser() -> argparse.ArgumentParser:
                      formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = parser.add_subparsers(dest="command", required=True)
     p = sub.add_parser("plan", help="plan one rest-to-rest transition and verify it")
-    p.add_argument("--device", choices=("single", "pair"), default="single",
+    p.add_argument("--device", choices=("single", "pair", spring_cli.DEVICE), default="single",
                    help="single: one TSA lifting a payload (--from/--to in mm); pair: the antagonistic pair "
-                        "(--from-deg/--to-deg)")
+                        "(--from-deg/--to-deg); spring-return: a TSA on a joint against a return spring "
+                        "([--from-deg/--to-deg], default its reference move 0 -> 90 deg)")
     _add_problem_args(p, required=False)
     pair_cli.add_pair_arguments(p)
     p.add_argument("--export", metavar="FILE.csv", help="write the 1 kHz samples with unit headers")
@@ -242,6 +244,12 @@ def _device_flags(args: argparse.Namespace) -> bool:
 
 
 def _cmd_plan(args: argparse.Namespace) -> int:
+    if args.device == spring_cli.DEVICE:
+        if args.start_mm is not None or args.goal_mm is not None or args.tension_max is not None:
+            args.parser.error("--from/--to/--tension-max do not apply to --device spring-return; it takes "
+                              "--from-deg/--to-deg")
+        return spring_cli.run_spring_return_plan(args, method_options(args), lambda a: device_from_args(a)[1],
+                                                 plan_record)
     if _device_flags(args):
         return pair_cli.run_pair_plan(args, method_options(args))
     tr = transition_from_args(args)

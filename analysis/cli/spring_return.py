@@ -1,0 +1,78 @@
+"""``tsa-topp plan --device spring-return``: plan one move of the spring-return joint and verify it.
+
+Joint angles in degrees at this edge only (``--from-deg``, ``--to-deg``, converted once); without
+them the device's documented reference move (0° → 90°). The device is the reference one of
+:mod:`tsa_topp.devices.spring_return` (``--params`` is not read for it yet); the limit flags apply.
+The plan is the single TSA's: the same keys and margins, plus ``device``, ``from_deg``, ``to_deg``.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+from typing import Any, Callable
+
+from tsa_topp import InvalidParameterError, verify
+from tsa_topp.devices import REFERENCE_MOVE_DEG, SpringReturnTransition
+
+from .. import registry
+from .output import verdict, write_export
+
+__all__ = ["spring_return_transition_from_args", "run_spring_return_plan", "DEVICE"]
+
+DEVICE = "spring-return"
+
+
+def _flags(message: str) -> str:
+    """A SpringReturnTransition message with the ends named by their flags."""
+    return (message.replace("SpringReturnTransition.start", "--from-deg")
+            .replace("SpringReturnTransition.goal", "--to-deg")
+            .replace("SpringReturnTransition stroke |goal - start|", "stroke |--to-deg - --from-deg|"))
+
+
+def spring_return_transition_from_args(args: argparse.Namespace, limits_of: Callable) -> SpringReturnTransition:
+    """The move of the command line (deg → rad here, once); ``limits_of(args)`` gives the limits."""
+    if args.params:
+        raise InvalidParameterError("--params is not read for --device spring-return (it plans the reference "
+                                    "device of tsa_topp.devices.spring_return); the limit flags apply")
+    given = [args.start_deg is not None, args.goal_deg is not None]
+    if any(given) and not all(given):
+        raise InvalidParameterError("--device spring-return needs both --from-deg and --to-deg [deg], or neither "
+                                    "(the reference move)")
+    start, goal = (args.start_deg, args.goal_deg) if all(given) else REFERENCE_MOVE_DEG
+    for flag, value in (("--from-deg", start), ("--to-deg", goal)):
+        if not math.isfinite(value):
+            raise InvalidParameterError(f"{flag} = {value:g}° must be a finite number")
+    limits = limits_of(args)
+    try:
+        return SpringReturnTransition(math.radians(start), math.radians(goal), limits=limits)
+    except InvalidParameterError as exc:
+        raise InvalidParameterError(_flags(str(exc))) from None
+
+
+def run_spring_return_plan(args: argparse.Namespace, options: dict[str, Any], limits_of: Callable,
+                           plan_record: Callable) -> int:
+    """Plan, verify against the move requested, print (or ``--json``) and export; the exit status."""
+    move = spring_return_transition_from_args(args, limits_of)
+    tr = move.transition
+    traj = registry.plan(tr, args.method, **options)
+    report = verify(traj, tr)  # judged as the move requested, not as the plan says it is
+    rec = {"device": DEVICE, "from_deg": math.degrees(move.start), "to_deg": math.degrees(move.goal),
+           **plan_record(traj, report)}
+    if args.export:
+        write_export(traj, args.export, rec)
+    if args.json:
+        print(json.dumps(rec, indent=2))
+        return verdict(report)
+    m = report.margins
+    print(f"{rec['method']} (spring-return): {rec['from_deg']:g}° -> {rec['to_deg']:g}°  "
+          f"(string {rec['from_mm']:.4g} mm -> {rec['to_mm']:.4g} mm)")
+    print(f"  t_f        = {traj.duration * 1e3:.3f} ms   (planned in {rec['plan_time_s'] * 1e3:.1f} ms)")
+    print(f"  feasible   = {report.feasible}")
+    print(f"  max |tau|  = {m['torque']:.4f} of limit   max |theta_dot| = {m['speed']:.4f} of limit")
+    print(f"  min T      = {m['tension']:.4f} of T_min")
+    for p in report.problems:
+        print(f"  problem: {p}")
+    if args.export:
+        print(f"  wrote {rec['export_rows']} samples at 1 kHz to {args.export}")
+    return verdict(report)
