@@ -126,6 +126,14 @@ pair-transition-no-move                PairTransition(0.3, 0.3)          Invalid
 pair-transition-params-type            PairTransition(.., params="x")    Invalid: "must be a PairParams"
 pair-transition-cannot-hold            G₀ = 0.52 N·m at 0.8 rad          Infeasible: "holding torque_1"
 pair-transition-cannot-hold-tmax       T_max = 20 N at 0.8 rad           Infeasible: "holding tension_1"
+params-negative-load-spring            TSAParams(load_stiffness=-1)      Invalid: "must be >= 0"
+params-no-load                         TSAParams(gravity=0)              Invalid: "nothing loads the string"
+spring-negative-rate                   SpringReturnParams(k_s=-0.1)      Invalid: "spring_rate"
+spring-zero-pulley                     SpringReturnParams(rho=0)         Invalid: "pulley_radius"
+spring-too-weak                        k_s = 0.02 N·m/rad, 0° -> 90°     Infeasible: "holds only"
+spring-outside-range                   0° -> 200°                        Invalid: "outside the joint's range"
+spring-no-move                         28.6° -> 28.6°                     Invalid: "nothing to plan"
+spring-cannot-hold                     0° -> 90° under 10 mN·m           Infeasible: "holding torque"
 pair-trajectory-transition-type        PairTrajectory("x", ..)           Invalid: "PairTransition"
 pair-trajectory-tension-shape          tension_coeffs of 2 pieces        Invalid: "tension_coeffs"
 pair-verify-type                       verify_pair("x")                  Invalid: "PairTrajectory"
@@ -241,6 +249,10 @@ cli-pair-deg-for-single                --from 5 --to 30 --from-deg 3     "--devi
 cli-pair-nan-deg                       --from-deg nan                    "--from-deg = nan°"
 cli-pair-out-of-range                  --to-deg 70                       "--to-deg = 70° is outside"
 cli-pair-cannot-hold                   --torque 10                       "holding torque_2 at the start"  (exit 3)
+cli-spring-outside-range               spring-return, --to-deg 200       "--to-deg = 200° is outside"
+cli-spring-too-weak                    spring-return, -40° -> 10°        "holds only 4.015 N"  (exit 3)
+cli-spring-one-angle                   spring-return, only --from-deg    "both --from-deg and --to-deg"
+cli-spring-mm-flags                    spring-return, --from/--to        "do not apply to --device spring-return"
 cli-pair-method-single-only            --method ruckig                   "unknown pair planner"
 cli-pair-option-not-for-method         --jerk 100                        "do not apply"
 cli-pair-tension-max-negative          --tension-max -1                  "--tension-max = -1 N"
@@ -287,6 +299,8 @@ from tsa_topp.pair import (PairLimits, PairParams, PairTrajectory, PairTransitio
 from tsa_topp.pair.ocp import plan_pair_ocp, plan_pair_ocp_jerk
 from tsa_topp.pair.ocp.planner import PairOCPPlanner
 
+from tsa_topp.devices import SpringReturnParams, SpringReturnTransition
+
 from ..problems import pair_transition, reference_transition
 
 Invalid, Infeasible = InvalidParameterError, InfeasibleTransitionError
@@ -326,6 +340,19 @@ LIBRARY = {
     "params-bool-mass": (lambda: TSAParams(mass=True), Invalid, "mass must be a number"),
     "params-inf-stiffness": (lambda: TSAParams(k_axial=INF), Invalid, "k_axial = inf is not finite"),
     "params-radius-above-length": (lambda: TSAParams(radius=0.2), Invalid, "below the string length"),
+    "params-negative-load-spring": (lambda: TSAParams(load_stiffness=-1.0), Invalid, "load_stiffness = -1.0 must be >= 0"),
+    "params-no-load": (lambda: TSAParams(gravity=0.0), Invalid, "gravity = 0.0 m/s² with load_stiffness = 0 N/m: nothing loads"),
+    "spring-negative-rate": (lambda: SpringReturnParams(spring_rate=-0.1), Invalid,
+                             "SpringReturnParams.spring_rate = -0.1 must be finite and > 0 N·m/rad"),
+    "spring-zero-pulley": (lambda: SpringReturnParams(pulley_radius=0.0), Invalid,
+                           "SpringReturnParams.pulley_radius = 0.0 must be finite and > 0 m"),
+    "spring-too-weak": (lambda: SpringReturnTransition(0.0, math.pi / 2, SpringReturnParams(spring_rate=0.02)), Infeasible,
+                        r"the spring at q = 0° \(the start\) holds only 3.2 N, below T_min = 5 N: ρ T_min ≤ k_s \(q − q₀\)"),
+    "spring-outside-range": (lambda: SpringReturnTransition(0.0, math.radians(200.0)), Invalid,
+                             r"goal = 200° is outside the joint's range \[-45.38°, 186.6°\]"),
+    "spring-no-move": (lambda: SpringReturnTransition(0.5, 0.5), Invalid, "nothing to plan"),
+    "spring-cannot-hold": (lambda: SpringReturnTransition(0.0, math.pi / 2, limits=Limits(max_torque=10e-3)), Infeasible,
+                           r"spring-return move 0° → 90°: holding torque at the goal .* beyond max_torque = 10 mN·m"),
     "limits-zero-tension": (lambda: Limits(min_tension=0.0), Invalid, "min_tension = 0.0 must be > 0"),
     "limits-inf-torque": (lambda: Limits(max_torque=INF), Invalid, "max_torque = inf is not finite"),
     "limits-nan-speed": (lambda: Limits(max_speed=NAN), Invalid, "max_speed = nan is not finite"),
@@ -687,13 +714,21 @@ CLI = {
     "cli-track-pair-estimator": (TRACK_PAIR + ["--estimator", "difference"], "runs the pair's Kalman filter"),
     "cli-track-pair-hold-negative": (TRACK_PAIR + ["--hold", "-1"], "--hold = -1.0 must be finite and >= 0 s"),
     "cli-track-pair-method-single-only": (TRACK_PAIR + ["--method", "ruckig"], "unknown pair planner 'ruckig'"),
+    "cli-spring-outside-range": (["plan", "--device", "spring-return", "--from-deg", "0", "--to-deg", "200"],
+                                 "--to-deg = 200° is outside the joint's range"),
+    "cli-spring-too-weak": (["plan", "--device", "spring-return", "--from-deg", "-40", "--to-deg", "10"],
+                            "the spring at q = -40° (the start) holds only 4.015 N, below T_min = 5 N"),
+    "cli-spring-one-angle": (["plan", "--device", "spring-return", "--from-deg", "5"], "both --from-deg and --to-deg"),
+    "cli-spring-mm-flags": (["plan", "--device", "spring-return", "--from", "5", "--to", "30"],
+                            "do not apply to --device spring-return"),
     "cli-no-command": ([], "the following arguments are required: command"),
     "cli-unknown-command": (["nope"], "argument command: invalid choice: 'nope'"),
 }
 
 
 #: rows whose move is infeasible or refused by its planner: exit 3 (analysis/cli/exit_codes.py)
-REFUSED = {"cli-torque-cannot-hold", "cli-tension-above-rest", "cli-max-iter-one", "cli-pair-cannot-hold"}
+REFUSED = {"cli-torque-cannot-hold", "cli-tension-above-rest", "cli-max-iter-one", "cli-pair-cannot-hold",
+           "cli-spring-too-weak"}
 
 
 def _run(capsys, argv) -> tuple[int, str, str]:
