@@ -6,7 +6,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 JOBS ?= 2
 
-.PHONY: report test bench soak soak-pair clean
+.PHONY: report test bench soak soak-pair soak-spring clean
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -34,6 +34,10 @@ soak: $(VENV)/.installed-test
 # the pair's planner contract over its problem space: 500 random pair problems per pair planner
 soak-pair: $(VENV)/.installed-test
 	$(BIN)/python -m tests.pair_soak --problems 500 --workers $(JOBS) --out pair_soak.json
+
+# the planner contract over random spring-return devices (tsa_topp.devices.spring_return): 300 problems
+soak-spring: $(VENV)/.installed-test
+	$(BIN)/python -m tests.spring_soak --problems 300 --workers $(JOBS) --out spring_soak.json
 
 clean:
 	rm -rf $(VENV) report .pytest_cache
