@@ -35,10 +35,10 @@ def kernel_env(tmp_path_factory):
     mp.undo()
 
 
-def test_five_notebooks_without_outputs():
+def test_six_notebooks_without_outputs():
     assert [p.name for p in NOTEBOOKS] == [
         "01_bang_bang_vs_smooth.ipynb", "02_tracking_comparison.ipynb", "03_stability_over_stroke.ipynb",
-        "04_antagonistic_pair.ipynb", "05_identify_your_actuator.ipynb"]
+        "04_antagonistic_pair.ipynb", "05_identify_your_actuator.ipynb", "06_adding_a_device.ipynb"]
     for path in NOTEBOOKS:
         nb = nbformat.read(path, as_version=4)
         nbformat.validate(nb)
