@@ -234,7 +234,9 @@ def admissible_block(params: TSAParams, limits, planners: Sequence[str], default
     if data is None:
         return {"available": False, "reason": "no calibration data: run tsa-topp calibrate"}
     meta = data["meta"]
-    if meta["params_SI"] != asdict(params) or meta["limits_SI"] != asdict(limits):
+    # fields added since the data was written take their defaults (a file without the load spring's
+    # fields is a calibration of a device without a load spring)
+    if {**asdict(TSAParams()), **meta["params_SI"]} != asdict(params) or meta["limits_SI"] != asdict(limits):
         return {"available": False, "reason": "the stored calibration is for the reference parameters and limits; "
                                               "run tsa-topp calibrate --params FILE for these"}
     notes = []
