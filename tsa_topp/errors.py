@@ -12,6 +12,8 @@ result codes):
   (IPOPT did not converge, toppra returned no trajectory, a ruckig error code).
 - :class:`MissingDependencyError` — a part behind an optional extra was asked for without it
   (the toppra baseline, the testbed, the report); the message names the extra to install.
+- :class:`IncompleteSweepError` — a sweep (``tsa_topp.analysis.sweep``) ran every task, but some
+  raised: it carries their inputs and errors and every result that was computed.
 
 Every message names the quantity, its value and the bound it breaks.
 """
@@ -23,6 +25,7 @@ __all__ = [
     "InfeasibleTransitionError",
     "PlannerError",
     "MissingDependencyError",
+    "IncompleteSweepError",
 ]
 
 
@@ -44,6 +47,21 @@ class PlannerError(TSAToppError):
 
 class MissingDependencyError(TSAToppError, ImportError):
     """An optional dependency is not installed; the message names the extra that provides it."""
+
+
+class IncompleteSweepError(TSAToppError):
+    """Some tasks of a sweep raised; every other task finished.
+
+    Attributes
+    ----------
+    results : list — one entry per task in task order, None where the task failed
+    failures : list — the failed tasks (``tsa_topp.analysis.sweep.TaskFailure``: index, inputs, error)
+    """
+
+    def __init__(self, message: str, results: list | None = None, failures: list | None = None):
+        super().__init__(message)
+        self.results = list(results or [])
+        self.failures = list(failures or [])
 
 
 def require_extra(module: str | tuple[str, ...], extra: str, what: str) -> None:
