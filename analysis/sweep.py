@@ -57,7 +57,8 @@ import numpy as np
 from tsa_topp.errors import IncompleteSweepError, InvalidParameterError, require_extra
 
 __all__ = ["SCHEDULER_ENV", "DISTRIBUTED", "run_tasks", "scheduler_from", "code_version", "task_key", "canonical",
-           "Progress", "ProgressPrinter", "TaskFailure", "journal_for", "read_journal"]
+           "Progress", "ProgressPrinter", "TaskFailure", "journal_for", "read_journal", "check_resume",
+           "check_scheduler"]
 
 #: The environment variable naming the Dask scheduler (``tcp://HOST:PORT``) when no flag does.
 SCHEDULER_ENV = "TSA_TOPP_SCHEDULER"
@@ -96,7 +97,7 @@ def canonical(obj: Any) -> Any:
 
 
 def _dumps(obj: Any) -> str:
-    return json.dumps(obj, separators=(",", ":"), ensure_ascii=False, allow_nan=True)
+    return json.dumps(obj, separators=(",", ":"), ensure_ascii=False, allow_nan=True, default=_encode)
 
 
 @functools.lru_cache(maxsize=None)
@@ -280,28 +281,48 @@ def _differences(old: Any, new: Any, prefix: str = "") -> list[str]:
     return [] if old == new else [f"{prefix[:-1] or 'header'} ({_short(old, 60)} there, {_short(new, 60)} now)"]
 
 
+def _head(label: str, header: dict[str, Any] | None, modules: Sequence[str] = ()) -> dict[str, Any]:
+    return {"tsa_topp_sweep": _FORMAT, "label": label, "code": code_version(tuple(modules)),
+            "header": canonical(header or {})}
+
+
+def _resumable(path: Path, head: dict[str, Any]) -> list[dict[str, Any]] | None:
+    """The records of the journal at ``path`` if it was written for ``head`` (None: no journal);
+    InvalidParameterError for a journal of other inputs, other code or another sweep."""
+    old, records = read_journal(path)
+    if old is None:
+        return None
+    diff = _differences({"code": old.get("code"), **(old.get("header") or {})},
+                        {"code": head["code"], **head["header"]})
+    if diff or old.get("label") != head["label"]:
+        raise InvalidParameterError(
+            f"resume = {str(path)!r} was written for other inputs or other code: "
+            f"{'; '.join(diff[:4]) or 'another sweep, ' + repr(old.get('label'))}; remove it or run without resume")
+    return records
+
+
+def check_resume(journal: str | Path, header: dict[str, Any] | None, label: str = "sweep",
+                 modules: Sequence[str] = ()) -> None:
+    """Refuse at once (InvalidParameterError) a journal that :func:`run_tasks` with these arguments
+    and ``resume=True`` would refuse — before a sweep spends time preparing its tasks."""
+    _resumable(Path(journal), _head(label, header, modules))
+
+
 class _Journal:
     """The open journal: checks a resumed one, appends one line per finished task."""
 
     def __init__(self, path: Path, head: dict[str, Any], resume: bool):
         self.path = path
         self.done: dict[str, str] = {}    # key -> the record's line, for tasks that finished
+        records = _resumable(path, head) if resume else None
+        if records is not None:
+            for rec in records:
+                if "result" in rec and "key" in rec:
+                    self.done[rec["key"]] = _dumps(rec["result"])
+            self._cut_partial_line()
+            self.file = open(path, "a", encoding="utf-8")
+            return
         if resume:
-            old, records = read_journal(path)
-            if old is not None:
-                diff = _differences({"code": old.get("code"), **(old.get("header") or {})},
-                                    {"code": head["code"], **head["header"]})
-                if diff or old.get("label") != head["label"]:
-                    raise InvalidParameterError(
-                        f"resume = {str(path)!r} was written for other inputs or other code: "
-                        f"{'; '.join(diff[:4]) or 'another sweep, ' + repr(old.get('label'))}; remove it or run "
-                        "without resume")
-                for rec in records:
-                    if "result" in rec and "key" in rec:
-                        self.done[rec["key"]] = _dumps(rec["result"])
-                self._cut_partial_line()
-                self.file = open(path, "a", encoding="utf-8")
-                return
             _LOG.info("resume: no journal at %s, starting afresh", path)
         try:
             path.parent.mkdir(parents=True, exist_ok=True)
@@ -328,19 +349,13 @@ class _Journal:
         self.file.close()
 
 
-def _jsonable(obj: Any) -> Any:
-    """A result as JSON can hold it: numpy scalars and arrays Python numbers and lists, tuples lists."""
-    if isinstance(obj, dict):
-        return {str(k): _jsonable(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_jsonable(v) for v in obj]
-    if isinstance(obj, np.ndarray):
-        return _jsonable(obj.tolist())
-    if isinstance(obj, np.generic):
-        return obj.item()
+def _encode(obj: Any) -> Any:
+    """What ``json`` cannot write itself, as it can: numpy scalars and arrays, dataclasses."""
+    if isinstance(obj, (np.ndarray, np.generic)):
+        return obj.tolist()
     if dataclasses.is_dataclass(obj) and not isinstance(obj, type):
-        return _jsonable(dataclasses.asdict(obj))
-    return obj
+        return dataclasses.asdict(obj)
+    raise TypeError(f"a task's result holds a {type(obj).__name__}, which a journal cannot hold")
 
 
 # --- running one task (in a worker) ----------------------------------------------------------------
@@ -531,8 +546,7 @@ def run_tasks(fn: Callable, tasks: Sequence[Any], *, shared: Any = _NONE, worker
     try:
         book = None
         if journal is not None:
-            head = {"tsa_topp_sweep": _FORMAT, "label": label, "code": code, "header": canonical(header or {})}
-            book = _Journal(Path(journal), head, resume)
+            book = _Journal(Path(journal), _head(label, header, modules), resume)
     except BaseException:
         if client is not None:
             client.close()
@@ -578,12 +592,14 @@ def run_tasks(fn: Callable, tasks: Sequence[Any], *, shared: Any = _NONE, worker
         for i, outcome in outcomes:
             done += 1
             failure = None
+            if outcome[0] == "ok" and book is not None:
+                try:
+                    line = book.write({"index": i, "key": keys[i], "result": outcome[1]})
+                    outcome = ("ok", json.loads(line)["result"])
+                except TypeError as exc:   # a result the journal cannot hold: that task fails
+                    outcome = ("error", f"TypeError: {exc}", "")
             if outcome[0] == "ok":
-                result = outcome[1]
-                if book is not None:
-                    line = book.write({"index": i, "key": keys[i], "result": _jsonable(result)})
-                    result = json.loads(line)["result"]
-                results[i] = result
+                results[i] = outcome[1]
             else:
                 failure = TaskFailure(i, _short(describe(tasks[i])), outcome[1], outcome[2])
                 failures.append(failure)
