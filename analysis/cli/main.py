@@ -124,7 +124,8 @@ FLAG_NAMES = {"AtlasSpec.positions": "--atlas-positions", "AtlasSpec.strokes": "
               "cutoff_hz": "--velocity-cutoff", "samples": "--velocity-samples",
               "KalmanEstimator.disturbance_noise": "--kalman-noise",
               "PlantConfig.stiffness_scale": "--stiffness-scale", "PlantConfig.coulomb_scale": "--coulomb-scale",
-              "PlantConfig.stiction_ratio": "--stiction-ratio", "realizations": "--realizations", "seed": "--seed"}
+              "PlantConfig.stiction_ratio": "--stiction-ratio", "realizations": "--realizations", "seed": "--seed",
+              "scheduler": "--scheduler", "resume": "--resume", "limit": "--limit", "offset": "--offset"}
 
 
 def _percent(text: str) -> float:

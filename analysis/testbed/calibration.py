@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import dataclasses
 import datetime as _dt
+import functools
 import gzip
 import itertools
 import json
@@ -32,7 +33,7 @@ import math
 import time
 from dataclasses import asdict
 from pathlib import Path
-from typing import Any, Callable, Iterable, Sequence
+from typing import Any, Callable, Sequence
 
 from tsa_topp import Limits, TSAParams, Trajectory
 
@@ -44,7 +45,7 @@ from .kalman import KalmanEstimator
 from .metrics import json_ready, kappa_p, kappa_t
 from .simulate import DEFAULT_HOLD
 
-__all__ = ["GRID", "ESTIMATORS", "DATA_FILE", "estimator_named", "sweep",
+__all__ = ["GRID", "ESTIMATORS", "DATA_FILE", "estimator_named", "sweep", "ComboTask", "tasks_of", "grid_size",
            "choose_default", "comparison", "comparison_draws", "sequence_plans", "load", "write", "configuration_rows", "markdown_tables", "RULE", "STAGES",
            "COMPARED_KEYS"]
 
@@ -154,30 +155,43 @@ def comparison_draws(runs: dict[str, list[list]], reference: str = "phase-plane"
 
 
 # --- the sweep -------------------------------------------------------------------------------------
-_PLANS: dict[str, list[Trajectory]] | None = None   # the worker's copy of the sequence's plans
-
-
-def _init(plans: dict[str, list[Trajectory]]) -> None:
-    global _PLANS
-    _PLANS = plans
-
-
 def _friction_cases(grid: dict[str, tuple]) -> list[tuple[float, float]]:
     return list(itertools.product(grid["coulomb_scale"], grid["stiction_ratio"]))
 
 
-def _combo_job(args: tuple) -> list[dict[str, Any]]:
+@dataclasses.dataclass(frozen=True)
+class ComboTask:
+    """One task of the sweep: a (reading, estimator, ζ_s, stiffness) combination and its friction cases.
+
+    Parameters
+    ----------
+    combo : dict — ``units``, ``estimator``, ``damping_ratio`` [-], ``stiffness_scale`` [-]
+    frictions : tuple of (Coulomb scale [-], stiction ratio [-]) — the friction cases judged (all of
+        the grid's, or those of a ``limit``/``offset`` slice)
+    params : TSAParams — the identified parameters (SI)
+    longest : int — index of the longest move of the sequence (the comparison's 5 → 30 mm)
+    draws : Draws — the realizations every simulated fact holds on (each draw seeded by itself)
+    """
+
+    combo: dict[str, Any]
+    frictions: tuple[tuple[float, float], ...]
+    params: TSAParams
+    longest: int
+    draws: Draws
+
+
+def _combo_job(task: ComboTask, plans: dict[str, list[Trajectory]]) -> list[dict[str, Any]]:
     """F1 once for (units, estimator, ζ_s, k), then, per friction case, F4's dead-band bound and
     F2–F4 over the draws for every case that reaches them."""
-    base, frictions, params, longest, draws = args
+    base, params, draws = task.combo, task.params, task.draws
     rig = _rig({**base, "coulomb_scale": 1.0, "stiction_ratio": 1.0}, params)
     f1 = fact_f1(rig)
     head = {**base, "worst_radius": f1["worst_radius"]}
     if not f1["pass"]:
-        return [{**head, "coulomb_scale": c, "stiction_ratio": s, "fails": "F1"} for c, s in frictions]
-    transitions = [t.transition for t in next(iter(_PLANS.values()))]
+        return [{**head, "coulomb_scale": c, "stiction_ratio": s, "fails": "F1"} for c, s in task.frictions]
+    transitions = [t.transition for t in next(iter(plans.values()))]
     out = []
-    for c, s in frictions:
+    for c, s in task.frictions:
         rec: dict[str, Any] = {**head, "coulomb_scale": c, "stiction_ratio": s}
         r = _rig(rec, params)
         bound = deadband_bound(r, transitions)
@@ -194,48 +208,94 @@ def _combo_job(args: tuple) -> list[dict[str, Any]]:
             rec["fails"] = "F2" if not f23["f2"] else "F3"
             out.append(rec)
             continue
-        f4, runs = fact_f4(r, _PLANS, draws)
+        f4, runs = fact_f4(r, plans, draws)
         rec.update(worst_end_ratio=f4["worst_end_ratio"], f4_failure=(f4["failures"] or [None])[0])
         rec["fails"] = None if f4["pass"] else "F4"
         if f4["pass"]:
-            rec["comparison"] = comparison_draws(runs, longest=longest)
+            rec["comparison"] = comparison_draws(runs, longest=task.longest)
         out.append(rec)
     return out
 
 
-def sequence_plans(params: TSAParams, limits: Limits) -> tuple[dict[str, list[Trajectory]], list, int]:
-    """Every registered planner's plans of the reference sequence (F4 needs all of them)."""
+@functools.lru_cache(maxsize=2)
+def _plans_of(params: TSAParams, limits: Limits, planners: tuple[str, ...]) -> tuple:
     from .. import registry
     from ..report.sequence import longest_index, reference_sequence
 
     seq = reference_sequence(params, limits)
-    plans = {n: [registry.plan(tr, n) for tr in seq] for n in registry.planner_names()}
+    plans = {n: [registry.plan(tr, n) for tr in seq] for n in planners}
     return plans, seq, longest_index(seq)
 
 
+def sequence_plans(params: TSAParams, limits: Limits) -> tuple[dict[str, list[Trajectory]], list, int]:
+    """Every registered planner's plans of the reference sequence (F4 needs all of them); planned
+    once per process for given parameters, limits and registered planners."""
+    from .. import registry
+
+    plans, seq, longest = _plans_of(params, limits, tuple(registry.planner_names()))
+    return dict(plans), list(seq), longest
+
+
+def tasks_of(grid: dict[str, tuple], params: TSAParams, longest: int, draws: Draws, limit: int | None = None,
+             offset: int = 0) -> list[ComboTask]:
+    """The sweep's tasks in grid order: one per (reading, estimator, ζ_s, stiffness) combination that
+    holds a configuration of the slice [``offset``, ``offset + limit``) of the grid's configurations
+    (in :data:`GRID` order, friction innermost; the whole grid by default)."""
+    frictions = _friction_cases(grid)
+    stop = math.inf if limit is None else offset + limit
+    tasks = []
+    for k, c in enumerate(itertools.product(grid["units"], grid["estimator"], grid["damping_ratio"],
+                                            grid["stiffness_scale"])):
+        first = k * len(frictions)
+        cases = tuple(f for j, f in enumerate(frictions) if offset <= first + j < stop)
+        if cases:
+            tasks.append(ComboTask(dict(zip(("units", "estimator", "damping_ratio", "stiffness_scale"), c)), cases,
+                                   params, longest, draws))
+    return tasks
+
+
+def grid_size(grid: dict[str, tuple] | None = None) -> int:
+    """Configurations of ``grid`` (default :data:`GRID`: 71,280)."""
+    return math.prod(len(v) for v in (GRID if grid is None else grid).values())
+
+
 def sweep(grid: dict[str, tuple] | None = None, params: TSAParams | None = None, limits: Limits | None = None,
-          workers: int = 2, progress: Callable[[int, int], None] | None = None,
-          draws: Draws | None = None) -> dict[str, Any]:
+          workers: int = 2, progress: Callable[[Any], None] | None = None,
+          draws: Draws | None = None, *, scheduler: str | None = None, journal: str | Path | None = None,
+          resume: bool = False, limit: int | None = None, offset: int = 0) -> dict[str, Any]:
     """Judge every configuration of ``grid`` on F1–F4 and choose the default.
 
     Parameters
     ----------
     grid : dict — values per unknown (default :data:`GRID`; keys as there)
     params, limits : the identified parameters and the reference limits (defaults: the reference rig)
-    workers : int — processes (1: in this process)
-    progress : callable (done, total), optional — called after every (reading, estimator, ζ_s,
-        stiffness) combination
+    workers : int — local processes (1: in this process); ignored with ``scheduler``
+    progress : callable, optional — called with a :class:`~tsa_topp.analysis.sweep.Progress` after
+        every (reading, estimator, ζ_s, stiffness) combination
     draws : Draws, optional — the realizations every simulated fact holds on (default :class:`~.draws.Draws` ())
+    scheduler : str, optional — a Dask scheduler ``tcp://HOST:PORT``: the same tasks on its workers
+        (:func:`tsa_topp.analysis.sweep.run_tasks`); the result is the same bit for bit
+    journal : path, optional — every finished combination is appended there as it arrives
+    resume : bool — skip the combinations the journal holds (refused if it is of other inputs)
+    limit, offset : int, optional — judge only the configurations ``offset`` … ``offset + limit - 1``
+        of the grid in its fixed order (:func:`tasks_of`; default all); the result holds that slice
 
     Returns
     -------
-    dict — JSON-ready (SI): ``meta`` (grid, limits of the facts, sequence, planners, run time),
-    ``f1`` (``columns`` and ``rows``: the worst spectral radius of each (reading, estimator, ζ_s,
-    stiffness)), ``configurations`` (one row per configuration that passed F1: the fact it fails first
-    or None and its numbers; :func:`configuration_rows` expands both into every configuration), ``admissible`` (``count`` and ``configurations``, each with its
+    dict — JSON-ready (SI): ``meta`` (grid, limits of the facts, sequence, planners, run time, the
+    slice if any), ``f1`` (``columns`` and ``rows``: the worst spectral radius of each (reading,
+    estimator, ζ_s, stiffness)), ``configurations`` (one row per configuration that passed F1: the
+    fact it fails first or None and its numbers; :func:`configuration_rows` expands both into every
+    configuration), ``admissible`` (``count`` and ``configurations``, each with its
     ``comparison``), ``default`` (the configuration and the rule), ``fails`` (counts per fact).
+    ``meta.runtime_s``, ``meta.generated_utc``, ``meta.workers`` and ``meta.executor`` describe the
+    run; everything else depends on the inputs only.
     """
+    from tsa_topp.checks import require_int
     from tsa_topp.errors import InvalidParameterError
+
+    from .. import registry
+    from ..sweep import check_resume, check_scheduler, run_tasks
 
     grid = dict(GRID if grid is None else grid)
     unknown = set(grid) ^ set(GRID)
@@ -243,27 +303,36 @@ def sweep(grid: dict[str, tuple] | None = None, params: TSAParams | None = None,
         raise InvalidParameterError(f"calibration grid keys {sorted(unknown)} do not match {sorted(GRID)}")
     for name in grid["estimator"]:
         estimator_named(name)
+    total = grid_size(grid)
+    offset = require_int("offset", offset, 0)
+    if offset >= total:
+        raise InvalidParameterError(f"offset = {offset} must be below the grid's {total} configurations")
+    if limit is not None:
+        limit = require_int("limit", limit, 1)
+    if scheduler is not None:   # before the plans: a bad address is refused at once
+        check_scheduler(scheduler)
     params, limits = params or TSAParams(), limits or Limits()
     draws = draws or Draws()
+    header = {"grid": {k: list(v) for k, v in grid.items()}, "params_SI": asdict(params), "limits_SI": asdict(limits),
+              "draws": dataclasses.asdict(draws), "planners": registry.planner_names()}
+    if resume and journal is not None:   # before the plans: a journal of other inputs is refused at once
+        check_resume(journal, header, "calibrate")
     t0 = time.perf_counter()
     plans, seq, longest = sequence_plans(params, limits)
-    frictions = _friction_cases(grid)
-    combos = [dict(zip(("units", "estimator", "damping_ratio", "stiffness_scale"), c))
-              for c in itertools.product(grid["units"], grid["estimator"], grid["damping_ratio"], grid["stiffness_scale"])]
-    jobs = [(c, frictions, params, longest, draws) for c in combos]
-    rows: list[dict[str, Any]] = []
-    for done, recs in enumerate(_run(jobs, plans, workers), 1):
-        rows += recs
-        if progress:
-            progress(done, len(jobs))
-    order = {k: {v: i for i, v in enumerate(vals)} for k, vals in grid.items()}
-    rows.sort(key=lambda r: tuple(order[k][r[k]] for k in GRID))
-    f1_rows = [{**r, "f1_pass": r["fails"] != "F1"} for r in rows if r["coulomb_scale"] == grid["coulomb_scale"][0]
-               and r["stiction_ratio"] == grid["stiction_ratio"][0]]
+    tasks = tasks_of(grid, params, longest, draws, limit, offset)
+    per_task = run_tasks(_combo_job, tasks, shared=plans, workers=workers, scheduler=scheduler, journal=journal,
+                         resume=resume, header=header, progress=progress, label="calibrate")
+    rows = [r for recs in per_task for r in recs]
+    f1_rows = [{**recs[0], "f1_pass": recs[0]["fails"] != "F1"} for recs in per_task]
     admissible = [r for r in rows if r["fails"] is None]
+    if scheduler is None:
+        executor = "in this process" if workers == 1 else f"{workers} local processes"
+    else:
+        executor = f"Dask scheduler {scheduler}"
     result = {
         "meta": {"generated_utc": _dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%d %H:%M UTC"),
-                 "runtime_s": time.perf_counter() - t0, "workers": workers,
+                 "runtime_s": time.perf_counter() - t0, "workers": workers if scheduler is None else None,
+                 "executor": executor,
                  "grid": {k: list(v) for k, v in grid.items()},
                  "estimators": {n: estimator_named(n).label for n in grid["estimator"]},
                  "limits": {"ripple_Nm": RIPPLE_LIMIT, "tracking_error_m": TRACKING_LIMIT, "hold_s": DEFAULT_HOLD,
@@ -278,22 +347,10 @@ def sweep(grid: dict[str, tuple] | None = None, params: TSAParams | None = None,
                        "configurations": [{k: r[k] for k in GRID} | {"comparison": r["comparison"]} for r in admissible]},
         "fails": {f: sum(r["fails"] == f for r in rows) for f in ("F1", "F2", "F3", "F4")},
     }
+    if limit is not None or offset:
+        result["meta"]["slice"] = {"offset": offset, "limit": len(rows), "of": total}
     result["default"] = {"rule": RULE, "configuration": choose_default(result["admissible"]["configurations"], grid)}
     return result
-
-
-def _run(jobs: list, plans: dict, workers: int) -> Iterable[list[dict[str, Any]]]:
-    if workers <= 1:
-        _init(plans)
-        yield from map(_combo_job, jobs)
-        return
-    import multiprocessing as mp
-    from concurrent.futures import ProcessPoolExecutor
-
-    # fork: the workers inherit the imported solvers; each gets the plans once
-    with ProcessPoolExecutor(workers, mp_context=mp.get_context("fork"), initializer=_init,
-                             initargs=(plans,)) as pool:
-        yield from pool.map(_combo_job, jobs, chunksize=4)
 
 
 #: Columns of the stored tables: F1 once per (reading, estimator, ζ_s, stiffness) — friction does not
@@ -370,6 +427,15 @@ def configuration_rows(result: dict[str, Any]) -> list[dict[str, Any]]:
                 for c in grid["coulomb_scale"] for st in grid["stiction_ratio"]]
     key = {k: {v: i for i, v in enumerate(vals)} for k, vals in grid.items()}
     out.sort(key=lambda r: tuple(key[k][r[k]] for k in GRID))
+    part = result["meta"].get("slice")
+    if part:   # a --limit/--offset run: only the configurations of its slice (F1 expanded within it)
+        def position(r: dict[str, Any]) -> int:
+            pos = 0
+            for k in GRID:
+                pos = pos * len(grid[k]) + key[k][r[k]]
+            return pos
+
+        out = [r for r in out if part["offset"] <= position(r) < part["offset"] + part["limit"]]
     return out
 
 
@@ -388,12 +454,20 @@ def _stage(r: dict[str, Any]) -> int:
 
 
 def _cell(recs: list[dict[str, Any]]) -> str:
-    """A cell over friction cases: 'A n/m' when n of m are admissible, else the step most of them fail at."""
+    """A cell over friction cases: 'A n/m' when n of m are admissible, else the step most of them fail
+    at ('–' for none: a --limit run's slice does not reach it)."""
+    if not recs:
+        return "–"
     n = sum(r["fails"] is None for r in recs)
     if n:
         return f"**A {n}/{len(recs)}**"
     fails = [STAGES[_stage(r)] for r in recs]
     return max(sorted(set(fails)), key=fails.count)
+
+
+def _where(meta: dict[str, Any]) -> str:
+    """Where a result ran: ``N workers`` (local processes), or its executor (a Dask scheduler)."""
+    return f"{meta['workers']} workers" if meta.get("workers") else f"the {meta.get('executor', 'cluster')}"
 
 
 def markdown_tables(result: dict[str, Any]) -> str:
@@ -402,21 +476,24 @@ def markdown_tables(result: dict[str, Any]) -> str:
     grid = result["meta"]["grid"]
     out = [f"Configurations: {len(rows)}; admissible: {result['admissible']['count']}; first fact failed by the "
            "others: " + ", ".join(f"{f} {c}" for f, c in result["fails"].items())
-           + f". Run time {result['meta']['runtime_s']:.0f} s on {result['meta']['workers']} workers "
+           + f". Run time {result['meta']['runtime_s']:.0f} s on {_where(result['meta'])} "
            f"({result['meta'].get('command', 'tsa-topp calibrate')}, {result['meta']['generated_utc']}).", ""]
     stages = [sum(_stage(r) == i for r in rows) for i in range(len(STAGES))]
     out += ["In the order judged: " + ", ".join(f"{name} fails {n}" for name, n in zip(STAGES, stages)) + ".", ""]
     # per firmware: how far each gets
-    dead = [u for u in grid["units"] if all(r["fails"] == "F1" for r in rows if r["units"] == u)]
+    seen = {r["units"] for r in rows}   # every reading, or those of a --limit run's slice
+    dead = [u for u in grid["units"] if u in seen and all(r["fails"] == "F1" for r in rows if r["units"] == u)]
     if dead:
         out += [f"F1 fails at every configuration of the readings {', '.join(dead)} (every estimator).", ""]
     out += ["| gain reading | estimator | configurations | pass F1 | and F4's dead-band bound | and F2 | and F3 | "
             "admissible (and F4 on every draw) |", "|---|---|---|---|---|---|---|---|"]
     for u in grid["units"]:
-        if u in dead:
+        if u in dead or u not in seen:
             continue
         for e in grid["estimator"]:
             rs = [r for r in rows if r["units"] == u and r["estimator"] == e]
+            if not rs:
+                continue
             passed = [sum(_stage(r) > i for r in rs) for i in range(len(STAGES))]
             out.append(f"| {u} | {e} | {len(rs)} | " + " | ".join(str(p) for p in passed) + " |")
     out.append("")

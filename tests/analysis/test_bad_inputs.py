@@ -224,6 +224,10 @@ cli-stability-damping                  stability --damping -1            "dampin
 cli-stability-cutoff                   stability --estimator alpha-beta --velocity-cutoff 0   "--velocity-cutoff = 0.0"
 cli-calibrate-workers-zero             calibrate --workers 0             "--workers = 0"
 cli-calibrate-params-bad               calibrate --params (bad)          "must be a number"
+cli-calibrate-limit-zero               calibrate --limit 0               "--limit = 0"
+cli-calibrate-limit-without-out        calibrate --limit 10 (no --out)   "give --out"
+cli-calibrate-offset-beyond            calibrate --offset 71280          "--offset = 71280 must be below"
+cli-calibrate-scheduler-scheme         calibrate --scheduler nope://h:1  "--scheduler = 'nope://h:1' is not"
 cli-stability-params-bad               stability --params (bad)          "must be a number"
 cli-report-params-bad                  report --params (bad)             "must be a number"
 cli-export-out-missing                 export-c (no --out)               "required: --out"
@@ -658,6 +662,12 @@ CLI = {
                              "--velocity-cutoff = 0.0 must be finite and > 0 Hz"),
     "cli-calibrate-workers-zero": (["calibrate", "--workers", "0", "--out", "@out"], "--workers = 0 must be an integer >= 1"),
     "cli-calibrate-params-bad": (["calibrate", "--params", BAD_FILE, "--out", "@out"], "mass must be a number"),
+    "cli-calibrate-limit-zero": (["calibrate", "--limit", "0", "--out", "@out"], "--limit = 0 must be an integer >= 1"),
+    "cli-calibrate-limit-without-out": (["calibrate", "--limit", "10"], "--limit/--offset judge a slice of the grid: give --out"),
+    "cli-calibrate-offset-beyond": (["calibrate", "--offset", "71280", "--limit", "1", "--out", "@out"],
+                                    "--offset = 71280 must be below the grid's 71280 configurations"),
+    "cli-calibrate-scheduler-scheme": (["calibrate", "--scheduler", "nope://h:1", "--out", "@out"],
+                                       "--scheduler = 'nope://h:1' is not a scheduler address (unknown address scheme"),
     "cli-stability-params-bad": (["stability", "--params", BAD_FILE], "mass must be a number"),
     "cli-report-params-bad": (["report", "--params", BAD_FILE, "--out", "@out"], "mass must be a number"),
     "cli-report-params-missing": (["report", "--params", "/nonexistent/nope.toml", "--out", "@out"], "cannot read"),
