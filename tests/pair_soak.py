@@ -3,6 +3,8 @@ tests/problems.py: every registered pair planner on every problem.
 
     python -m tests.pair_soak --problems 500 --workers 2 --out pair_soak.json     (or: make soak-pair)
 
+``--scheduler``, ``--resume`` as in tests/soak.py (docs/cluster.md).
+
 Prints, per planner: problems tried, planned, refused (by error type, one message each) and
 violations (must be 0), the cross-planner t_f orderings and t_f against the t_f* lower bound.
 Exit status 1 when any violation was found.
@@ -10,7 +12,6 @@ Exit status 1 when any violation was found.
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 import time
 from pathlib import Path
@@ -21,7 +22,8 @@ if __package__ in (None, ""):  # run as a file: make the project importable
 from tsa_topp.analysis import registry
 from tests.pair_contract import PAIR_ORDERINGS, pair_time_bound, run_pair_planner
 from tests.problems import random_pair_problems
-from tests.soak import run_jobs, run_problem, summarize
+from tsa_topp.analysis.sweep import scheduler_from
+from tests.soak import add_executor_arguments, run_problem, soak_records, summarize
 
 
 def _one(args) -> dict:
@@ -35,18 +37,18 @@ def main(argv=None) -> int:
     ap.add_argument("--seed", type=int, default=2026)
     ap.add_argument("--planners", nargs="+", default=registry.pair_planner_names(),
                     choices=registry.pair_planner_names())
-    ap.add_argument("--workers", type=int, default=2, help="processes (default 2)")
-    ap.add_argument("--out", metavar="FILE.json", help="write every record")
+    add_executor_arguments(ap)
     args = ap.parse_args(argv)
     problems = random_pair_problems(args.problems, args.seed)
     jobs = [(i, p, args.planners) for i, p in enumerate(problems)]
     t0 = time.perf_counter()
-    records = run_jobs(_one, jobs, args.workers, chunksize=2, every=50)
-    if args.out:
-        Path(args.out).write_text(json.dumps(records, indent=1))
+    records = soak_records(_one, jobs, args, {"soak": "pair", "seed": args.seed, "planners": args.planners},
+                           label="pair soak")
+    if records is None:
+        return 1
     text, violations = summarize(records, args.planners, PAIR_ORDERINGS, unit="rad")
-    print(f"pair soak: {args.problems} problems, seed {args.seed}, {time.perf_counter() - t0:.0f} s wall, "
-          f"{args.workers} worker(s)\n{text}")
+    where = scheduler_from(args.scheduler) or f"{args.workers} worker(s)"
+    print(f"pair soak: {args.problems} problems, seed {args.seed}, {time.perf_counter() - t0:.0f} s wall, {where}\n{text}")
     return 1 if violations else 0
 
 

@@ -2,8 +2,12 @@
 tests/problems.py: every registered planner on every problem.
 
     python -m tests.soak --problems 2000 --workers 2 --out soak.json     (or: make soak)
+    python -m tests.soak --problems 2000 --scheduler tcp://HOST:8786 --out soak.json --resume
 
-Prints, per planner: problems tried, planned, refused (by error type, with one message each) and
+``--scheduler`` (or ``TSA_TOPP_SCHEDULER``) runs the problems on a Dask cluster whose workers have
+the repository on PYTHONPATH (docs/cluster.md); with ``--out`` every finished problem is journaled
+in ``OUT.tasks.jsonl`` and ``--resume`` goes on from there. The records are the same on every
+executor (``plan_time``, a wall-clock measurement, aside). Prints, per planner: problems tried, planned, refused (by error type, with one message each) and
 violations (must be 0), then the cross-planner t_f ordering over the problems every planner
 planned. Exit status 1 when any violation was found.
 """
@@ -12,7 +16,6 @@ from __future__ import annotations
 import argparse
 import collections
 import json
-import multiprocessing as mp
 import sys
 import time
 from pathlib import Path
@@ -23,9 +26,14 @@ if __package__ in (None, ""):  # run as a file: make the project importable
 import numpy as np
 
 from tsa_topp.analysis import registry
+from tsa_topp.analysis.sweep import ProgressPrinter, journal_for, run_tasks, scheduler_from
 from tests.contract import ORDERINGS, run_planner, time_bound
 from tests.problems import random_problems
 from tsa_topp import TSAToppError
+from tsa_topp.errors import IncompleteSweepError
+
+#: The modules of the repository the soaks' tasks run (their code enters the sweep's code version)
+SOAK_MODULES = ("tests.soak", "tests.contract", "tests.problems", "tests.pair_soak", "tests.pair_contract")
 
 def run_problem(index: int, problem, planners, bound_of=time_bound, runner=run_planner) -> dict:
     """The record of one problem: its transition error, or the t_f* bound and every planner's outcome.
@@ -52,23 +60,48 @@ def run_problem(index: int, problem, planners, bound_of=time_bound, runner=run_p
     return rec
 
 
-def _one(args) -> dict:
-    return run_problem(*args)
+def run_problem_job(job: tuple) -> dict:
+    """:func:`run_problem` of one job ``(index, problem, planners)``: a task of the soak's sweep."""
+    return run_problem(*job)
 
 
-def run_jobs(worker, jobs: list, workers: int, chunksize: int = 4, every: int = 100) -> list[dict]:
-    """``worker(job)`` for every job, on ``workers`` spawned processes; the records by index."""
-    t0 = time.perf_counter()
-    if workers > 1:
-        with mp.get_context("spawn").Pool(workers) as pool:
-            records = []
-            for k, rec in enumerate(pool.imap_unordered(worker, jobs, chunksize=chunksize), 1):
-                records.append(rec)
-                if k % every == 0:
-                    print(f"  {k}/{len(jobs)} problems, {time.perf_counter() - t0:.0f} s", file=sys.stderr)
-    else:
-        records = [worker(j) for j in jobs]
-    return sorted(records, key=lambda r: r["index"])
+def run_jobs(worker, jobs: list, workers: int, *, scheduler: str | None = None, out: str | None = None,
+             resume: bool = False, header: dict | None = None, label: str = "soak") -> list[dict]:
+    """``worker(job)`` for every job (:func:`tsa_topp.analysis.sweep.run_tasks`: ``workers`` spawned
+    processes, or the Dask ``scheduler``), journaled beside ``out`` when given; the records in job
+    order. A job that raises is named with its inputs and the others go on
+    (:class:`~tsa_topp.errors.IncompleteSweepError` at the end)."""
+    return run_tasks(worker, jobs, workers=workers, scheduler=scheduler_from(scheduler),
+                     journal=journal_for(out) if out else None, resume=resume, header=header,
+                     progress=ProgressPrinter(label), label=label, context="spawn", modules=SOAK_MODULES)
+
+
+def add_executor_arguments(ap: argparse.ArgumentParser) -> None:
+    """``--workers``, ``--scheduler``, ``--resume`` and ``--out`` of both soaks."""
+    ap.add_argument("--workers", type=int, default=2, help="local processes (default 2; ignored with --scheduler)")
+    ap.add_argument("--scheduler", metavar="tcp://HOST:PORT",
+                    help="run on this Dask scheduler's workers (default $TSA_TOPP_SCHEDULER, else local processes)")
+    ap.add_argument("--out", metavar="FILE.json", help="write every record (the journal: FILE.json.tasks.jsonl)")
+    ap.add_argument("--resume", action="store_true", help="with --out: skip the problems already in its journal")
+
+
+def soak_records(worker, jobs: list, args: argparse.Namespace, header: dict, label: str = "soak") -> list[dict] | None:
+    """The records of every job (:func:`run_jobs` with the executor arguments), written to ``--out``
+    (first: they outlive an interrupted print) and the journal removed; None, after naming every
+    problem that raised, when some did (their journal stays for ``--resume``)."""
+    if args.resume and not args.out:
+        raise SystemExit(f"{label}: --resume needs --out (the journal is OUT.tasks.jsonl)")
+    try:
+        records = run_jobs(worker, jobs, args.workers, scheduler=args.scheduler, out=args.out, resume=args.resume,
+                           header=header, label=label)
+    except IncompleteSweepError as exc:
+        for f in exc.failures:
+            print(f"  FAILED {f.line()}", file=sys.stderr)
+        return None
+    if args.out:
+        Path(args.out).write_text(json.dumps(records, indent=1))
+        journal_for(args.out).unlink(missing_ok=True)
+    return records
 
 
 def summarize(records: list[dict], planners: list[str], orderings=ORDERINGS, unit: str = "mm") -> tuple[str, int]:
@@ -120,8 +153,7 @@ def main(argv=None) -> int:
     ap.add_argument("--problems", type=int, default=2000, help="problems generated (default 2000)")
     ap.add_argument("--seed", type=int, default=2026)
     ap.add_argument("--planners", nargs="+", default=registry.planner_names(), choices=registry.planner_names())
-    ap.add_argument("--workers", type=int, default=2, help="processes (default 2)")
-    ap.add_argument("--out", metavar="FILE.json", help="write every record")
+    add_executor_arguments(ap)
     ap.add_argument("--summarize", metavar="FILE.json", help="only print the summary of a run written by --out")
     args = ap.parse_args(argv)
     if args.summarize:
@@ -133,12 +165,12 @@ def main(argv=None) -> int:
     problems = random_problems(args.problems, args.seed)
     jobs = [(i, p, args.planners) for i, p in enumerate(problems)]
     t0 = time.perf_counter()
-    records = run_jobs(_one, jobs, args.workers)
-    if args.out:  # first: the records outlive an interrupted print
-        Path(args.out).write_text(json.dumps(records, indent=1))
+    records = soak_records(run_problem_job, jobs, args, {"soak": "single", "seed": args.seed, "planners": args.planners})
+    if records is None:
+        return 1
     text, violations = summarize(records, args.planners)
-    print(f"soak: {args.problems} problems, seed {args.seed}, {time.perf_counter() - t0:.0f} s wall, "
-          f"{args.workers} worker(s)\n{text}")
+    where = scheduler_from(args.scheduler) or f"{args.workers} worker(s)"
+    print(f"soak: {args.problems} problems, seed {args.seed}, {time.perf_counter() - t0:.0f} s wall, {where}\n{text}")
     return 1 if violations else 0
 
 
