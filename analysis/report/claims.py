@@ -21,6 +21,7 @@ into min / median / max with their sizes.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import statistics
 from dataclasses import asdict
 from typing import Any, Callable, Iterable, Sequence
@@ -124,16 +125,19 @@ def _plant_job(plant: TSAParams) -> dict[str, Any]:
     return rec
 
 
-def _map(func: Callable, items: list, workers: int, state: dict[str, Any]) -> list:
-    """``func`` over ``items`` in ``workers`` forked processes that share ``state`` (the plans)."""
+def _with_job(func: Callable, item: Any, state: dict[str, Any]) -> Any:
     _JOB.clear()
     _JOB.update(state)
-    if workers <= 1 or len(items) <= 1:
-        return [func(x) for x in items]
-    import multiprocessing as mp
+    return func(item)
 
-    with mp.get_context("fork").Pool(workers) as pool:
-        return pool.map(func, items)
+
+def _map(func: Callable, items: list, workers: int, state: dict[str, Any]) -> list:
+    """``func`` over ``items`` sharing ``state`` (the plans), by :func:`~tsa_topp.analysis.sweep.run_tasks`:
+    ``workers`` forked processes, or the Dask scheduler of ``TSA_TOPP_SCHEDULER`` when it is set."""
+    from ..sweep import run_tasks, scheduler_from
+
+    return run_tasks(functools.partial(_with_job, func), items, shared=state, workers=max(1, workers),
+                     scheduler=scheduler_from(None), label="report")
 
 
 def model_error(plans: dict[str, list[Trajectory | None]], reference: str, longest: int, n: int,
