@@ -13,12 +13,6 @@ idle timeout and the workers with a death timeout, so none outlives the run).
 from __future__ import annotations
 
 import json
-import os
-import shutil
-import signal
-import subprocess
-import sys
-import time
 from pathlib import Path
 
 import pytest
@@ -30,84 +24,21 @@ from tsa_topp.analysis.testbed import calibration
 
 from .cli.test_calibrate import comparable
 
-distributed = pytest.importorskip("distributed")
+pytest.importorskip("distributed")
+from tests.loopback import LoopbackCluster  # noqa: E402
 
-ROOT = Path(__file__).resolve().parents[2]
 pytestmark = [pytest.mark.slow, pytest.mark.xdist_group("cluster")]
 
 #: configurations 13,259 and 13,260, two tasks: the dead-band bound refuses one, the other is admissible
 CALIBRATION_SLICE = ["--offset", "13259", "--limit", "2", "--no-progress"]
 #: the soak's fast planners (a problem is a task of ~0.1-0.5 s)
 SOAK = ["--problems", "10", "--seed", "7", "--planners", "phase-plane", "ruckig", "toppra"]
-LIFETIME_S = 300   # nothing started here lives longer
-
-
-class Cluster:
-    """A scheduler and its workers, each ``dask ...`` process in its own process group."""
-
-    def __init__(self, where: Path):
-        self.where = where
-        self.env = {**os.environ, "PYTHONPATH": str(ROOT)}   # the soak's tasks are the repository's
-        self.env.pop(SCHEDULER_ENV, None)
-        self.procs: list[subprocess.Popen] = []
-        info = where / "scheduler.json"
-        self._start(["scheduler", "--host", "127.0.0.1", "--port", "0", "--no-dashboard", "--scheduler-file",
-                     str(info), "--idle-timeout", f"{LIFETIME_S}s"], "scheduler")
-        deadline = time.monotonic() + 60
-        while not (info.exists() and info.read_text().strip()) and time.monotonic() < deadline:
-            time.sleep(0.1)
-        self.address = json.loads(info.read_text())["address"]
-        self.client = distributed.Client(self.address, timeout=60, set_as_default=False)
-
-    def _start(self, argv: list[str], name: str) -> subprocess.Popen:
-        bound = ["timeout", "-s", "KILL", str(LIFETIME_S)] if shutil.which("timeout") else []
-        log = open(self.where / f"{name}-{len(self.procs)}.log", "w")
-        proc = subprocess.Popen(bound + [sys.executable, "-m", "dask", *argv], cwd=self.where, env=self.env,
-                                stdout=log, stderr=subprocess.STDOUT, start_new_session=True)
-        log.close()
-        self.procs.append(proc)
-        return proc
-
-    def start_worker(self) -> subprocess.Popen:
-        n = len(self.procs)
-        return self._start(["worker", self.address, "--nthreads", "1", "--nworkers", "1", "--no-dashboard",
-                            "--name", f"w{n}", "--death-timeout", "60", "--local-directory",
-                            str(self.where / f"w{n}")], f"worker-{n}")
-
-    def workers(self) -> int:
-        return len(self.client.scheduler_info()["workers"])
-
-    def wait_for(self, n: int) -> None:
-        self.client.wait_for_workers(n, timeout=120)
-
-    def kill_worker(self, address: str) -> None:
-        """SIGKILL the ``dask worker`` process group (nanny and worker) that runs ``address``."""
-        pid = self.client.run(os.getpid, workers=[address])[address]
-        os.killpg(os.getpgid(pid), signal.SIGKILL)
-
-    def stop(self) -> None:
-        self.client.close()
-        for p in reversed(self.procs):
-            if p.poll() is None:
-                os.killpg(p.pid, signal.SIGTERM)
-        for p in self.procs:
-            try:
-                p.wait(10)
-            except subprocess.TimeoutExpired:
-                os.killpg(p.pid, signal.SIGKILL)
-                p.wait(10)
 
 
 @pytest.fixture(scope="module")
 def cluster(tmp_path_factory):
-    c = Cluster(tmp_path_factory.mktemp("dask"))
-    try:
-        c.start_worker()
-        c.start_worker()
-        c.wait_for(2)
+    with LoopbackCluster(tmp_path_factory.mktemp("dask"), workers=2, lifetime_s=300) as c:
         yield c
-    finally:
-        c.stop()
 
 
 def test_calibrate_on_the_cluster_writes_the_local_result(cluster, tmp_path, capsys):
