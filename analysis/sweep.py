@@ -453,18 +453,24 @@ def _run_dask(payloads: dict[int, bytes], shared: Any, client: Any, label: str) 
     from distributed import as_completed
 
     with client:
-        extra = () if shared is _NONE else (client.scatter(shared, broadcast=True, hash=False),)
+        extra = {} if shared is _NONE else {"shared": client.scatter(shared, broadcast=True, hash=False)}
         run = uuid.uuid4().hex[:8]
-        futures = {client.submit(_execute, p, *extra, key=f"{label}-{run}-{i}", pure=False): i
-                   for i, p in payloads.items()}
-        for fut in as_completed(list(futures), loop=client.loop):
-            i = futures.pop(fut)
-            try:
-                outcome = fut.result()
-            except Exception as exc:   # KilledWorker (it killed its workers) or a lost dependency
-                outcome = ("error", f"{type(exc).__name__}: {exc}", "")
+        index = list(payloads)
+        # one graph for every task (client.map), results streamed back as they finish
+        futures = client.map(_execute, list(payloads.values()), key=[f"{label}-{run}-{i}" for i in index],
+                             pure=False, **extra)
+        where = {f.key: i for f, i in zip(futures, index)}
+        done = as_completed(futures, loop=client.loop, with_results=True, raise_errors=False)
+        del futures   # as_completed holds them; each is released once its result is read
+        for fut, result in done:
+            i = where.pop(fut.key)
+            if fut.status == "error":   # KilledWorker (it killed its workers) or a lost dependency
+                exc = result[1]
+                result = ("error", f"{type(exc).__name__}: {exc}", "")
+            elif fut.status == "cancelled" or not isinstance(result, tuple):
+                result = ("error", f"cancelled: {result}", "")
             fut.release()
-            yield i, outcome
+            yield i, result
 
 
 def _dask_workers(client: Any) -> int:
