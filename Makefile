@@ -27,7 +27,9 @@ test: $(VENV)/.installed-test
 bench: $(VENV)/.installed-test
 	$(BIN)/python benchmarks/run_all.py
 
-# the long run of the planner contract: 2,000 random problems per planner (~30 min on 2 cores)
+# the long run of the planner contract: 2,000 random problems per planner (~30 min on 2 cores);
+# TSA_TOPP_SCHEDULER=tcp://HOST:PORT runs it (and soak-pair) on a Dask cluster; after a crash,
+# `python -m tests.soak ... --out soak.json --resume` goes on from its journal (docs/cluster.md)
 soak: $(VENV)/.installed-test
 	$(BIN)/python -m tests.soak --problems 2000 --workers $(JOBS) --out soak.json
 
