@@ -396,17 +396,17 @@ def _run_pool(payloads: dict[int, bytes], shared: Any, workers: int, context: st
     from concurrent.futures import ProcessPoolExecutor, as_completed
     from concurrent.futures.process import BrokenProcessPool
 
-    with ProcessPoolExecutor(workers, mp_context=mp.get_context(context), initializer=_init_local,
-                             initargs=(shared is not _NONE, None if shared is _NONE else shared)) as pool:
+    pool = ProcessPoolExecutor(workers, mp_context=mp.get_context(context), initializer=_init_local,
+                               initargs=(shared is not _NONE, None if shared is _NONE else shared))
+    try:
         futures = {pool.submit(_execute_local, p): i for i, p in payloads.items()}
-        try:
-            for fut in as_completed(futures):
-                yield futures[fut], fut.result()
-        except BrokenProcessPool as exc:
-            for fut in futures:
-                fut.cancel()
-            raise IncompleteSweepError(f"a local worker process died ({exc}); every finished task is in the "
-                                       "journal: run again with resume to go on", [], []) from None
+        for fut in as_completed(futures):
+            yield futures[fut], fut.result()
+    except BrokenProcessPool as exc:
+        raise IncompleteSweepError(f"a local worker process died ({exc}); the finished tasks are in the journal, "
+                                   "if one is kept: run again with resume to go on", [], []) from None
+    finally:   # stopped early too (an interrupt): the tasks not started are dropped, not waited for
+        pool.shutdown(wait=True, cancel_futures=True)
 
 
 def check_scheduler(address: str) -> str:

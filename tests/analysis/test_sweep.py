@@ -122,6 +122,30 @@ def test_a_killed_sweep_resumes_to_the_same_result(tmp_path):
     assert resumed == whole
 
 
+def marked(task: tuple) -> int:
+    """A task that leaves a file behind, whichever process runs it."""
+    where, index = task
+    time.sleep(0.1)
+    (Path(where) / str(index)).touch()
+    return index
+
+
+class _Stop(Exception):
+    pass
+
+
+def test_an_interrupted_sweep_drops_the_tasks_not_started(tmp_path):
+    def stop(p: Progress) -> None:
+        raise _Stop   # as a Ctrl-C in the caller would
+
+    with pytest.raises(_Stop):
+        run_tasks(marked, [(str(tmp_path), i) for i in range(40)], workers=2, progress=stop,
+                  journal=tmp_path / "j.jsonl")
+    ran = len([f for f in tmp_path.iterdir() if f.name.isdigit()])
+    assert 1 <= ran < 40   # the two in flight and those queued in the pool's call queue, not all 40
+    assert len(sweep.read_journal(tmp_path / "j.jsonl")[1]) == 1
+
+
 def test_a_record_cut_short_by_a_kill_runs_again(tmp_path):
     path = tmp_path / "j.jsonl"
     run_tasks(toy, _tasks(3), shared=SHARED, journal=path, label="toy")
