@@ -372,13 +372,36 @@ def _execute(payload: bytes, shared: Any = _NONE) -> tuple:
 _SHARED: Any = _NONE   # a local worker process's copy of the shared state
 
 
+def _one_blas_thread() -> None:
+    """One BLAS thread in this worker process (threadpoolctl, where installed): N workers on N cores,
+    not N × N threads (the Dask nanny does the same with OPENBLAS_NUM_THREADS=1)."""
+    global _LIMITED
+    if _LIMITED:
+        return
+    _LIMITED = True
+    try:
+        from threadpoolctl import threadpool_limits
+    except ImportError:
+        return
+    threadpool_limits(1)
+
+
+_LIMITED = False
+
+
 def _init_local(has_shared: bool, shared: Any) -> None:
     global _SHARED
     _SHARED = shared if has_shared else _NONE   # the sentinel itself does not survive pickling (spawn)
+    _one_blas_thread()
 
 
 def _execute_local(payload: bytes) -> tuple:
     return _execute(payload, _SHARED)
+
+
+def _execute_remote(payload: bytes, shared: Any = _NONE) -> tuple:
+    _one_blas_thread()
+    return _execute(payload, shared)
 
 
 def _worker_code(modules: tuple[str, ...]) -> str:
@@ -457,7 +480,7 @@ def _run_dask(payloads: dict[int, bytes], shared: Any, client: Any, label: str) 
         run = uuid.uuid4().hex[:8]
         index = list(payloads)
         # one graph for every task (client.map), results streamed back as they finish
-        futures = client.map(_execute, list(payloads.values()), key=[f"{label}-{run}-{i}" for i in index],
+        futures = client.map(_execute_remote, list(payloads.values()), key=[f"{label}-{run}-{i}" for i in index],
                              pure=False, **extra)
         where = {f.key: i for f, i in zip(futures, index)}
         done = as_completed(futures, loop=client.loop, with_results=True, raise_errors=False)
@@ -523,7 +546,8 @@ def run_tasks(fn: Callable, tasks: Sequence[Any], *, shared: Any = _NONE, worker
     describe : callable, optional — a task's inputs as they enter its key (default the task itself)
     progress : callable, optional — called with a :class:`Progress` after every task
     label : str — the sweep's name (journal, Dask task keys, progress lines)
-    context : str — the start method of local processes ("fork", or "spawn" for a fresh interpreter)
+    context : str — the start method of local processes ("fork", or "spawn" for a fresh interpreter);
+        each local process and Dask worker runs its BLAS on one thread (threadpoolctl)
     connect_timeout : float — seconds to wait for the scheduler and its first worker [s]
     modules : sequence of str — more modules whose code the tasks run, for :func:`code_version`
 
