@@ -11,8 +11,9 @@ from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
 SCRIPTS = ("bench_references.py", "bench_toppra.py", "bench_ocp.py", "bench_ruckig.py", "bench_sim.py", "bench_pair.py", "bench_online.py",
-           "bench_export_c.py")
-QUICK_OK = {"bench_references.py", "bench_toppra.py", "bench_ocp.py", "bench_ruckig.py", "bench_pair.py", "bench_online.py", "bench_export_c.py"}
+           "bench_export_c.py", "bench_sweep.py")
+QUICK_OK = {"bench_references.py", "bench_toppra.py", "bench_ocp.py", "bench_ruckig.py", "bench_pair.py", "bench_online.py", "bench_export_c.py",
+            "bench_sweep.py"}
 
 
 def main(argv: list[str]) -> int:
