@@ -100,19 +100,30 @@ def _dumps(obj: Any) -> str:
     return json.dumps(obj, separators=(",", ":"), ensure_ascii=False, allow_nan=True, default=_encode)
 
 
+#: The distributions whose versions enter :func:`code_version` (their arithmetic is the tasks')
+_NUMERICS = ("numpy", "scipy", "casadi", "ruckig", "numba", "llvmlite", "control", "toppra")
+
+
 @functools.lru_cache(maxsize=None)
 def code_version(modules: tuple[str, ...] = ()) -> str:
     """The version of the code a sweep runs: ``tsa-topp <version>+<hash>``, the hash (12 hex digits)
-    of every ``.py`` file of the installed ``tsa_topp`` packages (core, baselines, analysis) and of
-    ``modules`` (more importable modules whose code the tasks run, e.g. ``("tests.soak",)``).
+    of every ``.py`` file of the installed ``tsa_topp`` packages (core, baselines, analysis), of
+    ``modules`` (more importable modules whose code the tasks run, e.g. ``("tests.soak",)``) and of
+    the installed versions of the numerical packages the tasks compute with (:data:`_NUMERICS`).
 
     Any change to that code changes the version: a journal written by other code is not resumed, and
     a Dask worker that runs other code is refused."""
     import importlib
+    from importlib import metadata
 
     import tsa_topp
 
     h = hashlib.sha256()
+    for name in _NUMERICS:
+        try:
+            h.update(f"{name} {metadata.version(name)}\n".encode())
+        except metadata.PackageNotFoundError:
+            h.update(f"{name} -\n".encode())
     roots = []
     for name in ("tsa_topp", "tsa_topp.baselines", "tsa_topp.analysis"):
         roots += [Path(p) for p in importlib.import_module(name).__path__]
