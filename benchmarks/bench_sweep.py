@@ -3,12 +3,13 @@
 Run from the repository root (it starts ``dask scheduler`` / ``dask worker`` processes on 127.0.0.1
 and stops them)::
 
-    .venv/bin/python benchmarks/bench_sweep.py [--offset 8100] [--limit 300] [--noop 1000] [--json] [--quick]
+    .venv/bin/python benchmarks/bench_sweep.py [--offset 13155] [--limit 300] [--noop 1000] [--repeats 1] [--json] [--quick]
 
 One run of each (``--repeats N``: the median of N), side by side in this process, on the same slice of the grid
-(``tsa-topp calibrate --offset --limit``; by default configurations 8,100 … 8,399, the 20
-combinations of the consistent gain reading with the raw difference from ζ_s = 0.2 on, 12 of them
-simulating F2 over 16 draws): in this process (1 worker), 2 local processes, a Dask cluster of 1
+(``tsa-topp calibrate --offset --limit``; by default configurations 13,155 … 13,454: 20 tasks of
+the consistent gain reading with the Kalman filter α = 0.01, ζ_s = 0.25 … 0.4, of which 8 judge
+admissible configurations — every planner's F4 runs over 16 draws, 3–4 s a task — and the others
+fail the dead-band bound or F2 in under 0.2 s): in this process (1 worker), 2 local processes, a Dask cluster of 1
 worker and of 2 workers. The sequence's plans are made once before (their time is printed apart:
 every executor needs them and none parallelizes them); this process and every Dask worker are warmed
 first (:func:`warm`: imports, the Kalman design, the compiled loop read from its cache; printed
@@ -125,17 +126,17 @@ def _kill_and_resume(offset: int, limit: int, where: Path) -> dict:
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--offset", type=int, default=8100, help="first configuration of the slice (default 8100)")
+    ap.add_argument("--offset", type=int, default=13155, help="first configuration of the slice (default 13155)")
     ap.add_argument("--limit", type=int, default=300, help="configurations of the slice (default 300)")
     ap.add_argument("--noop", type=int, default=1000, help="no-op tasks for the overhead per task (default 1000)")
-    ap.add_argument("--quick", action="store_true", help="a smaller slice (60 configurations) and 300 no-op tasks")
+    ap.add_argument("--quick", action="store_true", help="a smaller slice (30 configurations) and 300 no-op tasks")
     ap.add_argument("--repeats", type=int, default=1,
                     help="runs of each executor, the median reported (default 1: one run each, side by side)")
     ap.add_argument("--no-kill", action="store_true", help="skip the kill-and-resume run")
     ap.add_argument("--json", action="store_true")
     args = ap.parse_args(argv)
     if args.quick:
-        args.limit, args.noop = 60, 300
+        args.limit, args.noop = 30, 300
     from threadpoolctl import threadpool_limits
 
     threadpool_limits(1)   # 1 worker is 1 core here too, as in every worker process (tsa_topp.analysis.sweep)
