@@ -26,7 +26,7 @@ from .. import registry
 from . import pair as pair_cli
 from . import spring_return as spring_cli
 from .exit_codes import ExitCode, exit_code_of, table
-from .output import add_info, limit_flag, verdict, write_export
+from .output import add_info, limit_flag, print_single_summary, verdict, write_export
 from . import testbed  # options only; the testbed itself is imported when a command runs
 from .calibrate import add_calibrate_arguments, run_calibrate
 from .export_c import add_export_arguments, run_export
@@ -262,16 +262,8 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     if args.json:
         print(json.dumps(rec, indent=2))
     else:
-        print(f"{rec['method']}: {rec['from_mm']:g} mm -> {rec['to_mm']:g} mm")
-        print(f"  t_f        = {traj.duration * 1e3:.3f} ms   (planned in {rec['plan_time_s'] * 1e3:.1f} ms)")
-        print(f"  feasible   = {report.feasible}")
-        m = report.margins
-        print(f"  max |tau|  = {m['torque']:.4f} of limit   max |theta_dot| = {m['speed']:.4f} of limit")
-        print(f"  min T      = {m['tension']:.4f} of T_min")
-        for p in report.problems:
-            print(f"  problem: {p}")
-        if args.export:
-            print(f"  wrote {rec['export_rows']} samples at 1 kHz to {args.export}")
+        print_single_summary(f"{rec['method']}: {rec['from_mm']:g} mm -> {rec['to_mm']:g} mm", traj, report, rec,
+                             args.export)
     return verdict(report)
 
 

@@ -11,7 +11,7 @@ from tsa_topp.params import LIMIT_RANGES
 
 from .exit_codes import ExitCode
 
-__all__ = ["add_info", "write_export", "verdict", "limit_flag"]
+__all__ = ["add_info", "write_export", "print_single_summary", "verdict", "limit_flag"]
 
 
 def add_info(rec: dict[str, Any], info: dict[str, Any]) -> dict[str, Any]:
@@ -53,3 +53,18 @@ def limit_flag(flag: str, value: float, field: str, unit: str, si: float) -> flo
         raise InvalidParameterError(f"{flag} = {value:g} {unit} is {'below' if low else 'beyond'} "
                                     f"{(lo if low else hi) / si:g} {unit}: {why}")
     return value * si
+
+
+def print_single_summary(header: str, traj, report, rec: dict[str, Any], export: str | None) -> None:
+    """The text summary of a single-TSA plan (the payload device and the spring-return joint alike):
+    ``header``, then t_f, the verdict, the margins, the problems and the export."""
+    m = report.margins
+    print(header)
+    print(f"  t_f        = {traj.duration * 1e3:.3f} ms   (planned in {rec['plan_time_s'] * 1e3:.1f} ms)")
+    print(f"  feasible   = {report.feasible}")
+    print(f"  max |tau|  = {m['torque']:.4f} of limit   max |theta_dot| = {m['speed']:.4f} of limit")
+    print(f"  min T      = {m['tension']:.4f} of T_min")
+    for p in report.problems:
+        print(f"  problem: {p}")
+    if export:
+        print(f"  wrote {rec['export_rows']} samples at 1 kHz to {export}")

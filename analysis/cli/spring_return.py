@@ -16,7 +16,7 @@ from tsa_topp import InvalidParameterError, verify
 from tsa_topp.devices import REFERENCE_MOVE_DEG, SpringReturnTransition
 
 from .. import registry
-from .output import verdict, write_export
+from .output import print_single_summary, verdict, write_export
 
 __all__ = ["spring_return_transition_from_args", "run_spring_return_plan", "DEVICE"]
 
@@ -64,15 +64,6 @@ def run_spring_return_plan(args: argparse.Namespace, options: dict[str, Any], li
     if args.json:
         print(json.dumps(rec, indent=2))
         return verdict(report)
-    m = report.margins
-    print(f"{rec['method']} (spring-return): {rec['from_deg']:g}° -> {rec['to_deg']:g}°  "
-          f"(string {rec['from_mm']:.4g} mm -> {rec['to_mm']:.4g} mm)")
-    print(f"  t_f        = {traj.duration * 1e3:.3f} ms   (planned in {rec['plan_time_s'] * 1e3:.1f} ms)")
-    print(f"  feasible   = {report.feasible}")
-    print(f"  max |tau|  = {m['torque']:.4f} of limit   max |theta_dot| = {m['speed']:.4f} of limit")
-    print(f"  min T      = {m['tension']:.4f} of T_min")
-    for p in report.problems:
-        print(f"  problem: {p}")
-    if args.export:
-        print(f"  wrote {rec['export_rows']} samples at 1 kHz to {args.export}")
+    print_single_summary(f"{rec['method']} (spring-return): {rec['from_deg']:g}° -> {rec['to_deg']:g}°  "
+                         f"(string {rec['from_mm']:.4g} mm -> {rec['to_mm']:.4g} mm)", traj, report, rec, args.export)
     return verdict(report)
