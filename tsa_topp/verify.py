@@ -21,7 +21,8 @@ from .errors import InvalidParameterError
 from .trajectory import Trajectory
 from .transition import POSITION_TOL, Transition
 
-__all__ = ["verify", "VerificationReport", "ConstraintCheck", "DEFAULT_TOL", "POSITION_TOL", "VELOCITY_TOL"]
+__all__ = ["verify", "VerificationReport", "ConstraintCheck", "DEFAULT_TOL", "POSITION_TOL", "VELOCITY_TOL",
+           "piece_reach"]
 
 DEFAULT_TOL = 1e-6
 #: Boundary tolerances: far below the 18 µm linear encoder and any firmware resolution (POSITION_TOL
@@ -109,6 +110,18 @@ class VerificationReport:
         return "\n".join(lines)
 
 
+def piece_reach(signed: np.ndarray, ratio: np.ndarray, upper: bool) -> float:
+    """The worst ratio a constraint can reach between samples, from samples laid out one piece per
+    row (shape (pieces, m ≥ 3)): per piece the sampled worst ± max|Δ²| / 8 of the *signed* quantity
+    over its limit (the δ²/8 curvature bound of docs/model.md §4; |τ| has a kink where τ crosses
+    zero, far from its worst), the worst of those over the pieces. One definition for every
+    device's verifier (:func:`verify`, :func:`tsa_topp.pair.verify_pair`)."""
+    miss = np.max(np.abs(signed[:, 2:] - 2.0 * signed[:, 1:-1] + signed[:, :-2]), axis=1) / 8.0
+    if upper:
+        return float(np.max(np.max(ratio, axis=1) + miss))
+    return float(np.min(np.min(ratio, axis=1) - miss))
+
+
 def verify(
     trajectory: Trajectory,
     transition: Transition | None = None,
@@ -154,14 +167,9 @@ def verify(
     for blk in trajectory.dense_blocks(min_samples):
         for con, upper, quantity, _ in judged:
             ratio = con.ratio(blk.state)
-            if ratio.ndim == 2 and ratio.shape[1] > 2:  # rows are pieces: second differences inside each
-                # of the signed quantity over the limit (|τ| has a kink where τ crosses zero, far from its worst)
-                q = getattr(blk.state, quantity) / con_limit[con.name]
-                miss = np.max(np.abs(q[:, 2:] - 2.0 * q[:, 1:-1] + q[:, :-2]), axis=1) / 8.0
-                if upper:
-                    reach[con.name] = max(reach[con.name], float(np.max(np.max(ratio, axis=1) + miss)))
-                else:
-                    reach[con.name] = min(reach[con.name], float(np.min(np.min(ratio, axis=1) - miss)))
+            if ratio.ndim == 2 and ratio.shape[1] > 2:  # rows are pieces
+                r_reach = piece_reach(getattr(blk.state, quantity) / con_limit[con.name], ratio, upper)
+                reach[con.name] = max(reach[con.name], r_reach) if upper else min(reach[con.name], r_reach)
             i = int(np.argmax(ratio)) if upper else int(np.argmin(ratio))
             r, best = float(ratio.flat[i]), worst.get(con.name)
             if best is None or (not np.isnan(best[0]) and (np.isnan(r) or (r > best[0] if upper else r < best[0]))):

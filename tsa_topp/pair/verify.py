@@ -18,7 +18,7 @@ import numpy as np
 
 from ..checks import require_instance, require_int
 from ..errors import InvalidParameterError
-from ..verify import DEFAULT_TOL, POSITION_TOL, VELOCITY_TOL, ConstraintCheck, VerificationReport
+from ..verify import DEFAULT_TOL, POSITION_TOL, VELOCITY_TOL, ConstraintCheck, VerificationReport, piece_reach
 from .trajectory import PairTrajectory
 from .transition import PairTransition
 
@@ -66,7 +66,9 @@ def verify_pair(trajectory: PairTrajectory, transition: PairTransition | None = 
     if tr is not trajectory.transition:  # judge the same motion under the other move's model
         trajectory = PairTrajectory(tr, trajectory.breaks, trajectory.q_coeffs, trajectory.tension_coeffs)
     smp = trajectory.dense(min_samples)
+    pieces = trajectory.breaks.size - 1     # dense() lays the samples out piece by piece, equally many each
     checks: dict[str, ConstraintCheck] = {}
+    reach: dict[str, float] = {}
     problems: list[str] = []
 
     def add(name, values, limit, upper: bool, X):
@@ -77,6 +79,9 @@ def verify_pair(trajectory: PairTrajectory, transition: PairTransition | None = 
         checks[name] = ConstraintCheck(name, float(values[i]), float(limit), r, viol, float(smp.t[i]), float(X[i]))
         if viol > tol:
             problems.append(f"{name} ratio {r:.9g} breaks its limit at t = {smp.t[i]:.6g} s")
+        rows = (pieces, values.size // pieces)
+        if rows[1] > 2:
+            reach[name] = piece_reach((values / limit).reshape(rows), ratio.reshape(rows), upper)
 
     for i, side in enumerate(tr.limits.sides, 1):
         X = getattr(smp, f"X_{i}")
@@ -121,4 +126,6 @@ def verify_pair(trajectory: PairTrajectory, transition: PairTransition | None = 
         jerk_peak=float(np.max(np.abs(smp.qddd))), accel_jump_max=jumps["qdd"], duration=tf,
         n_samples=int(smp.t.size), tol=tol, problems=tuple(problems),
         torque_jump_max=jumps["torque"], tension_jump_max=jumps["tension"],
+        sampling_error={k: max(0.0, abs(reach[k] - checks[k].ratio)) if np.isfinite(reach.get(k, np.nan)) else 0.0
+                        for k in checks},
     )

@@ -64,3 +64,19 @@ def test_wrong_goal_reversal_and_jumps_are_flagged(bang):
     assert not r.monotone and any("reverses" in p for p in r.problems)
     rb = verify_pair(bang)
     assert rb.accel_jump_max > 100.0 and rb.torque_jump_max > 30e-3  # bang-bang: torque ±τ_n jumps
+
+
+@pytest.mark.parametrize("min_samples", [60, 600])
+def test_the_sampling_error_estimate_covers_what_sparse_samples_miss(bang, min_samples):
+    # the pair's verifier estimates per piece, as the single device's does (tsa_topp.verify.piece_reach),
+    # how far the true worst ratio can lie beyond the sampled one; judged against a dense run
+    sparse, dense = verify_pair(bang, min_samples=min_samples), verify_pair(bang, min_samples=400_000)
+    assert set(sparse.sampling_error) == set(sparse.checks)
+    missed = 0
+    for name, c in sparse.checks.items():
+        upper = not name.startswith("tension_") or name.startswith("tension_max")
+        gap = (dense.checks[name].ratio - c.ratio) if upper else (c.ratio - dense.checks[name].ratio)
+        assert gap <= sparse.sampling_error[name] * (1 + 1e-9) + 1e-12, (name, gap, sparse.sampling_error[name])
+        missed += gap > 1e-9
+    assert missed > 0                                        # the sparse samples do miss something
+    assert max(dense.sampling_error.values()) < 0.1 * dense.tol   # dense sampling: far below the tolerance
