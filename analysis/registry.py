@@ -5,13 +5,19 @@ Every planner takes a :class:`~tsa_topp.Transition` plus keyword options and ret
 here and nowhere else. An entry names the options it accepts, so a caller gets a typed error for an
 option that does not apply instead of having it silently ignored.
 
-The antagonistic pair has its own table, :data:`PAIR_PLANNERS` (same entries: a pair planner takes
-a :class:`~tsa_topp.pair.PairTransition` and returns a :class:`~tsa_topp.pair.PairTrajectory`),
-looked up with :func:`get_pair_planner` and :func:`plan_pair`.
+One registry, keyed by (device, name) (:data:`REGISTRY`, :data:`DEVICES`): the single TSA lifting a
+payload (``"single"``), the antagonistic pair (``"pair"``: a pair planner takes a
+:class:`~tsa_topp.pair.PairTransition` and returns a :class:`~tsa_topp.pair.PairTrajectory`) and the
+spring-return joint (``"spring-return"``: the single device's planners on its move's
+``.transition``, :mod:`tsa_topp.devices.spring_return`). :func:`planner_names` and
+:func:`get_planner` take the device; a method of another device is refused naming the device it
+plans. :data:`PLANNERS` and :data:`PAIR_PLANNERS` are the single device's and the pair's entries
+(views of the one registry), :func:`plan` and :func:`plan_pair` plan on each.
 """
 from __future__ import annotations
 
 from dataclasses import dataclass
+from collections.abc import Mapping
 from typing import Any, Callable
 
 from tsa_topp.baselines.ruckig_planner import plan_ruckig
@@ -23,8 +29,12 @@ from tsa_topp.online import plan_online
 from tsa_topp.pair import PairTrajectory, PairTransition, plan_pair_phase_plane
 from tsa_topp.pair.ocp import plan_pair_ocp, plan_pair_ocp_jerk
 
-__all__ = ["PlannerSpec", "PLANNERS", "planner_names", "get_planner", "plan",
+__all__ = ["PlannerSpec", "REGISTRY", "DEVICES", "PLANNERS", "planner_names", "get_planner", "plan",
            "PAIR_PLANNERS", "pair_planner_names", "get_pair_planner", "plan_pair"]
+
+#: The devices a planner plans; the spring-return joint is planned by the single device's planners.
+DEVICES = ("single", "pair", "spring-return")
+_PLANNED_AS = {"single": "single", "pair": "pair", "spring-return": "single"}
 
 
 @dataclass(frozen=True)
@@ -47,8 +57,28 @@ class PlannerSpec:
     smooth: bool = False
 
 
+#: The single device's planners and the pair's (the tables :data:`REGISTRY` reads).
 PLANNERS: dict[str, PlannerSpec] = {}
 PAIR_PLANNERS: dict[str, PlannerSpec] = {}
+_TABLES = {"single": PLANNERS, "pair": PAIR_PLANNERS}
+
+
+class _Registry(Mapping):
+    """Every planner by (device, name), read from the tables (so a test's stand-in in a table is in it)."""
+
+    def __getitem__(self, key: tuple[str, str]) -> PlannerSpec:
+        device, name = key
+        return _TABLES[device][name]
+
+    def __iter__(self):
+        return ((d, n) for d, table in _TABLES.items() for n in table)
+
+    def __len__(self) -> int:
+        return sum(len(t) for t in _TABLES.values())
+
+
+#: Every planner by (device, name); the spring-return joint is planned by the "single" entries.
+REGISTRY: Mapping[tuple[str, str], PlannerSpec] = _Registry()
 
 
 def _register(spec: PlannerSpec, table: dict[str, PlannerSpec] = PLANNERS) -> None:
@@ -106,29 +136,41 @@ _register(PlannerSpec(
 ), PAIR_PLANNERS)
 
 
-def planner_names() -> list[str]:
-    return list(PLANNERS)
+def _device(device: str) -> str:
+    if device not in _PLANNED_AS:
+        raise InvalidParameterError(f"device {device!r} unknown; valid: {', '.join(DEVICES)}")
+    return _PLANNED_AS[device]
+
+
+def planner_names(device: str = "single") -> list[str]:
+    """The names of the planners of ``device`` (one of :data:`DEVICES`), in registry order."""
+    return list(_TABLES[_device(device)])
 
 
 def pair_planner_names() -> list[str]:
-    return list(PAIR_PLANNERS)
+    """The pair's planners: :func:`planner_names` ("pair")."""
+    return planner_names("pair")
 
 
-def _lookup(table: dict[str, PlannerSpec], name: str, what: str) -> PlannerSpec:
-    try:
-        return table[name]
-    except (KeyError, TypeError):
-        raise InvalidParameterError(f"unknown {what} {name!r}; valid: {', '.join(table)}") from None
-
-
-def get_planner(name: str) -> PlannerSpec:
-    """The planner called ``name``; raises InvalidParameterError listing the valid names."""
-    return _lookup(PLANNERS, name, "planner")
+def get_planner(name: str, device: str = "single") -> PlannerSpec:
+    """The planner called ``name`` of ``device``; an InvalidParameterError lists the valid names
+    and, for a method of another device, names the device it plans."""
+    d = _device(device)
+    spec = _TABLES[d].get(name) if isinstance(name, str) else None
+    if spec is not None:
+        return spec
+    valid = ", ".join(planner_names(device))
+    elsewhere = [dev for dev in DEVICES if _PLANNED_AS[dev] != d and name in _TABLES[_PLANNED_AS[dev]]]
+    if elsewhere:
+        raise InvalidParameterError(f"method {name!r} does not plan the {device} device (it plans: "
+                                    f"{', '.join(elsewhere)}); valid for {device}: {valid}")
+    what = "pair planner" if d == "pair" else "planner"
+    raise InvalidParameterError(f"unknown {what} {name!r}; valid: {valid}")
 
 
 def get_pair_planner(name: str) -> PlannerSpec:
-    """The pair planner called ``name``; raises InvalidParameterError listing the valid names."""
-    return _lookup(PAIR_PLANNERS, name, "pair planner")
+    """The pair planner called ``name``: :func:`get_planner` (name, "pair")."""
+    return get_planner(name, "pair")
 
 
 def _call(spec: PlannerSpec, transition: Any, options: dict[str, Any]):

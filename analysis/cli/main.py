@@ -56,8 +56,9 @@ def _add_problem_args(p: argparse.ArgumentParser, required: bool = True) -> None
                    "(--device pair: a pair file, [pair] and [tsa] or [tsa_1]/[tsa_2])")
     _add_limit_args(p)
     p.add_argument("--method", default="phase-plane",
-                   choices=list(dict.fromkeys(registry.planner_names() + registry.pair_planner_names())),
-                   help=f"planner (default phase-plane); --device pair: {', '.join(registry.pair_planner_names())}")
+                   choices=list(dict.fromkeys(n for d in registry.DEVICES for n in registry.planner_names(d))),
+                   help="planner (default phase-plane); " + "; ".join(
+                       f"--device {d}: {', '.join(registry.planner_names(d))}" for d in registry.DEVICES))
     p.add_argument("--gridpoints", type=int, metavar="K", help="path grid size (phase-plane, toppra)")
     p.add_argument("--intervals", type=int, metavar="N", help="shooting intervals (ocp, ocp-jerk)")
     p.add_argument("--time-budget", dest="time_budget", type=_percent, metavar="PCT",

@@ -257,7 +257,7 @@ cli-spring-outside-range               spring-return, --to-deg 200       "--to-d
 cli-spring-too-weak                    spring-return, -40° -> 10°        "holds only 4.015 N"  (exit 3)
 cli-spring-one-angle                   spring-return, only --from-deg    "both --from-deg and --to-deg"
 cli-spring-mm-flags                    spring-return, --from/--to        "do not apply to --device spring-return"
-cli-pair-method-single-only            --method ruckig                   "unknown pair planner"
+cli-pair-method-single-only            --method ruckig                   "method 'ruckig' does not plan the pair device"
 cli-pair-option-not-for-method         --jerk 100                        "do not apply"
 cli-pair-tension-max-negative          --tension-max -1                  "--tension-max = -1 N"
 cli-pair-tension-max-below-min         --tension-max 3                   "above min_tension"
@@ -269,7 +269,7 @@ cli-track-pair-out-of-range            track --device pair --to-deg 70   "--to-d
 cli-track-pair-gains-lqr               track --device pair --gains lqr   "single device's schedule"
 cli-track-pair-estimator               track --device pair --estimator difference   "pair's Kalman filter"
 cli-track-pair-hold-negative           track --device pair --hold -1     "--hold = -1.0"
-cli-track-pair-method-single-only      track --device pair --method ruckig   "unknown pair planner"
+cli-track-pair-method-single-only      track --device pair --method ruckig   "method 'ruckig' does not plan the pair device"
 =====================================  ================================  ==========================
 
 ``report --out`` unwritable is tested in tests/analysis/test_report.py (it needs a report run).
@@ -711,7 +711,7 @@ CLI = {
     "cli-pair-nan-deg": (PAIR + ["--from-deg", "nan"], "--from-deg = nan° must be a finite number"),
     "cli-pair-out-of-range": (PAIR + ["--to-deg", "70"], "--to-deg = 70° is outside the admissible joint range"),
     "cli-pair-cannot-hold": (PAIR + ["--torque", "10"], "holding torque_2 at the start (-0.7854 rad (-45°)) is 10.07 mN·m"),
-    "cli-pair-method-single-only": (PAIR + ["--method", "ruckig"], "unknown pair planner 'ruckig'"),
+    "cli-pair-method-single-only": (PAIR + ["--method", "ruckig"], "method 'ruckig' does not plan the pair device (it plans: single, spring-return)"),
     "cli-pair-option-not-for-method": (PAIR + ["--jerk", "100"], "option(s) max_jerk do not apply to method 'phase-plane'"),
     "cli-pair-tension-max-negative": (PAIR + ["--tension-max", "-1"], "--tension-max = -1 N must be finite and > 0"),
     "cli-pair-tension-max-below-min": (PAIR + ["--tension-max", "3"], "max_tension_1 = 3 N must be above min_tension = 5 N"),
@@ -723,7 +723,7 @@ CLI = {
     "cli-track-pair-gains-lqr": (TRACK_PAIR + ["--gains", "lqr"], "--gains lqr is the single device's schedule"),
     "cli-track-pair-estimator": (TRACK_PAIR + ["--estimator", "difference"], "runs the pair's Kalman filter"),
     "cli-track-pair-hold-negative": (TRACK_PAIR + ["--hold", "-1"], "--hold = -1.0 must be finite and >= 0 s"),
-    "cli-track-pair-method-single-only": (TRACK_PAIR + ["--method", "ruckig"], "unknown pair planner 'ruckig'"),
+    "cli-track-pair-method-single-only": (TRACK_PAIR + ["--method", "ruckig"], "method 'ruckig' does not plan the pair device (it plans: single, spring-return)"),
     "cli-spring-outside-range": (["plan", "--device", "spring-return", "--from-deg", "0", "--to-deg", "200"],
                                  "--to-deg = 200° is outside the joint's range"),
     "cli-spring-too-weak": (["plan", "--device", "spring-return", "--from-deg", "-40", "--to-deg", "10"],

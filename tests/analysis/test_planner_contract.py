@@ -21,7 +21,7 @@ from tsa_topp.baselines.toppra_planner import plan_toppra, toppra_profile
 from tsa_topp import (InfeasibleTransitionError, InvalidParameterError, Limits, PlannerError, Trajectory,
                       TSAToppError, TSAParams, Transition, plan_phase_plane, verify)
 from tsa_topp.ocp import plan_ocp, plan_ocp_jerk
-from tsa_topp.ocp.planner import get_planner
+from tsa_topp.ocp.planner import cached_ocp
 
 from ..contract import ORDERINGS, TimeBound, names_its_cause, run_planner, time_bound, upper_bound
 from ..problems import (REFERENCE_CASES, SOAK_FOUND, min_jerk_trajectory, problem_strategy, reference_cases,
@@ -138,10 +138,10 @@ def test_same_problem_twice_gives_the_same_plan_in_any_order(name):
 def test_ipopt_stopped_after_one_iteration_is_a_planner_error_and_leaves_the_solver_usable(plan):
     tr = reference_transition()
     before = plan(tr)
-    solver = get_planner(tr.params, tr.limits, 100, before.info["method"], "ipopt")
+    solver = cached_ocp(tr.params, tr.limits, 100, before.info["method"], "ipopt")
     with pytest.raises(PlannerError, match=r"status Maximum_Iterations_Exceeded after 1 iterations"):
         plan(tr, max_iter=1)
-    assert get_planner(tr.params, tr.limits, 100, before.info["method"], "ipopt") is solver  # the same object
+    assert cached_ocp(tr.params, tr.limits, 100, before.info["method"], "ipopt") is solver  # the same object
     _same(before.info["method"], before, plan(tr))
     # a warm start from the plan made before the fault is not spoiled by it either
     warm = plan(tr, warm_start=before)

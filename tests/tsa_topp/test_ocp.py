@@ -13,7 +13,7 @@ import pytest
 
 from tsa_topp import (InfeasibleTransitionError, InvalidParameterError, Transition, model, PlannerError,
                       phase_plane_profile, plan_phase_plane, verify)
-from tsa_topp.ocp import (DEFAULT_SMOOTHING, DEFAULT_TIME_BUDGET, get_planner, knee, pareto_sweep, plan_ocp,
+from tsa_topp.ocp import (DEFAULT_SMOOTHING, DEFAULT_TIME_BUDGET, cached_ocp, knee, pareto_sweep, plan_ocp,
                           plan_ocp_jerk)
 from tsa_topp.ocp.pareto import jerk_metrics
 
@@ -180,9 +180,9 @@ def test_fatrop_matches_ipopt_on_the_paper_variant(reference):
 
 def test_build_once():
     tr = reference_transition()
-    p1 = get_planner(tr.params, tr.limits, 100, "ocp", "ipopt")
+    p1 = cached_ocp(tr.params, tr.limits, 100, "ocp", "ipopt")
     plan_ocp(tr, intervals=100)
-    assert get_planner(tr.params, tr.limits, 100, "ocp", "ipopt") is p1
+    assert cached_ocp(tr.params, tr.limits, 100, "ocp", "ipopt") is p1
 
 
 @pytest.mark.parametrize("weight", [-1e-7, float("nan"), float("inf"), "1e-7"])

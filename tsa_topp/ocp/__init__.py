@@ -8,12 +8,12 @@
 from __future__ import annotations
 
 from .pareto import ParetoPoint, knee, pareto_sweep
-from .planner import (OCPPlanner, OCPSolution, get_planner, initial_guess, plan_ocp, plan_ocp_jerk,
+from .planner import (OCPPlanner, OCPSolution, cached_ocp, initial_guess, plan_ocp, plan_ocp_jerk,
                       reference_duration)
 from .problem import DEFAULT_SMOOTHING, DEFAULT_TIME_BUDGET, OCPProblem
 
 __all__ = [
-    "OCPPlanner", "OCPSolution", "OCPProblem", "get_planner", "initial_guess",
+    "OCPPlanner", "OCPSolution", "OCPProblem", "cached_ocp", "initial_guess",
     "plan_ocp", "plan_ocp_jerk", "reference_duration", "DEFAULT_SMOOTHING", "DEFAULT_TIME_BUDGET",
     "pareto_sweep", "ParetoPoint", "knee",
 ]

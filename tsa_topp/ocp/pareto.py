@@ -102,11 +102,11 @@ def pareto_sweep(transition: Transition, weights: Iterable[float] | None = None,
     ------
     InvalidParameterError — neither or both of ``weights`` and ``budgets``
     """
-    from .planner import get_planner  # planner imports this module's package
+    from .planner import cached_ocp  # planner imports this module's package
 
     if (weights is None) == (budgets is None):
         raise InvalidParameterError("pareto_sweep needs either weights or budgets")
-    planner = get_planner(transition.params, transition.limits, intervals, variant, solver)
+    planner = cached_ocp(transition.params, transition.limits, intervals, variant, solver)
     out: list[ParetoPoint] = []
     prev = None
     sweep = [(float(w), None) for w in weights] if weights is not None else [(None, float(b)) for b in budgets]

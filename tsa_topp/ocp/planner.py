@@ -1,7 +1,7 @@
 """Solve the built OCP for one transition: warm start, back-off loop, the returned Trajectory.
 
 :class:`OCPPlanner` holds one transcription (built once per params, limits, N, variant, solver)
-and re-solves it for any transition and weight; :func:`get_planner` caches planners, so
+and re-solves it for any transition and weight; :func:`cached_ocp` caches planners, so
 :func:`plan_ocp` and :func:`plan_ocp_jerk` pay the CasADi build once per configuration.
 
 The node constraints do not see the states between nodes. A constrained quantity g(t) that keeps
@@ -35,7 +35,7 @@ from ..checks import require_instance, require_int, require_positive
 from .problem import DEFAULT_SMOOTHING, DEFAULT_TIME_BUDGET, OCPProblem, check_budget, check_weight
 from .transcription import DEFAULT_MAX_ITER, Transcription, build
 
-__all__ = ["OCPPlanner", "OCPSolution", "get_planner", "plan_ocp", "plan_ocp_jerk", "initial_guess",
+__all__ = ["OCPPlanner", "OCPSolution", "cached_ocp", "plan_ocp", "plan_ocp_jerk", "initial_guess",
            "reference_duration", "solve_round"]
 
 _MAX_MARGIN_ROUNDS = 6
@@ -279,7 +279,7 @@ class OCPPlanner:
 
 
 @functools.lru_cache(maxsize=32)
-def get_planner(params: TSAParams, limits: Limits, intervals: int, variant: str, solver: str) -> OCPPlanner:
+def cached_ocp(params: TSAParams, limits: Limits, intervals: int, variant: str, solver: str) -> OCPPlanner:
     """The cached :class:`OCPPlanner` of a configuration (built on first request)."""
     return OCPPlanner(params, limits, intervals, variant, solver)
 
@@ -319,7 +319,7 @@ def plan_ocp(transition: Transition, intervals: int = 100, smoothing_weight: flo
     PlannerError — the solver did not converge (status and iteration count in the message)
     """
     require_instance("transition", transition, Transition)
-    planner = get_planner(transition.params, transition.limits, intervals, "ocp", solver)
+    planner = cached_ocp(transition.params, transition.limits, intervals, "ocp", solver)
     return planner.solve(transition, smoothing_weight, warm_start, max_iter=max_iter, time_budget=time_budget)
 
 
@@ -349,5 +349,5 @@ def plan_ocp_jerk(transition: Transition, intervals: int = 100, time_budget: flo
     InvalidParameterError, InfeasibleTransitionError, PlannerError — as in :func:`plan_ocp`
     """
     require_instance("transition", transition, Transition)
-    planner = get_planner(transition.params, transition.limits, intervals, "ocp-jerk", solver)
+    planner = cached_ocp(transition.params, transition.limits, intervals, "ocp-jerk", solver)
     return planner.solve(transition, smoothing_weight, warm_start, max_jerk, max_iter, time_budget)

@@ -2,7 +2,7 @@
 
 :class:`PairOCPPlanner` holds one transcription (built once per params, limits, N, variant,
 solver) and re-solves it for any move and weights; :func:`get_pair_planner` caches planners, as
-:func:`tsa_topp.ocp.get_planner` does. The initial guess is the pair's phase-plane bang-bang on a
+:func:`tsa_topp.ocp.cached_ocp` does. The initial guess is the pair's phase-plane bang-bang on a
 coarse grid, T₂ included (or any PairTrajectory of the move, resampled at the nodes, or a previous
 solution of the same configuration: primal-dual warm start). The node constraints start backed off
 by the single device's ε₀ = 5e-4 (100/N)²; :func:`~tsa_topp.pair.verify.verify_pair` judges every
