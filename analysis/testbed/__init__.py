@@ -6,7 +6,7 @@
 - :mod:`.controller` — the E17 tracking controller, its gain readings, the sensors
 - :mod:`.simulate` — the 1 kHz loop (ZOH, one sample of delay), single moves and chained sequences
 - :mod:`.pair_plant`, :mod:`.pair_kalman`, :mod:`.pair_simulate` — the antagonistic pair: plant, its Kalman filter, the 1 kHz loop and its metrics
-- :mod:`.chains` — every planner's planned sequence tracked as one chained run each
+- :mod:`.chains` — the record lengths that make planners' runs of a sequence comparable
 - :mod:`.result` — :class:`~.result.TrackingResult`, the record of one tracked plan
 - :mod:`.metrics` — settling, overshoot, tension, torque, power, κ_t and κ_P
 - :mod:`.linear` — the plant linearized at rest and sampled (python-control)

@@ -42,11 +42,11 @@ from .estimators import VelocityEstimator
 from .draws import Draws
 from .facts import MARGIN, RADIUS_LIMIT, RIPPLE_LIMIT, TRACKING_LIMIT, Rig, deadband_bound, fact_f1, fact_f2_f3, fact_f4
 from .kalman import KalmanEstimator
-from .metrics import json_ready, kappa_p, kappa_t
+from .metrics import json_ready, kappa_p
 from .simulate import DEFAULT_HOLD
 
 __all__ = ["GRID", "ESTIMATORS", "DATA_FILE", "estimator_named", "sweep", "ComboTask", "tasks_of", "grid_size",
-           "choose_default", "comparison", "comparison_draws", "sequence_plans", "load", "write", "configuration_rows", "markdown_tables", "RULE", "STAGES",
+           "choose_default", "comparison_draws", "sequence_plans", "load", "write", "configuration_rows", "markdown_tables", "RULE", "STAGES",
            "COMPARED_KEYS"]
 
 #: Where ``tsa-topp calibrate`` stores its result (package data, read by the report; gzip-compressed
@@ -105,24 +105,8 @@ def _rig(cfg: dict[str, Any], params: TSAParams) -> Rig:
                stiction_ratio=cfg["stiction_ratio"], params=params)
 
 
-def comparison(tracks: dict[str, list], reference: str = "phase-plane", longest: int = 0) -> dict[str, Any]:
-    """The planners' comparison from one configuration's F4 runs (every move of every planner run).
-
-    Returns a JSON-ready dict: ``longest`` — per planner, :data:`COMPARED_KEYS` of its run of move
-    ``longest`` (5 → 30 mm); ``kappa`` — per planner other than ``reference``, κ_t (E18, actual
-    settling times over the whole sequence) and κ_P (E19) against ``reference``.
-    """
-    out: dict[str, Any] = {"longest": {}, "kappa": {}}
-    for name, runs in tracks.items():
-        m = runs[longest].metrics
-        out["longest"][name] = {k: getattr(m, k) for k in COMPARED_KEYS}
-        if name != reference:
-            out["kappa"][name] = {"kappa_t": kappa_t(tracks[reference], runs), "kappa_P": kappa_p(tracks[reference], runs)}
-    return out
-
-
 def comparison_draws(runs: dict[str, list[list]], reference: str = "phase-plane", longest: int = 0) -> dict[str, Any]:
-    """:func:`comparison` over realizations: ``runs`` planner -> per draw -> per move (every run
+    """The planners' comparison over realizations: ``runs`` planner -> per draw -> per move (every run
     exists: F4 passed). Each stored number is the median over the draws, with its p5–p95 interval
     beside it (``longest_spread``, ``kappa_spread``); settling times are censored at the record
     (``settling_bound_s``), κ_t per draw by :func:`~.metrics.kappa_t_bound` (its kinds counted in
