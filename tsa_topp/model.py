@@ -27,6 +27,8 @@ __all__ = [
     "jacobian_dx",
     "compliance",
     "compliance_dtheta",
+    "compliance_of",
+    "compliance_dtheta_of",
     "motor_kinematics",
     "load_force",
     "tension",
@@ -87,20 +89,29 @@ def jacobian_dx(p: TSAParams, X: Scalar) -> Scalar:
     return _jacobian_dx(p, *_helix(p, X))
 
 
+def compliance_of(L: Scalar, r: Scalar, k_radial: Scalar, k_axial: Scalar, theta: Scalar) -> Scalar:
+    """E10 on the string's numbers (L, r [m], K_r*, K_L* [N]) instead of a TSAParams: plain
+    arithmetic, so the simulated testbed's compiled plant runs this same expression."""
+    return (L**3 / k_axial + r**3 * theta**4 / k_radial) / (L**2 - r**2 * theta**2)
+
+
+def compliance_dtheta_of(L: Scalar, r: Scalar, k_radial: Scalar, k_axial: Scalar, theta: Scalar) -> Scalar:
+    """E9 on the string's numbers, as :func:`compliance_of`."""
+    return (
+        2.0
+        * (r / (L**2 - theta**2 * r**2)) ** 2
+        * ((2.0 * L**2 - r**2 * theta**2) * r * theta**3 / k_radial + L**3 * theta / k_axial)
+    )
+
+
 def compliance(p: TSAParams, theta: Scalar) -> Scalar:
     """String compliance C(θ) = (L³/K_L* + r³ θ⁴/K_r*) / (L² − r² θ²) (E10) [m/N]."""
-    L, r = p.length, p.radius
-    return (L**3 / p.k_axial + r**3 * theta**4 / p.k_radial) / (L**2 - r**2 * theta**2)
+    return compliance_of(p.length, p.radius, p.k_radial, p.k_axial, theta)
 
 
 def compliance_dtheta(p: TSAParams, theta: Scalar) -> Scalar:
     """∂C/∂θ = 2 (r/(L² − θ² r²))² ((2L² − r² θ²) r θ³/K_r* + L³ θ/K_L*) (E9) [m/(N·rad)]."""
-    L, r = p.length, p.radius
-    return (
-        2.0
-        * (r / (L**2 - theta**2 * r**2)) ** 2
-        * ((2.0 * L**2 - r**2 * theta**2) * r * theta**3 / p.k_radial + L**3 * theta / p.k_axial)
-    )
+    return compliance_dtheta_of(p.length, p.radius, p.k_radial, p.k_axial, theta)
 
 
 def _motor_rates(J: Scalar, dJ_dX: Scalar, Xd: Scalar, Xdd: Scalar) -> tuple[Scalar, Scalar]:

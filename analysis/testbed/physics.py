@@ -11,6 +11,9 @@ from __future__ import annotations
 import math
 
 import numpy as np
+
+from tsa_topp import model
+
 from .compiled import njit
 
 __all__ = ["PC", "constants", "string", "kick", "step", "compliance"]
@@ -41,15 +44,17 @@ def constants(config) -> np.ndarray:
     return v
 
 
+# E10 and E9 as the planning model writes them (tsa_topp.model), compiled
+_compliance = njit(cache=True, nogil=True)(model.compliance_of)
+_compliance_dtheta = njit(cache=True, nogil=True)(model.compliance_dtheta_of)
+
+
 @njit(cache=True, nogil=True)
 def compliance(pc, theta):
     """(C, ∂C/∂θ) of E10/E9 divided by the stiffness scale [m/N], [m/(N·rad)]."""
-    L, r = pc[0], pc[1]
-    den = L * L - r * r * theta * theta
-    C = (L * L * L / pc[2] + r * r * r * theta ** 4 / pc[3]) / den
-    dC = 2.0 * (r / den) ** 2 * ((2.0 * L * L - r * r * theta * theta) * r * theta ** 3 / pc[3]
-                                 + L * L * L * theta / pc[2])
-    return C / pc[4], dC / pc[4]
+    L, r, k_axial, k_radial, scale = pc[0], pc[1], pc[2], pc[3], pc[4]
+    return (_compliance(L, r, k_radial, k_axial, theta) / scale,
+            _compliance_dtheta(L, r, k_radial, k_axial, theta) / scale)
 
 
 @njit(cache=True, nogil=True)
