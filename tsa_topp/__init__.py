@@ -15,6 +15,7 @@ from .errors import (InfeasibleTransitionError, InvalidParameterError, MissingDe
                      TSAToppError)
 from .params import Limits, TSAParams, load_toml, save_toml
 from .phase_plane import plan_phase_plane, phase_plane_profile
+from .status import PlanStatus
 from .trajectory import Trajectory, TrajectorySamples
 from .transition import MIN_CONTRACTION, MIN_STROKE, Transition
 from .verify import VerificationReport, verify
@@ -27,6 +28,7 @@ __all__ = [
     "Trajectory", "TrajectorySamples",
     "verify", "VerificationReport",
     "plan_phase_plane", "phase_plane_profile",
+    "PlanStatus",
 ]
 
 __version__ = "0.1.0"
