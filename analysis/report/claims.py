@@ -171,19 +171,20 @@ def _with_job(func: Callable, item: Any, state: dict[str, Any]) -> Any:
     return func(item)
 
 
-def _map(func: Callable, items: list, workers: int, state: dict[str, Any]) -> list:
+def _map(func: Callable, items: list, workers: int, state: dict[str, Any], progress: Callable | None = None) -> list:
     """``func`` over ``items`` sharing ``state`` (the plans), by :func:`~tsa_topp.analysis.sweep.run_tasks`:
-    ``workers`` forked processes, or the Dask scheduler of ``TSA_TOPP_SCHEDULER`` when it is set."""
+    ``workers`` forked processes, or the Dask scheduler of ``TSA_TOPP_SCHEDULER`` when it is set;
+    ``progress`` is called after every item (:class:`~tsa_topp.analysis.sweep.ProgressPrinter`)."""
     from ..sweep import run_tasks, scheduler_from
 
     return run_tasks(functools.partial(_with_job, func), items, shared=state, workers=max(1, workers),
-                     scheduler=scheduler_from(None), label="report")
+                     scheduler=scheduler_from(None), label="report", progress=progress)
 
 
 def model_error(plans: dict[str, list[Trajectory | None]], reference: str, longest: int, n: int,
                 params: TSAParams | None = None, seed: int = MODEL_ERROR_SEED, workers: int = 2,
                 rig: Rig | None = None, default: dict[str, Any] | None = None,
-                draws: Draws | None = None) -> dict[str, Any]:
+                draws: Draws | None = None, progress: Callable | None = None) -> dict[str, Any]:
     """The comparison on ``n`` drawn plants (:func:`draw_plants`), the default rig's firmware, each
     plant over the same realizations.
 
@@ -196,6 +197,7 @@ def model_error(plans: dict[str, list[Trajectory | None]], reference: str, longe
     rig : the rig whose plant is perturbed (default: the default rig)
     default : the default rig's own comparison record (the ``default`` of the distribution)
     draws : Draws, optional — the realizations every plant is tracked over (default :class:`Draws` ())
+    progress : callable, optional — called after every plant (:func:`~tsa_topp.analysis.sweep.run_tasks`)
 
     Returns
     -------
@@ -211,7 +213,7 @@ def model_error(plans: dict[str, list[Trajectory | None]], reference: str, longe
     names = compared_planners(plans, reference)
     state = {"plans": {k: plans[k] for k in names}, "holds": {k: v for k, v in record_holds(plans).items() if k in names},
              "rig": rig, "reference": reference, "longest": longest, "draws": realizations}
-    records = _map(_plant_job, plants, workers, state)
+    records = _map(_plant_job, plants, workers, state, progress)
     return {"plants": n, "seed": seed, "spreads": dict(SPREADS), "base_rig": rig.as_dict(),
             "draws": [{f: getattr(p, f) for f in SPREADS} for p in plants], "realizations": realizations.count,
             "records": [{k: r[k] for k in RECORD_KEYS if k in r} for r in records],
@@ -393,9 +395,10 @@ def _ablation_job(name: str) -> dict[str, Any]:
 
 def ablation(plans: dict[str, list[Trajectory | None]], reference: str, longest: int,
              names: Sequence[str] | None = None, params: TSAParams | None = None, workers: int = 2,
-             draws: Draws | None = None) -> dict[str, Any]:
+             draws: Draws | None = None, progress: Callable | None = None) -> dict[str, Any]:
     """The comparison with one part of the default rig changed at a time (:data:`ABLATIONS`), each
-    over the same realizations ``draws`` (default :class:`Draws` (); an ablation may change them).
+    over the same realizations ``draws`` (default :class:`Draws` (); an ablation may change them);
+    ``progress`` is called after every variant.
 
     Returns name -> {``change`` (text), ``rig``, ``options`` (the track options it changed),
     ``longest``, ``longest_spread``, ``longest_censored``, ``kappa`` (medians over the draws, κ_t's
@@ -409,7 +412,7 @@ def ablation(plans: dict[str, list[Trajectory | None]], reference: str, longest:
              "holds": {k: v for k, v in record_holds(plans).items() if k in compared},
              "rig": Rig(params=params or TSAParams()), "reference": reference, "longest": longest,
              "draws": draws or Draws()}
-    recs = _map(_ablation_job, names, workers, state)
+    recs = _map(_ablation_job, names, workers, state, progress)
     keys = ("rig", "options", "longest", "longest_spread", "longest_censored", "kappa", "kappa_spread", "held",
             "settled", "moves", "draws", "loop", "problems")
     return {n: {"change": ABLATIONS[n][0], **{k: r.get(k, {}) for k in keys}} for n, r in zip(names, recs)}

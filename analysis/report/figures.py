@@ -10,19 +10,25 @@ from __future__ import annotations
 
 import math
 
+from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Callable
 
 import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
+from matplotlib.lines import Line2D
 
 from tsa_topp.constraints import TimeScaling
 
+from ..sweep import steps
 from .claims import median_is_bound
 from .experiment import REFERENCE_PLANNER, Experiment
+from .parts import PlanTimes
+from .sections.outline import Section
+from .sections.page import FigureFile
 
-__all__ = ["FIGSIZE", "DPI", "FIGURES", "save_all", "fig_headline", "fig_distributions", "fig_phase_plane",
+__all__ = ["FIGSIZE", "DPI", "TEXT_PT", "FIGURES", "FigureSpec", "save_all", "headline_planners", "fig_headline", "fig_distributions", "fig_phase_plane",
            "fig_time_scaling", "fig_tracking", "fig_torque_power", "fig_stability", "fig_pareto", "fig_plan_time",
            "fig_pair", "fig_identification_fit", "fig_identification_residuals", "save_identification"]
 
@@ -30,6 +36,8 @@ FIGSIZE = (8.0, 5.0)  # inches
 DPI = 100
 MS, MM, MNM = 1e3, 1e3, 1e3  # display scale factors: s -> ms, m -> mm, N·m -> mN·m
 _DWELL = 0.05  # s of rest drawn between moves when a sequence is shown from its plans only
+#: Font size of every legend, tick label and note [pt]: readable at 100 % zoom of the 800 × 500 px PNG.
+TEXT_PT = 9
 
 
 def _figure(rows: int = 1, sharex: bool = True):
@@ -45,32 +53,51 @@ def _label(name: str) -> str:
     return f"{name} (bang-bang)" if name == REFERENCE_PLANNER else name
 
 
+def _style_handles(*styles: tuple[str, str]) -> list:
+    """Legend entries for line styles alone (grey): ``(linestyle, meaning)``."""
+    return [Line2D([], [], color="0.35", ls=ls, lw=1.2, label=text) for ls, text in styles]
+
+
+def _legend_right(ax, handles: list | None = None, **kw) -> None:
+    """A legend outside the axes on the right (tight_layout makes room): long legends at a readable
+    size never cover the curves."""
+    if handles is None:
+        ax.legend(fontsize=TEXT_PT, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0, **kw)
+    else:
+        ax.legend(handles=handles, fontsize=TEXT_PT, loc="upper left", bbox_to_anchor=(1.01, 1.0),
+                  borderaxespad=0.0, **kw)
+
+
 def fig_headline(exp: Experiment):
     """(1) Bang-bang against the smooth plans on the longest move: tracked X(t) against each plan,
-    with the string tension beneath (default rig, reference gains)."""
+    with the string tension beneath (default rig, reference gains); every planner of the headline
+    table that planned the move, one colour each (dashed: its plan, solid: tracked)."""
     fig, (ax_x, ax_t) = _figure(2)
-    ax_x.get_figure().subplots_adjust(hspace=0.08)
     i = exp.longest
     tr = exp.transitions[i]
     lim = tr.limits
-    for name in _shown_planners(exp):
+    colours: list = []
+    for name in headline_planners(exp):
         traj, trk = exp.plans[name][i], (exp.tracks.get(name) or [None] * (i + 1))[i]
-        if traj is None:
-            continue
         t = np.linspace(0.0, traj.duration if trk is None else trk.duration, 800)
-        (line,) = ax_x.plot(t, traj.evaluate(t).X * MM, "--", lw=0.9, label=f"{_label(name)} plan")
+        (line,) = ax_x.plot(t, traj.evaluate(t).X * MM, "--", lw=0.9)
         if trk is not None:
-            ax_x.plot(trk.t, trk.X * MM, lw=1.4, color=line.get_color(), label=f"{name} tracked")
-            ax_t.plot(trk.t, trk.tension, lw=1.2, color=line.get_color(), label=f"{name} tracked")
+            ax_x.plot(trk.t, trk.X * MM, lw=1.3, color=line.get_color())
+            ax_t.plot(trk.t, trk.tension, lw=1.1, color=line.get_color())
+        colours.append(Line2D([], [], color=line.get_color(), lw=2.0,
+                              label=_label(name) + ("" if trk is not None else " (plan only)")))
     ax_x.axhline(tr.goal * MM, color="0.5", lw=0.6)
-    ax_t.axhline(lim.min_tension, color="r", lw=1, label=f"T_min = {lim.min_tension:g} N")
+    ax_t.axhline(lim.min_tension, color="r", lw=1)
     ax_t.axhline(0.0, color="0.5", lw=0.6)
-    ax_x.set_ylabel("X [mm]")
-    ax_t.set_ylabel("tension T [N]")
-    ax_t.set_xlabel("t [s]")
+    ax_x.set_ylabel("X [mm]", fontsize=TEXT_PT)
+    ax_t.set_ylabel("tension T [N]", fontsize=TEXT_PT)
+    ax_t.set_xlabel("t [s]", fontsize=TEXT_PT)
+    _legend_right(ax_x, colours)
+    _legend_right(ax_t, _style_handles(("--", "plan"), ("-", "tracked"))
+                  + [Line2D([], [], color="r", lw=1, label=f"T_min = {lim.min_tension:g} N")])
     for ax in (ax_x, ax_t):
-        ax.legend(fontsize=6, loc="lower right" if ax is ax_x else "upper right", ncol=2)
         ax.grid(alpha=0.3)
+        ax.tick_params(labelsize=TEXT_PT)
     ax_x.set_xlim(0.0, min(0.8, max((r[i].duration for r in exp.tracks.values() if r and r[i] is not None),
                                     default=0.8)))
     R = (exp.results.get("meta", {}).get("draws") or {}).get("count")
@@ -96,7 +123,9 @@ def fig_distributions(exp: Experiment):
     default = res.get("default_comparison") or {}
     sets = (("admissible", (res.get("admissible") or {}).get("records", []), "tab:blue"),
             ("model error", (res.get("model_error") or {}).get("records", []), "tab:orange"))
-    names = [n for n in _shown_planners(exp)] or [REFERENCE_PLANNER]
+    # every planner of the headline the comparison holds (the bang-bang reference and the compared ones)
+    compared = set(default.get("longest", {})) | {n for _, recs, _ in sets for r in recs for n in r.get("longest", {})}
+    names = [n for n in headline_planners(exp) if n in compared or n == REFERENCE_PLANNER] or [REFERENCE_PLANNER]
     rng = np.random.default_rng(0)   # jitter only
     for ax, (key, part, label, scale) in zip(axes, _DIST_PANELS):
         shown = [n for n in names if part == "longest" or n != REFERENCE_PLANNER]
@@ -113,15 +142,15 @@ def fig_distributions(exp: Experiment):
             if d is not None:
                 ax.plot(j, d * scale, "kD", ms=5, label="default rig" if j == 0 else None)
         ax.set_xticks(range(len(shown)))
-        ax.set_xticklabels(["bang-bang" if n == REFERENCE_PLANNER else n for n in shown], rotation=45, fontsize=7)
-        ax.set_title(label, fontsize=8)
-        ax.tick_params(axis="y", labelsize=7)
+        ax.set_xticklabels(["bang-bang" if n == REFERENCE_PLANNER else n for n in shown], rotation=60, fontsize=TEXT_PT)
+        ax.set_title(label, fontsize=TEXT_PT)
+        ax.tick_params(axis="y", labelsize=TEXT_PT)
         ax.grid(alpha=0.3)
     handles, labels = axes[0].get_legend_handles_labels()
     if handles:
-        fig.legend(handles, labels, loc="lower center", ncol=3, fontsize=7)
+        fig.legend(handles, labels, loc="lower center", ncol=3, fontsize=TEXT_PT)
     fig.suptitle("The comparison over every admissible rig and under model error", fontsize=10)
-    fig.tight_layout(rect=(0, 0.06, 1, 0.95))
+    fig.tight_layout(rect=(0, 0.07, 1, 0.95))
     return fig
 
 
@@ -150,14 +179,14 @@ def fig_phase_plane(exp: Experiment):
         ax.plot(s, sd, lw=1.5, label=name)
     if not exp.smooth_planners():
         ax.text(0.5, 0.04, "every smooth planner failed on this move", transform=ax.transAxes,
-                ha="center", fontsize=8, color="0.3")
+                ha="center", fontsize=TEXT_PT, color="0.3")
     top = float(np.nanmax(prof.sd)) * 1.35
     ax.set_ylim(0.0, top)
     ax.set_xlim(0.0, 1.0)
     ax.set_xlabel("path parameter s [-]")
     ax.set_ylabel("ṡ [1/s]")
     ax.set_title(f"Phase plane, {tr.start * MM:g} → {tr.goal * MM:g} mm")
-    ax.legend(fontsize=7, loc="upper right")
+    ax.legend(fontsize=TEXT_PT, loc="upper right")
     fig.tight_layout()
     return fig
 
@@ -177,12 +206,19 @@ def fig_time_scaling(exp: Experiment):
     for ax, lab in zip(axes, ("s [-]", "ṡ [1/s]", "s̈ [1/s²]")):
         ax.set_ylabel(lab)
         ax.grid(alpha=0.3)
-    axes[0].legend(fontsize=7)
+    axes[0].legend(fontsize=TEXT_PT)
     axes[-1].set_xlabel("t [ms]")
     tr = exp.transitions[exp.longest]
     axes[0].set_title(f"Time scaling, {tr.start * MM:g} → {tr.goal * MM:g} mm")
     fig.tight_layout()
     return fig
+
+
+def headline_planners(exp: Experiment) -> list[str]:
+    """Every planner of the headline table that planned the longest move, bang-bang first."""
+    names = [REFERENCE_PLANNER] if REFERENCE_PLANNER in exp.plans else []
+    names += [n for n in exp.plans if n != REFERENCE_PLANNER]
+    return [n for n in names if exp.plans[n][exp.longest] is not None]
 
 
 def _shown_planners(exp: Experiment) -> list[str]:
@@ -236,9 +272,9 @@ def fig_tracking(exp: Experiment):
                 ax.plot(tl, yl * MM, ":", lw=1.2, label=f"{name} tracked, LQR schedule")
         if failed is not None:
             ax.text(0.98, 0.05, f"{name} failed on move {failed + 1}: sequence drawn up to it",
-                    transform=ax.transAxes, ha="right", fontsize=8, color="r")
+                    transform=ax.transAxes, ha="right", fontsize=TEXT_PT, color="r")
         ax.set_ylabel("X [mm]")
-        ax.legend(fontsize=7, loc="upper right")
+        ax.legend(fontsize=TEXT_PT, loc="upper right")
         ax.grid(alpha=0.3)
     axes[0].set_title("Tracked X against the plans over the sequence (one continuous chained run)", fontsize=10)
     axes[-1].set_xlabel("t [s]")
@@ -263,7 +299,7 @@ def fig_torque_power(exp: Experiment):
     ax_p.set_ylabel("power τ θ̇ [W]")
     ax_p.set_xlabel("t [s]")
     for ax in (ax_q, ax_p):
-        ax.legend(fontsize=6, loc="upper right", ncol=2)
+        _legend_right(ax)
         ax.grid(alpha=0.3)
     tr = exp.transitions[exp.longest]
     ax_q.set_title(f"Motor torque and power, {tr.start * MM:g} → {tr.goal * MM:g} mm "
@@ -289,7 +325,7 @@ def fig_stability(exp: Experiment):
     ax_w.plot(x, np.asarray(st["wn_least_rad_s"]) / (2 * np.pi), ":", color="0.4", lw=1.2,
               label="reference gains: its ω_n / 2π")
     ax_w.set_ylabel("ω_n / 2π [Hz]")
-    ax_w.legend(fontsize=7, loc="lower right")
+    ax_w.legend(fontsize=TEXT_PT, loc="lower right")
     for key, lab, mk in (("gain_margin_dB", "gain margin [dB]", "o-"), ("phase_margin_deg", "phase margin [deg]", "s-"),
                          ("lqr_gain_margin_dB", "LQR gain margin [dB]", "o:"),
                          ("lqr_phase_margin_deg", "LQR phase margin [deg]", "s:")):
@@ -299,7 +335,7 @@ def fig_stability(exp: Experiment):
     ax_m.set_xlabel("contraction X₀ [mm]")
     ax_m.set_ylabel("margin")
     for ax in (ax_z, ax_m):
-        ax.legend(fontsize=7, loc="upper left" if ax is ax_z else "best")
+        ax.legend(fontsize=TEXT_PT, loc="upper left" if ax is ax_z else "best")
         ax.grid(alpha=0.3)
     ax_z.set_title("Linearized closed loop over the stroke (1 kHz ZOH, one-sample delay)", fontsize=10)
     fig.tight_layout()
@@ -309,14 +345,14 @@ def fig_stability(exp: Experiment):
 def fig_pareto(exp: Experiment):
     """(8) Pareto front t_f versus peak jerk, with the bang-bang t_f* as the wall."""
     fig, (ax,) = _figure()
-    par = exp.results["pareto"]
-    tf_star = par["tf_star_s"] * MS
-    for name, e in par["planners"].items():
-        pts = [(t, j) for t, j in zip(e["tf_s"], e["jerk_peak_1khz_m_s3"]) if j is not None]
+    par = exp.pareto
+    tf_star = par.tf_star_s * MS
+    for name, e in par.planners.items():
+        pts = [(t, j) for t, j in zip(e.tf_s, e.jerk_peak_1khz_m_s3) if j is not None]
         if pts:
             t, j = np.array(sorted(pts)).T
-            ax.plot(t * MS, j, "o-", ms=4, label=f"{name} (sweep of {e['option']})")
-    bang = exp.results["plans"][REFERENCE_PLANNER][exp.longest]
+            ax.plot(t * MS, j, "o-", ms=4, label=f"{name} (sweep of {e.option})")
+    bang = exp.sequence.records[REFERENCE_PLANNER][exp.longest] if REFERENCE_PLANNER in exp.sequence.records else {"error": ""}
     if "error" not in bang:
         ax.plot(bang["tf_s"] * MS, bang["jerk_peak_1khz_m_s3"], "k*", ms=10, label="bang-bang plan")
     ax.axvline(tf_star, color="k", lw=1.5, ls="--", label=f"t_f* = {tf_star:.2f} ms (bang-bang, jerk unbounded)")
@@ -325,7 +361,7 @@ def fig_pareto(exp: Experiment):
     ax.set_ylabel("peak payload jerk at 1 kHz [m/s³]")
     tr = exp.transitions[exp.longest]
     ax.set_title(f"Smoothness against time, {tr.start * MM:g} → {tr.goal * MM:g} mm")
-    ax.legend(fontsize=7)
+    ax.legend(fontsize=TEXT_PT)
     ax.grid(alpha=0.3, which="both")
     fig.tight_layout()
     return fig
@@ -334,7 +370,8 @@ def fig_pareto(exp: Experiment):
 def fig_plan_time(exp: Experiment):
     """(9) Plan time versus discretization size N, per planner (log-log, median with min–max)."""
     fig, (ax,) = _figure()
-    for name, e in exp.results["plan_time_vs_n"].items():
+    times = exp.plan_times or PlanTimes({}, {})
+    for name, e in times.vs_n.items():
         if not e["n"]:
             continue
         med = np.asarray(e["median_s"]) * MS
@@ -342,15 +379,15 @@ def fig_plan_time(exp: Experiment):
         bars = ax.errorbar(e["n"], med, yerr=err, marker="o", ms=4, capsize=2, label=f"{name} (N = {e['option']})")
         ax.plot(e["n"], np.asarray(e["first_call_s"]) * MS, "x:", color=bars[0].get_color(), lw=0.8,
                 label=f"{name}, first call (builds)")
-    for name, e in exp.results["plan_times"].items():
-        if name not in exp.results["plan_time_vs_n"] and "median_s" in e:
+    for name, e in times.default.items():
+        if name not in times.vs_n and "median_s" in e:
             ax.axhline(e["median_s"] * MS, ls=":", lw=1.2, label=f"{name} (no N)", color="0.3")
     ax.set_xscale("log")
     ax.set_yscale("log")
     ax.set_xlabel("N (intervals or gridpoints)")
     ax.set_ylabel("plan time [ms]")
     ax.set_title("Plan time per planner on the longest move (median, min–max of repeated calls)", fontsize=10)
-    ax.legend(fontsize=7)
+    ax.legend(fontsize=TEXT_PT)
     ax.grid(alpha=0.3, which="both")
     fig.tight_layout()
     return fig
@@ -363,22 +400,28 @@ def fig_pair(exp: Experiment):
     shown = [n for n in ("phase-plane", "ocp-jerk") if n in exp.pair_tracks]
     if not shown:
         ax_q.text(0.5, 0.5, "pair part not run", ha="center", va="center", transform=ax_q.transAxes)
+    colours: list = []
     for name in shown:
         trk = exp.pair_tracks[name][0]
         label = _label(name)
-        (line,) = ax_q.plot(trk.t, np.degrees(trk.q_ref), "--", lw=0.9, label=f"{label} plan")
+        (line,) = ax_q.plot(trk.t, np.degrees(trk.q_ref), "--", lw=0.9)
         c = line.get_color()
-        ax_q.plot(trk.t, np.degrees(trk.q), lw=1.3, color=c, label=f"{name} tracked")
+        ax_q.plot(trk.t, np.degrees(trk.q), lw=1.3, color=c)
+        colours.append(Line2D([], [], color=c, lw=2.0, label=label))
         for i, style in ((0, "-"), (1, ":")):
-            ax_t.plot(trk.t, trk.tension[:, i], style, lw=1.1, color=c, label=f"{name} T{i + 1}")
-            ax_u.plot(trk.t, trk.torque[:, i] * MNM, style, lw=1.0, color=c, label=f"{name} τ{i + 1}")
+            ax_t.plot(trk.t, trk.tension[:, i], style, lw=1.1, color=c)
+            ax_u.plot(trk.t, trk.torque[:, i] * MNM, style, lw=1.0, color=c)
     if shown:
         trk = exp.pair_tracks[shown[0]][0]
         tr = trk.trajectory.transition
-        ax_t.axhline(tr.limits.side_1.min_tension, color="r", lw=0.8, label=f"T_min = {tr.limits.side_1.min_tension:g} N")
+        ax_t.axhline(tr.limits.side_1.min_tension, color="r", lw=0.8)
         for sgn in (1, -1):
-            ax_u.axhline(sgn * tr.limits.side_1.max_torque * MNM, color="r", lw=0.8,
-                         label=f"±τₙ = {tr.limits.side_1.max_torque * MNM:g} mN·m" if sgn > 0 else None)
+            ax_u.axhline(sgn * tr.limits.side_1.max_torque * MNM, color="r", lw=0.8)
+        _legend_right(ax_q, colours + _style_handles(("--", "plan"), ("-", "tracked")))
+        _legend_right(ax_t, _style_handles(("-", "string 1"), (":", "string 2"))
+                      + [Line2D([], [], color="r", lw=0.8, label=f"T_min = {tr.limits.side_1.min_tension:g} N")])
+        _legend_right(ax_u, _style_handles(("-", "motor 1"), (":", "motor 2"))
+                      + [Line2D([], [], color="r", lw=0.8, label=f"±τₙ = {tr.limits.side_1.max_torque * MNM:g} mN·m")])
         ax_q.set_title(f"Antagonistic pair, {math.degrees(tr.start):g}° → {math.degrees(tr.goal):g}°, default rig "
                        "(string 1 solid, string 2 dotted)", fontsize=10)
         ax_q.set_xlim(0.0, min(trk.duration, 4.0 * trk.trajectory.duration))
@@ -387,50 +430,64 @@ def fig_pair(exp: Experiment):
     ax_u.set_ylabel("torque [mN·m]")
     ax_u.set_xlabel("t [s]")
     for ax in (ax_q, ax_t, ax_u):
-        ax.legend(fontsize=5, loc="upper right", ncol=3)
         ax.grid(alpha=0.3)
     fig.tight_layout()
     return fig
 
 
-#: Figure file stem -> (drawing function, caption); the report places each beside its section.
-#: ``{draws}`` in a caption is the number of realizations R (the tracked figures draw draw 0).
-FIGURES: dict[str, tuple[Any, str]] = {
-    "fig1_tracking": (fig_headline, "Bang-bang against smooth plans on 5 → 30 mm, default rig: tracked X(t) "
-                                    "against each plan, string tension beneath (draw 0 of the {draws} draws)"),
-    "fig2_distributions": (fig_distributions, "κ_t, κ_P, overshoot, slack and minimum tension over every "
-                                              "admissible rig and the model-error plants (each a configuration's "
-                                              "median over its draws; medians that are bounds left out), the "
-                                              "default rig's median over {draws} draws marked"),
-    "fig3_sequence": (fig_tracking, "Tracked X(t) against the plans over the sequence, reference gains "
-                                    "and LQR gain schedule (draw 0 of the {draws} draws)"),
-    "fig4_torque_power": (fig_torque_power, "Motor torque and power on the longest move, with the torque limit "
-                                            "(tracked under the reference gains, draw 0 of the {draws} draws)"),
-    "fig5_phase_plane": (fig_phase_plane, "Phase plane (s, ṡ) of the bang-bang and smoothed plans"),
-    "fig6_time_scaling": (fig_time_scaling, "s(t), ṡ(t), s̈(t) of the plans on the longest move"),
-    "fig7_stability": (fig_stability, "Stability map over the contraction (the loop with its estimator)"),
-    "fig8_pareto": (fig_pareto, "Pareto front t_f versus peak jerk, t_f* as the wall"),
-    "fig9_plan_time": (fig_plan_time, "Plan time versus N per planner (log-log)"),
-    "fig10_pair": (fig_pair, "The antagonistic pair, bang-bang against smooth: tracked q(t) against each plan, "
-                             "both tensions, both motor torques (default rig)"),
-}
+@dataclass(frozen=True)
+class FigureSpec:
+    """One figure of the report: its file stem, drawing function, caption and section.
+
+    ``{draws}`` in a caption is the number of realizations R (the tracked figures draw draw 0)."""
+
+    stem: str
+    draw: Callable[[Experiment], Figure]
+    caption: str
+    section: Section
 
 
-def save_all(exp: Experiment, outdir: str | Path) -> dict[str, dict[str, str]]:
-    """Draw every figure and write ``<stem>.png`` and ``<stem>.svg`` into ``outdir``.
+#: The report's figures in drawing order; each is placed in its own section by :class:`Section` member.
+FIGURES: tuple[FigureSpec, ...] = (
+    FigureSpec("fig1_tracking", fig_headline, "Bang-bang against smooth plans on 5 → 30 mm, default rig: tracked "
+               "X(t) against each plan, string tension beneath (draw 0 of the {draws} draws)", Section.HEADLINE),
+    FigureSpec("fig2_distributions", fig_distributions, "κ_t, κ_P, overshoot, slack and minimum tension over every "
+               "admissible rig and the model-error plants (each a configuration's median over its draws; medians "
+               "that are bounds left out), the default rig's median over {draws} draws marked", Section.SPREAD),
+    FigureSpec("fig3_sequence", fig_tracking, "Tracked X(t) against the plans over the sequence, reference gains "
+               "and LQR gain schedule (draw 0 of the {draws} draws)", Section.MOVES),
+    FigureSpec("fig4_torque_power", fig_torque_power, "Motor torque and power on the longest move, with the torque "
+               "limit (tracked under the reference gains, draw 0 of the {draws} draws)", Section.LONGEST),
+    FigureSpec("fig5_phase_plane", fig_phase_plane, "Phase plane (s, ṡ) of the bang-bang and smoothed plans",
+               Section.PHASE_PLANE),
+    FigureSpec("fig6_time_scaling", fig_time_scaling, "s(t), ṡ(t), s̈(t) of the plans on the longest move",
+               Section.PHASE_PLANE),
+    FigureSpec("fig7_stability", fig_stability, "Stability map over the contraction (the loop with its estimator)",
+               Section.STABILITY),
+    FigureSpec("fig8_pareto", fig_pareto, "Pareto front t_f versus peak jerk, t_f* as the wall", Section.PARETO),
+    FigureSpec("fig9_plan_time", fig_plan_time, "Plan time versus N per planner (log-log)", Section.PLAN_TIMES),
+    FigureSpec("fig10_pair", fig_pair, "The antagonistic pair, bang-bang against smooth: tracked q(t) against each "
+               "plan, both tensions, both motor torques (default rig)", Section.PAIR),
+)
+
+
+def save_all(exp: Experiment, outdir: str | Path, progress: bool = False) -> list[FigureFile]:
+    """Draw every figure of :data:`FIGURES` and write ``<stem>.png`` and ``<stem>.svg`` into ``outdir``
+    (``progress``: one step per figure on the report's progress display).
 
     Returns
     -------
-    dict — stem -> {"png": filename, "svg": filename, "caption": text}
+    list[FigureFile] — the figures written, in drawing order
     """
     out = Path(outdir)
-    written = {}
+    written = []
     draws = (exp.results.get("meta", {}).get("draws") or {}).get("count", "n/a")
-    for stem, (draw, caption) in FIGURES.items():
-        fig = draw(exp)
-        fig.savefig(out / f"{stem}.png", dpi=DPI)
-        fig.savefig(out / f"{stem}.svg")
-        written[stem] = {"png": f"{stem}.png", "svg": f"{stem}.svg", "caption": caption.format(draws=draws)}
+    for spec in steps(FIGURES, "tsa-topp report: drawing the figures", progress, unit="figure"):
+        fig = spec.draw(exp)
+        fig.savefig(out / f"{spec.stem}.png", dpi=DPI)
+        fig.savefig(out / f"{spec.stem}.svg")
+        written.append(FigureFile(spec.stem, f"{spec.stem}.png", f"{spec.stem}.svg", spec.caption.format(draws=draws),
+                                  spec.section))
     return written
 
 
@@ -451,7 +508,7 @@ def fig_identification_fit(series: list, title: str = "identification: measured 
             ax.plot(s.t, np.where(k, s.model, np.nan) * unit, lw=0.8, label="model (samples fitted)")
             ax.set_ylabel(f"{ch} [{name}]")
     axes[0].set_title(title)
-    axes[0].legend(fontsize=7, loc="upper right")
+    axes[0].legend(fontsize=TEXT_PT, loc="upper right")
     axes[-1].set_xlabel("t [s]")
     fig.tight_layout()
     return fig
@@ -469,7 +526,7 @@ def fig_identification_residuals(series: list, title: str = "identification: res
             ax.plot(s.t, r, lw=0.6, label=f"{s.log}: RMS {rms:.3g} {name}")
             ax.set_ylabel(f"{ch} residual [{name}]")
         ax.axhline(0.0, color="k", lw=0.5)
-        ax.legend(fontsize=7, loc="upper right")
+        ax.legend(fontsize=TEXT_PT, loc="upper right")
     axes[0].set_title(title)
     axes[-1].set_xlabel("t [s]")
     fig.tight_layout()

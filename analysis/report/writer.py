@@ -11,22 +11,20 @@ so an error never leaves a partial report that looks finished.
 """
 from __future__ import annotations
 
-import base64
 import datetime as _dt
-import html
 import json
 import os
 import shutil
 import tempfile
 import time
 from pathlib import Path
-from typing import Any
+from typing import Any, Sequence
 
 from tsa_topp import InvalidParameterError, Limits, TSAParams
 
 from ..testbed.metrics import json_ready
 from .experiment import LQR_KEY, TABLE_KEYS, Experiment, run_experiment
-from .sections import (KAPPA_COLUMNS, LONGEST_COLUMNS, PLAN_TIME_COLUMNS, blocks, fmt, kappa_markdown,
+from .sections import (KAPPA_COLUMNS, LONGEST_COLUMNS, PLAN_TIME_COLUMNS, Block, blocks, fmt, kappa_markdown,
                        longest_markdown, render_markdown)
 
 __all__ = ["write_report", "render_markdown", "render_html", "fmt",
@@ -37,31 +35,15 @@ __all__ = ["write_report", "render_markdown", "render_html", "fmt",
 REPORT_FILES = ("report.md", "report.html", "results.json")
 
 
-def render_html(blocks: list[tuple], figdir: Path) -> str:
+def render_html(blocks: Sequence[Block], figdir: Path) -> str:
     """The blocks as one self-contained HTML page (PNG figures inlined as base64)."""
-    e = html.escape
-    body = []
-    for b in blocks:
-        if b[0] == "h":
-            body.append(f"<h{b[1]}>{e(b[2])}</h{b[1]}>")
-        elif b[0] == "p":
-            body.append(f"<p>{e(b[1])}</p>")
-        elif b[0] == "table":
-            head = "".join(f"<th>{e(h)}</th>" for h in b[1])
-            rows = "".join("<tr>" + "".join(f"<td>{e(c)}</td>" for c in r) + "</tr>" for r in b[2])
-            body.append(f"<table><thead><tr>{head}</tr></thead><tbody>{rows}</tbody></table>")
-        elif b[0] == "fig":
-            data = base64.b64encode((figdir / b[1]).read_bytes()).decode("ascii")
-            body.append(f'<figure><img alt="{e(b[2])}" src="data:image/png;base64,{data}">'
-                        f"<figcaption>{e(b[2])}</figcaption></figure>")
-        elif b[0] == "list":
-            body.append("<ul>" + "".join(f"<li>{e(i)}</li>" for i in b[1]) + "</ul>")
+    body = "".join(b.html(figdir) for b in blocks)
     style = ("body{font-family:sans-serif;max-width:60em;margin:2em auto;padding:0 1em}"
              "table{border-collapse:collapse;margin:1em 0;font-size:90%}"
              "td,th{border:1px solid #bbb;padding:3px 6px;text-align:right}"
              "img{max-width:100%}figcaption{font-style:italic}")
     return ("<!DOCTYPE html><html><head><meta charset=\"utf-8\"><title>tsa-topp benchmark report</title>"
-            f"<style>{style}</style></head><body>{''.join(body)}</body></html>\n")
+            f"<style>{style}</style></head><body>{body}</body></html>\n")
 
 
 def _check_table(exp: Experiment) -> None:
@@ -79,6 +61,7 @@ def write_report(
     progress: bool = True,
     params_source: str = "built-in reference testbed (docs/model.md §1.3)",
     command: str = "tsa-topp report",
+    experiment: Experiment | None = None,
 ) -> dict[str, Any]:
     """Run the experiment and write the report directory ``out``.
 
@@ -89,6 +72,8 @@ def write_report(
     quick : bool — reduced run (< 60 s)
     progress : bool — tqdm progress bars on stderr
     params_source, command : provenance printed in the report
+    experiment : Experiment, optional — an experiment already run (then ``params``, ``limits`` and
+        ``quick`` are those it was run with, and only the figures and files are made here)
 
     Returns
     -------
@@ -105,15 +90,15 @@ def write_report(
     tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.partial-", dir=out.parent))
     try:
         t0 = time.perf_counter()
-        exp = run_experiment(params, limits, quick=quick, progress=progress)
+        exp = experiment or run_experiment(params, limits, quick=quick, progress=progress)
         exp.results["meta"]["generated_utc"] = _dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
         exp.results["meta"]["command"] = command
         exp.results["meta"]["params_source"] = params_source
         _check_table(exp)
         from .figures import save_all  # matplotlib only once a report is really drawn
 
-        figures = save_all(exp, tmp)
-        exp.results["meta"]["figures"] = figures
+        figures = save_all(exp, tmp, progress)
+        exp.results["meta"]["figures"] = {f.stem: f.to_json() for f in figures}
         exp.results["meta"]["runtime_s"] = time.perf_counter() - t0
         results = json_ready(exp.results)
         (tmp / "results.json").write_text(json.dumps(results, indent=1, ensure_ascii=False) + "\n")
