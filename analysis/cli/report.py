@@ -22,7 +22,8 @@ def add_report_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--quick", action="store_true", help="reduced sequence and sweeps (< 60 s, used by the tests)")
     p.add_argument("--params", metavar="FILE.toml", help="TSA parameters (and optional [limits]) file")
     p.add_argument("--no-progress", action="store_true",
-                   help="no progress on stderr (without a terminal it is one line per stage)")
+                   help="no progress on stderr (a bar per stage on a terminal; in a log a line per stage "
+                        "with its count at the start, every 30 s and at the end)")
 
 
 def run_report(args: argparse.Namespace) -> int:

@@ -142,13 +142,17 @@ def fig_distributions(exp: Experiment):
             if d is not None:
                 ax.plot(j, d * scale, "kD", ms=5, label="default rig" if j == 0 else None)
         ax.set_xticks(range(len(shown)))
-        ax.set_xticklabels(["bang-bang" if n == REFERENCE_PLANNER else n for n in shown], rotation=60, fontsize=TEXT_PT)
+        ax.set_xticklabels(["bang-bang" if n == REFERENCE_PLANNER else n for n in shown], rotation=90, fontsize=TEXT_PT)
         ax.set_title(label, fontsize=TEXT_PT)
         ax.tick_params(axis="y", labelsize=TEXT_PT)
         ax.grid(alpha=0.3)
-    handles, labels = axes[0].get_legend_handles_labels()
+    # the legend names every set drawn, whichever planner's panel it first appears in
+    handles = [Line2D([], [], ls="", marker="o", ms=4, color=colour, alpha=0.6, label=set_name)
+               for set_name, records, colour in sets if records]
+    if default:
+        handles.append(Line2D([], [], ls="", marker="D", ms=5, color="k", label="default rig"))
     if handles:
-        fig.legend(handles, labels, loc="lower center", ncol=3, fontsize=TEXT_PT)
+        fig.legend(handles=handles, loc="lower center", ncol=3, fontsize=TEXT_PT)
     fig.suptitle("The comparison over every admissible rig and under model error", fontsize=10)
     fig.tight_layout(rect=(0, 0.07, 1, 0.95))
     return fig
