@@ -24,7 +24,7 @@ from tsa_topp.constraints import TimeScaling
 from ..sweep import steps
 from .claims import median_is_bound
 from .experiment import REFERENCE_PLANNER, Experiment
-from .parts import PlanTimes
+from .parts import Comparison, PlanTimes
 from .sections.outline import Section
 from .sections.page import FigureFile
 
@@ -119,10 +119,10 @@ def fig_distributions(exp: Experiment):
     fig = Figure(figsize=FIGSIZE, dpi=DPI)
     FigureCanvasAgg(fig)
     axes = fig.subplots(1, len(_DIST_PANELS), squeeze=False)[0]
-    res = exp.results
-    default = res.get("default_comparison") or {}
-    sets = (("admissible", (res.get("admissible") or {}).get("records", []), "tab:blue"),
-            ("model error", (res.get("model_error") or {}).get("records", []), "tab:orange"))
+    cmp = exp.comparison or Comparison(rig={})
+    default = cmp.default_comparison or {}
+    sets = (("admissible", cmp.admissible.get("records", []), "tab:blue"),
+            ("model error", cmp.model_error.get("records", []), "tab:orange"))
     # every planner of the headline the comparison holds (the bang-bang reference and the compared ones)
     compared = set(default.get("longest", {})) | {n for _, recs, _ in sets for r in recs for n in r.get("longest", {})}
     names = [n for n in headline_planners(exp) if n in compared or n == REFERENCE_PLANNER] or [REFERENCE_PLANNER]

@@ -261,3 +261,19 @@ def test_a_cluster_run_without_the_extra_names_it(monkeypatch):
     monkeypatch.setattr(importlib.util, "find_spec", lambda name, *a: None if name == "distributed" else real(name, *a))
     with pytest.raises(MissingDependencyError, match=r"needs the distributed package.*pip install 'tsa-topp\[cluster\]'"):
         run_tasks(toy, _tasks(2), shared=SHARED, scheduler="tcp://127.0.0.1:8786")
+
+
+def test_steps_and_stages_report_their_counts_in_a_log():
+    # the report's stages on the sweeps' display: without a terminal, a line with the count at the
+    # start and one at the end (a step under 30 s apart gets no line of its own)
+    log = io.StringIO()
+    assert list(sweep.steps(["a", "b", "c"], "rep: planning", stream=log)) == ["a", "b", "c"]
+    lines = log.getvalue().splitlines()
+    assert len(lines) == 2 and lines[0].startswith("rep: planning: 0/3 tasks (0 %)")
+    assert lines[1].startswith("rep: planning: 3/3 tasks (100 %)")
+    quiet = io.StringIO()
+    assert list(sweep.steps(iter([1, 2]), "rep", enabled=False, stream=quiet)) == [1, 2] and quiet.getvalue() == ""
+    log = io.StringIO()
+    with sweep.stage("rep: tracking", stream=log):
+        pass
+    assert log.getvalue().splitlines() == ["rep: tracking ...", "rep: tracking: done in 0:00"]

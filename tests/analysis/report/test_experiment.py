@@ -2,6 +2,7 @@
 ``tsa-topp track``; a planner's failure is a result, any other exception a bug."""
 from __future__ import annotations
 
+import dataclasses
 import json
 import re
 from dataclasses import asdict
@@ -182,3 +183,26 @@ def test_admissible_set_in_results(results):
         for q in entry.values():
             assert q["n"] <= q["of"] == adm["count"]
     assert set(adm["claims"]) == {n for n, d in results["meta"]["planners"].items() if d["smooth"]}
+
+
+def test_results_json_is_the_parts_typed_results(quick_experiment):
+    exp = quick_experiment
+    # each block of results.json is one part's typed result, placed once
+    assert exp.results["plans"] == exp.sequence.to_json()
+    assert exp.results["reference"] == exp.reference.to_json()
+    assert exp.results["pareto"] == exp.pareto.to_json()
+    assert exp.results["facts"] == exp.facts.to_json()
+    assert exp.results["tracking"] == dict(exp.tracking.moves)
+    assert exp.results["table_longest"] == dict(exp.tracking.table_longest)
+    assert exp.results["lqr_schedule"]["table_longest"] == dict(exp.lqr.table_longest)
+    assert exp.results["default_comparison"] == exp.comparison.default_comparison
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        exp.pareto.tf_star_s = 0.0
+    # the knee of every sweep, picked here by hand: the smallest peak jerk with t_f within 5 % of t_f*
+    for name, sweep in exp.pareto.planners.items():
+        near = [(j, v) for t, j, v in zip(sweep.tf_s, sweep.jerk_peak_1khz_m_s3, sweep.values)
+                if t <= 1.05 * exp.pareto.tf_star_s]
+        if near:
+            assert (sweep.knee.jerk_peak_1khz_m_s3, sweep.knee.value) == min(near), name
+        else:
+            assert sweep.knee is None, name
