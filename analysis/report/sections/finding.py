@@ -41,17 +41,23 @@ def _claims_sentence(res: dict[str, Any], name: str) -> str:
     if not dflt:
         return f"The published claims were not judged for {name} in this run (the comparison parts were not run)."
     held = _held(dflt)
-    failed = [c for c, *_ in CLAIMS if c not in held and dflt.get(c) and dflt[c][1]]
-    text = (f"On the default rig's medians {name} "
-            + (f"holds {', '.join(held)}" if held else "holds none of the published claims")
-            + (f" but not {', '.join(failed)}" if failed and held else ""))
+    decided = [c for c, *_ in CLAIMS if dflt.get(c) and dflt[c][1]]
+    failed = [c for c in decided if c not in held]
+    if held and not failed:
+        text = f"On the default rig's medians {name} holds every published claim against bang-bang ({', '.join(held)})"
+    elif held:
+        text = (f"On the default rig's medians {name} holds {len(held)} of the {len(decided)} published claims against "
+                f"bang-bang ({', '.join(held)}; not: {', '.join(failed)})")
+    else:
+        text = f"On the default rig's medians {name} holds none of the published claims against bang-bang"
     spans = []
     for label, block in (("admissible rigs", res.get("admissible") or {}), ("model-error plants", res.get("model_error") or {})):
         counts = (block.get("claims") or {}).get(name)
         if counts and "settles sooner" in counts and counts["settles sooner"][1]:
             k, n = counts["settles sooner"]
-            spans.append(f"settles sooner on {k} of {n} {label}")
-    return text + ("; it " + " and ".join(spans) if spans else "; no admissible-set or model-error comparison ran") + "."
+            spans.append(f"on {k} of {n} {label}")
+    return text + ("; it settles sooner " + " and ".join(spans) if spans
+                   else "; no admissible-set or model-error comparison ran") + "."
 
 
 def finding(res: dict[str, Any]) -> str:
@@ -68,7 +74,8 @@ def finding(res: dict[str, Any]) -> str:
     s = table[name]
     k = (res.get("kappa") or {}).get(name) or {}
     first = (f"Finding: on the longest move ({a:g}→{b:g} mm) of the default rig, tracked at 1 kHz (medians over "
-             f"{R} draws), the bang-bang plan ({REFERENCE_PLANNER}, t_f* = {fmt(bb['tf_calc_s'], 1e3)} ms) settles "
+             f"{R} draws), the bang-bang plan ({REFERENCE_PLANNER}, t_f* = {fmt(res['reference']['tf_star_s'][i], 1e3)} ms) "
+             f"settles "
              f"in {fmt(bb['tf_actual_s'], 1e3)} ms with {fmt(bb['overshoot_pct'])} % overshoot and "
              f"{fmt(bb['slack_time_s'], 1e3)} ms of string slack.")
     second = (f"The smooth planner that settles soonest, {name}, is planned {fmt(s['tf_over_star'])} × t_f* "
