@@ -51,21 +51,26 @@ def lower_beyond(a: dict[str, Any], b: dict[str, Any]) -> tuple[float, bool] | N
 
 
 def _crossings(planners: dict[str, Any]) -> list[str]:
-    out = []
+    """One sentence per pair of sweeps where one runs below the other at the long end, then why (once
+    per swept option involved)."""
+    out, options = [], []
     for a, ea in planners.items():
         for b, eb in planners.items():
             found = None if a == b else lower_beyond(ea, eb)
             if found is None:
                 continue
             t, crossed = found
-            why = ""
-            if ea["option"] != eb["option"] and ea["option"] in _OPTION_MEANS and eb["option"] in _OPTION_MEANS:
-                why = (f": {a}'s {ea['option']} {_OPTION_MEANS[ea['option']]}, while {b}'s {eb['option']} "
-                       f"{_OPTION_MEANS[eb['option']]}")
-            where = (f"for t_f ≥ {fmt(t, 1e3)} ms" if crossed
+            where = (f"for t_f ≥ {fmt(t, 1e3)} ms (nearer t_f* {b} is the smoother one)" if crossed
                      else f"over the whole t_f range both sweeps cover (from {fmt(t, 1e3)} ms)")
-            out.append(f"{a} has a lower peak jerk than {b} {where}{why}."
-                       + (f" Nearer t_f* {b} is the smoother one." if crossed else ""))
+            out.append(f"{a} has a lower peak jerk than {b} {where}.")
+            options += [(n, e["option"]) for n, e in ((a, ea), (b, eb)) if e["option"] in _OPTION_MEANS]
+    said = {}
+    for name, option in options:
+        said.setdefault(option, []).append(name)
+    if len(said) > 1:
+        why = [" and ".join(f"{n}'s" for n in dict.fromkeys(names)) + f" {option} {_OPTION_MEANS[option]}"
+               for option, names in said.items()]
+        out.append("Why: " + "; ".join(why) + ".")
     return out
 
 

@@ -332,7 +332,7 @@ def test_pareto_crossing_is_found_and_said():
     assert lower_beyond(b, a) is None
     md = render_markdown(_page(_stored()))
     text = section(md, Section.PARETO.title)
-    assert "ruckig has a lower peak jerk than ocp-jerk for t_f ≥" in text and "bounds the peak jerk itself" in text
+    assert "ruckig has a lower peak jerk than ocp-jerk for t_f ≥" in text and "max_jerk bounds the peak jerk itself" in text
 
 
 def test_actual_below_calculated_is_explained_where_it_appears():
