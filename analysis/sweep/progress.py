@@ -142,8 +142,9 @@ class ProgressPrinter:
                 from tqdm import tqdm
             except ImportError:
                 return False
+            width = os.get_terminal_size(stream.fileno()).columns   # 0 on a terminal of no size (a bare pty)
             self._bar = tqdm(total=p.total, desc=self.label, file=stream, unit=self.unit, leave=True,
-                             initial=p.done, dynamic_ncols=True)
+                             initial=p.done, dynamic_ncols=width > 0, ncols=None if width > 0 else 100)
         if p.failure is not None:
             self._bar.write(p.failure.line(), file=stream)
         self._bar.n = p.done
