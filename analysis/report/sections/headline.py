@@ -111,13 +111,14 @@ def _summary_items(res: dict[str, Any]) -> list[str]:
 def headline_blocks(res: dict[str, Any], figures: Sequence[FigureFile]) -> list[Block]:
     rig = (res.get("meta") or {}).get("rig") or {}
     adm = res.get("admissible") or {}
+    early = early_settling(res, res["table_longest"])
     B: list[Block] = [Heading(2, Section.HEADLINE.title)]
     B.append(Paragraph("Per planner: 5→30 mm (calculated and actual t_f, overshoot, minimum tension, slack, RMS power) and "
                    f"the whole sequence (κ_t E18 and κ_P E19 against {REFERENCE_PLANNER}), tracked at 1 kHz on the "
                    f"default rig ({rig_text(rig)}). Tracked cells: {over(res)}; the figure shows draw 0. "
                    f"'(k/R not settled)': draws whose move did not settle, counted at the record's length. {MARKS}. "
                    f"ref.: the reference of κ. 'failed': the planner failed on the move. {NA_TRACKED}."
-                       + (" " + early_settling(res, res["table_longest"]) if early_settling(res, res["table_longest"]) else "")))
+                       + (" " + early if early else "")))
     B.append(_headline_table(res))
     B += figure_blocks(figures, Section.HEADLINE)
     B.append(Bullets(_summary_items(res)))
