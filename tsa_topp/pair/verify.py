@@ -6,8 +6,8 @@ piece from its left to its right end, both sides of a break seen), evaluates the
 its limit — the report shape and tolerances of :func:`tsa_topp.verify`, with the checks
 ``torque_1, torque_2, speed_1, speed_2, tension_1, tension_2`` (and ``tension_max_i`` when a
 T_max is set). Ratios: max |τ_i|/τ_n,i and max |θ̇_i|/θ̇_n,i ≤ 1, min T_i/T_min,i ≥ 1,
-max T_i/T_max,i ≤ 1. Positions and velocities at the ends are judged in string space (ρ q, ρ q̇)
-against the single device's tolerances.
+max T_i/T_max,i ≤ 1. The ends are reported and judged in string space (ρ q, ρ q̇, ρ q̈) under the
+single device's keys and tolerances, so a pair report reads as a single device's.
 """
 from __future__ import annotations
 
@@ -30,12 +30,14 @@ CHECKS = ("torque_1", "torque_2", "speed_1", "speed_2", "tension_1", "tension_2"
 
 @dataclass(frozen=True)
 class PairVerificationReport(VerificationReport):
-    """:class:`~tsa_topp.verify.VerificationReport` of a pair plan.
+    """:class:`~tsa_topp.verify.VerificationReport` of a pair plan, which stands in for it.
 
-    ``boundary`` has |q(0) − q_i|, |q(t_f) − q_f| [rad], |q̇| [rad/s] and |q̈| [rad/s²] at both ends;
-    ``jerk_peak`` is max |q⃛| [rad/s³], ``accel_jump_max`` the largest jump of q̈ across a break
-    [rad/s²]. Added: ``torque_jump_max`` — the largest jump of either motor torque across a break
-    [N·m] (0 when both are continuous) — and ``tension_jump_max``, that of T₂ [N].
+    ``boundary`` has the keys and units of :func:`~tsa_topp.verify.verify`, at the strings
+    (Y = ρ q: both strings move by ρ Δq): positions [m], velocities [m/s] and accelerations [m/s²]
+    at both ends, judged against the same tolerances. ``jerk_peak`` is max |q⃛| [rad/s³],
+    ``accel_jump_max`` the largest jump of q̈ across a break [rad/s²] (joint units: ρ times them is
+    the strings'). Added: ``torque_jump_max`` — the largest jump of either motor torque across a
+    break [N·m] (0 when both are continuous) — and ``tension_jump_max``, that of T₂ [N].
     """
 
     torque_jump_max: float = 0.0
@@ -93,31 +95,29 @@ def verify_pair(trajectory: PairTrajectory, transition: PairTransition | None = 
             add(f"tension_max_{i}", getattr(smp, f"tension_{i}"), t_max, True, getattr(smp, f"X_{i}"))
     checks = {k: checks[k] for k in (*CHECKS, "tension_max_1", "tension_max_2") if k in checks}
 
+    # the ends and the jumps of q̈ from the pieces' coefficients, as verify does; the ends judged in
+    # string space Y = ρ q (|Ẏ_i| = ρ |q̇| on both strings), under the keys and tolerances of verify
     tf, rho = trajectory.duration, tr.params.pulley_radius
-    first, last = np.array([0]), np.array([trajectory.breaks.size - 2])
-    q0, qd0, qdd0, _ = (v[0] for v in trajectory.derivatives([0.0], piece=first))
-    q1, qd1, qdd1, _ = (v[0] for v in trajectory.derivatives([tf], piece=last))
-    boundary = {"start_position_rad": abs(q0 - tr.start), "goal_position_rad": abs(q1 - tr.goal),
-                "start_velocity_rad_s": abs(qd0), "goal_velocity_rad_s": abs(qd1),
-                "start_acceleration_rad_s2": abs(qdd0), "goal_acceleration_rad_s2": abs(qdd1)}
-    for key in ("start_position_rad", "goal_position_rad"):
-        if rho * boundary[key] > POSITION_TOL:
-            problems.append(f"{key} error {boundary[key]:.3g} rad exceeds {POSITION_TOL / rho:.3g} rad "
-                            f"({POSITION_TOL:g} m at the strings)")
-    for key in ("start_velocity_rad_s", "goal_velocity_rad_s"):
-        if rho * boundary[key] > VELOCITY_TOL:
-            problems.append(f"{key} error {boundary[key]:.3g} rad/s exceeds {VELOCITY_TOL / rho:.3g} rad/s")
+    (q_first, q_last), (qd_first, qd_last), (qdd_first, qdd_last) = (trajectory.piece_ends(k) for k in range(3))
+    boundary = {"start_position_m": rho * abs(q_first[0] - tr.start), "goal_position_m": rho * abs(q_last[-1] - tr.goal),
+                "start_velocity_m_s": rho * abs(qd_first[0]), "goal_velocity_m_s": rho * abs(qd_last[-1]),
+                "start_acceleration_m_s2": rho * abs(qdd_first[0]), "goal_acceleration_m_s2": rho * abs(qdd_last[-1])}
+    for key, tol_end, unit in (("start_position_m", POSITION_TOL, "m"), ("goal_position_m", POSITION_TOL, "m"),
+                               ("start_velocity_m_s", VELOCITY_TOL, "m/s"), ("goal_velocity_m_s", VELOCITY_TOL, "m/s")):
+        if boundary[key] > tol_end:
+            problems.append(f"{key} error {boundary[key]:.3g} {unit} at the strings ({boundary[key] / rho:.3g} "
+                            f"{unit.replace('m', 'rad', 1)} at the joint) exceeds {tol_end:g} {unit}")
     d = tr.direction
     monotone = bool(rho * np.min(d * smp.qd) >= -VELOCITY_TOL)
     if not monotone:
         problems.append(f"motion reverses: min sgn(Δq)·q̇ = {np.min(d * smp.qd):.3g} rad/s")
 
     n = trajectory.breaks.size - 1
-    jumps = {"qdd": 0.0, "torque": 0.0, "tension": 0.0}
+    jumps = {"qdd": float(np.max(np.abs(qdd_first[1:] - qdd_last[:-1]))) if n > 1 else 0.0,
+             "torque": 0.0, "tension": 0.0}
     if n > 1:
         inner = trajectory.breaks[1:-1]
         left, right = trajectory.samples_at(inner, np.arange(n - 1)), trajectory.samples_at(inner, np.arange(1, n))
-        jumps["qdd"] = float(np.max(np.abs(right.qdd - left.qdd)))
         jumps["torque"] = float(max(np.max(np.abs(right.torque_1 - left.torque_1)),
                                     np.max(np.abs(right.torque_2 - left.torque_2))))
         jumps["tension"] = float(np.max(np.abs(right.tension_2 - left.tension_2)))

@@ -38,7 +38,7 @@ def test_jerk_variant_has_continuous_torques_on_both_motors(reference):
     assert rep.feasible, rep.summary()
     assert traj.degree == 3 and rep.accel_jump_max < 1e-6
     assert rep.torque_jump_max < 1e-9 and rep.tension_jump_max < 1e-6  # N·m, N
-    assert rep.boundary["start_acceleration_rad_s2"] < 1e-6 and rep.boundary["goal_acceleration_rad_s2"] < 1e-6
+    assert rep.boundary["start_acceleration_m_s2"] < 1e-8 and rep.boundary["goal_acceleration_m_s2"] < 1e-8
     # the torques leave and reach the holding torques of the plan's own end tensions without a step
     smp = traj.evaluate([0.0, traj.duration])
     for k, q in enumerate((tr.start, tr.goal)):

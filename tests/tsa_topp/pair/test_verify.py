@@ -5,11 +5,11 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from tsa_topp import Limits
+from tsa_topp import Limits, Trajectory, VerificationReport, verify
 from tsa_topp.pair import PairLimits, PairTrajectory, plan_pair_phase_plane, verify_pair
 from tsa_topp.pair.verify import CHECKS
 
-from ...problems import pair_transition
+from ...problems import pair_transition, reference_transition
 from .test_trajectory import slow_move
 
 TR = pair_transition(-45.0, 45.0)
@@ -58,7 +58,7 @@ def test_wrong_goal_reversal_and_jumps_are_flagged(bang):
     c = good.q_coeffs.copy()
     c[:-1] *= 0.99  # stops 1 % short of the goal
     r = verify_pair(PairTrajectory(TR, good.breaks, c, good.tension_coeffs))
-    assert not r.feasible and r.boundary["goal_position_rad"] == pytest.approx(0.01 * TR.delta)
+    assert not r.feasible and r.boundary["goal_position_m"] == pytest.approx(0.01 * TR.delta * TR.params.pulley_radius)
     back = PairTrajectory(TR, [0.0, 1.0], [[-0.5], [0.5], [TR.start]], [[10.0]])  # q̇ = 0.5 − t
     r = verify_pair(back)
     assert not r.monotone and any("reverses" in p for p in r.problems)
@@ -80,3 +80,20 @@ def test_the_sampling_error_estimate_covers_what_sparse_samples_miss(bang, min_s
         missed += gap > 1e-9
     assert missed > 0                                        # the sparse samples do miss something
     assert max(dense.sampling_error.values()) < 0.1 * dense.tol   # dense sampling: far below the tolerance
+
+
+def test_the_report_stands_in_for_the_single_devices(bang):
+    # the ends under verify's keys and units, at the strings (Y = ρ q), judged by verify's tolerances
+    single = verify(Trajectory.min_jerk(reference_transition(), 1.0))
+    r = verify_pair(bang)
+    assert isinstance(r, VerificationReport) and set(r.boundary) == set(single.boundary)
+    rho = TR.params.pulley_radius
+    q, qd, qdd, _ = (v[0] for v in bang.derivatives([0.0]))
+    assert r.boundary["start_position_m"] == pytest.approx(rho * abs(q - TR.start), abs=1e-15)
+    assert r.boundary["start_acceleration_m_s2"] == pytest.approx(rho * abs(qdd), rel=1e-12) and abs(qdd) > 100.0
+    slow = slow_move(TR, 0.5)
+    c = slow.q_coeffs.copy()
+    c[-1] += 2e-7 / rho  # starts 0.2 µm off at the strings: beyond verify's 0.1 µm
+    r = verify_pair(PairTrajectory(TR, slow.breaks, c, slow.tension_coeffs))
+    assert r.boundary["start_position_m"] == pytest.approx(2e-7, rel=1e-6)
+    assert not r.feasible and any(p.startswith("start_position_m error 2e-07 m") for p in r.problems)

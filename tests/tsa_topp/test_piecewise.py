@@ -1,0 +1,67 @@
+"""The piecewise-polynomial base every device's trajectory shares: channels, evaluation, layout."""
+import numpy as np
+import pytest
+
+from tsa_topp import InvalidParameterError
+from tsa_topp.piecewise import PiecewiseMotion, derivative, horner
+
+
+class TwoChannels(PiecewiseMotion):
+    """A test device: a motion y and a second channel z on the same breaks."""
+
+    CHANNELS = ("y", "z")
+
+
+BREAKS = [0.0, 0.5, 1.5]
+Y = np.array([[1.0, -2.0], [0.0, 3.0], [2.0, 0.25]])  # y = t² + 2 on piece 0, −2τ² + 3τ + 0.25 on piece 1
+Z = np.array([[4.0, 7.0]])                            # z piecewise constant
+
+
+def test_values_follow_each_piece_and_rest_outside():
+    m = TwoChannels(BREAKS, Y, Z)
+    t = np.array([-1.0, 0.25, 0.5, 1.0, 1.5, 3.0])
+    y, yd, ydd, yddd = m.values("y", t)
+    np.testing.assert_allclose(y, [2.0, 2.0625, 0.25, 1.25, 1.25, 1.25], rtol=1e-15)  # held outside
+    np.testing.assert_allclose(yd, [0.0, 0.5, 3.0, 1.0, -1.0, 0.0], rtol=1e-15)       # rest outside
+    np.testing.assert_array_equal(ydd, [0.0, 2.0, -4.0, -4.0, -4.0, 0.0])
+    assert np.all(yddd == 0.0)
+    z, zd = m.values("z", t, orders=(0, 1))
+    np.testing.assert_array_equal(z, [4.0, 4.0, 7.0, 7.0, 7.0, 7.0])
+    assert np.all(zd == 0.0)
+    # an explicit piece gives the one-sided value at a break
+    assert m.values("y", [0.5], piece=np.array([0]), orders=(0,))[0][0] == 2.25
+    assert m.degree == 2 and m.duration == 1.5
+
+
+def test_piece_ends_and_derivative_coefficients():
+    m = TwoChannels(BREAKS, Y, Z)
+    start, end = m.piece_ends(0)
+    np.testing.assert_array_equal(start, [2.0, 0.25])
+    np.testing.assert_allclose(end, [2.25, 1.25], rtol=1e-15)
+    np.testing.assert_array_equal(m.piece_ends(1, "z")[0], [0.0, 0.0])
+    np.testing.assert_array_equal(derivative(Y, 1), [[2.0, -4.0], [0.0, 3.0]])
+    np.testing.assert_array_equal(derivative(Y, 5), np.zeros((1, 2)))
+    assert horner(np.array([1.0, -1.0, 2.0]), 3.0) == 8.0
+
+
+@pytest.mark.parametrize("block", [None, 4, 100])
+def test_dense_layout_covers_every_piece_end_to_end(block):
+    m = TwoChannels(BREAKS, Y, Z)
+    parts = list(m.dense_layout(10, 3, block))
+    t = np.concatenate([p[1] for p in parts])
+    assert t.shape == (2, 5) and len(parts) == (1 if block is None or block >= 10 else 2)
+    np.testing.assert_array_equal(t[:, 0], [0.0, 0.5])
+    np.testing.assert_array_equal(t[:, -1], [0.5, 1.5])
+    np.testing.assert_array_equal(np.concatenate([p[2] for p in parts]), t - np.array([[0.0], [0.5]]))
+
+
+@pytest.mark.parametrize("breaks, y, z, match", [
+    ([0.0, 1.0, 0.5], Y, Z, "increase strictly"),
+    ([0.1, 0.5, 1.5], Y, Z, "start at 0"),
+    ([0.0, 1.5], Y, Z, r"y must have shape \(deg\+1, 1\) for breaks of shape \(2,\)"),
+    (BREAKS, Y, [[1.0, np.nan]], "must be finite"),
+    ([0.0], Y, Z, "breaks must have shape"),
+])
+def test_malformed_pieces_are_refused_naming_the_channel(breaks, y, z, match):
+    with pytest.raises(InvalidParameterError, match=match):
+        TwoChannels(breaks, y, z)
