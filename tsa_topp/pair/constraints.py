@@ -40,9 +40,8 @@ Nothing is linearized: the interval is the exact projection (checked against bru
 (a, T₂) grid in the tests). The same corners give the co-contraction *policies* of the baselines
 (the lower tension held at T_min: ``policy="min-tension"``).
 
-Every function evaluates on Python floats (the phase-plane loops) and numpy arrays (any shape,
-broadcast) alike: the arithmetic is written once, the few non-arithmetic steps go through
-:class:`_Ops`.
+Every function evaluates on numpy arrays of any shape (broadcast), as the single device's
+constraints do: the phase plane (:mod:`tsa_topp.phase_plane`) solves every node at once.
 """
 from __future__ import annotations
 
@@ -56,12 +55,11 @@ from .. import model
 from .model import SIDES, string_motion, string_torque, tension_difference
 from .params import PairLimits, PairParams
 
-__all__ = ["JointNodes", "NodeCoeffs", "joint_nodes", "node_at", "accel_interval", "binding", "lowest_tension",
+__all__ = ["JointNodes", "NodeCoeffs", "joint_nodes", "accel_interval", "binding", "lowest_tension",
            "speed_ceiling", "LimitValues", "NEWTON_STEPS", "POLICIES"]
 
 #: Newton steps on the co-contraction corner's quartic: relative error in a after 1…4 steps 1e-1,
-#: 2e-3, 1e-6, 2e-13 on the reference pair (201 angles × 21 speeds), rounding after 5; the scalar
-#: path stops earlier once a step is below rounding
+#: 2e-3, 1e-6, 2e-13 on the reference pair (201 angles × 21 speeds), rounding after 5
 NEWTON_STEPS = 5
 #: co-contraction choices: "optimal" (the planner's, exact projection) or a policy of a baseline
 POLICIES = ("optimal", "min-tension")
@@ -72,42 +70,19 @@ _QDD_REF = 100.0  # rad/s²
 _T_REF = 10.0     # N
 
 
-class _Ops:
-    """numpy or scalar versions of the few non-arithmetic steps."""
-
-    def __init__(self, scalar: bool):
-        self.scalar = scalar
-
-    def sqrt(self, x):
-        if self.scalar:
-            return math.sqrt(x) if x >= 0.0 else math.nan
-        with np.errstate(invalid="ignore"):
-            return np.sqrt(x)
-
-    def where(self, c, a, b):
-        return (a if c else b) if self.scalar else np.where(c, a, b)
-
-    def fill(self, x, value):
-        """``x`` with NaN replaced by ``value``."""
-        if self.scalar:
-            return value if x != x else x
-        return np.where(np.isnan(x), value, x)
-
-    def minimum(self, *xs):
-        return min(xs) if self.scalar else np.minimum.reduce(np.broadcast_arrays(*xs))
-
-    def maximum(self, *xs):
-        return max(xs) if self.scalar else np.maximum.reduce(np.broadcast_arrays(*xs))
-
-    def argmin(self, *xs):
-        return int(np.argmin(xs)) if self.scalar else np.argmin(np.broadcast_arrays(*xs), axis=0)
-
-    def argmax(self, *xs):
-        return int(np.argmax(xs)) if self.scalar else np.argmax(np.broadcast_arrays(*xs), axis=0)
+def _sqrt(x):
+    """√x, NaN where x < 0 (no real root), without numpy's warning."""
+    with np.errstate(invalid="ignore"):
+        return np.sqrt(x)
 
 
-def _ops(*xs) -> _Ops:
-    return _Ops(all(isinstance(x, (float, int)) for x in xs))
+def _fill(x, value):
+    """``x`` with NaN replaced by ``value``."""
+    return np.where(np.isnan(x), value, x)
+
+
+def _stack(xs):
+    return np.broadcast_arrays(*xs)
 
 
 @dataclass(frozen=True)
@@ -127,7 +102,7 @@ class LimitValues:
 
 
 class NodeCoeffs(NamedTuple):
-    """Coefficients at one joint speed (floats or arrays): τ_i = mu[i] a + c[i] + J[i] T + k[i] T²,
+    """Coefficients at one joint speed (arrays): τ_i = mu[i] a + c[i] + J[i] T + k[i] T²,
     T₁ − T₂ = gam a + dlt."""
 
     mu: tuple
@@ -170,19 +145,6 @@ class JointNodes:
         return NodeCoeffs(tuple(self.mu[:, index]), c, tuple(self.J[:, index]), tuple(self.k[:, index]),
                           self.gam[index], self.d0[index] + self.d1[index] * qd)
 
-    def scalars(self) -> list[tuple]:
-        """Per node: the float coefficients (mu, c0, c1, c2, J, k, gam, d0, d1) for fast loops."""
-        cols = [self.mu[0], self.mu[1], self.c0[0], self.c0[1], self.c1[0], self.c1[1], self.c2[0], self.c2[1],
-                self.J[0], self.J[1], self.k[0], self.k[1], self.gam, self.d0, self.d1]
-        return list(zip(*(c.tolist() for c in cols)))
-
-
-def node_at(data: tuple, qd: float) -> NodeCoeffs:
-    """:meth:`JointNodes.at` for one node of :meth:`JointNodes.scalars` on floats."""
-    mu1, mu2, a1, a2, b1, b2, e1, e2, J1, J2, k1, k2, gam, d0, d1 = data
-    return NodeCoeffs((mu1, mu2), (a1 + (b1 + e1 * qd) * qd, a2 + (b2 + e2 * qd) * qd), (J1, J2), (k1, k2),
-                      gam, d0 + d1 * qd)
-
 
 def joint_nodes(pp: PairParams, q, direction: float) -> JointNodes:
     """Read the coefficients of :class:`JointNodes` off the model functions at angles ``q``."""
@@ -221,14 +183,14 @@ def _phi(n: NodeCoeffs, i: int, T):
     return (n.J[i] + n.k[i] * T) * T
 
 
-def _psi(o: _Ops, n: NodeCoeffs, i: int, value):
+def _psi(n: NodeCoeffs, i: int, value):
     """Increasing inverse of φ_i: T with J T + k T² = value; NaN where none."""
-    return 2.0 * value / (n.J[i] + o.sqrt(n.J[i] * n.J[i] + 4.0 * n.k[i] * value))
+    return 2.0 * value / (n.J[i] + _sqrt(n.J[i] * n.J[i] + 4.0 * n.k[i] * value))
 
 
-def _root(o: _Ops, alpha, beta, gamma0):
+def _root(alpha, beta, gamma0):
     """Root of α x² + β x + γ₀ = 0 on the increasing branch (α ≥ 0, β > 0); NaN where none."""
-    return -2.0 * gamma0 / (beta + o.sqrt(beta * beta - 4.0 * alpha * gamma0))
+    return -2.0 * gamma0 / (beta + _sqrt(beta * beta - 4.0 * alpha * gamma0))
 
 
 def _both_tensions(n: NodeCoeffs, T1, T2):
@@ -241,36 +203,35 @@ def _single(n: NodeCoeffs, i: int, tau, T):
     return (tau - n.c[i] - _phi(n, i, T)) / n.mu[i]
 
 
-def _tension_torque(o: _Ops, n: NodeCoeffs, f: int, tau, T_other, tmin_f=None):
+def _tension_torque(n: NodeCoeffs, f: int, tau, T_other, tmin_f=None):
     """a at the corner τ_f = ``tau`` with the other string's tension fixed at ``T_other``.
 
     T_f solves k_f T² + (J_f + |μ_f|/γ) T + c_f − τ − |μ_f| (T_other + e_f δ)/γ = 0 (increasing
     root). With ``tmin_f`` (a torque *lower* bound, whose inverse may fall below T_min) a corner
     with T_f < T_min,f is implied by T_f = T_min,f: NaN is returned, as where no root exists.
     """
-    e, mu = SIDES[f], abs(n.mu[f]) if o.scalar else np.abs(n.mu[f])
-    Tf = _root(o, n.k[f], n.J[f] + mu / n.gam, n.c[f] - tau - mu * (T_other + e * n.dlt) / n.gam)
+    e, mu = SIDES[f], np.abs(n.mu[f])
+    Tf = _root(n.k[f], n.J[f] + mu / n.gam, n.c[f] - tau - mu * (T_other + e * n.dlt) / n.gam)
     a = e * (Tf - T_other - e * n.dlt) / n.gam
     if tmin_f is None:
         return a
-    return o.where(Tf >= tmin_f, a, math.nan)
+    return np.where(Tf >= tmin_f, a, math.nan)
 
 
-def _torque_torque(o: _Ops, n: NodeCoeffs, p: int, tau_p, tau_o, tmin_p, tmin_o, a_best=None):
+def _torque_torque(n: NodeCoeffs, p: int, tau_p, tau_o, tmin_p, tmin_o):
     """a at the corner where both torques are at a limit (τ_p = ``tau_p``, τ_o = ``tau_o``).
 
     Parametrized by T_p: a(T_p) = (τ_p − c_p − φ_p(T_p))/μ_p, T_o = T_p + e_o (γ a + δ) and
     H(T_p) = μ_o a + c_o + φ_o(T_o) − τ_o, convex and increasing for T_p ≥ T_min,p, T_o ≥ T_min,o.
     NaN where H ≥ 0 already at the start of that domain (the corner is implied by the ones with a
-    tension at T_min). ``a_best`` (floats only): the bound the other corners give; NaN, without the
-    Newton solve, when the corner does not cut it (H ≤ 0 at the T_p that puts τ_p at its limit there).
+    tension at T_min).
     """
     oi = 1 - p
     e_o = SIDES[oi]
     g = e_o * n.gam / n.mu[p]  # < 0: T_o = κ T_p² + λ T_p + ν
     base = g * (tau_p - n.c[p]) + e_o * n.dlt
     kappa, lam = -g * n.k[p], 1.0 - g * n.J[p]
-    start = o.maximum(tmin_p, o.fill(_root(o, kappa, lam, base - tmin_o), -math.inf))
+    start = np.maximum(tmin_p, _fill(_root(kappa, lam, base - tmin_o), -math.inf))
     # the k = 0 corner: H is then linear in T_p
     slope = -n.mu[oi] * n.J[p] / n.mu[p] + n.J[oi] * (1.0 - g * n.J[p])
     icpt = n.mu[oi] * (tau_p - n.c[p]) / n.mu[p] + n.c[oi] + n.J[oi] * base - tau_o
@@ -284,79 +245,68 @@ def _torque_torque(o: _Ops, n: NodeCoeffs, p: int, tau_p, tau_o, tmin_p, tmin_o,
         return value, deriv, a
 
     h0 = H(start)[0]
-    if o.scalar and not h0 < 0.0:
-        return math.nan
-    if a_best is not None and math.isfinite(a_best):
-        Tp = _psi(o, n, p, tau_p - n.c[p] - n.mu[p] * a_best)
-        if not Tp >= start or H(Tp)[0] <= 0.0:
-            return math.nan
-    Tp = o.maximum(start, -icpt / slope)
+    Tp = np.maximum(start, -icpt / slope)
     for _ in range(NEWTON_STEPS):
         value, deriv, _ = H(Tp)
-        step = value / deriv
-        Tp = Tp - step
-        if o.scalar and abs(step) <= 1e-14 * Tp:
-            break
-    return o.where(h0 < 0.0, H(Tp)[2], math.nan)
+        Tp = Tp - value / deriv
+    return np.where(h0 < 0.0, H(Tp)[2], math.nan)
 
 
 # --------------------------------------------------------------------------- intervals
-def _upper_candidates(o: _Ops, n: NodeCoeffs, lv: LimitValues):
+def _upper_candidates(n: NodeCoeffs, lv: LimitValues):
     tn, tmin, tmax = lv.max_torque, lv.min_tension, lv.max_tension
     inf = math.inf
     out = [
         (_single(n, 0, tn[0], tmin[0]), -inf, "torque_1 <= max_torque_1 with string 1 at min_tension_1"),
-        (_tension_torque(o, n, 0, tn[0], tmin[1]), -inf, "torque_1 <= max_torque_1 with string 2 at min_tension_2"),
+        (_tension_torque(n, 0, tn[0], tmin[1]), -inf, "torque_1 <= max_torque_1 with string 2 at min_tension_2"),
     ]
     if math.isfinite(tmax[1]):
         out.append((_single(n, 1, -tn[1], tmax[1]), inf, "torque_2 >= -max_torque_2 with string 2 at max_tension_2"))
     if math.isfinite(tmax[0]):
         out += [(_both_tensions(n, tmax[0], tmin[1]), inf, "tension_1 <= max_tension_1 with string 2 at min_tension_2"),
-                (_tension_torque(o, n, 1, -tn[1], tmax[0], tmin[1]), inf,
+                (_tension_torque(n, 1, -tn[1], tmax[0], tmin[1]), inf,
                  "torque_2 >= -max_torque_2 with string 1 at max_tension_1")]
-    best = _reduce(o, out, upper=True) if o.scalar else None
-    out.append((_torque_torque(o, n, 1, -tn[1], tn[0], tmin[1], tmin[0], best), inf,
+    out.append((_torque_torque(n, 1, -tn[1], tn[0], tmin[1], tmin[0]), inf,
                 "torque_1 <= max_torque_1 and torque_2 >= -max_torque_2 (co-contraction)"))
     return out
 
 
-def _lower_candidates(o: _Ops, n: NodeCoeffs, lv: LimitValues):
+def _lower_candidates(n: NodeCoeffs, lv: LimitValues):
     tn, tmin, tmax = lv.max_torque, lv.min_tension, lv.max_tension
     inf = math.inf
     out = [
         (_single(n, 1, tn[1], tmin[1]), inf, "torque_2 <= max_torque_2 with string 2 at min_tension_2"),
-        (_tension_torque(o, n, 1, tn[1], tmin[0]), inf, "torque_2 <= max_torque_2 with string 1 at min_tension_1"),
+        (_tension_torque(n, 1, tn[1], tmin[0]), inf, "torque_2 <= max_torque_2 with string 1 at min_tension_1"),
     ]
     if math.isfinite(tmax[0]):
         out.append((_single(n, 0, -tn[0], tmax[0]), -inf, "torque_1 >= -max_torque_1 with string 1 at max_tension_1"))
     if math.isfinite(tmax[1]):
         out += [(_both_tensions(n, tmin[0], tmax[1]), -inf, "tension_2 <= max_tension_2 with string 1 at min_tension_1"),
-                (_tension_torque(o, n, 0, -tn[0], tmax[1], tmin[0]), -inf,
+                (_tension_torque(n, 0, -tn[0], tmax[1], tmin[0]), -inf,
                  "torque_1 >= -max_torque_1 with string 2 at max_tension_2")]
-    best = _reduce(o, out, upper=False) if o.scalar else None
-    out.append((_torque_torque(o, n, 0, -tn[0], tn[1], tmin[0], tmin[1], best), -inf,
+    out.append((_torque_torque(n, 0, -tn[0], tn[1], tmin[0], tmin[1]), -inf,
                 "torque_2 <= max_torque_2 and torque_1 >= -max_torque_1 (co-contraction)"))
     return out
 
 
-def _policy_candidates(o: _Ops, n: NodeCoeffs, lv: LimitValues):
+def _policy_candidates(n: NodeCoeffs, lv: LimitValues):
     """(upper, lower) candidates when the lower tension is held at T_min: T₂ = max(T_min,2, T_min,1 − D)."""
     tn, tmin, tmax = lv.max_torque, lv.min_tension, lv.max_tension
     inf = math.inf
     switch = _both_tensions(n, tmin[0], tmin[1])  # a where both strings sit at T_min
     # τ₂ ≥ −τ_n,2 (falls with a): on the T₂ = T_min,2 branch (a ≥ switch) or on T₁ = T_min,1
     tau2_sw = n.mu[1] * switch + n.c[1] + _phi(n, 1, tmin[1])
-    up_2 = o.where(tau2_sw >= -tn[1], _single(n, 1, -tn[1], tmin[1]), _tension_torque(o, n, 1, -tn[1], tmin[0]))
+    up_2 = np.where(tau2_sw >= -tn[1], _single(n, 1, -tn[1], tmin[1]), _tension_torque(n, 1, -tn[1], tmin[0]))
     tau1_sw = n.mu[0] * switch + n.c[0] + _phi(n, 0, tmin[0])
-    lo_1 = o.where(tau1_sw <= -tn[0], _tension_torque(o, n, 0, -tn[0], tmin[1]), _single(n, 0, -tn[0], tmin[0]))
+    lo_1 = np.where(tau1_sw <= -tn[0], _tension_torque(n, 0, -tn[0], tmin[1]), _single(n, 0, -tn[0], tmin[0]))
     upper = [
         (_single(n, 0, tn[0], tmin[0]), -inf, "torque_1 <= max_torque_1 with string 1 at min_tension_1"),
-        (_tension_torque(o, n, 0, tn[0], tmin[1]), -inf, "torque_1 <= max_torque_1 with string 2 at min_tension_2"),
+        (_tension_torque(n, 0, tn[0], tmin[1]), -inf, "torque_1 <= max_torque_1 with string 2 at min_tension_2"),
         (up_2, inf, "torque_2 >= -max_torque_2 with the lower tension at its minimum"),
     ]
     lower = [
         (_single(n, 1, tn[1], tmin[1]), inf, "torque_2 <= max_torque_2 with string 2 at min_tension_2"),
-        (_tension_torque(o, n, 1, tn[1], tmin[0]), inf, "torque_2 <= max_torque_2 with string 1 at min_tension_1"),
+        (_tension_torque(n, 1, tn[1], tmin[0]), inf, "torque_2 <= max_torque_2 with string 1 at min_tension_1"),
         (lo_1, -inf, "torque_1 >= -max_torque_1 with the lower tension at its minimum"),
     ]
     if math.isfinite(tmax[0]):
@@ -366,36 +316,34 @@ def _policy_candidates(o: _Ops, n: NodeCoeffs, lv: LimitValues):
     return upper, lower
 
 
-def _reduce(o: _Ops, candidates, upper: bool):
-    values = [o.fill(v, nan_as) for v, nan_as, _ in candidates]
-    return o.minimum(*values) if upper else o.maximum(*values)
+def _reduce(candidates, upper: bool):
+    values = _stack([_fill(v, nan_as) for v, nan_as, _ in candidates])
+    return np.minimum.reduce(values) if upper else np.maximum.reduce(values)
 
 
-def _candidates(o: _Ops, n: NodeCoeffs, lv: LimitValues, policy: str):
+def _candidates(n: NodeCoeffs, lv: LimitValues, policy: str):
     if policy == "optimal":
-        return _upper_candidates(o, n, lv), _lower_candidates(o, n, lv)
-    return _policy_candidates(o, n, lv)
+        return _upper_candidates(n, lv), _lower_candidates(n, lv)
+    return _policy_candidates(n, lv)
 
 
 def accel_interval(n: NodeCoeffs, lv: LimitValues, policy: str = "optimal"):
-    """Exact admissible joint acceleration [a⁻, a⁺] [rad/s²] at the coefficients ``n``.
+    """Exact admissible joint acceleration [a⁻, a⁺] [rad/s²] at the coefficients ``n`` (arrays,
+    broadcast).
 
     ``policy`` "optimal": the projection over the free tension (module docstring); "min-tension":
     the lower tension held at T_min (the baseline's co-contraction). Empty where a⁻ > a⁺.
-    Floats in, floats out (the phase-plane loops); arrays broadcast.
     """
-    o = _ops(n.gam, n.dlt)
-    upper, lower = _candidates(o, n, lv, policy)
-    return _reduce(o, lower, upper=False), _reduce(o, upper, upper=True)
+    upper, lower = _candidates(n, lv, policy)
+    return _reduce(lower, upper=False), _reduce(upper, upper=True)
 
 
 def binding(n: NodeCoeffs, lv: LimitValues, upper: bool, policy: str = "optimal") -> str:
-    """Which corner sets a⁺ (``upper``) or a⁻ at one node (floats), for error messages."""
-    o = _Ops(True)
-    cands = _candidates(o, n, lv, policy)[0 if upper else 1]
-    values = [o.fill(v, nan_as) for v, nan_as, _ in cands]
-    j = o.argmin(*values) if upper else o.argmax(*values)
-    return cands[j][2]
+    """Which corner sets a⁺ (``upper``) or a⁻ at the first node of ``n``, for error messages."""
+    cands = _candidates(n, lv, policy)[0 if upper else 1]
+    values = _stack([_fill(v, nan_as) for v, nan_as, _ in cands])
+    j = np.argmin(values, axis=0) if upper else np.argmax(values, axis=0)
+    return cands[int(np.ravel(j)[0])][2]
 
 
 def lowest_tension(n: NodeCoeffs, lv: LimitValues, a, policy: str = "optimal", which: bool = False):
@@ -405,12 +353,12 @@ def lowest_tension(n: NodeCoeffs, lv: LimitValues, a, policy: str = "optimal", w
     With ``which``, also the index of the lower bound that sets it (0: T₂ = T_min,2, 1: T₁ = T_min,1,
     2: τ₂ = −τ_n,2, 3: τ₁ = −τ_n,1): T₂ is smooth in the state where that index does not change.
     """
-    o = _ops(n.gam, n.dlt, a)
     tmin, tn = lv.min_tension, lv.max_torque
     D = n.gam * a + n.dlt
     terms = [tmin[1] + 0.0 * D, tmin[0] - D]
     if policy == "optimal":
         A2, A1 = n.mu[1] * a + n.c[1], n.mu[0] * a + n.c[0]
-        terms += [o.fill(_psi(o, n, 1, -tn[1] - A2), -math.inf), o.fill(_psi(o, n, 0, -tn[0] - A1), -math.inf) - D]
-    value = o.maximum(*terms)
-    return (value, o.argmax(*terms)) if which else value
+        terms += [_fill(_psi(n, 1, -tn[1] - A2), -math.inf), _fill(_psi(n, 0, -tn[0] - A1), -math.inf) - D]
+    terms = _stack(terms)
+    value = np.maximum.reduce(terms)
+    return (value, np.argmax(terms, axis=0)) if which else value

@@ -46,8 +46,7 @@ from ..backoff import plan_with_backoff
 from ..checks import require_instance, require_int
 from ..phase_plane import NumericEnd, reachable_profile
 from ..errors import InvalidParameterError
-from .constraints import (POLICIES, LimitValues, accel_interval, binding, joint_nodes, lowest_tension, node_at,
-                          speed_ceiling)
+from .constraints import POLICIES, LimitValues, accel_interval, binding, joint_nodes, lowest_tension, speed_ceiling
 from .model import string_motion
 from .params import PairLimits
 from .trajectory import PairTrajectory
@@ -103,7 +102,6 @@ class PairTimeScaling:
         self.q = transition.start + self.s * transition.delta
         self.nodes = joint_nodes(transition.params, self.q, transition.direction)
         self.lv = LimitValues.of(self.limits)
-        self._node = self.nodes.scalars()
 
     def sd_max(self) -> np.ndarray:
         """Speed ceiling ṡ_max at the nodes, shape (K,)."""
@@ -127,7 +125,7 @@ class PairTimeScaling:
     def binding(self, k: int, sd: float, upper: bool = True) -> str:
         """The corner that sets the upper (or lower) s̈ bound at node ``k``, named by its limits."""
         dq = self.transition.delta
-        return binding(node_at(self._node[k], dq * sd), self.lv, upper == (dq > 0), self.policy)
+        return binding(self.nodes.at(dq * sd, slice(k, k + 1)), self.lv, upper == (dq > 0), self.policy)
 
     def tension(self, s, sd, sdd, which: bool = False):
         """The plan's free tension T₂ [N] at path states (s, ṡ, s̈) (arrays, any s in [0, 1]): the

@@ -13,8 +13,7 @@ import pytest
 
 from tsa_topp import Limits, TSAParams
 from tsa_topp.pair import PairLimits, PairParams
-from tsa_topp.pair.constraints import (LimitValues, accel_interval, binding, joint_nodes, lowest_tension, node_at,
-                                       speed_ceiling)
+from tsa_topp.pair.constraints import LimitValues, accel_interval, binding, joint_nodes, lowest_tension, speed_ceiling
 from tsa_topp.pair.model import motor_torques
 
 PAIRS = {
@@ -106,7 +105,7 @@ def test_lowest_tension_is_admissible_and_lowest():
                         T1l >= lv.min_tension[0] and lower >= lv.min_tension[1])
 
 
-def test_coefficients_reproduce_the_model_and_floats_match_arrays():
+def test_coefficients_reproduce_the_model_and_one_node_matches_all():
     pp, lim = PAIRS["tight, different strings"]
     q = np.linspace(*pp.angle_range, 9)
     nodes = joint_nodes(pp, q, -1.0)
@@ -121,5 +120,6 @@ def test_coefficients_reproduce_the_model_and_floats_match_arrays():
     lv = LimitValues.of(lim)
     for qd in rng.uniform(-10, 0, 4):
         lo, hi = accel_interval(nodes.at(qd), lv)
-        for k, data in enumerate(nodes.scalars()):
-            assert accel_interval(node_at(data, float(qd)), lv) == pytest.approx((lo[k], hi[k]), rel=1e-12, abs=1e-9)
+        for k in range(q.size):  # a node alone (as binding() reads it) gives what it gives among all
+            one = accel_interval(nodes.at(qd, slice(k, k + 1)), lv)
+            assert (float(one[0][0]), float(one[1][0])) == pytest.approx((lo[k], hi[k]), rel=1e-12, abs=1e-9)
