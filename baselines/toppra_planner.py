@@ -46,8 +46,9 @@ from tsa_topp.checks import require_instance, require_int
 from . import toppra_rows as rows
 from .toppra_rows import NodeData, SIDES, theta_gridpoints
 
-__all__ = ["plan_toppra", "toppra_profile", "theta_gridpoints", "ToppraProfile", "SOLVERS",
-           "PARAMETRIZERS", "DEFAULT_GRIDPOINTS", "MAX_ITERATIONS", "RowsTooStrictError", "FALLBACK_FACTOR"]
+__all__ = ["plan_toppra", "toppra_profile", "relinearize", "solve_rows", "theta_gridpoints", "ToppraProfile",
+           "SOLVERS", "PARAMETRIZERS", "DEFAULT_GRIDPOINTS", "MAX_ITERATIONS", "RowsTooStrictError",
+           "FALLBACK_FACTOR", "import_toppra", "check_solver"]
 
 DEFAULT_GRIDPOINTS = 400
 #: Re-linearization rounds allowed; the tests assert far fewer are used (see ``iterations``).
@@ -127,7 +128,7 @@ def _diagnose(node: NodeData, P, sense, K: np.ndarray, what: str) -> TSAToppErro
     tr = node.transition
     bad = np.flatnonzero(np.isnan(K).any(axis=1))
     k = int(bad[-1]) if bad.size else 0
-    where = f"controllable set empty at X = {(tr.start + node.s[k] * tr.delta) * 1e3:.4g} mm (s = {node.s[k]:.4f})"
+    where = f"controllable set empty at {node.where(k)}"
     try:
         # the phase plane's own default grid, not toppra's: its verdict should not depend on N
         exact = phase_plane_profile(tr, PHASE_PLANE_GRIDPOINTS, node.limits)
@@ -143,14 +144,16 @@ def _diagnose(node: NodeData, P, sense, K: np.ndarray, what: str) -> TSAToppErro
     )
 
 
-def _solve_once(node: NodeData, x_ref: np.ndarray, wrapper: str):
-    """One linearize-and-solve: (ṡ at the gridpoints, controllable sets, row time, toppra time)."""
+def solve_rows(node, x_ref: np.ndarray, wrapper: str, diagnose: Callable[..., TSAToppError]):
+    """One linearize-and-solve of any device's rows (``node``, as :func:`~.toppra_rows.node_rows`
+    reads it, with its ``transition``): (ṡ at the gridpoints, controllable sets, row time [s],
+    toppra time [s]). An empty controllable set raises ``diagnose(node, P, sense, K, what)``."""
     toppra, tc = import_toppra()
     t0 = time.perf_counter()
     P, Q, sense = rows.node_rows(node, x_ref)
     a, b, c = rows.stage_rows(node, P, Q, sense)
     t1 = time.perf_counter()
-    names = [name for name, _ in SIDES for _ in range(2)] * 2
+    names = [side.name for side in node.sides for _ in range(2)] * 2
     tr = node.transition
     path = toppra.SplineInterpolator([0.0, 1.0], [[tr.start], [tr.goal]], bc_type="natural")
     constraints = [tc.PathSpeedCeiling(node.s, node.x_top), tc.LinearizedTSAConstraint(node.s, a, b, c, names)]
@@ -165,28 +168,45 @@ def _solve_once(node: NodeData, x_ref: np.ndarray, wrapper: str):
     ok = toppra.algorithm.ParameterizationReturnCode.Ok
     if code != ok:
         if K is None or np.isnan(K).any():
-            raise _diagnose(node, P, sense, K if K is not None else np.full((node.s.size, 2), np.nan),
-                            f"toppra returned {code.name}")
+            raise diagnose(node, P, sense, K if K is not None else np.full((node.s.size, 2), np.nan),
+                           f"toppra returned {code.name}")
         raise PlannerError(f"toppra returned {code.name} (forward pass) on {node.s.size} gridpoints")
     if sd is None or not np.all(np.isfinite(sd)):
         raise PlannerError(f"toppra returned no finite path-velocity profile ({code.name})")
     return np.asarray(sd, dtype=float), np.asarray(K, dtype=float), t1 - t0, time.perf_counter() - t1
 
 
-def _profile(node: NodeData, sd: np.ndarray, K: np.ndarray) -> PhasePlaneProfile:
+def _profile(node, sd: np.ndarray, K: np.ndarray) -> PhasePlaneProfile:
     s = node.s
     ds = np.diff(s)
     x = sd * sd
     sum_sd = sd[:-1] + sd[1:]
     if np.any(sum_sd <= 0.0):
         k = int(np.flatnonzero(sum_sd <= 0.0)[0])
-        tr = node.transition
-        raise InfeasibleTransitionError(
-            f"the toppra profile stalls (ṡ = 0) at X = {(tr.start + s[k] * tr.delta) * 1e3:.4g} mm (s = {s[k]:.4f})"
-        )
+        raise InfeasibleTransitionError(f"the toppra profile stalls (ṡ = 0) at {node.where(k)}")
     dt = 2.0 * ds / sum_sd
     sdd = (x[1:] - x[:-1]) / (2.0 * ds)
     return PhasePlaneProfile(s, sd, sdd, dt, np.sqrt(node.x_top), np.sqrt(np.maximum(K[:, 1], 0.0)))
+
+
+def relinearize(node, wrapper: str, max_iterations: int = MAX_ITERATIONS, rtol: float = _RTOL,
+                x_ref: np.ndarray | None = None, diagnose: Callable[..., TSAToppError] = _diagnose) -> ToppraProfile:
+    """The re-linearized toppra solve of any device's rows (:func:`solve_rows`): from ``x_ref``
+    (default x_top / 2), re-linearized around each solution (x_r ← ṡ_k²) until t_f moves by less
+    than ``rtol`` or ``max_iterations`` solves were made."""
+    if x_ref is None:
+        x_ref = 0.5 * node.x_top
+    durations: list[float] = []
+    t_lin = t_solve = 0.0
+    for _ in range(max_iterations):
+        sd, K, dt_lin, dt_solve = solve_rows(node, x_ref, wrapper, diagnose)
+        t_lin, t_solve = t_lin + dt_lin, t_solve + dt_solve
+        prof = _profile(node, sd, K)
+        durations.append(prof.duration)
+        if len(durations) > 1 and abs(durations[-1] - durations[-2]) < rtol * durations[-1]:
+            break
+        x_ref = sd * sd
+    return ToppraProfile(prof, tuple(durations), t_lin, t_solve)
 
 
 def toppra_profile(
@@ -221,21 +241,9 @@ def toppra_profile(
     its = require_int("max_iterations", max_iterations, 1)
     wrapper = check_solver(solver)
     node = rows.node_data(transition, theta_gridpoints(transition, N), transition.limits if limits is None else limits)
-    if x_ref is None:
-        x_ref = 0.5 * node.x_top
-    elif np.shape(x_ref) != node.s.shape:
+    if x_ref is not None and np.shape(x_ref) != node.s.shape:
         raise InvalidParameterError(f"x_ref has shape {np.shape(x_ref)}, expected {node.s.shape}")
-    durations: list[float] = []
-    t_lin = t_solve = 0.0
-    for _ in range(its):
-        sd, K, dt_lin, dt_solve = _solve_once(node, x_ref, wrapper)
-        t_lin, t_solve = t_lin + dt_lin, t_solve + dt_solve
-        prof = _profile(node, sd, K)
-        durations.append(prof.duration)
-        if len(durations) > 1 and abs(durations[-1] - durations[-2]) < rtol * durations[-1]:
-            break
-        x_ref = sd * sd
-    return ToppraProfile(prof, tuple(durations), t_lin, t_solve)
+    return relinearize(node, wrapper, its, rtol, x_ref)
 
 
 # --------------------------------------------------------------------------- trajectory

@@ -38,10 +38,17 @@ solution (x_r ← ṡ_k²) until t_f stops moving.
 
 toppra's interpolation discretization (each stage's rows at both interval ends, the far end with
 x_{k+1} = x_k + 2 Δs u_k) is assembled by :func:`stage_rows` from the per-node lines.
+
+Written once for every device: :func:`node_rows` and :func:`stage_rows` read only a device's
+*sides* (:class:`Side`: a (Q) quantity in the coordinate Y = Δ s of the path, its bound and sense),
+its exact boundary of each side at any ṡ (``boundaries(w)``), the grid ``s``, the proved range
+``x_top``, the stroke ``delta`` and ``where(k)`` for messages — the single device's
+:class:`NodeData` here, the pair's :class:`~tsa_topp.baselines.toppra_pair.PairRows`.
 """
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -51,7 +58,7 @@ from tsa_topp.errors import InfeasibleTransitionError, PlannerError
 from tsa_topp.params import Limits
 from tsa_topp.transition import Transition
 
-__all__ = ["NodeData", "node_data", "node_rows", "stage_rows", "xdd_bounds", "theta_gridpoints", "SIDES"]
+__all__ = ["Side", "NodeData", "node_data", "node_rows", "stage_rows", "xdd_bounds", "theta_gridpoints", "SIDES"]
 
 _SAMPLES = 16             # uniform samples of each boundary per node (in w = √x)
 _CLUSTER = 6              # geometric samples each side of the reference (16, 6: t_f within 0.01 % of 32, 10)
@@ -61,6 +68,22 @@ NUDGE = 1e-5             # relative safe-side offset of the touching point (save
 
 #: Row order: (name, +1 upper bound on Ẍ / −1 lower bound); rows 2j and 2j+1 stand for side j.
 SIDES = (("torque <= +max_torque", 1.0), ("torque >= -max_torque", -1.0), ("tension >= min_tension", -1.0))
+
+
+class Side(NamedTuple):
+    """One side of a device's admissible set, two rows per node: g ≤ bound (``sense`` +1, an upper
+    row on Ÿ) or g ≥ bound (−1, a lower row), g the (Q) quadratic ``coeffs`` (6, K) in (Ẏ, Ÿ).
+
+    ``domain`` = (c_d, value): the rows only have to hold where that (Q) quantity is ≥ value
+    (:func:`prove`); ``rising``: the rows must also stay where ∂g/∂Ÿ > 0 (else PlannerError).
+    """
+
+    name: str
+    coeffs: np.ndarray
+    bound: float
+    sense: float
+    domain: tuple | None = None
+    rising: bool = False
 
 
 @dataclass
@@ -80,6 +103,34 @@ class NodeData:
     s: np.ndarray
     coeffs: tuple[np.ndarray, np.ndarray]  # torque, tension coefficients, each (6, K)
     x_top: np.ndarray                      # (K,)
+
+    @property
+    def delta(self) -> float:
+        """Stroke Δ [m] (Y = X − X_i)."""
+        return self.transition.delta
+
+    @property
+    def sides(self) -> tuple[Side, ...]:
+        """The sides in :data:`SIDES`' order: the torque-upper rows only have to hold where T ≥
+        T_min (elsewhere the tension row excludes every point), the torque-lower ones must stay
+        where τ rises with Ẍ."""
+        (c_tau, c_ten), lim = self.coeffs, self.limits
+        (up, _), (down, _), (ten, _) = SIDES
+        return (Side(up, c_tau, lim.max_torque, 1.0, (c_ten, lim.min_tension)),
+                Side(down, c_tau, -lim.max_torque, -1.0, rising=True),
+                Side(ten, c_ten, lim.min_tension, -1.0))
+
+    def boundaries(self, w: np.ndarray) -> list[np.ndarray]:
+        """The exact Ẍ boundary of each side at path speeds w (shape (K,) or (K, M)). The
+        torque-lower boundary is max(h_τ, h_T): finite also where τ ≥ −τ_n for every Ẍ (then
+        h_τ = −∞), and the row then stays where T > 0, so ∂τ/∂Ẍ > 0 along it."""
+        f, h1, h2 = xdd_bounds(self, w)
+        return [f, np.maximum(h1, h2), h2]
+
+    def where(self, k: int) -> str:
+        """Gridpoint ``k`` in the user's words."""
+        tr = self.transition
+        return f"X = {(tr.start + self.s[k] * tr.delta) * 1e3:.4g} mm (s = {self.s[k]:.4f})"
 
 
 def xdd_bounds(node: NodeData, w: np.ndarray, idx=slice(None)):
@@ -241,25 +292,21 @@ def lines(x: np.ndarray, f: np.ndarray, x_r: np.ndarray, f_r: np.ndarray, upper:
     return sign * q1, sign * q2, split
 
 
-def node_rows(node: NodeData, x_ref: np.ndarray):
-    """Proved lines per node: arrays p, q of shape (K, 6) and the sense (+1 upper, −1 lower) per row."""
-    tr, lim, delta = node.transition, node.limits, node.transition.delta
-    K = node.s.size
-    x_top = node.x_top
-    w_top = np.sqrt(x_top)
-    x_r = np.clip(np.nan_to_num(x_ref, nan=0.0), 0.0, x_top)
+def node_rows(node, x_ref: np.ndarray):
+    """Proved lines Ÿ ≤ / ≥ p + q ṡ² of every side of a device (``node``: :class:`NodeData` or
+    any with its ``s``, ``x_top``, ``delta``, ``sides``, ``boundaries`` and ``where``) around the
+    reference ``x_ref`` (K,): arrays p, q of shape (K, 2 × sides) and the sense (+1 upper, −1
+    lower) per row."""
+    K, delta = node.s.size, node.delta
+    w_top = np.sqrt(node.x_top)
+    x_r = np.clip(np.nan_to_num(x_ref, nan=0.0), 0.0, node.x_top)
     w_r = np.sqrt(x_r)
     w_s = samples(w_top, w_r)
-    # the torque-lower boundary is taken as max(h_τ, h_T): finite also where τ ≥ −τ_n for every
-    # Ẍ (then h_τ = −∞), and the row then stays where T > 0, so ∂τ/∂Ẍ > 0 along it
-    f_s, f_r = [(f, np.maximum(h1, h2), h2) for f, h1, h2 in (xdd_bounds(node, w_s), xdd_bounds(node, w_r))]
-    c_tau, c_ten = node.coeffs
-    checks = ((c_tau, lim.max_torque), (c_tau, -lim.max_torque), (c_ten, lim.min_tension))
-    domains = ((c_ten, lim.min_tension), None, None)
-    P = np.empty((K, 6))
-    Q = np.empty((K, 6))
+    sides = node.sides
+    P, Q = np.empty((K, 2 * len(sides))), np.empty((K, 2 * len(sides)))
     zeros = np.zeros(K)
-    for j, ((name, sense), fs, fr, (c, bound)) in enumerate(zip(SIDES, f_s, f_r, checks)):
+    for j, (side, fs, fr) in enumerate(zip(sides, node.boundaries(w_s), node.boundaries(w_r))):
+        name, c, bound, sense, domain, rising = side
         q1, q2, split = lines(w_s * w_s, fs, x_r, fr, upper=sense > 0)
         for r, (q, w_a, w_b) in enumerate(((q1, zeros, np.where(split, w_r, w_top)),
                                            (q2, np.where(split, w_r, zeros), w_top))):
@@ -268,34 +315,28 @@ def node_rows(node: NodeData, x_ref: np.ndarray):
             p = fr - q * x_r - sense * NUDGE * (1.0 + np.abs(fr))
             w_row = np.clip(w_s, w_a[:, None], w_b[:, None])  # this row's range, still sorted
             for _ in range(MAX_SHIFTS):
-                excess, slope = prove(c, delta, p, q, w_row, bound, sense, domains[j])
-                if j == 1 and np.any(slope <= 0.0):  # the lower torque row needs ∂τ/∂Ẍ > 0 on it
-                    k = int(np.flatnonzero(slope <= 0.0)[0])
-                    raise PlannerError(
-                        f"the linearized {name} row at X = {(tr.start + node.s[k] * delta) * 1e3:.4g} mm "
-                        f"reaches accelerations where the torque no longer increases with Ẍ"
-                    )
+                excess, slope = prove(c, delta, p, q, w_row, bound, sense, domain)
+                if rising and np.any(slope <= 0.0):
+                    raise PlannerError(f"the linearized {name} row at {node.where(int(np.flatnonzero(slope <= 0.0)[0]))} "
+                                       f"reaches accelerations where the torque no longer increases with Ẍ")
                 if np.all(excess <= 0.0):
                     break
-                bad = excess > 0.0
                 # move the intercept to the safe side: down for an upper bound, up for a lower one
                 step = 1.25 * excess / np.maximum(slope, 1e-12) + 1e-12 * (1.0 + np.abs(p))
-                p = np.where(bad, p - sense * step, p)
+                p = np.where(excess > 0.0, p - sense * step, p)
             else:
                 k = int(np.flatnonzero(excess > 0.0)[0])
-                raise PlannerError(
-                    f"could not prove the linearized {name} row at X = "
-                    f"{(tr.start + node.s[k] * delta) * 1e3:.4g} mm (excess {excess[k]:.3g})"
-                )
+                raise PlannerError(f"could not prove the linearized {name} row at {node.where(k)} "
+                                   f"(excess {excess[k]:.3g})")
             P[:, 2 * j + r], Q[:, 2 * j + r] = p, q
-    sense = np.repeat([sg for _, sg in SIDES], 2)
+    sense = np.repeat([side.sense for side in sides], 2)
     return P, Q, sense
 
 
-def stage_rows(node: NodeData, P: np.ndarray, Q: np.ndarray, sense: np.ndarray):
-    """Canonical rows a u + b x + c ≤ 0 of every stage (node k and node k+1 ends), shape (K, 12),
-    in units of s̈ [1/s²]."""
-    delta = node.transition.delta
+def stage_rows(node, P: np.ndarray, Q: np.ndarray, sense: np.ndarray):
+    """Canonical rows a u + b x + c ≤ 0 of every stage (node k and node k+1 ends), shape (K, 4 ×
+    sides), in units of s̈ [1/s²] (``node``: its ``s`` and ``delta``, as :func:`node_rows`)."""
+    delta = node.delta
     # sense·(Δu − q x − p)/|Δ| ≤ 0 encodes Ẍ ≤ p + q x (sense +1) or Ẍ ≥ p + q x (sense −1);
     # divided by |Δ| the rows bound s̈ itself: seidel's tolerances are absolute (1e-10), and
     # rows in Ẍ units of a 0.1 mm stroke (a ≈ 1e-4, b ≈ 1e-7) looked parallel to it

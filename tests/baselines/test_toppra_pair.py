@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 from tsa_topp import InfeasibleTransitionError, Limits
-from tsa_topp.baselines.toppra_pair import node_rows, pair_rows, plan_toppra_pair
+from tsa_topp.baselines.toppra_pair import pair_rows, plan_toppra_pair
+from tsa_topp.baselines.toppra_rows import node_rows
 from tsa_topp.pair import PairLimits, pair_profile, plan_pair_phase_plane, verify_pair
 from tsa_topp.pair.phase_plane import PairTimeScaling, rotation_grid
 

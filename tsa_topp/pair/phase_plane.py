@@ -44,7 +44,7 @@ import numpy as np
 from .. import model
 from ..backoff import plan_with_backoff
 from ..checks import require_instance, require_int
-from ..phase_plane import NumericEnd, reachable_profile
+from ..phase_plane import NumericEnd, PhasePlaneProfile, reachable_profile
 from ..errors import InvalidParameterError
 from .constraints import POLICIES, LimitValues, accel_interval, binding, joint_nodes, lowest_tension, speed_ceiling
 from .model import string_motion
@@ -141,22 +141,12 @@ class PairTimeScaling:
 
 
 @dataclass(frozen=True)
-class PairProfile:
-    """The discrete time-optimal profile of a pair move (arrays as :class:`tsa_topp.PhasePlaneProfile`),
-    with the limits and co-contraction policy it was planned under (the free tension follows from them)."""
+class PairProfile(PhasePlaneProfile):
+    """The discrete time-optimal profile of a pair move (:class:`tsa_topp.PhasePlaneProfile`), with
+    the limits and co-contraction policy it was planned under (the free tension follows from them)."""
 
-    s: np.ndarray
-    sd: np.ndarray
-    sdd: np.ndarray
-    dt: np.ndarray
-    sd_ceiling: np.ndarray
-    sd_backward: np.ndarray
     limits: PairLimits
     policy: str
-
-    @property
-    def duration(self) -> float:
-        return float(np.sum(self.dt))
 
 
 def pair_profile(transition: PairTransition, gridpoints: int = DEFAULT_GRIDPOINTS, limits: PairLimits | None = None,
