@@ -11,34 +11,17 @@ with μ₁ = I ρ/J₁ > 0 and μ₂ = −I ρ/J₂ < 0 (string 2 releases as q 
 friction and centripetal terms, J_i the string Jacobian. The constraints are |τ_i| ≤ τ_n,i,
 T_min,i ≤ T_i ≤ T_max,i and the speed bound |q̇| ≤ J_i θ̇_n,i / ρ.
 
-The exact projection over the free tension
-------------------------------------------
-At fixed (q, q̇) the admissible set is the (a, T₂) that meet all of these; its projection on a is
-an **interval** [a⁻, a⁺], computed exactly. For T ≥ T_min > 0, φ_i is increasing, so each string's
-own constraints bound its tension to [ℓ_i(a), υ_i(a)] with
-
-    ℓ_i = max(T_min,i, ψ_i(−τ_n,i − μ_i a − c_i)),   υ_i = min(T_max,i, ψ_i(τ_n,i − μ_i a − c_i)),
-
-ψ_i the increasing inverse of φ_i (−∞ where φ_i never reaches the value). A T₂ exists iff
-ℓ₂ ≤ υ₂, ℓ₁ ≤ υ₁, ℓ₂ + D ≤ υ₁ and ℓ₁ − D ≤ υ₂. Since μ₁ > 0 > μ₂ and γ > 0, ℓ₂ and υ₂ rise
-with a, ℓ₁, υ₁ and T − D fall, so each of these conditions is one-sided in a: "ℓ₂ + D ≤ υ₁"
-holds for a ≤ a⁺ and "ℓ₁ − D ≤ υ₂" for a ≥ a⁻. With the min/max inside ℓ and υ split into its
-terms, every bound is the minimum (maximum) of the accelerations at the *corners* where one
-constraint of each string is active, T₁ − T₂ = D(a) tying them:
-
-* both tensions at a bound (T_i = T_min or T_max): a is linear;
-* one tension at a bound, the other string's torque at its limit: a quadratic in that tension,
-  solved on its increasing branch (closed form);
-* both torques at their limits (τ₁ = τ_n,1 with τ₂ = −τ_n,2 for a⁺: the co-contraction corner,
-  where string 2's tension helps its motor untwist): parametrized by one tension T_p, the other
-  tension and a are quadratic in it and the remaining condition H(T_p) = 0 is a quartic; H is
-  convex and increasing on T_p, T_o ≥ T_min, so Newton from the linearized (k = 0) corner converges
-  to it, quadratically (:data:`NEWTON_STEPS`). A corner whose tension would lie
-  below T_min is implied by the corner with that tension at T_min and drops out.
-
-Nothing is linearized: the interval is the exact projection (checked against brute force over a
-(a, T₂) grid in the tests). The same corners give the co-contraction *policies* of the baselines
-(the lower tension held at T_min: ``policy="min-tension"``).
+The admissible a at fixed (q, q̇) is the exact projection over the free tension T₂, one interval
+[a⁻, a⁺] (derived in docs/model.md §6.4): with ψ_i the increasing inverse of φ_i, each string's
+own constraints bound its tension to [ℓ_i(a), υ_i(a)], ℓ_i = max(T_min,i, ψ_i(−τ_n,i − μ_i a − c_i)),
+υ_i = min(T_max,i, ψ_i(τ_n,i − μ_i a − c_i)); "ℓ₂ + D ≤ υ₁" gives a⁺, "ℓ₁ − D ≤ υ₂" gives a⁻,
+each the minimum (maximum) over the *corners* where one constraint of each string is active
+(:func:`_corners`): both tensions at a bound (:func:`_both_tensions`, linear), one tension at a
+bound and the other torque at its limit (:func:`_tension_torque`, closed form on the increasing
+branch), both torques at their limits — the co-contraction corner (:func:`_torque_torque`, a
+convex increasing quartic solved by :data:`NEWTON_STEPS` Newton steps). Nothing is linearized
+(checked against brute force in the tests); the same corners give the baseline's policy (the
+lower tension held at T_min: ``policy="min-tension"``).
 
 Every function evaluates on numpy arrays of any shape (broadcast), as the single device's
 constraints do: the phase plane (:mod:`tsa_topp.phase_plane`) solves every node at once.
@@ -253,67 +236,39 @@ def _torque_torque(n: NodeCoeffs, p: int, tau_p, tau_o, tmin_p, tmin_o):
 
 
 # --------------------------------------------------------------------------- intervals
-def _upper_candidates(n: NodeCoeffs, lv: LimitValues):
+def _corners(n: NodeCoeffs, lv: LimitValues, p: int, policy: str):
+    """The corners that bound a on the side where string ``p`` pulls the joint (p = 0: a⁺, string
+    1 at its torque limit; p = 1: a⁻, string 2), as (a, what a NaN stands for, name): the same
+    corners mirrored, string o = 1 − p pushing. Under ``policy="min-tension"`` the lower tension is
+    held at T_min: T₂ = max(T_min,2, T_min,1 − D)."""
+    o, P, O = 1 - p, p + 1, 2 - p
     tn, tmin, tmax = lv.max_torque, lv.min_tension, lv.max_tension
-    inf = math.inf
-    out = [
-        (_single(n, 0, tn[0], tmin[0]), -inf, "torque_1 <= max_torque_1 with string 1 at min_tension_1"),
-        (_tension_torque(n, 0, tn[0], tmin[1]), -inf, "torque_1 <= max_torque_1 with string 2 at min_tension_2"),
-    ]
-    if math.isfinite(tmax[1]):
-        out.append((_single(n, 1, -tn[1], tmax[1]), inf, "torque_2 >= -max_torque_2 with string 2 at max_tension_2"))
-    if math.isfinite(tmax[0]):
-        out += [(_both_tensions(n, tmax[0], tmin[1]), inf, "tension_1 <= max_tension_1 with string 2 at min_tension_2"),
-                (_tension_torque(n, 1, -tn[1], tmax[0], tmin[1]), inf,
-                 "torque_2 >= -max_torque_2 with string 1 at max_tension_1")]
-    out.append((_torque_torque(n, 1, -tn[1], tn[0], tmin[1], tmin[0]), inf,
-                "torque_1 <= max_torque_1 and torque_2 >= -max_torque_2 (co-contraction)"))
+    empty, free = (-math.inf, math.inf) if p == 0 else (math.inf, -math.inf)  # NaN: nothing, or no bound
+    pull, push = f"torque_{P} <= max_torque_{P}", f"torque_{O} >= -max_torque_{O}"
+
+    def tensions(t_p, t_o):  # (T₁, T₂) from string p's and string o's
+        return (t_p, t_o) if p == 0 else (t_o, t_p)
+
+    out = [(_single(n, p, tn[p], tmin[p]), empty, f"{pull} with string {P} at min_tension_{P}"),
+           (_tension_torque(n, p, tn[p], tmin[o]), empty, f"{pull} with string {O} at min_tension_{O}")]
+    if policy != "optimal":
+        # string o's torque limit on the branch the policy is on: both at T_min where a = switch
+        switch = _both_tensions(n, tmin[0], tmin[1])
+        tau_sw = n.mu[o] * switch + n.c[o] + _phi(n, o, tmin[o])
+        own, other = _single(n, o, -tn[o], tmin[o]), _tension_torque(n, o, -tn[o], tmin[p])
+        held = np.where(tau_sw >= -tn[o], own, other) if p == 0 else np.where(tau_sw <= -tn[o], other, own)
+        out.append((held, free, f"{push} with the lower tension at its minimum"))
+        if math.isfinite(tmax[p]):
+            out.append((_both_tensions(n, *tensions(tmax[p], tmin[o])), free, f"tension_{P} <= max_tension_{P}"))
+        return out
+    if math.isfinite(tmax[o]):
+        out.append((_single(n, o, -tn[o], tmax[o]), free, f"{push} with string {O} at max_tension_{O}"))
+    if math.isfinite(tmax[p]):
+        out += [(_both_tensions(n, *tensions(tmax[p], tmin[o])), free,
+                 f"tension_{P} <= max_tension_{P} with string {O} at min_tension_{O}"),
+                (_tension_torque(n, o, -tn[o], tmax[p], tmin[o]), free, f"{push} with string {P} at max_tension_{P}")]
+    out.append((_torque_torque(n, o, -tn[o], tn[p], tmin[o], tmin[p]), free, f"{pull} and {push} (co-contraction)"))
     return out
-
-
-def _lower_candidates(n: NodeCoeffs, lv: LimitValues):
-    tn, tmin, tmax = lv.max_torque, lv.min_tension, lv.max_tension
-    inf = math.inf
-    out = [
-        (_single(n, 1, tn[1], tmin[1]), inf, "torque_2 <= max_torque_2 with string 2 at min_tension_2"),
-        (_tension_torque(n, 1, tn[1], tmin[0]), inf, "torque_2 <= max_torque_2 with string 1 at min_tension_1"),
-    ]
-    if math.isfinite(tmax[0]):
-        out.append((_single(n, 0, -tn[0], tmax[0]), -inf, "torque_1 >= -max_torque_1 with string 1 at max_tension_1"))
-    if math.isfinite(tmax[1]):
-        out += [(_both_tensions(n, tmin[0], tmax[1]), -inf, "tension_2 <= max_tension_2 with string 1 at min_tension_1"),
-                (_tension_torque(n, 0, -tn[0], tmax[1], tmin[0]), -inf,
-                 "torque_1 >= -max_torque_1 with string 2 at max_tension_2")]
-    out.append((_torque_torque(n, 0, -tn[0], tn[1], tmin[0], tmin[1]), -inf,
-                "torque_2 <= max_torque_2 and torque_1 >= -max_torque_1 (co-contraction)"))
-    return out
-
-
-def _policy_candidates(n: NodeCoeffs, lv: LimitValues):
-    """(upper, lower) candidates when the lower tension is held at T_min: T₂ = max(T_min,2, T_min,1 − D)."""
-    tn, tmin, tmax = lv.max_torque, lv.min_tension, lv.max_tension
-    inf = math.inf
-    switch = _both_tensions(n, tmin[0], tmin[1])  # a where both strings sit at T_min
-    # τ₂ ≥ −τ_n,2 (falls with a): on the T₂ = T_min,2 branch (a ≥ switch) or on T₁ = T_min,1
-    tau2_sw = n.mu[1] * switch + n.c[1] + _phi(n, 1, tmin[1])
-    up_2 = np.where(tau2_sw >= -tn[1], _single(n, 1, -tn[1], tmin[1]), _tension_torque(n, 1, -tn[1], tmin[0]))
-    tau1_sw = n.mu[0] * switch + n.c[0] + _phi(n, 0, tmin[0])
-    lo_1 = np.where(tau1_sw <= -tn[0], _tension_torque(n, 0, -tn[0], tmin[1]), _single(n, 0, -tn[0], tmin[0]))
-    upper = [
-        (_single(n, 0, tn[0], tmin[0]), -inf, "torque_1 <= max_torque_1 with string 1 at min_tension_1"),
-        (_tension_torque(n, 0, tn[0], tmin[1]), -inf, "torque_1 <= max_torque_1 with string 2 at min_tension_2"),
-        (up_2, inf, "torque_2 >= -max_torque_2 with the lower tension at its minimum"),
-    ]
-    lower = [
-        (_single(n, 1, tn[1], tmin[1]), inf, "torque_2 <= max_torque_2 with string 2 at min_tension_2"),
-        (_tension_torque(n, 1, tn[1], tmin[0]), inf, "torque_2 <= max_torque_2 with string 1 at min_tension_1"),
-        (lo_1, -inf, "torque_1 >= -max_torque_1 with the lower tension at its minimum"),
-    ]
-    if math.isfinite(tmax[0]):
-        upper.append((_both_tensions(n, tmax[0], tmin[1]), inf, "tension_1 <= max_tension_1"))
-    if math.isfinite(tmax[1]):
-        lower.append((_both_tensions(n, tmin[0], tmax[1]), -inf, "tension_2 <= max_tension_2"))
-    return upper, lower
 
 
 def _reduce(candidates, upper: bool):
@@ -322,9 +277,7 @@ def _reduce(candidates, upper: bool):
 
 
 def _candidates(n: NodeCoeffs, lv: LimitValues, policy: str):
-    if policy == "optimal":
-        return _upper_candidates(n, lv), _lower_candidates(n, lv)
-    return _policy_candidates(n, lv)
+    return _corners(n, lv, 0, policy), _corners(n, lv, 1, policy)
 
 
 def accel_interval(n: NodeCoeffs, lv: LimitValues, policy: str = "optimal"):

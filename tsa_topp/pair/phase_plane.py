@@ -1,34 +1,22 @@
 r"""Exact phase-plane time-optimal plan of the pair (bang-bang): the pair's reference t_f*.
 
-The joint moves along q(s) = q_i + s Δq; at every (s, ṡ) the admissible s̈ is the exact projection
-over the free tension of :mod:`tsa_topp.pair.constraints` (q̈ = Δq s̈, q̇ = Δq ṡ), the speed
-ceiling is ṡ ≤ min_i J_i θ̇_n,i / (ρ |Δq|). Reachability on a grid s_k in the (s, x = ṡ²) plane,
-s̈ = u_k constant per interval and inside the exact interval at both of its ends, x at the nodes
-under x_max = min(ṡ_max², MVC) — the algorithm of :mod:`tsa_topp.phase_plane`:
+The single device's algorithm (:mod:`tsa_topp.phase_plane`: roof, backward and forward folds of
+:mod:`tsa_topp.reachability`, the verify-driven back-off), on the pair's arrays: along q(s) = q_i +
+s Δq, :class:`PairTimeScaling` gives the exact s̈ interval, the projection over the free tension
+of :mod:`tsa_topp.pair.constraints` (q̈ = Δq s̈, q̇ = Δq ṡ), and the speed ceiling ṡ ≤ min_i J_i
+θ̇_n,i / (ρ |Δq|). What is the pair's own:
 
-1. backward pass: the largest x_k from which rest at the goal is reachable (maximal deceleration);
-2. forward pass from rest at the start (maximal acceleration), roofed by the backward curve —
-   both the one fold of :mod:`tsa_topp.reachability`, solved exactly by Newton sweeps
-   (:func:`tsa_topp.phase_plane.reachable_profile`: the same code as the single device, on this
-   device's arrays; until issue 22 the pair had a copy of the loop whose forward step stopped after
-   three iterations).
-
-The grid is uniform in the motors' total rotation |θ₁ − θ₁(0)| + |θ₂ − θ₂(0)| (fine where either
-string is near zero twist, where J → 0), the first and last intervals split geometrically.
-
-The free tension of the plan is, at both ends of every interval, the lowest that meets every
-constraint with that interval's s̈ (:func:`~tsa_topp.pair.constraints.lowest_tension`): the
-least co-contraction the motion needs; at the acceleration bound it is the corner's tension, the
-only admissible one. T₂ is the quadratic in time through its values at both ends and the middle
-of each piece (it may jump at a break, as the torques of a bang-bang plan do). That tension is
-smooth in the state except where the constraint that sets it changes (a kink, e.g. where string 1
-reaches T_min on the deceleration arc): a piece holding such a switch is split there first
-(bisection in time), so no polynomial straddles a kink. Measured on the reference move at K = 1000:
-a linear T₂ let T₁ = T₂ + ΔT dip 1.8e-4 below T_min (the gravity torque's curvature over the long
-pieces leaving rest), a quadratic straddling the kinks 4.7e-4; split and quadratic, the plan keeps
-every bound within the single device's first back-off. Between nodes nothing is imposed: :func:`plan_pair_phase_plane` lets
-:func:`~tsa_topp.pair.verify.verify_pair` judge the plan and backs the limits off past the measured
-excess (:func:`tsa_topp.backoff.plan_with_backoff`), as the single device's phase plane does.
+* the grid (:func:`rotation_grid`), uniform in the motors' total rotation |θ₁ − θ₁(0)| + |θ₂ −
+  θ₂(0)| (fine where either string is near zero twist, where J → 0), end intervals split;
+* the free tension T₂ of the plan: at both ends and the middle of every piece the lowest that
+  meets every constraint with that piece's s̈ (:func:`~tsa_topp.pair.constraints.lowest_tension`,
+  the least co-contraction the motion needs; on the acceleration bound the corner's, the only
+  admissible one), quadratic in time per piece (it may jump at a break, as a bang-bang plan's
+  torques do). It is smooth in the state except where the constraint that sets it changes (a kink,
+  e.g. where string 1 reaches T_min on the deceleration arc): a piece holding such a switch is
+  split there first (bisection in time). Measured on the reference move at K = 1000: a linear T₂
+  let T₁ = T₂ + ΔT dip 1.8e-4 below T_min, a quadratic straddling the kinks 4.7e-4; split and
+  quadratic, the plan keeps every bound within the single device's first back-off.
 
 ``policy="min-tension"`` plans the baseline's co-contraction instead (the lower tension held at
 T_min, exact, no linearization): the time limit of that policy, which the toppra baseline
