@@ -43,6 +43,7 @@ if TYPE_CHECKING:
 
 __all__ = [
     "theta_uniform_grid",
+    "split_ends",
     "PathGrid",
     "VelocityConstraint",
     "AccelerationConstraint",
@@ -71,13 +72,19 @@ def theta_uniform_grid(transition: Transition, intervals: int, end_splits: int) 
     """
     p = transition.params
     theta = np.linspace(model.theta_of_x(p, transition.start), model.theta_of_x(p, transition.goal), intervals + 1)
-    frac = 0.5 ** np.arange(end_splits, 0, -1)
-    head = theta[0] + (theta[1] - theta[0]) * frac
-    tail = theta[-1] - (theta[-1] - theta[-2]) * frac[::-1]
-    theta = np.concatenate([theta[:1], head, theta[1:-1], tail, theta[-1:]])
-    s = (model.x_of_theta(p, theta) - transition.start) / transition.delta
+    s = (model.x_of_theta(p, split_ends(theta, end_splits)) - transition.start) / transition.delta
     s[0], s[-1] = 0.0, 1.0
     return s
+
+
+def split_ends(nodes: np.ndarray, end_splits: int) -> np.ndarray:
+    """``nodes`` (shape (K,), monotone) with the first and the last interval split geometrically,
+    halved ``end_splits`` times towards the end; shape (K + 2 end_splits,). Every device's grid
+    (:func:`theta_uniform_grid`, the pair's :func:`~tsa_topp.pair.phase_plane.rotation_grid`)."""
+    frac = 0.5 ** np.arange(end_splits, 0, -1)
+    head = nodes[0] + (nodes[1] - nodes[0]) * frac
+    tail = nodes[-1] - (nodes[-1] - nodes[-2]) * frac[::-1]
+    return np.concatenate([nodes[:1], head, nodes[1:-1], tail, nodes[-1:]])
 
 
 @dataclass(frozen=True)

@@ -21,6 +21,7 @@ import numpy as np
 from .params import TSAParams
 
 __all__ = [
+    "backend",
     "theta_of_x",
     "x_of_theta",
     "jacobian",
@@ -42,12 +43,18 @@ __all__ = [
 Scalar = Any  # float, ndarray or casadi SX/MX
 
 
-def _sqrt(x: Scalar) -> Scalar:
+def backend(x: Scalar):
+    """The module whose elementwise functions (sqrt, sin, …) apply to ``x``: casadi for its
+    symbols, numpy otherwise — what lets every device write its model once for both."""
     if type(x).__module__.startswith("casadi"):
         import casadi
 
-        return casadi.sqrt(x)
-    return np.sqrt(x)
+        return casadi
+    return np
+
+
+def _sqrt(x: Scalar) -> Scalar:
+    return backend(x).sqrt(x)
 
 
 def _helix(p: TSAParams, X: Scalar) -> tuple[Scalar, Scalar]:

@@ -17,8 +17,6 @@ from __future__ import annotations
 
 from typing import Any
 
-import numpy as np
-
 from .. import model
 from ..params import TSAParams
 from .params import PairParams
@@ -29,14 +27,6 @@ Scalar = Any  # float, ndarray or casadi SX/MX
 
 #: e_i of E20: X_i = X⁰ + e_i ρ q (string 1 contracts as q grows, string 2 releases)
 SIDES = (1.0, -1.0)
-
-
-def _sin(x: Scalar) -> Scalar:
-    if type(x).__module__.startswith("casadi"):
-        import casadi
-
-        return casadi.sin(x)
-    return np.sin(x)
 
 
 def contractions(pp: PairParams, q: Scalar) -> tuple[Scalar, Scalar]:
@@ -52,7 +42,7 @@ def string_motion(pp: PairParams, i: int, q: Scalar, qd: Scalar, qdd: Scalar) ->
 
 def tension_difference(pp: PairParams, q: Scalar, qd: Scalar, qdd: Scalar, direction: float) -> Scalar:
     """T₁ − T₂ = (I_q q̈ + b_q q̇ + G₀ sin q + τ_cq sgn(q̇)) / ρ (E22) [N]."""
-    return (pp.joint_inertia * qdd + pp.joint_viscous * qd + pp.gravity_torque * _sin(q)
+    return (pp.joint_inertia * qdd + pp.joint_viscous * qd + pp.gravity_torque * model.backend(q).sin(q)
             + pp.joint_coulomb * direction) / pp.pulley_radius
 
 

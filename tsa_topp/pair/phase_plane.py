@@ -32,6 +32,7 @@ import numpy as np
 from .. import model
 from ..backoff import plan_with_backoff
 from ..checks import require_instance, require_int
+from ..constraints import split_ends
 from ..phase_plane import NumericEnd, PhasePlaneProfile, reachable_profile
 from ..errors import InvalidParameterError
 from .constraints import POLICIES, LimitValues, accel_interval, binding, joint_nodes, lowest_tension, speed_ceiling
@@ -61,10 +62,7 @@ def rotation_grid(transition: PairTransition, intervals: int, end_splits: int = 
     for i, p in enumerate(pp.strings, 1):
         theta = model.theta_of_x(p, string_motion(pp, i, q, 0.0, 0.0)[0])
         total += np.abs(theta - theta[0])
-    s = np.interp(np.linspace(0.0, total[-1], intervals + 1), total, fine)
-    frac = 0.5 ** np.arange(end_splits, 0, -1)
-    head, tail = s[0] + (s[1] - s[0]) * frac, s[-1] - (s[-1] - s[-2]) * frac[::-1]
-    s = np.concatenate([s[:1], head, s[1:-1], tail, s[-1:]])
+    s = split_ends(np.interp(np.linspace(0.0, total[-1], intervals + 1), total, fine), end_splits)
     s[0], s[-1] = 0.0, 1.0
     return s
 

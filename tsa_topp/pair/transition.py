@@ -88,13 +88,11 @@ class PairTransition:
                 f"{'below' if q < lo else 'beyond'} {angle_text(bound)} {why}")
 
     def _check_rest(self, name: str, q: float) -> None:
-        d, lv = self.direction, LimitValues.of(self.limits)
         # an extreme device (gravity_torque = 1e308 N·m) overflows here: the non-finite values are
         # refused below as the holding torque they are, without numpy's warnings on the way
         with np.errstate(over="ignore", invalid="ignore"):
-            n = joint_nodes(self.params, [q], d).at(0.0, 0)
-            T2 = float(lowest_tension(n, lv, 0.0))
-            tau1, tau2, T1 = (float(v) for v in motor_torques(self.params, q, 0.0, 0.0, T2, d))
+            T2 = self._least_holding_tension(q)
+            tau1, tau2, T1 = (float(v) for v in motor_torques(self.params, q, 0.0, 0.0, T2, self.direction))
         where = f"the {name} ({angle_text(q)})"
         held = f"(tension_1 = {T1:.4g} N, tension_2 = {T2:.4g} N, the least co-contraction that holds it)"
         for i, (tau, T) in enumerate(((tau1, T1), (tau2, T2)), 1):
@@ -131,6 +129,8 @@ class PairTransition:
 
     def rest_tension(self, at_goal: bool) -> float:
         """The least co-contraction T₂ [N] holding the joint at rest at an end."""
-        q = self.goal if at_goal else self.start
+        return self._least_holding_tension(self.goal if at_goal else self.start)
+
+    def _least_holding_tension(self, q: float) -> float:
         n = joint_nodes(self.params, [q], self.direction).at(0.0, 0)
-        return float(np.asarray(lowest_tension(n, LimitValues.of(self.limits), 0.0)))
+        return float(lowest_tension(n, LimitValues.of(self.limits), 0.0))
