@@ -191,9 +191,18 @@ def _profile(node, sd: np.ndarray, K: np.ndarray) -> PhasePlaneProfile:
 
 def relinearize(node, wrapper: str, max_iterations: int = MAX_ITERATIONS, rtol: float = _RTOL,
                 x_ref: np.ndarray | None = None, diagnose: Callable[..., TSAToppError] = _diagnose) -> ToppraProfile:
-    """The re-linearized toppra solve of any device's rows (:func:`solve_rows`): from ``x_ref``
-    (default x_top / 2), re-linearized around each solution (x_r ← ṡ_k²) until t_f moves by less
-    than ``rtol`` or ``max_iterations`` solves were made."""
+    """The re-linearized toppra solve of any device's rows (:func:`solve_rows`): from ``x_ref``,
+    re-linearized around each solution (x_r ← ṡ_k²) until t_f moves by less than ``rtol``.
+
+    Parameters
+    ----------
+    node : the device's rows data (:class:`~.toppra_rows.NodeData`, the pair's ``PairRows``)
+    wrapper : str — toppra solver wrapper (:func:`check_solver`)
+    max_iterations : int — solves allowed (≥ 1); rtol : float — relative change of t_f that stops
+    x_ref : ndarray, shape (K,), optional — first reference ṡ² [1/s²]; default x_top / 2
+    diagnose : callable — the typed error of an empty controllable set (default: the single
+        device's, against its exact phase plane)
+    """
     if x_ref is None:
         x_ref = 0.5 * node.x_top
     durations: list[float] = []
