@@ -6,7 +6,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 JOBS ?= 2
 
-.PHONY: report test bench soak soak-pair soak-spring clean
+.PHONY: report test bench soak soak-pair soak-spring clean arm-toolchain
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -20,11 +20,19 @@ $(VENV)/.installed-%: pyproject.toml | $(BIN)/python
 report: $(VENV)/.installed-report
 	$(BIN)/tsa-topp report --out report
 
+# the cross-compiler of the firmware test (the float C export built for a Cortex-M7), from Debian's
+# packages when missing (CI runs as root on a fresh Debian); where it cannot be installed the firmware
+# test fails with one line saying so, so this step does not stop the suite
+ARM_PACKAGES := gcc-arm-none-eabi libnewlib-arm-none-eabi
+arm-toolchain:
+	@command -v arm-none-eabi-gcc >/dev/null 2>&1 || { apt-get update -qq && apt-get install -y -qq $(ARM_PACKAGES); } \
+		|| echo "make: could not install $(ARM_PACKAGES) with apt-get (the firmware test will say so)"
+
 # --dist loadgroup: tests marked xdist_group(name) share one worker (the wheel is built once)
-test: $(VENV)/.installed-test
+test: $(VENV)/.installed-test arm-toolchain
 	$(BIN)/python -m pytest -q -n $(JOBS) --dist loadgroup tests
 
-bench: $(VENV)/.installed-test
+bench: $(VENV)/.installed-test arm-toolchain
 	$(BIN)/python benchmarks/run_all.py
 
 # the long run of the planner contract: 2,000 random problems per planner (~30 min on 2 cores);

@@ -32,6 +32,7 @@ import functools
 import logging
 import math
 from dataclasses import dataclass
+from typing import Callable
 
 import numpy as np
 
@@ -56,6 +57,8 @@ _ARRAYS = ("status", "t_f", "t_f_star", "coeffs")
 #: t_f may lie and still be read from disk
 _T_STAR_SLACK = 0.01
 _LOG = logging.getLogger(__name__)
+#: one line per step of a preparation (the CLI shows them, or its own progress bar)
+_PROGRESS_LOG = logging.getLogger("tsa_topp.online")
 
 
 @dataclass(frozen=True)
@@ -204,20 +207,36 @@ class Atlas:
         self.status[k, i, j] = OK
         self.computed += 1
 
-    def _ensure(self, nodes) -> bool:
-        """Compute the missing ``nodes`` ((k, i, j) tuples); save if any was new; True when all are OK."""
+    def _ensure(self, nodes, progress: Callable[[int, int], None] | None = None) -> bool:
+        """Compute the missing ``nodes`` ((k, i, j) tuples); save if any was new; True when all are OK.
+        ``progress(done, total)`` after each node of ``nodes`` (those already known count as done)."""
         missing = [n for n in nodes if self.status[n] == UNKNOWN]
+        total, done = len(nodes), len(nodes) - len(missing)
+        if progress is not None:
+            progress(done, total)
         for n in missing:
             self._compute(*n)
+            done += 1
+            _PROGRESS_LOG.info("atlas %s: node %s %s (%d/%d)", self.key[:12], n,
+                               "planned" if self.status[n] == OK else "refused", done, total)
+            if progress is not None:
+                progress(done, total)
         if missing:
             self.save()
         return all(self.status[n] == OK for n in nodes)
 
-    def prepare(self) -> "Atlas":
-        """Compute every missing node (the one-time preparation) and save; returns self."""
+    def prepare(self, progress: Callable[[int, int], None] | None = None) -> "Atlas":
+        """Compute every missing node (the one-time preparation: minutes) and save; returns self.
+
+        Parameters
+        ----------
+        progress : callable, optional — ``progress(done, total)`` once at the start and after each
+            node computed (nodes read from the cache count as done); each node is also one line on
+            the ``tsa_topp.online`` logger (INFO)
+        """
         nodes = [(k, i, j) for k in range(2) if self._grids[k] is not None
                  for i in range(self.spec.positions) for j in range(self.spec.strokes)]
-        self._ensure(nodes)
+        self._ensure(nodes, progress)
         return self
 
     def save(self) -> None:

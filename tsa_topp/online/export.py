@@ -18,6 +18,8 @@ the Python planner would fall back, the C returns a status saying so (plan that 
 """
 from __future__ import annotations
 
+import json
+import logging
 import math
 import os
 import shutil
@@ -27,6 +29,7 @@ import tempfile
 from dataclasses import asdict, dataclass
 from importlib import resources
 from pathlib import Path
+from typing import Callable
 
 import numpy as np
 
@@ -34,17 +37,27 @@ from .. import __version__, model
 from ..checks import require_instance
 from ..errors import InvalidParameterError, MissingDependencyError, PlannerError
 from ..params import Limits, TSAParams
+from ..status import PlanStatus
+from ..verify import VELOCITY_TOL
 from .atlas import OK, DEFAULT_SPEC, AtlasSpec, get_atlas
 from .check import CURVATURE_FACTOR, SAMPLES_PER_PIECE
+from .emit import c_literal, emit_c_function
 from .planner import BRACKET, MAX_EVALUATIONS, DURATION_TOL, MAX_DILATION, MIN_DILATION, checked_budget
 
-__all__ = ["CExport", "export_c", "compile_c", "REALS", "C_FLAGS"]
+__all__ = ["CExport", "export_c", "compile_c", "REALS", "C_FLAGS", "sample_model_function", "rest_model_function"]
 
-#: the flags the export is tested with: strict C99, every warning of -Wall and -pedantic an error
-C_FLAGS = ("-std=c99", "-O2", "-Wall", "-pedantic", "-Werror")
+#: the flags the export is tested with: strict C99, every warning below an error (a float build that
+#: promotes to double, converts a float silently or defines a function without a prototype fails);
+#: -fno-math-errno: the C reads no errno, so sqrt is one instruction where the target has it
+C_FLAGS = ("-std=c99", "-O2", "-Wall", "-Wextra", "-pedantic", "-Wdouble-promotion", "-Wfloat-conversion",
+           "-Wmissing-prototypes", "-Werror", "-fno-math-errno")
 
 #: the scalar types the C can be generated for
 REALS = ("double", "float")
+#: the math.h functions per scalar type (the C uses no other library function)
+_MATH = {"double": dict(sqrt_fn="sqrt", fabs_fn="fabs", log_fn="log", asin_fn="asin", exp_fn="exp"),
+         "float": dict(sqrt_fn="sqrtf", fabs_fn="fabsf", log_fn="logf", asin_fn="asinf", exp_fn="expf")}
+_LOG = logging.getLogger("tsa_topp.online")
 
 
 @dataclass(frozen=True)
@@ -71,10 +84,7 @@ class CExport:
 
 
 def _num(x: float, real: str) -> str:
-    text = repr(float(x)) if math.isfinite(x) else "0.0"
-    if "e" not in text and "." not in text:
-        text += ".0"
-    return text + ("f" if real == "float" else "")
+    return c_literal(float(x) if math.isfinite(x) else 0.0, real)
 
 
 def _nums(values, real: str, per_line: int = 6) -> str:
@@ -82,18 +92,60 @@ def _nums(values, real: str, per_line: int = 6) -> str:
     return ",\n    ".join(", ".join(items[i:i + per_line]) for i in range(0, len(items), per_line))
 
 
-def _model_code(params: TSAParams, name: str) -> str:
-    """CasADi's C of motor_state(X, Ẋ, Ẍ, direction) -> (θ, θ̇, T, τ) for these parameters."""
+def sample_model_function(params: TSAParams):
+    """The one description of the C's arithmetic at a sample: CasADi ``Function`` of (a3, a2, a1, a0,
+    u, start, delta, inv_t, direction) -> (X, Xd, Xdd, theta, theta_dot, tension, torque).
+
+    s = ((a3 u + a2) u + a1) u + a0 is the time-scaling on its piece (u = τ − k/N, τ = t/T), X =
+    start + Δ s, Ẋ = Δ s′/T, Ẍ = Δ s″/T², and the rest is :func:`tsa_topp.model.motor_state` with
+    these parameters (the model written once; :class:`~.check.SampledCheck` calls it on arrays).
+    """
     import casadi as ca
 
-    X, Xd, Xdd, d = (ca.SX.sym(n) for n in ("X", "Xd", "Xdd", "direction"))
+    a3, a2, a1, a0, u, start, delta, inv_t, d = (ca.SX.sym(n) for n in (
+        "a3", "a2", "a1", "a0", "u", "start", "delta", "inv_t", "direction"))
+    s = ((a3 * u + a2) * u + a1) * u + a0
+    ds = (3.0 * a3 * u + 2.0 * a2) * u + a1
+    dds = 6.0 * a3 * u + 2.0 * a2
+    X, Xd, Xdd = start + delta * s, delta * ds * inv_t, delta * dds * (inv_t * inv_t)
     st = model.motor_state(params, X, Xd, Xdd, d)
-    f = ca.Function(f"{name}_model", [X, Xd, Xdd, d], [st.theta, st.theta_dot, st.tension, st.torque],
-                    ["X", "Xd", "Xdd", "direction"], ["theta", "theta_dot", "tension", "torque"])
-    cg = ca.CodeGenerator(f"{name}_model.c", {"with_header": False, "casadi_real": f"{name}_real",
-                                              "casadi_int": "int", "prefix": f"{name}_m_"})
-    cg.add(f)
-    return cg.dump()
+    return ca.Function("sample_model", [a3, a2, a1, a0, u, start, delta, inv_t, d],
+                       [X, Xd, Xdd, st.theta, st.theta_dot, st.tension, st.torque])
+
+
+def rest_model_function(params: TSAParams):
+    """CasADi ``Function`` (X, direction) -> (torque, tension) at rest: the static terms the duration
+    guess uses (:func:`~.planner.guess_factor`)."""
+    import casadi as ca
+
+    X, d = ca.SX.sym("X"), ca.SX.sym("direction")
+    st = model.motor_state(params, X, 0.0, 0.0, d)
+    return ca.Function("rest_model", [X, d], [st.torque, st.tension])
+
+
+def _model_code(params: TSAParams, real: str) -> dict[str, str]:
+    return dict(
+        sample_model=emit_c_function(sample_model_function(params), "sample_model", real,
+                                     ("a3", "a2", "a1", "a0", "u", "start", "delta", "inv_t", "direction"),
+                                     ("X", "Xd", "Xdd", "theta", "theta_dot", "tension", "torque")),
+        rest_model=emit_c_function(rest_model_function(params), "rest_model", real, ("X", "direction"),
+                                   ("torque", "tension")))
+
+
+def _status_code(prefix: str) -> dict[str, str]:
+    """The C enum and status_text cases, written from :class:`~tsa_topp.status.PlanStatus`."""
+    P = prefix.upper()
+    enum = ",\n".join(f"    {P}_{s.name} = {int(s)}  /* {s.text} */" for s in PlanStatus)
+    text = "\n".join(f"    case {P}_{s.name}: return {json.dumps(s.text)};" for s in PlanStatus)
+    return dict(status_enum=enum, status_text=text)
+
+
+def _pivots(intervals: int) -> np.ndarray:
+    """The Thomas pivots 1/(4 − p_{k−1}) of the clamped spline's slope system (p_0 = 0)."""
+    p = np.zeros(intervals)
+    for k in range(1, intervals):
+        p[k] = 1.0 / (4.0 - p[k - 1])
+    return p
 
 
 def _node_values(coeffs: np.ndarray) -> np.ndarray:
@@ -106,10 +158,11 @@ def _node_values(coeffs: np.ndarray) -> np.ndarray:
 
 def export_c(out_dir: str | Path, params: TSAParams | None = None, limits: Limits | None = None,
              time_budget: float | None = None, atlas: AtlasSpec = DEFAULT_SPEC, real: str = "double",
-             name: str = "tsa_online") -> CExport:
+             name: str = "tsa_online", progress: Callable[[int, int], None] | None = None) -> CExport:
     """Write the online planner of a device as C99 (``<name>.h``, ``<name>.c``) into ``out_dir``.
 
-    The atlas is prepared first (read from the cache, or computed: minutes for the default spec).
+    The atlas is prepared first (read from the cache, or computed: minutes for the default spec);
+    ``progress`` and the ``tsa_topp.online`` logger follow it node by node, then the writing.
 
     Parameters
     ----------
@@ -119,6 +172,8 @@ def export_c(out_dir: str | Path, params: TSAParams | None = None, limits: Limit
     atlas : AtlasSpec — the resolution
     real : str — "double" or "float": the type of the tables and of every computation
     name : str — the C identifier prefix and file name (letters, digits, underscores)
+    progress : callable, optional — ``progress(done, total)`` after each step: every atlas node
+        (as :func:`~tsa_topp.online.prepare`), then the model, the tables and each file written
 
     Returns
     -------
@@ -141,7 +196,21 @@ def export_c(out_dir: str | Path, params: TSAParams | None = None, limits: Limit
     except OSError as exc:
         raise InvalidParameterError(f"cannot write the C export to {out}: {exc.strerror or exc}") from None
     at = get_atlas(params, limits, budget, atlas)
-    at.prepare()
+    steps = 4  # after the atlas: the model, the tables, the header, the source
+    nodes_total = [0]
+
+    def atlas_progress(done: int, total: int) -> None:
+        nodes_total[0] = total
+        if progress is not None:
+            progress(done, total + steps)
+
+    at.prepare(progress=atlas_progress)
+    total = nodes_total[0] + steps
+
+    def step(done: int, what: str) -> None:
+        _LOG.info("export-c %s: %s (%d/%d)", name, what, nodes_total[0] + done, total)
+        if progress is not None:
+            progress(nodes_total[0] + done, total)
     grid_ok = [g is not None for g in at.twist_grids]
     if not any(grid_ok):
         raise InvalidParameterError("the device holds its payload nowhere in its range: no atlas to export")
@@ -156,24 +225,31 @@ def export_c(out_dir: str | Path, params: TSAParams | None = None, limits: Limit
         return ", ".join(_num(f(k) if grid_ok[k] else 0.0, real) for k in range(2))
 
     size = 8 if real == "double" else 4
+    code = _model_code(params, real)
+    step(1, "the model at a sample, from its CasADi description")
+    N, m = atlas.intervals, SAMPLES_PER_PIECE
     fields = dict(
         prefix=name, PREFIX=name.upper(), guard=f"{name.upper()}_H", version=__version__, real=real,
         device=f"TSAParams {asdict(params)}; Limits {asdict(limits)}; time budget {at.time_budget:g}; "
                f"atlas {asdict(atlas)}; cache key {at.key}",
-        intervals=atlas.intervals, positions=atlas.positions, strokes=atlas.strokes, samples=SAMPLES_PER_PIECE,
-        max_torque=_num(limits.max_torque, real), max_speed=_num(limits.max_speed, real),
-        min_tension=_num(limits.min_tension, real), min_twist=_num(atlas.min_twist, real),
-        curvature=_num(CURVATURE_FACTOR, real), min_dilation=_num(MIN_DILATION, real),
+        intervals=N, positions=atlas.positions, strokes=atlas.strokes, samples=m,
+        inv_max_torque=_num(1.0 / limits.max_torque, real), inv_max_speed=_num(1.0 / limits.max_speed, real),
+        inv_min_tension=_num(1.0 / limits.min_tension, real), min_twist=_num(atlas.min_twist, real),
+        excess=_num(CURVATURE_FACTOR / 8.0, real), min_dilation=_num(MIN_DILATION, real),
         max_dilation=_num(MAX_DILATION, real), duration_tol=_num(DURATION_TOL, real),
-        max_evaluations=MAX_EVALUATIONS, bracket=_num(BRACKET, real),
+        max_evaluations=MAX_EVALUATIONS, bracket=_num(BRACKET, real), velocity_tol=_num(VELOCITY_TOL, real),
+        u_samples=_nums(np.linspace(0.0, 1.0 / N, m), real), pivots=_nums(_pivots(N), real),
         grid_ok=", ".join(str(int(g)) for g in grid_ok),
-        range_lo=pair(lambda k: at.ranges[k][0]), range_hi=pair(lambda k: at.ranges[k][1]), theta_lo=pair(lambda k: at.theta_ranges[k][0]),
-        theta_hi=pair(lambda k: at.theta_ranges[k][1]), grid_first=pair(lambda k: at.twist_grids[k][0]),
-        grid_step=pair(lambda k: at.twist_grids[k][1] - at.twist_grids[k][0]), grid_last=pair(lambda k: at.twist_grids[k][-1]),
+        range_lo=pair(lambda k: at.ranges[k][0]), range_hi=pair(lambda k: at.ranges[k][1]),
+        theta_lo=pair(lambda k: at.theta_ranges[k][0]), theta_hi=pair(lambda k: at.theta_ranges[k][1]),
+        grid_first=pair(lambda k: at.twist_grids[k][0]),
+        grid_step=pair(lambda k: at.twist_grids[k][1] - at.twist_grids[k][0]),
+        grid_last=pair(lambda k: at.twist_grids[k][-1]),
         status=", ".join(str(int(s)) for s in np.where(ok, 1, -1).ravel()),
         log_tf=_nums(log_tf, real), knots=_nums(values, real),
-        model=_model_code(params, name),
+        **code, **_MATH[real], **_status_code(name),
     )
+    step(2, "the tables")
     templates = resources.files("tsa_topp.online") / "c"
     paths = []
     for suffix in ("h", "c"):
@@ -184,6 +260,7 @@ def export_c(out_dir: str | Path, params: TSAParams | None = None, limits: Limit
         except OSError as exc:
             raise InvalidParameterError(f"cannot write {path}: {exc.strerror or exc}") from None
         paths.append(path)
+        step(3 if suffix == "h" else 4, f"wrote {path}")
     n = int(ok.sum())
     refused = int(sum(np.sum(at.status[k] != OK) for k in range(2) if grid_ok[k]))
     return CExport(paths[0], paths[1], real, table_bytes=values.size * size + log_tf.size * size + ok.size,

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import math
 import time
+from typing import Callable
 
 import numpy as np
 
@@ -52,7 +53,8 @@ def checked_budget(time_budget) -> float:
     return check_budget(DEFAULT_TIME_BUDGET if time_budget is None else time_budget)
 
 
-def prepare(params, limits, time_budget: float | None = None, atlas: AtlasSpec = DEFAULT_SPEC):
+def prepare(params, limits, time_budget: float | None = None, atlas: AtlasSpec = DEFAULT_SPEC,
+            progress: Callable[[int, int], None] | None = None):
     """Compute (or read from the cache) the whole atlas of a device; returns the Atlas.
 
     Parameters
@@ -60,8 +62,11 @@ def prepare(params, limits, time_budget: float | None = None, atlas: AtlasSpec =
     params : TSAParams; limits : Limits
     time_budget : float, optional — as for :func:`plan_online`
     atlas : AtlasSpec — the resolution
+    progress : callable, optional — ``progress(done, total)`` [nodes] at the start and after each
+        node computed (minutes in all for the default spec); each node is also one INFO line on the
+        ``tsa_topp.online`` logger
     """
-    return get_atlas(params, limits, checked_budget(time_budget), atlas).prepare()
+    return get_atlas(params, limits, checked_budget(time_budget), atlas).prepare(progress)
 
 
 def _trajectory(transition: Transition, coeffs: np.ndarray, duration: float, info: dict) -> Trajectory:
@@ -133,7 +138,7 @@ def _shortest_duration(transition: Transition, judge, duration: float, max_dilat
         elif not passed and (fail is None or f > fail[0]):
             fail = (f, v)
         if hold is not None and (hold[0] <= MIN_DILATION or hold[1] >= -DURATION_TOL
-                                 or (fail is not None and hold[0] - fail[0] <= DURATION_TOL * hold[0])):
+                                 or (fail is not None and hold[0] - fail[0] <= BRACKET * hold[0])):
             break
         if hold is None and fail[0] >= max_dilation:
             break
