@@ -34,7 +34,7 @@ int main(void)
         int status = 0, n, i;
         for (r = 0; r < repeats; ++r) {
             double t0 = now_ns();
-            status = tsa_online_plan_move((tsa_online_real)start, (tsa_online_real)goal, &plan);
+            status = tsa_online_plan_move((tsa_online_real)start, (tsa_online_real)goal, &plan, NULL);
             plan_t[r] = now_ns() - t0;
         }
         qsort(plan_t, repeats, sizeof(double), cmp);

@@ -1,10 +1,12 @@
-"""Tests of the C export of the online planner (tsa_topp.online.export), issue 14.
+"""Tests of the C export of the online planner (tsa_topp.online.export), issues 14 and 23.
 
-The reference is the Python planner :func:`~tsa_topp.online.plan_online` on the same atlas: the
-export is compiled with the system C compiler (strict C99, warnings as errors) together with a
-harness (tests/tsa_topp/c/run_moves.c) that plans moves read from stdin and prints their 1 kHz
-samples; every number is compared with the Python plan's at the same times. A coarse atlas keeps
-the preparation to a few seconds; the C does not depend on the resolution beyond its tables.
+The reference is the Python planner's atlas path :func:`~tsa_topp.online.plan_from_atlas` (the part
+of :func:`~tsa_topp.online.plan_online` the C computes) on the same atlas: the export is compiled with
+the system C compiler (strict C99, the warnings of C_FLAGS as errors) together with a harness
+(tests/tsa_topp/c/run_moves.c) that plans moves read from stdin and prints their 1 kHz samples;
+status, number of checks, duration and every sample are compared with the Python plan's on 300
+random moves and the three the float build once got wrong. A coarse atlas keeps the preparation to
+a few seconds; the C does not depend on the resolution beyond its tables.
 """
 from __future__ import annotations
 
@@ -19,8 +21,10 @@ import pytest
 
 from tsa_topp import InvalidParameterError, Limits, TSAParams, Transition
 from tsa_topp.analysis.cli import main
-from tsa_topp.online import AtlasSpec, get_atlas, plan_online
+from tsa_topp.online import AtlasSpec, get_atlas, plan_from_atlas
+from tsa_topp.online.planner import trajectory_of
 from tsa_topp.online.export import C_FLAGS, compile_c, export_c
+from tsa_topp.status import PlanStatus
 
 from ..problems import spread_transitions
 
@@ -30,18 +34,26 @@ pytestmark = [pytest.mark.xdist_group("export-c"),
 SPEC = AtlasSpec(positions=3, strokes=5, intervals=60)
 HARNESS = Path(__file__).resolve().parent / "c" / "run_moves.c"
 FIELDS = ("X", "Xd", "Xdd", "theta", "theta_dot", "torque", "tension")
-#: the statuses of the C (tsa_online.h)
-OK, BAD_INPUT, NOT_COVERED = 0, 1, 2
+OK, BAD_INPUT, NOT_COVERED = PlanStatus.OK, PlanStatus.BAD_INPUT, PlanStatus.NOT_COVERED
+#: the float build's agreement with the Python (double) planner, stated (docs/firmware.md): every
+#: sample's quantity within FLOAT_SAMPLE_TOL of the move's largest |value|, t_f within
+#: FLOAT_DURATION_TOL (measured 2026-12 on these 303 moves: torque 3.0e-3, Ẍ 2.3e-3, t_f 1.7e-4)
+FLOAT_SAMPLE_TOL, FLOAT_DURATION_TOL = 5e-3, 5e-4
+#: the double build's (measured: Ẍ 4.7e-10, t_f 2.2e-11: the C rebuilds each node's pieces from
+#: its values, 1.6e-11 from the stored ones)
+DOUBLE_TOL = 1e-9
 
 
 @pytest.fixture(scope="module")
 def moves() -> list[Transition]:
-    return spread_transitions(20, seed=14)
+    # 300 spread moves and the three on which an earlier float build disagreed beyond its bound
+    return spread_transitions(300, seed=23) + [Transition(20e-3, 21e-3), Transition(40e-3, 49e-3),
+                                               Transition(45e-3, 10e-3)]
 
 
 @pytest.fixture(scope="module")
 def python_plans(moves):
-    return [plan_online(tr, atlas=SPEC) for tr in moves]
+    return [plan_from_atlas(tr, atlas=SPEC) for tr in moves]
 
 
 @pytest.fixture(scope="module", params=["double", "float"])
@@ -51,19 +63,19 @@ def built(request, tmp_path_factory):
     return exp, compile_c(exp, HARNESS, out / "run_moves")
 
 
-def _run(exe: Path, ends: list[tuple[float, float]]) -> list[tuple[int, float, np.ndarray | None]]:
+def _run(exe: Path, ends: list[tuple[float, float]]) -> list[tuple[int, float, np.ndarray | None, int]]:
     text = "".join(f"{a!r} {b!r}\n" for a, b in ends)
     lines = subprocess.run([str(exe)], input=text, capture_output=True, text=True, check=True).stdout.splitlines()
     out, i = [], 0
     while i < len(lines):
-        _, status, duration, _, _ = lines[i].split()
+        _, status, duration, _, evaluations = lines[i].split()
         i += 1
         rows = None
         if int(status) == OK:
             n = int(math.ceil(float(duration) * 1000.0 - 1e-9)) + 1
             rows = np.array([[float(v) for v in line.split()] for line in lines[i:i + n]])
             i += n
-        out.append((int(status), float(duration), rows))
+        out.append((int(status), float(duration), rows, int(evaluations)))
     return out
 
 
@@ -72,15 +84,14 @@ def _errors(moves, plans, results) -> tuple[dict[str, float], int]:
     value of that quantity in the move; and the number of moves both planned from the atlas."""
     worst = dict.fromkeys(("duration",) + FIELDS, 0.0)
     planned = 0
-    for tr, py, (status, duration, rows) in zip(moves, plans, results):
-        # the C plans exactly the moves the Python planner answers from the atlas: the others are
-        # the exact ocp-jerk's, which the C leaves to the host
-        assert (status == OK) == (py.info["source"] == "atlas"), (tr, status, py.info["reason"])
+    for tr, py, (status, duration, rows, evaluations) in zip(moves, plans, results):
+        # the same decisions: the same status and the same number of checks on every move
+        assert (status, evaluations) == (int(py.status), py.evaluations), (tr, status, py.reason)
         if status != OK:
             continue
         planned += 1
         worst["duration"] = max(worst["duration"], abs(duration - py.duration) / py.duration)
-        s = py.evaluate(rows[:, 0])
+        s = trajectory_of(tr, py).evaluate(rows[:, 0])
         assert rows[-1, 0] >= py.duration - 1e-3 and rows[-1, 1] == pytest.approx(tr.goal, rel=1e-6)
         for col, name in enumerate(FIELDS, 1):
             ref = getattr(s, name)
@@ -92,23 +103,35 @@ def test_the_export_is_strict_c99_with_math_h_only(built):
     exp, _ = built
     src, hdr = exp.source.read_text(), exp.header.read_text()
     assert set(re.findall(r"#include\s*[<\"]([^>\"]+)", src + hdr)) == {"math.h", "tsa_online.h"}
-    assert not re.search(r"\b(malloc|calloc|realloc|free|printf|stdio)\b", src + hdr)
-    assert {"-std=c99", "-Wall", "-pedantic", "-Werror"} <= set(C_FLAGS)  # what compiled it (the fixture)
+    code = re.sub(r"/\*.*?\*/", "", src, flags=re.S)  # the code, not its comments
+    assert not re.search(r"\b(malloc|calloc|realloc|free|printf|stdio|errno)\b", code)
+    # the flags the fixture compiled with: the issue's warnings, every one an error
+    assert {"-std=c99", "-Wall", "-Wextra", "-pedantic", "-Wdouble-promotion", "-Wfloat-conversion",
+            "-Wmissing-prototypes", "-Werror"} <= set(C_FLAGS)
     n_nodes = 2 * SPEC.positions * SPEC.strokes
     assert exp.table_bytes == n_nodes * (SPEC.intervals + 1) * (8 if exp.real == "double" else 4) + n_nodes
     assert exp.nodes + exp.refused == n_nodes and exp.nodes > 0
 
 
-def test_the_c_planner_agrees_with_the_python_planner_at_1khz(built, moves, python_plans):
+def test_the_status_enum_is_planstatus():
+    # written from the one enum: every code and its words, in the header and in status_text
+    exp = export_c(Path(__import__("tempfile").mkdtemp()), atlas=SPEC, real="float")
+    hdr, src = exp.header.read_text(), exp.source.read_text()
+    for s in PlanStatus:
+        assert re.search(rf"TSA_ONLINE_{s.name} = {int(s)}\b", hdr), s
+        assert f'case TSA_ONLINE_{s.name}: return "{s.text}";' in src, s
+
+
+def test_the_c_planner_makes_the_python_planners_decisions_at_1khz(built, moves, python_plans):
     exp, exe = built
     worst, planned = _errors(moves, python_plans, _run(exe, [(t.start, t.goal) for t in moves]))
-    assert planned >= 10, planned
+    assert planned >= 200, planned
+    assert sum(p.status != OK for p in python_plans) >= 10  # the refusals are compared too
     if exp.real == "double":
-        assert max(worst.values()) <= 1e-6, worst
+        assert max(worst.values()) <= DOUBLE_TOL, worst
     else:
-        # float32 tables and arithmetic (measured 2026-12 on these moves: torque 2.1e-3, Ẍ 1.8e-3,
-        # duration 7.2e-5 of the Python plan's; docs/model.md §7.1 states it): a bound, not a target
-        assert max(worst.values()) <= 1e-2, worst
+        assert worst.pop("duration") <= FLOAT_DURATION_TOL
+        assert max(worst.values()) <= FLOAT_SAMPLE_TOL, worst
 
 
 def test_the_c_refuses_what_it_cannot_plan(built):

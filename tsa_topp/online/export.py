@@ -55,8 +55,10 @@ C_FLAGS = ("-std=c99", "-O2", "-Wall", "-Wextra", "-pedantic", "-Wdouble-promoti
 #: the scalar types the C can be generated for
 REALS = ("double", "float")
 #: the math.h functions per scalar type (the C uses no other library function)
-_MATH = {"double": dict(sqrt_fn="sqrt", fabs_fn="fabs", log_fn="log", asin_fn="asin", exp_fn="exp"),
-         "float": dict(sqrt_fn="sqrtf", fabs_fn="fabsf", log_fn="logf", asin_fn="asinf", exp_fn="expf")}
+#: the square root and the terms of the C's own log, exp and asin series, per scalar type (each to
+#: below the type's rounding over the arguments the planner gives them: c/online.c.in)
+_MATH = {"double": dict(sqrt_fn="sqrt", log_terms=11, exp_terms=16, asin_terms=28),
+         "float": dict(sqrt_fn="sqrtf", log_terms=5, exp_terms=9, asin_terms=12)}
 _LOG = logging.getLogger("tsa_topp.online")
 
 

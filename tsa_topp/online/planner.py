@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import math
 import time
+from dataclasses import dataclass
 from typing import Callable
 
 import numpy as np
@@ -24,10 +25,11 @@ from ..checks import require_instance, require_number
 from ..errors import InvalidParameterError
 from ..trajectory import Trajectory
 from ..transition import Transition
-from .atlas import DEFAULT_SPEC, AtlasSpec, get_atlas
+from ..status import PlanStatus
+from .atlas import DEFAULT_SPEC, AtlasSpec, Blend, get_atlas
 from .check import CheckResult, SampledCheck, rest_to_rest_problems
 
-__all__ = ["plan_online", "prepare", "DEFAULT_TIME_BUDGET", "MIN_DILATION", "MAX_DILATION"]
+__all__ = ["plan_online", "plan_from_atlas", "AtlasPlan", "trajectory_of", "prepare", "DEFAULT_TIME_BUDGET", "MIN_DILATION", "MAX_DILATION"]
 
 #: the default smoothness: the smoothest plan within 5 % of t_f* (as ``ocp-jerk``)
 DEFAULT_TIME_BUDGET = 0.05
@@ -42,8 +44,10 @@ DURATION_TOL = 2e-3
 MAX_EVALUATIONS = 6
 #: a bracket this narrow (relative) ends the search: DURATION_TOL with room for rounding, since the
 #: search itself places a failing factor exactly DURATION_TOL below a passing one, and a tie decided
-#: by the last bit would differ between this code and the exported C (:mod:`.export`)
-BRACKET = DURATION_TOL * (1.0 + 1e-9)
+#: by the last bits would differ between this code and the exported C (:mod:`.export`); the room
+#: (1e-3 of it) covers the float build, whose factors carry ~1e-7 relative rounding (1e-9 did not:
+#: one move in 300 ended one check later in float)
+BRACKET = DURATION_TOL * (1.0 + 1e-3)
 _CHECKS = ("sampled", "dense")
 
 
@@ -67,6 +71,18 @@ def prepare(params, limits, time_budget: float | None = None, atlas: AtlasSpec =
         ``tsa_topp.online`` logger
     """
     return get_atlas(params, limits, checked_budget(time_budget), atlas).prepare(progress)
+
+
+def trajectory_of(transition: Transition, plan: "AtlasPlan", info: dict | None = None) -> Trajectory:
+    """The :class:`~tsa_topp.Trajectory` of an OK :class:`AtlasPlan` (N cubic pieces).
+
+    Raises
+    ------
+    InvalidParameterError — the plan is not OK (it has no duration)
+    """
+    if plan.status != PlanStatus.OK:
+        raise InvalidParameterError(f"an atlas plan with status {plan.status.name} has no trajectory")
+    return _trajectory(transition, plan.blend.coeffs, plan.duration, {} if info is None else info)
 
 
 def _trajectory(transition: Transition, coeffs: np.ndarray, duration: float, info: dict) -> Trajectory:
@@ -122,7 +138,8 @@ def _guess(transition: Transition, f: float, res: CheckResult) -> float:
 def _shortest_duration(transition: Transition, judge, duration: float, max_dilation: float = MAX_DILATION):
     """The shortest duration of the blended shape the judge passes, searched in
     [MIN_DILATION, max_dilation] × ``duration`` to :data:`DURATION_TOL` relative, with at most
-    :data:`MAX_EVALUATIONS` judgements; (duration, bounds, evaluations), or None if none passed.
+    :data:`MAX_EVALUATIONS` judgements; (duration, bounds, evaluations), duration and bounds None
+    where none passed.
 
     Guesses come from the bounds (:func:`_guess`) until a failing and a passing factor bracket the
     edge, then regula falsi on the violation; a passing factor whose binding bound is within
@@ -155,7 +172,63 @@ def _shortest_duration(transition: Transition, judge, duration: float, max_dilat
                 f = min(fail[0] * (1.0 + 2.0 * DURATION_TOL), max_dilation)
         if hold is not None and abs(f - f_was) <= 0.25 * DURATION_TOL * f_was:
             break  # the guess stands still: the binding bound is not one the guess models
-    return None if hold is None else (duration * hold[0], hold[2], n)
+    return (None, None, n) if hold is None else (duration * hold[0], hold[2], n)
+
+
+@dataclass(frozen=True)
+class AtlasPlan:
+    """The atlas path of :func:`plan_online`, the part the exported C computes too (its twin).
+
+    Attributes
+    ----------
+    status : PlanStatus — OK, or why the atlas gives no plan (NOT_COVERED, CORNER_REFUSED,
+        NO_DURATION, NOT_MONOTONE)
+    reason : str — the status in words, with the numbers ("" when OK)
+    blend : Blend or None — the blended time-scaling (None where the atlas has none)
+    duration : float or None — t_f [s] of the plan (OK only)
+    bounds : dict or None — the check's bounds at that duration (OK only)
+    evaluations : int — checks made by the duration search (0 where it did not run)
+    """
+
+    status: PlanStatus
+    reason: str
+    blend: Blend | None
+    duration: float | None = None
+    bounds: dict | None = None
+    evaluations: int = 0
+
+
+def plan_from_atlas(transition: Transition, time_budget: float | None = None, atlas: AtlasSpec = DEFAULT_SPEC,
+                    check: str = "sampled", max_dilation: float = MAX_DILATION) -> AtlasPlan:
+    """The atlas path of :func:`plan_online` alone, without the exact fallback: locate, blend, the
+    duration search, the rest-to-rest check; the same decisions as the exported C's
+    ``plan_move`` (same status, same number of checks). Options as :func:`plan_online`."""
+    require_instance("transition", transition, Transition)
+    budget = checked_budget(time_budget)
+    if check not in _CHECKS:
+        raise InvalidParameterError(f"check = {check!r} is unknown; valid: {', '.join(_CHECKS)}")
+    max_dilation = require_number("max_dilation", max_dilation, 1.0)
+    if max_dilation > 2.0:
+        raise InvalidParameterError(f"max_dilation = {max_dilation} must be in [1, 2]")
+    at = get_atlas(transition.params, transition.limits, budget, atlas)
+    blend = at.blend(transition)
+    if blend is None:
+        if at.locate(transition) is None:
+            return AtlasPlan(PlanStatus.NOT_COVERED, "stroke outside the atlas", None)
+        return AtlasPlan(PlanStatus.CORNER_REFUSED, "a corner of its cell was refused", None)
+    judge = _sampled_judge(transition, blend) if check == "sampled" else _dense_judge(transition, blend)
+    found = _shortest_duration(transition, judge, blend.duration, max_dilation)
+    if found[0] is None:
+        return AtlasPlan(PlanStatus.NO_DURATION, f"no duration up to max_dilation = {max_dilation:g} x the "
+                         f"blended one passes the {check} check", blend, evaluations=found[2])
+    duration, bounds, evaluations = found
+    # the check judges the limits only: rest at both ends and monotone motion are checked here, not
+    # taken from how the nodes were made
+    shape = rest_to_rest_problems(blend.coeffs, transition.delta, duration)
+    if shape:
+        return AtlasPlan(PlanStatus.NOT_MONOTONE, f"the blend is not a monotone rest-to-rest move "
+                         f"({'; '.join(shape)})", blend, evaluations=evaluations)
+    return AtlasPlan(PlanStatus.OK, "", blend, duration, bounds, evaluations)
 
 
 def plan_online(transition: Transition, time_budget: float | None = None, atlas: AtlasSpec = DEFAULT_SPEC,
@@ -188,35 +261,18 @@ def plan_online(transition: Transition, time_budget: float | None = None, atlas:
     InfeasibleTransitionError, PlannerError — from the exact ``ocp-jerk`` where it plans the move
     """
     t0 = time.perf_counter()
-    require_instance("transition", transition, Transition)
+    fast = plan_from_atlas(transition, time_budget, atlas, check, max_dilation)
     budget = checked_budget(time_budget)
-    if check not in _CHECKS:
-        raise InvalidParameterError(f"check = {check!r} is unknown; valid: {', '.join(_CHECKS)}")
-    max_dilation = require_number("max_dilation", max_dilation, 1.0)
-    if max_dilation > 2.0:
-        raise InvalidParameterError(f"max_dilation = {max_dilation} must be in [1, 2]")
     at = get_atlas(transition.params, transition.limits, budget, atlas)
-    blend = at.blend(transition)
-    if blend is None:
-        reason = "stroke outside the atlas" if at.locate(transition) is None else "a corner of its cell was refused"
-    else:
-        judge = _sampled_judge(transition, blend) if check == "sampled" else _dense_judge(transition, blend)
-        found = _shortest_duration(transition, judge, blend.duration, max_dilation)
-        if found is None:
-            reason = f"no duration up to max_dilation = {max_dilation:g} x the blended one passes the {check} check"
-        else:
-            duration, bounds, evaluations = found
-            # the check judges the limits only: rest at both ends and monotone motion are checked
-            # here, not taken from how the nodes were made
-            shape = rest_to_rest_problems(blend.coeffs, transition.delta, duration)
-            if not shape:
-                info = dict(method="online", source="atlas", reason="", time_budget=budget,
-                            dilation=duration / blend.duration, blend_duration_s=blend.duration, check=check,
-                            bounds=bounds, evaluations=evaluations, atlas_key=at.key)
-                traj = _trajectory(transition, blend.coeffs, duration, info)
-                traj.info["plan_time_s"] = time.perf_counter() - t0
-                return traj
-            reason = f"the blend is not a monotone rest-to-rest move ({'; '.join(shape)})"
+    blend, reason = fast.blend, fast.reason
+    if fast.status == PlanStatus.OK:
+        duration, bounds, evaluations = fast.duration, fast.bounds, fast.evaluations
+        info = dict(method="online", source="atlas", reason="", time_budget=budget,
+                    dilation=duration / blend.duration, blend_duration_s=blend.duration, check=check,
+                    bounds=bounds, evaluations=evaluations, atlas_key=at.key)
+        traj = _trajectory(transition, blend.coeffs, duration, info)
+        traj.info["plan_time_s"] = time.perf_counter() - t0
+        return traj
     from ..ocp import plan_ocp_jerk
 
     traj = plan_ocp_jerk(transition, atlas.intervals, time_budget=budget)

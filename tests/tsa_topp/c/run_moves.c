@@ -1,5 +1,6 @@
 /* Test harness of the exported online planner: reads "start goal" lines [m] from stdin; for each
- * move prints "move status duration blend_duration evaluations", then, for a plan, one line
+ * move prints "move status duration blend_duration checks" (the duration fields are the last plan's
+ * when the status is not OK: a failed plan leaves the struct alone), then, for a plan, one line
  * "t X Xd Xdd theta theta_dot torque tension" per 1 kHz sample from t = 0 to the first sample at or
  * after t_f (as tsa_topp.Trajectory.sample), all with 17 significant digits. */
 #include <stdio.h>
@@ -11,9 +12,8 @@ int main(void)
     double start, goal;
     static tsa_online_plan plan;
     while (scanf("%lf %lf", &start, &goal) == 2) {
-        int status = tsa_online_plan_move((tsa_online_real)start, (tsa_online_real)goal, &plan), i, n;
-        printf("move %d %.17g %.17g %d\n", status, (double)plan.duration, (double)plan.blend_duration,
-               plan.evaluations);
+        int checks, status = tsa_online_plan_move((tsa_online_real)start, (tsa_online_real)goal, &plan, &checks), i, n;
+        printf("move %d %.17g %.17g %d\n", status, (double)plan.duration, (double)plan.blend_duration, checks);
         if (status != TSA_ONLINE_OK)
             continue;
         n = (int)ceil((double)plan.duration * 1000.0 - 1e-9) + 1;
