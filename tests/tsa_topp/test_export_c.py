@@ -161,3 +161,76 @@ def test_export_c_from_the_command_line(tmp_path, capsys):
 def test_bad_export_options_are_typed_errors(tmp_path, kwargs, match):
     with pytest.raises(InvalidParameterError, match=match):
         export_c(tmp_path, atlas=SPEC, **kwargs)
+
+
+# --- the float export on a Cortex-M7 (tsa_topp.online.firmware) ------------------------------------------
+def _m7_tools():
+    """The cross-compiler and the emulator, or one line saying which is missing (a failure, not a skip:
+    the Makefile's arm-toolchain step and the firmware extra install them)."""
+    from tsa_topp import MissingDependencyError
+    from tsa_topp.online.firmware import TOOLCHAIN_PACKAGES
+
+    if shutil.which("arm-none-eabi-gcc") is None:
+        pytest.fail(f"arm-none-eabi-gcc not found: apt-get install {' '.join(TOOLCHAIN_PACKAGES)} "
+                    f"(make arm-toolchain)", pytrace=False)
+    try:
+        import unicorn  # noqa: F401
+    except ImportError:
+        pytest.fail("unicorn not installed: pip install -e '.[firmware]'", pytrace=False)
+    return MissingDependencyError
+
+
+@pytest.fixture(scope="module")
+def m7(tmp_path_factory):
+    from tsa_topp.online.firmware import M7, build_m7
+
+    _m7_tools()
+    out = tmp_path_factory.mktemp("m7")
+    exp = export_c(out, atlas=SPEC, real="float")
+    host = compile_c(exp, HARNESS, out / "run_moves")
+    img = build_m7(exp, out / "m7")  # C_FLAGS' warnings are errors here too
+    return exp, img, M7(img), host
+
+
+def test_the_float_export_for_a_cortex_m7_has_no_double_precision_symbol(m7):
+    from tsa_topp.online.firmware import undefined_symbols
+
+    exp, img, _, _ = m7
+    # what the export's object takes from elsewhere: at most the compiler's block copy (a struct
+    # return); no __aeabi_d* helper, no double math function, no errno
+    assert set(undefined_symbols(img.elf.parent / f"{exp.source.stem}.o")) <= {"memcpy", "memset"}
+    double = re.compile(r"^(__aeabi_d\w*|__aeabi_[fi]2d|__\w*df\d?|sqrt|log|exp|asin|fabs|__errno|errno)$")
+    assert not [name for name in img.symbols if double.match(name)], sorted(img.symbols)
+
+
+def test_the_cortex_m7_build_plans_bit_for_bit_as_the_host_float_build(m7, moves):
+    import struct
+
+    _, _, emu, host = m7
+    picked = moves[:7] + moves[-3:]
+    ref = _run(host, [(t.start, t.goal) for t in picked])
+    for tr, (status, duration, rows, checks) in zip(picked, ref):
+        c = emu.call("m7_plan", tr.start, tr.goal)
+        assert (c.result, int.from_bytes(emu.read("m7_checks"), "little", signed=True)) == (status, checks), tr
+        assert c.instructions > 0 and c.stack_bytes > 0
+        if status != OK:
+            continue
+        got = struct.unpack_from("<4f", emu.read("m7_plan_buf"))[3]
+        assert got == np.float32(duration), (tr, got, duration)
+        for row in rows[:: max(1, len(rows) // 7)]:
+            emu.call("m7_sample", float(row[0]))
+            sample = np.frombuffer(emu.read("m7_ref"), dtype="<f4")
+            # the reference struct: X, Xd, Xdd, theta, theta_dot, torque, tension
+            assert np.array_equal(sample, row[1:].astype(np.float32)), (tr, row[0], sample, row[1:])
+
+
+def test_a_zeroed_plan_gives_a_zero_reference_and_a_failed_plan_leaves_the_plan_alone(m7):
+    exp, img, emu, _ = m7
+    emu.uc.mem_write(img.symbols["m7_plan_buf"][0], bytes(img.plan_bytes))
+    emu.call("m7_sample", 0.01)
+    assert not np.any(np.frombuffer(emu.read("m7_ref"), dtype="<f4"))
+    assert emu.call("m7_plan", 5e-3, 30e-3).result == OK
+    before = emu.read("m7_plan_buf")
+    for ends in [(5e-3, 5e-3), (float("nan"), 5e-3), (20e-3, 20e-3 + 1e-9)]:  # bad input, not covered
+        assert emu.call("m7_plan", *ends).result != OK
+        assert emu.read("m7_plan_buf") == before
