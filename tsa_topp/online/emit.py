@@ -63,12 +63,43 @@ class _Graph:
         key = self.nodes[i]
         return key[1] if key[0] == "c" else None
 
+    def _scaled(self, x: int) -> tuple[float, int] | None:
+        """(c, y) where node x is the product c·y of a constant and another node."""
+        key = self.nodes[x]
+        if key[0] == "*":
+            if self.const(key[1]) is not None:
+                return self.const(key[1]), key[2]
+            if self.const(key[2]) is not None:
+                return self.const(key[2]), key[1]
+        return None
+
     def _fold(self, key: tuple):
         op = key[0]
         if op in ("+", "-", "*"):
             a, b = self.const(key[1]), self.const(key[2])
             if a is not None and b is not None:
                 return self.node(("c", {"+": a + b, "-": a - b, "*": a * b}[op]))
+        if op == "*":
+            x, y = key[1], key[2]
+            if x == y and self.nodes[x][0] == "sqrt":  # (√v)² = v
+                return self.nodes[x][1]
+            for c, other in ((self.const(x), y), (self.const(y), x)):
+                # 1·y = y; a gathered constant such as r² (1/r)² is 1 up to its own rounding
+                if c is not None and abs(c - 1.0) <= 4.0 * 2.0**-52:
+                    return other
+            # constants gathered into one factor: c1 (c2 y) = (c1 c2) y, (c1 x)(c2 y) = (c1 c2)(x y)
+            cx, cy = self.const(x), self.const(y)
+            sx, sy = self._scaled(x), self._scaled(y)
+            if cx is not None and sy is not None:
+                return self.node(("*", self.node(("c", cx * sy[0])), sy[1]))
+            if cy is not None and sx is not None:
+                return self.node(("*", self.node(("c", cy * sx[0])), sx[1]))
+            if cx is None and cy is None and sx is not None and sy is not None:
+                return self.node(("*", self.node(("c", sx[0] * sy[0])), self.node(("*", sx[1], sy[1]))))
+            if cx is None and cy is None and sx is not None:
+                return self.node(("*", self.node(("c", sx[0])), self.node(("*", sx[1], y))))
+            if cx is None and cy is None and sy is not None:
+                return self.node(("*", self.node(("c", sy[0])), self.node(("*", x, sy[1]))))
         elif op in ("neg", "sqrt", "inv"):
             a = self.const(key[1])
             if a is not None:
