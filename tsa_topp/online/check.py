@@ -4,13 +4,15 @@ Sampled check
 -------------
 The blend X(t) = X_i + Δ s(t/T) is cubic on each of N pieces. On every piece the check samples m
 points including both ends (as :meth:`~tsa_topp.Trajectory.dense` does, with m fixed instead of
-≥ 20,000 in all) and evaluates the full model there (:func:`~tsa_topp.model.motor_state`, the
-function :func:`~tsa_topp.verify` uses). Each judged ratio r(t) — τ/τ_n (both signs), sgn(Δ) θ̇/θ̇_n,
+≥ 20,000 in all; a piece's first sample is the previous piece's last: N (m − 1) + 1 in all) and
+evaluates the full model there (:func:`~tsa_topp.model.motor_state`, the function
+:func:`~tsa_topp.verify` uses). Each judged ratio r(t) — τ/τ_n (both signs), sgn(Δ) θ̇/θ̇_n,
 T/T_min — is smooth inside a piece, and between two samples δ apart it exceeds the larger of them
-by at most δ²/8 · max |r̈| (the error of linear interpolation). The second differences of the
-samples are r̈ δ² at some point of each window, so the check bounds the excess by
-κ/8 · max |Δ²r| over the piece's samples, κ = :data:`CURVATURE_FACTOR`, and passes only where the
-worst sample *plus that bound* keeps the limit. The guarantee assumes r̈ does not vary by more than
+by at most δ²/8 · max |r̈| (the error of linear interpolation). The second differences of
+consecutive samples are r̈ δ² at some point of each window, so the check bounds the excess by
+κ/8 · max |Δ²r| over the windows inside a piece (r̈ jumps at a break, with the jerk),
+κ = :data:`CURVATURE_FACTOR`, and passes only where the worst sample *plus that bound* keeps the
+limit. The exported C makes the same pass (tsa_topp/online/c/online.c.in, ``check``). The guarantee assumes r̈ does not vary by more than
 a factor κ within two sample spacings; it is not proved, it is tested against the dense verify
 (tests/tsa_topp/test_online.py: every plan the check passes, the dense verify passes, including
 durations at the feasibility edge) and the soak judges every online plan with the dense verify.
@@ -79,11 +81,18 @@ class CheckResult:
     torque_worst: tuple = (0.0, 0.0)
 
 
-def _excess(r: np.ndarray) -> float:
-    """κ/8 · max |second difference| of r (shape (N, m)) along each piece."""
-    d2 = r[:, 2:] - 2.0 * r[:, 1:-1]
-    d2 += r[:, :-2]
-    return CURVATURE_FACTOR / 8.0 * float(np.abs(d2).max())
+def _excess(r: np.ndarray, m: int) -> float:
+    """κ/8 · max |second difference| of r (shape (N (m − 1) + 1,), in time order) over the windows
+    inside a piece (those centred on a break are left out: r̈ jumps there with the jerk)."""
+    d2 = r[2:] - 2.0 * r[1:-1]
+    d2 += r[:-2]
+    return CURVATURE_FACTOR / 8.0 * float(np.abs(d2[_inner_mask(d2.size, m)]).max())
+
+
+@functools.lru_cache(maxsize=8)
+def _inner_mask(size: int, m: int) -> np.ndarray:
+    """Which of the windows centred on samples 1 … size do not straddle a break (a sample k (m − 1))."""
+    return np.arange(1, size + 1) % (m - 1) != 0
 
 
 class SampledCheck:
@@ -97,12 +106,19 @@ class SampledCheck:
     """
 
     def __init__(self, transition: Transition, coeffs: np.ndarray, samples_per_piece: int | None = None):
-        P0, P1, P2 = _basis(coeffs.shape[1], SAMPLES_PER_PIECE if samples_per_piece is None else samples_per_piece)
+        self._m = SAMPLES_PER_PIECE if samples_per_piece is None else samples_per_piece
+        P0, P1, P2 = _basis(coeffs.shape[1], self._m)
         self.transition = transition
         c = coeffs.T  # (N, 4)
         d = transition.delta
-        self._X = transition.start + d * (c @ P0)
-        self._v, self._a = d * (c @ P1), d * (c @ P2)  # Ẋ T and Ẍ T², per sample
+        # the samples in time order, N (m − 1) + 1 of them: a piece's first sample is the last of
+        # the one before (the time-scaling is C2: the same state), taken once, from the earlier piece
+        keep = np.s_[1:]
+
+        def flat(values: np.ndarray) -> np.ndarray:
+            return np.concatenate([values[:1, 0], values[:, keep].ravel()])
+        self._X = transition.start + d * flat(c @ P0)
+        self._v, self._a = d * flat(c @ P1), d * flat(c @ P2)  # Ẋ T and Ẍ T², per sample
 
     def __call__(self, duration: float) -> CheckResult:
         """Judge the time-scaling run in ``duration`` [s]."""
@@ -112,12 +128,13 @@ class SampledCheck:
         tau = st.torque / lim.max_torque
         spd = tr.direction * st.theta_dot / lim.max_speed
         ten = st.tension / lim.min_tension
-        e_tau = _excess(tau)
-        bounds = {"torque": max(float(tau.max()), -float(tau.min())) + e_tau,
-                  "speed": float(spd.max()) + _excess(spd),
-                  "tension": float(ten.min()) - _excess(ten)}
+        m = self._m
+        bounds = {"torque": max(float(tau.max()), -float(tau.min())) + _excess(tau, m),
+                  "speed": float(spd.max()) + _excess(spd, m),
+                  "tension": float(ten.min()) - _excess(ten, m)}
         ok = bounds["torque"] <= 1.0 and bounds["speed"] <= 1.0 and bounds["tension"] >= 1.0
-        i = int(np.argmax(np.abs(tau)))
+        # the sample of the largest |τ|: the first largest τ unless −τ's smallest exceeds it (as the C)
+        i = int(np.argmax(tau)) if tau.max() >= -tau.min() else int(np.argmin(tau))
         return CheckResult(bool(ok and np.all(np.isfinite(list(bounds.values())))), bounds,
                            (float(tau.flat[i]), float(self._X.flat[i])))
 

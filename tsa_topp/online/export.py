@@ -44,7 +44,8 @@ from .check import CURVATURE_FACTOR, SAMPLES_PER_PIECE
 from .emit import c_literal, emit_c_function
 from .planner import BRACKET, MAX_EVALUATIONS, DURATION_TOL, MAX_DILATION, MIN_DILATION, checked_budget
 
-__all__ = ["CExport", "export_c", "compile_c", "REALS", "C_FLAGS", "sample_model_function", "rest_model_function"]
+__all__ = ["CExport", "export_c", "compile_c", "REALS", "C_FLAGS", "sample_model_function", "check_model_function",
+           "rest_model_function"]
 
 #: the flags the export is tested with: strict C99, every warning below an error (a float build that
 #: promotes to double, converts a float silently or defines a function without a prototype fails);
@@ -57,8 +58,12 @@ REALS = ("double", "float")
 #: the math.h functions per scalar type (the C uses no other library function)
 #: the square root and the terms of the C's own log, exp and asin series, per scalar type (each to
 #: below the type's rounding over the arguments the planner gives them: c/online.c.in)
-_MATH = {"double": dict(sqrt_fn="sqrt", log_terms=11, exp_terms=16, asin_terms=28),
-         "float": dict(sqrt_fn="sqrtf", log_terms=5, exp_terms=9, asin_terms=12)}
+#: fabs and (float) fmaxf/fminf compile to one instruction each (no call): the C's only
+#: <math.h> names besides the square root
+_MATH = {"double": dict(sqrt_fn="sqrt", fabs_fn="fabs", max_expr="((a) > (b) ? (a) : (b))",
+                        min_expr="((a) < (b) ? (a) : (b))", log_terms=11, exp_terms=16, asin_terms=28),
+         "float": dict(sqrt_fn="sqrtf", fabs_fn="fabsf", max_expr="fmaxf(a, b)", min_expr="fminf(a, b)",
+                       log_terms=5, exp_terms=9, asin_terms=12)}
 _LOG = logging.getLogger("tsa_topp.online")
 
 
@@ -115,22 +120,36 @@ def sample_model_function(params: TSAParams):
                        [X, Xd, Xdd, st.theta, st.theta_dot, st.tension, st.torque])
 
 
-def rest_model_function(params: TSAParams):
-    """CasADi ``Function`` (X, direction) -> (torque, tension) at rest: the static terms the duration
-    guess uses (:func:`~.planner.guess_factor`)."""
+def check_model_function(params: TSAParams, limits: Limits):
+    """CasADi ``Function`` (X, Xd, Xdd, direction) -> (τ/τ_n, sgn(Δ) θ̇/θ̇_n, T/T_min): the ratios
+    :class:`~.check.SampledCheck` judges at a sample (the same :func:`~tsa_topp.model.motor_state`)."""
+    import casadi as ca
+
+    X, Xd, Xdd, d = (ca.SX.sym(n) for n in ("X", "Xd", "Xdd", "direction"))
+    st = model.motor_state(params, X, Xd, Xdd, d)
+    return ca.Function("check_model", [X, Xd, Xdd, d], [st.torque / limits.max_torque,
+                                                         d * st.theta_dot / limits.max_speed,
+                                                         st.tension / limits.min_tension])
+
+
+def rest_model_function(params: TSAParams, limits: Limits):
+    """CasADi ``Function`` (X, direction) -> (τ/τ_n, T/T_min) at rest: the static terms the duration
+    guess uses (:func:`~.planner._guess`)."""
     import casadi as ca
 
     X, d = ca.SX.sym("X"), ca.SX.sym("direction")
     st = model.motor_state(params, X, 0.0, 0.0, d)
-    return ca.Function("rest_model", [X, d], [st.torque, st.tension])
+    return ca.Function("rest_model", [X, d], [st.torque / limits.max_torque, st.tension / limits.min_tension])
 
 
-def _model_code(params: TSAParams, real: str) -> dict[str, str]:
+def _model_code(params: TSAParams, limits: Limits, real: str) -> dict[str, str]:
     return dict(
         sample_model=emit_c_function(sample_model_function(params), "sample_model", real,
                                      ("a3", "a2", "a1", "a0", "u", "start", "delta", "inv_t", "direction"),
                                      ("X", "Xd", "Xdd", "theta", "theta_dot", "tension", "torque")),
-        rest_model=emit_c_function(rest_model_function(params), "rest_model", real, ("X", "direction"),
+        check_model=emit_c_function(check_model_function(params, limits), "check_model", real,
+                                    ("X", "Xd", "Xdd", "direction"), ("torque", "speed", "tension")),
+        rest_model=emit_c_function(rest_model_function(params, limits), "rest_model", real, ("X", "direction"),
                                    ("torque", "tension")))
 
 
@@ -227,7 +246,7 @@ def export_c(out_dir: str | Path, params: TSAParams | None = None, limits: Limit
         return ", ".join(_num(f(k) if grid_ok[k] else 0.0, real) for k in range(2))
 
     size = 8 if real == "double" else 4
-    code = _model_code(params, real)
+    code = _model_code(params, limits, real)
     step(1, "the model at a sample, from its CasADi description")
     N, m = atlas.intervals, SAMPLES_PER_PIECE
     fields = dict(
@@ -235,8 +254,7 @@ def export_c(out_dir: str | Path, params: TSAParams | None = None, limits: Limit
         device=f"TSAParams {asdict(params)}; Limits {asdict(limits)}; time budget {at.time_budget:g}; "
                f"atlas {asdict(atlas)}; cache key {at.key}",
         intervals=N, positions=atlas.positions, strokes=atlas.strokes, samples=m,
-        inv_max_torque=_num(1.0 / limits.max_torque, real), inv_max_speed=_num(1.0 / limits.max_speed, real),
-        inv_min_tension=_num(1.0 / limits.min_tension, real), min_twist=_num(atlas.min_twist, real),
+        min_twist=_num(atlas.min_twist, real),
         excess=_num(CURVATURE_FACTOR / 8.0, real), min_dilation=_num(MIN_DILATION, real),
         max_dilation=_num(MAX_DILATION, real), duration_tol=_num(DURATION_TOL, real),
         max_evaluations=MAX_EVALUATIONS, bracket=_num(BRACKET, real), velocity_tol=_num(VELOCITY_TOL, real),
