@@ -44,7 +44,7 @@ from .check import CURVATURE_FACTOR, SAMPLES_PER_PIECE
 from .emit import c_literal, emit_c_function
 from .planner import BRACKET, MAX_EVALUATIONS, DURATION_TOL, MAX_DILATION, MIN_DILATION, checked_budget
 
-__all__ = ["CExport", "export_c", "compile_c", "REALS", "C_FLAGS", "sample_model_function", "check_model_function",
+__all__ = ["CExport", "export_c", "compile_c", "REALS", "C_FLAGS", "reference_model_function", "check_model_function",
            "rest_model_function"]
 
 #: the flags the export is tested with: strict C99, every warning below an error (a float build that
@@ -99,25 +99,15 @@ def _nums(values, real: str, per_line: int = 6) -> str:
     return ",\n    ".join(", ".join(items[i:i + per_line]) for i in range(0, len(items), per_line))
 
 
-def sample_model_function(params: TSAParams):
-    """The one description of the C's arithmetic at a sample: CasADi ``Function`` of (a3, a2, a1, a0,
-    u, start, delta, inv_t, direction) -> (X, Xd, Xdd, theta, theta_dot, tension, torque).
-
-    s = ((a3 u + a2) u + a1) u + a0 is the time-scaling on its piece (u = τ − k/N, τ = t/T), X =
-    start + Δ s, Ẋ = Δ s′/T, Ẍ = Δ s″/T², and the rest is :func:`tsa_topp.model.motor_state` with
-    these parameters (the model written once; :class:`~.check.SampledCheck` calls it on arrays).
-    """
+def reference_model_function(params: TSAParams):
+    """The one description of the C's reference: CasADi ``Function`` (X, Xd, Xdd, direction) ->
+    (theta, theta_dot, tension, torque), :func:`tsa_topp.model.motor_state` with these parameters
+    (the model written once; :meth:`tsa_topp.Trajectory.evaluate` calls it on arrays)."""
     import casadi as ca
 
-    a3, a2, a1, a0, u, start, delta, inv_t, d = (ca.SX.sym(n) for n in (
-        "a3", "a2", "a1", "a0", "u", "start", "delta", "inv_t", "direction"))
-    s = ((a3 * u + a2) * u + a1) * u + a0
-    ds = (3.0 * a3 * u + 2.0 * a2) * u + a1
-    dds = 6.0 * a3 * u + 2.0 * a2
-    X, Xd, Xdd = start + delta * s, delta * ds * inv_t, delta * dds * (inv_t * inv_t)
+    X, Xd, Xdd, d = (ca.SX.sym(n) for n in ("X", "Xd", "Xdd", "direction"))
     st = model.motor_state(params, X, Xd, Xdd, d)
-    return ca.Function("sample_model", [a3, a2, a1, a0, u, start, delta, inv_t, d],
-                       [X, Xd, Xdd, st.theta, st.theta_dot, st.tension, st.torque])
+    return ca.Function("reference_model", [X, Xd, Xdd, d], [st.theta, st.theta_dot, st.tension, st.torque])
 
 
 def check_model_function(params: TSAParams, limits: Limits):
@@ -144,9 +134,8 @@ def rest_model_function(params: TSAParams, limits: Limits):
 
 def _model_code(params: TSAParams, limits: Limits, real: str) -> dict[str, str]:
     return dict(
-        sample_model=emit_c_function(sample_model_function(params), "sample_model", real,
-                                     ("a3", "a2", "a1", "a0", "u", "start", "delta", "inv_t", "direction"),
-                                     ("X", "Xd", "Xdd", "theta", "theta_dot", "tension", "torque")),
+        reference_model=emit_c_function(reference_model_function(params), "reference_model", real,
+                                        ("X", "Xd", "Xdd", "direction"), ("theta", "theta_dot", "tension", "torque")),
         check_model=emit_c_function(check_model_function(params, limits), "check_model", real,
                                     ("X", "Xd", "Xdd", "direction"), ("torque", "speed", "tension")),
         rest_model=emit_c_function(rest_model_function(params, limits), "rest_model", real, ("X", "direction"),
