@@ -51,8 +51,11 @@ __all__ = ["CURVATURE_FACTOR", "SAMPLES_PER_PIECE", "SampledCheck", "CheckResult
 
 #: κ: the bound on the excess between samples is κ/8 times the largest second difference
 CURVATURE_FACTOR = 2.0
-#: m: samples per piece, both ends included
-SAMPLES_PER_PIECE = 8
+#: m: samples per piece, both ends included (N (m − 1) + 1 = 301 samples at N = 100). 4, not 8:
+#: the check's cost is its samples (a microcontroller's plan is ~all check), and measured 2026-12
+#: on 300 random moves of the default atlas (bench_online.py's, seed 14) every plan at m = 4 passes
+#: the dense verify, as at m = 8, with t_f 4e-5 longer at the median (5.4e-3 at most)
+SAMPLES_PER_PIECE = 4
 
 
 @functools.lru_cache(maxsize=8)
