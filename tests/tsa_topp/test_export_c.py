@@ -37,10 +37,9 @@ FIELDS = ("X", "Xd", "Xdd", "theta", "theta_dot", "torque", "tension")
 OK, BAD_INPUT, NOT_COVERED = PlanStatus.OK, PlanStatus.BAD_INPUT, PlanStatus.NOT_COVERED
 #: the float build's agreement with the Python (double) planner, stated (docs/firmware.md): every
 #: sample's quantity within FLOAT_SAMPLE_TOL of the move's largest |value|, t_f within
-#: FLOAT_DURATION_TOL (measured 2026-12 on these 303 moves: torque 3.0e-3, Ẍ 2.3e-3, t_f 1.7e-4)
-FLOAT_SAMPLE_TOL, FLOAT_DURATION_TOL = 5e-3, 5e-4
-#: the double build's (measured: Ẍ 4.7e-10, t_f 2.2e-11: the C rebuilds each node's pieces from
-#: its values, 1.6e-11 from the stored ones)
+#: FLOAT_DURATION_TOL (measured 2026-12 on these 303 moves: torque 2.4e-5, Ẍ 2.1e-5, t_f 7.1e-7)
+FLOAT_SAMPLE_TOL, FLOAT_DURATION_TOL = 2e-4, 1e-5
+#: the double build's (measured: torque 9.3e-13, t_f 2.6e-14)
 DOUBLE_TOL = 1e-9
 
 
@@ -109,7 +108,7 @@ def test_the_export_is_strict_c99_with_math_h_only(built):
     assert {"-std=c99", "-Wall", "-Wextra", "-pedantic", "-Wdouble-promotion", "-Wfloat-conversion",
             "-Wmissing-prototypes", "-Werror"} <= set(C_FLAGS)
     n_nodes = 2 * SPEC.positions * SPEC.strokes
-    assert exp.table_bytes == n_nodes * (SPEC.intervals + 1) * (8 if exp.real == "double" else 4) + n_nodes
+    assert exp.table_bytes == n_nodes * (SPEC.intervals + 2) * (8 if exp.real == "double" else 4) + n_nodes
     assert exp.nodes + exp.refused == n_nodes and exp.nodes > 0
 
 

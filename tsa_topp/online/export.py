@@ -1,17 +1,18 @@
 """The online planner as C99 for a microcontroller: the prepared atlas as constant tables.
 
 :func:`export_c` writes ``<name>.h`` and ``<name>.c`` (templates in ``c/``): the atlas of one
-(device, limits, time budget) as constant tables, the model as CasADi's C code of
-:func:`tsa_topp.model.motor_state` with the device's parameters folded in (the model is written once,
-in Python; the C is generated from it), and the query of :func:`~tsa_topp.online.plan_online` —
+(device, limits, time budget) as constant tables, the model as C written from the CasADi graph of
+:func:`tsa_topp.model.motor_state` with the device's parameters folded in (:mod:`.emit`: the model is
+written once, in Python; the C is generated from it), and the query of :func:`~tsa_topp.online.plan_online` —
 locate the cell, blend, the duration search with the sampled check — plus the reference at a time
 (X, Ẋ, Ẍ, θ, θ̇, τ*, T). No dynamic allocation; ``math.h`` only; ``double`` or ``float``.
 
-A node is stored by its values s((k+1)/N), k = 0 … N−1, only: an ``ocp-jerk`` plan is a clamped
-cubic spline in t (piecewise-constant jerk, s, ṡ, s̈ continuous, ṡ = 0 at both ends), so the
-clamped spline through those values is the plan again (measured: 1.6e-11 relative on 5 → 30 mm),
-and the tables hold N numbers per node instead of 4 N. The C blends the values and rebuilds the
-spline (a tridiagonal solve); Python blends the pieces. Both are linear, so they agree to rounding.
+A node is stored by its moments s̈(k/N), k = 0 … N, only: an ``ocp-jerk`` plan has piecewise-constant
+jerk, so s̈ is piecewise linear and s follows from the moments by integrating twice from rest (s,
+ṡ, s̈ continuous), and the tables hold N + 1 numbers per node instead of 4 N. The C blends the
+moments and integrates; Python blends the pieces. Both are linear, so they agree to rounding.
+Moments rather than values of s: rebuilding s̈ from float values of s (a spline through them)
+loses four digits (3.8e-4 of s̈, measured), enough to change the float build's decisions.
 
 What the C cannot do is the Python planner's fallback, the exact ``ocp-jerk`` (an NLP solver): where
 the Python planner would fall back, the C returns a status saying so (plan that move on the host).
@@ -150,20 +151,11 @@ def _status_code(prefix: str) -> dict[str, str]:
     return dict(status_enum=enum, status_text=text)
 
 
-def _pivots(intervals: int) -> np.ndarray:
-    """The Thomas pivots 1/(4 − p_{k−1}) of the clamped spline's slope system (p_0 = 0)."""
-    p = np.zeros(intervals)
-    for k in range(1, intervals):
-        p[k] = 1.0 / (4.0 - p[k - 1])
-    return p
-
-
-def _node_values(coeffs: np.ndarray) -> np.ndarray:
-    """s at τ = (k+1)/N of a node's pieces (shape (4, N), σ-local): the next piece's start, and the
-    last piece's end."""
+def _node_moments(coeffs: np.ndarray) -> np.ndarray:
+    """d²s/dτ² at τ = k/N, k = 0 … N, of a node's pieces (shape (4, N), σ-local): each piece's start
+    (2 c₁), and the last piece's end (6 c₀/N + 2 c₁)."""
     N = coeffs.shape[1]
-    end = float(np.polyval(coeffs[:, -1], 1.0 / N))
-    return np.append(coeffs[3, 1:], end)
+    return np.append(2.0 * coeffs[1], 6.0 * coeffs[0, -1] / N + 2.0 * coeffs[1, -1])
 
 
 def export_c(out_dir: str | Path, params: TSAParams | None = None, limits: Limits | None = None,
@@ -225,10 +217,10 @@ def export_c(out_dir: str | Path, params: TSAParams | None = None, limits: Limit
     if not any(grid_ok):
         raise InvalidParameterError("the device holds its payload nowhere in its range: no atlas to export")
     ok = at.status == OK
-    values = np.zeros(at.status.shape + (atlas.intervals,))
+    values = np.zeros(at.status.shape + (atlas.intervals + 1,))
     log_tf = np.zeros(at.status.shape)
     for idx in zip(*np.nonzero(ok)):
-        values[idx] = _node_values(at.coeffs[idx])
+        values[idx] = _node_moments(at.coeffs[idx])
         log_tf[idx] = math.log(at.t_f[idx])
 
     def pair(f) -> str:
@@ -247,7 +239,7 @@ def export_c(out_dir: str | Path, params: TSAParams | None = None, limits: Limit
         excess=_num(CURVATURE_FACTOR / 8.0, real), min_dilation=_num(MIN_DILATION, real),
         max_dilation=_num(MAX_DILATION, real), duration_tol=_num(DURATION_TOL, real),
         max_evaluations=MAX_EVALUATIONS, bracket=_num(BRACKET, real), velocity_tol=_num(VELOCITY_TOL, real),
-        u_samples=_nums(np.linspace(0.0, 1.0 / N, m), real), pivots=_nums(_pivots(N), real),
+        u_samples=_nums(np.linspace(0.0, 1.0 / N, m), real),
         grid_ok=", ".join(str(int(g)) for g in grid_ok),
         range_lo=pair(lambda k: at.ranges[k][0]), range_hi=pair(lambda k: at.ranges[k][1]),
         theta_lo=pair(lambda k: at.theta_ranges[k][0]), theta_hi=pair(lambda k: at.theta_ranges[k][1]),
@@ -255,7 +247,7 @@ def export_c(out_dir: str | Path, params: TSAParams | None = None, limits: Limit
         grid_step=pair(lambda k: at.twist_grids[k][1] - at.twist_grids[k][0]),
         grid_last=pair(lambda k: at.twist_grids[k][-1]),
         status=", ".join(str(int(s)) for s in np.where(ok, 1, -1).ravel()),
-        log_tf=_nums(log_tf, real), knots=_nums(values, real),
+        log_tf=_nums(log_tf, real), moments=_nums(values, real),
         **code, **_MATH[real], **_status_code(name),
     )
     step(2, "the tables")

@@ -203,6 +203,11 @@ def plan_from_atlas(transition: Transition, time_budget: float | None = None, at
     """The atlas path of :func:`plan_online` alone, without the exact fallback: locate, blend, the
     duration search, the rest-to-rest check; the same decisions as the exported C's
     ``plan_move`` (same status, same number of checks). Options as :func:`plan_online`."""
+    return _from_atlas(transition, *_options(transition, time_budget, atlas, check, max_dilation))
+
+
+def _options(transition, time_budget, atlas, check, max_dilation):
+    """(atlas, check, max_dilation) of valid options, or the typed error naming the bad one."""
     require_instance("transition", transition, Transition)
     budget = checked_budget(time_budget)
     if check not in _CHECKS:
@@ -210,7 +215,10 @@ def plan_from_atlas(transition: Transition, time_budget: float | None = None, at
     max_dilation = require_number("max_dilation", max_dilation, 1.0)
     if max_dilation > 2.0:
         raise InvalidParameterError(f"max_dilation = {max_dilation} must be in [1, 2]")
-    at = get_atlas(transition.params, transition.limits, budget, atlas)
+    return get_atlas(transition.params, transition.limits, budget, atlas), check, max_dilation
+
+
+def _from_atlas(transition: Transition, at, check: str, max_dilation: float) -> AtlasPlan:
     blend = at.blend(transition)
     if blend is None:
         if at.locate(transition) is None:
@@ -261,9 +269,9 @@ def plan_online(transition: Transition, time_budget: float | None = None, atlas:
     InfeasibleTransitionError, PlannerError — from the exact ``ocp-jerk`` where it plans the move
     """
     t0 = time.perf_counter()
-    fast = plan_from_atlas(transition, time_budget, atlas, check, max_dilation)
-    budget = checked_budget(time_budget)
-    at = get_atlas(transition.params, transition.limits, budget, atlas)
+    at, check, max_dilation = _options(transition, time_budget, atlas, check, max_dilation)
+    budget = at.time_budget
+    fast = _from_atlas(transition, at, check, max_dilation)
     blend, reason = fast.blend, fast.reason
     if fast.status == PlanStatus.OK:
         duration, bounds, evaluations = fast.duration, fast.bounds, fast.evaluations
