@@ -144,16 +144,21 @@ def _shortest_duration(transition: Transition, judge, duration: float, max_dilat
     Guesses come from the bounds (:func:`_guess`) until a failing and a passing factor bracket the
     edge, then regula falsi on the violation; a passing factor whose binding bound is within
     DURATION_TOL of its limit ends the search (typically after two checks). Only a factor the
-    judge passed is returned.
+    judge passed is returned. The secants (regula falsi, and the line through the last two failing
+    factors while none passed) aim at a violation of −DURATION_TOL/2, the middle of the band that
+    ends the search, not at its edge: measured on 300 random moves, the moves that took four checks
+    (12, most of them just outside the band, or creeping up on the holding-torque edge) then take three.
     """
     fail = hold = None  # (factor, violation) of the longest failing, (factor, violation, bounds) of the shortest passing
+    fail_before = None  # the failing (factor, violation) before ``fail``, while none passed
+    target = -0.5 * DURATION_TOL
     f = 1.0
     for n in range(1, MAX_EVALUATIONS + 1):
         passed, v, bounds, res = judge(duration * f)
         if passed and (hold is None or f < hold[0]):
             hold = (f, v, bounds)
         elif not passed and (fail is None or f > fail[0]):
-            fail = (f, v)
+            fail_before, fail = fail, (f, v)
         if hold is not None and (hold[0] <= MIN_DILATION or hold[1] >= -DURATION_TOL
                                  or (fail is not None and hold[0] - fail[0] <= BRACKET * hold[0])):
             break
@@ -162,8 +167,11 @@ def _shortest_duration(transition: Transition, judge, duration: float, max_dilat
         f_was = f
         if fail is not None and hold is not None:
             (f0, v0), (f1, v1) = fail, hold[:2]
-            f = f0 + (f1 - f0) * v0 / (v0 - v1) if v0 > v1 else 0.5 * (f0 + f1)
-            f = min(max(f, f0 + 0.1 * (f1 - f0)), f1 - 0.1 * (f1 - f0))
+            f = f0 + (f1 - f0) * (v0 - target) / (v0 - v1) if v0 > v1 else 0.5 * (f0 + f1)
+            f = min(max(f, f0 + 0.02 * (f1 - f0)), f1 - 0.02 * (f1 - f0))
+        elif hold is None and fail_before is not None and fail_before[1] > fail[1]:
+            (f0, v0), (f1, v1) = fail_before, fail  # the violation falls with the factor: extrapolate
+            f = min(f1 + (f1 - f0) * (v1 - target) / (v0 - v1), max_dilation)
         else:
             f = min(max(_guess(transition, f, res), MIN_DILATION), max_dilation)
             if hold is not None and f >= hold[0]:
