@@ -146,7 +146,8 @@ def _model_code(params: TSAParams, limits: Limits, real: str) -> dict[str, str]:
 def _status_code(prefix: str) -> dict[str, str]:
     """The C enum and status_text cases, written from :class:`~tsa_topp.status.PlanStatus`."""
     P = prefix.upper()
-    enum = ",\n".join(f"    {P}_{s.name} = {int(s)}  /* {s.text} */" for s in PlanStatus)
+    last = max(PlanStatus)
+    enum = "\n".join(f"    {P}_{s.name} = {int(s)}{',' if s != last else ' '}  /* {s.text} */" for s in PlanStatus)
     text = "\n".join(f"    case {P}_{s.name}: return {json.dumps(s.text)};" for s in PlanStatus)
     return dict(status_enum=enum, status_text=text)
 
