@@ -112,9 +112,9 @@ def test_the_export_is_strict_c99_with_math_h_only(built):
     assert exp.nodes + exp.refused == n_nodes and exp.nodes > 0
 
 
-def test_the_status_enum_is_planstatus():
+def test_the_status_enum_is_planstatus(tmp_path):
     # written from the one enum: every code and its words, in the header and in status_text
-    exp = export_c(Path(__import__("tempfile").mkdtemp()), atlas=SPEC, real="float")
+    exp = export_c(tmp_path, atlas=SPEC, real="float")
     hdr, src = exp.header.read_text(), exp.source.read_text()
     for s in PlanStatus:
         assert re.search(rf"TSA_ONLINE_{s.name} = {int(s)}\b", hdr), s
@@ -233,3 +233,47 @@ def test_a_zeroed_plan_gives_a_zero_reference_and_a_failed_plan_leaves_the_plan_
     for ends in [(5e-3, 5e-3), (float("nan"), 5e-3), (20e-3, 20e-3 + 1e-9)]:  # bad input, not covered
         assert emu.call("m7_plan", *ends).result != OK
         assert emu.read("m7_plan_buf") == before
+
+
+def test_the_emitted_c_is_the_model(tmp_path):
+    # the C the emitter writes from the CasADi graph (one shared division, constants gathered)
+    # against tsa_topp.model.motor_state itself, in double, at states across the range
+    from tsa_topp import model
+    from tsa_topp.online.emit import emit_c_function
+    from tsa_topp.online.export import reference_model_function
+
+    p = TSAParams()
+    code = emit_c_function(reference_model_function(p), "ref_model", "double", ("X", "Xd", "Xdd", "d"),
+                           ("theta", "theta_dot", "tension", "torque"))
+    assert code.count(" / ") == 1 and code.count("sqrt(") == 1  # one division, one square root
+    main = tmp_path / "main.c"
+    main.write_text("#include <math.h>\n#include <stdio.h>\n" + code + """
+int main(void)
+{
+    double X, Xd, Xdd, d, o[4];
+    while (scanf("%lf %lf %lf %lf", &X, &Xd, &Xdd, &d) == 4) {
+        ref_model(X, Xd, Xdd, d, &o[0], &o[1], &o[2], &o[3]);
+        printf("%.17g %.17g %.17g %.17g\\n", o[0], o[1], o[2], o[3]);
+    }
+    return 0;
+}
+""")
+    exe = tmp_path / "ref_model"
+    subprocess.run(["cc", "-std=c99", "-O2", "-Wall", "-Werror", "-o", str(exe), str(main), "-lm"], check=True)
+    rng = np.random.default_rng(23)
+    states = np.c_[rng.uniform(1e-4, 0.06, 50), rng.uniform(-0.5, 0.5, 50), rng.uniform(-20, 20, 50),
+                   rng.choice([-1.0, 1.0], 50)]
+    out = subprocess.run([str(exe)], input="".join(" ".join(repr(float(v)) for v in row) + "\n" for row in states),
+                         capture_output=True, text=True, check=True).stdout
+    got = np.array([[float(v) for v in line.split()] for line in out.splitlines()])
+    st = model.motor_state(p, states[:, 0], states[:, 1], states[:, 2], states[:, 3])
+    want = np.c_[st.theta, st.theta_dot, st.tension, st.torque]
+    assert np.all(np.abs(got - want) <= 1e-12 * np.abs(want).max(axis=0)), np.abs(got - want).max(axis=0)
+
+
+def test_export_c_reports_its_progress(tmp_path):
+    seen = []
+    export_c(tmp_path, atlas=SPEC, real="float", progress=lambda done, total: seen.append((done, total)))
+    total = seen[-1][1]
+    assert seen[-1] == (total, total) and total == 2 * SPEC.positions * SPEC.strokes + 4  # nodes, then 4 steps
+    assert [d for d, _ in seen] == sorted(d for d, _ in seen) and {t for _, t in seen} == {total}

@@ -210,3 +210,20 @@ def test_the_dense_check_option_gives_a_dense_verified_plan():
     traj = plan_online(Transition(12e-3, 25e-3), atlas=COARSE, check="dense")
     assert traj.info["check"] == "dense" and verify(traj).feasible
     assert traj.info["source"] == "ocp-jerk" or MIN_DILATION <= traj.info["dilation"] <= MAX_DILATION
+
+
+def test_prepare_reports_its_progress(tmp_path, monkeypatch, caplog):
+    import logging
+
+    from tsa_topp.online import prepare
+
+    monkeypatch.setenv(CACHE_ENV, str(tmp_path))
+    spec = AtlasSpec(positions=2, strokes=2, intervals=40)  # 8 nodes: a few seconds
+    seen = []
+    with caplog.at_level(logging.INFO, logger="tsa_topp.online"):
+        at = prepare(TSAParams(), Limits(), atlas=spec, progress=lambda done, total: seen.append((done, total)))
+    nodes = sum(g is not None for g in at.twist_grids) * spec.positions * spec.strokes
+    assert seen[0] == (0, nodes) and seen[-1] == (nodes, nodes)
+    assert [d for d, _ in seen] == sorted(d for d, _ in seen) and len(seen) == nodes + 1
+    lines = [r.getMessage() for r in caplog.records if r.name.startswith("tsa_topp.online")]
+    assert sum("node" in m and f"/{nodes})" in m for m in lines) == nodes  # one line per node computed

@@ -76,7 +76,7 @@ class CExport:
     ----------
     header, source : Path — ``<name>.h`` and ``<name>.c``
     real : str — "double" or "float"
-    table_bytes : int — the constant tables (node values, log t_f, status) [bytes]
+    table_bytes : int — the constant tables (node moments, log t_f, status) [bytes]
     nodes : int — nodes planned by ``ocp-jerk``; refused : int — refused nodes (by ``ocp-jerk``, or a stroke
         below :data:`~tsa_topp.MIN_STROKE`)
     atlas_key : str — the cache key of the atlas exported

@@ -30,7 +30,7 @@ from ..errors import MissingDependencyError, PlannerError
 from .export import C_FLAGS, CExport
 
 __all__ = ["M7_FLAGS", "CYCLES_PER_INSTRUCTION", "DIVIDE_CYCLES", "M7Image", "M7", "build_m7", "CallCount",
-           "TOOLCHAIN_PACKAGES"]
+           "TOOLCHAIN_PACKAGES", "undefined_symbols"]
 
 #: the Cortex-M7 target: single-precision FPU (fpv5-sp-d16: float only), hard-float calls, Thumb-2
 M7_FLAGS = ("-mcpu=cortex-m7", "-mfpu=fpv5-sp-d16", "-mfloat-abi=hard", "-mthumb")
@@ -225,8 +225,7 @@ class M7:
         self._count = [0, 0]
         entry = self.image.symbols[function][0]
         uc.emu_start(entry | 1, _RETURN, count=50_000_000)
-        n, s = self._count
-        n -= 0  # the return stub is never entered: emu_start stops at its address
+        n, s = self._count  # the return stub is never run: emu_start stops at its address
         stack = bytes(uc.mem_read(_STACK_TOP - span, span))
         used = span - next((i for i, b in enumerate(stack) if b != _STACK_PATTERN), span)
         cycles = CYCLES_PER_INSTRUCTION * n + (DIVIDE_CYCLES - CYCLES_PER_INSTRUCTION) * s
