@@ -42,13 +42,13 @@ int main(void)
             printf("%d %.1f nan 0\n", status, plan_t[repeats / 2]);
             continue;
         }
-        n = (int)(plan.duration * 1000.0) + 1;
+        n = (int)((double)plan.duration * 1000.0) + 1;
         for (r = 0; r < repeats; ++r) {
             double t0 = now_ns();
             for (i = 0; i < n; ++i) {
                 tsa_online_reference ref;
                 tsa_online_reference_at(&plan, (tsa_online_real)(i / 1000.0), &ref);
-                sink += ref.torque;
+                sink += (double)ref.torque;
             }
             sample_t[r] = (now_ns() - t0) / n;
         }
