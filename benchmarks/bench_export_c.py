@@ -95,7 +95,7 @@ def main(argv=None) -> int:
               f"{r['plan_max_us']:8.2f}us {r['sample_ns']:7.1f}ns {r['n_planned']:8d} {r['n_host']:6d}")
     for real in ("double", "float"):
         r = result[real]
-        print(f"{real}: a plan = {r['fixed_us']:.1f} us (locate, blend, spline) + {r['checks_mean']:.2f} checks x "
+        print(f"{real}: a plan = {r['fixed_us']:.1f} us (locate, blend, integrate the moments) + {r['checks_mean']:.2f} checks x "
               f"{r['check_us']:.1f} us (the full model at {SAMPLES_PER_PIECE} x N samples and the bound between them)")
     if args.json:
         Path(args.json).write_text(json.dumps(result, indent=2) + "\n")
