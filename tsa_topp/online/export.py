@@ -1,23 +1,26 @@
 """The online planner as C99 for a microcontroller: the prepared atlas as constant tables.
 
 :func:`export_c` writes ``<name>.h`` and ``<name>.c`` (templates in ``c/``): the atlas of one
-(device, limits, time budget) as constant tables, the model as CasADi's C code of
-:func:`tsa_topp.model.motor_state` with the device's parameters folded in (the model is written once,
-in Python; the C is generated from it), and the query of :func:`~tsa_topp.online.plan_online` —
+(device, limits, time budget) as constant tables, the model as C written from the CasADi graph of
+:func:`tsa_topp.model.motor_state` with the device's parameters folded in (:mod:`.emit`: the model is
+written once, in Python; the C is generated from it), and the query of :func:`~tsa_topp.online.plan_online` —
 locate the cell, blend, the duration search with the sampled check — plus the reference at a time
 (X, Ẋ, Ẍ, θ, θ̇, τ*, T). No dynamic allocation; ``math.h`` only; ``double`` or ``float``.
 
-A node is stored by its values s((k+1)/N), k = 0 … N−1, only: an ``ocp-jerk`` plan is a clamped
-cubic spline in t (piecewise-constant jerk, s, ṡ, s̈ continuous, ṡ = 0 at both ends), so the
-clamped spline through those values is the plan again (measured: 1.6e-11 relative on 5 → 30 mm),
-and the tables hold N numbers per node instead of 4 N. The C blends the values and rebuilds the
-spline (a tridiagonal solve); Python blends the pieces. Both are linear, so they agree to rounding.
+A node is stored by its moments s̈(k/N), k = 0 … N, only: an ``ocp-jerk`` plan has piecewise-constant
+jerk, so s̈ is piecewise linear and s follows from the moments by integrating twice from rest (s,
+ṡ, s̈ continuous), and the tables hold N + 1 numbers per node instead of 4 N. The C blends the
+moments and integrates; Python blends the pieces. Both are linear, so they agree to rounding.
+Moments rather than values of s: rebuilding s̈ from float values of s (a spline through them)
+loses four digits (3.8e-4 of s̈, measured), enough to change the float build's decisions.
 
 What the C cannot do is the Python planner's fallback, the exact ``ocp-jerk`` (an NLP solver): where
 the Python planner would fall back, the C returns a status saying so (plan that move on the host).
 """
 from __future__ import annotations
 
+import json
+import logging
 import math
 import os
 import shutil
@@ -27,6 +30,7 @@ import tempfile
 from dataclasses import asdict, dataclass
 from importlib import resources
 from pathlib import Path
+from typing import Callable
 
 import numpy as np
 
@@ -34,17 +38,34 @@ from .. import __version__, model
 from ..checks import require_instance
 from ..errors import InvalidParameterError, MissingDependencyError, PlannerError
 from ..params import Limits, TSAParams
+from ..status import PlanStatus
+from ..verify import VELOCITY_TOL
 from .atlas import OK, DEFAULT_SPEC, AtlasSpec, get_atlas
 from .check import CURVATURE_FACTOR, SAMPLES_PER_PIECE
+from .emit import c_literal, emit_c_function
 from .planner import BRACKET, MAX_EVALUATIONS, DURATION_TOL, MAX_DILATION, MIN_DILATION, checked_budget
 
-__all__ = ["CExport", "export_c", "compile_c", "REALS", "C_FLAGS"]
+__all__ = ["CExport", "export_c", "compile_c", "REALS", "C_FLAGS", "reference_model_function", "check_model_function",
+           "rest_model_function"]
 
-#: the flags the export is tested with: strict C99, every warning of -Wall and -pedantic an error
-C_FLAGS = ("-std=c99", "-O2", "-Wall", "-pedantic", "-Werror")
+#: the flags the export is tested with: strict C99, every warning below an error (a float build that
+#: promotes to double, converts a float silently or defines a function without a prototype fails);
+#: -fno-math-errno: the C reads no errno, so sqrt is one instruction where the target has it
+C_FLAGS = ("-std=c99", "-O2", "-Wall", "-Wextra", "-pedantic", "-Wdouble-promotion", "-Wfloat-conversion",
+           "-Wmissing-prototypes", "-Werror", "-fno-math-errno")
 
 #: the scalar types the C can be generated for
 REALS = ("double", "float")
+#: the math.h functions per scalar type (the C uses no other library function)
+#: the square root and the terms of the C's own log, exp and asin series, per scalar type (each to
+#: below the type's rounding over the arguments the planner gives them: c/online.c.in)
+#: fabs and (float) fmaxf/fminf compile to one instruction each (no call): the C's only
+#: <math.h> names besides the square root
+_MATH = {"double": dict(sqrt_fn="sqrt", fabs_fn="fabs", max_expr="((a) > (b) ? (a) : (b))",
+                        min_expr="((a) < (b) ? (a) : (b))", log_terms=11, exp_terms=16, asin_terms=28),
+         "float": dict(sqrt_fn="sqrtf", fabs_fn="fabsf", max_expr="fmaxf(a, b)", min_expr="fminf(a, b)",
+                       log_terms=5, exp_terms=9, asin_terms=12)}
+_LOG = logging.getLogger("tsa_topp.online")
 
 
 @dataclass(frozen=True)
@@ -55,7 +76,7 @@ class CExport:
     ----------
     header, source : Path — ``<name>.h`` and ``<name>.c``
     real : str — "double" or "float"
-    table_bytes : int — the constant tables (node values, log t_f, status) [bytes]
+    table_bytes : int — the constant tables (node moments, log t_f, status) [bytes]
     nodes : int — nodes planned by ``ocp-jerk``; refused : int — refused nodes (by ``ocp-jerk``, or a stroke
         below :data:`~tsa_topp.MIN_STROKE`)
     atlas_key : str — the cache key of the atlas exported
@@ -71,10 +92,7 @@ class CExport:
 
 
 def _num(x: float, real: str) -> str:
-    text = repr(float(x)) if math.isfinite(x) else "0.0"
-    if "e" not in text and "." not in text:
-        text += ".0"
-    return text + ("f" if real == "float" else "")
+    return c_literal(float(x) if math.isfinite(x) else 0.0, real)
 
 
 def _nums(values, real: str, per_line: int = 6) -> str:
@@ -82,34 +100,72 @@ def _nums(values, real: str, per_line: int = 6) -> str:
     return ",\n    ".join(", ".join(items[i:i + per_line]) for i in range(0, len(items), per_line))
 
 
-def _model_code(params: TSAParams, name: str) -> str:
-    """CasADi's C of motor_state(X, Ẋ, Ẍ, direction) -> (θ, θ̇, T, τ) for these parameters."""
+def reference_model_function(params: TSAParams):
+    """The one description of the C's reference: CasADi ``Function`` (X, Xd, Xdd, direction) ->
+    (theta, theta_dot, tension, torque), :func:`tsa_topp.model.motor_state` with these parameters
+    (the model written once; :meth:`tsa_topp.Trajectory.evaluate` calls it on arrays)."""
     import casadi as ca
 
     X, Xd, Xdd, d = (ca.SX.sym(n) for n in ("X", "Xd", "Xdd", "direction"))
     st = model.motor_state(params, X, Xd, Xdd, d)
-    f = ca.Function(f"{name}_model", [X, Xd, Xdd, d], [st.theta, st.theta_dot, st.tension, st.torque],
-                    ["X", "Xd", "Xdd", "direction"], ["theta", "theta_dot", "tension", "torque"])
-    cg = ca.CodeGenerator(f"{name}_model.c", {"with_header": False, "casadi_real": f"{name}_real",
-                                              "casadi_int": "int", "prefix": f"{name}_m_"})
-    cg.add(f)
-    return cg.dump()
+    return ca.Function("reference_model", [X, Xd, Xdd, d], [st.theta, st.theta_dot, st.tension, st.torque])
 
 
-def _node_values(coeffs: np.ndarray) -> np.ndarray:
-    """s at τ = (k+1)/N of a node's pieces (shape (4, N), σ-local): the next piece's start, and the
-    last piece's end."""
+def check_model_function(params: TSAParams, limits: Limits):
+    """CasADi ``Function`` (X, Xd, Xdd, direction) -> (τ/τ_n, sgn(Δ) θ̇/θ̇_n, T/T_min): the ratios
+    :class:`~.check.SampledCheck` judges at a sample (the same :func:`~tsa_topp.model.motor_state`)."""
+    import casadi as ca
+
+    X, Xd, Xdd, d = (ca.SX.sym(n) for n in ("X", "Xd", "Xdd", "direction"))
+    st = model.motor_state(params, X, Xd, Xdd, d)
+    return ca.Function("check_model", [X, Xd, Xdd, d], [st.torque / limits.max_torque,
+                                                         d * st.theta_dot / limits.max_speed,
+                                                         st.tension / limits.min_tension])
+
+
+def rest_model_function(params: TSAParams, limits: Limits):
+    """CasADi ``Function`` (X, direction) -> (τ/τ_n, T/T_min) at rest: the static terms the duration
+    guess uses (:func:`~.planner._guess`)."""
+    import casadi as ca
+
+    X, d = ca.SX.sym("X"), ca.SX.sym("direction")
+    st = model.motor_state(params, X, 0.0, 0.0, d)
+    return ca.Function("rest_model", [X, d], [st.torque / limits.max_torque, st.tension / limits.min_tension])
+
+
+def _model_code(params: TSAParams, limits: Limits, real: str) -> dict[str, str]:
+    return dict(
+        reference_model=emit_c_function(reference_model_function(params), "reference_model", real,
+                                        ("X", "Xd", "Xdd", "direction"), ("theta", "theta_dot", "tension", "torque")),
+        check_model=emit_c_function(check_model_function(params, limits), "check_model", real,
+                                    ("X", "Xd", "Xdd", "direction"), ("torque", "speed", "tension")),
+        rest_model=emit_c_function(rest_model_function(params, limits), "rest_model", real, ("X", "direction"),
+                                   ("torque", "tension")))
+
+
+def _status_code(prefix: str) -> dict[str, str]:
+    """The C enum and status_text cases, written from :class:`~tsa_topp.status.PlanStatus`."""
+    P = prefix.upper()
+    last = max(PlanStatus)
+    enum = "\n".join(f"    {P}_{s.name} = {int(s)}{',' if s != last else ' '}  /* {s.text} */" for s in PlanStatus)
+    text = "\n".join(f"    case {P}_{s.name}: return {json.dumps(s.text)};" for s in PlanStatus)
+    return dict(status_enum=enum, status_text=text)
+
+
+def _node_moments(coeffs: np.ndarray) -> np.ndarray:
+    """d²s/dτ² at τ = k/N, k = 0 … N, of a node's pieces (shape (4, N), σ-local): each piece's start
+    (2 c₁), and the last piece's end (6 c₀/N + 2 c₁)."""
     N = coeffs.shape[1]
-    end = float(np.polyval(coeffs[:, -1], 1.0 / N))
-    return np.append(coeffs[3, 1:], end)
+    return np.append(2.0 * coeffs[1], 6.0 * coeffs[0, -1] / N + 2.0 * coeffs[1, -1])
 
 
 def export_c(out_dir: str | Path, params: TSAParams | None = None, limits: Limits | None = None,
              time_budget: float | None = None, atlas: AtlasSpec = DEFAULT_SPEC, real: str = "double",
-             name: str = "tsa_online") -> CExport:
+             name: str = "tsa_online", progress: Callable[[int, int], None] | None = None) -> CExport:
     """Write the online planner of a device as C99 (``<name>.h``, ``<name>.c``) into ``out_dir``.
 
-    The atlas is prepared first (read from the cache, or computed: minutes for the default spec).
+    The atlas is prepared first (read from the cache, or computed: minutes for the default spec);
+    ``progress`` and the ``tsa_topp.online`` logger follow it node by node, then the writing.
 
     Parameters
     ----------
@@ -119,6 +175,8 @@ def export_c(out_dir: str | Path, params: TSAParams | None = None, limits: Limit
     atlas : AtlasSpec — the resolution
     real : str — "double" or "float": the type of the tables and of every computation
     name : str — the C identifier prefix and file name (letters, digits, underscores)
+    progress : callable, optional — ``progress(done, total)`` after each step: every atlas node
+        (as :func:`~tsa_topp.online.prepare`), then the model, the tables and each file written
 
     Returns
     -------
@@ -141,39 +199,59 @@ def export_c(out_dir: str | Path, params: TSAParams | None = None, limits: Limit
     except OSError as exc:
         raise InvalidParameterError(f"cannot write the C export to {out}: {exc.strerror or exc}") from None
     at = get_atlas(params, limits, budget, atlas)
-    at.prepare()
+    steps = 4  # after the atlas: the model, the tables, the header, the source
+    nodes_total = [0]
+
+    def atlas_progress(done: int, total: int) -> None:
+        nodes_total[0] = total
+        if progress is not None:
+            progress(done, total + steps)
+
+    at.prepare(progress=atlas_progress)
+    total = nodes_total[0] + steps
+
+    def step(done: int, what: str) -> None:
+        _LOG.info("export-c %s: %s (%d/%d)", name, what, nodes_total[0] + done, total)
+        if progress is not None:
+            progress(nodes_total[0] + done, total)
     grid_ok = [g is not None for g in at.twist_grids]
     if not any(grid_ok):
         raise InvalidParameterError("the device holds its payload nowhere in its range: no atlas to export")
     ok = at.status == OK
-    values = np.zeros(at.status.shape + (atlas.intervals,))
+    values = np.zeros(at.status.shape + (atlas.intervals + 1,))
     log_tf = np.zeros(at.status.shape)
     for idx in zip(*np.nonzero(ok)):
-        values[idx] = _node_values(at.coeffs[idx])
+        values[idx] = _node_moments(at.coeffs[idx])
         log_tf[idx] = math.log(at.t_f[idx])
 
     def pair(f) -> str:
         return ", ".join(_num(f(k) if grid_ok[k] else 0.0, real) for k in range(2))
 
     size = 8 if real == "double" else 4
+    code = _model_code(params, limits, real)
+    step(1, "the model at a sample, from its CasADi description")
+    N, m = atlas.intervals, SAMPLES_PER_PIECE
     fields = dict(
         prefix=name, PREFIX=name.upper(), guard=f"{name.upper()}_H", version=__version__, real=real,
         device=f"TSAParams {asdict(params)}; Limits {asdict(limits)}; time budget {at.time_budget:g}; "
                f"atlas {asdict(atlas)}; cache key {at.key}",
-        intervals=atlas.intervals, positions=atlas.positions, strokes=atlas.strokes, samples=SAMPLES_PER_PIECE,
-        max_torque=_num(limits.max_torque, real), max_speed=_num(limits.max_speed, real),
-        min_tension=_num(limits.min_tension, real), min_twist=_num(atlas.min_twist, real),
-        curvature=_num(CURVATURE_FACTOR, real), min_dilation=_num(MIN_DILATION, real),
+        intervals=N, positions=atlas.positions, strokes=atlas.strokes, samples=m,
+        min_twist=_num(atlas.min_twist, real),
+        excess=_num(CURVATURE_FACTOR / 8.0, real), min_dilation=_num(MIN_DILATION, real),
         max_dilation=_num(MAX_DILATION, real), duration_tol=_num(DURATION_TOL, real),
-        max_evaluations=MAX_EVALUATIONS, bracket=_num(BRACKET, real),
+        max_evaluations=MAX_EVALUATIONS, bracket=_num(BRACKET, real), velocity_tol=_num(VELOCITY_TOL, real),
+        u_samples=_nums(np.linspace(0.0, 1.0 / N, m), real),
         grid_ok=", ".join(str(int(g)) for g in grid_ok),
-        range_lo=pair(lambda k: at.ranges[k][0]), range_hi=pair(lambda k: at.ranges[k][1]), theta_lo=pair(lambda k: at.theta_ranges[k][0]),
-        theta_hi=pair(lambda k: at.theta_ranges[k][1]), grid_first=pair(lambda k: at.twist_grids[k][0]),
-        grid_step=pair(lambda k: at.twist_grids[k][1] - at.twist_grids[k][0]), grid_last=pair(lambda k: at.twist_grids[k][-1]),
+        range_lo=pair(lambda k: at.ranges[k][0]), range_hi=pair(lambda k: at.ranges[k][1]),
+        theta_lo=pair(lambda k: at.theta_ranges[k][0]), theta_hi=pair(lambda k: at.theta_ranges[k][1]),
+        grid_first=pair(lambda k: at.twist_grids[k][0]),
+        grid_step=pair(lambda k: at.twist_grids[k][1] - at.twist_grids[k][0]),
+        grid_last=pair(lambda k: at.twist_grids[k][-1]),
         status=", ".join(str(int(s)) for s in np.where(ok, 1, -1).ravel()),
-        log_tf=_nums(log_tf, real), knots=_nums(values, real),
-        model=_model_code(params, name),
+        log_tf=_nums(log_tf, real), moments=_nums(values, real),
+        **code, **_MATH[real], **_status_code(name),
     )
+    step(2, "the tables")
     templates = resources.files("tsa_topp.online") / "c"
     paths = []
     for suffix in ("h", "c"):
@@ -184,6 +262,7 @@ def export_c(out_dir: str | Path, params: TSAParams | None = None, limits: Limit
         except OSError as exc:
             raise InvalidParameterError(f"cannot write {path}: {exc.strerror or exc}") from None
         paths.append(path)
+        step(3 if suffix == "h" else 4, f"wrote {path}")
     n = int(ok.sum())
     refused = int(sum(np.sum(at.status[k] != OK) for k in range(2) if grid_ok[k]))
     return CExport(paths[0], paths[1], real, table_bytes=values.size * size + log_tf.size * size + ok.size,
