@@ -24,8 +24,12 @@ report: $(VENV)/.installed-report
 # packages when missing (CI runs as root on a fresh Debian); where it cannot be installed the firmware
 # test fails with one line saying so, so this step does not stop the suite
 ARM_PACKAGES := gcc-arm-none-eabi libnewlib-arm-none-eabi
+# apt needs root: as another user, through sudo
+SUDO := $(if $(filter 0,$(shell id -u)),,sudo)
+
 arm-toolchain:
-	@command -v arm-none-eabi-gcc >/dev/null 2>&1 || { apt-get update -qq && apt-get install -y -qq $(ARM_PACKAGES); } \
+	@command -v arm-none-eabi-gcc >/dev/null 2>&1 || { $(SUDO) apt-get update -qq && \
+		DEBIAN_FRONTEND=noninteractive $(SUDO) apt-get install -y -qq $(ARM_PACKAGES); } \
 		|| echo "make: could not install $(ARM_PACKAGES) with apt-get (the firmware test will say so)"
 
 # --dist loadgroup: tests marked xdist_group(name) share one worker (the wheel is built once)
