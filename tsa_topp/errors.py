@@ -12,6 +12,8 @@ result codes):
   (IPOPT did not converge, toppra returned no trajectory, a ruckig error code).
 - :class:`MissingDependencyError` — a part behind an optional extra was asked for without it
   (the toppra baseline, the testbed, the report); the message names the extra to install.
+- :class:`PlausibilityWarning` — a value a real device can have but that lies far outside the usual
+  range of its quantity (most likely another unit): a warning, not an error (docs/model.md §1.4).
 - :class:`IncompleteSweepError` — a sweep (``tsa_topp.analysis.sweep``) ran every task, but some
   raised: it carries their inputs and errors and every result that was computed.
 
@@ -26,6 +28,7 @@ __all__ = [
     "PlannerError",
     "MissingDependencyError",
     "IncompleteSweepError",
+    "PlausibilityWarning",
 ]
 
 
@@ -47,6 +50,12 @@ class PlannerError(TSAToppError):
 
 class MissingDependencyError(TSAToppError, ImportError):
     """An optional dependency is not installed; the message names the extra that provides it."""
+
+
+class PlausibilityWarning(UserWarning):
+    """A value outside the usual range of its quantity that a real device can still have (a very soft
+    string, a spring preloaded by several turns): the message names it, its range and the unit it
+    would be in range in. Values no device has are an :class:`InvalidParameterError` instead."""
 
 
 class IncompleteSweepError(TSAToppError):

@@ -16,15 +16,20 @@ code at hand::
 """
 from __future__ import annotations
 
+import difflib
 import math
+import re
 import tomllib
 from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
 
+from . import plausibility as pl
 from .errors import InvalidParameterError
+from .plausibility import beyond_plausible, check_plausible
 
-__all__ = ["TSAParams", "Limits", "load_toml", "save_toml", "read_toml", "GRAVITY", "LIMIT_RANGES"]
+__all__ = ["TSAParams", "Limits", "load_toml", "save_toml", "read_toml", "GRAVITY", "LIMIT_RANGES", "PLAUSIBLE",
+           "LIMITS_PLAUSIBLE", "beyond_plausible", "did_you_mean", "in_key_words"]
 
 GRAVITY = 9.81  # m/s², the value docs/model.md uses
 
@@ -67,6 +72,16 @@ LIMIT_RANGES = {
     "min_tension": (1e-6, math.inf, "N", "below it the verifier cannot judge T >= T_min in float64"),
 }
 
+#: field -> the plausible range of each TSAParams field (docs/model.md §1.4; :mod:`tsa_topp.plausibility`)
+PLAUSIBLE = {
+    "length": pl.LENGTH, "radius": pl.RADIUS, "mass": pl.MASS, "inertia": pl.INERTIA,
+    "motor_coulomb": pl.MOTOR_COULOMB, "motor_viscous": pl.MOTOR_VISCOUS, "payload_coulomb": pl.PAYLOAD_COULOMB,
+    "payload_viscous": pl.PAYLOAD_VISCOUS, "k_radial": pl.STIFFNESS, "k_axial": pl.STIFFNESS, "gravity": pl.GRAVITY,
+    "load_stiffness": pl.LOAD_STIFFNESS, "load_free_contraction": pl.LOAD_FREE,
+}
+#: field -> the plausible range of each Limits field (inside its hard :data:`LIMIT_RANGES`)
+LIMITS_PLAUSIBLE = {"max_torque": pl.MAX_TORQUE, "max_speed": pl.MAX_SPEED, "min_tension": pl.MIN_TENSION}
+
 
 def _check_number(owner: str, name: str, value: Any, positive: bool) -> None:
     if isinstance(value, bool) or not isinstance(value, (int, float)):
@@ -103,6 +118,10 @@ class TSAParams:
     load_free_contraction : float — contraction X_L where that spring's force is zero [m] (any
         finite value; may lie outside the operating range: a preloaded spring)
 
+    Each field lies in its :data:`PLAUSIBLE` range (docs/model.md §1.4: ``TSAParams(length=169)``
+    is refused as 169 m, naming 169 mm); outside a range a real string can have (its stiffness, the
+    load spring's free contraction) a :class:`~tsa_topp.errors.PlausibilityWarning` says so instead.
+
     The load the string holds at rest is :func:`tsa_topp.model.load_force`,
     m g + k_L (X − X_L); with k_L = 0 (the default) it is the payload's weight m g.
     """
@@ -128,6 +147,8 @@ class TSAParams:
         x_l = self.load_free_contraction
         if isinstance(x_l, bool) or not isinstance(x_l, (int, float)) or not math.isfinite(x_l):
             raise InvalidParameterError(f"TSAParams.load_free_contraction = {x_l!r} must be a finite number [m]")
+        for name, spec in PLAUSIBLE.items():  # before the relations: a unit slip is the likelier cause
+            check_plausible(f"TSAParams.{name}", getattr(self, name), spec)
         if self.mass * self.gravity == 0.0 and self.load_stiffness == 0.0:
             raise InvalidParameterError(
                 f"TSAParams.gravity = {self.gravity} m/s² with load_stiffness = 0 N/m: nothing loads the string "
@@ -158,7 +179,10 @@ class Limits:
     max_speed : float — motor speed bound θ̇_n, |θ̇| ≤ θ̇_n [rad/s]
     min_tension : float — minimum string tension T_min > 0, T ≥ T_min [N]
 
-    Each lies in its :data:`LIMIT_RANGES` (τ_n ≤ 1e3 N·m, θ̇_n ≤ 1e6 rad/s, T_min ≥ 1e-6 N).
+    Each lies in its :data:`LIMIT_RANGES` (τ_n ≤ 1e3 N·m, θ̇_n ≤ 1e6 rad/s, T_min ≥ 1e-6 N: the
+    arithmetic's) and in its :data:`LIMITS_PLAUSIBLE` range (τ_n in [0.1 mN·m, 10 N·m], θ̇_n in
+    [1, 1e5] rad/s, T_min ≤ 1e3 N: a real motor's), else InvalidParameterError; ``Limits(max_torque=35)``
+    is refused as 35 N·m, naming 35 mN·m (docs/model.md §1.4).
     """
 
     max_torque: float = 35e-3
@@ -174,14 +198,30 @@ class Limits:
                 raise InvalidParameterError(
                     f"Limits.{name} = {value:.4g} {unit} is {'below' if value < lo else 'beyond'} "
                     f"{lo if value < lo else hi:g} {unit}: {why}")
+            check_plausible(f"Limits.{name}", value, LIMITS_PLAUSIBLE[name])
 
     def tightened(self, margin: float) -> "Limits":
         """The same limits backed off by the relative ``margin`` (torque, speed down; tension up)."""
-        return Limits(
-            max_torque=self.max_torque * (1.0 - margin),
-            max_speed=self.max_speed * (1.0 - margin),
-            min_tension=self.min_tension * (1.0 + margin),
-        )
+        with beyond_plausible():  # a back-off of limits already accepted is no unit slip
+            return Limits(
+                max_torque=self.max_torque * (1.0 - margin),
+                max_speed=self.max_speed * (1.0 - margin),
+                min_tension=self.min_tension * (1.0 + margin),
+            )
+
+
+def did_you_mean(word: str, valid) -> str:
+    """" (did you mean 'x'?)" for the closest of ``valid`` to a mistyped ``word`` ("" when none is close)."""
+    close = difflib.get_close_matches(str(word), list(valid), n=1, cutoff=0.6)
+    return f" (did you mean {close[0]!r}?)" if close else ""
+
+
+def in_key_words(message: str, cls: type, keys: dict[str, str], section: str) -> str:
+    """A ``cls`` validation message with each field named by the TOML key the user wrote
+    (``TSAParams.length = 250 m …`` → ``[tsa] length_m = 250 m …``)."""
+    for f, key in keys.items():
+        message = re.sub(rf"\b{cls.__name__}\.{f}\b", f"[{section}] {key}", message)
+    return message
 
 
 def _read_table(table: Any, keys: dict, cls: type, section: str, source: str, optional: dict | None = None):
@@ -192,8 +232,8 @@ def _read_table(table: Any, keys: dict, cls: type, section: str, source: str, op
     unknown = sorted(set(table) - set(toml_to_field))
     if unknown:
         raise InvalidParameterError(
-            f"{source}: unknown key(s) in [{section}]: {', '.join(unknown)}; "
-            f"valid: {', '.join(toml_to_field)}"
+            f"{source}: unknown key(s) in [{section}]: "
+            f"{', '.join(k + did_you_mean(k, toml_to_field) for k in unknown)}; valid: {', '.join(toml_to_field)}"
         )
     missing = [k for k, f in toml_to_field.items() if k not in table and f not in optional]
     if missing:
@@ -201,7 +241,8 @@ def _read_table(table: Any, keys: dict, cls: type, section: str, source: str, op
     try:
         return cls(**{toml_to_field[k]: v for k, v in table.items()})
     except InvalidParameterError as exc:
-        raise InvalidParameterError(f"{source}: {exc}") from None
+        words = in_key_words(str(exc), cls, {f: k for k, f in toml_to_field.items()}, section)
+        raise InvalidParameterError(f"{source}: {words}") from None
 
 
 def read_toml(path: str | Path, what: str) -> dict[str, Any]:
@@ -244,7 +285,8 @@ def load_toml(path: str | Path) -> tuple[TSAParams, Limits | None]:
     data = read_toml(path, "parameter file")
     extra = sorted(set(data) - {"tsa", "limits"})
     if extra:
-        raise InvalidParameterError(f"{source}: unknown table(s) {', '.join(extra)}; valid: tsa, limits")
+        raise InvalidParameterError(f"{source}: unknown table(s) {', '.join(t + did_you_mean(t, ('tsa', 'limits')) for t in extra)}; "
+                                    f"valid: tsa, limits")
     if "tsa" not in data:
         raise InvalidParameterError(f"{source}: missing table [tsa]")
     params = _read_table(data["tsa"], TSA_KEYS, TSAParams, "tsa", source, TSA_OPTIONAL_KEYS)

@@ -104,6 +104,7 @@ import pytest
 
 from tsa_topp import (MIN_CONTRACTION, MIN_STROKE, InfeasibleTransitionError, InvalidParameterError, Limits,
                       TSAParams, Transition, verify)
+from tsa_topp.params import beyond_plausible
 from tsa_topp.analysis import registry
 from tsa_topp.analysis.cli.exit_codes import ExitCode
 from tsa_topp.analysis.cli.main import main as cli_main
@@ -515,9 +516,10 @@ def _planned_or_refused_typed(out):
 EDGE_MOVES = {
     "up from 0.1 mm": Transition(MIN_CONTRACTION, MIN_CONTRACTION + 1.5 * MIN_STROKE),
     "down from 45 mm": Transition(45e-3, 45e-3 - 1.5 * MIN_STROKE),
-    "1e6 rad/s": Transition(5e-3, 30e-3, limits=Limits(max_speed=1e6)),
-    "1e3 N·m": Transition(5e-3, 30e-3, limits=Limits(max_torque=1e3)),
 }
+with beyond_plausible():  # far beyond any motor on purpose: the arithmetic's edge, not a device
+    EDGE_MOVES.update({"1e6 rad/s": Transition(5e-3, 30e-3, limits=Limits(max_speed=1e6)),
+                       "1e3 N·m": Transition(5e-3, 30e-3, limits=Limits(max_torque=1e3))})
 _BOUNDS: dict = {}
 
 

@@ -27,12 +27,25 @@ from dataclasses import dataclass, field
 from .. import model
 from ..checks import require_instance, require_number
 from ..errors import InfeasibleTransitionError, InvalidParameterError
-from ..params import Limits, TSAParams
+from .. import plausibility as pl
+from ..params import PLAUSIBLE as STRING_PLAUSIBLE, Limits, TSAParams
+from ..plausibility import beyond_plausible, check_plausible
 from ..transition import MIN_CONTRACTION, MIN_STROKE, Transition
 
-__all__ = ["SpringReturnParams", "SpringReturnTransition", "REFERENCE_MOVE_DEG", "reference_transitions"]
+__all__ = ["SpringReturnParams", "SpringReturnTransition", "REFERENCE_MOVE_DEG", "reference_transitions",
+           "SPRING_PLAUSIBLE"]
 
 _STRING = TSAParams()  # the reference string and motor of docs/model.md §1.3
+
+#: field -> the plausible range of each SpringReturnParams field (docs/model.md §1.4): the string's
+#: and motor's as in TSAParams, the joint's as the pair's.
+SPRING_PLAUSIBLE = {
+    **{f: STRING_PLAUSIBLE[f] for f in ("length", "radius", "inertia", "motor_coulomb", "motor_viscous", "k_radial",
+                                       "k_axial")},
+    "pulley_radius": pl.PULLEY, "joint_inertia": pl.JOINT_INERTIA, "joint_viscous": pl.JOINT_VISCOUS,
+    "joint_coulomb": pl.JOINT_COULOMB, "spring_rate": pl.SPRING_RATE, "spring_free_angle": pl.SPRING_ANGLE,
+    "contraction_at_zero": pl.CONTRACTION,
+}
 
 #: The documented reference move of the reference device [deg]: 0° → 90° (and back).
 REFERENCE_MOVE_DEG = (0.0, 90.0)
@@ -55,6 +68,10 @@ class SpringReturnParams:
     spring_free_angle : float — q₀, the angle where the spring torque is zero [rad] (−1: a
         preload k_s (0 − q₀) = 0.1 N·m at q = 0)
     contraction_at_zero : float — X⁰, the string's contraction at q = 0 [m] (10 mm)
+
+    Each field lies in its :data:`SPRING_PLAUSIBLE` range (a spring's free angle beyond two turns
+    is a :class:`~tsa_topp.errors.PlausibilityWarning`), else InvalidParameterError naming the unit
+    it would be plausible in (docs/model.md §1.4).
 
     The reference device rests at 8 N (q = 0) to 20.6 N (q = 90°) without friction; its holding
     torque at 90° (with the friction of the move) is 18.6 mN·m, within the reference 35 mN·m.
@@ -82,6 +99,8 @@ class SpringReturnParams:
             require_number(f"SpringReturnParams.{name}", getattr(self, name), 0.0, strict=strict, unit=unit)
         for name, unit in (("spring_free_angle", "rad"), ("contraction_at_zero", "m")):
             require_number(f"SpringReturnParams.{name}", getattr(self, name), -math.inf, unit=unit)
+        for name, spec in SPRING_PLAUSIBLE.items():
+            check_plausible(f"SpringReturnParams.{name}", getattr(self, name), spec)
         try:
             self.tsa()
         except InvalidParameterError as exc:  # the string's own checks, in this class's name
@@ -91,12 +110,13 @@ class SpringReturnParams:
         """The equivalent single TSA: m_eff = I_q/ρ², b_eff = b_q/ρ², F_c,eff = τ_cq/ρ, g = 0,
         k_L = k_s/ρ², X_L = X⁰ + ρ q₀ (module docstring)."""
         rho = self.pulley_radius
-        return TSAParams(length=self.length, radius=self.radius, mass=self.joint_inertia / rho**2,
-                         inertia=self.inertia, motor_coulomb=self.motor_coulomb, motor_viscous=self.motor_viscous,
-                         payload_coulomb=self.joint_coulomb / rho, payload_viscous=self.joint_viscous / rho**2,
-                         k_radial=self.k_radial, k_axial=self.k_axial, gravity=0.0,
-                         load_stiffness=self.spring_rate / rho**2,
-                         load_free_contraction=self.contraction_at_zero + rho * self.spring_free_angle)
+        with beyond_plausible():  # the joint's fields are held to their ranges above; these derive from them
+            return TSAParams(length=self.length, radius=self.radius, mass=self.joint_inertia / rho**2,
+                             inertia=self.inertia, motor_coulomb=self.motor_coulomb,
+                             motor_viscous=self.motor_viscous, payload_coulomb=self.joint_coulomb / rho,
+                             payload_viscous=self.joint_viscous / rho**2, k_radial=self.k_radial, k_axial=self.k_axial,
+                             gravity=0.0, load_stiffness=self.spring_rate / rho**2,
+                             load_free_contraction=self.contraction_at_zero + rho * self.spring_free_angle)
 
     def contraction(self, q: float) -> float:
         """X = X⁰ + ρ q [m] of the joint angle q [rad]."""

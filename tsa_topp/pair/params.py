@@ -35,10 +35,12 @@ from typing import Any
 
 from ..checks import require_instance
 from ..errors import InvalidParameterError
-from ..params import LIMIT_KEYS, TSA_KEYS, GRAVITY, Limits, TSAParams, read_toml
+from .. import plausibility as pl
+from ..params import LIMIT_KEYS, TSA_KEYS, GRAVITY, Limits, TSAParams, did_you_mean, in_key_words, read_toml
+from ..plausibility import beyond_plausible, check_plausible
 from ..transition import MIN_CONTRACTION
 
-__all__ = ["PairParams", "PairLimits", "load_pair_toml", "save_pair_toml", "STRING_FIELDS"]
+__all__ = ["PairParams", "PairLimits", "load_pair_toml", "save_pair_toml", "STRING_FIELDS", "PAIR_PLAUSIBLE"]
 
 _REF = TSAParams()
 _RHO = 12.5e-3
@@ -59,6 +61,11 @@ _PAIR_KEYS = {
     "max_angle": ("max_angle_rad", None),
 }
 _MAX_TENSION_KEY = "max_tension_N"
+#: field -> the plausible range of each PairParams field (docs/model.md §1.4); the gravity torque
+#: has none: any value is a statement the holding-torque check at the move's ends judges.
+PAIR_PLAUSIBLE = {"pulley_radius": pl.PULLEY, "rest_contraction": pl.CONTRACTION, "joint_inertia": pl.JOINT_INERTIA,
+                  "joint_viscous": pl.JOINT_VISCOUS, "joint_coulomb": pl.JOINT_COULOMB, "min_angle": pl.ANGLE,
+                  "max_angle": pl.ANGLE}
 
 
 def _check(owner: str, name: str, value: Any, bound: str | None) -> None:
@@ -106,6 +113,8 @@ class PairParams:
         require_instance("PairParams.tsa_2", self.tsa_2, TSAParams)
         for name, (_, bound) in _PAIR_KEYS.items():
             _check("PairParams", name, getattr(self, name), bound)
+        for name, spec in PAIR_PLAUSIBLE.items():
+            check_plausible(f"PairParams.{name}", getattr(self, name), spec)
         if self.min_angle >= self.max_angle:
             raise InvalidParameterError(
                 f"PairParams.min_angle = {self.min_angle} rad must be below max_angle = {self.max_angle} rad")
@@ -168,6 +177,8 @@ class PairLimits:
             if not t_max > side.min_tension:
                 raise InvalidParameterError(
                     f"PairLimits.max_tension_{i} = {t_max:g} N must be above min_tension = {side.min_tension:g} N")
+            if math.isfinite(t_max):
+                check_plausible(f"PairLimits.max_tension_{i}", t_max, pl.MAX_TENSION)
 
     @classmethod
     def both(cls, limits: Limits = Limits(), max_tension: float = math.inf) -> "PairLimits":
@@ -184,8 +195,9 @@ class PairLimits:
 
     def tightened(self, margin: float) -> "PairLimits":
         """Both sides backed off by the relative ``margin`` (torque, speed, T_max down; T_min up)."""
-        return PairLimits(self.side_1.tightened(margin), self.side_2.tightened(margin),
-                          self.max_tension_1 * (1.0 - margin), self.max_tension_2 * (1.0 - margin))
+        with beyond_plausible():  # a back-off of limits already accepted is no unit slip
+            return PairLimits(self.side_1.tightened(margin), self.side_2.tightened(margin),
+                              self.max_tension_1 * (1.0 - margin), self.max_tension_2 * (1.0 - margin))
 
 
 # --------------------------------------------------------------------------- TOML
@@ -197,7 +209,8 @@ def _read(table: Any, keys: dict[str, str], section: str, source: str, optional:
     to_field = {k: f for f, k in keys.items()}
     unknown = sorted(set(table) - set(to_field))
     if unknown:
-        raise InvalidParameterError(f"{source}: unknown key(s) in [{section}]: {', '.join(unknown)}; "
+        raise InvalidParameterError(f"{source}: unknown key(s) in [{section}]: "
+                                    f"{', '.join(k + did_you_mean(k, to_field) for k in unknown)}; "
                                     f"valid: {', '.join(to_field)}{hint}")
     missing = [k for k in to_field if k not in table and k not in optional]
     if missing:
@@ -223,6 +236,14 @@ def _one_or_two(data: dict, name: str, source: str, required: bool) -> tuple[Any
     return None
 
 
+def _in_words(build, cls: type, keys: dict[str, str], section: str):
+    """``build()``, its validation error with each field named by the TOML key that set it."""
+    try:
+        return build()
+    except InvalidParameterError as exc:
+        raise InvalidParameterError(in_key_words(str(exc), cls, keys, section)) from None
+
+
 def load_pair_toml(path: str | Path) -> tuple[PairParams, PairLimits | None]:
     """Read a pair parameter file (format in the module docstring).
 
@@ -242,7 +263,8 @@ def load_pair_toml(path: str | Path) -> tuple[PairParams, PairLimits | None]:
     valid = {"pair", "tsa", "tsa_1", "tsa_2", "limits", "limits_1", "limits_2"}
     extra = sorted(set(data) - valid)
     if extra:
-        raise InvalidParameterError(f"{source}: unknown table(s) {', '.join(extra)}; valid: {', '.join(sorted(valid))}")
+        raise InvalidParameterError(f"{source}: unknown table(s) {', '.join(t + did_you_mean(t, valid) for t in extra)}; "
+                                    f"valid: {', '.join(sorted(valid))}")
     if "pair" not in data:
         raise InvalidParameterError(f"{source}: missing table [pair] (a pair file describes the joint there; "
                                     f"a single-device file is read by --device single)")
@@ -252,9 +274,11 @@ def load_pair_toml(path: str | Path) -> tuple[PairParams, PairLimits | None]:
         for i, table in enumerate(_one_or_two(data, "tsa", source, required=True), 1):
             section = "tsa" if "tsa" in data else f"tsa_{i}"
             hint = " (a pair string has no payload: the joint's inertia, friction and gravity are in [pair])"
-            strings.append(TSAParams(**_read(table, {f: k for f, (k, _) in _STRING_KEYS.items()}, section, source,
-                                             hint=hint)))
-        params = PairParams(strings[0], strings[1], **joint)
+            string_keys = {f: k for f, (k, _) in _STRING_KEYS.items()}
+            values = _read(table, string_keys, section, source, hint=hint)
+            strings.append(_in_words(lambda: TSAParams(**values), TSAParams, string_keys, section))
+        params = _in_words(lambda: PairParams(strings[0], strings[1], **joint), PairParams,
+                           {f: k for f, (k, _) in _PAIR_KEYS.items()}, "pair")
         tables = _one_or_two(data, "limits", source, required=False)
         limits = None
         if tables is not None:
@@ -264,8 +288,16 @@ def load_pair_toml(path: str | Path) -> tuple[PairParams, PairLimits | None]:
                 keys = {**{f: k for f, (k, _) in LIMIT_KEYS.items()}, "max_tension": _MAX_TENSION_KEY}
                 values = _read(table, keys, section, source, optional=(_MAX_TENSION_KEY,))
                 t_max.append(values.pop("max_tension", math.inf))
-                sides.append(Limits(**values))
-            limits = PairLimits(sides[0], sides[1], t_max[0], t_max[1])
+                sides.append(_in_words(lambda: Limits(**values), Limits, {f: k for f, (k, _) in LIMIT_KEYS.items()},
+                                       section))
+            try:
+                limits = PairLimits(sides[0], sides[1], t_max[0], t_max[1])
+            except InvalidParameterError as exc:
+                words = str(exc)
+                for i in (1, 2):
+                    words = words.replace(f"PairLimits.max_tension_{i}",
+                                          f"[{'limits' if 'limits' in data else f'limits_{i}'}] {_MAX_TENSION_KEY}")
+                raise InvalidParameterError(words) from None
     except InvalidParameterError as exc:
         if str(exc).startswith(source):
             raise
