@@ -26,7 +26,9 @@ from .. import registry
 from . import pair as pair_cli
 from . import spring_return as spring_cli
 from .exit_codes import ExitCode, exit_code_of, table
-from .output import add_info, limit_flag, print_single_summary, verdict, write_export
+from .output import add_info, limits_record, print_single_summary, verdict, write_export
+from . import words
+from .words import limit_flag
 from . import testbed  # options only; the testbed itself is imported when a command runs
 from .calibrate import add_calibrate_arguments, run_calibrate
 from .export_c import add_export_arguments, run_export
@@ -46,7 +48,7 @@ def _add_limit_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--tension-min", type=float, metavar="N", help="minimum string tension [N] (default 5)")
 
 
-def _add_problem_args(p: argparse.ArgumentParser, required: bool = True) -> None:
+def _add_problem_args(p: argparse.ArgumentParser, required: bool = True, device: str = "single") -> None:
     # ``plan`` takes either device: there --from/--to are checked by the command (see _cmd_plan)
     p.add_argument("--from", dest="start_mm", type=float, required=required, metavar="MM",
                    help="start contraction X_i [mm]")
@@ -55,8 +57,8 @@ def _add_problem_args(p: argparse.ArgumentParser, required: bool = True) -> None
     p.add_argument("--params", metavar="FILE.toml", help="TSA parameters (and optional limits) file "
                    "(--device pair: a pair file, [pair] and [tsa] or [tsa_1]/[tsa_2])")
     _add_limit_args(p)
-    p.add_argument("--method", default="phase-plane",
-                   choices=list(dict.fromkeys(n for d in registry.DEVICES for n in registry.planner_names(d))),
+    # the choices of the --device given (main reads it first): a method of another device is refused by argparse
+    p.add_argument("--method", default="phase-plane", choices=registry.planner_names(device),
                    help="planner (default phase-plane); " + "; ".join(
                        f"--device {d}: {', '.join(registry.planner_names(d))}" for d in registry.DEVICES))
     p.add_argument("--gridpoints", type=int, metavar="K", help="path grid size (phase-plane, toppra)")
@@ -77,13 +79,39 @@ def _add_problem_args(p: argparse.ArgumentParser, required: bool = True) -> None
 
 class _Parser(argparse.ArgumentParser):
     """argparse with the project's error form: one line on stderr, exit code 2 (its default
-    prints the whole usage block first). Subcommand parsers inherit it."""
+    prints the whole usage block first), with "did you mean" for a mistyped flag or choice and,
+    for a method of another device, the device it plans. Subcommand parsers inherit it."""
+
+    def add_argument(self, *names, **kwargs):
+        _FLAGS.update(dict.fromkeys(n for n in names if isinstance(n, str) and n.startswith("--")))
+        return super().add_argument(*names, **kwargs)
 
     def error(self, message: str):  # type: ignore[override]
+        message = words.with_suggestions(message, _FLAGS)
+        m = re.match(r"argument --method: invalid choice: '([^']*)'", message)
+        if m:
+            others = [d for d in registry.DEVICES if m.group(1) in registry.planner_names(d)]
+            if others:
+                message += f"; {m.group(1)} plans --device {', '.join(others)}"
         self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
 
 
-def build_parser() -> argparse.ArgumentParser:
+#: every flag any parser of the command line declares (an unknown flag is reported by the top parser)
+_FLAGS: dict[str, None] = {}
+
+
+def _device_of(argv: Sequence[str]) -> str:
+    """The ``--device`` of ``argv`` (default single; an unknown one is argparse's to refuse)."""
+    for i, a in enumerate(argv):
+        value = argv[i + 1] if a == "--device" and i + 1 < len(argv) else a.partition("=")[2] \
+            if a.startswith("--device=") else None
+        if value in registry.DEVICES:
+            return value
+    return "single"
+
+
+def build_parser(device: str = "single") -> argparse.ArgumentParser:
+    """The parser; ``device`` sets the ``--method`` choices of ``plan`` and ``track``."""
     parser = _Parser(prog="tsa-topp", description=__doc__.splitlines()[0], epilog=table(),
                      formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = parser.add_subparsers(dest="command", required=True)
@@ -92,16 +120,18 @@ def build_parser() -> argparse.ArgumentParser:
                    help="single: one TSA lifting a payload (--from/--to in mm); pair: the antagonistic pair "
                         "(--from-deg/--to-deg); spring-return: a TSA on a joint against a return spring "
                         "([--from-deg/--to-deg], default its reference move 0 -> 90 deg)")
-    _add_problem_args(p, required=False)
+    _add_problem_args(p, required=False, device=device)
     pair_cli.add_pair_arguments(p)
-    p.add_argument("--export", metavar="FILE.csv", help="write the 1 kHz samples with unit headers")
+    p.add_argument("--export", metavar="FILE.csv", help="write the 1 kHz samples with unit headers, and their "
+                   "provenance (version, device, limits, method) beside it as FILE.csv.json")
     p.set_defaults(parser=p)
     add_report_arguments(sub.add_parser("report", help="run the benchmark (docs/testbed.md), write the report"))
 
     p = sub.add_parser("track", help="plan, then track it in closed loop on the simulated testbed (1 kHz E17)")
     p.add_argument("--device", choices=("single", "pair"), default="single",
                    help="single: the single rig (--from/--to in mm); pair: the antagonistic pair (--from-deg/--to-deg)")
-    testbed.add_track_arguments(p, lambda q: _add_problem_args(q, required=False))
+    testbed.add_track_arguments(p, lambda q: _add_problem_args(q, required=False,
+                                                               device="pair" if device == "pair" else "single"))
     pair_cli.add_pair_arguments(p)
     testbed.add_track_plan_arguments(p)
     p.set_defaults(parser=p)
@@ -159,7 +189,27 @@ def transition_from_args(args: argparse.Namespace) -> Transition:
         if not math.isfinite(value):
             raise InvalidParameterError(f"{'--from' if name == 'start_mm' else '--to'} = {value:g} mm must be a finite number")
     params, limits = device_from_args(args)
-    return Transition(args.start_mm * MM, args.goal_mm * MM, params, limits)
+    return words.transition(args.start_mm, args.goal_mm, params, limits, _limit_flags_given(args))
+
+
+def _limit_flags_given(args: argparse.Namespace) -> set[str]:
+    return {n for n in _LIMIT_FLAGS if getattr(args, n, None) is not None}
+
+
+def provenance(args: argparse.Namespace, limits) -> dict[str, Any]:
+    """What a plan was made of, for its summary, JSON and CSV sidecar: the device (the ``--params``
+    file or "default"), the limits used and where they came from, the method and its options."""
+    flags = [_flag(n) for n in ("torque", "speed", "tension_min", "tension_max") if getattr(args, n, None) is not None]
+    parts = ([f"{args.params} [limits]"] if args.params and _has_limits_table(args.params) else []) + flags
+    return {"device": getattr(args, "device", "single"), "params_file": args.params or "default",
+            "limits": limits_record(limits), "limits_from": ", ".join(parts) or "default",
+            "method_options": {words.OPTION_FLAGS.get(k, k): v for k, v in method_options(args).items()}}
+
+
+def _has_limits_table(path: str) -> bool:
+    from tsa_topp.params import read_toml
+
+    return any(t.startswith("limits") for t in read_toml(path, "parameter file"))
 
 
 def device_from_args(args: argparse.Namespace) -> tuple[TSAParams, Limits]:
@@ -199,6 +249,9 @@ def method_options(args: argparse.Namespace) -> dict[str, Any]:
         if "smoothing_weight" in opts:
             raise InvalidParameterError("give either --time-budget or --smoothing, not both")
         check_budget_flag(opts["time_budget"])
+    device = getattr(args, "device", "single")
+    spec = registry.get_planner(args.method, device)
+    words.check_options(args.method, device, spec.options, opts)
     return opts
 
 
@@ -251,15 +304,17 @@ def _cmd_plan(args: argparse.Namespace) -> int:
             args.parser.error("--from/--to/--tension-max do not apply to --device spring-return; it takes "
                               "--from-deg/--to-deg")
         return spring_cli.run_spring_return_plan(args, method_options(args), lambda a: device_from_args(a)[1],
-                                                 plan_record)
+                                                 lambda traj, report: {**plan_record(traj, report),
+                                                                       **provenance(args, traj.transition.limits)})
     if _device_flags(args):
-        return pair_cli.run_pair_plan(args, method_options(args))
+        return pair_cli.run_pair_plan(args, method_options(args), lambda limits: provenance(args, limits))
     tr = transition_from_args(args)
-    traj = registry.plan(tr, args.method, **method_options(args))
+    options = method_options(args)
+    traj = registry.plan(tr, args.method, **options)
     report = verify(traj, tr)  # judged as the move requested, not as the plan says it is
-    rec = plan_record(traj, report)
+    rec = {**plan_record(traj, report), **provenance(args, tr.limits)}
     if args.export:
-        write_export(traj, args.export, rec)
+        write_export(traj, args.export, rec, tr.params)
     if args.json:
         print(json.dumps(rec, indent=2))
     else:
@@ -308,7 +363,8 @@ def _stdout_to_devnull() -> None:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run one command; returns its :class:`~.exit_codes.ExitCode` (the table in ``--help``)."""
-    args = build_parser().parse_args(argv)
+    argv = list(sys.argv[1:] if argv is None else argv)
+    args = build_parser(_device_of(argv)).parse_args(argv)
     try:
         code = _COMMANDS[args.command](args)
         sys.stdout.flush()  # a closed or full stdout fails here, inside the guard, not at exit

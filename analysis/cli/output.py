@@ -2,16 +2,19 @@
 the exit code of the plan's verdict — and the limit flags both devices read."""
 from __future__ import annotations
 
+import dataclasses
+import json
 import math
 import sys
+from pathlib import Path
 from typing import Any
 
-from tsa_topp import InvalidParameterError, TSAToppError
-from tsa_topp.params import LIMIT_RANGES
+from tsa_topp import TSAToppError
 
 from .exit_codes import ExitCode
 
-__all__ = ["add_info", "write_export", "print_single_summary", "verdict", "limit_flag"]
+__all__ = ["add_info", "write_export", "print_single_summary", "verdict", "limits_record", "limits_text",
+           "print_provenance"]
 
 
 def add_info(rec: dict[str, Any], info: dict[str, Any]) -> dict[str, Any]:
@@ -22,13 +25,55 @@ def add_info(rec: dict[str, Any], info: dict[str, Any]) -> dict[str, Any]:
     return rec
 
 
-def write_export(traj, path: str, rec: dict[str, Any]) -> None:
-    """Write the 1 kHz CSV of ``traj`` to ``path``; the row count and the path go into ``rec``."""
+def write_export(traj, path: str, rec: dict[str, Any], params=None) -> None:
+    """Write the 1 kHz CSV of ``traj`` to ``path`` and its provenance beside it, ``path + ".json"``:
+    the version, the device file, its parameters [SI], the limits, the method and its options and
+    the plan's record (a sidecar, not a commented header: the firmware's and ``tsa-topp track
+    --plan``'s CSV readers take the header row first). The row count and both paths go into ``rec``."""
+    import tsa_topp
+
     try:
         rec["export_rows"] = traj.to_csv(path)
+        rec["export"] = path
+        rec["export_provenance"] = side = f"{path}.json"
+        record = {"tsa_topp": tsa_topp.__version__, "csv": Path(path).name, "rate_hz": 1000, **rec}
+        if params is not None:
+            record["params_SI"] = dataclasses.asdict(params)
+        Path(side).write_text(json.dumps(record, indent=2, default=str) + "\n")
     except OSError as exc:
-        raise TSAToppError(f"cannot write {path}: {exc.strerror}") from None
-    rec["export"] = path
+        raise TSAToppError(f"cannot write {exc.filename or path}: {exc.strerror}") from None
+
+
+def limits_record(limits) -> dict[str, Any]:
+    """The limits of a plan in the TOML keys' units (a single device's Limits, or a pair's per side)."""
+    from tsa_topp.params import LIMIT_KEYS
+
+    if hasattr(limits, "sides"):
+        return {f"side_{i}": {**limits_record(side), "max_tension_N": t if math.isfinite(t) else None}
+                for i, (side, t) in enumerate(zip(limits.sides, limits.max_tensions), 1)}
+    return {key: getattr(limits, f) for f, (key, _) in LIMIT_KEYS.items()}
+
+
+def limits_text(rec: dict[str, Any]) -> str:
+    """One line of a limits record in the flags' units."""
+    return (f"|tau| <= {rec['max_torque_Nm'] * 1e3:g} mN·m (--torque), |theta_dot| <= {rec['max_speed_rad_s']:g} "
+            f"rad/s (--speed), T >= {rec['min_tension_N']:g} N (--tension-min)"
+            + (f", T <= {rec['max_tension_N']:g} N (--tension-max)" if rec.get("max_tension_N") else ""))
+
+
+def print_provenance(rec: dict[str, Any]) -> None:
+    """The device file, the limits and the method of a plan's record, one line each."""
+    reference = {"single": "the reference rig, docs/model.md §1.3", "pair": "the reference pair, docs/model.md §6.3",
+                 "spring-return": "the reference device of tsa_topp.devices.spring_return"}
+    print(f"  device     = {rec['params_file']}" + (f" ({reference.get(rec.get('device'), 'the reference')})"
+                                                    if rec["params_file"] == "default" else ""))
+    limits = rec["limits"]
+    sides = [("", limits)] if "side_1" not in limits else [(f" {k[-1]}", v) for k, v in limits.items()]
+    for label, side in sides:
+        print(f"  limits{label:<5}= {limits_text(side)}")
+    print(f"               from {rec['limits_from']}")
+    opts = " ".join(f"{k} {v}" for k, v in rec.get("method_options", {}).items())
+    print(f"  method     = {rec['method']}" + (f" ({opts})" if opts else ""))
 
 
 def verdict(report) -> ExitCode:
@@ -42,24 +87,12 @@ def verdict(report) -> ExitCode:
     return ExitCode.INFEASIBLE
 
 
-def limit_flag(flag: str, value: float, field: str, unit: str, si: float) -> float:
-    """A limit flag's value in SI (``si`` per ``unit``), refused in the flag's own unit when it is not
-    finite and > 0 or outside the limit's :data:`~tsa_topp.params.LIMIT_RANGES`."""
-    if not (math.isfinite(value) and value > 0):
-        raise InvalidParameterError(f"{flag} = {value:g} {unit} must be finite and > 0")
-    lo, hi, _, why = LIMIT_RANGES[field]
-    if not lo <= value * si <= hi:
-        low = value * si < lo
-        raise InvalidParameterError(f"{flag} = {value:g} {unit} is {'below' if low else 'beyond'} "
-                                    f"{(lo if low else hi) / si:g} {unit}: {why}")
-    return value * si
-
-
 def print_single_summary(header: str, traj, report, rec: dict[str, Any], export: str | None) -> None:
     """The text summary of a single-TSA plan (the payload device and the spring-return joint alike):
     ``header``, then t_f, the verdict, the margins, the problems and the export."""
     m = report.margins
     print(header)
+    print_provenance(rec)
     print(f"  t_f        = {traj.duration * 1e3:.3f} ms   (planned in {rec['plan_time_s'] * 1e3:.1f} ms)")
     print(f"  feasible   = {report.feasible}")
     print(f"  max |tau|  = {m['torque']:.4f} of limit   max |theta_dot| = {m['speed']:.4f} of limit")
@@ -67,4 +100,4 @@ def print_single_summary(header: str, traj, report, rec: dict[str, Any], export:
     for p in report.problems:
         print(f"  problem: {p}")
     if export:
-        print(f"  wrote {rec['export_rows']} samples at 1 kHz to {export}")
+        print(f"  wrote {rec['export_rows']} samples at 1 kHz to {export} (provenance: {rec['export_provenance']})")

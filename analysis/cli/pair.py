@@ -11,13 +11,14 @@ import dataclasses
 import json
 import math
 import re
-from typing import Any
+from typing import Any, Callable
 
 from tsa_topp import InvalidParameterError
 from tsa_topp.pair import PairLimits, PairParams, PairTransition, load_pair_toml, verify_pair
 
 from .. import registry
-from .output import add_info, limit_flag, verdict, write_export
+from .output import add_info, print_provenance, verdict, write_export
+from .words import limit_flag
 
 __all__ = ["add_pair_arguments", "pair_transition_from_args", "pair_plan_record", "run_pair_plan"]
 
@@ -98,18 +99,22 @@ def pair_plan_record(traj, report) -> dict[str, Any]:
     return add_info(rec, traj.info)
 
 
-def run_pair_plan(args: argparse.Namespace, options: dict[str, Any]) -> int:
+def run_pair_plan(args: argparse.Namespace, options: dict[str, Any], provenance: Callable | None = None) -> int:
+    """Plan, verify against the move requested, print (or ``--json``) and export; the exit status
+    (``provenance(limits)``: the device file, limits and method keys of the record)."""
     tr = pair_transition_from_args(args)
     traj = registry.plan_pair(tr, args.method, **options)
     report = verify_pair(traj, tr)  # judged as the move requested, not as the plan says it is
-    rec = pair_plan_record(traj, report)
+    rec = {**pair_plan_record(traj, report), **(provenance(tr.limits) if provenance else {})}
     if args.export:
-        write_export(traj, args.export, rec)
+        write_export(traj, args.export, rec, tr.params)
     if args.json:
         print(json.dumps(rec, indent=2))
         return verdict(report)
     m = report.margins
     print(f"{rec['method']} (pair): {rec['from_deg']:g}° -> {rec['to_deg']:g}°")
+    if provenance:
+        print_provenance(rec)
     print(f"  t_f        = {traj.duration * 1e3:.3f} ms   (planned in {rec['plan_time_s'] * 1e3:.1f} ms)")
     print(f"  feasible   = {report.feasible}")
     for i in (1, 2):
@@ -118,5 +123,5 @@ def run_pair_plan(args: argparse.Namespace, options: dict[str, Any]) -> int:
     for p in report.problems:
         print(f"  problem: {p}")
     if args.export:
-        print(f"  wrote {rec['export_rows']} samples at 1 kHz to {args.export}")
+        print(f"  wrote {rec['export_rows']} samples at 1 kHz to {args.export} (provenance: {rec['export_provenance']})")
     return verdict(report)
