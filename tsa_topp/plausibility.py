@@ -73,13 +73,16 @@ class Plausible:
 def suggestion(value: float, spec: Plausible) -> str:
     """": did you mean …?" for a value outside ``spec`` ("" when no common unit brings it inside):
     first the value read in one of :attr:`Plausible.units`, then the value converted twice."""
+    def written(v: float, name: str) -> str:
+        return f"{v:g}{'' if name == '°' else ' '}{name}"
+
     for name, si in spec.units:
         if spec.contains(value * si):
-            return f": did you mean {value * si:.4g} {spec.unit}, i.e. {value:g} {name}?"
+            return f": did you mean {value * si:.4g} {spec.unit}, i.e. {written(value, name)}?"
     for name, si in spec.units:
         if spec.contains(value / si):
-            return f": did you mean {value / si:.4g} {spec.unit}, i.e. {value / si / si:g} {name}? ({value:g} {spec.unit} " \
-                   f"looks converted twice)"
+            return (f": did you mean {value / si:.4g} {spec.unit}, i.e. {written(value / si / si, name)}? "
+                    f"({value:g} {spec.unit} looks converted twice)")
     return ""
 
 
@@ -149,4 +152,4 @@ JOINT_COULOMB = Plausible(1e-6, 100.0, "N·m", "a joint's Coulomb friction", (_M
 ANGLE = Plausible(0.0, 2 * math.pi, "rad", "a joint angle", (DEG,), signed=True)
 SPRING_RATE = Plausible(1e-5, 1e3, "N·m/rad", "a return spring's rate", (("N·mm/rad", 1e-3),))
 SPRING_ANGLE = Plausible(0.0, 4 * math.pi, "rad", "a spring's free angle (two turns)", (DEG,), warn=True, signed=True)
-MAX_TENSION = Plausible(1e-3, 1e5, "N", "a string's safe load", (_MN,))
+MAX_TENSION = Plausible(1e-3, 1e4, "N", "a string's safe load", (_MN,))

@@ -20,7 +20,7 @@ params-string-length                   TSAParams(length="169")           Invalid
 params-none-radius                     TSAParams(radius=None)            Invalid: "must be a number"
 params-bool-mass                       TSAParams(mass=True)              Invalid: "must be a number"
 params-inf-stiffness                   TSAParams(k_axial=inf)            Invalid: "not finite"
-params-radius-above-length             TSAParams(radius=0.2)             Invalid: "below the string length"
+params-radius-above-length             TSAParams(r=8, L=6 mm)            Invalid: "below the string length"
 limits-zero-tension                    Limits(min_tension=0)             Invalid: "must be > 0"
 limits-inf-torque                      Limits(max_torque=inf)            Invalid: "not finite"
 limits-nan-speed                       Limits(max_speed=nan)             Invalid: "not finite"
@@ -134,6 +134,17 @@ spring-too-weak                        k_s = 0.02 N·m/rad, 0° -> 90°     Infe
 spring-outside-range                   0° -> 200°                        Invalid: "outside the joint's range"
 spring-no-move                         28.6° -> 28.6°                     Invalid: "nothing to plan"
 spring-cannot-hold                     0° -> 90° under 10 mN·m           Infeasible: "holding torque"
+params-length-in-mm                    TSAParams(length=169)             Invalid: "did you mean 0.169 m, i.e. 169 mm?"
+params-inertia-in-gcm2                 TSAParams(inertia=15.68)          Invalid: "i.e. 15.68 g·cm²?"
+params-mass-in-grams                   TSAParams(mass=2050)              Invalid: "i.e. 2050 g?"
+params-radius-converted-twice          TSAParams(radius=7.8e-7)          Invalid: "looks converted twice"
+limits-torque-in-mnm                   Limits(max_torque=35)             Invalid: "did you mean 0.035 N·m, i.e. 35 mN·m?"
+limits-tension-in-mn                   Limits(min_tension=5000)          Invalid: "i.e. 5000 mN?"
+pair-params-angle-in-degrees           PairParams(min_angle=-45)         Invalid: "i.e. -45°?"
+pair-params-pulley-in-mm               PairParams(pulley_radius=12.5)    Invalid: "i.e. 12.5 mm?"
+pair-limits-max-tension-in-mn          PairLimits(max_tension_1=60000)   Invalid: "i.e. 60000 mN?"
+spring-pulley-in-mm                    SpringReturnParams(rho=12.5)      Invalid: "i.e. 12.5 mm?"
+spring-inertia-in-gcm2                 SpringReturnParams(I_q=3000)      Invalid: "i.e. 3000 g·cm²?"
 pair-trajectory-transition-type        PairTrajectory("x", ..)           Invalid: "PairTransition"
 pair-trajectory-tension-shape          tension_coeffs of 2 pieces        Invalid: "tension_coeffs"
 pair-verify-type                       verify_pair("x")                  Invalid: "PairTrajectory"
@@ -168,6 +179,10 @@ toml-unknown-table                     [extra]                           Invalid
 toml-limits-missing-key                [limits] without min_tension_N    Invalid: "missing key"
 toml-limits-negative                   max_torque_Nm = -0.035            Invalid: "must be > 0"
 toml-syntax                            "[tsa"                            Invalid: "not valid TOML"
+toml-length-in-mm                      length_m = 250                    Invalid: "[tsa] length_m = 250 m … 250 mm?"
+toml-torque-in-mnm                     max_torque_Nm = 35                Invalid: "[limits] max_torque_Nm = 35 N·m … 35 mN·m?"
+toml-table-typo                        [limit]                           Invalid: "did you mean 'limits'?"
+pair-toml-angle-in-degrees             min_angle_rad = -45               Invalid: "[pair] min_angle_rad = -45 rad … -45°?"
 toml-missing-file                      no such file                      Invalid: "cannot read"
 pair-toml-single-device-file           a [tsa]-only file                 Invalid: "missing table [pair]"
 pair-toml-mixed-tables                 [tsa] and [tsa_1]                 Invalid: "cannot be mixed"
@@ -245,6 +260,14 @@ cli-export-budget-zero                 export-c --time-budget 0          "--time
 cli-export-params-bad                  export-c --params (bad)           "must be a number"
 cli-export-unwritable                  export-c --out /proc/x            "cannot write the C export"
 cli-report-params-missing              report --params nope.toml         "cannot read"
+cli-torque-in-newton-metres            --torque 0.035                    "did you mean 35 mN·m, i.e. 0.035 N·m?"
+cli-from-in-metres                     --from 0.005                      "positions are in mm: did you mean --from 5?"
+cli-method-typo                        --method ocp-jerkk                "did you mean ocp-jerk?"
+cli-flag-typo                          --torqe 3                         "did you mean --torque?"
+cli-params-mm-for-m                    --params (length_m = 250)         "[tsa] length_m = 250 m … 250 mm?"
+cli-export-torque-in-newton-metres     export-c --torque 0.035           "did you mean 35 mN·m"
+cli-spring-torque-in-newton-metres     spring-return, --torque 0.035     "did you mean 35 mN·m"
+cli-pair-torque-in-newton-metres       pair, --torque 0.02               "did you mean 20 mN·m"
 cli-no-command                         (nothing)                         "required: command"
 cli-unknown-command                    nope                              "invalid choice"
 cli-pair-from-missing                  --device pair --to-deg 45         "needs --from-deg"
@@ -343,7 +366,7 @@ LIBRARY = {
     "params-none-radius": (lambda: TSAParams(radius=None), Invalid, "radius must be a number"),
     "params-bool-mass": (lambda: TSAParams(mass=True), Invalid, "mass must be a number"),
     "params-inf-stiffness": (lambda: TSAParams(k_axial=INF), Invalid, "k_axial = inf is not finite"),
-    "params-radius-above-length": (lambda: TSAParams(radius=0.2), Invalid, "below the string length"),
+    "params-radius-above-length": (lambda: TSAParams(radius=8e-3, length=6e-3), Invalid, "below the string length"),
     "params-negative-load-spring": (lambda: TSAParams(load_stiffness=-1.0), Invalid, "load_stiffness = -1.0 must be >= 0"),
     "params-no-load": (lambda: TSAParams(gravity=0.0), Invalid, "gravity = 0.0 m/s² with load_stiffness = 0 N/m: nothing loads"),
     "spring-negative-rate": (lambda: SpringReturnParams(spring_rate=-0.1), Invalid,
@@ -480,6 +503,27 @@ LIBRARY = {
                                     r"holding torque_1 at the goal \(0.8 rad .* beyond max_torque_1 = 35 mN·m"),
     "pair-transition-cannot-hold-tmax": (lambda: PairTransition(0.0, 0.8, limits=PairLimits(max_tension_1=20.0)),
                                          Infeasible, r"holding tension_1 at the goal .* beyond max_tension_1 = 20 N"),
+    "params-length-in-mm": (lambda: TSAParams(length=169), Invalid,
+                            r"TSAParams.length = 169 m is outside the plausible range \[0.005, 5\] m of a TSA string's length: "
+                            r"did you mean 0.169 m, i.e. 169 mm\?"),
+    "params-inertia-in-gcm2": (lambda: TSAParams(inertia=15.68), Invalid,
+                               r"inertia = 15.68 kg·m² is outside .*: did you mean 1.568e-06 kg·m², i.e. 15.68 g·cm²\?"),
+    "params-mass-in-grams": (lambda: TSAParams(mass=2050.0), Invalid, r"did you mean 2.05 kg, i.e. 2050 g\?"),
+    "params-radius-converted-twice": (lambda: TSAParams(radius=7.8e-7), Invalid,
+                                      r"did you mean 0.00078 m, i.e. 0.78 mm\? \(7.8e-07 m looks converted twice\)"),
+    "limits-torque-in-mnm": (lambda: Limits(max_torque=35.0), Invalid,
+                             r"Limits.max_torque = 35 N·m is outside the plausible range \[0.0001, 10\] N·m of a TSA motor's "
+                             r"torque bound: did you mean 0.035 N·m, i.e. 35 mN·m\?"),
+    "limits-tension-in-mn": (lambda: Limits(min_tension=5000.0), Invalid, r"did you mean 5 N, i.e. 5000 mN\?"),
+    "pair-params-angle-in-degrees": (lambda: PairParams(min_angle=-45.0, max_angle=45.0), Invalid,
+                                     r"PairParams.min_angle = -45 rad .* did you mean -0.7854 rad, i.e. -45°\?"),
+    "pair-params-pulley-in-mm": (lambda: PairParams(pulley_radius=12.5), Invalid, r"did you mean 0.0125 m, i.e. 12.5 mm\?"),
+    "pair-limits-max-tension-in-mn": (lambda: PairLimits(max_tension_1=60000.0), Invalid,
+                                      r"PairLimits.max_tension_1 = 60000 N .* did you mean 60 N, i.e. 60000 mN\?"),
+    "spring-pulley-in-mm": (lambda: SpringReturnParams(pulley_radius=12.5), Invalid,
+                            r"SpringReturnParams.pulley_radius = 12.5 m .* did you mean 0.0125 m, i.e. 12.5 mm\?"),
+    "spring-inertia-in-gcm2": (lambda: SpringReturnParams(joint_inertia=3000.0), Invalid,
+                               r"SpringReturnParams.joint_inertia = 3000 kg·m² .* i.e. 3000 g·cm²\?"),
     "pair-trajectory-transition-type": (lambda: PairTrajectory("x", [0.0, 1.0], [[1.0]], [[5.0]]), Invalid,
                                         "transition must be a PairTransition"),
     "pair-trajectory-tension-shape": (lambda: PairTrajectory(_ptr(), [0.0, 1.0], [[0.1]], [[5.0, 6.0]]), Invalid,
@@ -551,15 +595,22 @@ def _edit(old: str, new: str):
 
 TOML = {
     "toml-missing-key": (_edit("mass_kg = 2.05\n", ""), r"missing key\(s\) in \[tsa\]: mass_kg"),
-    "toml-string-for-number": (_edit("mass_kg = 2.05", 'mass_kg = "2 kg"'), r"TSAParams.mass must be a number, got '2 kg' \(str\)"),
-    "toml-negative": (_edit("mass_kg = 2.05", "mass_kg = -2.05"), "mass = -2.05 must be > 0"),
-    "toml-nan": (_edit("mass_kg = 2.05", "mass_kg = nan"), "mass = nan is not finite"),
-    "toml-inf": (lambda s: re.sub(r"k_axial_N = .*", "k_axial_N = inf", s), "k_axial = inf is not finite"),
-    "toml-bool": (_edit("mass_kg = 2.05", "mass_kg = true"), r"mass must be a number, got True"),
-    "toml-unknown-key": (_edit("mass_kg", "mass_g"), r"unknown key\(s\) in \[tsa\]: mass_g; valid: length_m"),
+    "toml-string-for-number": (_edit("mass_kg = 2.05", 'mass_kg = "2 kg"'), r"\[tsa\] mass_kg must be a number, got '2 kg' \(str\)"),
+    "toml-negative": (_edit("mass_kg = 2.05", "mass_kg = -2.05"), r"\[tsa\] mass_kg = -2.05 must be > 0"),
+    "toml-nan": (_edit("mass_kg = 2.05", "mass_kg = nan"), r"\[tsa\] mass_kg = nan is not finite"),
+    "toml-inf": (lambda s: re.sub(r"k_axial_N = .*", "k_axial_N = inf", s), r"\[tsa\] k_axial_N = inf is not finite"),
+    "toml-bool": (_edit("mass_kg = 2.05", "mass_kg = true"), r"\[tsa\] mass_kg must be a number, got True"),
+    "toml-unknown-key": (_edit("mass_kg", "mass_g"), r"unknown key\(s\) in \[tsa\]: mass_g \(did you mean 'mass_kg'\?\); valid: length_m"),
     "toml-unknown-table": (lambda s: s + "[extra]\n", "unknown table"),
     "toml-limits-missing-key": (lambda s: re.sub(r"min_tension_N = .*\n", "", s), r"missing key\(s\) in \[limits\]: min_tension_N"),
-    "toml-limits-negative": (lambda s: re.sub(r"max_torque_Nm = .*", "max_torque_Nm = -0.035", s), "max_torque = -0.035 must be > 0"),
+    "toml-limits-negative": (lambda s: re.sub(r"max_torque_Nm = .*", "max_torque_Nm = -0.035", s),
+                             r"\[limits\] max_torque_Nm = -0.035 must be > 0"),
+    "toml-length-in-mm": (_edit("length_m = 0.169", "length_m = 250"),
+                          r"\[tsa\] length_m = 250 m is outside the plausible range \[0.005, 5\] m of a TSA string's length: "
+                          r"did you mean 0.25 m, i.e. 250 mm\?"),
+    "toml-torque-in-mnm": (_edit("max_torque_Nm = 0.035", "max_torque_Nm = 35"),
+                           r"\[limits\] max_torque_Nm = 35 N·m is outside .* did you mean 0.035 N·m, i.e. 35 mN·m\?"),
+    "toml-table-typo": (_edit("[limits]", "[limit]"), r"unknown table\(s\) limit \(did you mean 'limits'\?\); valid: tsa, limits"),
     "toml-syntax": (_edit("[tsa]", "[tsa"), "not valid TOML"),
 }
 
@@ -596,9 +647,11 @@ PAIR_TOML = {
                               r"unknown key\(s\) in \[tsa\]: mass_kg; valid: length_m.* the joint's inertia"),
     "pair-toml-missing-key": (lambda s: re.sub(r"gravity_torque_Nm = .*\n", "", s), r"missing key\(s\) in \[pair\]: gravity_torque_Nm"),
     "pair-toml-negative-pulley": (lambda s: s.replace("pulley_radius_m = 0.0125", "pulley_radius_m = -0.0125"),
-                                  "pulley_radius = -0.0125 must be > 0"),
+                                  r"\[pair\] pulley_radius_m = -0.0125 must be > 0"),
     "pair-toml-max-tension-string": (lambda s: s.replace("max_tension_N = 60.0", 'max_tension_N = "60"'),
-                                     "max_tension_1 must be a number"),
+                                     r"\[limits\] max_tension_N must be a number"),
+    "pair-toml-angle-in-degrees": (lambda s: s.replace("min_angle_rad = -1.0", "min_angle_rad = -45.0"),
+                                   r"\[pair\] min_angle_rad = -45 rad .* did you mean -0.7854 rad, i.e. -45°\?"),
     "pair-toml-unknown-table": (lambda s: s + "\n[joint]\n", r"unknown table\(s\) joint; valid"),
 }
 
@@ -640,22 +693,25 @@ CLI = {
     "cli-same-ends": (["plan", "--from", "5", "--to", "5"], "nothing to plan"),
     "cli-torque-negative": (PLAN + ["--torque", "-5"], "--torque = -5 mN·m must be finite and > 0"),
     "cli-torque-nan": (PLAN + ["--torque", "nan"], "--torque = nan mN·m must be finite and > 0"),
-    "cli-torque-cannot-hold": (PLAN + ["--torque", "10"], "holding torque at the goal"),
+    "cli-torque-cannot-hold": (PLAN + ["--torque", "10"], "holding torque at the goal (30 mm) is 18.82 mN·m, beyond "
+                               "--torque = 10 mN·m; the least --torque that holds both ends is 18.83 mN·m"),
     "cli-speed-zero": (PLAN + ["--speed", "0"], "--speed = 0 rad/s must be finite and > 0"),
     "cli-speed-inf": (PLAN + ["--speed", "inf"], "--speed = inf rad/s must be finite and > 0"),
     "cli-tension-negative": (PLAN + ["--tension-min", "-1"], "--tension-min = -1 N must be finite and > 0"),
-    "cli-tension-above-rest": (["plan", "--from", "30", "--to", "5", "--tension-min", "25"], "below min_tension = 25 N"),
+    "cli-tension-above-rest": (["plan", "--from", "30", "--to", "5", "--tension-min", "25"],
+                               "below --tension-min = 25 N; --tension-min must be at most 18 N for both ends"),
     "cli-method-unknown": (PLAN + ["--method", "nope"], "argument --method: invalid choice: 'nope'"),
     "cli-gridpoints-small": (PLAN + ["--gridpoints", "3"], "--gridpoints = 3 must be an integer >= 10"),
     "cli-gridpoints-float": (PLAN + ["--gridpoints", "2.5"], "argument --gridpoints: invalid int value: '2.5'"),
-    "cli-option-not-for-method": (PLAN + ["--intervals", "50"], "do not apply to method 'phase-plane'"),
+    "cli-option-not-for-method": (PLAN + ["--intervals", "50"],
+                                  "--intervals does not apply to --method phase-plane (--device single); it takes --gridpoints"),
     "cli-intervals-small": (PLAN + ["--method", "ocp", "--intervals", "5"], "--intervals = 5 must be an integer >= 10"),
     "cli-smoothing-negative": (PLAN + ["--method", "ocp", "--smoothing", "-1"], "--smoothing = -1.0"),
     "cli-budget-zero": (PLAN + ["--method", "ocp-jerk", "--time-budget", "0"], "--time-budget = 0 % must be in (0, 1000] %"),
     "cli-budget-not-a-number": (PLAN + ["--method", "ocp-jerk", "--time-budget", "x"], "argument --time-budget: invalid percentage: 'x'"),
     "cli-budget-and-smoothing": (PLAN + ["--method", "ocp-jerk", "--time-budget", "5", "--smoothing", "1e-7"],
                                  "give either --time-budget or --smoothing, not both"),
-    "cli-budget-for-phase-plane": (PLAN + ["--time-budget", "5"], "time_budget do not apply to method 'phase-plane'"),
+    "cli-budget-for-phase-plane": (PLAN + ["--time-budget", "5"], "--time-budget does not apply to --method phase-plane"),
     "cli-jerk-zero": (PLAN + ["--method", "ruckig", "--jerk", "0"], "--jerk = 0.0 m/s³"),
     "cli-jerk-vanishing": (PLAN + ["--method", "ruckig", "--jerk", "1e-9"], r"--jerk = 1e-09 m/s³ is outside"),
     "cli-solver-unknown": (PLAN + ["--method", "ocp", "--solver", "snopt"], "OCP solver 'snopt' unknown"),
@@ -663,7 +719,7 @@ CLI = {
     "cli-max-iter-zero": (PLAN + ["--method", "ocp", "--max-iter", "0"], "--max-iter = 0 must be an integer >= 1"),
     "cli-max-iter-one": (PLAN + ["--method", "ocp", "--max-iter", "1"], "status Maximum_Iterations_Exceeded after 1 iterations"),
     "cli-params-missing": (PLAN + ["--params", "/nonexistent/nope.toml"], "cannot read parameter file"),
-    "cli-params-bad": (PLAN + ["--params", BAD_FILE], "mass must be a number"),
+    "cli-params-bad": (PLAN + ["--params", BAD_FILE], "[tsa] mass_kg must be a number"),
     "cli-export-unwritable": (PLAN + ["--export", "/nonexistent/dir/x.csv"], "cannot write /nonexistent/dir/x.csv"),
     "cli-track-hold-negative": (["track", "--from", "5", "--to", "30", "--hold", "-1"], "--hold = -1.0 must be finite and >= 0 s"),
     "cli-track-damping-nan": (["track", "--from", "5", "--to", "30", "--damping", "nan"], "--damping = nan must be finite"),
@@ -688,22 +744,22 @@ CLI = {
     "cli-stability-cutoff": (["stability", "--estimator", "alpha-beta", "--velocity-cutoff", "0"],
                              "--velocity-cutoff = 0.0 must be finite and > 0 Hz"),
     "cli-calibrate-workers-zero": (["calibrate", "--workers", "0", "--out", "@out"], "--workers = 0 must be an integer >= 1"),
-    "cli-calibrate-params-bad": (["calibrate", "--params", BAD_FILE, "--out", "@out"], "mass must be a number"),
+    "cli-calibrate-params-bad": (["calibrate", "--params", BAD_FILE, "--out", "@out"], "[tsa] mass_kg must be a number"),
     "cli-calibrate-limit-zero": (["calibrate", "--limit", "0", "--out", "@out"], "--limit = 0 must be an integer >= 1"),
     "cli-calibrate-limit-without-out": (["calibrate", "--limit", "10"], "--limit/--offset judge a slice of the grid: give --out"),
     "cli-calibrate-offset-beyond": (["calibrate", "--offset", "71280", "--limit", "1", "--out", "@out"],
                                     "--offset = 71280 must be below the grid's 71280 configurations"),
     "cli-calibrate-scheduler-scheme": (["calibrate", "--scheduler", "nope://h:1", "--out", "@out"],
                                        "--scheduler = 'nope://h:1' is not a scheduler address (unknown address scheme"),
-    "cli-stability-params-bad": (["stability", "--params", BAD_FILE], "mass must be a number"),
-    "cli-report-params-bad": (["report", "--params", BAD_FILE, "--out", "@out"], "mass must be a number"),
+    "cli-stability-params-bad": (["stability", "--params", BAD_FILE], "[tsa] mass_kg must be a number"),
+    "cli-report-params-bad": (["report", "--params", BAD_FILE, "--out", "@out"], "[tsa] mass_kg must be a number"),
     "cli-report-params-missing": (["report", "--params", "/nonexistent/nope.toml", "--out", "@out"], "cannot read"),
     "cli-export-out-missing": (["export-c"], "the following arguments are required: --out"),
     "cli-export-positions-one": (["export-c", "--out", "@out", "--atlas-positions", "1"],
                                  "--atlas-positions = 1 must be an integer >= 2"),
     "cli-export-torque-negative": (["export-c", "--out", "@out", "--torque", "-5"], "--torque = -5 mN·m must be finite and > 0"),
     "cli-export-budget-zero": (["export-c", "--out", "@out", "--time-budget", "0"], "--time-budget = 0 % must be in (0, 1000] %"),
-    "cli-export-params-bad": (["export-c", "--out", "@out", "--params", BAD_FILE], "mass must be a number"),
+    "cli-export-params-bad": (["export-c", "--out", "@out", "--params", BAD_FILE], "[tsa] mass_kg must be a number"),
     "cli-export-unwritable": (["export-c", "--out", "/proc/tsa-topp-export"], "cannot write the C export to /proc/tsa-topp-export"),
     "cli-pair-from-missing": (["plan", "--device", "pair", "--to-deg", "45"], "--device pair needs --from-deg [deg]"),
     "cli-pair-mm-flags": (["plan", "--device", "pair", "--from", "5", "--to", "30"], "--device pair takes --from-deg/--to-deg"),
@@ -711,8 +767,9 @@ CLI = {
     "cli-pair-nan-deg": (PAIR + ["--from-deg", "nan"], "--from-deg = nan° must be a finite number"),
     "cli-pair-out-of-range": (PAIR + ["--to-deg", "70"], "--to-deg = 70° is outside the admissible joint range"),
     "cli-pair-cannot-hold": (PAIR + ["--torque", "10"], "holding torque_2 at the start (-0.7854 rad (-45°)) is 10.07 mN·m"),
-    "cli-pair-method-single-only": (PAIR + ["--method", "ruckig"], "method 'ruckig' does not plan the pair device (it plans: single, spring-return)"),
-    "cli-pair-option-not-for-method": (PAIR + ["--jerk", "100"], "option(s) max_jerk do not apply to method 'phase-plane'"),
+    "cli-pair-method-single-only": (PAIR + ["--method", "ruckig"], "argument --method: invalid choice: 'ruckig' (choose from "
+                                    "'phase-plane', 'toppra-min-tension', 'ocp', 'ocp-jerk'); ruckig plans --device single, spring-return"),
+    "cli-pair-option-not-for-method": (PAIR + ["--jerk", "100"], "--jerk does not apply to --method phase-plane (--device pair)"),
     "cli-pair-tension-max-negative": (PAIR + ["--tension-max", "-1"], "--tension-max = -1 N must be finite and > 0"),
     "cli-pair-tension-max-below-min": (PAIR + ["--tension-max", "3"], "max_tension_1 = 3 N must be above min_tension = 5 N"),
     "cli-pair-params-single-file": (PAIR + ["--params", SINGLE_FILE], "missing table [pair]"),
@@ -723,7 +780,8 @@ CLI = {
     "cli-track-pair-gains-lqr": (TRACK_PAIR + ["--gains", "lqr"], "--gains lqr is the single device's schedule"),
     "cli-track-pair-estimator": (TRACK_PAIR + ["--estimator", "difference"], "runs the pair's Kalman filter"),
     "cli-track-pair-hold-negative": (TRACK_PAIR + ["--hold", "-1"], "--hold = -1.0 must be finite and >= 0 s"),
-    "cli-track-pair-method-single-only": (TRACK_PAIR + ["--method", "ruckig"], "method 'ruckig' does not plan the pair device (it plans: single, spring-return)"),
+    "cli-track-pair-method-single-only": (TRACK_PAIR + ["--method", "ruckig"], "invalid choice: 'ruckig' (choose from "
+                                          "'phase-plane', 'toppra-min-tension', 'ocp', 'ocp-jerk'); ruckig plans --device single"),
     "cli-spring-outside-range": (["plan", "--device", "spring-return", "--from-deg", "0", "--to-deg", "200"],
                                  "--to-deg = 200° is outside the joint's range"),
     "cli-spring-too-weak": (["plan", "--device", "spring-return", "--from-deg", "-40", "--to-deg", "10"],
@@ -731,6 +789,24 @@ CLI = {
     "cli-spring-one-angle": (["plan", "--device", "spring-return", "--from-deg", "5"], "both --from-deg and --to-deg"),
     "cli-spring-mm-flags": (["plan", "--device", "spring-return", "--from", "5", "--to", "30"],
                             "do not apply to --device spring-return"),
+    "cli-torque-in-newton-metres": (PLAN + ["--torque", "0.035"],
+                                    "--torque = 0.035 mN·m is outside the plausible range [0.1, 10000] mN·m of a TSA motor's "
+                                    "torque bound: did you mean 35 mN·m, i.e. 0.035 N·m?"),
+    "cli-from-in-metres": (["plan", "--from", "0.005", "--to", "30"],
+                           "--from = 0.005 mm (0.00296% contraction) is outside the operating range [0.1 mm, 50.7 mm] (0.3 L) "
+                           "(positions are in mm: did you mean --from 5?)"),
+    "cli-method-typo": (PLAN + ["--method", "ocp-jerkk"], "argument --method: invalid choice: 'ocp-jerkk' (choose from "
+                        "'phase-plane', 'toppra', 'ruckig', 'ocp', 'ocp-jerk', 'online') (did you mean ocp-jerk?)"),
+    "cli-flag-typo": (PLAN + ["--torqe", "3"], "unrecognized arguments: --torqe 3 — --torqe (did you mean --torque?)"),
+    "cli-params-mm-for-m": (PLAN + ["--params", "@mm"], "[tsa] length_m = 250 m is outside the plausible range [0.005, 5] m "
+                            "of a TSA string's length: did you mean 0.25 m, i.e. 250 mm?"),
+    "cli-export-torque-in-newton-metres": (["export-c", "--out", "@out", "--torque", "0.035"],
+                                           "--torque = 0.035 mN·m is outside the plausible range [0.1, 10000] mN·m of a "
+                                           "TSA motor's torque bound: did you mean 35 mN·m, i.e. 0.035 N·m?"),
+    "cli-spring-torque-in-newton-metres": (["plan", "--device", "spring-return", "--torque", "0.035"],
+                                           "--torque = 0.035 mN·m is outside the plausible range"),
+    "cli-pair-torque-in-newton-metres": (PAIR + ["--torque", "0.02"], "--torque = 0.02 mN·m is outside the plausible "
+                                         "range [0.1, 10000] mN·m of a TSA motor's torque bound: did you mean 20 mN·m, i.e. 0.02 N·m?"),
     "cli-no-command": ([], "the following arguments are required: command"),
     "cli-unknown-command": (["nope"], "argument command: invalid choice: 'nope'"),
 }
@@ -754,6 +830,9 @@ def _run(capsys, argv) -> tuple[int, str, str]:
 def test_bad_cli_input_is_one_line_and_exit_2_or_3(tmp_path, capsys, case):
     argv, needle = CLI[case]
     files = {BAD_FILE: _param_file(tmp_path, _edit("mass_kg = 2.05", 'mass_kg = "2 kg"')), "@out": tmp_path / "out"}
+    if "@mm" in argv:
+        (tmp_path / "mm").mkdir()
+        files["@mm"] = _param_file(tmp_path / "mm", _edit("length_m = 0.169", "length_m = 250"))
     if SINGLE_FILE in argv or PAIR_FILE in argv:
         (tmp_path / "ok").mkdir()
         files.update({SINGLE_FILE: _param_file(tmp_path / "ok"), PAIR_FILE: _pair_file(tmp_path / "ok")})

@@ -111,3 +111,68 @@ def test_pair_export_and_params_file(capsys, tmp_path):
     _, out_p, _ = run(capsys, *PAIR, "--params", str(p), "--json")
     assert json.loads(out_p)["duration_s"] != json.loads(out)["duration_s"]
     assert "tension_max_1" in json.loads(out_p)["margins"]
+
+
+# --------------------------------------------------------------------------- what a plan was made of
+def test_summary_and_json_name_the_device_file_the_limits_and_the_method(capsys, tmp_path):
+    f = tmp_path / "mine.toml"
+    save_toml(f, TSAParams(mass=1.0))
+    code, out, _ = run(capsys, "plan", "--from", "5", "--to", "30", "--params", str(f), "--torque", "30",
+                       "--method", "ocp-jerk", "--intervals", "40")
+    assert code == 0
+    assert f"  device     = {f}\n" in out
+    assert "  limits     = |tau| <= 30 mN·m (--torque), |theta_dot| <= 1000 rad/s (--speed), T >= 5 N (--tension-min)" in out
+    assert "               from --torque\n" in out and "  method     = ocp-jerk (--intervals 40)\n" in out
+    code, out, _ = run(capsys, "plan", "--from", "5", "--to", "30", "--json")
+    rec = json.loads(out)
+    assert (rec["device"], rec["params_file"], rec["limits_from"], rec["method"]) == ("single", "default", "default",
+                                                                                    "phase-plane")
+    assert rec["limits"] == {"max_torque_Nm": 0.035, "max_speed_rad_s": 1000.0, "min_tension_N": 5.0}
+
+
+def test_a_file_with_limits_is_named_as_their_source(capsys, tmp_path):
+    from tsa_topp import Limits
+
+    f = tmp_path / "lim.toml"
+    save_toml(f, TSAParams(), Limits(max_torque=0.03))
+    _, out, _ = run(capsys, "plan", "--from", "5", "--to", "30", "--params", str(f), "--speed", "900", "--json")
+    rec = json.loads(out)
+    assert rec["limits_from"] == f"{f} [limits], --speed"
+    assert rec["limits"] == {"max_torque_Nm": 0.03, "max_speed_rad_s": 900.0, "min_tension_N": 5.0}
+
+
+def test_pair_and_spring_return_name_their_device_and_limits(capsys):
+    _, out, _ = run(capsys, *PAIR, "--json")
+    rec = json.loads(out)
+    assert rec["device"] == "pair" and rec["params_file"] == "default"
+    assert rec["limits"]["side_2"] == {"max_torque_Nm": 0.035, "max_speed_rad_s": 1000.0, "min_tension_N": 5.0,
+                                       "max_tension_N": None}
+    _, out, _ = run(capsys, "plan", "--device", "spring-return")
+    assert "  device     = default (the reference device of tsa_topp.devices.spring_return)" in out
+    assert "  method     = phase-plane" in out
+
+
+def test_the_csv_export_has_its_provenance_beside_it(capsys, tmp_path):
+    import tsa_topp
+
+    f = tmp_path / "plan.csv"
+    code, out, _ = run(capsys, "plan", "--from", "5", "--to", "30", "--method", "ruckig", "--jerk", "2000",
+                       "--export", str(f))
+    side = json.loads((tmp_path / "plan.csv.json").read_text())
+    assert code == 0 and f"(provenance: {f}.json)" in out
+    assert side["tsa_topp"] == tsa_topp.__version__ and side["csv"] == "plan.csv" and side["rate_hz"] == 1000
+    assert (side["method"], side["params_file"], side["method_options"]) == ("ruckig", "default", {"--jerk": 2000.0})
+    assert side["params_SI"]["length"] == 0.169 and side["limits"]["max_torque_Nm"] == 0.035
+    assert side["export_rows"] == len(list(csv.reader(open(f)))) - 1  # the header row first: no comment line
+
+
+def test_method_choices_follow_the_device(capsys):
+    import pytest
+
+    usage = {}
+    for device in ("single", "pair"):
+        with pytest.raises(SystemExit):
+            main(["plan", "--device", device, "--help"])
+        usage[device] = capsys.readouterr().out
+    assert "--method {phase-plane,toppra,ruckig,ocp,ocp-jerk,online}" in usage["single"]
+    assert "--method {phase-plane,toppra-min-tension,ocp,ocp-jerk}" in usage["pair"]
