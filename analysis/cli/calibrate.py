@@ -2,8 +2,11 @@
 
 Runs :func:`tsa_topp.analysis.testbed.calibration.sweep` over its whole grid and writes the result
 (the admissible set, the default configuration and the planners' comparison over the admissible
-set) as JSON, by default into the package's data file that ``tsa-topp report`` and docs/testbed.md
-read. Takes about 5 minutes on 2 cores (the run time is stored in the file).
+set) as JSON, by default to ``calibration.json.gz`` in the current directory (never into the
+installed package; the calibration ``tsa-topp report`` and docs/testbed.md read is the one shipped,
+``analysis/testbed/data/calibration.json.gz`` in a clone: give that path as ``--out`` to replace
+it). Its progress is a bar on a terminal and one line with counts every few seconds in a log
+(:mod:`.progress`). About a minute on 2 cores (the run time is stored in the file).
 
 ``--scheduler tcp://HOST:PORT`` (or ``TSA_TOPP_SCHEDULER``) runs the same tasks on a Dask cluster
 (docs/cluster.md), with the same result bit for bit; every finished task is journaled beside the
@@ -21,14 +24,33 @@ from tsa_topp.errors import require_extra
 
 from ..sweep import ProgressPrinter, journal_for, scheduler_from
 from ..testbed import MODULES as TESTBED_MODULES
+from .progress import StepProgress
 
-__all__ = ["add_calibrate_arguments", "run_calibrate"]
+__all__ = ["add_calibrate_arguments", "run_calibrate", "DEFAULT_OUT", "SweepProgress"]
+
+#: where ``calibrate`` writes without ``--out``: the current directory, never the installed package
+DEFAULT_OUT = "calibration.json.gz"
+
+
+class SweepProgress:
+    """A sweep's ``progress``: every failure named (``ProgressPrinter``), and the counts as a bar on
+    a terminal or a line every few seconds in a log (:class:`.progress.StepProgress`)."""
+
+    def __init__(self, label: str, quiet: bool):
+        self.failures = ProgressPrinter(label, failures_only=True)
+        self.steps = None if quiet else StepProgress(label, "tasks")
+
+    def __call__(self, p) -> None:
+        self.failures(p)
+        if self.steps is not None:
+            self.steps(p.done, p.total)
 
 
 def add_calibrate_arguments(p: argparse.ArgumentParser) -> None:
     """The options of ``tsa-topp calibrate``."""
     p.add_argument("--out", metavar="FILE.json", default=None,
-                   help="where to write the result (default: the package's data/calibration.json)")
+                   help=f"where to write the result (default: {DEFAULT_OUT} in the current directory; "
+                        f"--show without it: the calibration shipped with tsa-topp)")
     p.add_argument("--workers", type=int, default=2, metavar="N",
                    help="local processes (default 2; ignored with --scheduler)")
     p.add_argument("--scheduler", metavar="tcp://HOST:PORT", default=None,
@@ -64,12 +86,12 @@ def run_calibrate(args: argparse.Namespace) -> int:
         return 0
 
     if (args.limit is not None or args.offset) and args.out is None:
-        raise InvalidParameterError("--limit/--offset judge a slice of the grid: give --out FILE.json, the "
-                                    "package's calibration holds the whole grid")
+        raise InvalidParameterError("--limit/--offset judge a slice of the grid: give --out FILE.json, a slice "
+                                    "is not a calibration and gets a file named for it")
     scheduler = scheduler_from(args.scheduler)
-    out = Path(args.out or calibration.DATA_FILE)
+    out = Path(args.out or DEFAULT_OUT)
     journal = journal_for(out)
-    progress = ProgressPrinter("tsa-topp calibrate", failures_only=args.no_progress)
+    progress = SweepProgress("tsa-topp calibrate", quiet=args.no_progress)
     res = calibration.sweep(params=params, limits=limits or Limits(), workers=args.workers, progress=progress,
                             scheduler=scheduler, journal=journal, resume=args.resume, limit=args.limit,
                             offset=args.offset)

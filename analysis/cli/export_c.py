@@ -1,14 +1,18 @@
 """``tsa-topp export-c``: the online planner of a device as C99 for its microcontroller.
 
-Prepares (or reads from the cache) the device's atlas and writes ``<name>.h`` and ``<name>.c`` with
-:func:`tsa_topp.online.export.export_c` (docs/model.md §7.4).
+Prepares (or reads from the cache) the device's atlas, with its progress on stderr (minutes the
+first time: a bar or one line per step, :mod:`.progress`), and writes ``<name>.h`` and ``<name>.c``
+with :func:`tsa_topp.online.export.export_c` (docs/model.md §7.4).
 """
 from __future__ import annotations
 
 import argparse
+import inspect
 from typing import Callable
 
-__all__ = ["add_export_arguments", "run_export"]
+from .progress import Spinner, StepProgress
+
+__all__ = ["add_export_arguments", "run_export", "prepare_with_progress"]
 
 
 def add_export_arguments(p: argparse.ArgumentParser, percent: Callable[[str], float],
@@ -31,6 +35,7 @@ def add_export_arguments(p: argparse.ArgumentParser, percent: Callable[[str], fl
                    help=f"atlas nodes over the log stroke (default {DEFAULT_SPEC.strokes})")
     p.add_argument("--intervals", type=int, default=DEFAULT_SPEC.intervals, metavar="N",
                    help=f"pieces of every plan (default {DEFAULT_SPEC.intervals})")
+    p.add_argument("--no-progress", action="store_true", help="no progress of the atlas's preparation on stderr")
 
 
 def run_export(args: argparse.Namespace, device_from_args: Callable, check_budget: Callable) -> int:
@@ -43,9 +48,25 @@ def run_export(args: argparse.Namespace, device_from_args: Callable, check_budge
 
     params, limits = device_from_args(args)
     spec = replace(DEFAULT_SPEC, positions=args.atlas_positions, strokes=args.atlas_strokes, intervals=args.intervals)
-    exp = export_c(args.out, params, limits, time_budget=check_budget(args.time_budget), atlas=spec, real=args.real,
-                   name=args.name)
+    budget = check_budget(args.time_budget)
+    if not args.no_progress:
+        prepare_with_progress(params, limits, budget, spec)
+    exp = export_c(args.out, params, limits, time_budget=budget, atlas=spec, real=args.real, name=args.name)
     print(f"wrote {exp.header} and {exp.source} ({exp.real}): tables {exp.table_bytes / 1024:.1f} kB, "
           f"{exp.nodes} nodes planned, {exp.refused} refused (by ocp-jerk, or a stroke below MIN_STROKE: moves in "
           f"their cells are planned on the host)")
     return 0
+
+
+def prepare_with_progress(params, limits, budget, spec) -> None:
+    """Prepare the atlas (or read it from the cache) with its progress on stderr: counted when
+    :func:`tsa_topp.online.prepare` reports ``progress(done, total)``, else a spinner."""
+    from tsa_topp.online import prepare
+
+    label = "tsa-topp export-c: preparing the atlas"
+    if "progress" in inspect.signature(prepare).parameters:
+        prepare(params, limits, budget, atlas=spec, progress=StepProgress(label, "plans"))
+        return
+    with Spinner(f"{label} (up to {2 * spec.positions * spec.strokes} ocp-jerk plans: minutes the first time, "
+                 f"then read from the cache)"):
+        prepare(params, limits, budget, atlas=spec)

@@ -95,3 +95,20 @@ def test_resume_refuses_a_journal_of_other_inputs(tmp_path, capsys, monkeypatch)
     assert lines[0].startswith(f"tsa-topp: error: --resume = '{journal_for(out)}' was written for other inputs or "
                                "other code: params_SI.mass (2.05 there, 2.1 now)")
     assert json.loads(journal_for(out).read_text().splitlines()[0])["header"]["params_SI"]["mass"] == 2.05
+
+
+def test_progress_without_a_terminal_is_a_line_with_counts(tmp_path, capsys):
+    out = tmp_path / "cal.json"
+    code = main(["calibrate", "--workers", "1", "--offset", "16500", "--limit", "45", "--out", str(out)])
+    err = capsys.readouterr().err
+    assert code == ExitCode.OK
+    lines = err.strip().splitlines()
+    assert lines and lines[-1].startswith("tsa-topp calibrate: 3/3 tasks (100 %), ")  # 45 configurations in 3 tasks, err
+    assert "\r" not in err   # no bar rewritten in place in a log
+
+
+def test_help_does_not_send_the_output_into_the_installed_package(capsys):
+    with pytest.raises(SystemExit):
+        main(["calibrate", "--help"])
+    text = " ".join(capsys.readouterr().out.split())
+    assert "default: calibration.json.gz in the current directory" in text and "package's data" not in text
