@@ -33,6 +33,7 @@ from . import testbed  # options only; the testbed itself is imported when a com
 from .calibrate import add_calibrate_arguments, run_calibrate
 from .export_c import add_export_arguments, run_export
 from .identify import add_excite_arguments, add_identify_arguments, run_excite, run_identify
+from .params import add_params_arguments, run_params
 from .report import add_report_arguments, run_report
 
 __all__ = ["main", "build_parser"]
@@ -145,6 +146,8 @@ def build_parser(device: str = "single") -> argparse.ArgumentParser:
                                         "one 1 kHz CSV)"), _add_limit_args)
     add_identify_arguments(sub.add_parser("identify", help="fit the model to your rig's logs: a parameter file with "
                                           "intervals, and the planning margin they mean"))
+    add_params_arguments(sub.add_parser("params", help="write a commented example parameter file (--template): every "
+                                        "key with its unit, reference value and plausible range"))
     p = sub.add_parser("export-c", help="write the online planner of a device as C99 (tables, no malloc, math.h "
                                         "only) for the rig's microcontroller")
     add_export_arguments(p, _percent, _add_limit_args)
@@ -212,12 +215,12 @@ def _has_limits_table(path: str) -> bool:
     return any(t.startswith("limits") for t in read_toml(path, "parameter file"))
 
 
-def device_from_args(args: argparse.Namespace) -> tuple[TSAParams, Limits]:
-    """The device of ``--params`` (default the reference rig) with the limit flags applied (mN·m → N·m
-    here, once); a bad flag value is refused in the flag's own unit."""
-    params, limits = TSAParams(), None
+def device_from_args(args: argparse.Namespace, load=load_toml, default=TSAParams) -> tuple[Any, Limits]:
+    """The device of ``--params`` read by ``load`` (default the reference rig, ``default()``) with the
+    limit flags applied (mN·m → N·m here, once); a bad flag value is refused in the flag's own unit."""
+    params, limits = default(), None
     if args.params:
-        params, limits = load_toml(args.params)
+        params, limits = load(args.params)
     limits = limits or Limits()
     overrides = {}
     for name, (field, unit, si) in _LIMIT_FLAGS.items():
@@ -303,7 +306,8 @@ def _cmd_plan(args: argparse.Namespace) -> int:
         if args.start_mm is not None or args.goal_mm is not None or args.tension_max is not None:
             args.parser.error("--from/--to/--tension-max do not apply to --device spring-return; it takes "
                               "--from-deg/--to-deg")
-        return spring_cli.run_spring_return_plan(args, method_options(args), lambda a: device_from_args(a)[1],
+        return spring_cli.run_spring_return_plan(args, method_options(args),
+                                                 lambda a: device_from_args(a, *spring_cli.LOADER),
                                                  lambda traj, report: {**plan_record(traj, report),
                                                                        **provenance(args, traj.transition.limits)})
     if _device_flags(args):
@@ -347,7 +351,7 @@ def _cmd_stability(args: argparse.Namespace) -> int:
 
 
 _COMMANDS = {"plan": _cmd_plan, "report": _cmd_report, "track": _cmd_track, "stability": _cmd_stability, "facts": _cmd_facts,
-             "calibrate": run_calibrate, "identify": run_identify,
+             "calibrate": run_calibrate, "identify": run_identify, "params": run_params,
              "excite": lambda args: run_excite(args, device_from_args), "export-c": lambda args: run_export(args, device_from_args, check_budget_flag)}
 
 

@@ -1,8 +1,9 @@
 """``tsa-topp plan --device spring-return``: plan one move of the spring-return joint and verify it.
 
 Joint angles in degrees at this edge only (``--from-deg``, ``--to-deg``, converted once); without
-them the device's documented reference move (0° → 90°). The device is the reference one of
-:mod:`tsa_topp.devices.spring_return` (``--params`` is not read for it yet); the limit flags apply.
+them the device's documented reference move (0° → 90°). The device is ``--params`` (a spring-return
+file: ``[tsa]``, ``[joint]``, optional ``[limits]``; :func:`~tsa_topp.devices.spring_return.load_spring_return_toml`)
+or the reference one of :mod:`tsa_topp.devices.spring_return`; the limit flags apply.
 The plan is the single TSA's: the same keys and margins, plus ``device``, ``from_deg``, ``to_deg``.
 """
 from __future__ import annotations
@@ -13,14 +14,17 @@ import math
 from typing import Any, Callable
 
 from tsa_topp import InvalidParameterError, verify
-from tsa_topp.devices import REFERENCE_MOVE_DEG, SpringReturnTransition
+from tsa_topp.devices.spring_return import (REFERENCE_MOVE_DEG, SpringReturnParams, SpringReturnTransition,
+                                            load_spring_return_toml)
 
 from .. import registry
 from .output import print_single_summary, verdict, write_export
 
-__all__ = ["spring_return_transition_from_args", "run_spring_return_plan", "DEVICE"]
+__all__ = ["spring_return_transition_from_args", "run_spring_return_plan", "DEVICE", "LOADER"]
 
 DEVICE = "spring-return"
+#: how ``--params`` is read for this device, and its default device
+LOADER = (load_spring_return_toml, SpringReturnParams)
 
 
 def _flags(message: str) -> str:
@@ -30,11 +34,9 @@ def _flags(message: str) -> str:
             .replace("SpringReturnTransition stroke |goal - start|", "stroke |--to-deg - --from-deg|"))
 
 
-def spring_return_transition_from_args(args: argparse.Namespace, limits_of: Callable) -> SpringReturnTransition:
-    """The move of the command line (deg → rad here, once); ``limits_of(args)`` gives the limits."""
-    if args.params:
-        raise InvalidParameterError("--params is not read for --device spring-return (it plans the reference "
-                                    "device of tsa_topp.devices.spring_return); the limit flags apply")
+def spring_return_transition_from_args(args: argparse.Namespace, device_of: Callable) -> SpringReturnTransition:
+    """The move of the command line (deg → rad here, once); ``device_of(args)`` gives the device
+    and the limits."""
     given = [args.start_deg is not None, args.goal_deg is not None]
     if any(given) and not all(given):
         raise InvalidParameterError("--device spring-return needs both --from-deg and --to-deg [deg], or neither "
@@ -43,24 +45,24 @@ def spring_return_transition_from_args(args: argparse.Namespace, limits_of: Call
     for flag, value in (("--from-deg", start), ("--to-deg", goal)):
         if not math.isfinite(value):
             raise InvalidParameterError(f"{flag} = {value:g}° must be a finite number")
-    limits = limits_of(args)
+    params, limits = device_of(args)
     try:
-        return SpringReturnTransition(math.radians(start), math.radians(goal), limits=limits)
+        return SpringReturnTransition(math.radians(start), math.radians(goal), params, limits)
     except InvalidParameterError as exc:
         raise InvalidParameterError(_flags(str(exc))) from None
 
 
-def run_spring_return_plan(args: argparse.Namespace, options: dict[str, Any], limits_of: Callable,
+def run_spring_return_plan(args: argparse.Namespace, options: dict[str, Any], device_of: Callable,
                            plan_record: Callable) -> int:
     """Plan, verify against the move requested, print (or ``--json``) and export; the exit status."""
-    move = spring_return_transition_from_args(args, limits_of)
+    move = spring_return_transition_from_args(args, device_of)
     tr = move.transition
     traj = registry.plan(tr, args.method, **options)
     report = verify(traj, tr)  # judged as the move requested, not as the plan says it is
     rec = {"device": DEVICE, "from_deg": math.degrees(move.start), "to_deg": math.degrees(move.goal),
            **plan_record(traj, report)}
     if args.export:
-        write_export(traj, args.export, rec)
+        write_export(traj, args.export, rec, move.params)
     if args.json:
         print(json.dumps(rec, indent=2))
         return verdict(report)

@@ -28,12 +28,14 @@ from .. import model
 from ..checks import require_instance, require_number
 from ..errors import InfeasibleTransitionError, InvalidParameterError
 from .. import plausibility as pl
-from ..params import PLAUSIBLE as STRING_PLAUSIBLE, Limits, TSAParams
+from ..params import (LIMIT_KEYS, PLAUSIBLE as STRING_PLAUSIBLE, TSA_KEYS, Limits, TSAParams, did_you_mean,
+                      in_key_words, read_toml)
 from ..plausibility import beyond_plausible, check_plausible
 from ..transition import MIN_CONTRACTION, MIN_STROKE, Transition
 
 __all__ = ["SpringReturnParams", "SpringReturnTransition", "REFERENCE_MOVE_DEG", "reference_transitions",
-           "SPRING_PLAUSIBLE"]
+           "SPRING_PLAUSIBLE", "SPRING_STRING_KEYS", "SPRING_JOINT_KEYS", "load_spring_return_toml",
+           "save_spring_return_toml"]
 
 _STRING = TSAParams()  # the reference string and motor of docs/model.md §1.3
 
@@ -46,6 +48,15 @@ SPRING_PLAUSIBLE = {
     "joint_coulomb": pl.JOINT_COULOMB, "spring_rate": pl.SPRING_RATE, "spring_free_angle": pl.SPRING_ANGLE,
     "contraction_at_zero": pl.CONTRACTION,
 }
+
+#: field -> TOML key of the string and motor (``[tsa]``, the single device's keys) and of the joint
+#: (``[joint]``); a spring-return file is these two tables and an optional ``[limits]``.
+SPRING_STRING_KEYS = {f: TSA_KEYS[f][0] for f in ("length", "radius", "inertia", "motor_coulomb", "motor_viscous",
+                                                  "k_radial", "k_axial")}
+SPRING_JOINT_KEYS = {"pulley_radius": "pulley_radius_m", "joint_inertia": "joint_inertia_kg_m2",
+                     "joint_viscous": "joint_viscous_Nms_per_rad", "joint_coulomb": "joint_coulomb_Nm",
+                     "spring_rate": "spring_rate_Nm_per_rad", "spring_free_angle": "spring_free_angle_rad",
+                     "contraction_at_zero": "contraction_at_zero_m"}
 
 #: The documented reference move of the reference device [deg]: 0° → 90° (and back).
 REFERENCE_MOVE_DEG = (0.0, 90.0)
@@ -220,3 +231,63 @@ def reference_transitions(limits: Limits | None = None) -> tuple[SpringReturnTra
     a, b = (math.radians(v) for v in REFERENCE_MOVE_DEG)
     lim = Limits() if limits is None else limits
     return SpringReturnTransition(a, b, limits=lim), SpringReturnTransition(b, a, limits=lim)
+
+
+def _values(table, keys: dict[str, str], section: str, source: str) -> dict:
+    if not isinstance(table, dict):
+        raise InvalidParameterError(f"{source}: [{section}] must be a table")
+    to_field = {k: f for f, k in keys.items()}
+    unknown = sorted(set(table) - set(to_field))
+    if unknown:
+        raise InvalidParameterError(f"{source}: unknown key(s) in [{section}]: "
+                                    f"{', '.join(k + did_you_mean(k, to_field) for k in unknown)}; "
+                                    f"valid: {', '.join(to_field)}")
+    missing = [k for k in to_field if k not in table]
+    if missing:
+        raise InvalidParameterError(f"{source}: missing key(s) in [{section}]: {', '.join(missing)}")
+    return {to_field[k]: v for k, v in table.items()}
+
+
+def load_spring_return_toml(path) -> tuple[SpringReturnParams, Limits | None]:
+    """Read a spring-return parameter file: ``[tsa]`` (the string and motor, the single device's
+    keys), ``[joint]`` (:data:`SPRING_JOINT_KEYS`), both with every key, and an optional
+    ``[limits]``; every error names the file, the table and the key."""
+    source = str(path)
+    data = read_toml(path, "spring-return parameter file")
+    valid = ("tsa", "joint", "limits")
+    extra = sorted(set(data) - set(valid))
+    if extra:
+        raise InvalidParameterError(f"{source}: unknown table(s) {', '.join(t + did_you_mean(t, valid) for t in extra)}; "
+                                    f"valid: {', '.join(valid)}")
+    for t in ("tsa", "joint"):
+        if t not in data:
+            raise InvalidParameterError(f"{source}: missing table [{t}]")
+    values = {**_values(data["tsa"], SPRING_STRING_KEYS, "tsa", source),
+              **_values(data["joint"], SPRING_JOINT_KEYS, "joint", source)}
+    try:
+        params = SpringReturnParams(**values)
+    except InvalidParameterError as exc:
+        words = in_key_words(in_key_words(str(exc), SpringReturnParams, SPRING_STRING_KEYS, "tsa"),
+                             SpringReturnParams, SPRING_JOINT_KEYS, "joint")
+        raise InvalidParameterError(f"{source}: {words}") from None
+    limits = None
+    if "limits" in data:
+        keys = {f: k for f, (k, _) in LIMIT_KEYS.items()}
+        lim_values = _values(data["limits"], keys, "limits", source)
+        try:
+            limits = Limits(**lim_values)
+        except InvalidParameterError as exc:
+            raise InvalidParameterError(f"{source}: {in_key_words(str(exc), Limits, keys, 'limits')}") from None
+    return params, limits
+
+
+def save_spring_return_toml(path, params: SpringReturnParams, limits: Limits | None = None) -> None:
+    """Write ``params`` (and ``limits``) in the format :func:`load_spring_return_toml` reads."""
+    from pathlib import Path
+
+    require_instance("params", params, SpringReturnParams)
+    lines = ["[tsa]"] + [f"{k} = {float(getattr(params, f))!r}" for f, k in SPRING_STRING_KEYS.items()]
+    lines += ["", "[joint]"] + [f"{k} = {float(getattr(params, f))!r}" for f, k in SPRING_JOINT_KEYS.items()]
+    if limits is not None:
+        lines += ["", "[limits]"] + [f"{k} = {float(getattr(limits, f))!r}" for f, (k, _) in LIMIT_KEYS.items()]
+    Path(path).write_text("\n".join(lines) + "\n")

@@ -40,7 +40,8 @@ from ..params import LIMIT_KEYS, TSA_KEYS, GRAVITY, Limits, TSAParams, did_you_m
 from ..plausibility import beyond_plausible, check_plausible
 from ..transition import MIN_CONTRACTION
 
-__all__ = ["PairParams", "PairLimits", "load_pair_toml", "save_pair_toml", "STRING_FIELDS", "PAIR_PLAUSIBLE"]
+__all__ = ["PairParams", "PairLimits", "load_pair_toml", "save_pair_toml", "STRING_FIELDS", "PAIR_PLAUSIBLE",
+           "PAIR_KEYS", "MAX_TENSION_KEY"]
 
 _REF = TSAParams()
 _RHO = 12.5e-3
@@ -61,6 +62,9 @@ _PAIR_KEYS = {
     "max_angle": ("max_angle_rad", None),
 }
 _MAX_TENSION_KEY = "max_tension_N"
+#: field -> TOML key of the ``[pair]`` table, and the optional key of T_max in a limits table
+PAIR_KEYS = {f: k for f, (k, _) in _PAIR_KEYS.items()}
+MAX_TENSION_KEY = _MAX_TENSION_KEY
 #: field -> the plausible range of each PairParams field (docs/model.md §1.4); the gravity torque
 #: has none: any value is a statement the holding-torque check at the move's ends judges.
 PAIR_PLAUSIBLE = {"pulley_radius": pl.PULLEY, "rest_contraction": pl.CONTRACTION, "joint_inertia": pl.JOINT_INERTIA,
