@@ -8,6 +8,8 @@ from __future__ import annotations
 
 import argparse
 import inspect
+import tempfile
+from pathlib import Path
 from typing import Callable
 
 from .progress import Spinner, StepProgress
@@ -49,6 +51,7 @@ def run_export(args: argparse.Namespace, device_from_args: Callable, check_budge
     params, limits = device_from_args(args)
     spec = replace(DEFAULT_SPEC, positions=args.atlas_positions, strokes=args.atlas_strokes, intervals=args.intervals)
     budget = check_budget(args.time_budget)
+    _writable(Path(args.out))  # before the preparation (minutes), as export_c checks it
     if not args.no_progress:
         prepare_with_progress(params, limits, budget, spec)
     exp = export_c(args.out, params, limits, time_budget=budget, atlas=spec, real=args.real, name=args.name)
@@ -56,6 +59,17 @@ def run_export(args: argparse.Namespace, device_from_args: Callable, check_budge
           f"{exp.nodes} nodes planned, {exp.refused} refused (by ocp-jerk, or a stroke below MIN_STROKE: moves in "
           f"their cells are planned on the host)")
     return 0
+
+
+def _writable(out: Path) -> None:
+    from tsa_topp import InvalidParameterError
+
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        with tempfile.TemporaryFile(dir=out):
+            pass
+    except OSError as exc:
+        raise InvalidParameterError(f"cannot write the C export to {out}: {exc.strerror or exc}") from None
 
 
 def prepare_with_progress(params, limits, budget, spec) -> None:

@@ -13,14 +13,14 @@ import math
 import re
 from typing import Any, Callable
 
-from tsa_topp import InvalidParameterError
+from tsa_topp import InfeasibleTransitionError, InvalidParameterError
 from tsa_topp.pair import PairLimits, PairParams, PairTransition, load_pair_toml, verify_pair
 
 from .. import registry
 from .output import add_info, print_provenance, verdict, write_export
 from .words import limit_flag
 
-__all__ = ["add_pair_arguments", "pair_transition_from_args", "pair_plan_record", "run_pair_plan"]
+__all__ = ["add_pair_arguments", "pair_transition_from_args", "pair_plan_record", "run_pair_plan", "limit_words"]
 
 MNM = 1e-3  # N·m per mN·m
 
@@ -77,6 +77,17 @@ def pair_transition_from_args(args: argparse.Namespace) -> PairTransition:
     except InvalidParameterError as exc:
         msg = _stroke_flag(_angle_flag(_angle_flag(str(exc), "start", "--from-deg"), "goal", "--to-deg"))
         raise InvalidParameterError(msg) from None
+    except InfeasibleTransitionError as exc:
+        raise InfeasibleTransitionError(limit_words(str(exc), args)) from None
+
+
+def limit_words(message: str, args: argparse.Namespace) -> str:
+    """A rest check's message with a limit the user set by a flag named by that flag, in its unit."""
+    for flag, pattern in (("torque", r"max_torque(_\d)? = "), ("tension_max", r"max_tension(_\d)? = "),
+                          ("tension_min", r"(min_tension(_\d)?|T_min) = ")):
+        if getattr(args, flag, None) is not None:
+            message = re.sub(pattern, f"--{flag.replace('_', '-')} = ", message)
+    return message
 
 
 def pair_plan_record(traj, report) -> dict[str, Any]:

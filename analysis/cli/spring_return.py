@@ -13,12 +13,13 @@ import json
 import math
 from typing import Any, Callable
 
-from tsa_topp import InvalidParameterError, verify
+from tsa_topp import InfeasibleTransitionError, InvalidParameterError, verify
 from tsa_topp.devices.spring_return import (REFERENCE_MOVE_DEG, SpringReturnParams, SpringReturnTransition,
                                             load_spring_return_toml)
 
 from .. import registry
 from .output import print_single_summary, verdict, write_export
+from .pair import limit_words
 
 __all__ = ["spring_return_transition_from_args", "run_spring_return_plan", "DEVICE", "LOADER"]
 
@@ -50,6 +51,8 @@ def spring_return_transition_from_args(args: argparse.Namespace, device_of: Call
         return SpringReturnTransition(math.radians(start), math.radians(goal), params, limits)
     except InvalidParameterError as exc:
         raise InvalidParameterError(_flags(str(exc))) from None
+    except InfeasibleTransitionError as exc:
+        raise InfeasibleTransitionError(limit_words(str(exc), args)) from None
 
 
 def run_spring_return_plan(args: argparse.Namespace, options: dict[str, Any], device_of: Callable,

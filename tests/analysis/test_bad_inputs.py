@@ -276,6 +276,9 @@ cli-pair-deg-for-single                --from 5 --to 30 --from-deg 3     "--devi
 cli-pair-nan-deg                       --from-deg nan                    "--from-deg = nan°"
 cli-pair-out-of-range                  --to-deg 70                       "--to-deg = 70° is outside"
 cli-pair-cannot-hold                   --torque 10                       "holding torque_2 at the start"  (exit 3)
+cli-pair-cannot-hold-names-the-flag    --torque 10                       "beyond --torque = 10 mN·m"  (exit 3)
+cli-spring-cannot-hold                 spring-return, --torque 10        "beyond --torque = 10 mN·m"  (exit 3)
+cli-spring-tension-names-the-flag      spring-return, --tension-min 30   "below --tension-min = 30 N"  (exit 3)
 cli-spring-outside-range               spring-return, --to-deg 200       "--to-deg = 200° is outside"
 cli-spring-too-weak                    spring-return, -40° -> 10°        "holds only 4.015 N"  (exit 3)
 cli-spring-one-angle                   spring-return, only --from-deg    "both --from-deg and --to-deg"
@@ -767,6 +770,12 @@ CLI = {
     "cli-pair-nan-deg": (PAIR + ["--from-deg", "nan"], "--from-deg = nan° must be a finite number"),
     "cli-pair-out-of-range": (PAIR + ["--to-deg", "70"], "--to-deg = 70° is outside the admissible joint range"),
     "cli-pair-cannot-hold": (PAIR + ["--torque", "10"], "holding torque_2 at the start (-0.7854 rad (-45°)) is 10.07 mN·m"),
+    "cli-pair-cannot-hold-names-the-flag": (PAIR + ["--torque", "10"], "the least co-contraction that holds it), beyond "
+                                            "--torque = 10 mN·m"),
+    "cli-spring-cannot-hold": (["plan", "--device", "spring-return", "--torque", "10"],
+                               "holding torque at the goal (29.63 mm) is 18.55 mN·m, beyond --torque = 10 mN·m"),
+    "cli-spring-tension-names-the-flag": (["plan", "--device", "spring-return", "--tension-min", "30"],
+                                          "holds only 9.6 N, below --tension-min = 30 N"),
     "cli-pair-method-single-only": (PAIR + ["--method", "ruckig"], "argument --method: invalid choice: 'ruckig' (choose from "
                                     "'phase-plane', 'toppra-min-tension', 'ocp', 'ocp-jerk'); ruckig plans --device single, spring-return"),
     "cli-pair-option-not-for-method": (PAIR + ["--jerk", "100"], "--jerk does not apply to --method phase-plane (--device pair)"),
@@ -814,7 +823,8 @@ CLI = {
 
 #: rows whose move is infeasible or refused by its planner: exit 3 (analysis/cli/exit_codes.py)
 REFUSED = {"cli-torque-cannot-hold", "cli-tension-above-rest", "cli-max-iter-one", "cli-pair-cannot-hold",
-           "cli-spring-too-weak"}
+           "cli-spring-too-weak", "cli-pair-cannot-hold-names-the-flag", "cli-spring-cannot-hold",
+           "cli-spring-tension-names-the-flag"}
 
 
 def _run(capsys, argv) -> tuple[int, str, str]:
