@@ -168,3 +168,46 @@ def test_missing_extra_is_one_line_naming_it(fresh, tmp_path, argv, extra):
     assert res.returncode == 2 and len(lines) == 1, res.stderr
     assert f"pip install 'tsa-topp[{extra}]'" in lines[0]
     assert not (tmp_path / "r").exists()
+
+
+def test_a_newcomers_journey_from_the_wheel(fresh, tmp_path):
+    """From the installed command alone: a template, a mm-for-m slip refused naming the key and the
+    unit, the fixed file planned, exported to CSV (with its provenance) and to C; the messages name
+    the flags the user typed."""
+    env = {**os.environ, "TSA_TOPP_CACHE": str(tmp_path / "cache")}
+
+    def tsa(*argv):
+        return subprocess.run([str(fresh / "bin" / "tsa-topp"), *argv], capture_output=True, text=True, cwd=tmp_path,
+                              timeout=300, env=env)
+
+    assert tsa("params", "--template", "--out", "mine.toml").returncode == 0
+    mine = tmp_path / "mine.toml"
+    text = mine.read_text()
+    assert "length_m = 0.169 " in text
+    mine.write_text(text.replace("length_m = 0.169 ", "length_m = 250 "))   # millimetres typed into a metre key
+    res = tsa("plan", "--from", "5", "--to", "30", "--params", "mine.toml")
+    assert res.returncode == 2 and res.stdout == "" and len(res.stderr.strip().splitlines()) == 1, res.stderr
+    assert "mine.toml: [tsa] length_m = 250 m is outside the plausible range" in res.stderr
+    assert "did you mean 0.25 m, i.e. 250 mm?" in res.stderr
+
+    mine.write_text(text.replace("length_m = 0.169 ", "length_m = 0.25 "))
+    for argv, flag_words in ((["--torque", "0.035"], "--torque = 0.035 mN·m is outside the plausible range [0.1, 10000] "
+                                                     "mN·m of a TSA motor's torque bound: did you mean 35 mN·m"),
+                             (["--jerk", "500"], "--jerk does not apply to --method phase-plane"),
+                             (["--torqe", "30"], "(did you mean --torque?)")):
+        res = tsa("plan", "--from", "5", "--to", "30", "--params", "mine.toml", *argv)
+        assert res.returncode == 2 and flag_words in res.stderr, res.stderr
+
+    res = tsa("plan", "--from", "5", "--to", "30", "--params", "mine.toml", "--method", "ocp-jerk", "--intervals", "40",
+              "--export", "plan.csv")
+    assert res.returncode == 0, res.stderr
+    assert "  device     = mine.toml\n" in res.stdout and "  method     = ocp-jerk (--intervals 40)\n" in res.stdout
+    assert "|tau| <= 35 mN·m (--torque)" in res.stdout and "from mine.toml [limits]" in res.stdout
+    side = json.loads((tmp_path / "plan.csv.json").read_text())
+    assert side["params_SI"]["length"] == 0.25 and side["method"] == "ocp-jerk" and side["feasible"] is True
+    assert (tmp_path / "plan.csv").read_text().startswith("t_s,")
+
+    res = tsa("export-c", "--out", "c", "--params", "mine.toml", "--atlas-positions", "2", "--atlas-strokes", "2",
+              "--intervals", "40")
+    assert res.returncode == 0, res.stderr
+    assert "preparing the atlas" in res.stderr and "tsa_online_plan_move" in (tmp_path / "c" / "tsa_online.c").read_text()
