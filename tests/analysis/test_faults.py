@@ -383,7 +383,10 @@ def test_cli_a_truncated_atlas_is_one_line_and_a_good_plan(tmp_path, monkeypatch
     res = _subprocess(ONLINE, tmp_path, stdout=subprocess.PIPE)  # a new process reads the file
     lines = res.stderr.strip().splitlines()
     assert res.returncode == ExitCode.OK and "feasible   = True" in res.stdout
-    assert res.stdout.splitlines()[1].split("(")[0] == first.splitlines()[1].split("(")[0]  # the same t_f
+    def t_f(summary):
+        return next(line for line in summary.splitlines() if "t_f " in line).split("(")[0]
+
+    assert t_f(res.stdout) == t_f(first)  # the same t_f
     assert len(lines) == 1 and "discarded the atlas cache file" in lines[0] and "BadZipFile" in lines[0], lines
 
 
