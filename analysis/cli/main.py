@@ -56,7 +56,8 @@ def _add_problem_args(p: argparse.ArgumentParser, required: bool = True, device:
     p.add_argument("--to", dest="goal_mm", type=float, required=required, metavar="MM",
                    help="goal contraction X_f [mm]")
     p.add_argument("--params", metavar="FILE.toml", help="TSA parameters (and optional limits) file "
-                   "(--device pair: a pair file, [pair] and [tsa] or [tsa_1]/[tsa_2])")
+                   "(--device pair: a pair file, [pair] and [tsa] or [tsa_1]/[tsa_2]; --device spring-return: "
+                   "[tsa] and [joint]); tsa-topp params --template writes a commented one")
     _add_limit_args(p)
     # the choices of the --device given (main reads it first): a method of another device is refused by argparse
     p.add_argument("--method", default="phase-plane", choices=registry.planner_names(device),
@@ -104,8 +105,12 @@ _FLAGS: dict[str, None] = {}
 def _device_of(argv: Sequence[str]) -> str:
     """The ``--device`` of ``argv`` (default single; an unknown one is argparse's to refuse)."""
     for i, a in enumerate(argv):
-        value = argv[i + 1] if a == "--device" and i + 1 < len(argv) else a.partition("=")[2] \
-            if a.startswith("--device=") else None
+        if a.startswith("--device="):
+            value = a.partition("=")[2]
+        elif a == "--device" and i + 1 < len(argv):
+            value = argv[i + 1]
+        else:
+            continue
         if value in registry.DEVICES:
             return value
     return "single"
