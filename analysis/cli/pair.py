@@ -11,15 +11,16 @@ import dataclasses
 import json
 import math
 import re
-from typing import Any
+from typing import Any, Callable
 
-from tsa_topp import InvalidParameterError
+from tsa_topp import InfeasibleTransitionError, InvalidParameterError
 from tsa_topp.pair import PairLimits, PairParams, PairTransition, load_pair_toml, verify_pair
 
 from .. import registry
-from .output import add_info, limit_flag, verdict, write_export
+from .output import add_info, print_provenance, verdict, write_export
+from .words import limit_flag
 
-__all__ = ["add_pair_arguments", "pair_transition_from_args", "pair_plan_record", "run_pair_plan"]
+__all__ = ["add_pair_arguments", "pair_transition_from_args", "pair_plan_record", "run_pair_plan", "limit_words"]
 
 MNM = 1e-3  # N·m per mN·m
 
@@ -76,6 +77,17 @@ def pair_transition_from_args(args: argparse.Namespace) -> PairTransition:
     except InvalidParameterError as exc:
         msg = _stroke_flag(_angle_flag(_angle_flag(str(exc), "start", "--from-deg"), "goal", "--to-deg"))
         raise InvalidParameterError(msg) from None
+    except InfeasibleTransitionError as exc:
+        raise InfeasibleTransitionError(limit_words(str(exc), args)) from None
+
+
+def limit_words(message: str, args: argparse.Namespace) -> str:
+    """A rest check's message with a limit the user set by a flag named by that flag, in its unit."""
+    for flag, pattern in (("torque", r"max_torque(_\d)? = "), ("tension_max", r"max_tension(_\d)? = "),
+                          ("tension_min", r"(min_tension(_\d)?|T_min) = ")):
+        if getattr(args, flag, None) is not None:
+            message = re.sub(pattern, f"--{flag.replace('_', '-')} = ", message)
+    return message
 
 
 def pair_plan_record(traj, report) -> dict[str, Any]:
@@ -98,18 +110,22 @@ def pair_plan_record(traj, report) -> dict[str, Any]:
     return add_info(rec, traj.info)
 
 
-def run_pair_plan(args: argparse.Namespace, options: dict[str, Any]) -> int:
+def run_pair_plan(args: argparse.Namespace, options: dict[str, Any], provenance: Callable | None = None) -> int:
+    """Plan, verify against the move requested, print (or ``--json``) and export; the exit status
+    (``provenance(limits)``: the device file, limits and method keys of the record)."""
     tr = pair_transition_from_args(args)
     traj = registry.plan_pair(tr, args.method, **options)
     report = verify_pair(traj, tr)  # judged as the move requested, not as the plan says it is
-    rec = pair_plan_record(traj, report)
+    rec = {**pair_plan_record(traj, report), **(provenance(tr.limits) if provenance else {})}
     if args.export:
-        write_export(traj, args.export, rec)
+        write_export(traj, args.export, rec, tr.params)
     if args.json:
         print(json.dumps(rec, indent=2))
         return verdict(report)
     m = report.margins
     print(f"{rec['method']} (pair): {rec['from_deg']:g}° -> {rec['to_deg']:g}°")
+    if provenance:
+        print_provenance(rec)
     print(f"  t_f        = {traj.duration * 1e3:.3f} ms   (planned in {rec['plan_time_s'] * 1e3:.1f} ms)")
     print(f"  feasible   = {report.feasible}")
     for i in (1, 2):
@@ -118,5 +134,5 @@ def run_pair_plan(args: argparse.Namespace, options: dict[str, Any]) -> int:
     for p in report.problems:
         print(f"  problem: {p}")
     if args.export:
-        print(f"  wrote {rec['export_rows']} samples at 1 kHz to {args.export}")
+        print(f"  wrote {rec['export_rows']} samples at 1 kHz to {args.export} (provenance: {rec['export_provenance']})")
     return verdict(report)
