@@ -24,26 +24,11 @@ from tsa_topp.errors import require_extra
 
 from ..sweep import ProgressPrinter, journal_for, scheduler_from
 from ..testbed import MODULES as TESTBED_MODULES
-from .progress import StepProgress
 
-__all__ = ["add_calibrate_arguments", "run_calibrate", "DEFAULT_OUT", "SweepProgress"]
+__all__ = ["add_calibrate_arguments", "run_calibrate", "DEFAULT_OUT"]
 
 #: where ``calibrate`` writes without ``--out``: the current directory, never the installed package
 DEFAULT_OUT = "calibration.json.gz"
-
-
-class SweepProgress:
-    """A sweep's ``progress``: every failure named (``ProgressPrinter``), and the counts as a bar on
-    a terminal or a line every few seconds in a log (:class:`.progress.StepProgress`)."""
-
-    def __init__(self, label: str, quiet: bool):
-        self.failures = ProgressPrinter(label, failures_only=True)
-        self.steps = None if quiet else StepProgress(label, "tasks")
-
-    def __call__(self, p) -> None:
-        self.failures(p)
-        if self.steps is not None:
-            self.steps(p.done, p.total)
 
 
 def add_calibrate_arguments(p: argparse.ArgumentParser) -> None:
@@ -91,7 +76,7 @@ def run_calibrate(args: argparse.Namespace) -> int:
     scheduler = scheduler_from(args.scheduler)
     out = Path(args.out or DEFAULT_OUT)
     journal = journal_for(out)
-    progress = SweepProgress("tsa-topp calibrate", quiet=args.no_progress)
+    progress = ProgressPrinter("tsa-topp calibrate", every_s=5.0, failures_only=args.no_progress)
     res = calibration.sweep(params=params, limits=limits or Limits(), workers=args.workers, progress=progress,
                             scheduler=scheduler, journal=journal, resume=args.resume, limit=args.limit,
                             offset=args.offset)

@@ -7,12 +7,10 @@ with :func:`tsa_topp.online.export.export_c` (docs/model.md §7.4).
 from __future__ import annotations
 
 import argparse
-import inspect
 import tempfile
 from pathlib import Path
 from typing import Callable
 
-from .progress import Spinner, StepProgress
 
 __all__ = ["add_export_arguments", "run_export", "prepare_with_progress"]
 
@@ -73,14 +71,10 @@ def _writable(out: Path) -> None:
 
 
 def prepare_with_progress(params, limits, budget, spec) -> None:
-    """Prepare the atlas (or read it from the cache) with its progress on stderr: counted when
-    :func:`tsa_topp.online.prepare` reports ``progress(done, total)``, else a spinner."""
+    """Prepare the atlas (or read it from the cache) with its progress on stderr, counted in plans."""
     from tsa_topp.online import prepare
 
-    label = "tsa-topp export-c: preparing the atlas"
-    if "progress" in inspect.signature(prepare).parameters:
-        prepare(params, limits, budget, atlas=spec, progress=StepProgress(label, "plans"))
-        return
-    with Spinner(f"{label} (up to {2 * spec.positions * spec.strokes} ocp-jerk plans: minutes the first time, "
-                 f"then read from the cache)"):
-        prepare(params, limits, budget, atlas=spec)
+    from ..sweep import counted
+
+    prepare(params, limits, budget, atlas=spec,
+            progress=counted("tsa-topp export-c: preparing the atlas", unit="plan", every_s=5.0))

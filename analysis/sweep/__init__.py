@@ -47,10 +47,10 @@ from tsa_topp.errors import IncompleteSweepError
 from .executors import (DISTRIBUTED, NO_SHARED, SCHEDULER_ENV, check_scheduler, connect, dask_workers, run_dask,
                         run_inline, run_pool, scheduler_from)
 from .journal import Journal, canonical, check_resume, code_version, head, journal_for, read_journal, short, task_key
-from .progress import Progress, ProgressPrinter, TaskFailure, stage, steps
+from .progress import Progress, ProgressPrinter, TaskFailure, counted, stage, steps
 
 __all__ = ["SCHEDULER_ENV", "DISTRIBUTED", "run_tasks", "scheduler_from", "code_version", "task_key", "canonical",
-           "Progress", "ProgressPrinter", "TaskFailure", "journal_for", "read_journal", "check_resume",
+           "Progress", "ProgressPrinter", "TaskFailure", "counted", "journal_for", "read_journal", "check_resume",
            "check_scheduler", "steps", "stage"]
 
 _LOG = logging.getLogger(__name__)

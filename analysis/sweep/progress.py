@@ -16,7 +16,7 @@ import time
 from dataclasses import dataclass
 from typing import Iterable, Iterator, TextIO, TypeVar
 
-__all__ = ["Progress", "TaskFailure", "ProgressPrinter", "clock", "steps", "stage"]
+__all__ = ["Progress", "TaskFailure", "ProgressPrinter", "clock", "steps", "stage", "counted"]
 
 _T = TypeVar("_T")
 
@@ -187,6 +187,18 @@ def steps(items: Iterable[_T], label: str, enabled: bool = True, total: int | No
     for done, item in enumerate(items, 1):
         yield item
         printer(Progress(done, n, 0, 0, time.perf_counter() - t0, 1))
+
+
+def counted(label: str, unit: str = "step", stream: TextIO | None = None, every_s: float = 30.0):
+    """A ``progress(done, total)`` callback (the form :func:`tsa_topp.online.prepare` reports in)
+    drawn on a :class:`ProgressPrinter`: the same bar and log lines as a sweep's."""
+    printer = ProgressPrinter(label, stream=stream, every_s=every_s, unit=unit)
+    t0 = time.perf_counter()
+
+    def progress(done: int, total: int) -> None:
+        printer(Progress(int(done), int(total), 0, 0, time.perf_counter() - t0, 1))
+
+    return progress
 
 
 @contextlib.contextmanager

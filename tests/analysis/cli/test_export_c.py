@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import io
 
-from tsa_topp.analysis.cli.progress import Spinner, StepProgress
+from tsa_topp.analysis.cli.progress import StepProgress
 
 
 class _Terminal(io.StringIO):
@@ -28,11 +28,3 @@ def test_on_a_terminal_a_bar_is_drawn_and_closed():
         step(done, 3)
     text = term.getvalue()
     assert "3/3" in text and "\r" in text and text.endswith("\n")
-
-
-def test_a_step_without_counts_says_when_it_starts_and_ends():
-    log = io.StringIO()
-    with Spinner("preparing the atlas", stream=log):
-        pass
-    start, end = log.getvalue().splitlines()
-    assert start == "preparing the atlas ..." and end.startswith("preparing the atlas: done in ")
