@@ -13,16 +13,15 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Iterable, Sequence
+from typing import Callable, Iterable, Sequence
 
 import numpy as np
 
 from ..errors import InvalidParameterError
-from ..trajectory import Trajectory
 from ..transition import Transition
 from ..verify import verify
 
-__all__ = ["ParetoPoint", "pareto_sweep", "jerk_metrics", "knee"]
+__all__ = ["ParetoPoint", "pareto_sweep", "sweep_front", "jerk_metrics", "knee", "JUMP_TOL"]
 
 #: Ẍ jumps below this [m/s²] count as continuous (solver round-off at the breaks)
 JUMP_TOL = 1e-6
@@ -58,23 +57,36 @@ class ParetoPoint:
     time_budget: float | None = None
 
 
-def jerk_metrics(traj: Trajectory, rate_hz: float = 1000.0) -> dict[str, float]:
-    """Continuous-time and sampled jerk measures of a trajectory (see the module docstring)."""
-    rep = verify(traj)
-    if rep.accel_jump_max > JUMP_TOL:
+def jerk_metrics(traj, rate_hz: float = 1000.0, *, judge: Callable = verify, channel: str = "X",
+                 coeffs: np.ndarray | None = None, scale: float = 1.0) -> dict[str, float]:
+    """Continuous-time and sampled jerk measures of a plan (see the module docstring), with the
+    verdict of its device's verifier.
+
+    Parameters
+    ----------
+    traj : a plan (``dense``, ``sample``, ``breaks``, ``degree``)
+    rate_hz : float — the loop rate of the sampled measures [Hz]
+    judge : callable — the device's verifier (default :func:`~tsa_topp.verify.verify`)
+    channel : str — the sampled coordinate whose derivatives are read (``"X"``: samples ``Xdd``, ``Xddd``)
+    coeffs : ndarray, optional — the coordinate's piece coefficients (default ``traj.coeffs``)
+    scale : float — payload motion per unit of the coordinate (the pair's ρ: jerk at the strings)
+    """
+    rep = judge(traj)
+    coeffs = traj.coeffs if coeffs is None else coeffs
+    if rep.accel_jump_max * scale > JUMP_TOL:
         peak, sq = np.inf, np.inf
     else:
         smp = traj.dense(min_samples=20000)
-        peak = float(np.max(np.abs(smp.Xddd)))
+        peak = float(np.max(np.abs(scale * getattr(smp, channel + "ddd"))))
         if traj.degree == 3:  # constant jerk 6 c_0 per piece: exact integral
-            sq = float(np.sum((6.0 * traj.coeffs[0]) ** 2 * np.diff(traj.breaks)))
+            sq = float(np.sum((6.0 * scale * coeffs[0]) ** 2 * np.diff(traj.breaks)))
         else:
-            sq = float(np.trapezoid(smp.Xddd**2, smp.t))
+            sq = float(np.trapezoid((scale * getattr(smp, channel + "ddd")) ** 2, smp.t))
     smp = traj.sample(rate_hz)
-    dj = np.diff(smp.Xdd) * rate_hz
+    dj = np.diff(scale * getattr(smp, channel + "dd")) * rate_hz
     return dict(
         jerk_peak=peak, jerk_sq=sq, jerk_peak_1khz=float(np.max(np.abs(dj))),
-        jerk_sq_1khz=float(np.sum(dj**2) / rate_hz), accel_jump=rep.accel_jump_max,
+        jerk_sq_1khz=float(np.sum(dj**2) / rate_hz), accel_jump=rep.accel_jump_max * scale,
         feasible=rep.feasible,
     )
 
@@ -107,12 +119,19 @@ def pareto_sweep(transition: Transition, weights: Iterable[float] | None = None,
     if (weights is None) == (budgets is None):
         raise InvalidParameterError("pareto_sweep needs either weights or budgets")
     planner = cached_ocp(transition.params, transition.limits, intervals, variant, solver)
+    sweep = [(float(w), None) for w in weights] if weights is not None else [(None, float(b)) for b in budgets]
+    return sweep_front(planner, transition, sweep, jerk_metrics)
+
+
+def sweep_front(planner, transition, sweep: Sequence[tuple], metrics: Callable) -> list[ParetoPoint]:
+    """Plan ``transition`` with ``planner`` (an OCP planner of any device) for each (weight, budget)
+    of ``sweep`` in order, each warm-started from the last, measured by ``metrics(plan)``; a
+    budget of None is not passed (a device without time budgets)."""
     out: list[ParetoPoint] = []
     prev = None
-    sweep = [(float(w), None) for w in weights] if weights is not None else [(None, float(b)) for b in budgets]
     for w, b in sweep:
-        traj = planner.solve(transition, w, warm_start=prev, time_budget=b)
-        m = jerk_metrics(traj)
+        traj = planner.solve(transition, w, warm_start=prev, **({} if b is None else {"time_budget": b}))
+        m = metrics(traj)
         out.append(ParetoPoint(
             weight=math.nan if w is None else w, duration=traj.duration, iterations=int(traj.info["iterations"]),
             plan_time=float(traj.info["plan_time_s"]), time_budget=b, **m,

@@ -1,79 +1,36 @@
-"""Solve the built OCP for one transition: warm start, back-off loop, the returned Trajectory.
+"""The single TSA's OCP planner: its options (a weight, a time budget, a jerk bound) on the shared solve.
 
-:class:`OCPPlanner` holds one transcription (built once per params, limits, N, variant, solver)
-and re-solves it for any transition and weight; :func:`cached_ocp` caches planners, so
-:func:`plan_ocp` and :func:`plan_ocp_jerk` pay the CasADi build once per configuration.
-
-The node constraints do not see the states between nodes. A constrained quantity g(t) that keeps
-its bound at both ends of an interval of length h can exceed it inside by at most h²/8 · max|g̈|,
-so the node bounds start backed off by a relative margin ε₀ = MARGIN_AT_100 · (100/N)² (second
-order in h; MARGIN_AT_100 covers the excess measured at N = 100 for w_x > 0: 1.5e-4 for ``ocp``,
-3.4e-4 for ``ocp-jerk`` at its default weight). Every plan is then judged by
-:func:`~tsa_topp.verify.verify` (dense sampling of the returned polynomials with the exact model);
-if a bound is still exceeded in between, ε is raised past the measured excess and the NLP re-solved
-from its own solution (:mod:`tsa_topp.backoff`, shared with the other planners; ε is in
-``info["margin"]``). The sequence of margins depends only on the
-case, never on the warm start.
+:class:`OCPPlanner` is the single device's :class:`~tsa_topp.ocp.shooting.ShootingPlanner` (warm
+start, back-off loop and pieces written once for every device); :func:`cached_ocp` caches planners,
+so :func:`plan_ocp` and :func:`plan_ocp_jerk` pay the CasADi build once per configuration. Every
+plan is judged by :func:`~tsa_topp.verify.verify`; the back-off margin is in ``info["margin"]``.
 """
 from __future__ import annotations
 
 import functools
 import math
 import time
-from dataclasses import dataclass
-from typing import Any, Callable
 
-import numpy as np
-
-from ..errors import InfeasibleTransitionError, InvalidParameterError, PlannerError
+from ..checks import require_instance, require_int, require_positive
+from ..errors import InfeasibleTransitionError, InvalidParameterError
 from ..params import Limits, TSAParams
 from ..phase_plane import phase_plane_profile, profile_to_trajectory
 from ..trajectory import Trajectory
 from ..transition import Transition
-from ..backoff import plan_with_backoff
-from ..checks import require_instance, require_int, require_positive
 from .problem import DEFAULT_SMOOTHING, DEFAULT_TIME_BUDGET, OCPProblem, check_budget, check_weight
-from .transcription import DEFAULT_MAX_ITER, Transcription, build
+from .shooting import OCPSolution, ShootingPlanner, coarse_guess
+from .transcription import DEFAULT_MAX_ITER, TSAStage
 
 __all__ = ["OCPPlanner", "OCPSolution", "cached_ocp", "plan_ocp", "plan_ocp_jerk", "initial_guess",
-           "reference_duration", "solve_round"]
+           "reference_duration"]
 
-_MAX_MARGIN_ROUNDS = 6
-#: initial relative back-off at N = 100 (scaled by (100/N)², see the module docstring)
-MARGIN_AT_100 = 5e-4
 #: phase-plane grids tried for the initial guess (a coarse grid is 4 ms; it can trip where a finer
 #: one does not, so the finer ones are the fallback)
 _GUESS_GRIDS = (200, 500, 2000)
-_OK_STATUS = {"Solve_Succeeded", "Solved_To_Acceptable_Level", "Success"}
-_INFEASIBLE_STATUS = {"Infeasible_Problem_Detected", "Restoration_Failed", "Local_Infeasibility"}
 #: ∫ (d^order s/dt^order)² dt of the minimum-effort rest-to-rest polynomial on [0, 1] (order 2:
 #: ∫ s̈² of the cubic 3t² − 2t³ = 12; order 3: ∫ s⃛² of the quintic 10t³ − 15t⁴ + 6t⁵ = 720): the
 #: scale of the smoothing cost, so a time-budget objective is O(1) for any stroke and duration
 _QUINTIC_COST = {2: 12.0, 3: 720.0}
-
-
-@dataclass(frozen=True)
-class OCPSolution:
-    """Raw NLP solution kept in ``Trajectory.info["ocp_solution"]`` for primal-dual warm starts.
-
-    Attributes
-    ----------
-    problem : OCPProblem — the configuration it solves
-    x, lam_x, lam_g : ndarray — decision vector and multipliers (scaled, see transcription)
-    t_ref : float — the reference duration the scaled variables refer to [s]
-    margin : float — the back-off margin it was solved with
-    case : tuple — (start, goal, weight, max_jerk) it solves; a re-solve of the same case starts
-        from its margin, any other case from margin 0, so that the margin (and thus the answer)
-        never depends on where the solver was started
-    """
-
-    problem: OCPProblem
-    x: np.ndarray
-    lam_x: np.ndarray
-    lam_g: np.ndarray
-    t_ref: float
-    margin: float
-    case: tuple
 
 
 @functools.lru_cache(maxsize=256)
@@ -83,59 +40,12 @@ def reference_duration(transition: Transition) -> float:
     return phase_plane_profile(transition).duration
 
 
-def solve_round(transcription, st: dict[str, Any], p: list, bounds: tuple, max_iter: int, label: str,
-                detail: str, infeasible: Callable[[], Exception] | None = None) -> None:
-    """One NLP solve of a back-off round, from ``st``'s primal(-dual) point; ``st`` gets the solution.
-
-    Parameters
-    ----------
-    transcription : the built NLP (``solver(warm, max_iter)`` and ``problem.solver``)
-    st : dict — ``x0``, ``lam_x``, ``lam_g`` (None for a primal start) and the running ``iterations``;
-        on return also ``p``, ``status``, ``n_iter``
-    p : list — the parameter vector; bounds : (lbx, ubx, lbg, ubg)
-    label, detail : message parts naming the problem ("ocp (N = 100") and the case (", w_x = …")
-    infeasible : callable, optional — the error to raise when the solver reports the problem
-        infeasible (a time budget the grid cannot meet is the caller's to explain)
-
-    Raises
-    ------
-    PlannerError — CasADi raised (NaN in the model) or the solver did not converge (status named)
-    """
-    lbx, ubx, lbg, ubg = bounds
-    name = transcription.problem.solver
-    args: dict[str, Any] = dict(x0=np.clip(st["x0"], lbx, ubx), p=p, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
-    if st["lam_x"] is not None:
-        args.update(lam_x0=st["lam_x"], lam_g0=st["lam_g"])
-    try:
-        solver = transcription.solver(warm=st["lam_x"] is not None, max_iter=int(max_iter))
-        res = solver(**args)
-    except RuntimeError as exc:  # CasADi raises on evaluation errors (NaN in the model)
-        raise PlannerError(f"{name} failed on {label}): {exc}") from None
-    stats = solver.stats()
-    status = str(stats.get("return_status", stats.get("unified_return_status", "?")))
-    n_iter = int(stats.get("iter_count", -1))
-    st["iterations"] += max(n_iter, 0)
-    if not (stats.get("success", False) or status in _OK_STATUS):
-        if infeasible is not None and status in _INFEASIBLE_STATUS:
-            raise infeasible()
-        raise PlannerError(f"{name} did not converge on {label}{detail}): status {status} after {n_iter} iterations")
-    st["x0"] = np.asarray(res["x"]).ravel()
-    st["lam_x"], st["lam_g"] = np.asarray(res["lam_x"]).ravel(), np.asarray(res["lam_g"]).ravel()
-    st.update(p=p, status=status, n_iter=n_iter)
-
-
 def initial_guess(transition: Transition) -> Trajectory:
     """The phase-plane bang-bang on a coarse grid (not verified: it is only a starting point)."""
-    err: Exception | None = None
-    for K in _GUESS_GRIDS:
-        try:
-            return profile_to_trajectory(transition, phase_plane_profile(transition, K))
-        except InfeasibleTransitionError as exc:
-            err = exc
-    raise err  # type: ignore[misc]
+    return coarse_guess(transition, phase_plane_profile, profile_to_trajectory, _GUESS_GRIDS)
 
 
-class OCPPlanner:
+class OCPPlanner(ShootingPlanner):
     """The smooth time-optimal OCP for one device, built once, solved for many transitions.
 
     Parameters
@@ -147,33 +57,11 @@ class OCPPlanner:
     solver : str — ``"ipopt"`` or ``"fatrop"``
     """
 
-    def __init__(self, params: TSAParams, limits: Limits, intervals: int = 100,
-                 variant: str = "ocp", solver: str = "ipopt") -> None:
-        self.problem = OCPProblem(params, limits, intervals, variant, solver)
-        self.transcription: Transcription = build(self.problem)
+    PROBLEM, STAGE, TRAJECTORY, GUESS = OCPProblem, TSAStage, Trajectory, staticmethod(initial_guess)
 
-    # --- warm start ----------------------------------------------------------------------------
-    def _resample(self, traj: Trajectory) -> tuple[np.ndarray, float]:
-        """A decision vector from any trajectory of the same transition, sampled at the nodes."""
-        tr = self.transcription
-        N, order = self.problem.intervals, self.problem.order
-        T = traj.duration
-        t = np.linspace(0.0, T, N + 1)
-        s, sd, sdd = traj.path(t)
-        s[0], s[-1], sd[0], sd[-1] = 0.0, 1.0, 0.0, 0.0
-        sd = np.maximum(sd, 0.0)
-        h = T / N
-        Z = np.zeros((N + 1, tr.nz))
-        Z[:, 0], Z[:, 1], Z[:, order] = s, sd * T, 1.0
-        if order == 2:
-            U = np.diff(sd) / h * T**2
-        else:
-            sdd[0] = sdd[-1] = 0.0
-            Z[:, 2] = sdd * T**2
-            U = np.diff(sdd) / h * T**3
-        return tr.pack(Z, U), T
+    def pieces(self, transition, breaks, s_coeffs, Z, U, h, T) -> Trajectory:
+        return Trajectory.from_path_pieces(transition, breaks, s_coeffs)
 
-    # --- solve ---------------------------------------------------------------------------------
     def solve(self, transition: Transition, smoothing_weight: float | None = None,
               warm_start: Trajectory | None = None, max_jerk: float | None = None,
               max_iter: int = DEFAULT_MAX_ITER, time_budget: float | None = None) -> Trajectory:
@@ -185,10 +73,7 @@ class OCPPlanner:
         """
         t0 = time.perf_counter()
         pb = self.problem
-        if transition.params != pb.params or transition.limits != pb.limits:
-            raise InvalidParameterError(
-                "transition params/limits differ from the ones this OCPPlanner was built for"
-            )
+        self.check_transition(transition)
         if time_budget is not None and smoothing_weight is not None:
             raise InvalidParameterError(
                 f"give either time_budget ({time_budget!r}) or smoothing_weight ({smoothing_weight!r}), not both"
@@ -205,25 +90,9 @@ class OCPPlanner:
         require_int("max_iter", max_iter, 1)
         tr = self.transcription
         case = (transition.start, transition.goal, w, budget, max_jerk)
-        margin0 = MARGIN_AT_100 * (100.0 / pb.intervals) ** 2
         t_star = reference_duration(transition) if budget is not None else None
-        sol = None
-        if warm_start is not None:
-            if not isinstance(warm_start, Trajectory):
-                raise InvalidParameterError(f"warm_start must be a Trajectory or None, got {type(warm_start).__name__}")
-            sol = warm_start.info.get("ocp_solution")
-            if not (isinstance(sol, OCPSolution) and sol.problem == pb):
-                sol = None
-        if sol is not None:
-            x0, lam_x, lam_g, T = sol.x, sol.lam_x, sol.lam_g, sol.t_ref
-            margin = sol.margin if sol.case == case else margin0
-            source = "solution"
-        else:
-            guess = warm_start if warm_start is not None else initial_guess(transition)
-            x0, T = self._resample(guess)
-            lam_x = lam_g = None
-            margin = margin0
-            source = "trajectory" if warm_start is not None else "phase-plane"
+        start = self.start(transition, warm_start, case)
+        T, source = start.t_ref, start.source
         abs_delta = abs(transition.delta)
         u_bound = math.inf if max_jerk is None else max_jerk / abs_delta * T**3
         if budget is None:
@@ -232,14 +101,10 @@ class OCPPlanner:
             # smoothing alone, scaled so that a minimum-jerk quintic of duration T costs ~1
             weight, time_weight, h_max = T ** (2 * pb.order) / (abs_delta**2 * _QUINTIC_COST[pb.order]), 0.0, \
                 (1.0 + budget) * t_star / T
-        st: dict[str, Any] = {"x0": x0, "lam_x": lam_x, "lam_g": lam_g, "iterations": 0}
         what = f"w_x = {w:g}" if budget is None else f"time budget {budget:.3g}"
 
-        def plan_at(margin: float) -> Trajectory:
-            # each back-off round re-solves from the previous round's primal-dual solution
-            p = [transition.start, transition.delta, transition.direction, T, weight, margin, time_weight]
-
-            def too_tight() -> Exception:
+        def too_tight(margin: float):
+            def error() -> Exception:
                 jerk = "" if max_jerk is None else f" and |jerk| <= max_jerk = {max_jerk:g} m/s³"
                 return InfeasibleTransitionError(
                     f"time_budget = {budget:.4g} ({100 * budget:.3g} %) is too tight for {pb.variant} at "
@@ -247,14 +112,12 @@ class OCPPlanner:
                     f"keeps the limits{jerk} (t_f* = {t_star * 1e3:.4g} ms, margin {margin:.3g}); raise the "
                     f"budget or the intervals"
                 )
+            return error
 
-            solve_round(tr, st, p, tr.bounds(margin, u_bound, h_max), max_iter, f"{pb.variant} (N = {pb.intervals}",
-                        f", {what}, margin = {margin:.3g}", None if budget is None else too_tight)
-            return self._trajectory(transition, st["x0"], T)
-
-        traj, margin, rounds = plan_with_backoff(plan_at, pb.variant, margin=margin,
-                                                 max_rounds=_MAX_MARGIN_ROUNDS)
-        _, t_cost, s_cost = (float(v) for v in tr.extra(st["x0"], st["p"]))
+        traj, margin, rounds, st = self.back_off(
+            transition, start, weight, max_iter, lambda m: f", {what}, margin = {m:.3g}", time_weight=time_weight,
+            bounds_at=lambda m: tr.bounds(m, u_bound, h_max), infeasible_at=None if budget is None else too_tight)
+        t_cost, s_cost = (float(v) for v in tr.extra(st["x0"], st["p"]))
         traj.info.update(
             method=pb.variant, plan_time_s=time.perf_counter() - t0, smoothing_weight=w, time_budget=budget,
             t_f_star_s=t_star, iterations=st["iterations"], last_iterations=st["n_iter"], solver=pb.solver,
@@ -263,19 +126,6 @@ class OCPPlanner:
             ocp_solution=OCPSolution(pb, st["x0"], st["lam_x"], st["lam_g"], T, margin, case),
         )
         return traj
-
-    def _trajectory(self, transition: Transition, x: np.ndarray, T: float) -> Trajectory:
-        """The solution's own polynomial pieces of s(t) (degree 2 or 3) as a Trajectory."""
-        N, order = self.problem.intervals, self.problem.order
-        Z, U = self.transcription.unpack(x)
-        h = float(np.mean(Z[:, order])) * T / N
-        breaks = h * np.arange(N + 1)
-        s, sd = Z[:N, 0], Z[:N, 1] / T
-        if order == 2:
-            coeffs = np.vstack([0.5 * U / T**2, sd, s])
-        else:
-            coeffs = np.vstack([U / T**3 / 6.0, 0.5 * Z[:N, 2] / T**2, sd, s])
-        return Trajectory.from_path_pieces(transition, breaks, coeffs)
 
 
 @functools.lru_cache(maxsize=32)

@@ -39,6 +39,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import ClassVar
 
 from ..checks import require_instance, require_int
 from ..errors import InvalidParameterError
@@ -74,6 +75,10 @@ MAX_TIME_BUDGET = 10.0
 class OCPProblem:
     """What is built once: the device, its limits, the grid and the variant.
 
+    The single TSA's problem; another device's subclass names its own parameter and limit types,
+    solvers and label (:data:`PARAMS`, :data:`LIMITS`, :data:`SOLVERS`, :data:`LABEL`) and keeps
+    the rest: the variants, the grid, the validation.
+
     Parameters
     ----------
     params : TSAParams
@@ -83,6 +88,11 @@ class OCPProblem:
     solver : str — ``"ipopt"`` or ``"fatrop"``
     """
 
+    PARAMS: ClassVar[type] = TSAParams
+    LIMITS: ClassVar[type] = Limits
+    SOLVERS: ClassVar[tuple[str, ...]] = SOLVERS
+    LABEL: ClassVar[str] = "OCP"
+
     params: TSAParams
     limits: Limits
     intervals: int
@@ -90,15 +100,16 @@ class OCPProblem:
     solver: str
 
     def __post_init__(self) -> None:
-        require_instance("params", self.params, TSAParams)
-        require_instance("limits", self.limits, Limits)
+        require_instance("params", self.params, self.PARAMS)
+        require_instance("limits", self.limits, self.LIMITS)
         require_int("intervals", self.intervals, MIN_INTERVALS)
         if self.variant not in VARIANTS:
             raise InvalidParameterError(
-                f"OCP variant {self.variant!r} unknown; valid: {', '.join(VARIANTS)}"
+                f"{self.LABEL} variant {self.variant!r} unknown; valid: {', '.join(VARIANTS)}"
             )
-        if self.solver not in SOLVERS:
-            raise InvalidParameterError(f"OCP solver {self.solver!r} unknown; valid: {', '.join(SOLVERS)}")
+        if self.solver not in self.SOLVERS:
+            raise InvalidParameterError(
+                f"{self.LABEL} solver {self.solver!r} unknown; valid: {', '.join(self.SOLVERS)}")
 
     @property
     def order(self) -> int:
@@ -106,12 +117,13 @@ class OCPProblem:
         return VARIANTS[self.variant]
 
 
-def check_weight(weight: float) -> float:
-    """A smoothing weight w_x as float; InvalidParameterError for NaN, inf, negative or non-numbers."""
+def check_weight(weight: float, name: str = "smoothing_weight") -> float:
+    """A cost weight (w_x by default) as float; InvalidParameterError naming ``name`` for NaN, inf,
+    negative or non-numbers."""
     if isinstance(weight, bool) or not isinstance(weight, (int, float)):
-        raise InvalidParameterError(f"smoothing_weight = {weight!r} must be a number")
+        raise InvalidParameterError(f"{name} = {weight!r} must be a number")
     if not math.isfinite(weight) or weight < 0:
-        raise InvalidParameterError(f"smoothing_weight = {weight} must be finite and >= 0")
+        raise InvalidParameterError(f"{name} = {weight} must be finite and >= 0")
     return float(weight)
 
 

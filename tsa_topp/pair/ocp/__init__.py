@@ -1,8 +1,8 @@
-"""The pair's smooth time-optimal OCPs (docs/model.md §6.5): problem statement, transcription, solve, sweep.
+"""The pair's smooth time-optimal OCPs (docs/model.md §6.5), on the OCP scaffolding of :mod:`tsa_topp.ocp`.
 
 - :mod:`.problem` — what is optimized (variants, weights, units)
-- :mod:`.transcription` — multiple shooting into one CasADi nlpsol, built once
-- :mod:`.planner` — warm start, back-off loop, :func:`plan_pair_ocp`, :func:`plan_pair_ocp_jerk`
+- :mod:`.transcription` — the pair's stage: its rows, the free tension T₂, its costs
+- :mod:`.planner` — the warm start and pieces of T₂, :func:`plan_pair_ocp`, :func:`plan_pair_ocp_jerk`
 - :mod:`.pareto` — the w_x sweep (Pareto front t_f vs jerk)
 """
 from __future__ import annotations

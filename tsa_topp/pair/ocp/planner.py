@@ -1,91 +1,58 @@
-"""Solve the built pair OCP for one move: warm start, back-off loop, the returned PairTrajectory.
-
-:class:`PairOCPPlanner` holds one transcription (built once per params, limits, N, variant,
-solver) and re-solves it for any move and weights; :func:`get_pair_planner` caches planners, as
-:func:`tsa_topp.ocp.cached_ocp` does. The initial guess is the pair's phase-plane bang-bang on a
-coarse grid, T₂ included (or any PairTrajectory of the move, resampled at the nodes, or a previous
-solution of the same configuration: primal-dual warm start). The node constraints start backed off
-by the single device's ε₀ = 5e-4 (100/N)²; :func:`~tsa_topp.pair.verify.verify_pair` judges every
-plan and the margin is raised past a measured excess (:func:`tsa_topp.backoff.plan_with_backoff`).
+"""The pair's OCP planner on the solve written once (:class:`tsa_topp.ocp.shooting.ShootingPlanner`:
+warm start, back-off from ε₀ = 5e-4 (100/N)², judged by :func:`~tsa_topp.pair.verify.verify_pair`):
+its weights, and its free tension T₂ in the warm start (by default the pair's phase-plane bang-bang
+on a coarse grid) and in the pieces. :func:`get_pair_planner` caches planners.
 """
 from __future__ import annotations
 
 import functools
 import time
-from typing import Any
 
 import numpy as np
 
-from ...backoff import plan_with_backoff
 from ...checks import require_instance, require_int
-from ...errors import InfeasibleTransitionError, InvalidParameterError
-from ...ocp.planner import MARGIN_AT_100, OCPSolution, solve_round
+from ...ocp.problem import check_weight
+from ...ocp.shooting import OCPSolution, ShootingPlanner, coarse_guess
+from ...ocp.transcription import DEFAULT_MAX_ITER
 from ..params import PairLimits, PairParams
 from ..phase_plane import pair_profile, profile_to_pair_trajectory
 from ..trajectory import PairTrajectory
 from ..transition import PairTransition
 from ..verify import verify_pair
-from .problem import (DEFAULT_COCONTRACTION_WEIGHT, DEFAULT_SMOOTHING, DEFAULT_TENSION_RATE_WEIGHT, PairOCPProblem,
-                      check_weights)
-from .transcription import DEFAULT_MAX_ITER, TENSION_SCALE, PairTranscription, build
+from .problem import DEFAULT_COCONTRACTION_WEIGHT, DEFAULT_SMOOTHING, DEFAULT_TENSION_RATE_WEIGHT, PairOCPProblem
+from .transcription import TENSION_SCALE, PairStage
 
 __all__ = ["PairOCPPlanner", "get_pair_planner", "plan_pair_ocp", "plan_pair_ocp_jerk", "pair_initial_guess"]
-
-_MAX_MARGIN_ROUNDS = 6
-_GUESS_GRIDS = (200, 500, 1000)
 
 
 def pair_initial_guess(transition: PairTransition) -> PairTrajectory:
     """The pair phase-plane bang-bang on a coarse grid (not verified: only a starting point)."""
-    err: Exception | None = None
-    for K in _GUESS_GRIDS:
-        try:
-            return profile_to_pair_trajectory(transition, pair_profile(transition, K))
-        except InfeasibleTransitionError as exc:
-            err = exc
-    raise err  # type: ignore[misc]
+    return coarse_guess(transition, pair_profile, profile_to_pair_trajectory, (200, 500, 1000))
 
 
-class PairOCPPlanner:
-    """The pair's smooth time-optimal OCP for one pair, built once, solved for many moves.
+class PairOCPPlanner(ShootingPlanner):
+    """The pair's smooth time-optimal OCP for one pair (PairParams, PairLimits, N intervals, variant
+    ``"ocp"`` or ``"ocp-jerk"``, solver ``"ipopt"``), built once, solved for many moves."""
 
-    Parameters
-    ----------
-    params : PairParams
-    limits : PairLimits
-    intervals : int — N equal shooting intervals
-    variant : str — ``"ocp"`` or ``"ocp-jerk"``
-    solver : str — ``"ipopt"``
-    """
+    PROBLEM, STAGE, TRAJECTORY, LABEL = PairOCPProblem, PairStage, PairTrajectory, "pair "
+    JUDGE, GUESS = staticmethod(verify_pair), staticmethod(pair_initial_guess)
 
-    def __init__(self, params: PairParams, limits: PairLimits, intervals: int = 100, variant: str = "ocp",
-                 solver: str = "ipopt") -> None:
-        self.problem = PairOCPProblem(params, limits, intervals, variant, solver)
-        self.transcription: PairTranscription = build(self.problem)
-
-    def _resample(self, traj: PairTrajectory) -> tuple[np.ndarray, float]:
-        """A decision vector from any trajectory of the move, sampled at N + 1 equal times."""
-        tr, N, order = self.transcription, self.problem.intervals, self.problem.order
-        T = traj.duration
-        t = np.linspace(0.0, T, N + 1)
-        s, sd, sdd = traj.path(t)
-        s[0], s[-1], sd[0], sd[-1] = 0.0, 1.0, 0.0, 0.0
-        sd = np.maximum(sd, 0.0)
+    def resample_free(self, traj, t, h, T, Z, U) -> None:
         piece = np.clip(np.searchsorted(traj.breaks, t, side="right") - 1, 0, traj.breaks.size - 2)
         T2 = traj.tension(t, piece)[0] / TENSION_SCALE
-        h = T / N
-        Z = np.zeros((N + 1, tr.nz))
-        U = np.zeros((N, tr.nu))
-        Z[:, 0], Z[:, 1], Z[:, -1] = s, sd * T, 1.0
-        if order == 2:
-            U[:, 0] = np.diff(sd) / h * T**2
+        if self.problem.order == 2:
             U[:, 1], U[:, 2] = T2[:-1], T2[1:]
         else:
-            sdd[0] = sdd[-1] = 0.0
-            Z[:, 2], Z[:, 3] = sdd * T**2, T2
-            U[:, 0] = np.diff(sdd) / h * T**3
+            Z[:, 3] = T2
             U[:, 1] = np.diff(T2) / h * T
-        return tr.pack(Z, U), T
+
+    def pieces(self, transition, breaks, s_coeffs, Z, U, h, T) -> PairTrajectory:
+        """T₂ linear on every interval: from its two ends (``ocp``) or its state and rate (``ocp-jerk``)."""
+        if self.problem.order == 2:
+            t_coeffs = np.vstack([(U[:, 2] - U[:, 1]) * TENSION_SCALE / h, U[:, 1] * TENSION_SCALE])
+        else:
+            t_coeffs = np.vstack([U[:, 1] * TENSION_SCALE / T, Z[:-1, 3] * TENSION_SCALE])
+        return PairTrajectory.from_path_pieces(transition, breaks, s_coeffs, t_coeffs)
 
     def solve(self, transition: PairTransition, smoothing_weight: float | None = None,
               tension_rate_weight: float = DEFAULT_TENSION_RATE_WEIGHT,
@@ -93,43 +60,18 @@ class PairOCPPlanner:
               warm_start: PairTrajectory | None = None, max_iter: int = DEFAULT_MAX_ITER) -> PairTrajectory:
         """Plan ``transition``; see :func:`plan_pair_ocp` for the parameters and the returned info."""
         t0 = time.perf_counter()
-        pb = self.problem
+        pb, tr = self.problem, self.transcription
         require_instance("transition", transition, PairTransition)
-        if transition.params != pb.params or transition.limits != pb.limits:
-            raise InvalidParameterError("transition params/limits differ from the ones this PairOCPPlanner was built for")
-        w = DEFAULT_SMOOTHING[pb.variant] if smoothing_weight is None else smoothing_weight
-        w, w_T, w_c = check_weights(w, tension_rate_weight, cocontraction_weight)
+        self.check_transition(transition)
+        w = check_weight(DEFAULT_SMOOTHING[pb.variant] if smoothing_weight is None else smoothing_weight)
+        w_T, w_c = (check_weight(v, n) for v, n in ((tension_rate_weight, "tension_rate_weight"),
+                                                    (cocontraction_weight, "cocontraction_weight")))
         require_int("max_iter", max_iter, 1)
-        tr = self.transcription
         case = (transition.start, transition.goal, w, w_T, w_c)
-        margin = MARGIN_AT_100 * (100.0 / pb.intervals) ** 2
-        sol = None
-        if warm_start is not None:
-            if not isinstance(warm_start, PairTrajectory):
-                raise InvalidParameterError(
-                    f"warm_start must be a PairTrajectory or None, got {type(warm_start).__name__}")
-            sol = warm_start.info.get("ocp_solution")
-            if not (isinstance(sol, OCPSolution) and sol.problem == pb):
-                sol = None
-        if sol is not None:
-            x0, lam_x, lam_g, T = sol.x, sol.lam_x, sol.lam_g, sol.t_ref
-            margin = sol.margin if sol.case == case else margin
-            source = "solution"
-        else:
-            guess = warm_start if warm_start is not None else pair_initial_guess(transition)
-            x0, T = self._resample(guess)
-            lam_x = lam_g = None
-            source = "trajectory" if warm_start is not None else "phase-plane"
-        st: dict[str, Any] = {"x0": x0, "lam_x": lam_x, "lam_g": lam_g, "iterations": 0}
-
-        def plan_at(m: float) -> PairTrajectory:
-            p = [transition.start, transition.delta, transition.direction, T, w, w_T, w_c, m]
-            solve_round(tr, st, p, tr.bounds(m), max_iter, f"pair {pb.variant} (N = {pb.intervals}",
-                        f", w_x = {w:g}, margin = {m:.3g}")
-            return self._trajectory(transition, st["x0"], T)
-
-        traj, margin, rounds = plan_with_backoff(plan_at, f"pair {pb.variant}", margin=margin,
-                                                 max_rounds=_MAX_MARGIN_ROUNDS, judge=verify_pair)
+        start = self.start(transition, warm_start, case)
+        T, source = start.t_ref, start.source
+        traj, margin, rounds, st = self.back_off(transition, start, w, max_iter,
+                                                 lambda m: f", w_x = {w:g}, margin = {m:.3g}", extra=(w_T, w_c))
         t_cost, s_cost, r_cost, c_cost = (float(v) for v in tr.extra(st["x0"], st["p"]))
         traj.info.update(
             method=pb.variant, plan_time_s=time.perf_counter() - t0, smoothing_weight=w, tension_rate_weight=w_T,
@@ -139,21 +81,6 @@ class PairOCPPlanner:
             ocp_solution=OCPSolution(pb, st["x0"], st["lam_x"], st["lam_g"], T, margin, case),
         )
         return traj
-
-    def _trajectory(self, transition: PairTransition, x: np.ndarray, T: float) -> PairTrajectory:
-        """The solution's own pieces: s(t) of degree 2 or 3, T₂(t) linear on every interval."""
-        N, order = self.problem.intervals, self.problem.order
-        Z, U = self.transcription.unpack(x)
-        h = float(np.mean(Z[:, -1])) * T / N
-        breaks = h * np.arange(N + 1)
-        s, sd = Z[:N, 0], Z[:N, 1] / T
-        if order == 2:
-            s_coeffs = np.vstack([0.5 * U[:, 0] / T**2, sd, s])
-            t_coeffs = np.vstack([(U[:, 2] - U[:, 1]) * TENSION_SCALE / h, U[:, 1] * TENSION_SCALE])
-        else:
-            s_coeffs = np.vstack([U[:, 0] / T**3 / 6.0, 0.5 * Z[:N, 2] / T**2, sd, s])
-            t_coeffs = np.vstack([U[:, 1] * TENSION_SCALE / T, Z[:N, 3] * TENSION_SCALE])
-        return PairTrajectory.from_path_pieces(transition, breaks, s_coeffs, t_coeffs)
 
 
 @functools.lru_cache(maxsize=16)

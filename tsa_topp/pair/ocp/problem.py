@@ -1,9 +1,7 @@
 r"""The pair's smooth time-optimal OCPs as a problem statement (docs/model.md §6.5), independent of
-their transcription.
-
-As for the single device (:mod:`tsa_topp.ocp.problem`), two variants differ in the order of the
-integrator chain on the path parameter s(t) of q = q_i + s Δq; in both, the free tension T₂ is a
-decision variable (E22 then fixes T₁):
+their transcription; the variants, the grid and the validation are the single device's
+(:class:`tsa_topp.ocp.problem.OCPProblem`). In both variants the free tension T₂ is a decision
+variable (E22 then fixes T₁):
 
 * ``"ocp"`` (the published formulation): state (s, ṡ), control s̈ piecewise constant on N equal
   time intervals, and T₂ at both ends of every interval (so a plan can co-contract exactly where
@@ -25,15 +23,10 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from ...checks import require_instance, require_int
-from ...errors import InvalidParameterError
-from ...ocp.problem import MIN_INTERVALS, VARIANTS, check_weight
+from ...ocp.problem import OCPProblem
 from ..params import PairLimits, PairParams
 
-__all__ = ["PairOCPProblem", "VARIANTS", "SOLVERS", "DEFAULT_SMOOTHING", "DEFAULT_TENSION_RATE_WEIGHT",
-           "DEFAULT_COCONTRACTION_WEIGHT", "check_weight"]
-
-SOLVERS = ("ipopt",)
+__all__ = ["PairOCPProblem", "DEFAULT_SMOOTHING", "DEFAULT_TENSION_RATE_WEIGHT", "DEFAULT_COCONTRACTION_WEIGHT"]
 
 #: Default string-space smoothing w_x per variant. ``ocp``: the pure time-optimal problem, as for the
 #: single device. ``ocp-jerk``: the knee of the Pareto sweep on the reference moves (−45° ↔ +45°,
@@ -48,46 +41,11 @@ DEFAULT_COCONTRACTION_WEIGHT = 1e-6
 
 
 @dataclass(frozen=True)
-class PairOCPProblem:
-    """What is built once: the pair, its limits, the grid and the variant.
+class PairOCPProblem(OCPProblem):
+    """What is built once: the pair (PairParams), its limits (PairLimits, the bounds imposed at the
+    nodes), N equal shooting intervals (≥ 10), the variant (``"ocp"`` or ``"ocp-jerk"``) and the
+    solver (``"ipopt"``)."""
 
-    Parameters
-    ----------
-    params : PairParams
-    limits : PairLimits — the bounds imposed at the nodes (a back-off margin tightens them at solve time)
-    intervals : int — N equal shooting intervals (≥ 10)
-    variant : str — ``"ocp"`` or ``"ocp-jerk"``
-    solver : str — ``"ipopt"``
-    """
+    PARAMS, LIMITS, SOLVERS, LABEL = PairParams, PairLimits, ("ipopt",), "pair OCP"
 
-    params: PairParams
-    limits: PairLimits
-    intervals: int
-    variant: str
     solver: str = "ipopt"
-
-    def __post_init__(self) -> None:
-        require_instance("params", self.params, PairParams)
-        require_instance("limits", self.limits, PairLimits)
-        require_int("intervals", self.intervals, MIN_INTERVALS)
-        if self.variant not in VARIANTS:
-            raise InvalidParameterError(f"pair OCP variant {self.variant!r} unknown; valid: {', '.join(VARIANTS)}")
-        if self.solver not in SOLVERS:
-            raise InvalidParameterError(f"pair OCP solver {self.solver!r} unknown; valid: {', '.join(SOLVERS)}")
-
-    @property
-    def order(self) -> int:
-        """Order of the integrator chain on s (2 or 3)."""
-        return VARIANTS[self.variant]
-
-
-def check_weights(smoothing: float, tension_rate: float, cocontraction: float) -> tuple[float, float, float]:
-    """The three weights as floats (InvalidParameterError naming the bad one)."""
-    out = []
-    for name, w in (("smoothing_weight", smoothing), ("tension_rate_weight", tension_rate),
-                    ("cocontraction_weight", cocontraction)):
-        try:
-            out.append(check_weight(w))
-        except InvalidParameterError as exc:
-            raise InvalidParameterError(str(exc).replace("smoothing_weight", name)) from None
-    return out[0], out[1], out[2]
