@@ -28,18 +28,19 @@ bench: $(VENV)/.installed-test
 	$(BIN)/python benchmarks/run_all.py
 
 # the long run of the planner contract: 2,000 random problems per planner (~30 min on 2 cores);
-# TSA_TOPP_SCHEDULER=tcp://HOST:PORT runs it (and soak-pair) on a Dask cluster; after a crash,
-# `python -m tests.soak ... --out soak.json --resume` goes on from its journal (docs/cluster.md)
+# one soak for every device (tests/support/soak.py, --device); TSA_TOPP_SCHEDULER=tcp://HOST:PORT runs
+# it on a Dask cluster; after a crash, `python -m tests.soak ... --out soak.json --resume` goes on from
+# its journal (docs/cluster.md)
 soak: $(VENV)/.installed-test
 	$(BIN)/python -m tests.soak --problems 2000 --workers $(JOBS) --out soak.json
 
 # the pair's planner contract over its problem space: 500 random pair problems per pair planner
 soak-pair: $(VENV)/.installed-test
-	$(BIN)/python -m tests.pair_soak --problems 500 --workers $(JOBS) --out pair_soak.json
+	$(BIN)/python -m tests.soak --device pair --problems 500 --workers $(JOBS) --out pair_soak.json
 
 # the planner contract over random spring-return devices (tsa_topp.devices.spring_return): 300 problems
 soak-spring: $(VENV)/.installed-test
-	$(BIN)/python -m tests.spring_soak --problems 300 --workers $(JOBS) --out spring_soak.json
+	$(BIN)/python -m tests.soak --device spring-return --problems 300 --workers $(JOBS) --out spring_soak.json
 
 clean:
 	rm -rf $(VENV) report .pytest_cache

@@ -29,7 +29,7 @@ from timing import median_time  # noqa: E402
 from tsa_topp import PlannerError, Transition, plan_phase_plane  # noqa: E402
 from tsa_topp.ocp import OCPPlanner, knee, pareto_sweep  # noqa: E402
 from tsa_topp.ocp.problem import DEFAULT_SMOOTHING  # noqa: E402
-from tests.problems import reference_transition, spread_transitions  # noqa: E402
+from tests.support.problems import reference_transition, spread_transitions  # noqa: E402
 
 
 

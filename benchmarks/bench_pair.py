@@ -21,7 +21,7 @@ from analysis import registry  # noqa: E402
 from timing import median_time, timed_median  # noqa: E402
 from tsa_topp.pair import PairParams, pair_profile  # noqa: E402
 from tsa_topp.pair.ocp import PairOCPPlanner  # noqa: E402
-from tests.problems import pair_transition, reference_pair_transitions  # noqa: E402
+from tests.support.problems import pair_transition, reference_pair_transitions  # noqa: E402
 
 
 def main(argv=None) -> int:

@@ -27,7 +27,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from analysis import registry  # noqa: E402
 from tsa_topp.baselines.ruckig_planner import DEFAULT_MAX_JERK, plan_ruckig  # noqa: E402
-from tests.problems import grid_transitions  # noqa: E402
+from tests.support.problems import grid_transitions  # noqa: E402
 from timing import timed_median  # noqa: E402
 from tsa_topp.phase_plane import phase_plane_profile  # noqa: E402
 

@@ -35,7 +35,7 @@ from tsa_topp.analysis.testbed.estimators import VelocityEstimator  # noqa: E402
 from tsa_topp.analysis.testbed.plant import PlantConfig  # noqa: E402
 from tsa_topp.analysis.testbed.simulate import track  # noqa: E402
 from tsa_topp.analysis.testbed.stability import lqr_schedule  # noqa: E402
-from tests.problems import reference_transition  # noqa: E402
+from tests.support.problems import reference_transition  # noqa: E402
 from tsa_topp import plan_phase_plane  # noqa: E402
 
 __all__ = ["main"]

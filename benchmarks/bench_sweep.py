@@ -46,7 +46,7 @@ from tsa_topp.analysis.sweep import journal_for, read_journal, run_tasks  # noqa
 from tsa_topp.analysis.testbed import calibration  # noqa: E402
 from tsa_topp.analysis.testbed.draws import Draws  # noqa: E402
 from tsa_topp.analysis.testbed.metrics import json_ready  # noqa: E402
-from tests.loopback import LoopbackCluster  # noqa: E402
+from tests.support.loopback import LoopbackCluster  # noqa: E402
 from benchmarks.timing import timed_median  # noqa: E402
 
 __all__ = ["main", "noop", "warm"]

@@ -3,7 +3,7 @@
     python benchmarks/verify_sampling.py [planners, comma-separated] [random problems] [seed]
     (default: phase-plane,toppra,ruckig 60 7)
 
-Plans the reference cases and the random problems of tests/problems.py (those a Transition
+Plans the reference cases and the random problems of tests/support/problems.py (those a Transition
 accepts) with each planner and prints, per planner and constraint, the largest
 ``VerificationReport.sampling_error`` and the largest ``violation + sampling_error``, in units of
 the tolerance (1e-6). Not a timing: a measurement of the verifier's sampling.
@@ -17,7 +17,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 import numpy as np  # noqa: E402
 
-from tests.problems import random_problems, reference_cases  # noqa: E402
+from tests.support.problems import random_problems, reference_cases  # noqa: E402
 from tsa_topp import TSAToppError, verify  # noqa: E402
 from tsa_topp.analysis import registry  # noqa: E402
 

@@ -23,7 +23,7 @@ POSITION_TOL = 1e-7
 #: far below it the planners' arithmetic breaks down (NaN inside the phase plane and the OCPs at
 #: 10 pm, toppra 7.7× over its promise at 1–10 nm, ruckig's profile at 1 nm). From it up every
 #: planner plans within its promise or refuses typed: measured on 38 problems of the contract's
-#: random space (tests/problems.py, seed 7) with strokes log-uniform in 0.1–1 µm, toppra refused
+#: random space (tests/support/problems.py, seed 7) with strokes log-uniform in 0.1–1 µm, toppra refused
 #: 10 (all below 0.21 µm: an empty controllable set of its linear rows), the others planned all;
 #: the soaks cover 1 µm and up.
 MIN_STROKE = POSITION_TOL

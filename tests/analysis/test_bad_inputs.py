@@ -305,7 +305,7 @@ from tsa_topp.pair.ocp.planner import PairOCPPlanner
 
 from tsa_topp.devices import SpringReturnParams, SpringReturnTransition
 
-from ..problems import pair_transition, reference_transition
+from ..support.problems import pair_transition, reference_transition
 
 Invalid, Infeasible = InvalidParameterError, InfeasibleTransitionError
 NAN, INF = math.nan, math.inf

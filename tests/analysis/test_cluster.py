@@ -25,7 +25,7 @@ from tsa_topp.analysis.testbed import calibration
 from .cli.test_calibrate import comparable
 
 pytest.importorskip("distributed")
-from tests.loopback import LoopbackCluster  # noqa: E402
+from tests.support.loopback import LoopbackCluster  # noqa: E402
 
 pytestmark = [pytest.mark.slow, pytest.mark.xdist_group("cluster")]
 
@@ -53,7 +53,7 @@ def test_calibrate_on_the_cluster_writes_the_local_result(cluster, tmp_path, cap
 
 
 def _soak(argv: list[str], capsys) -> list[dict]:
-    from tests import soak
+    from tests.support import soak
 
     assert soak.main(argv) == 0
     capsys.readouterr()
@@ -84,8 +84,8 @@ def test_the_reports_model_error_plants_on_the_cluster(cluster, monkeypatch):
 
 
 def test_a_killed_worker_has_its_tasks_rerun_elsewhere(cluster, tmp_path):
-    from tests import soak
-    from tests.problems import random_problems
+    from tests.support import soak
+    from tests.support.problems import random_problems
 
     cluster.start_worker()   # a third: two are left for what follows
     cluster.wait_for(3)

@@ -112,8 +112,7 @@ from tsa_topp.online import cache
 from tsa_topp.online.atlas import Blend
 from tsa_topp.pair import PairLimits, PairParams, PairTransition, save_pair_toml
 
-from ..contract import run_planner, time_bound
-from ..pair_contract import run_pair_planner, pair_time_bound
+from ..support.contract import run_planner, time_bound
 
 Invalid = InvalidParameterError
 SMALL = AtlasSpec(positions=2, strokes=3)
@@ -542,10 +541,10 @@ _PAIR_EDGE = PairTransition(0.2, 0.2 + 1.5 * PairTransition.min_stroke(PairParam
 @pytest.mark.parametrize("name", registry.pair_planner_names())
 def test_every_pair_planner_plans_just_above_the_minimum_stroke(name):  # pair-stroke-above-minimum
     if "pair" not in _BOUNDS:
-        _BOUNDS["pair"] = pair_time_bound(_PAIR_EDGE)
+        _BOUNDS["pair"] = time_bound(_PAIR_EDGE)
     with warnings.catch_warnings():
         warnings.simplefilter("error")
-        out = run_pair_planner(name, _PAIR_EDGE, _BOUNDS["pair"])
+        out = run_planner(name, _PAIR_EDGE, _BOUNDS["pair"])
     _planned_or_refused_typed(out)
 
 

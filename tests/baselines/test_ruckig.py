@@ -17,7 +17,7 @@ from tsa_topp import (
 )
 from tsa_topp.phase_plane import phase_plane_profile
 
-from ..problems import LIMIT_SETS, grid_transitions, reference_transition, spread_transitions
+from ..support.problems import LIMIT_SETS, grid_transitions, reference_transition, spread_transitions
 
 
 def _phase_plane_limit(tr: Transition) -> float:

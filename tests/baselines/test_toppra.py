@@ -19,7 +19,7 @@ from tsa_topp import InfeasibleTransitionError, InvalidParameterError, Limits, P
 from tsa_topp.constraints import TimeScaling
 from tsa_topp.phase_plane import plan_phase_plane
 
-from ..problems import LIMIT_SETS, reference_transition, spread_transitions
+from ..support.problems import LIMIT_SETS, reference_transition, spread_transitions
 
 #: Bound on re-linearization rounds. The rows are exact at the reference x_r, so once the
 #: profile stops moving the LP boundary is the exact one where the profile runs: measured 3

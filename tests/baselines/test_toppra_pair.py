@@ -10,7 +10,7 @@ from tsa_topp.baselines.toppra_pair import node_rows, pair_rows, plan_toppra_pai
 from tsa_topp.pair import PairLimits, pair_profile, plan_pair_phase_plane, verify_pair
 from tsa_topp.pair.phase_plane import PairTimeScaling, rotation_grid
 
-from ..problems import pair_reference_cases, reference_pair_transitions
+from ..support.problems import pair_reference_cases, reference_pair_transitions
 
 CASES = ["reference -45° -> +45°", "reference +45° -> -45°", "no gravity -45° -> +45°", "0.001 rad near 0",
          "different strings -30° -> +50°", "T_max 40 N"]

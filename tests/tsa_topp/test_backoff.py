@@ -8,7 +8,7 @@ from tsa_topp import PlannerError, Trajectory, verify
 from tsa_topp.backoff import plan_with_backoff
 from tsa_topp.phase_plane import phase_plane_profile, profile_to_trajectory
 
-from ..problems import reference_transition
+from ..support.problems import reference_transition
 from .test_trajectory import quintic
 
 TR = reference_transition()

@@ -6,7 +6,7 @@ from hypothesis import given, settings, strategies as st
 from tsa_topp import Limits, Transition, model
 from tsa_topp.constraints import PathGrid, TimeScaling
 
-from ..problems import reference_transition
+from ..support.problems import reference_transition
 
 S = np.linspace(0.0, 1.0, 41)
 

@@ -22,7 +22,7 @@ from tsa_topp.analysis.cli import main
 from tsa_topp.online import AtlasSpec, get_atlas, plan_online
 from tsa_topp.online.export import C_FLAGS, compile_c, export_c
 
-from ..problems import spread_transitions
+from ..support.problems import spread_transitions
 
 pytestmark = [pytest.mark.xdist_group("export-c"),
               pytest.mark.skipif(shutil.which("cc") is None, reason="no C compiler (cc) on this machine")]

@@ -17,7 +17,7 @@ from tsa_topp.ocp import (DEFAULT_SMOOTHING, DEFAULT_TIME_BUDGET, cached_ocp, kn
                           plan_ocp_jerk)
 from tsa_topp.ocp.pareto import jerk_metrics
 
-from ..problems import reference_transition, spread_transitions
+from ..support.problems import reference_transition, spread_transitions
 
 #: measured: N = 100 → 200 changes t_f by 0.16 % (ocp, first order in 1/N) and 0.09 % (ocp-jerk)
 REFINEMENT_TOL = 0.3e-2
@@ -227,3 +227,37 @@ def test_cli_json_reports_the_ocp_fields(capsys):
     assert rec["method"] == "ocp-jerk" and rec["feasible"] is True
     assert rec["smoothing_weight"] == 2e-7 and rec["intervals"] == 60 and rec["solver"] == "ipopt"
     assert rec["iterations"] > 0 and rec["accel_jump_max_m_s2"] < 1e-6
+
+
+# --------------------------------------------------------------------------- the scaffolding every device shares
+@pytest.mark.parametrize("device, variant, nz, nu, rows", [
+    ("single", "ocp", 3, 1, 3), ("single", "ocp-jerk", 4, 1, 3),
+    ("pair", "ocp", 3, 3, 6), ("pair", "ocp-jerk", 5, 2, 6),  # T₂ two controls / a state and its rate
+])
+def test_one_transcription_lays_out_every_devices_stage(device, variant, nz, nu, rows):
+    from tsa_topp import Limits, TSAParams
+    from tsa_topp.ocp.problem import OCPProblem
+    from tsa_topp.ocp.transcription import TSAStage, build
+    from tsa_topp.pair import PairLimits, PairParams
+    from tsa_topp.pair.ocp import PairOCPProblem
+    from tsa_topp.pair.ocp.transcription import PairStage
+
+    N = 10
+    pb = OCPProblem(TSAParams(), Limits(), N, variant, "ipopt") if device == "single" else \
+        PairOCPProblem(PairParams(), PairLimits(), N, variant)
+    tr = build(pb, (TSAStage if device == "single" else PairStage)(pb))
+    assert (tr.nz, tr.nu, tr.stage.rows) == (nz, nu, rows) and tr.nx == (N + 1) * nz + N * nu
+    # gap rows, rest rows at both ends, path rows: at both ends of every interval (ocp) or every node
+    points = 2 * N if variant == "ocp" else N + 1
+    assert tr.ng == N * nz + 2 * pb.order + points * rows
+    lbx, ubx, lbg, ubg = tr.bounds(0.01)
+    assert lbx.size == ubx.size == tr.nx and lbg.size == ubg.size == tr.ng and np.all(lbg <= ubg)
+    rng = np.random.default_rng(1)
+    Z, U = rng.normal(size=(N + 1, nz)), rng.normal(size=(N, nu))
+    Z2, U2 = tr.unpack(tr.pack(Z, U))
+    assert np.array_equal(Z, Z2) and np.array_equal(U, U2)
+    # the interval duration is the last stage entry, bounded; a margin tightens every finite row bound
+    assert np.all(lbx[nz - 1::nz + nu][:N] == 1e-2)
+    lo0, hi0 = tr.stage.row_bounds(0.0)
+    lo, hi = tr.stage.row_bounds(0.01)
+    assert all(a >= b for a, b in zip(lo, lo0)) and all(a <= b for a, b in zip(hi, hi0)) and lo != lo0

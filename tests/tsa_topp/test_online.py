@@ -19,7 +19,7 @@ from tsa_topp.online import CACHE_ENV, MAX_DILATION, MIN_DILATION, Atlas, AtlasS
 from tsa_topp.online import cache
 from tsa_topp.online.planner import _trajectory
 
-from ..problems import reference_transition
+from ..support.problems import reference_transition
 
 COARSE = AtlasSpec(positions=2, strokes=4)
 

@@ -9,7 +9,7 @@ from tsa_topp import (MIN_CONTRACTION, InfeasibleTransitionError, InvalidParamet
 from tsa_topp.constraints import theta_uniform_grid
 from tsa_topp.phase_plane import _END_SPLITS, phase_plane_profile
 
-from ..problems import LIMIT_SETS, reference_transition, spread_transitions
+from ..support.problems import LIMIT_SETS, reference_transition, spread_transitions
 from .phase_plane_reference import Failure, ReferenceProfile
 
 
@@ -93,8 +93,8 @@ def test_coarse_grids_stay_consistent(K):
     # the backward fixed point must converge so the forward pass never leaves the controllable set;
     # a coarse grid's t_f lies between the t_f* bounds measured at K0 = 2000 and 4000 and that upper
     # bound plus the first-order error at K, (K0 / K) · 2 |t(K0) − t(2K0)| (measured: at most 0.8 of it)
-    from ..contract import time_bound
-    from ..problems import grid_transitions
+    from ..support.contract import time_bound
+    from ..support.problems import grid_transitions
 
     for tr in grid_transitions()[::3]:
         b, t = time_bound(tr), phase_plane_profile(tr, K).duration

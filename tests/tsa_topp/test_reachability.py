@@ -7,7 +7,7 @@ import pytest
 from tsa_topp import PlannerError, phase_plane_profile, reachability
 from tsa_topp.reachability import min_affine_scan, solve_fold
 
-from ..problems import reference_transition
+from ..support.problems import reference_transition
 
 
 def test_min_affine_scan_is_the_loop():

@@ -6,7 +6,7 @@ import pytest
 
 from tsa_topp import InvalidParameterError, Trajectory, model
 
-from ..problems import reference_transition
+from ..support.problems import reference_transition
 
 
 def quintic(tr, tf):

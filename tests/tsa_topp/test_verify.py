@@ -6,7 +6,7 @@ import pytest
 
 from tsa_topp import Limits, Trajectory, Transition, model, plan_phase_plane, verify
 
-from ..problems import reference_transition
+from ..support.problems import reference_transition
 from .test_trajectory import quintic
 
 TR = reference_transition()

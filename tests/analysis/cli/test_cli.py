@@ -10,8 +10,8 @@ import sys
 from tsa_topp.analysis.cli.main import main
 from tsa_topp import TSAParams, plan_phase_plane, save_toml
 
-from ...contract import bounds_without_a_planner
-from ...problems import reference_transition
+from ...support.contract import bounds_without_a_planner
+from ...support.problems import reference_transition
 
 
 def run(capsys, *argv):

@@ -26,8 +26,8 @@ from tsa_topp.analysis.report.sections import SECTION_FIGURES, blocks, render_ma
 from tsa_topp.analysis.testbed import DEFAULT_DRAWS, calibration
 from tsa_topp.analysis.report.sequence import load_sequence_mm, reference_sequence
 from tsa_topp.analysis.testbed.draws import Draws, track_chains
-from tests.contract import bounds_without_a_planner
-from tests.problems import reference_transition
+from tests.support.contract import bounds_without_a_planner
+from tests.support.problems import reference_transition
 from tsa_topp import InvalidParameterError, Limits, PlannerError, TSAParams, Transition, plan_phase_plane, save_toml
 
 pytestmark = pytest.mark.xdist_group("report")   # one worker builds the module's quick report once

@@ -10,7 +10,7 @@ import pytest
 from tsa_topp.analysis.testbed.controller import Sensors
 from tsa_topp.analysis.testbed.plant import Plant, PlantConfig, SimulationError
 from tsa_topp.analysis.testbed.simulate import track
-from tests.problems import reference_transition
+from tests.support.problems import reference_transition
 from tsa_topp import InvalidParameterError, TSAParams, model, plan_phase_plane
 
 

@@ -12,7 +12,7 @@ from tsa_topp.analysis.cli.main import main
 from tsa_topp.analysis.testbed.controller import Sensors
 from tsa_topp.analysis.testbed.metrics import kappa_p, kappa_t, settling_time
 from tsa_topp.analysis.testbed.simulate import track
-from tests.problems import min_jerk_trajectory, reference_transition
+from tests.support.problems import min_jerk_trajectory, reference_transition
 from tsa_topp import Transition, plan_phase_plane, verify
 
 #: Smooth planners in order of preference: bounded jerk first (torque continuous from rest to rest).

@@ -10,8 +10,8 @@ from tsa_topp import Limits, model, verify
 from tsa_topp.analysis import registry
 from tsa_topp.analysis.cli.main import main as cli_main
 from tsa_topp.devices import SpringReturnParams, SpringReturnTransition, reference_transitions
-from tests.contract import run_planner, time_bound
-from tests.spring_soak import random_spring_problems
+from tests.support.contract import run_planner, time_bound
+from tests.support.problems import random_spring_problems
 
 SP = SpringReturnParams()
 

@@ -9,7 +9,7 @@ from tsa_topp.pair.model import motor_torques
 from tsa_topp.pair.ocp import DEFAULT_SMOOTHING, get_pair_planner, pair_pareto_sweep, plan_pair_ocp, plan_pair_ocp_jerk
 from tsa_topp.ocp import knee
 
-from ...problems import pair_reference_cases, reference_pair_transitions
+from ...support.problems import pair_reference_cases, reference_pair_transitions
 
 
 @pytest.fixture(scope="module")

@@ -11,7 +11,7 @@ import pytest
 from tsa_topp import InfeasibleTransitionError, Limits, TSAToppError
 from tsa_topp.pair import PairLimits, PairParams, pair_profile, plan_pair_phase_plane, verify_pair
 
-from ...problems import pair_edge_cases, pair_reference_cases, pair_transition, reference_pair_transitions
+from ...support.problems import pair_edge_cases, pair_reference_cases, pair_transition, reference_pair_transitions
 from .direct_ocp import direct_time_ocp
 
 

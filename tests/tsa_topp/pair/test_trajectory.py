@@ -8,7 +8,7 @@ from tsa_topp.pair import PairTrajectory
 from tsa_topp.pair.model import motor_torques
 from tsa_topp.pair.trajectory import CSV_COLUMNS
 
-from ...problems import pair_transition
+from ...support.problems import pair_transition
 
 
 def slow_move(tr, duration: float, tension=(20.0, 0.0)) -> PairTrajectory:

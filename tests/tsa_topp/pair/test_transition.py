@@ -7,7 +7,7 @@ from tsa_topp import InfeasibleTransitionError, InvalidParameterError, Limits
 from tsa_topp.pair import PairLimits, PairParams, PairTransition
 from tsa_topp.pair.model import motor_torques
 
-from ...problems import pair_edge_cases, pair_transition
+from ...support.problems import pair_edge_cases, pair_transition
 
 
 def test_reference_move_and_its_direction():

@@ -9,7 +9,7 @@ from tsa_topp import Limits
 from tsa_topp.pair import PairLimits, PairTrajectory, plan_pair_phase_plane, verify_pair
 from tsa_topp.pair.verify import CHECKS
 
-from ...problems import pair_transition
+from ...support.problems import pair_transition
 from .test_trajectory import slow_move
 
 TR = pair_transition(-45.0, 45.0)

@@ -242,7 +242,7 @@ def soak_found(name: str) -> Transition:
 
 # --------------------------------------------------------------------------- the antagonistic pair
 # One mapping from unit draws to a pair problem, driven by hypothesis in the suite and by a seeded
-# numpy generator in the pair soak (tests/pair_soak.py), as for the single device.
+# numpy generator in the soak (tests/support/soak.py --device pair), as for the single device.
 
 def pair_transition(start_deg: float, goal_deg: float, params=None, limits=None):
     """A pair move between joint angles given in degrees (reference pair and limits by default)."""
@@ -385,3 +385,66 @@ def pair_edge_cases() -> dict:
         # X₂ = 12.6 mm − 12.5 mm = 0.1 mm at the goal: string 2 almost fully released
         "string 2 almost fully released": pair_transition(0.0, math.degrees(1.0), PairParams(rest_contraction=12.6e-3)),
     }
+
+
+# --------------------------------------------------------------------------- the spring-return joint
+# Random devices of tsa_topp.devices.spring_return, each planned as its equivalent single TSA (the
+# soak's --device spring-return and tests/tsa_topp/devices/test_spring_return.py).
+
+#: Number of unit draws :func:`spring_problem_from_unit` consumes.
+N_SPRING_DRAWS = 11
+SPRING_PULLEY_RANGE = (6e-3, 20e-3)  # ρ [m]
+RATE_RANGE = (0.03, 0.3)             # k_s [N·m/rad], log-uniform
+PRELOAD_RANGE = (0.2, 2.5)           # −q₀ [rad]: the spring's free angle below q = 0
+ZERO_RANGE = (2e-3, 25e-3)           # X⁰ [m]
+INERTIA_RANGE = (0.5e-4, 8e-4)       # I_q [kg·m²], log-uniform
+
+
+@dataclass(frozen=True)
+class SpringProblem:
+    """A random spring-return move; ``build()`` gives its single-TSA Transition or the typed error."""
+
+    start: float     # joint angles [rad]
+    goal: float
+    params: object
+    limits: Limits
+    label: str
+
+    def build(self) -> Transition:
+        from tsa_topp.devices import SpringReturnTransition
+
+        return SpringReturnTransition(self.start, self.goal, self.params, self.limits).transition
+
+
+def spring_problem_from_unit(u) -> SpringProblem:
+    """Map ``N_SPRING_DRAWS`` numbers in [0, 1] to a problem: the device, the limits (the ranges
+    of the single device's space) and two ends: in 85 % uniform over the angles where the spring
+    alone holds T_min (q ≥ q₀ + ρ T_min / k_s; friction or the torque bound may still refuse one),
+    in 15 % over the whole range (refusals at rest: a spring too weak there)."""
+    from tsa_topp.devices import SpringReturnParams
+
+    u = [min(max(float(v), 0.0), 1.0) for v in u]
+    rho = SPRING_PULLEY_RANGE[0] + (SPRING_PULLEY_RANGE[1] - SPRING_PULLEY_RANGE[0]) * u[0]
+    k_s = math.exp(math.log(RATE_RANGE[0]) + (math.log(RATE_RANGE[1]) - math.log(RATE_RANGE[0])) * u[1])
+    q0 = -(PRELOAD_RANGE[0] + (PRELOAD_RANGE[1] - PRELOAD_RANGE[0]) * u[2])
+    log_i = np.log(INERTIA_RANGE)
+    sp = SpringReturnParams(pulley_radius=rho, spring_rate=k_s, spring_free_angle=q0,
+                            contraction_at_zero=ZERO_RANGE[0] + (ZERO_RANGE[1] - ZERO_RANGE[0]) * u[3],
+                            joint_inertia=math.exp(log_i[0] + (log_i[1] - log_i[0]) * u[4]))
+    limits = Limits(max_torque=TORQUE_RANGE[0] + (TORQUE_RANGE[1] - TORQUE_RANGE[0]) * u[5],
+                    max_speed=SPEED_RANGE[0] + (SPEED_RANGE[1] - SPEED_RANGE[0]) * u[6],
+                    min_tension=TENSION_RANGE[0] + (TENSION_RANGE[1] - TENSION_RANGE[0]) * u[7])
+    lo, hi = sp.angle_range
+    held = q0 + rho * limits.min_tension / k_s
+    if u[10] < 0.85 and held < hi:
+        lo = max(lo, held)
+    start, goal = lo + (hi - lo) * u[8], lo + (hi - lo) * u[9]
+    label = (f"rho {rho * 1e3:.3g} mm, k_s {k_s:.3g} N·m/rad, q0 {math.degrees(q0):.4g} deg, "
+             f"{'up' if goal > start else 'down'}")
+    return SpringProblem(float(start), float(goal), sp, limits, label)
+
+
+def random_spring_problems(n: int, seed: int = 0) -> list[SpringProblem]:
+    """``n`` spring-return problems from a seeded generator (the soak's driver)."""
+    rng = np.random.default_rng(seed)
+    return [spring_problem_from_unit(rng.uniform(size=N_SPRING_DRAWS)) for _ in range(n)]

@@ -1,18 +1,22 @@
-"""The planner contract, checked the same way by the property tests and by the soak (tests/soak.py).
+"""The planner contract, written once for every device and checked the same way by the property
+tests (tests/analysis/test_planner_contract.py) and by the soak (tests/support/soak.py).
 
-For a problem, a registered planner either
+For a problem of a device (:data:`tsa_topp.analysis.registry.DEVICES`; the spring-return joint is
+planned as its equivalent single TSA), a planner registered for it either
 
-* returns a :class:`~tsa_topp.Trajectory` *of the requested move* — its transition equal to the
-  one asked for (start, goal, device parameters and limits exactly) — that :func:`~tsa_topp.verify`
-  accepts when judged against the requested move (every bound within 1e-6 relative, at rest at both
-  ends, monotone), with finite samples and a duration no shorter than the time-optimal limit t_f*
-  minus the phase plane's measured discretization error and no longer than what the planner
-  promises (:data:`UPPER_BOUNDS`, a sanity factor for a planner that promises nothing), or
-* raises one of the project's typed errors, whose message names what stopped it.
+* returns a plan *of the requested move* — the device's plan type (:class:`~tsa_topp.Trajectory`,
+  :class:`~tsa_topp.pair.PairTrajectory`), its transition equal to the one asked for (start, goal,
+  device parameters and limits exactly) — that the device's verifier (:func:`~tsa_topp.verify`,
+  :func:`~tsa_topp.pair.verify_pair`) accepts when judged against the requested move (every bound
+  within 1e-6 relative, at rest at both ends, monotone), with finite samples and a duration no
+  shorter than the time-optimal limit t_f* minus the device's phase plane's measured
+  discretization error and no longer than what the planner promises (:data:`UPPER_BOUNDS`, a
+  sanity factor for a planner that promises nothing), or
+* raises one of the project's typed errors, whose one-line message names what stopped it.
 
 Anything else — a raw exception, ``None``, a plan of another move or for another device, a plan the
 verifier rejects, NaN, a plan faster than physics allows or slower than its planner promises — is a
-*violation*.
+*violation*. What differs between devices is data: :data:`CONTRACTS`.
 """
 from __future__ import annotations
 
@@ -22,17 +26,18 @@ from dataclasses import dataclass, field, fields
 
 import numpy as np
 
+from typing import Any, Callable
+
 from tsa_topp.analysis import registry
 from tsa_topp import (InfeasibleTransitionError, InvalidParameterError, PlannerError, Trajectory,
                       Transition, TSAToppError, model, phase_plane_profile, verify)
+from tsa_topp.pair import PairTrajectory, PairTransition, pair_profile, verify_pair
+from tsa_topp.pair.phase_plane import DEFAULT_GRIDPOINTS as PAIR_GRIDPOINTS
 from tsa_topp.phase_plane import DEFAULT_GRIDPOINTS
 
-__all__ = ["Outcome", "TimeBound", "time_bound", "run_planner", "PLANNER_OPTIONS", "ORDERINGS", "UpperBound",
-           "UPPER_BOUNDS", "SANITY_FACTOR", "upper_bound", "names_its_cause", "transition_differences",
-           "bounds_without_a_planner"]
-
-#: Options each planner is run with in the contract checks (defaults unless listed).
-PLANNER_OPTIONS: dict[str, dict] = {name: {} for name in registry.planner_names()}
+__all__ = ["Outcome", "TimeBound", "time_bound", "run_planner", "DeviceContract", "CONTRACTS", "contract_of",
+           "ORDERINGS", "PAIR_ORDERINGS", "UpperBound", "UPPER_BOUNDS", "SANITY_FACTOR", "upper_bound",
+           "names_its_cause", "transition_differences", "bounds_without_a_planner"]
 
 #: t_f orderings on a problem every planner planned, as (faster, slower, relative slack):
 #: t_f(slower) ≥ t_f(faster) (1 − slack). toppra is not faster than the phase plane beyond 0.5 %
@@ -48,11 +53,26 @@ ORDERINGS = (
     ("ocp", "ocp-jerk", 0.0),
 )
 
+#: (faster, slower, relative slack) of the pair: t_f(slower) ≥ t_f(faster)(1 − slack) on a problem
+#: both planned. The min-tension policy restricts the optimum's set, so its planner is never faster
+#: than the optimal phase plane beyond their discretizations; the OCP at w_x = 0 is not faster than
+#: the phase plane beyond that, nor is the jerk OCP. The jerk OCP (w_x > 0) is slower than the
+#: published OCP only up to the latter's discretization: on long moves at N = 100 the published OCP
+#: (rows at both ends of every interval with a constant s̈) is up to 2.3 % above t_f*, more than the
+#: jerk OCP's smoothing costs there (pair soak, seed 2026: ocp-jerk faster on 2 of 479 long moves,
+#: by up to 0.67 %; the single device's soak never saw it).
+PAIR_ORDERINGS = (
+    ("phase-plane", "toppra-min-tension", 0.005),
+    ("phase-plane", "ocp", 0.005),
+    ("phase-plane", "ocp-jerk", 0.005),
+    ("ocp", "ocp-jerk", 0.01),
+)
+
 #: What a refusal must name: a limit, a quantity of the move, or the solver and its status.
 _NAMES = {
-    InfeasibleTransitionError: re.compile(r"torque|speed|tension|jerk|stall|controllable|admissible"),
-    PlannerError: re.compile(r"status|bound|margin|failed|error|Error"),
-    InvalidParameterError: re.compile(r"must|unknown|outside|nothing to plan"),
+    InfeasibleTransitionError: re.compile(r"torque|speed|tension|jerk|stall|controllable|admissible|holding"),
+    PlannerError: re.compile(r"status|bound|margin|failed|error|Error|row"),
+    InvalidParameterError: re.compile(r"must|unknown|outside|nothing to plan|differ"),
 }
 
 
@@ -84,10 +104,12 @@ class TimeBound:
         return self.t_2k + 2.0 * self.error
 
 
-def time_bound(transition: Transition, gridpoints: int = DEFAULT_GRIDPOINTS) -> TimeBound:
-    """:class:`TimeBound` of a feasible transition (raises the phase plane's typed errors)."""
-    return TimeBound(phase_plane_profile(transition, gridpoints).duration,
-                     phase_plane_profile(transition, 2 * gridpoints).duration)
+def time_bound(transition, gridpoints: int | None = None) -> TimeBound:
+    """:class:`TimeBound` of a feasible move of any device, at its contract's grid unless
+    ``gridpoints`` is given (raises the phase plane's typed errors)."""
+    c = contract_of(transition)
+    k = c.gridpoints if gridpoints is None else gridpoints
+    return TimeBound(c.profile(transition, k).duration, c.profile(transition, 2 * k).duration)
 
 
 @dataclass(frozen=True)
@@ -168,9 +190,11 @@ UPPER_BOUNDS: dict[str, UpperBound] = {
 }
 
 
-def upper_bound(name: str, bound: TimeBound, options: dict | None = None) -> tuple[float, str]:
-    """Upper bound on t_f [s] of planner ``name`` run with ``options`` on the problem of ``bound``."""
-    spec = UPPER_BOUNDS.get(name, UpperBound(f"no promise: sanity factor {SANITY_FACTOR:g}", factor=SANITY_FACTOR))
+def upper_bound(name: str, bound: TimeBound, options: dict | None = None,
+                upper_bounds: dict[str, UpperBound] = UPPER_BOUNDS) -> tuple[float, str]:
+    """Upper bound on t_f [s] of planner ``name`` run with ``options`` on the problem of ``bound``
+    (``upper_bounds``: its device's promises, the single device's by default)."""
+    spec = upper_bounds.get(name, UpperBound(f"no promise: sanity factor {SANITY_FACTOR:g}", factor=SANITY_FACTOR))
     return spec.limit(bound, options or {})
 
 
@@ -198,7 +222,7 @@ def bounds_without_a_planner(transition: Transition, resolution: float = 1e-3) -
     """Bounds on t_f* [s] computed without any planner of the project.
 
     Below: the motor must turn θ(X_f) − θ(X_i) (E2) at no more than θ̇_n. Above: the shortest
-    rest-to-rest quintic (:func:`tests.problems.min_jerk_trajectory`) that :func:`verify` accepts,
+    rest-to-rest quintic (:func:`tests.support.problems.min_jerk_trajectory`) that :func:`verify` accepts,
     by bisection to ``resolution`` [s] (a feasible plan, so t_f* is at most its duration).
     """
     from .problems import min_jerk_trajectory
@@ -231,19 +255,69 @@ class Outcome:
     message: str = ""
     duration: float = math.nan
     problems: list[str] = field(default_factory=list)
-    trajectory: Trajectory | None = None
+    trajectory: Any = None
 
 
-def _judge_plan(name: str, traj, transition: Transition, bound: TimeBound | None, options: dict) -> Outcome:
-    if not isinstance(traj, Trajectory):
-        return Outcome(name, "violation", problems=[f"returned {type(traj).__name__}, not a Trajectory"])
+@dataclass(frozen=True)
+class DeviceContract:
+    """What the contract reads of a device: everything else is written once.
+
+    Attributes
+    ----------
+    device : str — the registry's device whose planners plan it (``"single"`` or ``"pair"``)
+    transition, trajectory : type — its moves and its plans
+    judge : callable ``(plan, transition) -> report`` — its verifier; judge_name its name in a violation
+    profile : callable ``(transition, K) -> profile`` — its phase plane (the t_f* bound)
+    gridpoints : int — the bound's grid K
+    orderings : tuple — (faster, slower, slack) of its planners
+    upper_bounds : dict — its planners' promises (a planner not listed: :data:`SANITY_FACTOR`)
+    """
+
+    device: str
+    transition: type
+    trajectory: type
+    judge: Callable
+    judge_name: str
+    profile: Callable
+    gridpoints: int
+    orderings: tuple
+    upper_bounds: dict
+
+    def plan(self, transition, name: str, **options):
+        """Plan with the registered planner ``name`` of this device (options it refuses are refused)."""
+        return (registry.plan_pair if self.device == "pair" else registry.plan)(transition, name, **options)
+
+
+#: The contract of each device the registry plans; the spring-return joint is planned, and judged,
+#: as its equivalent single TSA. The pair's t_f* bound is taken at half its phase plane's default
+#: grid (the bound stays valid, its error |t(K) − t(2K)| is measured on the move; ~5e-4 relative on
+#: the reference move); its planners promise nothing beyond the sanity factor.
+CONTRACTS: dict[str, DeviceContract] = {
+    "single": DeviceContract("single", Transition, Trajectory, verify, "verify", phase_plane_profile,
+                             DEFAULT_GRIDPOINTS, ORDERINGS, UPPER_BOUNDS),
+    "pair": DeviceContract("pair", PairTransition, PairTrajectory, verify_pair, "verify_pair", pair_profile,
+                           PAIR_GRIDPOINTS // 2, PAIR_ORDERINGS, {}),
+}
+
+
+def contract_of(transition) -> DeviceContract:
+    """The contract of the device ``transition`` moves (by its type)."""
+    for c in CONTRACTS.values():
+        if isinstance(transition, c.transition):
+            return c
+    raise TypeError(f"no contract for a {type(transition).__name__}")
+
+
+def _judge_plan(c: DeviceContract, name: str, traj, transition, bound: TimeBound | None, options: dict) -> Outcome:
+    if not isinstance(traj, c.trajectory):
+        return Outcome(name, "violation", problems=[f"returned {type(traj).__name__}, not a {c.trajectory.__name__}"])
     problems = []
     other = transition_differences(transition, traj.transition)
     if other:
         problems.append("planned another move: " + "; ".join(other))
-    rep = verify(traj, transition)  # the requested move, whatever the plan says it is
+    rep = c.judge(traj, transition)  # the requested move, whatever the plan says it is
     if not rep.feasible:
-        problems.append("verify: " + "; ".join(rep.problems))
+        problems.append(f"{c.judge_name}: " + "; ".join(rep.problems))
     samples = traj.dense(2000)
     bad = [f.name for f in fields(samples) if not np.all(np.isfinite(getattr(samples, f.name)))]
     if bad:
@@ -253,7 +327,7 @@ def _judge_plan(name: str, traj, transition: Transition, bound: TimeBound | None
     if bound is not None and traj.duration < bound.lower:
         problems.append(f"t_f = {traj.duration * 1e3:.6g} ms below t_f* lower bound {bound.lower * 1e3:.6g} ms")
     if bound is not None:
-        limit, why = upper_bound(name, bound, options)
+        limit, why = upper_bound(name, bound, options, c.upper_bounds)
         if not traj.duration <= limit:
             problems.append(f"t_f = {traj.duration * 1e3:.6g} ms above its upper bound {limit * 1e3:.6g} ms "
                             f"(t_f*⁺ = {bound.upper * 1e3:.6g} ms; {why})")
@@ -261,11 +335,11 @@ def _judge_plan(name: str, traj, transition: Transition, bound: TimeBound | None
     return Outcome(name, kind, duration=traj.duration, problems=problems, trajectory=traj)
 
 
-def run_planner(name: str, transition: Transition, bound: TimeBound | None, **options) -> Outcome:
-    """Plan ``transition`` with the registered planner ``name`` and judge the result."""
-    options = {**PLANNER_OPTIONS.get(name, {}), **options}
+def run_planner(name: str, transition, bound: TimeBound | None, **options) -> Outcome:
+    """Plan ``transition`` (of any device) with its device's registered planner ``name`` and judge the result."""
+    c = contract_of(transition)
     try:
-        traj = registry.plan(transition, name, **options)
+        traj = c.plan(transition, name, **options)
     except TSAToppError as exc:
         msg = str(exc)
         if not names_its_cause(exc):
@@ -275,4 +349,4 @@ def run_planner(name: str, transition: Transition, bound: TimeBound | None, **op
     except Exception as exc:  # noqa: BLE001 — exactly what the contract forbids
         return Outcome(name, "violation", type(exc).__name__, str(exc),
                        problems=[f"raw {type(exc).__name__}: {exc}"])
-    return _judge_plan(name, traj, transition, bound, options)
+    return _judge_plan(c, name, traj, transition, bound, options)
