@@ -26,7 +26,7 @@ from tsa_topp.online.planner import trajectory_of
 from tsa_topp.online.export import C_FLAGS, compile_c, export_c
 from tsa_topp.status import PlanStatus
 
-from ..problems import spread_transitions
+from ..support.problems import spread_transitions
 
 pytestmark = [pytest.mark.xdist_group("export-c"),
               pytest.mark.skipif(shutil.which("cc") is None, reason="no C compiler (cc) on this machine")]

@@ -82,8 +82,8 @@ def test_the_shipped_defaults_and_the_calibration_lie_in_their_plausible_ranges(
 @pytest.mark.parametrize("corner", [0.0, 1.0])
 def test_every_corner_of_the_test_problem_spaces_is_plausible(corner):
     # the random problem spaces of the tests and soaks, at their extremes (each draw 0 or 1)
-    from tests.problems import N_DRAWS, N_PAIR_DRAWS, pair_problem_from_unit, problem_from_unit
-    from tests.spring_soak import N_SPRING_DRAWS, spring_problem_from_unit
+    from tests.support.problems import (N_DRAWS, N_PAIR_DRAWS, N_SPRING_DRAWS, pair_problem_from_unit, problem_from_unit,
+                                        spring_problem_from_unit)
 
     for u6 in (0.0, 1.0):  # nominal and perturbed parameters
         u = [corner] * N_DRAWS

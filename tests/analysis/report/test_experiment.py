@@ -17,8 +17,8 @@ from tsa_topp.analysis.report.experiment import ExperimentConfig, run_experiment
 from tsa_topp.analysis.report.sequence import load_sequence_mm, reference_sequence
 from tsa_topp.analysis.testbed import DEFAULT_DRAWS, calibration
 from tsa_topp.analysis.testbed.draws import Draws, track_chains
-from tests.contract import bounds_without_a_planner
-from tests.problems import reference_transition
+from tests.support.contract import bounds_without_a_planner
+from tests.support.problems import reference_transition
 
 from .reading import KAPPA, LONGEST, QUICK_DRAWS, TIMES
 
