@@ -77,6 +77,7 @@ import ruckig
 from tsa_topp.checks import require_instance, require_int, require_positive
 from tsa_topp.constraints import TimeScaling
 from tsa_topp.errors import InfeasibleTransitionError, InvalidParameterError, PlannerError
+from tsa_topp.plan_info import PlanInfo
 from tsa_topp.trajectory import Trajectory
 from tsa_topp.transition import Transition
 from tsa_topp.verify import DEFAULT_TOL, VerificationReport, verify
@@ -220,7 +221,7 @@ def _pieces(out: ruckig.Trajectory) -> tuple[np.ndarray, np.ndarray]:
 
 
 def ruckig_trajectory(transition: Transition, limits: RuckigLimits, max_jerk: float,
-                      info: dict[str, Any] | None = None) -> Trajectory:
+                      info: PlanInfo | None = None) -> Trajectory:
     """Ruckig's rest-to-rest profile under the constant ``limits`` as an exact Trajectory.
 
     No safety logic: the result is whatever ruckig plans under these limits (use
@@ -231,7 +232,7 @@ def ruckig_trajectory(transition: Transition, limits: RuckigLimits, max_jerk: fl
     transition : Transition
     limits : RuckigLimits — payload-space limits [m/s, m/s²]
     max_jerk : float — |X⃛| bound [m/s³]
-    info : dict, optional — copied into ``Trajectory.info``
+    info : PlanInfo, optional — the trajectory's ``info``
 
     Raises
     ------
@@ -433,8 +434,9 @@ def plan_ruckig(transition: Transition, max_jerk: float = DEFAULT_MAX_JERK, expa
 
     Returns
     -------
-    Trajectory — exact piecewise cubic; ``info`` holds ``method`` ("ruckig"), ``plan_time_s``,
-    ``max_jerk``, the guaranteed and final limits (``*_guaranteed``, ``*_final``, m/s and m/s²),
+    Trajectory — exact piecewise cubic; ``info`` (:class:`~tsa_topp.PlanInfo`; ``rounds``: the
+    candidate plans the full verify judged, ``margin`` 0); ``info.details``: ``max_jerk``, ``rtol``,
+    the guaranteed and final limits (``*_guaranteed``, ``*_final``, m/s and m/s²),
     ``duration_guaranteed_s`` (t_f under the guaranteed limits),
     the scale factors (``velocity_scale``, ``max_acceleration_scale``, ``min_acceleration_scale``),
     whether each is binding (``*_binding``), ``search_iterations`` (all verify calls, both orders:
@@ -484,7 +486,7 @@ def plan_ruckig(transition: Transition, max_jerk: float = DEFAULT_MAX_JERK, expa
         f, sweeps, converged = _sweeps(judge, f, order, caps, rtol)
     traj, rep = judge(f)
     final = base.scaled(f)
-    info: dict[str, Any] = {"method": "ruckig", "max_jerk": j, "rtol": float(rtol),
+    info: dict[str, Any] = {"max_jerk": j, "rtol": float(rtol),
                             "duration_guaranteed_s": judge([1.0, 1.0, 1.0])[0].duration}
     for tag, lim in (("guaranteed", base), ("final", final)):
         info[f"max_velocity_{tag}"] = lim.max_velocity
@@ -497,7 +499,7 @@ def plan_ruckig(transition: Transition, max_jerk: float = DEFAULT_MAX_JERK, expa
     screened = 0 if screen is None else screen.evaluations
     info.update(search_iterations=screened + judge.evaluations, screening_verify_calls=screened,
                 full_verify_calls=judge.evaluations, sweeps=sweeps, expansion_converged=converged,
-                search_order="none" if order is None else ",".join(_NAMES[i] for i in order),
-                plan_time_s=time.perf_counter() - t0)
-    traj.info.update(info)
+                search_order="none" if order is None else ",".join(_NAMES[i] for i in order))
+    # rounds: the candidate plans the full verify judged (no back-off margin: the limits are scaled)
+    traj.info = PlanInfo("ruckig", time.perf_counter() - t0, judge.evaluations, details=info)
     return traj

@@ -40,6 +40,7 @@ from tsa_topp.checks import require_instance, require_int
 from tsa_topp.errors import InfeasibleTransitionError, PlannerError, TSAToppError
 from tsa_topp.pair.constraints import LimitValues, joint_nodes
 from tsa_topp.pair.params import PairLimits
+from tsa_topp.plan_info import PlanInfo
 from tsa_topp.phase_plane import roof
 from tsa_topp.pair.phase_plane import (PairProfile, PairTimeScaling, pair_profile, profile_to_pair_trajectory,
                                        rotation_grid)
@@ -235,9 +236,9 @@ def plan_toppra_pair(transition: PairTransition, gridpoints: int = DEFAULT_GRIDP
 
     Returns
     -------
-    PairTrajectory — ``info``: ``method`` ("toppra-min-tension"), ``plan_time_s``, ``policy``,
+    PairTrajectory — ``info`` (:class:`~tsa_topp.PlanInfo`); ``info.details``: ``policy``,
     ``iterations``, ``gridpoints``, ``gridpoints_used`` (2 N after one retry when the rows alone
-    emptied the controllable set), ``solver``, ``margin``, ``rounds``, ``durations_s``
+    emptied the controllable set), ``solver``, ``durations_s``
 
     Raises
     ------
@@ -277,7 +278,7 @@ def plan_toppra_pair(transition: PairTransition, gridpoints: int = DEFAULT_GRIDP
 
     traj, margin, rounds = plan_with_backoff(plan_at, "toppra (min-tension pair)", max_rounds=_MAX_MARGIN_ROUNDS,
                                              judge=verify_pair)
-    traj.info.update(method="toppra-min-tension", plan_time_s=time.perf_counter() - t0, policy=POLICY,
-                     iterations=len(state["durations"]), gridpoints=N, gridpoints_used=int(state["N"]), solver=solver,
-                     margin=margin, rounds=rounds, durations_s=list(state["durations"]))
+    traj.info = PlanInfo("toppra-min-tension", time.perf_counter() - t0, rounds, margin, details=dict(
+        policy=POLICY, iterations=len(state["durations"]), gridpoints=N, gridpoints_used=int(state["N"]),
+        solver=solver, durations_s=list(state["durations"])))
     return traj

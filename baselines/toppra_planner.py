@@ -36,6 +36,7 @@ import numpy as np
 from tsa_topp.errors import (InfeasibleTransitionError, InvalidParameterError, PlannerError, TSAToppError,
                              require_extra)
 from tsa_topp.params import Limits
+from tsa_topp.plan_info import PlanInfo
 from tsa_topp.phase_plane import DEFAULT_GRIDPOINTS as PHASE_PLANE_GRIDPOINTS
 from tsa_topp.phase_plane import PhasePlaneProfile, phase_plane_profile, profile_to_trajectory
 from tsa_topp.trajectory import Trajectory
@@ -280,12 +281,12 @@ def plan_toppra(
 
     Returns
     -------
-    Trajectory — ``info``: ``method`` ("toppra"), ``plan_time_s``, ``iterations`` (of the accepted
+    Trajectory — ``info`` (:class:`~tsa_topp.PlanInfo`: ``margin`` is the relative back-off that
+    made the continuous plan feasible); ``info.details``: ``iterations`` (of the accepted
     round; a back-off round starts from the previous profile), ``gridpoints``, ``gridpoints_used``
     (``FALLBACK_FACTOR`` × gridpoints when the conservative rows emptied the controllable set on
     the requested grid although the exact model admits the move; one retry), ``solver``,
-    ``parametrizer``, ``margin`` (relative back-off that made
-    the continuous plan feasible), ``rounds``, ``toppra_time_s`` (inside toppra),
+    ``parametrizer``, ``toppra_time_s`` (inside toppra),
     ``linearization_time_s`` (rows), ``first_iterate_duration_s``,
     ``durations_s`` (t_f per iterate).
 
@@ -333,10 +334,9 @@ def plan_toppra(
 
     traj, margin, rounds = plan_with_backoff(plan_at, f"toppra ({parametrizer})", max_rounds=_MAX_MARGIN_ROUNDS)
     tp = state["tp"]
-    traj.info.update(
-        method="toppra", plan_time_s=time.perf_counter() - t0, iterations=tp.iterations,
-        gridpoints=int(gridpoints), gridpoints_used=int(state["N"]), solver=solver, parametrizer=parametrizer, margin=margin,
-        rounds=rounds, toppra_time_s=state["toppra"], linearization_time_s=state["lin"],
+    traj.info = PlanInfo("toppra", time.perf_counter() - t0, rounds, margin, details=dict(
+        iterations=tp.iterations, gridpoints=int(gridpoints), gridpoints_used=int(state["N"]), solver=solver,
+        parametrizer=parametrizer, toppra_time_s=state["toppra"], linearization_time_s=state["lin"],
         first_iterate_duration_s=state["first"], durations_s=list(tp.durations),
-    )
+    ))
     return traj

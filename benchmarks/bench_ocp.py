@@ -51,8 +51,8 @@ def bench_vs_baselines(tr: Transition, repeats: int) -> dict:
         out[f"{variant} warm"] = median_time(lambda: pl.solve(tr, warm_start=first), repeats)
         out[f"{variant} next"] = median_time(lambda: pl.solve(tr, warm_start=other), repeats)
         w = pl.solve(tr, warm_start=first)
-        print(f"  {variant:8s} iterations cold {first.info['iterations']}, warm {w.info['iterations']}, "
-              f"rounds {w.info['rounds']}, margin {w.info['margin']:.2e}")
+        print(f"  {variant:8s} iterations cold {first.info.details['iterations']}, warm {w.info.details['iterations']}, "
+              f"rounds {w.info.rounds}, margin {w.info.margin:.2e}")
     base = "toppra K=100" if "toppra" in out else "phase-plane"
     for k, v in out.items():
         print(f"  {k:16s} {v * 1e3:8.2f} ms   ({v / out[base]:5.2f} x {base})")
@@ -70,7 +70,7 @@ def bench_vs_intervals(tr: Transition, repeats: int, Ns) -> dict:
         r = max(3, repeats // (1 + N // 200))
         cold = median_time(lambda: pl.solve(tr), r)
         warm = median_time(lambda: pl.solve(tr, warm_start=first), r)
-        it = pl.solve(tr).info["iterations"]
+        it = pl.solve(tr).info.details["iterations"]
         rows.append(dict(N=N, build_s=build, cold_s=cold, warm_s=warm, iterations=it, t_f=first.duration))
         print(f"  N = {N:4d}: build+first {build:7.2f} s  cold {cold * 1e3:8.1f} ms ({it} it)  "
               f"warm {warm * 1e3:7.2f} ms  t_f {first.duration * 1e3:.3f} ms")
@@ -93,7 +93,7 @@ def bench_solvers(repeats: int) -> dict:
                 try:
                     traj = pl.solve(tr)
                     ok += 1
-                    its.append(traj.info["iterations"])
+                    its.append(traj.info.details["iterations"])
                     tfs.append(traj.duration)
                 except PlannerError:
                     pass

@@ -123,8 +123,8 @@ def main(argv=None) -> int:
     for tr in moves:
         t, traj = timed_median(lambda: plan_online(tr, **opts), args.repeats, clock)
         times.append(t)
-        sources.append(traj.info["source"])
-        evaluations.append(traj.info.get("evaluations", 0))
+        sources.append(traj.info.source)
+        evaluations.append(traj.info.details.get("evaluations", 0))
         infeasible += not verify(traj).feasible
         plans.append(traj)
     ratios = []

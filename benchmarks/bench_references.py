@@ -71,7 +71,7 @@ def measure(repeats: int, clock: str) -> dict:
         t_plan, plan = timed_median(lambda: plan_phase_plane(tr), repeats, tick)
         t_ver, report = timed_median(lambda: verify(plan), repeats, tick)
         out[label] = dict(profile=t_prof, plan=t_plan, verify=t_ver, tf_profile=prof.duration,
-                          tf_plan=plan.duration, n_samples=report.n_samples, rounds=plan.info["rounds"])
+                          tf_plan=plan.duration, n_samples=report.n_samples, rounds=plan.info.rounds)
     return out
 
 

@@ -76,8 +76,8 @@ def main(argv=None) -> int:
             "ratio": traj.duration / t_star, "guaranteed_ratio": guar.duration / t_star,
             "stiff_jerk_ratio": stiff.duration / t_star,
             "ruckig_plan_s": t_full, "ruckig_guaranteed_plan_s": t_guar,
-            "search_iterations": traj.info["search_iterations"],
-            "full_verify_calls": traj.info["full_verify_calls"],
+            "search_iterations": traj.info.details["search_iterations"],
+            "full_verify_calls": traj.info.details["full_verify_calls"],
         }
         line = (f"{row['from_mm']:5.0f} {row['to_mm']:5.0f} | {t_star * 1e3:8.2f} {traj.duration * 1e3:8.2f} "
                 f"{row['ratio']:6.3f} {row['stiff_jerk_ratio']:6.3f} {row['guaranteed_ratio']:6.3f} | {t_full * 1e3:9.1f} {t_guar * 1e3:8.1f} "

@@ -95,7 +95,7 @@ def main(argv=None) -> int:
             t_plain = median_time(plain_toppra(tr, N), args.repeats)
             t_pp, tf_pp = phase_plane_time(tr, N, args.repeats)
             rows[N].append(dict(tr=tr, plan=t_plan, rows=t_rows, inside=t_inside, its=its,
-                                rounds=traj.info["rounds"], plain=t_plain, pp=t_pp,
+                                rounds=traj.info.rounds, plain=t_plain, pp=t_pp,
                                 err=traj.duration / t_star[tr] - 1.0, err_pp=tf_pp / t_star[tr] - 1.0))
 
     print(f"toppra baseline, medians of {args.repeats} runs, median over {len(cases)} transitions "

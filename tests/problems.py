@@ -6,7 +6,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from tsa_topp import MIN_CONTRACTION, InfeasibleTransitionError, Limits, TSAParams, Transition
+from tsa_topp import MIN_CONTRACTION, InfeasibleTransitionError, Limits, PlanInfo, TSAParams, Transition
 
 REFERENCE = Limits()
 TIGHT = Limits(max_torque=25e-3, max_speed=600.0, min_tension=8.0)
@@ -66,7 +66,7 @@ def min_jerk_trajectory(transition: Transition, duration: float):
     d = duration
     c = np.array([6.0 / d**5, -15.0 / d**4, 10.0 / d**3, 0.0, 0.0, 0.0]) * transition.delta
     c[-1] += transition.start
-    return Trajectory(transition, [0.0, d], c[:, None], {"method": "min-jerk (test)"})
+    return Trajectory(transition, [0.0, d], c[:, None], PlanInfo("min-jerk (test)"))
 
 
 # --------------------------------------------------------------------------- random problem space

@@ -1,7 +1,7 @@
 """tsa-topp: smooth time-optimal point-to-point planning for twisted string actuators.
 
 The core layer: the TSA model, its constraints in time-scaling form, the one :class:`Trajectory`
-type, the exact :func:`verify`, the phase-plane time-optimal limit and the smooth OCP planner.
+type with its :class:`PlanInfo`, the exact :func:`verify`, the phase-plane time-optimal limit and the smooth OCP planner.
 The baselines (:mod:`tsa_topp.baselines`) and the analysis layer (:mod:`tsa_topp.analysis`:
 registry, testbed, report, CLI) live in the same namespace and import this core; it never imports
 them.
@@ -15,6 +15,7 @@ from .errors import (InfeasibleTransitionError, InvalidParameterError, MissingDe
                      TSAToppError)
 from .params import Limits, TSAParams, load_toml, save_toml
 from .phase_plane import plan_phase_plane, phase_plane_profile
+from .plan_info import PlanInfo
 from .status import PlanStatus
 from .trajectory import Trajectory, TrajectorySamples
 from .transition import MIN_CONTRACTION, MIN_STROKE, Transition
@@ -28,7 +29,7 @@ __all__ = [
     "Trajectory", "TrajectorySamples",
     "verify", "VerificationReport",
     "plan_phase_plane", "phase_plane_profile",
-    "PlanStatus",
+    "PlanStatus", "PlanInfo",
 ]
 
 __version__ = "0.1.0"

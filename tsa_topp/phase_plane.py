@@ -40,6 +40,7 @@ from .constraints import TimeScaling, theta_uniform_grid
 from .reachability import solve_fold
 from .errors import InfeasibleTransitionError
 from .params import Limits
+from .plan_info import PlanInfo
 from .trajectory import Trajectory
 from .transition import Transition
 from .backoff import plan_with_backoff
@@ -248,7 +249,7 @@ def phase_plane_profile(
     return PhasePlaneProfile(s, sd, u_k, dt, np.sqrt(x_max), np.sqrt(xb))
 
 
-def profile_to_trajectory(transition: Transition, prof: PhasePlaneProfile, info=None) -> Trajectory:
+def profile_to_trajectory(transition: Transition, prof: PhasePlaneProfile, info: PlanInfo | None = None) -> Trajectory:
     """The constant-acceleration pieces of a profile as a :class:`Trajectory` (exact, degree 2)."""
     breaks = np.concatenate([[0.0], np.cumsum(prof.dt)])
     coeffs = np.vstack([0.5 * prof.sdd, prof.sd[:-1], prof.s[:-1]])
@@ -265,8 +266,8 @@ def plan_phase_plane(transition: Transition, gridpoints: int = DEFAULT_GRIDPOINT
 
     Returns
     -------
-    Trajectory — ``info`` holds ``method``, ``plan_time_s``, ``gridpoints``, ``margin`` (relative
-    back-off that made the states between nodes feasible) and ``rounds``.
+    Trajectory — ``info`` (:class:`~tsa_topp.PlanInfo`): ``margin`` is the relative back-off that
+    made the states between nodes feasible; ``details``: ``gridpoints``.
 
     Raises
     ------
@@ -282,8 +283,6 @@ def plan_phase_plane(transition: Transition, gridpoints: int = DEFAULT_GRIDPOINT
 
     traj, margin, rounds = plan_with_backoff(plan_at, "phase-plane", margin=_INITIAL_MARGIN,
                                              max_rounds=_MAX_MARGIN_ROUNDS)
-    traj.info.update(
-        method="phase-plane", plan_time_s=time.perf_counter() - t0, gridpoints=int(gridpoints),
-        margin=margin, rounds=rounds,
-    )
+    traj.info = PlanInfo("phase-plane", time.perf_counter() - t0, rounds, margin,
+                         details={"gridpoints": int(gridpoints)})
     return traj

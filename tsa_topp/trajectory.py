@@ -20,6 +20,7 @@ import numpy as np
 from . import model
 from .checks import require_instance, require_int, require_number
 from .errors import InvalidParameterError
+from .plan_info import PlanInfo
 from .transition import Transition
 
 __all__ = ["Trajectory", "TrajectorySamples", "DenseBlock"]
@@ -76,10 +77,18 @@ class Trajectory:
     transition : Transition — the move this trajectory realizes
     breaks : ndarray, shape (n+1,) — piece boundaries [s], breaks[0] = 0, strictly increasing
     coeffs : ndarray, shape (deg+1, n) — local polynomial coefficients of X [m], highest power first
-    info : dict, optional — planner report (method, plan_time_s, solver status, …)
+    info : PlanInfo, optional — the planner's report (None: not planned)
+    warm_start : optional — what a later solve of the same planner can start from (the OCP's
+        :class:`~tsa_topp.ocp.OCPSolution`); None for the other planners
+
+    Attributes
+    ----------
+    info : PlanInfo or None; warm_start : object or None — as given (a planner sets them on the
+        trajectory it returns)
     """
 
-    def __init__(self, transition: Transition, breaks, coeffs, info: dict[str, Any] | None = None):
+    def __init__(self, transition: Transition, breaks, coeffs, info: PlanInfo | None = None,
+                 warm_start: Any = None):
         require_instance("Trajectory.transition", transition, Transition)
         breaks = np.asarray(breaks, dtype=float)
         coeffs = np.atleast_2d(np.asarray(coeffs, dtype=float))
@@ -97,7 +106,10 @@ class Trajectory:
         self.transition = transition
         self.breaks = breaks
         self.coeffs = coeffs
-        self.info: dict[str, Any] = dict(info or {})
+        if info is not None:
+            require_instance("Trajectory.info", info, PlanInfo)
+        self.info: PlanInfo | None = info
+        self.warm_start: Any = warm_start
 
     @property
     def duration(self) -> float:
@@ -264,7 +276,7 @@ class Trajectory:
     def __repr__(self) -> str:
         tr = self.transition
         return (
-            f"Trajectory({self.info.get('method', '?')}, {tr.start * 1e3:.4g} mm -> "
+            f"Trajectory({'?' if self.info is None else self.info.method}, {tr.start * 1e3:.4g} mm -> "
             f"{tr.goal * 1e3:.4g} mm, t_f = {self.duration * 1e3:.4g} ms, {self.breaks.size - 1} pieces)"
         )
 
@@ -276,10 +288,10 @@ class Trajectory:
         d = float(duration)
         c = np.array([6.0 / d**5, -15.0 / d**4, 10.0 / d**3, 0.0, 0.0, 0.0]) * transition.delta
         c[-1] += transition.start
-        return cls(transition, [0.0, d], c[:, None], {"method": method})
+        return cls(transition, [0.0, d], c[:, None], PlanInfo(method))
 
     @classmethod
-    def from_path_pieces(cls, transition: Transition, breaks, s_coeffs, info=None) -> "Trajectory":
+    def from_path_pieces(cls, transition: Transition, breaks, s_coeffs, info: PlanInfo | None = None) -> "Trajectory":
         """Build from piecewise polynomials of the path parameter s(t) (E11: X = X_i + Δ s)."""
         c = np.array(s_coeffs, dtype=float) * transition.delta
         c[-1] += transition.start

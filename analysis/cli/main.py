@@ -215,17 +215,17 @@ def plan_record(traj, report) -> dict[str, Any]:
     """The JSON object of ``plan``: stable keys first, then the planner's own report."""
     tr = traj.transition
     rec: dict[str, Any] = {
-        "method": traj.info.get("method"),
+        "method": traj.info.method,
         "from_mm": tr.start / MM,
         "to_mm": tr.goal / MM,
         "duration_s": traj.duration,
-        "plan_time_s": traj.info.get("plan_time_s"),
+        "plan_time_s": traj.info.plan_time_s,
         "feasible": report.feasible,
         "margins": report.margins,
         "jerk_peak_m_s3": report.jerk_peak,
         "accel_jump_max_m_s2": report.accel_jump_max,
     }
-    return add_info(rec, traj.info)
+    return add_info(rec, traj.info.to_json())
 
 
 def _device_flags(args: argparse.Namespace) -> bool:

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 import sys
+from collections.abc import Mapping
 from typing import Any
 
 from tsa_topp import InvalidParameterError, TSAToppError
@@ -14,8 +15,9 @@ from .exit_codes import ExitCode
 __all__ = ["add_info", "write_export", "print_single_summary", "verdict", "limit_flag"]
 
 
-def add_info(rec: dict[str, Any], info: dict[str, Any]) -> dict[str, Any]:
-    """``rec`` with the planner's scalar ``info`` entries it does not have yet (after its stable keys)."""
+def add_info(rec: dict[str, Any], info: Mapping[str, Any]) -> dict[str, Any]:
+    """``rec`` with the planner's scalar entries (``PlanInfo.to_json()``) it does not have yet
+    (after its stable keys)."""
     for k, v in info.items():
         if k not in rec and (v is None or isinstance(v, (int, float, str, bool))):
             rec[k] = v

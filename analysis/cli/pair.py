@@ -83,11 +83,11 @@ def pair_plan_record(traj, report) -> dict[str, Any]:
     tr = traj.transition
     rec: dict[str, Any] = {
         "device": "pair",
-        "method": traj.info.get("method"),
+        "method": traj.info.method,
         "from_deg": math.degrees(tr.start),
         "to_deg": math.degrees(tr.goal),
         "duration_s": traj.duration,
-        "plan_time_s": traj.info.get("plan_time_s"),
+        "plan_time_s": traj.info.plan_time_s,
         "feasible": report.feasible,
         "margins": report.margins,
         "jerk_peak_rad_s3": report.jerk_peak,
@@ -95,7 +95,7 @@ def pair_plan_record(traj, report) -> dict[str, Any]:
         "torque_jump_max_Nm": report.torque_jump_max,
         "tension_jump_max_N": report.tension_jump_max,
     }
-    return add_info(rec, traj.info)
+    return add_info(rec, traj.info.to_json())
 
 
 def run_pair_plan(args: argparse.Namespace, options: dict[str, Any]) -> int:

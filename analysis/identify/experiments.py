@@ -33,8 +33,8 @@ from pathlib import Path
 
 import numpy as np
 
-from tsa_topp import (InfeasibleTransitionError, InvalidParameterError, Limits, Trajectory, TSAParams, TSAToppError,
-                      Transition, VerificationReport, model, verify)
+from tsa_topp import (InfeasibleTransitionError, InvalidParameterError, Limits, PlanInfo, Trajectory, TSAParams,
+                      TSAToppError, Transition, VerificationReport, model, verify)
 from tsa_topp.checks import require_int, require_number
 
 __all__ = ["ExcitationSpec", "Excitation", "excitation", "read_plan", "PLAN_COLUMNS", "RATE_HZ", "quintic"]
@@ -313,7 +313,7 @@ def read_plan(path: str | Path, params: TSAParams | None = None, limits: Limits 
             tr = Transition(float(X[a]), float(X[b]), p, lim)
         except InvalidParameterError as exc:
             raise InvalidParameterError(f"{source}: move {k + 1} (t = {t[a]:.6g} s): {exc}") from None
-        moves.append(Trajectory(tr, pp.x, pp.c, {"method": f"plan CSV move {k + 1}"}))
+        moves.append(Trajectory(tr, pp.x, pp.c, PlanInfo(f"plan CSV move {k + 1}")))
         nxt = starts[k + 1] if k + 1 < len(starts) else t.size - 1
         rests.append(float(t[nxt] - t[b]))
     return moves, rests

@@ -103,7 +103,7 @@ import numpy as np
 import pytest
 
 from tsa_topp import (MIN_CONTRACTION, MIN_STROKE, InfeasibleTransitionError, InvalidParameterError, Limits,
-                      TSAParams, Transition, verify)
+                      PlanStatus, TSAParams, Transition, verify)
 from tsa_topp.analysis import registry
 from tsa_topp.analysis.cli.exit_codes import ExitCode
 from tsa_topp.analysis.cli.main import main as cli_main
@@ -130,7 +130,7 @@ def prepared(module_atlas_cache):
     """The small atlas prepared in the module's cache: (its file's bytes, the plans of MOVES)."""
     at = prepare(TSAParams(), Limits(), atlas=SMALL)
     plans = [_plan(m) for m in MOVES]
-    assert at.complete and all(p.info["source"] == "atlas" for p in plans)
+    assert at.complete and all(p.info.source == "atlas" for p in plans)
     return cache.path_of(at.description).read_bytes(), plans
 
 
@@ -218,7 +218,7 @@ def test_a_damaged_cache_file_is_discarded_rebuilt_and_planned_from(prepared, tm
         traj = _plan()
     warned = [r.getMessage() for r in caplog.records]
     assert len(warned) == 1 and "discarded the atlas cache file" in warned[0] and why in warned[0], warned
-    assert traj.info["source"] == "atlas" and verify(traj).feasible
+    assert traj.info.source == "atlas" and verify(traj).feasible
     assert np.array_equal(traj.coeffs, plans[0].coeffs) and traj.duration == plans[0].duration
     caplog.clear()
     again = Atlas(TSAParams(), Limits(), 0.05, SMALL)  # the file the rebuild left reads back valid
@@ -270,7 +270,7 @@ def test_an_unwritable_cache_plans_from_memory_with_one_warning(prepared, tmp_pa
         second = _plan(MOVES[1])  # more nodes computed and not saved: no second warning
     warned = [r.getMessage() for r in caplog.records]
     assert len(warned) == 1 and "is not writable" in warned[0] and "from the atlas in memory" in warned[0], warned
-    assert traj.info["source"] == second.info["source"] == "atlas"
+    assert traj.info.source == second.info.source == "atlas"
     assert np.array_equal(traj.coeffs, plans[0].coeffs) and verify(traj).feasible
 
 
@@ -327,7 +327,8 @@ def test_a_node_the_read_check_would_reject_is_refused_when_computed(tmp_path, m
 
     def wrong_reference(*args, **kwargs):
         traj = real(*args, **kwargs)
-        traj.info["t_f_star_s"] *= 1.2  # t_f = 1.05 / 1.2 = 0.875 of it: below t_f*
+        # t_f = 1.05 / 1.2 = 0.875 of it: below t_f*
+        traj.info = traj.info.with_details(t_f_star_s=1.2 * traj.info.details["t_f_star_s"])
         return traj
 
     monkeypatch.setenv(CACHE_ENV, str(tmp_path))
@@ -336,7 +337,8 @@ def test_a_node_the_read_check_would_reject_is_refused_when_computed(tmp_path, m
         traj = _plan()
     warned = [r.getMessage() for r in caplog.records]
     assert len(warned) == 4 and all("refused: a node's t_f is outside [t_f*, (1 + b) t_f*]" in w for w in warned)
-    assert traj.info["source"] == "ocp-jerk" and traj.info["reason"] == "a corner of its cell was refused"
+    assert traj.info.source == "ocp-jerk" and traj.info.reason == "a corner of its cell was refused"
+    assert traj.info.status == PlanStatus.CORNER_REFUSED
     caplog.clear()
     again = Atlas(TSAParams(), Limits(), 0.05, SMALL)
     assert again.origin == "disk" and not caplog.records and np.sum(again.status == -1) == 4
@@ -357,8 +359,9 @@ def test_the_online_planner_checks_rest_and_monotony_of_every_blend(prepared, tm
 
     monkeypatch.setattr(Atlas, "blend", off)
     traj = _plan()
-    assert traj.info["source"] == "ocp-jerk" and verify(traj).feasible
-    assert "not a monotone rest-to-rest move" in traj.info["reason"] and "goal_position_m" in traj.info["reason"]
+    assert traj.info.source == "ocp-jerk" and verify(traj).feasible
+    assert "not a monotone rest-to-rest move" in traj.info.reason and "goal_position_m" in traj.info.reason
+    assert traj.info.status == PlanStatus.NOT_MONOTONE
 
 
 # --------------------------------------------------------------------------- the command line

@@ -138,11 +138,11 @@ def test_same_problem_twice_gives_the_same_plan_in_any_order(name):
 def test_ipopt_stopped_after_one_iteration_is_a_planner_error_and_leaves_the_solver_usable(plan):
     tr = reference_transition()
     before = plan(tr)
-    solver = cached_ocp(tr.params, tr.limits, 100, before.info["method"], "ipopt")
+    solver = cached_ocp(tr.params, tr.limits, 100, before.info.method, "ipopt")
     with pytest.raises(PlannerError, match=r"status Maximum_Iterations_Exceeded after 1 iterations"):
         plan(tr, max_iter=1)
-    assert cached_ocp(tr.params, tr.limits, 100, before.info["method"], "ipopt") is solver  # the same object
-    _same(before.info["method"], before, plan(tr))
+    assert cached_ocp(tr.params, tr.limits, 100, before.info.method, "ipopt") is solver  # the same object
+    _same(before.info.method, before, plan(tr))
     # a warm start from the plan made before the fault is not spoiled by it either
     warm = plan(tr, warm_start=before)
     assert abs(warm.duration - before.duration) <= 1e-6 * before.duration
@@ -208,12 +208,12 @@ def _stretched(traj, k: float):
     here: smaller speeds and accelerations)."""
     deg = traj.degree
     scale = np.array([k ** -(deg - j) for j in range(deg + 1)])[:, None]
-    return Trajectory(traj.transition, traj.breaks * k, traj.coeffs * scale, dict(traj.info))
+    return Trajectory(traj.transition, traj.breaks * k, traj.coeffs * scale, traj.info)
 
 
 def _relabelled(traj, tr):
     """The pieces of ``traj`` claimed as a plan of ``tr``."""
-    return Trajectory(tr, traj.breaks, traj.coeffs, dict(traj.info))
+    return Trajectory(tr, traj.breaks, traj.coeffs, traj.info)
 
 
 _HEAVY = replace(TSAParams(), mass=1.3 * TSAParams().mass)
@@ -292,5 +292,5 @@ def test_moves_the_soak_found_refused_now_plan(case):
     out = run_planner(name, tr, bound)
     assert out.kind == "planned", out.message
     if name == "toppra":  # planned on the fallback grid, as close to t_f* as on any other move
-        assert out.trajectory.info["gridpoints_used"] == 2 * out.trajectory.info["gridpoints"]
+        assert out.trajectory.info.details["gridpoints_used"] == 2 * out.trajectory.info.details["gridpoints"]
         assert out.duration <= bound.t_2k * 1.005

@@ -96,14 +96,14 @@ def test_trajectory_is_ruckigs_profile_exactly():
     assert np.max(np.abs(Xd - expected[:, 1])) < 1e-10
     assert np.max(np.abs(Xdd - expected[:, 2])) < 1e-8
     assert set(np.round(np.abs(Xddd), 9)) <= {0.0, 400.0}
-    assert traj.info == {}
+    assert traj.info is None and traj.warm_start is None
 
 
 @pytest.mark.parametrize("start, goal", [(5e-3, 30e-3), (30e-3, 5e-3), (20e-3, 21e-3)])
 def test_expansion_stops_one_step_before_verify_fails(start, goal):
     tr = Transition(start, goal)
     traj = plan_ruckig(tr)
-    info = traj.info
+    info = traj.info.details
     assert info["expansion_converged"]
     base = RuckigLimits(info["max_velocity_guaranteed"], info["max_acceleration_guaranteed"],
                         info["min_acceleration_guaranteed"])
@@ -126,10 +126,10 @@ def test_expansion_stops_one_step_before_verify_fails(start, goal):
 def test_up_move_is_torque_bound():
     """5 → 30 mm: the acceleration limit rides the torque bound, the cruise never reaches the ceiling."""
     traj = plan_ruckig(reference_transition())
-    assert traj.info["max_acceleration_binding"] and not traj.info["velocity_binding"]
+    assert traj.info.details["max_acceleration_binding"] and not traj.info.details["velocity_binding"]
     m = verify(traj).margins
     assert m["torque"] > 0.999 and m["speed"] < 0.95
-    assert traj.duration < 0.8 * traj.info["duration_guaranteed_s"]  # the expansion is worth its cost
+    assert traj.duration < 0.8 * traj.info.details["duration_guaranteed_s"]  # the expansion is worth its cost
 
 
 @pytest.mark.parametrize("bad", [0.0, -5.0, math.nan, math.inf, "500", True])

@@ -40,17 +40,17 @@ def test_plans_are_feasible_and_within_half_a_percent_of_t_f_star(limits_name):
         rel = traj.duration / t_star - 1.0
         # toppra cannot beat the true optimum, which t*(4000) overestimates by < 0.05 %
         assert -5e-4 <= rel <= 5e-3, (tr, rel)
-        assert 1 <= traj.info["iterations"] <= ITERATION_BOUND, traj.info
-        d = traj.info["durations_s"]
+        assert 1 <= traj.info.details["iterations"] <= ITERATION_BOUND, traj.info
+        d = traj.info.details["durations_s"]
         assert abs(d[-1] - d[-2]) < 1e-3 * d[-1]  # stopped because t_f moved < 0.1 %
-        assert traj.info["method"] == "toppra" and traj.info["solver"] == "seidel"
+        assert traj.info.method == "toppra" and traj.info.details["solver"] == "seidel"
 
 
 @pytest.mark.parametrize("ends", [(5e-3, 30e-3), (45e-3, 1e-3), (40e-3, 44e-3)])
 def test_first_iterate_is_feasible(ends):
     tr = Transition(*ends)
     traj = plan_toppra(tr, gridpoints=200, max_iterations=1)
-    assert traj.info["iterations"] == 1
+    assert traj.info.details["iterations"] == 1
     assert verify(traj).feasible
     # on one limit set (no back-off, whose margins differ between the two), re-linearizing only
     # makes the plan faster
@@ -76,7 +76,7 @@ def test_edge_moves_plan_feasibly_near_t_f_star(ends, limits_name):
     # +0.58 % / +0.66 % over t_f*(8000), halving with N (0.30 / 0.34 % at 800, 0.15 / 0.16 % at 1600)
     tol = 7e-3 if abs(tr.delta) > 0.045 else 5e-3
     assert abs(traj.duration / plan_phase_plane(tr, REF_GRIDPOINTS).duration - 1.0) <= tol
-    assert traj.info["iterations"] <= ITERATION_BOUND
+    assert traj.info.details["iterations"] <= ITERATION_BOUND
 
 
 def _exact_check_at_gridpoints(tr, prof, limits):
@@ -141,7 +141,7 @@ def test_spline_parametrizer_is_verified_too():
     tr = reference_transition()
     traj = plan_toppra(tr, gridpoints=200, parametrizer="ParametrizeSpline")
     assert verify(traj).feasible
-    assert traj.degree == 3 and traj.info["parametrizer"] == "ParametrizeSpline"
+    assert traj.degree == 3 and traj.info.details["parametrizer"] == "ParametrizeSpline"
     assert set(PARAMETRIZERS) == {"ParametrizeConstAccel", "ParametrizeSpline"}
 
 
@@ -216,7 +216,7 @@ def test_registry_and_cli(capsys):
     tr = reference_transition()
     assert "toppra" in registry.planner_names()
     traj = registry.plan(tr, "toppra", gridpoints=100, solver="seidel", parametrizer="ParametrizeConstAccel")
-    assert traj.info["gridpoints"] == 100
+    assert traj.info.details["gridpoints"] == 100
     with pytest.raises(InvalidParameterError, match="do not apply to method 'toppra'"):
         registry.plan(tr, "toppra", intervals=50)
     assert cli_main(["plan", "--from", "5", "--to", "30", "--method", "toppra", "--gridpoints", "100", "--json"]) == 0

@@ -22,7 +22,7 @@ def test_baseline_is_feasible_and_approaches_the_exact_policy_limit(case):
     traj = plan_toppra_pair(tr)
     rep = verify_pair(traj)
     assert rep.feasible, rep.summary()
-    assert traj.info["method"] == "toppra-min-tension" and traj.info["iterations"] <= 4
+    assert traj.info.method == "toppra-min-tension" and traj.info.details["iterations"] <= 4
     # the exact policy limit (phase plane, min-tension, K and 2K: first order) bounds it from below
     t_k, t_2k = (pair_profile(tr, K, policy="min-tension").duration for K in (1000, 2000))
     assert traj.duration >= t_2k - 2 * abs(t_k - t_2k)
@@ -30,7 +30,7 @@ def test_baseline_is_feasible_and_approaches_the_exact_policy_limit(case):
     # its T₂ is the policy's: the lower tension sits at T_min throughout
     smp = traj.dense(4000)
     low = np.minimum(smp.tension_1 / tr.limits.side_1.min_tension, smp.tension_2 / tr.limits.side_2.min_tension)
-    assert np.allclose(low, 1.0 + traj.info["margin"], atol=1e-6)
+    assert np.allclose(low, 1.0 + traj.info.margin, atol=1e-6)
 
 
 def test_optimized_co_contraction_is_no_slower_than_the_baseline_on_the_reference_moves():

@@ -75,7 +75,9 @@ def _errors(moves, plans, results) -> tuple[dict[str, float], int]:
     for tr, py, (status, duration, rows) in zip(moves, plans, results):
         # the C plans exactly the moves the Python planner answers from the atlas: the others are
         # the exact ocp-jerk's, which the C leaves to the host
-        assert (status == OK) == (py.info["source"] == "atlas"), (tr, status, py.info["reason"])
+        # and both name the same status (PlanStatus: the C's return codes) for every move
+        assert status == py.info.status and (status == OK) == (py.info.source == "atlas"), (tr, status,
+                                                                                           py.info.reason)
         if status != OK:
             continue
         planned += 1

@@ -13,7 +13,7 @@ import pytest
 
 from tsa_topp import (InfeasibleTransitionError, InvalidParameterError, Transition, model, PlannerError,
                       phase_plane_profile, plan_phase_plane, verify)
-from tsa_topp.ocp import (DEFAULT_SMOOTHING, DEFAULT_TIME_BUDGET, cached_ocp, knee, pareto_sweep, plan_ocp,
+from tsa_topp.ocp import (DEFAULT_SMOOTHING, DEFAULT_TIME_BUDGET, OCPSolution, cached_ocp, knee, pareto_sweep, plan_ocp,
                           plan_ocp_jerk)
 from tsa_topp.ocp.pareto import jerk_metrics
 
@@ -40,9 +40,9 @@ def test_time_optimal_limit_reproduces_phase_plane():
         assert traj.degree == 2 and traj.breaks.size == 101
         # within 0.5 % of t_f*, and never faster than it (phase-plane K=2000 is ~0.03 % above the limit)
         assert t_star * (1 - 1e-3) <= traj.duration <= t_star * 1.005, (tr, traj.duration, t_star)
-        assert traj.info["status"] == "Solve_Succeeded"
-        assert traj.info["cost_smooth"] == 0.0
-        assert traj.info["cost_time"] == pytest.approx(traj.duration, rel=1e-9)
+        assert traj.info.details["solver_status"] == "Solve_Succeeded"
+        assert traj.info.details["cost_smooth"] == 0.0
+        assert traj.info.details["cost_time"] == pytest.approx(traj.duration, rel=1e-9)
 
 
 def test_jerk_variant_is_smooth_rest_to_rest(reference):
@@ -60,10 +60,10 @@ def test_jerk_variant_is_smooth_rest_to_rest(reference):
     hold = [model.motor_torque(tr.params, x, 0.0, 0.0, d) for x in (tr.start, tr.goal)]
     assert np.allclose(tau, hold, rtol=0, atol=1e-6 * tr.limits.max_torque)
     # the default is a 5 % time budget: slower than the limit by exactly what it allows
-    assert traj.info["time_budget"] == DEFAULT_TIME_BUDGET["ocp-jerk"] == 0.05
-    assert traj.info["smoothing_weight"] is None
+    assert traj.info.details["time_budget"] == DEFAULT_TIME_BUDGET["ocp-jerk"] == 0.05
+    assert traj.info.details["smoothing_weight"] is None
     assert t_star < traj.duration <= 1.05 * t_star * (1 + 1e-8)
-    assert traj.info["cost_smooth"] > 0.0
+    assert traj.info.details["cost_smooth"] > 0.0
 
 
 # t_f* of the budget from the phase plane (another algorithm), not from the OCP's own report
@@ -80,7 +80,7 @@ def test_time_budget_sets_the_duration_on_every_stroke(start, goal):
     rep = verify(traj)
     assert rep.feasible and rep.accel_jump_max < 1e-6, rep.summary()
     assert traj.duration == pytest.approx(1.05 * t_star, rel=1e-7)
-    assert traj.info["t_f_star_s"] == pytest.approx(t_star, rel=1e-12)
+    assert traj.info.details["t_f_star_s"] == pytest.approx(t_star, rel=1e-12)
 
 
 def test_budget_plan_is_the_smoothest_within_its_time(reference):
@@ -107,9 +107,9 @@ def test_budget_below_the_grid_resolution_is_refused_naming_it(reference):
 def test_paper_variant_takes_a_budget_too(reference):
     tr, t_star = reference
     traj = plan_ocp(tr, time_budget=0.1)
-    assert verify(traj).feasible and traj.info["time_budget"] == 0.1
+    assert verify(traj).feasible and traj.info.details["time_budget"] == 0.1
     assert traj.duration == pytest.approx(1.1 * phase_plane_profile(tr).duration, rel=1e-7)
-    assert plan_ocp(tr).info["time_budget"] is None  # the paper variant defaults to time-optimal
+    assert plan_ocp(tr).info.details["time_budget"] is None  # the paper variant defaults to time-optimal
 
 
 @pytest.mark.parametrize("budget", [0.0, -0.05, 11.0, float("nan"), "5%", True])
@@ -160,9 +160,11 @@ def test_warm_start_does_not_change_the_answer(reference):
     other = plan_ocp_jerk(tr, intervals=100, smoothing_weight=1e-6)
     from_other = plan_ocp_jerk(tr, intervals=100, smoothing_weight=3e-7, warm_start=other)
     from_bang_bang = plan_ocp_jerk(tr, intervals=100, smoothing_weight=3e-7, warm_start=plan_phase_plane(tr))
-    assert from_solution.info["warm_start"] == "solution"
-    assert from_bang_bang.info["warm_start"] == "trajectory"
-    assert from_solution.info["iterations"] <= 3 < cold.info["iterations"]
+    assert isinstance(cold.warm_start, OCPSolution) and cold.warm_start.problem.variant == "ocp-jerk"
+    assert plan_phase_plane(tr).warm_start is None  # only an OCP plan carries a solution to start from
+    assert from_solution.info.details["warm_start"] == "solution"
+    assert from_bang_bang.info.details["warm_start"] == "trajectory"
+    assert from_solution.info.details["iterations"] <= 3 < cold.info.details["iterations"]
     t = np.linspace(0.0, cold.duration, 301)
     for traj in (from_solution, from_other, from_bang_bang):
         assert verify(traj).feasible
@@ -174,7 +176,7 @@ def test_fatrop_matches_ipopt_on_the_paper_variant(reference):
     tr, _ = reference
     a = plan_ocp(tr, intervals=100, solver="ipopt")
     b = plan_ocp(tr, intervals=100, solver="fatrop")
-    assert b.info["solver"] == "fatrop" and verify(b).feasible
+    assert b.info.details["solver"] == "fatrop" and verify(b).feasible
     assert b.duration == pytest.approx(a.duration, rel=1e-5)
 
 

@@ -13,7 +13,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from tsa_topp import InvalidParameterError, Limits, TSAParams, Transition, verify
+from tsa_topp import InvalidParameterError, Limits, PlanStatus, TSAParams, Transition, verify
 from tsa_topp.ocp import plan_ocp_jerk
 from tsa_topp.online import CACHE_ENV, MAX_DILATION, MIN_DILATION, Atlas, AtlasSpec, SampledCheck, get_atlas, plan_online
 from tsa_topp.online import cache
@@ -30,7 +30,7 @@ def test_online_plans_are_feasible_smooth_and_close_to_ocp_jerk(ends):
     traj = plan_online(tr)
     rep = verify(traj)
     assert rep.feasible, rep.problems
-    assert traj.info["source"] == "atlas", traj.info["reason"]
+    assert traj.info.source == "atlas" and traj.info.status == PlanStatus.OK, traj.info.reason
     assert rep.accel_jump_max < 1e-6 * max(rep.jerk_peak, 1.0)  # Ẍ continuous across the breaks
     assert rep.boundary["start_acceleration_m_s2"] < 1e-9 and rep.boundary["goal_acceleration_m_s2"] < 1e-9
     ratio = traj.duration / plan_ocp_jerk(tr).duration
@@ -51,7 +51,7 @@ def test_the_sampled_check_never_passes_what_the_dense_verify_rejects():
         edge = []
         for f in np.linspace(0.9, 1.2, 31):
             res = check(blend.duration * f)
-            dense = verify(_trajectory(tr, blend.coeffs, blend.duration * f, {})).feasible
+            dense = verify(_trajectory(tr, blend.coeffs, blend.duration * f)).feasible
             assert dense or not res.passed, (tr, f, res.bounds)
             passed += res.passed
             edge.append((f, res.passed, dense))
@@ -70,7 +70,7 @@ def test_a_blend_at_a_node_is_the_node():
     exact = plan_ocp_jerk(tr)
     assert blend.duration == pytest.approx(exact.duration, rel=1e-6)
     t = np.linspace(0.0, exact.duration, 50)
-    X = _trajectory(tr, blend.coeffs, blend.duration, {}).derivatives(t)[0]
+    X = _trajectory(tr, blend.coeffs, blend.duration).derivatives(t)[0]
     assert np.max(np.abs(X - exact.derivatives(t)[0])) < 1e-6 * abs(tr.delta)
 
 
@@ -82,7 +82,7 @@ def test_dilation_restores_feasibility_where_the_static_values_keep_the_limits()
     check = SampledCheck(tr, blend.coeffs)
     assert not check(0.8 * blend.duration).passed
     assert check(3.0 * blend.duration).passed
-    assert verify(_trajectory(tr, blend.coeffs, 3.0 * blend.duration, {})).feasible
+    assert verify(_trajectory(tr, blend.coeffs, 3.0 * blend.duration)).feasible
 
 
 def test_moves_ending_near_the_holding_torque_edge_go_to_the_exact_planner():
@@ -109,13 +109,14 @@ def test_moves_ending_near_the_holding_torque_edge_go_to_the_exact_planner():
         traj = plan_online(tr, atlas=COARSE)
     except TSAToppError:
         return
-    assert traj.info["source"] == "ocp-jerk" and verify(traj).feasible
+    assert traj.info.source == "ocp-jerk" and verify(traj).feasible
 
 
 def test_moves_below_the_atlas_twist_fall_back_to_the_exact_planner():
     tr = Transition(30e-3, 30e-3 + 2e-7)  # |Δθ| ≈ 3e-4 rad < min_twist
     traj = plan_online(tr, atlas=COARSE)
-    assert traj.info["source"] == "ocp-jerk" and "outside the atlas" in traj.info["reason"]
+    assert traj.info.source == "ocp-jerk" and "outside the atlas" in traj.info.reason
+    assert traj.info.status == PlanStatus.NOT_COVERED and traj.info.method == "online"
     assert verify(traj).feasible
 
 
@@ -152,7 +153,7 @@ def test_changing_any_parameter_gives_another_atlas(cached_plan, monkeypatch, ch
     else:
         spec = replace(COARSE, strokes=5)
     fresh = Atlas(params, limits, budget, spec)
-    assert fresh.origin == "new" and fresh.key != first.info["atlas_key"]
+    assert fresh.origin == "new" and fresh.key != first.info.details["atlas_key"]
     assert not np.any(fresh.status)  # nothing carried over
 
 
@@ -164,7 +165,7 @@ def test_a_changed_parameter_is_rebuilt_and_planned_with(tmp_path, monkeypatch):
     tr2 = Transition(10e-3, 20e-3, heavy, Limits())
     plan = plan_online(tr2, atlas=COARSE)
     at = get_atlas(heavy, Limits(), 0.05, COARSE)
-    assert at.origin == "new" and at.computed > 0 and plan.info["atlas_key"] == at.key != first.info["atlas_key"]
+    assert at.origin == "new" and at.computed > 0 and plan.info.details["atlas_key"] == at.key != first.info.details["atlas_key"]
     assert verify(plan).feasible
     # the heavier payload's plan is its own, not the light one's (measured: 0.56 % slower)
     assert plan.duration > first.duration * (1 + 1e-3)
@@ -208,5 +209,5 @@ def test_bad_atlas_specs_are_typed_errors(kwargs, match):
 
 def test_the_dense_check_option_gives_a_dense_verified_plan():
     traj = plan_online(Transition(12e-3, 25e-3), atlas=COARSE, check="dense")
-    assert traj.info["check"] == "dense" and verify(traj).feasible
-    assert traj.info["source"] == "ocp-jerk" or MIN_DILATION <= traj.info["dilation"] <= MAX_DILATION
+    assert traj.info.details["check"] == "dense" and verify(traj).feasible
+    assert traj.info.source == "ocp-jerk" or MIN_DILATION <= traj.info.details["dilation"] <= MAX_DILATION

@@ -4,7 +4,7 @@ import csv
 import numpy as np
 import pytest
 
-from tsa_topp import InvalidParameterError, Trajectory, model
+from tsa_topp import InvalidParameterError, PlanInfo, Trajectory, model
 
 from ..problems import reference_transition
 
@@ -12,7 +12,7 @@ from ..problems import reference_transition
 def quintic(tr, tf):
     """Rest-to-rest quintic s(t) = 10τ³ − 15τ⁴ + 6τ⁵ in one piece (an independent test motion)."""
     c = np.array([6 / tf**5, -15 / tf**4, 10 / tf**3, 0.0, 0.0, 0.0])[:, None]
-    return Trajectory.from_path_pieces(tr, [0.0, tf], c, {"method": "quintic"})
+    return Trajectory.from_path_pieces(tr, [0.0, tf], c, PlanInfo("quintic"))
 
 
 def test_derivatives_match_finite_differences():

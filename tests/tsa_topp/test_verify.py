@@ -4,7 +4,7 @@ import math
 import numpy as np
 import pytest
 
-from tsa_topp import Limits, Trajectory, Transition, model, plan_phase_plane, verify
+from tsa_topp import Limits, PlanInfo, Trajectory, Transition, model, plan_phase_plane, verify
 
 from ..problems import reference_transition
 from .test_trajectory import quintic
@@ -127,7 +127,7 @@ def _cut_around(t_star, where=0.37):
     local = []
     for b in breaks[:-1]:  # Taylor shift of the global polynomial to the piece's left end
         local.append([np.polyval(np.polyder(c, k), b) / math.factorial(k) for k in range(5, -1, -1)])
-    return Trajectory(TR, breaks, np.array(local).T, {"method": "quintic in three pieces (test)"})
+    return Trajectory(TR, breaks, np.array(local).T, PlanInfo("quintic in three pieces (test)"))
 
 
 def _limits_for(name, worst, excess):

@@ -114,8 +114,8 @@ def pareto_sweep(transition: Transition, weights: Iterable[float] | None = None,
         traj = planner.solve(transition, w, warm_start=prev, time_budget=b)
         m = jerk_metrics(traj)
         out.append(ParetoPoint(
-            weight=math.nan if w is None else w, duration=traj.duration, iterations=int(traj.info["iterations"]),
-            plan_time=float(traj.info["plan_time_s"]), time_budget=b, **m,
+            weight=math.nan if w is None else w, duration=traj.duration, iterations=int(traj.info.details["iterations"]),
+            plan_time=float(traj.info.plan_time_s), time_budget=b, **m,
         ))
         prev = traj
     return out

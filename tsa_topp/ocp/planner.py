@@ -12,7 +12,7 @@ order in h; MARGIN_AT_100 covers the excess measured at N = 100 for w_x > 0: 1.5
 :func:`~tsa_topp.verify.verify` (dense sampling of the returned polynomials with the exact model);
 if a bound is still exceeded in between, ε is raised past the measured excess and the NLP re-solved
 from its own solution (:mod:`tsa_topp.backoff`, shared with the other planners; ε is in
-``info["margin"]``). The sequence of margins depends only on the
+``info.margin``). The sequence of margins depends only on the
 case, never on the warm start.
 """
 from __future__ import annotations
@@ -28,6 +28,7 @@ import numpy as np
 from ..errors import InfeasibleTransitionError, InvalidParameterError, PlannerError
 from ..params import Limits, TSAParams
 from ..phase_plane import phase_plane_profile, profile_to_trajectory
+from ..plan_info import PlanInfo
 from ..trajectory import Trajectory
 from ..transition import Transition
 from ..backoff import plan_with_backoff
@@ -54,7 +55,7 @@ _QUINTIC_COST = {2: 12.0, 3: 720.0}
 
 @dataclass(frozen=True)
 class OCPSolution:
-    """Raw NLP solution kept in ``Trajectory.info["ocp_solution"]`` for primal-dual warm starts.
+    """Raw NLP solution kept as ``Trajectory.warm_start`` for primal-dual warm starts.
 
     Attributes
     ----------
@@ -211,7 +212,7 @@ class OCPPlanner:
         if warm_start is not None:
             if not isinstance(warm_start, Trajectory):
                 raise InvalidParameterError(f"warm_start must be a Trajectory or None, got {type(warm_start).__name__}")
-            sol = warm_start.info.get("ocp_solution")
+            sol = warm_start.warm_start
             if not (isinstance(sol, OCPSolution) and sol.problem == pb):
                 sol = None
         if sol is not None:
@@ -255,13 +256,13 @@ class OCPPlanner:
         traj, margin, rounds = plan_with_backoff(plan_at, pb.variant, margin=margin,
                                                  max_rounds=_MAX_MARGIN_ROUNDS)
         _, t_cost, s_cost = (float(v) for v in tr.extra(st["x0"], st["p"]))
-        traj.info.update(
-            method=pb.variant, plan_time_s=time.perf_counter() - t0, smoothing_weight=w, time_budget=budget,
-            t_f_star_s=t_star, iterations=st["iterations"], last_iterations=st["n_iter"], solver=pb.solver,
-            status=st["status"], cost_time=t_cost, cost_smooth=s_cost if budget is None else s_cost / weight,
-            intervals=pb.intervals, margin=margin, rounds=rounds, warm_start=source, max_jerk=max_jerk,
-            ocp_solution=OCPSolution(pb, st["x0"], st["lam_x"], st["lam_g"], T, margin, case),
-        )
+        traj.info = PlanInfo(pb.variant, time.perf_counter() - t0, rounds, margin, details=dict(
+            smoothing_weight=w, time_budget=budget, t_f_star_s=t_star, iterations=st["iterations"],
+            last_iterations=st["n_iter"], solver=pb.solver, solver_status=st["status"], cost_time=t_cost,
+            cost_smooth=s_cost if budget is None else s_cost / weight, intervals=pb.intervals, warm_start=source,
+            max_jerk=max_jerk,
+        ))
+        traj.warm_start = OCPSolution(pb, st["x0"], st["lam_x"], st["lam_g"], T, margin, case)
         return traj
 
     def _trajectory(self, transition: Transition, x: np.ndarray, T: float) -> Trajectory:
@@ -297,7 +298,7 @@ def plan_ocp(transition: Transition, intervals: int = 100, smoothing_weight: flo
         default 0 (time-optimal) unless ``time_budget`` is given
     solver : str — ``"ipopt"`` or ``"fatrop"``
     warm_start : Trajectory, optional — a previous plan of the same configuration (primal-dual warm
-        start) or any plan of the transition (resampled at the nodes); default: phase-plane bang-bang
+        start from its ``warm_start``) or any plan of the transition (resampled at the nodes); default: phase-plane bang-bang
     max_iter : int — solver iterations allowed per NLP solve (IPOPT/fatrop ``max_iter``), ≥ 1; a
         hard cap on the re-planning time, reached it is a PlannerError naming the status
     time_budget : float, optional — b in (0, 10]: the plan with the least ∫ Ẍ² ds whose
@@ -305,11 +306,13 @@ def plan_ocp(transition: Transition, intervals: int = 100, smoothing_weight: flo
 
     Returns
     -------
-    Trajectory — quadratic pieces, one per interval. ``info``: method, plan_time_s [s],
-    smoothing_weight (None under a budget), time_budget (None under a weight), t_f_star_s (the
-    budget's reference, None under a weight), iterations (total over back-off rounds), solver,
-    status, cost_time [s], cost_smooth (w_x · smoothing [s] under a weight, the smoothing integral
-    [m²/s³] under a budget), intervals, margin, rounds, warm_start, ocp_solution.
+    Trajectory — quadratic pieces, one per interval; its ``warm_start`` is the
+    :class:`OCPSolution` a later solve can start from. ``info.details``: smoothing_weight (None
+    under a budget), time_budget (None under a weight), t_f_star_s (the budget's reference, None
+    under a weight), iterations (total over back-off rounds), last_iterations, solver,
+    solver_status (the solver's return status), cost_time [s], cost_smooth (w_x · smoothing [s]
+    under a weight, the smoothing integral [m²/s³] under a budget), intervals, warm_start (what
+    this solve started from: "solution", "trajectory" or "phase-plane"), max_jerk.
 
     Raises
     ------
@@ -342,7 +345,7 @@ def plan_ocp_jerk(transition: Transition, intervals: int = 100, time_budget: flo
 
     Returns
     -------
-    Trajectory — cubic pieces with continuous Ẍ; ``info`` as in :func:`plan_ocp` plus max_jerk.
+    Trajectory — cubic pieces with continuous Ẍ; ``info`` and ``warm_start`` as in :func:`plan_ocp`.
 
     Raises
     ------

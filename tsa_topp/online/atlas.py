@@ -189,7 +189,7 @@ class Atlas:
         except TSAToppError:  # a stroke below MIN_STROKE, or a move ocp-jerk refuses: a refused node
             self.status[k, i, j] = FAILED
             return
-        tf, delta, t_star = traj.duration, goal - start, traj.info["t_f_star_s"]
+        tf, delta, t_star = traj.duration, goal - start, traj.info.details["t_f_star_s"]
         c = traj.coeffs / delta
         c[-1] = (traj.coeffs[-1] - start) / delta
         c *= tf ** np.arange(3, -1, -1)[:, None]  # local time σ = (t − t_k) / t_f

@@ -21,6 +21,8 @@ import numpy as np
 from .. import model
 from ..checks import require_instance, require_number
 from ..errors import InvalidParameterError
+from ..plan_info import PlanInfo
+from ..status import PlanStatus
 from ..trajectory import Trajectory
 from ..transition import Transition
 from .atlas import DEFAULT_SPEC, AtlasSpec, get_atlas
@@ -64,10 +66,10 @@ def prepare(params, limits, time_budget: float | None = None, atlas: AtlasSpec =
     return get_atlas(params, limits, checked_budget(time_budget), atlas).prepare()
 
 
-def _trajectory(transition: Transition, coeffs: np.ndarray, duration: float, info: dict) -> Trajectory:
+def _trajectory(transition: Transition, coeffs: np.ndarray, duration: float) -> Trajectory:
     N = coeffs.shape[1]
     scale = duration ** -np.arange(3, -1, -1, dtype=float)[:, None]  # σ = (t − t_k)/T
-    return Trajectory.from_path_pieces(transition, duration / N * np.arange(N + 1), coeffs * scale, info)
+    return Trajectory.from_path_pieces(transition, duration / N * np.arange(N + 1), coeffs * scale)
 
 
 def _violation(bounds: dict) -> float:
@@ -88,7 +90,7 @@ def _dense_judge(transition: Transition, blend):
     from ..verify import verify
 
     def judge(duration: float) -> tuple[bool, float, dict, CheckResult]:
-        traj = _trajectory(transition, blend.coeffs, duration, {})
+        traj = _trajectory(transition, blend.coeffs, duration)
         rep = verify(traj)
         m = rep.margins
         tq = rep.checks["torque"]
@@ -171,10 +173,13 @@ def plan_online(transition: Transition, time_budget: float | None = None, atlas:
 
     Returns
     -------
-    Trajectory — N cubic pieces with continuous Ẍ. ``info``: method "online", plan_time_s [s],
-    source ("atlas" or "ocp-jerk", the exact fallback), reason (why the fallback, else ""),
-    time_budget, dilation (t_f / the blended t_f), blend_duration_s, check, bounds (the check's
-    per-constraint bounds at the returned duration), evaluations (checks made), atlas_key.
+    Trajectory — N cubic pieces with continuous Ẍ. ``info``: method "online"; status (the atlas's
+    outcome: OK, NOT_COVERED, CORNER_REFUSED, NO_DURATION or NOT_MONOTONE), source ("atlas" or
+    "ocp-jerk", the exact fallback), reason (why the fallback, else ""), rounds (the checks made,
+    or the fallback's back-off rounds), margin (0, or the fallback's); ``details``: time_budget,
+    dilation (t_f / the blended t_f), blend_duration_s, check, bounds (the check's per-constraint
+    bounds at the returned duration), evaluations (checks made), atlas_key; after a fallback
+    also the ``ocp-jerk`` details, and its ``warm_start``.
 
     Raises
     ------
@@ -193,11 +198,13 @@ def plan_online(transition: Transition, time_budget: float | None = None, atlas:
     at = get_atlas(transition.params, transition.limits, budget, atlas)
     blend = at.blend(transition)
     if blend is None:
-        reason = "stroke outside the atlas" if at.locate(transition) is None else "a corner of its cell was refused"
+        status = PlanStatus.NOT_COVERED if at.locate(transition) is None else PlanStatus.CORNER_REFUSED
+        reason = "stroke outside the atlas" if status == PlanStatus.NOT_COVERED else "a corner of its cell was refused"
     else:
         judge = _sampled_judge(transition, blend) if check == "sampled" else _dense_judge(transition, blend)
         found = _shortest_duration(transition, judge, blend.duration, max_dilation)
         if found is None:
+            status = PlanStatus.NO_DURATION
             reason = f"no duration up to max_dilation = {max_dilation:g} x the blended one passes the {check} check"
         else:
             duration, bounds, evaluations = found
@@ -205,17 +212,19 @@ def plan_online(transition: Transition, time_budget: float | None = None, atlas:
             # here, not taken from how the nodes were made
             shape = rest_to_rest_problems(blend.coeffs, transition.delta, duration)
             if not shape:
-                info = dict(method="online", source="atlas", reason="", time_budget=budget,
-                            dilation=duration / blend.duration, blend_duration_s=blend.duration, check=check,
-                            bounds=bounds, evaluations=evaluations, atlas_key=at.key)
-                traj = _trajectory(transition, blend.coeffs, duration, info)
-                traj.info["plan_time_s"] = time.perf_counter() - t0
+                traj = _trajectory(transition, blend.coeffs, duration)
+                traj.info = PlanInfo("online", time.perf_counter() - t0, evaluations, source="atlas", details=dict(
+                    time_budget=budget, dilation=duration / blend.duration, blend_duration_s=blend.duration,
+                    check=check, bounds=bounds, evaluations=evaluations, atlas_key=at.key))
                 return traj
+            status = PlanStatus.NOT_MONOTONE
             reason = f"the blend is not a monotone rest-to-rest move ({'; '.join(shape)})"
     from ..ocp import plan_ocp_jerk
 
     traj = plan_ocp_jerk(transition, atlas.intervals, time_budget=budget)
-    traj.info.update(method="online", source="ocp-jerk", reason=reason, time_budget=budget, dilation=1.0,
-                     blend_duration_s=None if blend is None else blend.duration, check="dense",
-                     bounds=None, atlas_key=at.key, plan_time_s=time.perf_counter() - t0)
+    exact = traj.info
+    traj.info = PlanInfo("online", time.perf_counter() - t0, exact.rounds, exact.margin, status, "ocp-jerk", reason,
+                         details={**exact.details, "time_budget": budget, "dilation": 1.0, "check": "dense",
+                                  "blend_duration_s": None if blend is None else blend.duration, "bounds": None,
+                                  "atlas_key": at.key})
     return traj

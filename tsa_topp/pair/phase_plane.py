@@ -46,6 +46,7 @@ from ..backoff import plan_with_backoff
 from ..checks import require_instance, require_int
 from ..phase_plane import NumericEnd, reachable_profile
 from ..errors import InvalidParameterError
+from ..plan_info import PlanInfo
 from .constraints import (POLICIES, LimitValues, accel_interval, binding, joint_nodes, lowest_tension, node_at,
                           speed_ceiling)
 from .model import string_motion
@@ -204,7 +205,8 @@ def _kinks(tension, s0, sd0, u, h) -> np.ndarray:
     return out
 
 
-def profile_to_pair_trajectory(transition: PairTransition, prof: PairProfile, info=None) -> PairTrajectory:
+def profile_to_pair_trajectory(transition: PairTransition, prof: PairProfile,
+                               info: PlanInfo | None = None) -> PairTrajectory:
     """The constant-acceleration pieces of a profile as a :class:`PairTrajectory`: a piece whose
     free tension switches constraint is split at the switch, T₂ is quadratic on every piece."""
     ts = PairTimeScaling(transition, prof.s, prof.limits, prof.policy)
@@ -244,8 +246,8 @@ def plan_pair_phase_plane(transition: PairTransition, gridpoints: int = DEFAULT_
 
     Returns
     -------
-    PairTrajectory — ``info``: ``method``, ``plan_time_s``, ``gridpoints``, ``policy``, ``margin``
-    (relative back-off that made the states between nodes feasible), ``rounds``
+    PairTrajectory — ``info`` (:class:`~tsa_topp.PlanInfo`): ``margin`` is the relative back-off
+    that made the states between nodes feasible; ``details``: ``gridpoints``, ``policy``
 
     Raises
     ------
@@ -263,6 +265,6 @@ def plan_pair_phase_plane(transition: PairTransition, gridpoints: int = DEFAULT_
 
     traj, margin, rounds = plan_with_backoff(plan_at, "pair phase-plane", margin=_INITIAL_MARGIN,
                                              max_rounds=_MAX_MARGIN_ROUNDS, judge=verify_pair)
-    traj.info.update(method="phase-plane", plan_time_s=time.perf_counter() - t0, gridpoints=int(gridpoints),
-                     policy=policy, margin=margin, rounds=rounds)
+    traj.info = PlanInfo("phase-plane", time.perf_counter() - t0, rounds, margin,
+                         details={"gridpoints": int(gridpoints), "policy": policy})
     return traj

@@ -21,6 +21,7 @@ import numpy as np
 from .. import model
 from ..checks import require_instance, require_int
 from ..errors import InvalidParameterError
+from ..plan_info import PlanInfo
 from .model import SIDES, string_motion, string_torque, tension_difference
 from .transition import PairTransition, angle_text
 
@@ -103,11 +104,13 @@ class PairTrajectory:
     breaks : ndarray, shape (n+1,) — piece boundaries [s], breaks[0] = 0, strictly increasing
     q_coeffs : ndarray, shape (deg+1, n) — local polynomial coefficients of q [rad]
     tension_coeffs : ndarray, shape (deg_T+1, n) — local polynomial coefficients of T₂ [N]
-    info : dict, optional — planner report (method, plan_time_s, …)
+    info : PlanInfo, optional — the planner's report (None: not planned)
+    warm_start : optional — what a later solve of the same planner can start from (the pair OCP's
+        :class:`~tsa_topp.ocp.OCPSolution`); None for the other planners
     """
 
     def __init__(self, transition: PairTransition, breaks, q_coeffs, tension_coeffs,
-                 info: dict[str, Any] | None = None):
+                 info: PlanInfo | None = None, warm_start: Any = None):
         require_instance("PairTrajectory.transition", transition, PairTransition)
         breaks = np.asarray(breaks, dtype=float)
         if breaks.ndim != 1 or breaks.size < 2 or not np.all(np.isfinite(breaks)):
@@ -118,7 +121,10 @@ class PairTrajectory:
         self.breaks = breaks
         self.q_coeffs = _check_pieces("q_coeffs", q_coeffs, breaks.size - 1)
         self.tension_coeffs = _check_pieces("tension_coeffs", tension_coeffs, breaks.size - 1)
-        self.info: dict[str, Any] = dict(info or {})
+        if info is not None:
+            require_instance("PairTrajectory.info", info, PlanInfo)
+        self.info: PlanInfo | None = info
+        self.warm_start: Any = warm_start
 
     @property
     def duration(self) -> float:
@@ -214,12 +220,12 @@ class PairTrajectory:
 
     def __repr__(self) -> str:
         tr = self.transition
-        return (f"PairTrajectory({self.info.get('method', '?')}, {angle_text(tr.start)} -> {angle_text(tr.goal)}, "
+        return (f"PairTrajectory({'?' if self.info is None else self.info.method}, {angle_text(tr.start)} -> {angle_text(tr.goal)}, "
                 f"t_f = {self.duration * 1e3:.4g} ms, {self.breaks.size - 1} pieces)")
 
     @classmethod
     def from_path_pieces(cls, transition: PairTransition, breaks, s_coeffs, tension_coeffs,
-                         info=None) -> "PairTrajectory":
+                         info: PlanInfo | None = None) -> "PairTrajectory":
         """Build from pieces of the path parameter s(t) (q = q_i + Δq s) and of T₂(t)."""
         c = np.array(s_coeffs, dtype=float) * transition.delta
         c[-1] += transition.start

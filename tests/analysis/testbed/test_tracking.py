@@ -51,7 +51,7 @@ def test_bang_bang_vs_smoothest_plan_on_the_reference_move():
     rb = track(bang, hold=horizon - bang.duration)
     rs = track(smooth, hold=horizon - smooth.duration)
     b, s = rb.metrics, rs.metrics
-    print(f"\nsmooth plan: {smooth.info.get('method')}  (bang-bang vs smooth, default rig)")
+    print(f"\nsmooth plan: {smooth.info.method}  (bang-bang vs smooth, default rig)")
     for k in ("planned_tf_s", "settling_time_s", "overshoot_pct", "tension_min_N", "tension_max_N",
               "torque_min_Nm", "torque_max_Nm", "rms_power_W", "energy_J", "slack_time_s"):
         print(f"  {k:16s} {getattr(b, k):10.4g} {getattr(s, k):10.4g}")

@@ -26,7 +26,7 @@ def test_time_optimal_limit_reproduces_the_phase_plane(case):
     traj = plan_pair_ocp(tr)
     rep = verify_pair(traj)
     assert rep.feasible, rep.summary()
-    assert traj.degree == 2 and traj.breaks.size == 101 and traj.info["status"] == "Solve_Succeeded"
+    assert traj.degree == 2 and traj.breaks.size == 101 and traj.info.details["solver_status"] == "Solve_Succeeded"
     # within 0.5 % of t_f*, never faster than it beyond the phase plane's own error (~2.5e-4 at K = 2000)
     assert t_star * (1 - 5e-4) <= traj.duration <= t_star * 1.005, (traj.duration, t_star)
 
@@ -44,7 +44,7 @@ def test_jerk_variant_has_continuous_torques_on_both_motors(reference):
     for k, q in enumerate((tr.start, tr.goal)):
         hold = motor_torques(tr.params, q, 0.0, 0.0, smp.tension_2[k], tr.direction)
         assert abs(smp.torque_1[k] - hold[0]) < 1e-6 * 35e-3 and abs(smp.torque_2[k] - hold[1]) < 1e-6 * 35e-3
-    assert traj.info["smoothing_weight"] == DEFAULT_SMOOTHING["ocp-jerk"]
+    assert traj.info.details["smoothing_weight"] == DEFAULT_SMOOTHING["ocp-jerk"]
     assert t_star < traj.duration <= 1.05 * t_star
 
 
@@ -69,7 +69,8 @@ def test_warm_start_and_the_cached_problem(reference):
     cold = plan_pair_ocp_jerk(tr, smoothing_weight=1e-7)
     again = plan_pair_ocp_jerk(tr, smoothing_weight=1e-7, warm_start=cold)
     from_other = plan_pair_ocp_jerk(tr, smoothing_weight=1e-7, warm_start=plan_pair_ocp_jerk(tr, smoothing_weight=5e-7))
-    assert again.info["warm_start"] == "solution" and again.info["iterations"] <= 3 < cold.info["iterations"]
+    assert again.info.details["warm_start"] == "solution"
+    assert again.info.details["iterations"] <= 3 < cold.info.details["iterations"]
     for traj in (again, from_other):
         assert verify_pair(traj).feasible and traj.duration == pytest.approx(cold.duration, rel=1e-6)
     assert get_pair_planner(tr.params, tr.limits, 100, "ocp-jerk") is get_pair_planner(tr.params, tr.limits, 100, "ocp-jerk")

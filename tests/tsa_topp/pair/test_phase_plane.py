@@ -23,7 +23,7 @@ def test_plans_are_feasible_and_time_optimal(case):
     assert r.feasible, r.summary()
     # time-optimal: some motor rides a limit (within the back-off margin)
     assert max(r.margins[k] for k in ("torque_1", "torque_2", "speed_1", "speed_2")) > 1 - 1e-3
-    assert traj.info["rounds"] == 1  # the split, quadratic T₂ keeps the first back-off enough
+    assert traj.info.rounds == 1  # the split, quadratic T₂ keeps the first back-off enough
 
 
 def test_refinement_converges_at_first_order():

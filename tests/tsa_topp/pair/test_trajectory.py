@@ -4,6 +4,7 @@ import csv
 import numpy as np
 import pytest
 
+from tsa_topp import PlanInfo
 from tsa_topp.pair import PairTrajectory
 from tsa_topp.pair.model import motor_torques
 from tsa_topp.pair.trajectory import CSV_COLUMNS
@@ -16,7 +17,7 @@ def slow_move(tr, duration: float, tension=(20.0, 0.0)) -> PairTrajectory:
     d = duration
     c = np.array([6.0 / d**5, -15.0 / d**4, 10.0 / d**3, 0.0, 0.0, 0.0]) * tr.delta
     c[-1] += tr.start
-    return PairTrajectory(tr, [0.0, d], c[:, None], np.array([[tension[1]], [tension[0]]]), {"method": "quintic"})
+    return PairTrajectory(tr, [0.0, d], c[:, None], np.array([[tension[1]], [tension[0]]]), PlanInfo("quintic"))
 
 
 def test_samples_follow_the_pieces_and_the_model():

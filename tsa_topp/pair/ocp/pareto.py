@@ -53,7 +53,7 @@ def pair_pareto_sweep(transition: PairTransition, weights: Iterable[float], vari
     prev = None
     for w in weights:
         traj = planner.solve(transition, float(w), warm_start=prev)
-        out.append(ParetoPoint(weight=float(w), duration=traj.duration, iterations=int(traj.info["iterations"]),
-                               plan_time=float(traj.info["plan_time_s"]), **pair_jerk_metrics(traj)))
+        out.append(ParetoPoint(weight=float(w), duration=traj.duration, iterations=int(traj.info.details["iterations"]),
+                               plan_time=float(traj.info.plan_time_s), **pair_jerk_metrics(traj)))
         prev = traj
     return out

@@ -20,6 +20,7 @@ from ...backoff import plan_with_backoff
 from ...checks import require_instance, require_int
 from ...errors import InfeasibleTransitionError, InvalidParameterError
 from ...ocp.planner import MARGIN_AT_100, OCPSolution, solve_round
+from ...plan_info import PlanInfo
 from ..params import PairLimits, PairParams
 from ..phase_plane import pair_profile, profile_to_pair_trajectory
 from ..trajectory import PairTrajectory
@@ -108,7 +109,7 @@ class PairOCPPlanner:
             if not isinstance(warm_start, PairTrajectory):
                 raise InvalidParameterError(
                     f"warm_start must be a PairTrajectory or None, got {type(warm_start).__name__}")
-            sol = warm_start.info.get("ocp_solution")
+            sol = warm_start.warm_start
             if not (isinstance(sol, OCPSolution) and sol.problem == pb):
                 sol = None
         if sol is not None:
@@ -131,13 +132,13 @@ class PairOCPPlanner:
         traj, margin, rounds = plan_with_backoff(plan_at, f"pair {pb.variant}", margin=margin,
                                                  max_rounds=_MAX_MARGIN_ROUNDS, judge=verify_pair)
         t_cost, s_cost, r_cost, c_cost = (float(v) for v in tr.extra(st["x0"], st["p"]))
-        traj.info.update(
-            method=pb.variant, plan_time_s=time.perf_counter() - t0, smoothing_weight=w, tension_rate_weight=w_T,
-            cocontraction_weight=w_c, iterations=st["iterations"], last_iterations=st["n_iter"], solver=pb.solver,
-            status=st["status"], cost_time=t_cost, cost_smooth=s_cost, cost_tension_rate=r_cost,
-            cost_cocontraction=c_cost, intervals=pb.intervals, margin=margin, rounds=rounds, warm_start=source,
-            ocp_solution=OCPSolution(pb, st["x0"], st["lam_x"], st["lam_g"], T, margin, case),
-        )
+        traj.info = PlanInfo(pb.variant, time.perf_counter() - t0, rounds, margin, details=dict(
+            smoothing_weight=w, tension_rate_weight=w_T, cocontraction_weight=w_c, iterations=st["iterations"],
+            last_iterations=st["n_iter"], solver=pb.solver, solver_status=st["status"], cost_time=t_cost,
+            cost_smooth=s_cost, cost_tension_rate=r_cost, cost_cocontraction=c_cost, intervals=pb.intervals,
+            warm_start=source,
+        ))
+        traj.warm_start = OCPSolution(pb, st["x0"], st["lam_x"], st["lam_g"], T, margin, case)
         return traj
 
     def _trajectory(self, transition: PairTransition, x: np.ndarray, T: float) -> PairTrajectory:
@@ -183,9 +184,11 @@ def plan_pair_ocp(transition: PairTransition, intervals: int = 100,
 
     Returns
     -------
-    PairTrajectory — quadratic q pieces and linear T₂ pieces, one per interval. ``info``: method,
-    plan_time_s, smoothing_weight, cocontraction_weight, iterations, solver, status, cost_time,
-    cost_smooth, cost_cocontraction [s], intervals, margin, rounds, warm_start, ocp_solution.
+    PairTrajectory — quadratic q pieces and linear T₂ pieces, one per interval; its ``warm_start``
+    is the :class:`~tsa_topp.ocp.OCPSolution` a later solve can start from. ``info.details``:
+    smoothing_weight, cocontraction_weight, iterations, last_iterations, solver, solver_status,
+    cost_time, cost_smooth, cost_cocontraction [s], intervals, warm_start (what this solve started
+    from).
 
     Raises
     ------
