@@ -156,6 +156,30 @@ print(sorted(m for m in sys.modules if m.split(".")[0] in ("matplotlib", "toppra
     assert lines[-1] == "[]", lines[-1]
 
 
+def test_the_core_plans_a_baseline_by_name_through_its_entry_point(fresh, tmp_path):
+    # no analysis import: the registry finds ruckig through the wheel's entry point, and refuses
+    # toppra (not in a core install) naming its extra
+    code = """
+import sys
+import tsa_topp
+from tsa_topp import MissingDependencyError, Transition, verify
+tr = Transition(5e-3, 30e-3)
+traj = tsa_topp.plan(tr, "ruckig")
+assert traj.info.method == "ruckig" and verify(traj).feasible
+try:
+    tsa_topp.plan(tr, "toppra")
+except MissingDependencyError as exc:
+    print(exc)
+print(tsa_topp.planner_names("pair"))
+print(sorted(m for m in sys.modules if m.split(".")[0] == "tsa_topp" and ".analysis" in m))
+"""
+    res = _run(fresh, "python", "-c", code, cwd=tmp_path)
+    assert res.returncode == 0, res.stderr
+    lines = res.stdout.strip().splitlines()
+    assert "pip install 'tsa-topp[toppra]'" in lines[-3], lines
+    assert lines[-2] == "['phase-plane', 'toppra-min-tension', 'ocp', 'ocp-jerk']" and lines[-1] == "[]", lines
+
+
 @pytest.mark.parametrize("argv, extra", [
     (["plan", "--from", "5", "--to", "30", "--method", "toppra"], "toppra"),
     (["track", "--from", "5", "--to", "30"], "testbed"),
