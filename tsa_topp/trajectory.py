@@ -18,6 +18,7 @@ import numpy as np
 from . import model
 from .checks import require_instance, require_number
 from .piecewise import PiecewiseMotion, derivative, horner
+from .plan_info import PlanInfo
 from .transition import Transition
 
 __all__ = ["Trajectory", "TrajectorySamples", "DenseBlock"]
@@ -75,7 +76,14 @@ class Trajectory(PiecewiseMotion):
     transition : Transition — the move this trajectory realizes
     breaks : ndarray, shape (n+1,) — piece boundaries [s], breaks[0] = 0, strictly increasing
     coeffs : ndarray, shape (deg+1, n) — local polynomial coefficients of X [m], highest power first
-    info : dict, optional — planner report (method, plan_time_s, solver status, …)
+    info : PlanInfo, optional — the planner's report (None: not planned)
+    warm_start : optional — what a later solve of the same planner can start from (the OCP's
+        :class:`~tsa_topp.ocp.OCPSolution`); None for the other planners
+
+    Attributes
+    ----------
+    info : PlanInfo or None; warm_start : object or None — as given (a planner sets them on the
+        trajectory it returns)
     """
 
     CHANNELS = ("coeffs",)
@@ -83,11 +91,15 @@ class Trajectory(PiecewiseMotion):
                    ("theta_dot_rad_s", "theta_dot"), ("torque_Nm", "torque"), ("tension_N", "tension"))
     coeffs: np.ndarray
 
-    def __init__(self, transition: Transition, breaks, coeffs, info: dict[str, Any] | None = None):
+    def __init__(self, transition: Transition, breaks, coeffs, info: PlanInfo | None = None,
+                 warm_start: Any = None):
         require_instance("Trajectory.transition", transition, Transition)
         super().__init__(breaks, coeffs)
         self.transition = transition
-        self.info: dict[str, Any] = dict(info or {})
+        if info is not None:
+            require_instance("Trajectory.info", info, PlanInfo)
+        self.info: PlanInfo | None = info
+        self.warm_start: Any = warm_start
 
     # --- evaluation -------------------------------------------------------------------------
     def derivatives(self, t, piece=None) -> tuple[np.ndarray, ...]:
@@ -155,7 +167,7 @@ class Trajectory(PiecewiseMotion):
     def __repr__(self) -> str:
         tr = self.transition
         return (
-            f"Trajectory({self.info.get('method', '?')}, {tr.start * 1e3:.4g} mm -> "
+            f"Trajectory({'?' if self.info is None else self.info.method}, {tr.start * 1e3:.4g} mm -> "
             f"{tr.goal * 1e3:.4g} mm, t_f = {self.duration * 1e3:.4g} ms, {self.breaks.size - 1} pieces)"
         )
 
@@ -167,10 +179,10 @@ class Trajectory(PiecewiseMotion):
         d = float(duration)
         c = np.array([6.0 / d**5, -15.0 / d**4, 10.0 / d**3, 0.0, 0.0, 0.0]) * transition.delta
         c[-1] += transition.start
-        return cls(transition, [0.0, d], c[:, None], {"method": method})
+        return cls(transition, [0.0, d], c[:, None], PlanInfo(method))
 
     @classmethod
-    def from_path_pieces(cls, transition: Transition, breaks, s_coeffs, info=None) -> "Trajectory":
+    def from_path_pieces(cls, transition: Transition, breaks, s_coeffs, info: PlanInfo | None = None) -> "Trajectory":
         """Build from piecewise polynomials of the path parameter s(t) (E11: X = X_i + Δ s)."""
         return cls(transition, breaks, cls.path_coeffs(transition, s_coeffs), info)
 

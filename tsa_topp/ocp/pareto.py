@@ -133,8 +133,8 @@ def sweep_front(planner, transition, sweep: Sequence[tuple], metrics: Callable) 
         traj = planner.solve(transition, w, warm_start=prev, **({} if b is None else {"time_budget": b}))
         m = metrics(traj)
         out.append(ParetoPoint(
-            weight=math.nan if w is None else w, duration=traj.duration, iterations=int(traj.info["iterations"]),
-            plan_time=float(traj.info["plan_time_s"]), time_budget=b, **m,
+            weight=math.nan if w is None else w, duration=traj.duration, iterations=int(traj.info.details["iterations"]),
+            plan_time=float(traj.info.plan_time_s), time_budget=b, **m,
         ))
         prev = traj
     return out

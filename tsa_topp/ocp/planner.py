@@ -3,7 +3,7 @@
 :class:`OCPPlanner` is the single device's :class:`~tsa_topp.ocp.shooting.ShootingPlanner` (warm
 start, back-off loop and pieces written once for every device); :func:`cached_ocp` caches planners,
 so :func:`plan_ocp` and :func:`plan_ocp_jerk` pay the CasADi build once per configuration. Every
-plan is judged by :func:`~tsa_topp.verify.verify`; the back-off margin is in ``info["margin"]``.
+plan is judged by :func:`~tsa_topp.verify.verify`; the back-off margin is in ``info.margin``.
 """
 from __future__ import annotations
 
@@ -15,6 +15,7 @@ from ..checks import require_instance, require_int, require_positive
 from ..errors import InfeasibleTransitionError, InvalidParameterError
 from ..params import Limits, TSAParams
 from ..phase_plane import phase_plane_profile, profile_to_trajectory
+from ..plan_info import PlanInfo
 from ..trajectory import Trajectory
 from ..transition import Transition
 from .problem import DEFAULT_SMOOTHING, DEFAULT_TIME_BUDGET, OCPProblem, check_budget, check_weight
@@ -118,13 +119,13 @@ class OCPPlanner(ShootingPlanner):
             transition, start, weight, max_iter, lambda m: f", {what}, margin = {m:.3g}", time_weight=time_weight,
             bounds_at=lambda m: tr.bounds(m, u_bound, h_max), infeasible_at=None if budget is None else too_tight)
         t_cost, s_cost = (float(v) for v in tr.extra(st["x0"], st["p"]))
-        traj.info.update(
-            method=pb.variant, plan_time_s=time.perf_counter() - t0, smoothing_weight=w, time_budget=budget,
-            t_f_star_s=t_star, iterations=st["iterations"], last_iterations=st["n_iter"], solver=pb.solver,
-            status=st["status"], cost_time=t_cost, cost_smooth=s_cost if budget is None else s_cost / weight,
-            intervals=pb.intervals, margin=margin, rounds=rounds, warm_start=source, max_jerk=max_jerk,
-            ocp_solution=OCPSolution(pb, st["x0"], st["lam_x"], st["lam_g"], T, margin, case),
-        )
+        traj.info = PlanInfo(pb.variant, time.perf_counter() - t0, rounds, margin, details=dict(
+            smoothing_weight=w, time_budget=budget, t_f_star_s=t_star, iterations=st["iterations"],
+            last_iterations=st["n_iter"], solver=pb.solver, solver_status=st["status"], cost_time=t_cost,
+            cost_smooth=s_cost if budget is None else s_cost / weight, intervals=pb.intervals, warm_start=source,
+            max_jerk=max_jerk,
+        ))
+        traj.warm_start = OCPSolution(pb, st["x0"], st["lam_x"], st["lam_g"], T, margin, case)
         return traj
 
 
@@ -147,7 +148,7 @@ def plan_ocp(transition: Transition, intervals: int = 100, smoothing_weight: flo
         default 0 (time-optimal) unless ``time_budget`` is given
     solver : str — ``"ipopt"`` or ``"fatrop"``
     warm_start : Trajectory, optional — a previous plan of the same configuration (primal-dual warm
-        start) or any plan of the transition (resampled at the nodes); default: phase-plane bang-bang
+        start from its ``warm_start``) or any plan of the transition (resampled at the nodes); default: phase-plane bang-bang
     max_iter : int — solver iterations allowed per NLP solve (IPOPT/fatrop ``max_iter``), ≥ 1; a
         hard cap on the re-planning time, reached it is a PlannerError naming the status
     time_budget : float, optional — b in (0, 10]: the plan with the least ∫ Ẍ² ds whose
@@ -155,11 +156,13 @@ def plan_ocp(transition: Transition, intervals: int = 100, smoothing_weight: flo
 
     Returns
     -------
-    Trajectory — quadratic pieces, one per interval. ``info``: method, plan_time_s [s],
-    smoothing_weight (None under a budget), time_budget (None under a weight), t_f_star_s (the
-    budget's reference, None under a weight), iterations (total over back-off rounds), solver,
-    status, cost_time [s], cost_smooth (w_x · smoothing [s] under a weight, the smoothing integral
-    [m²/s³] under a budget), intervals, margin, rounds, warm_start, ocp_solution.
+    Trajectory — quadratic pieces, one per interval; its ``warm_start`` is the
+    :class:`OCPSolution` a later solve can start from. ``info.details``: smoothing_weight (None
+    under a budget), time_budget (None under a weight), t_f_star_s (the budget's reference, None
+    under a weight), iterations (total over back-off rounds), last_iterations, solver,
+    solver_status (the solver's return status), cost_time [s], cost_smooth (w_x · smoothing [s]
+    under a weight, the smoothing integral [m²/s³] under a budget), intervals, warm_start (what
+    this solve started from: "solution", "trajectory" or "phase-plane"), max_jerk.
 
     Raises
     ------
@@ -192,7 +195,7 @@ def plan_ocp_jerk(transition: Transition, intervals: int = 100, time_budget: flo
 
     Returns
     -------
-    Trajectory — cubic pieces with continuous Ẍ; ``info`` as in :func:`plan_ocp` plus max_jerk.
+    Trajectory — cubic pieces with continuous Ẍ; ``info`` and ``warm_start`` as in :func:`plan_ocp`.
 
     Raises
     ------

@@ -43,7 +43,7 @@ _INFEASIBLE_STATUS = {"Infeasible_Problem_Detected", "Restoration_Failed", "Loca
 
 @dataclass(frozen=True)
 class OCPSolution:
-    """Raw NLP solution kept in ``Trajectory.info["ocp_solution"]`` for primal-dual warm starts.
+    """Raw NLP solution kept as ``Trajectory.warm_start`` for primal-dual warm starts.
 
     Attributes
     ----------
@@ -191,7 +191,7 @@ class ShootingPlanner:
             if not isinstance(warm_start, self.TRAJECTORY):
                 raise InvalidParameterError(
                     f"warm_start must be a {self.TRAJECTORY.__name__} or None, got {type(warm_start).__name__}")
-            sol = warm_start.info.get("ocp_solution")
+            sol = warm_start.warm_start
             if not (isinstance(sol, OCPSolution) and sol.problem == pb):
                 sol = None
         if sol is not None:

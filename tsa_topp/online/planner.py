@@ -23,6 +23,7 @@ import numpy as np
 from .. import model
 from ..checks import require_instance, require_number
 from ..errors import InvalidParameterError
+from ..plan_info import PlanInfo
 from ..trajectory import Trajectory
 from ..transition import Transition
 from ..status import PlanStatus
@@ -73,7 +74,7 @@ def prepare(params, limits, time_budget: float | None = None, atlas: AtlasSpec =
     return get_atlas(params, limits, checked_budget(time_budget), atlas).prepare(progress)
 
 
-def trajectory_of(transition: Transition, plan: "AtlasPlan", info: dict | None = None) -> Trajectory:
+def trajectory_of(transition: Transition, plan: "AtlasPlan", info: PlanInfo | None = None) -> Trajectory:
     """The :class:`~tsa_topp.Trajectory` of an OK :class:`AtlasPlan` (N cubic pieces).
 
     Raises
@@ -82,10 +83,11 @@ def trajectory_of(transition: Transition, plan: "AtlasPlan", info: dict | None =
     """
     if plan.status != PlanStatus.OK:
         raise InvalidParameterError(f"an atlas plan with status {plan.status.name} has no trajectory")
-    return _trajectory(transition, plan.blend.coeffs, plan.duration, {} if info is None else info)
+    return _trajectory(transition, plan.blend.coeffs, plan.duration, info)
 
 
-def _trajectory(transition: Transition, coeffs: np.ndarray, duration: float, info: dict) -> Trajectory:
+def _trajectory(transition: Transition, coeffs: np.ndarray, duration: float,
+                info: PlanInfo | None = None) -> Trajectory:
     N = coeffs.shape[1]
     scale = duration ** -np.arange(3, -1, -1, dtype=float)[:, None]  # σ = (t − t_k)/T
     return Trajectory.from_path_pieces(transition, duration / N * np.arange(N + 1), coeffs * scale, info)
@@ -109,7 +111,7 @@ def _dense_judge(transition: Transition, blend):
     from ..verify import verify
 
     def judge(duration: float) -> tuple[bool, float, dict, CheckResult]:
-        traj = _trajectory(transition, blend.coeffs, duration, {})
+        traj = _trajectory(transition, blend.coeffs, duration)
         rep = verify(traj)
         m = rep.margins
         tq = rep.checks["torque"]
@@ -265,10 +267,13 @@ def plan_online(transition: Transition, time_budget: float | None = None, atlas:
 
     Returns
     -------
-    Trajectory — N cubic pieces with continuous Ẍ. ``info``: method "online", plan_time_s [s],
-    source ("atlas" or "ocp-jerk", the exact fallback), reason (why the fallback, else ""),
-    time_budget, dilation (t_f / the blended t_f), blend_duration_s, check, bounds (the check's
-    per-constraint bounds at the returned duration), evaluations (checks made), atlas_key.
+    Trajectory — N cubic pieces with continuous Ẍ. ``info``: method "online"; status (the atlas's
+    outcome: OK, NOT_COVERED, CORNER_REFUSED, NO_DURATION or NOT_MONOTONE), source ("atlas" or
+    "ocp-jerk", the exact fallback), reason (why the fallback, else ""), rounds (the checks made,
+    or the fallback's back-off rounds), margin (0, or the fallback's); ``details``: time_budget,
+    dilation (t_f / the blended t_f), blend_duration_s, check, bounds (the check's per-constraint
+    bounds at the returned duration), evaluations (checks made), atlas_key; after a fallback
+    also the ``ocp-jerk`` details, and its ``warm_start``.
 
     Raises
     ------
@@ -283,16 +288,17 @@ def plan_online(transition: Transition, time_budget: float | None = None, atlas:
     blend, reason = fast.blend, fast.reason
     if fast.status == PlanStatus.OK:
         duration, bounds, evaluations = fast.duration, fast.bounds, fast.evaluations
-        info = dict(method="online", source="atlas", reason="", time_budget=budget,
-                    dilation=duration / blend.duration, blend_duration_s=blend.duration, check=check,
-                    bounds=bounds, evaluations=evaluations, atlas_key=at.key)
-        traj = _trajectory(transition, blend.coeffs, duration, info)
-        traj.info["plan_time_s"] = time.perf_counter() - t0
+        traj = _trajectory(transition, blend.coeffs, duration)
+        traj.info = PlanInfo("online", time.perf_counter() - t0, evaluations, source="atlas", details=dict(
+            time_budget=budget, dilation=duration / blend.duration, blend_duration_s=blend.duration,
+            check=check, bounds=bounds, evaluations=evaluations, atlas_key=at.key))
         return traj
     from ..ocp import plan_ocp_jerk
 
     traj = plan_ocp_jerk(transition, atlas.intervals, time_budget=budget)
-    traj.info.update(method="online", source="ocp-jerk", reason=reason, time_budget=budget, dilation=1.0,
-                     blend_duration_s=None if blend is None else blend.duration, check="dense",
-                     bounds=None, atlas_key=at.key, plan_time_s=time.perf_counter() - t0)
+    exact = traj.info
+    traj.info = PlanInfo("online", time.perf_counter() - t0, exact.rounds, exact.margin, fast.status, "ocp-jerk",
+                         reason, details={**exact.details, "time_budget": budget, "dilation": 1.0, "check": "dense",
+                                          "blend_duration_s": None if blend is None else blend.duration,
+                                          "bounds": None, "atlas_key": at.key})
     return traj

@@ -19,6 +19,7 @@ import numpy as np
 from .. import model
 from ..checks import require_instance
 from ..piecewise import PiecewiseMotion
+from ..plan_info import PlanInfo
 from .model import SIDES, string_motion, string_torque, tension_difference
 from .transition import PairTransition, angle_text
 
@@ -77,7 +78,9 @@ class PairTrajectory(PiecewiseMotion):
     breaks : ndarray, shape (n+1,) — piece boundaries [s], breaks[0] = 0, strictly increasing
     q_coeffs : ndarray, shape (deg+1, n) — local polynomial coefficients of q [rad]
     tension_coeffs : ndarray, shape (deg_T+1, n) — local polynomial coefficients of T₂ [N]
-    info : dict, optional — planner report (method, plan_time_s, …)
+    info : PlanInfo, optional — the planner's report (None: not planned)
+    warm_start : optional — what a later solve of the same planner can start from (the pair OCP's
+        :class:`~tsa_topp.ocp.OCPSolution`); None for the other planners
     """
 
     CHANNELS = ("q_coeffs", "tension_coeffs")
@@ -86,11 +89,14 @@ class PairTrajectory(PiecewiseMotion):
     tension_coeffs: np.ndarray
 
     def __init__(self, transition: PairTransition, breaks, q_coeffs, tension_coeffs,
-                 info: dict[str, Any] | None = None):
+                 info: PlanInfo | None = None, warm_start: Any = None):
         require_instance("PairTrajectory.transition", transition, PairTransition)
         super().__init__(breaks, q_coeffs, tension_coeffs)
         self.transition = transition
-        self.info: dict[str, Any] = dict(info or {})
+        if info is not None:
+            require_instance("PairTrajectory.info", info, PlanInfo)
+        self.info: PlanInfo | None = info
+        self.warm_start: Any = warm_start
 
     def derivatives(self, t, piece=None) -> tuple[np.ndarray, ...]:
         """q, q̇, q̈, q⃛ at times ``t`` (shape (M,)); at rest outside [0, t_f]. ``piece`` (shape (M,))
@@ -128,11 +134,11 @@ class PairTrajectory(PiecewiseMotion):
 
     def __repr__(self) -> str:
         tr = self.transition
-        return (f"PairTrajectory({self.info.get('method', '?')}, {angle_text(tr.start)} -> {angle_text(tr.goal)}, "
+        return (f"PairTrajectory({'?' if self.info is None else self.info.method}, {angle_text(tr.start)} -> {angle_text(tr.goal)}, "
                 f"t_f = {self.duration * 1e3:.4g} ms, {self.breaks.size - 1} pieces)")
 
     @classmethod
     def from_path_pieces(cls, transition: PairTransition, breaks, s_coeffs, tension_coeffs,
-                         info=None) -> "PairTrajectory":
+                         info: PlanInfo | None = None) -> "PairTrajectory":
         """Build from pieces of the path parameter s(t) (q = q_i + Δq s) and of T₂(t)."""
         return cls(transition, breaks, cls.path_coeffs(transition, s_coeffs), tension_coeffs, info)

@@ -14,6 +14,7 @@ from ...checks import require_instance, require_int
 from ...ocp.problem import check_weight
 from ...ocp.shooting import OCPSolution, ShootingPlanner, coarse_guess
 from ...ocp.transcription import DEFAULT_MAX_ITER
+from ...plan_info import PlanInfo
 from ..params import PairLimits, PairParams
 from ..phase_plane import pair_profile, profile_to_pair_trajectory
 from ..trajectory import PairTrajectory
@@ -73,13 +74,13 @@ class PairOCPPlanner(ShootingPlanner):
         traj, margin, rounds, st = self.back_off(transition, start, w, max_iter,
                                                  lambda m: f", w_x = {w:g}, margin = {m:.3g}", extra=(w_T, w_c))
         t_cost, s_cost, r_cost, c_cost = (float(v) for v in tr.extra(st["x0"], st["p"]))
-        traj.info.update(
-            method=pb.variant, plan_time_s=time.perf_counter() - t0, smoothing_weight=w, tension_rate_weight=w_T,
-            cocontraction_weight=w_c, iterations=st["iterations"], last_iterations=st["n_iter"], solver=pb.solver,
-            status=st["status"], cost_time=t_cost, cost_smooth=s_cost, cost_tension_rate=r_cost,
-            cost_cocontraction=c_cost, intervals=pb.intervals, margin=margin, rounds=rounds, warm_start=source,
-            ocp_solution=OCPSolution(pb, st["x0"], st["lam_x"], st["lam_g"], T, margin, case),
-        )
+        traj.info = PlanInfo(pb.variant, time.perf_counter() - t0, rounds, margin, details=dict(
+            smoothing_weight=w, tension_rate_weight=w_T, cocontraction_weight=w_c, iterations=st["iterations"],
+            last_iterations=st["n_iter"], solver=pb.solver, solver_status=st["status"], cost_time=t_cost,
+            cost_smooth=s_cost, cost_tension_rate=r_cost, cost_cocontraction=c_cost, intervals=pb.intervals,
+            warm_start=source,
+        ))
+        traj.warm_start = OCPSolution(pb, st["x0"], st["lam_x"], st["lam_g"], T, margin, case)
         return traj
 
 
@@ -110,9 +111,11 @@ def plan_pair_ocp(transition: PairTransition, intervals: int = 100,
 
     Returns
     -------
-    PairTrajectory — quadratic q pieces and linear T₂ pieces, one per interval. ``info``: method,
-    plan_time_s, smoothing_weight, cocontraction_weight, iterations, solver, status, cost_time,
-    cost_smooth, cost_cocontraction [s], intervals, margin, rounds, warm_start, ocp_solution.
+    PairTrajectory — quadratic q pieces and linear T₂ pieces, one per interval; its ``warm_start``
+    is the :class:`~tsa_topp.ocp.OCPSolution` a later solve can start from. ``info.details``:
+    smoothing_weight, cocontraction_weight, iterations, last_iterations, solver, solver_status,
+    cost_time, cost_smooth, cost_cocontraction [s], intervals, warm_start (what this solve started
+    from).
 
     Raises
     ------
