@@ -97,10 +97,12 @@ def compliance_of(L: Scalar, r: Scalar, k_radial: Scalar, k_axial: Scalar, theta
 
 def compliance_dtheta_of(L: Scalar, r: Scalar, k_radial: Scalar, k_axial: Scalar, theta: Scalar) -> Scalar:
     """E9 on the string's numbers, as :func:`compliance_of`."""
+    # θ³ as θ²·θ: numpy's power calls libm's pow per element (a fifth of the verifier's time);
+    # numba's θ**3 is this same product, so the compiled testbed's values do not change
     return (
         2.0
         * (r / (L**2 - theta**2 * r**2)) ** 2
-        * ((2.0 * L**2 - r**2 * theta**2) * r * theta**3 / k_radial + L**3 * theta / k_axial)
+        * ((2.0 * L**2 - r**2 * theta**2) * r * (theta**2 * theta) / k_radial + L**3 * theta / k_axial)
     )
 
 

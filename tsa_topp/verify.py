@@ -15,6 +15,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from . import model
 from .checks import require_instance, require_int
 from .constraints import MotorSpeedConstraint, TensionConstraint, TorqueConstraint
 from .errors import InvalidParameterError
@@ -115,11 +116,41 @@ def piece_reach(signed: np.ndarray, ratio: np.ndarray, upper: bool) -> float:
     row (shape (pieces, m ≥ 3)): per piece the sampled worst ± max|Δ²| / 8 of the *signed* quantity
     over its limit (the δ²/8 curvature bound of docs/model.md §4; |τ| has a kink where τ crosses
     zero, far from its worst), the worst of those over the pieces. One definition for every
-    device's verifier (:func:`verify`, :func:`tsa_topp.pair.verify_pair`)."""
+    device's verifier (:func:`verify`, :func:`tsa_topp.pair.verify_pair`).
+
+    Any strides will do: :func:`verify` passes transposed views of its samples, which it lays out
+    one piece per *column* so that every array operation runs along the pieces."""
     miss = np.max(np.abs(signed[:, 2:] - 2.0 * signed[:, 1:-1] + signed[:, :-2]), axis=1) / 8.0
     if upper:
         return float(np.max(np.max(ratio, axis=1) + miss))
     return float(np.min(np.min(ratio, axis=1) - miss))
+
+
+#: Pieces per block of :func:`verify`'s samples: enough that each array operation amortizes its
+#: call, few enough that a block's arrays stay small (see :meth:`Trajectory.dense_blocks` on why
+#: a call's memory should stay well below glibc's trim threshold).
+_BLOCK_SAMPLES = 8192
+
+
+def _derivative_coeffs(coeffs: np.ndarray, order: int) -> np.ndarray:
+    """Coefficients (highest power first, one column per piece) of the ``order``-th derivative,
+    computed as :class:`Trajectory` computes them, so that the samples are its values bit for bit."""
+    c = coeffs
+    for _ in range(order):
+        deg = c.shape[0] - 1
+        if deg == 0:
+            return np.zeros((1, c.shape[1]))
+        c = c[:-1] * np.arange(deg, 0, -1)[:, None]
+    return c
+
+
+def _horner(c: np.ndarray, tau: np.ndarray) -> np.ndarray:
+    """Σ_k c[k] τ^(deg−k); each row of c (one value per piece) broadcasts along the columns of τ,
+    and a constant polynomial stays one value per piece."""
+    out = c[0]
+    for row in c[1:]:
+        out = out * tau + row
+    return out
 
 
 def verify(
@@ -143,41 +174,61 @@ def verify(
     Returns
     -------
     VerificationReport
+
+    Notes
+    -----
+    The samples are those of :meth:`Trajectory.dense` (every piece from its left to its right end,
+    equally many in each), evaluated with :func:`~tsa_topp.model.motor_state` once per sample.
+    They are laid out one piece per column — shape (m, pieces) — in blocks of whole pieces, so that
+    every array operation runs along the pieces (contiguous, long) and a piece's own reductions
+    (its worst, its second differences) are operations between rows.
     """
     require_instance("trajectory", trajectory, Trajectory)
     tr = trajectory.transition if transition is None else require_instance("transition", transition, Transition)
     if isinstance(tol, bool) or not isinstance(tol, (int, float)) or not 0.0 <= tol < 1.0:
         raise InvalidParameterError(f"tol = {tol!r} must be a number in [0, 1)")
     require_int("min_samples", min_samples, 1)
-    if tr != trajectory.transition:  # the same pieces, evaluated with the judged move's device and sign
-        trajectory = Trajectory(tr, trajectory.breaks, trajectory.coeffs, trajectory.info)
-    lim, d = tr.limits, tr.direction
+    lim, d, p = tr.limits, tr.direction, tr.params
     # (constraint, worst is the largest ratio, the model quantity reported, its limit)
     judged = ((TorqueConstraint(lim), True, "torque", lim.max_torque),
               (MotorSpeedConstraint(lim), True, "theta_dot", lim.max_speed),
               (TensionConstraint(lim), False, "tension", lim.min_tension))
-    con_limit = {con.name: limit for con, _, _, limit in judged}
-    # reductions over the samples block by block (Trajectory.dense_blocks: small blocks keep the
-    # call's memory small), with the semantics of one reduction over all of them: the first worst
-    # sample wins, NaN is the worst (np.argmax and np.argmin pick it) and propagates through min, max
+    breaks = trajectory.breaks
+    n = breaks.size - 1
+    m = max(5, int(np.ceil(min_samples / n)))  # as Trajectory.dense(min_samples)
+    frac = np.linspace(0.0, 1.0, m)[:, np.newaxis]
+    coeffs = [_derivative_coeffs(trajectory.coeffs, k) for k in range(4)]
+    cols = max(1, _BLOCK_SAMPLES // m)
+    # reductions over the samples block by block, with the semantics of one reduction over all of
+    # them in time order: the first worst sample wins, NaN is the worst (np.argmax and np.argmin
+    # pick it) and propagates through min, max
     worst: dict[str, tuple] = {}
     # per constraint, the worst of (a piece's sampled worst ± its curvature bound) over the pieces
     reach = {con.name: (-np.inf if upper else np.inf) for con, upper, *_ in judged}
-    n_samples, min_along, jerk_peak = 0, np.inf, 0.0
-    for blk in trajectory.dense_blocks(min_samples):
-        for con, upper, quantity, _ in judged:
-            ratio = con.ratio(blk.state)
-            if ratio.ndim == 2 and ratio.shape[1] > 2:  # rows are pieces
-                r_reach = piece_reach(getattr(blk.state, quantity) / con_limit[con.name], ratio, upper)
-                reach[con.name] = max(reach[con.name], r_reach) if upper else min(reach[con.name], r_reach)
-            i = int(np.argmax(ratio)) if upper else int(np.argmin(ratio))
-            r, best = float(ratio.flat[i]), worst.get(con.name)
+    min_along, jerk_peak = np.inf, 0.0
+    for first in range(0, n, cols):
+        pieces = slice(first, min(first + cols, n))
+        start, end = breaks[:-1][pieces], breaks[1:][pieces]
+        t = np.minimum(start + frac * (end - start), end)  # inside the piece: that piece's value
+        tau = t - start
+        X, Xd, Xdd, Xddd = (_horner(c[:, pieces], tau) for c in coeffs)
+        state = model.motor_state(p, X, Xd, Xdd, d)
+        for con, upper, quantity, limit in judged:
+            # a quantity constant along each piece (a linear X(t)'s tension) is one row: broadcast it
+            ratio = np.broadcast_to(con.ratio(state), t.shape)
+            signed = np.broadcast_to(getattr(state, quantity), t.shape)
+            r_reach = piece_reach((signed / limit).T, ratio.T, upper)
+            reach[con.name] = max(reach[con.name], r_reach) if upper else min(reach[con.name], r_reach)
+            # argmax / argmin in time order: over the transpose (a copy in that order)
+            i = int(np.argmax(ratio.T)) if upper else int(np.argmin(ratio.T))
+            k, j = divmod(i, m)  # piece (column) k, its sample j
+            r, best = float(ratio[j, k]), worst.get(con.name)
             if best is None or (not np.isnan(best[0]) and (np.isnan(r) or (r > best[0] if upper else r < best[0]))):
-                worst[con.name] = (r, float(getattr(blk.state, quantity).flat[i]), float(blk.t.flat[i]),
-                                   float(blk.X.flat[i]))
-        n_samples += blk.t.size
-        min_along = np.minimum(min_along, np.min(d * blk.Xd))
-        jerk_peak = np.maximum(jerk_peak, np.max(np.abs(blk.Xddd)))
+                worst[con.name] = (r, float(signed[j, k]), float(t[j, k]), float(np.broadcast_to(X, t.shape)[j, k]))
+        # d = ±1: min(d·Ẋ) without the product
+        min_along = np.minimum(min_along, np.min(Xd) if d > 0 else -np.max(Xd))
+        jerk_peak = np.maximum(jerk_peak, np.max(np.abs(Xddd)))
+    n_samples = n * m
 
     checks: dict[str, ConstraintCheck] = {}
     problems: list[str] = []
