@@ -23,6 +23,7 @@ from .trajectory import Trajectory
 from .transition import POSITION_TOL, Transition
 
 __all__ = ["verify", "VerificationReport", "ConstraintCheck", "DEFAULT_TOL", "POSITION_TOL", "VELOCITY_TOL",
+           "piece_extremes",
            "piece_reach"]
 
 DEFAULT_TOL = 1e-6
@@ -111,25 +112,47 @@ class VerificationReport:
         return "\n".join(lines)
 
 
+def piece_extremes(signed: np.ndarray, value: np.ndarray, upper: bool, axis: int = 1
+                   ) -> tuple[np.ndarray, np.ndarray]:
+    """Per piece, the sampled worst of ``value`` and the curvature bound max|Δ²| / 8 of ``signed``.
+
+    Parameters
+    ----------
+    signed : ndarray — the signed model quantity, the samples of each piece along ``axis`` (≥ 3)
+    value : ndarray — what is judged (|τ|, |θ̇| or T, or their ratios), the same layout
+    upper : bool — the worst is the largest (True) or the smallest value
+    axis : int — the samples' axis: 1 for one piece per row, 0 for one piece per column
+
+    Returns
+    -------
+    worst : ndarray — per piece, the max (``upper``) or min of ``value``; NaN where one is NaN
+    miss : ndarray — per piece, max|Δ²signed| / 8, how far the quantity can bulge between samples
+        δ apart (max |r''| δ² / 8, with the second difference Δ²r ≈ r'' δ²; docs/model.md §4)
+    """
+    # along the first axis, by slicing (np.diff and np.max cost more in Python than in arithmetic
+    # on the short rows of a block)
+    if axis != 0:
+        signed, value = np.swapaxes(signed, 0, axis), np.swapaxes(value, 0, axis)
+    d1 = signed[1:] - signed[:-1]
+    miss = np.maximum.reduce(np.abs(d1[1:] - d1[:-1]), axis=0) / 8.0
+    return (np.maximum if upper else np.minimum).reduce(value, axis=0), miss
+
+
 def piece_reach(signed: np.ndarray, ratio: np.ndarray, upper: bool) -> float:
     """The worst ratio a constraint can reach between samples, from samples laid out one piece per
     row (shape (pieces, m ≥ 3)): per piece the sampled worst ± max|Δ²| / 8 of the *signed* quantity
     over its limit (the δ²/8 curvature bound of docs/model.md §4; |τ| has a kink where τ crosses
     zero, far from its worst), the worst of those over the pieces. One definition for every
-    device's verifier (:func:`verify`, :func:`tsa_topp.pair.verify_pair`).
-
-    Any strides will do: :func:`verify` passes transposed views of its samples, which it lays out
-    one piece per *column* so that every array operation runs along the pieces."""
-    miss = np.max(np.abs(signed[:, 2:] - 2.0 * signed[:, 1:-1] + signed[:, :-2]), axis=1) / 8.0
-    if upper:
-        return float(np.max(np.max(ratio, axis=1) + miss))
-    return float(np.min(np.min(ratio, axis=1) - miss))
+    device's verifier (:func:`verify` uses its parts, :func:`piece_extremes`;
+    :func:`tsa_topp.pair.verify_pair`)."""
+    worst, miss = piece_extremes(signed, ratio, upper, axis=1)
+    return float(np.max(worst + miss)) if upper else float(np.min(worst - miss))
 
 
 #: Pieces per block of :func:`verify`'s samples: enough that each array operation amortizes its
 #: call, few enough that a block's arrays stay small (see :meth:`Trajectory.dense_blocks` on why
 #: a call's memory should stay well below glibc's trim threshold).
-_BLOCK_SAMPLES = 8192
+_BLOCK_SAMPLES = 4096
 
 
 def _derivative_coeffs(coeffs: np.ndarray, order: int) -> np.ndarray:
@@ -140,7 +163,7 @@ def _derivative_coeffs(coeffs: np.ndarray, order: int) -> np.ndarray:
         deg = c.shape[0] - 1
         if deg == 0:
             return np.zeros((1, c.shape[1]))
-        c = c[:-1] * np.arange(deg, 0, -1)[:, None]
+        c = c[:-1] * np.arange(deg, 0, -1, dtype=float)[:, None]  # float: no cast per element
     return c
 
 
@@ -213,21 +236,30 @@ def verify(
         tau = t - start
         X, Xd, Xdd, Xddd = (_horner(c[:, pieces], tau) for c in coeffs)
         state = model.motor_state(p, X, Xd, Xdd, d)
+        X_at = X if X.shape == t.shape else np.broadcast_to(X, t.shape)
         for con, upper, quantity, limit in judged:
-            # a quantity constant along each piece (a linear X(t)'s tension) is one row: broadcast it
-            ratio = np.broadcast_to(con.ratio(state), t.shape)
-            signed = np.broadcast_to(getattr(state, quantity), t.shape)
-            r_reach = piece_reach((signed / limit).T, ratio.T, upper)
-            reach[con.name] = max(reach[con.name], r_reach) if upper else min(reach[con.name], r_reach)
-            # argmax / argmin in time order: over the transpose (a copy in that order)
-            i = int(np.argmax(ratio.T)) if upper else int(np.argmin(ratio.T))
-            k, j = divmod(i, m)  # piece (column) k, its sample j
-            r, best = float(ratio[j, k]), worst.get(con.name)
+            signed = getattr(state, quantity)
+            if signed.shape != t.shape:  # constant along each piece (a linear X(t)'s tension)
+                signed = np.broadcast_to(signed, t.shape)
+            # the judged value |τ|, |θ̇| or T, unscaled: the ratio (con.ratio: it over the limit)
+            # is taken of the worst only, a division by a positive limit keeping the order
+            value = np.abs(signed) if upper else signed
+            piece_worst, miss = piece_extremes(signed, value, upper, axis=0)
+            if upper:
+                r_reach = float((piece_worst + miss).max()) / limit
+                reach[con.name] = max(reach[con.name], r_reach)
+            else:
+                r_reach = float((piece_worst - miss).min()) / limit
+                reach[con.name] = min(reach[con.name], r_reach)
+            # the first worst sample in time order: the first worst piece, its first worst sample
+            k = int(piece_worst.argmax() if upper else piece_worst.argmin())
+            j = int(value[:, k].argmax() if upper else value[:, k].argmin())
+            r, best = float(value[j, k]) / limit, worst.get(con.name)
             if best is None or (not np.isnan(best[0]) and (np.isnan(r) or (r > best[0] if upper else r < best[0]))):
-                worst[con.name] = (r, float(signed[j, k]), float(t[j, k]), float(np.broadcast_to(X, t.shape)[j, k]))
+                worst[con.name] = (r, float(signed[j, k]), float(t[j, k]), float(X_at[j, k]))
         # d = ±1: min(d·Ẋ) without the product
-        min_along = np.minimum(min_along, np.min(Xd) if d > 0 else -np.max(Xd))
-        jerk_peak = np.maximum(jerk_peak, np.max(np.abs(Xddd)))
+        min_along = np.minimum(min_along, Xd.min() if d > 0 else -Xd.max())
+        jerk_peak = np.maximum(jerk_peak, np.abs(Xddd).max())
     n_samples = n * m
 
     checks: dict[str, ConstraintCheck] = {}
