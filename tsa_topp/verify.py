@@ -155,16 +155,17 @@ def piece_reach(signed: np.ndarray, ratio: np.ndarray, upper: bool) -> float:
 _BLOCK_SAMPLES = 4096
 
 
-def _derivative_coeffs(coeffs: np.ndarray, order: int) -> np.ndarray:
-    """Coefficients (highest power first, one column per piece) of the ``order``-th derivative,
-    computed as :class:`Trajectory` computes them, so that the samples are its values bit for bit."""
-    c = coeffs
-    for _ in range(order):
+def _derivatives(coeffs: np.ndarray, orders: int) -> list[np.ndarray]:
+    """Coefficients (highest power first, one column per piece) of X and its derivatives up to
+    ``orders − 1``, each from the one before as :class:`Trajectory` computes them, so that the
+    samples are its values bit for bit."""
+    out = [coeffs]
+    for _ in range(1, orders):
+        c = out[-1]
         deg = c.shape[0] - 1
-        if deg == 0:
-            return np.zeros((1, c.shape[1]))
-        c = c[:-1] * np.arange(deg, 0, -1, dtype=float)[:, None]  # float: no cast per element
-    return c
+        # a float multiplier: an integer one would be cast element by element
+        out.append(np.zeros((1, c.shape[1])) if deg == 0 else c[:-1] * np.arange(deg, 0, -1, dtype=float)[:, None])
+    return out
 
 
 def _horner(c: np.ndarray, tau: np.ndarray) -> np.ndarray:
@@ -220,7 +221,7 @@ def verify(
     n = breaks.size - 1
     m = max(5, int(np.ceil(min_samples / n)))  # as Trajectory.dense(min_samples)
     frac = np.linspace(0.0, 1.0, m)[:, np.newaxis]
-    coeffs = [_derivative_coeffs(trajectory.coeffs, k) for k in range(4)]
+    coeffs = _derivatives(trajectory.coeffs, 4)
     cols = max(1, _BLOCK_SAMPLES // m)
     # reductions over the samples block by block, with the semantics of one reduction over all of
     # them in time order: the first worst sample wins, NaN is the worst (np.argmax and np.argmin
@@ -232,15 +233,25 @@ def verify(
     for first in range(0, n, cols):
         pieces = slice(first, min(first + cols, n))
         start, end = breaks[:-1][pieces], breaks[1:][pieces]
-        t = np.minimum(start + frac * (end - start), end)  # inside the piece: that piece's value
-        tau = t - start
+        # t = min(start + frac·h, end), inside the piece so that it is that piece's value, and
+        # τ = t − start in place: t itself is recomputed for the worst sample only (the same
+        # arithmetic on scalars), so that it does not add to the block's memory
+        tau = np.minimum(start + frac * (end - start), end)
+        tau -= start
         X, Xd, Xdd, Xddd = (_horner(c[:, pieces], tau) for c in coeffs)
-        state = model.motor_state(p, X, Xd, Xdd, d)
-        X_at = X if X.shape == t.shape else np.broadcast_to(X, t.shape)
+        del tau
+        # d = ±1: min(d·Ẋ) without the product
+        min_along = np.minimum(min_along, Xd.min() if d > 0 else -Xd.max())
+        jerk_peak = np.maximum(jerk_peak, np.abs(Xddd).max())
+        _, theta_dot, _, tension, torque = model.motor_state(p, X, Xd, Xdd, d)
+        del Xd, Xdd, Xddd
+        state = {"torque": torque, "theta_dot": theta_dot, "tension": tension}
+        shape = (m, start.size)
+        X_at = X if X.shape == shape else np.broadcast_to(X, shape)
         for con, upper, quantity, limit in judged:
-            signed = getattr(state, quantity)
-            if signed.shape != t.shape:  # constant along each piece (a linear X(t)'s tension)
-                signed = np.broadcast_to(signed, t.shape)
+            signed = state[quantity]
+            if signed.shape != shape:  # constant along each piece (a linear X(t)'s tension)
+                signed = np.broadcast_to(signed, shape)
             # the judged value |τ|, |θ̇| or T, unscaled: the ratio (con.ratio: it over the limit)
             # is taken of the worst only, a division by a positive limit keeping the order
             value = np.abs(signed) if upper else signed
@@ -256,10 +267,9 @@ def verify(
             j = int(value[:, k].argmax() if upper else value[:, k].argmin())
             r, best = float(value[j, k]) / limit, worst.get(con.name)
             if best is None or (not np.isnan(best[0]) and (np.isnan(r) or (r > best[0] if upper else r < best[0]))):
-                worst[con.name] = (r, float(signed[j, k]), float(t[j, k]), float(X_at[j, k]))
-        # d = ±1: min(d·Ẋ) without the product
-        min_along = np.minimum(min_along, Xd.min() if d > 0 else -Xd.max())
-        jerk_peak = np.maximum(jerk_peak, np.abs(Xddd).max())
+                t_jk = min(start[k] + frac[j, 0] * (end[k] - start[k]), end[k])
+                worst[con.name] = (r, float(signed[j, k]), float(t_jk), float(X_at[j, k]))
+        del X, X_at, theta_dot, tension, torque, state
     n_samples = n * m
 
     checks: dict[str, ConstraintCheck] = {}
@@ -274,14 +284,18 @@ def verify(
     tf = trajectory.duration
     # one-sided values at the breaks, from the pieces' coefficients (not the samples, whose last
     # time in a piece may round one ulp below its break)
-    (X_first, X_last), (Xd_first, Xd_last), (Xdd_first, Xdd_last) = (trajectory.piece_ends(k) for k in range(3))
+    # (as Trajectory.piece_ends; the position and speed only at the two ends of the motion)
+    h_last = breaks[-1] - breaks[-2]
+    X_first, Xd_first = coeffs[0][-1, 0], coeffs[1][-1, 0]
+    X_last, Xd_last = (_horner(c[:, -1], h_last) for c in coeffs[:2])
+    Xdd_first, Xdd_last = coeffs[2][-1], _horner(coeffs[2], np.diff(breaks))
     boundary = {
-        "start_position_m": abs(X_first[0] - tr.start),
-        "goal_position_m": abs(X_last[-1] - tr.goal),
-        "start_velocity_m_s": abs(Xd_first[0]),
-        "goal_velocity_m_s": abs(Xd_last[-1]),
-        "start_acceleration_m_s2": abs(Xdd_first[0]),
-        "goal_acceleration_m_s2": abs(Xdd_last[-1]),
+        "start_position_m": float(abs(X_first - tr.start)),
+        "goal_position_m": float(abs(X_last - tr.goal)),
+        "start_velocity_m_s": float(abs(Xd_first)),
+        "goal_velocity_m_s": float(abs(Xd_last)),
+        "start_acceleration_m_s2": float(abs(Xdd_first[0])),
+        "goal_acceleration_m_s2": float(abs(Xdd_last[-1])),
     }
     for key in ("start_position_m", "goal_position_m"):
         if boundary[key] > POSITION_TOL:
