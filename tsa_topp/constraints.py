@@ -142,16 +142,30 @@ def _xdd_end(coeffs, g_end, Xd, slope: bool):
     end : ndarray — Ẍ [m/s²]; −inf where no real root exists (g > g_end for every Ẍ)
     d_end : ndarray — only with ``slope``; not finite where ``end`` is not
     """
+    return _xdd_end_of(_solve_terms(coeffs), g_end, Xd, slope)
+
+
+def _solve_terms(coeffs):
+    """The (Q) coefficients as :func:`_xdd_end_of` uses them: (c_av, c_a, c_vv, c_v, c_0, 4 c_aa,
+    2 c_vv). The doubled and quadrupled ones are the products ``4.0 * caa * rhs`` and
+    ``2.0 * cvv * Xd`` evaluate first, so a caller that solves on the same nodes many times (the
+    reachability sweeps) prepares them once and gets the same values bit for bit."""
     caa, cav, cvv, ca, cv, c0 = coeffs
+    return cav, ca, cvv, cv, c0, 4.0 * caa, 2.0 * cvv
+
+
+def _xdd_end_of(terms, g_end, Xd, slope: bool):
+    """:func:`_xdd_end` on :func:`_solve_terms` of the coefficients."""
+    cav, ca, cvv, cv, c0, caa4, cvv2 = terms
     beta = cav * Xd + ca
     rhs = g_end - ((cvv * Xd + cv) * Xd + c0)
     with np.errstate(invalid="ignore", divide="ignore"):
-        dg_dxdd = np.sqrt(beta * beta + 4.0 * caa * rhs)  # NaN where D < 0
+        dg_dxdd = np.sqrt(beta * beta + caa4 * rhs)  # NaN where D < 0
         root = 2.0 * rhs / (beta + dg_dxdd)
         end = np.fmax(root, -np.inf)  # NaN (no root) -> -inf
         if not slope:
             return end
-        return end, -(cav * root + 2.0 * cvv * Xd + cv) / dg_dxdd
+        return end, -(cav * root + cvv2 * Xd + cv) / dg_dxdd
 
 
 class VelocityConstraint(Protocol):
@@ -393,15 +407,21 @@ class SddEnd:
 
     def __init__(self, coeffs: np.ndarray, g_end: np.ndarray, delta: float, xdd_upper: bool):
         self._coeffs, self._g_end, self._delta, self._upper = coeffs, g_end, delta, xdd_upper
+        # for ṡ of the grid's own shape (every sweep of the folds): the constraints' axis in front
+        self._terms = _solve_terms(coeffs)
+        self._g_col = g_end.reshape((-1,) + (1,) * (coeffs.ndim - 2))
 
     def __call__(self, sd, slope: bool = True):
         Xd = self._delta * np.asarray(sd, dtype=float)
-        # the constraints' axis in front of the shape ṡ and the grid points broadcast to
         grid = self._coeffs.shape[2:]
-        lead = (1,) * max(Xd.ndim - len(grid), 0)
-        coeffs = self._coeffs.reshape(self._coeffs.shape[:2] + lead + grid)
-        g_end = self._g_end.reshape((-1,) + (1,) * (len(lead) + len(grid)))
-        ends = _xdd_end(coeffs, g_end, Xd, slope)
+        if Xd.ndim <= len(grid):
+            terms, g_end = self._terms, self._g_col
+        else:  # leading axes of ṡ in front of the grid points
+            lead = (1,) * (Xd.ndim - len(grid))
+            coeffs = self._coeffs.reshape(self._coeffs.shape[:2] + lead + grid)
+            terms = _solve_terms(coeffs)
+            g_end = self._g_end.reshape((-1,) + (1,) * (len(lead) + len(grid)))
+        ends = _xdd_end_of(terms, g_end, Xd, slope)
         if slope:
             ends, slopes = ends
         end = ends[0]

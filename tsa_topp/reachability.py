@@ -90,12 +90,14 @@ def min_affine_scan(m: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
     w_j = x_j / P_j − S_j obeys w_{j+1} = min(m_{j+1} / P_{j+1} − S_{j+1}, w_j): a running minimum.
     """
     n = a.size
+    # the ufuncs' accumulate directly (np.cumprod and np.cumsum are the same products and sums in
+    # the same order, behind a Python wrapper that costs more than the arithmetic at n ~ 2000)
     P = np.empty(n + 1)
     P[0] = 1.0
-    np.cumprod(a, out=P[1:])
+    np.multiply.accumulate(a, out=P[1:])
     S = np.empty(n + 1)
     S[0] = 0.0
-    np.cumsum(b / P[1:], out=S[1:])
+    np.add.accumulate(b / P[1:], out=S[1:])
     c = m / P - S
     w = np.minimum.accumulate(c)
     return np.where(c <= w, m, (w + S) * P)
@@ -131,7 +133,8 @@ def solve_fold(rate: Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]], ceil
             F, dF = rate(sd)
             later = F[1:] <= F[:-1]  # the step's rate is set at its far end
             u = np.minimum(F[1:], F[:-1])
-            lin = ds * np.where(later, dF[1:] / sd[1:], dF[:-1] / sd[:-1])  # 2 Δs ∂F/∂x (x = ṡ²)
+            dF_dx = dF / sd  # ∂F/∂x · 2 (x = ṡ²), at every node once
+            lin = ds * np.where(later, dF_dx[1:], dF_dx[:-1])  # 2 Δs ∂F/∂x
             lin = np.where(np.abs(lin) <= _LINEARIZE_MAX, lin, 0.0)  # NaN, ±inf (at rest): Picard
             # far end:  x_{j+1} (1 − lin) = x_j + 2 Δs F − lin x̂_{j+1}
             # near end: x_{j+1} = (1 + lin) x_j + 2 Δs F − lin x̂_j
