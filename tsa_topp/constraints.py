@@ -318,6 +318,7 @@ class TimeScaling:
             cons = [(c.bounds()[xdd_upper], k) for c, k in zip(self.acceleration_constraints, self._coeffs)
                     if np.isfinite(c.bounds()[xdd_upper])]
             self._xdd_ends[xdd_upper] = (np.stack([k for _, k in cons], axis=1), np.array([g for g, _ in cons]))
+        self._sdd_ends: dict[tuple[bool, bool], SddEnd] = {}  # made once per end and direction
 
     @property
     def s(self) -> np.ndarray:
@@ -389,12 +390,18 @@ class TimeScaling:
         -------
         SddEnd — ``f(sd, slope=True) -> (end, d_end)``, as :meth:`sdd_limit`
         """
+        whole = isinstance(index, slice) and index == slice(None)
+        if whole and (upper, reverse) in self._sdd_ends:  # the roof and both passes share these
+            return self._sdd_ends[upper, reverse]
         xdd_upper = upper == (self.transition.delta > 0)  # Ẍ = Δ s̈ (E11): Δ < 0 flips the ends
         coeffs, g_end = self._xdd_ends[xdd_upper]
         coeffs = coeffs[..., index]
         if reverse:
             coeffs = np.ascontiguousarray(coeffs[..., ::-1])
-        return SddEnd(coeffs, g_end, self.transition.delta, xdd_upper)
+        end = SddEnd(coeffs, g_end, self.transition.delta, xdd_upper)
+        if whole:
+            self._sdd_ends[upper, reverse] = end
+        return end
 
 
 class SddEnd:
@@ -407,26 +414,29 @@ class SddEnd:
 
     def __init__(self, coeffs: np.ndarray, g_end: np.ndarray, delta: float, xdd_upper: bool):
         self._coeffs, self._g_end, self._delta, self._upper = coeffs, g_end, delta, xdd_upper
-        # for ṡ of the grid's own shape (every sweep of the folds): the constraints' axis in front
-        self._terms = _solve_terms(coeffs)
-        self._g_col = g_end.reshape((-1,) + (1,) * (coeffs.ndim - 2))
+        # for ṡ of the grid's own shape (every sweep of the folds): each constraint's terms apart,
+        # so that every operation is between arrays of the grid's shape (numpy broadcasts a row
+        # against a stack of them several times slower than it multiplies two arrays)
+        self._each = [(_solve_terms(coeffs[:, j]), float(g)) for j, g in enumerate(g_end)]
 
     def __call__(self, sd, slope: bool = True):
         Xd = self._delta * np.asarray(sd, dtype=float)
         grid = self._coeffs.shape[2:]
         if Xd.ndim <= len(grid):
-            terms, g_end = self._terms, self._g_col
-        else:  # leading axes of ṡ in front of the grid points
+            ends = [_xdd_end_of(terms, g_end, Xd, slope) for terms, g_end in self._each]
+            if slope:
+                slopes = [e[1] for e in ends]
+                ends = [e[0] for e in ends]
+        else:  # leading axes of ṡ in front of the grid points: the constraints' axis in front
             lead = (1,) * (Xd.ndim - len(grid))
             coeffs = self._coeffs.reshape(self._coeffs.shape[:2] + lead + grid)
-            terms = _solve_terms(coeffs)
             g_end = self._g_end.reshape((-1,) + (1,) * (len(lead) + len(grid)))
-        ends = _xdd_end_of(terms, g_end, Xd, slope)
-        if slope:
-            ends, slopes = ends
+            ends = _xdd_end_of(_solve_terms(coeffs), g_end, Xd, slope)
+            if slope:
+                ends, slopes = ends
         end = ends[0]
         d_end = slopes[0] if slope else None
-        for j in range(1, ends.shape[0]):  # the tightest constraint sets the end
+        for j in range(1, len(ends)):  # the tightest constraint sets the end
             take = ends[j] < end if self._upper else ends[j] > end
             end = np.where(take, ends[j], end)
             if slope:
