@@ -149,9 +149,11 @@ def piece_reach(signed: np.ndarray, ratio: np.ndarray, upper: bool) -> float:
     return float(np.max(worst + miss)) if upper else float(np.min(worst - miss))
 
 
-#: Pieces per block of :func:`verify`'s samples: enough that each array operation amortizes its
-#: call, few enough that a block's arrays stay small (see :meth:`Trajectory.dense_blocks` on why
-#: a call's memory should stay well below glibc's trim threshold).
+#: Samples per block of :func:`verify` (whole pieces): each array operation costs a few µs of
+#: numpy's own before any arithmetic, so fewer blocks are cheaper, but a block's arrays are
+#: allocated afresh and, above glibc's trim threshold, faulted in again on every call (see
+#: :meth:`Trajectory.dense_blocks`). 4096 took the least CPU time on the 20k samples of the
+#: reference plan (2048 and 8192 both more; ``benchmarks/bench_references.py``).
 _BLOCK_SAMPLES = 4096
 
 

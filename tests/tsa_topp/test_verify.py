@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 
 from tsa_topp import Limits, Trajectory, Transition, model, plan_phase_plane, verify
+from tsa_topp.verify import piece_extremes, piece_reach
 
 from ..problems import reference_transition
 from .test_trajectory import quintic
@@ -202,3 +203,40 @@ def test_the_sampling_error_estimate_covers_what_the_samples_miss(name, min_samp
         assert r.sampling_error[name] < 0.1 * r.tol  # dense sampling: far below the tolerance
     else:
         assert -miss > 1e-7  # the sparse samples do miss it
+
+
+def test_ties_go_to_the_first_sample_in_time_and_nan_is_the_worst():
+    # constant speed over 600 pieces (several of verify's blocks): the tension m Ẍ + b Ẋ + m g + F_c
+    # is the same at every sample, so the worst tension is a tie that the first sample must win
+    n, v = 600, 0.05
+    breaks = np.linspace(0.0, 0.4, n + 1)
+    coeffs = np.vstack([np.full(n, v), TR.start + v * breaks[:-1]])
+    r = verify(Trajectory(TR, breaks, coeffs))
+    T = model.tension(TR.params, TR.start, v, 0.0, TR.direction)
+    assert r.checks["tension"].worst == T and r.checks["tension"].t_worst == 0.0
+    assert r.checks["tension"].X_worst == TR.start
+    assert r.n_samples == n * max(5, math.ceil(20000 / n))
+    # past X = 0 the model is undefined (NaN): the NaN sample is the worst, and not feasible
+    # (X = 5 mm − 0.1 m/s · t crosses zero at t = 50 ms, inside the first of two pieces)
+    back = Trajectory(TR, [0.0, 0.1, 0.2], [[-0.1, -0.1], [TR.start, TR.start - 0.01]])
+    with np.errstate(invalid="ignore"):
+        rb = verify(back)
+    c = rb.checks["torque"]
+    assert not rb.feasible and math.isnan(c.ratio)
+    m = max(5, math.ceil(20000 / 2))
+    first_nan = 0.1 * math.ceil(0.05 / 0.1 * (m - 1)) / (m - 1)  # the first sample past X = 0
+    assert c.t_worst == pytest.approx(first_nan, abs=1e-12) and c.X_worst < 0.0
+
+
+def test_piece_extremes_is_the_same_along_rows_and_columns():
+    # verify lays its samples out one piece per column, the pair verifier one per row
+    rng = np.random.default_rng(4)
+    signed = rng.normal(size=(7, 9))
+    worst, miss = piece_extremes(signed, np.abs(signed), True, axis=1)
+    worst_t, miss_t = piece_extremes(signed.T.copy(), np.abs(signed.T), True, axis=0)
+    np.testing.assert_array_equal(worst, worst_t)
+    np.testing.assert_array_equal(miss, miss_t)
+    # against the definition, written out: max |s[j+1] − 2 s[j] + s[j−1]| / 8 per piece
+    d2 = [max(abs(row[j + 1] - 2 * row[j] + row[j - 1]) for j in range(1, 8)) / 8 for row in signed]
+    np.testing.assert_allclose(miss, d2, rtol=1e-14)
+    assert piece_reach(signed, np.abs(signed), True) == pytest.approx(max(np.abs(signed).max(axis=1) + d2), rel=1e-14)
