@@ -279,7 +279,10 @@ class TensionConstraint(_BoundedQuadratic):
     name: str = "tension"
 
     def quantity(self, p, X, Xd, Xdd, direction):
-        return model.tension(p, X, Xd, Xdd, direction) + 0.0 * X
+        # without a load spring T does not depend on X (F_L = m g) and keeps the probes' shape,
+        # which PathGrid.quadratic broadcasts to the nodes (a product with X only to get their
+        # shape is the costliest operation numpy has here: a row broadcast against a column)
+        return model.tension(p, X, Xd, Xdd, direction)
 
     def bounds(self):
         return self.limits.min_tension, np.inf
