@@ -149,16 +149,30 @@ def _xdd_end(coeffs, g_end, Xd, slope: bool):
     end : ndarray — Ẍ [m/s²]; −inf where no real root exists (g > g_end for every Ẍ)
     d_end : ndarray — only with ``slope``; not finite where ``end`` is not
     """
+    return _xdd_end_of(_solve_terms(coeffs), g_end, Xd, slope)
+
+
+def _solve_terms(coeffs):
+    """The (Q) coefficients as :func:`_xdd_end_of` uses them: (c_av, c_a, c_vv, c_v, c_0, 4 c_aa,
+    2 c_vv). The doubled and quadrupled ones are the products ``4.0 * caa * rhs`` and
+    ``2.0 * cvv * Xd`` evaluate first, so a caller that solves on the same nodes many times (the
+    reachability sweeps) prepares them once and gets the same values bit for bit."""
     caa, cav, cvv, ca, cv, c0 = coeffs
+    return cav, ca, cvv, cv, c0, 4.0 * caa, 2.0 * cvv
+
+
+def _xdd_end_of(terms, g_end, Xd, slope: bool):
+    """:func:`_xdd_end` on :func:`_solve_terms` of the coefficients."""
+    cav, ca, cvv, cv, c0, caa4, cvv2 = terms
     beta = cav * Xd + ca
     rhs = g_end - ((cvv * Xd + cv) * Xd + c0)
     with np.errstate(invalid="ignore", divide="ignore"):
-        dg_dxdd = np.sqrt(beta * beta + 4.0 * caa * rhs)  # NaN where D < 0
+        dg_dxdd = np.sqrt(beta * beta + caa4 * rhs)  # NaN where D < 0
         root = 2.0 * rhs / (beta + dg_dxdd)
         end = np.fmax(root, -np.inf)  # NaN (no root) -> -inf
         if not slope:
             return end
-        return end, -(cav * root + 2.0 * cvv * Xd + cv) / dg_dxdd
+        return end, -(cav * root + cvv2 * Xd + cv) / dg_dxdd
 
 
 class VelocityConstraint(Protocol):
@@ -272,7 +286,10 @@ class TensionConstraint(_BoundedQuadratic):
     name: str = "tension"
 
     def quantity(self, p, X, Xd, Xdd, direction):
-        return model.tension(p, X, Xd, Xdd, direction) + 0.0 * X
+        # without a load spring T does not depend on X (F_L = m g) and keeps the probes' shape,
+        # which PathGrid.quadratic broadcasts to the nodes (a product with X only to get their
+        # shape is the costliest operation numpy has here: a row broadcast against a column)
+        return model.tension(p, X, Xd, Xdd, direction)
 
     def bounds(self):
         return self.limits.min_tension, np.inf
@@ -311,6 +328,7 @@ class TimeScaling:
             cons = [(c.bounds()[xdd_upper], k) for c, k in zip(self.acceleration_constraints, self._coeffs)
                     if np.isfinite(c.bounds()[xdd_upper])]
             self._xdd_ends[xdd_upper] = (np.stack([k for _, k in cons], axis=1), np.array([g for g, _ in cons]))
+        self._sdd_ends: dict[tuple[bool, bool], SddEnd] = {}  # made once per end and direction
 
     @property
     def s(self) -> np.ndarray:
@@ -382,12 +400,18 @@ class TimeScaling:
         -------
         SddEnd — ``f(sd, slope=True) -> (end, d_end)``, as :meth:`sdd_limit`
         """
+        whole = isinstance(index, slice) and index == slice(None)
+        if whole and (upper, reverse) in self._sdd_ends:  # the roof and both passes share these
+            return self._sdd_ends[upper, reverse]
         xdd_upper = upper == (self.transition.delta > 0)  # Ẍ = Δ s̈ (E11): Δ < 0 flips the ends
         coeffs, g_end = self._xdd_ends[xdd_upper]
         coeffs = coeffs[..., index]
         if reverse:
             coeffs = np.ascontiguousarray(coeffs[..., ::-1])
-        return SddEnd(coeffs, g_end, self.transition.delta, xdd_upper)
+        end = SddEnd(coeffs, g_end, self.transition.delta, xdd_upper)
+        if whole:
+            self._sdd_ends[upper, reverse] = end
+        return end
 
 
 class SddEnd:
@@ -400,20 +424,29 @@ class SddEnd:
 
     def __init__(self, coeffs: np.ndarray, g_end: np.ndarray, delta: float, xdd_upper: bool):
         self._coeffs, self._g_end, self._delta, self._upper = coeffs, g_end, delta, xdd_upper
+        # for ṡ of the grid's own shape (every sweep of the folds): each constraint's terms apart,
+        # so that every operation is between arrays of the grid's shape (numpy broadcasts a row
+        # against a stack of them several times slower than it multiplies two arrays)
+        self._each = [(_solve_terms(coeffs[:, j]), float(g)) for j, g in enumerate(g_end)]
 
     def __call__(self, sd, slope: bool = True):
         Xd = self._delta * np.asarray(sd, dtype=float)
-        # the constraints' axis in front of the shape ṡ and the grid points broadcast to
         grid = self._coeffs.shape[2:]
-        lead = (1,) * max(Xd.ndim - len(grid), 0)
-        coeffs = self._coeffs.reshape(self._coeffs.shape[:2] + lead + grid)
-        g_end = self._g_end.reshape((-1,) + (1,) * (len(lead) + len(grid)))
-        ends = _xdd_end(coeffs, g_end, Xd, slope)
-        if slope:
-            ends, slopes = ends
+        if Xd.ndim <= len(grid):
+            ends = [_xdd_end_of(terms, g_end, Xd, slope) for terms, g_end in self._each]
+            if slope:
+                slopes = [e[1] for e in ends]
+                ends = [e[0] for e in ends]
+        else:  # leading axes of ṡ in front of the grid points: the constraints' axis in front
+            lead = (1,) * (Xd.ndim - len(grid))
+            coeffs = self._coeffs.reshape(self._coeffs.shape[:2] + lead + grid)
+            g_end = self._g_end.reshape((-1,) + (1,) * (len(lead) + len(grid)))
+            ends = _xdd_end_of(_solve_terms(coeffs), g_end, Xd, slope)
+            if slope:
+                ends, slopes = ends
         end = ends[0]
         d_end = slopes[0] if slope else None
-        for j in range(1, ends.shape[0]):  # the tightest constraint sets the end
+        for j in range(1, len(ends)):  # the tightest constraint sets the end
             take = ends[j] < end if self._upper else ends[j] > end
             end = np.where(take, ends[j], end)
             if slope:

@@ -15,6 +15,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from . import model
 from .checks import require_instance, require_int
 from .constraints import MotorSpeedConstraint, TensionConstraint, TorqueConstraint
 from .errors import InvalidParameterError
@@ -22,6 +23,7 @@ from .trajectory import Trajectory
 from .transition import POSITION_TOL, Transition
 
 __all__ = ["verify", "VerificationReport", "ConstraintCheck", "DEFAULT_TOL", "POSITION_TOL", "VELOCITY_TOL",
+           "piece_extremes",
            "piece_reach"]
 
 DEFAULT_TOL = 1e-6
@@ -110,16 +112,71 @@ class VerificationReport:
         return "\n".join(lines)
 
 
+def piece_extremes(signed: np.ndarray, value: np.ndarray, upper: bool, axis: int = 1
+                   ) -> tuple[np.ndarray, np.ndarray]:
+    """Per piece, the sampled worst of ``value`` and the curvature bound max|Δ²| / 8 of ``signed``.
+
+    Parameters
+    ----------
+    signed : ndarray — the signed model quantity, the samples of each piece along ``axis`` (≥ 3)
+    value : ndarray — what is judged (|τ|, |θ̇| or T, or their ratios), the same layout
+    upper : bool — the worst is the largest (True) or the smallest value
+    axis : int — the samples' axis: 1 for one piece per row, 0 for one piece per column
+
+    Returns
+    -------
+    worst : ndarray — per piece, the max (``upper``) or min of ``value``; NaN where one is NaN
+    miss : ndarray — per piece, max|Δ²signed| / 8, how far the quantity can bulge between samples
+        δ apart (max |r''| δ² / 8, with the second difference Δ²r ≈ r'' δ²; docs/model.md §4)
+    """
+    # along the first axis, by slicing (np.diff and np.max cost more in Python than in arithmetic
+    # on the short rows of a block)
+    if axis != 0:
+        signed, value = np.swapaxes(signed, 0, axis), np.swapaxes(value, 0, axis)
+    d1 = signed[1:] - signed[:-1]
+    miss = np.maximum.reduce(np.abs(d1[1:] - d1[:-1]), axis=0) / 8.0
+    return (np.maximum if upper else np.minimum).reduce(value, axis=0), miss
+
+
 def piece_reach(signed: np.ndarray, ratio: np.ndarray, upper: bool) -> float:
     """The worst ratio a constraint can reach between samples, from samples laid out one piece per
     row (shape (pieces, m ≥ 3)): per piece the sampled worst ± max|Δ²| / 8 of the *signed* quantity
     over its limit (the δ²/8 curvature bound of docs/model.md §4; |τ| has a kink where τ crosses
     zero, far from its worst), the worst of those over the pieces. One definition for every
-    device's verifier (:func:`verify`, :func:`tsa_topp.pair.verify_pair`)."""
-    miss = np.max(np.abs(signed[:, 2:] - 2.0 * signed[:, 1:-1] + signed[:, :-2]), axis=1) / 8.0
-    if upper:
-        return float(np.max(np.max(ratio, axis=1) + miss))
-    return float(np.min(np.min(ratio, axis=1) - miss))
+    device's verifier (:func:`verify` uses its parts, :func:`piece_extremes`;
+    :func:`tsa_topp.pair.verify_pair`)."""
+    worst, miss = piece_extremes(signed, ratio, upper, axis=1)
+    return float(np.max(worst + miss)) if upper else float(np.min(worst - miss))
+
+
+#: Samples per block of :func:`verify` (whole pieces): each array operation costs a few µs of
+#: numpy's own before any arithmetic, so fewer blocks are cheaper, but a block's arrays are
+#: allocated afresh and, above glibc's trim threshold, faulted in again on every call (see
+#: :meth:`Trajectory.dense_blocks`). 4096 took the least CPU time on the 20k samples of the
+#: reference plan (2048 and 8192 both more; ``benchmarks/bench_references.py``).
+_BLOCK_SAMPLES = 4096
+
+
+def _derivatives(coeffs: np.ndarray, orders: int) -> list[np.ndarray]:
+    """Coefficients (highest power first, one column per piece) of X and its derivatives up to
+    ``orders − 1``, each from the one before as :class:`Trajectory` computes them, so that the
+    samples are its values bit for bit."""
+    out = [coeffs]
+    for _ in range(1, orders):
+        c = out[-1]
+        deg = c.shape[0] - 1
+        # a float multiplier: an integer one would be cast element by element
+        out.append(np.zeros((1, c.shape[1])) if deg == 0 else c[:-1] * np.arange(deg, 0, -1, dtype=float)[:, None])
+    return out
+
+
+def _horner(c: np.ndarray, tau: np.ndarray) -> np.ndarray:
+    """Σ_k c[k] τ^(deg−k); each row of c (one value per piece) broadcasts along the columns of τ,
+    and a constant polynomial stays one value per piece."""
+    out = c[0]
+    for row in c[1:]:
+        out = out * tau + row
+    return out
 
 
 def verify(
@@ -143,41 +200,79 @@ def verify(
     Returns
     -------
     VerificationReport
+
+    Notes
+    -----
+    The samples are those of :meth:`Trajectory.dense` (every piece from its left to its right end,
+    equally many in each), evaluated with :func:`~tsa_topp.model.motor_state` once per sample.
+    They are laid out one piece per column — shape (m, pieces) — in blocks of whole pieces, so that
+    every array operation runs along the pieces (contiguous, long) and a piece's own reductions
+    (its worst, its second differences) are operations between rows.
     """
     require_instance("trajectory", trajectory, Trajectory)
     tr = trajectory.transition if transition is None else require_instance("transition", transition, Transition)
     if isinstance(tol, bool) or not isinstance(tol, (int, float)) or not 0.0 <= tol < 1.0:
         raise InvalidParameterError(f"tol = {tol!r} must be a number in [0, 1)")
     require_int("min_samples", min_samples, 1)
-    if tr != trajectory.transition:  # the same pieces, evaluated with the judged move's device and sign
-        trajectory = Trajectory(tr, trajectory.breaks, trajectory.coeffs, trajectory.info)
-    lim, d = tr.limits, tr.direction
+    lim, d, p = tr.limits, tr.direction, tr.params
     # (constraint, worst is the largest ratio, the model quantity reported, its limit)
     judged = ((TorqueConstraint(lim), True, "torque", lim.max_torque),
               (MotorSpeedConstraint(lim), True, "theta_dot", lim.max_speed),
               (TensionConstraint(lim), False, "tension", lim.min_tension))
-    con_limit = {con.name: limit for con, _, _, limit in judged}
-    # reductions over the samples block by block (Trajectory.dense_blocks: small blocks keep the
-    # call's memory small), with the semantics of one reduction over all of them: the first worst
-    # sample wins, NaN is the worst (np.argmax and np.argmin pick it) and propagates through min, max
+    breaks = trajectory.breaks
+    n = breaks.size - 1
+    m = max(5, int(np.ceil(min_samples / n)))  # as Trajectory.dense(min_samples)
+    frac = np.linspace(0.0, 1.0, m)[:, np.newaxis]
+    coeffs = _derivatives(trajectory.coeffs, 4)
+    cols = max(1, _BLOCK_SAMPLES // m)
+    # reductions over the samples block by block, with the semantics of one reduction over all of
+    # them in time order: the first worst sample wins, NaN is the worst (np.argmax and np.argmin
+    # pick it) and propagates through min, max
     worst: dict[str, tuple] = {}
     # per constraint, the worst of (a piece's sampled worst ± its curvature bound) over the pieces
     reach = {con.name: (-np.inf if upper else np.inf) for con, upper, *_ in judged}
-    n_samples, min_along, jerk_peak = 0, np.inf, 0.0
-    for blk in trajectory.dense_blocks(min_samples):
-        for con, upper, quantity, _ in judged:
-            ratio = con.ratio(blk.state)
-            if ratio.ndim == 2 and ratio.shape[1] > 2:  # rows are pieces
-                r_reach = piece_reach(getattr(blk.state, quantity) / con_limit[con.name], ratio, upper)
-                reach[con.name] = max(reach[con.name], r_reach) if upper else min(reach[con.name], r_reach)
-            i = int(np.argmax(ratio)) if upper else int(np.argmin(ratio))
-            r, best = float(ratio.flat[i]), worst.get(con.name)
+    min_along, jerk_peak = np.inf, 0.0
+    for first in range(0, n, cols):
+        pieces = slice(first, min(first + cols, n))
+        start, end = breaks[:-1][pieces], breaks[1:][pieces]
+        # t = min(start + frac·h, end), inside the piece so that it is that piece's value, and
+        # τ = t − start in place: t itself is recomputed for the worst sample only (the same
+        # arithmetic on scalars), so that it does not add to the block's memory
+        tau = np.minimum(start + frac * (end - start), end)
+        tau -= start
+        X, Xd, Xdd, Xddd = (_horner(c[:, pieces], tau) for c in coeffs)
+        del tau
+        # d = ±1: min(d·Ẋ) without the product
+        min_along = np.minimum(min_along, Xd.min() if d > 0 else -Xd.max())
+        jerk_peak = np.maximum(jerk_peak, np.abs(Xddd).max())
+        _, theta_dot, _, tension, torque = model.motor_state(p, X, Xd, Xdd, d)
+        del Xd, Xdd, Xddd
+        state = {"torque": torque, "theta_dot": theta_dot, "tension": tension}
+        shape = (m, start.size)
+        X_at = X if X.shape == shape else np.broadcast_to(X, shape)
+        for con, upper, quantity, limit in judged:
+            signed = state[quantity]
+            if signed.shape != shape:  # constant along each piece (a linear X(t)'s tension)
+                signed = np.broadcast_to(signed, shape)
+            # the judged value |τ|, |θ̇| or T, unscaled: the ratio (con.ratio: it over the limit)
+            # is taken of the worst only, a division by a positive limit keeping the order
+            value = np.abs(signed) if upper else signed
+            piece_worst, miss = piece_extremes(signed, value, upper, axis=0)
+            if upper:
+                r_reach = float((piece_worst + miss).max()) / limit
+                reach[con.name] = max(reach[con.name], r_reach)
+            else:
+                r_reach = float((piece_worst - miss).min()) / limit
+                reach[con.name] = min(reach[con.name], r_reach)
+            # the first worst sample in time order: the first worst piece, its first worst sample
+            k = int(piece_worst.argmax() if upper else piece_worst.argmin())
+            j = int(value[:, k].argmax() if upper else value[:, k].argmin())
+            r, best = float(value[j, k]) / limit, worst.get(con.name)
             if best is None or (not np.isnan(best[0]) and (np.isnan(r) or (r > best[0] if upper else r < best[0]))):
-                worst[con.name] = (r, float(getattr(blk.state, quantity).flat[i]), float(blk.t.flat[i]),
-                                   float(blk.X.flat[i]))
-        n_samples += blk.t.size
-        min_along = np.minimum(min_along, np.min(d * blk.Xd))
-        jerk_peak = np.maximum(jerk_peak, np.max(np.abs(blk.Xddd)))
+                t_jk = min(start[k] + frac[j, 0] * (end[k] - start[k]), end[k])
+                worst[con.name] = (r, float(signed[j, k]), float(t_jk), float(X_at[j, k]))
+        del X, X_at, theta_dot, tension, torque, state
+    n_samples = n * m
 
     checks: dict[str, ConstraintCheck] = {}
     problems: list[str] = []
@@ -191,14 +286,18 @@ def verify(
     tf = trajectory.duration
     # one-sided values at the breaks, from the pieces' coefficients (not the samples, whose last
     # time in a piece may round one ulp below its break)
-    (X_first, X_last), (Xd_first, Xd_last), (Xdd_first, Xdd_last) = (trajectory.piece_ends(k) for k in range(3))
+    # (as Trajectory.piece_ends; the position and speed only at the two ends of the motion)
+    h_last = breaks[-1] - breaks[-2]
+    X_first, Xd_first = coeffs[0][-1, 0], coeffs[1][-1, 0]
+    X_last, Xd_last = (_horner(c[:, -1], h_last) for c in coeffs[:2])
+    Xdd_first, Xdd_last = coeffs[2][-1], _horner(coeffs[2], np.diff(breaks))
     boundary = {
-        "start_position_m": abs(X_first[0] - tr.start),
-        "goal_position_m": abs(X_last[-1] - tr.goal),
-        "start_velocity_m_s": abs(Xd_first[0]),
-        "goal_velocity_m_s": abs(Xd_last[-1]),
-        "start_acceleration_m_s2": abs(Xdd_first[0]),
-        "goal_acceleration_m_s2": abs(Xdd_last[-1]),
+        "start_position_m": float(abs(X_first - tr.start)),
+        "goal_position_m": float(abs(X_last - tr.goal)),
+        "start_velocity_m_s": float(abs(Xd_first)),
+        "goal_velocity_m_s": float(abs(Xd_last)),
+        "start_acceleration_m_s2": float(abs(Xdd_first[0])),
+        "goal_acceleration_m_s2": float(abs(Xdd_last[-1])),
     }
     for key in ("start_position_m", "goal_position_m"):
         if boundary[key] > POSITION_TOL:
