@@ -1,30 +1,23 @@
-"""Progress of long CLI steps: a bar on a terminal, one line per step with counts in a log."""
+"""export-c's progress: the sweep's one display (``sweep.counted``) fed prepare's counts."""
 from __future__ import annotations
 
 import io
 
-from tsa_topp.analysis.cli.progress import StepProgress
+from tsa_topp.analysis.sweep import counted
 
 
-class _Terminal(io.StringIO):
-    def isatty(self) -> bool:
-        return True
-
-
-def test_in_a_log_each_line_has_the_counts_and_the_last_always_comes():
+def test_in_a_log_the_first_and_the_last_count_always_come():
     log = io.StringIO()
-    step = StepProgress("export", "plans", stream=log, every_s=3600.0)
-    for done in range(1, 6):
+    step = counted("export", unit="plan", stream=log, every_s=3600.0)
+    for done in range(0, 6):
         step(done, 5)
     lines = log.getvalue().splitlines()
-    assert lines[0].startswith("export: 1/5 plans (20 %), ") and lines[-1].startswith("export: 5/5 plans (100 %), ")
-    assert len(lines) == 2   # the first, then none until every_s passed, but the last one always
+    assert lines[0].startswith("export: 0/5 ") and lines[-1].startswith("export: 5/5 ")
+    assert len(lines) == 2   # nothing in between until every_s has passed; the last one always
 
 
-def test_on_a_terminal_a_bar_is_drawn_and_closed():
-    term = _Terminal()
-    step = StepProgress("export", "plans", stream=term)
-    for done in range(1, 4):
-        step(done, 3)
-    text = term.getvalue()
-    assert "3/3" in text and "\r" in text and text.endswith("\n")
+def test_a_count_short_of_the_total_is_reported_as_such():
+    log = io.StringIO()
+    counted("export", stream=log, every_s=0.0)(2, 4)
+    (line,) = log.getvalue().splitlines()
+    assert line.startswith("export: 2/4 ") and "(50 %)" in line
