@@ -99,7 +99,7 @@ def main(argv=None) -> int:
     import os
 
     from tsa_topp.online import CACHE_ENV, get_atlas, plan_online, prepare
-    from tsa_topp.online.planner import _trajectory, DEFAULT_TIME_BUDGET
+    from tsa_topp.online.planner import blend_trajectory, DEFAULT_TIME_BUDGET
     from tsa_topp.online.check import SampledCheck
     from tsa_topp.ocp import plan_ocp_jerk
 
@@ -148,7 +148,7 @@ def main(argv=None) -> int:
     check = SampledCheck(ref, blend.coeffs)
     t_check_init = median_time(lambda: SampledCheck(ref, blend.coeffs), 201, clock)
     t_check = median_time(lambda: check(blend.duration), 201, clock)
-    t_traj = median_time(lambda: _trajectory(ref, blend.coeffs, blend.duration, {}), 201, clock)
+    t_traj = median_time(lambda: blend_trajectory(ref, blend.coeffs, blend.duration), 201, clock)
 
     ms = np.array(times) * 1e3
     res = {

@@ -46,14 +46,16 @@ from .transition import Transition
 from .backoff import plan_with_backoff
 from .checks import require_instance, require_int
 
-__all__ = ["PhasePlaneProfile", "phase_plane_profile", "plan_phase_plane", "DEFAULT_GRIDPOINTS", "roof",
+__all__ = ["PhasePlaneProfile", "phase_plane_profile", "plan_phase_plane", "DEFAULT_GRIDPOINTS", "END_SPLITS", "roof",
            "backward_pass", "forward_pass", "reachable_profile", "NumericEnd"]
 
 DEFAULT_GRIDPOINTS = 2000
 #: A forward step may end this far below x = 0 (relative to max(x, 1)) before it counts as a stall.
 _STALL_TOL = 1e-12
 _MAX_MARGIN_ROUNDS = 8
-_END_SPLITS = 12
+#: times the first and the last grid interval are halved towards the ends (constraints.split_ends):
+#: leaving and reaching rest, the bounds bind over ever shorter stretches of s
+END_SPLITS = 12
 #: First back-off. Leaving rest, the torque inside the first pieces exceeds its node values by a
 #: relative ~1.3e-5 whatever the grid (measured on the reference and grid transitions; the excess
 #: is scale-invariant in the geometric end splits), so starting there saves a second plan on most
@@ -244,7 +246,7 @@ def phase_plane_profile(
     PlannerError — the reachability sweeps did not settle (:data:`~tsa_topp.reachability.MAX_SWEEPS`).
     """
     require_instance("transition", transition, Transition)
-    s = theta_uniform_grid(transition, require_int("gridpoints", gridpoints, 10), _END_SPLITS)
+    s = theta_uniform_grid(transition, require_int("gridpoints", gridpoints, 10), END_SPLITS)
     sd, u_k, dt, x_max, xb = reachable_profile(TimeScaling(transition, s, limits))
     return PhasePlaneProfile(s, sd, u_k, dt, np.sqrt(x_max), np.sqrt(xb))
 

@@ -21,7 +21,7 @@ import numpy as np
 
 from tsa_topp import model
 from tsa_topp.constraints import PathGrid, TensionConstraint, TorqueConstraint, theta_uniform_grid
-from tsa_topp.phase_plane import _END_SPLITS
+from tsa_topp.phase_plane import END_SPLITS
 
 _ITERATIONS = 500
 
@@ -39,7 +39,7 @@ class ReferenceProfile:
     def __init__(self, transition, gridpoints=2000, limits=None):
         self.tr = tr = transition
         self.lim = lim = tr.limits if limits is None else limits
-        self.s = s = theta_uniform_grid(tr, gridpoints, _END_SPLITS)
+        self.s = s = theta_uniform_grid(tr, gridpoints, END_SPLITS)
         grid = PathGrid(tr, s)
         cons = (TorqueConstraint(lim), TensionConstraint(lim))
         coeffs = [c.coefficients(grid).T.tolist() for c in cons]

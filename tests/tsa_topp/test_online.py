@@ -17,7 +17,7 @@ from tsa_topp import InvalidParameterError, Limits, PlanStatus, TSAParams, Trans
 from tsa_topp.ocp import plan_ocp_jerk
 from tsa_topp.online import CACHE_ENV, MAX_DILATION, MIN_DILATION, Atlas, AtlasSpec, SampledCheck, get_atlas, plan_online
 from tsa_topp.online import cache
-from tsa_topp.online.planner import _trajectory
+from tsa_topp.online.planner import blend_trajectory
 
 from ..support.problems import reference_transition
 
@@ -51,7 +51,7 @@ def test_the_sampled_check_never_passes_what_the_dense_verify_rejects():
         edge = []
         for f in np.linspace(0.9, 1.2, 31):
             res = check(blend.duration * f)
-            dense = verify(_trajectory(tr, blend.coeffs, blend.duration * f)).feasible
+            dense = verify(blend_trajectory(tr, blend.coeffs, blend.duration * f)).feasible
             assert dense or not res.passed, (tr, f, res.bounds)
             passed += res.passed
             edge.append((f, res.passed, dense))
@@ -70,7 +70,7 @@ def test_a_blend_at_a_node_is_the_node():
     exact = plan_ocp_jerk(tr)
     assert blend.duration == pytest.approx(exact.duration, rel=1e-6)
     t = np.linspace(0.0, exact.duration, 50)
-    X = _trajectory(tr, blend.coeffs, blend.duration).derivatives(t)[0]
+    X = blend_trajectory(tr, blend.coeffs, blend.duration).derivatives(t)[0]
     assert np.max(np.abs(X - exact.derivatives(t)[0])) < 1e-6 * abs(tr.delta)
 
 
@@ -82,7 +82,7 @@ def test_dilation_restores_feasibility_where_the_static_values_keep_the_limits()
     check = SampledCheck(tr, blend.coeffs)
     assert not check(0.8 * blend.duration).passed
     assert check(3.0 * blend.duration).passed
-    assert verify(_trajectory(tr, blend.coeffs, 3.0 * blend.duration)).feasible
+    assert verify(blend_trajectory(tr, blend.coeffs, 3.0 * blend.duration)).feasible
 
 
 def test_moves_ending_near_the_holding_torque_edge_go_to_the_exact_planner():

@@ -7,7 +7,7 @@ import pytest
 from tsa_topp import (MIN_CONTRACTION, InfeasibleTransitionError, InvalidParameterError, Limits, Transition,
                       TSAParams, plan_phase_plane, verify)
 from tsa_topp.constraints import theta_uniform_grid
-from tsa_topp.phase_plane import _END_SPLITS, phase_plane_profile
+from tsa_topp.phase_plane import END_SPLITS, phase_plane_profile
 
 from ..support.problems import LIMIT_SETS, reference_transition, spread_transitions
 from .phase_plane_reference import Failure, ReferenceProfile
@@ -146,6 +146,6 @@ def test_failures_are_where_the_reference_fails(tr, limits, kind):
     with pytest.raises(Failure) as ref:
         ReferenceProfile(tr, 2000, limits)
     assert ref.value.kind == kind
-    X = tr.start + theta_uniform_grid(tr, 2000, _END_SPLITS)[ref.value.k] * tr.delta
+    X = tr.start + theta_uniform_grid(tr, 2000, END_SPLITS)[ref.value.k] * tr.delta
     with pytest.raises(InfeasibleTransitionError, match=f"X = {X * 1e3:.4g} mm"):
         phase_plane_profile(tr, limits=limits)

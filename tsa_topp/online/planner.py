@@ -30,7 +30,7 @@ from ..status import PlanStatus
 from .atlas import DEFAULT_SPEC, AtlasSpec, Blend, get_atlas
 from .check import CheckResult, SampledCheck, rest_to_rest_problems
 
-__all__ = ["plan_online", "plan_from_atlas", "AtlasPlan", "trajectory_of", "prepare", "DEFAULT_TIME_BUDGET", "MIN_DILATION", "MAX_DILATION"]
+__all__ = ["plan_online", "plan_from_atlas", "AtlasPlan", "trajectory_of", "blend_trajectory", "prepare", "DEFAULT_TIME_BUDGET", "MIN_DILATION", "MAX_DILATION"]
 
 #: the default smoothness: the smoothest plan within 5 % of t_f* (as ``ocp-jerk``)
 DEFAULT_TIME_BUDGET = 0.05
@@ -83,11 +83,13 @@ def trajectory_of(transition: Transition, plan: "AtlasPlan", info: PlanInfo | No
     """
     if plan.status != PlanStatus.OK:
         raise InvalidParameterError(f"an atlas plan with status {plan.status.name} has no trajectory")
-    return _trajectory(transition, plan.blend.coeffs, plan.duration, info)
+    return blend_trajectory(transition, plan.blend.coeffs, plan.duration, info)
 
 
-def _trajectory(transition: Transition, coeffs: np.ndarray, duration: float,
-                info: PlanInfo | None = None) -> Trajectory:
+def blend_trajectory(transition: Transition, coeffs: np.ndarray, duration: float,
+                     info: PlanInfo | None = None) -> Trajectory:
+    """The atlas's blend (cubic pieces of s in σ = (t − t_k)/T, shape (4, N)) dilated to ``duration``
+    [s], as the Trajectory of ``transition``."""
     N = coeffs.shape[1]
     scale = duration ** -np.arange(3, -1, -1, dtype=float)[:, None]  # σ = (t − t_k)/T
     return Trajectory.from_path_pieces(transition, duration / N * np.arange(N + 1), coeffs * scale, info)
@@ -111,7 +113,7 @@ def _dense_judge(transition: Transition, blend):
     from ..verify import verify
 
     def judge(duration: float) -> tuple[bool, float, dict, CheckResult]:
-        traj = _trajectory(transition, blend.coeffs, duration)
+        traj = blend_trajectory(transition, blend.coeffs, duration)
         rep = verify(traj)
         m = rep.margins
         tq = rep.checks["torque"]
@@ -288,7 +290,7 @@ def plan_online(transition: Transition, time_budget: float | None = None, atlas:
     blend, reason = fast.blend, fast.reason
     if fast.status == PlanStatus.OK:
         duration, bounds, evaluations = fast.duration, fast.bounds, fast.evaluations
-        traj = _trajectory(transition, blend.coeffs, duration)
+        traj = blend_trajectory(transition, blend.coeffs, duration)
         traj.info = PlanInfo("online", time.perf_counter() - t0, evaluations, source="atlas", details=dict(
             time_budget=budget, dilation=duration / blend.duration, blend_duration_s=blend.duration,
             check=check, bounds=bounds, evaluations=evaluations, atlas_key=at.key))

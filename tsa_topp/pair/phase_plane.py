@@ -33,7 +33,7 @@ from .. import model
 from ..backoff import plan_with_backoff
 from ..checks import require_instance, require_int
 from ..constraints import split_ends
-from ..phase_plane import NumericEnd, PhasePlaneProfile, reachable_profile
+from ..phase_plane import END_SPLITS, NumericEnd, PhasePlaneProfile, reachable_profile
 from ..errors import InvalidParameterError
 from ..plan_info import PlanInfo
 from .constraints import POLICIES, LimitValues, accel_interval, binding, joint_nodes, lowest_tension, speed_ceiling
@@ -47,13 +47,12 @@ __all__ = ["PairTimeScaling", "PairProfile", "pair_profile", "plan_pair_phase_pl
            "profile_to_pair_trajectory", "DEFAULT_GRIDPOINTS"]
 
 DEFAULT_GRIDPOINTS = 1000
-_END_SPLITS = 12
 _MAX_MARGIN_ROUNDS = 8
 #: first back-off: the single device's measured rest-leaving excess (tsa_topp.phase_plane)
 _INITIAL_MARGIN = 3e-5
 
 
-def rotation_grid(transition: PairTransition, intervals: int, end_splits: int = _END_SPLITS) -> np.ndarray:
+def rotation_grid(transition: PairTransition, intervals: int, end_splits: int = END_SPLITS) -> np.ndarray:
     """Path parameters uniform in the motors' total rotation, the end intervals halved
     ``end_splits`` times more; shape (intervals + 1 + 2 end_splits,), s_0 = 0, s_end = 1."""
     pp = transition.params
