@@ -23,12 +23,17 @@ from .params import TSAParams
 __all__ = [
     "theta_of_x",
     "x_of_theta",
+    "x_of_theta_of",
     "jacobian",
+    "jacobian_of",
+    "jacobian_theta",
+    "jacobian_theta_of",
     "jacobian_dx",
     "compliance",
     "compliance_dtheta",
     "compliance_of",
     "compliance_dtheta_of",
+    "sqrt",
     "motor_kinematics",
     "load_force",
     "tension",
@@ -42,7 +47,11 @@ __all__ = [
 Scalar = Any  # float, ndarray or casadi SX/MX
 
 
-def _sqrt(x: Scalar) -> Scalar:
+def sqrt(x: Scalar) -> Scalar:
+    """√x of any scalar the model takes: ``casadi.sqrt`` of a CasADi symbol, else ``np.sqrt``.
+
+    The ``*_of`` functions call it by this name, so a compiler can be told what it is on floats
+    (the simulated testbed maps it to ``math.sqrt`` for numba)."""
     if type(x).__module__.startswith("casadi"):
         import casadi
 
@@ -56,7 +65,7 @@ def _helix(p: TSAParams, X: Scalar) -> tuple[Scalar, Scalar]:
     θ, J and dJ/dX are all written in them; functions that need several of those compute the legs
     once (:func:`motor_state`) instead of once per quantity.
     """
-    return _sqrt(X * (2.0 * p.length - X)), p.length - X
+    return sqrt(X * (2.0 * p.length - X)), p.length - X
 
 
 def theta_of_x(p: TSAParams, X: Scalar) -> Scalar:
@@ -64,9 +73,27 @@ def theta_of_x(p: TSAParams, X: Scalar) -> Scalar:
     return _helix(p, X)[0] / p.radius
 
 
+def x_of_theta_of(L: Scalar, r: Scalar, theta: Scalar) -> Scalar:
+    """E2 inverted on the string's numbers (L, r [m]): X = L − sqrt(L² − θ² r²) [m]. Plain
+    arithmetic and :func:`sqrt`, so the simulated testbed's compiled plant runs this same expression."""
+    return L - sqrt(L**2 - (theta * r) ** 2)
+
+
+def jacobian_theta_of(L: Scalar, r: Scalar, theta: Scalar) -> Scalar:
+    """E3 in the motor angle on the string's numbers: J = dX/dθ = θ r² / sqrt(L² − r² θ²) [m/rad]
+    (the rigid kinematics' J_k(θ) the testbed's string is built on, in its order of operations)."""
+    return theta * r**2 / sqrt(L**2 - r**2 * theta * theta)
+
+
+def jacobian_of(L: Scalar, r: Scalar, X: Scalar) -> Scalar:
+    """E3 on the string's numbers: J = r sqrt(X (2L − X)) / (L − X) [m/rad] (the E17 gains' J(X̂)
+    in the testbed's compiled loop)."""
+    return r * sqrt(X * (2.0 * L - X)) / (L - X)
+
+
 def x_of_theta(p: TSAParams, theta: Scalar) -> Scalar:
     """Contraction for a motor angle, X = L − sqrt(L² − θ² r²) (E2) [m]."""
-    return p.length - _sqrt(p.length**2 - (theta * p.radius) ** 2)
+    return x_of_theta_of(p.length, p.radius, theta)
 
 
 def _jacobian(p: TSAParams, twist: Scalar, axial: Scalar) -> Scalar:
@@ -81,7 +108,12 @@ def _jacobian_dx(p: TSAParams, twist: Scalar, axial: Scalar) -> Scalar:
 
 def jacobian(p: TSAParams, X: Scalar) -> Scalar:
     """String Jacobian J = dX/dθ = r sqrt(X (2L − X)) / (L − X) (E3) [m/rad]."""
-    return _jacobian(p, *_helix(p, X))
+    return jacobian_of(p.length, p.radius, X)
+
+
+def jacobian_theta(p: TSAParams, theta: Scalar) -> Scalar:
+    """String Jacobian in the motor angle, J = θ r² / sqrt(L² − θ² r²) (E3 at X(θ)) [m/rad]."""
+    return jacobian_theta_of(p.length, p.radius, theta)
 
 
 def jacobian_dx(p: TSAParams, X: Scalar) -> Scalar:

@@ -39,6 +39,7 @@ Gaussian position noise before quantization: off by default, seedable.
 from __future__ import annotations
 
 import bisect
+import dataclasses
 import math
 from dataclasses import dataclass, field
 
@@ -196,6 +197,11 @@ class Sensors:
     def steps(self) -> tuple[float, float]:
         """Count sizes (motor [rad], payload [m]) the readings are quantized to (0 = ideal)."""
         return self.theta_step, self.linear_resolution
+
+    def noisy(self, counts: float) -> "Sensors":
+        """These sensors with position noise of ``counts`` counts of each encoder (a realization's,
+        :class:`~.draws.Draws`)."""
+        return dataclasses.replace(self, noise_theta=counts * self.theta_step, noise_X=counts * self.linear_resolution)
 
     def ideal(self) -> "Sensors":
         """Same estimator, no quantization, no noise."""

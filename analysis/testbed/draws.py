@@ -22,7 +22,6 @@ p5–p95 interval); a move that did not settle is censored at its record length
 """
 from __future__ import annotations
 
-import dataclasses
 import math
 from dataclasses import dataclass
 from typing import Any, Sequence
@@ -34,11 +33,11 @@ from tsa_topp.checks import require_number
 
 from . import DEFAULT_DRAWS
 from .controller import Sensors
-from .plant import Plant, PlantConfig, SimulationError
+from .plant import SimulationError
 from .result import TrackingResult
-from .simulate import DEFAULT_HOLD, Lane, track_lanes
+from .simulate import DEFAULT_HOLD, Lane, device_of, track_lanes
 
-__all__ = ["Draws", "DEFAULT_DRAWS", "Spread", "spread", "track_draws", "track_chains"]
+__all__ = ["Draws", "DEFAULT_DRAWS", "Spread", "spread", "track_draws", "track_chains", "chain_holds"]
 
 
 @dataclass(frozen=True)
@@ -74,10 +73,9 @@ class Draws:
         """One draw with nothing drawn: no noise, no offset, no jitter (the run before realizations)."""
         return cls(1, 0, 0.0, 0.0, 0.0)
 
-    def sensors(self, base: Sensors) -> Sensors:
-        """``base`` with this noise level (the generator is per draw, :meth:`streams`)."""
-        return dataclasses.replace(base, noise_theta=self.encoder_noise * base.theta_step,
-                                   noise_X=self.encoder_noise * base.linear_resolution)
+    def sensors(self, base: Any) -> Any:
+        """``base`` (any device's sensors) with this noise level (the generator is per draw, :meth:`streams`)."""
+        return base.noisy(self.encoder_noise)
 
     def streams(self, d: int) -> tuple[np.random.Generator, float, float, float]:
         """Draw d: (noise generator, start offset [m], gain factor, feedforward factor)."""
@@ -128,10 +126,21 @@ def spread(values: Sequence[float], censored: int = 0, low: float = 5.0, high: f
     return Spread(float(med), float(lo), float(hi), len(values), censored, undefined)
 
 
-def track_draws(trajectory: Trajectory, draws: Draws | None = None, hold: float = DEFAULT_HOLD,
-                plant: PlantConfig | None = None, sensors: Sensors | None = None,
-                **options: Any) -> list[TrackingResult]:
-    """One plan tracked over the draws (one lane each, side by side); see :func:`track_chains`.
+def chain_holds(trajectories: Sequence[Any], holds: float | Sequence[float]) -> list[float]:
+    """The hold after each plan of one chain [s] (one value for all, or one per plan).
+
+    Raises InvalidParameterError for an empty chain or a ``holds`` of the wrong length."""
+    if not trajectories:
+        raise InvalidParameterError("a chained run needs at least one trajectory")
+    hs = [float(holds)] * len(trajectories) if np.ndim(holds) == 0 else [float(h) for h in holds]
+    if len(hs) != len(trajectories):
+        raise InvalidParameterError(f"holds has {len(hs)} values for {len(trajectories)} trajectories")
+    return hs
+
+
+def track_draws(trajectory: Any, draws: Draws | None = None, hold: float = DEFAULT_HOLD,
+                plant: Any = None, sensors: Any = None, **options: Any) -> list[Any]:
+    """One plan (of any device) tracked over the draws (one lane each, side by side); see :func:`track_chains`.
 
     Raises SimulationError where the plant left its valid range in a draw."""
     runs = track_chains({"plan": [trajectory]}, {"plan": [hold]}, draws, plant=plant, sensors=sensors, **options)
@@ -143,36 +152,55 @@ def track_draws(trajectory: Trajectory, draws: Draws | None = None, hold: float 
     return out
 
 
-def track_chains(plans: dict[str, Sequence[Trajectory | None]], holds: dict[str, Sequence[float | None]],
-                 draws: Draws | None = None, plant: PlantConfig | None = None, sensors: Sensors | None = None,
-                 plants: dict[str, PlantConfig] | None = None, **options: Any
-                 ) -> dict[str, list[list[TrackingResult | SimulationError | None]]]:
+def track_chains(plans: dict[str, Sequence[Any]], holds: dict[str, Sequence[float | None]],
+                 draws: Draws | None = None, plant: Any = None, sensors: Any = None,
+                 plants: dict[str, Any] | None = None, **options: Any) -> dict[str, list[list[Any]]]:
     """Every named chain of plans tracked as one continuous run per draw, all draws side by side.
+
+    Move i + 1 of a chain starts from move i's final state, with its last command held and the
+    firmware's estimator running on, so nothing is reset between moves: an overshoot, a stretched
+    string or a load held off target by stiction is where the next move begins. The plans are of
+    one device (the single TSA's Trajectory, the pair's PairTrajectory: :func:`~.simulate.device_of`).
 
     Parameters
     ----------
-    plans : name -> one Trajectory (or None) per move; each chain's moves follow on one another
+    plans : name -> one plan (or None) per move; each chain's moves follow on one another
     holds : name -> the time simulated after each plan [s] (as :func:`~.chains.record_holds`)
     draws : Draws, optional — the realizations (default :class:`Draws` ())
-    plant : PlantConfig, optional — the rig's plant (default: the identified one of the first plan)
-    sensors : Sensors, optional — the encoders and estimator (their noise is the draws')
+    plant : optional — the rig's plant (default: the identified one of the first plan)
+    sensors : optional — the encoders and estimator (their noise is the draws')
     plants : optional — a plant per name instead of ``plant`` (model-error plants)
     **options — of :func:`~.simulate.track_lanes` (gains, period, band, …)
 
     Returns
     -------
-    name -> per draw, per move: the TrackingResult; the SimulationError of the move where the plant
-    left its valid range (the chain of that draw stops there: None after it); None where the plan
-    is None (a chain restarts from rest at the next move that has a plan).
+    name -> per draw, per move: the device's tracking record; the SimulationError of the move where
+    the plant left its valid range (the chain of that draw stops there: None after it); None where
+    the plan is None (a chain restarts from rest at the next move that has a plan).
+
+    Raises
+    ------
+    InvalidParameterError — chains of different lengths, or a plan that does not start where the
+        previous one of its chain ends (more than 1e-6 apart, in m or rad).
     """
     dr = draws or Draws()
-    base = sensors or Sensors()
-    sens = dr.sensors(base)
     names = list(plans)
     moves = {len(v) for v in plans.values()}
     if len(moves) != 1:
         raise InvalidParameterError("every chain needs the same number of moves")
     nmoves = moves.pop()
+    first = next((t for v in plans.values() for t in v if t is not None), None)
+    if first is None:
+        return {n: [[None] * nmoves for _ in range(dr.count)] for n in names}
+    dev = device_of(first)
+    for n in names:
+        for i in range(1, nmoves):
+            a, b = plans[n][i - 1], plans[n][i]
+            if a is not None and b is not None and abs(a.transition.goal - b.transition.start) > 1e-6:
+                raise InvalidParameterError(
+                    f"trajectory {i + 1} starts at {dev.position_text(b.transition.start)} but trajectory {i} ends at "
+                    f"{dev.position_text(a.transition.goal)} (chain {n!r})")
+    sens = dr.sensors(sensors or dev.default_sensors())
     # each (name, draw) lane its own generators: the same draw of every chain sees the same noise
     streams = {n: [dr.streams(d) for d in range(dr.count)] for n in names}
     out: dict[str, list[list[Any]]] = {n: [[None] * nmoves for _ in range(dr.count)] for n in names}
@@ -187,18 +215,13 @@ def track_chains(plans: dict[str, Sequence[Trajectory | None]], holds: dict[str,
                 for d in range(dr.count):
                     carry.pop((n, d), None)
                 continue
-            cfg = (plants or {}).get(n) or plant or PlantConfig(params=traj.transition.params)
+            cfg = (plants or {}).get(n) or plant or dev.default_plant(traj)
             for d in range(dr.count):
                 if (n, d) in broken:
                     continue
                 rng, offset, gf, ff = streams[n][d]
-                c = carry.get((n, d))
-                if c is None:
-                    state = Plant(cfg).rest_state(traj.transition.start + offset)
-                    lane = Lane(traj, float(holds[n][i]), cfg, sens, state, None, None, rng, gf, ff)
-                else:
-                    lane = Lane(traj, float(holds[n][i]), cfg, sens, c[0], c[1], c[2], rng, gf, ff)
-                lanes.append(lane)
+                c = carry.get((n, d)) or (dev.rest_state(cfg, traj, offset), None, None)
+                lanes.append(Lane(traj, float(holds[n][i]), cfg, sens, c[0], c[1], c[2], rng, gf, ff))
                 keys.append((n, d))
         for (n, d), res in zip(keys, track_lanes(lanes, **options)):
             out[n][d][i] = res

@@ -56,7 +56,7 @@ import numpy as np
 from tsa_topp import InvalidParameterError, TSAParams
 from tsa_topp.checks import require_number
 
-from . import loop, physics
+from . import loop
 from .plant import DEFAULT_DAMPING_RATIO, Plant, PlantConfig, SimulationError
 
 __all__ = ["KalmanEstimator", "KalmanDesign", "steady_state_gain", "SCHEDULE_MM", "ENCODER_COUNTS", "LINEAR_RESOLUTION",
@@ -121,7 +121,7 @@ class KalmanEstimator:
               steps: tuple[float, float] = (0.0, 0.0)) -> "_KalmanRun":
         """A running filter at rest at the readings (θ_m [rad], X_m [m]); ``steps`` are the encoders'
         count sizes (q_θ [rad], q_X [m]; 0 = ideal), whose half is added to each reading."""
-        return _KalmanRun(self.design(params, period), theta_m, X_m, steps)
+        return self.design(params, period).start((theta_m, X_m), steps)
 
     def loop_matrices(self, X0: float, period: float, params: TSAParams):
         """(A, B, C, D) of the filter as it runs at X₀ [m], linearized: inputs (θ reading, X reading,
@@ -151,14 +151,20 @@ def _augment(A: np.ndarray, B: np.ndarray, inertia: float, mass: float, disturba
 class KalmanDesign:
     """The gain schedule of one :class:`KalmanEstimator` for one set of design parameters.
 
+    One design type for every device (the pair's filter, :mod:`.pair_kalman`, is one too): states
+    (θ_1, ω_1, …, θ_N, ω_N, y, ẏ[, one disturbance per side and the load]), readings the motor
+    angles and the load's y, scheduled over y.
+
     Attributes
     ----------
-    X_grid : ndarray, shape (K,) — design contractions [m]
-    gains : ndarray, shape (K, n, 2) — current-estimator gains M (n = 6 with disturbances, else 4)
+    X_grid : ndarray, shape (K,) — design points of the load coordinate y (contractions [m]; the
+        pair's joint angles [rad])
+    gains : ndarray, shape (K, n, N + 1) — current-estimator gains M (single: n = 6 with
+        disturbances, else 4)
     gammas : ndarray, shape (K, n, n) — Γ = ∫₀ᵀ e^{Aτ}dτ of the augmented model
-    A, B : ndarray, shapes (K, n, n), (K, n, 1) — the continuous augmented model at each X
+    A, B : ndarray, shapes (K, n, n), (K, n, N) — the continuous augmented model at each point
     poles : ndarray, shape (K, n) — estimator poles eig(Φ − L C) from ``ct.dlqe``
-    plant : Plant — the frictionless design plant the prediction runs
+    plant : Plant or PairPlant — the frictionless design plant the prediction runs
     max_torque : float — the driver saturation the prediction applies [N·m]
     period : float [s]
     """
@@ -184,6 +190,11 @@ class KalmanDesign:
         w = float(np.clip((X - xs[i]) / (xs[i + 1] - xs[i]), 0.0, 1.0))
         return ((1 - w) * self.gains[i] + w * self.gains[i + 1],
                 (1 - w) * self.gammas[i] + w * self.gammas[i + 1])
+
+    def start(self, readings: tuple[float, ...], steps: tuple[float, ...]) -> "_KalmanRun":
+        """A running filter at rest at the readings (each motor angle [rad], then y) whose counts are
+        ``steps`` (motor [rad], load; 0 = ideal; half a count is added to each reading)."""
+        return _KalmanRun(self, readings, steps)
 
     def loop_matrices(self, X0: float):
         """See :meth:`KalmanEstimator.loop_matrices`."""
@@ -261,32 +272,39 @@ class _KalmanRun:
 
     kind = loop.KALMAN
 
-    def __init__(self, design: KalmanDesign, theta_m: float, X_m: float, steps: tuple[float, float]):
+    def __init__(self, design: KalmanDesign, readings: tuple[float, ...], steps: tuple[float, ...]):
         self.design = design
-        n = design.n
-        self.n = n
-        half = np.array([0.5 * steps[0], 0.5 * steps[1]])
+        n = self.n = design.n
+        scd, lcd = design.plant.side_constants, design.plant.load_constants
+        self.sides = N = scd.shape[0]
+        half = np.array([0.5 * (steps[0] if c < N else steps[-1]) for c in range(N + 1)])
         self.tables = (np.ascontiguousarray(design.X_grid), np.ascontiguousarray(design.gains),
-                       np.ascontiguousarray(design.gammas[:, :, :4]), n, half, physics.constants(design.plant.config))
+                       np.ascontiguousarray(design.gammas[:, :, :2 * N + 2]), n, half, scd, lcd)
         self.state = np.zeros(loop.ESTIMATE_SIZE)
-        self.state[0], self.state[2] = theta_m + half[0], X_m + half[1]
-        self.state[6:6 + n] = self.state[:n]
+        self.state[0:2 * N + 1:2] = np.asarray(readings, dtype=float) + half
+        self.state[n:2 * n] = self.state[:n]
 
-    def correct(self, theta_m: float, X_m: float) -> tuple[float, float, float, float]:
-        """x̂_k from the readings; returns (θ̂ [rad], ω̂ [rad/s], X̂ [m], V̂ [m/s])."""
-        xs, Mt, _, n, half, _ = self.tables
+    def correct(self, *readings: float) -> tuple[float, ...]:
+        """x̂_k from the readings (each motor angle [rad], then y); returns its first 2N + 2 entries
+        (θ̂_1, ω̂_1, …, ŷ, ẏ̂): for the single TSA (θ̂ [rad], ω̂ [rad/s], X̂ [m], V̂ [m/s])."""
+        xs, Mt, _, n, half, _, _ = self.tables
         xh = np.zeros(loop.ESTIMATE_SIZE)
-        loop.kalman_correct(xs, Mt, n, half, self.state, float(theta_m), float(X_m), xh)
-        self.state[6:6 + n] = xh[:n]
-        return float(xh[0]), float(xh[1]), float(xh[2]), float(xh[3])
+        loop.kalman_correct(xs, Mt, n, half, self.state, np.array(readings, dtype=float), xh)
+        self.state[n:2 * n] = xh[:n]
+        return tuple(float(v) for v in xh[:2 * self.sides + 2])
 
-    def predict(self, torque: float) -> None:
-        """ξ_{k+1} from x̂_k under the torque applied over the coming period [N·m]."""
-        xs, _, Gt, n, _, pcd = self.tables
-        if not loop.kalman_predict(xs, Gt, n, pcd, self.state[6:12], float(torque), self.state):
+    def predict(self, *torques: float) -> None:
+        """ξ_{k+1} from x̂_k under the torques applied over the coming period [N·m] (one per motor)."""
+        xs, _, Gt, n, _, scd, lcd = self.tables
+        if not loop.kalman_predict(xs, Gt, n, scd, lcd, self.state[n:2 * n], np.array(torques, dtype=float),
+                                   self.state):
             raise SimulationError("the estimator's model twisted the string beyond its length")
 
     @property
-    def disturbance(self) -> tuple[float, float]:
-        """Current disturbance estimates (d_τ [N·m], d_F [N]); (0, 0) without disturbance states."""
-        return (float(self.state[10]), float(self.state[11])) if self.n == 6 else (0.0, 0.0)
+    def disturbance(self) -> tuple[float, ...]:
+        """Current disturbance estimates (on each motor [N·m], then on the load: d_F [N] or the
+        joint's [N·m]); zeros without disturbance states."""
+        m, N = 2 * self.sides + 2, self.sides
+        if self.n == m:
+            return (0.0,) * (N + 1)
+        return tuple(float(v) for v in self.state[self.n + m:2 * self.n])

@@ -40,7 +40,7 @@ from tsa_topp import InvalidParameterError, TSAParams, model
 
 from .result import TrackingResult
 
-__all__ = ["TrackingMetrics", "tracking_metrics", "kappa_t", "kappa_t_bound", "kappa_p", "BAND_FRACTION", "BAND_FLOOR",
+__all__ = ["TrackingMetrics", "tracking_metrics", "load_metrics", "side_metrics", "settling_time", "kappa_t", "kappa_t_bound", "kappa_p", "BAND_FRACTION", "BAND_FLOOR",
            "BAND_READING", "json_ready", "friction_deadband", "settling_band"]
 
 BAND_FRACTION = 0.02   # of the step |Δ|
@@ -120,33 +120,41 @@ def settling_time(t: np.ndarray, X: np.ndarray, goal: float, band: float) -> flo
     return float(t[0]) if idx.size == 0 else float(t[idx[-1] + 1])
 
 
+def load_metrics(t: np.ndarray, y: np.ndarray, y_ref: np.ndarray, transition: Any, band: float, unit: str
+                 ) -> dict[str, Any]:
+    """The load's metrics of one record (any device: y = X [m] or q [rad]): settling time [s] and
+    whether it settled, the band, overshoot [%] and max |y − y*| (keys of :class:`TrackingMetrics`
+    without their unit suffix)."""
+    if not band > 0:
+        raise InvalidParameterError(f"settling band = {band} {unit} must be > 0")
+    ts = settling_time(t, y, transition.goal, band)
+    return dict(settling_time_s=ts, settled=math.isfinite(ts), band=float(band),
+                overshoot_pct=float(100.0 * max(0.0, np.max((y - transition.goal) * transition.direction))
+                                    / abs(transition.delta)),
+                max_tracking_error=float(np.max(np.abs(y - y_ref))))
+
+
+def side_metrics(res: Any, j: int | None = None) -> dict[str, float]:
+    """One side's metrics of a record (``j`` its column where the record has several; None: the single
+    device's 1-D arrays): tension and torque extremes, RMS power, ∫|τ θ̇| dt, slack time."""
+    col = (lambda a: a) if j is None else (lambda a: a[:, j])
+    dt = float(res.t[1] - res.t[0])
+    p = col(res.torque) * col(res.omega)
+    return dict(tension_min_N=float(np.min(col(res.tension_min))), tension_max_N=float(np.max(col(res.tension_max))),
+                torque_min_Nm=float(np.min(col(res.torque))), torque_max_Nm=float(np.max(col(res.torque))),
+                rms_power_W=float(np.sqrt(np.mean(p**2))), energy_J=float(np.sum(np.abs(p)) * dt),
+                slack_time_s=float(np.sum(col(res.slack_time))))
+
+
 def tracking_metrics(res: "TrackingResult", band: float | None = None) -> TrackingMetrics:
     """Compute every metric of one :class:`~tsa_topp.analysis.testbed.simulate.TrackingResult`."""
     tr = res.trajectory.transition
-    step = abs(tr.delta)
     if band is None:
-        band = res.settling_band if res.settling_band is not None else max(BAND_FRACTION * step, BAND_FLOOR)
-    if not band > 0:
-        raise InvalidParameterError(f"settling band = {band} m must be > 0")
-    ts = settling_time(res.t, res.X, tr.goal, band)
-    dt = float(res.t[1] - res.t[0])
-    p = res.power
-    return TrackingMetrics(
-        planned_tf_s=res.trajectory.duration,
-        settling_time_s=ts,
-        settled=math.isfinite(ts),
-        band_m=float(band),
-        overshoot_pct=float(100.0 * max(0.0, np.max((res.X - tr.goal) * tr.direction)) / step),
-        tension_min_N=float(np.min(res.tension_min)),
-        tension_max_N=float(np.max(res.tension_max)),
-        torque_min_Nm=float(np.min(res.torque)),
-        torque_max_Nm=float(np.max(res.torque)),
-        rms_power_W=float(np.sqrt(np.mean(p**2))),
-        energy_J=float(np.sum(np.abs(p)) * dt),
-        slack_time_s=float(np.sum(res.slack_time)),
-        max_tracking_error_m=float(np.max(np.abs(res.X - res.X_ref))),
-        record_s=res.duration,
-    )
+        band = res.settling_band if res.settling_band is not None else max(BAND_FRACTION * abs(tr.delta), BAND_FLOOR)
+    ld = load_metrics(res.t, res.X, res.X_ref, tr, band, "m")
+    return TrackingMetrics(planned_tf_s=res.trajectory.duration, settling_time_s=ld["settling_time_s"],
+                           settled=ld["settled"], band_m=ld["band"], overshoot_pct=ld["overshoot_pct"],
+                           max_tracking_error_m=ld["max_tracking_error"], record_s=res.duration, **side_metrics(res))
 
 
 def _pairs(bang: Sequence["TrackingResult"], smooth: Sequence["TrackingResult"]) -> None:

@@ -20,11 +20,16 @@ zero-order hold, 1 kHz, as the single loop (:mod:`.simulate`). While the referen
 feedforward is E21 at rest with every friction sign 0 and the least co-contraction that holds the
 joint (T₁ − T₂ = G₀ sin q / ρ, the lower tension at T_min): the holding torques, as on the single rig. The loop starts at rest at the start with
 the strings stretched to those tensions.
+
+The loop, its chaining and its draws are the single device's (:mod:`.loop`, :func:`~.simulate.track_lanes`,
+:func:`~.draws.track_chains`, :func:`~.draws.track_draws`); what is the pair's own is here:
+:class:`PairDevice` (how its plans, plant, sensors and records read), its sensors, its record and
+its metrics (joint quantities and one column per side).
 """
 from __future__ import annotations
 
+import dataclasses
 import math
-import time
 from dataclasses import asdict, dataclass, field
 from typing import Any, Sequence
 
@@ -35,15 +40,17 @@ from tsa_topp.checks import require_number
 from tsa_topp.pair import PairParams, PairTrajectory
 from tsa_topp.pair.model import SIDES, string_torque, tension_difference
 
+from . import loop
 from .controller import CONTROL_PERIOD, DEFAULT_ESTIMATOR, DEFAULT_UNITS, ReferenceGains
 from .kalman import ENCODER_COUNTS, KalmanEstimator, LINEAR_RESOLUTION
-from .metrics import BAND_FRACTION, settling_time
+from .metrics import BAND_FRACTION, load_metrics, side_metrics
 from .pair_kalman import design_pair_kalman
 from .pair_plant import PairPlant, PairPlantConfig, PairPlantState
-from .simulate import DEFAULT_HOLD, quantizer, sequence_holds
+from .result import Record
+from .simulate import DEFAULT_HOLD, Device, Lane, SimulationError, track_lanes
 
-__all__ = ["PairSensors", "PairTrackingResult", "PairTrackingMetrics", "track_pair", "track_pair_sequence",
-           "pair_metrics", "pair_rig", "REFERENCE_PAIR_MOVES_DEG"]
+__all__ = ["PairSensors", "PairTrackingResult", "PairTrackingMetrics", "PairDevice", "PAIR", "track_pair",
+           "track_pair_sequence", "pair_metrics", "pair_rig", "REFERENCE_PAIR_MOVES_DEG"]
 
 #: The reference pair's moves (spec §5.3): −45° → +45° and back [deg].
 REFERENCE_PAIR_MOVES_DEG = ((-45.0, 45.0), (45.0, -45.0))
@@ -58,14 +65,19 @@ class PairSensors:
     counts_per_rev : int — counts per revolution of each motor encoder (0 = ideal)
     joint_step : float or None — joint encoder count [rad]; None: 18 µm / ρ (see the module docstring); 0 = ideal
     estimator : KalmanEstimator — the settings of the pair's Kalman filter (:mod:`.pair_kalman`)
+    encoder_noise : float — std of Gaussian position noise before quantization [counts of each encoder] (0 = off)
+    seed : int or None — noise generator seed
     """
 
     counts_per_rev: int = ENCODER_COUNTS
     joint_step: float | None = None
     estimator: KalmanEstimator = DEFAULT_ESTIMATOR
+    encoder_noise: float = 0.0
+    seed: int | None = 0
 
     def __post_init__(self) -> None:
         require_number("PairSensors.counts_per_rev", self.counts_per_rev, 0.0)
+        require_number("PairSensors.encoder_noise", self.encoder_noise, 0.0, unit="counts")
         if self.joint_step is not None:
             require_number("PairSensors.joint_step", self.joint_step, 0.0, unit="rad")
         if not isinstance(self.estimator, KalmanEstimator):
@@ -81,16 +93,20 @@ class PairSensors:
         """The joint encoder's count [rad] on the pair ``pp``."""
         return LINEAR_RESOLUTION / pp.pulley_radius if self.joint_step is None else float(self.joint_step)
 
+    def noisy(self, counts: float) -> "PairSensors":
+        """These sensors with position noise of ``counts`` counts (a realization's, :class:`~.draws.Draws`)."""
+        return dataclasses.replace(self, encoder_noise=float(counts))
+
 
 @dataclass(frozen=True)
 class PairTrackingMetrics:
     """Metrics of one tracked pair move; joint quantities from the true q(t), per-side ones suffixed _1/_2.
 
-    ``settling_time_s``: first time after which |q − q_f| stays within ``band_rad`` = max(2 % |Δq|,
-    two joint-encoder counts) to the end of the record (NaN, ``settled`` False, if outside at the end);
-    ``overshoot_pct``: 100 max(0, max (q − q_f) sgn Δq) / |Δq|; ``slack_time_i_s``: time with T_i = 0;
-    ``tension_min_i_N``/``tension_max_i_N`` at integrator resolution; ``energy_i_J`` = ∫|τ_i θ̇_i| dt,
-    ``energy_J`` their sum (the integral of E19 for the pair); ``max_tracking_error_rad`` max |q − q*|.
+    The definitions are the single device's (:func:`~.metrics.load_metrics`, :func:`~.metrics.side_metrics`):
+    ``settling_time_s`` within ``band_rad`` = max(2 % |Δq|, two joint-encoder counts); ``overshoot_pct``
+    in % of |Δq|; per side the tension extremes, slack time, torque extremes, RMS power and
+    ``energy_i_J`` = ∫|τ_i θ̇_i| dt, ``energy_J`` their sum (the integral of E19 for the pair);
+    ``max_tracking_error_rad`` max |q − q*|.
     """
 
     planned_tf_s: float
@@ -116,13 +132,18 @@ class PairTrackingMetrics:
     energy_J: float
     record_s: float
 
+    @property
+    def settling_bound_s(self) -> float:
+        """The settling time, or the record's length where the move did not settle (censored) [s]."""
+        return self.settling_time_s if self.settled else self.record_s
+
     def as_dict(self) -> dict:
         """JSON-ready dict; non-finite numbers become None."""
         return {k: (None if isinstance(v, float) and not math.isfinite(v) else v) for k, v in asdict(self).items()}
 
 
 @dataclass
-class PairTrackingResult:
+class PairTrackingResult(Record):
     """Time series of one tracked pair move; sample k at t[k] = k T_s.
 
     Attributes
@@ -166,54 +187,110 @@ class PairTrackingResult:
     final_command: tuple[float, float] = (math.nan, math.nan)
     final_estimate: Any = field(default=None, repr=False)
 
-    @property
-    def power(self) -> np.ndarray:
-        """Each motor's mechanical power τ_i ω_i [W], shape (n, 2)."""
-        return self.torque * self.omega
-
-    @property
-    def duration(self) -> float:
-        """Length of the record [s]."""
-        return float(self.t[-1] + (self.t[1] - self.t[0]))
-
 
 def pair_metrics(res: PairTrackingResult, band: float | None = None) -> PairTrackingMetrics:
     """Every metric of one :class:`PairTrackingResult` (definitions: :class:`PairTrackingMetrics`)."""
     tr = res.trajectory.transition
-    step = abs(tr.delta)
     if band is None:
-        band = max(BAND_FRACTION * step, 2.0 * res.sensors.joint_count(tr.params))
-    if not band > 0:
-        raise InvalidParameterError(f"settling band = {band} rad must be > 0")
-    ts = settling_time(res.t, res.q, tr.goal, band)
-    dt = float(res.t[1] - res.t[0])
-    p = res.power
-    e = np.sum(np.abs(p), axis=0) * dt
-    return PairTrackingMetrics(
-        planned_tf_s=res.trajectory.duration, settling_time_s=ts, settled=math.isfinite(ts), band_rad=float(band),
-        overshoot_pct=float(100.0 * max(0.0, np.max((res.q - tr.goal) * tr.direction)) / step),
-        max_tracking_error_rad=float(np.max(np.abs(res.q - res.q_ref))),
-        tension_min_1_N=float(np.min(res.tension_min[:, 0])), tension_min_2_N=float(np.min(res.tension_min[:, 1])),
-        tension_max_1_N=float(np.max(res.tension_max[:, 0])), tension_max_2_N=float(np.max(res.tension_max[:, 1])),
-        slack_time_1_s=float(np.sum(res.slack_time[:, 0])), slack_time_2_s=float(np.sum(res.slack_time[:, 1])),
-        torque_min_1_Nm=float(np.min(res.torque[:, 0])), torque_max_1_Nm=float(np.max(res.torque[:, 0])),
-        torque_min_2_Nm=float(np.min(res.torque[:, 1])), torque_max_2_Nm=float(np.max(res.torque[:, 1])),
-        rms_power_1_W=float(np.sqrt(np.mean(p[:, 0] ** 2))), rms_power_2_W=float(np.sqrt(np.mean(p[:, 1] ** 2))),
-        energy_1_J=float(e[0]), energy_2_J=float(e[1]), energy_J=float(e[0] + e[1]), record_s=res.duration)
+        band = max(BAND_FRACTION * abs(tr.delta), 2.0 * res.sensors.joint_count(tr.params))
+    ld = load_metrics(res.t, res.q, res.q_ref, tr, band, "rad")
+    sides = [side_metrics(res, j) for j in (0, 1)]
+    per = {f"{k[:k.rindex('_')]}_{j + 1}{k[k.rindex('_'):]}": v for j, m in enumerate(sides) for k, v in m.items()}
+    return PairTrackingMetrics(planned_tf_s=res.trajectory.duration, settling_time_s=ld["settling_time_s"],
+                               settled=ld["settled"], band_rad=ld["band"], overshoot_pct=ld["overshoot_pct"],
+                               max_tracking_error_rad=ld["max_tracking_error"],
+                               energy_J=sides[0]["energy_J"] + sides[1]["energy_J"], record_s=res.duration, **per)
 
 
-def _rest_torques(traj: PairTrajectory, at_goal: bool) -> tuple[tuple[float, float], tuple[float, float]]:
-    """((τ₁, τ₂) [N·m], (T₁, T₂) [N]) holding the plan's end at rest with every friction sign 0 and
+def _rest(traj: PairTrajectory, q: float) -> tuple[tuple[float, float], tuple[float, float]]:
+    """((τ₁, τ₂) [N·m], (T₁, T₂) [N]) holding the joint at rest at q with every friction sign 0 and
     the least co-contraction (the lower tension at its T_min), as the plans choose their free tension."""
     tr = traj.transition
     pp = tr.params
-    q = tr.goal if at_goal else tr.start
     D = float(tension_difference(pp, q, 0.0, 0.0, 0.0))   # T₁ − T₂ at rest: G₀ sin q / ρ
     T2 = max(tr.limits.side_2.min_tension, tr.limits.side_1.min_tension - D)
     T1 = T2 + D
     taus = tuple(float(string_torque(p, pp.rest_contraction + e * pp.pulley_radius * q, 0.0, 0.0, T, 0.0))
                  for p, e, T in zip(pp.strings, SIDES, (T1, T2)))
     return taus, (T1, T2)
+
+
+class PairDevice(Device):
+    """The pair as the loop reads it (:class:`~.simulate.Device`): two sides on the joint, readings
+    (θ₁, θ₂, q), the pair's Kalman filter, the joint's record."""
+
+    sides = 2
+
+    def default_plant(self, trajectory: PairTrajectory) -> PairPlantConfig:
+        return PairPlantConfig(params=trajectory.transition.params)
+
+    def default_sensors(self) -> PairSensors:
+        return PairSensors()
+
+    def plant(self, config: PairPlantConfig) -> PairPlant:
+        return PairPlant(config)
+
+    def rest_state(self, config: PairPlantConfig, trajectory: PairTrajectory, offset: float = 0.0) -> PairPlantState:
+        """At rest at the plan's start moved by ``offset`` [m] of string (offset / ρ of joint), with the
+        least co-contraction that holds the joint there."""
+        q = trajectory.transition.start + offset / trajectory.transition.params.pulley_radius
+        return PairPlant(config).rest_state(q, _rest(trajectory, q)[1])
+
+    def state_vector(self, s: PairPlantState) -> np.ndarray:
+        return s.vector()
+
+    def state_of(self, x: np.ndarray) -> PairPlantState:
+        return PairPlantState(*(float(v) for v in x))
+
+    def position_text(self, y: float) -> str:
+        return f"{y:g} rad"
+
+    def side_params(self, trajectory: PairTrajectory) -> list:
+        return list(trajectory.transition.params.strings)
+
+    def references(self, trajectory: PairTrajectory, t: np.ndarray, feedforward: bool, rest_friction: bool,
+                   period: float) -> tuple[Any, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        tr = trajectory.transition
+        ref = trajectory.evaluate(t)
+        ff = np.stack([ref.torque_1, ref.torque_2]) if feedforward else np.zeros((2, t.size))
+        start = np.array(_rest(trajectory, tr.start)[0])
+        if feedforward:   # E21 at rest with every friction sign 0 (the holding torques)
+            ff[:, t >= trajectory.duration] = np.array(_rest(trajectory, tr.goal)[0])[:, None]
+        refs = np.stack([np.stack([getattr(ref, f"{k}_{i}") for k in ("theta", "theta_dot", "X", "Xd")])
+                         for i in (1, 2)])
+        return ref, refs, ff, start if feedforward else np.zeros(2), start
+
+    def sensing(self, sensors: PairSensors, trajectory: PairTrajectory):
+        steps = (sensors.theta_step, sensors.joint_count(trajectory.transition.params))
+        return steps, (sensors.encoder_noise * steps[0], sensors.encoder_noise * steps[1])
+
+    def start_estimate(self, sensors: PairSensors, period: float, readings: np.ndarray, trajectory: PairTrajectory,
+                       steps: tuple[float, float]) -> Any:
+        design = design_pair_kalman(sensors.estimator, trajectory.transition.params, float(period), steps[1])
+        return design.start(tuple(float(v) for v in readings), steps)
+
+    def result(self, lane: Lane, p: dict[str, Any], rows: np.ndarray, label: str, wall: float,
+               band: float | None) -> PairTrackingResult:
+        ref, L = p["ref"], loop.LOAD_ROW
+
+        def side(k: str) -> np.ndarray:
+            return rows[:, [3 + loop.SIDE_ROW[k], 16 + loop.SIDE_ROW[k]]]
+
+        res = PairTrackingResult(
+            t=p["t"], q=rows[:, L["y"]], qd=rows[:, L["yd"]], q_ref=ref.q, qd_ref=ref.qd, q_meas=rows[:, L["y_meas"]],
+            theta=side("theta"), omega=side("omega"), theta_ref=np.column_stack([ref.theta_1, ref.theta_2]),
+            omega_ref=np.column_stack([ref.theta_dot_1, ref.theta_dot_2]), theta_est=side("theta_est"),
+            omega_est=side("omega_est"), X_est=side("X_est"), V_est=side("V_est"), torque_ff=p["ff"].T.copy(),
+            command=side("command"), torque=side("torque"), tension=side("tension"), tension_min=side("tension_min"),
+            tension_max=side("tension_max"), slack_time=side("slack_time"), trajectory=lane.trajectory,
+            plant=lane.plant, sensors=lane.sensors, gains=label, wall_time_s=wall)
+        res.final_command = (float(p["command"][0]), float(p["command"][1]))
+        res.metrics = pair_metrics(res, band=band)
+        return res
+
+
+#: The antagonistic pair.
+PAIR = PairDevice()
 
 
 def pair_rig(rig: Any, params: PairParams | None = None) -> dict[str, Any]:
@@ -229,7 +306,7 @@ def track_pair(trajectory: PairTrajectory, plant: PairPlantConfig | None = None,
                units: str = DEFAULT_UNITS, hold: float = DEFAULT_HOLD, period: float = CONTROL_PERIOD,
                band: float | None = None, initial_state: PairPlantState | None = None,
                initial_command: tuple[float, float] | None = None, initial_estimate: Any = None) -> PairTrackingResult:
-    """Track a pair plan in closed loop on the simulated pair (see the module docstring).
+    """Track a pair plan in closed loop on the simulated pair: one lane of :func:`~.simulate.track_lanes`.
 
     Parameters
     ----------
@@ -252,97 +329,32 @@ def track_pair(trajectory: PairTrajectory, plant: PairPlantConfig | None = None,
     tsa_topp.analysis.testbed.plant.SimulationError — the plant left its valid range.
     """
     require_number("hold", hold, 0.0, unit="s")
-    require_number("period", period, 0.0, strict=True, unit="s")
-    tr = trajectory.transition
-    pp = tr.params
-    cfg = plant or PairPlantConfig(params=pp)
-    sens = sensors or PairSensors()
-    laws = [ReferenceGains(units=units, params=p) for p in pp.strings]
-    pl = PairPlant(cfg)
-    n = int(math.ceil((trajectory.duration + hold) / period - 1e-9)) + 1
-    t = np.arange(n) * period
-    ref = trajectory.evaluate(t)
-    ff = np.column_stack([ref.torque_1, ref.torque_2])
-    (h1, h2), _ = _rest_torques(trajectory, True)
-    (s1, s2), t_start = _rest_torques(trajectory, False)
-    rest = t >= trajectory.duration
-    ff[rest] = (h1, h2)
-    ff_prev = [s1, s2]
-    s = initial_state.copy() if initial_state is not None else pl.rest_state(tr.start, t_start)
-    w = list(ff_prev) if initial_command is None else [float(v) for v in initial_command]
-
-    th_step, jstep = sens.theta_step, sens.joint_count(pp)
-    qth, qq = quantizer(th_step), quantizer(jstep)
-    rho, x0 = pp.pulley_radius, pp.rest_contraction
-    est = initial_estimate
-    if est is None:
-        est = design_pair_kalman(sens.estimator, pp, float(period), th_step, jstep).start(
-            (qth(s.theta_1), qth(s.theta_2), qq(s.q)))
-    refs = [[getattr(ref, f"{k}_{i}").tolist() for k in ("theta", "theta_dot", "X", "Xd")] for i in (1, 2)]
-    ffl = ff.tolist()
-    rows = np.empty((n, 28))
-    t0 = time.perf_counter()
-    for k in range(n):
-        q_m = qq(s.q)
-        xh = est.correct((qth(s.theta_1), qth(s.theta_2), q_m))
-        row = rows[k]
-        v = [0.0, 0.0]
-        for j, e in enumerate(SIDES):
-            th_e, om_e = float(xh[2 * j]), float(xh[2 * j + 1])
-            x_e, v_e = x0 + e * rho * float(xh[4]), e * rho * float(xh[5])   # E20 on the joint estimate
-            g = laws[j](x_e)
-            r = refs[j]
-            v[j] = (ffl[k][j] + g[0] * (r[0][k] - th_e) + g[1] * (r[1][k] - om_e) + g[2] * (r[2][k] - x_e)
-                    + g[3] * (r[3][k] - v_e) + g[4] * (ff_prev[j] - w[j]))
-            row[10 + j], row[12 + j], row[14 + j], row[16 + j] = th_e, om_e, x_e, v_e
-        est.predict(w)        # the estimator's model sees the torques applied over this period
-        row[0], row[1], row[2] = s.q, s.qd, q_m
-        row[3], row[4], row[5], row[6] = s.theta_1, s.theta_2, s.omega_1, s.omega_2
-        row[7], row[8] = v
-        st = pl.step(s, w, period)
-        row[18], row[19] = st.torque
-        row[20], row[21] = st.tension_start
-        row[22], row[23] = st.tension_min
-        row[24], row[25] = st.tension_max
-        row[26], row[27] = st.slack_time
-        w, ff_prev = v, ffl[k]
-    wall = time.perf_counter() - t0
-    c = rows
-    res = PairTrackingResult(
-        t=t, q=c[:, 0].copy(), qd=c[:, 1].copy(), q_ref=ref.q, qd_ref=ref.qd, q_meas=c[:, 2].copy(),
-        theta=c[:, 3:5].copy(), omega=c[:, 5:7].copy(),
-        theta_ref=np.column_stack([ref.theta_1, ref.theta_2]), omega_ref=np.column_stack([ref.theta_dot_1, ref.theta_dot_2]),
-        theta_est=c[:, 10:12].copy(), omega_est=c[:, 12:14].copy(), X_est=c[:, 14:16].copy(), V_est=c[:, 16:18].copy(),
-        torque_ff=ff, command=c[:, 7:9].copy(), torque=c[:, 18:20].copy(), tension=c[:, 20:22].copy(),
-        tension_min=c[:, 22:24].copy(), tension_max=c[:, 24:26].copy(), slack_time=c[:, 26:28].copy(),
-        trajectory=trajectory, plant=cfg, sensors=sens, gains=laws[0].label, wall_time_s=wall)
-    res.final_state = s.copy()
-    res.final_command = (float(w[0]), float(w[1]))
-    res.final_estimate = est
-    res.metrics = pair_metrics(res, band=band)
+    lane = Lane(trajectory, hold, plant or PAIR.default_plant(trajectory), sensors or PairSensors(), initial_state,
+                initial_command, initial_estimate)
+    res = track_lanes([lane], gains=ReferenceGains(units=units), period=period, band=band)[0]
+    if isinstance(res, SimulationError):
+        raise res
     return res
 
 
 def track_pair_sequence(trajectories: Sequence[PairTrajectory], holds: float | Sequence[float] = DEFAULT_HOLD,
-                        **options: Any) -> list[PairTrackingResult]:
-    """Track a chain of pair plans as one continuous run (state, last command and both estimators carried on).
+                        plant: PairPlantConfig | None = None, sensors: PairSensors | None = None,
+                        units: str = DEFAULT_UNITS, **options: Any) -> list[PairTrackingResult]:
+    """Track a chain of pair plans as one continuous run: one nominal draw (no noise, offset or jitter) of
+    :func:`~.draws.track_chains` (state, last commands and the filter carried on).
 
     Raises
     ------
     InvalidParameterError — an empty sequence, ``holds`` of the wrong length, or a plan that does not
         start where the previous one ends (more than 1 µrad apart).
+    SimulationError — the plant left its valid range.
     """
+    from .draws import Draws, chain_holds, track_chains   # draws builds on this module's device
+
     trajs = list(trajectories)
-    hs = sequence_holds("track_pair_sequence", trajs, holds)
-    for i in range(1, len(trajs)):
-        a, b = trajs[i - 1].transition.goal, trajs[i].transition.start
-        if abs(a - b) > 1e-6:
-            raise InvalidParameterError(f"trajectory {i + 1} starts at {b:g} rad but trajectory {i} ends at {a:g} rad")
-    out: list[PairTrackingResult] = []
-    state = command = estimate = None
-    for traj, h in zip(trajs, hs):
-        res = track_pair(traj, hold=h, initial_state=state, initial_command=command, initial_estimate=estimate,
-                         **options)
-        out.append(res)
-        state, command, estimate = res.final_state, res.final_command, res.final_estimate
-    return out
+    runs = track_chains({"pair": trajs}, {"pair": chain_holds(trajs, holds)}, Draws.nominal(), plant=plant,
+                        sensors=sensors, gains=ReferenceGains(units=units), **options)["pair"][0]
+    for r in runs:
+        if isinstance(r, SimulationError):
+            raise r
+    return runs

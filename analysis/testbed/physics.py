@@ -1,10 +1,15 @@
-r"""The single rig's plant arithmetic, written once and compiled (numba): the string, the friction
-kick and one control period of integration (the equations are in :mod:`.plant`).
+r"""The plants' arithmetic, written once and compiled (numba): one motor-and-string side, the load
+the sides pull, the friction kick and one control period of integration (equations: :mod:`.plant`).
 
-Everything here takes the plant as one float vector (:func:`constants`, layout :data:`PC`) so the
-same compiled functions serve :class:`~.plant.Plant` (one state, called from Python), the Kalman
-filter's prediction (its frictionless design plant) and the closed-loop kernel of :mod:`.loop`,
-which runs many realizations side by side. There is no second copy of this arithmetic.
+A plant is ``N`` sides (one for the single TSA, two for the antagonistic pair) pulling one load
+coordinate y: side j is a motor and its tension-only series-elastic string (constants :data:`SC`),
+whose contraction is X_j = X⁰ + e_j ρ y (e = +1, −1: E20; the single device: X⁰ = 0, ρ = 1, X = y);
+the load (constants :data:`LC`) is the payload (y = X, force m g + k_L (X − X_L)) or the pair's joint
+(y = q, torque G₀ sin q). The state vector is (θ_1, ω_1, …, θ_N, ω_N, y, ẏ).
+
+The same compiled functions serve :class:`~.plant.Plant` and :class:`~.pair_plant.PairPlant`
+(one state, called from Python), the Kalman filters' prediction (their frictionless design plants)
+and the closed-loop kernel of :mod:`.loop`, which runs many realizations side by side.
 """
 from __future__ import annotations
 
@@ -16,67 +21,101 @@ from tsa_topp import model
 
 from .compiled import njit
 
-__all__ = ["PC", "constants", "string", "kick", "step", "compliance"]
+__all__ = ["SC", "LC", "SIGNS", "side_constants", "load_constants", "string", "kick", "strings", "load_acceleration",
+           "derivative", "step", "compliance"]
 
 
-class PC:
-    """Index of each plant constant in the vector of :func:`constants`."""
+class SC:
+    """Index of each constant of one motor-and-string side in the vector of :func:`side_constants`."""
 
-    L, R, K_AXIAL, K_RADIAL, K_SCALE, T_REF, ZETA2SQM, B_TH, B_X, TAU_C, F_C, STICK, I, M, MG, SAT, E7 = range(17)
-    SIZE = 17
+    L, R, K_AXIAL, K_RADIAL, K_SCALE, T_REF, ZETA2SQM, B_TH, TAU_C, STICK, I, SAT, E7 = range(13)
+    SIZE = 13
 
 
-def constants(config) -> np.ndarray:
-    """The plant constants of a :class:`~.plant.PlantConfig` as the vector the kernels take."""
+class LC:
+    """Index of each load constant in the vector of :func:`load_constants`: inertia M (mass [kg] or
+    joint inertia [kg·m²]), viscous B, Coulomb F_C, stiction ratio, constant load G (m g [N]), load
+    spring K_L [N/m] with its free contraction Y_L [m], the joint's gravity torque G_SIN (× sin y
+    [N·m]), the pulley ρ and the contraction X⁰ at y = 0."""
+
+    M, B, F_C, STICK, G, K_L, Y_L, G_SIN, RHO, X0 = range(10)
+    SIZE = 10
+
+
+#: e_j of E20 for side j = 0, 1 (the single device's side is the first).
+SIGNS = (1.0, -1.0)
+
+
+def side_constants(config, mass: float) -> np.ndarray:
+    """The side constants of a :class:`~.plant.PlantConfig` (its string, motor and driver); ``mass``
+    is the load reflected onto the string [kg] (its structural damper c_s = 2 ζ_s sqrt(m / C))."""
     c, p = config, config.params
-    v = np.zeros(PC.SIZE)
-    v[PC.L], v[PC.R], v[PC.K_AXIAL], v[PC.K_RADIAL] = p.length, p.radius, p.k_axial, p.k_radial
-    v[PC.K_SCALE], v[PC.T_REF] = c.stiffness_scale, c.t_ref
-    v[PC.ZETA2SQM] = 2.0 * c.damping_ratio * math.sqrt(p.mass)
-    v[PC.B_TH] = p.motor_viscous if c.viscous else 0.0
-    v[PC.B_X] = p.payload_viscous if c.viscous else 0.0
-    v[PC.TAU_C] = c.coulomb_scale * p.motor_coulomb if c.friction else 0.0
-    v[PC.F_C] = c.coulomb_scale * p.payload_coulomb if c.friction else 0.0
-    v[PC.STICK] = c.stiction_ratio
-    v[PC.I], v[PC.M], v[PC.MG] = p.inertia, p.mass, p.mass * p.gravity
-    v[PC.SAT] = c.max_torque
-    v[PC.E7] = 1.0 if c.reaction == "E7" else 0.0
+    v = np.zeros(SC.SIZE)
+    v[SC.L], v[SC.R], v[SC.K_AXIAL], v[SC.K_RADIAL] = p.length, p.radius, p.k_axial, p.k_radial
+    v[SC.K_SCALE], v[SC.T_REF] = c.stiffness_scale, c.t_ref
+    v[SC.ZETA2SQM] = 2.0 * c.damping_ratio * math.sqrt(mass)
+    v[SC.B_TH] = p.motor_viscous if c.viscous else 0.0
+    v[SC.TAU_C] = c.coulomb_scale * p.motor_coulomb if c.friction else 0.0
+    v[SC.STICK] = c.stiction_ratio
+    v[SC.I] = p.inertia
+    v[SC.SAT] = c.max_torque
+    v[SC.E7] = 1.0 if c.reaction == "E7" else 0.0
     return v
 
 
-# E10 and E9 as the planning model writes them (tsa_topp.model), compiled
+def load_constants(config, inertia: float, viscous: float, coulomb: float, weight: float = 0.0,
+                   spring: float = 0.0, spring_free: float = 0.0, gravity_torque: float = 0.0, rho: float = 1.0,
+                   x0: float = 0.0) -> np.ndarray:
+    """The load constants (:data:`LC`); ``config`` switches viscous and Coulomb friction and scales
+    the Coulomb level as on the sides."""
+    c = config
+    v = np.zeros(LC.SIZE)
+    v[LC.M] = inertia
+    v[LC.B] = viscous if c.viscous else 0.0
+    v[LC.F_C] = c.coulomb_scale * coulomb if c.friction else 0.0
+    v[LC.STICK] = c.stiction_ratio
+    v[LC.G], v[LC.K_L], v[LC.Y_L], v[LC.G_SIN] = weight, spring, spring_free, gravity_torque
+    v[LC.RHO], v[LC.X0] = rho, x0
+    return v
+
+
+# E3, E10 and E9 as the planning model writes them (tsa_topp.model), compiled
+_jacobian_theta = njit(cache=True, nogil=True)(model.jacobian_theta_of)
 _compliance = njit(cache=True, nogil=True)(model.compliance_of)
 _compliance_dtheta = njit(cache=True, nogil=True)(model.compliance_dtheta_of)
 
 
 @njit(cache=True, nogil=True)
-def compliance(pc, theta):
+def compliance(sc, theta):
     """(C, ∂C/∂θ) of E10/E9 divided by the stiffness scale [m/N], [m/(N·rad)]."""
-    L, r, k_axial, k_radial, scale = pc[0], pc[1], pc[2], pc[3], pc[4]
+    L, r, k_axial, k_radial, scale = sc[0], sc[1], sc[2], sc[3], sc[4]
     return (_compliance(L, r, k_radial, k_axial, theta) / scale,
             _compliance_dtheta(L, r, k_radial, k_axial, theta) / scale)
 
 
 @njit(cache=True, nogil=True)
-def string(pc, theta, X, omega, V):
-    """(T, T_e, R, ok): tension, elastic tension [N], reaction torque on the motor [N·m]; ok is
-    False when θ twists the string beyond 99.5 % of its length (no valid state)."""
-    L, r = pc[0], pc[1]
-    L2, r2 = L * L, r * r
-    w = L2 - r2 * theta * theta
+def string(sc, theta, X, omega, V):
+    """(T, T_e, R, ok): tension, elastic tension [N], reaction torque on the motor [N·m] of one side
+    at motor angle θ, string contraction X and their rates; ok is False when θ twists the string
+    beyond 99.5 % of its length (no valid state)."""
+    L, r = sc[0], sc[1]
+    L2 = L * L
+    w = L2 - r * r * theta * theta
     if not w > 0.01 * L2:
         return 0.0, 0.0, 0.0, False
-    sq = math.sqrt(w)
-    xk = L - sq                       # E2, X_k(θ)
-    jk = theta * r2 / sq              # dX_k/dθ
-    C, dC = compliance(pc, theta)
-    e = xk + C * pc[5] - X
+    # E2, X_k(θ), in the order of operations the rig's calibration was computed with: the model's
+    # x_of_theta_of rounds (θ r)² instead of r² θ² (the last bit of X_k on 3.7 % of angles), which
+    # would change every tracked run's last bits and so the stored calibration (docs/testbed.md §1)
+    xk = L - math.sqrt(w)
+    jk = _jacobian_theta(L, r, theta)  # dX_k/dθ (E3 at X_k(θ))
+    C, dC = compliance(sc, theta)
+    e = xk + C * sc[5] - X
     if e <= 0.0:
         return 0.0, 0.0, 0.0, True
     te = e / C
-    xu_d = jk + dC * pc[5]
-    T = te + pc[6] / math.sqrt(C) * (xu_d * omega - V)
-    if pc[16] != 0.0:                 # ablation: E7's (J + ½ C′ T) T at the rigid geometry
+    xu_d = jk + dC * sc[5]
+    T = te + sc[6] / math.sqrt(C) * (xu_d * omega - V)
+    if sc[12] != 0.0:                 # ablation: E7's (J + ½ C′ T) T at the rigid geometry
         if T > 0.0:
             return T, te, (jk + 0.5 * dC * T) * T, True
         return 0.0, te, 0.0, True
@@ -96,42 +135,97 @@ def kick(v, acc, dt, fric_acc, stick_acc):
 
 
 @njit(cache=True, nogil=True)
-def step(pc, substeps, s, T, R, u, period):
-    """Advance the state ``s`` = [θ, ω, X, V] in place by ``period`` [s] under the held torque u.
+def strings(scs, lc, n, s, T, R):
+    """Each side's tension and reaction at the state ``s`` into ``T``, ``R`` (shape (N,)); False
+    where a string is twisted beyond its length."""
+    y, yd = s[2 * n], s[2 * n + 1]
+    for j in range(n):
+        e = SIGNS[j] * lc[8]
+        t, _, r, ok = string(scs[j], s[2 * j], lc[9] + e * y, s[2 * j + 1], e * yd)
+        if not ok:
+            return False
+        T[j], R[j] = t, r
+    return True
 
-    ``T``, ``R`` are the string's tension and reaction at ``s`` (the previous step's last values).
-    Returns (T, R, T_min, T_max, slack time [s], applied torque, status): status 0 ok, 1 the string
-    twisted beyond its length, 2 a non-finite state.
+
+@njit(cache=True, nogil=True)
+def load_acceleration(lc, n, T, y, yd):
+    """ÿ without Coulomb friction: (ρ Σ e_j T_j − G − k_L (y − Y_L) − G_SIN sin y − B ẏ) / M."""
+    F = T[0]
+    for j in range(1, n):
+        F += SIGNS[j] * T[j]
+    a = lc[8] * F - lc[4]
+    if lc[5] != 0.0:
+        a -= lc[5] * (y - lc[6])
+    if lc[7] != 0.0:
+        a -= lc[7] * math.sin(y)
+    return (a - lc[1] * yd) / lc[0]
+
+
+@njit(cache=True, nogil=True)
+def derivative(scs, lc, n, s, u, out):
+    """ṡ of the frictionless plant (no saturation) at inputs ``u`` (N,) into ``out`` (2N + 2,); False
+    where a string is twisted beyond its length. What the Kalman filters predict with."""
+    T = np.empty(n)
+    R = np.empty(n)
+    if not strings(scs, lc, n, s, T, R):
+        return False
+    for j in range(n):
+        sc = scs[j]
+        out[2 * j] = s[2 * j + 1]
+        out[2 * j + 1] = (u[j] - sc[7] * s[2 * j + 1] - R[j]) / sc[10]
+    out[2 * n] = s[2 * n + 1]
+    out[2 * n + 1] = load_acceleration(lc, n, T, s[2 * n], s[2 * n + 1])
+    return True
+
+
+@njit(cache=True, nogil=True)
+def step(scs, lc, n, substeps, s, T, R, u, period, stats):
+    """Advance the state ``s`` in place by ``period`` [s] under the held torques ``u`` (N,).
+
+    ``T``, ``R`` (N,) are the strings' tensions and reactions at ``s`` (the previous step's last
+    values), updated. ``stats`` (N, 4) receives per side T_min, T_max [N], slack time [s] and the
+    applied torque [N·m]. Returns the status: 0 ok, 1 a string twisted beyond its length, 2 a
+    non-finite state. Velocity Verlet with the implicit friction in the kicks: motors, then load.
     """
-    sat = pc[15]
-    u = max(-sat, min(sat, u))
     h = period / substeps
     hh = 0.5 * h
-    I, m, mg, bth, bx = pc[12], pc[13], pc[14], pc[7], pc[8]
-    fth, fx = pc[9] / I, pc[10] / m
-    sth, sx = fth * pc[11], fx * pc[11]
-    th, om, X, V = s[0], s[1], s[2], s[3]
-    tmin = tmax = T
-    slack = 0.0
+    M = lc[0]
+    fy = lc[2] / M
+    sy = fy * lc[3]
+    for j in range(n):
+        sat = scs[j, 11]
+        stats[j, 3] = max(-sat, min(sat, u[j]))
+        stats[j, 0] = stats[j, 1] = T[j]
+        stats[j, 2] = 0.0
     status = 0
     for _ in range(substeps):
-        om = kick(om, (u - bth * om - R) / I, hh, fth, sth)
-        V = kick(V, (T - mg - bx * V) / m, hh, fx, sx)
-        th += h * om
-        X += h * V
-        T, _, R, ok = string(pc, th, X, om, V)
-        if not ok:
-            status = 1
+        for half in range(2):
+            if half == 1:
+                for j in range(n):
+                    s[2 * j] += h * s[2 * j + 1]
+                s[2 * n] += h * s[2 * n + 1]
+                if not strings(scs, lc, n, s, T, R):
+                    status = 1
+                    break
+            for j in range(n):
+                sc = scs[j]
+                I = sc[10]
+                fth = sc[8] / I
+                s[2 * j + 1] = kick(s[2 * j + 1], (stats[j, 3] - sc[7] * s[2 * j + 1] - R[j]) / I, hh, fth,
+                                    fth * sc[9])
+            s[2 * n + 1] = kick(s[2 * n + 1], load_acceleration(lc, n, T, s[2 * n], s[2 * n + 1]), hh, fy, sy)
+        if status != 0:
             break
-        om = kick(om, (u - bth * om - R) / I, hh, fth, sth)
-        V = kick(V, (T - mg - bx * V) / m, hh, fx, sx)
-        if T < tmin:
-            tmin = T
-        if T > tmax:
-            tmax = T
-        if T == 0.0:
-            slack += h
-    if status == 0 and not (math.isfinite(th) and math.isfinite(om) and math.isfinite(X) and math.isfinite(V)):
-        status = 2
-    s[0], s[1], s[2], s[3] = th, om, X, V
-    return T, R, tmin, tmax, slack, u, status
+        for j in range(n):
+            if T[j] < stats[j, 0]:
+                stats[j, 0] = T[j]
+            if T[j] > stats[j, 1]:
+                stats[j, 1] = T[j]
+            if T[j] == 0.0:
+                stats[j, 2] += h
+    if status == 0:
+        for i in range(2 * n + 2):
+            if not math.isfinite(s[i]):
+                status = 2
+    return status

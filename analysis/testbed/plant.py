@@ -3,10 +3,9 @@ r"""The simulated TSA testbed: motor, compliant tension-only string, payload (do
 Richer than the planning model on purpose: it contains what the planner leaves out, each piece
 switchable through :class:`PlantConfig` for ablation.
 
-Payload only: the load is the weight m g. A load spring (``TSAParams.load_stiffness`` > 0, the
-spring-return joint of :mod:`tsa_topp.devices.spring_return`) is not simulated yet, and
-:class:`PlantConfig` refuses such parameters with an InvalidParameterError rather than simulate
-them as a payload.
+The load is the weight m g and, where ``TSAParams.load_stiffness`` k_L > 0 (the spring-return
+joint of :mod:`tsa_topp.devices.spring_return`), a linear load spring: F_L(X) = m g + k_L (X − X_L),
+the planning model's :func:`tsa_topp.model.load_force`.
 
 States ``(θ, ω, X, V)``: motor angle [rad] and speed [rad/s], payload contraction [m] and its rate
 [m/s]. The input is the motor torque u [N·m] (current-driven motor: the ESCON current loop is taken
@@ -26,7 +25,9 @@ V_s = e² / (2 C(θ)); a structural damper in parallel adds c_s ė, c_s = 2 ζ_s
     T = max(0, T_e + c_s ė)  if e > 0,   else T = 0 (slack: motor and payload decoupled)
 
 so re-engagement is continuous in the elastic part and needs no special event. With T_ref = m g the
-rigid kinematics hold exactly at rest under the payload: X = X_k(θ) where T = m g.
+rigid kinematics hold exactly at rest under the payload: X = X_k(θ) where T = m g. Under a load
+spring the load at rest varies with X; T_ref stays the weight (0 for the spring-return joint, whose
+string then sits at the rigid kinematics unloaded and is stretched by C (F_L − T_ref) at rest).
 
 Reaction torque from the plant's own potential (so that its energy balances)
 ----------------------------------------------------------------------------
@@ -45,7 +46,7 @@ how much the mismatch matters.
 
 Motor and payload
 -----------------
-    I ω̇ = u_sat − b_θ ω − R − F_θ,        m V̇ = T − m g − b_X V − F_X
+    I ω̇ = u_sat − b_θ ω − R − F_θ,        m V̇ = T − m g − k_L (X − X_L) − b_X V − F_X
 
 u_sat = clip(u, ±τ_sat) (driver saturation, default 50 mN·m). F_θ, F_X are Coulomb friction with
 stiction, treated implicitly (a set-valued law, Moreau time stepping): in each velocity update a body
@@ -65,6 +66,7 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
+from scipy.optimize import brentq
 
 from tsa_topp import InvalidParameterError, TSAParams, TSAToppError, model
 from tsa_topp.checks import require_instance, require_number
@@ -132,10 +134,6 @@ class PlantConfig:
 
     def __post_init__(self) -> None:
         require_instance("PlantConfig.params", self.params, TSAParams)
-        if self.params.has_load_spring:
-            raise InvalidParameterError(
-                f"PlantConfig.params.load_stiffness = {self.params.load_stiffness:.6g} N/m: the testbed plant "
-                f"simulates a payload only (load_stiffness = 0); a spring-loaded load is not simulated yet")
         require_number("PlantConfig.stiffness_scale", self.stiffness_scale, 0.0, strict=True)
         require_number("PlantConfig.damping_ratio", self.damping_ratio, 0.0)
         require_number("PlantConfig.stiction_ratio", self.stiction_ratio, 1.0)
@@ -190,22 +188,27 @@ class PlantStepStats:
 
 
 class Plant:
-    """Continuous-time TSA testbed integrated between control samples.
+    """Continuous-time TSA testbed integrated between control samples: one side of
+    :mod:`.physics` pulling the payload.
 
     Parameters
     ----------
     config : PlantConfig
     """
 
+    sides = 1
+
     def __init__(self, config: PlantConfig | None = None):
-        self.config = config or PlantConfig()
-        c, p = self.config, self.config.params
-        self._p = p
-        self.constants = physics.constants(c)   # the vector the compiled arithmetic takes
-        pc = self.constants
+        self.config = c = config or PlantConfig()
+        p = self._p = c.params
+        #: the vectors the compiled arithmetic takes: the side (1, SC.SIZE) and the load (LC.SIZE,)
+        self.side_constants = physics.side_constants(c, p.mass)[None, :]
+        self.load_constants = physics.load_constants(c, p.mass, p.payload_viscous, p.payload_coulomb,
+                                                     weight=p.mass * p.gravity, spring=p.load_stiffness,
+                                                     spring_free=p.load_free_contraction)
         #: effective viscous and Coulomb levels of the motor (0 where switched off) [N·m·s/rad], [N·m]
-        self.motor_viscous = float(pc[physics.PC.B_TH])
-        self.motor_coulomb = float(pc[physics.PC.TAU_C])
+        self.motor_viscous = float(self.side_constants[0, physics.SC.B_TH])
+        self.motor_coulomb = float(self.side_constants[0, physics.SC.TAU_C])
         self._last: tuple | None = None  # (state, T, R) at the end of the last step
 
     # --- string -------------------------------------------------------------------------------
@@ -215,7 +218,7 @@ class Plant:
         See the module docstring for the equations (:func:`.physics.string` computes them); T = T_e
         = R = 0 when slack.
         """
-        T, te, R, ok = physics.string(self.constants, float(theta), float(X), float(omega), float(V))
+        T, te, R, ok = physics.string(self.side_constants[0], float(theta), float(X), float(omega), float(V))
         if not ok:  # beyond 99.5 % of the string length twisted: out of any valid range
             raise SimulationError(f"motor angle θ = {theta:.4g} rad twists the string beyond its length")
         return T, te, R
@@ -228,26 +231,46 @@ class Plant:
         return float(e * e / (2.0 * C)) if e > 0 else 0.0
 
     def energy(self, s: PlantState, torque: float = 0.0) -> float:
-        """Total energy ½Iω² + ½mV² + m g X + V_s − u θ for a constant input u [J]."""
+        """Total energy ½Iω² + ½mV² + m g X + ½k_L (X − X_L)² + V_s − u θ for a constant input u [J]."""
         p = self._p
         return (0.5 * p.inertia * s.omega**2 + 0.5 * p.mass * s.V**2 + p.mass * p.gravity * s.X
+                + 0.5 * p.load_stiffness * (s.X - p.load_free_contraction) ** 2
                 + self.potential(s.theta, s.X) - torque * s.theta)
 
+    def angle_at(self, X: float, T: float) -> float:
+        """The motor angle whose string, at contraction X [m], holds the elastic tension T [N] > 0:
+        X_k(θ) + C(θ) (T_ref − T) = X (bracketed); θ_k(X) exactly where T = T_ref."""
+        c, p = self.config, self._p
+        t0 = float(model.theta_of_x(p, X))
+        if T == c.t_ref:
+            return t0
+        require_number("tension", T, 0.0, strict=True, unit="N")
+
+        def gap(theta: float) -> float:
+            return float(model.x_of_theta(p, theta)) + float(model.compliance(p, theta)) / c.stiffness_scale * (
+                c.t_ref - T) - X
+
+        lo, hi = 0.5 * t0, min(1.5 * t0, 0.99 * p.length / p.radius)
+        if gap(lo) * gap(hi) > 0:
+            raise SimulationError(f"no motor angle stretches the string to {T:.4g} N at X = {X * 1e3:.4g} mm")
+        return float(brentq(gap, lo, hi, xtol=1e-14, rtol=1e-15))
+
     def rest_state(self, X: float) -> PlantState:
-        """Rest at contraction X with the string at its reference load (θ = θ_k(X))."""
-        return PlantState(float(model.theta_of_x(self._p, X)), 0.0, float(X), 0.0)
+        """Rest at contraction X with the string holding the load at rest F_L(X) (θ = θ_k(X) for a payload)."""
+        return PlantState(self.angle_at(X, float(model.load_force(self._p, X))), 0.0, float(X), 0.0)
 
     def holding_torque(self, X: float) -> float:
-        """Motor torque holding the payload at rest at X without friction [N·m] (= R at T = m g)."""
+        """Motor torque holding the load at rest at X without friction [N·m] (= R at T = F_L(X))."""
         s = self.rest_state(X)
         return self.string(s.theta, s.X)[2]
 
     def accelerations(self, s: PlantState, u: float) -> tuple[float, float, float]:
         """Friction-free accelerations (ω̇ [rad/s²], V̇ [m/s²]) and tension T [N] at input u [N·m]."""
-        p, pc = self._p, self.constants
-        T, _, R = self.string(s.theta, s.X, s.omega, s.V)
-        return ((u - pc[physics.PC.B_TH] * s.omega - R) / p.inertia,
-                (T - pc[physics.PC.MG] - pc[physics.PC.B_X] * s.V) / p.mass, T)
+        x = np.array([s.theta, s.omega, s.X, s.V])
+        d = np.zeros(4)
+        if not physics.derivative(self.side_constants, self.load_constants, 1, x, np.array([float(u)]), d):
+            raise SimulationError(f"motor angle θ = {s.theta:.4g} rad twists the string beyond its length")
+        return float(d[1]), float(d[3]), self.string(s.theta, s.X, s.omega, s.V)[0]
 
     # --- integration --------------------------------------------------------------------------
     def step(self, s: PlantState, u: float, period: float) -> PlantStepStats:
@@ -257,14 +280,15 @@ class Plant:
             T, R = self._last[1], self._last[2]
         else:
             T, _, R = self.string(s.theta, s.X, s.omega, s.V)
-        x = np.array(key)
-        T1, R1, tmin, tmax, slack, u_sat, status = physics.step(self.constants, self.config.substeps, x, T, R,
-                                                                 float(u), float(period))
+        x, Ta, Ra, stats = np.array(key), np.array([T]), np.array([R]), np.zeros((1, 4))
+        status = physics.step(self.side_constants, self.load_constants, 1, self.config.substeps, x, Ta, Ra,
+                              np.array([float(u)]), float(period), stats)
         th, om, X, V = (float(v) for v in x)
         if status == 1:
             raise SimulationError(f"motor angle θ = {th:.4g} rad twists the string beyond its length")
         if status == 2:
             raise SimulationError(f"non-finite plant state θ={th}, ω={om}, X={X}, V={V}")
         s.theta, s.omega, s.X, s.V = th, om, X, V
-        self._last = ((th, om, X, V), T1, R1)
+        self._last = ((th, om, X, V), float(Ta[0]), float(Ra[0]))
+        tmin, tmax, slack, u_sat = (float(v) for v in stats[0])
         return PlantStepStats(tmin, tmax, slack, u_sat, T)

@@ -16,11 +16,31 @@ from tsa_topp import Trajectory
 from .controller import Sensors
 from .plant import PlantConfig, PlantState
 
-__all__ = ["TrackingResult"]
+__all__ = ["Record", "TrackingResult"]
+
+
+class Record:
+    """What every device's tracked record has beside its arrays: the sample times ``t`` [s], the
+    applied ``torque`` [N·m] and motor speed ``omega`` [rad/s] (shape (n,) for one side, (n, N) for
+    N sides; docs/testbed.md §4)."""
+
+    t: np.ndarray
+    torque: np.ndarray
+    omega: np.ndarray
+
+    @property
+    def power(self) -> np.ndarray:
+        """Motor mechanical power τ ω at the samples [W] (per side)."""
+        return self.torque * self.omega
+
+    @property
+    def duration(self) -> float:
+        """Length of the record [s]."""
+        return float(self.t[-1] + (self.t[1] - self.t[0]))
 
 
 @dataclass
-class TrackingResult:
+class TrackingResult(Record):
     """Time series of one tracked plan (python-control style: the data and what was measured).
 
     All arrays have shape (n,), sample k at t[k] = k T_s; plant quantities are the true states at
@@ -37,7 +57,7 @@ class TrackingResult:
     wall_time_s : float — simulation time on this machine; metrics : TrackingMetrics (filled by
     :func:`track`); final_state : PlantState — the plant at the end of the record (t = duration);
     final_command : float — the command computed at the last sample [N·m] (held over the next
-    period: what :func:`track_sequence` hands to the next move); final_estimate — the firmware's
+    period: what a chained run (:func:`~.draws.track_chains`) hands to the next move); final_estimate — the firmware's
     running estimator at the end of the record (continued by the next move of a sequence).
     """
 
@@ -73,16 +93,6 @@ class TrackingResult:
     final_command: float = math.nan
     final_estimate: Any = field(default=None, repr=False)
     settling_band: float | None = None
-
-    @property
-    def power(self) -> np.ndarray:
-        """Motor mechanical power τ ω at the samples [W]."""
-        return self.torque * self.omega
-
-    @property
-    def duration(self) -> float:
-        """Length of the record [s]."""
-        return float(self.t[-1] + (self.t[1] - self.t[0]))
 
     def slack_intervals(self) -> list[tuple[float, float]]:
         """Merged [start, end) control periods that contained slack (T = 0) [s]."""

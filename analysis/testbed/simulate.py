@@ -11,6 +11,10 @@ Before t = 0 the loop has been at rest at the start for long: the first held tor
 plan's holding torque at the start (E7 at rest; no friction term on a reference at rest: see
 ``rest_friction``). The record runs to t_f + ``hold`` so that settling,
 overshoot and slack after the plan ends are seen.
+
+The loop is the same for every device (:mod:`.loop`: N motor-and-string sides on one load); what a
+device adds is how its plans, plant, sensors and records read (:class:`Device`: the single TSA here,
+:data:`SINGLE`; the antagonistic pair in :mod:`.pair_simulate`).
 """
 from __future__ import annotations
 
@@ -24,13 +28,14 @@ import numpy as np
 from tsa_topp import InvalidParameterError, Trajectory, model
 from tsa_topp.checks import require_number
 
-from . import loop, physics
+from . import loop
 from .controller import CONTROL_PERIOD, UNIT_READINGS, ReferenceGains, ScheduledGains, Sensors
 from .metrics import settling_band, tracking_metrics
 from .plant import Plant, PlantConfig, PlantState, SimulationError
 from .result import TrackingResult
 
-__all__ = ["TrackingResult", "Lane", "track", "track_lanes", "quantizer", "track_sequence", "sequence_holds", "DEFAULT_HOLD"]
+__all__ = ["TrackingResult", "Lane", "Device", "SINGLE", "device_of", "track", "track_lanes", "quantizer",
+           "DEFAULT_HOLD"]
 
 DEFAULT_HOLD = 1.0  # s after the plan ends: 5 -> 30 mm runs are at rest by ~0.3 s (docs/testbed.md)
 
@@ -47,49 +52,138 @@ class Lane:
 
     Parameters
     ----------
-    trajectory : Trajectory; hold : float — time simulated after t_f [s]
-    plant : PlantConfig; sensors : Sensors — noise levels; the estimator must be the batch's
+    trajectory : Trajectory or PairTrajectory; hold : float — time simulated after t_f [s]
+    plant : the device's plant configuration; sensors : its sensors — the estimator must be the batch's
     initial_state, initial_command, initial_estimate — as :func:`track` (None: its defaults)
     rng : numpy Generator, optional — draws the sensor noise (default: one seeded by ``sensors.seed``)
     gain_factor, feedforward_factor : float — factors on every feedback gain and on τ* (a
         realization's last-bit perturbation; 1 = none)
     """
 
-    trajectory: Trajectory
+    trajectory: Any
     hold: float
-    plant: PlantConfig
-    sensors: Sensors
-    initial_state: PlantState | None = None
-    initial_command: float | None = None
+    plant: Any
+    sensors: Any
+    initial_state: Any = None
+    initial_command: Any = None
     initial_estimate: Any = None
     rng: Any = None
     gain_factor: float = 1.0
     feedforward_factor: float = 1.0
 
 
-def _gain_tables(law: Any) -> tuple[int, np.ndarray, np.ndarray, np.ndarray]:
-    """The kernel's form of a gain law: (kind, gc (8,), gxs, gK)."""
+class Device:
+    """How the loop reads one device: the single TSA (this class, :data:`SINGLE`); the pair
+    overrides it (:class:`~.pair_simulate.PairDevice`). Every method is small and device-specific;
+    the loop, its chaining and its draws are not."""
+
+    sides = 1
+
+    def default_plant(self, trajectory: Any) -> PlantConfig:
+        return PlantConfig(params=trajectory.transition.params)
+
+    def default_sensors(self) -> Sensors:
+        return Sensors()
+
+    def position_text(self, y: float) -> str:
+        """A load position as the device's messages print it."""
+        return f"{y * 1e3:g} mm"
+
+    def plant(self, config: Any) -> Plant:
+        return Plant(config)
+
+    def rest_state(self, config: Any, trajectory: Any, offset: float = 0.0) -> PlantState:
+        """At rest at the plan's start moved by ``offset`` [m], holding its load."""
+        return Plant(config).rest_state(trajectory.transition.start + offset)
+
+    def state_vector(self, s: PlantState) -> np.ndarray:
+        return np.array([s.theta, s.omega, s.X, s.V])
+
+    def state_of(self, x: np.ndarray) -> PlantState:
+        return PlantState(*(float(v) for v in x))
+
+    def side_params(self, trajectory: Any) -> list:
+        return [trajectory.transition.params]
+
+    def references(self, trajectory: Any, t: np.ndarray, feedforward: bool, rest_friction: bool,
+                   period: float) -> tuple[Any, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """(the plan evaluated at t, refs (N, 4, n) θ*, θ̇*, X*, Ẋ* per side, τ* (N, n), τ* before
+        t = 0 (N,), the torques held over the first period (N,))."""
+        tr = trajectory.transition
+        ref = trajectory.evaluate(t)
+        rest = trajectory.evaluate(np.array([-period]))
+        ff = ref.torque.copy() if feedforward else np.zeros(t.size)
+        ff_prev = float(rest.torque[0]) if feedforward else 0.0
+        if feedforward and not rest_friction:   # E7 on a reference at rest: sgn(θ̇*) = 0, no friction term
+            ff[t >= trajectory.duration] = float(model.motor_torque(tr.params, tr.goal, 0.0, 0.0, 0.0))
+            ff_prev = float(model.motor_torque(tr.params, tr.start, 0.0, 0.0, 0.0))
+        held = ff_prev if feedforward else float(rest.torque[0])
+        refs = np.stack([ref.theta, ref.theta_dot, ref.X, ref.Xd])[None]
+        return ref, refs, ff[None], np.array([ff_prev]), np.array([held])
+
+    def sensing(self, sensors: Sensors, trajectory: Any) -> tuple[tuple[float, float], tuple[float, float]]:
+        """((motor count [rad], load count), (motor noise std [rad], load noise std))."""
+        return sensors.steps, (sensors.noise_theta, sensors.noise_X)
+
+    def start_estimate(self, sensors: Sensors, period: float, readings: np.ndarray, trajectory: Any,
+                       steps: tuple[float, float]) -> Any:
+        return sensors.estimator.start(period, float(readings[0]), float(readings[1]), trajectory.transition.params,
+                                       steps)
+
+    def result(self, lane: Lane, p: dict[str, Any], rows: np.ndarray, label: str, wall: float,
+               band: float | None) -> TrackingResult:
+        c, ref, L, S = rows.T, p["ref"], loop.LOAD_ROW, {k: v + 3 for k, v in loop.SIDE_ROW.items()}
+        res = TrackingResult(
+            t=p["t"], X=c[L["y"]], V=c[L["yd"]], theta=c[S["theta"]], omega=c[S["omega"]], X_meas=c[L["y_meas"]],
+            theta_meas=c[S["theta_meas"]], V_est=c[S["V_est"]], omega_est=c[S["omega_est"]], X_est=c[S["X_est"]],
+            theta_est=c[S["theta_est"]], X_ref=ref.X, V_ref=ref.Xd, theta_ref=ref.theta, omega_ref=ref.theta_dot,
+            torque_ff=p["ff"][0], command=c[S["command"]], torque=c[S["torque"]], tension=c[S["tension"]],
+            tension_min=c[S["tension_min"]], tension_max=c[S["tension_max"]], slack_time=c[S["slack_time"]],
+            trajectory=lane.trajectory, plant=lane.plant, sensors=lane.sensors, gains=label, wall_time_s=wall,
+        )
+        res.final_command = float(p["command"][0])
+        res.settling_band = settling_band(lane.trajectory.transition)
+        res.metrics = tracking_metrics(res, band=band)
+        return res
+
+
+#: The single TSA on its payload (or load spring).
+SINGLE = Device()
+
+
+def device_of(trajectory: Any) -> Device:
+    """The device whose plans ``trajectory`` is (the pair's is imported here: it builds on this module)."""
+    if isinstance(trajectory, Trajectory):
+        return SINGLE
+    from .pair_simulate import PAIR
+    return PAIR
+
+
+def _gain_tables(law: Any, sides: list) -> tuple[int, np.ndarray, np.ndarray, np.ndarray]:
+    """The kernel's form of a gain law on each side's string: (kind, gc (N, 8), gxs, gK)."""
     if isinstance(law, ReferenceGains):
         fpx, fdx, fpt, fdt = UNIT_READINGS[law.units]
-        sc, p = law.scale, law.params
-        gc = np.array([sc * fpt * law.P_theta, sc * fdt * law.D_theta, sc * fpx, law.P_X, sc * fdx, law.D_X,
-                       p.length, p.radius])
+        sc = law.scale
+        gc = np.array([[sc * fpt * law.P_theta, sc * fdt * law.D_theta, sc * fpx, law.P_X, sc * fdx, law.D_X,
+                        p.length, p.radius] for p in sides])
         return loop.REFERENCE_GAINS, gc, np.zeros(2), np.zeros((2, 5))
     if isinstance(law, ScheduledGains):
-        return loop.TABLE_GAINS, np.zeros(8), np.asarray(law.X_grid, dtype=float), np.asarray(law.K, dtype=float)
+        return (loop.TABLE_GAINS, np.zeros((len(sides), 8)), np.asarray(law.X_grid, dtype=float),
+                np.asarray(law.K, dtype=float))
     raise InvalidParameterError(f"gains must be ReferenceGains or ScheduledGains, got {type(law).__name__}")
 
 
 def track_lanes(lanes: Sequence[Lane], gains: ReferenceGains | ScheduledGains | None = None,
                 period: float = CONTROL_PERIOD, feedforward: bool = True, preview: int = 0,
                 band: float | None = None, delay: int = 1, rest_friction: bool = False
-                ) -> list[TrackingResult | SimulationError]:
+                ) -> list[Any]:
     """Track several runs side by side in the compiled loop (:mod:`.loop`).
 
     Every lane is a run of :func:`track` (its options, shared by all lanes, are this function's);
-    lanes share the gains and the estimator (kind and design), and lanes of equal record length
-    run in one call of the kernel. Returns one TrackingResult per lane, or the SimulationError of a
-    lane whose plant left its valid range (the others are unaffected).
+    lanes share the device, the gains (the reference gains: on each side's string) and the
+    estimator (kind and design), and lanes of equal record length run in one call of the kernel.
+    Returns one TrackingResult (the device's record) per lane, or the SimulationError of a lane
+    whose plant left its valid range (the others are unaffected).
     """
     require_number("period", period, 0.0, strict=True, unit="s")
     require_number("preview", preview, 0.0, unit="samples")
@@ -99,18 +193,22 @@ def track_lanes(lanes: Sequence[Lane], gains: ReferenceGains | ScheduledGains | 
         return []
     for ln in lanes:
         require_number("hold", ln.hold, 0.0, unit="s")
+    dev = device_of(lanes[0].trajectory)
+    if any(device_of(ln.trajectory) is not dev for ln in lanes):
+        raise InvalidParameterError("lanes of one batch must be plans of one device")
     law = gains or ReferenceGains(params=lanes[0].trajectory.transition.params)
-    gain_kind, gc, gxs, gK = _gain_tables(law)
+    gain_kind, gc, gxs, gK = _gain_tables(law, dev.side_params(lanes[0].trajectory))
     label = getattr(law, "label", None) or repr(law)
     memo: dict[tuple, Any] = {}   # lanes of one plan share its evaluation
-    prepared = [_prepare(ln, period, feedforward, preview, rest_friction, memo) for ln in lanes]
+    prepared = [_prepare(dev, ln, period, feedforward, preview, rest_friction, memo) for ln in lanes]
     kinds = {p["run"].kind for p in prepared}
     if len(kinds) != 1:
         raise InvalidParameterError("lanes of one batch must share the estimator")
-    out: list[TrackingResult | SimulationError | None] = [None] * len(lanes)
+    out: list[Any] = [None] * len(lanes)
     by_n: dict[int, list[int]] = {}
     for i, p in enumerate(prepared):
         by_n.setdefault(p["n"], []).append(i)
+    N = dev.sides
     for n, idx in by_n.items():
         group = [prepared[i] for i in idx]
         first = group[0]["run"]
@@ -118,32 +216,30 @@ def track_lanes(lanes: Sequence[Lane], gains: ReferenceGains | ScheduledGains | 
             if not _same_tables(first, p["run"]):
                 raise InvalidParameterError("lanes of one batch must share the estimator's design")
         m = len(group)
-        refs = np.stack([p["refs"] for p in group])
-        noise = np.stack([p["noise"] for p in group])
-        pcs = np.stack([physics.constants(lanes[i].plant) for i in idx])
-        state = np.array([[p["state"].theta, p["state"].omega, p["state"].X, p["state"].V] for p in group])
-        est = np.stack([p["run"].state for p in group])
-        ff_prev0 = np.array([p["ff_prev"] for p in group])
-        w0 = np.array([p["w0"] for p in group])
-        gfac = np.array([lanes[i].gain_factor for i in idx], dtype=float)
-        rows = np.zeros((m, n, 16))
-        cmd = np.zeros(m)
-        status = np.zeros(m, dtype=np.int64)
+        plants = [p["plant"] for p in group]
         substeps = {lanes[i].plant.substeps for i in idx}
         if len(substeps) != 1:
-            raise InvalidParameterError("lanes of one batch must share PlantConfig.substeps")
+            raise InvalidParameterError("lanes of one batch must share the plant's substeps")
+        rows = np.zeros((m, n, loop.row_size(N)))
+        cmd = np.zeros((m, N))
+        status = np.zeros(m, dtype=np.int64)
+        state = np.stack([p["state"] for p in group])
+        est = np.stack([p["run"].state for p in group])
         if first.kind == loop.KALMAN:
-            xs, Mt, Gt, nk, half, pcd = first.tables
+            xs, Mt, Gt, nk, half, scd, lcd = first.tables
             FA, FB, FC, FD = np.zeros((1, 1)), np.zeros(1), np.zeros(1), 0.0
         else:
-            xs, Mt, Gt, nk, half, pcd = np.zeros(2), np.zeros((2, 1, 2)), np.zeros((2, 1, 4)), 0, np.zeros(2), \
-                np.zeros(physics.PC.SIZE)
+            xs, Mt, Gt, nk, half = np.zeros(2), np.zeros((2, 1, N + 1)), np.zeros((2, 1, 2 * N + 2)), 0, np.zeros(N + 1)
+            scd, lcd = plants[0].side_constants, plants[0].load_constants
             FA, FB, FC, FD = first.tables
-        qth, qx = group[0]["steps"]
+        qth, qy = group[0]["steps"]
         t0 = time.perf_counter()
-        loop.run(float(period), int(delay), refs, ff_prev0, w0, noise, float(qth), float(qx), pcs, int(substeps.pop()),
-                 state, int(first.kind), est, xs, Mt, Gt, int(nk), half, pcd, FA, FB, FC, float(FD),
-                 int(gain_kind), gc, gxs, gK, gfac, rows, cmd, status)
+        loop.run(float(period), int(delay), np.stack([p["refs"] for p in group]), np.stack([p["ff_prev"] for p in group]),
+                 np.stack([p["w0"] for p in group]), np.stack([p["noise"] for p in group]), float(qth), float(qy),
+                 np.stack([pl.side_constants for pl in plants]), np.stack([pl.load_constants for pl in plants]),
+                 int(substeps.pop()), state, int(first.kind), est, xs, Mt, Gt, int(nk), half, scd, lcd, FA, FB, FC,
+                 float(FD), int(gain_kind), gc, gxs, gK, np.array([lanes[i].gain_factor for i in idx], dtype=float),
+                 rows, cmd, status)
         wall = (time.perf_counter() - t0) / m
         for j, i in enumerate(idx):
             p, ln = group[j], lanes[i]
@@ -151,8 +247,12 @@ def track_lanes(lanes: Sequence[Lane], gains: ReferenceGains | ScheduledGains | 
                 out[i] = SimulationError(f"the simulated plant stopped: {loop.STATUS[int(status[j])]}")
                 continue
             p["run"].state[:] = est[j]
-            out[i] = _result(ln, p, rows[j], state[j], float(cmd[j]), law, label, wall, band)
-    return out  # type: ignore[return-value]
+            p["command"] = cmd[j]
+            res = dev.result(ln, p, rows[j], label, wall, band)
+            res.final_state = dev.state_of(state[j])
+            res.final_estimate = p["run"]
+            out[i] = res
+    return out
 
 
 def _same_tables(a: Any, b: Any) -> bool:
@@ -163,58 +263,43 @@ def _same_tables(a: Any, b: Any) -> bool:
     return all(np.array_equal(x, y) for x, y in zip(a.tables, b.tables))
 
 
-def _prepare(ln: Lane, period: float, feedforward: bool, preview: int, rest_friction: bool,
+def _prepare(dev: Device, ln: Lane, period: float, feedforward: bool, preview: int, rest_friction: bool,
              memo: dict[tuple, Any]) -> dict[str, Any]:
     """The arrays of one lane: record length, reference, feedforward, noise, start and estimator."""
     trajectory, sens = ln.trajectory, ln.sensors
-    tr = trajectory.transition
     n = int(math.ceil((trajectory.duration + ln.hold) / period - 1e-9)) + 1
     key = (id(trajectory), n)
     if key not in memo:
         t = np.arange(n) * period
-        ref = trajectory.evaluate(t + preview * period)
-        rest = trajectory.evaluate(np.array([-period]))
-        ff = ref.torque.copy() if feedforward else np.zeros(n)
-        ff_prev = float(rest.torque[0]) if feedforward else 0.0
-        if feedforward and not rest_friction:   # E7 on a reference at rest: sgn(θ̇*) = 0, no friction term
-            ff[t + preview * period >= trajectory.duration] = float(model.motor_torque(tr.params, tr.goal, 0.0, 0.0, 0.0))
-            ff_prev = float(model.motor_torque(tr.params, tr.start, 0.0, 0.0, 0.0))
-        memo[key] = (t, ref, rest, ff, ff_prev, trajectory)   # the trajectory kept alive: its id stays its own
-    t, ref, rest, ff, ff_prev, _ = memo[key]
+        ref, refs, ff, ff_prev, held = dev.references(trajectory, t + preview * period, feedforward, rest_friction,
+                                                      period)
+        memo[key] = (t, ref, refs, ff, ff_prev, held, trajectory)   # the trajectory kept alive: its id stays its own
+    t, ref, refs, ff, ff_prev, held, _ = memo[key]
     ff = ff * ln.feedforward_factor
-    ff_prev *= ln.feedforward_factor
+    ff_prev = ff_prev * ln.feedforward_factor
     rng = ln.rng if ln.rng is not None else np.random.default_rng(sens.seed)
-    nth = rng.normal(0.0, sens.noise_theta, n) if sens.noise_theta > 0 else np.zeros(n)
-    nx = rng.normal(0.0, sens.noise_X, n) if sens.noise_X > 0 else np.zeros(n)
-    qth, qx = quantizer(sens.theta_step), quantizer(sens.linear_resolution)
-    s = ln.initial_state.copy() if ln.initial_state is not None else Plant(ln.plant).rest_state(tr.start)
+    steps, sigma = dev.sensing(sens, trajectory)
+    N = dev.sides
+    noise = np.zeros((N + 1, n))
+    for c in range(N + 1):
+        sd = sigma[0] if c < N else sigma[1]
+        if sd > 0:
+            noise[c] = rng.normal(0.0, sd, n)
+    plant = dev.plant(ln.plant)
+    s = dev.state_vector(ln.initial_state if ln.initial_state is not None else dev.rest_state(ln.plant, trajectory))
     # held torque: the controller has been holding the start (or the previous move's last command)
-    w0 = (ff_prev if feedforward else float(rest.torque[0])) if ln.initial_command is None else float(ln.initial_command)
+    if ln.initial_command is None:
+        w0 = ff_prev.copy() if feedforward else held.copy()
+    else:
+        w0 = np.atleast_1d(np.asarray(ln.initial_command, dtype=float)).copy()
     run = ln.initial_estimate   # the firmware's estimator: continued, or at rest at its first readings
     if run is None:
-        run = sens.estimator.start(period, qth(s.theta + nth[0]), qx(s.X + nx[0]), tr.params, sens.steps)
-    refs = np.stack([ref.theta, ref.theta_dot, ref.X, ref.Xd, ff])
-    return dict(n=n, t=t, ref=ref, ff=ff, refs=np.ascontiguousarray(refs), ff_prev=ff_prev, w0=w0,
-                noise=np.ascontiguousarray(np.stack([nth, nx])), state=s, run=run, steps=sens.steps)
-
-
-def _result(ln: Lane, p: dict[str, Any], rows: np.ndarray, state: np.ndarray, command: float, law: Any,
-            label: str, wall: float, band: float | None) -> TrackingResult:
-    c, ref, R = rows.T, p["ref"], loop.ROW
-    res = TrackingResult(
-        t=p["t"], X=c[R["X"]], V=c[R["V"]], theta=c[R["theta"]], omega=c[R["omega"]], X_meas=c[R["X_meas"]],
-        theta_meas=c[R["theta_meas"]], V_est=c[R["V_est"]], omega_est=c[R["omega_est"]], X_est=c[R["X_est"]],
-        theta_est=c[R["theta_est"]], X_ref=ref.X, V_ref=ref.Xd, theta_ref=ref.theta, omega_ref=ref.theta_dot,
-        torque_ff=p["ff"], command=c[R["command"]], torque=c[R["torque"]], tension=c[R["tension"]],
-        tension_min=c[R["tension_min"]], tension_max=c[R["tension_max"]], slack_time=c[R["slack_time"]],
-        trajectory=ln.trajectory, plant=ln.plant, sensors=ln.sensors, gains=label, wall_time_s=wall,
-    )
-    res.final_state = PlantState(*(float(v) for v in state))
-    res.final_command = command
-    res.final_estimate = p["run"]
-    res.settling_band = settling_band(ln.trajectory.transition)
-    res.metrics = tracking_metrics(res, band=band)
-    return res
+        q = [quantizer(steps[0] if c < N else steps[1]) for c in range(N + 1)]
+        readings = np.array([q[c](s[2 * c] + noise[c, 0]) for c in range(N + 1)])
+        run = dev.start_estimate(sens, period, readings, trajectory, steps)
+    full = np.concatenate([refs, ff[:, None, :]], axis=1)   # (N, 5, n): θ*, θ̇*, X*, Ẋ*, τ*
+    return dict(n=n, t=t, ref=ref, ff=ff, refs=np.ascontiguousarray(full), ff_prev=np.ascontiguousarray(ff_prev),
+                w0=np.ascontiguousarray(w0, dtype=float), noise=noise, state=s, run=run, steps=steps, plant=plant)
 
 
 def track(trajectory: Trajectory, gains: ReferenceGains | ScheduledGains | None = None,
@@ -267,57 +352,3 @@ def track(trajectory: Trajectory, gains: ReferenceGains | ScheduledGains | None 
     if isinstance(res, SimulationError):
         raise res
     return res
-
-
-def sequence_holds(who: str, trajs: Sequence[Any], holds: float | Sequence[float]) -> list[float]:
-    """The hold after each plan of a chained run [s] (one value for all, or one per plan).
-
-    Raises InvalidParameterError for an empty sequence or a ``holds`` of the wrong length."""
-    if not trajs:
-        raise InvalidParameterError(f"{who} needs at least one trajectory")
-    hs = [float(holds)] * len(trajs) if np.ndim(holds) == 0 else [float(h) for h in holds]
-    if len(hs) != len(trajs):
-        raise InvalidParameterError(f"holds has {len(hs)} values for {len(trajs)} trajectories")
-    return hs
-
-
-def track_sequence(trajectories: Sequence[Trajectory], holds: float | Sequence[float] = DEFAULT_HOLD,
-                   initial_state: PlantState | None = None, **options: Any) -> list[TrackingResult]:
-    """Track a chain of plans as one continuous run of the testbed.
-
-    Move i + 1 starts from move i's ``final_state``, with its last command held and the firmware's
-    estimator running on, so nothing is reset between moves: an overshoot, a stretched string or a
-    payload held off target by stiction is where the next move begins.
-
-    Parameters
-    ----------
-    trajectories : sequence of Trajectory — each should start where the previous one ends
-    holds : float or sequence of float — time simulated after each plan [s] (one value for all, or
-        one per plan)
-    initial_state : PlantState, optional — plant state at the start of the first move
-    **options — passed to every :func:`track` call (gains, plant, sensors, period, band, …)
-
-    Returns
-    -------
-    list of TrackingResult — one per plan, each with its own time axis from 0 and its own metrics
-
-    Raises
-    ------
-    InvalidParameterError — an empty sequence, a ``holds`` of the wrong length, or a plan that does
-        not start where the previous one ends (more than 1 µm apart).
-    """
-    trajs = list(trajectories)
-    hs = sequence_holds("track_sequence", trajs, holds)
-    for i in range(1, len(trajs)):
-        a, b = trajs[i - 1].transition.goal, trajs[i].transition.start
-        if abs(a - b) > 1e-6:
-            raise InvalidParameterError(
-                f"trajectory {i + 1} starts at {b * 1e3:g} mm but trajectory {i} ends at {a * 1e3:g} mm")
-    out: list[TrackingResult] = []
-    state, command, estimate = initial_state, None, None
-    for traj, h in zip(trajs, hs):
-        res = track(traj, hold=h, initial_state=state, initial_command=command, initial_estimate=estimate,
-                    **options)
-        out.append(res)
-        state, command, estimate = res.final_state, res.final_command, res.final_estimate
-    return out

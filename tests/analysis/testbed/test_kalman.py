@@ -124,11 +124,11 @@ def test_friction_biases_the_estimate_only_without_disturbance_states(disturbanc
 
 
 def test_estimator_runs_on_in_a_sequence():
-    # track_sequence hands the running filter to the next move (nothing is reset)
-    from tsa_topp.analysis.testbed.simulate import track_sequence
+    # a chained run hands the running filter to the next move (nothing is reset)
+    from tsa_topp.analysis.testbed.draws import Draws, track_chains
 
     plans = [quintic(Transition(5e-3, 12e-3), 0.3), quintic(Transition(12e-3, 5e-3), 0.3)]
-    r1, r2 = track_sequence(plans, holds=0.1)
+    r1, r2 = track_chains({"seq": plans}, {"seq": [0.1, 0.1]}, Draws.nominal())["seq"][0]
     assert r1.final_estimate is r2.final_estimate
     assert Sensors().estimator == Rig().estimator
 

@@ -168,13 +168,19 @@ def test_delay_is_switchable_and_validated():
         track(traj, delay=2)
 
 
+def _chain(plans, holds, **options):
+    """One nominal draw of a chained run (what a plain sequence is)."""
+    from tsa_topp.analysis.testbed.draws import Draws, chain_holds, track_chains
+
+    return track_chains({"seq": plans}, {"seq": chain_holds(plans, holds)}, Draws.nominal(), **options)["seq"][0]
+
+
 def test_sequence_is_one_continuous_run():
-    from tsa_topp.analysis.testbed.simulate import track_sequence
     from tsa_topp import InvalidParameterError
 
     a, b = Transition(5e-3, 30e-3), Transition(30e-3, 12e-3)
     plans = [min_jerk_trajectory(a, 0.3), min_jerk_trajectory(b, 0.3)]
-    r1, r2 = track_sequence(plans, holds=0.3)
+    r1, r2 = _chain(plans, holds=0.3)
     end = r1.final_state
     gap = abs(end.X - 30e-3)
     assert gap > 1e-6                                    # the first move ends where friction holds it ...
@@ -183,7 +189,7 @@ def test_sequence_is_one_continuous_run():
     fresh = track(plans[1], hold=0.3)                   # from rest exactly at 30 mm: a different run
     # (the default rig holds 5 → 30 mm a few µm off: the runs differ by at least that start offset)
     assert np.max(np.abs(fresh.X - r2.X)) >= 0.99 * gap
-    with pytest.raises(InvalidParameterError, match="starts at"):
-        track_sequence([plans[0], plans[0]])
+    with pytest.raises(InvalidParameterError, match="trajectory 2 starts at 5 mm but trajectory 1 ends at 30 mm"):
+        _chain([plans[0], plans[0]], holds=0.3)
     with pytest.raises(InvalidParameterError, match="holds"):
-        track_sequence(plans, holds=[0.1])
+        _chain(plans, holds=[0.1])
