@@ -234,7 +234,12 @@ def _design(est: KalmanEstimator, params: TSAParams, period: float) -> KalmanDes
 
     zeta = DEFAULT_DAMPING_RATIO if est.damping_ratio is None else est.damping_ratio
     cfg = PlantConfig(params=params, damping_ratio=zeta, friction=False, stiffness_scale=1.0, reaction="potential")
+    plant = Plant(cfg)
     xs = np.array([x for x in SCHEDULE_MM if x * 1e-3 <= params.max_contraction + 1e-12]) * 1e-3
+    if params.has_load_spring:   # only where the compliant string can hold the spring's load at rest
+        xs = np.array([x for x in xs if _holds(plant, float(x))])
+        if xs.size < 2:
+            raise SimulationError(f"the string holds the load spring at rest at {xs.size} of the design contractions")
     ref = TSAParams()   # a frictionless design model still needs a disturbance scale: the reference rig's
     st = est.disturbance_noise * (params.motor_coulomb or ref.motor_coulomb)
     sf = est.disturbance_noise * (params.payload_coulomb or ref.payload_coulomb)
@@ -262,7 +267,15 @@ def _design(est: KalmanEstimator, params: TSAParams, period: float) -> KalmanDes
         Bs.append(Ba)
         poles.append(E)
     return KalmanDesign(xs, np.array(gains), np.array(gammas), np.array(As), np.array(Bs),
-                        np.array(poles), Plant(cfg), cfg.max_torque, period)
+                        np.array(poles), plant, cfg.max_torque, period)
+
+
+def _holds(plant: Plant, X: float) -> bool:
+    try:
+        plant.rest_state(X)
+    except SimulationError:
+        return False
+    return True
 
 
 class _KalmanRun:

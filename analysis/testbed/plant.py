@@ -26,8 +26,11 @@ V_s = e² / (2 C(θ)); a structural damper in parallel adds c_s ė, c_s = 2 ζ_s
 
 so re-engagement is continuous in the elastic part and needs no special event. With T_ref = m g the
 rigid kinematics hold exactly at rest under the payload: X = X_k(θ) where T = m g. Under a load
-spring the load at rest varies with X; T_ref stays the weight (0 for the spring-return joint, whose
-string then sits at the rigid kinematics unloaded and is stretched by C (F_L − T_ref) at rest).
+spring the load at rest F_L(X) varies with X, so no T_ref makes every rest exact: T_ref is then the
+load at rest at the middle of the operating range (17.9 N on the reference spring-return joint, whose
+rests span 8–20.6 N on its reference move), the string stretched by C (F_L − T_ref) off the rigid
+kinematics elsewhere (a compliant string cannot reach its larger contractions at all with T_ref = 0,
+the weight of a joint without gravity).
 
 Reaction torque from the plant's own potential (so that its energy balances)
 ----------------------------------------------------------------------------
@@ -68,7 +71,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.optimize import brentq
 
-from tsa_topp import InvalidParameterError, TSAParams, TSAToppError, model
+from tsa_topp import MIN_CONTRACTION, InvalidParameterError, TSAParams, TSAToppError, model
 from tsa_topp.checks import require_instance, require_number
 
 from . import physics
@@ -106,7 +109,7 @@ class PlantConfig:
     ----------
     params : TSAParams — identified parameters (docs/model.md §1.3)
     reference_load : float or None — T_ref [N], the load at which the string sits at the rigid
-        kinematics; None means the payload weight m g
+        kinematics; None means the payload weight m g (under a load spring: :attr:`t_ref`)
     stiffness_scale : float — multiplies the stiffness 1/C(θ) of E10 (1 = as identified)
     damping_ratio : float — structural string damping ζ_s (0 switches it off; default: the calibrated value)
     friction : bool — Coulomb friction with stiction on motor and payload (τ_c, F_c)
@@ -149,9 +152,14 @@ class PlantConfig:
 
     @property
     def t_ref(self) -> float:
-        """Reference load T_ref [N]."""
+        """Reference load T_ref [N]: ``reference_load``, else the weight m g, or under a load spring the
+        load at rest F_L(X) at the middle of the operating range [MIN_CONTRACTION, 0.3 L] (module docstring)."""
         p = self.params
-        return p.mass * p.gravity if self.reference_load is None else self.reference_load
+        if self.reference_load is not None:
+            return self.reference_load
+        if not p.has_load_spring:
+            return p.mass * p.gravity
+        return float(model.load_force(p, 0.5 * (MIN_CONTRACTION + p.max_contraction)))
 
     def ideal(self) -> "PlantConfig":
         """The same string without friction, damping or saturation (energy checks)."""
@@ -250,10 +258,13 @@ class Plant:
             return float(model.x_of_theta(p, theta)) + float(model.compliance(p, theta)) / c.stiffness_scale * (
                 c.t_ref - T) - X
 
-        lo, hi = 0.5 * t0, min(1.5 * t0, 0.99 * p.length / p.radius)
-        if gap(lo) * gap(hi) > 0:
-            raise SimulationError(f"no motor angle stretches the string to {T:.4g} N at X = {X * 1e3:.4g} mm")
-        return float(brentq(gap, lo, hi, xtol=1e-14, rtol=1e-15))
+        # the stretch C (T − T_ref) moves θ off θ_k(X) towards more twist (T > T_ref) or less: widen from θ_k
+        top = 0.99 * p.length / p.radius
+        for k in range(1, 41):
+            other = min(t0 * (1.0 + 0.025 * k), top) if T > c.t_ref else t0 * (1.0 - 0.024 * k)
+            if gap(other) * gap(t0) <= 0:
+                return float(brentq(gap, *sorted((t0, other)), xtol=1e-14, rtol=1e-15))
+        raise SimulationError(f"no motor angle stretches the string to {T:.4g} N at X = {X * 1e3:.4g} mm")
 
     def rest_state(self, X: float) -> PlantState:
         """Rest at contraction X with the string holding the load at rest F_L(X) (θ = θ_k(X) for a payload)."""
