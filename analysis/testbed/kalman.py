@@ -50,16 +50,17 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from functools import lru_cache
+from typing import Any, Callable
 
 import numpy as np
 
 from tsa_topp import InvalidParameterError, TSAParams
 from tsa_topp.checks import require_number
 
-from . import loop
+from . import loop, physics
 from .plant import DEFAULT_DAMPING_RATIO, Plant, PlantConfig, SimulationError
 
-__all__ = ["KalmanEstimator", "KalmanDesign", "steady_state_gain", "SCHEDULE_MM", "ENCODER_COUNTS", "LINEAR_RESOLUTION",
+__all__ = ["KalmanEstimator", "KalmanDesign", "schedule", "steady_state_gain", "SCHEDULE_MM", "ENCODER_COUNTS", "LINEAR_RESOLUTION",
            "DEFAULT_DISTURBANCE_NOISE"]
 
 #: The rig's encoders (docs/testbed.md): motor counts per revolution, payload resolution [m].
@@ -136,15 +137,17 @@ class KalmanEstimator:
         return x
 
 
-def _augment(A: np.ndarray, B: np.ndarray, inertia: float, mass: float, disturbances: bool):
-    """Continuous (A, B) of (θ, ω, X, V[, d_τ, d_F]): the disturbances enter ω̇ by 1/I, V̇ by 1/m."""
+def _augment(A: np.ndarray, B: np.ndarray, inertias: tuple[float, ...], disturbances: bool):
+    """Continuous (A, B) of (θ_1, ω_1, …, y, ẏ[, d_1, …, d_N, d_y]): side j's disturbance torque enters
+    ω̇_j by 1/I_j, the load's ÿ by 1/M (``inertias`` = (I_1, …, I_N, M))."""
     if not disturbances:
         return A, B
-    Aa = np.zeros((6, 6))
-    Aa[:4, :4] = A
-    Aa[1, 4] = 1.0 / inertia
-    Aa[3, 5] = 1.0 / mass
-    return Aa, np.vstack([B, np.zeros((2, 1))])
+    m, k = A.shape[0], len(inertias)
+    Aa = np.zeros((m + k, m + k))
+    Aa[:m, :m] = A
+    for j, inertia in enumerate(inertias):
+        Aa[2 * j + 1, m + j] = 1.0 / inertia
+    return Aa, np.vstack([B, np.zeros((k, B.shape[1]))])
 
 
 @dataclass(frozen=True)
@@ -202,7 +205,7 @@ class KalmanDesign:
 
         M, G = self.at(X0)
         p = self.plant.config.params
-        Aa, Ba = _augment(*linear_AB(float(X0), self.plant.config), p.inertia, p.mass, self.n == 6)
+        Aa, Ba = _augment(*linear_AB(float(X0), self.plant.config), (p.inertia, p.mass), self.n == 6)
         n = self.n
         Phi = np.eye(n) + G @ Aa          # the prediction x̂ + Γ f(x̂) linearized at rest
         Bd = G @ Ba
@@ -228,9 +231,49 @@ def steady_state_gain(Phi: np.ndarray, G: np.ndarray, C: np.ndarray, Q: np.ndarr
     return P @ C.T @ np.linalg.inv(C @ P @ C.T + R), E
 
 
+def schedule(est: KalmanEstimator, plant: Any, points: np.ndarray, linear: Callable[[float], tuple],
+             levels: tuple[float, ...], noises: tuple[float, ...], period: float) -> KalmanDesign:
+    """The gain schedule of ``est``'s settings on a frictionless design plant of N sides (the single
+    TSA's and the pair's filter are this one design).
+
+    Parameters
+    ----------
+    plant : Plant or PairPlant — the design plant; points : (K,) — design points of the load's y
+    linear : y -> (A (2N + 2, 2N + 2), B (2N + 2, N)) — the continuous plant at rest at y
+    levels : (N + 1,) — the Coulomb levels that scale the disturbance increments (σ = α level)
+    noises : (N + 1,) — measurement noise std of each reading (motor angles, then y)
+    """
+    from .linear import zoh_pair
+
+    N = plant.side_constants.shape[0]
+    inertias = tuple(float(v) for v in plant.side_constants[:, physics.SC.I]) + (
+        float(plant.load_constants[physics.LC.M]),)
+    Q = np.diag([(est.disturbance_noise * c) ** 2 for c in levels])
+    R = np.diag([v**2 for v in noises])
+    out: list[list[np.ndarray]] = [[], [], [], [], []]
+    for y in points:
+        Aa, Ba = _augment(*linear(float(y)), inertias, est.disturbances)
+        n = Aa.shape[0]
+        Phi, Gam = zoh_pair(Aa, period)
+        C = np.zeros((N + 1, n))
+        G = np.zeros((n, N + 1))
+        for k, inertia in enumerate(inertias):
+            C[k, 2 * k] = 1.0
+            if est.disturbances:
+                G[2 * N + 2 + k, k] = 1.0
+            else:  # no disturbance states: the same increments as accelerations on each ω and on ẏ
+                G[2 * k + 1, k] = period / inertia
+        M, E = steady_state_gain(Phi, G, C, Q, R)
+        for lst, v in zip(out, (M, Gam, Aa, Ba, E)):
+            lst.append(v)
+    M, Gam, A, B, E = (np.array(v) for v in out)
+    return KalmanDesign(np.asarray(points, dtype=float), M, Gam, A, B, E, plant, float(plant.side_constants[0, physics.SC.SAT]),
+                        float(period))
+
+
 @lru_cache(maxsize=64)
 def _design(est: KalmanEstimator, params: TSAParams, period: float) -> KalmanDesign:
-    from .linear import linear_AB, zoh_pair
+    from .linear import linear_AB
 
     zeta = DEFAULT_DAMPING_RATIO if est.damping_ratio is None else est.damping_ratio
     cfg = PlantConfig(params=params, damping_ratio=zeta, friction=False, stiffness_scale=1.0, reaction="potential")
@@ -241,33 +284,8 @@ def _design(est: KalmanEstimator, params: TSAParams, period: float) -> KalmanDes
         if xs.size < 2:
             raise SimulationError(f"the string holds the load spring at rest at {xs.size} of the design contractions")
     ref = TSAParams()   # a frictionless design model still needs a disturbance scale: the reference rig's
-    st = est.disturbance_noise * (params.motor_coulomb or ref.motor_coulomb)
-    sf = est.disturbance_noise * (params.payload_coulomb or ref.payload_coulomb)
-    R = np.diag([est.theta_noise**2, est.X_noise**2])
-    gains, gammas, As, Bs, poles = [], [], [], [], []
-    for X in xs:
-        Aa, Ba = _augment(*linear_AB(float(X), cfg), params.inertia, params.mass, est.disturbances)
-        n = Aa.shape[0]
-        Phi, Gam = zoh_pair(Aa, period)
-        C = np.zeros((2, n))
-        C[0, 0] = C[1, 2] = 1.0
-        if est.disturbances:
-            G = np.zeros((n, 2))
-            G[4, 0] = G[5, 1] = 1.0
-            Q = np.diag([st**2, sf**2])
-        else:  # no disturbance states: the same increments as accelerations on ω and V
-            G = np.zeros((n, 2))
-            G[1, 0] = period / params.inertia
-            G[3, 1] = period / params.mass
-            Q = np.diag([st**2, sf**2])
-        M, E = steady_state_gain(Phi, G, C, Q, R)
-        gains.append(M)
-        gammas.append(Gam)
-        As.append(Aa)
-        Bs.append(Ba)
-        poles.append(E)
-    return KalmanDesign(xs, np.array(gains), np.array(gammas), np.array(As), np.array(Bs),
-                        np.array(poles), plant, cfg.max_torque, period)
+    levels = (params.motor_coulomb or ref.motor_coulomb, params.payload_coulomb or ref.payload_coulomb)
+    return schedule(est, plant, xs, lambda X: linear_AB(X, cfg), levels, (est.theta_noise, est.X_noise), period)
 
 
 def _holds(plant: Plant, X: float) -> bool:

@@ -34,8 +34,7 @@ import numpy as np
 
 from tsa_topp.pair import PairParams
 
-from .kalman import KalmanDesign, KalmanEstimator, steady_state_gain
-from .linear import zoh_pair
+from .kalman import KalmanDesign, KalmanEstimator, schedule
 from .plant import DEFAULT_DAMPING_RATIO
 from .pair_plant import PairPlant, PairPlantConfig, PairPlantState
 
@@ -71,7 +70,8 @@ def _linear(plant: PairPlant, q0: float) -> np.ndarray:
 
 @lru_cache(maxsize=16)
 def design_pair_kalman(est: KalmanEstimator, pp: PairParams, period: float, joint_step: float) -> KalmanDesign:
-    """The pair filter of ``est``'s settings on the identified pair ``pp`` (cached).
+    """The pair filter of ``est``'s settings on the identified pair ``pp`` (cached): the single rig's
+    :func:`~.kalman.schedule` at :data:`DESIGN_ANGLES` joint angles.
 
     Parameters
     ----------
@@ -83,39 +83,12 @@ def design_pair_kalman(est: KalmanEstimator, pp: PairParams, period: float, join
     plant = PairPlant(PairPlantConfig(params=pp, damping_ratio=zeta, friction=False, stiffness_scale=1.0))
     lo, hi = pp.angle_range
     mid, half = 0.5 * (lo + hi), 0.49 * (hi - lo)
-    qs = np.linspace(mid - half, mid + half, DESIGN_ANGLES)
-    p1, p2 = pp.strings
-    inertias = (p1.inertia, p2.inertia, pp.joint_inertia)
     ref = PairParams()  # a frictionless design model still needs a disturbance scale: the reference pair's
+    p1, p2 = pp.strings
     levels = (p1.motor_coulomb or ref.tsa_1.motor_coulomb, p2.motor_coulomb or ref.tsa_2.motor_coulomb,
               pp.joint_coulomb or ref.joint_coulomb)
-    Q = np.diag([(est.disturbance_noise * c) ** 2 for c in levels])
     jn = joint_step / math.sqrt(12.0) if joint_step > 0 else est.X_noise / pp.pulley_radius
-    R = np.diag([est.theta_noise**2, est.theta_noise**2, jn**2])
-    out: dict[str, list] = {"gains": [], "gammas": [], "A": [], "poles": []}
-    for q0 in qs:
-        A = _linear(plant, float(q0))
-        if est.disturbances:
-            Aa = np.zeros((9, 9))
-            Aa[:6, :6] = A
-            for k, (row, inertia) in enumerate(zip((1, 3, 5), inertias)):
-                Aa[row, 6 + k] = 1.0 / inertia
-            G = np.zeros((9, 3))
-            G[6, 0] = G[7, 1] = G[8, 2] = 1.0
-        else:  # no disturbance states: the same increments as accelerations on ω₁, ω₂, q̇
-            Aa = A
-            G = np.zeros((6, 3))
-            for k, (row, inertia) in enumerate(zip((1, 3, 5), inertias)):
-                G[row, k] = period / inertia
-        n = Aa.shape[0]
-        Phi, Gam = zoh_pair(Aa, period)
-        C = np.zeros((3, n))
-        C[0, 0] = C[1, 2] = C[2, 4] = 1.0
-        M, E = steady_state_gain(Phi, G, C, Q, R)
-        for k, v in zip(out, (M, Gam, Aa, E)):
-            out[k].append(v)
-    n = out["A"][0].shape[0]
-    B = np.zeros((qs.size, n, 2))
-    B[:, 1, 0], B[:, 3, 1] = 1.0 / p1.inertia, 1.0 / p2.inertia
-    return KalmanDesign(qs, np.array(out["gains"]), np.array(out["gammas"]), np.array(out["A"]), B,
-                        np.array(out["poles"]), plant, plant.config.max_torque, float(period))
+    B = np.zeros((6, 2))
+    B[1, 0], B[3, 1] = 1.0 / p1.inertia, 1.0 / p2.inertia
+    return schedule(est, plant, np.linspace(mid - half, mid + half, DESIGN_ANGLES), lambda q: (_linear(plant, q), B),
+                    levels, (est.theta_noise, est.theta_noise, jn), float(period))
