@@ -28,13 +28,11 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from tsa_topp import InvalidParameterError, Trajectory
+from tsa_topp import InvalidParameterError
 from tsa_topp.checks import require_number
 
 from . import DEFAULT_DRAWS
-from .controller import Sensors
 from .plant import SimulationError
-from .result import TrackingResult
 from .simulate import DEFAULT_HOLD, Lane, device_of, track_lanes
 
 __all__ = ["Draws", "DEFAULT_DRAWS", "Spread", "spread", "track_draws", "track_chains", "chain_holds"]

@@ -40,7 +40,8 @@ from tsa_topp import InvalidParameterError, TSAParams, model
 
 from .result import TrackingResult
 
-__all__ = ["TrackingMetrics", "tracking_metrics", "load_metrics", "side_metrics", "settling_time", "kappa_t", "kappa_t_bound", "kappa_p", "BAND_FRACTION", "BAND_FLOOR",
+__all__ = ["TrackingMetrics", "tracking_metrics", "PairTrackingMetrics", "pair_metrics", "load_metrics", "side_metrics",
+           "settling_time", "kappa_t", "kappa_t_bound", "kappa_p", "BAND_FRACTION", "BAND_FLOOR",
            "BAND_READING", "json_ready", "friction_deadband", "settling_band"]
 
 BAND_FRACTION = 0.02   # of the step |Δ|
@@ -155,6 +156,58 @@ def tracking_metrics(res: "TrackingResult", band: float | None = None) -> Tracki
     return TrackingMetrics(planned_tf_s=res.trajectory.duration, settling_time_s=ld["settling_time_s"],
                            settled=ld["settled"], band_m=ld["band"], overshoot_pct=ld["overshoot_pct"],
                            max_tracking_error_m=ld["max_tracking_error"], record_s=res.duration, **side_metrics(res))
+
+
+@dataclass(frozen=True)
+class PairTrackingMetrics:
+    """Metrics of one tracked move of the antagonistic pair; joint quantities from the true q(t), per-side ones suffixed _1/_2.
+
+    The definitions are the single device's (:func:`~.metrics.load_metrics`, :func:`~.metrics.side_metrics`):
+    ``settling_time_s`` within ``band_rad`` = max(2 % |Δq|, two joint-encoder counts); ``overshoot_pct``
+    in % of |Δq|; per side the tension extremes, slack time, torque extremes, RMS power and
+    ``energy_i_J`` = ∫|τ_i θ̇_i| dt, ``energy_J`` their sum (the integral of E19 for the pair);
+    ``max_tracking_error_rad`` max |q − q*|.
+    """
+
+    planned_tf_s: float
+    settling_time_s: float
+    settled: bool
+    band_rad: float
+    overshoot_pct: float
+    max_tracking_error_rad: float
+    tension_min_1_N: float
+    tension_min_2_N: float
+    tension_max_1_N: float
+    tension_max_2_N: float
+    slack_time_1_s: float
+    slack_time_2_s: float
+    torque_min_1_Nm: float
+    torque_max_1_Nm: float
+    torque_min_2_Nm: float
+    torque_max_2_Nm: float
+    rms_power_1_W: float
+    rms_power_2_W: float
+    energy_1_J: float
+    energy_2_J: float
+    energy_J: float
+    record_s: float
+
+    settling_bound_s = TrackingMetrics.settling_bound_s
+    as_dict = TrackingMetrics.as_dict
+
+
+def pair_metrics(res: Any, band: float | None = None) -> PairTrackingMetrics:
+    """Every metric of one :class:`PairTrackingResult` (definitions: :class:`PairTrackingMetrics`)."""
+    tr = res.trajectory.transition
+    if band is None:
+        band = max(BAND_FRACTION * abs(tr.delta), 2.0 * res.sensors.joint_count(tr.params))
+    ld = load_metrics(res.t, res.q, res.q_ref, tr, band, "rad")
+    sides = [side_metrics(res, j) for j in (0, 1)]
+    per = {f"{k[:k.rindex('_')]}_{j + 1}{k[k.rindex('_'):]}": v for j, m in enumerate(sides) for k, v in m.items()}
+    return PairTrackingMetrics(planned_tf_s=res.trajectory.duration, settling_time_s=ld["settling_time_s"],
+                               settled=ld["settled"], band_rad=ld["band"], overshoot_pct=ld["overshoot_pct"],
+                               max_tracking_error_rad=ld["max_tracking_error"],
+                               energy_J=sides[0]["energy_J"] + sides[1]["energy_J"], record_s=res.duration, **per)
 
 
 def _pairs(bang: Sequence["TrackingResult"], smooth: Sequence["TrackingResult"]) -> None:

@@ -1,29 +1,17 @@
-r"""The single rig's Kalman filter generalized to the pair: one filter on both motors and the joint.
+r"""The single rig's Kalman filter designed on the pair: one filter on both motors and the joint.
 
-The filter is the one of :mod:`.kalman` — the same settings (:class:`~.kalman.KalmanEstimator`:
-α, encoder noise, design damping, with or without disturbance states), the same design (the
-frictionless testbed plant with the identified parameters and the rig's string damping, linearized
-at rest, sampled with a ZOH, steady-state gain of ``ct.dlqe`` in current-estimator form
-M = P Cᵀ (C P Cᵀ + R)⁻¹, scheduled and interpolated) and the same run (correct with the readings
-at the centre of their counts, predict with the nonlinear plant model plus the disturbance
-estimates, ξ⁺ = x̂ + Γ f(x̂, sat w)) — on the pair's plant (:class:`.pair_plant.PairPlant`):
+The filter is the one of :mod:`.kalman` — the same settings (:class:`~.kalman.KalmanEstimator`), the
+same design (:func:`~.kalman.schedule`: the frictionless plant with the identified parameters and the
+rig's string damping, linearized at rest, ZOH, ``ct.dlqe`` in current-estimator form) and the same
+compiled run — on the pair's plant: states (θ₁, ω₁, θ₂, ω₂, q, q̇) and three random-walk disturbances
+(each motor, the joint; α τ_c,1, α τ_c,2, α τ_cq per sample), readings (θ₁, θ₂, q), linearized by
+central differences at rest with the least co-contraction that holds the joint (the lower string at
+5 N) at 15 joint angles, interpolated in the predicted q.
 
-- states (θ₁, ω₁, θ₂, ω₂, q, q̇) and three random-walk disturbances d_τ1, d_τ2 on the motors and
-  d_q on the joint (process noise α τ_c,1, α τ_c,2, α τ_cq per sample: the Coulomb levels, as on
-  the single rig);
-- readings (θ₁, θ₂, q): both motor encoders and the joint encoder, noise q²/12 of each count;
-- linearized at rest (central differences of the frictionless pair plant, both strings at the
-  least co-contraction that holds the joint: the lower at 5 N) at 15 joint angles over the
-  range, interpolated linearly in the predicted q.
-
-The result is the single rig's :class:`~.kalman.KalmanDesign` (scheduled over q instead of X), run
-by the same compiled correct/predict of :mod:`.loop`.
-
-Why one filter on the pair and not one single-rig filter per side: a side's filter would model its
-string carrying the joint alone, but the joint is held by both strings — its mode is √2 faster
-than that model's, which is the "string stiffer than identified" that makes the single rig's loop
-unstable (docs/testbed.md §6); a prototype run that way rang at the torque limit from the first
-sample (docs/testbed.md §8).
+Why one filter and not one single-rig filter per side: a side's filter would model its string
+carrying the joint alone, but the joint hangs on both strings — its mode is √2 faster than that
+model's, the "string stiffer than identified" that makes the single rig's loop unstable
+(docs/testbed.md §6); a prototype run that way rang at the torque limit from the first sample (§8).
 """
 from __future__ import annotations
 

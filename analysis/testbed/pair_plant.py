@@ -1,24 +1,17 @@
 r"""The simulated antagonistic pair (docs/testbed.md §8): two motor-and-string sides on one joint.
 
-Each side is the single rig's side of :mod:`.physics` — the same motor (inertia, viscous and
-sticking Coulomb friction, driver saturation) and the same tension-only series-elastic string (E10
-stiffness, structural damping ζ_s, slack when it would have to push, the reaction torque from its
-own potential), the same compiled arithmetic. What the pair adds is its load, the joint (E20, E22
-with the joint's friction that sticks):
+Each side is the single rig's side of :mod:`.physics` (motor, sticking friction, saturation, the
+tension-only series-elastic string with its reaction from its own potential), the same compiled
+arithmetic; the pair adds its load, the joint (E20, E22 with the joint's friction that sticks):
 
     X_i = X⁰ + e_i ρ q,  V_i = e_i ρ q̇           (e₁ = +1, e₂ = −1; E20)
-    I ω̇_i = u_i,sat − b_θ ω_i − R_i − F_θ,i        (each motor, R_i the string's reaction)
-    I_q q̈ = ρ (T₁ − T₂) − G₀ sin q − b_q q̇ − F_q    (the joint; F_q Coulomb τ_cq with stiction)
+    I_q q̈ = ρ (T₁ − T₂) − G₀ sin q − b_q q̇ − F_q    (F_q Coulomb τ_cq with stiction)
 
-States ``(θ₁, ω₁, θ₂, ω₂, q, q̇)`` [rad, rad/s]. Inputs: the two motor torques [N·m].
-
-Side ``i`` as a single plant (:meth:`PairPlantConfig.side`): the string's own parameters with the
-joint reflected onto it — payload mass I_q/ρ², viscous b_q/ρ², Coulomb τ_cq/ρ — which is what its
-structural damper c_s = 2 ζ_s sqrt(m / C) sees, and the single rig's reference load T_ref = m g with
-that mass (I_q g/ρ² = 20.1 N on the reference pair, the single rig's m g: the strings are the single
-rig's, whose rigid kinematics hold at that load). The unknowns ζ_s, the stiffness scale, the Coulomb
-scale (on τ_c, and on τ_cq at the joint) and the stiction ratio are the single rig's as settled in
-docs/testbed.md §6 — nothing is re-tuned for the pair.
+States ``(θ₁, ω₁, θ₂, ω₂, q, q̇)``, inputs the two motor torques. Side ``i`` is the single rig's plant
+with the joint reflected onto its string (:meth:`PairPlantConfig.side`: mass I_q/ρ², viscous b_q/ρ²,
+Coulomb τ_cq/ρ — what its damper c_s = 2 ζ_s sqrt(m / C) sees — and T_ref = m g = I_q g/ρ² = 20.1 N on
+the reference pair, the single rig's: its strings are the single rig's). The unknowns are the single
+rig's of docs/testbed.md §6: nothing is re-tuned for the pair.
 """
 from __future__ import annotations
 
@@ -37,7 +30,7 @@ from . import physics
 from .plant import (DEFAULT_COULOMB_SCALE, DEFAULT_DAMPING_RATIO, DEFAULT_STICTION_RATIO, DEFAULT_STIFFNESS_SCALE,
                     Plant, PlantConfig, SimulationError)
 
-__all__ = ["PairPlantConfig", "PairPlantState", "PairPlant", "PairStepStats", "side_params"]
+__all__ = ["PairPlantConfig", "PairPlantState", "PairPlant", "side_params"]
 
 
 def side_params(pp: PairParams, i: int) -> TSAParams:
@@ -107,18 +100,6 @@ class PairPlantState:
         return np.array([self.theta_1, self.omega_1, self.theta_2, self.omega_2, self.q, self.qd])
 
 
-@dataclass
-class PairStepStats:
-    """One control period at substep resolution: per side tension extremes [N], slack time [s], the
-    applied torques [N·m] and the tensions at the start of the period [N]."""
-
-    tension_min: tuple[float, float]
-    tension_max: tuple[float, float]
-    slack_time: tuple[float, float]
-    torque: tuple[float, float]
-    tension_start: tuple[float, float]
-
-
 class PairPlant:
     """Continuous-time pair integrated between control samples (:func:`.physics.step` on two sides).
 
@@ -171,8 +152,9 @@ class PairPlant:
             raise SimulationError(f"a motor angle of {s} twists its string beyond its length")
         return float(d[1]), float(d[3]), float(d[5])
 
-    def step(self, s: PairPlantState, u: tuple[float, float], period: float) -> PairStepStats:
-        """Advance ``s`` in place by ``period`` [s] under the held torques u = (u₁, u₂) [N·m]."""
+    def step(self, s: PairPlantState, u: tuple[float, float], period: float) -> np.ndarray:
+        """Advance ``s`` in place by ``period`` [s] under the held torques u = (u₁, u₂) [N·m]; returns
+        per side (rows) T_min, T_max [N], slack time [s] and the applied torque [N·m] over the period."""
         T1, R1, T2, R2 = self.strings(s)
         x, T, R, st = s.vector(), np.array([T1, T2]), np.array([R1, R2]), np.zeros((2, 4))
         status = physics.step(self.side_constants, self.load_constants, 2, self.config.substeps, x, T, R,
@@ -180,4 +162,4 @@ class PairPlant:
         if status != 0:
             raise SimulationError(f"the simulated pair stopped: status {status} at {x}")
         s.theta_1, s.omega_1, s.theta_2, s.omega_2, s.q, s.qd = (float(v) for v in x)
-        return PairStepStats(tuple(st[:, 0]), tuple(st[:, 1]), tuple(st[:, 2]), tuple(st[:, 3]), (T1, T2))
+        return st

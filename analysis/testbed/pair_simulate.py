@@ -1,36 +1,22 @@
 r"""The antagonistic pair tracked in closed loop at 1 kHz (docs/testbed.md §8).
 
-Sensing — what such a device has: an encoder on each motor (the single rig's, 4096 counts/rev) and
-an encoder on the joint, no load cells. The joint encoder's count is ``joint_step`` rad, by default
-18 µm / ρ (1.44 mrad, ≈ 4363 counts/rev on the reference pulley): at each string it resolves what the
-single rig's linear encoder does, so each side's estimator sees the measurement noise it was designed
-for. The firmware reads the floor count at the centre of its cell and obtains both contractions
-through E20, X_i = X⁰ + e_i ρ q̂_m (e₁ = +1, e₂ = −1): Ẋ_i is never differenced, it comes from
-each side's estimator.
-
-Estimator — the single rig's disturbance-augmented steady-state Kalman filter generalized to the
-pair (:mod:`.pair_kalman`: the same :class:`~.kalman.KalmanEstimator` settings, design and run, on
-the pair's plant, both motor encoders and the joint encoder): one estimate (θ̂₁, ω̂₁, θ̂₂, ω̂₂, q̂, q̂̇),
-from which each side's X̂_i = X⁰ + e_i ρ q̂ and V̂_i = e_i ρ q̂̇ follow by E20.
-
-Control — each motor runs E17 on its own string, u_i = τ*_i + g_i(X̂_i) · (r_i − x̂_i),
-r_i = (θ*_i, θ̇*_i, X*_i, Ẋ*_i) and τ*_i from the pair plan (:class:`~tsa_topp.pair.PairTrajectory`),
-g_i the reference gains with string i's J (:class:`~.controller.ReferenceGains`); one sample of delay,
-zero-order hold, 1 kHz, as the single loop (:mod:`.simulate`). While the reference is at rest the
-feedforward is E21 at rest with every friction sign 0 and the least co-contraction that holds the
-joint (T₁ − T₂ = G₀ sin q / ρ, the lower tension at T_min): the holding torques, as on the single rig. The loop starts at rest at the start with
-the strings stretched to those tensions.
-
 The loop, its chaining and its draws are the single device's (:mod:`.loop`, :func:`~.simulate.track_lanes`,
-:func:`~.draws.track_chains`, :func:`~.draws.track_draws`); what is the pair's own is here:
-:class:`PairDevice` (how its plans, plant, sensors and records read), its sensors, its record and
-its metrics (joint quantities and one column per side).
+:func:`~.draws.track_chains`, :func:`~.draws.track_draws`), and so are the record and the metrics
+(:mod:`.result`, :mod:`.metrics`). What is the pair's own is here, :class:`PairDevice`:
+
+- sensing: an encoder on each motor (4096 counts/rev) and one on the joint whose count is 18 µm / ρ
+  (at each string what the single rig's linear encoder resolves), no load cells; both contractions
+  come from the joint through E20, X̂_i = X⁰ + e_i ρ q̂, V̂_i = e_i ρ q̂̇ (e₁ = +1, e₂ = −1);
+- the estimate: the single rig's Kalman filter designed on the pair (:mod:`.pair_kalman`);
+- control: E17 on each motor with its own string's J and plan (:class:`~tsa_topp.pair.PairTrajectory`);
+  while the reference is at rest, E21 at rest with every friction sign 0 and the least co-contraction
+  that holds the joint (T₁ − T₂ = G₀ sin q / ρ, the lower at T_min), the run starting at rest there.
 """
 from __future__ import annotations
 
 import dataclasses
 import math
-from dataclasses import asdict, dataclass, field
+from dataclasses import dataclass
 from typing import Any, Sequence
 
 import numpy as np
@@ -43,10 +29,10 @@ from tsa_topp.pair.model import SIDES, string_torque, tension_difference
 from . import loop
 from .controller import CONTROL_PERIOD, DEFAULT_ESTIMATOR, DEFAULT_UNITS, ReferenceGains
 from .kalman import ENCODER_COUNTS, KalmanEstimator, LINEAR_RESOLUTION
-from .metrics import BAND_FRACTION, load_metrics, side_metrics
+from .metrics import PairTrackingMetrics, pair_metrics
 from .pair_kalman import design_pair_kalman
 from .pair_plant import PairPlant, PairPlantConfig, PairPlantState
-from .result import Record
+from .result import PairTrackingResult
 from .simulate import DEFAULT_HOLD, Device, Lane, SimulationError, track_lanes
 
 __all__ = ["PairSensors", "PairTrackingResult", "PairTrackingMetrics", "PairDevice", "PAIR", "track_pair",
@@ -98,110 +84,6 @@ class PairSensors:
         return dataclasses.replace(self, encoder_noise=float(counts))
 
 
-@dataclass(frozen=True)
-class PairTrackingMetrics:
-    """Metrics of one tracked pair move; joint quantities from the true q(t), per-side ones suffixed _1/_2.
-
-    The definitions are the single device's (:func:`~.metrics.load_metrics`, :func:`~.metrics.side_metrics`):
-    ``settling_time_s`` within ``band_rad`` = max(2 % |Δq|, two joint-encoder counts); ``overshoot_pct``
-    in % of |Δq|; per side the tension extremes, slack time, torque extremes, RMS power and
-    ``energy_i_J`` = ∫|τ_i θ̇_i| dt, ``energy_J`` their sum (the integral of E19 for the pair);
-    ``max_tracking_error_rad`` max |q − q*|.
-    """
-
-    planned_tf_s: float
-    settling_time_s: float
-    settled: bool
-    band_rad: float
-    overshoot_pct: float
-    max_tracking_error_rad: float
-    tension_min_1_N: float
-    tension_min_2_N: float
-    tension_max_1_N: float
-    tension_max_2_N: float
-    slack_time_1_s: float
-    slack_time_2_s: float
-    torque_min_1_Nm: float
-    torque_max_1_Nm: float
-    torque_min_2_Nm: float
-    torque_max_2_Nm: float
-    rms_power_1_W: float
-    rms_power_2_W: float
-    energy_1_J: float
-    energy_2_J: float
-    energy_J: float
-    record_s: float
-
-    @property
-    def settling_bound_s(self) -> float:
-        """The settling time, or the record's length where the move did not settle (censored) [s]."""
-        return self.settling_time_s if self.settled else self.record_s
-
-    def as_dict(self) -> dict:
-        """JSON-ready dict; non-finite numbers become None."""
-        return {k: (None if isinstance(v, float) and not math.isfinite(v) else v) for k, v in asdict(self).items()}
-
-
-@dataclass
-class PairTrackingResult(Record):
-    """Time series of one tracked pair move; sample k at t[k] = k T_s.
-
-    Attributes
-    ----------
-    t [s]; q [rad], qd [rad/s] (true), q_ref, qd_ref [rad, rad/s] (plan), q_meas [rad] (joint reading);
-    per side, shape (n, 2) with column i − 1 for side i: theta, omega (true), theta_ref, omega_ref,
-    theta_est, omega_est, X_est [m], V_est [m/s], torque_ff, command, torque (applied over
-    [t_k, t_{k+1})) [N·m], tension (at t_k), tension_min, tension_max [N], slack_time [s];
-    trajectory, plant, sensors, gains (label), wall_time_s, metrics, final_state, final_command
-    (the commands of the last sample), final_estimate (the running estimator).
-    """
-
-    t: np.ndarray
-    q: np.ndarray
-    qd: np.ndarray
-    q_ref: np.ndarray
-    qd_ref: np.ndarray
-    q_meas: np.ndarray
-    theta: np.ndarray
-    omega: np.ndarray
-    theta_ref: np.ndarray
-    omega_ref: np.ndarray
-    theta_est: np.ndarray
-    omega_est: np.ndarray
-    X_est: np.ndarray
-    V_est: np.ndarray
-    torque_ff: np.ndarray
-    command: np.ndarray
-    torque: np.ndarray
-    tension: np.ndarray
-    tension_min: np.ndarray
-    tension_max: np.ndarray
-    slack_time: np.ndarray
-    trajectory: PairTrajectory = field(repr=False)
-    plant: PairPlantConfig = field(repr=False)
-    sensors: PairSensors = field(repr=False)
-    gains: str = ""
-    wall_time_s: float = 0.0
-    metrics: Any = None
-    final_state: PairPlantState | None = field(default=None, repr=False)
-    final_command: tuple[float, float] = (math.nan, math.nan)
-    final_estimate: Any = field(default=None, repr=False)
-
-
-def pair_metrics(res: PairTrackingResult, band: float | None = None) -> PairTrackingMetrics:
-    """Every metric of one :class:`PairTrackingResult` (definitions: :class:`PairTrackingMetrics`)."""
-    tr = res.trajectory.transition
-    if band is None:
-        band = max(BAND_FRACTION * abs(tr.delta), 2.0 * res.sensors.joint_count(tr.params))
-    ld = load_metrics(res.t, res.q, res.q_ref, tr, band, "rad")
-    sides = [side_metrics(res, j) for j in (0, 1)]
-    per = {f"{k[:k.rindex('_')]}_{j + 1}{k[k.rindex('_'):]}": v for j, m in enumerate(sides) for k, v in m.items()}
-    return PairTrackingMetrics(planned_tf_s=res.trajectory.duration, settling_time_s=ld["settling_time_s"],
-                               settled=ld["settled"], band_rad=ld["band"], overshoot_pct=ld["overshoot_pct"],
-                               max_tracking_error_rad=ld["max_tracking_error"],
-                               energy_J=sides[0]["energy_J"] + sides[1]["energy_J"], record_s=res.duration, **per)
-
-
 def _rest(traj: PairTrajectory, q: float) -> tuple[tuple[float, float], tuple[float, float]]:
     """((τ₁, τ₂) [N·m], (T₁, T₂) [N]) holding the joint at rest at q with every friction sign 0 and
     the least co-contraction (the lower tension at its T_min), as the plans choose their free tension."""
@@ -220,27 +102,13 @@ class PairDevice(Device):
     (θ₁, θ₂, q), the pair's Kalman filter, the joint's record."""
 
     sides = 2
-
-    def default_plant(self, trajectory: PairTrajectory) -> PairPlantConfig:
-        return PairPlantConfig(params=trajectory.transition.params)
-
-    def default_sensors(self) -> PairSensors:
-        return PairSensors()
-
-    def plant(self, config: PairPlantConfig) -> PairPlant:
-        return PairPlant(config)
+    config_class, plant_class, state_class, sensors_class = PairPlantConfig, PairPlant, PairPlantState, PairSensors
 
     def rest_state(self, config: PairPlantConfig, trajectory: PairTrajectory, offset: float = 0.0) -> PairPlantState:
         """At rest at the plan's start moved by ``offset`` [m] of string (offset / ρ of joint), with the
         least co-contraction that holds the joint there."""
         q = trajectory.transition.start + offset / trajectory.transition.params.pulley_radius
         return PairPlant(config).rest_state(q, _rest(trajectory, q)[1])
-
-    def state_vector(self, s: PairPlantState) -> np.ndarray:
-        return s.vector()
-
-    def state_of(self, x: np.ndarray) -> PairPlantState:
-        return PairPlantState(*(float(v) for v in x))
 
     def position_text(self, y: float) -> str:
         return f"{y:g} rad"
@@ -310,14 +178,11 @@ def track_pair(trajectory: PairTrajectory, plant: PairPlantConfig | None = None,
 
     Parameters
     ----------
-    trajectory : PairTrajectory — the plan (its transition's params are the identified ones: the
-        controller's and the estimators' model; the plant's are ``plant.params``)
+    trajectory : PairTrajectory — the plan (its params are the controller's and the estimator's model)
     plant : PairPlantConfig, optional — default: the single rig's default unknowns on the plan's pair
-    sensors : PairSensors, optional
-    units : str — reading of the E17 gains (:data:`~.controller.UNIT_READINGS`)
-    hold : float — time simulated after t_f [s]; period : float — control period [s]
-    band : float, optional — settling band [rad]
-    initial_state, initial_command, initial_estimate — continue a previous run (:func:`track_pair_sequence`)
+    sensors : PairSensors, optional; units : str — reading of the E17 gains (:data:`~.controller.UNIT_READINGS`)
+    hold : float — time simulated after t_f [s]; period : float [s]; band : float, optional — settling band [rad]
+    initial_state, initial_command, initial_estimate — continue a previous run
 
     Returns
     -------

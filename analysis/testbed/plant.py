@@ -179,6 +179,10 @@ class PlantState:
     def copy(self) -> "PlantState":
         return PlantState(self.theta, self.omega, self.X, self.V)
 
+    def vector(self) -> np.ndarray:
+        """(θ, ω, X, V): the state vector of :mod:`.physics`."""
+        return np.array([self.theta, self.omega, self.X, self.V])
+
 
 @dataclass
 class PlantStepStats:

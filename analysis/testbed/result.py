@@ -16,7 +16,7 @@ from tsa_topp import Trajectory
 from .controller import Sensors
 from .plant import PlantConfig, PlantState
 
-__all__ = ["Record", "TrackingResult"]
+__all__ = ["Record", "TrackingResult", "PairTrackingResult"]
 
 
 class Record:
@@ -105,3 +105,50 @@ class TrackingResult(Record):
             else:
                 out.append((a, b))
         return out
+
+
+@dataclass
+class PairTrackingResult(Record):
+    """Time series of one tracked move of the antagonistic pair (:mod:`.pair_simulate`): the record of
+    :class:`TrackingResult` on two sides, the load being the joint; sample k at t[k] = k T_s.
+
+    Attributes
+    ----------
+    t [s]; q [rad], qd [rad/s] (true), q_ref, qd_ref [rad, rad/s] (plan), q_meas [rad] (joint reading);
+    per side, shape (n, 2) with column i − 1 for side i: theta, omega (true), theta_ref, omega_ref,
+    theta_est, omega_est, X_est [m], V_est [m/s], torque_ff, command, torque (applied over
+    [t_k, t_{k+1})) [N·m], tension (at t_k), tension_min, tension_max [N], slack_time [s];
+    trajectory, plant, sensors, gains (label), wall_time_s, metrics, final_state, final_command
+    (the commands of the last sample), final_estimate (the running estimator).
+    """
+
+    t: np.ndarray
+    q: np.ndarray
+    qd: np.ndarray
+    q_ref: np.ndarray
+    qd_ref: np.ndarray
+    q_meas: np.ndarray
+    theta: np.ndarray
+    omega: np.ndarray
+    theta_ref: np.ndarray
+    omega_ref: np.ndarray
+    theta_est: np.ndarray
+    omega_est: np.ndarray
+    X_est: np.ndarray
+    V_est: np.ndarray
+    torque_ff: np.ndarray
+    command: np.ndarray
+    torque: np.ndarray
+    tension: np.ndarray
+    tension_min: np.ndarray
+    tension_max: np.ndarray
+    slack_time: np.ndarray
+    trajectory: Any = field(repr=False)
+    plant: Any = field(repr=False)
+    sensors: Any = field(repr=False)
+    gains: str = ""
+    wall_time_s: float = 0.0
+    metrics: Any = None
+    final_state: Any = field(default=None, repr=False)
+    final_command: tuple[float, float] = (math.nan, math.nan)
+    final_estimate: Any = field(default=None, repr=False)

@@ -78,29 +78,31 @@ class Device:
     the loop, its chaining and its draws are not."""
 
     sides = 1
+    #: the device's plant configuration, plant, plant state and sensors
+    config_class, plant_class, state_class, sensors_class = PlantConfig, Plant, PlantState, Sensors
 
-    def default_plant(self, trajectory: Any) -> PlantConfig:
-        return PlantConfig(params=trajectory.transition.params)
+    def default_plant(self, trajectory: Any) -> Any:
+        return self.config_class(params=trajectory.transition.params)
 
-    def default_sensors(self) -> Sensors:
-        return Sensors()
+    def default_sensors(self) -> Any:
+        return self.sensors_class()
 
     def position_text(self, y: float) -> str:
         """A load position as the device's messages print it."""
         return f"{y * 1e3:g} mm"
 
-    def plant(self, config: Any) -> Plant:
-        return Plant(config)
+    def plant(self, config: Any) -> Any:
+        return self.plant_class(config)
 
     def rest_state(self, config: Any, trajectory: Any, offset: float = 0.0) -> PlantState:
         """At rest at the plan's start moved by ``offset`` [m], holding its load."""
         return Plant(config).rest_state(trajectory.transition.start + offset)
 
-    def state_vector(self, s: PlantState) -> np.ndarray:
-        return np.array([s.theta, s.omega, s.X, s.V])
+    def state_vector(self, s: Any) -> np.ndarray:
+        return s.vector()
 
-    def state_of(self, x: np.ndarray) -> PlantState:
-        return PlantState(*(float(v) for v in x))
+    def state_of(self, x: np.ndarray) -> Any:
+        return self.state_class(*(float(v) for v in x))
 
     def side_params(self, trajectory: Any) -> list:
         return [trajectory.transition.params]

@@ -8,7 +8,7 @@ import pytest
 
 from tsa_topp import model
 from tsa_topp.pair import PairParams
-from tsa_topp.analysis.testbed.pair_plant import PairPlant, PairPlantConfig, PairPlantState, side_params
+from tsa_topp.analysis.testbed.pair_plant import PairPlant, PairPlantConfig, side_params
 
 PERIOD = 1e-3
 
@@ -59,7 +59,7 @@ def test_slack_string_carries_no_force():
     assert aq == pytest.approx(pp.pulley_radius * T1 / pp.joint_inertia, rel=1e-12)
     th2 = s.theta_2
     st = pl.step(s, (R1, 0.0), PERIOD)
-    assert s.omega_2 == 0.0 and s.theta_2 == th2 and st.slack_time[1] == pytest.approx(PERIOD)
+    assert s.omega_2 == 0.0 and s.theta_2 == th2 and st[1, 2] == pytest.approx(PERIOD)   # side 2's slack time
 
 
 def _energy_drift(substeps):
