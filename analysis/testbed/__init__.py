@@ -4,16 +4,17 @@
 - :mod:`.estimators` — model-free velocity filters as a firmware runs them (linear state-space form)
 - :mod:`.kalman` — the disturbance-augmented steady-state Kalman filter (the default estimate)
 - :mod:`.controller` — the E17 tracking controller, its gain readings, the sensors
-- :mod:`.simulate` — the 1 kHz loop (ZOH, one sample of delay), single moves and chained sequences
-- :mod:`.pair_plant`, :mod:`.pair_kalman`, :mod:`.pair_simulate` — the antagonistic pair: plant, its Kalman filter, the 1 kHz loop and its metrics
+- :mod:`.simulate` — the 1 kHz loop (ZOH, one sample of delay) for any device (:class:`~.simulate.Device`), lanes side by side
+- :mod:`.pair_plant`, :mod:`.pair_kalman`, :mod:`.pair_simulate` — the antagonistic pair: two sides on the joint, its Kalman
+  design, how the loop reads it (the loop, chaining, draws, record and metrics are the single device's)
 - :mod:`.chains` — the record lengths that make planners' runs of a sequence comparable
-- :mod:`.result` — :class:`~.result.TrackingResult`, the record of one tracked plan
+- :mod:`.result` — :class:`~.result.TrackingResult` (and the pair's), the record of one tracked plan
 - :mod:`.metrics` — settling, overshoot, tension, torque, power, κ_t and κ_P
 - :mod:`.linear` — the plant linearized at rest and sampled (python-control)
 - :mod:`.stability` — the linearized loop over the stroke with its estimator, the LQR schedule
-- :mod:`.physics` — the plant's arithmetic, compiled (numba): string, friction, one period of integration
-- :mod:`.loop` — the 1 kHz closed loop, compiled, over many runs (lanes) side by side
-- :mod:`.draws` — realizations (sensor noise, start offset, last-bit jitter) and spreads of tracked numbers
+- :mod:`.physics` — the plants' arithmetic, compiled (numba): one motor-and-string side, the load, one period of integration
+- :mod:`.loop` — the 1 kHz closed loop, compiled, over many runs (lanes) side by side, N sides each
+- :mod:`.draws` — realizations (sensor noise, start offset, last-bit jitter), chained runs and spreads of tracked numbers
 - :mod:`.facts` — the four rig facts F1–F4 of one configuration of the rig's unknowns, over its draws
 - :mod:`.calibration` — the sweep over the unknowns, the admissible set, the default and its rule
 
