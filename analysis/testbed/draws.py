@@ -2,12 +2,12 @@ r"""Realizations: what differs between two runs of the same rig, and every track
 
 A tracked run is one draw of what no rig controls (docs/testbed.md §4.1):
 
-- **sensor noise** — Gaussian position noise before the floor quantization of both encoders, with a
+- **sensor noise** — Gaussian position noise before the floor quantization of every encoder, with a
   standard deviation of :attr:`Draws.encoder_noise` counts (0.5 by default: a reading that flickers by
   a count, as a real encoder on a vibrating rig does), seeded per draw;
 - **a start offset** — the payload starts at rest up to :attr:`Draws.start_offset` from the start
   of the first move (±18 µm, one count: inside the smallest settling band, so within any previous
-  move's band);
+  move's band; the pair's joint by that much of string, ±18 µm / ρ, one joint count);
 - **last-bit differences** — every feedback gain and the feedforward τ* multiplied by 1 + ε with
   ε ~ N(0, :attr:`Draws.jitter`) (1e-9: what another BLAS kernel or compiler changes).
 

@@ -22,7 +22,7 @@ import numpy as np
 from tsa_topp import model
 
 from .compiled import njit
-from .physics import SIGNS, derivative, step, strings
+from .physics import SIDES, derivative, step, strings
 
 __all__ = ["ESTIMATE_SIZE", "KALMAN", "LINEAR", "REFERENCE_GAINS", "TABLE_GAINS", "LOAD_ROW", "SIDE_ROW",
            "row_size", "STATUS", "kalman_correct", "kalman_predict", "filter_step", "run"]
@@ -178,7 +178,7 @@ def run(period, delay, refs, ff_prev0, w0, noise, q_theta, q_y, scs, lcs, subste
             row[0], row[1], row[2] = s[yi], s[yi + 1], meas[ns]
             f = gfac[ln]
             for j in range(ns):
-                sg = SIGNS[j] * lc[8]
+                sg = SIDES[j] * lc[8]
                 x_e, v_e = lc[9] + sg * y_e, sg * yd_e
                 th_e = xh[2 * j] if est_kind == KALMAN else meas[j]
                 om_e = est_e[j]

@@ -18,10 +18,11 @@ import math
 import numpy as np
 
 from tsa_topp import model
+from tsa_topp.pair.model import SIDES   # e_j of E20 for side j = 0, 1 (the single device's side is the first)
 
 from .compiled import njit
 
-__all__ = ["SC", "LC", "SIGNS", "side_constants", "load_constants", "string", "kick", "strings", "load_acceleration",
+__all__ = ["SC", "LC", "SIDES", "side_constants", "load_constants", "string", "kick", "strings", "load_acceleration",
            "derivative", "step", "compliance"]
 
 
@@ -40,10 +41,6 @@ class LC:
 
     M, B, F_C, STICK, G, K_L, Y_L, G_SIN, RHO, X0 = range(10)
     SIZE = 10
-
-
-#: e_j of E20 for side j = 0, 1 (the single device's side is the first).
-SIGNS = (1.0, -1.0)
 
 
 def side_constants(config, mass: float) -> np.ndarray:
@@ -140,7 +137,7 @@ def strings(scs, lc, n, s, T, R):
     where a string is twisted beyond its length."""
     y, yd = s[2 * n], s[2 * n + 1]
     for j in range(n):
-        e = SIGNS[j] * lc[8]
+        e = SIDES[j] * lc[8]
         t, _, r, ok = string(scs[j], s[2 * j], lc[9] + e * y, s[2 * j + 1], e * yd)
         if not ok:
             return False
@@ -153,7 +150,7 @@ def load_acceleration(lc, n, T, y, yd):
     """ÿ without Coulomb friction: (ρ Σ e_j T_j − G − k_L (y − Y_L) − G_SIN sin y − B ẏ) / M."""
     F = T[0]
     for j in range(1, n):
-        F += SIGNS[j] * T[j]
+        F += SIDES[j] * T[j]
     a = lc[8] * F - lc[4]
     if lc[5] != 0.0:
         a -= lc[5] * (y - lc[6])

@@ -100,3 +100,22 @@ def test_cli_track_pair_json(capsys):
     assert rec["overshoot_pct"] == pytest.approx(lib.metrics.overshoot_pct)
     assert rec["slack_time_2_s"] == pytest.approx(lib.metrics.slack_time_2_s)
     assert rec["tension_min_N"] == min(lib.metrics.tension_min_1_N, lib.metrics.tension_min_2_N)
+
+
+def test_the_pair_is_tracked_over_draws(plans, runs):
+    """The pair's draws (noise on all three encoders, a start offset of the joint, jitter) run in the
+    compiled loop beside each other: they differ, every one settles, and the nominal run is among them."""
+    from tsa_topp.analysis.testbed.draws import Draws, track_draws
+
+    draws = track_draws(plans["smooth"][0], Draws(4), hold=0.4)
+    assert len(draws) == 4 and len({float(r.q[0]) for r in draws}) == 4            # each its own start offset
+    assert len({r.metrics.max_tracking_error_rad for r in draws}) == 4              # the noise differs per draw
+    nominal = runs["smooth"][0].metrics
+    for r in draws:
+        m = r.metrics
+        assert m.settled and abs(m.settling_time_s - nominal.settling_time_s) <= 2e-3
+        assert m.max_tracking_error_rad == pytest.approx(nominal.max_tracking_error_rad, rel=0.2)
+        assert m.slack_time_1_s == 0.0 and m.slack_time_2_s == 0.0
+    # the same draw is the same run whatever runs beside it (common random numbers)
+    again = track_draws(plans["smooth"][0], Draws(2), hold=0.4)
+    np.testing.assert_array_equal(again[1].q, draws[1].q)
