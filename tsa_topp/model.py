@@ -82,7 +82,8 @@ def x_of_theta_of(L: Scalar, r: Scalar, theta: Scalar) -> Scalar:
 def jacobian_theta_of(L: Scalar, r: Scalar, theta: Scalar) -> Scalar:
     """E3 in the motor angle on the string's numbers: J = dX/dθ = θ r² / sqrt(L² − r² θ²) [m/rad]
     (the rigid kinematics' J_k(θ) the testbed's string is built on, in its order of operations)."""
-    return theta * r**2 / sqrt(L**2 - r**2 * theta * theta)
+    r2 = r * r   # products, not powers: a compiler then shares them with X_k(θ)'s
+    return theta * r2 / sqrt(L * L - r2 * theta * theta)
 
 
 def jacobian_of(L: Scalar, r: Scalar, X: Scalar) -> Scalar:

@@ -328,7 +328,7 @@ class _KalmanRun:
         """ξ_{k+1} from x̂_k under the torques applied over the coming period [N·m] (one per motor)."""
         xs, _, Gt, n, _, scd, lcd = self.tables
         if not loop.kalman_predict(xs, Gt, n, scd, lcd, self.state[n:2 * n], np.array(torques, dtype=float),
-                                   self.state):
+                                   self.state, np.zeros(self.sides), np.zeros(2 * self.sides + 2)):
             raise SimulationError("the estimator's model twisted the string beyond its length")
 
     @property

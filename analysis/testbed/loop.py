@@ -76,17 +76,15 @@ def kalman_correct(xs, Mt, n, half, xi, meas, xh):
 
 
 @njit(cache=True, nogil=True)
-def kalman_predict(xs, Gt, n, scd, lcd, xh, torques, xi):
+def kalman_predict(xs, Gt, n, scd, lcd, xh, torques, xi, u, f):
     """ξ⁺ = x̂ + Γ(ŷ) f(x̂, sat(w)) into ``xi`` with the frictionless design plant (``scd`` (N, SC),
     ``lcd``), the disturbance estimates (one per side and the load, after the 2N + 2 states) added;
-    False where that model has no valid string state."""
+    ``u`` (N,), ``f`` (2N + 2,) are working space; False where that model has no valid string state."""
     ns = torques.size
     m = 2 * ns + 2
-    u = np.empty(ns)
     for j in range(ns):
         sat = scd[j, 11]
         u[j] = max(-sat, min(sat, torques[j]))
-    f = np.empty(m)
     if not derivative(scd, lcd, ns, xh, u, f):
         return False
     if n > m:
@@ -154,6 +152,8 @@ def run(period, delay, refs, ff_prev0, w0, noise, q_theta, q_y, scs, lcs, subste
     w = np.zeros(ns)
     ff_prev = np.zeros(ns)
     est_e = np.zeros(ns + 1)
+    u_sat = np.zeros(ns)
+    f_sc = np.zeros(2 * ns + 2)
     for ln in range(lanes):
         sc, lc, s, e = scs[ln], lcs[ln], state[ln], est[ln]
         if not strings(sc, lc, ns, s, T, R):
@@ -189,9 +189,9 @@ def run(period, delay, refs, ff_prev0, w0, noise, q_theta, q_y, scs, lcs, subste
                     i, wt = _weights(gxs, x_e)
                     for c in range(5):
                         g[c] = (1.0 - wt) * gK[i, c] + wt * gK[i + 1, c]
-                rf = refs[ln, j]
-                v[j] = (rf[4, k] + f * g[0] * (rf[0, k] - th_e) + f * g[1] * (rf[1, k] - om_e)
-                        + f * g[2] * (rf[2, k] - x_e) + f * g[3] * (rf[3, k] - v_e) + f * g[4] * (ff_prev[j] - w[j]))
+                v[j] = (refs[ln, j, 4, k] + f * g[0] * (refs[ln, j, 0, k] - th_e) + f * g[1] * (refs[ln, j, 1, k] - om_e)
+                        + f * g[2] * (refs[ln, j, 2, k] - x_e) + f * g[3] * (refs[ln, j, 3, k] - v_e)
+                        + f * g[4] * (ff_prev[j] - w[j]))
                 o = 3 + 13 * j
                 row[o], row[o + 1], row[o + 2], row[o + 3], row[o + 4] = s[2 * j], s[2 * j + 1], meas[j], th_e, om_e
                 row[o + 5], row[o + 6], row[o + 7], row[o + 12] = x_e, v_e, v[j], T[j]
@@ -199,7 +199,7 @@ def run(period, delay, refs, ff_prev0, w0, noise, q_theta, q_y, scs, lcs, subste
                 for j in range(ns):
                     w[j] = v[j]
             if est_kind == KALMAN:
-                if not kalman_predict(xs, Gt, nk, scd, lcd, xh, w, e):
+                if not kalman_predict(xs, Gt, nk, scd, lcd, xh, w, e, u_sat, f_sc):
                     status[ln] = 3
                     break
             st = step(sc, lc, ns, substeps, s, T, R, w, period, stats)

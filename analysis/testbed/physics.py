@@ -83,19 +83,19 @@ _compliance_dtheta = njit(cache=True, nogil=True)(model.compliance_dtheta_of)
 
 
 @njit(cache=True, nogil=True)
-def compliance(sc, theta):
-    """(C, ∂C/∂θ) of E10/E9 divided by the stiffness scale [m/N], [m/(N·rad)]."""
-    L, r, k_axial, k_radial, scale = sc[0], sc[1], sc[2], sc[3], sc[4]
+def compliance(scs, j, theta):
+    """(C, ∂C/∂θ) of E10/E9 of side j divided by the stiffness scale [m/N], [m/(N·rad)]."""
+    L, r, k_axial, k_radial, scale = scs[j, 0], scs[j, 1], scs[j, 2], scs[j, 3], scs[j, 4]
     return (_compliance(L, r, k_radial, k_axial, theta) / scale,
             _compliance_dtheta(L, r, k_radial, k_axial, theta) / scale)
 
 
 @njit(cache=True, nogil=True)
-def string(sc, theta, X, omega, V):
-    """(T, T_e, R, ok): tension, elastic tension [N], reaction torque on the motor [N·m] of one side
-    at motor angle θ, string contraction X and their rates; ok is False when θ twists the string
+def string(scs, j, theta, X, omega, V):
+    """(T, T_e, R, ok): tension, elastic tension [N], reaction torque on the motor [N·m] of side j
+    (row j of the side constants ``scs``) at motor angle θ, string contraction X and their rates; ok is False when θ twists the string
     beyond 99.5 % of its length (no valid state)."""
-    L, r = sc[0], sc[1]
+    L, r = scs[j, 0], scs[j, 1]
     L2 = L * L
     w = L2 - r * r * theta * theta
     if not w > 0.01 * L2:
@@ -105,14 +105,14 @@ def string(sc, theta, X, omega, V):
     # would change every tracked run's last bits and so the stored calibration (docs/testbed.md §1)
     xk = L - math.sqrt(w)
     jk = _jacobian_theta(L, r, theta)  # dX_k/dθ (E3 at X_k(θ))
-    C, dC = compliance(sc, theta)
-    e = xk + C * sc[5] - X
+    C, dC = compliance(scs, j, theta)
+    e = xk + C * scs[j, 5] - X
     if e <= 0.0:
         return 0.0, 0.0, 0.0, True
     te = e / C
-    xu_d = jk + dC * sc[5]
-    T = te + sc[6] / math.sqrt(C) * (xu_d * omega - V)
-    if sc[12] != 0.0:                 # ablation: E7's (J + ½ C′ T) T at the rigid geometry
+    xu_d = jk + dC * scs[j, 5]
+    T = te + scs[j, 6] / math.sqrt(C) * (xu_d * omega - V)
+    if scs[j, 12] != 0.0:                 # ablation: E7's (J + ½ C′ T) T at the rigid geometry
         if T > 0.0:
             return T, te, (jk + 0.5 * dC * T) * T, True
         return 0.0, te, 0.0, True
@@ -138,7 +138,7 @@ def strings(scs, lc, n, s, T, R):
     y, yd = s[2 * n], s[2 * n + 1]
     for j in range(n):
         e = SIDES[j] * lc[8]
-        t, _, r, ok = string(scs[j], s[2 * j], lc[9] + e * y, s[2 * j + 1], e * yd)
+        t, _, r, ok = string(scs, j, s[2 * j], lc[9] + e * y, s[2 * j + 1], e * yd)
         if not ok:
             return False
         T[j], R[j] = t, r
@@ -146,12 +146,10 @@ def strings(scs, lc, n, s, T, R):
 
 
 @njit(cache=True, nogil=True)
-def load_acceleration(lc, n, T, y, yd):
-    """ÿ without Coulomb friction: (ρ Σ e_j T_j − G − k_L (y − Y_L) − G_SIN sin y − B ẏ) / M."""
-    F = T[0]
-    for j in range(1, n):
-        F += SIDES[j] * T[j]
-    a = lc[8] * F - lc[4]
+def load_acceleration(lc, T0, T1, y, yd):
+    """ÿ without Coulomb friction under the tensions T0 (side 1) and T1 (side 2; 0 for one side):
+    (ρ Σ e_j T_j − G − k_L (y − Y_L) − G_SIN sin y − B ẏ) / M."""
+    a = lc[8] * (T0 + SIDES[1] * T1) - lc[4]   # one side: T1 = 0 adds −0.0, exactly T0
     if lc[5] != 0.0:
         a -= lc[5] * (y - lc[6])
     if lc[7] != 0.0:
@@ -161,66 +159,90 @@ def load_acceleration(lc, n, T, y, yd):
 
 @njit(cache=True, nogil=True)
 def derivative(scs, lc, n, s, u, out):
-    """ṡ of the frictionless plant (no saturation) at inputs ``u`` (N,) into ``out`` (2N + 2,); False
-    where a string is twisted beyond its length. What the Kalman filters predict with."""
-    T = np.empty(n)
-    R = np.empty(n)
-    if not strings(scs, lc, n, s, T, R):
-        return False
+    """ṡ of the frictionless plant (no saturation) at inputs ``u`` (N,) into ``out`` (2N + 2,), N = 1
+    or 2; False where a string is twisted beyond its length. What the Kalman filters predict with."""
+    y, yd = s[2 * n], s[2 * n + 1]
+    T0 = T1 = 0.0
     for j in range(n):
-        sc = scs[j]
+        e = SIDES[j] * lc[8]
+        t, _, r, ok = string(scs, j, s[2 * j], lc[9] + e * y, s[2 * j + 1], e * yd)
+        if not ok:
+            return False
         out[2 * j] = s[2 * j + 1]
-        out[2 * j + 1] = (u[j] - sc[7] * s[2 * j + 1] - R[j]) / sc[10]
-    out[2 * n] = s[2 * n + 1]
-    out[2 * n + 1] = load_acceleration(lc, n, T, s[2 * n], s[2 * n + 1])
+        out[2 * j + 1] = (u[j] - scs[j, 7] * s[2 * j + 1] - r) / scs[j, 10]
+        if j == 0:
+            T0 = t
+        else:
+            T1 = t
+    out[2 * n] = yd
+    out[2 * n + 1] = load_acceleration(lc, T0, T1, y, yd)
     return True
 
 
 @njit(cache=True, nogil=True)
 def step(scs, lc, n, substeps, s, T, R, u, period, stats):
-    """Advance the state ``s`` in place by ``period`` [s] under the held torques ``u`` (N,).
+    """Advance the state ``s`` in place by ``period`` [s] under the held torques ``u`` (N,), N = 1 or 2.
 
     ``T``, ``R`` (N,) are the strings' tensions and reactions at ``s`` (the previous step's last
     values), updated. ``stats`` (N, 4) receives per side T_min, T_max [N], slack time [s] and the
     applied torque [N·m]. Returns the status: 0 ok, 1 a string twisted beyond its length, 2 a
     non-finite state. Velocity Verlet with the implicit friction in the kicks: motors, then load.
+    The sides are held in locals (side 1 is inert for N = 1): the integrator stays in registers.
     """
     h = period / substeps
     hh = 0.5 * h
-    M = lc[0]
+    two = n == 2
+    M, rho, x0 = lc[0], lc[8], lc[9]
     fy = lc[2] / M
     sy = fy * lc[3]
-    for j in range(n):
-        sat = scs[j, 11]
-        stats[j, 3] = max(-sat, min(sat, u[j]))
-        stats[j, 0] = stats[j, 1] = T[j]
-        stats[j, 2] = 0.0
+    e1 = SIDES[1] * rho
+    I0, b0 = scs[0, 10], scs[0, 7]
+    f0 = scs[0, 8] / I0
+    s0 = f0 * scs[0, 9]
+    u0 = max(-scs[0, 11], min(scs[0, 11], u[0]))
+    th0, om0, T0, R0 = s[0], s[1], T[0], R[0]
+    I1 = b1 = f1 = s1 = u1 = th1 = om1 = T1 = R1 = 0.0
+    if two:
+        I1, b1 = scs[1, 10], scs[1, 7]
+        f1 = scs[1, 8] / I1
+        s1 = f1 * scs[1, 9]
+        u1 = max(-scs[1, 11], min(scs[1, 11], u[1]))
+        th1, om1, T1, R1 = s[2], s[3], T[1], R[1]
+    y, yd = s[2 * n], s[2 * n + 1]
+    lo0 = hi0 = T0
+    lo1 = hi1 = T1
+    slack0 = slack1 = 0.0
     status = 0
     for _ in range(substeps):
-        for half in range(2):
-            if half == 1:
-                for j in range(n):
-                    s[2 * j] += h * s[2 * j + 1]
-                s[2 * n] += h * s[2 * n + 1]
-                if not strings(scs, lc, n, s, T, R):
-                    status = 1
-                    break
-            for j in range(n):
-                sc = scs[j]
-                I = sc[10]
-                fth = sc[8] / I
-                s[2 * j + 1] = kick(s[2 * j + 1], (stats[j, 3] - sc[7] * s[2 * j + 1] - R[j]) / I, hh, fth,
-                                    fth * sc[9])
-            s[2 * n + 1] = kick(s[2 * n + 1], load_acceleration(lc, n, T, s[2 * n], s[2 * n + 1]), hh, fy, sy)
-        if status != 0:
+        om0 = kick(om0, (u0 - b0 * om0 - R0) / I0, hh, f0, s0)
+        if two:
+            om1 = kick(om1, (u1 - b1 * om1 - R1) / I1, hh, f1, s1)
+        yd = kick(yd, load_acceleration(lc, T0, T1, y, yd), hh, fy, sy)
+        th0 += h * om0
+        if two:
+            th1 += h * om1
+        y += h * yd
+        T0, _, R0, ok = string(scs, 0, th0, x0 + rho * y, om0, rho * yd)
+        if two and ok:
+            T1, _, R1, ok = string(scs, 1, th1, x0 + e1 * y, om1, e1 * yd)
+        if not ok:
+            status = 1
             break
-        for j in range(n):
-            if T[j] < stats[j, 0]:
-                stats[j, 0] = T[j]
-            if T[j] > stats[j, 1]:
-                stats[j, 1] = T[j]
-            if T[j] == 0.0:
-                stats[j, 2] += h
+        om0 = kick(om0, (u0 - b0 * om0 - R0) / I0, hh, f0, s0)
+        if two:
+            om1 = kick(om1, (u1 - b1 * om1 - R1) / I1, hh, f1, s1)
+        yd = kick(yd, load_acceleration(lc, T0, T1, y, yd), hh, fy, sy)
+        lo0, hi0 = min(lo0, T0), max(hi0, T0)
+        lo1, hi1 = min(lo1, T1), max(hi1, T1)
+        if T0 == 0.0:
+            slack0 += h
+        if T1 == 0.0:
+            slack1 += h
+    s[0], s[1], s[2 * n], s[2 * n + 1] = th0, om0, y, yd
+    T[0], R[0], stats[0, 0], stats[0, 1], stats[0, 2], stats[0, 3] = T0, R0, lo0, hi0, slack0, u0
+    if two:
+        s[2], s[3] = th1, om1
+        T[1], R[1], stats[1, 0], stats[1, 1], stats[1, 2], stats[1, 3] = T1, R1, lo1, hi1, slack1, u1
     if status == 0:
         for i in range(2 * n + 2):
             if not math.isfinite(s[i]):

@@ -230,7 +230,7 @@ class Plant:
         See the module docstring for the equations (:func:`.physics.string` computes them); T = T_e
         = R = 0 when slack.
         """
-        T, te, R, ok = physics.string(self.side_constants[0], float(theta), float(X), float(omega), float(V))
+        T, te, R, ok = physics.string(self.side_constants, 0, float(theta), float(X), float(omega), float(V))
         if not ok:  # beyond 99.5 % of the string length twisted: out of any valid range
             raise SimulationError(f"motor angle θ = {theta:.4g} rad twists the string beyond its length")
         return T, te, R
@@ -281,8 +281,7 @@ class Plant:
 
     def accelerations(self, s: PlantState, u: float) -> tuple[float, float, float]:
         """Friction-free accelerations (ω̇ [rad/s²], V̇ [m/s²]) and tension T [N] at input u [N·m]."""
-        x = np.array([s.theta, s.omega, s.X, s.V])
-        d = np.zeros(4)
+        x, d = s.vector(), np.zeros(4)
         if not physics.derivative(self.side_constants, self.load_constants, 1, x, np.array([float(u)]), d):
             raise SimulationError(f"motor angle θ = {s.theta:.4g} rad twists the string beyond its length")
         return float(d[1]), float(d[3]), self.string(s.theta, s.X, s.omega, s.V)[0]
