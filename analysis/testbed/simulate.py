@@ -27,6 +27,7 @@ import numpy as np
 
 from tsa_topp import InvalidParameterError, Trajectory, model
 from tsa_topp.checks import require_number
+from tsa_topp.pair import PairTrajectory
 
 from . import loop
 from .controller import CONTROL_PERIOD, UNIT_READINGS, ReferenceGains, ScheduledGains, Sensors
@@ -157,8 +158,10 @@ def device_of(trajectory: Any) -> Device:
     """The device whose plans ``trajectory`` is (the pair's is imported here: it builds on this module)."""
     if isinstance(trajectory, Trajectory):
         return SINGLE
-    from .pair_simulate import PAIR
-    return PAIR
+    if isinstance(trajectory, PairTrajectory):
+        from .pair_simulate import PAIR
+        return PAIR
+    raise InvalidParameterError(f"the testbed tracks a Trajectory or a PairTrajectory, got {type(trajectory).__name__}")
 
 
 def _gain_tables(law: Any, sides: list) -> tuple[int, np.ndarray, np.ndarray, np.ndarray]:
