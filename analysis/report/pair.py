@@ -4,7 +4,7 @@ The reference pair's moves (−45° → +45° and back; the quick report: the fi
 and a shorter hold) are planned by the bang-bang pair planners (the exact phase plane, the toppra
 min-tension baseline) and the smooth one (``ocp-jerk``), each judged by :func:`tsa_topp.pair.verify_pair`,
 and each planner's moves are tracked as one chained run on the default rig's unknowns
-(:func:`~tsa_topp.analysis.testbed.pair_simulate.track_pair_sequence`, docs/testbed.md §8). Every
+(:func:`~tsa_topp.analysis.testbed.draws.track_pair_sequence`, docs/testbed.md §8). Every
 record of a move lasts the slowest plan of that move plus the hold, the same for every planner, so
 ∫|τ θ̇| dt compares like with like. κ_t (E18) and κ_P (E19) of each bang-bang planner are taken
 against ``ocp-jerk``. A planner's own error on a move is recorded in ``problems``.
@@ -20,7 +20,8 @@ from tsa_topp.pair import PairTrajectory, PairTransition, verify_pair
 from .. import registry
 from ..testbed.facts import Rig
 from ..testbed.metrics import kappa_p, kappa_t
-from ..testbed.pair_simulate import REFERENCE_PAIR_MOVES_DEG, PairTrackingResult, pair_rig, track_pair_sequence
+from ..testbed.draws import track_pair_sequence
+from ..testbed.pair_simulate import REFERENCE_PAIR_MOVES_DEG, PairTrackingResult, pair_rig
 
 __all__ = ["run_pair", "PAIR_BANG_BANG", "PAIR_SMOOTH", "PAIR_MOVE_KEYS"]
 

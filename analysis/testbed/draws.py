@@ -33,9 +33,12 @@ from tsa_topp.checks import require_number
 
 from . import DEFAULT_DRAWS
 from .plant import SimulationError
+from .controller import DEFAULT_UNITS, ReferenceGains
+from .pair_simulate import PAIR  # noqa: F401 - registers the pair's plans (simulate.DEVICES)
 from .simulate import DEFAULT_HOLD, Lane, device_of, track_lanes
 
-__all__ = ["Draws", "DEFAULT_DRAWS", "Spread", "spread", "track_draws", "track_chains", "chain_holds"]
+__all__ = ["Draws", "DEFAULT_DRAWS", "Spread", "spread", "track_draws", "track_chains", "chain_holds",
+           "track_pair_sequence"]
 
 
 @dataclass(frozen=True)
@@ -229,3 +232,24 @@ def track_chains(plans: dict[str, Sequence[Any]], holds: dict[str, Sequence[floa
             else:
                 carry[(n, d)] = (res.final_state, res.final_command, res.final_estimate)
     return out
+
+
+def track_pair_sequence(trajectories: Sequence[Any], holds: float | Sequence[float] = DEFAULT_HOLD,
+                        plant: Any = None, sensors: Any = None,
+                        units: str = DEFAULT_UNITS, **options: Any) -> list[Any]:
+    """Track a chain of pair plans as one continuous run: one nominal draw (no noise, offset or jitter) of
+    :func:`~.draws.track_chains` (state, last commands and the filter carried on).
+
+    Raises
+    ------
+    InvalidParameterError — an empty sequence, ``holds`` of the wrong length, or a plan that does not
+        start where the previous one ends (more than 1 µrad apart).
+    SimulationError — the plant left its valid range.
+    """
+    trajs = list(trajectories)
+    runs = track_chains({"pair": trajs}, {"pair": chain_holds(trajs, holds)}, Draws.nominal(), plant=plant,
+                        sensors=sensors, gains=ReferenceGains(units=units), **options)["pair"][0]
+    for r in runs:
+        if isinstance(r, SimulationError):
+            raise r
+    return runs

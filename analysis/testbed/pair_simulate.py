@@ -17,7 +17,7 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass
-from typing import Any, Sequence
+from typing import Any
 
 import numpy as np
 
@@ -33,10 +33,10 @@ from .metrics import PairTrackingMetrics, pair_metrics
 from .pair_kalman import design_pair_kalman
 from .pair_plant import PairPlant, PairPlantConfig, PairPlantState
 from .result import PairTrackingResult
-from .simulate import DEFAULT_HOLD, Device, Lane, SimulationError, track_lanes
+from .simulate import DEFAULT_HOLD, DEVICES, Device, Lane, SimulationError, track_lanes
 
 __all__ = ["PairSensors", "PairTrackingResult", "PairTrackingMetrics", "PairDevice", "PAIR", "track_pair",
-           "track_pair_sequence", "pair_metrics", "pair_rig", "REFERENCE_PAIR_MOVES_DEG"]
+           "pair_metrics", "pair_rig", "REFERENCE_PAIR_MOVES_DEG"]
 
 #: The reference pair's moves (spec §5.3): −45° → +45° and back [deg].
 REFERENCE_PAIR_MOVES_DEG = ((-45.0, 45.0), (45.0, -45.0))
@@ -159,6 +159,7 @@ class PairDevice(Device):
 
 #: The antagonistic pair.
 PAIR = PairDevice()
+DEVICES[PairTrajectory] = PAIR
 
 
 def pair_rig(rig: Any, params: PairParams | None = None) -> dict[str, Any]:
@@ -182,7 +183,7 @@ def track_pair(trajectory: PairTrajectory, plant: PairPlantConfig | None = None,
     plant : PairPlantConfig, optional — default: the single rig's default unknowns on the plan's pair
     sensors : PairSensors, optional; units : str — reading of the E17 gains (:data:`~.controller.UNIT_READINGS`)
     hold : float — time simulated after t_f [s]; period : float [s]; band : float, optional — settling band [rad]
-    initial_state, initial_command, initial_estimate — continue a previous run
+    initial_state, initial_command, initial_estimate — continue a previous run (chains: :func:`~.draws.track_pair_sequence`)
 
     Returns
     -------
@@ -200,26 +201,3 @@ def track_pair(trajectory: PairTrajectory, plant: PairPlantConfig | None = None,
     if isinstance(res, SimulationError):
         raise res
     return res
-
-
-def track_pair_sequence(trajectories: Sequence[PairTrajectory], holds: float | Sequence[float] = DEFAULT_HOLD,
-                        plant: PairPlantConfig | None = None, sensors: PairSensors | None = None,
-                        units: str = DEFAULT_UNITS, **options: Any) -> list[PairTrackingResult]:
-    """Track a chain of pair plans as one continuous run: one nominal draw (no noise, offset or jitter) of
-    :func:`~.draws.track_chains` (state, last commands and the filter carried on).
-
-    Raises
-    ------
-    InvalidParameterError — an empty sequence, ``holds`` of the wrong length, or a plan that does not
-        start where the previous one ends (more than 1 µrad apart).
-    SimulationError — the plant left its valid range.
-    """
-    from .draws import Draws, chain_holds, track_chains   # draws builds on this module's device
-
-    trajs = list(trajectories)
-    runs = track_chains({"pair": trajs}, {"pair": chain_holds(trajs, holds)}, Draws.nominal(), plant=plant,
-                        sensors=sensors, gains=ReferenceGains(units=units), **options)["pair"][0]
-    for r in runs:
-        if isinstance(r, SimulationError):
-            raise r
-    return runs

@@ -27,7 +27,6 @@ import numpy as np
 
 from tsa_topp import InvalidParameterError, Trajectory, model
 from tsa_topp.checks import require_number
-from tsa_topp.pair import PairTrajectory
 
 from . import loop
 from .controller import CONTROL_PERIOD, UNIT_READINGS, ReferenceGains, ScheduledGains, Sensors
@@ -35,7 +34,7 @@ from .metrics import settling_band, tracking_metrics
 from .plant import Plant, PlantConfig, PlantState, SimulationError
 from .result import TrackingResult
 
-__all__ = ["TrackingResult", "Lane", "Device", "SINGLE", "device_of", "track", "track_lanes", "quantizer",
+__all__ = ["TrackingResult", "Lane", "Device", "SINGLE", "DEVICES", "device_of", "track", "track_lanes", "quantizer",
            "DEFAULT_HOLD"]
 
 DEFAULT_HOLD = 1.0  # s after the plan ends: 5 -> 30 mm runs are at rest by ~0.3 s (docs/testbed.md)
@@ -154,14 +153,17 @@ class Device:
 SINGLE = Device()
 
 
+#: The device of each kind of plan; :mod:`.pair_simulate` adds the pair's (it builds on this module).
+DEVICES: dict[type, Device] = {Trajectory: SINGLE}
+
+
 def device_of(trajectory: Any) -> Device:
-    """The device whose plans ``trajectory`` is (the pair's is imported here: it builds on this module)."""
-    if isinstance(trajectory, Trajectory):
-        return SINGLE
-    if isinstance(trajectory, PairTrajectory):
-        from .pair_simulate import PAIR
-        return PAIR
-    raise InvalidParameterError(f"the testbed tracks a Trajectory or a PairTrajectory, got {type(trajectory).__name__}")
+    """The device whose plans ``trajectory`` is (:data:`DEVICES`)."""
+    dev = DEVICES.get(type(trajectory))
+    if dev is None:
+        raise InvalidParameterError(f"the testbed tracks the plans of {', '.join(t.__name__ for t in DEVICES)} "
+                                    f"(import analysis.testbed.pair_simulate for the pair's), got {type(trajectory).__name__}")
+    return dev
 
 
 def _gain_tables(law: Any, sides: list) -> tuple[int, np.ndarray, np.ndarray, np.ndarray]:

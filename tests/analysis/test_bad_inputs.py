@@ -290,7 +290,8 @@ from tsa_topp.analysis.testbed.estimators import VelocityEstimator
 from tsa_topp.analysis.testbed.facts import Rig
 from tsa_topp.analysis.testbed.kalman import KalmanEstimator
 from tsa_topp.analysis.testbed.pair_plant import PairPlantConfig
-from tsa_topp.analysis.testbed.pair_simulate import PairSensors, track_pair, track_pair_sequence
+from tsa_topp.analysis.testbed.draws import track_pair_sequence
+from tsa_topp.analysis.testbed.pair_simulate import PairSensors, track_pair
 from tsa_topp.analysis.testbed.plant import PlantConfig
 from tsa_topp.baselines.ruckig_planner import plan_ruckig
 from tsa_topp.baselines.toppra_planner import plan_toppra

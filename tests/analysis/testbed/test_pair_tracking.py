@@ -10,7 +10,8 @@ from tsa_topp import InvalidParameterError
 from tsa_topp.analysis import registry
 from tsa_topp.analysis.testbed.estimators import VelocityEstimator
 from tsa_topp.analysis.testbed.metrics import kappa_p, kappa_t
-from tsa_topp.analysis.testbed.pair_simulate import PairSensors, track_pair, track_pair_sequence
+from tsa_topp.analysis.testbed.draws import track_pair_sequence
+from tsa_topp.analysis.testbed.pair_simulate import PairSensors, track_pair
 from tests.problems import reference_pair_transitions
 
 pytestmark = pytest.mark.xdist_group("pair-tracking")
