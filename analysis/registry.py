@@ -9,20 +9,17 @@ registry's parts for its callers: :data:`REGISTRY`, :data:`DEVICES`, :func:`plan
 takes a transition plus keyword options; an option it does not accept is refused with a typed error
 instead of being silently ignored. :data:`PLANNERS` and :data:`PAIR_PLANNERS` are the live tables
 of the single device's and the pair's planners (the spring-return joint is planned by the single
-device's); :func:`plan_pair`, :func:`pair_planner_names` and :func:`get_pair_planner` take the pair.
+device's). One verb per concept, for every device: ``plan(pair_move, name)``,
+``planner_names("pair")``, ``get_planner(name, "pair")``.
 """
 from __future__ import annotations
 
-from typing import Any
-
-from tsa_topp import InvalidParameterError
 from tsa_topp.baselines.planners import PLANNERS as BASELINES
-from tsa_topp.pair import PairTrajectory, PairTransition
 from tsa_topp.planners import (REGISTRY, DeviceSpec, PlannerSpec, devices, get_planner, plan, planner_names,
                                planner_table, register)
 
 __all__ = ["PlannerSpec", "DeviceSpec", "REGISTRY", "DEVICES", "PLANNERS", "planner_names", "get_planner", "plan",
-           "PAIR_PLANNERS", "pair_planner_names", "get_pair_planner", "plan_pair"]
+           "PAIR_PLANNERS"]
 
 register(BASELINES)  # the same specs as the entry point's: registering them twice is a no-op
 
@@ -31,21 +28,3 @@ DEVICES: tuple[str, ...] = devices()
 #: The single device's and the pair's planners by name (live tables of the one registry).
 PLANNERS: dict[str, PlannerSpec] = planner_table("single")
 PAIR_PLANNERS: dict[str, PlannerSpec] = planner_table("pair")
-
-
-def pair_planner_names() -> list[str]:
-    """The pair's planners: :func:`planner_names` ("pair")."""
-    return planner_names("pair")
-
-
-def get_pair_planner(name: str) -> PlannerSpec:
-    """The pair planner called ``name``: :func:`get_planner` (name, "pair")."""
-    return get_planner(name, "pair")
-
-
-def plan_pair(transition: PairTransition, method: str, **options: Any) -> PairTrajectory:
-    """Plan a pair move with the pair planner ``method``: :func:`plan` of a
-    :class:`~tsa_topp.pair.PairTransition` (any other transition is refused naming its type)."""
-    if not isinstance(transition, PairTransition):
-        raise InvalidParameterError(f"plan_pair needs a PairTransition, got {type(transition).__name__}")
-    return plan(transition, method, **options)

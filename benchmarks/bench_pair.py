@@ -36,7 +36,7 @@ def main(argv=None) -> int:
     print(f"== pair, -45° -> +45°: t_f and plan time (median of {reps}); t_f* (K = 4000) = {t_star * 1e3:.3f} ms ==")
     rows = {}
     for name in ("phase-plane", "toppra-min-tension"):
-        dt, traj = timed_median(lambda: registry.plan_pair(tr, name), reps)
+        dt, traj = timed_median(lambda: registry.plan(tr, name), reps)
         rows[name] = (traj.duration, dt)
     for variant in ("ocp", "ocp-jerk"):
         t0 = time.perf_counter()
@@ -61,7 +61,7 @@ def main(argv=None) -> int:
                  -30.0, 50.0, PairParams(tsa_2=PairParams().tsa_2.__class__(length=0.14, radius=0.6e-3, inertia=25e-7)))}
     for name, case in cases.items():
         opt, pol = (pair_profile(case, 2000, policy=p).duration for p in ("optimal", "min-tension"))
-        base = registry.plan_pair(case, "toppra-min-tension").duration
+        base = registry.plan(case, "toppra-min-tension").duration
         print(f"  {name:62s} t_f* {opt * 1e3:8.3f} ms   policy exact {pol / opt - 1:+.2%}   toppra baseline "
               f"{base / opt - 1:+.2%}")
     return 0

@@ -114,7 +114,7 @@ def run_pair_plan(args: argparse.Namespace, options: dict[str, Any], provenance:
     """Plan, verify against the move requested, print (or ``--json``) and export; the exit status
     (``provenance(limits)``: the device file, limits and method keys of the record)."""
     tr = pair_transition_from_args(args)
-    traj = registry.plan_pair(tr, args.method, **options)
+    traj = registry.plan(tr, args.method, **options)
     report = verify_pair(traj, tr)  # judged as the move requested, not as the plan says it is
     rec = {**pair_plan_record(traj, report), **(provenance(tr.limits) if provenance else {})}
     if args.export:

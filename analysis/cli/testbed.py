@@ -257,7 +257,7 @@ def run_pair_track(args: argparse.Namespace, options: dict[str, Any]) -> int:
     if args.hold is not None:  # refused before the planner runs
         require_number("hold", args.hold, 0.0, unit="s")
     tr = pair_transition_from_args(args)
-    traj = registry.plan_pair(tr, args.method, **options)
+    traj = registry.plan(tr, args.method, **options)
     report = verify_pair(traj, tr)
     _, _, _, rig = _loop(args, TSAParams())
     res = track_pair(traj, hold=DEFAULT_HOLD if args.hold is None else args.hold, **pair_rig(rig, tr.params))

@@ -57,7 +57,7 @@ def run_pair(quick: bool, problems: list[str], rig: Rig | None = None
         row = []
         for tr in transitions:
             try:
-                traj = registry.plan_pair(tr, name, **_options(name, quick))
+                traj = registry.plan(tr, name, **_options(name, quick))
             except TSAToppError as exc:
                 problems.append(f"pair {name} {math.degrees(tr.start):g}° -> {math.degrees(tr.goal):g}°: {exc}")
                 row = []

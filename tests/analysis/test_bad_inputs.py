@@ -148,7 +148,7 @@ spring-inertia-in-gcm2                 SpringReturnParams(I_q=3000)      Invalid
 pair-trajectory-transition-type        PairTrajectory("x", ..)           Invalid: "PairTransition"
 pair-trajectory-tension-shape          tension_coeffs of 2 pieces        Invalid: "tension_coeffs"
 pair-verify-type                       verify_pair("x")                  Invalid: "PairTrajectory"
-pair-registry-unknown-planner          registry.plan_pair(tr, "nope")    Invalid: lists the names
+pair-registry-unknown-planner          registry.plan(tr, "nope")         Invalid: lists the names
 pair-planner-not-a-transition[<name>]  every pair planner, "x"           Invalid: "PairTransition"
 pair-planner-unknown-option[<name>]    every pair planner, bogus=1       Invalid: "do not apply"
 pair-phase-plane-policy                policy="x"                        Invalid: lists the policies
@@ -533,8 +533,8 @@ LIBRARY = {
     "pair-trajectory-tension-shape": (lambda: PairTrajectory(_ptr(), [0.0, 1.0], [[0.1]], [[5.0, 6.0]]), Invalid,
                                       r"tension_coeffs must have shape \(deg\+1, 1\)"),
     "pair-verify-type": (lambda: verify_pair("x"), Invalid, "trajectory must be a PairTrajectory, got str"),
-    "pair-registry-unknown-planner": (lambda: registry.plan_pair(_ptr(), "nope"), Invalid,
-                                      "unknown pair planner 'nope'; valid: " + ", ".join(registry.pair_planner_names())),
+    "pair-registry-unknown-planner": (lambda: registry.plan(_ptr(), "nope"), Invalid,
+                                      "unknown pair planner 'nope'; valid: " + ", ".join(registry.planner_names("pair"))),
     "pair-phase-plane-policy": (lambda: plan_pair_phase_plane(_ptr(), policy="x"), Invalid,
                                 "co-contraction policy 'x' unknown; valid: optimal, min-tension"),
     "pair-ocp-negative-tension-rate": (lambda: plan_pair_ocp_jerk(_ptr(), intervals=10, tension_rate_weight=-1.0), Invalid,
@@ -578,18 +578,18 @@ def test_every_planner_refuses_an_option_it_does_not_take(name):
         registry.plan(_tr(), name, bogus=1)
 
 
-@pytest.mark.parametrize("name", registry.pair_planner_names())
+@pytest.mark.parametrize("name", registry.planner_names("pair"))
 def test_every_pair_planner_refuses_what_is_not_a_pair_transition(name):
     with pytest.raises(InvalidParameterError, match="transition must be a PairTransition, got str"):
-        registry.get_pair_planner(name).function("x")
+        registry.get_planner(name, "pair").function("x")
     with pytest.raises(InvalidParameterError, match="transition must be a PairTransition, got Transition"):
-        registry.get_pair_planner(name).function(_tr())
+        registry.get_planner(name, "pair").function(_tr())
 
 
-@pytest.mark.parametrize("name", registry.pair_planner_names())
+@pytest.mark.parametrize("name", registry.planner_names("pair"))
 def test_every_pair_planner_refuses_an_option_it_does_not_take(name):
     with pytest.raises(InvalidParameterError, match=rf"option\(s\) bogus do not apply to method '{name}' \(accepted: "):
-        registry.plan_pair(_ptr(), name, bogus=1)
+        registry.plan(_ptr(), name, bogus=1)
 
 
 # --------------------------------------------------------------------------- TOML

@@ -546,7 +546,7 @@ def test_every_planner_plans_the_edges_within_its_promise_or_refuses_typed(edge,
 _PAIR_EDGE = PairTransition(0.2, 0.2 + 1.5 * PairTransition.min_stroke(PairParams()))
 
 
-@pytest.mark.parametrize("name", registry.pair_planner_names())
+@pytest.mark.parametrize("name", registry.planner_names("pair"))
 def test_every_pair_planner_plans_just_above_the_minimum_stroke(name):  # pair-stroke-above-minimum
     if "pair" not in _BOUNDS:
         _BOUNDS["pair"] = time_bound(_PAIR_EDGE)

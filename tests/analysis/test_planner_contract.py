@@ -408,9 +408,9 @@ def _pair_relabelled(traj, tr):
 _PAIR_BAD_PLANNERS = {
     "another move": (lambda tr: slow_move(pair_transition(-45.0, 44.0), 1.0),
                      ["planned another move: goal", "verify_pair: goal"]),
-    "no gravity": (lambda tr: registry.plan_pair(_no_gravity(tr), "phase-plane"),
+    "no gravity": (lambda tr: registry.plan(_no_gravity(tr), "phase-plane"),
                    ["planned another move: params", "verify_pair: torque_1"]),
-    "no gravity, relabelled": (lambda tr: _pair_relabelled(registry.plan_pair(_no_gravity(tr), "phase-plane"), tr),
+    "no gravity, relabelled": (lambda tr: _pair_relabelled(registry.plan(_no_gravity(tr), "phase-plane"), tr),
                                ["verify_pair: torque_1"]),
 }
 

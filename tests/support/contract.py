@@ -285,7 +285,7 @@ class DeviceContract:
 
     def plan(self, transition, name: str, **options):
         """Plan with the registered planner ``name`` of this device (options it refuses are refused)."""
-        return (registry.plan_pair if self.device == "pair" else registry.plan)(transition, name, **options)
+        return registry.plan(transition, name, **options)
 
 
 #: The contract of each device the registry plans; the spring-return joint is planned, and judged,

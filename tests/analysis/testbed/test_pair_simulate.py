@@ -21,8 +21,8 @@ pytestmark = pytest.mark.xdist_group("pair-tracking")
 def plans():
     """Both reference moves, bang-bang (phase plane, coarse grid) and smooth (ocp-jerk, coarse N): a few s."""
     trs = reference_pair_transitions()
-    return {"bang": [registry.plan_pair(t, "phase-plane", gridpoints=250) for t in trs],
-            "smooth": [registry.plan_pair(t, "ocp-jerk", intervals=40) for t in trs]}
+    return {"bang": [registry.plan(t, "phase-plane", gridpoints=250) for t in trs],
+            "smooth": [registry.plan(t, "ocp-jerk", intervals=40) for t in trs]}
 
 
 @pytest.fixture(scope="module")
@@ -97,7 +97,7 @@ def test_cli_track_pair_json(capsys):
     for k in ("slack_time_1_s", "slack_time_2_s", "tension_min_1_N", "tension_min_2_N", "energy_1_J", "energy_2_J"):
         assert k in rec, k
     assert rec["method"] == "phase-plane" and rec["feasible"]
-    lib = track_pair(registry.plan_pair(reference_pair_transitions()[0], "phase-plane", gridpoints=250), hold=0.4)
+    lib = track_pair(registry.plan(reference_pair_transitions()[0], "phase-plane", gridpoints=250), hold=0.4)
     assert rec["overshoot_pct"] == pytest.approx(lib.metrics.overshoot_pct)
     assert rec["slack_time_2_s"] == pytest.approx(lib.metrics.slack_time_2_s)
     assert rec["tension_min_N"] == min(lib.metrics.tension_min_1_N, lib.metrics.tension_min_2_N)

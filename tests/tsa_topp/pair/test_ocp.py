@@ -6,7 +6,7 @@ import pytest
 
 from tsa_topp.pair import pair_profile, verify_pair
 from tsa_topp.pair.model import motor_torques
-from tsa_topp.pair.ocp import DEFAULT_SMOOTHING, get_pair_planner, pair_pareto_sweep, plan_pair_ocp, plan_pair_ocp_jerk
+from tsa_topp.pair.ocp import DEFAULT_SMOOTHING, cached_pair_ocp, pair_pareto_sweep, plan_pair_ocp, plan_pair_ocp_jerk
 from tsa_topp.ocp import knee
 
 from ...support.problems import pair_reference_cases, reference_pair_transitions
@@ -73,4 +73,4 @@ def test_warm_start_and_the_cached_problem(reference):
     assert again.info.details["iterations"] <= 3 < cold.info.details["iterations"]
     for traj in (again, from_other):
         assert verify_pair(traj).feasible and traj.duration == pytest.approx(cold.duration, rel=1e-6)
-    assert get_pair_planner(tr.params, tr.limits, 100, "ocp-jerk") is get_pair_planner(tr.params, tr.limits, 100, "ocp-jerk")
+    assert cached_pair_ocp(tr.params, tr.limits, 100, "ocp-jerk") is cached_pair_ocp(tr.params, tr.limits, 100, "ocp-jerk")

@@ -8,8 +8,8 @@
 from __future__ import annotations
 
 from .pareto import pair_jerk_metrics, pair_pareto_sweep
-from .planner import PairOCPPlanner, get_pair_planner, pair_initial_guess, plan_pair_ocp, plan_pair_ocp_jerk
+from .planner import PairOCPPlanner, cached_pair_ocp, pair_initial_guess, plan_pair_ocp, plan_pair_ocp_jerk
 from .problem import DEFAULT_SMOOTHING, PairOCPProblem
 
-__all__ = ["PairOCPPlanner", "PairOCPProblem", "get_pair_planner", "pair_initial_guess", "plan_pair_ocp",
+__all__ = ["PairOCPPlanner", "PairOCPProblem", "cached_pair_ocp", "pair_initial_guess", "plan_pair_ocp",
            "plan_pair_ocp_jerk", "DEFAULT_SMOOTHING", "pair_pareto_sweep", "pair_jerk_metrics"]

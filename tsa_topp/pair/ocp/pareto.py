@@ -12,7 +12,7 @@ from ...ocp.pareto import ParetoPoint, jerk_metrics, sweep_front
 from ..trajectory import PairTrajectory
 from ..transition import PairTransition
 from ..verify import verify_pair
-from .planner import get_pair_planner
+from .planner import cached_pair_ocp
 
 __all__ = ["pair_jerk_metrics", "pair_pareto_sweep"]
 
@@ -27,5 +27,5 @@ def pair_pareto_sweep(transition: PairTransition, weights: Iterable[float], vari
                       intervals: int = 100, solver: str = "ipopt") -> list[ParetoPoint]:
     """Plan ``transition`` for each w_x (in order, each warm-started from the last): one
     :class:`~tsa_topp.ocp.ParetoPoint` per weight (jerks in m/s³ at the strings, ``accel_jump`` in m/s²)."""
-    planner = get_pair_planner(transition.params, transition.limits, intervals, variant, solver)
+    planner = cached_pair_ocp(transition.params, transition.limits, intervals, variant, solver)
     return sweep_front(planner, transition, [(float(w), None) for w in weights], pair_jerk_metrics)

@@ -1,7 +1,7 @@
 """The pair's OCP planner on the solve written once (:class:`tsa_topp.ocp.shooting.ShootingPlanner`:
 warm start, back-off from ε₀ = 5e-4 (100/N)², judged by :func:`~tsa_topp.pair.verify.verify_pair`):
 its weights, and its free tension T₂ in the warm start (by default the pair's phase-plane bang-bang
-on a coarse grid) and in the pieces. :func:`get_pair_planner` caches planners.
+on a coarse grid) and in the pieces. :func:`cached_pair_ocp` caches planners.
 """
 from __future__ import annotations
 
@@ -23,7 +23,7 @@ from ..verify import verify_pair
 from .problem import DEFAULT_COCONTRACTION_WEIGHT, DEFAULT_SMOOTHING, DEFAULT_TENSION_RATE_WEIGHT, PairOCPProblem
 from .transcription import TENSION_SCALE, PairStage
 
-__all__ = ["PairOCPPlanner", "get_pair_planner", "plan_pair_ocp", "plan_pair_ocp_jerk", "pair_initial_guess"]
+__all__ = ["PairOCPPlanner", "cached_pair_ocp", "plan_pair_ocp", "plan_pair_ocp_jerk", "pair_initial_guess"]
 
 
 def pair_initial_guess(transition: PairTransition) -> PairTrajectory:
@@ -85,7 +85,7 @@ class PairOCPPlanner(ShootingPlanner):
 
 
 @functools.lru_cache(maxsize=16)
-def get_pair_planner(params: PairParams, limits: PairLimits, intervals: int, variant: str,
+def cached_pair_ocp(params: PairParams, limits: PairLimits, intervals: int, variant: str,
                      solver: str = "ipopt") -> PairOCPPlanner:
     """The cached :class:`PairOCPPlanner` of a configuration (built on first request)."""
     return PairOCPPlanner(params, limits, intervals, variant, solver)
@@ -122,7 +122,7 @@ def plan_pair_ocp(transition: PairTransition, intervals: int = 100,
     InvalidParameterError, InfeasibleTransitionError, PlannerError
     """
     require_instance("transition", transition, PairTransition)
-    planner = get_pair_planner(transition.params, transition.limits, intervals, "ocp", solver)
+    planner = cached_pair_ocp(transition.params, transition.limits, intervals, "ocp", solver)
     return planner.solve(transition, smoothing_weight, DEFAULT_TENSION_RATE_WEIGHT, cocontraction_weight,
                          warm_start, max_iter)
 
@@ -149,5 +149,5 @@ def plan_pair_ocp_jerk(transition: PairTransition, intervals: int = 100,
     interval; ``info`` as in :func:`plan_pair_ocp` plus tension_rate_weight, cost_tension_rate.
     """
     require_instance("transition", transition, PairTransition)
-    planner = get_pair_planner(transition.params, transition.limits, intervals, "ocp-jerk", solver)
+    planner = cached_pair_ocp(transition.params, transition.limits, intervals, "ocp-jerk", solver)
     return planner.solve(transition, smoothing_weight, tension_rate_weight, cocontraction_weight, warm_start, max_iter)
