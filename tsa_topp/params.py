@@ -28,7 +28,7 @@ from . import plausibility as pl
 from .errors import InvalidParameterError
 from .plausibility import beyond_plausible, check_plausible
 
-__all__ = ["TSAParams", "Limits", "load_toml", "save_toml", "read_toml", "GRAVITY", "LIMIT_RANGES", "PLAUSIBLE",
+__all__ = ["TSAParams", "Limits", "load_toml", "save_toml", "read_toml", "table_values", "GRAVITY", "LIMIT_RANGES", "PLAUSIBLE",
            "LIMITS_PLAUSIBLE", "beyond_plausible", "did_you_mean", "in_key_words"]
 
 GRAVITY = 9.81  # m/s², the value docs/model.md uses
@@ -224,24 +224,34 @@ def in_key_words(message: str, cls: type, keys: dict[str, str], section: str) ->
     return message
 
 
-def _read_table(table: Any, keys: dict, cls: type, section: str, source: str, optional: dict | None = None):
+def table_values(table: Any, keys: dict[str, str], section: str, source: str, optional=(),
+                 hint: str = "") -> dict[str, Any]:
+    """field -> value of the TOML table ``[section]`` of ``source``, whose keys are ``keys``
+    (field -> TOML key), every key required but the fields in ``optional``; a table that is not one,
+    an unknown key (with "did you mean") or a missing key is an InvalidParameterError naming the
+    file, the table and the key. Every device's parameter file is read through this."""
     if not isinstance(table, dict):
         raise InvalidParameterError(f"{source}: [{section}] must be a table")
-    optional = optional or {}
-    toml_to_field = {k: f for f, (k, _) in keys.items()} | {k: f for f, (k, _) in optional.items()}
-    unknown = sorted(set(table) - set(toml_to_field))
+    to_field = {k: f for f, k in keys.items()}
+    unknown = sorted(set(table) - set(to_field))
     if unknown:
-        raise InvalidParameterError(
-            f"{source}: unknown key(s) in [{section}]: "
-            f"{', '.join(k + did_you_mean(k, toml_to_field) for k in unknown)}; valid: {', '.join(toml_to_field)}"
-        )
-    missing = [k for k, f in toml_to_field.items() if k not in table and f not in optional]
+        raise InvalidParameterError(f"{source}: unknown key(s) in [{section}]: "
+                                    f"{', '.join(k + did_you_mean(k, to_field) for k in unknown)}; "
+                                    f"valid: {', '.join(to_field)}{hint}")
+    missing = [k for k, f in to_field.items() if k not in table and f not in optional]
     if missing:
         raise InvalidParameterError(f"{source}: missing key(s) in [{section}]: {', '.join(missing)}")
+    return {to_field[k]: v for k, v in table.items()}
+
+
+def _read_table(table: Any, keys: dict, cls: type, section: str, source: str, optional: dict | None = None):
+    optional = optional or {}
+    toml_keys = {f: k for f, (k, _) in keys.items()} | {f: k for f, (k, _) in optional.items()}
+    values = table_values(table, toml_keys, section, source, tuple(optional))
     try:
-        return cls(**{toml_to_field[k]: v for k, v in table.items()})
+        return cls(**values)
     except InvalidParameterError as exc:
-        words = in_key_words(str(exc), cls, {f: k for k, f in toml_to_field.items()}, section)
+        words = in_key_words(str(exc), cls, toml_keys, section)
         raise InvalidParameterError(f"{source}: {words}") from None
 
 

@@ -29,7 +29,7 @@ from ..checks import require_instance, require_number
 from ..errors import InfeasibleTransitionError, InvalidParameterError
 from .. import plausibility as pl
 from ..params import (LIMIT_KEYS, PLAUSIBLE as STRING_PLAUSIBLE, TSA_KEYS, Limits, TSAParams, did_you_mean,
-                      in_key_words, read_toml)
+                      in_key_words, read_toml, table_values)
 from ..plausibility import beyond_plausible, check_plausible
 from ..transition import MIN_CONTRACTION, MIN_STROKE, Transition
 
@@ -233,21 +233,6 @@ def reference_transitions(limits: Limits | None = None) -> tuple[SpringReturnTra
     return SpringReturnTransition(a, b, limits=lim), SpringReturnTransition(b, a, limits=lim)
 
 
-def _values(table, keys: dict[str, str], section: str, source: str) -> dict:
-    if not isinstance(table, dict):
-        raise InvalidParameterError(f"{source}: [{section}] must be a table")
-    to_field = {k: f for f, k in keys.items()}
-    unknown = sorted(set(table) - set(to_field))
-    if unknown:
-        raise InvalidParameterError(f"{source}: unknown key(s) in [{section}]: "
-                                    f"{', '.join(k + did_you_mean(k, to_field) for k in unknown)}; "
-                                    f"valid: {', '.join(to_field)}")
-    missing = [k for k in to_field if k not in table]
-    if missing:
-        raise InvalidParameterError(f"{source}: missing key(s) in [{section}]: {', '.join(missing)}")
-    return {to_field[k]: v for k, v in table.items()}
-
-
 def load_spring_return_toml(path) -> tuple[SpringReturnParams, Limits | None]:
     """Read a spring-return parameter file: ``[tsa]`` (the string and motor, the single device's
     keys), ``[joint]`` (:data:`SPRING_JOINT_KEYS`), both with every key, and an optional
@@ -262,8 +247,8 @@ def load_spring_return_toml(path) -> tuple[SpringReturnParams, Limits | None]:
     for t in ("tsa", "joint"):
         if t not in data:
             raise InvalidParameterError(f"{source}: missing table [{t}]")
-    values = {**_values(data["tsa"], SPRING_STRING_KEYS, "tsa", source),
-              **_values(data["joint"], SPRING_JOINT_KEYS, "joint", source)}
+    values = {**table_values(data["tsa"], SPRING_STRING_KEYS, "tsa", source),
+              **table_values(data["joint"], SPRING_JOINT_KEYS, "joint", source)}
     try:
         params = SpringReturnParams(**values)
     except InvalidParameterError as exc:
@@ -273,7 +258,7 @@ def load_spring_return_toml(path) -> tuple[SpringReturnParams, Limits | None]:
     limits = None
     if "limits" in data:
         keys = {f: k for f, (k, _) in LIMIT_KEYS.items()}
-        lim_values = _values(data["limits"], keys, "limits", source)
+        lim_values = table_values(data["limits"], keys, "limits", source)
         try:
             limits = Limits(**lim_values)
         except InvalidParameterError as exc:

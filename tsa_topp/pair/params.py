@@ -36,7 +36,8 @@ from typing import Any
 from ..checks import require_instance
 from ..errors import InvalidParameterError
 from .. import plausibility as pl
-from ..params import LIMIT_KEYS, TSA_KEYS, GRAVITY, Limits, TSAParams, did_you_mean, in_key_words, read_toml
+from ..params import (LIMIT_KEYS, TSA_KEYS, GRAVITY, Limits, TSAParams, did_you_mean, in_key_words, read_toml,
+                      table_values)
 from ..plausibility import beyond_plausible, check_plausible
 from ..transition import MIN_CONTRACTION
 
@@ -205,23 +206,6 @@ class PairLimits:
 
 
 # --------------------------------------------------------------------------- TOML
-def _read(table: Any, keys: dict[str, str], section: str, source: str, optional: tuple[str, ...] = (),
-          hint: str = "") -> dict[str, Any]:
-    """field -> value of a TOML table whose keys are ``keys`` (field -> TOML key)."""
-    if not isinstance(table, dict):
-        raise InvalidParameterError(f"{source}: [{section}] must be a table")
-    to_field = {k: f for f, k in keys.items()}
-    unknown = sorted(set(table) - set(to_field))
-    if unknown:
-        raise InvalidParameterError(f"{source}: unknown key(s) in [{section}]: "
-                                    f"{', '.join(k + did_you_mean(k, to_field) for k in unknown)}; "
-                                    f"valid: {', '.join(to_field)}{hint}")
-    missing = [k for k in to_field if k not in table and k not in optional]
-    if missing:
-        raise InvalidParameterError(f"{source}: missing key(s) in [{section}]: {', '.join(missing)}")
-    return {to_field[k]: v for k, v in table.items()}
-
-
 def _one_or_two(data: dict, name: str, source: str, required: bool) -> tuple[Any, Any] | None:
     """The tables of ``[name]`` (both sides) or ``[name_1]`` and ``[name_2]``; None when absent."""
     one, two = name in data, (f"{name}_1" in data, f"{name}_2" in data)
@@ -273,13 +257,13 @@ def load_pair_toml(path: str | Path) -> tuple[PairParams, PairLimits | None]:
         raise InvalidParameterError(f"{source}: missing table [pair] (a pair file describes the joint there; "
                                     f"a single-device file is read by --device single)")
     try:
-        joint = _read(data["pair"], {f: k for f, (k, _) in _PAIR_KEYS.items()}, "pair", source)
+        joint = table_values(data["pair"], {f: k for f, (k, _) in _PAIR_KEYS.items()}, "pair", source)
         strings = []
         for i, table in enumerate(_one_or_two(data, "tsa", source, required=True), 1):
             section = "tsa" if "tsa" in data else f"tsa_{i}"
             hint = " (a pair string has no payload: the joint's inertia, friction and gravity are in [pair])"
             string_keys = {f: k for f, (k, _) in _STRING_KEYS.items()}
-            values = _read(table, string_keys, section, source, hint=hint)
+            values = table_values(table, string_keys, section, source, hint=hint)
             strings.append(_in_words(lambda: TSAParams(**values), TSAParams, string_keys, section))
         params = _in_words(lambda: PairParams(strings[0], strings[1], **joint), PairParams,
                            {f: k for f, (k, _) in _PAIR_KEYS.items()}, "pair")
@@ -290,7 +274,7 @@ def load_pair_toml(path: str | Path) -> tuple[PairParams, PairLimits | None]:
             for i, table in enumerate(tables, 1):
                 section = "limits" if "limits" in data else f"limits_{i}"
                 keys = {**{f: k for f, (k, _) in LIMIT_KEYS.items()}, "max_tension": _MAX_TENSION_KEY}
-                values = _read(table, keys, section, source, optional=(_MAX_TENSION_KEY,))
+                values = table_values(table, keys, section, source, optional=("max_tension",))
                 t_max.append(values.pop("max_tension", math.inf))
                 sides.append(_in_words(lambda: Limits(**values), Limits, {f: k for f, (k, _) in LIMIT_KEYS.items()},
                                        section))
