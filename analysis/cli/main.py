@@ -341,8 +341,10 @@ def _cmd_track(args: argparse.Namespace) -> int:
     if args.plan is not None or args.true_params is not None or args.log is not None:
         return testbed.run_track_plan(args)
     if _device_flags(args):
-        return testbed.run_pair_track(args, method_options(args))
-    return testbed.run_track(args, transition_from_args, method_options, plan_record)
+        return testbed.run_pair_track(args, method_options(args), lambda limits: provenance(args, limits))
+    return testbed.run_track(args, transition_from_args, method_options,
+                             lambda traj, report: {**plan_record(traj, report),
+                                                   **provenance(args, traj.transition.limits)})
 
 
 def _cmd_facts(args: argparse.Namespace) -> int:

@@ -14,7 +14,7 @@ import math
 from typing import Any
 
 from .exit_codes import ExitCode
-from .output import verdict
+from .output import print_provenance, verdict
 
 __all__ = ["add_track_arguments", "run_track", "add_track_plan_arguments", "run_track_plan", "run_pair_track", "add_stability_arguments", "run_stability",
            "add_facts_arguments", "run_facts"]
@@ -186,6 +186,7 @@ def run_track(args: argparse.Namespace, transition_from_args, method_options, pl
         ts += f" ({draws.count - rec['settled_draws']} of {draws.count} draws not settled: at least the record)"
     print(f"{rec['method']} tracked ({args.gains} gains, 1 kHz, {rec['estimator']}): "
           f"{rec['from_mm']:g} mm -> {rec['to_mm']:g} mm; median [p5-p95] over {draws.count} draws (seed {draws.seed})")
+    print_provenance(rec)
     print(f"  t_f calc   = {rec['planned_tf_s'] * 1e3:.1f} ms   t_f actual = {ts} (band {rec['band_m'] * 1e3:.3g} mm)")
     print(f"  overshoot  = {show('overshoot_pct', 1.0, '.2f')} %   max |X - X*| = {show('max_tracking_error_m', 1e3, '.2f')} mm")
     print(f"  tension    = min {show('tension_min_N', 1.0, '.2f')} N, max {show('tension_max_N', 1.0, '.2f')} N   "
@@ -236,9 +237,10 @@ def run_facts(args: argparse.Namespace) -> int:
     return ExitCode.OK if rec["admissible"] else ExitCode.INFEASIBLE
 
 
-def run_pair_track(args: argparse.Namespace, options: dict[str, Any]) -> int:
+def run_pair_track(args: argparse.Namespace, options: dict[str, Any], provenance) -> int:
     """``track --device pair``: plan the pair move, verify it, track it on the simulated pair with the
-    single rig's unknowns (docs/testbed.md §8) and print the metrics (per side where they are)."""
+    single rig's unknowns (docs/testbed.md §8) and print the metrics (per side where they are);
+    ``provenance(limits)`` gives the device file, limits and method keys of the record."""
     from tsa_topp import InvalidParameterError, TSAParams
     from tsa_topp.checks import require_number
     from tsa_topp.pair import verify_pair
@@ -262,7 +264,7 @@ def run_pair_track(args: argparse.Namespace, options: dict[str, Any]) -> int:
     _, _, _, rig = _loop(args, TSAParams())
     res = track_pair(traj, hold=DEFAULT_HOLD if args.hold is None else args.hold, **pair_rig(rig, tr.params))
     m = res.metrics
-    rec = pair_plan_record(traj, report)
+    rec = {**pair_plan_record(traj, report), **provenance(tr.limits)}
     rec.update({k: _finite(v) for k, v in m.as_dict().items()})
     rec.update(tension_min_N=min(m.tension_min_1_N, m.tension_min_2_N),
                tension_max_N=max(m.tension_max_1_N, m.tension_max_2_N),
@@ -276,6 +278,7 @@ def run_pair_track(args: argparse.Namespace, options: dict[str, Any]) -> int:
     ts = f"{m.settling_time_s * 1e3:.1f} ms" if m.settled else "not settled"
     print(f"{rec['method']} (pair) tracked (reference gains per motor, 1 kHz, {rec['estimator']}): "
           f"{rec['from_deg']:g}° -> {rec['to_deg']:g}°")
+    print_provenance(rec)
     print(f"  t_f calc   = {m.planned_tf_s * 1e3:.1f} ms   t_f actual = {ts} (band {math.degrees(m.band_rad):.3g}°)")
     print(f"  overshoot  = {m.overshoot_pct:.2f} %   max |q - q*| = {math.degrees(m.max_tracking_error_rad):.2f}°")
     for i in (1, 2):
