@@ -50,6 +50,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from functools import lru_cache
+from typing import Any, Callable
 
 import numpy as np
 
@@ -59,7 +60,7 @@ from tsa_topp.checks import require_number
 from . import loop, physics
 from .plant import DEFAULT_DAMPING_RATIO, Plant, PlantConfig, SimulationError
 
-__all__ = ["KalmanEstimator", "KalmanDesign", "steady_state_gain", "SCHEDULE_MM", "ENCODER_COUNTS", "LINEAR_RESOLUTION",
+__all__ = ["KalmanEstimator", "KalmanDesign", "schedule", "steady_state_gain", "SCHEDULE_MM", "ENCODER_COUNTS", "LINEAR_RESOLUTION",
            "DEFAULT_DISTURBANCE_NOISE"]
 
 #: The rig's encoders (docs/testbed.md): motor counts per revolution, payload resolution [m].
@@ -121,7 +122,7 @@ class KalmanEstimator:
               steps: tuple[float, float] = (0.0, 0.0)) -> "_KalmanRun":
         """A running filter at rest at the readings (θ_m [rad], X_m [m]); ``steps`` are the encoders'
         count sizes (q_θ [rad], q_X [m]; 0 = ideal), whose half is added to each reading."""
-        return _KalmanRun(self.design(params, period), theta_m, X_m, steps)
+        return self.design(params, period).start((theta_m, X_m), steps)
 
     def loop_matrices(self, X0: float, period: float, params: TSAParams):
         """(A, B, C, D) of the filter as it runs at X₀ [m], linearized: inputs (θ reading, X reading,
@@ -136,29 +137,37 @@ class KalmanEstimator:
         return x
 
 
-def _augment(A: np.ndarray, B: np.ndarray, inertia: float, mass: float, disturbances: bool):
-    """Continuous (A, B) of (θ, ω, X, V[, d_τ, d_F]): the disturbances enter ω̇ by 1/I, V̇ by 1/m."""
+def _augment(A: np.ndarray, B: np.ndarray, inertias: tuple[float, ...], disturbances: bool):
+    """Continuous (A, B) of (θ_1, ω_1, …, y, ẏ[, d_1, …, d_N, d_y]): side j's disturbance torque enters
+    ω̇_j by 1/I_j, the load's ÿ by 1/M (``inertias`` = (I_1, …, I_N, M))."""
     if not disturbances:
         return A, B
-    Aa = np.zeros((6, 6))
-    Aa[:4, :4] = A
-    Aa[1, 4] = 1.0 / inertia
-    Aa[3, 5] = 1.0 / mass
-    return Aa, np.vstack([B, np.zeros((2, 1))])
+    m, k = A.shape[0], len(inertias)
+    Aa = np.zeros((m + k, m + k))
+    Aa[:m, :m] = A
+    for j, inertia in enumerate(inertias):
+        Aa[2 * j + 1, m + j] = 1.0 / inertia
+    return Aa, np.vstack([B, np.zeros((k, B.shape[1]))])
 
 
 @dataclass(frozen=True)
 class KalmanDesign:
     """The gain schedule of one :class:`KalmanEstimator` for one set of design parameters.
 
+    One design type for every device (the pair's filter, :mod:`.pair_kalman`, is one too): states
+    (θ_1, ω_1, …, θ_N, ω_N, y, ẏ[, one disturbance per side and the load]), readings the motor
+    angles and the load's y, scheduled over y.
+
     Attributes
     ----------
-    X_grid : ndarray, shape (K,) — design contractions [m]
-    gains : ndarray, shape (K, n, 2) — current-estimator gains M (n = 6 with disturbances, else 4)
+    X_grid : ndarray, shape (K,) — design points of the load coordinate y (contractions [m]; the
+        pair's joint angles [rad])
+    gains : ndarray, shape (K, n, N + 1) — current-estimator gains M (single: n = 6 with
+        disturbances, else 4)
     gammas : ndarray, shape (K, n, n) — Γ = ∫₀ᵀ e^{Aτ}dτ of the augmented model
-    A, B : ndarray, shapes (K, n, n), (K, n, 1) — the continuous augmented model at each X
+    A, B : ndarray, shapes (K, n, n), (K, n, N) — the continuous augmented model at each point
     poles : ndarray, shape (K, n) — estimator poles eig(Φ − L C) from ``ct.dlqe``
-    plant : Plant — the frictionless design plant the prediction runs
+    plant : Plant or PairPlant — the frictionless design plant the prediction runs
     max_torque : float — the driver saturation the prediction applies [N·m]
     period : float [s]
     """
@@ -185,13 +194,18 @@ class KalmanDesign:
         return ((1 - w) * self.gains[i] + w * self.gains[i + 1],
                 (1 - w) * self.gammas[i] + w * self.gammas[i + 1])
 
+    def start(self, readings: tuple[float, ...], steps: tuple[float, ...]) -> "_KalmanRun":
+        """A running filter at rest at the readings (each motor angle [rad], then y) whose counts are
+        ``steps`` (motor [rad], load; 0 = ideal; half a count is added to each reading)."""
+        return _KalmanRun(self, readings, steps)
+
     def loop_matrices(self, X0: float):
         """See :meth:`KalmanEstimator.loop_matrices`."""
         from .linear import linear_AB
 
         M, G = self.at(X0)
         p = self.plant.config.params
-        Aa, Ba = _augment(*linear_AB(float(X0), self.plant.config), p.inertia, p.mass, self.n == 6)
+        Aa, Ba = _augment(*linear_AB(float(X0), self.plant.config), (p.inertia, p.mass), self.n == 6)
         n = self.n
         Phi = np.eye(n) + G @ Aa          # the prediction x̂ + Γ f(x̂) linearized at rest
         Bd = G @ Ba
@@ -217,41 +231,69 @@ def steady_state_gain(Phi: np.ndarray, G: np.ndarray, C: np.ndarray, Q: np.ndarr
     return P @ C.T @ np.linalg.inv(C @ P @ C.T + R), E
 
 
+def schedule(est: KalmanEstimator, plant: Any, points: np.ndarray, linear: Callable[[float], tuple],
+             levels: tuple[float, ...], noises: tuple[float, ...], period: float) -> KalmanDesign:
+    """The gain schedule of ``est``'s settings on a frictionless design plant of N sides (the single
+    TSA's and the pair's filter are this one design).
+
+    Parameters
+    ----------
+    plant : Plant or PairPlant — the design plant; points : (K,) — design points of the load's y
+    linear : y -> (A (2N + 2, 2N + 2), B (2N + 2, N)) — the continuous plant at rest at y
+    levels : (N + 1,) — the Coulomb levels that scale the disturbance increments (σ = α level)
+    noises : (N + 1,) — measurement noise std of each reading (motor angles, then y)
+    """
+    from .linear import zoh_pair
+
+    N = plant.side_constants.shape[0]
+    inertias = tuple(float(v) for v in plant.side_constants[:, physics.SC.I]) + (
+        float(plant.load_constants[physics.LC.M]),)
+    Q = np.diag([(est.disturbance_noise * c) ** 2 for c in levels])
+    R = np.diag([v**2 for v in noises])
+    out: list[list[np.ndarray]] = [[], [], [], [], []]
+    for y in points:
+        Aa, Ba = _augment(*linear(float(y)), inertias, est.disturbances)
+        n = Aa.shape[0]
+        Phi, Gam = zoh_pair(Aa, period)
+        C = np.zeros((N + 1, n))
+        G = np.zeros((n, N + 1))
+        for k, inertia in enumerate(inertias):
+            C[k, 2 * k] = 1.0
+            if est.disturbances:
+                G[2 * N + 2 + k, k] = 1.0
+            else:  # no disturbance states: the same increments as accelerations on each ω and on ẏ
+                G[2 * k + 1, k] = period / inertia
+        M, E = steady_state_gain(Phi, G, C, Q, R)
+        for lst, v in zip(out, (M, Gam, Aa, Ba, E)):
+            lst.append(v)
+    M, Gam, A, B, E = (np.array(v) for v in out)
+    return KalmanDesign(np.asarray(points, dtype=float), M, Gam, A, B, E, plant, float(plant.side_constants[0, physics.SC.SAT]),
+                        float(period))
+
+
 @lru_cache(maxsize=64)
 def _design(est: KalmanEstimator, params: TSAParams, period: float) -> KalmanDesign:
-    from .linear import linear_AB, zoh_pair
+    from .linear import linear_AB
 
     zeta = DEFAULT_DAMPING_RATIO if est.damping_ratio is None else est.damping_ratio
     cfg = PlantConfig(params=params, damping_ratio=zeta, friction=False, stiffness_scale=1.0, reaction="potential")
+    plant = Plant(cfg)
     xs = np.array([x for x in SCHEDULE_MM if x * 1e-3 <= params.max_contraction + 1e-12]) * 1e-3
+    if params.has_load_spring:   # only where the compliant string can hold the spring's load at rest
+        xs = np.array([x for x in xs if _holds(plant, float(x))])
+        if xs.size < 2:
+            raise SimulationError(f"the string holds the load spring at rest at {xs.size} of the design contractions")
     ref = TSAParams()   # a frictionless design model still needs a disturbance scale: the reference rig's
-    st = est.disturbance_noise * (params.motor_coulomb or ref.motor_coulomb)
-    sf = est.disturbance_noise * (params.payload_coulomb or ref.payload_coulomb)
-    R = np.diag([est.theta_noise**2, est.X_noise**2])
-    gains, gammas, As, Bs, poles = [], [], [], [], []
-    for X in xs:
-        Aa, Ba = _augment(*linear_AB(float(X), cfg), params.inertia, params.mass, est.disturbances)
-        n = Aa.shape[0]
-        Phi, Gam = zoh_pair(Aa, period)
-        C = np.zeros((2, n))
-        C[0, 0] = C[1, 2] = 1.0
-        if est.disturbances:
-            G = np.zeros((n, 2))
-            G[4, 0] = G[5, 1] = 1.0
-            Q = np.diag([st**2, sf**2])
-        else:  # no disturbance states: the same increments as accelerations on ω and V
-            G = np.zeros((n, 2))
-            G[1, 0] = period / params.inertia
-            G[3, 1] = period / params.mass
-            Q = np.diag([st**2, sf**2])
-        M, E = steady_state_gain(Phi, G, C, Q, R)
-        gains.append(M)
-        gammas.append(Gam)
-        As.append(Aa)
-        Bs.append(Ba)
-        poles.append(E)
-    return KalmanDesign(xs, np.array(gains), np.array(gammas), np.array(As), np.array(Bs),
-                        np.array(poles), Plant(cfg), cfg.max_torque, period)
+    levels = (params.motor_coulomb or ref.motor_coulomb, params.payload_coulomb or ref.payload_coulomb)
+    return schedule(est, plant, xs, lambda X: linear_AB(X, cfg), levels, (est.theta_noise, est.X_noise), period)
+
+
+def _holds(plant: Plant, X: float) -> bool:
+    try:
+        plant.rest_state(X)
+    except SimulationError:
+        return False
+    return True
 
 
 class _KalmanRun:
@@ -261,32 +303,39 @@ class _KalmanRun:
 
     kind = loop.KALMAN
 
-    def __init__(self, design: KalmanDesign, theta_m: float, X_m: float, steps: tuple[float, float]):
+    def __init__(self, design: KalmanDesign, readings: tuple[float, ...], steps: tuple[float, ...]):
         self.design = design
-        n = design.n
-        self.n = n
-        half = np.array([0.5 * steps[0], 0.5 * steps[1]])
+        n = self.n = design.n
+        scd, lcd = design.plant.side_constants, design.plant.load_constants
+        self.sides = N = scd.shape[0]
+        half = np.array([0.5 * (steps[0] if c < N else steps[-1]) for c in range(N + 1)])
         self.tables = (np.ascontiguousarray(design.X_grid), np.ascontiguousarray(design.gains),
-                       np.ascontiguousarray(design.gammas[:, :, :4]), n, half, physics.constants(design.plant.config))
+                       np.ascontiguousarray(design.gammas[:, :, :2 * N + 2]), n, half, scd, lcd)
         self.state = np.zeros(loop.ESTIMATE_SIZE)
-        self.state[0], self.state[2] = theta_m + half[0], X_m + half[1]
-        self.state[6:6 + n] = self.state[:n]
+        self.state[0:2 * N + 1:2] = np.asarray(readings, dtype=float) + half
+        self.state[n:2 * n] = self.state[:n]
 
-    def correct(self, theta_m: float, X_m: float) -> tuple[float, float, float, float]:
-        """x̂_k from the readings; returns (θ̂ [rad], ω̂ [rad/s], X̂ [m], V̂ [m/s])."""
-        xs, Mt, _, n, half, _ = self.tables
+    def correct(self, *readings: float) -> tuple[float, ...]:
+        """x̂_k from the readings (each motor angle [rad], then y); returns its first 2N + 2 entries
+        (θ̂_1, ω̂_1, …, ŷ, ẏ̂): for the single TSA (θ̂ [rad], ω̂ [rad/s], X̂ [m], V̂ [m/s])."""
+        xs, Mt, _, n, half, _, _ = self.tables
         xh = np.zeros(loop.ESTIMATE_SIZE)
-        loop.kalman_correct(xs, Mt, n, half, self.state, float(theta_m), float(X_m), xh)
-        self.state[6:6 + n] = xh[:n]
-        return float(xh[0]), float(xh[1]), float(xh[2]), float(xh[3])
+        loop.kalman_correct(xs, Mt, n, half, self.state, np.array(readings, dtype=float), xh)
+        self.state[n:2 * n] = xh[:n]
+        return tuple(float(v) for v in xh[:2 * self.sides + 2])
 
-    def predict(self, torque: float) -> None:
-        """ξ_{k+1} from x̂_k under the torque applied over the coming period [N·m]."""
-        xs, _, Gt, n, _, pcd = self.tables
-        if not loop.kalman_predict(xs, Gt, n, pcd, self.state[6:12], float(torque), self.state):
+    def predict(self, *torques: float) -> None:
+        """ξ_{k+1} from x̂_k under the torques applied over the coming period [N·m] (one per motor)."""
+        xs, _, Gt, n, _, scd, lcd = self.tables
+        if not loop.kalman_predict(xs, Gt, n, scd, lcd, self.state[n:2 * n], np.array(torques, dtype=float),
+                                   self.state, np.zeros(self.sides), np.zeros(2 * self.sides + 2)):
             raise SimulationError("the estimator's model twisted the string beyond its length")
 
     @property
-    def disturbance(self) -> tuple[float, float]:
-        """Current disturbance estimates (d_τ [N·m], d_F [N]); (0, 0) without disturbance states."""
-        return (float(self.state[10]), float(self.state[11])) if self.n == 6 else (0.0, 0.0)
+    def disturbance(self) -> tuple[float, ...]:
+        """Current disturbance estimates (on each motor [N·m], then on the load: d_F [N] or the
+        joint's [N·m]); zeros without disturbance states."""
+        m, N = 2 * self.sides + 2, self.sides
+        if self.n == m:
+            return (0.0,) * (N + 1)
+        return tuple(float(v) for v in self.state[self.n + m:2 * self.n])
