@@ -21,6 +21,7 @@ import numpy as np
 from .params import TSAParams
 
 __all__ = [
+    "backend",
     "theta_of_x",
     "x_of_theta",
     "x_of_theta_of",
@@ -47,16 +48,22 @@ __all__ = [
 Scalar = Any  # float, ndarray or casadi SX/MX
 
 
-def sqrt(x: Scalar) -> Scalar:
-    """√x of any scalar the model takes: ``casadi.sqrt`` of a CasADi symbol, else ``np.sqrt``.
-
-    The ``*_of`` functions call it by this name, so a compiler can be told what it is on floats
-    (the simulated testbed maps it to ``math.sqrt`` for numba)."""
+def backend(x: Scalar):
+    """The module whose elementwise functions (sqrt, sin, …) apply to ``x``: casadi for its
+    symbols, numpy otherwise — what lets every device write its model once for both."""
     if type(x).__module__.startswith("casadi"):
         import casadi
 
-        return casadi.sqrt(x)
-    return np.sqrt(x)
+        return casadi
+    return np
+
+
+def sqrt(x: Scalar) -> Scalar:
+    """√x of any scalar the model takes (:func:`backend`'s sqrt).
+
+    The ``*_of`` functions call it by this name, so a compiler can be told what it is on floats
+    (the simulated testbed maps it to ``math.sqrt`` for numba)."""
+    return backend(x).sqrt(x)
 
 
 def _helix(p: TSAParams, X: Scalar) -> tuple[Scalar, Scalar]:
