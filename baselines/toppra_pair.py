@@ -47,7 +47,8 @@ from tsa_topp.pair.trajectory import PairTrajectory
 from tsa_topp.pair.transition import PairTransition, angle_text
 from tsa_topp.pair.verify import verify_pair
 
-from .toppra_planner import FALLBACK_FACTOR, MAX_ITERATIONS, RowsTooStrictError, check_solver, relinearize
+from .toppra_planner import (FALLBACK_FACTOR, MAX_ITERATIONS, MAX_MARGIN_ROUNDS, RowsTooStrictError, check_solver,
+                             relinearize)
 from .toppra_rows import Side
 
 __all__ = ["plan_toppra_pair", "pair_rows", "PairRows", "POLICY", "DEFAULT_GRIDPOINTS"]
@@ -56,7 +57,6 @@ POLICY = "min-tension"
 DEFAULT_GRIDPOINTS = 400
 _END_SPLITS = 4
 _RTOL = 1e-3
-_MAX_MARGIN_ROUNDS = 8
 
 
 @dataclass
@@ -215,7 +215,7 @@ def plan_toppra_pair(transition: PairTransition, gridpoints: int = DEFAULT_GRIDP
             prof = profile(limits)
         return profile_to_pair_trajectory(transition, prof)
 
-    traj, margin, rounds = plan_with_backoff(plan_at, "toppra (min-tension pair)", max_rounds=_MAX_MARGIN_ROUNDS,
+    traj, margin, rounds = plan_with_backoff(plan_at, "toppra (min-tension pair)", max_rounds=MAX_MARGIN_ROUNDS,
                                              judge=verify_pair)
     traj.info = PlanInfo("toppra-min-tension", time.perf_counter() - t0, rounds, margin, details=dict(
         policy=POLICY, iterations=len(state["durations"]), gridpoints=N, gridpoints_used=int(state["N"]),

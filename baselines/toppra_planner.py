@@ -49,7 +49,7 @@ from .toppra_rows import NodeData, SIDES, theta_gridpoints
 
 __all__ = ["plan_toppra", "toppra_profile", "relinearize", "solve_rows", "theta_gridpoints", "ToppraProfile",
            "SOLVERS", "PARAMETRIZERS", "DEFAULT_GRIDPOINTS", "MAX_ITERATIONS", "RowsTooStrictError",
-           "FALLBACK_FACTOR", "import_toppra", "check_solver"]
+           "FALLBACK_FACTOR", "MAX_MARGIN_ROUNDS", "import_toppra", "check_solver"]
 
 DEFAULT_GRIDPOINTS = 400
 #: Re-linearization rounds allowed; the tests assert far fewer are used (see ``iterations``).
@@ -57,7 +57,7 @@ MAX_ITERATIONS = 8
 #: grid refinement of the one retry when the rows (not the model) empty the controllable set
 FALLBACK_FACTOR = 2
 _RTOL = 1e-3              # stop when t_f moves by less than 0.1 %
-_MAX_MARGIN_ROUNDS = 8
+MAX_MARGIN_ROUNDS = 8
 
 #: toppra solver wrappers by name. All but seidel need optional packages; availability is
 #: checked when a solver is asked for, with the names toppra itself reports.
@@ -349,7 +349,7 @@ def plan_toppra(
         state["tp"] = tp
         return convert(transition, tp, toppra)
 
-    traj, margin, rounds = plan_with_backoff(plan_at, f"toppra ({parametrizer})", max_rounds=_MAX_MARGIN_ROUNDS)
+    traj, margin, rounds = plan_with_backoff(plan_at, f"toppra ({parametrizer})", max_rounds=MAX_MARGIN_ROUNDS)
     tp = state["tp"]
     traj.info = PlanInfo("toppra", time.perf_counter() - t0, rounds, margin, details=dict(
         iterations=tp.iterations, gridpoints=int(gridpoints), gridpoints_used=int(state["N"]), solver=solver,

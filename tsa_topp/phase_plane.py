@@ -46,13 +46,14 @@ from .transition import Transition
 from .backoff import plan_with_backoff
 from .checks import require_instance, require_int
 
-__all__ = ["PhasePlaneProfile", "phase_plane_profile", "plan_phase_plane", "DEFAULT_GRIDPOINTS", "END_SPLITS", "roof",
+__all__ = ["PhasePlaneProfile", "phase_plane_profile", "plan_phase_plane", "DEFAULT_GRIDPOINTS", "END_SPLITS",
+           "MAX_MARGIN_ROUNDS", "INITIAL_MARGIN", "roof",
            "backward_pass", "forward_pass", "reachable_profile", "NumericEnd"]
 
 DEFAULT_GRIDPOINTS = 2000
 #: A forward step may end this far below x = 0 (relative to max(x, 1)) before it counts as a stall.
 _STALL_TOL = 1e-12
-_MAX_MARGIN_ROUNDS = 8
+MAX_MARGIN_ROUNDS = 8
 #: times the first and the last grid interval are halved towards the ends (constraints.split_ends):
 #: leaving and reaching rest, the bounds bind over ever shorter stretches of s
 END_SPLITS = 12
@@ -61,7 +62,7 @@ END_SPLITS = 12
 #: is scale-invariant in the geometric end splits), so starting there saves a second plan on most
 #: moves for a t_f longer by ~3e-5 relative, eight times below the K = 2000 discretization error
 #: on 5 → 30 mm (on strokes below ~0.5 mm it is the larger one: toppra then plans ~4e-5 faster).
-_INITIAL_MARGIN = 3e-5
+INITIAL_MARGIN = 3e-5
 
 
 @dataclass(frozen=True)
@@ -283,8 +284,8 @@ def plan_phase_plane(transition: Transition, gridpoints: int = DEFAULT_GRIDPOINT
         limits = transition.limits.tightened(margin) if margin else None
         return profile_to_trajectory(transition, phase_plane_profile(transition, gridpoints, limits))
 
-    traj, margin, rounds = plan_with_backoff(plan_at, "phase-plane", margin=_INITIAL_MARGIN,
-                                             max_rounds=_MAX_MARGIN_ROUNDS)
+    traj, margin, rounds = plan_with_backoff(plan_at, "phase-plane", margin=INITIAL_MARGIN,
+                                             max_rounds=MAX_MARGIN_ROUNDS)
     traj.info = PlanInfo("phase-plane", time.perf_counter() - t0, rounds, margin,
                          details={"gridpoints": int(gridpoints)})
     return traj

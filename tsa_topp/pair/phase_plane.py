@@ -33,7 +33,7 @@ from .. import model
 from ..backoff import plan_with_backoff
 from ..checks import require_instance, require_int
 from ..constraints import split_ends
-from ..phase_plane import END_SPLITS, NumericEnd, PhasePlaneProfile, reachable_profile
+from ..phase_plane import END_SPLITS, INITIAL_MARGIN, MAX_MARGIN_ROUNDS, NumericEnd, PhasePlaneProfile, reachable_profile
 from ..errors import InvalidParameterError
 from ..plan_info import PlanInfo
 from .constraints import POLICIES, LimitValues, accel_interval, binding, joint_nodes, lowest_tension, speed_ceiling
@@ -47,9 +47,6 @@ __all__ = ["PairTimeScaling", "PairProfile", "pair_profile", "plan_pair_phase_pl
            "profile_to_pair_trajectory", "DEFAULT_GRIDPOINTS"]
 
 DEFAULT_GRIDPOINTS = 1000
-_MAX_MARGIN_ROUNDS = 8
-#: first back-off: the single device's measured rest-leaving excess (tsa_topp.phase_plane)
-_INITIAL_MARGIN = 3e-5
 
 
 def rotation_grid(transition: PairTransition, intervals: int, end_splits: int = END_SPLITS) -> np.ndarray:
@@ -236,8 +233,8 @@ def plan_pair_phase_plane(transition: PairTransition, gridpoints: int = DEFAULT_
         limits = transition.limits.tightened(margin) if margin else None
         return profile_to_pair_trajectory(transition, pair_profile(transition, gridpoints, limits, policy))
 
-    traj, margin, rounds = plan_with_backoff(plan_at, "pair phase-plane", margin=_INITIAL_MARGIN,
-                                             max_rounds=_MAX_MARGIN_ROUNDS, judge=verify_pair)
+    traj, margin, rounds = plan_with_backoff(plan_at, "pair phase-plane", margin=INITIAL_MARGIN,
+                                             max_rounds=MAX_MARGIN_ROUNDS, judge=verify_pair)
     traj.info = PlanInfo("phase-plane", time.perf_counter() - t0, rounds, margin,
                          details={"gridpoints": int(gridpoints), "policy": policy})
     return traj
