@@ -56,7 +56,6 @@ __all__ = ["plan_toppra_pair", "pair_rows", "PairRows", "POLICY", "DEFAULT_GRIDP
 POLICY = "min-tension"
 DEFAULT_GRIDPOINTS = 400
 _END_SPLITS = 4
-_RTOL = 1e-3
 
 
 @dataclass
@@ -199,7 +198,7 @@ def plan_toppra_pair(transition: PairTransition, gridpoints: int = DEFAULT_GRIDP
     def profile(limits: PairLimits) -> PairProfile:
         data = pair_rows(transition, rotation_grid(transition, state["N"], _END_SPLITS), limits)
         x_ref = None if state["x_ref"] is None or state["x_ref"].shape != data.s.shape else state["x_ref"]
-        tp = relinearize(data, wrapper, its, _RTOL, x_ref, _diagnose)   # the single device's toppra loop
+        tp = relinearize(data, wrapper, its, x_ref=x_ref, diagnose=_diagnose)   # the single device's toppra loop
         state.update(x_ref=tp.profile.sd ** 2, durations=list(tp.durations))
         return PairProfile(**{f.name: getattr(tp.profile, f.name) for f in fields(PhasePlaneProfile)},
                            limits=limits, policy=POLICY)
