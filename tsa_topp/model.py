@@ -43,6 +43,9 @@ __all__ = [
     "motor_power",
     "MotorState",
     "motor_state",
+    "PathTerms",
+    "path_terms",
+    "motor_state_from",
 ]
 
 Scalar = Any  # float, ndarray or casadi SX/MX
@@ -191,16 +194,27 @@ def load_force(p: TSAParams, X: Scalar) -> Scalar:
 def tension(p: TSAParams, X: Scalar, Xd: Scalar, Xdd: Scalar, direction: float) -> Scalar:
     """String tension T = m Ẍ + b_X Ẋ + F_L(X) + F_c sgn (E8) [N], F_L = :func:`load_force`
     (m g for a payload: X then enters only through the caller)."""
-    return p.mass * Xdd + p.payload_viscous * Xd + load_force(p, X) + p.payload_coulomb * direction
+    return _tension(p, load_force(p, X), Xd, Xdd, direction)
+
+
+def _tension(p: TSAParams, load: Scalar, Xd: Scalar, Xdd: Scalar, direction: float) -> Scalar:
+    """E8 on the load F_L(X) [N] already evaluated."""
+    return p.mass * Xdd + p.payload_viscous * Xd + load + p.payload_coulomb * direction
 
 
 def _torque(p: TSAParams, theta: Scalar, theta_dot: Scalar, theta_ddot: Scalar, J: Scalar, T: Scalar,
             direction: float) -> Scalar:
     """E7: τ = I θ̈ + b_θ θ̇ + (J + ½ ∂C/∂θ · T) T + τ_c sgn [N·m]."""
+    return _torque_of(p, theta_dot, theta_ddot, J, compliance_dtheta(p, theta), T, direction)
+
+
+def _torque_of(p: TSAParams, theta_dot: Scalar, theta_ddot: Scalar, J: Scalar, dC_dtheta: Scalar, T: Scalar,
+               direction: float) -> Scalar:
+    """E7 on ∂C/∂θ [m/(N·rad)] already evaluated."""
     return (
         p.inertia * theta_ddot
         + p.motor_viscous * theta_dot
-        + (J + 0.5 * compliance_dtheta(p, theta) * T) * T
+        + (J + 0.5 * dC_dtheta * T) * T
         + p.motor_coulomb * direction
     )
 
@@ -222,19 +236,45 @@ class MotorState(NamedTuple):
     torque: Scalar
 
 
+class PathTerms(NamedTuple):
+    """What the model needs of the contraction X alone: θ [rad], J [m/rad], dJ/dX [1/rad],
+    ∂C/∂θ [m/(N·rad)], F_L(X) [N] (:func:`path_terms`)."""
+
+    theta: Scalar
+    J: Scalar
+    dJ_dX: Scalar
+    dC_dtheta: Scalar
+    load: Scalar
+
+
+def path_terms(p: TSAParams, X: Scalar) -> PathTerms:
+    """The X-only part of :func:`motor_state` (its square root and most of its divisions).
+
+    A path run at another speed keeps X(s) and scales only Ẋ and Ẍ, so a planner that judges one
+    path at several durations evaluates these once (:class:`tsa_topp.online.SampledCheck`).
+    """
+    twist, axial = _helix(p, X)
+    theta = twist / p.radius
+    return PathTerms(theta, _jacobian(p, twist, axial), _jacobian_dx(p, twist, axial),
+                     compliance_dtheta(p, theta), load_force(p, X))
+
+
+def motor_state_from(p: TSAParams, terms: PathTerms, Xd: Scalar, Xdd: Scalar, direction: float) -> MotorState:
+    """:func:`motor_state` on its :func:`path_terms`: the same operations in the same order, so the
+    values are bit for bit those of ``motor_state(p, X, Xd, Xdd, direction)``."""
+    theta_dot, theta_ddot = _motor_rates(terms.J, terms.dJ_dX, Xd, Xdd)
+    T = _tension(p, terms.load, Xd, Xdd, direction)
+    tau = _torque_of(p, theta_dot, theta_ddot, terms.J, terms.dC_dtheta, T, direction)
+    return MotorState(terms.theta, theta_dot, theta_ddot, T, tau)
+
+
 def motor_state(p: TSAParams, X: Scalar, Xd: Scalar, Xdd: Scalar, direction: float) -> MotorState:
     """θ, θ̇, θ̈ (E2, E6), T (E8) and τ (E7) of a payload state, sharing J, dJ/dX and θ.
 
     The same values as :func:`motor_kinematics`, :func:`tension` and :func:`motor_torque`; one
     call instead of three when all are needed (the verifier, trajectory samples).
     """
-    twist, axial = _helix(p, X)
-    J = _jacobian(p, twist, axial)
-    theta = twist / p.radius
-    theta_dot, theta_ddot = _motor_rates(J, _jacobian_dx(p, twist, axial), Xd, Xdd)
-    T = tension(p, X, Xd, Xdd, direction)
-    tau = _torque(p, theta, theta_dot, theta_ddot, J, T, direction)
-    return MotorState(theta, theta_dot, theta_ddot, T, tau)
+    return motor_state_from(p, path_terms(p, X), Xd, Xdd, direction)
 
 
 def motor_torque(p: TSAParams, X: Scalar, Xd: Scalar, Xdd: Scalar, direction: float) -> Scalar:
