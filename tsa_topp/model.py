@@ -46,6 +46,9 @@ __all__ = [
     "PathTerms",
     "path_terms",
     "motor_state_from",
+    "motor_rates_of",
+    "tension_of",
+    "torque_of",
 ]
 
 Scalar = Any  # float, ndarray or casadi SX/MX
@@ -159,8 +162,9 @@ def compliance_dtheta(p: TSAParams, theta: Scalar) -> Scalar:
     return compliance_dtheta_of(p.length, p.radius, p.k_radial, p.k_axial, theta)
 
 
-def _motor_rates(J: Scalar, dJ_dX: Scalar, Xd: Scalar, Xdd: Scalar) -> tuple[Scalar, Scalar]:
-    """E6: θ̇ = Ẋ/J and θ̈ = Ẍ/J − (dJ/dX) Ẋ²/J²."""
+def motor_rates_of(J: Scalar, dJ_dX: Scalar, Xd: Scalar, Xdd: Scalar) -> tuple[Scalar, Scalar]:
+    """E6 on J [m/rad] and dJ/dX [1/rad]: θ̇ = Ẋ/J [rad/s] and θ̈ = Ẍ/J − (dJ/dX) Ẋ²/J² [rad/s²]
+    (plain arithmetic: a compiled check runs this same expression)."""
     return Xd / J, Xdd / J - dJ_dX * Xd**2 / J**2
 
 
@@ -176,7 +180,7 @@ def motor_kinematics(p: TSAParams, X: Scalar, Xd: Scalar, Xdd: Scalar) -> tuple:
     theta [rad], theta_dot = Ẋ/J [rad/s], theta_ddot = Ẍ/J − (dJ/dX) Ẋ²/J² [rad/s²]
     """
     twist, axial = _helix(p, X)
-    theta_dot, theta_ddot = _motor_rates(_jacobian(p, twist, axial), _jacobian_dx(p, twist, axial), Xd, Xdd)
+    theta_dot, theta_ddot = motor_rates_of(_jacobian(p, twist, axial), _jacobian_dx(p, twist, axial), Xd, Xdd)
     return twist / p.radius, theta_dot, theta_ddot
 
 
@@ -194,28 +198,32 @@ def load_force(p: TSAParams, X: Scalar) -> Scalar:
 def tension(p: TSAParams, X: Scalar, Xd: Scalar, Xdd: Scalar, direction: float) -> Scalar:
     """String tension T = m Ẍ + b_X Ẋ + F_L(X) + F_c sgn (E8) [N], F_L = :func:`load_force`
     (m g for a payload: X then enters only through the caller)."""
-    return _tension(p, load_force(p, X), Xd, Xdd, direction)
+    return tension_of(p.mass, p.payload_viscous, p.payload_coulomb, load_force(p, X), Xd, Xdd, direction)
 
 
-def _tension(p: TSAParams, load: Scalar, Xd: Scalar, Xdd: Scalar, direction: float) -> Scalar:
-    """E8 on the load F_L(X) [N] already evaluated."""
-    return p.mass * Xdd + p.payload_viscous * Xd + load + p.payload_coulomb * direction
+def tension_of(mass: Scalar, viscous: Scalar, coulomb: Scalar, load: Scalar, Xd: Scalar, Xdd: Scalar,
+               direction: float) -> Scalar:
+    """E8 on the payload's numbers (m [kg], b_X [N·s/m], F_c [N]) and the load F_L(X) [N] already
+    evaluated: T = m Ẍ + b_X Ẋ + F_L + F_c sgn [N] (plain arithmetic, as :func:`motor_rates_of`)."""
+    return mass * Xdd + viscous * Xd + load + coulomb * direction
 
 
 def _torque(p: TSAParams, theta: Scalar, theta_dot: Scalar, theta_ddot: Scalar, J: Scalar, T: Scalar,
             direction: float) -> Scalar:
     """E7: τ = I θ̈ + b_θ θ̇ + (J + ½ ∂C/∂θ · T) T + τ_c sgn [N·m]."""
-    return _torque_of(p, theta_dot, theta_ddot, J, compliance_dtheta(p, theta), T, direction)
+    return torque_of(p.inertia, p.motor_viscous, p.motor_coulomb, theta_dot, theta_ddot, J,
+                     compliance_dtheta(p, theta), T, direction)
 
 
-def _torque_of(p: TSAParams, theta_dot: Scalar, theta_ddot: Scalar, J: Scalar, dC_dtheta: Scalar, T: Scalar,
-               direction: float) -> Scalar:
-    """E7 on ∂C/∂θ [m/(N·rad)] already evaluated."""
+def torque_of(inertia: Scalar, viscous: Scalar, coulomb: Scalar, theta_dot: Scalar, theta_ddot: Scalar,
+              J: Scalar, dC_dtheta: Scalar, T: Scalar, direction: float) -> Scalar:
+    """E7 on the motor's numbers (I [kg·m²], b_θ [N·m·s/rad], τ_c [N·m]) and ∂C/∂θ [m/(N·rad)]
+    already evaluated [N·m] (plain arithmetic, as :func:`motor_rates_of`)."""
     return (
-        p.inertia * theta_ddot
-        + p.motor_viscous * theta_dot
+        inertia * theta_ddot
+        + viscous * theta_dot
         + (J + 0.5 * dC_dtheta * T) * T
-        + p.motor_coulomb * direction
+        + coulomb * direction
     )
 
 
@@ -262,9 +270,10 @@ def path_terms(p: TSAParams, X: Scalar) -> PathTerms:
 def motor_state_from(p: TSAParams, terms: PathTerms, Xd: Scalar, Xdd: Scalar, direction: float) -> MotorState:
     """:func:`motor_state` on its :func:`path_terms`: the same operations in the same order, so the
     values are bit for bit those of ``motor_state(p, X, Xd, Xdd, direction)``."""
-    theta_dot, theta_ddot = _motor_rates(terms.J, terms.dJ_dX, Xd, Xdd)
-    T = _tension(p, terms.load, Xd, Xdd, direction)
-    tau = _torque_of(p, theta_dot, theta_ddot, terms.J, terms.dC_dtheta, T, direction)
+    theta_dot, theta_ddot = motor_rates_of(terms.J, terms.dJ_dX, Xd, Xdd)
+    T = tension_of(p.mass, p.payload_viscous, p.payload_coulomb, terms.load, Xd, Xdd, direction)
+    tau = torque_of(p.inertia, p.motor_viscous, p.motor_coulomb, theta_dot, theta_ddot, terms.J, terms.dC_dtheta,
+                    T, direction)
     return MotorState(terms.theta, theta_dot, theta_ddot, T, tau)
 
 

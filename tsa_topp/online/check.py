@@ -39,11 +39,13 @@ exact minimum of a quadratic) — in :func:`~tsa_topp.verify`'s own tolerances, 
 from __future__ import annotations
 
 import functools
+import math
 from dataclasses import dataclass
 
 import numpy as np
 
 from .. import model
+from . import kernel
 from ..transition import Transition
 from ..verify import POSITION_TOL, VELOCITY_TOL
 
@@ -84,22 +86,13 @@ class CheckResult:
     torque_worst: tuple = (0.0, 0.0)
 
 
-def _excess(r: np.ndarray, m: int) -> float:
-    """κ/8 · max |second difference| of r (shape (N (m − 1) + 1,), in time order) over the windows
-    inside a piece (those centred on a break are left out: r̈ jumps there with the jerk)."""
-    d2 = r[2:] - 2.0 * r[1:-1]
-    d2 += r[:-2]
-    return CURVATURE_FACTOR / 8.0 * float(np.abs(d2[_inner_mask(d2.size, m)]).max())
-
-
-@functools.lru_cache(maxsize=8)
-def _inner_mask(size: int, m: int) -> np.ndarray:
-    """Which of the windows centred on samples 1 … size do not straddle a break (a sample k (m − 1))."""
-    return np.arange(1, size + 1) % (m - 1) != 0
-
-
 class SampledCheck:
     """The sampled check of one transition's blended time-scaling at any duration.
+
+    The samples' X-only model terms (:func:`~tsa_topp.model.path_terms`: the square root and most
+    divisions) are evaluated once, here; each duration then evaluates only
+    :func:`~tsa_topp.model.motor_state_from` — the same operations as ``motor_state``, so the
+    values are those of the full model bit for bit.
 
     Parameters
     ----------
@@ -122,24 +115,57 @@ class SampledCheck:
             return np.concatenate([values[:1, 0], values[:, keep].ravel()])
         self._X = transition.start + d * flat(c @ P0)
         self._v, self._a = d * flat(c @ P1), d * flat(c @ P2)  # Ẋ T and Ẍ T², per sample
+        self._terms = model.path_terms(transition.params, self._X)
+        self._load = np.broadcast_to(np.asarray(self._terms.load, dtype=float), self._X.shape)
+        lim = transition.limits
+        self._scale = np.array([[lim.max_torque], [lim.max_speed], [lim.min_tension]])
+        self._ratios = np.empty((3, self._X.size))
+        # the samples of each piece, both ends, as a view (3, N, m): a piece's windows are then the
+        # inner ones (a window centred on a break is left out: r̈ jumps there with the jerk)
+        n_pieces, step = coeffs.shape[1], self._ratios.strides[1]
+        self._pieces = np.lib.stride_tricks.as_strided(
+            self._ratios, (3, n_pieces, self._m), (self._ratios.strides[0], (self._m - 1) * step, step),
+            writeable=False)
 
     def __call__(self, duration: float) -> CheckResult:
         """Judge the time-scaling run in ``duration`` [s]."""
         tr = self.transition
-        lim = tr.limits
-        st = model.motor_state(tr.params, self._X, self._v / duration, self._a / duration**2, tr.direction)
-        tau = st.torque / lim.max_torque
-        spd = tr.direction * st.theta_dot / lim.max_speed
-        ten = st.tension / lim.min_tension
-        m = self._m
-        bounds = {"torque": max(float(tau.max()), -float(tau.min())) + _excess(tau, m),
-                  "speed": float(spd.max()) + _excess(spd, m),
-                  "tension": float(ten.min()) - _excess(ten, m)}
+        fast = kernel.check_pass(self._v, self._a, self._terms, self._load, duration, tr.params, tr.limits,
+                                 tr.direction, self._m)
+        if fast is not None and fast[3]:
+            tau_hi, tau_lo, spd_hi, ten_lo, d2_tau, d2_spd, d2_ten = fast[0].tolist()
+            i_hi, i_lo = fast[1], fast[2]
+            k = CURVATURE_FACTOR / 8.0
+            bounds = {"torque": max(tau_hi, -tau_lo) + k * d2_tau, "speed": spd_hi + k * d2_spd,
+                      "tension": ten_lo - k * d2_ten}
+            ok = bounds["torque"] <= 1.0 and bounds["speed"] <= 1.0 and bounds["tension"] >= 1.0
+            i, worst = (i_hi, tau_hi) if tau_hi >= -tau_lo else (i_lo, tau_lo)
+            return CheckResult(ok, bounds, (worst, float(self._X[i])))
+        return self._numpy_pass(duration)
+
+    def _numpy_pass(self, duration: float) -> CheckResult:
+        """The pass in numpy: the reference the compiled pass (:mod:`.kernel`) equals, and its
+        stand-in without numba or where a ratio is not finite."""
+        tr = self.transition
+        st = model.motor_state_from(tr.params, self._terms, self._v / duration, self._a / duration**2, tr.direction)
+        r = self._ratios  # τ/τ_n, sgn(Δ) θ̇/θ̇_n, T/T_min: one array, so each reduction is one call
+        r[0], r[2] = st.torque, st.tension
+        np.multiply(tr.direction, st.theta_dot, out=r[1])
+        r /= self._scale
+        w = self._pieces
+        d2 = w[:, :, 2:] - 2.0 * w[:, :, 1:-1]
+        d2 += w[:, :, :-2]
+        excess = CURVATURE_FACTOR / 8.0 * np.abs(d2, out=d2).max(axis=(1, 2))
+        hi, lo = r.max(axis=1), r.min(axis=1)
+        tau_hi, tau_lo = float(hi[0]), float(lo[0])
+        bounds = {"torque": max(tau_hi, -tau_lo) + float(excess[0]),
+                  "speed": float(hi[1]) + float(excess[1]),
+                  "tension": float(lo[2]) - float(excess[2])}
         ok = bounds["torque"] <= 1.0 and bounds["speed"] <= 1.0 and bounds["tension"] >= 1.0
         # the sample of the largest |τ|: the first largest τ unless −τ's smallest exceeds it (as the C)
-        i = int(np.argmax(tau)) if tau.max() >= -tau.min() else int(np.argmin(tau))
-        return CheckResult(bool(ok and np.all(np.isfinite(list(bounds.values())))), bounds,
-                           (float(tau.flat[i]), float(self._X.flat[i])))
+        i = int(np.argmax(r[0])) if tau_hi >= -tau_lo else int(np.argmin(r[0]))
+        finite = math.isfinite(bounds["torque"] + bounds["speed"] + bounds["tension"])
+        return CheckResult(ok and finite, bounds, (float(r[0, i]), float(self._X[i])))
 
 
 def rest_to_rest_problems(coeffs: np.ndarray, delta, duration) -> tuple[str, ...]:
@@ -181,6 +207,12 @@ def rest_to_rest_problems(coeffs: np.ndarray, delta, duration) -> tuple[str, ...
               ("position_jump_m", pos * s_jump, POSITION_TOL, "m"),
               ("velocity_jump_m_s", vel * v_jump, VELOCITY_TOL, "m/s"),
               ("reverse", -vel * v_min, VELOCITY_TOL, "m/s"))
+    if coeffs.ndim == 2 and np.ndim(delta) == 0 and np.ndim(duration) == 0:
+        # one time-scaling (the planner's, on every blend): its errors are scalars, compared as
+        # floats (numpy's reductions on each cost more than the whole test); NaN fails as below
+        errors = tuple((key, float(err), tol, unit) for key, err, tol, unit in errors)
+        if all(err <= tol for _, err, tol, _ in errors):
+            return ()
     problems = []
     for key, err, tol, unit in errors:
         err = np.asarray(err, dtype=float)

@@ -1,0 +1,71 @@
+"""The compiled pass of the sampled check (tsa_topp.online.kernel) against its numpy pass.
+
+The reference is the numpy pass (``SampledCheck`` with the kernel switched off), the code the
+compiled loop replaces: every bound, the worst torque sample and the verdict must be equal bit for
+bit, at durations on both sides of each blend's feasibility edge, for a payload and for a device
+with a load spring (its F_L varies with X).
+"""
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from tsa_topp import Limits, TSAParams, Transition
+from tsa_topp.online import AtlasSpec, SampledCheck, get_atlas, kernel
+
+COARSE = AtlasSpec(positions=2, strokes=4)
+
+pytestmark = pytest.mark.skipif(not kernel.AVAILABLE, reason="numba is not installed: the numpy pass is all there is")
+
+
+def _random_moves(params: TSAParams, top: float, n: int, seed: int) -> list[Transition]:
+    """``n`` moves with ends in [1 mm, top], 30 % of them short strokes (as the soak's)."""
+    rng = np.random.default_rng(seed)
+    out = []
+    while len(out) < n:
+        a, b = rng.uniform(1e-3, top, 2)
+        if rng.uniform() < 0.3:
+            b = a + np.copysign(np.exp(rng.uniform(np.log(1e-5), np.log(5e-4))), b - a)
+        if 1e-3 <= b <= top and abs(b - a) > 1e-6:
+            out.append(Transition(float(a), float(b), params=params))
+    return out
+
+
+def _judged(check: SampledCheck, durations) -> list:
+    return [(r.passed, r.bounds, r.torque_worst) for r in map(check, durations)]
+
+
+@pytest.mark.parametrize("params", [TSAParams(), replace(TSAParams(), load_stiffness=200.0, load_free_contraction=0.01)],
+                         ids=["payload", "load-spring"])
+def test_the_compiled_pass_gives_the_numpy_pass_bit_for_bit(params, monkeypatch):
+    at = get_atlas(params, Limits(), 0.05, COARSE)
+    cases = 0
+    top = min(hi for _, hi in at.ranges)
+    verdicts = set()
+    for tr in _random_moves(params, top, 60, seed=23):
+        blend = at.blend(tr)
+        if blend is None:
+            continue
+        durations = blend.duration * np.linspace(0.6, 1.4, 9)
+        check = SampledCheck(tr, blend.coeffs)
+        compiled = _judged(check, durations)
+        with monkeypatch.context() as m:
+            m.setattr(kernel, "AVAILABLE", False)
+            reference = _judged(check, durations)
+        assert compiled == reference, tr
+        cases += len(durations)
+        verdicts |= {c[0] for c in compiled}
+    assert cases >= 400 and verdicts == {True, False}
+
+
+def test_a_sample_that_is_not_finite_is_judged_by_the_numpy_pass():
+    # a duration of 0 makes every rate infinite: the compiled extremes would skip the NaNs, numpy's
+    # propagate them; the check gives numpy's answer (not passed, NaN bounds), not the loop's
+    tr = Transition(5e-3, 30e-3)
+    blend = get_atlas(TSAParams(), Limits(), 0.05, COARSE).blend(tr)
+    with np.errstate(all="ignore"):
+        res = SampledCheck(tr, blend.coeffs)(0.0)
+    assert not res.passed
+    assert any(np.isnan(v) for v in res.bounds.values())
