@@ -80,7 +80,7 @@ class PlanInfo:
                                         f"{', '.join(s.name for s in PlanStatus)}") from None
         if not isinstance(self.details, Mapping):
             raise InvalidParameterError(f"PlanInfo.details must be a mapping, got {type(self.details).__name__}")
-        clash = sorted(set(self.details) & {f.name for f in fields(self)})
+        clash = sorted(set(self.details) & _FIELDS)
         if clash:
             raise InvalidParameterError(f"PlanInfo.details repeats the field(s) {', '.join(clash)}")
         object.__setattr__(self, "status", status)
@@ -110,3 +110,6 @@ class PlanInfo:
             if v is None or isinstance(v, _SCALARS):
                 out[k] = v
         return out
+
+
+_FIELDS = frozenset(f.name for f in fields(PlanInfo))
