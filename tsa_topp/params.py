@@ -22,14 +22,16 @@ import re
 import tomllib
 from dataclasses import asdict, dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, Sequence
 
 from . import plausibility as pl
 from .errors import InvalidParameterError
 from .plausibility import beyond_plausible, check_plausible
 
 __all__ = ["TSAParams", "Limits", "load_toml", "save_toml", "read_toml", "table_values", "GRAVITY", "LIMIT_RANGES", "PLAUSIBLE",
-           "LIMITS_PLAUSIBLE", "beyond_plausible", "did_you_mean", "in_key_words"]
+           "LIMITS_PLAUSIBLE", "beyond_plausible", "did_you_mean", "in_key_words", "check_field", "check_tables",
+           "build", "read_table", "write_toml", "toml_keys", "STRING_FIELDS", "STRING_KEYS", "JOINT_KEYS",
+           "JOINT_PLAUSIBLE"]
 
 GRAVITY = 9.81  # m/s², the value docs/model.md uses
 
@@ -82,8 +84,26 @@ PLAUSIBLE = {
 #: field -> the plausible range of each Limits field (inside its hard :data:`LIMIT_RANGES`)
 LIMITS_PLAUSIBLE = {"max_torque": pl.MAX_TORQUE, "max_speed": pl.MAX_SPEED, "min_tension": pl.MIN_TENSION}
 
+#: The TSAParams fields of the string and its motor (L, r, I, τ_c, b_θ, K_r*, K_L*): what a device
+#: whose load is a joint on a pulley (the pair, the spring-return joint) takes of a TSA; its
+#: payload is the joint's. field -> TOML key (the single device's)
+STRING_FIELDS = ("length", "radius", "inertia", "motor_coulomb", "motor_viscous", "k_radial", "k_axial")
+STRING_KEYS = {f: TSA_KEYS[f][0] for f in STRING_FIELDS}
+#: The fields of a joint on a pulley that the pair and the spring-return joint share: field ->
+#: (TOML key, must be strictly positive), and their plausible ranges (docs/model.md §1.4).
+JOINT_KEYS = {
+    "pulley_radius": ("pulley_radius_m", True),
+    "joint_inertia": ("joint_inertia_kg_m2", True),
+    "joint_viscous": ("joint_viscous_Nms_per_rad", False),
+    "joint_coulomb": ("joint_coulomb_Nm", False),
+}
+JOINT_PLAUSIBLE = {"pulley_radius": pl.PULLEY, "joint_inertia": pl.JOINT_INERTIA, "joint_viscous": pl.JOINT_VISCOUS,
+                   "joint_coulomb": pl.JOINT_COULOMB}
 
-def _check_number(owner: str, name: str, value: Any, positive: bool) -> None:
+
+def check_field(owner: str, name: str, value: Any, positive: bool | None) -> None:
+    """``owner.name`` must be a finite number, > 0 (``positive``), ≥ 0 (False) or any (None); else
+    InvalidParameterError naming it and its value. Every device's parameters are checked by it."""
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise InvalidParameterError(
             f"{owner}.{name} must be a number, got {value!r} ({type(value).__name__})"
@@ -92,7 +112,7 @@ def _check_number(owner: str, name: str, value: Any, positive: bool) -> None:
         raise InvalidParameterError(f"{owner}.{name} = {value} is not finite")
     if positive and value <= 0:
         raise InvalidParameterError(f"{owner}.{name} = {value} must be > 0")
-    if not positive and value < 0:
+    if positive is False and value < 0:
         raise InvalidParameterError(f"{owner}.{name} = {value} must be >= 0")
 
 
@@ -142,8 +162,8 @@ class TSAParams:
 
     def __post_init__(self) -> None:
         for name, (_, positive) in TSA_KEYS.items():
-            _check_number("TSAParams", name, getattr(self, name), positive)
-        _check_number("TSAParams", "load_stiffness", self.load_stiffness, False)
+            check_field("TSAParams", name, getattr(self, name), positive)
+        check_field("TSAParams", "load_stiffness", self.load_stiffness, False)
         x_l = self.load_free_contraction
         if isinstance(x_l, bool) or not isinstance(x_l, (int, float)) or not math.isfinite(x_l):
             raise InvalidParameterError(f"TSAParams.load_free_contraction = {x_l!r} must be a finite number [m]")
@@ -192,7 +212,7 @@ class Limits:
     def __post_init__(self) -> None:
         for name, (_, positive) in LIMIT_KEYS.items():
             value = getattr(self, name)
-            _check_number("Limits", name, value, positive)
+            check_field("Limits", name, value, positive)
             lo, hi, unit, why = LIMIT_RANGES[name]
             if not lo <= value <= hi:
                 raise InvalidParameterError(
@@ -244,15 +264,49 @@ def table_values(table: Any, keys: dict[str, str], section: str, source: str, op
     return {to_field[k]: v for k, v in table.items()}
 
 
-def _read_table(table: Any, keys: dict, cls: type, section: str, source: str, optional: dict | None = None):
-    optional = optional or {}
-    toml_keys = {f: k for f, (k, _) in keys.items()} | {f: k for f, (k, _) in optional.items()}
-    values = table_values(table, toml_keys, section, source, tuple(optional))
+def check_tables(data: dict[str, Any], valid: Sequence[str], required: Sequence[str], source: str,
+                 why: dict[str, str] | None = None) -> None:
+    """A parameter file's tables are among ``valid`` (an unknown one with "did you mean") and hold
+    every one of ``required``; else InvalidParameterError naming the file and the table (``why``:
+    table -> the words a missing one gets, in parentheses)."""
+    extra = sorted(set(data) - set(valid))
+    if extra:
+        raise InvalidParameterError(f"{source}: unknown table(s) {', '.join(t + did_you_mean(t, valid) for t in extra)}; "
+                                    f"valid: {', '.join(valid)}")
+    for t in required:
+        if t not in data:
+            raise InvalidParameterError(f"{source}: missing table [{t}]" + (f" ({why[t]})" if why and t in why else ""))
+
+
+def build(cls: type, values: dict[str, Any], sections: dict[str, dict[str, str]], source: str = ""):
+    """``cls(**values)``, its validation error with each field named by the TOML key that set it
+    (``sections``: table -> field -> key; :func:`in_key_words`) and, with ``source``, the file first."""
     try:
         return cls(**values)
     except InvalidParameterError as exc:
-        words = in_key_words(str(exc), cls, toml_keys, section)
-        raise InvalidParameterError(f"{source}: {words}") from None
+        words = str(exc)
+        for section, keys in sections.items():
+            words = in_key_words(words, cls, keys, section)
+        raise InvalidParameterError(f"{source}: {words}" if source else words) from None
+
+
+def read_table(table: Any, cls: type, keys: dict[str, str], section: str, source: str, optional=(),
+               hint: str = ""):
+    """The ``cls`` of the TOML table ``[section]`` (:func:`table_values`, then :func:`build`)."""
+    return build(cls, table_values(table, keys, section, source, optional, hint), {section: keys}, source)
+
+
+def write_toml(path: str | Path, tables: dict[str, dict[str, float]]) -> None:
+    """Write ``tables`` (section -> TOML key -> value [SI]) in the format the readers here read,
+    every value a float written exactly, a blank line between tables."""
+    text = "\n\n".join("\n".join([f"[{name}]"] + [f"{key} = {float(v)!r}" for key, v in table.items()])
+                        for name, table in tables.items())
+    Path(path).write_text(text + "\n")
+
+
+def toml_keys(keys: dict[str, tuple]) -> dict[str, str]:
+    """field -> TOML key of a table of field -> (TOML key, …)."""
+    return {f: k for f, (k, *_) in keys.items()}
 
 
 def read_toml(path: str | Path, what: str) -> dict[str, Any]:
@@ -293,29 +347,21 @@ def load_toml(path: str | Path) -> tuple[TSAParams, Limits | None]:
     """
     source = str(path)
     data = read_toml(path, "parameter file")
-    extra = sorted(set(data) - {"tsa", "limits"})
-    if extra:
-        raise InvalidParameterError(f"{source}: unknown table(s) {', '.join(t + did_you_mean(t, ('tsa', 'limits')) for t in extra)}; "
-                                    f"valid: tsa, limits")
-    if "tsa" not in data:
-        raise InvalidParameterError(f"{source}: missing table [tsa]")
-    params = _read_table(data["tsa"], TSA_KEYS, TSAParams, "tsa", source, TSA_OPTIONAL_KEYS)
+    check_tables(data, ("tsa", "limits"), ("tsa",), source)
+    keys = toml_keys(TSA_KEYS) | toml_keys(TSA_OPTIONAL_KEYS)
+    params = read_table(data["tsa"], TSAParams, keys, "tsa", source, tuple(TSA_OPTIONAL_KEYS))
     limits = None
     if "limits" in data:
-        limits = _read_table(data["limits"], LIMIT_KEYS, Limits, "limits", source)
+        limits = read_table(data["limits"], Limits, toml_keys(LIMIT_KEYS), "limits", source)
     return params, limits
 
 
 def save_toml(path: str | Path, params: TSAParams, limits: Limits | None = None) -> None:
     """Write ``params`` (and ``limits`` if given) in the format :func:`load_toml` reads."""
-    lines = ["[tsa]"]
     values = asdict(params)
-    lines += [f"{key} = {float(values[f])!r}" for f, (key, _) in TSA_KEYS.items()]
-    lines += [f"{key} = {float(values[f])!r}" for f, (key, default) in TSA_OPTIONAL_KEYS.items()
-              if values[f] != default]
+    tsa = {key: values[f] for f, (key, _) in TSA_KEYS.items()}
+    tsa |= {key: values[f] for f, (key, default) in TSA_OPTIONAL_KEYS.items() if values[f] != default}
+    tables = {"tsa": tsa}
     if limits is not None:
-        lines += ["", "[limits]"]
-        values = asdict(limits)
-        lines += [f"{key} = {float(values[f])!r}" for f, (key, _) in LIMIT_KEYS.items()]
-    Path(path).write_text("\n".join(lines) + "\n")
-
+        tables["limits"] = {key: getattr(limits, f) for f, (key, _) in LIMIT_KEYS.items()}
+    write_toml(path, tables)

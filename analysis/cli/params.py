@@ -12,8 +12,8 @@ from pathlib import Path
 from tsa_topp import Limits, TSAParams, TSAToppError
 from tsa_topp.devices.spring_return import (SPRING_JOINT_KEYS, SPRING_PLAUSIBLE, SPRING_STRING_KEYS,
                                             SpringReturnParams)
-from tsa_topp.pair.params import MAX_TENSION_KEY, PAIR_KEYS, PAIR_PLAUSIBLE, STRING_FIELDS, PairParams
-from tsa_topp.params import LIMIT_KEYS, LIMITS_PLAUSIBLE, PLAUSIBLE, TSA_KEYS, TSA_OPTIONAL_KEYS
+from tsa_topp.pair.params import MAX_TENSION_KEY, PAIR_KEYS, PAIR_PLAUSIBLE, PairParams
+from tsa_topp.params import LIMIT_KEYS, LIMITS_PLAUSIBLE, PLAUSIBLE, STRING_FIELDS, TSA_KEYS, TSA_OPTIONAL_KEYS
 from tsa_topp.plausibility import MAX_TENSION, Plausible
 
 __all__ = ["add_params_arguments", "run_params", "template", "DEVICES"]

@@ -28,8 +28,9 @@ from .. import model
 from ..checks import require_instance, require_number
 from ..errors import InfeasibleTransitionError, InvalidParameterError
 from .. import plausibility as pl
-from ..params import (LIMIT_KEYS, PLAUSIBLE as STRING_PLAUSIBLE, TSA_KEYS, Limits, TSAParams, did_you_mean,
-                      in_key_words, read_toml, table_values)
+from ..params import (JOINT_KEYS, JOINT_PLAUSIBLE, LIMIT_KEYS, PLAUSIBLE as STRING_PLAUSIBLE, STRING_FIELDS,
+                      STRING_KEYS, Limits, TSAParams, build, check_tables, read_table, read_toml, table_values,
+                      toml_keys, write_toml)
 from ..plausibility import beyond_plausible, check_plausible
 from ..transition import MIN_CONTRACTION, MIN_STROKE, Transition
 
@@ -41,22 +42,14 @@ _STRING = TSAParams()  # the reference string and motor of docs/model.md §1.3
 
 #: field -> the plausible range of each SpringReturnParams field (docs/model.md §1.4): the string's
 #: and motor's as in TSAParams, the joint's as the pair's.
-SPRING_PLAUSIBLE = {
-    **{f: STRING_PLAUSIBLE[f] for f in ("length", "radius", "inertia", "motor_coulomb", "motor_viscous", "k_radial",
-                                       "k_axial")},
-    "pulley_radius": pl.PULLEY, "joint_inertia": pl.JOINT_INERTIA, "joint_viscous": pl.JOINT_VISCOUS,
-    "joint_coulomb": pl.JOINT_COULOMB, "spring_rate": pl.SPRING_RATE, "spring_free_angle": pl.SPRING_ANGLE,
-    "contraction_at_zero": pl.CONTRACTION,
-}
+SPRING_PLAUSIBLE = {**{f: STRING_PLAUSIBLE[f] for f in STRING_FIELDS}, **JOINT_PLAUSIBLE, "spring_rate": pl.SPRING_RATE,
+                    "spring_free_angle": pl.SPRING_ANGLE, "contraction_at_zero": pl.CONTRACTION}
 
 #: field -> TOML key of the string and motor (``[tsa]``, the single device's keys) and of the joint
 #: (``[joint]``); a spring-return file is these two tables and an optional ``[limits]``.
-SPRING_STRING_KEYS = {f: TSA_KEYS[f][0] for f in ("length", "radius", "inertia", "motor_coulomb", "motor_viscous",
-                                                  "k_radial", "k_axial")}
-SPRING_JOINT_KEYS = {"pulley_radius": "pulley_radius_m", "joint_inertia": "joint_inertia_kg_m2",
-                     "joint_viscous": "joint_viscous_Nms_per_rad", "joint_coulomb": "joint_coulomb_Nm",
-                     "spring_rate": "spring_rate_Nm_per_rad", "spring_free_angle": "spring_free_angle_rad",
-                     "contraction_at_zero": "contraction_at_zero_m"}
+SPRING_STRING_KEYS = STRING_KEYS
+SPRING_JOINT_KEYS = {**toml_keys(JOINT_KEYS), "spring_rate": "spring_rate_Nm_per_rad",
+                     "spring_free_angle": "spring_free_angle_rad", "contraction_at_zero": "contraction_at_zero_m"}
 
 #: The documented reference move of the reference device [deg]: 0° → 90° (and back).
 REFERENCE_MOVE_DEG = (0.0, 90.0)
@@ -239,40 +232,21 @@ def load_spring_return_toml(path) -> tuple[SpringReturnParams, Limits | None]:
     ``[limits]``; every error names the file, the table and the key."""
     source = str(path)
     data = read_toml(path, "spring-return parameter file")
-    valid = ("tsa", "joint", "limits")
-    extra = sorted(set(data) - set(valid))
-    if extra:
-        raise InvalidParameterError(f"{source}: unknown table(s) {', '.join(t + did_you_mean(t, valid) for t in extra)}; "
-                                    f"valid: {', '.join(valid)}")
-    for t in ("tsa", "joint"):
-        if t not in data:
-            raise InvalidParameterError(f"{source}: missing table [{t}]")
+    check_tables(data, ("tsa", "joint", "limits"), ("tsa", "joint"), source)
     values = {**table_values(data["tsa"], SPRING_STRING_KEYS, "tsa", source),
               **table_values(data["joint"], SPRING_JOINT_KEYS, "joint", source)}
-    try:
-        params = SpringReturnParams(**values)
-    except InvalidParameterError as exc:
-        words = in_key_words(in_key_words(str(exc), SpringReturnParams, SPRING_STRING_KEYS, "tsa"),
-                             SpringReturnParams, SPRING_JOINT_KEYS, "joint")
-        raise InvalidParameterError(f"{source}: {words}") from None
+    params = build(SpringReturnParams, values, {"tsa": SPRING_STRING_KEYS, "joint": SPRING_JOINT_KEYS}, source)
     limits = None
     if "limits" in data:
-        keys = {f: k for f, (k, _) in LIMIT_KEYS.items()}
-        lim_values = table_values(data["limits"], keys, "limits", source)
-        try:
-            limits = Limits(**lim_values)
-        except InvalidParameterError as exc:
-            raise InvalidParameterError(f"{source}: {in_key_words(str(exc), Limits, keys, 'limits')}") from None
+        limits = read_table(data["limits"], Limits, toml_keys(LIMIT_KEYS), "limits", source)
     return params, limits
 
 
 def save_spring_return_toml(path, params: SpringReturnParams, limits: Limits | None = None) -> None:
     """Write ``params`` (and ``limits``) in the format :func:`load_spring_return_toml` reads."""
-    from pathlib import Path
-
     require_instance("params", params, SpringReturnParams)
-    lines = ["[tsa]"] + [f"{k} = {float(getattr(params, f))!r}" for f, k in SPRING_STRING_KEYS.items()]
-    lines += ["", "[joint]"] + [f"{k} = {float(getattr(params, f))!r}" for f, k in SPRING_JOINT_KEYS.items()]
+    tables = {t: {k: getattr(params, f) for f, k in keys.items()}
+              for t, keys in (("tsa", SPRING_STRING_KEYS), ("joint", SPRING_JOINT_KEYS))}
     if limits is not None:
-        lines += ["", "[limits]"] + [f"{k} = {float(getattr(limits, f))!r}" for f, (k, _) in LIMIT_KEYS.items()]
-    Path(path).write_text("\n".join(lines) + "\n")
+        tables["limits"] = {k: getattr(limits, f) for f, (k, _) in LIMIT_KEYS.items()}
+    write_toml(path, tables)

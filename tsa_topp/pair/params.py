@@ -29,59 +29,35 @@ quantity is the same::
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass, field, fields
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 from ..checks import require_instance
 from ..errors import InvalidParameterError
 from .. import plausibility as pl
-from ..params import (LIMIT_KEYS, TSA_KEYS, GRAVITY, Limits, TSAParams, did_you_mean, in_key_words, read_toml,
-                      table_values)
+from ..params import (JOINT_KEYS, JOINT_PLAUSIBLE, LIMIT_KEYS, STRING_KEYS, GRAVITY, Limits, TSAParams, build,
+                      check_field, check_tables, read_table, read_toml, table_values, toml_keys, write_toml)
 from ..plausibility import beyond_plausible, check_plausible
 from ..transition import MIN_CONTRACTION
 
-__all__ = ["PairParams", "PairLimits", "load_pair_toml", "save_pair_toml", "STRING_FIELDS", "PAIR_PLAUSIBLE",
+__all__ = ["PairParams", "PairLimits", "load_pair_toml", "save_pair_toml", "PAIR_PLAUSIBLE",
            "PAIR_KEYS", "MAX_TENSION_KEY"]
 
 _REF = TSAParams()
 _RHO = 12.5e-3
 
-#: The TSAParams fields a pair string uses (the rest describe the single device's payload).
-STRING_FIELDS = ("length", "radius", "inertia", "motor_coulomb", "motor_viscous", "k_radial", "k_axial")
-_STRING_KEYS = {f: TSA_KEYS[f] for f in STRING_FIELDS}
-
-# field -> (TOML key, lower bound: "positive", "nonnegative" or None for any finite number)
-_PAIR_KEYS = {
-    "pulley_radius": ("pulley_radius_m", "positive"),
-    "rest_contraction": ("rest_contraction_m", "positive"),
-    "joint_inertia": ("joint_inertia_kg_m2", "positive"),
-    "joint_viscous": ("joint_viscous_Nms_per_rad", "nonnegative"),
-    "joint_coulomb": ("joint_coulomb_Nm", "nonnegative"),
-    "gravity_torque": ("gravity_torque_Nm", None),
-    "min_angle": ("min_angle_rad", None),
-    "max_angle": ("max_angle_rad", None),
-}
-_MAX_TENSION_KEY = "max_tension_N"
+# field -> (TOML key, must be strictly positive; None: any finite number), the joint's as the spring-return's
+_PAIR_KEYS = {"pulley_radius": JOINT_KEYS["pulley_radius"], "rest_contraction": ("rest_contraction_m", True),
+              **{f: JOINT_KEYS[f] for f in ("joint_inertia", "joint_viscous", "joint_coulomb")},
+              "gravity_torque": ("gravity_torque_Nm", None), "min_angle": ("min_angle_rad", None),
+              "max_angle": ("max_angle_rad", None)}
 #: field -> TOML key of the ``[pair]`` table, and the optional key of T_max in a limits table
-PAIR_KEYS = {f: k for f, (k, _) in _PAIR_KEYS.items()}
-MAX_TENSION_KEY = _MAX_TENSION_KEY
+PAIR_KEYS = toml_keys(_PAIR_KEYS)
+MAX_TENSION_KEY = "max_tension_N"
 #: field -> the plausible range of each PairParams field (docs/model.md §1.4); the gravity torque
 #: has none: any value is a statement the holding-torque check at the move's ends judges.
-PAIR_PLAUSIBLE = {"pulley_radius": pl.PULLEY, "rest_contraction": pl.CONTRACTION, "joint_inertia": pl.JOINT_INERTIA,
-                  "joint_viscous": pl.JOINT_VISCOUS, "joint_coulomb": pl.JOINT_COULOMB, "min_angle": pl.ANGLE,
-                  "max_angle": pl.ANGLE}
-
-
-def _check(owner: str, name: str, value: Any, bound: str | None) -> None:
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise InvalidParameterError(f"{owner}.{name} must be a number, got {value!r} ({type(value).__name__})")
-    if not math.isfinite(value):
-        raise InvalidParameterError(f"{owner}.{name} = {value} is not finite")
-    if bound == "positive" and value <= 0:
-        raise InvalidParameterError(f"{owner}.{name} = {value} must be > 0")
-    if bound == "nonnegative" and value < 0:
-        raise InvalidParameterError(f"{owner}.{name} = {value} must be >= 0")
+PAIR_PLAUSIBLE = {**JOINT_PLAUSIBLE, "rest_contraction": pl.CONTRACTION, "min_angle": pl.ANGLE, "max_angle": pl.ANGLE}
 
 
 @dataclass(frozen=True)
@@ -91,7 +67,7 @@ class PairParams:
     Parameters
     ----------
     tsa_1, tsa_2 : TSAParams — string 1 (contracts as q grows) and string 2; only their string and
-        motor fields (:data:`STRING_FIELDS`) are used
+        motor fields (:data:`tsa_topp.params.STRING_FIELDS`) are used
     pulley_radius : float — ρ [m]
     rest_contraction : float — X⁰, the contraction of both strings at q = 0 [m]
     joint_inertia : float — I_q [kg·m²]
@@ -116,8 +92,8 @@ class PairParams:
     def __post_init__(self) -> None:
         require_instance("PairParams.tsa_1", self.tsa_1, TSAParams)
         require_instance("PairParams.tsa_2", self.tsa_2, TSAParams)
-        for name, (_, bound) in _PAIR_KEYS.items():
-            _check("PairParams", name, getattr(self, name), bound)
+        for name, (_, positive) in _PAIR_KEYS.items():
+            check_field("PairParams", name, getattr(self, name), positive)
         for name, spec in PAIR_PLAUSIBLE.items():
             check_plausible(f"PairParams.{name}", getattr(self, name), spec)
         if self.min_angle >= self.max_angle:
@@ -224,14 +200,6 @@ def _one_or_two(data: dict, name: str, source: str, required: bool) -> tuple[Any
     return None
 
 
-def _in_words(build, cls: type, keys: dict[str, str], section: str):
-    """``build()``, its validation error with each field named by the TOML key that set it."""
-    try:
-        return build()
-    except InvalidParameterError as exc:
-        raise InvalidParameterError(in_key_words(str(exc), cls, keys, section)) from None
-
-
 def load_pair_toml(path: str | Path) -> tuple[PairParams, PairLimits | None]:
     """Read a pair parameter file (format in the module docstring).
 
@@ -248,71 +216,43 @@ def load_pair_toml(path: str | Path) -> tuple[PairParams, PairLimits | None]:
     """
     source = str(path)
     data = read_toml(path, "pair parameter file")
-    valid = {"pair", "tsa", "tsa_1", "tsa_2", "limits", "limits_1", "limits_2"}
-    extra = sorted(set(data) - valid)
-    if extra:
-        raise InvalidParameterError(f"{source}: unknown table(s) {', '.join(t + did_you_mean(t, valid) for t in extra)}; "
-                                    f"valid: {', '.join(sorted(valid))}")
-    if "pair" not in data:
-        raise InvalidParameterError(f"{source}: missing table [pair] (a pair file describes the joint there; "
-                                    f"a single-device file is read by --device single)")
+    check_tables(data, ("limits", "limits_1", "limits_2", "pair", "tsa", "tsa_1", "tsa_2"), ("pair",), source,
+                 {"pair": "a pair file describes the joint there; a single-device file is read by --device single"})
+    joint = table_values(data["pair"], PAIR_KEYS, "pair", source)
+    hint = " (a pair string has no payload: the joint's inertia, friction and gravity are in [pair])"
+    strings = [read_table(table, TSAParams, STRING_KEYS, "tsa" if "tsa" in data else f"tsa_{i}", source, hint=hint)
+               for i, table in enumerate(_one_or_two(data, "tsa", source, required=True), 1)]
+    params = build(PairParams, dict(joint, tsa_1=strings[0], tsa_2=strings[1]), {"pair": PAIR_KEYS}, source)
+    tables = _one_or_two(data, "limits", source, required=False)
+    if tables is None:
+        return params, None
+    sides, t_max, keys = [], [], {**toml_keys(LIMIT_KEYS), "max_tension": MAX_TENSION_KEY}
+    for i, table in enumerate(tables, 1):
+        section = "limits" if "limits" in data else f"limits_{i}"
+        values = table_values(table, keys, section, source, optional=("max_tension",))
+        t_max.append(values.pop("max_tension", math.inf))
+        sides.append(build(Limits, values, {section: keys}, source))
     try:
-        joint = table_values(data["pair"], {f: k for f, (k, _) in _PAIR_KEYS.items()}, "pair", source)
-        strings = []
-        for i, table in enumerate(_one_or_two(data, "tsa", source, required=True), 1):
-            section = "tsa" if "tsa" in data else f"tsa_{i}"
-            hint = " (a pair string has no payload: the joint's inertia, friction and gravity are in [pair])"
-            string_keys = {f: k for f, (k, _) in _STRING_KEYS.items()}
-            values = table_values(table, string_keys, section, source, hint=hint)
-            strings.append(_in_words(lambda: TSAParams(**values), TSAParams, string_keys, section))
-        params = _in_words(lambda: PairParams(strings[0], strings[1], **joint), PairParams,
-                           {f: k for f, (k, _) in _PAIR_KEYS.items()}, "pair")
-        tables = _one_or_two(data, "limits", source, required=False)
-        limits = None
-        if tables is not None:
-            sides, t_max = [], []
-            for i, table in enumerate(tables, 1):
-                section = "limits" if "limits" in data else f"limits_{i}"
-                keys = {**{f: k for f, (k, _) in LIMIT_KEYS.items()}, "max_tension": _MAX_TENSION_KEY}
-                values = table_values(table, keys, section, source, optional=("max_tension",))
-                t_max.append(values.pop("max_tension", math.inf))
-                sides.append(_in_words(lambda: Limits(**values), Limits, {f: k for f, (k, _) in LIMIT_KEYS.items()},
-                                       section))
-            try:
-                limits = PairLimits(sides[0], sides[1], t_max[0], t_max[1])
-            except InvalidParameterError as exc:
-                words = str(exc)
-                for i in (1, 2):
-                    words = words.replace(f"PairLimits.max_tension_{i}",
-                                          f"[{'limits' if 'limits' in data else f'limits_{i}'}] {_MAX_TENSION_KEY}")
-                raise InvalidParameterError(words) from None
+        return params, PairLimits(sides[0], sides[1], t_max[0], t_max[1])
     except InvalidParameterError as exc:
-        if str(exc).startswith(source):
-            raise
-        raise InvalidParameterError(f"{source}: {exc}") from None
-    return params, limits
-
-
-def _lines(values: dict[str, Any], keys: dict[str, str]) -> list[str]:
-    return [f"{key} = {float(values[f])!r}" for f, key in keys.items()]
+        words = str(exc)
+        for i in (1, 2):
+            words = words.replace(f"PairLimits.max_tension_{i}",
+                                  f"[{'limits' if 'limits' in data else f'limits_{i}'}] {MAX_TENSION_KEY}")
+        raise InvalidParameterError(f"{source}: {words}") from None
 
 
 def save_pair_toml(path: str | Path, params: PairParams, limits: PairLimits | None = None) -> None:
     """Write ``params`` (and ``limits``) in the format :func:`load_pair_toml` reads; one table for
     both sides where the two sides are equal."""
     require_instance("params", params, PairParams)
-    lines = ["[pair]"] + _lines(asdict(params), {f: k for f, (k, _) in _PAIR_KEYS.items()})
-    string_keys = {f: k for f, (k, _) in _STRING_KEYS.items()}
-    s1, s2 = ({f: getattr(p, f) for f in STRING_FIELDS} for p in params.strings)
-    for name, values in ([("tsa", s1)] if s1 == s2 else [("tsa_1", s1), ("tsa_2", s2)]):
-        lines += ["", f"[{name}]"] + _lines(values, string_keys)
+    tables = {"pair": {key: getattr(params, f) for f, key in PAIR_KEYS.items()}}
+    s1, s2 = ({key: getattr(p, f) for f, key in STRING_KEYS.items()} for p in params.strings)
+    tables |= {"tsa": s1} if s1 == s2 else {"tsa_1": s1, "tsa_2": s2}
     if limits is not None:
         require_instance("limits", limits, PairLimits)
-        limit_keys = {f.name: LIMIT_KEYS[f.name][0] for f in fields(Limits)}
-        sides = [(asdict(s), t) for s, t in zip(limits.sides, limits.max_tensions)]
-        named = [("limits", sides[0])] if sides[0] == sides[1] else [("limits_1", sides[0]), ("limits_2", sides[1])]
-        for name, (values, t_max) in named:
-            lines += ["", f"[{name}]"] + _lines(values, limit_keys)
-            if math.isfinite(t_max):
-                lines.append(f"{_MAX_TENSION_KEY} = {float(t_max)!r}")
-    Path(path).write_text("\n".join(lines) + "\n")
+        s1, s2 = ({key: getattr(side, f) for f, (key, _) in LIMIT_KEYS.items()}
+                  | ({MAX_TENSION_KEY: t_max} if math.isfinite(t_max) else {})
+                  for side, t_max in zip(limits.sides, limits.max_tensions))
+        tables |= {"limits": s1} if s1 == s2 else {"limits_1": s1, "limits_2": s2}
+    write_toml(path, tables)
