@@ -16,6 +16,7 @@ code at hand::
 """
 from __future__ import annotations
 
+import dataclasses
 import difflib
 import math
 import re
@@ -219,6 +220,11 @@ class Limits:
                     f"Limits.{name} = {value:.4g} {unit} is {'below' if value < lo else 'beyond'} "
                     f"{lo if value < lo else hi:g} {unit}: {why}")
             check_plausible(f"Limits.{name}", value, LIMITS_PLAUSIBLE[name])
+
+    def replaced(self, **changes: float) -> "Limits":
+        """These limits with the fields ``changes`` replaced (a limit flag; as for the pair's
+        :meth:`~tsa_topp.pair.PairLimits.replaced`, which sets both sides)."""
+        return dataclasses.replace(self, **changes)
 
     def tightened(self, margin: float) -> "Limits":
         """The same limits backed off by the relative ``margin`` (torque, speed down; tension up)."""

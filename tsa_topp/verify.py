@@ -12,19 +12,18 @@ it starts and ends at rest at the transition's end points.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Callable, Sequence
 
 import numpy as np
 
 from . import model
 from .checks import require_instance, require_int
-from .constraints import MotorSpeedConstraint, TensionConstraint, TorqueConstraint
 from .errors import InvalidParameterError
 from .trajectory import Trajectory
 from .transition import POSITION_TOL, Transition
 
-__all__ = ["verify", "VerificationReport", "ConstraintCheck", "DEFAULT_TOL", "POSITION_TOL", "VELOCITY_TOL",
-           "piece_extremes",
-           "piece_reach"]
+__all__ = ["verify", "VerificationReport", "ConstraintCheck", "Check", "Judge", "judge_ends", "DEFAULT_TOL",
+           "POSITION_TOL", "VELOCITY_TOL", "check_tol", "piece_extremes", "piece_reach"]
 
 DEFAULT_TOL = 1e-6
 #: Boundary tolerances: far below the 18 µm linear encoder and any firmware resolution (POSITION_TOL
@@ -149,6 +148,127 @@ def piece_reach(signed: np.ndarray, ratio: np.ndarray, upper: bool) -> float:
     return float(np.max(worst + miss)) if upper else float(np.min(worst - miss))
 
 
+@dataclass(frozen=True)
+class Check:
+    """One constraint a device's verifier judges: the worst of a sampled model quantity against its
+    limit (the single device's three, the pair's per side; a device lists its own).
+
+    Attributes
+    ----------
+    name : str — its key in the report ("torque", "tension_1", …)
+    quantity : str — the sampled model quantity it reads (``"theta_dot"``, ``"torque_2"``, …)
+    limit : float — the bound, in the quantity's unit (N·m, rad/s, N)
+    upper : bool — |value| ≤ limit (True) or value ≥ limit (a tension floor)
+    at : str — the sampled contraction reported where the worst is (``X_worst``) [m]
+    """
+
+    name: str
+    quantity: str
+    limit: float
+    upper: bool
+    at: str = "X"
+
+
+class Judge:
+    """The worst sample of each :class:`Check` and the worst it can reach between samples, over
+    blocks of dense samples laid out one piece per column (shape (m, pieces)), fed in time order.
+
+    The reductions have the semantics of one reduction over all samples in time order: the first
+    worst sample wins, NaN is the worst (np.argmax and np.argmin pick it) and propagates through
+    min and max. Every device's verifier judges through it (:func:`verify`,
+    :func:`tsa_topp.pair.verify_pair`).
+    """
+
+    def __init__(self, checks: Sequence[Check]):
+        self.checks = tuple(checks)
+        self._worst: dict[str, tuple] = {}
+        # per check, the worst of (a piece's sampled worst ± its curvature bound) over the pieces
+        self._reach = {c.name: (-np.inf if c.upper else np.inf) for c in self.checks}
+
+    def add(self, state: dict[str, np.ndarray], shape: tuple[int, int], time: Callable[[int, int], float]) -> None:
+        """One block: ``state`` maps each check's quantity and contraction to its samples (shape
+        ``shape`` = (m, pieces), or one value per piece broadcast along it); ``time(j, k)`` is the
+        time [s] of sample j of the block's piece k (asked for the block's worst only)."""
+        for c in self.checks:
+            signed = state[c.quantity]
+            if signed.shape != shape:  # constant along each piece (a linear X(t)'s tension)
+                signed = np.broadcast_to(signed, shape)
+            # the judged value |τ|, |θ̇| or T, unscaled: the ratio is taken of the worst only, a
+            # division by a positive limit keeping the order
+            value = np.abs(signed) if c.upper else signed
+            piece_worst, miss = piece_extremes(signed, value, c.upper, axis=0)
+            if c.upper:
+                self._reach[c.name] = max(self._reach[c.name], float((piece_worst + miss).max()) / c.limit)
+            else:
+                self._reach[c.name] = min(self._reach[c.name], float((piece_worst - miss).min()) / c.limit)
+            # the first worst sample in time order: the first worst piece, its first worst sample
+            k = int(piece_worst.argmax() if c.upper else piece_worst.argmin())
+            j = int(value[:, k].argmax() if c.upper else value[:, k].argmin())
+            r, best = float(value[j, k]) / c.limit, self._worst.get(c.name)
+            if best is None or (not np.isnan(best[0]) and (np.isnan(r) or (r > best[0] if c.upper else r < best[0]))):
+                X = state[c.at]
+                self._worst[c.name] = (r, float(signed[j, k]), float(time(j, k)),
+                                       float(X[j, k] if X.shape == shape else np.broadcast_to(X, shape)[j, k]))
+
+    def result(self, tol: float) -> tuple[dict[str, ConstraintCheck], list[str], dict[str, float]]:
+        """(the checks of the report, a problem per check broken beyond ``tol``, the sampling error
+        of each, :attr:`VerificationReport.sampling_error`)."""
+        checks: dict[str, ConstraintCheck] = {}
+        problems: list[str] = []
+        for c in self.checks:
+            r, value, t_worst, X_worst = self._worst[c.name]
+            viol = r - 1.0 if c.upper else 1.0 - r
+            checks[c.name] = ConstraintCheck(c.name, value, c.limit, r, viol, t_worst, X_worst)
+            if viol > tol:
+                problems.append(f"{c.name} ratio {r:.9g} breaks its limit at t = {t_worst:.6g} s")
+        reach = self._reach
+        error = {k: max(0.0, abs(reach[k] - checks[k].ratio)) if np.isfinite(reach[k]) else 0.0 for k in checks}
+        return checks, problems, error
+
+
+def judge_ends(first: Sequence[float], last: Sequence[float], start: float, goal: float, min_along: float,
+               scale: float = 1.0, note: Callable[[float, str], str] | None = None
+               ) -> tuple[dict[str, float], bool, list[str]]:
+    """The boundary conditions and the monotonicity of a motion, judged in payload (or string)
+    units by :data:`POSITION_TOL` and :data:`VELOCITY_TOL`, for every device.
+
+    Parameters
+    ----------
+    first, last : (y, ẏ, ÿ) of the device's coordinate at the start and at the end of the motion
+    start, goal : the move's ends in that coordinate
+    min_along : min sgn(Δ)·ẏ over the samples, scaled [m/s]
+    scale : float — metres of payload (or string) per unit of the coordinate (1; the pair's ρ)
+    note : callable, optional — ``note(value, unit)``: words after a broken value in payload units
+        (the pair's: the same in joint units)
+
+    Returns
+    -------
+    boundary : dict — :attr:`VerificationReport.boundary`; monotone : bool; problems : list of str
+    """
+    ends = ((first, start, "start"), (last, goal, "goal"))
+    boundary = {f"{w}_position_m": float(scale * abs(y[0] - target)) for y, target, w in ends}
+    boundary |= {f"{w}_velocity_m_s": float(scale * abs(y[1])) for y, _, w in ends}
+    boundary |= {f"{w}_acceleration_m_s2": float(scale * abs(y[2])) for y, _, w in ends}
+    problems = []
+    for kind, unit, bound in (("position", "m", POSITION_TOL), ("velocity", "m/s", VELOCITY_TOL)):
+        for w in ("start", "goal"):
+            key = f"{w}_{kind}_{unit.replace('/', '_')}"
+            if boundary[key] > bound:
+                problems.append(f"{key} error {boundary[key]:.3g} {unit}{note(boundary[key], unit) if note else ''} "
+                                f"exceeds {bound:g} {unit}")
+    monotone = bool(min_along >= -VELOCITY_TOL)
+    if not monotone:
+        problems.append(f"motion reverses: min sgn(Δ)·Ẋ = {min_along:.3g} m/s{note(min_along, 'm/s') if note else ''}")
+    return boundary, monotone, problems
+
+
+def check_tol(tol) -> float:
+    """A verifier's relative tolerance: a number in [0, 1), else InvalidParameterError."""
+    if isinstance(tol, bool) or not isinstance(tol, (int, float)) or not 0.0 <= tol < 1.0:
+        raise InvalidParameterError(f"tol = {tol!r} must be a number in [0, 1)")
+    return tol
+
+
 #: Samples per block of :func:`verify` (whole pieces): each array operation costs a few µs of
 #: numpy's own before any arithmetic, so fewer blocks are cheaper, but a block's arrays are
 #: allocated afresh and, above glibc's trim threshold, faulted in again on every call (see
@@ -211,26 +331,18 @@ def verify(
     """
     require_instance("trajectory", trajectory, Trajectory)
     tr = trajectory.transition if transition is None else require_instance("transition", transition, Transition)
-    if isinstance(tol, bool) or not isinstance(tol, (int, float)) or not 0.0 <= tol < 1.0:
-        raise InvalidParameterError(f"tol = {tol!r} must be a number in [0, 1)")
+    check_tol(tol)
     require_int("min_samples", min_samples, 1)
     lim, d, p = tr.limits, tr.direction, tr.params
-    # (constraint, worst is the largest ratio, the model quantity reported, its limit)
-    judged = ((TorqueConstraint(lim), True, "torque", lim.max_torque),
-              (MotorSpeedConstraint(lim), True, "theta_dot", lim.max_speed),
-              (TensionConstraint(lim), False, "tension", lim.min_tension))
+    judge = Judge((Check("torque", "torque", lim.max_torque, True), Check("speed", "theta_dot", lim.max_speed, True),
+                   Check("tension", "tension", lim.min_tension, False)))
     breaks = trajectory.breaks
     n = breaks.size - 1
     m = max(5, int(np.ceil(min_samples / n)))  # as Trajectory.dense(min_samples)
     frac = np.linspace(0.0, 1.0, m)[:, np.newaxis]
     coeffs = _derivatives(trajectory.coeffs, 4)
     cols = max(1, _BLOCK_SAMPLES // m)
-    # reductions over the samples block by block, with the semantics of one reduction over all of
-    # them in time order: the first worst sample wins, NaN is the worst (np.argmax and np.argmin
-    # pick it) and propagates through min, max
-    worst: dict[str, tuple] = {}
-    # per constraint, the worst of (a piece's sampled worst ± its curvature bound) over the pieces
-    reach = {con.name: (-np.inf if upper else np.inf) for con, upper, *_ in judged}
+    # reductions over the samples block by block (Judge: as one reduction over all in time order)
     min_along, jerk_peak = np.inf, 0.0
     for first in range(0, n, cols):
         pieces = slice(first, min(first + cols, n))
@@ -247,41 +359,13 @@ def verify(
         jerk_peak = np.maximum(jerk_peak, np.abs(Xddd).max())
         _, theta_dot, _, tension, torque = model.motor_state(p, X, Xd, Xdd, d)
         del Xd, Xdd, Xddd
-        state = {"torque": torque, "theta_dot": theta_dot, "tension": tension}
-        shape = (m, start.size)
-        X_at = X if X.shape == shape else np.broadcast_to(X, shape)
-        for con, upper, quantity, limit in judged:
-            signed = state[quantity]
-            if signed.shape != shape:  # constant along each piece (a linear X(t)'s tension)
-                signed = np.broadcast_to(signed, shape)
-            # the judged value |τ|, |θ̇| or T, unscaled: the ratio (con.ratio: it over the limit)
-            # is taken of the worst only, a division by a positive limit keeping the order
-            value = np.abs(signed) if upper else signed
-            piece_worst, miss = piece_extremes(signed, value, upper, axis=0)
-            if upper:
-                r_reach = float((piece_worst + miss).max()) / limit
-                reach[con.name] = max(reach[con.name], r_reach)
-            else:
-                r_reach = float((piece_worst - miss).min()) / limit
-                reach[con.name] = min(reach[con.name], r_reach)
-            # the first worst sample in time order: the first worst piece, its first worst sample
-            k = int(piece_worst.argmax() if upper else piece_worst.argmin())
-            j = int(value[:, k].argmax() if upper else value[:, k].argmin())
-            r, best = float(value[j, k]) / limit, worst.get(con.name)
-            if best is None or (not np.isnan(best[0]) and (np.isnan(r) or (r > best[0] if upper else r < best[0]))):
-                t_jk = min(start[k] + frac[j, 0] * (end[k] - start[k]), end[k])
-                worst[con.name] = (r, float(signed[j, k]), float(t_jk), float(X_at[j, k]))
-        del X, X_at, theta_dot, tension, torque, state
+        state = {"torque": torque, "theta_dot": theta_dot, "tension": tension, "X": X}
+        judge.add(state, (m, start.size),
+                  lambda j, k: min(start[k] + frac[j, 0] * (end[k] - start[k]), end[k]))
+        del X, theta_dot, tension, torque, state
     n_samples = n * m
 
-    checks: dict[str, ConstraintCheck] = {}
-    problems: list[str] = []
-    for con, upper, _, limit in judged:
-        r, value, t_worst, X_worst = worst[con.name]
-        viol = r - 1.0 if upper else 1.0 - r
-        checks[con.name] = ConstraintCheck(con.name, value, limit, r, viol, t_worst, X_worst)
-        if viol > tol:
-            problems.append(f"{con.name} ratio {r:.9g} breaks its limit at t = {t_worst:.6g} s")
+    checks, problems, sampling_error = judge.result(tol)
 
     tf = trajectory.duration
     # one-sided values at the breaks, from the pieces' coefficients (not the samples, whose last
@@ -291,24 +375,9 @@ def verify(
     X_first, Xd_first = coeffs[0][-1, 0], coeffs[1][-1, 0]
     X_last, Xd_last = (_horner(c[:, -1], h_last) for c in coeffs[:2])
     Xdd_first, Xdd_last = coeffs[2][-1], _horner(coeffs[2], np.diff(breaks))
-    boundary = {
-        "start_position_m": float(abs(X_first - tr.start)),
-        "goal_position_m": float(abs(X_last - tr.goal)),
-        "start_velocity_m_s": float(abs(Xd_first)),
-        "goal_velocity_m_s": float(abs(Xd_last)),
-        "start_acceleration_m_s2": float(abs(Xdd_first[0])),
-        "goal_acceleration_m_s2": float(abs(Xdd_last[-1])),
-    }
-    for key in ("start_position_m", "goal_position_m"):
-        if boundary[key] > POSITION_TOL:
-            problems.append(f"{key} error {boundary[key]:.3g} m exceeds {POSITION_TOL:g} m")
-    for key in ("start_velocity_m_s", "goal_velocity_m_s"):
-        if boundary[key] > VELOCITY_TOL:
-            problems.append(f"{key} error {boundary[key]:.3g} m/s exceeds {VELOCITY_TOL:g} m/s")
-    min_along = float(min_along)
-    monotone = bool(min_along >= -VELOCITY_TOL)
-    if not monotone:
-        problems.append(f"motion reverses: min sgn(Δ)·Ẋ = {min_along:.3g} m/s")
+    boundary, monotone, ends = judge_ends((X_first, Xd_first, Xdd_first[0]), (X_last, Xd_last, Xdd_last[-1]),
+                                          tr.start, tr.goal, float(min_along))
+    problems += ends
 
     # acceleration jumps across breaks: start of piece i+1 against the end of piece i
     jump = float(np.max(np.abs(Xdd_first[1:] - Xdd_last[:-1]))) if Xdd_first.size > 1 else 0.0
@@ -323,6 +392,5 @@ def verify(
         n_samples=n_samples,
         tol=tol,
         problems=tuple(problems),
-        sampling_error={k: max(0.0, abs(reach[k] - checks[k].ratio)) if np.isfinite(reach[k]) else 0.0
-                        for k in checks},
+        sampling_error=sampling_error,
     )

@@ -8,8 +8,6 @@ move requested exits 3; a reader that closes stdout ends the command quietly.
 from __future__ import annotations
 
 import argparse
-import dataclasses
-import json
 import math
 import os
 import re
@@ -26,7 +24,7 @@ from .. import registry
 from . import pair as pair_cli
 from . import spring_return as spring_cli
 from .exit_codes import ExitCode, exit_code_of, table
-from .output import add_info, limits_record, print_single_summary, verdict, write_export
+from .output import add_info, limits_record, plan_keys, print_single_summary, run_plan
 from . import words
 from .words import limit_flag
 from . import testbed  # options only; the testbed itself is imported when a command runs
@@ -220,20 +218,22 @@ def _has_limits_table(path: str) -> bool:
     return any(t.startswith("limits") for t in read_toml(path, "parameter file"))
 
 
-def device_from_args(args: argparse.Namespace, load=load_toml, default=TSAParams) -> tuple[Any, Limits]:
-    """The device of ``--params`` read by ``load`` (default the reference rig, ``default()``) with the
-    limit flags applied (mN·m → N·m here, once); a bad flag value is refused in the flag's own unit."""
+def device_from_args(args: argparse.Namespace, load=load_toml, default=TSAParams, default_limits=Limits
+                     ) -> tuple[Any, Any]:
+    """The device of ``--params`` read by ``load`` (default the reference rig, ``default()``; its
+    limits, or ``default_limits()``) with the limit flags applied (mN·m → N·m here, once; on every
+    side of a pair); a bad flag value is refused in the flag's own unit."""
     params, limits = default(), None
     if args.params:
         params, limits = load(args.params)
-    limits = limits or Limits()
+    limits = limits or default_limits()
     overrides = {}
     for name, (field, unit, si) in _LIMIT_FLAGS.items():
         value = getattr(args, name)
         if value is not None:
             overrides[field] = limit_flag(_flag(name), value, field, unit, si)
     if overrides:
-        limits = dataclasses.replace(limits, **overrides)
+        limits = limits.replaced(**overrides)
     return params, limits
 
 
@@ -275,18 +275,7 @@ def check_budget_flag(budget: float | None) -> float | None:
 def plan_record(traj, report) -> dict[str, Any]:
     """The JSON object of ``plan``: stable keys first, then the planner's own report."""
     tr = traj.transition
-    rec: dict[str, Any] = {
-        "method": traj.info.method,
-        "from_mm": tr.start / MM,
-        "to_mm": tr.goal / MM,
-        "duration_s": traj.duration,
-        "plan_time_s": traj.info.plan_time_s,
-        "feasible": report.feasible,
-        "margins": report.margins,
-        "jerk_peak_m_s3": report.jerk_peak,
-        "accel_jump_max_m_s2": report.accel_jump_max,
-    }
-    return add_info(rec, traj.info.to_json())
+    return add_info(plan_keys(traj, report, {"from_mm": tr.start / MM, "to_mm": tr.goal / MM}), traj.info.to_json())
 
 
 def _device_flags(args: argparse.Namespace) -> bool:
@@ -316,20 +305,16 @@ def _cmd_plan(args: argparse.Namespace) -> int:
                                                  lambda traj, report: {**plan_record(traj, report),
                                                                        **provenance(args, traj.transition.limits)})
     if _device_flags(args):
-        return pair_cli.run_pair_plan(args, method_options(args), lambda limits: provenance(args, limits))
+        return pair_cli.run_pair_plan(args, method_options(args), lambda a: device_from_args(a, *pair_cli.LOADER),
+                                      lambda limits: provenance(args, limits))
     tr = transition_from_args(args)
-    options = method_options(args)
-    traj = registry.plan(tr, args.method, **options)
-    report = verify(traj, tr)  # judged as the move requested, not as the plan says it is
-    rec = {**plan_record(traj, report), **provenance(args, tr.limits)}
-    if args.export:
-        write_export(traj, args.export, rec, tr.params)
-    if args.json:
-        print(json.dumps(rec, indent=2))
-    else:
-        print_single_summary(f"{rec['method']}: {rec['from_mm']:g} mm -> {rec['to_mm']:g} mm", traj, report, rec,
-                             args.export)
-    return verdict(report)
+
+    def summary(traj, report, rec):
+        header = f"{rec['method']}: {rec['from_mm']:g} mm -> {rec['to_mm']:g} mm"
+        print_single_summary(header, traj, report, rec, args.export)
+
+    return run_plan(args, tr, method_options(args), verify,
+                    lambda traj, report: {**plan_record(traj, report), **provenance(args, tr.limits)}, tr.params, summary)
 
 
 def _cmd_report(args: argparse.Namespace) -> int:
@@ -341,7 +326,8 @@ def _cmd_track(args: argparse.Namespace) -> int:
     if args.plan is not None or args.true_params is not None or args.log is not None:
         return testbed.run_track_plan(args)
     if _device_flags(args):
-        return testbed.run_pair_track(args, method_options(args), lambda limits: provenance(args, limits))
+        return testbed.run_pair_track(args, method_options(args), lambda a: device_from_args(a, *pair_cli.LOADER),
+                                      lambda limits: provenance(args, limits))
     return testbed.run_track(args, transition_from_args, method_options,
                              lambda traj, report: {**plan_record(traj, report),
                                                    **provenance(args, traj.transition.limits)})

@@ -8,14 +8,14 @@ import math
 import sys
 from collections.abc import Mapping
 from pathlib import Path
-from typing import Any
+from typing import Any, Callable
 
 from tsa_topp import TSAToppError
 
 from .exit_codes import ExitCode
 
 __all__ = ["add_info", "write_export", "print_single_summary", "verdict", "limits_record", "limits_text",
-           "print_provenance"]
+           "print_provenance", "plan_keys", "run_plan"]
 
 
 def add_info(rec: dict[str, Any], info: Mapping[str, Any]) -> dict[str, Any]:
@@ -103,3 +103,30 @@ def print_single_summary(header: str, traj, report, rec: dict[str, Any], export:
         print(f"  problem: {p}")
     if export:
         print(f"  wrote {rec['export_rows']} samples at 1 kHz to {export} (provenance: {rec['export_provenance']})")
+
+
+def plan_keys(traj, report, ends: dict[str, float]) -> dict[str, Any]:
+    """The JSON object of a plan of any device: its method, the move's ``ends`` (in the edge's units),
+    then the keys every device's record has (payload or string units: every verifier's)."""
+    return {"method": traj.info.method, **ends, "duration_s": traj.duration, "plan_time_s": traj.info.plan_time_s,
+            "feasible": report.feasible, "margins": report.margins, "jerk_peak_m_s3": report.jerk_peak,
+            "accel_jump_max_m_s2": report.accel_jump_max}
+
+
+def run_plan(args, tr, options: dict[str, Any], judge: Callable, record: Callable, params,
+             summary: Callable) -> ExitCode:
+    """``plan`` for any device: plan ``tr`` by ``args.method``, judge it as the move requested
+    (``judge(traj, tr)``, not as the plan says it is), then its ``record(traj, report)`` as JSON or
+    ``summary(traj, report, rec)``, the export (with ``params``) and the exit status."""
+    from .. import registry
+
+    traj = registry.plan(tr, args.method, **options)
+    report = judge(traj, tr)
+    rec = record(traj, report)
+    if args.export:
+        write_export(traj, args.export, rec, params)
+    if args.json:
+        print(json.dumps(rec, indent=2))
+    else:
+        summary(traj, report, rec)
+    return verdict(report)

@@ -9,7 +9,6 @@ The plan is the single TSA's: the same keys and margins, plus ``device``, ``from
 from __future__ import annotations
 
 import argparse
-import json
 import math
 from typing import Any, Callable
 
@@ -17,9 +16,8 @@ from tsa_topp import InfeasibleTransitionError, InvalidParameterError, verify
 from tsa_topp.devices.spring_return import (REFERENCE_MOVE_DEG, SpringReturnParams, SpringReturnTransition,
                                             load_spring_return_toml)
 
-from .. import registry
-from .output import print_single_summary, verdict, write_export
-from .pair import limit_words
+from .output import print_single_summary, run_plan
+from .words import limit_words
 
 __all__ = ["spring_return_transition_from_args", "run_spring_return_plan", "DEVICE", "LOADER"]
 
@@ -59,16 +57,8 @@ def run_spring_return_plan(args: argparse.Namespace, options: dict[str, Any], de
                            plan_record: Callable) -> int:
     """Plan, verify against the move requested, print (or ``--json``) and export; the exit status."""
     move = spring_return_transition_from_args(args, device_of)
-    tr = move.transition
-    traj = registry.plan(tr, args.method, **options)
-    report = verify(traj, tr)  # judged as the move requested, not as the plan says it is
-    rec = {"device": DEVICE, "from_deg": math.degrees(move.start), "to_deg": math.degrees(move.goal),
-           **plan_record(traj, report)}
-    if args.export:
-        write_export(traj, args.export, rec, move.params)
-    if args.json:
-        print(json.dumps(rec, indent=2))
-        return verdict(report)
-    print_single_summary(f"{rec['method']} (spring-return): {rec['from_deg']:g}° -> {rec['to_deg']:g}°  "
-                         f"(string {rec['from_mm']:.4g} mm -> {rec['to_mm']:.4g} mm)", traj, report, rec, args.export)
-    return verdict(report)
+    ends = {"device": DEVICE, "from_deg": math.degrees(move.start), "to_deg": math.degrees(move.goal)}
+    return run_plan(args, move.transition, options, verify, lambda traj, report: {**ends, **plan_record(traj, report)},
+                    move.params, lambda traj, report, rec: print_single_summary(
+                        f"{rec['method']} (spring-return): {rec['from_deg']:g}° -> {rec['to_deg']:g}°  "
+                        f"(string {rec['from_mm']:.4g} mm -> {rec['to_mm']:.4g} mm)", traj, report, rec, args.export))

@@ -237,10 +237,11 @@ def run_facts(args: argparse.Namespace) -> int:
     return ExitCode.OK if rec["admissible"] else ExitCode.INFEASIBLE
 
 
-def run_pair_track(args: argparse.Namespace, options: dict[str, Any], provenance) -> int:
+def run_pair_track(args: argparse.Namespace, options: dict[str, Any], device_of, provenance) -> int:
     """``track --device pair``: plan the pair move, verify it, track it on the simulated pair with the
     single rig's unknowns (docs/testbed.md §8) and print the metrics (per side where they are);
-    ``provenance(limits)`` gives the device file, limits and method keys of the record."""
+    ``device_of(args)`` gives the pair and its limits, ``provenance(limits)`` the device file,
+    limits and method keys of the record."""
     from tsa_topp import InvalidParameterError, TSAParams
     from tsa_topp.checks import require_number
     from tsa_topp.pair import verify_pair
@@ -258,7 +259,7 @@ def run_pair_track(args: argparse.Namespace, options: dict[str, Any], provenance
                                     "the pair's Kalman filter (--estimator kalman)")
     if args.hold is not None:  # refused before the planner runs
         require_number("hold", args.hold, 0.0, unit="s")
-    tr = pair_transition_from_args(args)
+    tr = pair_transition_from_args(args, device_of)
     traj = registry.plan(tr, args.method, **options)
     report = verify_pair(traj, tr)
     _, _, _, rig = _loop(args, TSAParams())

@@ -17,8 +17,8 @@ from tsa_topp import MIN_CONTRACTION, InfeasibleTransitionError, InvalidParamete
 from tsa_topp.params import LIMIT_RANGES, LIMITS_PLAUSIBLE
 from tsa_topp.plausibility import MM, Plausible, check_plausible
 
-__all__ = ["OPTION_FLAGS", "did_you_mean", "check_options", "limit_flag", "position_hint", "holding_hint",
-           "transition", "with_suggestions"]
+__all__ = ["OPTION_FLAGS", "did_you_mean", "check_options", "limit_flag", "limit_words", "position_hint",
+           "holding_hint", "transition", "with_suggestions"]
 
 #: planner option -> the flag that sets it (options without a flag are the library's only)
 OPTION_FLAGS = {"gridpoints": "--gridpoints", "intervals": "--intervals", "smoothing_weight": "--smoothing",
@@ -102,6 +102,16 @@ def holding_hint(exc: InfeasibleTransitionError, tr_args: tuple, flags_given: se
                                   f"{lim.min_tension:.4g} N")
         message += f"; --tension-min must be at most {_digits4(rest, up=False):g} N for both ends"
     return InfeasibleTransitionError(message)
+
+
+def limit_words(message: str, args) -> str:
+    """A rest check's message (a joint device's: the pair, the spring-return joint) with a limit the
+    user set by a flag named by that flag, in its unit."""
+    for flag, pattern in (("torque", r"max_torque(_\d)? = "), ("tension_max", r"max_tension(_\d)? = "),
+                          ("tension_min", r"(min_tension(_\d)?|T_min) = ")):
+        if getattr(args, flag, None) is not None:
+            message = re.sub(pattern, f"--{flag.replace('_', '-')} = ", message)
+    return message
 
 
 def transition(start_mm: float, goal_mm: float, params, limits, flags_given: set[str]) -> Transition:

@@ -69,11 +69,12 @@ def jerk_metrics(traj, rate_hz: float = 1000.0, *, judge: Callable = verify, cha
     judge : callable — the device's verifier (default :func:`~tsa_topp.verify.verify`)
     channel : str — the sampled coordinate whose derivatives are read (``"X"``: samples ``Xdd``, ``Xddd``)
     coeffs : ndarray, optional — the coordinate's piece coefficients (default ``traj.coeffs``)
-    scale : float — payload motion per unit of the coordinate (the pair's ρ: jerk at the strings)
+    scale : float — payload motion per unit of the coordinate (the pair's ρ: jerk at the strings);
+        the verifier's ``accel_jump_max`` is in payload units already
     """
     rep = judge(traj)
     coeffs = traj.coeffs if coeffs is None else coeffs
-    if rep.accel_jump_max * scale > JUMP_TOL:
+    if rep.accel_jump_max > JUMP_TOL:
         peak, sq = np.inf, np.inf
     else:
         smp = traj.dense(min_samples=20000)
@@ -86,7 +87,7 @@ def jerk_metrics(traj, rate_hz: float = 1000.0, *, judge: Callable = verify, cha
     dj = np.diff(scale * getattr(smp, channel + "dd")) * rate_hz
     return dict(
         jerk_peak=peak, jerk_sq=sq, jerk_peak_1khz=float(np.max(np.abs(dj))),
-        jerk_sq_1khz=float(np.sum(dj**2) / rate_hz), accel_jump=rep.accel_jump_max * scale,
+        jerk_sq_1khz=float(np.sum(dj**2) / rate_hz), accel_jump=rep.accel_jump_max,
         feasible=rep.feasible,
     )
 

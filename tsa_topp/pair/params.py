@@ -28,6 +28,7 @@ quantity is the same::
 """
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -165,6 +166,10 @@ class PairLimits:
     def both(cls, limits: Limits = Limits(), max_tension: float = math.inf) -> "PairLimits":
         """The same limits on both sides."""
         return cls(limits, limits, max_tension, max_tension)
+
+    def replaced(self, **changes: float) -> "PairLimits":
+        """Both sides with the :class:`~tsa_topp.Limits` fields ``changes`` replaced (a limit flag)."""
+        return dataclasses.replace(self, side_1=self.side_1.replaced(**changes), side_2=self.side_2.replaced(**changes))
 
     @property
     def sides(self) -> tuple[Limits, Limits]:

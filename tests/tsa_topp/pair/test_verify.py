@@ -63,7 +63,8 @@ def test_wrong_goal_reversal_and_jumps_are_flagged(bang):
     r = verify_pair(back)
     assert not r.monotone and any("reverses" in p for p in r.problems)
     rb = verify_pair(bang)
-    assert rb.accel_jump_max > 100.0 and rb.torque_jump_max > 30e-3  # bang-bang: torque ±τ_n jumps
+    # bang-bang: q̈ jumps by > 100 rad/s² (ρ q̈ by > 1.25 m/s² at the strings), torque ±τ_n jumps
+    assert rb.accel_jump_max > 100.0 * TR.params.pulley_radius and rb.torque_jump_max > 30e-3
 
 
 @pytest.mark.parametrize("min_samples", [60, 600])
