@@ -47,8 +47,7 @@ from tsa_topp.pair.trajectory import PairTrajectory
 from tsa_topp.pair.transition import PairTransition, angle_text
 from tsa_topp.pair.verify import verify_pair
 
-from .toppra_planner import (FALLBACK_FACTOR, MAX_ITERATIONS, MAX_MARGIN_ROUNDS, RowsTooStrictError, check_solver,
-                             relinearize)
+from .toppra_planner import MAX_ITERATIONS, MAX_MARGIN_ROUNDS, check_solver, empty_set_error, on_grid, relinearize
 from .toppra_rows import Side
 
 __all__ = ["plan_toppra_pair", "pair_rows", "PairRows", "POLICY", "DEFAULT_GRIDPOINTS"]
@@ -155,15 +154,8 @@ def pair_rows(transition: PairTransition, s: np.ndarray, limits: PairLimits) -> 
 def _diagnose(data: PairRows, P, sense, K: np.ndarray, what: str) -> TSAToppError:
     """An empty controllable set, checked against the exact policy (whether it agrees or only the
     conservative rows fail)."""
-    bad = np.flatnonzero(np.isnan(K).any(axis=1))
-    where = data.where(int(bad[-1]) if bad.size else 0)
-    try:
-        exact = pair_profile(data.transition, 1000, data.limits, POLICY)
-    except InfeasibleTransitionError as exc:
-        return InfeasibleTransitionError(f"{what}: controllable set empty at {where}; the exact policy agrees: {exc}")
-    return RowsTooStrictError(f"{what}: controllable set empty at {where}, although the exact policy admits the "
-                              f"move (t_f = {exact.duration * 1e3:.4g} ms): the conservative linear rows are too "
-                              f"strict there")
+    return empty_set_error(data, K, what, lambda: pair_profile(data.transition, 1000, data.limits, POLICY),
+                           "the exact policy", "t_f")
 
 
 def plan_toppra_pair(transition: PairTransition, gridpoints: int = DEFAULT_GRIDPOINTS, solver: str = "seidel",
@@ -193,11 +185,11 @@ def plan_toppra_pair(transition: PairTransition, gridpoints: int = DEFAULT_GRIDP
     N = require_int("gridpoints", gridpoints, 10)
     its = require_int("max_iterations", max_iterations, 1)
     wrapper = check_solver(solver)
-    state: dict[str, Any] = {"x_ref": None, "N": N, "durations": []}
+    state: dict[str, Any] = {"x_ref": None, "N": N, "requested": N, "durations": []}
 
-    def profile(limits: PairLimits) -> PairProfile:
-        data = pair_rows(transition, rotation_grid(transition, state["N"], _END_SPLITS), limits)
-        x_ref = None if state["x_ref"] is None or state["x_ref"].shape != data.s.shape else state["x_ref"]
+    def profile(n: int, x_ref, limits: PairLimits) -> PairProfile:
+        data = pair_rows(transition, rotation_grid(transition, n, _END_SPLITS), limits)
+        x_ref = None if x_ref is None or x_ref.shape != data.s.shape else x_ref
         tp = relinearize(data, wrapper, its, x_ref=x_ref, diagnose=_diagnose)   # the single device's toppra loop
         state.update(x_ref=tp.profile.sd ** 2, durations=list(tp.durations))
         return PairProfile(**{f.name: getattr(tp.profile, f.name) for f in fields(PhasePlaneProfile)},
@@ -205,14 +197,7 @@ def plan_toppra_pair(transition: PairTransition, gridpoints: int = DEFAULT_GRIDP
 
     def plan_at(margin: float) -> PairTrajectory:
         limits = transition.limits.tightened(margin) if margin else transition.limits
-        try:
-            prof = profile(limits)
-        except RowsTooStrictError:
-            if state["N"] != N:
-                raise
-            state.update(N=FALLBACK_FACTOR * N, x_ref=None)
-            prof = profile(limits)
-        return profile_to_pair_trajectory(transition, prof)
+        return profile_to_pair_trajectory(transition, on_grid(state, lambda n, x_ref: profile(n, x_ref, limits)))
 
     traj, margin, rounds = plan_with_backoff(plan_at, "toppra (min-tension pair)", max_rounds=MAX_MARGIN_ROUNDS,
                                              judge=verify_pair)

@@ -49,7 +49,7 @@ from .toppra_rows import NodeData, SIDES, theta_gridpoints
 
 __all__ = ["plan_toppra", "toppra_profile", "relinearize", "solve_rows", "theta_gridpoints", "ToppraProfile",
            "SOLVERS", "PARAMETRIZERS", "DEFAULT_GRIDPOINTS", "MAX_ITERATIONS", "RowsTooStrictError",
-           "FALLBACK_FACTOR", "MAX_MARGIN_ROUNDS", "import_toppra", "check_solver"]
+           "FALLBACK_FACTOR", "MAX_MARGIN_ROUNDS", "import_toppra", "check_solver", "empty_set_error", "on_grid"]
 
 DEFAULT_GRIDPOINTS = 400
 #: Re-linearization rounds allowed; the tests assert far fewer are used (see ``iterations``).
@@ -123,26 +123,49 @@ class RowsTooStrictError(InfeasibleTransitionError):
     model admits the move (a grid-specific corner: :func:`plan_toppra` retries on a finer grid)."""
 
 
-def _diagnose(node: NodeData, P, sense, K: np.ndarray, what: str) -> TSAToppError:
-    """Typed error for an empty controllable set: where it broke, and whether the exact model
-    (the phase-plane profile, same limits) agrees or only the rows fail."""
-    tr = node.transition
+def empty_set_error(node, K: np.ndarray, what: str, exact: Callable[[], Any], model: str = "the exact model",
+                    label: str = "phase-plane t_f", detail: Callable[[int], str] | None = None) -> TSAToppError:
+    """Typed error of any device's empty controllable set: where it broke (the last node of ``K``
+    with a NaN), and whether the exact model agrees (``exact()`` raises) or only the rows fail
+    (:class:`RowsTooStrictError`; ``exact().duration`` is its ``label``, ``detail(k)`` more words)."""
     bad = np.flatnonzero(np.isnan(K).any(axis=1))
     k = int(bad[-1]) if bad.size else 0
     where = f"controllable set empty at {node.where(k)}"
     try:
-        # the phase plane's own default grid, not toppra's: its verdict should not depend on N
-        exact = phase_plane_profile(tr, PHASE_PLANE_GRIDPOINTS, node.limits)
+        tf = exact().duration
     except InfeasibleTransitionError as exc:
-        return InfeasibleTransitionError(f"{what}: {where}; the exact model agrees: {exc}")
-    upper = np.where(sense > 0, P[k], np.inf).min()
-    j_lo = int(np.argmax(np.where(sense < 0, P[k], -np.inf)))
-    return RowsTooStrictError(
-        f"{what}: {where}, although the exact model admits the move (phase-plane t_f = "
-        f"{exact.duration * 1e3:.4g} ms): the conservative linear rows are too strict there; at rest "
-        f"the torque row allows Ẍ <= {upper:.4g} m/s², the {SIDES[j_lo // 2][0]} row needs "
-        f"Ẍ >= {P[k, j_lo]:.4g} m/s²"
-    )
+        return InfeasibleTransitionError(f"{what}: {where}; {model} agrees: {exc}")
+    return RowsTooStrictError(f"{what}: {where}, although {model} admits the move ({label} = {tf * 1e3:.4g} ms): the "
+                              f"conservative linear rows are too strict there{detail(k) if detail else ''}")
+
+
+def _diagnose(node: NodeData, P, sense, K: np.ndarray, what: str) -> TSAToppError:
+    """The single device's empty controllable set, checked against its exact phase-plane profile
+    (on the phase plane's own default grid, not toppra's: its verdict should not depend on N)."""
+    def detail(k: int) -> str:
+        upper = np.where(sense > 0, P[k], np.inf).min()
+        j_lo = int(np.argmax(np.where(sense < 0, P[k], -np.inf)))
+        return (f"; at rest the torque row allows Ẍ <= {upper:.4g} m/s², the {SIDES[j_lo // 2][0]} row needs "
+                f"Ẍ >= {P[k, j_lo]:.4g} m/s²")
+
+    return empty_set_error(node, K, what, lambda: phase_plane_profile(node.transition, PHASE_PLANE_GRIDPOINTS,
+                                                                      node.limits), detail=detail)
+
+
+def on_grid(state: dict[str, Any], solve: Callable[[int, Any], Any]):
+    """``solve(N, x_ref)`` with ``state``'s grid size ``"N"`` and reference ``"x_ref"``; when the rows
+    alone empty the controllable set on the requested grid (``state["requested"]``:
+    :class:`RowsTooStrictError`), once more on :data:`FALLBACK_FACTOR` times as many intervals from
+    no reference, which ``state`` then keeps. Every device's toppra planner retries through it."""
+    try:
+        return solve(state["N"], state["x_ref"])
+    except RowsTooStrictError:
+        # measured in the soak (tests/soak.py): 7 of 1,788 feasible moves, all with the empty set
+        # at the end splits (s > 0.998), each solved on 2 N; the next refusal is final
+        if state["N"] != state["requested"]:
+            raise
+        state.update(N=FALLBACK_FACTOR * state["requested"], x_ref=None)
+        return solve(state["N"], None)
 
 
 def solve_rows(node, x_ref: np.ndarray, wrapper: str, diagnose: Callable[..., TSAToppError]):
@@ -324,23 +347,14 @@ def plan_toppra(
         ) from None
     toppra, _ = import_toppra()
     N = require_int("gridpoints", gridpoints, 10)
-    state: dict[str, Any] = {"x_ref": None, "first": None, "toppra": 0.0, "lin": 0.0, "tp": None, "N": N}
-
-    def profile(limits):
-        # a back-off round starts from the previous round's profile: the limits barely moved
-        try:
-            return toppra_profile(transition, state["N"], solver, limits, max_iterations, x_ref=state["x_ref"])
-        except RowsTooStrictError:
-            # measured in the soak (tests/soak.py): 7 of 1,788 feasible moves, all with the empty set
-            # at the end splits (s > 0.998), each solved on 2 N; the next refusal is final
-            if state["N"] != N:
-                raise
-            state["N"], state["x_ref"] = FALLBACK_FACTOR * N, None
-            return toppra_profile(transition, state["N"], solver, limits, max_iterations)
+    state: dict[str, Any] = {"x_ref": None, "first": None, "toppra": 0.0, "lin": 0.0, "tp": None, "N": N,
+                             "requested": N}
 
     def plan_at(margin: float) -> Trajectory:
         limits = transition.limits.tightened(margin) if margin else None
-        tp = profile(limits)
+        # a back-off round starts from the previous round's profile: the limits barely moved
+        tp = on_grid(state, lambda n, x_ref: toppra_profile(transition, n, solver, limits, max_iterations,
+                                                             x_ref=x_ref))
         state["x_ref"] = tp.profile.sd**2
         if state["first"] is None:
             state["first"] = tp.durations[0]  # the cold start's first iterate

@@ -33,6 +33,7 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass
+from typing import Any, Callable
 
 import numpy as np
 
@@ -45,10 +46,11 @@ from .trajectory import Trajectory
 from .transition import Transition
 from .backoff import plan_with_backoff
 from .checks import require_instance, require_int
+from .verify import verify
 
 __all__ = ["PhasePlaneProfile", "phase_plane_profile", "plan_phase_plane", "DEFAULT_GRIDPOINTS", "END_SPLITS",
            "MAX_MARGIN_ROUNDS", "INITIAL_MARGIN", "roof",
-           "backward_pass", "forward_pass", "reachable_profile", "NumericEnd"]
+           "backward_pass", "forward_pass", "reachable_profile", "NumericEnd", "profile_on", "plan_profiles"]
 
 DEFAULT_GRIDPOINTS = 2000
 #: A forward step may end this far below x = 0 (relative to max(x, 1)) before it counts as a stall.
@@ -230,6 +232,26 @@ def reachable_profile(ts) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarra
     return sd, u_k, dt, x_max, xb
 
 
+def profile_on(ts, cls: type = PhasePlaneProfile, **extra):
+    """The discrete time-optimal profile on any device's constraints ``ts`` (:func:`reachable_profile`)
+    as a ``cls`` (:class:`PhasePlaneProfile` or a device's subclass, with its ``extra`` fields)."""
+    sd, u_k, dt, x_max, xb = reachable_profile(ts)
+    return cls(ts.s, sd, u_k, dt, np.sqrt(x_max), np.sqrt(xb), **extra)
+
+
+def plan_profiles(transition, plan_at: Callable[[Any], Any], what: str, details: dict[str, Any],
+                  judge: Callable[[Any], Any] = verify):
+    """The verify-driven plan of any device's phase plane: ``plan_at(limits)`` (the move's own limits
+    as None) plans on the limits backed off from :data:`INITIAL_MARGIN` until ``judge`` accepts the
+    plan (:func:`~tsa_topp.backoff.plan_with_backoff`); its ``info`` is a "phase-plane"
+    :class:`~tsa_topp.PlanInfo` with ``details``."""
+    t0 = time.perf_counter()
+    traj, margin, rounds = plan_with_backoff(lambda m: plan_at(transition.limits.tightened(m) if m else None), what,
+                                             margin=INITIAL_MARGIN, max_rounds=MAX_MARGIN_ROUNDS, judge=judge)
+    traj.info = PlanInfo("phase-plane", time.perf_counter() - t0, rounds, margin, details=details)
+    return traj
+
+
 def phase_plane_profile(
     transition: Transition, gridpoints: int = DEFAULT_GRIDPOINTS, limits: Limits | None = None
 ) -> PhasePlaneProfile:
@@ -248,8 +270,7 @@ def phase_plane_profile(
     """
     require_instance("transition", transition, Transition)
     s = theta_uniform_grid(transition, require_int("gridpoints", gridpoints, 10), END_SPLITS)
-    sd, u_k, dt, x_max, xb = reachable_profile(TimeScaling(transition, s, limits))
-    return PhasePlaneProfile(s, sd, u_k, dt, np.sqrt(x_max), np.sqrt(xb))
+    return profile_on(TimeScaling(transition, s, limits))
 
 
 def profile_to_trajectory(transition: Transition, prof: PhasePlaneProfile, info: PlanInfo | None = None) -> Trajectory:
@@ -276,16 +297,8 @@ def plan_phase_plane(transition: Transition, gridpoints: int = DEFAULT_GRIDPOINT
     ------
     InfeasibleTransitionError, PlannerError
     """
-    t0 = time.perf_counter()
     require_instance("transition", transition, Transition)
     require_int("gridpoints", gridpoints, 10)
-
-    def plan_at(margin: float) -> Trajectory:
-        limits = transition.limits.tightened(margin) if margin else None
-        return profile_to_trajectory(transition, phase_plane_profile(transition, gridpoints, limits))
-
-    traj, margin, rounds = plan_with_backoff(plan_at, "phase-plane", margin=INITIAL_MARGIN,
-                                             max_rounds=MAX_MARGIN_ROUNDS)
-    traj.info = PlanInfo("phase-plane", time.perf_counter() - t0, rounds, margin,
-                         details={"gridpoints": int(gridpoints)})
-    return traj
+    return plan_profiles(transition, lambda limits: profile_to_trajectory(
+        transition, phase_plane_profile(transition, gridpoints, limits)), "phase-plane",
+        {"gridpoints": int(gridpoints)})

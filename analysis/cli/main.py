@@ -24,7 +24,7 @@ from .. import registry
 from . import pair as pair_cli
 from . import spring_return as spring_cli
 from .exit_codes import ExitCode, exit_code_of, table
-from .output import add_info, limits_record, plan_keys, print_single_summary, run_plan
+from .output import add_info, limits_record, plan_keys, print_summary, run_plan
 from . import words
 from .words import limit_flag
 from . import testbed  # options only; the testbed itself is imported when a command runs
@@ -311,10 +311,11 @@ def _cmd_plan(args: argparse.Namespace) -> int:
 
     def summary(traj, report, rec):
         header = f"{rec['method']}: {rec['from_mm']:g} mm -> {rec['to_mm']:g} mm"
-        print_single_summary(header, traj, report, rec, args.export)
+        print_summary(header, traj, report, rec, args.export)
 
     return run_plan(args, tr, method_options(args), verify,
-                    lambda traj, report: {**plan_record(traj, report), **provenance(args, tr.limits)}, tr.params, summary)
+                    lambda traj, report: {**plan_record(traj, report), **provenance(args, tr.limits)}, tr.params,
+                    summary)
 
 
 def _cmd_report(args: argparse.Namespace) -> int:

@@ -14,7 +14,7 @@ from tsa_topp import TSAToppError
 
 from .exit_codes import ExitCode
 
-__all__ = ["add_info", "write_export", "print_single_summary", "verdict", "limits_record", "limits_text",
+__all__ = ["add_info", "write_export", "print_summary", "verdict", "limits_record", "limits_text",
            "print_provenance", "plan_keys", "run_plan"]
 
 
@@ -89,16 +89,20 @@ def verdict(report) -> ExitCode:
     return ExitCode.INFEASIBLE
 
 
-def print_single_summary(header: str, traj, report, rec: dict[str, Any], export: str | None) -> None:
-    """The text summary of a single-TSA plan (the payload device and the spring-return joint alike):
-    ``header``, then t_f, the verdict, the margins, the problems and the export."""
+def print_summary(header: str, traj, report, rec: dict[str, Any], export: str | None) -> None:
+    """The text summary of any device's plan (the payload device, the spring-return joint, the pair
+    per side): ``header``, then t_f, the verdict, the margins, the problems and the export."""
     m = report.margins
     print(header)
     print_provenance(rec)
     print(f"  t_f        = {traj.duration * 1e3:.3f} ms   (planned in {rec['plan_time_s'] * 1e3:.1f} ms)")
     print(f"  feasible   = {report.feasible}")
-    print(f"  max |tau|  = {m['torque']:.4f} of limit   max |theta_dot| = {m['speed']:.4f} of limit")
-    print(f"  min T      = {m['tension']:.4f} of T_min")
+    if "torque" in m:
+        print(f"  max |tau|  = {m['torque']:.4f} of limit   max |theta_dot| = {m['speed']:.4f} of limit")
+        print(f"  min T      = {m['tension']:.4f} of T_min")
+    for i in () if "torque" in m else (1, 2):
+        print(f"  side {i}: max |tau| = {m[f'torque_{i}']:.4f} of limit   max |theta_dot| = "
+              f"{m[f'speed_{i}']:.4f} of limit   min T = {m[f'tension_{i}']:.4f} of T_min")
     for p in report.problems:
         print(f"  problem: {p}")
     if export:

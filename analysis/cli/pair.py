@@ -15,7 +15,7 @@ from typing import Any, Callable
 from tsa_topp import InfeasibleTransitionError, InvalidParameterError
 from tsa_topp.pair import PairLimits, PairParams, PairTransition, load_pair_toml, verify_pair
 
-from .output import add_info, plan_keys, print_provenance, run_plan
+from .output import add_info, plan_keys, print_summary, run_plan
 from .words import limit_words
 
 __all__ = ["add_pair_arguments", "pair_transition_from_args", "pair_plan_record", "run_pair_plan", "LOADER"]
@@ -76,21 +76,6 @@ def pair_plan_record(traj, report) -> dict[str, Any]:
     return add_info(rec, traj.info.to_json())
 
 
-def _summary(args: argparse.Namespace, traj, report, rec: dict[str, Any]) -> None:
-    m = report.margins
-    print(f"{rec['method']} (pair): {rec['from_deg']:g}° -> {rec['to_deg']:g}°")
-    print_provenance(rec)
-    print(f"  t_f        = {traj.duration * 1e3:.3f} ms   (planned in {rec['plan_time_s'] * 1e3:.1f} ms)")
-    print(f"  feasible   = {report.feasible}")
-    for i in (1, 2):
-        print(f"  side {i}: max |tau| = {m[f'torque_{i}']:.4f} of limit   max |theta_dot| = "
-              f"{m[f'speed_{i}']:.4f} of limit   min T = {m[f'tension_{i}']:.4f} of T_min")
-    for p in report.problems:
-        print(f"  problem: {p}")
-    if args.export:
-        print(f"  wrote {rec['export_rows']} samples at 1 kHz to {args.export} (provenance: {rec['export_provenance']})")
-
-
 def run_pair_plan(args: argparse.Namespace, options: dict[str, Any], device_of: Callable, provenance: Callable) -> int:
     """Plan, verify against the move requested, print (or ``--json``) and export; the exit status
     (``device_of(args)``: the pair and its limits; ``provenance(limits)``: the device file, limits
@@ -98,4 +83,6 @@ def run_pair_plan(args: argparse.Namespace, options: dict[str, Any], device_of: 
     tr = pair_transition_from_args(args, device_of)
     return run_plan(args, tr, options, verify_pair, lambda traj, report: {**pair_plan_record(traj, report),
                                                                           **provenance(tr.limits)},
-                    tr.params, lambda traj, report, rec: _summary(args, traj, report, rec))
+                    tr.params, lambda traj, report, rec: print_summary(
+                        f"{rec['method']} (pair): {rec['from_deg']:g}° -> {rec['to_deg']:g}°", traj, report, rec,
+                        args.export))

@@ -16,7 +16,7 @@ from tsa_topp import InfeasibleTransitionError, InvalidParameterError, verify
 from tsa_topp.devices.spring_return import (REFERENCE_MOVE_DEG, SpringReturnParams, SpringReturnTransition,
                                             load_spring_return_toml)
 
-from .output import print_single_summary, run_plan
+from .output import print_summary, run_plan
 from .words import limit_words
 
 __all__ = ["spring_return_transition_from_args", "run_spring_return_plan", "DEVICE", "LOADER"]
@@ -59,6 +59,6 @@ def run_spring_return_plan(args: argparse.Namespace, options: dict[str, Any], de
     move = spring_return_transition_from_args(args, device_of)
     ends = {"device": DEVICE, "from_deg": math.degrees(move.start), "to_deg": math.degrees(move.goal)}
     return run_plan(args, move.transition, options, verify, lambda traj, report: {**ends, **plan_record(traj, report)},
-                    move.params, lambda traj, report, rec: print_single_summary(
+                    move.params, lambda traj, report, rec: print_summary(
                         f"{rec['method']} (spring-return): {rec['from_deg']:g}° -> {rec['to_deg']:g}°  "
                         f"(string {rec['from_mm']:.4g} mm -> {rec['to_mm']:.4g} mm)", traj, report, rec, args.export))

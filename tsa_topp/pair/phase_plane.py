@@ -24,16 +24,14 @@ approaches from above.
 """
 from __future__ import annotations
 
-import time
 from dataclasses import dataclass
 
 import numpy as np
 
 from .. import model
-from ..backoff import plan_with_backoff
 from ..checks import require_instance, require_int
 from ..constraints import split_ends
-from ..phase_plane import END_SPLITS, INITIAL_MARGIN, MAX_MARGIN_ROUNDS, NumericEnd, PhasePlaneProfile, reachable_profile
+from ..phase_plane import END_SPLITS, NumericEnd, PhasePlaneProfile, plan_profiles, profile_on
 from ..errors import InvalidParameterError
 from ..plan_info import PlanInfo
 from .constraints import POLICIES, LimitValues, accel_interval, binding, joint_nodes, lowest_tension, speed_ceiling
@@ -151,8 +149,7 @@ def pair_profile(transition: PairTransition, gridpoints: int = DEFAULT_GRIDPOINT
     require_instance("transition", transition, PairTransition)
     s = rotation_grid(transition, require_int("gridpoints", gridpoints, 10))
     ts = PairTimeScaling(transition, s, limits, policy)
-    sd, u_k, dt, x_max, xb = reachable_profile(ts)   # the single device's algorithm, on the pair's arrays
-    return PairProfile(s, sd, u_k, dt, np.sqrt(x_max), np.sqrt(xb), ts.limits, policy)
+    return profile_on(ts, PairProfile, limits=ts.limits, policy=policy)  # the single device's algorithm
 
 
 def _kinks(tension, s0, sd0, u, h) -> np.ndarray:
@@ -223,18 +220,10 @@ def plan_pair_phase_plane(transition: PairTransition, gridpoints: int = DEFAULT_
     ------
     InvalidParameterError, InfeasibleTransitionError, PlannerError
     """
-    t0 = time.perf_counter()
     require_instance("transition", transition, PairTransition)
     require_int("gridpoints", gridpoints, 10)
     if policy not in POLICIES:
         raise InvalidParameterError(f"co-contraction policy {policy!r} unknown; valid: {', '.join(POLICIES)}")
-
-    def plan_at(margin: float) -> PairTrajectory:
-        limits = transition.limits.tightened(margin) if margin else None
-        return profile_to_pair_trajectory(transition, pair_profile(transition, gridpoints, limits, policy))
-
-    traj, margin, rounds = plan_with_backoff(plan_at, "pair phase-plane", margin=INITIAL_MARGIN,
-                                             max_rounds=MAX_MARGIN_ROUNDS, judge=verify_pair)
-    traj.info = PlanInfo("phase-plane", time.perf_counter() - t0, rounds, margin,
-                         details={"gridpoints": int(gridpoints), "policy": policy})
-    return traj
+    return plan_profiles(transition, lambda limits: profile_to_pair_trajectory(
+        transition, pair_profile(transition, gridpoints, limits, policy)), "pair phase-plane",
+        {"gridpoints": int(gridpoints), "policy": policy}, judge=verify_pair)
