@@ -1,6 +1,7 @@
 """A rest-to-rest point-to-point transition, checked on construction."""
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
 
@@ -9,7 +10,7 @@ from .checks import require_instance
 from .errors import InfeasibleTransitionError, InvalidParameterError
 from .params import Limits, TSAParams
 
-__all__ = ["Transition", "MIN_CONTRACTION", "MIN_STROKE", "POSITION_TOL"]
+__all__ = ["Transition", "Move", "MIN_CONTRACTION", "MIN_STROKE", "POSITION_TOL"]
 
 #: Smallest admissible end point [m]. At X = 0 the string Jacobian J vanishes: the motor speed
 #: ceiling J θ̇_n is zero and θ̈ = Ẍ/J is singular, so no finite-torque plan can leave or reach it.
@@ -29,8 +30,28 @@ POSITION_TOL = 1e-7
 MIN_STROKE = POSITION_TOL
 
 
+class Move:
+    """What every device's rest-to-rest move (a frozen dataclass with ``start``, ``goal`` and
+    ``limits``: :class:`Transition`, the pair's and the spring-return joint's) derives from its ends."""
+
+    @property
+    def direction(self) -> float:
+        """Friction sign of the move, sgn(goal − start): +1 towards larger values (a TSA
+        contracting), −1 back."""
+        return 1.0 if self.goal > self.start else -1.0
+
+    @property
+    def delta(self) -> float:
+        """Signed stroke Δ = goal − start, in the ends' unit ([m] for a TSA, [rad] for a joint)."""
+        return self.goal - self.start
+
+    def with_limits(self, limits):
+        """The same move under other limits."""
+        return dataclasses.replace(self, limits=limits)
+
+
 @dataclass(frozen=True)
-class Transition:
+class Transition(Move):
     """Move the payload from rest at ``start`` to rest at ``goal``.
 
     Parameters
@@ -98,17 +119,3 @@ class Transition:
                 f"holding torque at the {name} ({x * 1e3:.4g} mm) is {tau * 1e3:.4g} mN·m, beyond "
                 f"max_torque = {lim.max_torque * 1e3:.4g} mN·m"
             )
-
-    @property
-    def direction(self) -> float:
-        """Friction sign of the move, sgn(X_f − X_i): +1 contracting, −1 releasing."""
-        return 1.0 if self.goal > self.start else -1.0
-
-    @property
-    def delta(self) -> float:
-        """Signed stroke Δ = X_f − X_i [m]."""
-        return self.goal - self.start
-
-    def with_limits(self, limits: Limits) -> "Transition":
-        """The same move under other limits."""
-        return Transition(self.start, self.goal, self.params, limits)

@@ -23,7 +23,7 @@ from scipy.linalg import expm
 
 from .plant import CONTROL_PERIOD, Plant, PlantConfig, PlantState
 
-__all__ = ["linearize_plant", "linear_AB", "discrete_plant", "discrete_delay_plant", "zoh_pair"]
+__all__ = ["linearize_plant", "linear_AB", "discrete_plant", "discrete_delay_plant", "zoh_pair", "central_differences"]
 
 _STEPS = np.array([1e-5, 1e-3, 1e-8, 1e-6])  # central-difference steps for θ, ω, X, V (SI)
 
@@ -50,14 +50,22 @@ def linear_AB(X0: float, config: PlantConfig) -> tuple[np.ndarray, np.ndarray]:
         a_th, a_x, _ = plant.accelerations(PlantState(*x), u)
         return np.array([x[1], a_th, x[3], a_x])
 
-    A = np.zeros((4, 4))
-    for j in range(4):
-        d = np.zeros(4)
-        d[j] = _STEPS[j]
-        A[:, j] = (f(x0 + d, u0) - f(x0 - d, u0)) / (2 * _STEPS[j])
+    A = central_differences(lambda x: f(x, u0), x0, _STEPS)
     B = ((f(x0, u0 + 1e-6) - f(x0, u0 - 1e-6)) / 2e-6)[:, None]
     A.flags.writeable = B.flags.writeable = False   # shared by the cache
     return A, B
+
+
+def central_differences(f, x0: np.ndarray, steps) -> np.ndarray:
+    """The Jacobian ∂f/∂x (n, n) of ``f`` at ``x0`` (shape (n,)) by central differences, column j with
+    the step ``steps[j]``: every device's plant linearized at rest (:func:`linear_AB`, the pair's
+    Kalman design)."""
+    A = np.zeros((x0.size, x0.size))
+    for j, h in enumerate(steps):
+        d = np.zeros(x0.size)
+        d[j] = h
+        A[:, j] = (f(x0 + d) - f(x0 - d)) / (2 * h)
+    return A
 
 
 def discrete_delay_plant(X0: float, config: PlantConfig, period: float = CONTROL_PERIOD) -> tuple[np.ndarray, np.ndarray]:

@@ -23,6 +23,7 @@ import numpy as np
 from tsa_topp.pair import PairParams
 
 from .kalman import KalmanDesign, KalmanEstimator, schedule
+from .linear import central_differences
 from .plant import DEFAULT_DAMPING_RATIO
 from .pair_plant import PairPlant, PairPlantConfig, PairPlantState
 
@@ -48,12 +49,7 @@ def _linear(plant: PairPlant, q0: float) -> np.ndarray:
         a1, a2, aq = plant.accelerations(PairPlantState(*x), u0)
         return np.array([x[1], a1, x[3], a2, x[5], aq])
 
-    A = np.zeros((6, 6))
-    for j, h in enumerate((1e-6, 1e-4, 1e-6, 1e-4, 1e-8, 1e-6)):
-        e = np.zeros(6)
-        e[j] = h
-        A[:, j] = (f(x0 + e) - f(x0 - e)) / (2 * h)
-    return A
+    return central_differences(f, x0, (1e-6, 1e-4, 1e-6, 1e-4, 1e-8, 1e-6))
 
 
 @lru_cache(maxsize=16)

@@ -24,7 +24,7 @@ import numpy as np
 from tsa_topp import TSAParams
 from tsa_topp.checks import require_instance
 from tsa_topp.pair import PairParams
-from tsa_topp.pair.model import SIDES
+from tsa_topp.pair.model import string_motion
 
 from . import physics
 from .plant import (DEFAULT_COULOMB_SCALE, DEFAULT_DAMPING_RATIO, DEFAULT_STICTION_RATIO, DEFAULT_STIFFNESS_SCALE,
@@ -122,7 +122,7 @@ class PairPlant:
 
     def contraction(self, i: int, q: float) -> float:
         """X_i of E20 [m]."""
-        return self.params.rest_contraction + SIDES[i - 1] * self.params.pulley_radius * q
+        return string_motion(self.params, i, q, 0.0, 0.0)[0]
 
     def strings(self, s: PairPlantState) -> tuple[float, float, float, float]:
         """(T₁ [N], R₁ [N·m], T₂ [N], R₂ [N·m]): each string's tension and reaction on its motor."""

@@ -33,7 +33,7 @@ from .metrics import PairTrackingMetrics, pair_metrics
 from .pair_kalman import design_pair_kalman
 from .pair_plant import PairPlant, PairPlantConfig, PairPlantState
 from .result import PairTrackingResult
-from .simulate import DEFAULT_HOLD, DEVICES, Device, Lane, SimulationError, track_lanes
+from .simulate import DEFAULT_HOLD, DEVICES, Device, Lane, track
 
 __all__ = ["PairSensors", "PairTrackingResult", "PairTrackingMetrics", "PairDevice", "PAIR", "track_pair",
            "pair_metrics", "pair_rig", "REFERENCE_PAIR_MOVES_DEG"]
@@ -175,7 +175,8 @@ def track_pair(trajectory: PairTrajectory, plant: PairPlantConfig | None = None,
                units: str = DEFAULT_UNITS, hold: float = DEFAULT_HOLD, period: float = CONTROL_PERIOD,
                band: float | None = None, initial_state: PairPlantState | None = None,
                initial_command: tuple[float, float] | None = None, initial_estimate: Any = None) -> PairTrackingResult:
-    """Track a pair plan in closed loop on the simulated pair: one lane of :func:`~.simulate.track_lanes`.
+    """Track a pair plan in closed loop on the simulated pair: :func:`~.simulate.track` with the
+    reference gains in ``units``.
 
     Parameters
     ----------
@@ -194,10 +195,5 @@ def track_pair(trajectory: PairTrajectory, plant: PairPlantConfig | None = None,
     InvalidParameterError — negative hold, non-positive period, unknown gain units.
     tsa_topp.analysis.testbed.plant.SimulationError — the plant left its valid range.
     """
-    require_number("hold", hold, 0.0, unit="s")
-    lane = Lane(trajectory, hold, plant or PAIR.default_plant(trajectory), sensors or PairSensors(), initial_state,
-                initial_command, initial_estimate)
-    res = track_lanes([lane], gains=ReferenceGains(units=units), period=period, band=band)[0]
-    if isinstance(res, SimulationError):
-        raise res
-    return res
+    return track(trajectory, ReferenceGains(units=units), plant, sensors, hold, period, band=band,
+                 initial_state=initial_state, initial_command=initial_command, initial_estimate=initial_estimate)

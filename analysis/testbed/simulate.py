@@ -319,7 +319,8 @@ def track(trajectory: Trajectory, gains: ReferenceGains | ScheduledGains | None 
 
     Parameters
     ----------
-    trajectory : Trajectory — the plan (any Trajectory; it need not be feasible)
+    trajectory : Trajectory — the plan (any Trajectory, or another device's plan: the pair's
+        PairTrajectory; it need not be feasible), tracked on its device (:func:`device_of`)
     gains : ReferenceGains or ScheduledGains, optional — :class:`ReferenceGains` (default) or a
         :class:`~tsa_topp.analysis.testbed.controller.ScheduledGains` (X [m] -> 5 SI gains)
     plant : PlantConfig, optional; sensors : Sensors, optional
@@ -351,8 +352,8 @@ def track(trajectory: Trajectory, gains: ReferenceGains | ScheduledGains | None 
     tsa_topp.analysis.testbed.plant.SimulationError — the plant left its valid range.
     """
     require_number("hold", hold, 0.0, unit="s")
-    tr = trajectory.transition
-    lane = Lane(trajectory, hold, plant or PlantConfig(params=tr.params), sensors or Sensors(),
+    dev = device_of(trajectory)
+    lane = Lane(trajectory, hold, plant or dev.default_plant(trajectory), sensors or dev.default_sensors(),
                 initial_state, initial_command, initial_estimate)
     res = track_lanes([lane], gains=gains, period=period, feedforward=feedforward, preview=preview, band=band,
                       delay=delay, rest_friction=rest_friction)[0]

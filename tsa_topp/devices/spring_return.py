@@ -32,7 +32,7 @@ from ..params import (JOINT_KEYS, JOINT_PLAUSIBLE, LIMIT_KEYS, PLAUSIBLE as STRI
                       STRING_KEYS, Limits, TSAParams, build, check_tables, read_table, read_toml, table_values,
                       toml_keys, write_toml)
 from ..plausibility import beyond_plausible, check_plausible
-from ..transition import MIN_CONTRACTION, MIN_STROKE, Transition
+from ..transition import MIN_CONTRACTION, MIN_STROKE, Move, Transition
 
 __all__ = ["SpringReturnParams", "SpringReturnTransition", "REFERENCE_MOVE_DEG", "reference_transitions",
            "SPRING_PLAUSIBLE", "SPRING_STRING_KEYS", "SPRING_JOINT_KEYS", "load_spring_return_toml",
@@ -145,7 +145,7 @@ def _deg(q: float) -> str:
 
 
 @dataclass(frozen=True)
-class SpringReturnTransition:
+class SpringReturnTransition(Move):
     """Move the joint from rest at ``start`` to rest at ``goal`` [rad].
 
     Parameters
@@ -195,7 +195,7 @@ class SpringReturnTransition:
                 f"SpringReturnTransition stroke |goal - start| = {math.degrees(abs(self.goal - self.start)):.3g}° must "
                 f"exceed {math.degrees(MIN_STROKE / sp.pulley_radius):.3g}° (MIN_STROKE = {MIN_STROKE * 1e3:g} mm of "
                 f"string, the verifier's end tolerance)")
-        d = 1.0 if self.goal > self.start else -1.0
+        d = self.direction
         for name in ("start", "goal"):
             q = getattr(self, name)
             held = sp.spring_torque(q) + sp.joint_coulomb * d  # ρ T at rest, friction of the move

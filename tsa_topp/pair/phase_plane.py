@@ -221,9 +221,7 @@ def plan_pair_phase_plane(transition: PairTransition, gridpoints: int = DEFAULT_
     InvalidParameterError, InfeasibleTransitionError, PlannerError
     """
     require_instance("transition", transition, PairTransition)
-    require_int("gridpoints", gridpoints, 10)
-    if policy not in POLICIES:
-        raise InvalidParameterError(f"co-contraction policy {policy!r} unknown; valid: {', '.join(POLICIES)}")
+    require_int("gridpoints", gridpoints, 10)  # an unknown policy: refused by the first PairTimeScaling
     return plan_profiles(transition, lambda limits: profile_to_pair_trajectory(
         transition, pair_profile(transition, gridpoints, limits, policy)), "pair phase-plane",
         {"gridpoints": int(gridpoints), "policy": policy}, judge=verify_pair)

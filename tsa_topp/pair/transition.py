@@ -8,7 +8,7 @@ import numpy as np
 
 from ..checks import require_instance
 from ..errors import InfeasibleTransitionError, InvalidParameterError
-from ..transition import MIN_STROKE
+from ..transition import MIN_STROKE, Move
 from .constraints import LimitValues, joint_nodes, lowest_tension
 from .model import motor_torques
 from .params import PairLimits, PairParams
@@ -22,7 +22,7 @@ def angle_text(q: float) -> str:
 
 
 @dataclass(frozen=True)
-class PairTransition:
+class PairTransition(Move):
     """Move the pair's joint from rest at ``start`` to rest at ``goal``.
 
     Parameters
@@ -112,20 +112,6 @@ class PairTransition:
         strings (each string moves ρ Δq to first order, ρ the pulley radius), the pair verifier's
         end tolerance in q (8e-6 rad, 4.6e-4°, on the reference pair)."""
         return MIN_STROKE / params.pulley_radius
-
-    @property
-    def direction(self) -> float:
-        """Friction sign d = sgn(q_f − q_i)."""
-        return 1.0 if self.goal > self.start else -1.0
-
-    @property
-    def delta(self) -> float:
-        """Signed stroke Δq = q_f − q_i [rad]."""
-        return self.goal - self.start
-
-    def with_limits(self, limits: PairLimits) -> "PairTransition":
-        """The same move under other limits."""
-        return PairTransition(self.start, self.goal, self.params, limits)
 
     def rest_tension(self, at_goal: bool) -> float:
         """The least co-contraction T₂ [N] holding the joint at rest at an end."""
