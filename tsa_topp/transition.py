@@ -4,6 +4,7 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass, field
+from typing import Callable
 
 from . import model
 from .checks import require_instance
@@ -49,6 +50,22 @@ class Move:
         """The same move under other limits."""
         return dataclasses.replace(self, limits=limits)
 
+    def check_move(self, params: type, limits: type, unit: str, text: Callable[[float], str],
+                   in_range: Callable[[str, float], None]) -> None:
+        """The checks every device's move makes first: ``params`` and ``limits`` of their types, each
+        end a finite number [``unit``] that ``in_range(name, value)`` accepts, and two ends apart
+        (``text(value)``: an end in the message); else InvalidParameterError naming them."""
+        owner = type(self).__name__
+        require_instance(f"{owner}.params", self.params, params)
+        require_instance(f"{owner}.limits", self.limits, limits)
+        for name in ("start", "goal"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+                raise InvalidParameterError(f"{owner}.{name} = {value!r} must be a finite number [{unit}]")
+            in_range(name, value)
+        if self.start == self.goal:
+            raise InvalidParameterError(f"{owner}.start == {owner}.goal = {text(self.start)}: nothing to plan")
+
 
 @dataclass(frozen=True)
 class Transition(Move):
@@ -77,25 +94,7 @@ class Transition(Move):
     limits: Limits = field(default_factory=Limits)
 
     def __post_init__(self) -> None:
-        require_instance("Transition.params", self.params, TSAParams)
-        require_instance("Transition.limits", self.limits, Limits)
-        lo, hi = MIN_CONTRACTION, self.params.max_contraction
-        for name in ("start", "goal"):
-            x = getattr(self, name)
-            if isinstance(x, bool) or not isinstance(x, (int, float)) or not math.isfinite(x):
-                raise InvalidParameterError(f"Transition.{name} = {x!r} must be a finite number [m]")
-            if not lo <= x <= hi:
-                # as many digits as tell the value from the bound it passes (rounding must not print it inside)
-                edge = lo if x < lo else hi
-                digits = 4 if abs(x - edge) >= 1e-3 * abs(edge) else min(17, 4 + int(-math.log10(abs(x - edge) / abs(edge))))
-                raise InvalidParameterError(
-                    f"Transition.{name} = {x * 1e3:.{digits}g} mm ({100 * x / self.params.length:.3g}% contraction) "
-                    f"is outside the operating range [{lo * 1e3:.4g} mm, {hi * 1e3:.4g} mm] (0.3 L)"
-                )
-        if self.start == self.goal:
-            raise InvalidParameterError(
-                f"Transition.start == Transition.goal = {self.start * 1e3:.4g} mm: nothing to plan"
-            )
+        self.check_move(TSAParams, Limits, "m", lambda x: f"{x * 1e3:.4g} mm", self._check_range)
         if not abs(self.goal - self.start) > MIN_STROKE:
             raise InvalidParameterError(
                 f"Transition stroke |goal - start| = {abs(self.goal - self.start) * 1e3:.3g} mm must exceed "
@@ -104,6 +103,17 @@ class Transition(Move):
             )
         for name in ("start", "goal"):
             self._check_rest(name, getattr(self, name))
+
+    def _check_range(self, name: str, x: float) -> None:
+        lo, hi = MIN_CONTRACTION, self.params.max_contraction
+        if not lo <= x <= hi:
+            # as many digits as tell the value from the bound it passes (rounding must not print it inside)
+            edge = lo if x < lo else hi
+            digits = 4 if abs(x - edge) >= 1e-3 * abs(edge) else min(17, 4 + int(-math.log10(abs(x - edge) / abs(edge))))
+            raise InvalidParameterError(
+                f"Transition.{name} = {x * 1e3:.{digits}g} mm ({100 * x / self.params.length:.3g}% contraction) "
+                f"is outside the operating range [{lo * 1e3:.4g} mm, {hi * 1e3:.4g} mm] (0.3 L)"
+            )
 
     def _check_rest(self, name: str, x: float) -> None:
         p, lim, d = self.params, self.limits, self.direction

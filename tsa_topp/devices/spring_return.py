@@ -176,20 +176,8 @@ class SpringReturnTransition(Move):
     transition: Transition = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
-        require_instance("SpringReturnTransition.params", self.params, SpringReturnParams)
-        require_instance("SpringReturnTransition.limits", self.limits, Limits)
+        self.check_move(SpringReturnParams, Limits, "rad", _deg, self._check_range)
         sp, lim = self.params, self.limits
-        lo, hi = sp.angle_range
-        for name in ("start", "goal"):
-            q = getattr(self, name)
-            if isinstance(q, bool) or not isinstance(q, (int, float)) or not math.isfinite(q):
-                raise InvalidParameterError(f"SpringReturnTransition.{name} = {q!r} must be a finite angle [rad]")
-            if not lo <= q <= hi:
-                raise InvalidParameterError(
-                    f"SpringReturnTransition.{name} = {_deg(q)} is outside the joint's range [{_deg(lo)}, {_deg(hi)}] "
-                    f"(the string's operating range X = X⁰ + ρ q in [{MIN_CONTRACTION * 1e3:g} mm, 0.3 L])")
-        if self.start == self.goal:
-            raise InvalidParameterError(f"SpringReturnTransition.start == goal = {_deg(self.start)}: nothing to plan")
         if not sp.pulley_radius * abs(self.goal - self.start) > MIN_STROKE:
             raise InvalidParameterError(
                 f"SpringReturnTransition stroke |goal - start| = {math.degrees(abs(self.goal - self.start)):.3g}° must "
@@ -210,6 +198,13 @@ class SpringReturnTransition(Move):
         except (InvalidParameterError, InfeasibleTransitionError) as exc:
             raise type(exc)(f"spring-return move {_deg(self.start)} → {_deg(self.goal)}: {exc}") from None
         object.__setattr__(self, "transition", tr)
+
+    def _check_range(self, name: str, q: float) -> None:
+        lo, hi = self.params.angle_range
+        if not lo <= q <= hi:
+            raise InvalidParameterError(
+                f"SpringReturnTransition.{name} = {_deg(q)} is outside the joint's range [{_deg(lo)}, {_deg(hi)}] "
+                f"(the string's operating range X = X⁰ + ρ q in [{MIN_CONTRACTION * 1e3:g} mm, 0.3 L])")
 
     @property
     def rest_tensions(self) -> tuple[float, float]:

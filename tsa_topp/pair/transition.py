@@ -6,7 +6,6 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..checks import require_instance
 from ..errors import InfeasibleTransitionError, InvalidParameterError
 from ..transition import MIN_STROKE, Move
 from .constraints import LimitValues, joint_nodes, lowest_tension
@@ -50,16 +49,7 @@ class PairTransition(Move):
     limits: PairLimits = field(default_factory=PairLimits)
 
     def __post_init__(self) -> None:
-        require_instance("PairTransition.params", self.params, PairParams)
-        require_instance("PairTransition.limits", self.limits, PairLimits)
-        for name in ("start", "goal"):
-            q = getattr(self, name)
-            if isinstance(q, bool) or not isinstance(q, (int, float)) or not math.isfinite(q):
-                raise InvalidParameterError(f"PairTransition.{name} = {q!r} must be a finite number [rad]")
-            self._check_range(name, q)
-        if self.start == self.goal:
-            raise InvalidParameterError(f"PairTransition.start == PairTransition.goal = {angle_text(self.start)}: "
-                                        f"nothing to plan")
+        self.check_move(PairParams, PairLimits, "rad", angle_text, self._check_range)
         least = self.min_stroke(self.params)
         if not abs(self.delta) > least:
             stroke = abs(self.delta)
