@@ -30,11 +30,9 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass, fields
-from typing import Any
 
 import numpy as np
 
-from tsa_topp.backoff import plan_with_backoff
 from tsa_topp.checks import require_instance, require_int
 from tsa_topp.errors import InfeasibleTransitionError, TSAToppError
 from tsa_topp.pair.constraints import LimitValues, joint_nodes
@@ -47,7 +45,7 @@ from tsa_topp.pair.trajectory import PairTrajectory
 from tsa_topp.pair.transition import PairTransition, angle_text
 from tsa_topp.pair.verify import verify_pair
 
-from .toppra_planner import MAX_ITERATIONS, MAX_MARGIN_ROUNDS, check_solver, empty_set_error, on_grid, relinearize
+from .toppra_planner import MAX_ITERATIONS, check_solver, empty_set_error, plan_relinearized, relinearize
 from .toppra_rows import Side
 
 __all__ = ["plan_toppra_pair", "pair_rows", "PairRows", "POLICY", "DEFAULT_GRIDPOINTS"]
@@ -185,23 +183,21 @@ def plan_toppra_pair(transition: PairTransition, gridpoints: int = DEFAULT_GRIDP
     N = require_int("gridpoints", gridpoints, 10)
     its = require_int("max_iterations", max_iterations, 1)
     wrapper = check_solver(solver)
-    state: dict[str, Any] = {"x_ref": None, "N": N, "requested": N, "durations": []}
 
-    def profile(n: int, x_ref, limits: PairLimits) -> PairProfile:
-        data = pair_rows(transition, rotation_grid(transition, n, _END_SPLITS), limits)
+    def solve(n: int, x_ref, limits: PairLimits | None):
+        data = pair_rows(transition, rotation_grid(transition, n, _END_SPLITS), limits or transition.limits)
         x_ref = None if x_ref is None or x_ref.shape != data.s.shape else x_ref
-        tp = relinearize(data, wrapper, its, x_ref=x_ref, diagnose=_diagnose)   # the single device's toppra loop
-        state.update(x_ref=tp.profile.sd ** 2, durations=list(tp.durations))
-        return PairProfile(**{f.name: getattr(tp.profile, f.name) for f in fields(PhasePlaneProfile)},
-                           limits=limits, policy=POLICY)
+        return relinearize(data, wrapper, its, x_ref=x_ref, diagnose=_diagnose)   # the single device's toppra loop
 
-    def plan_at(margin: float) -> PairTrajectory:
-        limits = transition.limits.tightened(margin) if margin else transition.limits
-        return profile_to_pair_trajectory(transition, on_grid(state, lambda n, x_ref: profile(n, x_ref, limits)))
+    def convert(tp, limits: PairLimits | None) -> PairTrajectory:
+        return profile_to_pair_trajectory(transition, PairProfile(
+            **{f.name: getattr(tp.profile, f.name) for f in fields(PhasePlaneProfile)},
+            limits=limits or transition.limits, policy=POLICY))
 
-    traj, margin, rounds = plan_with_backoff(plan_at, "toppra (min-tension pair)", max_rounds=MAX_MARGIN_ROUNDS,
-                                             judge=verify_pair)
+    traj, margin, rounds, state = plan_relinearized(transition, N, solve, convert, "toppra (min-tension pair)",
+                                                    verify_pair)
+    durations = list(state["profiles"][-1].durations)
     traj.info = PlanInfo("toppra-min-tension", time.perf_counter() - t0, rounds, margin, details=dict(
-        policy=POLICY, iterations=len(state["durations"]), gridpoints=N, gridpoints_used=int(state["N"]),
-        solver=solver, durations_s=list(state["durations"])))
+        policy=POLICY, iterations=len(durations), gridpoints=N, gridpoints_used=int(state["N"]), solver=solver,
+        durations_s=durations))
     return traj

@@ -43,13 +43,15 @@ from tsa_topp.trajectory import Trajectory
 from tsa_topp.transition import Transition
 from tsa_topp.backoff import plan_with_backoff
 from tsa_topp.checks import require_instance, require_int
+from tsa_topp.verify import verify
 
 from . import toppra_rows as rows
 from .toppra_rows import NodeData, SIDES, theta_gridpoints
 
 __all__ = ["plan_toppra", "toppra_profile", "relinearize", "solve_rows", "theta_gridpoints", "ToppraProfile",
            "SOLVERS", "PARAMETRIZERS", "DEFAULT_GRIDPOINTS", "MAX_ITERATIONS", "RowsTooStrictError",
-           "FALLBACK_FACTOR", "MAX_MARGIN_ROUNDS", "import_toppra", "check_solver", "empty_set_error", "on_grid"]
+           "FALLBACK_FACTOR", "MAX_MARGIN_ROUNDS", "import_toppra", "check_solver", "empty_set_error", "on_grid",
+           "plan_relinearized"]
 
 DEFAULT_GRIDPOINTS = 400
 #: Re-linearization rounds allowed; the tests assert far fewer are used (see ``iterations``).
@@ -242,6 +244,32 @@ def relinearize(node, wrapper: str, max_iterations: int = MAX_ITERATIONS, rtol: 
     return ToppraProfile(prof, tuple(durations), t_lin, t_solve)
 
 
+def plan_relinearized(transition, N: int, solve: Callable, convert: Callable, what: str,
+                      judge: Callable = verify) -> tuple[Any, float, int, dict[str, Any]]:
+    """Any device's toppra plan: ``solve(n, x_ref, limits)`` — its re-linearized
+    :class:`ToppraProfile` on n intervals from the reference ṡ² ``x_ref`` (``limits`` None: the
+    move's own) — retried once on a finer grid (:func:`on_grid`), made a plan by
+    ``convert(profile, limits)`` and backed off until ``judge`` accepts it; a back-off round starts
+    from the previous round's profile (the limits barely moved).
+
+    Returns
+    -------
+    (plan, margin, rounds, state) — ``state["N"]``: the grid used; ``state["profiles"]``: the
+    ToppraProfile of every round, in order
+    """
+    state: dict[str, Any] = {"x_ref": None, "N": N, "requested": N, "profiles": []}
+
+    def plan_at(margin: float):
+        limits = transition.limits.tightened(margin) if margin else None
+        tp = on_grid(state, lambda n, x_ref: solve(n, x_ref, limits))
+        state["x_ref"] = tp.profile.sd ** 2
+        state["profiles"].append(tp)
+        return convert(tp, limits)
+
+    traj, margin, rounds = plan_with_backoff(plan_at, what, max_rounds=MAX_MARGIN_ROUNDS, judge=judge)
+    return traj, margin, rounds, state
+
+
 def toppra_profile(
     transition: Transition,
     gridpoints: int = DEFAULT_GRIDPOINTS,
@@ -347,27 +375,16 @@ def plan_toppra(
         ) from None
     toppra, _ = import_toppra()
     N = require_int("gridpoints", gridpoints, 10)
-    state: dict[str, Any] = {"x_ref": None, "first": None, "toppra": 0.0, "lin": 0.0, "tp": None, "N": N,
-                             "requested": N}
-
-    def plan_at(margin: float) -> Trajectory:
-        limits = transition.limits.tightened(margin) if margin else None
-        # a back-off round starts from the previous round's profile: the limits barely moved
-        tp = on_grid(state, lambda n, x_ref: toppra_profile(transition, n, solver, limits, max_iterations,
-                                                             x_ref=x_ref))
-        state["x_ref"] = tp.profile.sd**2
-        if state["first"] is None:
-            state["first"] = tp.durations[0]  # the cold start's first iterate
-        state["toppra"] += tp.solve_time_s
-        state["lin"] += tp.linearization_time_s
-        state["tp"] = tp
-        return convert(transition, tp, toppra)
-
-    traj, margin, rounds = plan_with_backoff(plan_at, f"toppra ({parametrizer})", max_rounds=MAX_MARGIN_ROUNDS)
-    tp = state["tp"]
+    traj, margin, rounds, state = plan_relinearized(
+        transition, N, lambda n, x_ref, limits: toppra_profile(transition, n, solver, limits, max_iterations,
+                                                               x_ref=x_ref),
+        lambda tp, limits: convert(transition, tp, toppra), f"toppra ({parametrizer})")
+    tps = state["profiles"]
+    tp = tps[-1]
     traj.info = PlanInfo("toppra", time.perf_counter() - t0, rounds, margin, details=dict(
         iterations=tp.iterations, gridpoints=int(gridpoints), gridpoints_used=int(state["N"]), solver=solver,
-        parametrizer=parametrizer, toppra_time_s=state["toppra"], linearization_time_s=state["lin"],
-        first_iterate_duration_s=state["first"], durations_s=list(tp.durations),
+        parametrizer=parametrizer, toppra_time_s=sum(t.solve_time_s for t in tps),
+        linearization_time_s=sum(t.linearization_time_s for t in tps),
+        first_iterate_duration_s=tps[0].durations[0], durations_s=list(tp.durations),  # the cold start's first
     ))
     return traj

@@ -124,8 +124,7 @@ class PairTrajectory(PiecewiseMotion):
         return PairSamples(t=np.atleast_1d(np.asarray(t, dtype=float)), q=q, qd=qd, qdd=qdd, qddd=qddd,
                            tension_1=T1, tension_2=T2, tension_2_rate=T2d, **per)
 
-    def _samples(self, t, piece=None) -> PairSamples:
-        return self.samples_at(t, piece)
+    _samples = samples_at  # what PiecewiseMotion evaluates and samples through
 
     def dense(self, min_samples: int = 20000, per_piece: int = 5) -> PairSamples:
         """Samples covering every piece from its left to its right end (both one-sided values)."""
