@@ -16,7 +16,7 @@ from tsa_topp import InfeasibleTransitionError, InvalidParameterError
 from tsa_topp.pair import PairLimits, PairParams, PairTransition, load_pair_toml, verify_pair
 
 from .output import add_info, plan_keys, print_summary, run_plan
-from .words import limit_words
+from .words import joint_angles, limit_words
 
 __all__ = ["add_pair_arguments", "pair_transition_from_args", "pair_plan_record", "run_pair_plan", "LOADER"]
 
@@ -47,19 +47,14 @@ def _stroke_flag(message: str) -> str:
 def pair_transition_from_args(args: argparse.Namespace, device_of: Callable) -> PairTransition:
     """The PairTransition of the command line (deg → rad here, once); ``device_of(args)`` gives the
     pair and its limits with the limit flags on both sides, ``--tension-max`` is set here."""
-    for name, flag in (("start_deg", "--from-deg"), ("goal_deg", "--to-deg")):
-        value = getattr(args, name)
-        if value is None:
-            raise InvalidParameterError(f"--device pair needs {flag} [deg]")
-        if not math.isfinite(value):
-            raise InvalidParameterError(f"{flag} = {value:g}° must be a finite number")
+    start, goal = joint_angles(args, "pair")
     params, limits = device_of(args)
     if args.tension_max is not None:
         if not (math.isfinite(args.tension_max) and args.tension_max > 0):
             raise InvalidParameterError(f"--tension-max = {args.tension_max:g} N must be finite and > 0")
         limits = dataclasses.replace(limits, max_tension_1=args.tension_max, max_tension_2=args.tension_max)
     try:
-        return PairTransition(math.radians(args.start_deg), math.radians(args.goal_deg), params, limits)
+        return PairTransition(math.radians(start), math.radians(goal), params, limits)
     except InvalidParameterError as exc:
         msg = _stroke_flag(_angle_flag(_angle_flag(str(exc), "start", "--from-deg"), "goal", "--to-deg"))
         raise InvalidParameterError(msg) from None

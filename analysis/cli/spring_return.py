@@ -17,7 +17,7 @@ from tsa_topp.devices.spring_return import (REFERENCE_MOVE_DEG, SpringReturnPara
                                             load_spring_return_toml)
 
 from .output import print_summary, run_plan
-from .words import limit_words
+from .words import joint_angles, limit_words
 
 __all__ = ["spring_return_transition_from_args", "run_spring_return_plan", "DEVICE", "LOADER"]
 
@@ -36,14 +36,7 @@ def _flags(message: str) -> str:
 def spring_return_transition_from_args(args: argparse.Namespace, device_of: Callable) -> SpringReturnTransition:
     """The move of the command line (deg → rad here, once); ``device_of(args)`` gives the device
     and the limits."""
-    given = [args.start_deg is not None, args.goal_deg is not None]
-    if any(given) and not all(given):
-        raise InvalidParameterError("--device spring-return needs both --from-deg and --to-deg [deg], or neither "
-                                    "(the reference move)")
-    start, goal = (args.start_deg, args.goal_deg) if all(given) else REFERENCE_MOVE_DEG
-    for flag, value in (("--from-deg", start), ("--to-deg", goal)):
-        if not math.isfinite(value):
-            raise InvalidParameterError(f"{flag} = {value:g}° must be a finite number")
+    start, goal = joint_angles(args, DEVICE, REFERENCE_MOVE_DEG)
     params, limits = device_of(args)
     try:
         return SpringReturnTransition(math.radians(start), math.radians(goal), params, limits)

@@ -17,8 +17,8 @@ from tsa_topp import MIN_CONTRACTION, InfeasibleTransitionError, InvalidParamete
 from tsa_topp.params import LIMIT_RANGES, LIMITS_PLAUSIBLE
 from tsa_topp.plausibility import MM, Plausible, check_plausible
 
-__all__ = ["OPTION_FLAGS", "did_you_mean", "check_options", "limit_flag", "limit_words", "position_hint",
-           "holding_hint", "transition", "with_suggestions"]
+__all__ = ["OPTION_FLAGS", "did_you_mean", "check_options", "limit_flag", "limit_words", "joint_angles",
+           "position_hint", "holding_hint", "transition", "with_suggestions"]
 
 #: planner option -> the flag that sets it (options without a flag are the library's only)
 OPTION_FLAGS = {"gridpoints": "--gridpoints", "intervals": "--intervals", "smoothing_weight": "--smoothing",
@@ -102,6 +102,23 @@ def holding_hint(exc: InfeasibleTransitionError, tr_args: tuple, flags_given: se
                                   f"{lim.min_tension:.4g} N")
         message += f"; --tension-min must be at most {_digits4(rest, up=False):g} N for both ends"
     return InfeasibleTransitionError(message)
+
+
+def joint_angles(args, device: str, reference: tuple[float, float] | None = None) -> tuple[float, float]:
+    """The ends of a joint device's move, ``--from-deg`` and ``--to-deg`` [deg], each finite; both
+    flags, or neither for a device with a ``reference`` move [deg]."""
+    ends = (args.start_deg, args.goal_deg)
+    if reference is not None and ends == (None, None):
+        ends = reference
+    missing = [flag for value, flag in zip(ends, ("--from-deg", "--to-deg")) if value is None]
+    if missing:
+        raise InvalidParameterError(f"--device {device} needs {missing[0]} [deg]" if reference is None else
+                                    f"--device {device} needs both --from-deg and --to-deg [deg], or neither "
+                                    f"(the reference move)")
+    for value, flag in zip(ends, ("--from-deg", "--to-deg")):
+        if not math.isfinite(value):
+            raise InvalidParameterError(f"{flag} = {value:g}° must be a finite number")
+    return ends
 
 
 def limit_words(message: str, args) -> str:

@@ -237,14 +237,10 @@ def load_pair_toml(path: str | Path) -> tuple[PairParams, PairLimits | None]:
         values = table_values(table, keys, section, source, optional=("max_tension",))
         t_max.append(values.pop("max_tension", math.inf))
         sides.append(build(Limits, values, {section: keys}, source))
-    try:
-        return params, PairLimits(sides[0], sides[1], t_max[0], t_max[1])
-    except InvalidParameterError as exc:
-        words = str(exc)
-        for i in (1, 2):
-            words = words.replace(f"PairLimits.max_tension_{i}",
-                                  f"[{'limits' if 'limits' in data else f'limits_{i}'}] {MAX_TENSION_KEY}")
-        raise InvalidParameterError(f"{source}: {words}") from None
+    named = ({"limits": {"max_tension_1": MAX_TENSION_KEY, "max_tension_2": MAX_TENSION_KEY}} if "limits" in data
+             else {f"limits_{i}": {f"max_tension_{i}": MAX_TENSION_KEY} for i in (1, 2)})
+    return params, build(PairLimits, dict(side_1=sides[0], side_2=sides[1], max_tension_1=t_max[0],
+                                          max_tension_2=t_max[1]), named, source)
 
 
 def save_pair_toml(path: str | Path, params: PairParams, limits: PairLimits | None = None) -> None:
