@@ -28,7 +28,7 @@ from tsa_topp.pair.model import string_motion
 
 from . import physics
 from .plant import (DEFAULT_COULOMB_SCALE, DEFAULT_DAMPING_RATIO, DEFAULT_STICTION_RATIO, DEFAULT_STIFFNESS_SCALE,
-                    Plant, PlantConfig, SimulationError)
+                    Plant, PlantConfig, SimulationError, StateVector)
 
 __all__ = ["PairPlantConfig", "PairPlantState", "PairPlant", "side_params"]
 
@@ -82,8 +82,9 @@ class PairPlantConfig:
 
 
 @dataclass
-class PairPlantState:
-    """Motor angles θ₁, θ₂ [rad], speeds ω₁, ω₂ [rad/s], joint angle q [rad] and speed q̇ [rad/s]."""
+class PairPlantState(StateVector):
+    """Motor angles θ₁, θ₂ [rad], speeds ω₁, ω₂ [rad/s], joint angle q [rad] and speed q̇ [rad/s]: in
+    this order the state vector of :mod:`.physics`."""
 
     theta_1: float
     omega_1: float
@@ -91,13 +92,6 @@ class PairPlantState:
     omega_2: float
     q: float
     qd: float
-
-    def copy(self) -> "PairPlantState":
-        return dataclasses.replace(self)
-
-    def vector(self) -> np.ndarray:
-        """(θ₁, ω₁, θ₂, ω₂, q, q̇): the state vector of :mod:`.physics`."""
-        return np.array([self.theta_1, self.omega_1, self.theta_2, self.omega_2, self.q, self.qd])
 
 
 class PairPlant:

@@ -65,6 +65,7 @@ so slack never produces NaN.
 """
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
 
@@ -76,9 +77,9 @@ from tsa_topp.checks import require_instance, require_number
 
 from . import physics
 
-__all__ = ["PlantConfig", "PlantState", "Plant", "PlantStepStats", "SimulationError", "DEFAULT_DAMPING_RATIO",
-           "DEFAULT_STICTION_RATIO", "DEFAULT_COULOMB_SCALE", "DEFAULT_STIFFNESS_SCALE", "REACTIONS",
-           "CONTROL_PERIOD"]
+__all__ = ["PlantConfig", "PlantState", "StateVector", "Plant", "PlantStepStats", "SimulationError",
+           "DEFAULT_DAMPING_RATIO", "DEFAULT_STICTION_RATIO", "DEFAULT_COULOMB_SCALE", "DEFAULT_STIFFNESS_SCALE",
+           "REACTIONS", "CONTROL_PERIOD"]
 
 #: How the string's reaction torque on the motor is computed (``PlantConfig.reaction``):
 #: "potential" — from the plant's own stored energy (the default: its energy balances);
@@ -167,21 +168,26 @@ class PlantConfig:
                            False, math.inf, self.substeps, reaction=self.reaction)
 
 
+class StateVector:
+    """A plant state (a dataclass) whose fields, in order, are the state vector of :mod:`.physics`:
+    the single rig's and the pair's."""
+
+    def copy(self):
+        return dataclasses.replace(self)
+
+    def vector(self) -> np.ndarray:
+        """The fields in order (the single rig's (θ, ω, X, V)): the state vector of :mod:`.physics`."""
+        return np.array([getattr(self, f.name) for f in dataclasses.fields(self)])
+
+
 @dataclass
-class PlantState:
+class PlantState(StateVector):
     """Motor angle θ [rad], speed ω [rad/s], payload contraction X [m], rate V [m/s]."""
 
     theta: float
     omega: float
     X: float
     V: float
-
-    def copy(self) -> "PlantState":
-        return PlantState(self.theta, self.omega, self.X, self.V)
-
-    def vector(self) -> np.ndarray:
-        """(θ, ω, X, V): the state vector of :mod:`.physics`."""
-        return np.array([self.theta, self.omega, self.X, self.V])
 
 
 @dataclass
