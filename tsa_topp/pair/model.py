@@ -21,7 +21,7 @@ from .. import model
 from ..params import TSAParams
 from .params import PairParams
 
-__all__ = ["SIDES", "contractions", "string_motion", "tension_difference", "string_torque", "motor_torques"]
+__all__ = ["SIDES", "string_motion", "tension_difference", "string_torque", "motor_torques"]
 
 Scalar = Any  # float, ndarray or casadi SX/MX
 
@@ -29,13 +29,9 @@ Scalar = Any  # float, ndarray or casadi SX/MX
 SIDES = (1.0, -1.0)
 
 
-def contractions(pp: PairParams, q: Scalar) -> tuple[Scalar, Scalar]:
-    """String contractions X₁ = X⁰ + ρ q, X₂ = X⁰ − ρ q (E20) [m]."""
-    return pp.rest_contraction + pp.pulley_radius * q, pp.rest_contraction - pp.pulley_radius * q
-
-
 def string_motion(pp: PairParams, i: int, q: Scalar, qd: Scalar, qdd: Scalar) -> tuple[Scalar, Scalar, Scalar]:
-    """X_i, Ẋ_i, Ẍ_i of string ``i`` (1 or 2) for a joint motion (E20) [m, m/s, m/s²]."""
+    """X_i, Ẋ_i, Ẍ_i of string ``i`` (1 or 2) for a joint motion (E20: X₁ = X⁰ + ρ q, X₂ = X⁰ − ρ q)
+    [m, m/s, m/s²]."""
     e = SIDES[i - 1]
     return pp.rest_contraction + e * pp.pulley_radius * q, e * pp.pulley_radius * qd, e * pp.pulley_radius * qdd
 

@@ -6,7 +6,7 @@ import pytest
 
 from tsa_topp import TSAParams, model
 from tsa_topp.pair import PairParams
-from tsa_topp.pair.model import contractions, motor_torques, string_motion, string_torque, tension_difference
+from tsa_topp.pair.model import motor_torques, string_motion, string_torque, tension_difference
 
 RNG = np.random.default_rng(4)
 
@@ -14,7 +14,7 @@ RNG = np.random.default_rng(4)
 def test_geometry_e20():
     pp = PairParams()
     q = RNG.uniform(-1, 1, 50)
-    X1, X2 = contractions(pp, q)
+    X1, X2 = (string_motion(pp, i, q, 0.0, 0.0)[0] for i in (1, 2))
     assert np.allclose(X1 + X2, 2 * pp.rest_contraction) and np.allclose(X1 - X2, 2 * pp.pulley_radius * q)
     X, Xd, Xdd = string_motion(pp, 2, q, 3.0, -40.0)
     assert np.allclose(X, X2) and Xd == pytest.approx(-3.0 * pp.pulley_radius) and Xdd == pytest.approx(40.0 * 12.5e-3)
