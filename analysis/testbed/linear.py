@@ -15,13 +15,14 @@ a state w (the command applied now is the one computed at the previous sample).
 """
 from __future__ import annotations
 
+import dataclasses
 from functools import lru_cache
 
 import control as ct
 import numpy as np
 from scipy.linalg import expm
 
-from .plant import CONTROL_PERIOD, Plant, PlantConfig, PlantState
+from .plant import CONTROL_PERIOD, DEFAULT_COULOMB_SCALE, Plant, PlantConfig, PlantState
 
 __all__ = ["linearize_plant", "linear_AB", "discrete_plant", "discrete_delay_plant", "zoh_pair", "central_differences"]
 
@@ -40,8 +41,8 @@ def linearize_plant(X0: float, config: PlantConfig | None = None) -> ct.StateSpa
 def linear_AB(X0: float, config: PlantConfig) -> tuple[np.ndarray, np.ndarray]:
     """(A [4×4], B [4×1]) of :func:`linearize_plant` as arrays (cached: the sweeps reuse them)."""
     cfg = config
-    plant = Plant(PlantConfig(cfg.params, cfg.reference_load, cfg.stiffness_scale, cfg.damping_ratio,
-                              False, 1.0, cfg.viscous, np.inf, cfg.substeps, reaction=cfg.reaction))
+    plant = Plant(dataclasses.replace(cfg, friction=False, stiction_ratio=1.0, max_torque=np.inf,
+                                      coulomb_scale=DEFAULT_COULOMB_SCALE))
     rest = plant.rest_state(X0)
     u0 = plant.holding_torque(X0)
     x0 = np.array([rest.theta, rest.omega, rest.X, rest.V])

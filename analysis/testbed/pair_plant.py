@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -27,8 +27,7 @@ from tsa_topp.pair import PairParams
 from tsa_topp.pair.model import string_motion
 
 from . import physics
-from .plant import (DEFAULT_COULOMB_SCALE, DEFAULT_DAMPING_RATIO, DEFAULT_STICTION_RATIO, DEFAULT_STIFFNESS_SCALE,
-                    Plant, PlantConfig, SimulationError, StateVector)
+from .plant import Plant, PlantConfig, PlantOptions, SimulationError, StateVector
 
 __all__ = ["PairPlantConfig", "PairPlantState", "PairPlant", "side_params"]
 
@@ -42,28 +41,16 @@ def side_params(pp: PairParams, i: int) -> TSAParams:
 
 
 @dataclass(frozen=True)
-class PairPlantConfig:
-    """The simulated pair, each non-ideal piece switchable (the single rig's :class:`.plant.PlantConfig`
-    per side: every field but ``params`` is that class's and means the same; the Coulomb scale and
-    stiction ratio apply to both motors and the joint).
+class PairPlantConfig(PlantOptions):
+    """The simulated pair: the single rig's :class:`.plant.PlantOptions` (keywords, the single rig's
+    defaults) on every side, the Coulomb scale and stiction ratio on both motors and the joint.
 
     Parameters
     ----------
     params : PairParams — identified parameters (docs/model.md §6.1)
-    stiffness_scale, damping_ratio, friction, stiction_ratio, viscous, max_torque, substeps,
-    coulomb_scale, reaction — as :class:`.plant.PlantConfig` (defaults: the single rig's)
     """
 
     params: PairParams = field(default_factory=PairParams)
-    stiffness_scale: float = DEFAULT_STIFFNESS_SCALE
-    damping_ratio: float = DEFAULT_DAMPING_RATIO
-    friction: bool = True
-    stiction_ratio: float = DEFAULT_STICTION_RATIO
-    viscous: bool = True
-    max_torque: float = 50e-3
-    substeps: int = 4
-    coulomb_scale: float = DEFAULT_COULOMB_SCALE
-    reaction: str = "potential"
 
     def __post_init__(self) -> None:
         require_instance("PairPlantConfig.params", self.params, PairParams)
@@ -71,9 +58,7 @@ class PairPlantConfig:
 
     def side(self, i: int) -> PlantConfig:
         """Side ``i`` as the single rig's plant configuration (see the module docstring)."""
-        # every field the two configurations share, by name: a new plant option reaches both sides
-        shared = {f.name: getattr(self, f.name) for f in fields(self) if f.name != "params"}
-        return PlantConfig(params=side_params(self.params, i), **shared)
+        return PlantConfig(params=side_params(self.params, i), **self.options())
 
     def ideal(self) -> "PairPlantConfig":
         """The same pair without friction, damping or saturation (energy checks)."""

@@ -77,7 +77,7 @@ from tsa_topp.checks import require_instance, require_number
 
 from . import physics
 
-__all__ = ["PlantConfig", "PlantState", "StateVector", "Plant", "PlantStepStats", "SimulationError",
+__all__ = ["PlantConfig", "PlantOptions", "PlantState", "StateVector", "Plant", "PlantStepStats", "SimulationError",
            "DEFAULT_DAMPING_RATIO", "DEFAULT_STICTION_RATIO", "DEFAULT_COULOMB_SCALE", "DEFAULT_STIFFNESS_SCALE",
            "REACTIONS", "CONTROL_PERIOD"]
 
@@ -102,15 +102,13 @@ class SimulationError(TSAToppError):
     """The simulated plant left its valid range (string fully twisted) or got a non-finite state."""
 
 
-@dataclass(frozen=True)
-class PlantConfig:
-    """The simulated testbed, each non-ideal piece switchable.
+@dataclass(frozen=True, kw_only=True)
+class PlantOptions:
+    """What every simulated side is besides its parameters, each non-ideal piece switchable: the
+    options of the single rig's :class:`PlantConfig` and of the pair's (on both of its sides).
 
     Parameters
     ----------
-    params : TSAParams — identified parameters (docs/model.md §1.3)
-    reference_load : float or None — T_ref [N], the load at which the string sits at the rigid
-        kinematics; None means the payload weight m g (under a load spring: :attr:`t_ref`)
     stiffness_scale : float — multiplies the stiffness 1/C(θ) of E10 (1 = as identified)
     damping_ratio : float — structural string damping ζ_s (0 switches it off; default: the calibrated value)
     friction : bool — Coulomb friction with stiction on motor and payload (τ_c, F_c)
@@ -124,8 +122,6 @@ class PlantConfig:
         (default) or E7's at every tension (ablation)
     """
 
-    params: TSAParams = field(default_factory=TSAParams)
-    reference_load: float | None = None
     stiffness_scale: float = DEFAULT_STIFFNESS_SCALE
     damping_ratio: float = DEFAULT_DAMPING_RATIO
     friction: bool = True
@@ -135,6 +131,26 @@ class PlantConfig:
     substeps: int = 4
     coulomb_scale: float = DEFAULT_COULOMB_SCALE
     reaction: str = "potential"
+
+    def options(self) -> dict[str, object]:
+        """The options by name (a side of the pair is a :class:`PlantConfig` with the pair's)."""
+        return {f.name: getattr(self, f.name) for f in dataclasses.fields(PlantOptions)}
+
+
+@dataclass(frozen=True)
+class PlantConfig(PlantOptions):
+    """The simulated testbed: the string and payload of ``params`` with the :class:`PlantOptions`
+    (keywords).
+
+    Parameters
+    ----------
+    params : TSAParams — identified parameters (docs/model.md §1.3)
+    reference_load : float or None — T_ref [N], the load at which the string sits at the rigid
+        kinematics; None means the payload weight m g (under a load spring: :attr:`t_ref`)
+    """
+
+    params: TSAParams = field(default_factory=TSAParams)
+    reference_load: float | None = None
 
     def __post_init__(self) -> None:
         require_instance("PlantConfig.params", self.params, TSAParams)
@@ -164,8 +180,8 @@ class PlantConfig:
 
     def ideal(self) -> "PlantConfig":
         """The same string without friction, damping or saturation (energy checks)."""
-        return PlantConfig(self.params, self.reference_load, self.stiffness_scale, 0.0, False, 1.0,
-                           False, math.inf, self.substeps, reaction=self.reaction)
+        return dataclasses.replace(self, damping_ratio=0.0, friction=False, stiction_ratio=1.0, viscous=False,
+                                   max_torque=math.inf, coulomb_scale=DEFAULT_COULOMB_SCALE)
 
 
 class StateVector:
