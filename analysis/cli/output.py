@@ -8,14 +8,14 @@ import math
 import sys
 from collections.abc import Mapping
 from pathlib import Path
-from typing import Any
+from typing import Any, Callable
 
 from tsa_topp import TSAToppError
 
 from .exit_codes import ExitCode
 
-__all__ = ["add_info", "write_export", "print_single_summary", "verdict", "limits_record", "limits_text",
-           "print_provenance"]
+__all__ = ["add_info", "write_export", "print_summary", "verdict", "limits_record", "limits_text",
+           "print_provenance", "plan_keys", "run_plan"]
 
 
 def add_info(rec: dict[str, Any], info: Mapping[str, Any]) -> dict[str, Any]:
@@ -89,17 +89,48 @@ def verdict(report) -> ExitCode:
     return ExitCode.INFEASIBLE
 
 
-def print_single_summary(header: str, traj, report, rec: dict[str, Any], export: str | None) -> None:
-    """The text summary of a single-TSA plan (the payload device and the spring-return joint alike):
-    ``header``, then t_f, the verdict, the margins, the problems and the export."""
+def print_summary(header: str, traj, report, rec: dict[str, Any], export: str | None) -> None:
+    """The text summary of any device's plan (the payload device, the spring-return joint, the pair
+    per side): ``header``, then t_f, the verdict, the margins, the problems and the export."""
     m = report.margins
     print(header)
     print_provenance(rec)
     print(f"  t_f        = {traj.duration * 1e3:.3f} ms   (planned in {rec['plan_time_s'] * 1e3:.1f} ms)")
     print(f"  feasible   = {report.feasible}")
-    print(f"  max |tau|  = {m['torque']:.4f} of limit   max |theta_dot| = {m['speed']:.4f} of limit")
-    print(f"  min T      = {m['tension']:.4f} of T_min")
+    if "torque" in m:
+        print(f"  max |tau|  = {m['torque']:.4f} of limit   max |theta_dot| = {m['speed']:.4f} of limit")
+        print(f"  min T      = {m['tension']:.4f} of T_min")
+    for i in () if "torque" in m else (1, 2):
+        print(f"  side {i}: max |tau| = {m[f'torque_{i}']:.4f} of limit   max |theta_dot| = "
+              f"{m[f'speed_{i}']:.4f} of limit   min T = {m[f'tension_{i}']:.4f} of T_min")
     for p in report.problems:
         print(f"  problem: {p}")
     if export:
         print(f"  wrote {rec['export_rows']} samples at 1 kHz to {export} (provenance: {rec['export_provenance']})")
+
+
+def plan_keys(traj, report, ends: dict[str, float]) -> dict[str, Any]:
+    """The JSON object of a plan of any device: its method, the move's ``ends`` (in the edge's units),
+    then the keys every device's record has (payload or string units: every verifier's)."""
+    return {"method": traj.info.method, **ends, "duration_s": traj.duration, "plan_time_s": traj.info.plan_time_s,
+            "feasible": report.feasible, "margins": report.margins, "jerk_peak_m_s3": report.jerk_peak,
+            "accel_jump_max_m_s2": report.accel_jump_max}
+
+
+def run_plan(args, tr, options: dict[str, Any], judge: Callable, record: Callable, params,
+             summary: Callable) -> ExitCode:
+    """``plan`` for any device: plan ``tr`` by ``args.method``, judge it as the move requested
+    (``judge(traj, tr)``, not as the plan says it is), then its ``record(traj, report)`` as JSON or
+    ``summary(traj, report, rec)``, the export (with ``params``) and the exit status."""
+    from .. import registry
+
+    traj = registry.plan(tr, args.method, **options)
+    report = judge(traj, tr)
+    rec = record(traj, report)
+    if args.export:
+        write_export(traj, args.export, rec, params)
+    if args.json:
+        print(json.dumps(rec, indent=2))
+    else:
+        summary(traj, report, rec)
+    return verdict(report)

@@ -9,7 +9,6 @@ The plan is the single TSA's: the same keys and margins, plus ``device``, ``from
 from __future__ import annotations
 
 import argparse
-import json
 import math
 from typing import Any, Callable
 
@@ -17,9 +16,8 @@ from tsa_topp import InfeasibleTransitionError, InvalidParameterError, verify
 from tsa_topp.devices.spring_return import (REFERENCE_MOVE_DEG, SpringReturnParams, SpringReturnTransition,
                                             load_spring_return_toml)
 
-from .. import registry
-from .output import print_single_summary, verdict, write_export
-from .pair import limit_words
+from .output import print_summary, run_plan
+from .words import joint_angles, limit_words
 
 __all__ = ["spring_return_transition_from_args", "run_spring_return_plan", "DEVICE", "LOADER"]
 
@@ -38,14 +36,7 @@ def _flags(message: str) -> str:
 def spring_return_transition_from_args(args: argparse.Namespace, device_of: Callable) -> SpringReturnTransition:
     """The move of the command line (deg → rad here, once); ``device_of(args)`` gives the device
     and the limits."""
-    given = [args.start_deg is not None, args.goal_deg is not None]
-    if any(given) and not all(given):
-        raise InvalidParameterError("--device spring-return needs both --from-deg and --to-deg [deg], or neither "
-                                    "(the reference move)")
-    start, goal = (args.start_deg, args.goal_deg) if all(given) else REFERENCE_MOVE_DEG
-    for flag, value in (("--from-deg", start), ("--to-deg", goal)):
-        if not math.isfinite(value):
-            raise InvalidParameterError(f"{flag} = {value:g}° must be a finite number")
+    start, goal = joint_angles(args, DEVICE, REFERENCE_MOVE_DEG)
     params, limits = device_of(args)
     try:
         return SpringReturnTransition(math.radians(start), math.radians(goal), params, limits)
@@ -59,16 +50,8 @@ def run_spring_return_plan(args: argparse.Namespace, options: dict[str, Any], de
                            plan_record: Callable) -> int:
     """Plan, verify against the move requested, print (or ``--json``) and export; the exit status."""
     move = spring_return_transition_from_args(args, device_of)
-    tr = move.transition
-    traj = registry.plan(tr, args.method, **options)
-    report = verify(traj, tr)  # judged as the move requested, not as the plan says it is
-    rec = {"device": DEVICE, "from_deg": math.degrees(move.start), "to_deg": math.degrees(move.goal),
-           **plan_record(traj, report)}
-    if args.export:
-        write_export(traj, args.export, rec, move.params)
-    if args.json:
-        print(json.dumps(rec, indent=2))
-        return verdict(report)
-    print_single_summary(f"{rec['method']} (spring-return): {rec['from_deg']:g}° -> {rec['to_deg']:g}°  "
-                         f"(string {rec['from_mm']:.4g} mm -> {rec['to_mm']:.4g} mm)", traj, report, rec, args.export)
-    return verdict(report)
+    ends = {"device": DEVICE, "from_deg": math.degrees(move.start), "to_deg": math.degrees(move.goal)}
+    return run_plan(args, move.transition, options, verify, lambda traj, report: {**ends, **plan_record(traj, report)},
+                    move.params, lambda traj, report, rec: print_summary(
+                        f"{rec['method']} (spring-return): {rec['from_deg']:g}° -> {rec['to_deg']:g}°  "
+                        f"(string {rec['from_mm']:.4g} mm -> {rec['to_mm']:.4g} mm)", traj, report, rec, args.export))

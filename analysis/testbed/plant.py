@@ -65,6 +65,7 @@ so slack never produces NaN.
 """
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
 
@@ -76,9 +77,9 @@ from tsa_topp.checks import require_instance, require_number
 
 from . import physics
 
-__all__ = ["PlantConfig", "PlantState", "Plant", "PlantStepStats", "SimulationError", "DEFAULT_DAMPING_RATIO",
-           "DEFAULT_STICTION_RATIO", "DEFAULT_COULOMB_SCALE", "DEFAULT_STIFFNESS_SCALE", "REACTIONS",
-           "CONTROL_PERIOD"]
+__all__ = ["PlantConfig", "PlantOptions", "PlantState", "StateVector", "Plant", "PlantStepStats", "SimulationError",
+           "DEFAULT_DAMPING_RATIO", "DEFAULT_STICTION_RATIO", "DEFAULT_COULOMB_SCALE", "DEFAULT_STIFFNESS_SCALE",
+           "REACTIONS", "CONTROL_PERIOD"]
 
 #: How the string's reaction torque on the motor is computed (``PlantConfig.reaction``):
 #: "potential" — from the plant's own stored energy (the default: its energy balances);
@@ -101,15 +102,13 @@ class SimulationError(TSAToppError):
     """The simulated plant left its valid range (string fully twisted) or got a non-finite state."""
 
 
-@dataclass(frozen=True)
-class PlantConfig:
-    """The simulated testbed, each non-ideal piece switchable.
+@dataclass(frozen=True, kw_only=True)
+class PlantOptions:
+    """What every simulated side is besides its parameters, each non-ideal piece switchable: the
+    options of the single rig's :class:`PlantConfig` and of the pair's (on both of its sides).
 
     Parameters
     ----------
-    params : TSAParams — identified parameters (docs/model.md §1.3)
-    reference_load : float or None — T_ref [N], the load at which the string sits at the rigid
-        kinematics; None means the payload weight m g (under a load spring: :attr:`t_ref`)
     stiffness_scale : float — multiplies the stiffness 1/C(θ) of E10 (1 = as identified)
     damping_ratio : float — structural string damping ζ_s (0 switches it off; default: the calibrated value)
     friction : bool — Coulomb friction with stiction on motor and payload (τ_c, F_c)
@@ -123,8 +122,6 @@ class PlantConfig:
         (default) or E7's at every tension (ablation)
     """
 
-    params: TSAParams = field(default_factory=TSAParams)
-    reference_load: float | None = None
     stiffness_scale: float = DEFAULT_STIFFNESS_SCALE
     damping_ratio: float = DEFAULT_DAMPING_RATIO
     friction: bool = True
@@ -134,6 +131,26 @@ class PlantConfig:
     substeps: int = 4
     coulomb_scale: float = DEFAULT_COULOMB_SCALE
     reaction: str = "potential"
+
+    def options(self) -> dict[str, object]:
+        """The options by name (a side of the pair is a :class:`PlantConfig` with the pair's)."""
+        return {f.name: getattr(self, f.name) for f in dataclasses.fields(PlantOptions)}
+
+
+@dataclass(frozen=True)
+class PlantConfig(PlantOptions):
+    """The simulated testbed: the string and payload of ``params`` with the :class:`PlantOptions`
+    (keywords).
+
+    Parameters
+    ----------
+    params : TSAParams — identified parameters (docs/model.md §1.3)
+    reference_load : float or None — T_ref [N], the load at which the string sits at the rigid
+        kinematics; None means the payload weight m g (under a load spring: :attr:`t_ref`)
+    """
+
+    params: TSAParams = field(default_factory=TSAParams)
+    reference_load: float | None = None
 
     def __post_init__(self) -> None:
         require_instance("PlantConfig.params", self.params, TSAParams)
@@ -163,25 +180,30 @@ class PlantConfig:
 
     def ideal(self) -> "PlantConfig":
         """The same string without friction, damping or saturation (energy checks)."""
-        return PlantConfig(self.params, self.reference_load, self.stiffness_scale, 0.0, False, 1.0,
-                           False, math.inf, self.substeps, reaction=self.reaction)
+        return dataclasses.replace(self, damping_ratio=0.0, friction=False, stiction_ratio=1.0, viscous=False,
+                                   max_torque=math.inf, coulomb_scale=DEFAULT_COULOMB_SCALE)
+
+
+class StateVector:
+    """A plant state (a dataclass) whose fields, in order, are the state vector of :mod:`.physics`:
+    the single rig's and the pair's."""
+
+    def copy(self):
+        return dataclasses.replace(self)
+
+    def vector(self) -> np.ndarray:
+        """The fields in order (the single rig's (θ, ω, X, V)): the state vector of :mod:`.physics`."""
+        return np.array([getattr(self, f.name) for f in dataclasses.fields(self)])
 
 
 @dataclass
-class PlantState:
+class PlantState(StateVector):
     """Motor angle θ [rad], speed ω [rad/s], payload contraction X [m], rate V [m/s]."""
 
     theta: float
     omega: float
     X: float
     V: float
-
-    def copy(self) -> "PlantState":
-        return PlantState(self.theta, self.omega, self.X, self.V)
-
-    def vector(self) -> np.ndarray:
-        """(θ, ω, X, V): the state vector of :mod:`.physics`."""
-        return np.array([self.theta, self.omega, self.X, self.V])
 
 
 @dataclass
