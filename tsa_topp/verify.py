@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import model
+from . import compiled, model
 from .checks import require_instance, require_int
 from .constraints import MotorSpeedConstraint, TensionConstraint, TorqueConstraint
 from .errors import InvalidParameterError
@@ -232,7 +232,12 @@ def verify(
     # per constraint, the worst of (a piece's sampled worst ± its curvature bound) over the pieces
     reach = {con.name: (-np.inf if upper else np.inf) for con, upper, *_ in judged}
     min_along, jerk_peak = np.inf, 0.0
-    for first in range(0, n, cols):
+    # the same pass compiled, with the same results bit for bit (tsa_topp.compiled); None without numba
+    fast = compiled.scan_dense(p, d, breaks, coeffs, frac[:, 0], cols,
+                               [(con.name, quantity, upper, limit) for con, upper, quantity, limit in judged])
+    if fast is not None:
+        worst, reach, min_along, jerk_peak = fast
+    for first in (range(0, n, cols) if fast is None else ()):
         pieces = slice(first, min(first + cols, n))
         start, end = breaks[:-1][pieces], breaks[1:][pieces]
         # t = min(start + frac·h, end), inside the piece so that it is that piece's value, and

@@ -1,0 +1,225 @@
+"""The verifier's dense samples and the model on them, in one compiled pass (numba, optional).
+
+:func:`tsa_topp.verify.verify` evaluates the pieces of a trajectory at ~20,000 samples, the full
+model (E2–E10) at each, and reduces the results per piece (worst value, second differences) and
+over the motion. With numpy that is ~50 array operations on temporaries of 20,000 elements, whose
+cost is memory traffic and numpy's own per call, not arithmetic; here one loop does all of it per
+sample, with no temporary arrays.
+
+The arithmetic is the numpy path's, operation for operation and in its order, so the results are
+equal **bit for bit** (``tests/tsa_topp/test_compiled.py`` compares every field of the report on
+varied moves):
+
+- every constant the numpy path computes on Python scalars (``L**2``, ``L**3``, ``r * L**2``,
+  ``2.0 * L``, the Coulomb terms times the friction sign, …) is computed here in Python the same
+  way (:func:`model_constants`) and handed to the kernel: numba's ``L**3`` is two multiplications,
+  Python's a call of libm's ``pow``, and they can differ in the last bit;
+- ``x**2`` of an array is ``x * x`` in numpy (its fast path for the exponent 2), written so here;
+- no ``fastmath`` (no reassociation, no fused multiply-add), numpy's error model (x/0 is ±inf or
+  NaN, not an exception) and numpy's NaN rules for every reduction (NaN propagates through
+  ``min``/``max``, ``argmax``/``argmin`` pick the first NaN; the verifier's own comparisons across
+  its blocks of pieces are Python's, reproduced with the same block size).
+
+numba is optional (the ``compiled`` extra, part of ``testbed``): without it :func:`scan_dense`
+returns None and the verifier runs its numpy path, with the same results. The environment variable
+``TSA_TOPP_COMPILED`` (:data:`ENV`) chooses when the kernel runs:
+
+- ``auto`` (the default): once the process has judged :data:`START_SAMPLES` samples with numpy.
+  numba costs a process about a second before its first compiled call, even when the kernel comes
+  from numba's cache (its import, ~0.4 s, and its initialization, ~0.7 s, on a loaded 2-core
+  machine), as much as ~500 verifications save; so a one-off ``tsa-topp plan`` does not pay it,
+  and a report, a sweep or a test session pays it once and then runs at the kernel's speed;
+- ``always``: from the first call (MissingDependencyError without numba); ``never``: numpy only.
+
+The kernel is compiled on its first use on a machine (~5 s) and cached on disk by numba
+(``cache=True``: in ``__pycache__`` next to its module, or in numba's per-user cache directory when
+the install is read-only, as the testbed's compiled loop); where no cache directory is usable the
+verifier keeps its numpy path.
+"""
+from __future__ import annotations
+
+import contextlib
+import os
+from typing import Any, Iterator, NamedTuple
+
+import numpy as np
+
+from .errors import InvalidParameterError, MissingDependencyError
+from .params import TSAParams
+
+__all__ = ["ENV", "MODES", "START_SAMPLES", "QUANTITIES", "DenseScan", "Status", "available", "mode", "using",
+           "status", "reset", "model_constants", "scan_dense"]
+
+#: The environment variable that chooses when the kernel runs (one of :data:`MODES`).
+ENV = "TSA_TOPP_COMPILED"
+MODES = ("auto", "always", "never")
+#: In ``auto`` mode, the samples a process judges with numpy before it starts the kernel: about the
+#: numpy time of numba's start-up (500 verifications at the default 20,000 samples, ~1 s).
+START_SAMPLES = 10_000_000
+
+#: The model quantities the kernel can judge, in the order of :class:`~tsa_topp.model.MotorState`.
+QUANTITIES = ("theta", "theta_dot", "theta_ddot", "tension", "torque")
+
+_state: dict[str, Any] = {"kernel": None, "tried": False, "forced": [], "numpy_samples": 0, "scans": 0}
+
+
+class Status(NamedTuple):
+    """This process's use of the kernel (:func:`status`).
+
+    Attributes
+    ----------
+    mode : str — :func:`mode`; loaded : bool — the kernel is imported (numba's start-up paid)
+    numpy_samples : int — samples the ``auto`` mode has left to numpy so far (it stops counting at
+        :data:`START_SAMPLES`); compiled_scans : int — :func:`scan_dense` calls the kernel ran
+    """
+
+    mode: str
+    loaded: bool
+    numpy_samples: int
+    compiled_scans: int
+
+
+def status() -> Status:
+    """Which path this process's verifications take, and how many took the kernel."""
+    return Status(mode(), _state["kernel"] is not None, _state["numpy_samples"], _state["scans"])
+
+
+def reset() -> None:
+    """Start over as a fresh process: no sample counted, the kernel to be imported again on its
+    next use (numba itself stays imported), no scan counted."""
+    _state.update(kernel=None, tried=False, numpy_samples=0, scans=0)
+
+
+class DenseScan(NamedTuple):
+    """What :func:`tsa_topp.verify.verify` keeps of its dense samples.
+
+    Attributes
+    ----------
+    worst : dict[str, tuple[float, float, float, float]] — per check name, (ratio, signed worst
+        value, t [s], X [m]) of the first worst sample in time order (NaN is the worst)
+    reach : dict[str, float] — per check name, the worst over the pieces of (a piece's sampled worst
+        ± its curvature bound max|Δ²| / 8), over the limit
+    min_along : float — min sgn(Δ)·Ẋ over the samples [m/s]
+    jerk_peak : float — max |X⃛| over the samples [m/s³]
+    """
+
+    worst: dict
+    reach: dict
+    min_along: float
+    jerk_peak: float
+
+
+def model_constants(p: TSAParams, direction: float) -> np.ndarray:
+    """The scalar constants of :func:`tsa_topp.model.motor_state`, each computed with the very
+    expression (on Python scalars) the model evaluates when its X, Ẋ, Ẍ are arrays.
+
+    Returns
+    -------
+    ndarray, shape (17,) — L, r, 2L, r L², L², r², 2 L², L³, K_r*, K_L*, k_L (0: no load spring),
+    m g (the whole load F_L without a load spring), X_L, m, b_X, F_c·d, I, b_θ, τ_c·d
+    """
+    L, r = p.length, p.radius
+    load0 = p.mass * p.gravity  # model.load_force: the constant part first, as its sum runs
+    return np.array([
+        L, r, 2.0 * p.length, p.radius * p.length**2,        # model._helix, model._jacobian_dx
+        L**2, r**2, 2.0 * L**2, L**3, p.k_radial, p.k_axial,  # model.compliance_dtheta_of
+        p.load_stiffness, load0, p.load_free_contraction,     # model.load_force
+        p.mass, p.payload_viscous, p.payload_coulomb * direction,  # model._tension
+        p.inertia, p.motor_viscous, p.motor_coulomb * direction,   # model._torque_of
+    ], dtype=float)
+
+
+def available() -> bool:
+    """Whether the compiled kernel can run in this process (numba importable, a cache usable).
+    Imports numba: a second's start-up (module docstring)."""
+    return _kernel() is not None
+
+
+def mode() -> str:
+    """The mode in force: the innermost :func:`using`, else :data:`ENV`, else ``auto``."""
+    if _state["forced"]:
+        return _state["forced"][-1]
+    value = os.environ.get(ENV, "auto").strip().lower() or "auto"
+    if value not in MODES:
+        raise InvalidParameterError(f"{ENV} = {value!r} must be one of {', '.join(MODES)}")
+    return value
+
+
+@contextlib.contextmanager
+def using(which: str) -> Iterator[None]:
+    """Within this block the mode is ``which`` (one of :data:`MODES`): ``never`` runs the
+    verifier's numpy path, ``always`` its kernel (to compare the two, and to time them)."""
+    if which not in MODES:
+        raise InvalidParameterError(f"compiled mode = {which!r} must be one of {', '.join(MODES)}")
+    _state["forced"].append(which)
+    try:
+        yield
+    finally:
+        _state["forced"].pop()
+
+
+def scan_dense(p: TSAParams, direction: float, breaks: np.ndarray, coeffs: list[np.ndarray], frac: np.ndarray,
+               cols: int, judged: list[tuple[str, str, bool, float]]) -> DenseScan | None:
+    """The verifier's pass over its dense samples, compiled; None where it cannot run (numba
+    missing or switched off, a quantity it does not know), and the caller runs its numpy path.
+
+    Parameters
+    ----------
+    p : TSAParams; direction : float — the friction sign ±1 of the move
+    breaks : ndarray, shape (n+1,) [s]
+    coeffs : list of 4 ndarrays — the coefficients of X, Ẋ, Ẍ, X⃛ (highest power first, one column
+        per piece), as the verifier derives them
+    frac : ndarray, shape (m,) — the samples' positions in each piece, 0 … 1
+    cols : int — pieces per block of the numpy path (its reductions across blocks are Python's)
+    judged : list of (name, quantity, upper, limit) — a check's name, the :data:`QUANTITIES` entry
+        it judges, whether its worst is the largest |value| (True) or the smallest value, its limit
+
+    Returns
+    -------
+    DenseScan or None
+    """
+    how = mode()
+    if how == "never" or any(q not in QUANTITIES for _, q, _, _ in judged):
+        return None
+    if how == "auto" and _state["kernel"] is None and _state["numpy_samples"] < START_SAMPLES:
+        _state["numpy_samples"] += (breaks.size - 1) * frac.size
+        return None
+    kernel = _kernel()
+    if kernel is None:
+        if how == "always":
+            raise MissingDependencyError(f"{ENV} = always needs the numba package (and a usable cache "
+                                         "directory): pip install 'tsa-topp[compiled]'")
+        return None
+    which = np.array([QUANTITIES.index(q) for _, q, _, _ in judged], dtype=np.int64)
+    upper = np.array([u for _, _, u, _ in judged], dtype=np.bool_)
+    limits = np.array([lim for *_, lim in judged], dtype=float)
+    _state["scans"] += 1
+    c = [np.ascontiguousarray(x, dtype=float) for x in coeffs]
+    ratio, signed, jk, X, reach, scalars = kernel(
+        c[0], c[1], c[2], c[3], np.ascontiguousarray(breaks, dtype=float), np.ascontiguousarray(frac, dtype=float),
+        int(cols), model_constants(p, direction), direction > 0, which, upper, limits)
+    worst = {}
+    for i, (name, *_) in enumerate(judged):
+        j, k = int(jk[i, 0]), int(jk[i, 1])
+        # the sample's time as the numpy path computes it, on the same scalars
+        start, end = breaks[:-1][k], breaks[1:][k]
+        t = min(start + frac[j] * (end - start), end)
+        worst[name] = (float(ratio[i]), float(signed[i]), float(t), float(X[i]))
+    return DenseScan(worst, {name: float(reach[i]) for i, (name, *_) in enumerate(judged)},
+                     float(scalars[0]), float(scalars[1]))
+
+
+def _kernel():
+    """The compiled kernel, imported on first use; None without numba or a usable cache."""
+    if not _state["tried"]:
+        _state["tried"] = True
+        try:
+            from .dense_kernel import kernel
+        except ImportError:  # a core install: the numpy path
+            return None
+        except RuntimeError as exc:  # numba found no cache directory it can write
+            if "cannot cache" not in str(exc):
+                raise
+            return None
+        _state["kernel"] = kernel
+    return _state["kernel"]

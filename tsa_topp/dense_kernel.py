@@ -1,0 +1,174 @@
+"""The compiled kernel of :mod:`tsa_topp.compiled` (imports numba: import it through that module,
+which falls back to the verifier's numpy path without numba).
+
+Module-level functions, so that numba's on-disk cache finds them again in the next process (a
+closure's cache entry does not match across processes).
+"""
+from __future__ import annotations
+
+from math import sqrt
+
+import numba
+import numpy as np
+
+__all__ = ["kernel", "samples", "extremes", "horner", "maximum", "minimum"]
+
+#: numpy's semantics: x/0 is ±inf or NaN (not ZeroDivisionError); no fastmath: IEEE operations in
+#: the order written, no fused multiply-add
+jit = numba.njit(cache=True, nogil=True, error_model="numpy")
+
+
+@jit
+def maximum(a, b):
+    # np.maximum: NaN if either is NaN
+    if a != a or b != b:
+        return a + b
+    return a if a >= b else b
+
+
+@jit
+def minimum(a, b):
+    if a != a or b != b:
+        return a + b
+    return a if a <= b else b
+
+
+@jit
+def horner(c, first, w, tau, out):
+    # row by row over the block's pieces (numpy's broadcast Horner), so that the loops vectorize
+    for kk in range(w):
+        out[kk] = c[0, first + kk]
+    for row in range(1, c.shape[0]):
+        for kk in range(w):
+            out[kk] = out[kk] * tau[kk] + c[row, first + kk]
+
+
+@jit
+def samples(c0, c1, c2, c3, breaks, frac, first, w, K, tau, Xd, Xdd, S):
+    """Row j of the block (sample j of each of its w pieces): X, Ẋ, Ẍ, X⃛ and the model into
+    S[:, j, :] (θ, θ̇, θ̈, T, τ, X, Ẋ, X⃛), with no branch, so that the loops vectorize."""
+    L, r, L2x, rL2, cL2, cr2, c2L2, cL3, kr, ka = K[0], K[1], K[2], K[3], K[4], K[5], K[6], K[7], K[8], K[9]
+    kL, load0, XL, mass, bX, Fcd, inertia, bth, tcd = K[10], K[11], K[12], K[13], K[14], K[15], K[16], K[17], K[18]
+    spring = kL != 0.0
+    for j in range(frac.size):
+        fj = frac[j]
+        for kk in range(w):
+            start, end = breaks[first + kk], breaks[first + kk + 1]
+            t = start + fj * (end - start)
+            tau[kk] = (end if t > end else t) - start  # np.minimum(t, end): t when NaN
+        X = S[5, j]
+        horner(c0, first, w, tau, X)
+        horner(c1, first, w, tau, Xd)
+        horner(c2, first, w, tau, Xdd)
+        horner(c3, first, w, tau, S[7, j])
+        for kk in range(w):
+            x, xd, xdd = X[kk], Xd[kk], Xdd[kk]
+            # model.path_terms and model.motor_state_from, in their order of operations
+            twist = sqrt(x * (L2x - x))
+            axial = L - x
+            theta = twist / r
+            J = r * twist / axial
+            dJ = rL2 / (twist * (axial * axial))
+            th2 = theta * theta
+            qq = r / (cL2 - th2 * cr2)
+            dC = 2.0 * (qq * qq) * ((c2L2 - cr2 * th2) * r * (th2 * theta) / kr + cL3 * theta / ka)
+            load = load0 + kL * (x - XL) if spring else load0
+            theta_dot = xd / J
+            theta_ddot = xdd / J - dJ * (xd * xd) / (J * J)
+            T = mass * xdd + bX * xd + load + Fcd
+            S[0, j, kk], S[1, j, kk], S[2, j, kk], S[3, j, kk] = theta, theta_dot, theta_ddot, T
+            S[4, j, kk] = inertia * theta_ddot + bth * theta_dot + (J + 0.5 * dC * T) * T + tcd
+            S[6, j, kk] = xd
+
+
+@jit
+def extremes(S, row, up, w, pw, miss, d_prev):
+    """Per piece kk < w: pw[kk], the NaN-propagating max of |S[row, :, kk]| (``up``) or min of
+    S[row, :, kk], and miss[kk], the NaN-propagating max of its |second differences| (numpy's
+    maximum.reduce and minimum.reduce), row by row across the pieces: selects, no branch, so
+    that the loops vectorize."""
+    m = S.shape[1]
+    for kk in range(w):
+        s = S[row, 0, kk]
+        pw[kk] = abs(s) if up else s
+    for j in range(1, m):
+        for kk in range(w):
+            s = S[row, j, kk]
+            v, p = (abs(s) if up else s), pw[kk]
+            keep = p != p or (v <= p if up else v >= p)
+            pw[kk] = p if keep else v
+            d1 = s - S[row, j - 1, kk]
+            if j >= 2:
+                d2, q = abs(d1 - d_prev[kk]), miss[kk]
+                miss[kk] = d2 if j == 2 else (q if (q != q or d2 <= q) else d2)
+            d_prev[kk] = d1
+
+
+@jit
+def kernel(c0, c1, c2, c3, breaks, frac, cols, K, forward, which, upper, limits):
+    n, m, nq = breaks.size - 1, frac.size, which.size
+    wmax = min(cols, n)
+    tau, Xd, Xdd = np.empty(wmax), np.empty(wmax), np.empty(wmax)
+    pw, miss, d_prev, ext, jerk = np.empty(wmax), np.empty(wmax), np.empty(wmax), np.empty(wmax), np.empty(wmax)
+    S = np.empty((8, m, wmax))
+    # across blocks (Python's comparisons in the numpy path)
+    have = np.zeros(nq, dtype=np.bool_)
+    best_r, best_s, best_X = np.zeros(nq), np.zeros(nq), np.zeros(nq)
+    best_jk = np.zeros((nq, 2), dtype=np.int64)
+    reach = np.empty(nq)
+    for i in range(nq):
+        reach[i] = -np.inf if upper[i] else np.inf
+    min_along, jerk_peak = np.inf, 0.0
+    for first in range(0, n, cols):
+        w = min(first + cols, n) - first
+        samples(c0, c1, c2, c3, breaks, frac, first, w, K, tau, Xd, Xdd, S)
+        # the block's Xd.min() (or .max()) and |X⃛|.max(), NaN-propagating: per piece, then over them
+        for kk in range(w):
+            ext[kk], jerk[kk] = S[6, 0, kk], abs(S[7, 0, kk])
+        for j in range(1, m):
+            for kk in range(w):
+                v, e = S[6, j, kk], ext[kk]
+                ext[kk] = e if (e != e or (v >= e if forward else v <= e)) else v
+                v, e = abs(S[7, j, kk]), jerk[kk]
+                jerk[kk] = e if (e != e or v <= e) else v
+        xd_ext, jerk_max = ext[0], jerk[0]
+        for kk in range(1, w):
+            xd_ext = minimum(xd_ext, ext[kk]) if forward else maximum(xd_ext, ext[kk])
+            jerk_max = maximum(jerk_max, jerk[kk])
+        min_along = minimum(min_along, xd_ext if forward else -xd_ext)
+        jerk_peak = maximum(jerk_peak, jerk_max)
+        for i in range(nq):
+            row, up = which[i], upper[i]
+            extremes(S, row, up, w, pw, miss, d_prev)
+            # over the pieces: the worst of (sampled worst ± curvature bound), NaN-propagating,
+            # and the first worst piece (the first NaN, else the first largest or smallest)
+            b_reach = pw[0] + miss[0] / 8.0 if up else pw[0] - miss[0] / 8.0
+            b_pw, b_k = pw[0], 0
+            for kk in range(1, w):
+                pm = pw[kk] + miss[kk] / 8.0 if up else pw[kk] - miss[kk] / 8.0
+                b_reach = maximum(b_reach, pm) if up else minimum(b_reach, pm)
+                if b_pw == b_pw and (pw[kk] != pw[kk] or (pw[kk] > b_pw if up else pw[kk] < b_pw)):
+                    b_pw, b_k = pw[kk], kk
+            # its first worst sample: the first NaN, else the first equal to the piece's worst
+            b_j = 0
+            for j in range(m):
+                s = S[row, j, b_k]
+                v = abs(s) if up else s
+                if (v != v) if b_pw != b_pw else v == b_pw:
+                    b_j = j
+                    break
+            # the block's results joined to the others as the numpy path's Python does
+            rr = b_reach / limits[i]
+            if up:
+                if rr > reach[i]:
+                    reach[i] = rr
+            elif rr < reach[i]:
+                reach[i] = rr
+            rb = b_pw / limits[i]
+            if not have[i] or (best_r[i] == best_r[i] and (rb != rb or (rb > best_r[i] if up else rb < best_r[i]))):
+                have[i] = True
+                best_r[i], best_s[i], best_X[i] = rb, S[row, b_j, b_k], S[5, b_j, b_k]
+                best_jk[i, 0], best_jk[i, 1] = b_j, first + b_k
+    scalars = np.empty(2)
+    scalars[0], scalars[1] = min_along, jerk_peak
+    return best_r, best_s, best_jk, best_X, reach, scalars
