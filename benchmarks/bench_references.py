@@ -20,8 +20,14 @@ whatever else runs: read medians, and rerun on a quiet machine before trusting s
 ``--clock cpu`` times CPU time of the process instead of wall time, for a machine whose cores other
 jobs compete for (it still shares caches and memory bandwidth with them).
 
+This tree is measured with ``TSA_TOPP_COMPILED=always`` (:mod:`tsa_topp.compiled`: verify's dense
+pass compiled from the first call, the steady state of a process that verifies many plans; the
+default ``auto`` starts it after 10M samples); the ``verify path`` column says which path ran.
+``--jit`` times a process's first compiled verification, cold (numba compiles the kernel into an
+empty cache directory) and warm (it loads it from there), with numba's import apart.
+
 Run:  .venv/bin/python benchmarks/bench_references.py [--repeats 41] [--quick] [--baseline main]
-      [--breakdown] [--clock wall|cpu]
+      [--breakdown] [--jit] [--clock wall|cpu]
 """
 from __future__ import annotations
 
@@ -62,6 +68,10 @@ def measure(repeats: int, clock: str) -> dict:
 
     from tsa_topp import Limits, Transition, phase_plane_profile, plan_phase_plane, verify
 
+    try:
+        from tsa_topp import compiled
+    except ImportError:  # a revision before the compiled pass
+        compiled = None
     out = {}
     for label, start, goal, lim in MOVES:
         tr = Transition(start, goal, limits=Limits(**lim))
@@ -71,7 +81,8 @@ def measure(repeats: int, clock: str) -> dict:
         t_plan, plan = timed_median(lambda: plan_phase_plane(tr), repeats, tick)
         t_ver, report = timed_median(lambda: verify(plan), repeats, tick)
         out[label] = dict(profile=t_prof, plan=t_plan, verify=t_ver, tf_profile=prof.duration,
-                          tf_plan=plan.duration, n_samples=report.n_samples, rounds=plan.info.rounds)
+                          tf_plan=plan.duration, n_samples=report.n_samples, rounds=plan.info.rounds,
+                          path="numpy" if compiled is None or compiled.status().compiled_scans == 0 else "compiled")
     return out
 
 
@@ -82,7 +93,8 @@ def breakdown(repeats: int, clock: str) -> None:
     sys.path.insert(0, str(HERE))
     from timing import median_time
 
-    from tsa_topp import Transition, model, plan_phase_plane, verify
+    from tsa_topp import Transition, compiled, model, plan_phase_plane, verify
+    from tsa_topp.piecewise import derivative
 
     tr = Transition(5e-3, 30e-3)
     traj = plan_phase_plane(tr)
@@ -97,8 +109,28 @@ def breakdown(repeats: int, clock: str) -> None:
             y = y * Xd
         return y
 
+    n = traj.breaks.size - 1
+    m = max(5, int(np.ceil(20000 / n)))
+    frac, coeffs, lim = np.linspace(0.0, 1.0, m), [derivative(traj.coeffs, k) for k in range(4)], tr.limits
+    judged = [("torque", "torque", True, lim.max_torque), ("speed", "theta_dot", True, lim.max_speed),
+              ("tension", "tension", False, lim.min_tension)]
+
+    def numpy_verify():
+        with compiled.using("never"):
+            return verify(traj)
+
+    def compiled_verify():
+        with compiled.using("always"):
+            return verify(traj)
+
+    def scan():
+        with compiled.using("always"):
+            return compiled.scan_dense(tr.params, tr.direction, traj.breaks, coeffs, frac, max(1, 4096 // m), judged)
+
     parts = {
-        "verify": lambda: verify(traj),
+        "verify, compiled": compiled_verify,
+        "compiled.scan_dense alone": scan,
+        "verify, numpy path": numpy_verify,
         "Trajectory.dense (samples + model)": lambda: traj.dense(20000),
         "model.motor_state alone": lambda: model.motor_state(tr.params, X, Xd, Xdd, tr.direction),
         f"floor: {model_ops} chained multiplies": chain,
@@ -113,9 +145,36 @@ def breakdown(repeats: int, clock: str) -> None:
         print(f"  {name:38s} {t * 1e3:7.3f} ms  {faults:6.0f} minor page faults per call")
 
 
-def run_side(pythonpath: Path, repeats: int, clock: str) -> dict:
+JIT_PROBE = """
+import time
+t0 = time.perf_counter()
+import numba
+t1 = time.perf_counter()
+from tsa_topp import Transition, compiled, plan_phase_plane, verify
+tr = Transition(5e-3, 30e-3)
+with compiled.using("never"):
+    plan = plan_phase_plane(tr)
+t2, c2 = time.perf_counter(), time.process_time()
+with compiled.using("always"):
+    verify(plan)
+print(t1 - t0, time.perf_counter() - t2, time.process_time() - c2)
+"""
+
+
+def jit_times() -> None:
+    """A process's first compiled verify, cold (an empty numba cache) and warm (from the cache)."""
+    with tempfile.TemporaryDirectory() as cache:
+        env = dict(os.environ, NUMBA_CACHE_DIR=cache, PYTHONPATH=f"{ROOT}{os.pathsep}{os.environ.get('PYTHONPATH', '')}")
+        print("\nfirst compiled verify of a process [s] (import numba apart):")
+        for label in ("cold: compiles into an empty cache", "warm: loads the cache", "warm again"):
+            out = subprocess.run([sys.executable, "-c", JIT_PROBE], env=env, capture_output=True, text=True, check=True)
+            imp, wall, cpu = map(float, out.stdout.split())
+            print(f"  {label:38s} {wall:6.2f} wall, {cpu:6.2f} cpu   (import numba {imp:.2f})")
+
+
+def run_side(pythonpath: Path, repeats: int, clock: str, **env_extra: str) -> dict:
     """:func:`measure` in a fresh process with ``pythonpath`` first on the path."""
-    env = dict(os.environ, PYTHONPATH=f"{pythonpath}{os.pathsep}{os.environ.get('PYTHONPATH', '')}")
+    env = dict(os.environ, PYTHONPATH=f"{pythonpath}{os.pathsep}{os.environ.get('PYTHONPATH', '')}", **env_extra)
     res = subprocess.run([sys.executable, str(Path(__file__).resolve()), "--measure-json", "--repeats", str(repeats),
                           "--clock", clock], env=env, capture_output=True, text=True, check=True)
     return json.loads(res.stdout)
@@ -134,6 +193,7 @@ def main(argv=None) -> int:
     ap.add_argument("--quick", action="store_true", help="11 repeats")
     ap.add_argument("--baseline", metavar="REV", help="also measure the tsa_topp of this git revision")
     ap.add_argument("--breakdown", action="store_true", help="where verify's time goes (this tree)")
+    ap.add_argument("--jit", action="store_true", help="a process's first compiled verify, cold and warm")
     ap.add_argument("--clock", choices=sorted(CLOCKS), default="wall",
                     help="wall time (default) or CPU time of the process (robust to a busy machine)")
     ap.add_argument("--measure-json", action="store_true", help=argparse.SUPPRESS)
@@ -149,12 +209,13 @@ def main(argv=None) -> int:
         with tempfile.TemporaryDirectory() as tmp:
             extract(args.baseline, Path(tmp))
             sides[args.baseline] = run_side(Path(tmp), args.repeats, args.clock)
-    sides["this tree"] = run_side(ROOT, args.repeats, args.clock)
+    sides["this tree"] = run_side(ROOT, args.repeats, args.clock, TSA_TOPP_COMPILED="always")
 
     ms = 1e3
     print(f"medians of {args.repeats} runs [ms, {args.clock} time, load average {os.getloadavg()[0]:.1f}]; "
           f"targets: profile and plan <= 5 ms, verify <= 0.5 ms")
-    head = f"{'move':18s} {'side':>10s} {'profile':>8s} {'plan':>8s} {'verify':>8s} {'rounds':>6s} {'t_f profile [s]':>17s} {'t_f plan [s]':>15s}"
+    head = (f"{'move':18s} {'side':>10s} {'profile':>8s} {'plan':>8s} {'verify':>8s} {'rounds':>6s} {'t_f profile [s]':>17s} "
+            f"{'t_f plan [s]':>15s} {'verify path':>11s}")
     print(head)
     print("-" * len(head))
     base = sides.get(args.baseline) if args.baseline else None
@@ -162,7 +223,7 @@ def main(argv=None) -> int:
         for name, res in sides.items():
             r = res[label]
             print(f"{label:18s} {name[:10]:>10s} {r['profile'] * ms:8.2f} {r['plan'] * ms:8.2f} {r['verify'] * ms:8.3f} "
-                  f"{r['rounds']:6d} {r['tf_profile']:17.12f} {r['tf_plan']:15.12f}")
+                  f"{r['rounds']:6d} {r['tf_profile']:17.12f} {r['tf_plan']:15.12f} {r.get('path', 'numpy'):>11s}")
         if base is not None:
             b, a = base[label], sides["this tree"][label]
             print(f"{'':18s} {'speed-up':>10s} {b['profile'] / a['profile']:7.1f}x {b['plan'] / a['plan']:7.1f}x "
@@ -170,6 +231,8 @@ def main(argv=None) -> int:
                   f"{a['tf_plan'] / b['tf_plan'] - 1:+15.2e}")
     if args.breakdown:
         breakdown(args.repeats, args.clock)
+    if args.jit:
+        jit_times()
     return 0
 
 
