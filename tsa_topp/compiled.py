@@ -4,11 +4,15 @@
 model (E2–E10) at each, and reduces the results per piece (worst value, second differences) and
 over the motion. With numpy that is ~50 array operations on temporaries of 20,000 elements, whose
 cost is memory traffic and numpy's own per call, not arithmetic; here one loop does all of it per
-sample, with no temporary arrays.
+sample, with no temporary arrays. The phase plane's reachability follows once the kernels run
+(:func:`running`): :class:`~tsa_topp.constraints.SddEnd` (one end of the s̈ interval at every
+node) and a sweep of :func:`~tsa_topp.reachability.solve_fold`, each a few dozen numpy operations
+per call on arrays of ~2,000 nodes, compiled the same way (:mod:`tsa_topp.kernels`).
 
 The arithmetic is the numpy path's, operation for operation and in its order, so the results are
 equal **bit for bit** (``tests/tsa_topp/test_compiled.py`` compares every field of the report on
-varied moves):
+varied moves, ``test_kernels.py`` every sample, ``test_constraints.py`` and
+``test_reachability.py`` the interval ends, the folds and the profiles):
 
 - every constant the numpy path computes on Python scalars (``L**2``, ``L**3``, ``r * L**2``,
   ``2.0 * L``, the Coulomb terms times the friction sign, …) is computed here in Python the same
@@ -17,8 +21,9 @@ varied moves):
 - ``x**2`` of an array is ``x * x`` in numpy (its fast path for the exponent 2), written so here;
 - no ``fastmath`` (no reassociation, no fused multiply-add), numpy's error model (x/0 is ±inf or
   NaN, not an exception) and numpy's NaN rules for every reduction (NaN propagates through
-  ``min``/``max``, ``argmax``/``argmin`` pick the first NaN; the verifier's own comparisons across
-  its blocks of pieces are Python's, reproduced with the same block size).
+  ``min``/``max``, ``argmax``/``argmin`` pick the first NaN; ``np.minimum(a, b)`` is ``b`` on a
+  tie; accumulations run left to right; the verifier's own comparisons across its blocks of
+  pieces are Python's, reproduced with the same block size).
 
 numba is optional (the ``compiled`` extra, part of ``testbed``): without it :func:`scan_dense`
 returns None and the verifier runs its numpy path, with the same results. The environment variable
@@ -39,6 +44,7 @@ verifier keeps its numpy path.
 from __future__ import annotations
 
 import contextlib
+import importlib
 import os
 from typing import Any, Iterator, NamedTuple
 
@@ -48,7 +54,7 @@ from .errors import InvalidParameterError, MissingDependencyError
 from .params import TSAParams
 
 __all__ = ["ENV", "MODES", "START_SAMPLES", "QUANTITIES", "DenseScan", "Status", "available", "mode", "using",
-           "status", "reset", "model_constants", "scan_dense"]
+           "status", "reset", "running", "model_constants", "scan_dense"]
 
 #: The environment variable that chooses when the kernel runs (one of :data:`MODES`).
 ENV = "TSA_TOPP_COMPILED"
@@ -195,7 +201,7 @@ def scan_dense(p: TSAParams, direction: float, breaks: np.ndarray, coeffs: list[
     limits = np.array([lim for *_, lim in judged], dtype=float)
     _state["scans"] += 1
     c = [np.ascontiguousarray(x, dtype=float) for x in coeffs]
-    ratio, signed, jk, X, reach, scalars = kernel(
+    ratio, signed, jk, X, reach, scalars = kernel.dense_scan(
         c[0], c[1], c[2], c[3], np.ascontiguousarray(breaks, dtype=float), np.ascontiguousarray(frac, dtype=float),
         int(cols), model_constants(p, direction), direction > 0, which, upper, limits)
     worst = {}
@@ -209,17 +215,28 @@ def scan_dense(p: TSAParams, direction: float, breaks: np.ndarray, coeffs: list[
                      float(scalars[0]), float(scalars[1]))
 
 
+def running():
+    """The module of compiled kernels (:mod:`tsa_topp.kernels`) when this process runs them now, else
+    None: in ``always`` mode (imported on first use), in ``auto`` mode once :func:`scan_dense` has
+    started them (the phase plane's :class:`~tsa_topp.constraints.SddEnd` follows the verifier:
+    it does not pay numba's start-up on its own)."""
+    how = mode()
+    if how == "never" or (how == "auto" and _state["kernel"] is None):
+        return None
+    return _kernel()
+
+
 def _kernel():
-    """The compiled kernel, imported on first use; None without numba or a usable cache."""
+    """The kernels' module, imported on first use; None without numba or a usable cache."""
     if not _state["tried"]:
         _state["tried"] = True
         try:
-            from .dense_kernel import kernel
+            kernels = importlib.import_module(".kernels", __package__)
         except ImportError:  # a core install: the numpy path
             return None
         except RuntimeError as exc:  # numba found no cache directory it can write
             if "cannot cache" not in str(exc):
                 raise
             return None
-        _state["kernel"] = kernel
+        _state["kernel"] = kernels
     return _state["kernel"]

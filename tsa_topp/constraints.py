@@ -33,7 +33,7 @@ from typing import TYPE_CHECKING, Protocol
 
 import numpy as np
 
-from . import model
+from . import compiled, model
 from .params import Limits
 from .transition import Transition
 
@@ -428,10 +428,23 @@ class SddEnd:
         # so that every operation is between arrays of the grid's shape (numpy broadcasts a row
         # against a stack of them several times slower than it multiplies two arrays)
         self._each = [(_solve_terms(coeffs[:, j]), float(g)) for j, g in enumerate(g_end)]
+        self._contiguous = None  # the coefficients and bounds as the compiled kernel takes them (on its first use)
 
     def __call__(self, sd, slope: bool = True):
-        Xd = self._delta * np.asarray(sd, dtype=float)
         grid = self._coeffs.shape[2:]
+        kernels = compiled.running()
+        if kernels is not None and len(grid) == 1 and np.ndim(sd) <= 1 and np.size(sd) in (1, grid[0]):
+            # the same arithmetic compiled, node by node (bit for bit: tests/tsa_topp/test_constraints.py)
+            if self._contiguous is None:
+                self._contiguous = (np.ascontiguousarray(self._coeffs, dtype=float),
+                                    np.ascontiguousarray(self._g_end, dtype=float))
+            sd = np.asarray(sd, dtype=float)
+            if sd.shape != grid:
+                sd = np.full(grid, sd.item())
+            end, d_end = np.empty(grid), np.empty(grid)
+            kernels.sdd_end(*self._contiguous, sd, float(self._delta), self._upper, slope, end, d_end)
+            return (end, d_end) if slope else end
+        Xd = self._delta * np.asarray(sd, dtype=float)
         if Xd.ndim <= len(grid):
             ends = [_xdd_end_of(terms, g_end, Xd, slope) for terms, g_end in self._each]
             if slope:

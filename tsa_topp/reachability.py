@@ -36,6 +36,7 @@ from typing import Callable
 
 import numpy as np
 
+from . import compiled
 from .errors import PlannerError
 
 __all__ = ["Fold", "solve_fold", "min_affine_scan", "TOLERANCE", "MAX_SWEEPS"]
@@ -127,28 +128,21 @@ def solve_fold(rate: Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]], ceil
     x[0] = ceiling[0]
     ds2 = 2.0 * ds
     failed_before, change_before = -1, np.inf
+    kernels = compiled.running()
+    if kernels is not None:
+        ceiling, ds, ds2 = (np.ascontiguousarray(v, dtype=float) for v in (ceiling, ds, ds2))
     with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
         for sweep in range(1, MAX_SWEEPS + 1):
             sd = np.sqrt(np.maximum(x, 0.0))
             F, dF = rate(sd)
-            later = F[1:] <= F[:-1]  # the step's rate is set at its far end
-            u = np.minimum(F[1:], F[:-1])
-            dF_dx = dF / sd  # ∂F/∂x · 2 (x = ṡ²), at every node once
-            lin = ds * np.where(later, dF_dx[1:], dF_dx[:-1])  # 2 Δs ∂F/∂x
-            lin = np.where(np.abs(lin) <= _LINEARIZE_MAX, lin, 0.0)  # NaN, ±inf (at rest): Picard
-            # far end:  x_{j+1} (1 − lin) = x_j + 2 Δs F − lin x̂_{j+1}
-            # near end: x_{j+1} = (1 + lin) x_j + 2 Δs F − lin x̂_j
-            b = ds2 * u - lin * np.where(later, x[1:], x[:-1])
-            a = np.where(later, 1.0 / (1.0 - lin), 1.0 + lin)
-            x_new = min_affine_scan(ceiling, a, np.where(later, b * a, b))
-            failed = None
-            if not x_new.min() >= 0.0:  # NaN counts as a failure too
-                bad = ~(x_new[1:] >= -floor_rel * np.maximum(x_new[:-1], 1.0))
-                failed = int(np.argmax(bad)) + 1 if bad.any() else None
-            # nodes up to the first failure (itself excluded: there only the sign of x counts)
-            end = x_new.size if failed is None else failed
-            scale = np.maximum(np.maximum.accumulate(x_new[:end]), _X_FLOOR)
-            change = float(np.max(np.abs(x_new[:end] - x[:end]) / scale))
+            if kernels is None:
+                x_new, u, failed, change = _sweep(x, sd, F, dF, ds, ds2, ceiling, floor_rel)
+            else:  # the same sweep compiled, bit for bit (tests/tsa_topp/test_reachability.py)
+                x_new, u = np.empty(x.size), np.empty(ds.size)
+                failed, change = kernels.fold_sweep(
+                    x, sd, np.ascontiguousarray(F, dtype=float), np.ascontiguousarray(dF, dtype=float), ds, ds2,
+                    ceiling, float(floor_rel), _X_FLOOR, _LINEARIZE_MAX, x_new, u)
+                failed = None if failed < 0 else int(failed)
             x = x_new
             # the next change, extrapolated at the rate of the last two (an upper estimate while
             # the sweeps converge at least linearly; Newton's converge quadratically)
@@ -161,3 +155,27 @@ def solve_fold(rate: Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]], ceil
         f"phase-plane reachability did not settle in {MAX_SWEEPS} Newton sweeps "
         f"(largest change of a node {change:.3g} of the largest ṡ² before it, tolerance {TOLERANCE:g})"
     )
+
+
+def _sweep(x, sd, F, dF, ds, ds2, ceiling, floor_rel):
+    """One Newton sweep of :func:`solve_fold` after its rate call: (x_new, the step rates u, the
+    first failed node or None, the largest relative change up to it)."""
+    later = F[1:] <= F[:-1]  # the step's rate is set at its far end
+    u = np.minimum(F[1:], F[:-1])
+    dF_dx = dF / sd  # ∂F/∂x · 2 (x = ṡ²), at every node once
+    lin = ds * np.where(later, dF_dx[1:], dF_dx[:-1])  # 2 Δs ∂F/∂x
+    lin = np.where(np.abs(lin) <= _LINEARIZE_MAX, lin, 0.0)  # NaN, ±inf (at rest): Picard
+    # far end:  x_{j+1} (1 − lin) = x_j + 2 Δs F − lin x̂_{j+1}
+    # near end: x_{j+1} = (1 + lin) x_j + 2 Δs F − lin x̂_j
+    b = ds2 * u - lin * np.where(later, x[1:], x[:-1])
+    a = np.where(later, 1.0 / (1.0 - lin), 1.0 + lin)
+    x_new = min_affine_scan(ceiling, a, np.where(later, b * a, b))
+    failed = None
+    if not x_new.min() >= 0.0:  # NaN counts as a failure too
+        bad = ~(x_new[1:] >= -floor_rel * np.maximum(x_new[:-1], 1.0))
+        failed = int(np.argmax(bad)) + 1 if bad.any() else None
+    # nodes up to the first failure (itself excluded: there only the sign of x counts)
+    end = x_new.size if failed is None else failed
+    scale = np.maximum(np.maximum.accumulate(x_new[:end]), _X_FLOOR)
+    change = float(np.max(np.abs(x_new[:end] - x[:end]) / scale))
+    return x_new, u, failed, change

@@ -159,7 +159,7 @@ def test_auto_leaves_the_first_samples_of_a_process_to_numpy(monkeypatch, fresh)
 
 
 def test_always_without_numba_is_a_typed_error(monkeypatch, fresh):
-    monkeypatch.setitem(sys.modules, "tsa_topp.dense_kernel", None)  # as if numba were not installed
+    monkeypatch.setitem(sys.modules, "tsa_topp.kernels", None)  # as if numba were not installed
     monkeypatch.setenv(compiled.ENV, "always")
     with pytest.raises(MissingDependencyError, match="TSA_TOPP_COMPILED = always needs the numba package"):
         verify(CASES[0][1])

@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings, strategies as st
 
-from tsa_topp import Limits, Transition, model
+from tsa_topp import Limits, Transition, TSAParams, compiled, model
 from tsa_topp.constraints import PathGrid, TimeScaling
 
 from ..support.problems import reference_transition
@@ -95,3 +95,26 @@ def test_interval_is_the_tightest_constraint_for_any_speed_shape(tr):
         assert got_lo.shape == np.broadcast(sd, grid.s[index]).shape
         np.testing.assert_array_equal(got_lo, lo)
         np.testing.assert_array_equal(got_hi, hi)
+
+
+@pytest.mark.parametrize("tr", [reference_transition(), Transition(0.03, 0.005, limits=Limits(max_torque=25e-3)),
+                                reference_transition(params=TSAParams(load_stiffness=300.0, load_free_contraction=-0.01))])
+def test_the_compiled_end_is_numpys_bit_for_bit(tr):
+    pytest.importorskip("numba")
+    ts = TimeScaling(tr, np.linspace(0.0, 1.0, 401))
+    rng = np.random.default_rng(3)
+    speeds = [0.0, 3.0, rng.uniform(0.0, 40.0, 401), np.r_[0.0, np.full(399, 1e6), np.nan],  # none admissible, NaN
+              rng.uniform(0.0, 40.0, 120)]
+    for upper in (True, False):
+        for index, reverse in ((slice(None), False), (slice(None), True), (slice(30, 150), False)):
+            for sd in speeds:
+                if np.size(sd) not in (1, np.arange(401)[index].size):
+                    continue
+                got = []
+                for mode in ("never", "always"):
+                    with compiled.using(mode), np.errstate(invalid="ignore"):
+                        got.append(ts.sdd_end(upper, index, reverse)(sd, slope=True))
+                (e0, d0), (e1, d1) = got
+                for a, b in ((e0, e1), (d0, d1)):
+                    assert a.shape == b.shape
+                    assert np.all((np.isnan(a) & np.isnan(b)) | ((a == b) & (np.signbit(a) == np.signbit(b))))

@@ -4,10 +4,11 @@ import math
 import numpy as np
 import pytest
 
-from tsa_topp import PlannerError, phase_plane_profile, reachability
+from tsa_topp import PlannerError, TSAToppError, compiled, phase_plane_profile, reachability
+from tsa_topp.pair.phase_plane import pair_profile
 from tsa_topp.reachability import min_affine_scan, solve_fold
 
-from ..support.problems import reference_transition
+from ..support.problems import N_DRAWS, problem_from_unit, reference_pair_transitions, reference_transition
 
 
 def test_min_affine_scan_is_the_loop():
@@ -97,3 +98,81 @@ def test_a_fold_that_does_not_settle_is_a_planner_error(monkeypatch):
     monkeypatch.setattr(reachability, "MAX_SWEEPS", 2)
     with pytest.raises(PlannerError, match="did not settle in 2 Newton sweeps"):
         phase_plane_profile(reference_transition())
+
+
+# ---------------------------------------------------------------- the compiled sweep (tsa_topp.compiled)
+
+def _same(a, b):
+    """Equal bit for bit up to NaN payloads: the same values, the same signs of zero, NaN where NaN."""
+    a, b = np.asarray(a), np.asarray(b)
+    return a.shape == b.shape and bool(np.all((np.isnan(a) & np.isnan(b)) | ((a == b) & (np.signbit(a) == np.signbit(b)))))
+
+
+def _both(fn):
+    """``fn()`` on each path: (numpy's result or error, the compiled one's)."""
+    pytest.importorskip("numba")
+    out = []
+    for mode in ("never", "always"):
+        with compiled.using(mode):
+            try:
+                out.append(fn())
+            except TSAToppError as exc:  # the same error, word for word
+                out.append(f"{type(exc).__name__}: {exc}")
+    return out
+
+
+def _synthetic_folds():
+    rng = np.random.default_rng(14)
+    n = 300
+    s = np.linspace(0.0, 1.0, n + 1)
+    ds = np.diff(s)
+    out = []
+    for k in range(6):
+        c = rng.uniform(-1.0, 1.0, 4) * (20.0, 100.0, 5.0, 0.1)
+
+        def rate(j, sd, c=c):
+            return 40.0 + c[0] + c[1] * s[j] * (k % 3 == 0) - (3.0 + c[2]) * sd - (0.05 + c[3]) * sd * sd
+        m = 60.0 + 40.0 * np.cos(rng.uniform(2, 9) * s)
+        m[0] = 0.0
+        out.append((_vectorized(rate), m, ds, 1e-12 if k % 2 else 0.0))
+    # −inf (nothing admissible) and NaN rates at some nodes
+    def holes(sd):
+        F, dF = _vectorized(lambda j, v: 30.0 - 2.0 * v)(sd)
+        F[120:125], dF[200] = -np.inf, np.nan
+        return F, dF
+    out.append((holes, np.full(n + 1, 1e3) * np.r_[0.0, np.ones(n)], ds, 1e-12))
+    return out
+
+
+@pytest.mark.parametrize("k", range(7))
+def test_the_compiled_sweep_gives_numpys_fold_bit_for_bit(k):
+    rate, m, ds, floor_rel = _synthetic_folds()[k]
+    ref, fast = _both(lambda: solve_fold(rate, m, ds, floor_rel))
+    assert (ref.failed, ref.sweeps) == (fast.failed, fast.sweeps)
+    assert _same(ref.x, fast.x) and _same(ref.rate, fast.rate)
+
+
+def test_the_compiled_profile_is_numpys_bit_for_bit_on_varied_moves():
+    rng = np.random.default_rng(41)
+    seen = {"ok": 0, "error": 0}
+    for _ in range(40):
+        tr = problem_from_unit(rng.uniform(size=N_DRAWS))
+        try:
+            tr = tr.build()
+        except TSAToppError:
+            continue
+        ref, fast = _both(lambda: phase_plane_profile(tr))
+        if isinstance(ref, str):
+            assert fast == ref
+            seen["error"] += 1
+            continue
+        seen["ok"] += 1
+        for name in ("s", "sd", "sdd", "dt", "sd_ceiling", "sd_backward"):
+            assert _same(getattr(ref, name), getattr(fast, name)), (tr, name)
+    assert seen["ok"] >= 25
+
+
+def test_the_compiled_pair_profile_is_numpys_bit_for_bit():
+    for tr in reference_pair_transitions()[:2]:
+        ref, fast = _both(lambda: pair_profile(tr))
+        assert _same(ref.duration, fast.duration) and _same(ref.sd, fast.sd) and _same(ref.sd_backward, fast.sd_backward)

@@ -1,5 +1,7 @@
-"""The compiled kernel of :mod:`tsa_topp.compiled` (imports numba: import it through that module,
-which falls back to the verifier's numpy path without numba).
+"""The compiled kernels of :mod:`tsa_topp.compiled` (imports numba: reach them through that module,
+which falls back to the numpy paths without numba): :func:`dense_scan`, the verifier's pass over
+its dense samples; :func:`sdd_end`, one end of the phase plane's s̈ interval at every node; and
+:func:`fold_sweep`, one sweep of its reachability fold.
 
 Module-level functions, so that numba's on-disk cache finds them again in the next process (a
 closure's cache entry does not match across processes).
@@ -11,7 +13,7 @@ from math import sqrt
 import numba
 import numpy as np
 
-__all__ = ["kernel", "samples", "extremes", "horner", "maximum", "minimum"]
+__all__ = ["dense_scan", "samples", "extremes", "horner", "maximum", "minimum", "sdd_end", "fold_sweep"]
 
 #: numpy's semantics: x/0 is ±inf or NaN (not ZeroDivisionError); no fastmath: IEEE operations in
 #: the order written, no fused multiply-add
@@ -20,17 +22,18 @@ jit = numba.njit(cache=True, nogil=True, error_model="numpy")
 
 @jit
 def maximum(a, b):
-    # np.maximum: NaN if either is NaN
+    """np.maximum(a, b): NaN if either is NaN, ``b`` on a tie (numpy's order: −0 and +0 as numpy)."""
     if a != a or b != b:
         return a + b
-    return a if a >= b else b
+    return a if a > b else b
 
 
 @jit
 def minimum(a, b):
+    """np.minimum(a, b), as :func:`maximum`."""
     if a != a or b != b:
         return a + b
-    return a if a <= b else b
+    return a if a < b else b
 
 
 @jit
@@ -105,7 +108,7 @@ def extremes(S, row, up, w, pw, miss, d_prev):
 
 
 @jit
-def kernel(c0, c1, c2, c3, breaks, frac, cols, K, forward, which, upper, limits):
+def dense_scan(c0, c1, c2, c3, breaks, frac, cols, K, forward, which, upper, limits):
     n, m, nq = breaks.size - 1, frac.size, which.size
     wmax = min(cols, n)
     tau, Xd, Xdd = np.empty(wmax), np.empty(wmax), np.empty(wmax)
@@ -172,3 +175,82 @@ def kernel(c0, c1, c2, c3, breaks, frac, cols, K, forward, which, upper, limits)
     scalars = np.empty(2)
     scalars[0], scalars[1] = min_along, jerk_peak
     return best_r, best_s, best_jk, best_X, reach, scalars
+
+
+@jit
+def sdd_end(coeffs, g_end, sd, delta, upper, slope, end, d_end):
+    """:class:`tsa_topp.constraints.SddEnd` at ṡ = ``sd`` (shape (n,)) into ``end`` and ``d_end``:
+    per constraint j (its (Q) coefficients ``coeffs[:, j]``, shape (6, n), and bound ``g_end[j]``)
+    the Ẍ end and its slope as ``_xdd_end_of`` computes them, the tightest of them (the first on
+    ties), over Δ. Constraint by constraint across the nodes, with selects, so that the loops
+    vectorize."""
+    n = sd.size
+    for j in range(coeffs.shape[1]):
+        g = g_end[j]
+        for i in range(n):
+            caa, cav, cvv, ca, cv, c0 = coeffs[0, j, i], coeffs[1, j, i], coeffs[2, j, i], coeffs[3, j, i], coeffs[4, j, i], coeffs[5, j, i]
+            Xd = delta * sd[i]
+            beta = cav * Xd + ca
+            rhs = g - ((cvv * Xd + cv) * Xd + c0)
+            dg_dxdd = sqrt(beta * beta + (4.0 * caa) * rhs)
+            root = 2.0 * rhs / (beta + dg_dxdd)
+            e = root if root == root else -np.inf  # np.fmax(root, -inf)
+            d = -(cav * root + (2.0 * cvv) * Xd + cv) / dg_dxdd if slope else 0.0
+            if j == 0:
+                end[i], d_end[i] = e, d
+            else:
+                take = e < end[i] if upper else e > end[i]
+                end[i] = e if take else end[i]
+                d_end[i] = d if take else d_end[i]
+    for i in range(n):
+        end[i] = end[i] / delta
+
+
+@jit
+def fold_sweep(x, sd, F, dF, ds, ds2, ceiling, floor_rel, x_floor, linearize_max, x_new, u):
+    """One Newton sweep of :func:`tsa_topp.reachability.solve_fold` after its rate call: the
+    linearized steps, :func:`~tsa_topp.reachability.min_affine_scan` of them into ``x_new``, the
+    step rates into ``u``; returns (the first failed node or −1, the change). numpy's operations in
+    numpy's order (its accumulations run left to right; NaN propagates through minimum, maximum
+    and max)."""
+    n = ds.size
+    a, b, P, S, c = np.empty(n), np.empty(n), np.empty(n + 1), np.empty(n + 1), np.empty(n + 1)
+    for j in range(n):
+        f0, f1 = F[j], F[j + 1]
+        later = f1 <= f0  # the step's rate is set at its far end
+        u[j] = minimum(f1, f0)
+        lin = ds[j] * (dF[j + 1] / sd[j + 1] if later else dF[j] / sd[j])
+        lin = lin if abs(lin) <= linearize_max else 0.0
+        bj = ds2[j] * u[j] - lin * (x[j + 1] if later else x[j])
+        aj = 1.0 / (1.0 - lin) if later else 1.0 + lin
+        a[j], b[j] = aj, (bj * aj if later else bj)
+    # min_affine_scan(ceiling, a, b)
+    P[0], S[0] = 1.0, 0.0
+    P[1] = a[0]
+    for j in range(1, n):
+        P[j + 1] = P[j] * a[j]
+    S[1] = b[0] / P[1]
+    for j in range(1, n):
+        S[j + 1] = S[j] + b[j] / P[j + 1]
+    w = np.inf
+    for k in range(n + 1):
+        c[k] = ceiling[k] / P[k] - S[k]
+        w = c[k] if k == 0 else minimum(w, c[k])
+        x_new[k] = ceiling[k] if c[k] <= w else (w + S[k]) * P[k]
+    # the first failure, and the change up to it
+    low = x_new[0]
+    for k in range(1, n + 1):
+        low = minimum(low, x_new[k])
+    failed = -1
+    if not low >= 0.0:
+        for j in range(n):
+            if not x_new[j + 1] >= -floor_rel * maximum(x_new[j], 1.0):
+                failed = j + 1
+                break
+    end = n + 1 if failed < 0 else failed
+    top, change = x_new[0], 0.0
+    for k in range(end):
+        top = x_new[k] if k == 0 else maximum(top, x_new[k])
+        r = abs(x_new[k] - x[k]) / maximum(top, x_floor)
+        change = r if k == 0 else maximum(change, r)
+    return failed, change

@@ -9,7 +9,7 @@ from tsa_topp.piecewise import derivative, horner
 
 from ..support.problems import N_DRAWS, min_jerk_trajectory, problem_from_unit, reference_transition
 
-dense_kernel = pytest.importorskip("tsa_topp.dense_kernel")
+kernels = pytest.importorskip("tsa_topp.kernels")
 
 
 def trajectories():
@@ -35,7 +35,7 @@ def test_every_sample_and_model_value_is_numpys(traj):
     w = n  # one block of every piece
     S = np.empty((8, m, w))
     tau_buf, xd_buf, xdd_buf = np.empty(w), np.empty(w), np.empty(w)
-    dense_kernel.samples(*coeffs, traj.breaks, frac, 0, w, compiled.model_constants(tr.params, tr.direction),
+    kernels.samples(*coeffs, traj.breaks, frac, 0, w, compiled.model_constants(tr.params, tr.direction),
                          tau_buf, xd_buf, xdd_buf, S)
     # the numpy path's arithmetic: one piece per column
     start, end = traj.breaks[:-1], traj.breaks[1:]
