@@ -405,10 +405,7 @@ class TimeScaling:
             return self._sdd_ends[upper, reverse]
         xdd_upper = upper == (self.transition.delta > 0)  # Ẍ = Δ s̈ (E11): Δ < 0 flips the ends
         coeffs, g_end = self._xdd_ends[xdd_upper]
-        coeffs = coeffs[..., index]
-        if reverse:
-            coeffs = np.ascontiguousarray(coeffs[..., ::-1])
-        end = SddEnd(coeffs, g_end, self.transition.delta, xdd_upper)
+        end = SddEnd(coeffs[..., index], g_end, self.transition.delta, xdd_upper, reverse)
         if whole:
             self._sdd_ends[upper, reverse] = end
         return end
@@ -422,37 +419,49 @@ class SddEnd:
     sets it; the slope is not finite where the end is not.
     """
 
-    def __init__(self, coeffs: np.ndarray, g_end: np.ndarray, delta: float, xdd_upper: bool):
-        self._coeffs, self._g_end, self._delta, self._upper = coeffs, g_end, delta, xdd_upper
-        # for ṡ of the grid's own shape (every sweep of the folds): each constraint's terms apart,
-        # so that every operation is between arrays of the grid's shape (numpy broadcasts a row
-        # against a stack of them several times slower than it multiplies two arrays)
-        self._each = [(_solve_terms(coeffs[:, j]), float(g)) for j, g in enumerate(g_end)]
-        self._contiguous = None  # the coefficients and bounds as the compiled kernel takes them (on its first use)
+    def __init__(self, coeffs: np.ndarray, g_end: np.ndarray, delta: float, xdd_upper: bool, reverse: bool = False):
+        # the grid points' coefficients in grid order; ``reverse`` walks them from the last
+        self._source, self._reverse = coeffs, reverse
+        self._g_end, self._delta, self._upper = g_end, delta, xdd_upper
+        self._numpy = None  # the numpy path's coefficients and terms (on its first call)
+        self._contiguous = None  # the compiled kernel's (on its first call)
+
+    def _numpy_terms(self):
+        """The coefficients in pass order (a contiguous copy when reversed, so that no sweep reads
+        reversed views) and, for ṡ of the grid's own shape (every sweep of the folds), each
+        constraint's terms apart, so that every operation is between arrays of the grid's shape
+        (numpy broadcasts a row against a stack of them several times slower than it multiplies two
+        arrays)."""
+        if self._numpy is None:
+            coeffs = np.ascontiguousarray(self._source[..., ::-1]) if self._reverse else self._source
+            self._numpy = coeffs, [(_solve_terms(coeffs[:, j]), float(g)) for j, g in enumerate(self._g_end)]
+        return self._numpy
 
     def __call__(self, sd, slope: bool = True):
-        grid = self._coeffs.shape[2:]
+        grid = self._source.shape[2:]
         kernels = compiled.running()
         if kernels is not None and len(grid) == 1 and np.ndim(sd) <= 1 and np.size(sd) in (1, grid[0]):
-            # the same arithmetic compiled, node by node (bit for bit: tests/tsa_topp/test_constraints.py)
+            # the same arithmetic compiled, node by node, reading the coefficients in pass order
+            # (bit for bit: tests/tsa_topp/test_constraints.py)
             if self._contiguous is None:
-                self._contiguous = (np.ascontiguousarray(self._coeffs, dtype=float),
+                self._contiguous = (np.ascontiguousarray(self._source, dtype=float),
                                     np.ascontiguousarray(self._g_end, dtype=float))
             sd = np.asarray(sd, dtype=float)
             if sd.shape != grid:
                 sd = np.full(grid, sd.item())
             end, d_end = np.empty(grid), np.empty(grid)
-            kernels.sdd_end(*self._contiguous, sd, float(self._delta), self._upper, slope, end, d_end)
+            kernels.sdd_end(*self._contiguous, sd, float(self._delta), self._upper, slope, self._reverse, end, d_end)
             return (end, d_end) if slope else end
+        coeffs, each = self._numpy_terms()
         Xd = self._delta * np.asarray(sd, dtype=float)
         if Xd.ndim <= len(grid):
-            ends = [_xdd_end_of(terms, g_end, Xd, slope) for terms, g_end in self._each]
+            ends = [_xdd_end_of(terms, g_end, Xd, slope) for terms, g_end in each]
             if slope:
                 slopes = [e[1] for e in ends]
                 ends = [e[0] for e in ends]
         else:  # leading axes of ṡ in front of the grid points: the constraints' axis in front
             lead = (1,) * (Xd.ndim - len(grid))
-            coeffs = self._coeffs.reshape(self._coeffs.shape[:2] + lead + grid)
+            coeffs = coeffs.reshape(coeffs.shape[:2] + lead + grid)
             g_end = self._g_end.reshape((-1,) + (1,) * (len(lead) + len(grid)))
             ends = _xdd_end_of(_solve_terms(coeffs), g_end, Xd, slope)
             if slope:

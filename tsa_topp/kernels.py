@@ -178,17 +178,18 @@ def dense_scan(c0, c1, c2, c3, breaks, frac, cols, K, forward, which, upper, lim
 
 
 @jit
-def sdd_end(coeffs, g_end, sd, delta, upper, slope, end, d_end):
+def sdd_end(coeffs, g_end, sd, delta, upper, slope, reverse, end, d_end):
     """:class:`tsa_topp.constraints.SddEnd` at ṡ = ``sd`` (shape (n,)) into ``end`` and ``d_end``:
-    per constraint j (its (Q) coefficients ``coeffs[:, j]``, shape (6, n), and bound ``g_end[j]``)
-    the Ẍ end and its slope as ``_xdd_end_of`` computes them, the tightest of them (the first on
-    ties), over Δ. Constraint by constraint across the nodes, with selects, so that the loops
-    vectorize."""
+    per constraint j (its (Q) coefficients ``coeffs[:, j]``, shape (6, n), in grid order, read from
+    the last node with ``reverse``; bound ``g_end[j]``) the Ẍ end and its slope as ``_xdd_end_of``
+    computes them, the tightest of them (the first on ties), over Δ. Constraint by constraint across
+    the nodes, with selects, so that the loops vectorize."""
     n = sd.size
     for j in range(coeffs.shape[1]):
         g = g_end[j]
         for i in range(n):
-            caa, cav, cvv, ca, cv, c0 = coeffs[0, j, i], coeffs[1, j, i], coeffs[2, j, i], coeffs[3, j, i], coeffs[4, j, i], coeffs[5, j, i]
+            k = n - 1 - i if reverse else i
+            caa, cav, cvv, ca, cv, c0 = coeffs[0, j, k], coeffs[1, j, k], coeffs[2, j, k], coeffs[3, j, k], coeffs[4, j, k], coeffs[5, j, k]
             Xd = delta * sd[i]
             beta = cav * Xd + ca
             rhs = g - ((cvv * Xd + cv) * Xd + c0)
