@@ -105,20 +105,29 @@ class PathGrid:
         """Contraction at the grid points [m], shape (K,)."""
         return self.transition.start + self.s * self.transition.delta
 
-    def quadratic(self, fun) -> np.ndarray:
+    #: The six (Ẋ [m/s], Ẍ [m/s²]) points :meth:`quadratic` evaluates g at.
+    PROBES = (np.array([0.0, 0.0, 0.0, _V_REF, -_V_REF, _V_REF]), np.array([0.0, _A_REF, -_A_REF, 0.0, 0.0, _A_REF]))
+
+    def quadratic(self, fun, at_probes: np.ndarray | None = None) -> np.ndarray:
         """Coefficients of (Q) for ``fun(params, X, Xd, Xdd, direction)``, shape (6,) + s.shape.
 
         Rows: c_aa, c_av, c_vv, c_a, c_v, c_0 (SI units of g divided by those of Ẍ², ẊẌ, …).
         ``fun`` is called once, on the six (Ẋ, Ẍ) points broadcast against X, so the terms that
-        depend on X alone (J, θ, ∂C/∂θ) are computed once per node, not six times.
+        depend on X alone (J, θ, ∂C/∂θ) are computed once per node, not six times;
+        ``at_probes`` (shape (6,) + s.shape) are its values there if already computed.
         """
         tr = self.transition
         X, v, a = self.X, _V_REF, _A_REF
-        probe = (6,) + (1,) * X.ndim
-        vv = np.reshape([0.0, 0.0, 0.0, v, -v, v], probe)
-        aa = np.reshape([0.0, a, -a, 0.0, 0.0, a], probe)
-        g = np.broadcast_to(np.asarray(fun(tr.params, X[np.newaxis], vv, aa, tr.direction), dtype=float),
-                            (6,) + X.shape)
+        if at_probes is None:
+            probe = (6,) + (1,) * X.ndim
+            vv, aa = (np.reshape(c, probe) for c in self.PROBES)
+            at_probes = fun(tr.params, X[np.newaxis], vv, aa, tr.direction)
+        g = np.broadcast_to(np.asarray(at_probes, dtype=float), (6,) + X.shape)
+        kernels = compiled.running()
+        if kernels is not None and X.ndim == 1:  # the lines below compiled, bit for bit
+            out = np.empty((6,) + X.shape)
+            kernels.quadratic_coefficients(g, a, v, 2 * a, 2 * a * a, 2 * v, 2 * v * v, a * v, out)
+            return out
         g00, g0p, g0m, gp0, gm0, gpp = g
         c0 = g00
         ca = (g0p - g0m) / (2 * a)
@@ -266,6 +275,18 @@ class TorqueConstraint(_BoundedQuadratic):
 
     def quantity(self, p, X, Xd, Xdd, direction):
         return model.motor_torque(p, X, Xd, Xdd, direction)
+
+    def coefficients(self, grid: PathGrid) -> np.ndarray:
+        kernels = compiled.running()
+        X = grid.X
+        if kernels is None or X.ndim != 1:
+            return grid.quadratic(self.quantity)
+        # the model at the probes compiled, as verify's samples (bit for bit: test_constraints.py)
+        tr = grid.transition
+        g = np.empty((6, X.size))
+        kernels.torque_quadratic(np.ascontiguousarray(X, dtype=float), *grid.PROBES,
+                                 compiled.model_constants(tr.params, tr.direction), g)
+        return grid.quadratic(self.quantity, g)
 
     def bounds(self):
         return -self.limits.max_torque, self.limits.max_torque

@@ -13,7 +13,7 @@ from math import sqrt
 import numba
 import numpy as np
 
-__all__ = ["dense_scan", "samples", "extremes", "horner", "maximum", "minimum", "sdd_end", "fold_sweep"]
+__all__ = ["dense_scan", "samples", "constants", "motor", "torque_quadratic", "quadratic_coefficients", "extremes", "horner", "maximum", "minimum", "sdd_end", "fold_sweep"]
 
 #: numpy's semantics: x/0 is ±inf or NaN (not ZeroDivisionError); no fastmath: IEEE operations in
 #: the order written, no fused multiply-add
@@ -46,13 +46,39 @@ def horner(c, first, w, tau, out):
             out[kk] = out[kk] * tau[kk] + c[row, first + kk]
 
 
+@numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def constants(K):
+    """The model constants (:func:`tsa_topp.compiled.model_constants`) as a tuple: values, not an
+    array the compiler must reload after every store."""
+    return (K[0], K[1], K[2], K[3], K[4], K[5], K[6], K[7], K[8], K[9], K[10], K[11], K[12], K[13], K[14], K[15],
+            K[16], K[17], K[18])
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def motor(x, xd, xdd, k):
+    """(θ, θ̇, θ̈, T, τ) of :func:`tsa_topp.model.motor_state` at one state, on :func:`constants`:
+    model.path_terms and model.motor_state_from in their order of operations."""
+    L, r, L2x, rL2, cL2, cr2, c2L2, cL3, kr, ka, kL, load0, XL, mass, bX, Fcd, inertia, bth, tcd = k
+    twist = sqrt(x * (L2x - x))
+    axial = L - x
+    theta = twist / r
+    J = r * twist / axial
+    dJ = rL2 / (twist * (axial * axial))
+    th2 = theta * theta
+    qq = r / (cL2 - th2 * cr2)
+    dC = 2.0 * (qq * qq) * ((c2L2 - cr2 * th2) * r * (th2 * theta) / kr + cL3 * theta / ka)
+    load = load0 + kL * (x - XL) if kL != 0.0 else load0
+    theta_dot = xd / J
+    theta_ddot = xdd / J - dJ * (xd * xd) / (J * J)
+    T = mass * xdd + bX * xd + load + Fcd
+    return theta, theta_dot, theta_ddot, T, inertia * theta_ddot + bth * theta_dot + (J + 0.5 * dC * T) * T + tcd
+
+
 @jit
 def samples(c0, c1, c2, c3, breaks, frac, first, w, K, tau, Xd, Xdd, S):
     """Row j of the block (sample j of each of its w pieces): X, Ẋ, Ẍ, X⃛ and the model into
     S[:, j, :] (θ, θ̇, θ̈, T, τ, X, Ẋ, X⃛), with no branch, so that the loops vectorize."""
-    L, r, L2x, rL2, cL2, cr2, c2L2, cL3, kr, ka = K[0], K[1], K[2], K[3], K[4], K[5], K[6], K[7], K[8], K[9]
-    kL, load0, XL, mass, bX, Fcd, inertia, bth, tcd = K[10], K[11], K[12], K[13], K[14], K[15], K[16], K[17], K[18]
-    spring = kL != 0.0
+    k = constants(K)
     for j in range(frac.size):
         fj = frac[j]
         for kk in range(w):
@@ -65,22 +91,8 @@ def samples(c0, c1, c2, c3, breaks, frac, first, w, K, tau, Xd, Xdd, S):
         horner(c2, first, w, tau, Xdd)
         horner(c3, first, w, tau, S[7, j])
         for kk in range(w):
-            x, xd, xdd = X[kk], Xd[kk], Xdd[kk]
-            # model.path_terms and model.motor_state_from, in their order of operations
-            twist = sqrt(x * (L2x - x))
-            axial = L - x
-            theta = twist / r
-            J = r * twist / axial
-            dJ = rL2 / (twist * (axial * axial))
-            th2 = theta * theta
-            qq = r / (cL2 - th2 * cr2)
-            dC = 2.0 * (qq * qq) * ((c2L2 - cr2 * th2) * r * (th2 * theta) / kr + cL3 * theta / ka)
-            load = load0 + kL * (x - XL) if spring else load0
-            theta_dot = xd / J
-            theta_ddot = xdd / J - dJ * (xd * xd) / (J * J)
-            T = mass * xdd + bX * xd + load + Fcd
-            S[0, j, kk], S[1, j, kk], S[2, j, kk], S[3, j, kk] = theta, theta_dot, theta_ddot, T
-            S[4, j, kk] = inertia * theta_ddot + bth * theta_dot + (J + 0.5 * dC * T) * T + tcd
+            xd = Xd[kk]
+            S[0, j, kk], S[1, j, kk], S[2, j, kk], S[3, j, kk], S[4, j, kk] = motor(X[kk], xd, Xdd[kk], k)
             S[6, j, kk] = xd
 
 
@@ -255,3 +267,28 @@ def fold_sweep(x, sd, F, dF, ds, ds2, ceiling, floor_rel, x_floor, linearize_max
         r = abs(x_new[k] - x[k]) / maximum(top, x_floor)
         change = r if k == 0 else maximum(change, r)
     return failed, change
+
+
+@jit
+def quadratic_coefficients(g, a, v, a2, aa2, v2, vv2, av, out):
+    """:meth:`tsa_topp.constraints.PathGrid.quadratic`'s coefficients (c_aa, c_av, c_vv, c_a, c_v,
+    c_0) into ``out`` (shape (6, n)) from g at its six probes (shape (6, n), any strides), with its
+    scalars 2a, 2a², 2v, 2v², a v computed as it computes them."""
+    for i in range(g.shape[1]):
+        g00, g0p, g0m, gp0, gm0, gpp = g[0, i], g[1, i], g[2, i], g[3, i], g[4, i], g[5, i]
+        ca = (g0p - g0m) / a2
+        caa = (g0p + g0m - 2.0 * g00) / aa2
+        cv = (gp0 - gm0) / v2
+        cvv = (gp0 + gm0 - 2.0 * g00) / vv2
+        out[0, i], out[1, i], out[2, i] = caa, (gpp - g00 - ca * a - caa * a * a - cv * v - cvv * v * v) / av, cvv
+        out[3, i], out[4, i], out[5, i] = ca, cv, g00
+
+
+@jit
+def torque_quadratic(X, vv, aa, K, g):
+    """τ of :func:`tsa_topp.model.motor_torque` at X (shape (n,)) and the probes (Ẋ, Ẍ) =
+    (vv[p], aa[p]) into g (shape (len(vv), n))."""
+    k = constants(K)
+    for p in range(vv.size):
+        for i in range(X.size):
+            g[p, i] = motor(X[i], vv[p], aa[p], k)[4]

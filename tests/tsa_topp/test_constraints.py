@@ -4,7 +4,7 @@ import pytest
 from hypothesis import given, settings, strategies as st
 
 from tsa_topp import Limits, Transition, TSAParams, compiled, model
-from tsa_topp.constraints import PathGrid, TimeScaling
+from tsa_topp.constraints import PathGrid, TensionConstraint, TimeScaling, TorqueConstraint
 
 from ..support.problems import reference_transition
 
@@ -118,3 +118,18 @@ def test_the_compiled_end_is_numpys_bit_for_bit(tr):
                 for a, b in ((e0, e1), (d0, d1)):
                     assert a.shape == b.shape
                     assert np.all((np.isnan(a) & np.isnan(b)) | ((a == b) & (np.signbit(a) == np.signbit(b))))
+
+
+@pytest.mark.parametrize("tr", [reference_transition(), Transition(0.03, 0.005, limits=Limits(max_torque=25e-3)),
+                                reference_transition(params=TSAParams(load_stiffness=300.0, load_free_contraction=-0.01))])
+def test_the_compiled_coefficients_are_numpys_bit_for_bit(tr):
+    pytest.importorskip("numba")
+    grid = PathGrid(tr, np.r_[0.0, np.linspace(1e-6, 1.0, 700)])  # X = X_i + Δ s, s = 0 included
+    for con in (TorqueConstraint(tr.limits), TensionConstraint(tr.limits)):
+        got = []
+        for mode in ("never", "always"):
+            with compiled.using(mode):
+                got.append(con.coefficients(grid))
+        a, b = got
+        assert a.shape == b.shape == (6, 701)
+        assert np.all((np.isnan(a) & np.isnan(b)) | ((a == b) & (np.signbit(a) == np.signbit(b)))), con.name
