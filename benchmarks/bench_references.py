@@ -23,8 +23,9 @@ jobs compete for (it still shares caches and memory bandwidth with them).
 This tree is measured with ``TSA_TOPP_COMPILED=always`` (:mod:`tsa_topp.compiled`: verify's dense
 pass compiled from the first call, the steady state of a process that verifies many plans; the
 default ``auto`` starts it after 10M samples); the ``verify path`` column says which path ran.
-``--jit`` times a process's first compiled verification, cold (numba compiles the kernel into an
-empty cache directory) and warm (it loads it from there), with numba's import apart.
+``--jit`` times a process's first compiled verification and phase-plane plan, cold (numba compiles
+the kernels into an empty cache directory) and warm (it loads them from there), with numba's import
+apart.
 
 Run:  .venv/bin/python benchmarks/bench_references.py [--repeats 41] [--quick] [--baseline main]
       [--breakdown] [--jit] [--clock wall|cpu]
@@ -154,22 +155,27 @@ from tsa_topp import Transition, compiled, plan_phase_plane, verify
 tr = Transition(5e-3, 30e-3)
 with compiled.using("never"):
     plan = plan_phase_plane(tr)
-t2, c2 = time.perf_counter(), time.process_time()
+out = [t1 - t0]
 with compiled.using("always"):
-    verify(plan)
-print(t1 - t0, time.perf_counter() - t2, time.process_time() - c2)
+    for step in (lambda: verify(plan), lambda: plan_phase_plane(tr)):
+        w, c = time.perf_counter(), time.process_time()
+        step()
+        out += [time.perf_counter() - w, time.process_time() - c]
+print(*out)
 """
 
 
 def jit_times() -> None:
-    """A process's first compiled verify, cold (an empty numba cache) and warm (from the cache)."""
+    """A process's first compiled verify and then its first compiled phase-plane plan (the
+    reachability kernels), cold (an empty numba cache) and warm (from the cache)."""
     with tempfile.TemporaryDirectory() as cache:
         env = dict(os.environ, NUMBA_CACHE_DIR=cache, PYTHONPATH=f"{ROOT}{os.pathsep}{os.environ.get('PYTHONPATH', '')}")
-        print("\nfirst compiled verify of a process [s] (import numba apart):")
+        print("\na process's first compiled call [s wall / s cpu] (import numba apart):")
         for label in ("cold: compiles into an empty cache", "warm: loads the cache", "warm again"):
             out = subprocess.run([sys.executable, "-c", JIT_PROBE], env=env, capture_output=True, text=True, check=True)
-            imp, wall, cpu = map(float, out.stdout.split())
-            print(f"  {label:38s} {wall:6.2f} wall, {cpu:6.2f} cpu   (import numba {imp:.2f})")
+            imp, vw, vc, pw, pc = map(float, out.stdout.split())
+            print(f"  {label:36s} verify {vw:5.2f} / {vc:5.2f}, then plan_phase_plane {pw:5.2f} / {pc:5.2f}"
+                  f"   (import numba {imp:.2f})")
 
 
 def run_side(pythonpath: Path, repeats: int, clock: str, **env_extra: str) -> dict:
@@ -193,7 +199,7 @@ def main(argv=None) -> int:
     ap.add_argument("--quick", action="store_true", help="11 repeats")
     ap.add_argument("--baseline", metavar="REV", help="also measure the tsa_topp of this git revision")
     ap.add_argument("--breakdown", action="store_true", help="where verify's time goes (this tree)")
-    ap.add_argument("--jit", action="store_true", help="a process's first compiled verify, cold and warm")
+    ap.add_argument("--jit", action="store_true", help="a process's first compiled verify and plan, cold and warm")
     ap.add_argument("--clock", choices=sorted(CLOCKS), default="wall",
                     help="wall time (default) or CPU time of the process (robust to a busy machine)")
     ap.add_argument("--measure-json", action="store_true", help=argparse.SUPPRESS)
