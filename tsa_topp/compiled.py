@@ -30,13 +30,13 @@ returns None and the verifier runs its numpy path, with the same results. The en
 ``TSA_TOPP_COMPILED`` (:data:`ENV`) chooses when the kernel runs:
 
 - ``auto`` (the default): once the process has judged :data:`START_SAMPLES` samples with numpy.
-  numba costs a process about a second before its first compiled call, even when the kernel comes
-  from numba's cache (its import, ~0.4 s, and its initialization, ~0.7 s, on a loaded 2-core
-  machine), as much as ~500 verifications save; so a one-off ``tsa-topp plan`` does not pay it,
+  numba costs a process ~0.8 s before its first compiled call, even when the kernels come from
+  numba's cache (its import, ~0.5 s, and its initialization, ~0.35 s, on a loaded 2-core machine),
+  as much as ~600 verifications save; so a one-off ``tsa-topp plan`` does not pay it,
   and a report, a sweep or a test session pays it once and then runs at the kernel's speed;
 - ``always``: from the first call (MissingDependencyError without numba); ``never``: numpy only.
 
-The kernel is compiled on its first use on a machine (~5 s) and cached on disk by numba
+The kernels are compiled on their first use on a machine (~7 s of CPU) and cached on disk by numba
 (``cache=True``: in ``__pycache__`` next to its module, or in numba's per-user cache directory when
 the install is read-only, as the testbed's compiled loop); where no cache directory is usable the
 verifier keeps its numpy path.
@@ -153,8 +153,9 @@ def mode() -> str:
 
 @contextlib.contextmanager
 def using(which: str) -> Iterator[None]:
-    """Within this block the mode is ``which`` (one of :data:`MODES`): ``never`` runs the
-    verifier's numpy path, ``always`` its kernel (to compare the two, and to time them)."""
+    """Within this block the mode is ``which`` (one of :data:`MODES`): ``never`` runs the numpy
+    paths, ``always`` the kernels (to compare the two, and to time them). Process-wide, not per
+    thread."""
     if which not in MODES:
         raise InvalidParameterError(f"compiled mode = {which!r} must be one of {', '.join(MODES)}")
     _state["forced"].append(which)
