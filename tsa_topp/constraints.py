@@ -33,7 +33,7 @@ from typing import TYPE_CHECKING, Protocol
 
 import numpy as np
 
-from . import model
+from . import compiled, model
 from .params import Limits
 from .transition import Transition
 
@@ -105,20 +105,29 @@ class PathGrid:
         """Contraction at the grid points [m], shape (K,)."""
         return self.transition.start + self.s * self.transition.delta
 
-    def quadratic(self, fun) -> np.ndarray:
+    #: The six (Ẋ [m/s], Ẍ [m/s²]) points :meth:`quadratic` evaluates g at.
+    PROBES = (np.array([0.0, 0.0, 0.0, _V_REF, -_V_REF, _V_REF]), np.array([0.0, _A_REF, -_A_REF, 0.0, 0.0, _A_REF]))
+
+    def quadratic(self, fun, at_probes: np.ndarray | None = None) -> np.ndarray:
         """Coefficients of (Q) for ``fun(params, X, Xd, Xdd, direction)``, shape (6,) + s.shape.
 
         Rows: c_aa, c_av, c_vv, c_a, c_v, c_0 (SI units of g divided by those of Ẍ², ẊẌ, …).
         ``fun`` is called once, on the six (Ẋ, Ẍ) points broadcast against X, so the terms that
-        depend on X alone (J, θ, ∂C/∂θ) are computed once per node, not six times.
+        depend on X alone (J, θ, ∂C/∂θ) are computed once per node, not six times;
+        ``at_probes`` (shape (6,) + s.shape) are its values there if already computed.
         """
         tr = self.transition
         X, v, a = self.X, _V_REF, _A_REF
-        probe = (6,) + (1,) * X.ndim
-        vv = np.reshape([0.0, 0.0, 0.0, v, -v, v], probe)
-        aa = np.reshape([0.0, a, -a, 0.0, 0.0, a], probe)
-        g = np.broadcast_to(np.asarray(fun(tr.params, X[np.newaxis], vv, aa, tr.direction), dtype=float),
-                            (6,) + X.shape)
+        if at_probes is None:
+            probe = (6,) + (1,) * X.ndim
+            vv, aa = (np.reshape(c, probe) for c in self.PROBES)
+            at_probes = fun(tr.params, X[np.newaxis], vv, aa, tr.direction)
+        g = np.broadcast_to(np.asarray(at_probes, dtype=float), (6,) + X.shape)
+        kernels = compiled.running()
+        if kernels is not None and X.ndim == 1:  # the lines below compiled, bit for bit
+            out = np.empty((6,) + X.shape)
+            kernels.quadratic_coefficients(g, a, v, 2 * a, 2 * a * a, 2 * v, 2 * v * v, a * v, out)
+            return out
         g00, g0p, g0m, gp0, gm0, gpp = g
         c0 = g00
         ca = (g0p - g0m) / (2 * a)
@@ -267,6 +276,18 @@ class TorqueConstraint(_BoundedQuadratic):
     def quantity(self, p, X, Xd, Xdd, direction):
         return model.motor_torque(p, X, Xd, Xdd, direction)
 
+    def coefficients(self, grid: PathGrid) -> np.ndarray:
+        kernels = compiled.running()
+        X = grid.X
+        if kernels is None or X.ndim != 1:
+            return grid.quadratic(self.quantity)
+        # the model at the probes compiled, as verify's samples (bit for bit: test_constraints.py)
+        tr = grid.transition
+        g = np.empty((6, X.size))
+        kernels.torque_quadratic(np.ascontiguousarray(X, dtype=float), *grid.PROBES,
+                                 compiled.model_constants(tr.params, tr.direction), g)
+        return grid.quadratic(self.quantity, g)
+
     def bounds(self):
         return -self.limits.max_torque, self.limits.max_torque
 
@@ -405,10 +426,7 @@ class TimeScaling:
             return self._sdd_ends[upper, reverse]
         xdd_upper = upper == (self.transition.delta > 0)  # Ẍ = Δ s̈ (E11): Δ < 0 flips the ends
         coeffs, g_end = self._xdd_ends[xdd_upper]
-        coeffs = coeffs[..., index]
-        if reverse:
-            coeffs = np.ascontiguousarray(coeffs[..., ::-1])
-        end = SddEnd(coeffs, g_end, self.transition.delta, xdd_upper)
+        end = SddEnd(coeffs[..., index], g_end, self.transition.delta, xdd_upper, reverse)
         if whole:
             self._sdd_ends[upper, reverse] = end
         return end
@@ -422,24 +440,49 @@ class SddEnd:
     sets it; the slope is not finite where the end is not.
     """
 
-    def __init__(self, coeffs: np.ndarray, g_end: np.ndarray, delta: float, xdd_upper: bool):
-        self._coeffs, self._g_end, self._delta, self._upper = coeffs, g_end, delta, xdd_upper
-        # for ṡ of the grid's own shape (every sweep of the folds): each constraint's terms apart,
-        # so that every operation is between arrays of the grid's shape (numpy broadcasts a row
-        # against a stack of them several times slower than it multiplies two arrays)
-        self._each = [(_solve_terms(coeffs[:, j]), float(g)) for j, g in enumerate(g_end)]
+    def __init__(self, coeffs: np.ndarray, g_end: np.ndarray, delta: float, xdd_upper: bool, reverse: bool = False):
+        # the grid points' coefficients in grid order; ``reverse`` walks them from the last
+        self._source, self._reverse = coeffs, reverse
+        self._g_end, self._delta, self._upper = g_end, delta, xdd_upper
+        self._numpy = None  # the numpy path's coefficients and terms (on its first call)
+        self._contiguous = None  # the compiled kernel's (on its first call)
+
+    def _numpy_terms(self):
+        """The coefficients in pass order (a contiguous copy when reversed, so that no sweep reads
+        reversed views) and, for ṡ of the grid's own shape (every sweep of the folds), each
+        constraint's terms apart, so that every operation is between arrays of the grid's shape
+        (numpy broadcasts a row against a stack of them several times slower than it multiplies two
+        arrays)."""
+        if self._numpy is None:
+            coeffs = np.ascontiguousarray(self._source[..., ::-1]) if self._reverse else self._source
+            self._numpy = coeffs, [(_solve_terms(coeffs[:, j]), float(g)) for j, g in enumerate(self._g_end)]
+        return self._numpy
 
     def __call__(self, sd, slope: bool = True):
+        grid = self._source.shape[2:]
+        kernels = compiled.running()
+        if kernels is not None and len(grid) == 1 and np.ndim(sd) <= 1 and np.size(sd) in (1, grid[0]):
+            # the same arithmetic compiled, node by node, reading the coefficients in pass order
+            # (bit for bit: tests/tsa_topp/test_constraints.py)
+            if self._contiguous is None:
+                self._contiguous = (np.ascontiguousarray(self._source, dtype=float),
+                                    np.ascontiguousarray(self._g_end, dtype=float))
+            sd = np.asarray(sd, dtype=float)
+            if sd.shape != grid:
+                sd = np.full(grid, sd.item())
+            end, d_end = np.empty(grid), np.empty(grid)
+            kernels.sdd_end(*self._contiguous, sd, float(self._delta), self._upper, slope, self._reverse, end, d_end)
+            return (end, d_end) if slope else end
+        coeffs, each = self._numpy_terms()
         Xd = self._delta * np.asarray(sd, dtype=float)
-        grid = self._coeffs.shape[2:]
         if Xd.ndim <= len(grid):
-            ends = [_xdd_end_of(terms, g_end, Xd, slope) for terms, g_end in self._each]
+            ends = [_xdd_end_of(terms, g_end, Xd, slope) for terms, g_end in each]
             if slope:
                 slopes = [e[1] for e in ends]
                 ends = [e[0] for e in ends]
         else:  # leading axes of ṡ in front of the grid points: the constraints' axis in front
             lead = (1,) * (Xd.ndim - len(grid))
-            coeffs = self._coeffs.reshape(self._coeffs.shape[:2] + lead + grid)
+            coeffs = coeffs.reshape(coeffs.shape[:2] + lead + grid)
             g_end = self._g_end.reshape((-1,) + (1,) * (len(lead) + len(grid)))
             ends = _xdd_end_of(_solve_terms(coeffs), g_end, Xd, slope)
             if slope:

@@ -1,0 +1,294 @@
+"""The compiled kernels of :mod:`tsa_topp.compiled` (imports numba: reach them through that module,
+which falls back to the numpy paths without numba): :func:`dense_scan`, the verifier's pass over
+its dense samples; :func:`sdd_end`, one end of the phase plane's s̈ interval at every node; and
+:func:`fold_sweep`, one sweep of its reachability fold.
+
+Module-level functions, so that numba's on-disk cache finds them again in the next process (a
+closure's cache entry does not match across processes).
+"""
+from __future__ import annotations
+
+from math import sqrt
+
+import numba
+import numpy as np
+
+__all__ = ["dense_scan", "samples", "constants", "motor", "torque_quadratic", "quadratic_coefficients", "extremes", "horner", "maximum", "minimum", "sdd_end", "fold_sweep"]
+
+#: numpy's semantics: x/0 is ±inf or NaN (not ZeroDivisionError); no fastmath: IEEE operations in
+#: the order written, no fused multiply-add
+jit = numba.njit(cache=True, nogil=True, error_model="numpy")
+
+
+@jit
+def maximum(a, b):
+    """np.maximum(a, b): NaN if either is NaN, ``b`` on a tie (numpy's order: −0 and +0 as numpy)."""
+    if a != a or b != b:
+        return a + b
+    return a if a > b else b
+
+
+@jit
+def minimum(a, b):
+    """np.minimum(a, b), as :func:`maximum`."""
+    if a != a or b != b:
+        return a + b
+    return a if a < b else b
+
+
+@jit
+def horner(c, first, w, tau, out):
+    # row by row over the block's pieces (numpy's broadcast Horner), so that the loops vectorize
+    for kk in range(w):
+        out[kk] = c[0, first + kk]
+    for row in range(1, c.shape[0]):
+        for kk in range(w):
+            out[kk] = out[kk] * tau[kk] + c[row, first + kk]
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def constants(K):
+    """The model constants (:func:`tsa_topp.compiled.model_constants`) as a tuple: values, not an
+    array the compiler must reload after every store."""
+    return (K[0], K[1], K[2], K[3], K[4], K[5], K[6], K[7], K[8], K[9], K[10], K[11], K[12], K[13], K[14], K[15],
+            K[16], K[17], K[18])
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def motor(x, xd, xdd, k):
+    """(θ, θ̇, θ̈, T, τ) of :func:`tsa_topp.model.motor_state` at one state, on :func:`constants`:
+    model.path_terms and model.motor_state_from in their order of operations."""
+    L, r, L2x, rL2, cL2, cr2, c2L2, cL3, kr, ka, kL, load0, XL, mass, bX, Fcd, inertia, bth, tcd = k
+    twist = sqrt(x * (L2x - x))
+    axial = L - x
+    theta = twist / r
+    J = r * twist / axial
+    dJ = rL2 / (twist * (axial * axial))
+    th2 = theta * theta
+    qq = r / (cL2 - th2 * cr2)
+    dC = 2.0 * (qq * qq) * ((c2L2 - cr2 * th2) * r * (th2 * theta) / kr + cL3 * theta / ka)
+    load = load0 + kL * (x - XL) if kL != 0.0 else load0
+    theta_dot = xd / J
+    theta_ddot = xdd / J - dJ * (xd * xd) / (J * J)
+    T = mass * xdd + bX * xd + load + Fcd
+    return theta, theta_dot, theta_ddot, T, inertia * theta_ddot + bth * theta_dot + (J + 0.5 * dC * T) * T + tcd
+
+
+@jit
+def samples(c0, c1, c2, c3, breaks, frac, first, w, K, tau, Xd, Xdd, S):
+    """Row j of the block (sample j of each of its w pieces): X, Ẋ, Ẍ, X⃛ and the model into
+    S[:, j, :] (θ, θ̇, θ̈, T, τ, X, Ẋ, X⃛), with no branch, so that the loops vectorize."""
+    k = constants(K)
+    for j in range(frac.size):
+        fj = frac[j]
+        for kk in range(w):
+            start, end = breaks[first + kk], breaks[first + kk + 1]
+            t = start + fj * (end - start)
+            tau[kk] = (end if t > end else t) - start  # np.minimum(t, end): t when NaN
+        X = S[5, j]
+        horner(c0, first, w, tau, X)
+        horner(c1, first, w, tau, Xd)
+        horner(c2, first, w, tau, Xdd)
+        horner(c3, first, w, tau, S[7, j])
+        for kk in range(w):
+            xd = Xd[kk]
+            S[0, j, kk], S[1, j, kk], S[2, j, kk], S[3, j, kk], S[4, j, kk] = motor(X[kk], xd, Xdd[kk], k)
+            S[6, j, kk] = xd
+
+
+@jit
+def extremes(S, row, up, w, pw, miss, d_prev):
+    """Per piece kk < w: pw[kk], the NaN-propagating max of |S[row, :, kk]| (``up``) or min of
+    S[row, :, kk], and miss[kk], the NaN-propagating max of its |second differences| (numpy's
+    maximum.reduce and minimum.reduce), row by row across the pieces: selects, no branch, so
+    that the loops vectorize."""
+    m = S.shape[1]
+    for kk in range(w):
+        s = S[row, 0, kk]
+        pw[kk] = abs(s) if up else s
+    for j in range(1, m):
+        for kk in range(w):
+            s = S[row, j, kk]
+            v, p = (abs(s) if up else s), pw[kk]
+            keep = p != p or (v <= p if up else v >= p)
+            pw[kk] = p if keep else v
+            d1 = s - S[row, j - 1, kk]
+            if j >= 2:
+                d2, q = abs(d1 - d_prev[kk]), miss[kk]
+                miss[kk] = d2 if j == 2 else (q if (q != q or d2 <= q) else d2)
+            d_prev[kk] = d1
+
+
+@jit
+def dense_scan(c0, c1, c2, c3, breaks, frac, cols, K, forward, which, upper, limits):
+    n, m, nq = breaks.size - 1, frac.size, which.size
+    wmax = min(cols, n)
+    tau, Xd, Xdd = np.empty(wmax), np.empty(wmax), np.empty(wmax)
+    pw, miss, d_prev, ext, jerk = np.empty(wmax), np.empty(wmax), np.empty(wmax), np.empty(wmax), np.empty(wmax)
+    S = np.empty((8, m, wmax))
+    # across blocks (Python's comparisons in the numpy path)
+    have = np.zeros(nq, dtype=np.bool_)
+    best_r, best_s, best_X = np.zeros(nq), np.zeros(nq), np.zeros(nq)
+    best_jk = np.zeros((nq, 2), dtype=np.int64)
+    reach = np.empty(nq)
+    for i in range(nq):
+        reach[i] = -np.inf if upper[i] else np.inf
+    min_along, jerk_peak = np.inf, 0.0
+    for first in range(0, n, cols):
+        w = min(first + cols, n) - first
+        samples(c0, c1, c2, c3, breaks, frac, first, w, K, tau, Xd, Xdd, S)
+        # the block's Xd.min() (or .max()) and |X⃛|.max(), NaN-propagating: per piece, then over them
+        for kk in range(w):
+            ext[kk], jerk[kk] = S[6, 0, kk], abs(S[7, 0, kk])
+        for j in range(1, m):
+            for kk in range(w):
+                v, e = S[6, j, kk], ext[kk]
+                ext[kk] = e if (e != e or (v >= e if forward else v <= e)) else v
+                v, e = abs(S[7, j, kk]), jerk[kk]
+                jerk[kk] = e if (e != e or v <= e) else v
+        xd_ext, jerk_max = ext[0], jerk[0]
+        for kk in range(1, w):
+            xd_ext = minimum(xd_ext, ext[kk]) if forward else maximum(xd_ext, ext[kk])
+            jerk_max = maximum(jerk_max, jerk[kk])
+        min_along = minimum(min_along, xd_ext if forward else -xd_ext)
+        jerk_peak = maximum(jerk_peak, jerk_max)
+        for i in range(nq):
+            row, up = which[i], upper[i]
+            extremes(S, row, up, w, pw, miss, d_prev)
+            # over the pieces: the worst of (sampled worst ± curvature bound), NaN-propagating,
+            # and the first worst piece (the first NaN, else the first largest or smallest)
+            b_reach = pw[0] + miss[0] / 8.0 if up else pw[0] - miss[0] / 8.0
+            b_pw, b_k = pw[0], 0
+            for kk in range(1, w):
+                pm = pw[kk] + miss[kk] / 8.0 if up else pw[kk] - miss[kk] / 8.0
+                b_reach = maximum(b_reach, pm) if up else minimum(b_reach, pm)
+                if b_pw == b_pw and (pw[kk] != pw[kk] or (pw[kk] > b_pw if up else pw[kk] < b_pw)):
+                    b_pw, b_k = pw[kk], kk
+            # its first worst sample: the first NaN, else the first equal to the piece's worst
+            b_j = 0
+            for j in range(m):
+                s = S[row, j, b_k]
+                v = abs(s) if up else s
+                if (v != v) if b_pw != b_pw else v == b_pw:
+                    b_j = j
+                    break
+            # the block's results joined to the others as the numpy path's Python does
+            rr = b_reach / limits[i]
+            if up:
+                if rr > reach[i]:
+                    reach[i] = rr
+            elif rr < reach[i]:
+                reach[i] = rr
+            rb = b_pw / limits[i]
+            if not have[i] or (best_r[i] == best_r[i] and (rb != rb or (rb > best_r[i] if up else rb < best_r[i]))):
+                have[i] = True
+                best_r[i], best_s[i], best_X[i] = rb, S[row, b_j, b_k], S[5, b_j, b_k]
+                best_jk[i, 0], best_jk[i, 1] = b_j, first + b_k
+    scalars = np.empty(2)
+    scalars[0], scalars[1] = min_along, jerk_peak
+    return best_r, best_s, best_jk, best_X, reach, scalars
+
+
+@jit
+def sdd_end(coeffs, g_end, sd, delta, upper, slope, reverse, end, d_end):
+    """:class:`tsa_topp.constraints.SddEnd` at ṡ = ``sd`` (shape (n,)) into ``end`` and ``d_end``:
+    per constraint j (its (Q) coefficients ``coeffs[:, j]``, shape (6, n), in grid order, read from
+    the last node with ``reverse``; bound ``g_end[j]``) the Ẍ end and its slope as ``_xdd_end_of``
+    computes them, the tightest of them (the first on ties), over Δ. Constraint by constraint across
+    the nodes, with selects, so that the loops vectorize."""
+    n = sd.size
+    for j in range(coeffs.shape[1]):
+        g = g_end[j]
+        for i in range(n):
+            k = n - 1 - i if reverse else i
+            caa, cav, cvv, ca, cv, c0 = coeffs[0, j, k], coeffs[1, j, k], coeffs[2, j, k], coeffs[3, j, k], coeffs[4, j, k], coeffs[5, j, k]
+            Xd = delta * sd[i]
+            beta = cav * Xd + ca
+            rhs = g - ((cvv * Xd + cv) * Xd + c0)
+            dg_dxdd = sqrt(beta * beta + (4.0 * caa) * rhs)
+            root = 2.0 * rhs / (beta + dg_dxdd)
+            e = root if root == root else -np.inf  # np.fmax(root, -inf)
+            d = -(cav * root + (2.0 * cvv) * Xd + cv) / dg_dxdd if slope else 0.0
+            if j == 0:
+                end[i], d_end[i] = e, d
+            else:
+                take = e < end[i] if upper else e > end[i]
+                end[i] = e if take else end[i]
+                d_end[i] = d if take else d_end[i]
+    for i in range(n):
+        end[i] = end[i] / delta
+
+
+@jit
+def fold_sweep(x, sd, F, dF, ds, ds2, ceiling, floor_rel, x_floor, linearize_max, x_new, u):
+    """One Newton sweep of :func:`tsa_topp.reachability.solve_fold` after its rate call: the
+    linearized steps, :func:`~tsa_topp.reachability.min_affine_scan` of them into ``x_new``, the
+    step rates into ``u``; returns (the first failed node or −1, the change). numpy's operations in
+    numpy's order (its accumulations run left to right; NaN propagates through minimum, maximum
+    and max)."""
+    n = ds.size
+    a, b, P, S, c = np.empty(n), np.empty(n), np.empty(n + 1), np.empty(n + 1), np.empty(n + 1)
+    for j in range(n):
+        f0, f1 = F[j], F[j + 1]
+        later = f1 <= f0  # the step's rate is set at its far end
+        u[j] = minimum(f1, f0)
+        lin = ds[j] * (dF[j + 1] / sd[j + 1] if later else dF[j] / sd[j])
+        lin = lin if abs(lin) <= linearize_max else 0.0
+        bj = ds2[j] * u[j] - lin * (x[j + 1] if later else x[j])
+        aj = 1.0 / (1.0 - lin) if later else 1.0 + lin
+        a[j], b[j] = aj, (bj * aj if later else bj)
+    # min_affine_scan(ceiling, a, b)
+    P[0], S[0] = 1.0, 0.0
+    P[1] = a[0]
+    for j in range(1, n):
+        P[j + 1] = P[j] * a[j]
+    S[1] = b[0] / P[1]
+    for j in range(1, n):
+        S[j + 1] = S[j] + b[j] / P[j + 1]
+    w = np.inf
+    for k in range(n + 1):
+        c[k] = ceiling[k] / P[k] - S[k]
+        w = c[k] if k == 0 else minimum(w, c[k])
+        x_new[k] = ceiling[k] if c[k] <= w else (w + S[k]) * P[k]
+    # the first failure, and the change up to it
+    low = x_new[0]
+    for k in range(1, n + 1):
+        low = minimum(low, x_new[k])
+    failed = -1
+    if not low >= 0.0:
+        for j in range(n):
+            if not x_new[j + 1] >= -floor_rel * maximum(x_new[j], 1.0):
+                failed = j + 1
+                break
+    end = n + 1 if failed < 0 else failed
+    top, change = x_new[0], 0.0
+    for k in range(end):
+        top = x_new[k] if k == 0 else maximum(top, x_new[k])
+        r = abs(x_new[k] - x[k]) / maximum(top, x_floor)
+        change = r if k == 0 else maximum(change, r)
+    return failed, change
+
+
+@jit
+def quadratic_coefficients(g, a, v, a2, aa2, v2, vv2, av, out):
+    """:meth:`tsa_topp.constraints.PathGrid.quadratic`'s coefficients (c_aa, c_av, c_vv, c_a, c_v,
+    c_0) into ``out`` (shape (6, n)) from g at its six probes (shape (6, n), any strides), with its
+    scalars 2a, 2a², 2v, 2v², a v computed as it computes them."""
+    for i in range(g.shape[1]):
+        g00, g0p, g0m, gp0, gm0, gpp = g[0, i], g[1, i], g[2, i], g[3, i], g[4, i], g[5, i]
+        ca = (g0p - g0m) / a2
+        caa = (g0p + g0m - 2.0 * g00) / aa2
+        cv = (gp0 - gm0) / v2
+        cvv = (gp0 + gm0 - 2.0 * g00) / vv2
+        out[0, i], out[1, i], out[2, i] = caa, (gpp - g00 - ca * a - caa * a * a - cv * v - cvv * v * v) / av, cvv
+        out[3, i], out[4, i], out[5, i] = ca, cv, g00
+
+
+@jit
+def torque_quadratic(X, vv, aa, K, g):
+    """τ of :func:`tsa_topp.model.motor_torque` at X (shape (n,)) and the probes (Ẋ, Ẍ) =
+    (vv[p], aa[p]) into g (shape (len(vv), n))."""
+    k = constants(K)
+    for p in range(vv.size):
+        for i in range(X.size):
+            g[p, i] = motor(X[i], vv[p], aa[p], k)[4]
