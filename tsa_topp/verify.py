@@ -210,6 +210,13 @@ class Judge:
                 self._worst[c.name] = (r, float(signed[j, k]), float(time(j, k)),
                                        float(X[j, k] if X.shape == shape else np.broadcast_to(X, shape)[j, k]))
 
+    def take(self, worst: dict[str, tuple], reach: dict[str, float]) -> None:
+        """The same reductions made elsewhere over all the samples (the compiled pass,
+        :func:`tsa_topp.compiled.scan_dense`): per check (ratio, signed value, t [s], X [m]) of the
+        worst sample and the worst reach, in place of the blocks :meth:`add` would have fed."""
+        self._worst = {c.name: tuple(worst[c.name]) for c in self.checks}
+        self._reach = {c.name: float(reach[c.name]) for c in self.checks}
+
     def result(self, tol: float) -> tuple[dict[str, ConstraintCheck], list[str], dict[str, float]]:
         """(the checks of the report, a problem per check broken beyond ``tol``, the sampling error
         of each, :attr:`VerificationReport.sampling_error`)."""
@@ -346,9 +353,10 @@ def verify(
     min_along, jerk_peak = np.inf, 0.0
     # the same pass compiled, with the same results bit for bit (tsa_topp.compiled); None without numba
     fast = compiled.scan_dense(p, d, breaks, coeffs, frac[:, 0], cols,
-                               [(con.name, quantity, upper, limit) for con, upper, quantity, limit in judged])
+                               [(c.name, c.quantity, c.upper, c.limit) for c in judge.checks])
     if fast is not None:
         worst, reach, min_along, jerk_peak = fast
+        judge.take(worst, reach)
     for first in (range(0, n, cols) if fast is None else ()):
         pieces = slice(first, min(first + cols, n))
         start, end = breaks[:-1][pieces], breaks[1:][pieces]
