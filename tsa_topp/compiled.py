@@ -54,7 +54,7 @@ from .errors import InvalidParameterError, MissingDependencyError
 from .params import TSAParams
 
 __all__ = ["ENV", "MODES", "START_SAMPLES", "QUANTITIES", "DenseScan", "Status", "available", "mode", "using",
-           "status", "reset", "running", "model_constants", "scan_dense"]
+           "status", "reset", "kernels_for", "running", "model_constants", "scan_dense"]
 
 #: The environment variable that chooses when the kernel runs (one of :data:`MODES`).
 ENV = "TSA_TOPP_COMPILED"
@@ -130,8 +130,8 @@ def model_constants(p: TSAParams, direction: float) -> np.ndarray:
         L, r, 2.0 * p.length, p.radius * p.length**2,        # model._helix, model._jacobian_dx
         L**2, r**2, 2.0 * L**2, L**3, p.k_radial, p.k_axial,  # model.compliance_dtheta_of
         p.load_stiffness, load0, p.load_free_contraction,     # model.load_force
-        p.mass, p.payload_viscous, p.payload_coulomb * direction,  # model._tension
-        p.inertia, p.motor_viscous, p.motor_coulomb * direction,   # model._torque_of
+        p.mass, p.payload_viscous, p.payload_coulomb * direction,  # model.tension_of
+        p.inertia, p.motor_viscous, p.motor_coulomb * direction,   # model.torque_of
     ], dtype=float)
 
 
@@ -185,17 +185,10 @@ def scan_dense(p: TSAParams, direction: float, breaks: np.ndarray, coeffs: list[
     -------
     DenseScan or None
     """
-    how = mode()
-    if how == "never" or any(q not in QUANTITIES for _, q, _, _ in judged):
+    if any(q not in QUANTITIES for _, q, _, _ in judged):
         return None
-    if how == "auto" and _state["kernel"] is None and _state["numpy_samples"] < START_SAMPLES:
-        _state["numpy_samples"] += (breaks.size - 1) * frac.size
-        return None
-    kernel = _kernel()
+    kernel = kernels_for((breaks.size - 1) * frac.size)
     if kernel is None:
-        if how == "always":
-            raise MissingDependencyError(f"{ENV} = always needs the numba package (and a usable cache "
-                                         "directory): pip install 'tsa-topp[compiled]'")
         return None
     which = np.array([QUANTITIES.index(q) for _, q, _, _ in judged], dtype=np.int64)
     upper = np.array([u for _, _, u, _ in judged], dtype=np.bool_)
@@ -214,6 +207,25 @@ def scan_dense(p: TSAParams, direction: float, breaks: np.ndarray, coeffs: list[
         worst[name] = (float(ratio[i]), float(signed[i]), float(t), float(X[i]))
     return DenseScan(worst, {name: float(reach[i]) for i, (name, *_) in enumerate(judged)},
                      float(scalars[0]), float(scalars[1]))
+
+
+def kernels_for(numpy_samples: int):
+    """The kernels' module (:mod:`tsa_topp.kernels`) for a pass that would judge ``numpy_samples``
+    verifier samples' worth of numpy work, or None where it runs with numpy: in ``never`` mode,
+    without numba (MissingDependencyError in ``always`` mode), and in ``auto`` mode until the
+    process has left :data:`START_SAMPLES` of that work to numpy (counted here). One rule for
+    every compiled pass (the verifier's, the online check's)."""
+    how = mode()
+    if how == "never":
+        return None
+    if how == "auto" and _state["kernel"] is None and _state["numpy_samples"] < START_SAMPLES:
+        _state["numpy_samples"] += numpy_samples
+        return None
+    kernel = _kernel()
+    if kernel is None and how == "always":
+        raise MissingDependencyError(f"{ENV} = always needs the numba package (and a usable cache "
+                                     "directory): pip install 'tsa-topp[compiled]'")
+    return kernel
 
 
 def running():

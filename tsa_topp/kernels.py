@@ -13,7 +13,9 @@ from math import sqrt
 import numba
 import numpy as np
 
-__all__ = ["dense_scan", "samples", "constants", "motor", "torque_quadratic", "quadratic_coefficients", "extremes", "horner", "maximum", "minimum", "sdd_end", "fold_sweep"]
+from . import model
+
+__all__ = ["dense_scan", "samples", "constants", "path", "motor_from", "motor", "check_samples", "check_pass", "torque_quadratic", "quadratic_coefficients", "extremes", "horner", "maximum", "minimum", "sdd_end", "fold_sweep"]
 
 #: numpy's semantics: x/0 is ±inf or NaN (not ZeroDivisionError); no fastmath: IEEE operations in
 #: the order written, no fused multiply-add
@@ -55,10 +57,11 @@ def constants(K):
 
 
 @numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")
-def motor(x, xd, xdd, k):
-    """(θ, θ̇, θ̈, T, τ) of :func:`tsa_topp.model.motor_state` at one state, on :func:`constants`:
-    model.path_terms and model.motor_state_from in their order of operations."""
-    L, r, L2x, rL2, cL2, cr2, c2L2, cL3, kr, ka, kL, load0, XL, mass, bX, Fcd, inertia, bth, tcd = k
+def path(x, k):
+    """(θ, J, dJ/dX, ∂C/∂θ, F_L) of :func:`tsa_topp.model.path_terms` at one contraction, on
+    :func:`constants`, in its order of operations."""
+    L, r, L2x, rL2, cL2, cr2, c2L2, cL3, kr, ka, kL, load0, XL = k[0], k[1], k[2], k[3], k[4], k[5], k[6], k[7], \
+        k[8], k[9], k[10], k[11], k[12]
     twist = sqrt(x * (L2x - x))
     axial = L - x
     theta = twist / r
@@ -68,10 +71,30 @@ def motor(x, xd, xdd, k):
     qq = r / (cL2 - th2 * cr2)
     dC = 2.0 * (qq * qq) * ((c2L2 - cr2 * th2) * r * (th2 * theta) / kr + cL3 * theta / ka)
     load = load0 + kL * (x - XL) if kL != 0.0 else load0
-    theta_dot = xd / J
-    theta_ddot = xdd / J - dJ * (xd * xd) / (J * J)
-    T = mass * xdd + bX * xd + load + Fcd
-    return theta, theta_dot, theta_ddot, T, inertia * theta_ddot + bth * theta_dot + (J + 0.5 * dC * T) * T + tcd
+    return theta, J, dJ, dC, load
+
+
+#: the rest of the model, compiled from tsa_topp/model.py itself (its float-level E6–E8)
+rates, tension, torque = jit(model.motor_rates_of), jit(model.tension_of), jit(model.torque_of)
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def motor_from(J, dJ, dC, load, xd, xdd, k):
+    """(θ̇, θ̈, T, τ) of :func:`tsa_topp.model.motor_state_from` on a contraction's path terms; the
+    Coulomb terms come times the friction sign in :func:`constants` (so the sign here is 1.0)."""
+    mass, bX, Fcd, inertia, bth, tcd = k[13], k[14], k[15], k[16], k[17], k[18]
+    theta_dot, theta_ddot = rates(J, dJ, xd, xdd)
+    T = tension(mass, bX, Fcd, load, xd, xdd, 1.0)
+    return theta_dot, theta_ddot, T, torque(inertia, bth, tcd, theta_dot, theta_ddot, J, dC, T, 1.0)
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def motor(x, xd, xdd, k):
+    """(θ, θ̇, θ̈, T, τ) of :func:`tsa_topp.model.motor_state` at one state, on :func:`constants`:
+    model.path_terms and model.motor_state_from in their order of operations."""
+    theta, J, dJ, dC, load = path(x, k)
+    theta_dot, theta_ddot, T, tau = motor_from(J, dJ, dC, load, xd, xdd, k)
+    return theta, theta_dot, theta_ddot, T, tau
 
 
 @jit
@@ -292,3 +315,66 @@ def torque_quadratic(X, vv, aa, K, g):
     for p in range(vv.size):
         for i in range(X.size):
             g[p, i] = motor(X[i], vv[p], aa[p], k)[4]
+
+
+@jit
+def check_samples(coeffs, start, delta, sig, K, X, v, a, theta, J, dJ, dC, load):
+    """The online check's samples (:class:`tsa_topp.online.SampledCheck`) and their path terms:
+    X, Ẋ T, Ẍ T² at the m points ``sig`` of each cubic piece (coeffs (4, N), σ-local), a piece's
+    first the previous piece's last (taken from the earlier piece), N (m − 1) + 1 in all, then
+    :func:`path` at each X; the numpy path's expressions in its order."""
+    N, m = coeffs.shape[1], sig.size
+    i = 0
+    for kk in range(N):
+        c3, c2, c1, c0 = coeffs[0, kk], coeffs[1, kk], coeffs[2, kk], coeffs[3, kk]
+        for j in range(0 if kk == 0 else 1, m):
+            u = sig[j]
+            X[i] = start + delta * (((c3 * u + c2) * u + c1) * u + c0)
+            v[i] = delta * ((3.0 * c3 * u + 2.0 * c2) * u + c1)
+            a[i] = delta * (6.0 * c3 * u + 2.0 * c2)
+            i += 1
+    k = constants(K)
+    for i in range(X.size):
+        theta[i], J[i], dJ[i], dC[i], load[i] = path(X[i], k)
+
+
+@jit
+def check_pass(v, a, J, dJ, dC, load, duration, duration2, direction, K, limits, m, out):
+    """The online check at one duration: the rest of the model at every sample, the three ratios
+    (τ/τ_n, sgn(Δ) θ̇/θ̇_n, T/T_min), their extremes (the first largest and smallest τ) and the
+    largest |second difference| of each over the windows inside a piece (centre not a break
+    k (m − 1)), as the numpy pass forms them. out[:7] = the extremes and differences; returns
+    (first sample of the largest τ, of the smallest τ, every ratio finite)."""
+    k = constants(K)
+    max_torque, max_speed, min_tension = limits[0], limits[1], limits[2]
+    tau_hi = tau_lo = spd_hi = ten_lo = 0.0
+    i_hi = i_lo = 0
+    d2_tau = d2_spd = d2_ten = 0.0
+    finite = True
+    tp = tc = sp = sc = np_ = nc = 0.0  # the two samples before, per ratio
+    for i in range(v.size):
+        theta_dot, _, T, tq = motor_from(J[i], dJ[i], dC[i], load[i], v[i] / duration, a[i] / duration2, k)
+        tq = tq / max_torque
+        sd = direction * theta_dot / max_speed
+        te = T / min_tension
+        if not (np.isfinite(tq) and np.isfinite(sd) and np.isfinite(te)):
+            finite = False
+        if i == 0:
+            tau_hi = tau_lo = tq
+            spd_hi = sd
+            ten_lo = te
+        else:
+            if tq > tau_hi:
+                tau_hi, i_hi = tq, i
+            if tq < tau_lo:
+                tau_lo, i_lo = tq, i
+            spd_hi = max(spd_hi, sd)
+            ten_lo = min(ten_lo, te)
+        if i >= 2 and (i - 1) % (m - 1) != 0:
+            d2_tau = max(d2_tau, abs(tq - 2.0 * tc + tp))
+            d2_spd = max(d2_spd, abs(sd - 2.0 * sc + sp))
+            d2_ten = max(d2_ten, abs(te - 2.0 * nc + np_))
+        tp, tc, sp, sc, np_, nc = tc, tq, sc, sd, nc, te
+    out[0], out[1], out[2], out[3] = tau_hi, tau_lo, spd_hi, ten_lo
+    out[4], out[5], out[6] = d2_tau, d2_spd, d2_ten
+    return i_hi, i_lo, finite

@@ -44,8 +44,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .. import model
-from . import kernel
+from .. import compiled, model
 from ..transition import Transition
 from ..verify import POSITION_TOL, VELOCITY_TOL
 
@@ -61,13 +60,15 @@ SAMPLES_PER_PIECE = 4
 
 
 @functools.lru_cache(maxsize=8)
-def _basis(intervals: int, m: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Powers of σ ∈ [0, 1/N] for s, s′ and s″ of a cubic piece, each shape (4, m)."""
-    sig = np.linspace(0.0, 1.0 / intervals, m)
-    one, zero = np.ones(m), np.zeros(m)
-    return (np.array([sig**3, sig**2, sig, one]), np.array([3 * sig**2, 2 * sig, one, zero]),
-            np.array([6 * sig, 2 * one, zero, zero]))
+def _sigma(intervals: int, m: int) -> np.ndarray:
+    """The m sample points σ ∈ [0, 1/N] of a cubic piece, both ends included."""
+    return np.linspace(0.0, 1.0 / intervals, m)
 
+
+#: numpy work a check's sample stands for, in verifier samples (:func:`tsa_topp.compiled.kernels_for`):
+#: a plan's numpy check costs ~1 µs per sample against ~0.08 µs per sample of a dense verify (its
+#: arrays are ~70 times shorter, so numpy's own cost per call dominates)
+NUMPY_WORK_PER_SAMPLE = 12
 
 @dataclass(frozen=True)
 class CheckResult:
@@ -102,57 +103,82 @@ class SampledCheck:
     """
 
     def __init__(self, transition: Transition, coeffs: np.ndarray, samples_per_piece: int | None = None):
-        self._m = SAMPLES_PER_PIECE if samples_per_piece is None else samples_per_piece
-        P0, P1, P2 = _basis(coeffs.shape[1], self._m)
-        self.transition = transition
-        c = coeffs.T  # (N, 4)
-        d = transition.delta
-        # the samples in time order, N (m − 1) + 1 of them: a piece's first sample is the last of
-        # the one before (the time-scaling is C2: the same state), taken once, from the earlier piece
-        keep = np.s_[1:]
+        self._m = m = SAMPLES_PER_PIECE if samples_per_piece is None else samples_per_piece
+        self.transition = tr = transition
+        N = coeffs.shape[1]
+        sig = _sigma(N, m)
+        n = N * (m - 1) + 1
+        self._kernels = compiled.kernels_for(NUMPY_WORK_PER_SAMPLE * n)
+        if self._kernels is not None:
+            self._X, self._v, self._a, theta, J, dJ, dC, load = np.empty((8, n))
+            self._kernels.check_samples(np.ascontiguousarray(coeffs, dtype=float), tr.start, tr.delta, sig,
+                                        compiled.model_constants(tr.params, tr.direction),
+                                        self._X, self._v, self._a, theta, J, dJ, dC, load)
+            self._terms, self._load = model.PathTerms(theta, J, dJ, dC, load), load
+            self._constants = compiled.model_constants(tr.params, tr.direction)
+        else:
+            self._numpy_samples(coeffs, sig)
+        lim = tr.limits
+        self._limits = np.array([lim.max_torque, lim.max_speed, lim.min_tension])
+
+    @property
+    def samples(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(X [m], Ẋ T [m], Ẍ T² [m]) at the samples in time order, shape (N (m − 1) + 1,) each."""
+        return self._X, self._v, self._a
+
+    @property
+    def path_terms(self) -> model.PathTerms:
+        """:func:`~tsa_topp.model.path_terms` of the samples (F_L as an array, one per sample)."""
+        t = self._terms
+        return model.PathTerms(t.theta, t.J, t.dJ_dX, t.dC_dtheta, self._load)
+
+    def _numpy_samples(self, coeffs: np.ndarray, sig: np.ndarray) -> None:
+        """X, Ẋ T, Ẍ T² in time order, N (m − 1) + 1 of them (a piece's first sample is the last of
+        the one before: the time-scaling is C2, the same state; taken once, from the earlier piece),
+        each piece by Horner's rule (no BLAS: the same bits on every machine), then their path terms."""
+        tr, d = self.transition, self.transition.delta
+        c3, c2, c1, c0 = (coeffs[r][:, None] for r in range(4))  # (N, 1) each: σ³ … σ⁰
 
         def flat(values: np.ndarray) -> np.ndarray:
-            return np.concatenate([values[:1, 0], values[:, keep].ravel()])
-        self._X = transition.start + d * flat(c @ P0)
-        self._v, self._a = d * flat(c @ P1), d * flat(c @ P2)  # Ẋ T and Ẍ T², per sample
-        self._terms = model.path_terms(transition.params, self._X)
+            return np.concatenate([values[:1, 0], values[:, 1:].ravel()])
+        self._X = flat(tr.start + d * (((c3 * sig + c2) * sig + c1) * sig + c0))
+        self._v = flat(d * ((3.0 * c3 * sig + 2.0 * c2) * sig + c1))
+        self._a = flat(d * (6.0 * c3 * sig + 2.0 * c2))
+        self._terms = model.path_terms(tr.params, self._X)
         self._load = np.broadcast_to(np.asarray(self._terms.load, dtype=float), self._X.shape)
-        lim = transition.limits
-        self._scale = np.array([[lim.max_torque], [lim.max_speed], [lim.min_tension]])
-        self._ratios = np.empty((3, self._X.size))
-        # the samples of each piece, both ends, as a view (3, N, m): a piece's windows are then the
-        # inner ones (a window centred on a break is left out: r̈ jumps there with the jerk)
-        n_pieces, step = coeffs.shape[1], self._ratios.strides[1]
-        self._pieces = np.lib.stride_tricks.as_strided(
-            self._ratios, (3, n_pieces, self._m), (self._ratios.strides[0], (self._m - 1) * step, step),
-            writeable=False)
 
     def __call__(self, duration: float) -> CheckResult:
         """Judge the time-scaling run in ``duration`` [s]."""
-        tr = self.transition
-        fast = kernel.check_pass(self._v, self._a, self._terms, self._load, duration, tr.params, tr.limits,
-                                 tr.direction, self._m)
-        if fast is not None and fast[3]:
-            tau_hi, tau_lo, spd_hi, ten_lo, d2_tau, d2_spd, d2_ten = fast[0].tolist()
-            i_hi, i_lo = fast[1], fast[2]
-            k = CURVATURE_FACTOR / 8.0
-            bounds = {"torque": max(tau_hi, -tau_lo) + k * d2_tau, "speed": spd_hi + k * d2_spd,
-                      "tension": ten_lo - k * d2_ten}
-            ok = bounds["torque"] <= 1.0 and bounds["speed"] <= 1.0 and bounds["tension"] >= 1.0
-            i, worst = (i_hi, tau_hi) if tau_hi >= -tau_lo else (i_lo, tau_lo)
-            return CheckResult(ok, bounds, (worst, float(self._X[i])))
-        return self._numpy_pass(duration)
+        if self._kernels is None:
+            return self._numpy_pass(duration)
+        tr, out = self.transition, np.empty(7)
+        i_hi, i_lo, finite = self._kernels.check_pass(self._v, self._a, self._terms.J, self._terms.dJ_dX,
+                                                      self._terms.dC_dtheta, self._load, duration, duration**2,
+                                                      tr.direction, self._constants, self._limits, self._m, out)
+        if not finite:  # numpy's NaN rules, not the loop's
+            return self._numpy_pass(duration)
+        tau_hi, tau_lo, spd_hi, ten_lo, d2_tau, d2_spd, d2_ten = out.tolist()
+        k = CURVATURE_FACTOR / 8.0
+        bounds = {"torque": max(tau_hi, -tau_lo) + k * d2_tau, "speed": spd_hi + k * d2_spd,
+                  "tension": ten_lo - k * d2_ten}
+        ok = bounds["torque"] <= 1.0 and bounds["speed"] <= 1.0 and bounds["tension"] >= 1.0
+        i, worst = (i_hi, tau_hi) if tau_hi >= -tau_lo else (i_lo, tau_lo)
+        return CheckResult(ok, bounds, (worst, float(self._X[i])))
 
     def _numpy_pass(self, duration: float) -> CheckResult:
-        """The pass in numpy: the reference the compiled pass (:mod:`.kernel`) equals, and its
-        stand-in without numba or where a ratio is not finite."""
-        tr = self.transition
+        """The pass in numpy: the reference the compiled pass (:func:`tsa_topp.kernels.check_pass`)
+        equals, and its stand-in without the kernels or where a ratio is not finite."""
+        tr, m = self.transition, self._m
         st = model.motor_state_from(tr.params, self._terms, self._v / duration, self._a / duration**2, tr.direction)
-        r = self._ratios  # τ/τ_n, sgn(Δ) θ̇/θ̇_n, T/T_min: one array, so each reduction is one call
+        r = np.empty((3, self._X.size))  # τ/τ_n, sgn(Δ) θ̇/θ̇_n, T/T_min: one array, one call per reduction
         r[0], r[2] = st.torque, st.tension
         np.multiply(tr.direction, st.theta_dot, out=r[1])
-        r /= self._scale
-        w = self._pieces
+        r /= self._limits[:, None]
+        # the samples of each piece, both ends, as a view (3, N, m): a piece's windows are then the
+        # inner ones (a window centred on a break is left out: r̈ jumps there with the jerk)
+        step = r.strides[1]
+        w = np.lib.stride_tricks.as_strided(r, (3, (r.shape[1] - 1) // (m - 1), m), (r.strides[0], (m - 1) * step, step),
+                                            writeable=False)
         d2 = w[:, :, 2:] - 2.0 * w[:, :, 1:-1]
         d2 += w[:, :, :-2]
         excess = CURVATURE_FACTOR / 8.0 * np.abs(d2, out=d2).max(axis=(1, 2))

@@ -1,7 +1,8 @@
-"""The compiled pass of the sampled check (tsa_topp.online.kernel) against its numpy pass.
+"""The sampled check's compiled samples and pass (tsa_topp.kernels.check_samples, check_pass)
+against its numpy path.
 
-The reference is the numpy pass (``SampledCheck`` with the kernel switched off), the code the
-compiled loop replaces: every bound, the worst torque sample and the verdict must be equal bit for
+The reference is the numpy path (``SampledCheck`` built with the kernels switched off,
+``compiled.using("never")``), the code the compiled loops replace: every bound, the worst torque sample and the verdict must be equal bit for
 bit, at durations on both sides of each blend's feasibility edge, for a payload and for a device
 with a load spring (its F_L varies with X).
 """
@@ -12,12 +13,12 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from tsa_topp import Limits, TSAParams, Transition
-from tsa_topp.online import AtlasSpec, SampledCheck, get_atlas, kernel
+from tsa_topp import Limits, TSAParams, Transition, compiled
+from tsa_topp.online import AtlasSpec, SampledCheck, get_atlas
 
 COARSE = AtlasSpec(positions=2, strokes=4)
 
-pytestmark = pytest.mark.skipif(not kernel.AVAILABLE, reason="numba is not installed: the numpy pass is all there is")
+pytestmark = pytest.mark.skipif(not compiled.available(), reason="numba is not installed: the numpy path is all there is")
 
 
 def _random_moves(params: TSAParams, top: float, n: int, seed: int) -> list[Transition]:
@@ -39,7 +40,7 @@ def _judged(check: SampledCheck, durations) -> list:
 
 @pytest.mark.parametrize("params", [TSAParams(), replace(TSAParams(), load_stiffness=200.0, load_free_contraction=0.01)],
                          ids=["payload", "load-spring"])
-def test_the_compiled_pass_gives_the_numpy_pass_bit_for_bit(params, monkeypatch):
+def test_the_compiled_check_gives_the_numpy_path_bit_for_bit(params):
     at = get_atlas(params, Limits(), 0.05, COARSE)
     cases = 0
     top = min(hi for _, hi in at.ranges)
@@ -49,14 +50,18 @@ def test_the_compiled_pass_gives_the_numpy_pass_bit_for_bit(params, monkeypatch)
         if blend is None:
             continue
         durations = blend.duration * np.linspace(0.6, 1.4, 9)
-        check = SampledCheck(tr, blend.coeffs)
-        compiled = _judged(check, durations)
-        with monkeypatch.context() as m:
-            m.setattr(kernel, "AVAILABLE", False)
-            reference = _judged(check, durations)
-        assert compiled == reference, tr
+        with compiled.using("always"):
+            fast = SampledCheck(tr, blend.coeffs)
+            got = _judged(fast, durations)
+        with compiled.using("never"):
+            slow = SampledCheck(tr, blend.coeffs)
+            reference = _judged(slow, durations)
+        # the samples themselves, and their path terms
+        for a, b in zip(fast.samples + fast.path_terms, slow.samples + slow.path_terms):
+            assert np.array_equal(a, b), tr
+        assert got == reference, tr
         cases += len(durations)
-        verdicts |= {c[0] for c in compiled}
+        verdicts |= {c[0] for c in got}
     assert cases >= 400 and verdicts == {True, False}
 
 
@@ -65,7 +70,7 @@ def test_a_sample_that_is_not_finite_is_judged_by_the_numpy_pass():
     # propagate them; the check gives numpy's answer (not passed, NaN bounds), not the loop's
     tr = Transition(5e-3, 30e-3)
     blend = get_atlas(TSAParams(), Limits(), 0.05, COARSE).blend(tr)
-    with np.errstate(all="ignore"):
+    with np.errstate(all="ignore"), compiled.using("always"):
         res = SampledCheck(tr, blend.coeffs)(0.0)
     assert not res.passed
     assert any(np.isnan(v) for v in res.bounds.values())
