@@ -161,6 +161,8 @@ def _build(f, name: str) -> tuple[_Graph, list[int]]:
             r = g.node(("*", a, g.recip(b)))
             if g.nodes[r][0] != "c":
                 g.quotient.setdefault(r, (a, b))
+        elif op == ca.OP_INV:  # 1/a: CasADi's form of a constant over a
+            r = g.recip(a)
         elif op == ca.OP_NEG:
             r = g.node(("neg", a))
         elif op == ca.OP_SQ or (op == ca.OP_CONSTPOW and g.const(b) == 2.0):
@@ -175,7 +177,8 @@ def _build(f, name: str) -> tuple[_Graph, list[int]]:
     return g, [outs[i] for i in range(f.n_out())]
 
 
-def emit_c_function(f, name: str, real: str, arg_names: tuple[str, ...], out_names: tuple[str, ...]) -> str:
+def emit_c_function(f, name: str, real: str, arg_names: tuple[str, ...], out_names: tuple[str, ...],
+                    reciprocals: dict[str, str] | None = None) -> str:
     """The C text of ``static void name(real arg..., real *out...)`` computing CasADi function ``f``.
 
     Parameters
@@ -184,11 +187,20 @@ def emit_c_function(f, name: str, real: str, arg_names: tuple[str, ...], out_nam
     name : str — the C function's name
     real : str — "float" or "double"
     arg_names, out_names : the C names of the inputs (by value) and outputs (pointers)
+    reciprocals : dict, optional — input name -> the name of one more (by-value) parameter, after
+        the inputs, that holds its reciprocal: every division by that input becomes a product with
+        it (the caller computed it once, e.g. once per sample of a path judged at several durations)
     """
+    reciprocals = dict(reciprocals or {})
     if f.n_in() != len(arg_names) or f.n_out() != len(out_names):
         raise InvalidParameterError(f"{name}: {f.n_in()} inputs and {f.n_out()} outputs, not "
                                     f"{len(arg_names)} and {len(out_names)}")
+    unknown = sorted(set(reciprocals) - set(arg_names))
+    if unknown:
+        raise InvalidParameterError(f"{name}: reciprocals of {', '.join(unknown)}, which are not inputs "
+                                    f"({', '.join(arg_names)})")
     g, outputs = _build(f, name)
+    names_in = list(arg_names) + list(reciprocals.values())
     # the leaves to invert, reachable from the outputs
     leaves: list[int] = []
     seen: set[int] = set()
@@ -206,9 +218,14 @@ def emit_c_function(f, name: str, real: str, arg_names: tuple[str, ...], out_nam
 
     for o in outputs:
         collect(o)
+    value_of: dict[int, int] = {}  # rl node -> the node that computes it
+    for k, arg in enumerate(reciprocals):  # the reciprocals the caller passes in
+        leaf = g.index.get(("in", arg_names.index(arg)))
+        if leaf in leaves:
+            leaves.remove(leaf)
+            value_of[g.index[("rl", leaf)]] = g.node(("in", len(arg_names) + k))
     rl_nodes = {g.index[("rl", leaf)] for leaf in leaves}
     shared = [leaf for leaf in leaves if not g.depends_on(leaf, rl_nodes, {})]
-    value_of: dict[int, int] = {}  # rl node -> the node that computes it
     if len(shared) > 1:
         prod = shared[0]
         for leaf in shared[1:]:
@@ -225,13 +242,15 @@ def emit_c_function(f, name: str, real: str, arg_names: tuple[str, ...], out_nam
 
     lines: list[str] = []
     names: dict[int, str] = {}
+    used: set[int] = set()
 
     def ref(x: int) -> str:
         key = g.nodes[x]
         if key[0] == "c":
             return c_literal(key[1], real)
         if key[0] == "in":
-            return arg_names[key[1]]
+            used.add(key[1])
+            return names_in[key[1]]
         if key[0] == "rl":
             return ref(value_of[x])
         if x in names:
@@ -253,5 +272,7 @@ def emit_c_function(f, name: str, real: str, arg_names: tuple[str, ...], out_nam
         return names[x]
 
     out_lines = [f"    *{o} = {ref(x)};" for o, x in zip(out_names, outputs)]
-    params = ", ".join([f"{real} {a}" for a in arg_names] + [f"{real} *{o}" for o in out_names])
-    return f"static void {name}({params})\n{{\n" + "\n".join(lines + out_lines) + "\n}\n"
+    # an input no output needs (the function is constant in it) is named, for -Wunused-parameter
+    unused = [f"    (void){a};" for i, a in enumerate(names_in) if i not in used]
+    params = ", ".join([f"{real} {a}" for a in names_in] + [f"{real} *{o}" for o in out_names])
+    return f"static void {name}({params})\n{{\n" + "\n".join(unused + lines + out_lines) + "\n}\n"

@@ -45,8 +45,8 @@ from .check import CURVATURE_FACTOR, SAMPLES_PER_PIECE
 from .emit import c_literal, emit_c_function
 from .planner import BRACKET, MAX_EVALUATIONS, DURATION_TOL, MAX_DILATION, MIN_DILATION, checked_budget
 
-__all__ = ["CExport", "export_c", "compile_c", "REALS", "C_FLAGS", "reference_model_function", "check_model_function",
-           "rest_model_function"]
+__all__ = ["CExport", "export_c", "compile_c", "REALS", "C_FLAGS", "reference_model_function", "path_model_function",
+           "check_model_function", "rest_model_function", "CHECK_INPUTS"]
 
 #: the flags the export is tested with: strict C99, every warning below an error (a float build that
 #: promotes to double, converts a float silently or defines a function without a prototype fails);
@@ -111,16 +111,34 @@ def reference_model_function(params: TSAParams):
     return ca.Function("reference_model", [X, Xd, Xdd, d], [st.theta, st.theta_dot, st.tension, st.torque])
 
 
-def check_model_function(params: TSAParams, limits: Limits):
-    """CasADi ``Function`` (X, Xd, Xdd, direction) -> (τ/τ_n, sgn(Δ) θ̇/θ̇_n, T/T_min): the ratios
-    :class:`~.check.SampledCheck` judges at a sample (the same :func:`~tsa_topp.model.motor_state`)."""
+def path_model_function(params: TSAParams):
+    """CasADi ``Function`` X -> (J, 1/J, dJ/dX, ∂C/∂θ, F_L): the X-only part of the model,
+    :func:`tsa_topp.model.path_terms` (its square root and its divisions), and the reciprocal of J
+    every later division by J becomes a product with (:func:`check_model_function`'s ``inv_J``).
+    A path run at another duration keeps these: the C computes them once per sample of a plan."""
     import casadi as ca
 
-    X, Xd, Xdd, d = (ca.SX.sym(n) for n in ("X", "Xd", "Xdd", "direction"))
-    st = model.motor_state(params, X, Xd, Xdd, d)
-    return ca.Function("check_model", [X, Xd, Xdd, d], [st.torque / limits.max_torque,
-                                                         d * st.theta_dot / limits.max_speed,
-                                                         st.tension / limits.min_tension])
+    X = ca.SX.sym("X")
+    t = model.path_terms(params, X)
+    return ca.Function("path_model", [X], [t.J, 1.0 / t.J, t.dJ_dX, t.dC_dtheta, ca.SX(t.load)])
+
+
+#: the inputs of :func:`check_model_function`: the path terms of a sample, then its rates
+CHECK_INPUTS = ("J", "dJ_dX", "dC_dtheta", "load", "Xd", "Xdd", "direction")
+
+
+def check_model_function(params: TSAParams, limits: Limits):
+    """CasADi ``Function`` (J, dJ/dX, ∂C/∂θ, F_L, Xd, Xdd, direction) -> (τ/τ_n, sgn(Δ) θ̇/θ̇_n,
+    T/T_min): the ratios :class:`~.check.SampledCheck` judges at a sample, from the sample's path
+    terms (:func:`path_model_function`) by :func:`tsa_topp.model.motor_state_from`: the rest of
+    :func:`~tsa_topp.model.motor_state`, what a candidate duration changes."""
+    import casadi as ca
+
+    J, dJ, dC, load, Xd, Xdd, d = (ca.SX.sym(n) for n in CHECK_INPUTS)
+    st = model.motor_state_from(params, model.PathTerms(ca.SX(0.0), J, dJ, dC, load), Xd, Xdd, d)
+    return ca.Function("check_model", [J, dJ, dC, load, Xd, Xdd, d],
+                       [st.torque / limits.max_torque, d * st.theta_dot / limits.max_speed,
+                        st.tension / limits.min_tension])
 
 
 def rest_model_function(params: TSAParams, limits: Limits):
@@ -137,8 +155,10 @@ def _model_code(params: TSAParams, limits: Limits, real: str) -> dict[str, str]:
     return dict(
         reference_model=emit_c_function(reference_model_function(params), "reference_model", real,
                                         ("X", "Xd", "Xdd", "direction"), ("theta", "theta_dot", "tension", "torque")),
-        check_model=emit_c_function(check_model_function(params, limits), "check_model", real,
-                                    ("X", "Xd", "Xdd", "direction"), ("torque", "speed", "tension")),
+        path_model=emit_c_function(path_model_function(params), "path_model", real, ("X",),
+                                   ("J", "inv_J", "dJ_dX", "dC_dtheta", "load")),
+        check_model=emit_c_function(check_model_function(params, limits), "check_model", real, CHECK_INPUTS,
+                                    ("torque", "speed", "tension"), reciprocals={"J": "inv_J"}),
         rest_model=emit_c_function(rest_model_function(params, limits), "rest_model", real, ("X", "direction"),
                                    ("torque", "tension")))
 
