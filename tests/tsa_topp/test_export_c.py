@@ -55,11 +55,17 @@ def python_plans(moves):
     return [plan_from_atlas(tr, atlas=SPEC) for tr in moves]
 
 
-@pytest.fixture(scope="module", params=["double", "float"])
+#: the C flag of the check that recomputes every sample at every candidate duration (the Cortex-M7
+#: build's) instead of keeping the move's path on the stack (the default)
+STREAM = "-DTSA_ONLINE_KEEP_PATH=0"
+
+
+@pytest.fixture(scope="module", params=["double", "float", "float-stream"])
 def built(request, tmp_path_factory):
+    real, _, stream = request.param.partition("-")
     out = tmp_path_factory.mktemp(f"export-{request.param}")
-    exp = export_c(out, atlas=SPEC, real=request.param)
-    return exp, compile_c(exp, HARNESS, out / "run_moves")
+    exp = export_c(out, atlas=SPEC, real=real)
+    return exp, compile_c(exp, HARNESS, out / "run_moves", flags=C_FLAGS + ((STREAM,) if stream else ()))
 
 
 def _run(exe: Path, ends: list[tuple[float, float]]) -> list[tuple[int, float, np.ndarray | None, int]]:
@@ -186,7 +192,7 @@ def m7(tmp_path_factory):
     _m7_tools()
     out = tmp_path_factory.mktemp("m7")
     exp = export_c(out, atlas=SPEC, real="float")
-    host = compile_c(exp, HARNESS, out / "run_moves")
+    host = compile_c(exp, HARNESS, out / "run_moves", flags=C_FLAGS + (STREAM,))  # as build_m7 compiles it
     img = build_m7(exp, out / "m7")  # C_FLAGS' warnings are errors here too
     return exp, img, M7(img), host
 
