@@ -46,8 +46,7 @@ from .emit import c_literal, emit_c_function
 from .planner import BRACKET, MAX_EVALUATIONS, DURATION_TOL, MAX_DILATION, MIN_DILATION, checked_budget
 
 __all__ = ["CExport", "export_c", "compile_c", "REALS", "C_FLAGS", "reference_model_function", "path_model_function",
-           "check_model_function", "check_coefficients_function", "rest_model_function",
-           "COEFFICIENT_INPUTS", "COEFFICIENT_OUTPUTS", "RATIO_DEGREES"]
+           "check_model_function", "check_rates_function", "rest_model_function", "RATES_INPUTS"]
 
 #: the flags the export is tested with: strict C99, every warning below an error (a float build that
 #: promotes to double, converts a float silently or defines a function without a prototype fails);
@@ -115,7 +114,7 @@ def reference_model_function(params: TSAParams):
 def path_model_function(params: TSAParams):
     """CasADi ``Function`` X -> (J, 1/J, dJ/dX, ∂C/∂θ, F_L): the X-only part of the model,
     :func:`tsa_topp.model.path_terms` (its square root and its divisions), and the reciprocal of J
-    every later division by J becomes a product with (:func:`check_coefficients_function`'s ``inv_J``).
+    every later division by J becomes a product with (:func:`check_rates_function`'s ``inv_J``).
     A path run at another duration keeps these: the C computes them once per sample of a plan."""
     import casadi as ca
 
@@ -138,101 +137,32 @@ def check_model_function(params: TSAParams, limits: Limits):
                                                          st.tension / limits.min_tension])
 
 
-#: the inputs of :func:`check_coefficients_function`: a sample's path terms (as
-#: :func:`path_model_function` gives them), its v = Ẋ T, a = Ẍ T² [m] and the friction sign
-COEFFICIENT_INPUTS = ("J", "dJ_dX", "dC_dtheta", "load", "v", "a", "direction")
-#: its outputs: τ/τ_n's coefficients of λ⁰ … λ⁴, the speed's of λ, the tension's of λ⁰ … λ²
-COEFFICIENT_OUTPUTS = ("tau0", "tau1", "tau2", "tau3", "tau4", "speed1", "ten0", "ten1", "ten2")
+#: the inputs of :func:`check_rates_function`: a sample's path terms (as :func:`path_model_function`
+#: gives them), its rates Ẋ [m/s], Ẍ [m/s²] and the friction sign
+RATES_INPUTS = ("J", "dJ_dX", "dC_dtheta", "load", "Xd", "Xdd", "direction")
 
 
-#: the degree in 1/T of the check's ratios at a sample of a path run in T: the torque is quartic
-#: (θ̈ and T carry 1/T², τ holds T²), the speed linear, the tension quadratic
-RATIO_DEGREES = (4, 1, 2)
+def check_rates_function(params: TSAParams, limits: Limits):
+    """CasADi ``Function`` (J, dJ/dX, ∂C/∂θ, F_L, Xd, Xdd, direction) -> (τ/τ_n, sgn(Δ) θ̇/θ̇_n,
+    T/T_min): the ratios :class:`~.check.SampledCheck` judges, from a sample's path terms
+    (:func:`path_model_function`) by :func:`tsa_topp.model.motor_state_from`: what a candidate
+    duration changes (no square root; every division by J a product with 1/J, ``inv_J``).
 
-
-class _Poly:
-    """A polynomial in λ with CasADi ``SX`` coefficients (lowest degree first): the arithmetic
-    :func:`tsa_topp.model.motor_state_from` does on Ẋ and Ẍ (sums, products, squares, division by
-    a λ-free quantity), done on the coefficients, so the model itself writes its expansion in λ."""
-
-    def __init__(self, coeffs):
-        self.c = list(coeffs)
-
-    @staticmethod
-    def of(x) -> "_Poly":
-        return x if isinstance(x, _Poly) else _Poly([x])
-
-    def __add__(self, other):
-        a, b = self.c, _Poly.of(other).c
-        return _Poly([a[k] + b[k] if k < len(a) and k < len(b) else (a[k] if k < len(a) else b[k])
-                      for k in range(max(len(a), len(b)))])
-
-    __radd__ = __add__
-
-    def __neg__(self):
-        return _Poly([-x for x in self.c])
-
-    def __sub__(self, other):
-        return self + (-_Poly.of(other))
-
-    def __rsub__(self, other):
-        return _Poly.of(other) + (-self)
-
-    def __mul__(self, other):
-        a, b = self.c, _Poly.of(other).c
-        out = [None] * (len(a) + len(b) - 1)
-        for i, x in enumerate(a):
-            for j, y in enumerate(b):
-                out[i + j] = x * y if out[i + j] is None else out[i + j] + x * y
-        return _Poly(out)
-
-    __rmul__ = __mul__
-
-    def __truediv__(self, other):
-        if isinstance(other, _Poly):
-            if len(other.c) != 1:
-                raise InvalidParameterError("the check's model divides by a quantity that depends on 1/T: "
-                                            "its ratios are not polynomials in 1/T")
-            other = other.c[0]
-        return _Poly([x / other for x in self.c])
-
-    def __pow__(self, n):
-        if n != 2:
-            raise InvalidParameterError(f"the check's model raises a rate to the power {n}: only squares are expanded")
-        return self * self
-
-
-def check_coefficients_function(params: TSAParams, limits: Limits):
-    """CasADi ``Function`` (J, dJ/dX, ∂C/∂θ, F_L, v, a, direction) -> the coefficients in λ = 1/T of
-    the check's ratios at a sample whose rates are Ẋ = λ v, Ẍ = λ² a (v = Ẋ T, a = Ẍ T² [m]):
-    τ/τ_n = Σ_k τ_k λ^k (k = 0 … 4), sgn(Δ) θ̇/θ̇_n = s₁ λ, T/T_min = Σ_k t_k λ^k (k = 0 … 2).
-
-    :func:`tsa_topp.model.motor_state_from` run on polynomials in λ (Ẋ = [0, v], Ẍ = [0, 0, a]):
-    the model's own operations on the coefficients, so the expansion is the model's, written once.
-    The degrees are checked (:data:`RATIO_DEGREES`; a model that is not polynomial in λ raises
-    :class:`~tsa_topp.errors.InvalidParameterError`). A sample's coefficients are computed once per
-    plan; a candidate duration is then a few multiply-adds per sample.
+    The speed ratio is linear in Ẋ and free of Ẍ (θ̇ = Ẋ/J), checked here
+    (:class:`~tsa_topp.errors.InvalidParameterError` otherwise): at Ẋ = λ v it is λ times its value
+    at Ẋ = v, so the C finds the largest speed and its second difference once per plan.
     """
     import casadi as ca
 
-    J, dJ, dC, load, v, a, d = (ca.SX.sym(n) for n in COEFFICIENT_INPUTS)
-    zero = ca.SX(0.0)
-    st = model.motor_state_from(params, model.PathTerms(zero, J, dJ, dC, load), _Poly([zero, v]),
-                                _Poly([zero, zero, a]), d)
-    ratios = (st.torque / limits.max_torque, _Poly.of(d) * st.theta_dot / limits.max_speed,
-              st.tension / limits.min_tension)
-    coeffs = []
-    for name, ratio, degree in zip(("torque", "speed", "tension"), ratios, RATIO_DEGREES):
-        c = [ca.simplify(x) if isinstance(x, ca.SX) else ca.SX(x) for x in _Poly.of(ratio).c]
-        if len(c) > degree + 1 and not all(x.is_zero() for x in c[degree + 1:]):
-            raise InvalidParameterError(f"the check's {name} ratio is not a polynomial of degree {degree} in 1/T")
-        c += [zero] * (degree + 1 - len(c))
-        coeffs += c[:degree + 1]
-    # the speed's constant term is zero (θ̇ = λ v / J): not an output
-    if not coeffs[RATIO_DEGREES[0] + 1].is_zero():
-        raise InvalidParameterError("the check's speed ratio does not vanish at rest")
-    coeffs.pop(RATIO_DEGREES[0] + 1)
-    return ca.Function("check_coefficients", [J, dJ, dC, load, v, a, d], coeffs)
+    J, dJ, dC, load, Xd, Xdd, d = (ca.SX.sym(n) for n in RATES_INPUTS)
+    st = model.motor_state_from(params, model.PathTerms(ca.SX(0.0), J, dJ, dC, load), Xd, Xdd, d)
+    speed = d * st.theta_dot / limits.max_speed
+    if not (ca.jacobian(speed, Xdd).is_zero() and ca.simplify(ca.hessian(speed, Xd)[0]).is_zero()
+            and ca.simplify(ca.substitute(speed, Xd, 0.0)).is_zero()):
+        raise InvalidParameterError("the check's speed ratio is not proportional to Xd: the C's speed bound "
+                                    "found once per plan does not hold")
+    return ca.Function("check_rates", [J, dJ, dC, load, Xd, Xdd, d],
+                       [st.torque / limits.max_torque, speed, st.tension / limits.min_tension])
 
 
 def rest_model_function(params: TSAParams, limits: Limits):
@@ -251,8 +181,8 @@ def _model_code(params: TSAParams, limits: Limits, real: str) -> dict[str, str]:
                                         ("X", "Xd", "Xdd", "direction"), ("theta", "theta_dot", "tension", "torque")),
         path_model=emit_c_function(path_model_function(params), "path_model", real, ("X",),
                                    ("J", "inv_J", "dJ_dX", "dC_dtheta", "load")),
-        check_coefficients=emit_c_function(check_coefficients_function(params, limits), "check_coefficients", real,
-                                           COEFFICIENT_INPUTS, COEFFICIENT_OUTPUTS, reciprocals={"J": "inv_J"}),
+        check_rates=emit_c_function(check_rates_function(params, limits), "check_rates", real, RATES_INPUTS,
+                                    ("torque", "speed", "tension"), reciprocals={"J": "inv_J"}),
         check_model=emit_c_function(check_model_function(params, limits), "check_model", real,
                                     ("X", "Xd", "Xdd", "direction"), ("torque", "speed", "tension")),
         rest_model=emit_c_function(rest_model_function(params, limits), "rest_model", real, ("X", "direction"),
