@@ -8,10 +8,13 @@ runs the random moves of bench_online.py through it. Per move the C harness take
 ``--repeats`` calls. Prints and writes (``--json FILE``), per type: ``table_kB``, ``plan_p50_us``,
 ``plan_p99_us``, ``plan_max_us`` (moves planned from the atlas), ``sample_ns`` (median over moves of
 the per-sample time), ``n_planned``, ``n_host`` (moves the C leaves to the host's exact planner), and the profile:
-``fixed_us`` + ``checks_mean`` × ``check_us`` (least squares of plan time on checks made).
+``fixed_us`` + ``checks_mean`` × ``check_us`` (least squares of plan time on checks made). The host
+build keeps the move's path on the stack (``KEEP_PATH``, the default: the model's X-only terms once
+per plan, the fixed part), so a check is the rest of the model at each sample.
 
 ``--target cortex-m7``: instead, the float export cross-compiled for a 216 MHz Cortex-M7
-(``arm-none-eabi-gcc``, :data:`tsa_topp.online.firmware.M7_FLAGS`) and run in the ``unicorn``
+(``arm-none-eabi-gcc``, :data:`tsa_topp.online.firmware.M7_FLAGS`, ``KEEP_PATH`` 0: the whole model
+at every sample of every check, no workspace) and run in the ``unicorn``
 emulator, every instruction counted (:mod:`tsa_topp.online.firmware`: one cycle per instruction,
 VDIV.F32/VSQRT.F32 14 cycles). Prints and writes ``plan_cycles_p50``, ``plan_cycles_p99``,
 ``plan_cycles_max`` (moves planned), ``sample_cycles`` (the largest over ``--samples`` reference
@@ -95,8 +98,9 @@ def main(argv=None) -> int:
               f"{r['plan_max_us']:8.2f}us {r['sample_ns']:7.1f}ns {r['n_planned']:8d} {r['n_host']:6d}")
     for real in ("double", "float"):
         r = result[real]
-        print(f"{real}: a plan = {r['fixed_us']:.1f} us (locate, blend, integrate the moments) + {r['checks_mean']:.2f} checks x "
-              f"{r['check_us']:.1f} us (the full model at {SAMPLES_PER_PIECE} x N samples and the bound between them)")
+        print(f"{real}: a plan = {r['fixed_us']:.1f} us (locate, blend, the path and its X-only terms) + "
+              f"{r['checks_mean']:.2f} checks x {r['check_us']:.1f} us (the rest of the model at {SAMPLES_PER_PIECE - 1} "
+              f"x N + 1 samples and the bound between them)")
     if args.json:
         Path(args.json).write_text(json.dumps(result, indent=2) + "\n")
     return 0

@@ -118,6 +118,18 @@ def test_the_export_is_strict_c99_with_math_h_only(built):
     assert exp.nodes + exp.refused == n_nodes and exp.nodes > 0
 
 
+def test_the_workspace_the_header_states_is_the_c_s(built, tmp_path):
+    exp, _ = built
+    prog = tmp_path / "size.c"
+    prog.write_text(f'#include <stdio.h>\n#include "{exp.source}"\n'
+                    'int main(void) { printf("%lu\\n", (unsigned long)sizeof(path_t)); return 0; }\n')
+    exe = tmp_path / "size"
+    subprocess.run(["cc", "-std=c99", "-I", str(exp.header.parent), "-o", str(exe), str(prog), "-lm"], check=True)
+    size = int(subprocess.run([str(exe)], capture_output=True, text=True, check=True).stdout)
+    assert exp.workspace_bytes == size > 0
+    assert f"workspace is {size:,} bytes" in exp.header.read_text()
+
+
 def test_the_status_enum_is_planstatus(tmp_path):
     # written from the one enum: every code and its words, in the header and in status_text
     exp = export_c(tmp_path, atlas=SPEC, real="float")
@@ -275,6 +287,55 @@ int main(void)
     st = model.motor_state(p, states[:, 0], states[:, 1], states[:, 2], states[:, 3])
     want = np.c_[st.theta, st.theta_dot, st.tension, st.torque]
     assert np.all(np.abs(got - want) <= 1e-12 * np.abs(want).max(axis=0)), np.abs(got - want).max(axis=0)
+
+
+def test_the_check_split_in_path_terms_and_rates_is_the_model(tmp_path):
+    # what the host's check computes: path_model once per sample (the square root and the one
+    # division), check_rates per candidate duration (neither), against tsa_topp.model.motor_state
+    from tsa_topp import model
+    from tsa_topp.online.emit import emit_c_function
+    from tsa_topp.online.export import RATES_INPUTS, check_rates_function, path_model_function
+
+    p, lim = TSAParams(), Limits()
+    path = emit_c_function(path_model_function(p), "path_model", "double", ("X",),
+                           ("J", "inv_J", "dJ_dX", "dC_dtheta", "load"))
+    rates = emit_c_function(check_rates_function(p, lim), "check_rates", "double", RATES_INPUTS,
+                            ("torque", "speed", "tension"), reciprocals={"J": "inv_J"})
+    assert path.count(" / ") == 1 and path.count("sqrt(") == 1
+    assert " / " not in rates and "sqrt" not in rates and "double inv_J" in rates
+    main = tmp_path / "main.c"
+    main.write_text("#include <math.h>\n#include <stdio.h>\n" + path + rates + """
+int main(void)
+{
+    double X, Xd, Xdd, d, J, iJ, dJ, dC, load, o[3];
+    while (scanf("%lf %lf %lf %lf", &X, &Xd, &Xdd, &d) == 4) {
+        path_model(X, &J, &iJ, &dJ, &dC, &load);
+        check_rates(J, dJ, dC, load, Xd, Xdd, d, iJ, &o[0], &o[1], &o[2]);
+        printf("%.17g %.17g %.17g\\n", o[0], o[1], o[2]);
+    }
+    return 0;
+}
+""")
+    exe = tmp_path / "split"
+    subprocess.run(["cc", "-std=c99", "-O2", "-Wall", "-Wextra", "-Werror", "-o", str(exe), str(main), "-lm"], check=True)
+    rng = np.random.default_rng(7)
+    states = np.c_[rng.uniform(1e-4, 0.06, 50), rng.uniform(-0.5, 0.5, 50), rng.uniform(-20, 20, 50),
+                   rng.choice([-1.0, 1.0], 50)]
+    out = subprocess.run([str(exe)], input="".join(" ".join(repr(float(v)) for v in row) + "\n" for row in states),
+                         capture_output=True, text=True, check=True).stdout
+    got = np.array([[float(v) for v in line.split()] for line in out.splitlines()])
+    st = model.motor_state(p, states[:, 0], states[:, 1], states[:, 2], states[:, 3])
+    want = np.c_[st.torque / lim.max_torque, states[:, 3] * st.theta_dot / lim.max_speed, st.tension / lim.min_tension]
+    assert np.all(np.abs(got - want) <= 1e-12 * np.abs(want).max(axis=0)), np.abs(got - want).max(axis=0)
+
+
+def test_the_emitter_refuses_a_reciprocal_of_no_input():
+    from tsa_topp.online.emit import emit_c_function
+    from tsa_topp.online.export import path_model_function
+
+    with pytest.raises(InvalidParameterError, match=r"reciprocals of Y, which are not inputs \(X\)"):
+        emit_c_function(path_model_function(TSAParams()), "path_model", "double", ("X",),
+                        ("J", "inv_J", "dJ_dX", "dC_dtheta", "load"), reciprocals={"Y": "inv_Y"})
 
 
 def test_export_c_reports_its_progress(tmp_path):

@@ -46,7 +46,8 @@ from .emit import c_literal, emit_c_function
 from .planner import BRACKET, MAX_EVALUATIONS, DURATION_TOL, MAX_DILATION, MIN_DILATION, checked_budget
 
 __all__ = ["CExport", "export_c", "compile_c", "REALS", "C_FLAGS", "reference_model_function", "path_model_function",
-           "check_model_function", "check_rates_function", "rest_model_function", "RATES_INPUTS"]
+           "check_model_function", "check_rates_function", "rest_model_function", "RATES_INPUTS",
+           "workspace_bytes"]
 
 #: the flags the export is tested with: strict C99, every warning below an error (a float build that
 #: promotes to double, converts a float silently or defines a function without a prototype fails);
@@ -77,6 +78,8 @@ class CExport:
     header, source : Path — ``<name>.h`` and ``<name>.c``
     real : str — "double" or "float"
     table_bytes : int — the constant tables (node moments, log t_f, status) [bytes]
+    workspace_bytes : int — the check's workspace on the stack of ``<name>_plan_move`` when the C
+        keeps the move's path (``<NAME>_KEEP_PATH``, the default; 0 on a small target) [bytes]
     nodes : int — nodes planned by ``ocp-jerk``; refused : int — refused nodes (by ``ocp-jerk``, or a stroke
         below :data:`~tsa_topp.MIN_STROKE`)
     atlas_key : str — the cache key of the atlas exported
@@ -89,6 +92,7 @@ class CExport:
     nodes: int
     refused: int
     atlas_key: str
+    workspace_bytes: int = 0
 
 
 def _num(x: float, real: str) -> str:
@@ -189,6 +193,19 @@ def _model_code(params: TSAParams, limits: Limits, real: str) -> dict[str, str]:
                                    ("torque", "tension")))
 
 
+def _padded(n: int) -> int:
+    """n rounded up to a multiple of 8 (c/online.c.in's padding of the kept path)."""
+    return (n + 7) // 8 * 8
+
+
+def workspace_bytes(intervals: int, real: str) -> int:
+    """The size of the C's kept path (``path_t`` in c/online.c.in) at N = ``intervals`` [bytes]: the
+    pieces (4 N_pad), 12 arrays over the samples (N (m − 1) + 1, padded) and 3 numbers."""
+    m = SAMPLES_PER_PIECE
+    slots = _padded((m - 1) * _padded(intervals) + 1)
+    return (4 * _padded(intervals) + 12 * slots + 3) * (8 if real == "double" else 4)
+
+
 def _status_code(prefix: str) -> dict[str, str]:
     """The C enum and status_text cases, written from :class:`~tsa_topp.status.PlanStatus`."""
     P = prefix.upper()
@@ -274,6 +291,7 @@ def export_c(out_dir: str | Path, params: TSAParams | None = None, limits: Limit
         return ", ".join(_num(f(k) if grid_ok[k] else 0.0, real) for k in range(2))
 
     size = 8 if real == "double" else 4
+    ws = workspace_bytes(atlas.intervals, real)
     code = _model_code(params, limits, real)
     step(1, "the model at a sample, from its CasADi description")
     N, m = atlas.intervals, SAMPLES_PER_PIECE
@@ -281,7 +299,8 @@ def export_c(out_dir: str | Path, params: TSAParams | None = None, limits: Limit
         prefix=name, PREFIX=name.upper(), guard=f"{name.upper()}_H", version=__version__, real=real,
         device=f"TSAParams {asdict(params)}; Limits {asdict(limits)}; time budget {at.time_budget:g}; "
                f"atlas {asdict(atlas)}; cache key {at.key}",
-        intervals=N, positions=atlas.positions, strokes=atlas.strokes, samples=m,
+        intervals=N, positions=atlas.positions, strokes=atlas.strokes, samples=m, samples_total=N * (m - 1) + 1,
+        workspace_bytes=f"{ws:,}", pieces_bytes=f"{4 * _padded(N) * size:,}",
         min_twist=_num(atlas.min_twist, real),
         excess=_num(CURVATURE_FACTOR / 8.0, real), min_dilation=_num(MIN_DILATION, real),
         max_dilation=_num(MAX_DILATION, real), duration_tol=_num(DURATION_TOL, real),
@@ -312,7 +331,7 @@ def export_c(out_dir: str | Path, params: TSAParams | None = None, limits: Limit
     n = int(ok.sum())
     refused = int(sum(np.sum(at.status[k] != OK) for k in range(2) if grid_ok[k]))
     return CExport(paths[0], paths[1], real, table_bytes=values.size * size + log_tf.size * size + ok.size,
-                   nodes=n, refused=refused, atlas_key=at.key)
+                   nodes=n, refused=refused, atlas_key=at.key, workspace_bytes=ws)
 
 
 def compile_c(export: CExport, main_source: str | Path, output: str | Path, compiler: str | None = None,
