@@ -7,6 +7,11 @@ written once, in Python; the C is generated from it), and the query of :func:`~t
 locate the cell, blend, the duration search with the sampled check — plus the reference at a time
 (X, Ẋ, Ẍ, θ, θ̇, τ*, T). No dynamic allocation; ``math.h`` only; ``double`` or ``float``.
 
+The check is also written in two halves, the model's own split: :func:`tsa_topp.model.path_terms`
+(X only: once per sample of a plan, kept on the stack) and :func:`~tsa_topp.model.motor_state_from`
+(per candidate duration); a small target compiles with ``<NAME>_KEEP_PATH`` 0 and evaluates the
+whole :func:`~tsa_topp.model.motor_state` at every check instead (docs/firmware.md).
+
 A node is stored by its moments s̈(k/N), k = 0 … N, only: an ``ocp-jerk`` plan has piecewise-constant
 jerk, so s̈ is piecewise linear and s follows from the moments by integrating twice from rest (s,
 ṡ, s̈ continuous), and the tables hold N + 1 numbers per node instead of 4 N. The C blends the
@@ -201,6 +206,10 @@ def _padded(n: int) -> int:
 def workspace_bytes(intervals: int, real: str) -> int:
     """The size of the C's kept path (``path_t`` in c/online.c.in) at N = ``intervals`` [bytes]: the
     pieces (4 N_pad), 12 arrays over the samples (N (m − 1) + 1, padded) and 3 numbers."""
+    if real not in REALS:
+        raise InvalidParameterError(f"real = {real!r} is unknown; valid: {', '.join(REALS)}")
+    if not (isinstance(intervals, int) and intervals >= 1):
+        raise InvalidParameterError(f"intervals = {intervals!r} must be an integer >= 1")
     m = SAMPLES_PER_PIECE
     slots = _padded((m - 1) * _padded(intervals) + 1)
     return (4 * _padded(intervals) + 12 * slots + 3) * (8 if real == "double" else 4)

@@ -106,8 +106,8 @@ def build_m7(export: CExport, out_dir: str | Path) -> M7Image:
     harness, script = out / "m7_harness.c", out / "m7.ld"
     harness.write_text((here / "m7_harness.c").read_text(encoding="utf-8").replace("tsa_online", export.header.stem))
     script.write_text((here / "m7.ld").read_text(encoding="utf-8"))
-    # the check recomputes each sample's path terms at every candidate duration: keeping them
-    # (the host's default) takes N (m - 1) + 1 samples x 8 floats of stack, 9.6 kB at N = 100
+    # the check recomputes each sample's path terms at every candidate duration: keeping them (the
+    # host's default) takes export.workspace_bytes of stack, 17 kB in float at N = 100
     flags = [*C_FLAGS, *M7_FLAGS, f"-D{export.header.stem.upper()}_KEEP_PATH=0", "-ffunction-sections",
              "-fdata-sections", "-I", str(export.header.parent)]
     objs = []
