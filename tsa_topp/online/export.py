@@ -7,6 +7,11 @@ written once, in Python; the C is generated from it), and the query of :func:`~t
 locate the cell, blend, the duration search with the sampled check — plus the reference at a time
 (X, Ẋ, Ẍ, θ, θ̇, τ*, T). No dynamic allocation; ``math.h`` only; ``double`` or ``float``.
 
+The check is also written in two halves, the model's own split: :func:`tsa_topp.model.path_terms`
+(X only: once per sample of a plan, kept on the stack) and :func:`~tsa_topp.model.motor_state_from`
+(per candidate duration); a small target compiles with ``<NAME>_KEEP_PATH`` 0 and evaluates the
+whole :func:`~tsa_topp.model.motor_state` at every check instead (docs/firmware.md).
+
 A node is stored by its moments s̈(k/N), k = 0 … N, only: an ``ocp-jerk`` plan has piecewise-constant
 jerk, so s̈ is piecewise linear and s follows from the moments by integrating twice from rest (s,
 ṡ, s̈ continuous), and the tables hold N + 1 numbers per node instead of 4 N. The C blends the
@@ -45,8 +50,9 @@ from .check import CURVATURE_FACTOR, SAMPLES_PER_PIECE
 from .emit import c_literal, emit_c_function
 from .planner import BRACKET, MAX_EVALUATIONS, DURATION_TOL, MAX_DILATION, MIN_DILATION, checked_budget
 
-__all__ = ["CExport", "export_c", "compile_c", "REALS", "C_FLAGS", "reference_model_function", "check_model_function",
-           "rest_model_function"]
+__all__ = ["CExport", "export_c", "compile_c", "REALS", "C_FLAGS", "reference_model_function", "path_model_function",
+           "check_model_function", "check_rates_function", "rest_model_function", "RATES_INPUTS",
+           "workspace_bytes"]
 
 #: the flags the export is tested with: strict C99, every warning below an error (a float build that
 #: promotes to double, converts a float silently or defines a function without a prototype fails);
@@ -56,14 +62,14 @@ C_FLAGS = ("-std=c99", "-O2", "-Wall", "-Wextra", "-pedantic", "-Wdouble-promoti
 
 #: the scalar types the C can be generated for
 REALS = ("double", "float")
-#: the math.h functions per scalar type (the C uses no other library function)
 #: the square root and the terms of the C's own log, exp and asin series, per scalar type (each to
-#: below the type's rounding over the arguments the planner gives them: c/online.c.in)
-#: fabs and (float) fmaxf/fminf compile to one instruction each (no call): the C's only
-#: <math.h> names besides the square root
-_MATH = {"double": dict(sqrt_fn="sqrt", fabs_fn="fabs", max_expr="((a) > (b) ? (a) : (b))",
-                        min_expr="((a) < (b) ? (a) : (b))", log_terms=11, exp_terms=16, asin_terms=28),
-         "float": dict(sqrt_fn="sqrtf", fabs_fn="fabsf", max_expr="fmaxf(a, b)", min_expr="fminf(a, b)",
+#: below the type's rounding over the arguments the planner gives them: c/online.c.in); fabs and,
+#: in float where the FPU has them as one instruction (ARM's VMAXNM/VMINNM), fmaxf/fminf: the C's
+#: only <math.h> names besides the square root (elsewhere max and min are compares: an x86 host's
+#: fmaxf is a library call)
+_MATH = {"double": dict(sqrt_fn="sqrt", fabs_fn="fabs", fmax_fn="fmax", fmin_fn="fmin", hw_maxmin=0,
+                        log_terms=11, exp_terms=16, asin_terms=28),
+         "float": dict(sqrt_fn="sqrtf", fabs_fn="fabsf", fmax_fn="fmaxf", fmin_fn="fminf", hw_maxmin=1,
                        log_terms=5, exp_terms=9, asin_terms=12)}
 _LOG = logging.getLogger("tsa_topp.online")
 
@@ -77,6 +83,8 @@ class CExport:
     header, source : Path — ``<name>.h`` and ``<name>.c``
     real : str — "double" or "float"
     table_bytes : int — the constant tables (node moments, log t_f, status) [bytes]
+    workspace_bytes : int — the check's workspace on the stack of ``<name>_plan_move`` when the C
+        keeps the move's path (``<NAME>_KEEP_PATH``, the default; 0 on a small target) [bytes]
     nodes : int — nodes planned by ``ocp-jerk``; refused : int — refused nodes (by ``ocp-jerk``, or a stroke
         below :data:`~tsa_topp.MIN_STROKE`)
     atlas_key : str — the cache key of the atlas exported
@@ -89,6 +97,7 @@ class CExport:
     nodes: int
     refused: int
     atlas_key: str
+    workspace_bytes: int = 0
 
 
 def _num(x: float, real: str) -> str:
@@ -111,9 +120,23 @@ def reference_model_function(params: TSAParams):
     return ca.Function("reference_model", [X, Xd, Xdd, d], [st.theta, st.theta_dot, st.tension, st.torque])
 
 
+def path_model_function(params: TSAParams):
+    """CasADi ``Function`` X -> (J, 1/J, dJ/dX, ∂C/∂θ, F_L): the X-only part of the model,
+    :func:`tsa_topp.model.path_terms` (its square root and its divisions), and the reciprocal of J
+    every later division by J becomes a product with (:func:`check_rates_function`'s ``inv_J``).
+    A path run at another duration keeps these: the C computes them once per sample of a plan."""
+    import casadi as ca
+
+    X = ca.SX.sym("X")
+    t = model.path_terms(params, X)
+    return ca.Function("path_model", [X], [t.J, 1.0 / t.J, t.dJ_dX, t.dC_dtheta, ca.SX(t.load)])
+
+
 def check_model_function(params: TSAParams, limits: Limits):
     """CasADi ``Function`` (X, Xd, Xdd, direction) -> (τ/τ_n, sgn(Δ) θ̇/θ̇_n, T/T_min): the ratios
-    :class:`~.check.SampledCheck` judges at a sample (the same :func:`~tsa_topp.model.motor_state`)."""
+    :class:`~.check.SampledCheck` judges at a sample (the same :func:`~tsa_topp.model.motor_state`),
+    in one function (one shared division): the check that recomputes every sample at every
+    candidate duration (``KEEP_PATH`` 0: the Cortex-M7 build, whose stack cannot hold the path)."""
     import casadi as ca
 
     X, Xd, Xdd, d = (ca.SX.sym(n) for n in ("X", "Xd", "Xdd", "direction"))
@@ -121,6 +144,34 @@ def check_model_function(params: TSAParams, limits: Limits):
     return ca.Function("check_model", [X, Xd, Xdd, d], [st.torque / limits.max_torque,
                                                          d * st.theta_dot / limits.max_speed,
                                                          st.tension / limits.min_tension])
+
+
+#: the inputs of :func:`check_rates_function`: a sample's path terms (as :func:`path_model_function`
+#: gives them), its rates Ẋ [m/s], Ẍ [m/s²] and the friction sign
+RATES_INPUTS = ("J", "dJ_dX", "dC_dtheta", "load", "Xd", "Xdd", "direction")
+
+
+def check_rates_function(params: TSAParams, limits: Limits):
+    """CasADi ``Function`` (J, dJ/dX, ∂C/∂θ, F_L, Xd, Xdd, direction) -> (τ/τ_n, sgn(Δ) θ̇/θ̇_n,
+    T/T_min): the ratios :class:`~.check.SampledCheck` judges, from a sample's path terms
+    (:func:`path_model_function`) by :func:`tsa_topp.model.motor_state_from`: what a candidate
+    duration changes (no square root; every division by J a product with 1/J, ``inv_J``).
+
+    The speed ratio is linear in Ẋ and free of Ẍ (θ̇ = Ẋ/J), checked here
+    (:class:`~tsa_topp.errors.InvalidParameterError` otherwise): at Ẋ = λ v it is λ times its value
+    at Ẋ = v, so the C finds the largest speed and its second difference once per plan.
+    """
+    import casadi as ca
+
+    J, dJ, dC, load, Xd, Xdd, d = (ca.SX.sym(n) for n in RATES_INPUTS)
+    st = model.motor_state_from(params, model.PathTerms(ca.SX(0.0), J, dJ, dC, load), Xd, Xdd, d)
+    speed = d * st.theta_dot / limits.max_speed
+    if not (ca.jacobian(speed, Xdd).is_zero() and ca.simplify(ca.hessian(speed, Xd)[0]).is_zero()
+            and ca.simplify(ca.substitute(speed, Xd, 0.0)).is_zero()):
+        raise InvalidParameterError("the check's speed ratio is not proportional to Xd: the C's speed bound "
+                                    "found once per plan does not hold")
+    return ca.Function("check_rates", [J, dJ, dC, load, Xd, Xdd, d],
+                       [st.torque / limits.max_torque, speed, st.tension / limits.min_tension])
 
 
 def rest_model_function(params: TSAParams, limits: Limits):
@@ -137,10 +188,31 @@ def _model_code(params: TSAParams, limits: Limits, real: str) -> dict[str, str]:
     return dict(
         reference_model=emit_c_function(reference_model_function(params), "reference_model", real,
                                         ("X", "Xd", "Xdd", "direction"), ("theta", "theta_dot", "tension", "torque")),
+        path_model=emit_c_function(path_model_function(params), "path_model", real, ("X",),
+                                   ("J", "inv_J", "dJ_dX", "dC_dtheta", "load")),
+        check_rates=emit_c_function(check_rates_function(params, limits), "check_rates", real, RATES_INPUTS,
+                                    ("torque", "speed", "tension"), reciprocals={"J": "inv_J"}),
         check_model=emit_c_function(check_model_function(params, limits), "check_model", real,
                                     ("X", "Xd", "Xdd", "direction"), ("torque", "speed", "tension")),
         rest_model=emit_c_function(rest_model_function(params, limits), "rest_model", real, ("X", "direction"),
                                    ("torque", "tension")))
+
+
+def _padded(n: int) -> int:
+    """n rounded up to a multiple of 8 (c/online.c.in's padding of the kept path)."""
+    return (n + 7) // 8 * 8
+
+
+def workspace_bytes(intervals: int, real: str) -> int:
+    """The size of the C's kept path (``path_t`` in c/online.c.in) at N = ``intervals`` [bytes]: the
+    pieces (4 N_pad), 12 arrays over the samples (N (m − 1) + 1, padded) and 3 numbers."""
+    if real not in REALS:
+        raise InvalidParameterError(f"real = {real!r} is unknown; valid: {', '.join(REALS)}")
+    if not (isinstance(intervals, int) and intervals >= 1):
+        raise InvalidParameterError(f"intervals = {intervals!r} must be an integer >= 1")
+    m = SAMPLES_PER_PIECE
+    slots = _padded((m - 1) * _padded(intervals) + 1)
+    return (4 * _padded(intervals) + 12 * slots + 3) * (8 if real == "double" else 4)
 
 
 def _status_code(prefix: str) -> dict[str, str]:
@@ -228,6 +300,7 @@ def export_c(out_dir: str | Path, params: TSAParams | None = None, limits: Limit
         return ", ".join(_num(f(k) if grid_ok[k] else 0.0, real) for k in range(2))
 
     size = 8 if real == "double" else 4
+    ws = workspace_bytes(atlas.intervals, real)
     code = _model_code(params, limits, real)
     step(1, "the model at a sample, from its CasADi description")
     N, m = atlas.intervals, SAMPLES_PER_PIECE
@@ -235,7 +308,8 @@ def export_c(out_dir: str | Path, params: TSAParams | None = None, limits: Limit
         prefix=name, PREFIX=name.upper(), guard=f"{name.upper()}_H", version=__version__, real=real,
         device=f"TSAParams {asdict(params)}; Limits {asdict(limits)}; time budget {at.time_budget:g}; "
                f"atlas {asdict(atlas)}; cache key {at.key}",
-        intervals=N, positions=atlas.positions, strokes=atlas.strokes, samples=m,
+        intervals=N, positions=atlas.positions, strokes=atlas.strokes, samples=m, samples_total=N * (m - 1) + 1,
+        workspace_bytes=f"{ws:,}", pieces_bytes=f"{4 * _padded(N) * size:,}",
         min_twist=_num(atlas.min_twist, real),
         excess=_num(CURVATURE_FACTOR / 8.0, real), min_dilation=_num(MIN_DILATION, real),
         max_dilation=_num(MAX_DILATION, real), duration_tol=_num(DURATION_TOL, real),
@@ -266,7 +340,7 @@ def export_c(out_dir: str | Path, params: TSAParams | None = None, limits: Limit
     n = int(ok.sum())
     refused = int(sum(np.sum(at.status[k] != OK) for k in range(2) if grid_ok[k]))
     return CExport(paths[0], paths[1], real, table_bytes=values.size * size + log_tf.size * size + ok.size,
-                   nodes=n, refused=refused, atlas_key=at.key)
+                   nodes=n, refused=refused, atlas_key=at.key, workspace_bytes=ws)
 
 
 def compile_c(export: CExport, main_source: str | Path, output: str | Path, compiler: str | None = None,
