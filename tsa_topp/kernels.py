@@ -15,7 +15,7 @@ import numpy as np
 
 from . import model
 
-__all__ = ["dense_scan", "samples", "constants", "path", "motor_from", "motor", "check_samples", "check_pass", "torque_quadratic", "quadratic_coefficients", "extremes", "horner", "maximum", "minimum", "sdd_end", "fold_sweep"]
+__all__ = ["dense_scan", "samples", "constants", "path", "motor_from", "motor", "check_samples", "check_pass", "rest_errors", "torque_quadratic", "quadratic_coefficients", "extremes", "horner", "maximum", "minimum", "sdd_end", "fold_sweep"]
 
 #: numpy's semantics: x/0 is ±inf or NaN (not ZeroDivisionError); no fastmath: IEEE operations in
 #: the order written, no fused multiply-add
@@ -378,3 +378,35 @@ def check_pass(v, a, J, dJ, dC, load, duration, duration2, direction, K, limits,
     out[0], out[1], out[2], out[3] = tau_hi, tau_lo, spd_hi, ten_lo
     out[4], out[5], out[6] = d2_tau, d2_spd, d2_ten
     return i_hi, i_lo, finite
+
+
+@jit
+def rest_errors(coeffs, delta, duration, out):
+    """The seven errors of :func:`tsa_topp.online.check.rest_to_rest_problems` for one time-scaling
+    (coeffs (4, N), σ-local), in its order (start and goal position, start and goal velocity, the
+    position and velocity jumps across the breaks, the reversal), with its arithmetic and numpy's
+    NaN rules (np.minimum / np.maximum, a reduction propagating NaN)."""
+    N = coeffs.shape[1]
+    h = 1.0 / N
+    pos = abs(delta)
+    vel = pos / duration
+    s_jump = v_jump = 0.0
+    v_min = s1 = v1 = 0.0
+    for k in range(N):
+        a, b, c, d = coeffs[0, k], coeffs[1, k], coeffs[2, k], coeffs[3, k]
+        if k > 0:
+            s_jump = maximum(s_jump, abs(s1 - d))
+            v_jump = maximum(v_jump, abs(v1 - c))
+        s1 = ((a * h + b) * h + c) * h + d
+        v1 = (3.0 * a * h + 2.0 * b) * h + c
+        vertex = -b / (3.0 * a)
+        inner = c - b * b / (3.0 * a) if (a > 0.0 and vertex > 0.0 and vertex < h) else np.inf
+        vm = minimum(minimum(c, v1), inner)
+        v_min = vm if k == 0 else minimum(v_min, vm)
+    out[0] = pos * abs(coeffs[3, 0])
+    out[1] = pos * abs(s1 - 1.0)
+    out[2] = vel * abs(coeffs[2, 0])
+    out[3] = vel * abs(v1)
+    out[4] = pos * s_jump
+    out[5] = vel * v_jump
+    out[6] = -vel * v_min

@@ -48,7 +48,8 @@ from .. import compiled, model
 from ..transition import Transition
 from ..verify import POSITION_TOL, VELOCITY_TOL
 
-__all__ = ["CURVATURE_FACTOR", "SAMPLES_PER_PIECE", "SampledCheck", "CheckResult", "rest_to_rest_problems"]
+__all__ = ["CURVATURE_FACTOR", "SAMPLES_PER_PIECE", "NUMPY_WORK_PER_SAMPLE", "SampledCheck", "CheckResult",
+           "rest_to_rest_problems", "rest_to_rest_errors", "REST_ERRORS"]
 
 #: κ: the bound on the excess between samples is κ/8 times the largest second difference
 CURVATURE_FACTOR = 2.0
@@ -194,6 +195,33 @@ class SampledCheck:
         return CheckResult(ok and finite, bounds, (float(r[0, i]), float(self._X[i])))
 
 
+#: rest_to_rest_problems' seven errors in order: (key, tolerance, unit)
+REST_ERRORS = (("start_position_m", POSITION_TOL, "m"), ("goal_position_m", POSITION_TOL, "m"),
+               ("start_velocity_m_s", VELOCITY_TOL, "m/s"), ("goal_velocity_m_s", VELOCITY_TOL, "m/s"),
+               ("position_jump_m", POSITION_TOL, "m"), ("velocity_jump_m_s", VELOCITY_TOL, "m/s"),
+               ("reverse", VELOCITY_TOL, "m/s"))
+
+
+def rest_to_rest_errors(coeffs: np.ndarray, delta, duration) -> tuple[np.ndarray, ...]:
+    """The seven errors of :func:`rest_to_rest_problems` (:data:`REST_ERRORS`' order), each an
+    array of the leading shape of ``coeffs`` (its parameters): the numpy reference of
+    :func:`tsa_topp.kernels.rest_errors`."""
+    h = 1.0 / coeffs.shape[-1]
+    a, b, c, d = (coeffs[..., r, :] for r in range(4))
+    s0, s1 = d, ((a * h + b) * h + c) * h + d
+    v0, v1 = c, (3.0 * a * h + 2.0 * b) * h + c
+    with np.errstate(divide="ignore", invalid="ignore"):
+        vertex = -b / (3.0 * a)
+        inner = np.where((a > 0.0) & (vertex > 0.0) & (vertex < h), c - b * b / (3.0 * a), np.inf)
+    v_min = np.minimum(np.minimum(v0, v1), inner).min(axis=-1)
+    pos = np.abs(np.asarray(delta, dtype=float))
+    vel = pos / np.asarray(duration, dtype=float)
+    s_jump = np.abs(s1[..., :-1] - s0[..., 1:]).max(axis=-1, initial=0.0)
+    v_jump = np.abs(v1[..., :-1] - v0[..., 1:]).max(axis=-1, initial=0.0)
+    return (pos * np.abs(s0[..., 0]), pos * np.abs(s1[..., -1] - 1.0), vel * np.abs(v0[..., 0]),
+            vel * np.abs(v1[..., -1]), pos * s_jump, vel * v_jump, -vel * v_min)
+
+
 def rest_to_rest_problems(coeffs: np.ndarray, delta, duration) -> tuple[str, ...]:
     """What keeps normalized time-scalings from being monotone rest-to-rest moves.
 
@@ -214,26 +242,16 @@ def rest_to_rest_problems(coeffs: np.ndarray, delta, duration) -> tuple[str, ...
     -------
     tuple[str, ...] — one message per test failed (by the worst time-scaling), empty when all pass
     """
-    h = 1.0 / coeffs.shape[-1]
-    a, b, c, d = (coeffs[..., r, :] for r in range(4))
-    s0, s1 = d, ((a * h + b) * h + c) * h + d
-    v0, v1 = c, (3.0 * a * h + 2.0 * b) * h + c
-    with np.errstate(divide="ignore", invalid="ignore"):
-        vertex = -b / (3.0 * a)
-        inner = np.where((a > 0.0) & (vertex > 0.0) & (vertex < h), c - b * b / (3.0 * a), np.inf)
-    v_min = np.minimum(np.minimum(v0, v1), inner).min(axis=-1)
-    pos = np.abs(np.asarray(delta, dtype=float))
-    vel = pos / np.asarray(duration, dtype=float)
-    s_jump = np.abs(s1[..., :-1] - s0[..., 1:]).max(axis=-1, initial=0.0)
-    v_jump = np.abs(v1[..., :-1] - v0[..., 1:]).max(axis=-1, initial=0.0)
-    errors = (("start_position_m", pos * np.abs(s0[..., 0]), POSITION_TOL, "m"),
-              ("goal_position_m", pos * np.abs(s1[..., -1] - 1.0), POSITION_TOL, "m"),
-              ("start_velocity_m_s", vel * np.abs(v0[..., 0]), VELOCITY_TOL, "m/s"),
-              ("goal_velocity_m_s", vel * np.abs(v1[..., -1]), VELOCITY_TOL, "m/s"),
-              ("position_jump_m", pos * s_jump, POSITION_TOL, "m"),
-              ("velocity_jump_m_s", vel * v_jump, VELOCITY_TOL, "m/s"),
-              ("reverse", -vel * v_min, VELOCITY_TOL, "m/s"))
-    if coeffs.ndim == 2 and np.ndim(delta) == 0 and np.ndim(duration) == 0:
+    single = coeffs.ndim == 2 and np.ndim(delta) == 0 and np.ndim(duration) == 0
+    kernels = compiled.running() if single else None
+    if kernels is not None:  # the planner's one blend: the same errors, compiled (tests/tsa_topp/online/test_check.py)
+        errs = np.empty(7)
+        kernels.rest_errors(np.ascontiguousarray(coeffs, dtype=float), float(delta), float(duration), errs)
+        if all(e <= tol for e, tol in zip(errs.tolist(), (tol for _, tol, _ in REST_ERRORS))):
+            return ()
+    errors = tuple((key, err, tol, unit) for (key, tol, unit), err in
+                   zip(REST_ERRORS, rest_to_rest_errors(coeffs, delta, duration)))
+    if single:
         # one time-scaling (the planner's, on every blend): its errors are scalars, compared as
         # floats (numpy's reductions on each cost more than the whole test); NaN fails as below
         errors = tuple((key, float(err), tol, unit) for key, err, tol, unit in errors)

@@ -74,3 +74,41 @@ def test_a_sample_that_is_not_finite_is_judged_by_the_numpy_pass():
         res = SampledCheck(tr, blend.coeffs)(0.0)
     assert not res.passed
     assert any(np.isnan(v) for v in res.bounds.values())
+
+
+def test_the_compiled_rest_errors_are_the_numpy_ones():
+    # the blends of random moves, and the same made to fail: a reversing piece, a jump at a break,
+    # a goal missed, a NaN; every one of the seven errors equal (and so every verdict)
+    from tsa_topp import kernels
+    from tsa_topp.online.check import rest_to_rest_errors, rest_to_rest_problems
+
+    at = get_atlas(TSAParams(), Limits(), 0.05, COARSE)
+    top = min(hi for _, hi in at.ranges)
+    rng = np.random.default_rng(5)
+    cases, failing = 0, 0
+    for tr in _random_moves(TSAParams(), top, 40, seed=31):
+        blend = at.blend(tr)
+        if blend is None:
+            continue
+        for change in range(5):
+            c = blend.coeffs.copy()
+            k = int(rng.integers(1, c.shape[1] - 1))
+            if change == 1:
+                c[2, k] = -abs(c[2, k]) - 1e-3
+            elif change == 2:
+                c[3, k] += 1e-6
+            elif change == 3:
+                c[3, -1] += 1e-3
+            elif change == 4:
+                c[0, k] = np.nan
+            got = np.empty(7)
+            kernels.rest_errors(c, tr.delta, blend.duration, got)
+            want = np.array([float(e) for e in rest_to_rest_errors(c, tr.delta, blend.duration)])
+            assert np.array_equal(got, want, equal_nan=True), (tr, change, got, want)
+            with compiled.using("always"):
+                fast = rest_to_rest_problems(c, tr.delta, blend.duration)
+            with compiled.using("never"):
+                assert fast == rest_to_rest_problems(c, tr.delta, blend.duration)
+            cases += 1
+            failing += bool(fast)
+    assert cases >= 100 and 0 < failing < cases
