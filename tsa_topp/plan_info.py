@@ -22,10 +22,13 @@ from .status import PlanStatus
 __all__ = ["PlanInfo"]
 
 _SCALARS = (int, float, str, bool)
+_ATOMS = frozenset((int, float, str, bool, type(None)))
 
 
 def _frozen(value: Any) -> Any:
     """``value`` with its lists made tuples and its mappings read-only, all the way down."""
+    if type(value) in _ATOMS:  # most details: no isinstance walk (the online planner's every call)
+        return value
     if isinstance(value, Mapping):
         return MappingProxyType({str(k): _frozen(v) for k, v in value.items()})
     if isinstance(value, (list, tuple)):
