@@ -16,13 +16,16 @@ One run prints and writes (``--json FILE``):
   bench_toppra.py); ``ruckig_us`` — a plain 1-DoF ``Ruckig.calculate``; ``ocp_jerk_warm_ms`` —
   ``plan_ocp_jerk`` warm from its own solution of the same move; ``phase_plane_ms`` —
   ``plan_phase_plane``; ``verify_ms`` — the dense verify; all on 5 -> 30 mm, medians;
-* ``online_breakdown_us`` — blend, one sampled check, building the Trajectory, on 5 -> 30 mm.
+* ``online_breakdown_us`` — blend, one sampled check, building the Trajectory, on 5 -> 30 mm;
+* ``compiled`` — when the compiled kernels ran (``--compiled``, :mod:`tsa_topp.compiled`; default
+  ``always``: a process that plans many moves, numba's start-up paid before the first timed call)
+  and ``compiled_loaded`` — whether they did.
 
 The moves: the default device, ends uniform over the atlas's range, 30 % short strokes (log-uniform
 from 1 µm to 0.5 mm, as the soak), up or down with equal odds; seeded.
 
 Run:  .venv/bin/python benchmarks/bench_online.py [--moves 1000] [--ratio-moves 200] [--repeats 3]
-      [--cache DIR] [--seed 14] [--json FILE] [--quick] [--clock wall|cpu]
+      [--cache DIR] [--seed 14] [--json FILE] [--quick] [--clock wall|cpu] [--compiled always|auto|never]
 """
 from __future__ import annotations
 
@@ -42,7 +45,7 @@ sys.path.insert(0, str(HERE))
 
 from timing import median_time, timed_median  # noqa: E402
 
-from tsa_topp import Limits, TSAParams, Transition, plan_phase_plane, verify  # noqa: E402
+from tsa_topp import Limits, TSAParams, Transition, compiled, plan_phase_plane, verify  # noqa: E402
 from tsa_topp.errors import TSAToppError  # noqa: E402
 
 __all__ = ["main", "random_moves"]
@@ -92,7 +95,15 @@ def main(argv=None) -> int:
     ap.add_argument("--quick", action="store_true", help="100 moves, 20 ratio moves")
     ap.add_argument("--clock", choices=("wall", "cpu"), default="wall",
                     help="wall time, or CPU time of this process (for a machine other jobs share)")
+    ap.add_argument("--compiled", choices=("always", "auto", "never"), default="always",
+                    help="when the compiled kernels run (tsa_topp.compiled): always (default: a process that "
+                         "plans many moves, after numba's start-up), auto (a fresh process), never (numpy)")
     args = ap.parse_args(argv)
+    with compiled.using(args.compiled):
+        return _measure(args)
+
+
+def _measure(args) -> int:
     clock = {"wall": time.perf_counter, "cpu": time.process_time}[args.clock]
     if args.quick:
         args.moves, args.ratio_moves = 100, 20
@@ -117,6 +128,7 @@ def main(argv=None) -> int:
     cached = at.origin == "disk" and at.computed == 0
     lo, hi = at.ranges[0][0], min(at.ranges[0][1], at.ranges[1][1])
     moves = random_moves(args.moves, lo, hi, args.seed)
+    plan_online(moves[0], **opts)  # numba's start-up (in mode always), not in the first move's time
 
     times, sources, infeasible, evaluations = [], [], 0, []
     plans = []
@@ -164,6 +176,7 @@ def main(argv=None) -> int:
         "online_breakdown_us": {"blend": t_blend * 1e6, "check_setup": t_check_init * 1e6,
                                 "check_per_duration": t_check * 1e6, "trajectory": t_traj * 1e6},
         "p50_vs_plain_toppra": float(np.percentile(ms, 50)) / (plain * 1e3),
+        "compiled": args.compiled, "compiled_loaded": compiled.status().loaded,
     }
     for k, v in res.items():
         print(f"{k:24s} {v:.4g}" if isinstance(v, float) else f"{k:24s} {v}")
