@@ -3,17 +3,18 @@
 A rest-to-rest move of one device has two free numbers. The atlas parametrizes them per direction
 of motion (the friction sign) in the motor angle θ (E2), where the speed bound is the same
 everywhere (in X it is J θ̇_n, and J ∝ √X near zero: a grid uniform in X would be far too coarse
-there): by the twist a = |Δθ| on a logarithmic grid from ``min_twist`` to the whole holdable range,
-and by the position c ∈ [0, 1] of the move's lower end within the room the twist leaves:
+there): by the twist a = |Δθ| on a grid from ``min_twist`` to the whole holdable range A, uniform
+in log a for short twists and spread out towards A (:func:`twist_coordinate`), and by the position
+c ∈ [0, 1] of the move's lower end within the room the twist leaves:
 θ_lower = θ_lo + c (θ_hi − θ_lo − a), with the nodes of c crowded towards the top of the range (the
-holding-torque edge, where t_f changes fastest). Every grid node is a move inside the range, so the
+holding-torque edge, where t_f changes fastest) and less towards the bottom. Every grid node is a move inside the range, so the
 grid is a full rectangle (the few whose stroke is below ``MIN_STROKE``, the smallest twists at the
 bottom of the range, are refused nodes); the blend weights are bilinear in the grid's own
-coordinates (log a and arcsin c). A node stores the exact ``ocp-jerk`` plan of its move at the
+coordinates (:func:`twist_coordinate` and arcsin c^(3/4)). A node stores the exact ``ocp-jerk`` plan of its move at the
 atlas's time budget as a normalized time-scaling: the path parameter s as cubic pieces in
 τ = t / t_f on N equal intervals (the OCP's own pieces), its t_f and the t_f* its budget refers to.
 
-The blend of a move is the bilinear interpolation (in arcsin c and log a) of the four nodes around it:
+The blend of a move is the bilinear interpolation (in those coordinates) of the four nodes around it:
 the coefficients of s(τ) linearly, t_f in log (exact for t_f ∝ a^p). A convex combination of
 rest-to-rest, monotone time-scalings with continuous s̈ and s̈ = 0 at both ends is again one: the
 blend is smooth like the nodes. Its feasibility is *not* inherited (the constraints are nonlinear
@@ -44,7 +45,8 @@ from ..transition import MIN_CONTRACTION, Transition
 from . import cache
 from .check import rest_to_rest_problems
 
-__all__ = ["AtlasSpec", "DEFAULT_SPEC", "Atlas", "Blend", "get_atlas", "holdable_range"]
+__all__ = ["AtlasSpec", "DEFAULT_SPEC", "Atlas", "Blend", "get_atlas", "holdable_range", "twist_coordinate",
+           "twist_of_coordinate", "STROKE_BEND"]
 
 UNKNOWN, OK, FAILED = 0, 1, -1
 #: directions in the atlas's first axis: index 0 contracting (+1), index 1 releasing (−1)
@@ -56,6 +58,11 @@ _ARRAYS = ("status", "t_f", "t_f_star", "coeffs")
 #: how far below its t_f* (the phase plane's, first order in the grid: ≤ 0.12 % measured) a node's
 #: t_f may lie and still be read from disk
 _T_STAR_SLACK = 0.01
+#: the stroke coordinate's bend h (see :func:`twist_coordinate`): log a − log(1 + h − a/A) spreads the
+#: long strokes (a near the whole range A) over 1 + 1/h = 5 times the log-twist cells they had, where the
+#: blended shapes (torque-bound accelerating and braking around a cruise) change fastest. Written
+#: out in the exported C's locate (c/online.c.in) as the same literal
+STROKE_BEND = 0.25
 _LOG = logging.getLogger(__name__)
 #: one line per step of a preparation (the CLI shows them, or its own progress bar)
 _PROGRESS_LOG = logging.getLogger("tsa_topp.online")
@@ -68,14 +75,14 @@ class AtlasSpec:
     Parameters
     ----------
     positions : int — nodes over the position c ∈ [0, 1] (≥ 2)
-    strokes : int — nodes over log stroke (≥ 2)
+    strokes : int — nodes over the stroke coordinate (:func:`twist_coordinate`, ≥ 2)
     min_twist : float — the smallest motor-angle stroke |Δθ| the atlas covers [rad]; shorter moves
         are planned by the exact ``ocp-jerk`` (1e-3 rad is 0.8 µm at 0.3 L, 27 nm at 0.1 mm)
     intervals : int — N of the ``ocp-jerk`` plans it stores
     """
 
-    positions: int = 11
-    strokes: int = 25
+    positions: int = 13
+    strokes: int = 21
     min_twist: float = 1e-3
     intervals: int = 100
 
@@ -115,6 +122,19 @@ def holdable_range(params: TSAParams, limits: Limits, direction: float) -> tuple
     return (lo, a) if a > lo else None
 
 
+def twist_coordinate(a: float, span: float) -> float:
+    """The atlas's stroke coordinate of a twist a ∈ (0, span] [rad] in a range of ``span`` [rad]:
+    log a − log(1 + h − a / span), h = :data:`STROKE_BEND`; log a (t_f ∝ a^p) for short twists,
+    spread out towards the whole range (its slope in log a grows from 1 to 1 + 1/h)."""
+    return math.log(a) - math.log(1.0 + STROKE_BEND - a / span)
+
+
+def twist_of_coordinate(g: float, span: float) -> float:
+    """The twist [rad] whose :func:`twist_coordinate` is g (its inverse)."""
+    e = math.exp(g)
+    return e * (1.0 + STROKE_BEND) / (1.0 + e / span)
+
+
 @dataclass(frozen=True)
 class Blend:
     """A move's normalized time-scaling from the atlas.
@@ -147,13 +167,17 @@ class Atlas:
         self.key = cache.cache_key(self.description)
         self.ranges = tuple(holdable_range(params, limits, d) for d in _DIRECTIONS)
         # positions crowd towards the top (c = 1, the holding-torque edge), where little torque is
-        # left for accelerating and t_f grows quickly: c = sin(π/2 · u), u uniform
-        self._c = np.sin(0.5 * np.pi * np.linspace(0.0, 1.0, spec.positions))
-        #: per direction (θ_lo, θ_hi) [rad] and the log-twist grid, or None
+        # left for accelerating and t_f grows quickly, and less so towards the bottom (J ∝ √X: the
+        # first cell of θ spans X from 0.1 to ~1 mm): c = sin(π/2 · u)^(4/3), u uniform. Plain
+        # sin(π/2 · u) (11 positions) left t_f up to 1.04 × the exact plan's in the bottom cell; sin²
+        # widened the top cell and sent 1 % of moves to the exact planner
+        self._c = np.sin(0.5 * np.pi * np.linspace(0.0, 1.0, spec.positions)) ** (4.0 / 3.0)
+        #: per direction (θ_lo, θ_hi) [rad] and the grid of the stroke coordinate, or None
         self._theta = tuple(None if r is None else tuple(float(model.theta_of_x(params, x)) for x in r)
                             for r in self.ranges)
         self._grids = tuple(None if th is None or th[1] - th[0] <= spec.min_twist else
-                            np.linspace(math.log(spec.min_twist), math.log(th[1] - th[0]), spec.strokes)
+                            np.linspace(twist_coordinate(spec.min_twist, th[1] - th[0]),
+                                        twist_coordinate(th[1] - th[0], th[1] - th[0]), spec.strokes)
                             for th in self._theta)
         self._unsaved = False  # a save failed (warned once): the atlas lives in memory only
         stored = cache.load(self.description, self.stored_problem)
@@ -173,7 +197,7 @@ class Atlas:
     def node_move(self, k: int, i: int, j: int) -> tuple[float, float]:
         """(start, goal) [m] of node (direction index k, position i, stroke j)."""
         (lo, hi), (th_lo, th_hi) = self.ranges[k], self._theta[k]
-        a = min(math.exp(self._grids[k][j]), th_hi - th_lo)
+        a = min(twist_of_coordinate(float(self._grids[k][j]), th_hi - th_lo), th_hi - th_lo)
         lower = th_lo + self._c[i] * (th_hi - th_lo - a)
         x0, x1 = (min(max(float(model.x_of_theta(self.params, th)), lo), hi) for th in (lower, lower + a))
         return (x0, x1) if _DIRECTIONS[k] > 0 else (x1, x0)
@@ -306,7 +330,8 @@ class Atlas:
 
     @property
     def twist_grids(self) -> tuple:
-        """Per direction the log-twist grid (ndarray, shape (strokes,), log rad), or None."""
+        """Per direction the grid of the stroke coordinate (:func:`twist_coordinate`; ndarray, shape
+        (strokes,), uniform from ``min_twist`` to the whole range), or None."""
         return self._grids
 
     @property
@@ -329,8 +354,8 @@ class Atlas:
             return None
         room = th_hi - th_lo - a
         c = min(max((lower - th_lo) / room, 0.0), 1.0) if room > 0.0 else 0.0
-        u = (min(math.log(a), grid[-1]) - grid[0]) / (grid[1] - grid[0])
-        v = math.asin(c) / (0.5 * math.pi) * (self.spec.positions - 1)
+        u = (min(twist_coordinate(a, th_hi - th_lo), grid[-1]) - grid[0]) / (grid[1] - grid[0])
+        v = math.asin(math.sqrt(c) * math.sqrt(math.sqrt(c))) / (0.5 * math.pi) * (self.spec.positions - 1)  # c^(3/4)
         j0, i0 = min(int(u), self.spec.strokes - 2), min(int(v), self.spec.positions - 2)
         return k, i0, v - i0, j0, u - j0
 
