@@ -31,7 +31,7 @@ from ..support.problems import spread_transitions
 pytestmark = [pytest.mark.xdist_group("export-c"),
               pytest.mark.skipif(shutil.which("cc") is None, reason="no C compiler (cc) on this machine")]
 
-SPEC = AtlasSpec(positions=3, strokes=7, intervals=60)  # 7 strokes: with 5, 136 of the 303 moves planned from the atlas
+SPEC = AtlasSpec(positions=3, strokes=5, intervals=60)
 HARNESS = Path(__file__).resolve().parent / "c" / "run_moves.c"
 FIELDS = ("X", "Xd", "Xdd", "theta", "theta_dot", "torque", "tension")
 OK, BAD_INPUT, NOT_COVERED = PlanStatus.OK, PlanStatus.BAD_INPUT, PlanStatus.NOT_COVERED

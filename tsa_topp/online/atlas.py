@@ -343,6 +343,12 @@ class Atlas:
     def locate(self, transition: Transition) -> tuple | None:
         """(k, i0, wi, j0, wj): the cell of a move and its bilinear weights, or None where the
         atlas does not cover it (a twist below ``min_twist``, an end above the atlas's range)."""
+        where = self._where(transition)
+        return None if where is None else where[:5]
+
+    def _where(self, transition: Transition) -> tuple | None:
+        """:meth:`locate`'s tuple and the stroke weight of the duration, wt: t_f is interpolated in
+        log a between the cell's two twists (exact for t_f ∝ a^p), not in the stroke coordinate."""
         k = 0 if transition.direction > 0 else 1
         grid = self._grids[k]
         if grid is None or max(transition.start, transition.goal) > self.ranges[k][1]:
@@ -352,26 +358,31 @@ class Atlas:
         lower, a = ends[0], ends[1] - ends[0]
         if a < self.spec.min_twist:
             return None
-        room = th_hi - th_lo - a
+        span = th_hi - th_lo
+        room = span - a
         c = min(max((lower - th_lo) / room, 0.0), 1.0) if room > 0.0 else 0.0
-        u = (min(twist_coordinate(a, th_hi - th_lo), grid[-1]) - grid[0]) / (grid[1] - grid[0])
+        step = grid[1] - grid[0]
+        u = (min(twist_coordinate(a, span), grid[-1]) - grid[0]) / step
         v = math.asin(math.sqrt(c) * math.sqrt(math.sqrt(c))) / (0.5 * math.pi) * (self.spec.positions - 1)  # c^(3/4)
         j0, i0 = min(int(u), self.spec.strokes - 2), min(int(v), self.spec.positions - 2)
-        return k, i0, v - i0, j0, u - j0
+        # the cell's twists from the grid as the exported C has it (first + j step)
+        l0, l1 = (math.log(twist_of_coordinate(grid[0] + j * step, span)) for j in (j0, j0 + 1))
+        return k, i0, v - i0, j0, u - j0, (math.log(a) - l0) / (l1 - l0)
 
     def blend(self, transition: Transition) -> Blend | None:
         """The move's blended normalized time-scaling, or None where the atlas cannot give one (not
         covered, or a corner whose ``ocp-jerk`` plan was refused)."""
-        where = self.locate(transition)
+        where = self._where(transition)
         if where is None:
             return None
-        k, i0, wi, j0, wj = where
+        k, i0, wi, j0, wj, wt = where
         corners = ((k, i0, j0), (k, i0 + 1, j0), (k, i0, j0 + 1), (k, i0 + 1, j0 + 1))
         if not (bool(np.all(self.status[k, i0:i0 + 2, j0:j0 + 2] == OK)) or self._ensure(corners)):
             return None
         w = np.array([[(1 - wi) * (1 - wj), (1 - wi) * wj], [wi * (1 - wj), wi * wj]])  # [i, j]
         coeffs = np.tensordot(w, self.coeffs[k, i0:i0 + 2, j0:j0 + 2], axes=([0, 1], [0, 1]))
-        log_tf = float(np.sum(w * np.log(self.t_f[k, i0:i0 + 2, j0:j0 + 2])))
+        wt_ = np.array([[(1 - wi) * (1 - wt), (1 - wi) * wt], [wi * (1 - wt), wi * wt]])
+        log_tf = float(np.sum(wt_ * np.log(self.t_f[k, i0:i0 + 2, j0:j0 + 2])))
         # s(1) = 1 exactly (each node meets it to the solver's tolerance): scale s, which keeps
         # ṡ = s̈ = 0 at both ends and the shape
         end = float(np.sum(coeffs[:, -1] * (1.0 / self.spec.intervals) ** np.arange(3, -1, -1)))
