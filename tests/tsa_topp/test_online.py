@@ -7,6 +7,7 @@ the cache tests use a coarse spec so that a rebuild costs a few nodes.
 """
 from __future__ import annotations
 
+import math
 import os
 from dataclasses import replace
 
@@ -19,7 +20,7 @@ from tsa_topp.online import CACHE_ENV, MAX_DILATION, MIN_DILATION, Atlas, AtlasS
 from tsa_topp.online import cache
 from tsa_topp.online.planner import blend_trajectory
 
-from ..support.problems import reference_transition
+from ..support.problems import reference_transition, spread_transitions
 
 COARSE = AtlasSpec(positions=2, strokes=4)
 
@@ -118,6 +119,65 @@ def test_moves_below_the_atlas_twist_fall_back_to_the_exact_planner():
     assert traj.info.source == "ocp-jerk" and "outside the atlas" in traj.info.reason
     assert traj.info.status == PlanStatus.NOT_COVERED and traj.info.method == "online"
     assert verify(traj).feasible
+
+
+def _blend_in_plain_numpy(at, tr):
+    """The blend's definition (module docstring of tsa_topp.online.atlas) in plain numpy: the
+    coefficients by tensordot, log t_f by np.sum, as the query computed them before it was sped up."""
+    k, i0, wi, j0, wj, wt = at.cell(tr)
+    if not np.all(at.status[k, i0:i0 + 2, j0:j0 + 2] == 1):
+        return None
+    w = np.array([[(1 - wi) * (1 - wj), (1 - wi) * wj], [wi * (1 - wj), wi * wj]])
+    coeffs = np.tensordot(w, at.coeffs[k, i0:i0 + 2, j0:j0 + 2], axes=([0, 1], [0, 1]))
+    w_tf = np.array([[(1 - wi) * (1 - wt), (1 - wi) * wt], [wi * (1 - wt), wi * wt]])
+    log_tf = float(np.sum(w_tf * np.log(at.t_f[k, i0:i0 + 2, j0:j0 + 2])))
+    end = float(np.sum(coeffs[:, -1] * (1.0 / at.spec.intervals) ** np.arange(3, -1, -1)))
+    return coeffs / end, math.exp(log_tf), (k, i0, j0)
+
+
+@pytest.mark.parametrize("spec", [COARSE, AtlasSpec(positions=3, strokes=5, intervals=60)])
+def test_the_blend_is_its_plain_numpy_definition_bit_for_bit(spec):
+    at = get_atlas(TSAParams(), Limits(), 0.05, spec)
+    moves = spread_transitions(150, seed=5) + [Transition(2e-3, 2.001e-3), Transition(45e-3, 1e-3)]
+    compared = 0
+    for tr in moves:
+        if at.cell(tr) is None:
+            continue
+        fast = at.blend(tr)  # computes missing corners; the reference then reads the same nodes
+        again = at.blend(tr)  # a cell seen before (the query's per-cell memo)
+        ref = _blend_in_plain_numpy(at, tr)
+        if ref is None:
+            assert fast is None and again is None
+            continue
+        for b in (fast, again):
+            assert b.coeffs.tobytes() == ref[0].tobytes() and b.duration == ref[1] and b.cell == ref[2], tr
+        compared += 1
+    assert compared >= 100
+
+
+def test_the_stroke_coordinate_inverts_and_spreads_the_long_strokes():
+    from tsa_topp.online.atlas import twist_coordinate, twist_of_coordinate
+
+    span = 145.0
+    for a in (1e-3, 0.5, 30.0, 144.0, span):
+        assert twist_of_coordinate(twist_coordinate(a, span), span) == pytest.approx(a, rel=1e-12)
+    # slope in log a: 1 for short twists, 1 + 1/h = 5 at the whole range
+    d = 1e-6
+    slope = [(twist_coordinate(a * math.exp(d), span) - twist_coordinate(a, span)) / d for a in (1e-3, span / math.exp(d))]
+    assert slope[0] == pytest.approx(1.0, abs=1e-4) and slope[1] == pytest.approx(5.0, rel=1e-3)
+
+
+def test_the_cache_directory_follows_the_environment_on_every_call(tmp_path, monkeypatch):
+    monkeypatch.setenv(CACHE_ENV, str(tmp_path / "a"))
+    assert cache.cache_dir() == tmp_path / "a"
+    monkeypatch.setenv(CACHE_ENV, str(tmp_path / "b"))
+    assert cache.cache_dir() == tmp_path / "b"
+    monkeypatch.delenv(CACHE_ENV)
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "xdg"))
+    assert cache.cache_dir() == tmp_path / "xdg" / "tsa-topp"
+    monkeypatch.delenv("XDG_CACHE_HOME")
+    monkeypatch.setenv("HOME", str(tmp_path / "home"))
+    assert cache.cache_dir() == tmp_path / "home" / ".cache" / "tsa-topp"
 
 
 # --- the cache --------------------------------------------------------------------------------

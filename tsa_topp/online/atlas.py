@@ -179,6 +179,10 @@ class Atlas:
                             np.linspace(twist_coordinate(spec.min_twist, th[1] - th[0]),
                                         twist_coordinate(th[1] - th[0], th[1] - th[0]), spec.strokes)
                             for th in self._theta)
+        #: per direction (first, step, last) of the grid as floats (the query's arithmetic, and the
+        #: exported C's GRID_FIRST, GRID_STEP, GRID_LAST), or None
+        self._grid_floats = tuple(None if g is None else (float(g[0]), float(g[1] - g[0]), float(g[-1]))
+                                  for g in self._grids)
         self._unsaved = False  # a save failed (warned once): the atlas lives in memory only
         stored = cache.load(self.description, self.stored_problem)
         #: "disk" when read from the cache, "new" when started empty (what the cache tests observe)
@@ -192,6 +196,12 @@ class Atlas:
             self.t_f_star = np.full(shape, np.nan)
             self.coeffs = np.zeros(shape + (4, spec.intervals))
         self.computed = 0  # nodes computed by this instance (not read from disk)
+        #: per cell (k, i0, j0) whose four corners are OK, their log t_f (00, 01, 10, 11): a node
+        #: never leaves OK, so an entry stays valid; what the hot path of :meth:`blend` reads
+        self._cells: dict[tuple, tuple] = {}
+        self._flat = self.coeffs.reshape(shape + (4 * spec.intervals,), copy=False)  # a view: nodes as rows
+        #: (1/N)^(3, 2, 1, 0): s at the end of the last piece from its coefficients
+        self._end_powers = tuple(float(x) for x in (1.0 / spec.intervals) ** np.arange(3, -1, -1))
 
     # --- nodes ---------------------------------------------------------------------------------
     def node_move(self, k: int, i: int, j: int) -> tuple[float, float]:
@@ -343,50 +353,71 @@ class Atlas:
     def locate(self, transition: Transition) -> tuple | None:
         """(k, i0, wi, j0, wj): the cell of a move and its bilinear weights, or None where the
         atlas does not cover it (a twist below ``min_twist``, an end above the atlas's range)."""
-        where = self._where(transition)
+        where = self.cell(transition)
         return None if where is None else where[:5]
 
-    def _where(self, transition: Transition) -> tuple | None:
-        """:meth:`locate`'s tuple and the stroke weight of the duration, wt: t_f is interpolated in
-        log a between the cell's two twists (exact for t_f ∝ a^p), not in the stroke coordinate."""
-        k = 0 if transition.direction > 0 else 1
-        grid = self._grids[k]
-        if grid is None or max(transition.start, transition.goal) > self.ranges[k][1]:
+    def cell(self, transition: Transition) -> tuple | None:
+        """(k, i0, wi, j0, wj, wt): :meth:`locate`'s tuple and the stroke weight of the duration wt,
+        or None where the atlas does not cover the move. The blend's t_f is interpolated in log a
+        between the cell's two twists (exact for t_f ∝ a^p; wt, in [0, 1] inside the cell), its
+        shape in the stroke coordinate (wj)."""
+        start, goal = transition.start, transition.goal
+        k = 0 if goal > start else 1  # transition.direction > 0
+        grid = self._grid_floats[k]
+        if grid is None or max(start, goal) > self.ranges[k][1]:
             return None
+        first, step, last = grid
         th_lo, th_hi = self._theta[k]
-        ends = sorted(float(model.theta_of_x(self.params, x)) for x in (transition.start, transition.goal))
-        lower, a = ends[0], ends[1] - ends[0]
+        t0, t1 = float(model.theta_of_x(self.params, start)), float(model.theta_of_x(self.params, goal))
+        lower, a = (t0, t1 - t0) if t0 <= t1 else (t1, t0 - t1)
         if a < self.spec.min_twist:
             return None
         span = th_hi - th_lo
         room = span - a
         c = min(max((lower - th_lo) / room, 0.0), 1.0) if room > 0.0 else 0.0
-        step = grid[1] - grid[0]
-        u = (min(twist_coordinate(a, span), grid[-1]) - grid[0]) / step
-        v = math.asin(math.sqrt(c) * math.sqrt(math.sqrt(c))) / (0.5 * math.pi) * (self.spec.positions - 1)  # c^(3/4)
-        j0, i0 = min(int(u), self.spec.strokes - 2), min(int(v), self.spec.positions - 2)
+        u = (min(twist_coordinate(a, span), last) - first) / step
+        positions, strokes = self.spec.positions, self.spec.strokes
+        v = math.asin(math.sqrt(c) * math.sqrt(math.sqrt(c))) / (0.5 * math.pi) * (positions - 1)  # c^(3/4)
+        j0, i0 = min(int(u), strokes - 2), min(int(v), positions - 2)
         # the cell's twists from the grid as the exported C has it (first + j step)
-        l0, l1 = (math.log(twist_of_coordinate(grid[0] + j * step, span)) for j in (j0, j0 + 1))
+        l0 = math.log(twist_of_coordinate(first + j0 * step, span))
+        l1 = math.log(twist_of_coordinate(first + (j0 + 1) * step, span))
         return k, i0, v - i0, j0, u - j0, (math.log(a) - l0) / (l1 - l0)
 
     def blend(self, transition: Transition) -> Blend | None:
         """The move's blended normalized time-scaling, or None where the atlas cannot give one (not
         covered, or a corner whose ``ocp-jerk`` plan was refused)."""
-        where = self._where(transition)
+        where = self.cell(transition)
         if where is None:
             return None
         k, i0, wi, j0, wj, wt = where
-        corners = ((k, i0, j0), (k, i0 + 1, j0), (k, i0, j0 + 1), (k, i0 + 1, j0 + 1))
-        if not (bool(np.all(self.status[k, i0:i0 + 2, j0:j0 + 2] == OK)) or self._ensure(corners)):
-            return None
-        w = np.array([[(1 - wi) * (1 - wj), (1 - wi) * wj], [wi * (1 - wj), wi * wj]])  # [i, j]
-        coeffs = np.tensordot(w, self.coeffs[k, i0:i0 + 2, j0:j0 + 2], axes=([0, 1], [0, 1]))
-        wt_ = np.array([[(1 - wi) * (1 - wt), (1 - wi) * wt], [wi * (1 - wt), wi * wt]])
-        log_tf = float(np.sum(wt_ * np.log(self.t_f[k, i0:i0 + 2, j0:j0 + 2])))
+        logs = self._cells.get((k, i0, j0))
+        if logs is None:
+            corners = ((k, i0, j0), (k, i0 + 1, j0), (k, i0, j0 + 1), (k, i0 + 1, j0 + 1))
+            if not (bool(np.all(self.status[k, i0:i0 + 2, j0:j0 + 2] == OK)) or self._ensure(corners)):
+                return None
+            # np.log of the 2 x 2 block, as it was taken on every query (np.log of the whole array
+            # need not round alike: another loop)
+            logs = tuple(float(x) for x in np.log(self.t_f[k, i0:i0 + 2, j0:j0 + 2]).ravel())
+            self._cells[k, i0, j0] = logs
+        # the arithmetic of np.tensordot(w, coeffs block) and np.sum(w * log t_f) without their
+        # overhead on tiny arrays: the same dot call on the same (1, 4) x (4, 4N) operands, and
+        # np.sum's order for four terms, ((a + b) + c) + d; bit for bit (tests/tsa_topp/test_online.py
+        # holds the plain-numpy definition)
+        w = np.array([[(1 - wi) * (1 - wj), (1 - wi) * wj, wi * (1 - wj), wi * wj]])  # [i, j] raveled
+        N = self.spec.intervals
+        coeffs = np.dot(w, self._flat[k, i0:i0 + 2, j0:j0 + 2].reshape(4, 4 * N)).reshape(4, N)
+        log_tf = ((((1 - wi) * (1 - wt)) * logs[0] + ((1 - wi) * wt) * logs[1])
+                  + (wi * (1 - wt)) * logs[2]) + (wi * wt) * logs[3]
         # s(1) = 1 exactly (each node meets it to the solver's tolerance): scale s, which keeps
         # ṡ = s̈ = 0 at both ends and the shape
-        end = float(np.sum(coeffs[:, -1] * (1.0 / self.spec.intervals) ** np.arange(3, -1, -1)))
+        e, last = self._end_powers, coeffs[:, -1].tolist()
+        end = ((last[0] * e[0] + last[1] * e[1]) + last[2] * e[2]) + last[3] * e[3]
         return Blend(coeffs / end, math.exp(log_tf), (k, i0, j0))
+
+
+#: the arguments and the answer of the last :func:`get_atlas` call
+_LAST: list = [None]
 
 
 @functools.lru_cache(maxsize=16)
@@ -397,6 +428,14 @@ def _atlas(params: TSAParams, limits: Limits, time_budget: float, spec: AtlasSpe
 def get_atlas(params: TSAParams, limits: Limits, time_budget: float, spec: AtlasSpec = DEFAULT_SPEC) -> Atlas:
     """The process's :class:`Atlas` of a configuration (read from the disk cache on first use;
     another cache directory, another atlas)."""
+    where = str(cache.cache_dir())
+    last = _LAST[0]
+    # the same objects as the last call (every query of a loop): no hashing of every field
+    if (last is not None and last[0] is params and last[1] is limits and last[2] == time_budget
+            and last[3] is spec and last[4] == where):
+        return last[5]
     if not isinstance(spec, AtlasSpec):
         raise InvalidParameterError(f"atlas spec must be an AtlasSpec, got {type(spec).__name__}")
-    return _atlas(params, limits, float(time_budget), spec, str(cache.cache_dir()))
+    at = _atlas(params, limits, float(time_budget), spec, where)
+    _LAST[0] = (params, limits, time_budget, spec, where, at)
+    return at

@@ -20,6 +20,7 @@ killed before the rename leaves its temporary file, which a later read or write 
 """
 from __future__ import annotations
 
+import functools
 import hashlib
 import json
 import logging
@@ -52,11 +53,20 @@ _RESERVED = ("description", "checksum")
 
 
 def cache_dir() -> Path:
-    """The cache directory (not created here): ``$TSA_TOPP_CACHE``, else the user cache dir."""
-    env = os.environ.get(CACHE_ENV)
+    """The cache directory (not created here): ``$TSA_TOPP_CACHE``, else the user cache dir.
+
+    Read from the environment on every call (a changed variable is another directory), resolved
+    once per distinct value: every online query asks for it."""
+    get = os.environ.get
+    return _cache_dir(get(CACHE_ENV), get("XDG_CACHE_HOME"), get("HOME"))
+
+
+@functools.lru_cache(maxsize=32)
+def _cache_dir(env: str | None, xdg: str | None, home: str | None) -> Path:
+    """:func:`cache_dir` of these environment values (``home``: what ``expanduser`` reads)."""
     if env:
         return Path(env)
-    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
+    base = xdg or os.path.join(os.path.expanduser("~"), ".cache")
     return Path(base) / "tsa-topp"
 
 
