@@ -7,15 +7,17 @@ there): by the twist a = |Δθ| on a grid from ``min_twist`` to the whole holdab
 in log a for short twists and spread out towards A (:func:`twist_coordinate`), and by the position
 c ∈ [0, 1] of the move's lower end within the room the twist leaves:
 θ_lower = θ_lo + c (θ_hi − θ_lo − a), with the nodes of c crowded towards the top of the range (the
-holding-torque edge, where t_f changes fastest) and less towards the bottom. Every grid node is a move inside the range, so the
-grid is a full rectangle (the few whose stroke is below ``MIN_STROKE``, the smallest twists at the
-bottom of the range, are refused nodes); the blend weights are bilinear in the grid's own
-coordinates (:func:`twist_coordinate` and arcsin c^(3/4)). A node stores the exact ``ocp-jerk`` plan of its move at the
-atlas's time budget as a normalized time-scaling: the path parameter s as cubic pieces in
-τ = t / t_f on N equal intervals (the OCP's own pieces), its t_f and the t_f* its budget refers to.
+holding-torque edge, where t_f changes fastest) and less towards the bottom. Every grid node is a
+move inside the range, so the grid is a full rectangle (the few whose stroke is below
+``MIN_STROKE``, the smallest twists at the bottom of the range, are refused nodes); the blend
+weights are bilinear in the grid's own coordinates (:func:`twist_coordinate` and arcsin c^(3/4)).
+A node stores the exact ``ocp-jerk`` plan of its move at the atlas's time budget as a normalized
+time-scaling: the path parameter s as cubic pieces in τ = t / t_f on N equal intervals (the OCP's
+own pieces), its t_f and the t_f* its budget refers to.
 
 The blend of a move is the bilinear interpolation (in those coordinates) of the four nodes around it:
-the coefficients of s(τ) linearly, t_f in log (exact for t_f ∝ a^p). A convex combination of
+the coefficients of s(τ) linearly, t_f in log with its stroke weight in log a between the cell's two
+twists (exact for t_f ∝ a^p). A convex combination of
 rest-to-rest, monotone time-scalings with continuous s̈ and s̈ = 0 at both ends is again one: the
 blend is smooth like the nodes. Its feasibility is *not* inherited (the constraints are nonlinear
 in the move): :mod:`.check` judges it and dilates it.
@@ -58,9 +60,9 @@ _ARRAYS = ("status", "t_f", "t_f_star", "coeffs")
 #: how far below its t_f* (the phase plane's, first order in the grid: ≤ 0.12 % measured) a node's
 #: t_f may lie and still be read from disk
 _T_STAR_SLACK = 0.01
-#: the stroke coordinate's bend h (see :func:`twist_coordinate`): log a − log(1 + h − a/A) spreads the
-#: long strokes (a near the whole range A) over 1 + 1/h = 5 times the log-twist cells they had, where the
-#: blended shapes (torque-bound accelerating and braking around a cruise) change fastest. Written
+#: the stroke coordinate's bend h (see :func:`twist_coordinate`): in log a − log(1 + h − a/A) the
+#: cells near the whole range A are 1 + 1/h = 5 times narrower in log a than the short twists', where
+#: the blended shapes (torque-bound accelerating and braking around a cruise) change fastest. Written
 #: out in the exported C's locate (c/online.c.in) as the same literal
 STROKE_BEND = 0.25
 _LOG = logging.getLogger(__name__)
