@@ -41,7 +41,8 @@ __all__ = ["CACHE_ENV", "FORMAT_VERSION", "ORPHAN_AGE", "cache_dir", "cache_key"
 #: environment variable overriding the cache directory
 CACHE_ENV = "TSA_TOPP_CACHE"
 #: bumped whenever what a node stores or how it is computed changes: old files are then never read
-#: (3: every node a cold-started ocp-jerk plan, its t_f* stored, the file checksummed)
+#: (3: every node a cold-started ocp-jerk plan, its t_f* stored, the file checksummed; 4: the nodes
+#: at the atlas's bent stroke coordinate and sin^(4/3) positions)
 FORMAT_VERSION = 4
 #: a temporary file this old [s] is an orphan of a killed writer (a save takes milliseconds; the
 #: age leaves room for a slow disk, so that a live writer's file is never taken)
