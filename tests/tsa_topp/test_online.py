@@ -163,8 +163,19 @@ def test_the_stroke_coordinate_inverts_and_spreads_the_long_strokes():
         assert twist_of_coordinate(twist_coordinate(a, span), span) == pytest.approx(a, rel=1e-12)
     # slope in log a: 1 for short twists, 1 + 1/h = 5 at the whole range
     d = 1e-6
-    slope = [(twist_coordinate(a * math.exp(d), span) - twist_coordinate(a, span)) / d for a in (1e-3, span / math.exp(d))]
+    slope = [(twist_coordinate(a * math.exp(d), span) - twist_coordinate(a, span)) / d
+             for a in (1e-3, span / math.exp(d))]
     assert slope[0] == pytest.approx(1.0, abs=1e-4) and slope[1] == pytest.approx(5.0, rel=1e-3)
+
+
+def test_the_exported_c_bends_the_stroke_coordinate_as_the_atlas_does():
+    import re
+    from importlib import resources
+
+    from tsa_topp.online.atlas import STROKE_BEND
+
+    text = (resources.files("tsa_topp.online") / "c" / "online.c.in").read_text(encoding="utf-8")
+    assert float(re.search(r"#define STROKE_BEND (\S+)", text).group(1)) == STROKE_BEND
 
 
 def test_the_cache_directory_follows_the_environment_on_every_call(tmp_path, monkeypatch):

@@ -185,6 +185,12 @@ class Atlas:
         #: exported C's GRID_FIRST, GRID_STEP, GRID_LAST), or None
         self._grid_floats = tuple(None if g is None else (float(g[0]), float(g[1] - g[0]), float(g[-1]))
                                   for g in self._grids)
+        #: per direction log a of the stroke nodes, from the grid as the exported C has it (first +
+        #: j step), or None: the cells' ends of the duration's weight (:meth:`cell`)
+        self._log_twists = tuple(None if g is None else
+                                 [math.log(twist_of_coordinate(g[0] + j * g[1], th[1] - th[0]))
+                                  for j in range(spec.strokes)]
+                                 for g, th in zip(self._grid_floats, self._theta))
         self._unsaved = False  # a save failed (warned once): the atlas lives in memory only
         stored = cache.load(self.description, self.stored_problem)
         #: "disk" when read from the cache, "new" when started empty (what the cache tests observe)
@@ -381,9 +387,7 @@ class Atlas:
         positions, strokes = self.spec.positions, self.spec.strokes
         v = math.asin(math.sqrt(c) * math.sqrt(math.sqrt(c))) / (0.5 * math.pi) * (positions - 1)  # c^(3/4)
         j0, i0 = min(int(u), strokes - 2), min(int(v), positions - 2)
-        # the cell's twists from the grid as the exported C has it (first + j step)
-        l0 = math.log(twist_of_coordinate(first + j0 * step, span))
-        l1 = math.log(twist_of_coordinate(first + (j0 + 1) * step, span))
+        l0, l1 = self._log_twists[k][j0:j0 + 2]
         return k, i0, v - i0, j0, u - j0, (math.log(a) - l0) / (l1 - l0)
 
     def blend(self, transition: Transition) -> Blend | None:
