@@ -3,18 +3,21 @@
 A rest-to-rest move of one device has two free numbers. The atlas parametrizes them per direction
 of motion (the friction sign) in the motor angle θ (E2), where the speed bound is the same
 everywhere (in X it is J θ̇_n, and J ∝ √X near zero: a grid uniform in X would be far too coarse
-there): by the twist a = |Δθ| on a logarithmic grid from ``min_twist`` to the whole holdable range,
-and by the position c ∈ [0, 1] of the move's lower end within the room the twist leaves:
+there): by the twist a = |Δθ| on a grid from ``min_twist`` to the whole holdable range A, uniform
+in log a for short twists and spread out towards A (:func:`twist_coordinate`), and by the position
+c ∈ [0, 1] of the move's lower end within the room the twist leaves:
 θ_lower = θ_lo + c (θ_hi − θ_lo − a), with the nodes of c crowded towards the top of the range (the
-holding-torque edge, where t_f changes fastest). Every grid node is a move inside the range, so the
-grid is a full rectangle (the few whose stroke is below ``MIN_STROKE``, the smallest twists at the
-bottom of the range, are refused nodes); the blend weights are bilinear in the grid's own
-coordinates (log a and arcsin c). A node stores the exact ``ocp-jerk`` plan of its move at the
-atlas's time budget as a normalized time-scaling: the path parameter s as cubic pieces in
-τ = t / t_f on N equal intervals (the OCP's own pieces), its t_f and the t_f* its budget refers to.
+holding-torque edge, where t_f changes fastest) and less towards the bottom. Every grid node is a
+move inside the range, so the grid is a full rectangle (the few whose stroke is below
+``MIN_STROKE``, the smallest twists at the bottom of the range, are refused nodes); the blend
+weights are bilinear in the grid's own coordinates (:func:`twist_coordinate` and arcsin c^(3/4)).
+A node stores the exact ``ocp-jerk`` plan of its move at the atlas's time budget as a normalized
+time-scaling: the path parameter s as cubic pieces in τ = t / t_f on N equal intervals (the OCP's
+own pieces), its t_f and the t_f* its budget refers to.
 
-The blend of a move is the bilinear interpolation (in arcsin c and log a) of the four nodes around it:
-the coefficients of s(τ) linearly, t_f in log (exact for t_f ∝ a^p). A convex combination of
+The blend of a move is the bilinear interpolation (in those coordinates) of the four nodes around it:
+the coefficients of s(τ) linearly, t_f in log with its stroke weight in log a between the cell's two
+twists (exact for t_f ∝ a^p). A convex combination of
 rest-to-rest, monotone time-scalings with continuous s̈ and s̈ = 0 at both ends is again one: the
 blend is smooth like the nodes. Its feasibility is *not* inherited (the constraints are nonlinear
 in the move): :mod:`.check` judges it and dilates it.
@@ -44,7 +47,8 @@ from ..transition import MIN_CONTRACTION, Transition
 from . import cache
 from .check import rest_to_rest_problems
 
-__all__ = ["AtlasSpec", "DEFAULT_SPEC", "Atlas", "Blend", "get_atlas", "holdable_range"]
+__all__ = ["AtlasSpec", "DEFAULT_SPEC", "Atlas", "Blend", "get_atlas", "holdable_range", "twist_coordinate",
+           "twist_of_coordinate", "STROKE_BEND"]
 
 UNKNOWN, OK, FAILED = 0, 1, -1
 #: directions in the atlas's first axis: index 0 contracting (+1), index 1 releasing (−1)
@@ -56,6 +60,11 @@ _ARRAYS = ("status", "t_f", "t_f_star", "coeffs")
 #: how far below its t_f* (the phase plane's, first order in the grid: ≤ 0.12 % measured) a node's
 #: t_f may lie and still be read from disk
 _T_STAR_SLACK = 0.01
+#: the stroke coordinate's bend h (see :func:`twist_coordinate`): in log a − log(1 + h − a/A) the
+#: cells near the whole range A are 1 + 1/h = 5 times narrower in log a than the short twists', where
+#: the blended shapes (torque-bound accelerating and braking around a cruise) change fastest. Written
+#: out in the exported C's locate (c/online.c.in) as the same literal
+STROKE_BEND = 0.25
 _LOG = logging.getLogger(__name__)
 #: one line per step of a preparation (the CLI shows them, or its own progress bar)
 _PROGRESS_LOG = logging.getLogger("tsa_topp.online")
@@ -68,14 +77,14 @@ class AtlasSpec:
     Parameters
     ----------
     positions : int — nodes over the position c ∈ [0, 1] (≥ 2)
-    strokes : int — nodes over log stroke (≥ 2)
+    strokes : int — nodes over the stroke coordinate (:func:`twist_coordinate`, ≥ 2)
     min_twist : float — the smallest motor-angle stroke |Δθ| the atlas covers [rad]; shorter moves
         are planned by the exact ``ocp-jerk`` (1e-3 rad is 0.8 µm at 0.3 L, 27 nm at 0.1 mm)
     intervals : int — N of the ``ocp-jerk`` plans it stores
     """
 
-    positions: int = 11
-    strokes: int = 25
+    positions: int = 13
+    strokes: int = 21
     min_twist: float = 1e-3
     intervals: int = 100
 
@@ -115,6 +124,19 @@ def holdable_range(params: TSAParams, limits: Limits, direction: float) -> tuple
     return (lo, a) if a > lo else None
 
 
+def twist_coordinate(a: float, span: float) -> float:
+    """The atlas's stroke coordinate of a twist a ∈ (0, span] [rad] in a range of ``span`` [rad]:
+    log a − log(1 + h − a / span), h = :data:`STROKE_BEND`; log a (t_f ∝ a^p) for short twists,
+    spread out towards the whole range (its slope in log a grows from 1 to 1 + 1/h)."""
+    return math.log(a) - math.log(1.0 + STROKE_BEND - a / span)
+
+
+def twist_of_coordinate(g: float, span: float) -> float:
+    """The twist [rad] whose :func:`twist_coordinate` is g (its inverse)."""
+    e = math.exp(g)
+    return e * (1.0 + STROKE_BEND) / (1.0 + e / span)
+
+
 @dataclass(frozen=True)
 class Blend:
     """A move's normalized time-scaling from the atlas.
@@ -147,14 +169,28 @@ class Atlas:
         self.key = cache.cache_key(self.description)
         self.ranges = tuple(holdable_range(params, limits, d) for d in _DIRECTIONS)
         # positions crowd towards the top (c = 1, the holding-torque edge), where little torque is
-        # left for accelerating and t_f grows quickly: c = sin(π/2 · u), u uniform
-        self._c = np.sin(0.5 * np.pi * np.linspace(0.0, 1.0, spec.positions))
-        #: per direction (θ_lo, θ_hi) [rad] and the log-twist grid, or None
+        # left for accelerating and t_f grows quickly, and less so towards the bottom (J ∝ √X: the
+        # first cell of θ spans X from 0.1 to ~1 mm): c = sin(π/2 · u)^(4/3), u uniform. Plain
+        # sin(π/2 · u) (11 positions) left t_f up to 1.04 × the exact plan's in the bottom cell; sin²
+        # widened the top cell and sent 1 % of moves to the exact planner
+        self._c = np.sin(0.5 * np.pi * np.linspace(0.0, 1.0, spec.positions)) ** (4.0 / 3.0)
+        #: per direction (θ_lo, θ_hi) [rad] and the grid of the stroke coordinate, or None
         self._theta = tuple(None if r is None else tuple(float(model.theta_of_x(params, x)) for x in r)
                             for r in self.ranges)
         self._grids = tuple(None if th is None or th[1] - th[0] <= spec.min_twist else
-                            np.linspace(math.log(spec.min_twist), math.log(th[1] - th[0]), spec.strokes)
+                            np.linspace(twist_coordinate(spec.min_twist, th[1] - th[0]),
+                                        twist_coordinate(th[1] - th[0], th[1] - th[0]), spec.strokes)
                             for th in self._theta)
+        #: per direction (first, step, last) of the grid as floats (the query's arithmetic, and the
+        #: exported C's GRID_FIRST, GRID_STEP, GRID_LAST), or None
+        self._grid_floats = tuple(None if g is None else (float(g[0]), float(g[1] - g[0]), float(g[-1]))
+                                  for g in self._grids)
+        #: per direction log a of the stroke nodes, from the grid as the exported C has it (first +
+        #: j step), or None: the cells' ends of the duration's weight (:meth:`cell`)
+        self._log_twists = tuple(None if g is None else
+                                 [math.log(twist_of_coordinate(g[0] + j * g[1], th[1] - th[0]))
+                                  for j in range(spec.strokes)]
+                                 for g, th in zip(self._grid_floats, self._theta))
         self._unsaved = False  # a save failed (warned once): the atlas lives in memory only
         stored = cache.load(self.description, self.stored_problem)
         #: "disk" when read from the cache, "new" when started empty (what the cache tests observe)
@@ -168,12 +204,18 @@ class Atlas:
             self.t_f_star = np.full(shape, np.nan)
             self.coeffs = np.zeros(shape + (4, spec.intervals))
         self.computed = 0  # nodes computed by this instance (not read from disk)
+        #: per cell (k, i0, j0) whose four corners are OK, their log t_f (00, 01, 10, 11): a node
+        #: never leaves OK, so an entry stays valid; what the hot path of :meth:`blend` reads
+        self._cells: dict[tuple, tuple] = {}
+        self._flat = self.coeffs.reshape(shape + (4 * spec.intervals,), copy=False)  # a view: nodes as rows
+        #: (1/N)^(3, 2, 1, 0): s at the end of the last piece from its coefficients
+        self._end_powers = tuple(float(x) for x in (1.0 / spec.intervals) ** np.arange(3, -1, -1))
 
     # --- nodes ---------------------------------------------------------------------------------
     def node_move(self, k: int, i: int, j: int) -> tuple[float, float]:
         """(start, goal) [m] of node (direction index k, position i, stroke j)."""
         (lo, hi), (th_lo, th_hi) = self.ranges[k], self._theta[k]
-        a = min(math.exp(self._grids[k][j]), th_hi - th_lo)
+        a = min(twist_of_coordinate(float(self._grids[k][j]), th_hi - th_lo), th_hi - th_lo)
         lower = th_lo + self._c[i] * (th_hi - th_lo - a)
         x0, x1 = (min(max(float(model.x_of_theta(self.params, th)), lo), hi) for th in (lower, lower + a))
         return (x0, x1) if _DIRECTIONS[k] > 0 else (x1, x0)
@@ -306,7 +348,8 @@ class Atlas:
 
     @property
     def twist_grids(self) -> tuple:
-        """Per direction the log-twist grid (ndarray, shape (strokes,), log rad), or None."""
+        """Per direction the grid of the stroke coordinate (:func:`twist_coordinate`; ndarray, shape
+        (strokes,), uniform from ``min_twist`` to the whole range), or None."""
         return self._grids
 
     @property
@@ -318,39 +361,69 @@ class Atlas:
     def locate(self, transition: Transition) -> tuple | None:
         """(k, i0, wi, j0, wj): the cell of a move and its bilinear weights, or None where the
         atlas does not cover it (a twist below ``min_twist``, an end above the atlas's range)."""
-        k = 0 if transition.direction > 0 else 1
-        grid = self._grids[k]
-        if grid is None or max(transition.start, transition.goal) > self.ranges[k][1]:
+        where = self.cell(transition)
+        return None if where is None else where[:5]
+
+    def cell(self, transition: Transition) -> tuple | None:
+        """(k, i0, wi, j0, wj, wt): :meth:`locate`'s tuple and the stroke weight of the duration wt,
+        or None where the atlas does not cover the move. The blend's t_f is interpolated in log a
+        between the cell's two twists (exact for t_f ∝ a^p; wt, in [0, 1] inside the cell), its
+        shape in the stroke coordinate (wj)."""
+        start, goal = transition.start, transition.goal
+        k = 0 if goal > start else 1  # transition.direction > 0
+        grid = self._grid_floats[k]
+        if grid is None or max(start, goal) > self.ranges[k][1]:
             return None
+        first, step, last = grid
         th_lo, th_hi = self._theta[k]
-        ends = sorted(float(model.theta_of_x(self.params, x)) for x in (transition.start, transition.goal))
-        lower, a = ends[0], ends[1] - ends[0]
+        t0, t1 = float(model.theta_of_x(self.params, start)), float(model.theta_of_x(self.params, goal))
+        lower, a = (t0, t1 - t0) if t0 <= t1 else (t1, t0 - t1)
         if a < self.spec.min_twist:
             return None
-        room = th_hi - th_lo - a
+        span = th_hi - th_lo
+        room = span - a
         c = min(max((lower - th_lo) / room, 0.0), 1.0) if room > 0.0 else 0.0
-        u = (min(math.log(a), grid[-1]) - grid[0]) / (grid[1] - grid[0])
-        v = math.asin(c) / (0.5 * math.pi) * (self.spec.positions - 1)
-        j0, i0 = min(int(u), self.spec.strokes - 2), min(int(v), self.spec.positions - 2)
-        return k, i0, v - i0, j0, u - j0
+        u = (min(twist_coordinate(a, span), last) - first) / step
+        positions, strokes = self.spec.positions, self.spec.strokes
+        v = math.asin(math.sqrt(c) * math.sqrt(math.sqrt(c))) / (0.5 * math.pi) * (positions - 1)  # c^(3/4)
+        j0, i0 = min(int(u), strokes - 2), min(int(v), positions - 2)
+        l0, l1 = self._log_twists[k][j0:j0 + 2]
+        return k, i0, v - i0, j0, u - j0, (math.log(a) - l0) / (l1 - l0)
 
     def blend(self, transition: Transition) -> Blend | None:
         """The move's blended normalized time-scaling, or None where the atlas cannot give one (not
         covered, or a corner whose ``ocp-jerk`` plan was refused)."""
-        where = self.locate(transition)
+        where = self.cell(transition)
         if where is None:
             return None
-        k, i0, wi, j0, wj = where
-        corners = ((k, i0, j0), (k, i0 + 1, j0), (k, i0, j0 + 1), (k, i0 + 1, j0 + 1))
-        if not (bool(np.all(self.status[k, i0:i0 + 2, j0:j0 + 2] == OK)) or self._ensure(corners)):
-            return None
-        w = np.array([[(1 - wi) * (1 - wj), (1 - wi) * wj], [wi * (1 - wj), wi * wj]])  # [i, j]
-        coeffs = np.tensordot(w, self.coeffs[k, i0:i0 + 2, j0:j0 + 2], axes=([0, 1], [0, 1]))
-        log_tf = float(np.sum(w * np.log(self.t_f[k, i0:i0 + 2, j0:j0 + 2])))
+        k, i0, wi, j0, wj, wt = where
+        logs = self._cells.get((k, i0, j0))
+        if logs is None:
+            corners = ((k, i0, j0), (k, i0 + 1, j0), (k, i0, j0 + 1), (k, i0 + 1, j0 + 1))
+            if not (bool(np.all(self.status[k, i0:i0 + 2, j0:j0 + 2] == OK)) or self._ensure(corners)):
+                return None
+            # np.log of the 2 x 2 block, as it was taken on every query (np.log of the whole array
+            # need not round alike: another loop)
+            logs = tuple(float(x) for x in np.log(self.t_f[k, i0:i0 + 2, j0:j0 + 2]).ravel())
+            self._cells[k, i0, j0] = logs
+        # the arithmetic of np.tensordot(w, coeffs block) and np.sum(w * log t_f) without their
+        # overhead on tiny arrays: the same dot call on the same (1, 4) x (4, 4N) operands, and
+        # np.sum's order for four terms, ((a + b) + c) + d; bit for bit (tests/tsa_topp/test_online.py
+        # holds the plain-numpy definition)
+        w = np.array([[(1 - wi) * (1 - wj), (1 - wi) * wj, wi * (1 - wj), wi * wj]])  # [i, j] raveled
+        N = self.spec.intervals
+        coeffs = np.dot(w, self._flat[k, i0:i0 + 2, j0:j0 + 2].reshape(4, 4 * N)).reshape(4, N)
+        log_tf = ((((1 - wi) * (1 - wt)) * logs[0] + ((1 - wi) * wt) * logs[1])
+                  + (wi * (1 - wt)) * logs[2]) + (wi * wt) * logs[3]
         # s(1) = 1 exactly (each node meets it to the solver's tolerance): scale s, which keeps
         # ṡ = s̈ = 0 at both ends and the shape
-        end = float(np.sum(coeffs[:, -1] * (1.0 / self.spec.intervals) ** np.arange(3, -1, -1)))
+        e, last = self._end_powers, coeffs[:, -1].tolist()
+        end = ((last[0] * e[0] + last[1] * e[1]) + last[2] * e[2]) + last[3] * e[3]
         return Blend(coeffs / end, math.exp(log_tf), (k, i0, j0))
+
+
+#: the arguments and the answer of the last :func:`get_atlas` call
+_LAST: list = [None]
 
 
 @functools.lru_cache(maxsize=16)
@@ -361,6 +434,14 @@ def _atlas(params: TSAParams, limits: Limits, time_budget: float, spec: AtlasSpe
 def get_atlas(params: TSAParams, limits: Limits, time_budget: float, spec: AtlasSpec = DEFAULT_SPEC) -> Atlas:
     """The process's :class:`Atlas` of a configuration (read from the disk cache on first use;
     another cache directory, another atlas)."""
+    where = str(cache.cache_dir())
+    last = _LAST[0]
+    # the same objects as the last call (every query of a loop): no hashing of every field
+    if (last is not None and last[0] is params and last[1] is limits and last[2] == time_budget
+            and last[3] is spec and last[4] == where):
+        return last[5]
     if not isinstance(spec, AtlasSpec):
         raise InvalidParameterError(f"atlas spec must be an AtlasSpec, got {type(spec).__name__}")
-    return _atlas(params, limits, float(time_budget), spec, str(cache.cache_dir()))
+    at = _atlas(params, limits, float(time_budget), spec, where)
+    _LAST[0] = (params, limits, time_budget, spec, where, at)
+    return at

@@ -20,6 +20,7 @@ killed before the rename leaves its temporary file, which a later read or write 
 """
 from __future__ import annotations
 
+import functools
 import hashlib
 import json
 import logging
@@ -40,8 +41,9 @@ __all__ = ["CACHE_ENV", "FORMAT_VERSION", "ORPHAN_AGE", "cache_dir", "cache_key"
 #: environment variable overriding the cache directory
 CACHE_ENV = "TSA_TOPP_CACHE"
 #: bumped whenever what a node stores or how it is computed changes: old files are then never read
-#: (3: every node a cold-started ocp-jerk plan, its t_f* stored, the file checksummed)
-FORMAT_VERSION = 3
+#: (3: every node a cold-started ocp-jerk plan, its t_f* stored, the file checksummed; 4: the nodes
+#: at the atlas's bent stroke coordinate and sin^(4/3) positions)
+FORMAT_VERSION = 4
 #: a temporary file this old [s] is an orphan of a killed writer (a save takes milliseconds; the
 #: age leaves room for a slow disk, so that a live writer's file is never taken)
 ORPHAN_AGE = 600.0
@@ -52,11 +54,20 @@ _RESERVED = ("description", "checksum")
 
 
 def cache_dir() -> Path:
-    """The cache directory (not created here): ``$TSA_TOPP_CACHE``, else the user cache dir."""
-    env = os.environ.get(CACHE_ENV)
+    """The cache directory (not created here): ``$TSA_TOPP_CACHE``, else the user cache dir.
+
+    Read from the environment on every call (a changed variable is another directory), resolved
+    once per distinct value: every online query asks for it."""
+    get = os.environ.get
+    return _cache_dir(get(CACHE_ENV), get("XDG_CACHE_HOME"), get("HOME"))
+
+
+@functools.lru_cache(maxsize=32)
+def _cache_dir(env: str | None, xdg: str | None, home: str | None) -> Path:
+    """:func:`cache_dir` of these environment values (``home``: what ``expanduser`` reads)."""
     if env:
         return Path(env)
-    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
+    base = xdg or os.path.join(os.path.expanduser("~"), ".cache")
     return Path(base) / "tsa-topp"
 
 
