@@ -5,7 +5,8 @@ coefficients of one piecewise polynomial on them (scipy's ``PPoly`` convention: 
 y = Σ_k c[k, i] (t − t_i)^(deg−k)). A device's trajectory names its channels and derives its
 model quantities from them: :class:`~tsa_topp.trajectory.Trajectory` has the payload contraction
 X, :class:`~tsa_topp.pair.trajectory.PairTrajectory` the joint angle q and the free tension T₂.
-What is written once here: the checks of the pieces, evaluation by Horner's rule with one-sided
+:class:`PlannedMotion` adds the move it realizes and the planner's report. What is written once
+here: the checks of the pieces, evaluation by Horner's rule with one-sided
 values at the breaks, the values at the ends of every piece, the dense layout the verifiers
 sample, fixed-rate sampling and the CSV export.
 
@@ -19,10 +20,11 @@ from typing import Any, Iterator
 
 import numpy as np
 
-from .checks import require_int
+from .checks import require_instance, require_int
 from .errors import InvalidParameterError
+from .plan_info import PlanInfo
 
-__all__ = ["PiecewiseMotion", "derivative", "horner"]
+__all__ = ["PiecewiseMotion", "PlannedMotion", "derivative", "horner"]
 
 
 def derivative(c: np.ndarray, order: int) -> np.ndarray:
@@ -195,3 +197,49 @@ class PiecewiseMotion:
             for row in zip(*cols):
                 w.writerow([f"{v:.9g}" for v in row])
         return smp.t.size
+
+
+class PlannedMotion(PiecewiseMotion):
+    """A :class:`PiecewiseMotion` that realizes a move, with the planner's report: the base of every
+    device's trajectory.
+
+    Parameters
+    ----------
+    transition : MOVE — the move this motion realizes (start y_i, goal, stroke Δ in the motion's unit)
+    breaks, coeffs : as for :class:`PiecewiseMotion`
+    info : PlanInfo, optional — the planner's report (None: not planned)
+    warm_start : optional — what a later solve of the same planner can start from (an OCP's
+        :class:`~tsa_topp.ocp.OCPSolution`); None for the other planners
+
+    A device's trajectory also sets :attr:`MOVE` and :meth:`point_text`.
+    """
+
+    #: the type of the move (checked on construction)
+    MOVE: type = object
+
+    def __init__(self, transition, breaks, *coeffs, info: PlanInfo | None = None, warm_start: Any = None):
+        who = type(self).__name__
+        require_instance(f"{who}.transition", transition, self.MOVE)
+        super().__init__(breaks, *coeffs)
+        self.transition = transition
+        if info is not None:
+            require_instance(f"{who}.info", info, PlanInfo)
+        self.info: PlanInfo | None = info
+        self.warm_start: Any = warm_start
+
+    @staticmethod
+    def point_text(y: float) -> str:
+        """A point of the motion (an end of its move) as the repr prints it, in its unit."""
+        return f"{y:.4g}"
+
+    def __repr__(self) -> str:
+        tr = self.transition
+        return (f"{type(self).__name__}({'?' if self.info is None else self.info.method}, "
+                f"{self.point_text(tr.start)} -> {self.point_text(tr.goal)}, t_f = {self.duration * 1e3:.4g} ms, "
+                f"{self.breaks.size - 1} pieces)")
+
+    @classmethod
+    def from_path_pieces(cls, transition, breaks, s_coeffs, *coeffs, info: PlanInfo | None = None):
+        """Build from pieces of the path parameter s(t) (the motion y = y_i + Δ s, :meth:`path_coeffs`)
+        and the other channels' pieces ``coeffs``."""
+        return cls(transition, breaks, cls.path_coeffs(transition, s_coeffs), *coeffs, info=info)

@@ -17,7 +17,7 @@ import numpy as np
 
 from . import model
 from .checks import require_instance, require_number
-from .piecewise import PiecewiseMotion, derivative, horner
+from .piecewise import PlannedMotion, derivative, horner
 from .plan_info import PlanInfo
 from .transition import Transition
 
@@ -67,9 +67,9 @@ class DenseBlock(NamedTuple):
     state: model.MotorState
 
 
-class Trajectory(PiecewiseMotion):
+class Trajectory(PlannedMotion):
     """Rest-to-rest payload motion X(t), t ∈ [0, t_f], as a piecewise polynomial (one channel of
-    :class:`~tsa_topp.piecewise.PiecewiseMotion`).
+    :class:`~tsa_topp.piecewise.PlannedMotion`).
 
     Parameters
     ----------
@@ -89,17 +89,16 @@ class Trajectory(PiecewiseMotion):
     CHANNELS = ("coeffs",)
     CSV_COLUMNS = (("t_s", "t"), ("X_m", "X"), ("Xd_m_s", "Xd"), ("Xdd_m_s2", "Xdd"), ("theta_rad", "theta"),
                    ("theta_dot_rad_s", "theta_dot"), ("torque_Nm", "torque"), ("tension_N", "tension"))
+    MOVE = Transition
     coeffs: np.ndarray
 
     def __init__(self, transition: Transition, breaks, coeffs, info: PlanInfo | None = None,
                  warm_start: Any = None):
-        require_instance("Trajectory.transition", transition, Transition)
-        super().__init__(breaks, coeffs)
-        self.transition = transition
-        if info is not None:
-            require_instance("Trajectory.info", info, PlanInfo)
-        self.info: PlanInfo | None = info
-        self.warm_start: Any = warm_start
+        super().__init__(transition, breaks, coeffs, info=info, warm_start=warm_start)
+
+    @staticmethod
+    def point_text(y: float) -> str:
+        return f"{y * 1e3:.4g} mm"
 
     # --- evaluation -------------------------------------------------------------------------
     def derivatives(self, t, piece=None) -> tuple[np.ndarray, ...]:
@@ -164,13 +163,6 @@ class Trajectory(PiecewiseMotion):
             X, Xd, Xdd, Xddd = (horner(c[:, pieces, np.newaxis], tau) for c in coeffs)
             yield DenseBlock(t, X, Xd, Xdd, Xddd, model.motor_state(p, X, Xd, Xdd, d))
 
-    def __repr__(self) -> str:
-        tr = self.transition
-        return (
-            f"Trajectory({'?' if self.info is None else self.info.method}, {tr.start * 1e3:.4g} mm -> "
-            f"{tr.goal * 1e3:.4g} mm, t_f = {self.duration * 1e3:.4g} ms, {self.breaks.size - 1} pieces)"
-        )
-
     @classmethod
     def min_jerk(cls, transition: Transition, duration: float, method: str = "min-jerk") -> "Trajectory":
         """The minimum-jerk rest-to-rest quintic X = X_i + Δ (10τ³ − 15τ⁴ + 6τ⁵), τ = t / duration
@@ -184,6 +176,6 @@ class Trajectory(PiecewiseMotion):
     @classmethod
     def from_path_pieces(cls, transition: Transition, breaks, s_coeffs, info: PlanInfo | None = None) -> "Trajectory":
         """Build from piecewise polynomials of the path parameter s(t) (E11: X = X_i + Δ s)."""
-        return cls(transition, breaks, cls.path_coeffs(transition, s_coeffs), info)
+        return super().from_path_pieces(transition, breaks, s_coeffs, info=info)
 
 

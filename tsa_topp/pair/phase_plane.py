@@ -198,7 +198,7 @@ def profile_to_pair_trajectory(transition: PairTransition, prof: PairProfile,
     s_coeffs = np.vstack([0.5 * u_a, sd_a, s_a])
     tl, tm, tr = T
     t_coeffs = np.vstack([2.0 * (tl - 2.0 * tm + tr) / length**2, (4.0 * tm - 3.0 * tl - tr) / length, tl])
-    return PairTrajectory.from_path_pieces(transition, breaks, s_coeffs, t_coeffs, info)
+    return PairTrajectory.from_path_pieces(transition, breaks, s_coeffs, t_coeffs, info=info)
 
 
 def plan_pair_phase_plane(transition: PairTransition, gridpoints: int = DEFAULT_GRIDPOINTS,

@@ -12,14 +12,11 @@ Outside [0, t_f] the joint is at rest at its start or goal, with T₂ held at it
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
 
 import numpy as np
 
 from .. import model
-from ..checks import require_instance
-from ..piecewise import PiecewiseMotion
-from ..plan_info import PlanInfo
+from ..piecewise import PlannedMotion
 from .model import SIDES, string_motion, string_torque, tension_difference
 from .transition import PairTransition, angle_text
 
@@ -68,9 +65,9 @@ class PairSamples:
     power_2: np.ndarray
 
 
-class PairTrajectory(PiecewiseMotion):
+class PairTrajectory(PlannedMotion):
     """Rest-to-rest joint motion q(t) with the free tension T₂(t), t ∈ [0, t_f]: two channels of
-    :class:`~tsa_topp.piecewise.PiecewiseMotion` on the same breaks.
+    :class:`~tsa_topp.piecewise.PlannedMotion` on the same breaks.
 
     Parameters
     ----------
@@ -84,19 +81,9 @@ class PairTrajectory(PiecewiseMotion):
     """
 
     CHANNELS = ("q_coeffs", "tension_coeffs")
-    CSV_COLUMNS = CSV_COLUMNS
+    CSV_COLUMNS, MOVE, point_text = CSV_COLUMNS, PairTransition, staticmethod(angle_text)
     q_coeffs: np.ndarray
     tension_coeffs: np.ndarray
-
-    def __init__(self, transition: PairTransition, breaks, q_coeffs, tension_coeffs,
-                 info: PlanInfo | None = None, warm_start: Any = None):
-        require_instance("PairTrajectory.transition", transition, PairTransition)
-        super().__init__(breaks, q_coeffs, tension_coeffs)
-        self.transition = transition
-        if info is not None:
-            require_instance("PairTrajectory.info", info, PlanInfo)
-        self.info: PlanInfo | None = info
-        self.warm_start: Any = warm_start
 
     def derivatives(self, t, piece=None) -> tuple[np.ndarray, ...]:
         """q, q̇, q̈, q⃛ at times ``t`` (shape (M,)); at rest outside [0, t_f]. ``piece`` (shape (M,))
@@ -130,14 +117,3 @@ class PairTrajectory(PiecewiseMotion):
         """Samples covering every piece from its left to its right end (both one-sided values)."""
         ((_, t, _),) = self.dense_layout(min_samples, per_piece)
         return self.samples_at(t.ravel(), np.repeat(np.arange(self.breaks.size - 1), t.shape[1]))
-
-    def __repr__(self) -> str:
-        tr = self.transition
-        return (f"PairTrajectory({'?' if self.info is None else self.info.method}, {angle_text(tr.start)} -> {angle_text(tr.goal)}, "
-                f"t_f = {self.duration * 1e3:.4g} ms, {self.breaks.size - 1} pieces)")
-
-    @classmethod
-    def from_path_pieces(cls, transition: PairTransition, breaks, s_coeffs, tension_coeffs,
-                         info: PlanInfo | None = None) -> "PairTrajectory":
-        """Build from pieces of the path parameter s(t) (q = q_i + Δq s) and of T₂(t)."""
-        return cls(transition, breaks, cls.path_coeffs(transition, s_coeffs), tension_coeffs, info)
