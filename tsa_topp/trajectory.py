@@ -16,7 +16,7 @@ from typing import Any, Iterator, NamedTuple
 import numpy as np
 
 from . import model
-from .checks import require_instance, require_number
+from .checks import require_number
 from .piecewise import PlannedMotion, derivative, horner
 from .plan_info import PlanInfo
 from .transition import Transition

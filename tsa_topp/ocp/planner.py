@@ -13,9 +13,7 @@ import time
 
 from ..checks import require_instance, require_int, require_positive
 from ..errors import InfeasibleTransitionError, InvalidParameterError
-from ..params import Limits, TSAParams
 from ..phase_plane import phase_plane_profile, profile_to_trajectory
-from ..plan_info import PlanInfo
 from ..trajectory import Trajectory
 from ..transition import Transition
 from .problem import DEFAULT_SMOOTHING, DEFAULT_TIME_BUDGET, OCPProblem, check_budget, check_weight
@@ -93,7 +91,7 @@ class OCPPlanner(ShootingPlanner):
         case = (transition.start, transition.goal, w, budget, max_jerk)
         t_star = reference_duration(transition) if budget is not None else None
         start = self.start(transition, warm_start, case)
-        T, source = start.t_ref, start.source
+        T = start.t_ref
         abs_delta = abs(transition.delta)
         u_bound = math.inf if max_jerk is None else max_jerk / abs_delta * T**3
         if budget is None:
@@ -119,20 +117,14 @@ class OCPPlanner(ShootingPlanner):
             transition, start, weight, max_iter, lambda m: f", {what}, margin = {m:.3g}", time_weight=time_weight,
             bounds_at=lambda m: tr.bounds(m, u_bound, h_max), infeasible_at=None if budget is None else too_tight)
         t_cost, s_cost = (float(v) for v in tr.extra(st["x0"], st["p"]))
-        traj.info = PlanInfo(pb.variant, time.perf_counter() - t0, rounds, margin, details=dict(
-            smoothing_weight=w, time_budget=budget, t_f_star_s=t_star, iterations=st["iterations"],
-            last_iterations=st["n_iter"], solver=pb.solver, solver_status=st["status"], cost_time=t_cost,
-            cost_smooth=s_cost if budget is None else s_cost / weight, intervals=pb.intervals, warm_start=source,
-            max_jerk=max_jerk,
-        ))
-        traj.warm_start = OCPSolution(pb, st["x0"], st["lam_x"], st["lam_g"], T, margin, case)
-        return traj
+        return self.finish(traj, t0, start, case, margin, rounds, st, smoothing_weight=w, time_budget=budget,
+                           t_f_star_s=t_star, cost_time=t_cost, cost_smooth=s_cost if budget is None else s_cost / weight,
+                           max_jerk=max_jerk)
 
 
-@functools.lru_cache(maxsize=32)
-def cached_ocp(params: TSAParams, limits: Limits, intervals: int, variant: str, solver: str) -> OCPPlanner:
-    """The cached :class:`OCPPlanner` of a configuration (built on first request)."""
-    return OCPPlanner(params, limits, intervals, variant, solver)
+#: The cached :class:`OCPPlanner` of a configuration (params, limits, intervals, variant, solver),
+#: built on first request.
+cached_ocp = OCPPlanner.cached
 
 
 def plan_ocp(transition: Transition, intervals: int = 100, smoothing_weight: float | None = None,

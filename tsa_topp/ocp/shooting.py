@@ -20,6 +20,8 @@ the warm start and in the returned pieces, its plan information):
 """
 from __future__ import annotations
 
+import functools
+import time
 from dataclasses import dataclass
 from typing import Any, Callable, ClassVar
 
@@ -27,6 +29,7 @@ import numpy as np
 
 from ..backoff import plan_with_backoff
 from ..errors import InfeasibleTransitionError, InvalidParameterError, PlannerError
+from ..plan_info import PlanInfo
 from ..verify import verify
 from .problem import OCPProblem
 from .transcription import Stage, Transcription, build
@@ -154,6 +157,18 @@ class ShootingPlanner:
     JUDGE: ClassVar[Callable] = staticmethod(verify)
     #: ``(transition) -> plan``: the device's default starting plan (:func:`coarse_guess`)
     GUESS: ClassVar[Callable]
+    #: configurations whose planner :meth:`cached` keeps, per subclass
+    CACHE_SIZE: ClassVar[int] = 32
+
+    def __init_subclass__(cls, **kwargs) -> None:
+        super().__init_subclass__(**kwargs)
+        cls._built = functools.lru_cache(maxsize=cls.CACHE_SIZE)(cls)
+
+    @classmethod
+    def cached(cls, params, limits, intervals: int = 100, variant: str = "ocp", solver: str = "ipopt"):
+        """The cached planner of a configuration (built on first request: the CasADi build is paid
+        once per configuration)."""
+        return cls._built(params, limits, intervals, variant, solver)
 
     def __init__(self, params, limits, intervals: int = 100, variant: str = "ocp", solver: str = "ipopt") -> None:
         self.problem = self.PROBLEM(params, limits, intervals, variant, solver)
@@ -260,6 +275,22 @@ class ShootingPlanner:
         traj, margin, rounds = plan_with_backoff(plan_at, self.name, margin=start.margin,
                                                  max_rounds=MAX_MARGIN_ROUNDS, judge=self.JUDGE)
         return traj, margin, rounds, st
+
+    def finish(self, traj, t0: float, start: Start, case: tuple, margin: float, rounds: int, st: dict[str, Any],
+               **details):
+        """``traj`` (the accepted plan of :meth:`back_off`) with its ``info`` and ``warm_start``.
+
+        ``info``: the variant, the plan time since ``t0`` [s, ``time.perf_counter``], the rounds and
+        the margin; its details the device's ``details``, then iterations (over every round),
+        last_iterations, solver, solver_status, intervals and warm_start (what the solve started
+        from). ``warm_start``: the :class:`OCPSolution` a later solve of ``case`` starts from.
+        """
+        pb = self.problem
+        traj.info = PlanInfo(pb.variant, time.perf_counter() - t0, rounds, margin, details=dict(
+            details, iterations=st["iterations"], last_iterations=st["n_iter"], solver=pb.solver,
+            solver_status=st["status"], intervals=pb.intervals, warm_start=start.source))
+        traj.warm_start = OCPSolution(pb, st["x0"], st["lam_x"], st["lam_g"], start.t_ref, margin, case)
+        return traj
 
     def trajectory(self, transition, x: np.ndarray, T: float):
         """The solution's own polynomial pieces: s(t) of degree 2 or 3 per interval, the device's channels."""

@@ -5,17 +5,14 @@ on a coarse grid) and in the pieces. :func:`cached_pair_ocp` caches planners.
 """
 from __future__ import annotations
 
-import functools
 import time
 
 import numpy as np
 
 from ...checks import require_instance, require_int
 from ...ocp.problem import check_weight
-from ...ocp.shooting import OCPSolution, ShootingPlanner, coarse_guess
+from ...ocp.shooting import ShootingPlanner, coarse_guess
 from ...ocp.transcription import DEFAULT_MAX_ITER
-from ...plan_info import PlanInfo
-from ..params import PairLimits, PairParams
 from ..phase_plane import pair_profile, profile_to_pair_trajectory
 from ..trajectory import PairTrajectory
 from ..transition import PairTransition
@@ -36,7 +33,7 @@ class PairOCPPlanner(ShootingPlanner):
     ``"ocp"`` or ``"ocp-jerk"``, solver ``"ipopt"``), built once, solved for many moves."""
 
     PROBLEM, STAGE, TRAJECTORY, LABEL = PairOCPProblem, PairStage, PairTrajectory, "pair "
-    JUDGE, GUESS = staticmethod(verify_pair), staticmethod(pair_initial_guess)
+    JUDGE, GUESS, CACHE_SIZE = staticmethod(verify_pair), staticmethod(pair_initial_guess), 16
 
     def resample_free(self, traj, t, h, T, Z, U) -> None:
         piece = np.clip(np.searchsorted(traj.breaks, t, side="right") - 1, 0, traj.breaks.size - 2)
@@ -61,7 +58,7 @@ class PairOCPPlanner(ShootingPlanner):
               warm_start: PairTrajectory | None = None, max_iter: int = DEFAULT_MAX_ITER) -> PairTrajectory:
         """Plan ``transition``; see :func:`plan_pair_ocp` for the parameters and the returned info."""
         t0 = time.perf_counter()
-        pb, tr = self.problem, self.transcription
+        pb = self.problem
         require_instance("transition", transition, PairTransition)
         self.check_transition(transition)
         w = check_weight(DEFAULT_SMOOTHING[pb.variant] if smoothing_weight is None else smoothing_weight)
@@ -70,25 +67,16 @@ class PairOCPPlanner(ShootingPlanner):
         require_int("max_iter", max_iter, 1)
         case = (transition.start, transition.goal, w, w_T, w_c)
         start = self.start(transition, warm_start, case)
-        T, source = start.t_ref, start.source
         traj, margin, rounds, st = self.back_off(transition, start, w, max_iter,
                                                  lambda m: f", w_x = {w:g}, margin = {m:.3g}", extra=(w_T, w_c))
-        t_cost, s_cost, r_cost, c_cost = (float(v) for v in tr.extra(st["x0"], st["p"]))
-        traj.info = PlanInfo(pb.variant, time.perf_counter() - t0, rounds, margin, details=dict(
-            smoothing_weight=w, tension_rate_weight=w_T, cocontraction_weight=w_c, iterations=st["iterations"],
-            last_iterations=st["n_iter"], solver=pb.solver, solver_status=st["status"], cost_time=t_cost,
-            cost_smooth=s_cost, cost_tension_rate=r_cost, cost_cocontraction=c_cost, intervals=pb.intervals,
-            warm_start=source,
-        ))
-        traj.warm_start = OCPSolution(pb, st["x0"], st["lam_x"], st["lam_g"], T, margin, case)
-        return traj
+        t_cost, s_cost, r_cost, c_cost = (float(v) for v in self.transcription.extra(st["x0"], st["p"]))
+        return self.finish(traj, t0, start, case, margin, rounds, st, smoothing_weight=w, tension_rate_weight=w_T,
+                           cocontraction_weight=w_c, cost_time=t_cost, cost_smooth=s_cost, cost_tension_rate=r_cost,
+                           cost_cocontraction=c_cost)
 
 
-@functools.lru_cache(maxsize=16)
-def cached_pair_ocp(params: PairParams, limits: PairLimits, intervals: int, variant: str,
-                     solver: str = "ipopt") -> PairOCPPlanner:
-    """The cached :class:`PairOCPPlanner` of a configuration (built on first request)."""
-    return PairOCPPlanner(params, limits, intervals, variant, solver)
+#: The cached :class:`PairOCPPlanner` of a configuration (built on first request).
+cached_pair_ocp = PairOCPPlanner.cached
 
 
 def plan_pair_ocp(transition: PairTransition, intervals: int = 100,
