@@ -11,7 +11,7 @@ import functools
 import math
 import time
 
-from ..checks import require_instance, require_int, require_positive
+from ..checks import require_int, require_positive
 from ..errors import InfeasibleTransitionError, InvalidParameterError
 from ..phase_plane import phase_plane_profile, profile_to_trajectory
 from ..trajectory import Trajectory
@@ -163,9 +163,8 @@ def plan_ocp(transition: Transition, intervals: int = 100, smoothing_weight: flo
     InfeasibleTransitionError — no plan exists within the limits (or within the time budget)
     PlannerError — the solver did not converge (status and iteration count in the message)
     """
-    require_instance("transition", transition, Transition)
-    planner = cached_ocp(transition.params, transition.limits, intervals, "ocp", solver)
-    return planner.solve(transition, smoothing_weight, warm_start, max_iter=max_iter, time_budget=time_budget)
+    return OCPPlanner.plan(transition, intervals, "ocp", solver, smoothing_weight, warm_start, max_iter=max_iter,
+                           time_budget=time_budget)
 
 
 def plan_ocp_jerk(transition: Transition, intervals: int = 100, time_budget: float | None = None,
@@ -193,6 +192,5 @@ def plan_ocp_jerk(transition: Transition, intervals: int = 100, time_budget: flo
     ------
     InvalidParameterError, InfeasibleTransitionError, PlannerError — as in :func:`plan_ocp`
     """
-    require_instance("transition", transition, Transition)
-    planner = cached_ocp(transition.params, transition.limits, intervals, "ocp-jerk", solver)
-    return planner.solve(transition, smoothing_weight, warm_start, max_jerk, max_iter, time_budget)
+    return OCPPlanner.plan(transition, intervals, "ocp-jerk", solver, smoothing_weight, warm_start, max_jerk,
+                           max_iter, time_budget)

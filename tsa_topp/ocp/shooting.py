@@ -28,6 +28,7 @@ from typing import Any, Callable, ClassVar
 import numpy as np
 
 from ..backoff import plan_with_backoff
+from ..checks import require_instance
 from ..errors import InfeasibleTransitionError, InvalidParameterError, PlannerError
 from ..plan_info import PlanInfo
 from ..verify import verify
@@ -170,6 +171,14 @@ class ShootingPlanner:
         once per configuration)."""
         return cls._built(params, limits, intervals, variant, solver)
 
+    @classmethod
+    def plan(cls, transition, intervals: int, variant: str, solver: str, *args, **kwargs):
+        """Plan ``transition`` (a move of the device's type) with the :meth:`cached` planner of its
+        configuration: :meth:`solve` (``transition``, ``*args``, ``**kwargs``)."""
+        require_instance("transition", transition, cls.TRAJECTORY.MOVE)
+        planner = cls.cached(transition.params, transition.limits, intervals, variant, solver)
+        return planner.solve(transition, *args, **kwargs)
+
     def __init__(self, params, limits, intervals: int = 100, variant: str = "ocp", solver: str = "ipopt") -> None:
         self.problem = self.PROBLEM(params, limits, intervals, variant, solver)
         self.transcription: Transcription = build(self.problem, self.STAGE(self.problem))
@@ -190,7 +199,9 @@ class ShootingPlanner:
         return f"{self.LABEL}{self.problem.variant}"
 
     def check_transition(self, transition) -> None:
-        """InvalidParameterError unless ``transition`` has the device and limits this was built for."""
+        """InvalidParameterError unless ``transition`` is a move of the device's type (the
+        :attr:`TRAJECTORY`'s ``MOVE``) with the params and limits this was built for."""
+        require_instance("transition", transition, self.TRAJECTORY.MOVE)
         pb = self.problem
         if transition.params != pb.params or transition.limits != pb.limits:
             raise InvalidParameterError(

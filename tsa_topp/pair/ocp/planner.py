@@ -9,7 +9,7 @@ import time
 
 import numpy as np
 
-from ...checks import require_instance, require_int
+from ...checks import require_int
 from ...ocp.problem import check_weight
 from ...ocp.shooting import ShootingPlanner, coarse_guess
 from ...ocp.transcription import DEFAULT_MAX_ITER
@@ -59,7 +59,6 @@ class PairOCPPlanner(ShootingPlanner):
         """Plan ``transition``; see :func:`plan_pair_ocp` for the parameters and the returned info."""
         t0 = time.perf_counter()
         pb = self.problem
-        require_instance("transition", transition, PairTransition)
         self.check_transition(transition)
         w = check_weight(DEFAULT_SMOOTHING[pb.variant] if smoothing_weight is None else smoothing_weight)
         w_T, w_c = (check_weight(v, n) for v, n in ((tension_rate_weight, "tension_rate_weight"),
@@ -109,10 +108,8 @@ def plan_pair_ocp(transition: PairTransition, intervals: int = 100,
     ------
     InvalidParameterError, InfeasibleTransitionError, PlannerError
     """
-    require_instance("transition", transition, PairTransition)
-    planner = cached_pair_ocp(transition.params, transition.limits, intervals, "ocp", solver)
-    return planner.solve(transition, smoothing_weight, DEFAULT_TENSION_RATE_WEIGHT, cocontraction_weight,
-                         warm_start, max_iter)
+    return PairOCPPlanner.plan(transition, intervals, "ocp", solver, smoothing_weight, DEFAULT_TENSION_RATE_WEIGHT,
+                               cocontraction_weight, warm_start, max_iter)
 
 
 def plan_pair_ocp_jerk(transition: PairTransition, intervals: int = 100,
@@ -136,6 +133,5 @@ def plan_pair_ocp_jerk(transition: PairTransition, intervals: int = 100,
     PairTrajectory — cubic q pieces (q̈ continuous, 0 at both ends), T₂ continuous and linear per
     interval; ``info`` as in :func:`plan_pair_ocp` plus tension_rate_weight, cost_tension_rate.
     """
-    require_instance("transition", transition, PairTransition)
-    planner = cached_pair_ocp(transition.params, transition.limits, intervals, "ocp-jerk", solver)
-    return planner.solve(transition, smoothing_weight, tension_rate_weight, cocontraction_weight, warm_start, max_iter)
+    return PairOCPPlanner.plan(transition, intervals, "ocp-jerk", solver, smoothing_weight, tension_rate_weight,
+                               cocontraction_weight, warm_start, max_iter)
