@@ -37,7 +37,6 @@ from tsa_topp.checks import require_instance, require_int
 from tsa_topp.errors import InfeasibleTransitionError, TSAToppError
 from tsa_topp.pair.constraints import LimitValues, joint_nodes
 from tsa_topp.pair.params import PairLimits
-from tsa_topp.plan_info import PlanInfo
 from tsa_topp.phase_plane import PhasePlaneProfile, roof
 from tsa_topp.pair.phase_plane import (PairProfile, PairTimeScaling, pair_profile, profile_to_pair_trajectory,
                                        rotation_grid)
@@ -45,7 +44,8 @@ from tsa_topp.pair.trajectory import PairTrajectory
 from tsa_topp.pair.transition import PairTransition, angle_text
 from tsa_topp.pair.verify import verify_pair
 
-from .toppra_planner import MAX_ITERATIONS, check_solver, empty_set_error, plan_relinearized, relinearize
+from .toppra_planner import (MAX_ITERATIONS, check_solver, empty_set_error, plan_relinearized, relinearize,
+                             relinearized_info)
 from .toppra_rows import Side
 
 __all__ = ["plan_toppra_pair", "pair_rows", "PairRows", "POLICY", "DEFAULT_GRIDPOINTS"]
@@ -196,8 +196,5 @@ def plan_toppra_pair(transition: PairTransition, gridpoints: int = DEFAULT_GRIDP
 
     traj, margin, rounds, state = plan_relinearized(transition, N, solve, convert, "toppra (min-tension pair)",
                                                     verify_pair)
-    durations = list(state["profiles"][-1].durations)
-    traj.info = PlanInfo("toppra-min-tension", time.perf_counter() - t0, rounds, margin, details=dict(
-        policy=POLICY, iterations=len(durations), gridpoints=N, gridpoints_used=int(state["N"]), solver=solver,
-        durations_s=durations))
+    traj.info = relinearized_info("toppra-min-tension", t0, rounds, margin, state, N, solver, policy=POLICY)
     return traj

@@ -51,7 +51,7 @@ from .toppra_rows import NodeData, SIDES, theta_gridpoints
 __all__ = ["plan_toppra", "toppra_profile", "relinearize", "solve_rows", "theta_gridpoints", "ToppraProfile",
            "SOLVERS", "PARAMETRIZERS", "DEFAULT_GRIDPOINTS", "MAX_ITERATIONS", "RowsTooStrictError",
            "FALLBACK_FACTOR", "MAX_MARGIN_ROUNDS", "import_toppra", "check_solver", "empty_set_error", "on_grid",
-           "plan_relinearized"]
+           "plan_relinearized", "relinearized_info"]
 
 DEFAULT_GRIDPOINTS = 400
 #: Re-linearization rounds allowed; the tests assert far fewer are used (see ``iterations``).
@@ -270,6 +270,17 @@ def plan_relinearized(transition, N: int, solve: Callable, convert: Callable, wh
     return traj, margin, rounds, state
 
 
+def relinearized_info(method: str, t0: float, rounds: int, margin: float, state: dict[str, Any], gridpoints: int,
+                      solver: str, **details) -> PlanInfo:
+    """Any device's toppra :class:`~tsa_topp.PlanInfo` from :func:`plan_relinearized`'s result: the
+    plan time since ``t0`` [s, ``time.perf_counter``]; details ``iterations`` (of the accepted
+    round), ``gridpoints``, ``gridpoints_used``, ``solver``, the device's ``details``, ``durations_s``."""
+    tp = state["profiles"][-1]
+    return PlanInfo(method, time.perf_counter() - t0, rounds, margin, details=dict(
+        iterations=tp.iterations, gridpoints=int(gridpoints), gridpoints_used=int(state["N"]), solver=solver,
+        **details, durations_s=list(tp.durations)))
+
+
 def toppra_profile(
     transition: Transition,
     gridpoints: int = DEFAULT_GRIDPOINTS,
@@ -380,11 +391,8 @@ def plan_toppra(
                                                                x_ref=x_ref),
         lambda tp, limits: convert(transition, tp, toppra), f"toppra ({parametrizer})")
     tps = state["profiles"]
-    tp = tps[-1]
-    traj.info = PlanInfo("toppra", time.perf_counter() - t0, rounds, margin, details=dict(
-        iterations=tp.iterations, gridpoints=int(gridpoints), gridpoints_used=int(state["N"]), solver=solver,
-        parametrizer=parametrizer, toppra_time_s=sum(t.solve_time_s for t in tps),
-        linearization_time_s=sum(t.linearization_time_s for t in tps),
-        first_iterate_duration_s=tps[0].durations[0], durations_s=list(tp.durations),  # the cold start's first
-    ))
+    traj.info = relinearized_info(
+        "toppra", t0, rounds, margin, state, gridpoints, solver, parametrizer=parametrizer,
+        toppra_time_s=sum(t.solve_time_s for t in tps), linearization_time_s=sum(t.linearization_time_s for t in tps),
+        first_iterate_duration_s=tps[0].durations[0])  # the cold start's first
     return traj
