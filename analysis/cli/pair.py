@@ -12,11 +12,11 @@ import math
 import re
 from typing import Any, Callable
 
-from tsa_topp import InfeasibleTransitionError, InvalidParameterError
+from tsa_topp import InvalidParameterError
 from tsa_topp.pair import PairLimits, PairParams, PairTransition, load_pair_toml, verify_pair
 
 from .output import add_info, plan_keys, print_summary, run_plan
-from .words import joint_angles, limit_words
+from .words import joint_move
 
 __all__ = ["add_pair_arguments", "pair_transition_from_args", "pair_plan_record", "run_pair_plan", "LOADER"]
 
@@ -33,33 +33,25 @@ def add_pair_arguments(p: argparse.ArgumentParser) -> None:
                    help="pair: string safe load T_max on both strings [N] (default off)")
 
 
-def _angle_flag(message: str, name: str, flag: str) -> str:
-    """A PairTransition message with the end named by its flag, in degrees."""
-    return re.sub(rf"PairTransition\.{name} = \S+ rad \(([^)]*)°\)", rf"{flag} = \1°", message)
-
-
-def _stroke_flag(message: str) -> str:
-    """A PairTransition minimum-stroke message in the flags' degrees."""
+def _flags(message: str) -> str:
+    """A PairTransition message with the ends and the minimum stroke named by their flags, in degrees."""
+    for name, flag in (("start", "--from-deg"), ("goal", "--to-deg")):
+        message = re.sub(rf"PairTransition\.{name} = \S+ rad \(([^)]*)°\)", rf"{flag} = \1°", message)
     pattern = r"PairTransition stroke \|goal - start\| = \S+ rad \(([^)]*)°\) must exceed (.*?) = \S+ rad \(([^)]*)°\)"
     return re.sub(pattern, r"stroke |--to-deg - --from-deg| = \1° must exceed \3° (\2)", message)
 
 
 def pair_transition_from_args(args: argparse.Namespace, device_of: Callable) -> PairTransition:
-    """The PairTransition of the command line (deg → rad here, once); ``device_of(args)`` gives the
-    pair and its limits with the limit flags on both sides, ``--tension-max`` is set here."""
-    start, goal = joint_angles(args, "pair")
-    params, limits = device_of(args)
-    if args.tension_max is not None:
+    """The PairTransition of the command line (:func:`~.words.joint_move`); ``device_of(args)`` gives
+    the pair and its limits with the limit flags on both sides, ``--tension-max`` is set here."""
+    def with_tension_max(limits: PairLimits) -> PairLimits:
+        if args.tension_max is None:
+            return limits
         if not (math.isfinite(args.tension_max) and args.tension_max > 0):
             raise InvalidParameterError(f"--tension-max = {args.tension_max:g} N must be finite and > 0")
-        limits = dataclasses.replace(limits, max_tension_1=args.tension_max, max_tension_2=args.tension_max)
-    try:
-        return PairTransition(math.radians(start), math.radians(goal), params, limits)
-    except InvalidParameterError as exc:
-        msg = _stroke_flag(_angle_flag(_angle_flag(str(exc), "start", "--from-deg"), "goal", "--to-deg"))
-        raise InvalidParameterError(msg) from None
-    except InfeasibleTransitionError as exc:
-        raise InfeasibleTransitionError(limit_words(str(exc), args)) from None
+        return dataclasses.replace(limits, max_tension_1=args.tension_max, max_tension_2=args.tension_max)
+
+    return joint_move(PairTransition, args, "pair", device_of, _flags, limits_of=with_tension_max)
 
 
 def pair_plan_record(traj, report) -> dict[str, Any]:

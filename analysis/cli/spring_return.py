@@ -12,12 +12,12 @@ import argparse
 import math
 from typing import Any, Callable
 
-from tsa_topp import InfeasibleTransitionError, InvalidParameterError, verify
+from tsa_topp import verify
 from tsa_topp.devices.spring_return import (REFERENCE_MOVE_DEG, SpringReturnParams, SpringReturnTransition,
                                             load_spring_return_toml)
 
 from .output import print_summary, run_plan
-from .words import joint_angles, limit_words
+from .words import joint_move
 
 __all__ = ["spring_return_transition_from_args", "run_spring_return_plan", "DEVICE", "LOADER"]
 
@@ -34,16 +34,9 @@ def _flags(message: str) -> str:
 
 
 def spring_return_transition_from_args(args: argparse.Namespace, device_of: Callable) -> SpringReturnTransition:
-    """The move of the command line (deg → rad here, once); ``device_of(args)`` gives the device
-    and the limits."""
-    start, goal = joint_angles(args, DEVICE, REFERENCE_MOVE_DEG)
-    params, limits = device_of(args)
-    try:
-        return SpringReturnTransition(math.radians(start), math.radians(goal), params, limits)
-    except InvalidParameterError as exc:
-        raise InvalidParameterError(_flags(str(exc))) from None
-    except InfeasibleTransitionError as exc:
-        raise InfeasibleTransitionError(limit_words(str(exc), args)) from None
+    """The move of the command line (:func:`~.words.joint_move`); ``device_of(args)`` gives the
+    device and the limits."""
+    return joint_move(SpringReturnTransition, args, DEVICE, device_of, _flags, REFERENCE_MOVE_DEG)
 
 
 def run_spring_return_plan(args: argparse.Namespace, options: dict[str, Any], device_of: Callable,

@@ -11,14 +11,14 @@ from __future__ import annotations
 import difflib
 import math
 import re
-from typing import Iterable
+from typing import Callable, Iterable
 
 from tsa_topp import MIN_CONTRACTION, InfeasibleTransitionError, InvalidParameterError, Transition, model
 from tsa_topp.params import LIMIT_RANGES, LIMITS_PLAUSIBLE
 from tsa_topp.plausibility import MM, Plausible, check_plausible
 
 __all__ = ["OPTION_FLAGS", "did_you_mean", "check_options", "limit_flag", "limit_words", "joint_angles",
-           "position_hint", "holding_hint", "transition", "with_suggestions"]
+           "joint_move", "position_hint", "holding_hint", "transition", "with_suggestions"]
 
 #: planner option -> the flag that sets it (options without a flag are the library's only)
 OPTION_FLAGS = {"gridpoints": "--gridpoints", "intervals": "--intervals", "smoothing_weight": "--smoothing",
@@ -119,6 +119,23 @@ def joint_angles(args, device: str, reference: tuple[float, float] | None = None
         if not math.isfinite(value):
             raise InvalidParameterError(f"{flag} = {value:g}° must be a finite number")
     return ends
+
+
+def joint_move(move: type, args, device: str, device_of: Callable, flags: Callable[[str], str],
+               reference: tuple[float, float] | None = None, limits_of: Callable = lambda limits: limits):
+    """A joint device's ``move`` (start, goal [rad], params, limits) of the command line: its ends
+    in degrees (:func:`joint_angles`; → rad here, once), ``device_of(args)`` the device and its
+    limits, adjusted by ``limits_of``. A refused move is re-raised in the user's words: ``flags``
+    (message) names its ends by their flags, :func:`limit_words` the limits set by a flag."""
+    start, goal = joint_angles(args, device, reference)
+    params, limits = device_of(args)
+    limits = limits_of(limits)
+    try:
+        return move(math.radians(start), math.radians(goal), params, limits)
+    except InvalidParameterError as exc:
+        raise InvalidParameterError(flags(str(exc))) from None
+    except InfeasibleTransitionError as exc:
+        raise InfeasibleTransitionError(limit_words(str(exc), args)) from None
 
 
 def limit_words(message: str, args) -> str:
