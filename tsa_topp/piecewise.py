@@ -72,6 +72,9 @@ class PiecewiseMotion:
         if breaks.ndim != 1 or breaks.size < 2:
             raise InvalidParameterError(f"{who} breaks must have shape (n+1,) with n >= 1; got {breaks.shape}")
         n = breaks.size - 1
+        if len(coeffs) != len(self.CHANNELS):
+            raise InvalidParameterError(f"{who} takes {len(self.CHANNELS)} coefficient arrays "
+                                        f"({', '.join(self.CHANNELS)}), got {len(coeffs)}")
         for name, c in zip(self.CHANNELS, coeffs):
             c = np.atleast_2d(np.asarray(c, dtype=float))
             if c.ndim != 2 or c.shape[1] != n:

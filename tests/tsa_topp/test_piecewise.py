@@ -3,7 +3,8 @@ import numpy as np
 import pytest
 
 from tsa_topp import InvalidParameterError
-from tsa_topp.piecewise import PiecewiseMotion, derivative, horner
+from tsa_topp.piecewise import PiecewiseMotion, PlannedMotion, derivative, horner
+from tsa_topp.plan_info import PlanInfo
 
 
 class TwoChannels(PiecewiseMotion):
@@ -65,3 +66,34 @@ def test_dense_layout_covers_every_piece_end_to_end(block):
 def test_malformed_pieces_are_refused_naming_the_channel(breaks, y, z, match):
     with pytest.raises(InvalidParameterError, match=match):
         TwoChannels(breaks, y, z)
+
+
+def test_a_missing_or_extra_channel_is_refused():
+    with pytest.raises(InvalidParameterError, match=r"takes 2 coefficient arrays \(y, z\), got 1"):
+        TwoChannels(BREAKS, Y)
+    with pytest.raises(InvalidParameterError, match="got 3"):
+        TwoChannels(BREAKS, Y, Z, Z)
+
+
+class Move:
+    """A test device's move: ends in metres."""
+
+    def __init__(self, start, goal):
+        self.start, self.goal, self.delta = start, goal, goal - start
+
+
+class Planned(PlannedMotion):
+    CHANNELS, MOVE = ("y", "z"), Move
+
+
+def test_a_planned_motion_checks_its_move_and_report_and_builds_from_path_pieces():
+    move = Move(1.0, 3.0)
+    s = np.array([[0.5, -0.5], [0.0, 1.0], [0.0, 0.5]])  # s = t²/2, then 0.5 + τ − τ²/2 on [0, 1]
+    m = Planned.from_path_pieces(move, [0.0, 1.0, 2.0], s, [[4.0, 7.0]], info=PlanInfo("test"))
+    np.testing.assert_array_equal(m.y, [[1.0, -1.0], [0.0, 2.0], [1.0, 2.0]])  # y = 1 + 2 s
+    assert m.info.method == "test" and m.warm_start is None and m.transition is move
+    assert repr(m) == "Planned(test, 1 -> 3, t_f = 2000 ms, 2 pieces)"
+    with pytest.raises(InvalidParameterError, match="Planned.transition"):
+        Planned("x", [0.0, 1.0], [[1.0]], [[2.0]])
+    with pytest.raises(InvalidParameterError, match="Planned.info"):
+        Planned(move, [0.0, 1.0], [[1.0]], [[2.0]], info="phase-plane")

@@ -75,9 +75,8 @@ class PairTrajectory(PlannedMotion):
     breaks : ndarray, shape (n+1,) — piece boundaries [s], breaks[0] = 0, strictly increasing
     q_coeffs : ndarray, shape (deg+1, n) — local polynomial coefficients of q [rad]
     tension_coeffs : ndarray, shape (deg_T+1, n) — local polynomial coefficients of T₂ [N]
-    info : PlanInfo, optional — the planner's report (None: not planned)
-    warm_start : optional — what a later solve of the same planner can start from (the pair OCP's
-        :class:`~tsa_topp.ocp.OCPSolution`); None for the other planners
+    info, warm_start : keywords, as for :class:`~tsa_topp.piecewise.PlannedMotion` (the pair OCP's
+        warm start is its :class:`~tsa_topp.ocp.OCPSolution`)
     """
 
     CHANNELS = ("q_coeffs", "tension_coeffs")

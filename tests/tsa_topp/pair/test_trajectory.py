@@ -17,7 +17,8 @@ def slow_move(tr, duration: float, tension=(20.0, 0.0)) -> PairTrajectory:
     d = duration
     c = np.array([6.0 / d**5, -15.0 / d**4, 10.0 / d**3, 0.0, 0.0, 0.0]) * tr.delta
     c[-1] += tr.start
-    return PairTrajectory(tr, [0.0, d], c[:, None], np.array([[tension[1]], [tension[0]]]), PlanInfo("quintic"))
+    return PairTrajectory(tr, [0.0, d], c[:, None], np.array([[tension[1]], [tension[0]]]),
+                          info=PlanInfo("quintic"))
 
 
 def test_samples_follow_the_pieces_and_the_model():
