@@ -165,9 +165,7 @@ DEVICES[PairTrajectory] = PAIR
 def pair_rig(rig: Any, params: PairParams | None = None) -> dict[str, Any]:
     """Keyword arguments of :func:`track_pair` that run the single rig's unknowns (a :class:`~.facts.Rig`:
     gain reading, estimator, ζ_s, stiffness, Coulomb scale, stiction, reaction) on the pair ``params``."""
-    pp = params or PairParams()
-    plant = PairPlantConfig(params=pp, stiffness_scale=rig.stiffness_scale, damping_ratio=rig.damping_ratio,
-                            stiction_ratio=rig.stiction_ratio, coulomb_scale=rig.coulomb_scale, reaction=rig.reaction)
+    plant = PairPlantConfig(params=params or PairParams(), **rig.plant().options())  # the rig's plant options
     return {"plant": plant, "sensors": PairSensors(estimator=rig.sensors().estimator), "units": rig.units}
 
 

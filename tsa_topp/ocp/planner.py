@@ -118,8 +118,8 @@ class OCPPlanner(ShootingPlanner):
             bounds_at=lambda m: tr.bounds(m, u_bound, h_max), infeasible_at=None if budget is None else too_tight)
         t_cost, s_cost = (float(v) for v in tr.extra(st["x0"], st["p"]))
         return self.finish(traj, t0, start, case, margin, rounds, st, smoothing_weight=w, time_budget=budget,
-                           t_f_star_s=t_star, cost_time=t_cost, cost_smooth=s_cost if budget is None else s_cost / weight,
-                           max_jerk=max_jerk)
+                           t_f_star_s=t_star, cost_time=t_cost,
+                           cost_smooth=s_cost if budget is None else s_cost / weight, max_jerk=max_jerk)
 
 
 #: The cached :class:`OCPPlanner` of a configuration (params, limits, intervals, variant, solver),
