@@ -36,8 +36,7 @@ class PairOCPPlanner(ShootingPlanner):
     JUDGE, GUESS, CACHE_SIZE = staticmethod(verify_pair), staticmethod(pair_initial_guess), 16
 
     def resample_free(self, traj, t, h, T, Z, U) -> None:
-        piece = np.clip(np.searchsorted(traj.breaks, t, side="right") - 1, 0, traj.breaks.size - 2)
-        T2 = traj.tension(t, piece)[0] / TENSION_SCALE
+        T2 = traj.tension(t)[0] / TENSION_SCALE   # t in [0, t_f]: each node's piece as PiecewiseMotion.locate finds it
         if self.problem.order == 2:
             U[:, 1], U[:, 2] = T2[:-1], T2[1:]
         else:
