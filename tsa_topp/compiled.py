@@ -66,7 +66,8 @@ START_SAMPLES = 10_000_000
 #: The model quantities the kernel can judge, in the order of :class:`~tsa_topp.model.MotorState`.
 QUANTITIES = ("theta", "theta_dot", "theta_ddot", "tension", "torque")
 
-_state: dict[str, Any] = {"kernel": None, "tried": False, "forced": [], "numpy_samples": 0, "scans": 0}
+_state: dict[str, Any] = {"kernel": None, "tried": False, "forced": [], "numpy_samples": 0, "scans": 0,
+                          "env": (None, "auto")}
 
 
 class Status(NamedTuple):
@@ -145,9 +146,13 @@ def mode() -> str:
     """The mode in force: the innermost :func:`using`, else :data:`ENV`, else ``auto``."""
     if _state["forced"]:
         return _state["forced"][-1]
-    value = os.environ.get(ENV, "auto").strip().lower() or "auto"
+    raw = os.environ.get(ENV)
+    if raw == _state["env"][0]:  # the last value read, parsed (a plan asks several times)
+        return _state["env"][1]
+    value = (raw or "auto").strip().lower() or "auto"
     if value not in MODES:
         raise InvalidParameterError(f"{ENV} = {value!r} must be one of {', '.join(MODES)}")
+    _state["env"] = (raw, value)
     return value
 
 

@@ -81,9 +81,11 @@ class PiecewiseMotion:
                 raise InvalidParameterError(
                     f"{who} {name} must have shape (deg+1, {n}) for breaks of shape {breaks.shape}; got {c.shape}")
             setattr(self, name, c)
-        if not np.all(np.isfinite(breaks)) or not all(np.all(np.isfinite(getattr(self, k))) for k in self.CHANNELS):
+        # array methods, not np.all/np.any/np.diff: each wrapper costs as much as the test itself on
+        # a hundred pieces, and the online planner builds a trajectory on every call
+        if not np.isfinite(breaks).all() or not all(np.isfinite(getattr(self, k)).all() for k in self.CHANNELS):
             raise InvalidParameterError(f"{who} breaks and coefficients must be finite")
-        if breaks[0] != 0.0 or np.any(np.diff(breaks) <= 0.0):
+        if breaks[0] != 0.0 or (breaks[1:] <= breaks[:-1]).any():
             raise InvalidParameterError(f"{who} breaks must start at 0 and increase strictly (first {breaks[0]})")
         self.breaks = breaks
 
