@@ -254,6 +254,19 @@ def test_a_zeroed_plan_gives_a_zero_reference_and_a_failed_plan_leaves_the_plan_
         assert emu.read("m7_plan_buf") == before
 
 
+def _states_through(main: Path, exe: Path, seed: int) -> tuple[np.ndarray, np.ndarray]:
+    """50 random states (X [m], Ẋ, Ẍ, direction) through a C program reading them from stdin
+    (compiled with every warning as an error), and its printed rows."""
+    subprocess.run(["cc", "-std=c99", "-O2", "-Wall", "-Wextra", "-Werror", "-o", str(exe), str(main), "-lm"],
+                   check=True)
+    rng = np.random.default_rng(seed)
+    states = np.c_[rng.uniform(1e-4, 0.06, 50), rng.uniform(-0.5, 0.5, 50), rng.uniform(-20, 20, 50),
+                   rng.choice([-1.0, 1.0], 50)]
+    out = subprocess.run([str(exe)], input="".join(" ".join(repr(float(v)) for v in row) + "\n" for row in states),
+                         capture_output=True, text=True, check=True).stdout
+    return states, np.array([[float(v) for v in line.split()] for line in out.splitlines()])
+
+
 def test_the_emitted_c_is_the_model(tmp_path):
     # the C the emitter writes from the CasADi graph (one shared division, constants gathered)
     # against tsa_topp.model.motor_state itself, in double, at states across the range
@@ -277,14 +290,7 @@ int main(void)
     return 0;
 }
 """)
-    exe = tmp_path / "ref_model"
-    subprocess.run(["cc", "-std=c99", "-O2", "-Wall", "-Werror", "-o", str(exe), str(main), "-lm"], check=True)
-    rng = np.random.default_rng(23)
-    states = np.c_[rng.uniform(1e-4, 0.06, 50), rng.uniform(-0.5, 0.5, 50), rng.uniform(-20, 20, 50),
-                   rng.choice([-1.0, 1.0], 50)]
-    out = subprocess.run([str(exe)], input="".join(" ".join(repr(float(v)) for v in row) + "\n" for row in states),
-                         capture_output=True, text=True, check=True).stdout
-    got = np.array([[float(v) for v in line.split()] for line in out.splitlines()])
+    states, got = _states_through(main, tmp_path / "ref_model", seed=23)
     st = model.motor_state(p, states[:, 0], states[:, 1], states[:, 2], states[:, 3])
     want = np.c_[st.theta, st.theta_dot, st.tension, st.torque]
     assert np.all(np.abs(got - want) <= 1e-12 * np.abs(want).max(axis=0)), np.abs(got - want).max(axis=0)
@@ -317,14 +323,7 @@ int main(void)
     return 0;
 }
 """)
-    exe = tmp_path / "split"
-    subprocess.run(["cc", "-std=c99", "-O2", "-Wall", "-Wextra", "-Werror", "-o", str(exe), str(main), "-lm"], check=True)
-    rng = np.random.default_rng(7)
-    states = np.c_[rng.uniform(1e-4, 0.06, 50), rng.uniform(-0.5, 0.5, 50), rng.uniform(-20, 20, 50),
-                   rng.choice([-1.0, 1.0], 50)]
-    out = subprocess.run([str(exe)], input="".join(" ".join(repr(float(v)) for v in row) + "\n" for row in states),
-                         capture_output=True, text=True, check=True).stdout
-    got = np.array([[float(v) for v in line.split()] for line in out.splitlines()])
+    states, got = _states_through(main, tmp_path / "split", seed=7)
     st = model.motor_state(p, states[:, 0], states[:, 1], states[:, 2], states[:, 3])
     want = np.c_[st.torque / lim.max_torque, states[:, 3] * st.theta_dot / lim.max_speed, st.tension / lim.min_tension]
     assert np.all(np.abs(got - want) <= 1e-12 * np.abs(want).max(axis=0)), np.abs(got - want).max(axis=0)
