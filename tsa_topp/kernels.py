@@ -8,10 +8,12 @@ closure's cache entry does not match across processes).
 """
 from __future__ import annotations
 
+import math
 from math import sqrt
 
 import numba
 import numpy as np
+from numba.extending import overload, register_jitable
 
 from . import model
 
@@ -20,6 +22,18 @@ __all__ = ["dense_scan", "samples", "constants", "path", "motor_from", "motor", 
 #: numpy's semantics: x/0 is ±inf or NaN (not ZeroDivisionError); no fastmath: IEEE operations in
 #: the order written, no fused multiply-add
 jit = numba.njit(cache=True, nogil=True, error_model="numpy")
+
+
+# The model's float-level functions, callable from compiled code as they are written in
+# tsa_topp/model.py (one registration for every compiled caller: these kernels and the simulated
+# testbed's plant): model.sqrt dispatches between numpy and CasADi in Python, here it is math.sqrt.
+@overload(model.sqrt)
+def _sqrt_on_floats(x):  # noqa: ANN001 - numba compares this signature with the model's: no annotations
+    return lambda x: math.sqrt(x)
+
+
+for _f in (model.helix_on, model.jacobian_on, model.jacobian_dx_on, model.compliance_dtheta_on):
+    register_jitable(_f)
 
 
 @jit
@@ -59,17 +73,14 @@ def constants(K):
 @numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")
 def path(x, k):
     """(θ, J, dJ/dX, ∂C/∂θ, F_L) of :func:`tsa_topp.model.path_terms` at one contraction, on
-    :func:`constants`, in its order of operations."""
+    :func:`constants`: the model's own float-level functions (E1, E3, E5, E9) in its order."""
     L, r, L2x, rL2, cL2, cr2, c2L2, cL3, kr, ka, kL, load0, XL = k[0], k[1], k[2], k[3], k[4], k[5], k[6], k[7], \
         k[8], k[9], k[10], k[11], k[12]
-    twist = sqrt(x * (L2x - x))
-    axial = L - x
+    twist, axial = model.helix_on(L, L2x, x)
     theta = twist / r
-    J = r * twist / axial
-    dJ = rL2 / (twist * (axial * axial))
-    th2 = theta * theta
-    qq = r / (cL2 - th2 * cr2)
-    dC = 2.0 * (qq * qq) * ((c2L2 - cr2 * th2) * r * (th2 * theta) / kr + cL3 * theta / ka)
+    J = model.jacobian_on(r, twist, axial)
+    dJ = model.jacobian_dx_on(rL2, twist, axial)
+    dC = model.compliance_dtheta_on(cL2, cr2, c2L2, cL3, r, kr, ka, theta)
     load = load0 + kL * (x - XL) if kL != 0.0 else load0
     return theta, J, dJ, dC, load
 

@@ -34,6 +34,10 @@ __all__ = [
     "compliance_dtheta",
     "compliance_of",
     "compliance_dtheta_of",
+    "compliance_dtheta_on",
+    "helix_on",
+    "jacobian_on",
+    "jacobian_dx_on",
     "sqrt",
     "motor_kinematics",
     "load_force",
@@ -78,7 +82,13 @@ def _helix(p: TSAParams, X: Scalar) -> tuple[Scalar, Scalar]:
     θ, J and dJ/dX are all written in them; functions that need several of those compute the legs
     once (:func:`motor_state`) instead of once per quantity.
     """
-    return sqrt(X * (2.0 * p.length - X)), p.length - X
+    return helix_on(p.length, 2.0 * p.length, X)
+
+
+def helix_on(L: Scalar, two_L: Scalar, X: Scalar) -> tuple[Scalar, Scalar]:
+    """E1's legs on the string's numbers, L and 2L [m] given (each computed once by the caller, as
+    the compiled kernels take them): sqrt(X (2L − X)) and L − X [m]."""
+    return sqrt(X * (two_L - X)), L - X
 
 
 def theta_of_x(p: TSAParams, X: Scalar) -> Scalar:
@@ -112,12 +122,22 @@ def x_of_theta(p: TSAParams, theta: Scalar) -> Scalar:
 
 def _jacobian(p: TSAParams, twist: Scalar, axial: Scalar) -> Scalar:
     """E3 from the helix legs θ r and L − X."""
-    return p.radius * twist / axial
+    return jacobian_on(p.radius, twist, axial)
+
+
+def jacobian_on(r: Scalar, twist: Scalar, axial: Scalar) -> Scalar:
+    """E3 from the helix legs θ r and L − X [m] and r [m]: J = r (θ r) / (L − X) [m/rad]."""
+    return r * twist / axial
 
 
 def _jacobian_dx(p: TSAParams, twist: Scalar, axial: Scalar) -> Scalar:
     """E5 from the helix legs θ r and L − X."""
-    return p.radius * p.length**2 / (twist * axial**2)
+    return jacobian_dx_on(p.radius * p.length**2, twist, axial)
+
+
+def jacobian_dx_on(rL2: Scalar, twist: Scalar, axial: Scalar) -> Scalar:
+    """E5 from the helix legs [m] and r L² [m³] given: dJ/dX = r L² / ((θ r) (L − X)²) [1/rad]."""
+    return rL2 / (twist * axial**2)
 
 
 def jacobian(p: TSAParams, X: Scalar) -> Scalar:
@@ -143,12 +163,20 @@ def compliance_of(L: Scalar, r: Scalar, k_radial: Scalar, k_axial: Scalar, theta
 
 def compliance_dtheta_of(L: Scalar, r: Scalar, k_radial: Scalar, k_axial: Scalar, theta: Scalar) -> Scalar:
     """E9 on the string's numbers, as :func:`compliance_of`."""
+    return compliance_dtheta_on(L**2, r**2, 2.0 * L**2, L**3, r, k_radial, k_axial, theta)
+
+
+def compliance_dtheta_on(L2: Scalar, r2: Scalar, two_L2: Scalar, L3: Scalar, r: Scalar, k_radial: Scalar,
+                         k_axial: Scalar, theta: Scalar) -> Scalar:
+    """E9 with the string's powers given (L², r², 2L², L³, each computed once by the caller: a
+    compiler's L**3 is two multiplications, Python's a call of libm's pow, and they can differ in
+    the last bit) [m/(N·rad)]."""
     # θ³ as θ²·θ: numpy's power calls libm's pow per element (a fifth of the verifier's time);
     # numba's θ**3 is this same product, so the compiled testbed's values do not change
     return (
         2.0
-        * (r / (L**2 - theta**2 * r**2)) ** 2
-        * ((2.0 * L**2 - r**2 * theta**2) * r * (theta**2 * theta) / k_radial + L**3 * theta / k_axial)
+        * (r / (L2 - theta**2 * r2)) ** 2
+        * ((two_L2 - r2 * theta**2) * r * (theta**2 * theta) / k_radial + L3 * theta / k_axial)
     )
 
 

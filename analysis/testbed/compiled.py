@@ -5,29 +5,27 @@ calling a compiled function then raises the one-line MissingDependencyError that
 never a silent pure-Python loop a thousand times slower.
 
 The planning model's float-level formulas (``tsa_topp.model.*_of``) call :func:`tsa_topp.model.sqrt`,
-which dispatches between NumPy and CasADi in Python; here numba is told it is ``math.sqrt`` on
-floats, so the testbed compiles the model's own expressions instead of a copy.
+which dispatches between NumPy and CasADi in Python; :mod:`tsa_topp.kernels` tells numba it is
+``math.sqrt`` on floats (and registers the model's other float-level functions), so the testbed
+compiles the model's own expressions instead of a copy.
 """
 from __future__ import annotations
 
 import functools
-import math
 from typing import Any, Callable
 
-from tsa_topp import model
 from tsa_topp.errors import MissingDependencyError
 
 __all__ = ["njit"]
 
 try:
     from numba import njit as _numba_njit
-    from numba.extending import overload
+
+    # registers the model's float-level functions (model.sqrt as math.sqrt, compliance_dtheta_on, …)
+    # for compiled callers, once for the core's kernels and this plant
+    import tsa_topp.kernels  # noqa: F401
 except ImportError:  # a core install
     _numba_njit = None
-else:
-    @overload(model.sqrt)
-    def _sqrt_on_floats(x):  # noqa: ANN001 - numba compares this signature with the model's: no annotations
-        return lambda x: math.sqrt(x)
 
 
 def njit(**options: Any) -> Callable[[Callable], Callable]:
