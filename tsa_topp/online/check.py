@@ -112,11 +112,10 @@ class SampledCheck:
         self._kernels = compiled.kernels_for(NUMPY_WORK_PER_SAMPLE * n)
         if self._kernels is not None:
             self._X, self._v, self._a, theta, J, dJ, dC, load = np.empty((8, n))
-            self._kernels.check_samples(np.ascontiguousarray(coeffs, dtype=float), tr.start, tr.delta, sig,
-                                        compiled.model_constants(tr.params, tr.direction),
-                                        self._X, self._v, self._a, theta, J, dJ, dC, load)
-            self._terms, self._load = model.PathTerms(theta, J, dJ, dC, load), load
             self._constants = compiled.model_constants(tr.params, tr.direction)
+            self._kernels.check_samples(np.ascontiguousarray(coeffs, dtype=float), tr.start, tr.delta, sig,
+                                        self._constants, self._X, self._v, self._a, theta, J, dJ, dC, load)
+            self._terms, self._load = model.PathTerms(theta, J, dJ, dC, load), load
         else:
             self._numpy_samples(coeffs, sig)
         lim = tr.limits
