@@ -321,11 +321,13 @@ def quadratic_coefficients(g, a, v, a2, aa2, v2, vv2, av, out):
 @jit
 def torque_quadratic(X, vv, aa, K, g):
     """τ of :func:`tsa_topp.model.motor_torque` at X (shape (n,)) and the probes (Ẋ, Ẍ) =
-    (vv[p], aa[p]) into g (shape (len(vv), n))."""
+    (vv[p], aa[p]) into g (shape (len(vv), n)); the X-only terms once per node, as the numpy
+    path's broadcast computes them."""
     k = constants(K)
-    for p in range(vv.size):
-        for i in range(X.size):
-            g[p, i] = motor(X[i], vv[p], aa[p], k)[4]
+    for i in range(X.size):
+        _, J, dJ, dC, load = path(X[i], k)
+        for p in range(vv.size):
+            g[p, i] = motor_from(J, dJ, dC, load, vv[p], aa[p], k)[3]
 
 
 @jit
