@@ -140,19 +140,11 @@ class PairDevice(Device):
     def result(self, lane: Lane, p: dict[str, Any], rows: np.ndarray, label: str, wall: float,
                band: float | None) -> PairTrackingResult:
         ref, L = p["ref"], loop.LOAD_ROW
-
-        def side(k: str) -> np.ndarray:
-            return rows[:, [3 + loop.SIDE_ROW[k], 16 + loop.SIDE_ROW[k]]]
-
         res = PairTrackingResult(
-            t=p["t"], q=rows[:, L["y"]], qd=rows[:, L["yd"]], q_ref=ref.q, qd_ref=ref.qd, q_meas=rows[:, L["y_meas"]],
-            theta=side("theta"), omega=side("omega"), theta_ref=np.column_stack([ref.theta_1, ref.theta_2]),
-            omega_ref=np.column_stack([ref.theta_dot_1, ref.theta_dot_2]), theta_est=side("theta_est"),
-            omega_est=side("omega_est"), X_est=side("X_est"), V_est=side("V_est"), torque_ff=p["ff"].T.copy(),
-            command=side("command"), torque=side("torque"), tension=side("tension"), tension_min=side("tension_min"),
-            tension_max=side("tension_max"), slack_time=side("slack_time"), trajectory=lane.trajectory,
-            plant=lane.plant, sensors=lane.sensors, gains=label, wall_time_s=wall)
-        res.final_command = (float(p["command"][0]), float(p["command"][1]))
+            q=rows[:, L["y"]], qd=rows[:, L["yd"]], q_ref=ref.q, qd_ref=ref.qd, q_meas=rows[:, L["y_meas"]],
+            theta_ref=np.column_stack([ref.theta_1, ref.theta_2]),
+            omega_ref=np.column_stack([ref.theta_dot_1, ref.theta_dot_2]), torque_ff=p["ff"].T.copy(),
+            final_command=(float(p["command"][0]), float(p["command"][1])), **self.recorded(lane, p, rows, label, wall))
         res.metrics = pair_metrics(res, band=band)
         return res
 

@@ -32,7 +32,7 @@ from . import loop
 from .controller import CONTROL_PERIOD, UNIT_READINGS, ReferenceGains, ScheduledGains, Sensors
 from .metrics import settling_band, tracking_metrics
 from .plant import Plant, PlantConfig, PlantState, SimulationError
-from .result import TrackingResult
+from .result import SIDE_FIELDS, TrackingResult
 
 __all__ = ["TrackingResult", "Lane", "Device", "SINGLE", "DEVICES", "device_of", "track", "track_lanes", "quantizer",
            "DEFAULT_HOLD"]
@@ -132,19 +132,23 @@ class Device:
         return sensors.estimator.start(period, float(readings[0]), float(readings[1]), trajectory.transition.params,
                                        steps)
 
+    def recorded(self, lane: Lane, p: dict[str, Any], rows: np.ndarray, label: str, wall: float) -> dict[str, Any]:
+        """The :class:`~.result.Record` fields of a lane's record ``rows`` (shape (n, row_size)):
+        the sides' columns (:data:`~.result.SIDE_FIELDS`, shape (n,) for one side, (n, N) for N),
+        the times and the run's description."""
+        cols = {k: [3 + loop.SIDE_ROW[k] + 13 * j for j in range(self.sides)] for k in SIDE_FIELDS}
+        return {**{k: rows[:, c[0] if self.sides == 1 else c] for k, c in cols.items()}, "t": p["t"],
+                "trajectory": lane.trajectory, "plant": lane.plant, "sensors": lane.sensors, "gains": label,
+                "wall_time_s": wall}
+
     def result(self, lane: Lane, p: dict[str, Any], rows: np.ndarray, label: str, wall: float,
                band: float | None) -> TrackingResult:
-        c, ref, L, S = rows.T, p["ref"], loop.LOAD_ROW, {k: v + 3 for k, v in loop.SIDE_ROW.items()}
+        ref, L = p["ref"], loop.LOAD_ROW
         res = TrackingResult(
-            t=p["t"], X=c[L["y"]], V=c[L["yd"]], theta=c[S["theta"]], omega=c[S["omega"]], X_meas=c[L["y_meas"]],
-            theta_meas=c[S["theta_meas"]], V_est=c[S["V_est"]], omega_est=c[S["omega_est"]], X_est=c[S["X_est"]],
-            theta_est=c[S["theta_est"]], X_ref=ref.X, V_ref=ref.Xd, theta_ref=ref.theta, omega_ref=ref.theta_dot,
-            torque_ff=p["ff"][0], command=c[S["command"]], torque=c[S["torque"]], tension=c[S["tension"]],
-            tension_min=c[S["tension_min"]], tension_max=c[S["tension_max"]], slack_time=c[S["slack_time"]],
-            trajectory=lane.trajectory, plant=lane.plant, sensors=lane.sensors, gains=label, wall_time_s=wall,
-        )
-        res.final_command = float(p["command"][0])
-        res.settling_band = settling_band(lane.trajectory.transition)
+            X=rows[:, L["y"]], V=rows[:, L["yd"]], X_meas=rows[:, L["y_meas"]],
+            theta_meas=rows[:, 3 + loop.SIDE_ROW["theta_meas"]], X_ref=ref.X, V_ref=ref.Xd, theta_ref=ref.theta,
+            omega_ref=ref.theta_dot, torque_ff=p["ff"][0], final_command=float(p["command"][0]),
+            settling_band=settling_band(lane.trajectory.transition), **self.recorded(lane, p, rows, label, wall))
         res.metrics = tracking_metrics(res, band=band)
         return res
 
