@@ -15,6 +15,7 @@ Outside [0, t_f] every channel holds its end value and its derivatives are 0 (th
 from __future__ import annotations
 
 import csv
+import math
 from pathlib import Path
 from typing import Any, Iterator
 
@@ -67,26 +68,34 @@ class PiecewiseMotion:
     CSV_COLUMNS: tuple[tuple[str, str], ...] = ()
 
     def __init__(self, breaks, *coeffs):
-        who = type(self).__name__
         breaks = np.asarray(breaks, dtype=float)
         if breaks.ndim != 1 or breaks.size < 2:
-            raise InvalidParameterError(f"{who} breaks must have shape (n+1,) with n >= 1; got {breaks.shape}")
+            raise InvalidParameterError(f"{type(self).__name__} breaks must have shape (n+1,) with n >= 1; "
+                                        f"got {breaks.shape}")
         n = breaks.size - 1
         if len(coeffs) != len(self.CHANNELS):
-            raise InvalidParameterError(f"{who} takes {len(self.CHANNELS)} coefficient arrays "
+            raise InvalidParameterError(f"{type(self).__name__} takes {len(self.CHANNELS)} coefficient arrays "
                                         f"({', '.join(self.CHANNELS)}), got {len(coeffs)}")
+        finite = True
         for name, c in zip(self.CHANNELS, coeffs):
-            c = np.atleast_2d(np.asarray(c, dtype=float))
+            if type(c) is not np.ndarray or c.ndim != 2 or c.dtype != float:
+                c = np.atleast_2d(np.asarray(c, dtype=float))
             if c.ndim != 2 or c.shape[1] != n:
-                raise InvalidParameterError(
-                    f"{who} {name} must have shape (deg+1, {n}) for breaks of shape {breaks.shape}; got {c.shape}")
+                raise InvalidParameterError(f"{type(self).__name__} {name} must have shape (deg+1, {n}) for breaks "
+                                            f"of shape {breaks.shape}; got {c.shape}")
             setattr(self, name, c)
-        # array methods, not np.all/np.any/np.diff: each wrapper costs as much as the test itself on
-        # a hundred pieces, and the online planner builds a trajectory on every call
-        if not np.isfinite(breaks).all() or not all(np.isfinite(getattr(self, k)).all() for k in self.CHANNELS):
-            raise InvalidParameterError(f"{who} breaks and coefficients must be finite")
-        if breaks[0] != 0.0 or (breaks[1:] <= breaks[:-1]).any():
-            raise InvalidParameterError(f"{who} breaks must start at 0 and increase strictly (first {breaks[0]})")
+            # a finite sum has finite terms (a non-finite term makes it inf or NaN); one reduction
+            # instead of a test per element: the online planner builds a trajectory on every call
+            finite = finite and math.isfinite(np.add.reduce(c, axis=None))
+        # strictly increasing from 0 to a finite end: every break is finite (NaN fails the order)
+        ordered = breaks[0] == 0.0 and math.isfinite(breaks[-1]) and bool((breaks[1:] > breaks[:-1]).all())
+        if not (finite and ordered):
+            # the refusal, or a sum that overflowed: the tests themselves, the finite one first
+            if not np.isfinite(breaks).all() or not all(np.isfinite(getattr(self, k)).all() for k in self.CHANNELS):
+                raise InvalidParameterError(f"{type(self).__name__} breaks and coefficients must be finite")
+            if not ordered:
+                raise InvalidParameterError(f"{type(self).__name__} breaks must start at 0 and increase strictly "
+                                            f"(first {breaks[0]})")
         self.breaks = breaks
 
     @property
@@ -154,7 +163,7 @@ class PiecewiseMotion:
     def path_coeffs(transition, s_coeffs) -> np.ndarray:
         """The motion's coefficients y = y_i + Δ s from those of the path parameter s(t) (shape
         (deg+1, n)) along ``transition`` (start y_i, stroke Δ)."""
-        c = np.array(s_coeffs, dtype=float) * transition.delta
+        c = np.asarray(s_coeffs, dtype=float) * transition.delta  # a new array: s_coeffs is not written
         c[-1] += transition.start
         return c
 
@@ -223,12 +232,12 @@ class PlannedMotion(PiecewiseMotion):
     MOVE: type = object
 
     def __init__(self, transition, breaks, *coeffs, info: PlanInfo | None = None, warm_start: Any = None):
-        who = type(self).__name__
-        require_instance(f"{who}.transition", transition, self.MOVE)
+        if not isinstance(transition, self.MOVE):
+            require_instance(f"{type(self).__name__}.transition", transition, self.MOVE)
         super().__init__(breaks, *coeffs)
         self.transition = transition
-        if info is not None:
-            require_instance(f"{who}.info", info, PlanInfo)
+        if info is not None and not isinstance(info, PlanInfo):
+            require_instance(f"{type(self).__name__}.info", info, PlanInfo)
         self.info: PlanInfo | None = info
         self.warm_start: Any = warm_start
 

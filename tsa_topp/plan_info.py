@@ -27,10 +27,12 @@ _ATOMS = frozenset((int, float, str, bool, type(None)))
 
 def _frozen(value: Any) -> Any:
     """``value`` with its lists made tuples and its mappings read-only, all the way down."""
-    if type(value) in _ATOMS:  # most details: no isinstance walk (the online planner's every call)
+    if type(value) in _ATOMS:
         return value
     if isinstance(value, Mapping):
-        return MappingProxyType({str(k): _frozen(v) for k, v in value.items()})
+        # one pass, the atoms (most values: the online planner's every call) without a call each
+        return MappingProxyType({k if type(k) is str else str(k): v if type(v) in _ATOMS else _frozen(v)
+                                 for k, v in value.items()})
     if isinstance(value, (list, tuple)):
         return tuple(_frozen(v) for v in value)
     return value
@@ -68,30 +70,37 @@ class PlanInfo:
     details: Mapping[str, Any] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
-        if not isinstance(self.method, str) or not self.method:
+        # each test's usual case first (its exact type), the general one only where it is not: the
+        # online planner builds one of these on every sub-millisecond call
+        if (type(self.method) is not str and not isinstance(self.method, str)) or not self.method:
             raise InvalidParameterError(f"PlanInfo.method must be a non-empty str, got {self.method!r}")
-        if self.plan_time_s is not None and not (math.isfinite(self.plan_time_s) and self.plan_time_s >= 0.0):
-            raise InvalidParameterError(f"PlanInfo.plan_time_s = {self.plan_time_s!r} s must be >= 0 or None")
-        if isinstance(self.rounds, bool) or not isinstance(self.rounds, int) or self.rounds < 0:
+        t = self.plan_time_s
+        if t is not None and not (math.isfinite(t) and t >= 0.0):
+            raise InvalidParameterError(f"PlanInfo.plan_time_s = {t!r} s must be >= 0 or None")
+        if type(self.rounds) is not int and (isinstance(self.rounds, bool) or not isinstance(self.rounds, int)) \
+                or self.rounds < 0:
             raise InvalidParameterError(f"PlanInfo.rounds = {self.rounds!r} must be an int >= 0")
         if not (math.isfinite(self.margin) and self.margin >= 0.0):
             raise InvalidParameterError(f"PlanInfo.margin = {self.margin!r} must be >= 0")
-        try:
-            status = PlanStatus(self.status)
-        except ValueError:
-            raise InvalidParameterError(f"PlanInfo.status = {self.status!r} is not a PlanStatus; valid: "
-                                        f"{', '.join(s.name for s in PlanStatus)}") from None
-        if not isinstance(self.details, Mapping):
-            raise InvalidParameterError(f"PlanInfo.details must be a mapping, got {type(self.details).__name__}")
-        clash = sorted(set(self.details) & _FIELDS)
-        if clash:
+        status = self.status
+        if type(status) is not PlanStatus:
+            try:
+                status = PlanStatus(status)
+            except ValueError:
+                raise InvalidParameterError(f"PlanInfo.status = {status!r} is not a PlanStatus; valid: "
+                                            f"{', '.join(s.name for s in PlanStatus)}") from None
+        details = self.details
+        if type(details) is not dict and not isinstance(details, Mapping):
+            raise InvalidParameterError(f"PlanInfo.details must be a mapping, got {type(details).__name__}")
+        if not _FIELDS.isdisjoint(details):
+            clash = sorted(set(details) & _FIELDS)
             raise InvalidParameterError(f"PlanInfo.details repeats the field(s) {', '.join(clash)}")
-        object.__setattr__(self, "status", status)
-        object.__setattr__(self, "plan_time_s", None if self.plan_time_s is None else float(self.plan_time_s))
-        object.__setattr__(self, "margin", float(self.margin))
-        object.__setattr__(self, "source", str(self.source or self.method))
-        object.__setattr__(self, "reason", str(self.reason))
-        object.__setattr__(self, "details", _frozen(self.details))
+        # the normalized fields in one write (a frozen dataclass's own __setattr__ refuses them;
+        # object.__setattr__ per field costs a call each)
+        self.__dict__.update(
+            status=status, plan_time_s=t if t is None or type(t) is float else float(t),
+            margin=self.margin if type(self.margin) is float else float(self.margin),
+            source=str(self.source or self.method), reason=str(self.reason), details=_frozen(details))
 
     def replace(self, **changes: Any) -> "PlanInfo":
         """A copy with ``changes`` (field names; ``details`` replaces the whole mapping)."""

@@ -155,6 +155,79 @@ def test_the_blend_is_its_plain_numpy_definition_bit_for_bit(spec):
     assert compared >= 100
 
 
+def _cell_in_numpy_model(at, tr):
+    """Atlas.cell's arithmetic with θ from model.theta_of_x (numpy's sqrt), as it was before the
+    query took θ on Python floats."""
+    from tsa_topp import model
+    from tsa_topp.online.atlas import twist_coordinate, twist_of_coordinate
+
+    k = 0 if tr.goal > tr.start else 1
+    grid = at.twist_grids[k]
+    if grid is None or max(tr.start, tr.goal) > at.ranges[k][1]:
+        return None
+    first, step, last = float(grid[0]), float(grid[1] - grid[0]), float(grid[-1])
+    th_lo, th_hi = at.theta_ranges[k]
+    t0, t1 = float(model.theta_of_x(at.params, tr.start)), float(model.theta_of_x(at.params, tr.goal))
+    lower, a = (t0, t1 - t0) if t0 <= t1 else (t1, t0 - t1)
+    if a < at.spec.min_twist:
+        return None
+    span = th_hi - th_lo
+    room = span - a
+    c = min(max((lower - th_lo) / room, 0.0), 1.0) if room > 0.0 else 0.0
+    u = (min(twist_coordinate(a, span), last) - first) / step
+    v = math.asin(math.sqrt(c) * math.sqrt(math.sqrt(c))) / (0.5 * math.pi) * (at.spec.positions - 1)
+    j0, i0 = min(int(u), at.spec.strokes - 2), min(int(v), at.spec.positions - 2)
+    l0, l1 = (math.log(twist_of_coordinate(first + j * step, span)) for j in (j0, j0 + 1))
+    return k, i0, v - i0, j0, u - j0, (math.log(a) - l0) / (l1 - l0)
+
+
+def test_the_cell_takes_theta_as_the_model_does_bit_for_bit():
+    at = get_atlas(TSAParams(), Limits(), 0.05)
+    moves = spread_transitions(300, seed=8) + [Transition(2e-3, 2.001e-3), Transition(45e-3, 1e-3),
+                                               Transition(30e-3, 30e-3 + 2e-7)]
+    compared = 0
+    for tr in moves:
+        fast, ref = at.cell(tr), _cell_in_numpy_model(at, tr)
+        assert fast == ref, tr
+        compared += fast is not None
+    assert compared >= 250
+
+
+@pytest.mark.parametrize("params", [TSAParams(), replace(TSAParams(), load_stiffness=300.0, mass=0.7),
+                                    replace(TSAParams(), length=TSAParams().length * 1.37,
+                                            radius=TSAParams().radius * 0.71)])
+def test_the_rest_torque_and_tension_of_the_guess_are_the_models_bit_for_bit(params):
+    from tsa_topp import model
+    from tsa_topp.online.planner import at_rest
+
+    rng = np.random.default_rng(3)
+    xs = np.concatenate([rng.uniform(1e-4, 0.9 * params.max_contraction, 3000),
+                         np.geomspace(1e-6, 1e-3, 200)]).tolist()
+    for d in (1.0, -1.0):
+        for x in xs:
+            tau, tension = at_rest(params, x, d)
+            assert tau == float(model.motor_torque(params, x, 0.0, 0.0, d)), (x, d)
+            assert tension == float(model.tension(params, x, 0.0, 0.0, d)), (x, d)
+
+
+def test_the_atlas_is_found_again_when_the_cache_directory_changes(tmp_path, monkeypatch):
+    monkeypatch.setenv(CACHE_ENV, str(tmp_path / "a"))
+    first = get_atlas(TSAParams(), Limits(), 0.05, COARSE)
+    # equal (not the same) parameters, limits and spec: the same atlas, without another lookup
+    assert get_atlas(TSAParams(), Limits(), 0.05, replace(COARSE)) is first
+    monkeypatch.setenv(CACHE_ENV, str(tmp_path / "b"))
+    second = get_atlas(TSAParams(), Limits(), 0.05, COARSE)
+    assert second is not first and second.key == first.key
+    plan = plan_online(Transition(10e-3, 20e-3), atlas=COARSE)  # the nodes go to b's file
+    assert plan.info.source == "atlas" and list((tmp_path / "b").glob("atlas-*.npz"))
+    assert not (tmp_path / "a").exists()
+    monkeypatch.setenv(CACHE_ENV, str(tmp_path / "a"))
+    assert get_atlas(TSAParams(), Limits(), 0.05, COARSE) is first
+    monkeypatch.delenv(CACHE_ENV)
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "xdg"))
+    assert get_atlas(TSAParams(), Limits(), 0.05, COARSE) not in (first, second)
+
+
 def test_the_stroke_coordinate_inverts_and_spreads_the_long_strokes():
     from tsa_topp.online.atlas import twist_coordinate, twist_of_coordinate
 

@@ -191,6 +191,7 @@ class Atlas:
                                  [math.log(twist_of_coordinate(g[0] + j * g[1], th[1] - th[0]))
                                   for j in range(spec.strokes)]
                                  for g, th in zip(self._grid_floats, self._theta))
+        self._two_length = 2.0 * params.length  # model.theta_of_x's 2L, for the query's float arithmetic
         self._unsaved = False  # a save failed (warned once): the atlas lives in memory only
         stored = cache.load(self.description, self.stored_problem)
         #: "disk" when read from the cache, "new" when started empty (what the cache tests observe)
@@ -376,7 +377,10 @@ class Atlas:
             return None
         first, step, last = grid
         th_lo, th_hi = self._theta[k]
-        t0, t1 = float(model.theta_of_x(self.params, start)), float(model.theta_of_x(self.params, goal))
+        two_L, r = self._two_length, self.params.radius
+        # model.theta_of_x, θ = sqrt(X (2L − X)) / r, on floats (its sqrt is numpy's: a call and a
+        # numpy scalar for the same IEEE operations; tests/tsa_topp/test_online.py holds the bits)
+        t0, t1 = math.sqrt(start * (two_L - start)) / r, math.sqrt(goal * (two_L - goal)) / r
         lower, a = (t0, t1 - t0) if t0 <= t1 else (t1, t0 - t1)
         if a < self.spec.min_twist:
             return None
@@ -419,7 +423,8 @@ class Atlas:
         # ṡ = s̈ = 0 at both ends and the shape
         e, last = self._end_powers, coeffs[:, -1].tolist()
         end = ((last[0] * e[0] + last[1] * e[1]) + last[2] * e[2]) + last[3] * e[3]
-        return Blend(coeffs / end, math.exp(log_tf), (k, i0, j0))
+        coeffs /= end  # in place: the dot's own new array
+        return Blend(coeffs, math.exp(log_tf), (k, i0, j0))
 
 
 #: the arguments and the answer of the last :func:`get_atlas` call
@@ -434,11 +439,12 @@ def _atlas(params: TSAParams, limits: Limits, time_budget: float, spec: AtlasSpe
 def get_atlas(params: TSAParams, limits: Limits, time_budget: float, spec: AtlasSpec = DEFAULT_SPEC) -> Atlas:
     """The process's :class:`Atlas` of a configuration (read from the disk cache on first use;
     another cache directory, another atlas)."""
-    where = str(cache.cache_dir())
+    where = str(cache.cache_dir())  # one environment read where $TSA_TOPP_CACHE is set
     last = _LAST[0]
-    # the same objects as the last call (every query of a loop): no hashing of every field
-    if (last is not None and last[0] is params and last[1] is limits and last[2] == time_budget
-            and last[3] is spec and last[4] == where):
+    # the configuration of the last call (every query of a loop, each move with its own but equal
+    # params and limits): compared field by field, cheaper than hashing every field for the cache
+    if (last is not None and last[4] == where and last[2] == time_budget and (last[3] is spec or last[3] == spec)
+            and (last[0] is params or last[0] == params) and (last[1] is limits or last[1] == limits)):
         return last[5]
     if not isinstance(spec, AtlasSpec):
         raise InvalidParameterError(f"atlas spec must be an AtlasSpec, got {type(spec).__name__}")

@@ -59,7 +59,11 @@ def cache_dir() -> Path:
     Read from the environment on every call (a changed variable is another directory), resolved
     once per distinct value: every online query asks for it."""
     get = os.environ.get
-    return _cache_dir(get(CACHE_ENV), get("XDG_CACHE_HOME"), get("HOME"))
+    env = get(CACHE_ENV)
+    if env:  # the others do not matter then: one read (every online query asks)
+        return _cache_dir(env, None, None)
+    xdg = get("XDG_CACHE_HOME")
+    return _cache_dir(None, xdg, None) if xdg else _cache_dir(None, None, get("HOME"))
 
 
 @functools.lru_cache(maxsize=32)

@@ -106,6 +106,7 @@ class SampledCheck:
     def __init__(self, transition: Transition, coeffs: np.ndarray, samples_per_piece: int | None = None):
         self._m = m = SAMPLES_PER_PIECE if samples_per_piece is None else samples_per_piece
         self.transition = tr = transition
+        self._direction = tr.direction
         N = coeffs.shape[1]
         sig = _sigma(N, m)
         n = N * (m - 1) + 1
@@ -120,6 +121,7 @@ class SampledCheck:
             self._numpy_samples(coeffs, sig)
         lim = tr.limits
         self._limits = np.array([lim.max_torque, lim.max_speed, lim.min_tension])
+        self._out = np.empty(7)  # the compiled pass's extremes, reused: each call takes them as floats
 
     @property
     def samples(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -151,19 +153,18 @@ class SampledCheck:
         """Judge the time-scaling run in ``duration`` [s]."""
         if self._kernels is None:
             return self._numpy_pass(duration)
-        tr, out = self.transition, np.empty(7)
-        i_hi, i_lo, finite = self._kernels.check_pass(self._v, self._a, self._terms.J, self._terms.dJ_dX,
-                                                      self._terms.dC_dtheta, self._load, duration, duration**2,
-                                                      tr.direction, self._constants, self._limits, self._m, out)
+        out, terms = self._out, self._terms
+        i_hi, i_lo, finite = self._kernels.check_pass(self._v, self._a, terms.J, terms.dJ_dX, terms.dC_dtheta,
+                                                      self._load, duration, duration**2, self._direction,
+                                                      self._constants, self._limits, self._m, out)
         if not finite:  # numpy's NaN rules, not the loop's
             return self._numpy_pass(duration)
         tau_hi, tau_lo, spd_hi, ten_lo, d2_tau, d2_spd, d2_ten = out.tolist()
         k = CURVATURE_FACTOR / 8.0
-        bounds = {"torque": max(tau_hi, -tau_lo) + k * d2_tau, "speed": spd_hi + k * d2_spd,
-                  "tension": ten_lo - k * d2_ten}
-        ok = bounds["torque"] <= 1.0 and bounds["speed"] <= 1.0 and bounds["tension"] >= 1.0
+        torque, speed, tension = max(tau_hi, -tau_lo) + k * d2_tau, spd_hi + k * d2_spd, ten_lo - k * d2_ten
         i, worst = (i_hi, tau_hi) if tau_hi >= -tau_lo else (i_lo, tau_lo)
-        return CheckResult(ok, bounds, (worst, float(self._X[i])))
+        return CheckResult(torque <= 1.0 and speed <= 1.0 and tension >= 1.0,
+                           {"torque": torque, "speed": speed, "tension": tension}, (worst, self._X.item(i)))
 
     def _numpy_pass(self, duration: float) -> CheckResult:
         """The pass in numpy: the reference the compiled pass (:func:`tsa_topp.kernels.check_pass`)
@@ -199,6 +200,14 @@ REST_ERRORS = (("start_position_m", POSITION_TOL, "m"), ("goal_position_m", POSI
                ("start_velocity_m_s", VELOCITY_TOL, "m/s"), ("goal_velocity_m_s", VELOCITY_TOL, "m/s"),
                ("position_jump_m", POSITION_TOL, "m"), ("velocity_jump_m_s", VELOCITY_TOL, "m/s"),
                ("reverse", VELOCITY_TOL, "m/s"))
+
+
+_REST_TOLS = tuple(tol for _, tol, _ in REST_ERRORS)
+
+
+def _is_scalar(x) -> bool:
+    """np.ndim(x) == 0, a Python float's case without numpy's call."""
+    return type(x) is float or np.ndim(x) == 0
 
 
 def rest_to_rest_errors(coeffs: np.ndarray, delta, duration) -> tuple[np.ndarray, ...]:
@@ -241,12 +250,14 @@ def rest_to_rest_problems(coeffs: np.ndarray, delta, duration) -> tuple[str, ...
     -------
     tuple[str, ...] — one message per test failed (by the worst time-scaling), empty when all pass
     """
-    single = coeffs.ndim == 2 and np.ndim(delta) == 0 and np.ndim(duration) == 0
+    single = coeffs.ndim == 2 and _is_scalar(delta) and _is_scalar(duration)
     kernels = compiled.running() if single else None
     if kernels is not None:  # the planner's one blend: the same errors, compiled (tests/tsa_topp/online/test_check.py)
         errs = np.empty(7)
         kernels.rest_errors(np.ascontiguousarray(coeffs, dtype=float), float(delta), float(duration), errs)
-        if all(e <= tol for e, tol in zip(errs.tolist(), (tol for _, tol, _ in REST_ERRORS))):
+        e0, e1, e2, e3, e4, e5, e6 = errs.tolist()
+        t0, t1, t2, t3, t4, t5, t6 = _REST_TOLS
+        if e0 <= t0 and e1 <= t1 and e2 <= t2 and e3 <= t3 and e4 <= t4 and e5 <= t5 and e6 <= t6:
             return ()
     errors = tuple((key, err, tol, unit) for (key, tol, unit), err in
                    zip(REST_ERRORS, rest_to_rest_errors(coeffs, delta, duration)))

@@ -13,6 +13,7 @@ search passes or the blend fails that check, the answer is the exact ``ocp-jerk`
 """
 from __future__ import annotations
 
+import functools
 import math
 import time
 from dataclasses import dataclass
@@ -30,7 +31,7 @@ from ..status import PlanStatus
 from .atlas import DEFAULT_SPEC, AtlasSpec, Blend, get_atlas
 from .check import CheckResult, SampledCheck, rest_to_rest_problems
 
-__all__ = ["plan_online", "plan_from_atlas", "AtlasPlan", "trajectory_of", "blend_trajectory", "prepare", "DEFAULT_TIME_BUDGET", "MIN_DILATION", "MAX_DILATION"]
+__all__ = ["plan_online", "plan_from_atlas", "AtlasPlan", "trajectory_of", "blend_trajectory", "prepare", "at_rest", "DEFAULT_TIME_BUDGET", "MIN_DILATION", "MAX_DILATION"]
 
 #: the default smoothness: the smoothest plan within 5 % of t_f* (as ``ocp-jerk``)
 DEFAULT_TIME_BUDGET = 0.05
@@ -86,13 +87,26 @@ def trajectory_of(transition: Transition, plan: "AtlasPlan", info: PlanInfo | No
     return blend_trajectory(transition, plan.blend.coeffs, plan.duration, info)
 
 
+#: −(3, 2, 1, 0) as a column: T^−(3−j) turns row j of a blend's σ-local coefficients into seconds
+_POWERS = -np.arange(3, -1, -1, dtype=float)[:, None]
+_POWERS.setflags(write=False)
+
+
+@functools.lru_cache(maxsize=8)
+def _steps(intervals: int) -> np.ndarray:
+    """0, 1, …, N (read-only): the breaks of N equal pieces in units of one piece."""
+    steps = np.arange(intervals + 1)
+    steps.setflags(write=False)
+    return steps
+
+
 def blend_trajectory(transition: Transition, coeffs: np.ndarray, duration: float,
                      info: PlanInfo | None = None) -> Trajectory:
     """The atlas's blend (cubic pieces of s in σ = (t − t_k)/T, shape (4, N)) dilated to ``duration``
     [s], as the Trajectory of ``transition``."""
     N = coeffs.shape[1]
-    scale = duration ** -np.arange(3, -1, -1, dtype=float)[:, None]  # σ = (t − t_k)/T
-    return Trajectory.from_path_pieces(transition, duration / N * np.arange(N + 1), coeffs * scale, info)
+    scale = duration ** _POWERS  # σ = (t − t_k)/T
+    return Trajectory.from_path_pieces(transition, duration / N * _steps(N), coeffs * scale, info)
 
 
 def _violation(bounds: dict) -> float:
@@ -121,19 +135,39 @@ def _dense_judge(transition: Transition, blend):
     return judge
 
 
+def at_rest(params, X: float, direction: float) -> tuple[float, float]:
+    """(τ [N·m], T [N]) holding the payload at rest at X [m] (a Python float) with the friction
+    sign ``direction``: ``model.motor_torque(params, X, 0, 0, direction)`` and ``model.tension(…)``
+    bit for bit (tests/tsa_topp/test_online.py), on Python floats.
+
+    :func:`~tsa_topp.model.path_terms` and :func:`~tsa_topp.model.motor_state_from` in their order,
+    with ``math.sqrt`` for the helix's square root: the model's ``sqrt`` is numpy's, whose scalars
+    make every later operation a numpy one (the same IEEE operations, several times the cost)."""
+    p, L, r = params, params.length, params.radius
+    twist, axial = math.sqrt(X * (2.0 * L - X)), L - X  # model.helix_on
+    J = model.jacobian_on(r, twist, axial)
+    dJ = model.jacobian_dx_on(r * L**2, twist, axial)
+    dC = model.compliance_dtheta(p, twist / r)
+    theta_dot, theta_ddot = model.motor_rates_of(J, dJ, 0.0, 0.0)
+    T = model.tension_of(p.mass, p.payload_viscous, p.payload_coulomb, model.load_force(p, X), 0.0, 0.0, direction)
+    return model.torque_of(p.inertia, p.motor_viscous, p.motor_coulomb, theta_dot, theta_ddot, J, dC, T,
+                           direction), T
+
+
 def _guess(transition: Transition, f: float, res: CheckResult) -> float:
     """The factor at which the binding bound would just hold, from the check at factor f (a guess,
     never trusted): the speed scales as 1/f; torque and tension as their static value plus a
     dynamic part scaling as 1/f² (the viscous terms scale as 1/f: ignored here)."""
-    p, lim, d = transition.params, transition.limits, transition.direction
+    lim = transition.limits
     b = res.bounds
     need = [b["speed"]]
     r, X = res.torque_worst
-    s = float(model.motor_torque(p, X, 0.0, 0.0, d)) / lim.max_torque
+    tau, tension = at_rest(transition.params, X, transition.direction)
+    s = tau / lim.max_torque
     edge = math.copysign(1.0, r) * (b["torque"] - abs(r)) + r  # the bound, signed like the worst sample
     if abs(math.copysign(1.0, r) - s) > 1e-9:
         need.append(math.sqrt(max((edge - s) / (math.copysign(1.0, r) - s), 1e-6)))
-    s_t = float(model.tension(p, X, 0.0, 0.0, d)) / lim.min_tension
+    s_t = tension / lim.min_tension
     if s_t - 1.0 > 1e-9:
         need.append(math.sqrt(max((s_t - b["tension"]) / (s_t - 1.0), 1e-6)))
     return f * max(need) * (1.0 + 0.5 * DURATION_TOL)
@@ -221,12 +255,13 @@ def plan_from_atlas(transition: Transition, time_budget: float | None = None, at
 def _options(transition, time_budget, atlas, check, max_dilation):
     """(atlas, check, max_dilation) of valid options, or the typed error naming the bad one."""
     require_instance("transition", transition, Transition)
-    budget = checked_budget(time_budget)
+    budget = DEFAULT_TIME_BUDGET if time_budget is None else checked_budget(time_budget)
     if check not in _CHECKS:
         raise InvalidParameterError(f"check = {check!r} is unknown; valid: {', '.join(_CHECKS)}")
-    max_dilation = require_number("max_dilation", max_dilation, 1.0)
-    if max_dilation > 2.0:
-        raise InvalidParameterError(f"max_dilation = {max_dilation} must be in [1, 2]")
+    if type(max_dilation) is not float or not 1.0 <= max_dilation <= 2.0:  # the usual case without the calls
+        max_dilation = require_number("max_dilation", max_dilation, 1.0)
+        if max_dilation > 2.0:
+            raise InvalidParameterError(f"max_dilation = {max_dilation} must be in [1, 2]")
     return get_atlas(transition.params, transition.limits, budget, atlas), check, max_dilation
 
 
