@@ -88,7 +88,8 @@ class PiecewiseMotion:
             # instead of a test per element: the online planner builds a trajectory on every call
             finite = finite and math.isfinite(np.add.reduce(c, axis=None))
         # strictly increasing from 0 to a finite end: every break is finite (NaN fails the order)
-        ordered = breaks[0] == 0.0 and math.isfinite(breaks[-1]) and bool((breaks[1:] > breaks[:-1]).all())
+        ordered = breaks[0] == 0.0 and math.isfinite(breaks[-1]) and bool(
+            np.logical_and.reduce(np.greater(breaks[1:], breaks[:-1])))
         if not (finite and ordered):
             # the refusal, or a sum that overflowed: the tests themselves, the finite one first
             if not np.isfinite(breaks).all() or not all(np.isfinite(getattr(self, k)).all() for k in self.CHANNELS):

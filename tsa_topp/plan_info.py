@@ -29,10 +29,11 @@ def _frozen(value: Any) -> Any:
     """``value`` with its lists made tuples and its mappings read-only, all the way down."""
     if type(value) in _ATOMS:
         return value
-    if isinstance(value, Mapping):
-        # one pass, the atoms (most values: the online planner's every call) without a call each
-        return MappingProxyType({k if type(k) is str else str(k): v if type(v) in _ATOMS else _frozen(v)
-                                 for k, v in value.items()})
+    if type(value) is dict or isinstance(value, Mapping):
+        out = {}
+        for k, v in value.items():  # an atom (most values: the online planner's every call) without a call
+            out[k if type(k) is str else str(k)] = v if type(v) in _ATOMS else _frozen(v)
+        return MappingProxyType(out)
     if isinstance(value, (list, tuple)):
         return tuple(_frozen(v) for v in value)
     return value

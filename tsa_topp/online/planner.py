@@ -106,7 +106,8 @@ def blend_trajectory(transition: Transition, coeffs: np.ndarray, duration: float
     [s], as the Trajectory of ``transition``."""
     N = coeffs.shape[1]
     scale = duration ** _POWERS  # σ = (t − t_k)/T
-    return Trajectory.from_path_pieces(transition, duration / N * _steps(N), coeffs * scale, info)
+    # Trajectory.from_path_pieces without its two classmethod hops (every online plan builds one)
+    return Trajectory(transition, duration / N * _steps(N), Trajectory.path_coeffs(transition, coeffs * scale), info)
 
 
 def _violation(bounds: dict) -> float:
