@@ -112,8 +112,10 @@ class SampledCheck:
         n = N * (m - 1) + 1
         self._kernels = compiled.kernels_for(NUMPY_WORK_PER_SAMPLE * n)
         if self._kernels is not None:
-            self._X, self._v, self._a, theta, J, dJ, dC, load = np.empty((8, n))
-            self._constants = compiled.model_constants(tr.params, tr.direction)
+            rows = np.empty((8, n))  # its rows by index: cheaper than unpacking the array's iterator
+            self._X, self._v, self._a, theta, J, dJ, dC, load = (rows[0], rows[1], rows[2], rows[3], rows[4],
+                                                                 rows[5], rows[6], rows[7])
+            self._constants = compiled.model_constants(tr.params, self._direction)
             self._kernels.check_samples(np.ascontiguousarray(coeffs, dtype=float), tr.start, tr.delta, sig,
                                         self._constants, self._X, self._v, self._a, theta, J, dJ, dC, load)
             self._terms, self._load = model.PathTerms(theta, J, dJ, dC, load), load
