@@ -84,19 +84,16 @@ class PiecewiseMotion:
                 raise InvalidParameterError(f"{type(self).__name__} {name} must have shape (deg+1, {n}) for breaks "
                                             f"of shape {breaks.shape}; got {c.shape}")
             setattr(self, name, c)
-            # a finite sum has finite terms (a non-finite term makes it inf or NaN); one reduction
-            # instead of a test per element: the online planner builds a trajectory on every call
-            finite = finite and math.isfinite(np.add.reduce(c, axis=None))
-        # strictly increasing from 0 to a finite end: every break is finite (NaN fails the order)
+            finite = finite and bool(np.isfinite(c).all())
+        # strictly increasing from 0 to a finite end: every break is finite (NaN fails the order),
+        # one test for both (the online planner builds a trajectory on every call)
         ordered = breaks[0] == 0.0 and math.isfinite(breaks[-1]) and bool(
             np.logical_and.reduce(np.greater(breaks[1:], breaks[:-1])))
-        if not (finite and ordered):
-            # the refusal, or a sum that overflowed: the tests themselves, the finite one first
-            if not np.isfinite(breaks).all() or not all(np.isfinite(getattr(self, k)).all() for k in self.CHANNELS):
+        if not (finite and ordered):  # which refusal: the finite one first
+            if not finite or not np.isfinite(breaks).all():
                 raise InvalidParameterError(f"{type(self).__name__} breaks and coefficients must be finite")
-            if not ordered:
-                raise InvalidParameterError(f"{type(self).__name__} breaks must start at 0 and increase strictly "
-                                            f"(first {breaks[0]})")
+            raise InvalidParameterError(f"{type(self).__name__} breaks must start at 0 and increase strictly "
+                                        f"(first {breaks[0]})")
         self.breaks = breaks
 
     @property

@@ -61,6 +61,10 @@ def test_dense_layout_covers_every_piece_end_to_end(block):
     ([0.1, 0.5, 1.5], Y, Z, "start at 0"),
     ([0.0, 1.5], Y, Z, r"y must have shape \(deg\+1, 1\) for breaks of shape \(2,\)"),
     (BREAKS, Y, [[1.0, np.nan]], "must be finite"),
+    (BREAKS, Y, [[np.inf, -np.inf]], "must be finite"),
+    ([0.0, np.nan, 1.5], Y, Z, "must be finite"),
+    ([0.0, 0.5, np.inf], Y, Z, "must be finite"),
+    ([0.0, 0.5, 0.5], Y, Z, "increase strictly"),
     ([0.0], Y, Z, "breaks must have shape"),
 ])
 def test_malformed_pieces_are_refused_naming_the_channel(breaks, y, z, match):
