@@ -199,7 +199,9 @@ def scan_dense(p: TSAParams, direction: float, breaks: np.ndarray, coeffs: list[
     upper = np.array([u for _, _, u, _ in judged], dtype=np.bool_)
     limits = np.array([lim for *_, lim in judged], dtype=float)
     _state["scans"] += 1
-    c = [np.ascontiguousarray(x, dtype=float) for x in coeffs]
+    # each as a tuple of its rows: the kernel is compiled for their number (the degree), its
+    # Horner loops then unroll inside its loop over the pieces
+    c = [tuple(np.ascontiguousarray(x, dtype=float)) for x in coeffs]
     ratio, signed, jk, X, reach, scalars = kernel.dense_scan(
         c[0], c[1], c[2], c[3], np.ascontiguousarray(breaks, dtype=float), np.ascontiguousarray(frac, dtype=float),
         int(cols), model_constants(p, direction), direction > 0, which, upper, limits)

@@ -17,7 +17,7 @@ from numba.extending import overload, register_jitable
 
 from . import model
 
-__all__ = ["dense_scan", "samples", "constants", "path", "motor_from", "motor", "check_samples", "check_pass", "rest_errors", "torque_quadratic", "quadratic_coefficients", "extremes", "horner", "maximum", "minimum", "sdd_end", "fold_sweep"]
+__all__ = ["dense_scan", "samples", "sample_row", "load_chunk", "load_rows", "CHUNK", "constants", "path", "motor_from", "motor", "check_samples", "check_pass", "rest_errors", "torque_quadratic", "quadratic_coefficients", "extremes", "horner", "maximum", "minimum", "sdd_end", "fold_sweep"]
 
 #: numpy's semantics: x/0 is ±inf or NaN (not ZeroDivisionError); no fastmath: IEEE operations in
 #: the order written, no fused multiply-add
@@ -50,16 +50,6 @@ def minimum(a, b):
     if a != a or b != b:
         return a + b
     return a if a < b else b
-
-
-@jit
-def horner(c, first, w, tau, out):
-    # row by row over the block's pieces (numpy's broadcast Horner), so that the loops vectorize
-    for kk in range(w):
-        out[kk] = c[0, first + kk]
-    for row in range(1, c.shape[0]):
-        for kk in range(w):
-            out[kk] = out[kk] * tau[kk] + c[row, first + kk]
 
 
 @numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")
@@ -108,58 +98,117 @@ def motor(x, xd, xdd, k):
     return theta, theta_dot, theta_ddot, T, tau
 
 
-@jit
-def samples(c0, c1, c2, c3, breaks, frac, first, w, K, tau, Xd, Xdd, S):
-    """Row j of the block (sample j of each of its w pieces): X, Ẋ, Ẍ, X⃛ and the model into
-    S[:, j, :] (θ, θ̇, θ̈, T, τ, X, Ẋ, X⃛), with no branch, so that the loops vectorize."""
-    k = constants(K)
-    for j in range(frac.size):
-        fj = frac[j]
+#: Pieces per pass of :func:`dense_scan` inside a block: its row of samples, the coefficients and
+#: the running reductions stay in the first-level cache. Every buffer of a pass holds its rows
+#: CHUNK apart in one array: offsets the compiler knows, so that a loop over the pieces needs a
+#: runtime alias check per array, not per row (LLVM gives up vectorizing above 8 checks).
+CHUNK = 128
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def load_rows(rows, at, first, w, cb):
+    """Pieces first … first + w − 1 of the coefficient rows ``rows`` (a tuple of rows) into cb,
+    row r at (at + r) CHUNK; returns the next free row."""
+    for r in range(len(rows)):
+        src, o = rows[r][first:first + w], (at + r) * CHUNK
         for kk in range(w):
-            start, end = breaks[first + kk], breaks[first + kk + 1]
-            t = start + fj * (end - start)
-            tau[kk] = (end if t > end else t) - start  # np.minimum(t, end): t when NaN
-        X = S[5, j]
-        horner(c0, first, w, tau, X)
-        horner(c1, first, w, tau, Xd)
-        horner(c2, first, w, tau, Xdd)
-        horner(c3, first, w, tau, S[7, j])
-        for kk in range(w):
-            xd = Xd[kk]
-            S[0, j, kk], S[1, j, kk], S[2, j, kk], S[3, j, kk], S[4, j, kk] = motor(X[kk], xd, Xdd[kk], k)
-            S[6, j, kk] = xd
+            cb[o + kk] = src[kk]
+    return at + len(rows)
 
 
 @jit
-def extremes(S, row, up, w, pw, miss, d_prev):
-    """Per piece kk < w: pw[kk], the NaN-propagating max of |S[row, :, kk]| (``up``) or min of
-    S[row, :, kk], and miss[kk], the NaN-propagating max of its |second differences| (numpy's
-    maximum.reduce and minimum.reduce), row by row across the pieces: selects, no branch, so
-    that the loops vectorize."""
-    m = S.shape[1]
+def load_chunk(c0, c1, c2, c3, first, w, cb):
+    """Pieces first … first + w − 1 (w ≤ CHUNK) of the coefficients of X, Ẋ, Ẍ, X⃛ (tuples of
+    rows, highest power first) into cb (:data:`CHUNK`), c0's rows first."""
+    at = load_rows(c0, 0, first, w, cb)
+    at = load_rows(c1, at, first, w, cb)
+    at = load_rows(c2, at, first, w, cb)
+    load_rows(c3, at, first, w, cb)
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def horner(cb, at, deg, kk, tau):
+    """Σ_r cb[(at + r) CHUNK + kk] τ^(deg−r), as numpy's broadcast Horner on the rows computes it;
+    ``deg`` is known to the compiler (a tuple's length), so that the loop unrolls."""
+    acc = cb[at * CHUNK + kk]
+    for r in range(1, deg + 1):
+        acc = acc * tau + cb[(at + r) * CHUNK + kk]
+    return acc
+
+
+@jit
+def sample_row(c0, c1, c2, c3, cb, breaks, fj, first, w, k, Q):
+    """Sample ``fj`` (0 … 1) of each of the w pieces from ``first`` (their coefficients in cb,
+    :func:`load_chunk`; c0 … c3 give only their degrees): its time as the numpy path's t =
+    min(start + fj (end − start), end) (t when NaN), τ = t − start, X, Ẋ, Ẍ, X⃛ and :func:`motor`
+    there into Q[r CHUNK + kk] (r: θ, θ̇, θ̈, T, τ, X, Ẋ, X⃛). One loop over the pieces with no
+    branch (selects only): it vectorizes across them."""
+    a1, a2 = len(c0), len(c0) + len(c1)
+    a3 = a2 + len(c2)
+    # indices the compiler knows are ≥ 0 (kk + a constant): contiguous loads, not gathers after
+    # a negative-index wraparound
+    starts, ends = breaks[first:first + w], breaks[first + 1:first + w + 1]
     for kk in range(w):
-        s = S[row, 0, kk]
-        pw[kk] = abs(s) if up else s
-    for j in range(1, m):
-        for kk in range(w):
-            s = S[row, j, kk]
-            v, p = (abs(s) if up else s), pw[kk]
-            keep = p != p or (v <= p if up else v >= p)
-            pw[kk] = p if keep else v
-            d1 = s - S[row, j - 1, kk]
-            if j >= 2:
-                d2, q = abs(d1 - d_prev[kk]), miss[kk]
-                miss[kk] = d2 if j == 2 else (q if (q != q or d2 <= q) else d2)
-            d_prev[kk] = d1
+        start, end = starts[kk], ends[kk]
+        t = start + fj * (end - start)
+        tau = (end if t > end else t) - start
+        X, xd = horner(cb, 0, len(c0) - 1, kk, tau), horner(cb, a1, len(c1) - 1, kk, tau)
+        xdd, xddd = horner(cb, a2, len(c2) - 1, kk, tau), horner(cb, a3, len(c3) - 1, kk, tau)
+        theta, theta_dot, theta_ddot, T, torque = motor(X, xd, xdd, k)
+        Q[kk], Q[CHUNK + kk], Q[2 * CHUNK + kk], Q[3 * CHUNK + kk] = theta, theta_dot, theta_ddot, T
+        Q[4 * CHUNK + kk], Q[5 * CHUNK + kk], Q[6 * CHUNK + kk], Q[7 * CHUNK + kk] = torque, X, xd, xddd
+
+
+@jit
+def samples(c0, c1, c2, c3, breaks, frac, K, S):
+    """Every sample of every piece into S[r, j, piece] (sample j; the rows r of
+    :func:`sample_row`), as :func:`dense_scan` computes them, chunk by chunk of pieces."""
+    k, n = constants(K), breaks.size - 1
+    cb, Q = np.empty((len(c0) + len(c1) + len(c2) + len(c3)) * CHUNK), np.empty(8 * CHUNK)
+    for first in range(0, n, CHUNK):
+        w = min(first + CHUNK, n) - first
+        load_chunk(c0, c1, c2, c3, first, w, cb)
+        for j in range(frac.size):
+            sample_row(c0, c1, c2, c3, cb, breaks, frac[j], first, w, k, Q)
+            for r in range(8):
+                for kk in range(w):
+                    S[r, j, first + kk] = Q[r * CHUNK + kk]
+
+
+@jit
+def extremes(Q, at, up, j, w, st):
+    """Sample j of each piece kk < w (Q[at + kk], in the order j = 0, 1, …) into the piece's running
+    reductions in st (rows CHUNK apart): st[kk], the NaN-propagating max of |s| (``up``) or min
+    of s, and st[CHUNK + kk], the NaN-propagating max of its |second differences| (numpy's
+    maximum.reduce and minimum.reduce over the piece's samples); the last first difference and
+    the last sample in the next two rows. Selects, no branch, so that the loop vectorizes (what
+    a select drops before j = 2 is never read)."""
+    row = Q[at:at + w]  # indices ≥ 0 the compiler knows (:func:`sample_row`)
+    for kk in range(w):
+        s = row[kk]
+        v, p = (abs(s) if up else s), st[kk]
+        keep = p != p or (v <= p if up else v >= p)
+        st[kk] = v if j == 0 else (p if keep else v)
+        d1 = s - st[3 * CHUNK + kk]
+        d2, q = abs(d1 - st[2 * CHUNK + kk]), st[CHUNK + kk]
+        st[CHUNK + kk] = q if j < 2 else (d2 if j == 2 else (q if (q != q or d2 <= q) else d2))
+        st[2 * CHUNK + kk] = d1
+        st[3 * CHUNK + kk] = s
 
 
 @jit
 def dense_scan(c0, c1, c2, c3, breaks, frac, cols, K, forward, which, upper, limits):
+    """The verifier's dense pass (:func:`tsa_topp.compiled.scan_dense`): c0 … c3 the coefficients
+    of X … X⃛ (tuples of rows, highest power first), block by block of ``cols`` pieces as the numpy
+    path's blocks, a row of samples (one per piece) of :data:`CHUNK` pieces at a time."""
+    k = constants(K)
     n, m, nq = breaks.size - 1, frac.size, which.size
-    wmax = min(cols, n)
-    tau, Xd, Xdd = np.empty(wmax), np.empty(wmax), np.empty(wmax)
-    pw, miss, d_prev, ext, jerk = np.empty(wmax), np.empty(wmax), np.empty(wmax), np.empty(wmax), np.empty(wmax)
-    S = np.empty((8, m, wmax))
+    cb, Q = np.empty((len(c0) + len(c1) + len(c2) + len(c3)) * CHUNK), np.empty(8 * CHUNK)
+    ext = np.empty(2 * CHUNK)  # per piece: min (max) Ẋ, then max |X⃛|
+    st = np.empty((nq, 4 * CHUNK))  # per check, extremes()'s rows
+    # within a block, over its pieces in order (per check)
+    b_reach, b_pw = np.empty(nq), np.empty(nq)
+    b_k = np.zeros(nq, dtype=np.int64)
     # across blocks (Python's comparisons in the numpy path)
     have = np.zeros(nq, dtype=np.bool_)
     best_r, best_s, best_X = np.zeros(nq), np.zeros(nq), np.zeros(nq)
@@ -170,54 +219,69 @@ def dense_scan(c0, c1, c2, c3, breaks, frac, cols, K, forward, which, upper, lim
     min_along, jerk_peak = np.inf, 0.0
     for first in range(0, n, cols):
         w = min(first + cols, n) - first
-        samples(c0, c1, c2, c3, breaks, frac, first, w, K, tau, Xd, Xdd, S)
-        # the block's Xd.min() (or .max()) and |X⃛|.max(), NaN-propagating: per piece, then over them
-        for kk in range(w):
-            ext[kk], jerk[kk] = S[6, 0, kk], abs(S[7, 0, kk])
-        for j in range(1, m):
-            for kk in range(w):
-                v, e = S[6, j, kk], ext[kk]
-                ext[kk] = e if (e != e or (v >= e if forward else v <= e)) else v
-                v, e = abs(S[7, j, kk]), jerk[kk]
-                jerk[kk] = e if (e != e or v <= e) else v
-        xd_ext, jerk_max = ext[0], jerk[0]
-        for kk in range(1, w):
-            xd_ext = minimum(xd_ext, ext[kk]) if forward else maximum(xd_ext, ext[kk])
-            jerk_max = maximum(jerk_max, jerk[kk])
+        xd_ext = jerk_max = 0.0
+        for c_first in range(0, w, CHUNK):
+            cw, p0 = min(c_first + CHUNK, w) - c_first, first + c_first
+            load_chunk(c0, c1, c2, c3, p0, cw, cb)
+            for j in range(m):
+                sample_row(c0, c1, c2, c3, cb, breaks, frac[j], p0, cw, k, Q)
+                # per piece, Xd.min() (or .max()) and |X⃛|.max(), NaN-propagating
+                for kk in range(cw):
+                    v, e = Q[6 * CHUNK + kk], ext[kk]
+                    ext[kk] = v if j == 0 else (e if (e != e or (v >= e if forward else v <= e)) else v)
+                    v, e = abs(Q[7 * CHUNK + kk]), ext[CHUNK + kk]
+                    ext[CHUNK + kk] = v if j == 0 else (e if (e != e or v <= e) else v)
+                for i in range(nq):
+                    extremes(Q, which[i] * CHUNK, upper[i], j, cw, st[i])
+            # the chunk's pieces into the block's results, in piece order as over the whole block:
+            # the worst of (sampled worst ± curvature bound), NaN-propagating, and the first worst
+            # piece (the first NaN, else the first largest or smallest)
+            for kk in range(cw):
+                if c_first + kk == 0:
+                    xd_ext, jerk_max = ext[kk], ext[CHUNK + kk]
+                else:
+                    xd_ext = minimum(xd_ext, ext[kk]) if forward else maximum(xd_ext, ext[kk])
+                    jerk_max = maximum(jerk_max, ext[CHUNK + kk])
+            for i in range(nq):
+                up = upper[i]
+                for kk in range(cw):
+                    p = st[i, kk]
+                    pm = p + st[i, CHUNK + kk] / 8.0 if up else p - st[i, CHUNK + kk] / 8.0
+                    if c_first + kk == 0:
+                        b_reach[i], b_pw[i], b_k[i] = pm, p, 0
+                        continue
+                    b_reach[i] = maximum(b_reach[i], pm) if up else minimum(b_reach[i], pm)
+                    if b_pw[i] == b_pw[i] and (p != p or (p > b_pw[i] if up else p < b_pw[i])):
+                        b_pw[i], b_k[i] = p, c_first + kk
         min_along = minimum(min_along, xd_ext if forward else -xd_ext)
         jerk_peak = maximum(jerk_peak, jerk_max)
         for i in range(nq):
-            row, up = which[i], upper[i]
-            extremes(S, row, up, w, pw, miss, d_prev)
-            # over the pieces: the worst of (sampled worst ± curvature bound), NaN-propagating,
-            # and the first worst piece (the first NaN, else the first largest or smallest)
-            b_reach = pw[0] + miss[0] / 8.0 if up else pw[0] - miss[0] / 8.0
-            b_pw, b_k = pw[0], 0
-            for kk in range(1, w):
-                pm = pw[kk] + miss[kk] / 8.0 if up else pw[kk] - miss[kk] / 8.0
-                b_reach = maximum(b_reach, pm) if up else minimum(b_reach, pm)
-                if b_pw == b_pw and (pw[kk] != pw[kk] or (pw[kk] > b_pw if up else pw[kk] < b_pw)):
-                    b_pw, b_k = pw[kk], kk
-            # its first worst sample: the first NaN, else the first equal to the piece's worst
-            b_j = 0
+            row, up, worst, piece = which[i], upper[i], b_pw[i], first + b_k[i]
+            # the worst piece's first worst sample (the first NaN, else the first equal to the
+            # piece's worst): its samples again, by the same code on the same numbers
+            load_chunk(c0, c1, c2, c3, piece, 1, cb)
+            b_j, b_s, b_X = 0, 0.0, 0.0
             for j in range(m):
-                s = S[row, j, b_k]
+                sample_row(c0, c1, c2, c3, cb, breaks, frac[j], piece, 1, k, Q)
+                s = Q[row * CHUNK]
                 v = abs(s) if up else s
-                if (v != v) if b_pw != b_pw else v == b_pw:
-                    b_j = j
+                if j == 0:
+                    b_s, b_X = s, Q[5 * CHUNK]
+                if (v != v) if worst != worst else v == worst:
+                    b_j, b_s, b_X = j, s, Q[5 * CHUNK]
                     break
             # the block's results joined to the others as the numpy path's Python does
-            rr = b_reach / limits[i]
+            rr = b_reach[i] / limits[i]
             if up:
                 if rr > reach[i]:
                     reach[i] = rr
             elif rr < reach[i]:
                 reach[i] = rr
-            rb = b_pw / limits[i]
+            rb = worst / limits[i]
             if not have[i] or (best_r[i] == best_r[i] and (rb != rb or (rb > best_r[i] if up else rb < best_r[i]))):
                 have[i] = True
-                best_r[i], best_s[i], best_X[i] = rb, S[row, b_j, b_k], S[5, b_j, b_k]
-                best_jk[i, 0], best_jk[i, 1] = b_j, first + b_k
+                best_r[i], best_s[i], best_X[i] = rb, b_s, b_X
+                best_jk[i, 0], best_jk[i, 1] = b_j, piece
     scalars = np.empty(2)
     scalars[0], scalars[1] = min_along, jerk_peak
     return best_r, best_s, best_jk, best_X, reach, scalars

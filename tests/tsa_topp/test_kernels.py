@@ -32,11 +32,8 @@ def test_every_sample_and_model_value_is_numpys(traj):
     m = max(5, int(np.ceil(20000 / n)))
     frac = np.linspace(0.0, 1.0, m)
     coeffs = [np.ascontiguousarray(derivative(traj.coeffs, k), dtype=float) for k in range(4)]
-    w = n  # one block of every piece
-    S = np.empty((8, m, w))
-    tau_buf, xd_buf, xdd_buf = np.empty(w), np.empty(w), np.empty(w)
-    kernels.samples(*coeffs, traj.breaks, frac, 0, w, compiled.model_constants(tr.params, tr.direction),
-                         tau_buf, xd_buf, xdd_buf, S)
+    S = np.full((8, m, n), np.nan)
+    kernels.samples(*(tuple(c) for c in coeffs), traj.breaks, frac, compiled.model_constants(tr.params, tr.direction), S)
     # the numpy path's arithmetic: one piece per column
     start, end = traj.breaks[:-1], traj.breaks[1:]
     tau = np.minimum(start + frac[:, None] * (end - start), end) - start
