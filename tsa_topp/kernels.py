@@ -17,7 +17,7 @@ from numba.extending import overload, register_jitable
 
 from . import model
 
-__all__ = ["dense_scan", "samples", "sample_row", "load_chunk", "load_rows", "CHUNK", "constants", "path", "motor_from", "motor", "check_samples", "check_pass", "rest_errors", "torque_quadratic", "quadratic_coefficients", "extremes", "horner", "maximum", "minimum", "sdd_end", "fold_sweep"]
+__all__ = ["dense_scan", "samples", "sample_row", "load_chunk", "load_rows", "buffers", "any_nan", "chain", "first_worst", "CHUNK", "constants", "path", "motor_from", "motor", "check_samples", "check_pass", "rest_errors", "torque_quadratic", "quadratic_coefficients", "extremes", "horner", "maximum", "minimum", "sdd_end", "fold_sweep"]
 
 #: numpy's semantics: x/0 is ±inf or NaN (not ZeroDivisionError); no fastmath: IEEE operations in
 #: the order written, no fused multiply-add
@@ -98,32 +98,34 @@ def motor(x, xd, xdd, k):
     return theta, theta_dot, theta_ddot, T, tau
 
 
-#: Pieces per pass of :func:`dense_scan` inside a block: its row of samples, the coefficients and
-#: the running reductions stay in the first-level cache. Every buffer of a pass holds its rows
-#: CHUNK apart in one array: offsets the compiler knows, so that a loop over the pieces needs a
-#: runtime alias check per array, not per row (LLVM gives up vectorizing above 8 checks).
-CHUNK = 128
+#: Pieces per pass of :func:`dense_scan` inside a block (512 ran faster than 128 and 256). Every
+#: buffer of a pass holds its rows CHUNK apart in one array: offsets the compiler knows, so that a
+#: loop over the pieces needs one runtime alias check per array, not one per row (LLVM does not
+#: vectorize a loop that needs more than 8).
+CHUNK = 512
 
 
 @numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")
 def load_rows(rows, at, first, w, cb):
-    """Pieces first … first + w − 1 of the coefficient rows ``rows`` (a tuple of rows) into cb,
-    row r at (at + r) CHUNK; returns the next free row."""
+    """Pieces first … first + w − 1 of the rows ``rows`` (a tuple of rows) into cb's rows
+    at, at + 1, …; returns the next free row."""
     for r in range(len(rows)):
         src, o = rows[r][first:first + w], (at + r) * CHUNK
-        for kk in range(w):
+        for kk in range(w):  # indices ≥ 0 the compiler knows: no negative-index wraparound
             cb[o + kk] = src[kk]
     return at + len(rows)
 
 
 @jit
-def load_chunk(c0, c1, c2, c3, first, w, cb):
-    """Pieces first … first + w − 1 (w ≤ CHUNK) of the coefficients of X, Ẋ, Ẍ, X⃛ (tuples of
-    rows, highest power first) into cb (:data:`CHUNK`), c0's rows first."""
+def load_chunk(c0, c1, c2, c3, breaks, first, w, cb):
+    """Pieces first … first + w − 1 (w ≤ CHUNK) into cb (rows :data:`CHUNK` apart): the rows of
+    the coefficients of X, Ẋ, Ẍ, X⃛ (c0 … c3, tuples of rows, highest power first), then the
+    pieces' starts and ends [s]."""
     at = load_rows(c0, 0, first, w, cb)
     at = load_rows(c1, at, first, w, cb)
     at = load_rows(c2, at, first, w, cb)
-    load_rows(c3, at, first, w, cb)
+    at = load_rows(c3, at, first, w, cb)
+    load_rows((breaks[:-1], breaks[1:]), at, first, w, cb)
 
 
 @numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")
@@ -137,19 +139,19 @@ def horner(cb, at, deg, kk, tau):
 
 
 @jit
-def sample_row(c0, c1, c2, c3, cb, breaks, fj, first, w, k, Q):
-    """Sample ``fj`` (0 … 1) of each of the w pieces from ``first`` (their coefficients in cb,
-    :func:`load_chunk`; c0 … c3 give only their degrees): its time as the numpy path's t =
-    min(start + fj (end − start), end) (t when NaN), τ = t − start, X, Ẋ, Ẍ, X⃛ and :func:`motor`
-    there into Q[r CHUNK + kk] (r: θ, θ̇, θ̈, T, τ, X, Ẋ, X⃛). One loop over the pieces with no
-    branch (selects only): it vectorizes across them."""
+def sample_row(c0, c1, c2, c3, cb, fj, w, k, Q):
+    """Sample ``fj`` (0 … 1) of the chunk's pieces kk < w (cb: :func:`load_chunk`; c0 … c3 give
+    only the degrees): its time as the numpy path's t = min(start + fj (end − start), end) (t when
+    NaN), τ = t − start, X, Ẋ, Ẍ, X⃛ and :func:`motor` there into Q[r CHUNK + kk] (r: θ, θ̇, θ̈, T,
+    τ, X, Ẋ, X⃛). One loop over the pieces with no branch (selects only): it vectorizes across
+    them."""
     a1, a2 = len(c0), len(c0) + len(c1)
     a3 = a2 + len(c2)
-    # indices the compiler knows are ≥ 0 (kk + a constant): contiguous loads, not gathers after
-    # a negative-index wraparound
-    starts, ends = breaks[first:first + w], breaks[first + 1:first + w + 1]
-    for kk in range(w):
-        start, end = starts[kk], ends[kk]
+    a4 = a3 + len(c3)
+    # kk < CHUNK: the compiler then knows every index below is ≥ 0 (no negative-index wraparound,
+    # which would turn a row's contiguous load into a gather)
+    for kk in range(min(w, CHUNK)):
+        start, end = cb[a4 * CHUNK + kk], cb[(a4 + 1) * CHUNK + kk]
         t = start + fj * (end - start)
         tau = (end if t > end else t) - start
         X, xd = horner(cb, 0, len(c0) - 1, kk, tau), horner(cb, a1, len(c1) - 1, kk, tau)
@@ -159,17 +161,23 @@ def sample_row(c0, c1, c2, c3, cb, breaks, fj, first, w, k, Q):
         Q[4 * CHUNK + kk], Q[5 * CHUNK + kk], Q[6 * CHUNK + kk], Q[7 * CHUNK + kk] = torque, X, xd, xddd
 
 
+@numba.njit(cache=True, nogil=True, inline="always")
+def buffers(c0, c1, c2, c3):
+    """cb and Q of :func:`sample_row`."""
+    return np.empty((len(c0) + len(c1) + len(c2) + len(c3) + 2) * CHUNK), np.empty(8 * CHUNK)
+
+
 @jit
 def samples(c0, c1, c2, c3, breaks, frac, K, S):
     """Every sample of every piece into S[r, j, piece] (sample j; the rows r of
-    :func:`sample_row`), as :func:`dense_scan` computes them, chunk by chunk of pieces."""
+    :func:`sample_row`), as :func:`dense_scan` computes them, chunk by chunk."""
     k, n = constants(K), breaks.size - 1
-    cb, Q = np.empty((len(c0) + len(c1) + len(c2) + len(c3)) * CHUNK), np.empty(8 * CHUNK)
+    cb, Q = buffers(c0, c1, c2, c3)
     for first in range(0, n, CHUNK):
         w = min(first + CHUNK, n) - first
-        load_chunk(c0, c1, c2, c3, first, w, cb)
+        load_chunk(c0, c1, c2, c3, breaks, first, w, cb)
         for j in range(frac.size):
-            sample_row(c0, c1, c2, c3, cb, breaks, frac[j], first, w, k, Q)
+            sample_row(c0, c1, c2, c3, cb, frac[j], w, k, Q)
             for r in range(8):
                 for kk in range(w):
                     S[r, j, first + kk] = Q[r * CHUNK + kk]
@@ -177,13 +185,13 @@ def samples(c0, c1, c2, c3, breaks, frac, K, S):
 
 @jit
 def extremes(Q, at, up, j, w, st):
-    """Sample j of each piece kk < w (Q[at + kk], in the order j = 0, 1, …) into the piece's running
-    reductions in st (rows CHUNK apart): st[kk], the NaN-propagating max of |s| (``up``) or min
-    of s, and st[CHUNK + kk], the NaN-propagating max of its |second differences| (numpy's
-    maximum.reduce and minimum.reduce over the piece's samples); the last first difference and
-    the last sample in the next two rows. Selects, no branch, so that the loop vectorizes (what
-    a select drops before j = 2 is never read)."""
-    row = Q[at:at + w]  # indices ≥ 0 the compiler knows (:func:`sample_row`)
+    """Sample j (0, 1, … in turn) of the chunk's pieces kk < w, s = Q[at + kk], into each piece's
+    running reductions, rows of st CHUNK apart: 0, the NaN-propagating max of |s| (``up``) or min
+    of s (numpy's maximum.reduce and minimum.reduce over the piece's samples); 1, the
+    NaN-propagating max of its |second differences|; 2 and 3, its last first difference and
+    sample. Selects, no branch, so that the loop vectorizes (what a select drops before j = 2 is
+    never read)."""
+    row = Q[at:at + w]  # indices ≥ 0 the compiler knows
     for kk in range(w):
         s = row[kk]
         v, p = (abs(s) if up else s), st[kk]
@@ -197,13 +205,60 @@ def extremes(Q, at, up, j, w, st):
 
 
 @jit
+def any_nan(x, k0):
+    """Whether x[k0:] holds a NaN (a pass that vectorizes)."""
+    nan = False
+    for kk in range(k0, x.size):
+        nan |= x[kk] != x[kk]
+    return nan
+
+
+@jit
+def chain(x, k0, r, up):
+    """r, then r = maximum(r, x[kk]) (``up``) or minimum(r, x[kk]) for kk = k0, k0 + 1, … in turn:
+    NaN-propagating, the later on a tie. Without a NaN a chain of selects (no NaN test, no call a
+    piece): maximum's own comparison."""
+    if r != r or any_nan(x, k0):
+        for kk in range(k0, x.size):
+            r = maximum(r, x[kk]) if up else minimum(r, x[kk])
+    elif up:
+        for kk in range(k0, x.size):
+            r = r if r > x[kk] else x[kk]
+    else:
+        for kk in range(k0, x.size):
+            r = r if r < x[kk] else x[kk]
+    return r
+
+
+@jit
+def first_worst(x, k0, worst, up):
+    """The first x[kk], kk = k0, k0 + 1, …, that replaces ``worst`` in turn: a NaN, or a strictly
+    larger (``up``) or smaller value, while ``worst`` is not NaN; returns (its value, kk), or
+    (worst, −1) where none does."""
+    at = -1
+    if worst != worst:
+        return worst, at
+    if any_nan(x, k0):
+        for kk in range(k0, x.size):
+            p = x[kk]
+            if worst == worst and (p != p or (p > worst if up else p < worst)):
+                worst, at = p, kk
+    else:
+        for kk in range(k0, x.size):
+            p = x[kk]
+            if p > worst if up else p < worst:
+                worst, at = p, kk
+    return worst, at
+
+
+@jit
 def dense_scan(c0, c1, c2, c3, breaks, frac, cols, K, forward, which, upper, limits):
     """The verifier's dense pass (:func:`tsa_topp.compiled.scan_dense`): c0 … c3 the coefficients
     of X … X⃛ (tuples of rows, highest power first), block by block of ``cols`` pieces as the numpy
-    path's blocks, a row of samples (one per piece) of :data:`CHUNK` pieces at a time."""
+    path's blocks, a row of samples (one per piece) of up to :data:`CHUNK` pieces at a time."""
     k = constants(K)
     n, m, nq = breaks.size - 1, frac.size, which.size
-    cb, Q = np.empty((len(c0) + len(c1) + len(c2) + len(c3)) * CHUNK), np.empty(8 * CHUNK)
+    cb, Q = buffers(c0, c1, c2, c3)
     ext = np.empty(2 * CHUNK)  # per piece: min (max) Ẋ, then max |X⃛|
     st = np.empty((nq, 4 * CHUNK))  # per check, extremes()'s rows
     # within a block, over its pieces in order (per check)
@@ -221,10 +276,10 @@ def dense_scan(c0, c1, c2, c3, breaks, frac, cols, K, forward, which, upper, lim
         w = min(first + cols, n) - first
         xd_ext = jerk_max = 0.0
         for c_first in range(0, w, CHUNK):
-            cw, p0 = min(c_first + CHUNK, w) - c_first, first + c_first
-            load_chunk(c0, c1, c2, c3, p0, cw, cb)
+            cw = min(c_first + CHUNK, w) - c_first
+            load_chunk(c0, c1, c2, c3, breaks, first + c_first, cw, cb)
             for j in range(m):
-                sample_row(c0, c1, c2, c3, cb, breaks, frac[j], p0, cw, k, Q)
+                sample_row(c0, c1, c2, c3, cb, frac[j], cw, k, Q)
                 # per piece, Xd.min() (or .max()) and |X⃛|.max(), NaN-propagating
                 for kk in range(cw):
                     v, e = Q[6 * CHUNK + kk], ext[kk]
@@ -236,40 +291,25 @@ def dense_scan(c0, c1, c2, c3, breaks, frac, cols, K, forward, which, upper, lim
             # the chunk's pieces into the block's results, in piece order as over the whole block:
             # the worst of (sampled worst ± curvature bound), NaN-propagating, and the first worst
             # piece (the first NaN, else the first largest or smallest)
-            for kk in range(cw):
-                if c_first + kk == 0:
-                    xd_ext, jerk_max = ext[kk], ext[CHUNK + kk]
-                else:
-                    xd_ext = minimum(xd_ext, ext[kk]) if forward else maximum(xd_ext, ext[kk])
-                    jerk_max = maximum(jerk_max, ext[CHUNK + kk])
+            k0 = 1 if c_first == 0 else 0  # the block's first piece starts each fold
+            if c_first == 0:
+                xd_ext, jerk_max = ext[0], ext[CHUNK]
+            xd_ext = chain(ext[:cw], k0, xd_ext, not forward)
+            jerk_max = chain(ext[CHUNK:CHUNK + cw], k0, jerk_max, True)
             for i in range(nq):
-                up = upper[i]
-                for kk in range(cw):
-                    p = st[i, kk]
-                    pm = p + st[i, CHUNK + kk] / 8.0 if up else p - st[i, CHUNK + kk] / 8.0
-                    if c_first + kk == 0:
-                        b_reach[i], b_pw[i], b_k[i] = pm, p, 0
-                        continue
-                    b_reach[i] = maximum(b_reach[i], pm) if up else minimum(b_reach[i], pm)
-                    if b_pw[i] == b_pw[i] and (p != p or (p > b_pw[i] if up else p < b_pw[i])):
-                        b_pw[i], b_k[i] = p, c_first + kk
+                up, pw, miss, pm = upper[i], st[i, :cw], st[i, CHUNK:CHUNK + cw], st[i, 2 * CHUNK:3 * CHUNK]
+                for kk in range(cw):  # (its row of first differences is free now)
+                    pm[kk] = pw[kk] + miss[kk] / 8.0 if up else pw[kk] - miss[kk] / 8.0
+                if c_first == 0:
+                    b_reach[i], b_pw[i], b_k[i] = pm[0], pw[0], 0
+                b_reach[i] = chain(pm[:cw], k0, b_reach[i], up)
+                worst, at = first_worst(pw, k0, b_pw[i], up)
+                if at >= 0:
+                    b_pw[i], b_k[i] = worst, c_first + at
         min_along = minimum(min_along, xd_ext if forward else -xd_ext)
         jerk_peak = maximum(jerk_peak, jerk_max)
         for i in range(nq):
-            row, up, worst, piece = which[i], upper[i], b_pw[i], first + b_k[i]
-            # the worst piece's first worst sample (the first NaN, else the first equal to the
-            # piece's worst): its samples again, by the same code on the same numbers
-            load_chunk(c0, c1, c2, c3, piece, 1, cb)
-            b_j, b_s, b_X = 0, 0.0, 0.0
-            for j in range(m):
-                sample_row(c0, c1, c2, c3, cb, breaks, frac[j], piece, 1, k, Q)
-                s = Q[row * CHUNK]
-                v = abs(s) if up else s
-                if j == 0:
-                    b_s, b_X = s, Q[5 * CHUNK]
-                if (v != v) if worst != worst else v == worst:
-                    b_j, b_s, b_X = j, s, Q[5 * CHUNK]
-                    break
+            up, worst = upper[i], b_pw[i]
             # the block's results joined to the others as the numpy path's Python does
             rr = b_reach[i] / limits[i]
             if up:
@@ -279,9 +319,21 @@ def dense_scan(c0, c1, c2, c3, breaks, frac, cols, K, forward, which, upper, lim
                 reach[i] = rr
             rb = worst / limits[i]
             if not have[i] or (best_r[i] == best_r[i] and (rb != rb or (rb > best_r[i] if up else rb < best_r[i]))):
+                # its first worst sample (the first NaN, else the first equal to the piece's
+                # worst): the piece's samples again, by the same code on the same numbers
+                piece, one = first + b_k[i], min(cw, 1)  # (one: not a literal, a second compilation)
+                load_chunk(c0, c1, c2, c3, breaks, piece, one, cb)
+                for j in range(m):
+                    sample_row(c0, c1, c2, c3, cb, frac[j], one, k, Q)
+                    s = Q[which[i] * CHUNK]
+                    v = abs(s) if up else s
+                    match = (v != v) if worst != worst else v == worst
+                    if j == 0 or match:
+                        best_s[i], best_X[i], best_jk[i, 0] = s, Q[5 * CHUNK], j
+                    if match:
+                        break
                 have[i] = True
-                best_r[i], best_s[i], best_X[i] = rb, b_s, b_X
-                best_jk[i, 0], best_jk[i, 1] = b_j, piece
+                best_r[i], best_jk[i, 1] = rb, piece
     scalars = np.empty(2)
     scalars[0], scalars[1] = min_along, jerk_peak
     return best_r, best_s, best_jk, best_X, reach, scalars

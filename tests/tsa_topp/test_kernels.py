@@ -43,3 +43,35 @@ def test_every_sample_and_model_value_is_numpys(traj):
         if expected is not None:
             np.testing.assert_array_equal(S[row], np.broadcast_to(expected, (m, n)), err_msg=f"row {row}")
     np.testing.assert_array_equal(S[5], X)
+
+
+def folds():
+    """Rows of per-piece values with what makes a fold's order matter: NaN (first or later, either
+    sign), −0 against +0, ties, infinities."""
+    rng = np.random.default_rng(4)
+    out = [rng.normal(size=50), np.zeros(7), -np.zeros(7), np.array([0.0, -0.0, 0.0, -0.0, 1.0, -1.0])]
+    for _ in range(40):
+        x = rng.choice([-1.0, 0.0, -0.0, 1.0, 2.0, np.inf, -np.inf, np.nan, -np.nan], size=int(rng.integers(1, 12)))
+        out.append(np.where(rng.uniform(size=x.size) < 0.5, x, rng.normal(size=x.size)))
+    return out
+
+
+@pytest.mark.parametrize("up", [True, False])
+def test_the_folds_over_pieces_are_numpys_in_order(up):
+    # kernels.chain against numpy's maximum / minimum applied piece after piece, and
+    # kernels.first_worst against numpy's argmax / argmin (the first NaN, else the first worst)
+    op = np.maximum if up else np.minimum
+    for x in folds():
+        for k0 in range(min(2, x.size)):
+            for r in (x[0], -np.inf, np.inf, np.nan, 0.0, -0.0):
+                expected = r
+                for v in x[k0:]:
+                    expected = op(expected, v)
+                got = kernels.chain(x, k0, r, up)
+                assert np.float64(got).tobytes() == np.float64(expected).tobytes(), (x, k0, r)
+                # the running worst r, then the pieces from k0: numpy's argmax / argmin of them all
+                worst, at = kernels.first_worst(x, k0, r, up)
+                seq = np.concatenate([[r], x[k0:]])
+                j = int(np.argmax(seq) if up else np.argmin(seq))
+                assert at == (-1 if j == 0 else k0 + j - 1), (x, k0, r)
+                assert np.float64(worst).tobytes() == np.float64(seq[j]).tobytes(), (x, k0, r)
