@@ -98,7 +98,7 @@ def reset() -> None:
 
 
 class DenseScan(NamedTuple):
-    """What :func:`tsa_topp.verify.verify` keeps of its dense samples.
+    """What :func:`tsa_topp.verify.verify` keeps of its dense samples, and of the pieces' ends.
 
     Attributes
     ----------
@@ -108,12 +108,16 @@ class DenseScan(NamedTuple):
         ± its curvature bound max|Δ²| / 8), over the limit
     min_along : float — min sgn(Δ)·Ẋ over the samples [m/s]
     jerk_peak : float — max |X⃛| over the samples [m/s³]
+    end : tuple of 3 floats — X [m], Ẋ [m/s], Ẍ [m/s²] at the end of the last piece
+    accel_jump_max : float — the largest |Ẍ| jump across a break [m/s²] (0 for one piece)
     """
 
     worst: dict
     reach: dict
     min_along: float
     jerk_peak: float
+    end: tuple
+    accel_jump_max: float
 
 
 def model_constants(p: TSAParams, direction: float) -> np.ndarray:
@@ -202,18 +206,12 @@ def scan_dense(p: TSAParams, direction: float, breaks: np.ndarray, coeffs: list[
     # each as a tuple of its rows: the kernel is compiled for their number (the degree), its
     # Horner loops then unroll inside its loop over the pieces
     c = [tuple(np.ascontiguousarray(x, dtype=float)) for x in coeffs]
-    ratio, signed, jk, X, reach, scalars = kernel.dense_scan(
-        c[0], c[1], c[2], c[3], np.ascontiguousarray(breaks, dtype=float), np.ascontiguousarray(frac, dtype=float),
+    out, scalars = kernel.dense_scan(
+        c[0], c[1], c[2], c[3], np.ascontiguousarray(breaks, dtype=float), np.array(frac, dtype=float),
         int(cols), model_constants(p, direction), direction > 0, which, upper, limits)
-    worst = {}
-    for i, (name, *_) in enumerate(judged):
-        j, k = int(jk[i, 0]), int(jk[i, 1])
-        # the sample's time as the numpy path computes it, on the same scalars
-        start, end = breaks[:-1][k], breaks[1:][k]
-        t = min(start + frac[j] * (end - start), end)
-        worst[name] = (float(ratio[i]), float(signed[i]), float(t), float(X[i]))
-    return DenseScan(worst, {name: float(reach[i]) for i, (name, *_) in enumerate(judged)},
-                     float(scalars[0]), float(scalars[1]))
+    rows, (min_along, jerk_peak, *end, jump) = out.tolist(), scalars.tolist()
+    return DenseScan({name: tuple(row[:4]) for (name, *_), row in zip(judged, rows)},
+                     {name: row[4] for (name, *_), row in zip(judged, rows)}, min_along, jerk_peak, tuple(end), jump)
 
 
 def kernels_for(numpy_samples: int):

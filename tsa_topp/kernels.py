@@ -17,7 +17,7 @@ from numba.extending import overload, register_jitable
 
 from . import model
 
-__all__ = ["dense_scan", "samples", "sample_row", "load_chunk", "load_rows", "buffers", "any_nan", "chain", "first_worst", "CHUNK", "constants", "path", "motor_from", "motor", "check_samples", "check_pass", "rest_errors", "torque_quadratic", "quadratic_coefficients", "extremes", "horner", "maximum", "minimum", "sdd_end", "fold_sweep"]
+__all__ = ["dense_scan", "samples", "sample_row", "load_chunk", "load_rows", "buffers", "any_nan", "chain", "first_worst", "horner_at", "motion_end", "CHUNK", "constants", "path", "motor_from", "motor", "check_samples", "check_pass", "rest_errors", "torque_quadratic", "quadratic_coefficients", "extremes", "horner", "maximum", "minimum", "sdd_end", "fold_sweep"]
 
 #: numpy's semantics: x/0 is ±inf or NaN (not ZeroDivisionError); no fastmath: IEEE operations in
 #: the order written, no fused multiply-add
@@ -251,6 +251,40 @@ def first_worst(x, k0, worst, up):
     return worst, at
 
 
+@numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def horner_at(rows, p, x):
+    """Piece p's polynomial (rows: a tuple of coefficient rows, highest power first) at x, as the
+    verifier's numpy Horner (``verify._horner``) computes it."""
+    acc = rows[0][p]
+    for r in range(1, len(rows)):
+        acc = acc * x + rows[r][p]
+    return acc
+
+
+@jit
+def motion_end(c0, c1, c2, breaks):
+    """(X, Ẋ, Ẍ) at the end of the last piece and the largest |Ẍ| jump across a break (0 for one
+    piece), from the pieces' coefficients as the verifier's numpy path computes them: Horner at
+    the pieces' lengths, np.max of the jumps (NaN-propagating; |·| ≥ +0, so no order matters but
+    a NaN's)."""
+    n, last = breaks.size - 1, len(c2) - 1
+    h = breaks[n] - breaks[n - 1]
+    jump, nan, xdd = 0.0, False, 0.0
+    for kk in range(n):
+        xdd = horner_at(c2, kk, breaks[kk + 1] - breaks[kk])
+        if kk + 1 < n:
+            d = abs(c2[last][kk + 1] - xdd)
+            nan |= d != d
+            jump = d if (kk == 0 or d > jump) else jump
+    if nan:  # the first NaN, as np.max's
+        for kk in range(n - 1):
+            d = abs(c2[last][kk + 1] - horner_at(c2, kk, breaks[kk + 1] - breaks[kk]))
+            if d != d:
+                jump = d
+                break
+    return horner_at(c0, n - 1, h), horner_at(c1, n - 1, h), xdd, jump
+
+
 @jit
 def dense_scan(c0, c1, c2, c3, breaks, frac, cols, K, forward, which, upper, limits):
     """The verifier's dense pass (:func:`tsa_topp.compiled.scan_dense`): c0 … c3 the coefficients
@@ -266,9 +300,8 @@ def dense_scan(c0, c1, c2, c3, breaks, frac, cols, K, forward, which, upper, lim
     b_k = np.zeros(nq, dtype=np.int64)
     # across blocks (Python's comparisons in the numpy path)
     have = np.zeros(nq, dtype=np.bool_)
-    best_r, best_s, best_X = np.zeros(nq), np.zeros(nq), np.zeros(nq)
-    best_jk = np.zeros((nq, 2), dtype=np.int64)
-    reach = np.empty(nq)
+    out = np.zeros((nq, 5))  # per check: ratio, signed worst, its t [s] and X [m], reach
+    best_r, reach = out[:, 0], out[:, 4]
     for i in range(nq):
         reach[i] = -np.inf if upper[i] else np.inf
     min_along, jerk_peak = np.inf, 0.0
@@ -329,14 +362,18 @@ def dense_scan(c0, c1, c2, c3, breaks, frac, cols, K, forward, which, upper, lim
                     v = abs(s) if up else s
                     match = (v != v) if worst != worst else v == worst
                     if j == 0 or match:
-                        best_s[i], best_X[i], best_jk[i, 0] = s, Q[5 * CHUNK], j
+                        # its time as the numpy path's Python computes it: min(start + f h, end)
+                        start, end = breaks[piece], breaks[piece + 1]
+                        t = start + frac[j] * (end - start)
+                        out[i, 1], out[i, 2], out[i, 3] = s, end if end < t else t, Q[5 * CHUNK]
                     if match:
                         break
                 have[i] = True
-                best_r[i], best_jk[i, 1] = rb, piece
-    scalars = np.empty(2)
+                best_r[i] = rb
+    scalars = np.empty(6)
     scalars[0], scalars[1] = min_along, jerk_peak
-    return best_r, best_s, best_jk, best_X, reach, scalars
+    scalars[2], scalars[3], scalars[4], scalars[5] = motion_end(c0, c1, c2, breaks)
+    return out, scalars
 
 
 @jit

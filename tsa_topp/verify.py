@@ -11,7 +11,9 @@ it starts and ends at rest at the transition's end points.
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
+from functools import lru_cache
 from typing import Callable, Sequence
 
 import numpy as np
@@ -229,7 +231,7 @@ class Judge:
             if viol > tol:
                 problems.append(f"{c.name} ratio {r:.9g} breaks its limit at t = {t_worst:.6g} s")
         reach = self._reach
-        error = {k: max(0.0, abs(reach[k] - checks[k].ratio)) if np.isfinite(reach[k]) else 0.0 for k in checks}
+        error = {k: max(0.0, abs(reach[k] - checks[k].ratio)) if math.isfinite(reach[k]) else 0.0 for k in checks}
         return checks, problems, error
 
 
@@ -292,9 +294,33 @@ def _derivatives(coeffs: np.ndarray, orders: int) -> list[np.ndarray]:
     for _ in range(1, orders):
         c = out[-1]
         deg = c.shape[0] - 1
-        # a float multiplier: an integer one would be cast element by element
-        out.append(np.zeros((1, c.shape[1])) if deg == 0 else c[:-1] * np.arange(deg, 0, -1, dtype=float)[:, None])
+        out.append(np.zeros((1, c.shape[1])) if deg == 0 else c[:-1] * _powers(deg))
     return out
+
+
+@lru_cache(maxsize=32)
+def _powers(deg: int) -> np.ndarray:
+    """deg, deg − 1, …, 1 as a column of floats (an integer multiplier would be cast element by
+    element), read-only: made once per degree."""
+    out = np.arange(deg, 0, -1, dtype=float)[:, None]
+    out.setflags(write=False)
+    return out
+
+
+@lru_cache(maxsize=64)
+def _fractions(m: int) -> np.ndarray:
+    """The samples' positions in a piece, np.linspace(0, 1, m) as a column, read-only: made once
+    per density."""
+    out = np.linspace(0.0, 1.0, m)[:, np.newaxis]
+    out.setflags(write=False)
+    return out
+
+
+@lru_cache(maxsize=64)
+def _checks(max_torque: float, max_speed: float, min_tension: float) -> tuple[Check, ...]:
+    """The single device's three checks for these limits (made once per limits)."""
+    return (Check("torque", "torque", max_torque, True), Check("speed", "theta_dot", max_speed, True),
+            Check("tension", "tension", min_tension, False))
 
 
 def _horner(c: np.ndarray, tau: np.ndarray) -> np.ndarray:
@@ -304,6 +330,19 @@ def _horner(c: np.ndarray, tau: np.ndarray) -> np.ndarray:
     for row in c[1:]:
         out = out * tau + row
     return out
+
+
+def _motion_end(coeffs: list[np.ndarray], breaks: np.ndarray) -> tuple[tuple, float]:
+    """((X, Ẋ, Ẍ) at the end of the last piece, the largest |Ẍ| jump across a break [m/s²]): the
+    one-sided values at the breaks from the pieces' coefficients (as Trajectory.piece_ends; not the
+    samples, whose last time in a piece may round one ulp below its break). The compiled pass
+    computes the same (:class:`tsa_topp.compiled.DenseScan`)."""
+    h_last = breaks[-1] - breaks[-2]
+    X_last, Xd_last = (_horner(c[:, -1], h_last) for c in coeffs[:2])
+    Xdd_first, Xdd_last = coeffs[2][-1], _horner(coeffs[2], np.diff(breaks))
+    # acceleration jumps across breaks: start of piece i+1 against the end of piece i
+    jump = float(np.max(np.abs(Xdd_first[1:] - Xdd_last[:-1]))) if Xdd_first.size > 1 else 0.0
+    return (X_last, Xd_last, Xdd_last[-1]), jump
 
 
 def verify(
@@ -341,12 +380,11 @@ def verify(
     check_tol(tol)
     require_int("min_samples", min_samples, 1)
     lim, d, p = tr.limits, tr.direction, tr.params
-    judge = Judge((Check("torque", "torque", lim.max_torque, True), Check("speed", "theta_dot", lim.max_speed, True),
-                   Check("tension", "tension", lim.min_tension, False)))
+    judge = Judge(_checks(lim.max_torque, lim.max_speed, lim.min_tension))
     breaks = trajectory.breaks
     n = breaks.size - 1
     m = max(5, int(np.ceil(min_samples / n)))  # as Trajectory.dense(min_samples)
-    frac = np.linspace(0.0, 1.0, m)[:, np.newaxis]
+    frac = _fractions(m)
     coeffs = _derivatives(trajectory.coeffs, 4)
     cols = max(1, _BLOCK_SAMPLES // m)
     # reductions over the samples block by block (Judge: as one reduction over all in time order)
@@ -355,8 +393,8 @@ def verify(
     fast = compiled.scan_dense(p, d, breaks, coeffs, frac[:, 0], cols,
                                [(c.name, c.quantity, c.upper, c.limit) for c in judge.checks])
     if fast is not None:
-        worst, reach, min_along, jerk_peak = fast
-        judge.take(worst, reach)
+        judge.take(fast.worst, fast.reach)
+        min_along, jerk_peak = fast.min_along, fast.jerk_peak
     for first in (range(0, n, cols) if fast is None else ()):
         pieces = slice(first, min(first + cols, n))
         start, end = breaks[:-1][pieces], breaks[1:][pieces]
@@ -380,20 +418,10 @@ def verify(
 
     checks, problems, sampling_error = judge.result(tol)
 
-    tf = trajectory.duration
-    # one-sided values at the breaks, from the pieces' coefficients (not the samples, whose last
-    # time in a piece may round one ulp below its break)
-    # (as Trajectory.piece_ends; the position and speed only at the two ends of the motion)
-    h_last = breaks[-1] - breaks[-2]
-    X_first, Xd_first = coeffs[0][-1, 0], coeffs[1][-1, 0]
-    X_last, Xd_last = (_horner(c[:, -1], h_last) for c in coeffs[:2])
-    Xdd_first, Xdd_last = coeffs[2][-1], _horner(coeffs[2], np.diff(breaks))
-    boundary, monotone, ends = judge_ends((X_first, Xd_first, Xdd_first[0]), (X_last, Xd_last, Xdd_last[-1]),
-                                          tr.start, tr.goal, float(min_along))
+    first = (coeffs[0][-1, 0], coeffs[1][-1, 0], coeffs[2][-1, 0])
+    last, jump = (fast.end, fast.accel_jump_max) if fast is not None else _motion_end(coeffs, breaks)
+    boundary, monotone, ends = judge_ends(first, last, tr.start, tr.goal, float(min_along))
     problems += ends
-
-    # acceleration jumps across breaks: start of piece i+1 against the end of piece i
-    jump = float(np.max(np.abs(Xdd_first[1:] - Xdd_last[:-1]))) if Xdd_first.size > 1 else 0.0
     return VerificationReport(
         feasible=not problems,
         checks=checks,
@@ -401,7 +429,7 @@ def verify(
         monotone=monotone,
         jerk_peak=float(jerk_peak),
         accel_jump_max=jump,
-        duration=tf,
+        duration=trajectory.duration,
         n_samples=n_samples,
         tol=tol,
         problems=tuple(problems),

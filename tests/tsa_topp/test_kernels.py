@@ -75,3 +75,21 @@ def test_the_folds_over_pieces_are_numpys_in_order(up):
                 j = int(np.argmax(seq) if up else np.argmin(seq))
                 assert at == (-1 if j == 0 else k0 + j - 1), (x, k0, r)
                 assert np.float64(worst).tobytes() == np.float64(seq[j]).tobytes(), (x, k0, r)
+
+
+@pytest.mark.parametrize("n", [1, 2, 7, 600])
+def test_the_motion_end_and_the_largest_jump_are_numpys(n):
+    # the last piece's end values and max |Ẍ| jump across the breaks, with NaN and inf among
+    # the coefficients of some draws (np.max propagates the NaN)
+    rng = np.random.default_rng(n)
+    for draw in range(6):
+        breaks = np.concatenate([[0.0], np.cumsum(rng.uniform(0.1, 1.0, n))])
+        c = [rng.normal(size=(deg, n)) for deg in (4, 3, 2)]
+        if draw >= 3 and n > 1:
+            c[2][rng.integers(0, 2), rng.integers(0, n)] = (np.nan, np.inf, -np.inf)[draw - 3]
+        h = np.diff(breaks)
+        Xdd_end = horner(c[2], h)
+        jump = float(np.max(np.abs(c[2][-1][1:] - Xdd_end[:-1]))) if n > 1 else 0.0
+        expected = (horner(c[0][:, -1], h[-1]), horner(c[1][:, -1], h[-1]), Xdd_end[-1], jump)
+        got = kernels.motion_end(*(tuple(x) for x in c), breaks)
+        assert np.array(got).tobytes() == np.array(expected, dtype=float).tobytes(), (draw, got, expected)
