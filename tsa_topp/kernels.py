@@ -17,7 +17,7 @@ from numba.extending import overload, register_jitable
 
 from . import model
 
-__all__ = ["dense_scan", "samples", "sample_row", "load_chunk", "load_rows", "buffers", "any_nan", "chain", "first_worst", "horner_at", "motion_end", "CHUNK", "constants", "path", "motor_from", "motor", "check_samples", "check_pass", "rest_errors", "torque_quadratic", "quadratic_coefficients", "extremes", "horner", "maximum", "minimum", "sdd_end", "fold_sweep"]
+__all__ = ["dense_scan", "samples", "sample_row", "load_chunk", "load_rows", "buffers", "any_nan", "extreme", "chain", "first_worst", "horner_at", "motion_end", "CHUNK", "constants", "path", "motor_from", "motor", "check_samples", "check_pass", "rest_errors", "torque_quadratic", "quadratic_coefficients", "extremes", "horner", "maximum", "minimum", "sdd_end", "fold_sweep"]
 
 #: numpy's semantics: x/0 is ±inf or NaN (not ZeroDivisionError); no fastmath: IEEE operations in
 #: the order written, no fused multiply-add
@@ -205,49 +205,79 @@ def extremes(Q, at, up, j, w, st):
 
 
 @jit
-def any_nan(x, k0):
-    """Whether x[k0:] holds a NaN (a pass that vectorizes)."""
+def any_nan(x):
+    """Whether x holds a NaN (a pass that vectorizes)."""
     nan = False
-    for kk in range(k0, x.size):
+    for kk in range(x.size):
         nan |= x[kk] != x[kk]
     return nan
 
 
 @jit
+def extreme(x, up):
+    """max(x) (``up``) or min(x) of an x without NaN (−inf or inf when empty), in any order: its
+    value, not the sign of a zero. Eight running extremes side by side (a chain of selects one
+    after the other waits for each comparison)."""
+    a0 = a1 = a2 = a3 = a4 = a5 = a6 = a7 = -np.inf if up else np.inf
+    n8 = x.size // 8 * 8
+    for b in range(0, n8, 8):
+        if up:
+            a0, a1, a2, a3 = max(a0, x[b]), max(a1, x[b + 1]), max(a2, x[b + 2]), max(a3, x[b + 3])
+            a4, a5, a6, a7 = max(a4, x[b + 4]), max(a5, x[b + 5]), max(a6, x[b + 6]), max(a7, x[b + 7])
+        else:
+            a0, a1, a2, a3 = min(a0, x[b]), min(a1, x[b + 1]), min(a2, x[b + 2]), min(a3, x[b + 3])
+            a4, a5, a6, a7 = min(a4, x[b + 4]), min(a5, x[b + 5]), min(a6, x[b + 6]), min(a7, x[b + 7])
+    for kk in range(n8, x.size):
+        a0 = max(a0, x[kk]) if up else min(a0, x[kk])
+    if up:
+        return max(max(max(a0, a1), max(a2, a3)), max(max(a4, a5), max(a6, a7)))
+    return min(min(min(a0, a1), min(a2, a3)), min(min(a4, a5), min(a6, a7)))
+
+
+@jit
 def chain(x, k0, r, up):
     """r, then r = maximum(r, x[kk]) (``up``) or minimum(r, x[kk]) for kk = k0, k0 + 1, … in turn:
-    NaN-propagating, the later on a tie. Without a NaN a chain of selects (no NaN test, no call a
-    piece): maximum's own comparison."""
-    if r != r or any_nan(x, k0):
-        for kk in range(k0, x.size):
+    NaN-propagating, the later on a tie. Without a NaN: r where it is strictly beyond every
+    x[kk], else the last x[kk] equal to their extreme (the one a tie leaves: its bits, the sign
+    of a zero)."""
+    x = x[k0:]  # indices from 0: no negative-index wraparound in the loops
+    if x.size == 0:
+        return r
+    if r != r or any_nan(x):
+        for kk in range(x.size):
             r = maximum(r, x[kk]) if up else minimum(r, x[kk])
-    elif up:
-        for kk in range(k0, x.size):
-            r = r if r > x[kk] else x[kk]
-    else:
-        for kk in range(k0, x.size):
-            r = r if r < x[kk] else x[kk]
-    return r
+        return r
+    e = extreme(x, up)
+    if r > e if up else r < e:
+        return r
+    last = x.size - 1
+    while x[last] != e:
+        last -= 1
+    return x[last]
 
 
 @jit
 def first_worst(x, k0, worst, up):
     """The first x[kk], kk = k0, k0 + 1, …, that replaces ``worst`` in turn: a NaN, or a strictly
     larger (``up``) or smaller value, while ``worst`` is not NaN; returns (its value, kk), or
-    (worst, −1) where none does."""
+    (worst, −1) where none does. Without a NaN: the first x[kk] equal to their extreme, where
+    that is beyond ``worst``."""
     at = -1
     if worst != worst:
         return worst, at
-    if any_nan(x, k0):
-        for kk in range(k0, x.size):
+    x = x[k0:]  # indices from 0 (chain)
+    if any_nan(x):
+        for kk in range(x.size):
             p = x[kk]
             if worst == worst and (p != p or (p > worst if up else p < worst)):
-                worst, at = p, kk
-    else:
-        for kk in range(k0, x.size):
-            p = x[kk]
-            if p > worst if up else p < worst:
-                worst, at = p, kk
+                worst, at = p, k0 + kk
+        return worst, at
+    e = extreme(x, up)
+    if e > worst if up else e < worst:
+        at = 0
+        while x[at] != e:
+            at += 1
+        worst, at = x[at], k0 + at
     return worst, at
 
 

@@ -53,6 +53,8 @@ def folds():
     for _ in range(40):
         x = rng.choice([-1.0, 0.0, -0.0, 1.0, 2.0, np.inf, -np.inf, np.nan, -np.nan], size=int(rng.integers(1, 12)))
         out.append(np.where(rng.uniform(size=x.size) < 0.5, x, rng.normal(size=x.size)))
+    for _ in range(40):  # no NaN, longer than the kernel's eight running extremes: ties and zeros
+        out.append(rng.choice([-2.0, -1.0, 0.0, -0.0, 1.0, 2.0, np.inf], size=int(rng.integers(1, 40))))
     return out
 
 
