@@ -20,9 +20,9 @@ whatever else runs: read medians, and rerun on a quiet machine before trusting s
 ``--clock cpu`` times CPU time of the process instead of wall time, for a machine whose cores other
 jobs compete for (it still shares caches and memory bandwidth with them).
 
-This tree is measured with ``TSA_TOPP_COMPILED=always`` (:mod:`tsa_topp.compiled`: verify's dense
-pass compiled from the first call, the steady state of a process that verifies many plans; the
-default ``auto`` starts it after 10M samples); the ``verify path`` column says which path ran.
+Both sides are measured with ``TSA_TOPP_COMPILED=always`` (:mod:`tsa_topp.compiled`: verify's
+dense pass compiled from the first call, the steady state of a process that verifies many plans;
+the default ``auto`` starts it after 10M samples); the ``verify path`` column says which path ran.
 ``--jit`` times a process's first compiled verification and phase-plane plan, cold (numba compiles
 the kernels into an empty cache directory) and warm (it loads them from there), with numba's import
 apart.
@@ -95,7 +95,6 @@ def breakdown(repeats: int, clock: str) -> None:
     from timing import median_time
 
     from tsa_topp import Transition, compiled, model, plan_phase_plane, verify
-    from tsa_topp.piecewise import derivative
 
     tr = Transition(5e-3, 30e-3)
     traj = plan_phase_plane(tr)
@@ -112,7 +111,7 @@ def breakdown(repeats: int, clock: str) -> None:
 
     n = traj.breaks.size - 1
     m = max(5, int(np.ceil(20000 / n)))
-    frac, coeffs, lim = np.linspace(0.0, 1.0, m), [derivative(traj.coeffs, k) for k in range(4)], tr.limits
+    frac, lim = np.linspace(0.0, 1.0, m), tr.limits
     judged = [("torque", "torque", True, lim.max_torque), ("speed", "theta_dot", True, lim.max_speed),
               ("tension", "tension", False, lim.min_tension)]
 
@@ -126,7 +125,7 @@ def breakdown(repeats: int, clock: str) -> None:
 
     def scan():
         with compiled.using("always"):
-            return compiled.scan_dense(tr.params, tr.direction, traj.breaks, coeffs, frac, max(1, 4096 // m), judged)
+            return compiled.scan_dense(tr.params, tr.direction, traj.breaks, traj.coeffs, frac, max(1, 4096 // m), judged)
 
     parts = {
         "verify, compiled": compiled_verify,
@@ -214,7 +213,8 @@ def main(argv=None) -> int:
     if args.baseline:
         with tempfile.TemporaryDirectory() as tmp:
             extract(args.baseline, Path(tmp))
-            sides[args.baseline] = run_side(Path(tmp), args.repeats, args.clock)
+            # the same mode on both sides (a revision before the compiled pass ignores it)
+            sides[args.baseline] = run_side(Path(tmp), args.repeats, args.clock, TSA_TOPP_COMPILED="always")
     sides["this tree"] = run_side(ROOT, args.repeats, args.clock, TSA_TOPP_COMPILED="always")
 
     ms = 1e3

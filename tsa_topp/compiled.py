@@ -108,7 +108,8 @@ class DenseScan(NamedTuple):
         ± its curvature bound max|Δ²| / 8), over the limit
     min_along : float — min sgn(Δ)·Ẋ over the samples [m/s]
     jerk_peak : float — max |X⃛| over the samples [m/s³]
-    end : tuple of 3 floats — X [m], Ẋ [m/s], Ẍ [m/s²] at the end of the last piece
+    start, end : tuple of 3 floats — X [m], Ẋ [m/s], Ẍ [m/s²] at the start of the first piece and
+        at the end of the last
     accel_jump_max : float — the largest |Ẍ| jump across a break [m/s²] (0 for one piece)
     """
 
@@ -116,6 +117,7 @@ class DenseScan(NamedTuple):
     reach: dict
     min_along: float
     jerk_peak: float
+    start: tuple
     end: tuple
     accel_jump_max: float
 
@@ -176,15 +178,15 @@ def using(which: str) -> Iterator[None]:
 
 def scan_dense(p: TSAParams, direction: float, breaks: np.ndarray, coeffs: list[np.ndarray], frac: np.ndarray,
                cols: int, judged: list[tuple[str, str, bool, float]]) -> DenseScan | None:
-    """The verifier's pass over its dense samples, compiled; None where it cannot run (numba
+    """The verifier's pass over its dense samples and the pieces' ends, compiled; None where it cannot run (numba
     missing or switched off, a quantity it does not know), and the caller runs its numpy path.
 
     Parameters
     ----------
     p : TSAParams; direction : float — the friction sign ±1 of the move
     breaks : ndarray, shape (n+1,) [s]
-    coeffs : list of 4 ndarrays — the coefficients of X, Ẋ, Ẍ, X⃛ (highest power first, one column
-        per piece), as the verifier derives them
+    coeffs : ndarray, shape (deg+1, n) — the coefficients of X (highest power first, one column per
+        piece); the kernel derives those of Ẋ, Ẍ, X⃛ as the verifier does
     frac : ndarray, shape (m,) — the samples' positions in each piece, 0 … 1
     cols : int — pieces per block of the numpy path (its reductions across blocks are Python's)
     judged : list of (name, quantity, upper, limit) — a check's name, the :data:`QUANTITIES` entry
@@ -203,15 +205,15 @@ def scan_dense(p: TSAParams, direction: float, breaks: np.ndarray, coeffs: list[
     upper = np.array([u for _, _, u, _ in judged], dtype=np.bool_)
     limits = np.array([lim for *_, lim in judged], dtype=float)
     _state["scans"] += 1
-    # each as a tuple of its rows: the kernel is compiled for their number (the degree), its
-    # Horner loops then unroll inside its loop over the pieces
-    c = [tuple(np.ascontiguousarray(x, dtype=float)) for x in coeffs]
+    # as a tuple of its rows: the kernel is compiled for their number (the degree), its Horner
+    # loops then unroll inside its loop over the pieces
     out, scalars = kernel.dense_scan(
-        c[0], c[1], c[2], c[3], np.ascontiguousarray(breaks, dtype=float), np.array(frac, dtype=float),
-        int(cols), model_constants(p, direction), direction > 0, which, upper, limits)
-    rows, (min_along, jerk_peak, *end, jump) = out.tolist(), scalars.tolist()
+        tuple(np.ascontiguousarray(coeffs, dtype=float)), np.ascontiguousarray(breaks, dtype=float),
+        np.array(frac, dtype=float), int(cols), model_constants(p, direction), direction > 0, which, upper, limits)
+    rows, (min_along, jerk_peak, *ends, jump) = out.tolist(), scalars.tolist()
     return DenseScan({name: tuple(row[:4]) for (name, *_), row in zip(judged, rows)},
-                     {name: row[4] for (name, *_), row in zip(judged, rows)}, min_along, jerk_peak, tuple(end), jump)
+                     {name: row[4] for (name, *_), row in zip(judged, rows)}, min_along, jerk_peak,
+                     tuple(ends[:3]), tuple(ends[3:]), jump)
 
 
 def kernels_for(numpy_samples: int):

@@ -17,7 +17,7 @@ from numba.extending import overload, register_jitable
 
 from . import model
 
-__all__ = ["dense_scan", "samples", "sample_row", "load_chunk", "load_rows", "buffers", "any_nan", "extreme", "chain", "first_worst", "horner_at", "motion_end", "CHUNK", "constants", "path", "motor_from", "motor", "check_samples", "check_pass", "rest_errors", "torque_quadratic", "quadratic_coefficients", "extremes", "horner", "maximum", "minimum", "sdd_end", "fold_sweep"]
+__all__ = ["dense_scan", "samples", "sample_row", "load_chunk", "load_rows", "layout", "derive", "coefficient", "buffers", "any_nan", "extreme", "chain", "first_worst", "horner_at", "motion_end", "CHUNK", "constants", "path", "motor_from", "motor", "check_samples", "check_pass", "rest_errors", "torque_quadratic", "quadratic_coefficients", "extremes", "horner", "maximum", "minimum", "sdd_end", "fold_sweep"]
 
 #: numpy's semantics: x/0 is ±inf or NaN (not ZeroDivisionError); no fastmath: IEEE operations in
 #: the order written, no fused multiply-add
@@ -105,79 +105,105 @@ def motor(x, xd, xdd, k):
 CHUNK = 512
 
 
+@numba.njit(cache=True, nogil=True, inline="always")
+def layout(c0):
+    """Where a chunk's buffer (:func:`load_chunk`) holds the coefficients of X, Ẋ, Ẍ and X⃛: their
+    first rows and numbers of rows (a0, n0, a1, n1, a2, n2, a3, n3), from X's rows ``c0`` (a tuple:
+    its length, so all of these, is known to the compiler). A derivative has one row fewer, a
+    constant's is one row of zeros, as the verifier derives them."""
+    n0 = len(c0)
+    n1 = n0 - 1 if n0 > 1 else 1
+    n2 = n1 - 1 if n1 > 1 else 1
+    n3 = n2 - 1 if n2 > 1 else 1
+    return 0, n0, n0, n1, n0 + n1, n2, n0 + n1 + n2, n3
+
+
 @numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")
 def load_rows(rows, at, first, w, cb):
     """Pieces first … first + w − 1 of the rows ``rows`` (a tuple of rows) into cb's rows
-    at, at + 1, …; returns the next free row."""
+    at, at + 1, …"""
     for r in range(len(rows)):
         src, o = rows[r][first:first + w], (at + r) * CHUNK
         for kk in range(w):  # indices ≥ 0 the compiler knows: no negative-index wraparound
             cb[o + kk] = src[kk]
-    return at + len(rows)
-
-
-@jit
-def load_chunk(c0, c1, c2, c3, breaks, first, w, cb):
-    """Pieces first … first + w − 1 (w ≤ CHUNK) into cb (rows :data:`CHUNK` apart): the rows of
-    the coefficients of X, Ẋ, Ẍ, X⃛ (c0 … c3, tuples of rows, highest power first), then the
-    pieces' starts and ends [s]."""
-    at = load_rows(c0, 0, first, w, cb)
-    at = load_rows(c1, at, first, w, cb)
-    at = load_rows(c2, at, first, w, cb)
-    at = load_rows(c3, at, first, w, cb)
-    load_rows((breaks[:-1], breaks[1:]), at, first, w, cb)
 
 
 @numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")
-def horner(cb, at, deg, kk, tau):
-    """Σ_r cb[(at + r) CHUNK + kk] τ^(deg−r), as numpy's broadcast Horner on the rows computes it;
-    ``deg`` is known to the compiler (a tuple's length), so that the loop unrolls."""
+def derive(cb, src, n, dst, w):
+    """The derivative of the polynomials in cb's rows src … src + n − 1 into its rows dst, …: row
+    r times its power (n − 1 − r, a float), as the verifier derives them; a constant's is one row
+    of zeros."""
+    if n == 1:
+        for kk in range(w):
+            cb[dst * CHUNK + kk] = 0.0
+    for r in range(n - 1):
+        power, o, i = float(n - 1 - r), (dst + r) * CHUNK, (src + r) * CHUNK
+        for kk in range(w):
+            cb[o + kk] = cb[i + kk] * power
+
+
+@jit
+def load_chunk(c0, breaks, first, w, cb):
+    """Pieces first … first + w − 1 (w ≤ CHUNK) into cb (rows :data:`CHUNK` apart, :func:`layout`):
+    the rows of X's coefficients (c0, a tuple of rows, highest power first), those of Ẋ, Ẍ, X⃛
+    derived from them, then the pieces' starts and ends [s]."""
+    _, n0, a1, n1, a2, n2, a3, n3 = layout(c0)
+    load_rows(c0, 0, first, w, cb)
+    derive(cb, 0, n0, a1, w)
+    derive(cb, a1, n1, a2, w)
+    derive(cb, a2, n2, a3, w)
+    load_rows((breaks[:-1], breaks[1:]), a3 + n3, first, w, cb)
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def horner(cb, at, n, kk, tau):
+    """Σ_r cb[(at + r) CHUNK + kk] τ^(n−1−r), as numpy's broadcast Horner on the rows computes it;
+    ``n`` is known to the compiler (:func:`layout`), so that the loop unrolls."""
     acc = cb[at * CHUNK + kk]
-    for r in range(1, deg + 1):
+    for r in range(1, n):
         acc = acc * tau + cb[(at + r) * CHUNK + kk]
     return acc
 
 
 @jit
-def sample_row(c0, c1, c2, c3, cb, fj, w, k, Q):
-    """Sample ``fj`` (0 … 1) of the chunk's pieces kk < w (cb: :func:`load_chunk`; c0 … c3 give
-    only the degrees): its time as the numpy path's t = min(start + fj (end − start), end) (t when
-    NaN), τ = t − start, X, Ẋ, Ẍ, X⃛ and :func:`motor` there into Q[r CHUNK + kk] (r: θ, θ̇, θ̈, T,
-    τ, X, Ẋ, X⃛). One loop over the pieces with no branch (selects only): it vectorizes across
-    them."""
-    a1, a2 = len(c0), len(c0) + len(c1)
-    a3 = a2 + len(c2)
-    a4 = a3 + len(c3)
+def sample_row(c0, cb, fj, w, k, Q):
+    """Sample ``fj`` (0 … 1) of the chunk's pieces kk < w (cb: :func:`load_chunk`; c0 gives only
+    the degree): its time as the numpy path's t = min(start + fj (end − start), end) (t when NaN),
+    τ = t − start, X, Ẋ, Ẍ, X⃛ and :func:`motor` there into Q[r CHUNK + kk] (r: θ, θ̇, θ̈, T, τ, X,
+    Ẋ, X⃛). One loop over the pieces with no branch (selects only): it vectorizes across them."""
+    _, n0, a1, n1, a2, n2, a3, n3 = layout(c0)
+    a4 = a3 + n3
     # kk < CHUNK: the compiler then knows every index below is ≥ 0 (no negative-index wraparound,
     # which would turn a row's contiguous load into a gather)
     for kk in range(min(w, CHUNK)):
         start, end = cb[a4 * CHUNK + kk], cb[(a4 + 1) * CHUNK + kk]
         t = start + fj * (end - start)
         tau = (end if t > end else t) - start
-        X, xd = horner(cb, 0, len(c0) - 1, kk, tau), horner(cb, a1, len(c1) - 1, kk, tau)
-        xdd, xddd = horner(cb, a2, len(c2) - 1, kk, tau), horner(cb, a3, len(c3) - 1, kk, tau)
+        X, xd = horner(cb, 0, n0, kk, tau), horner(cb, a1, n1, kk, tau)
+        xdd, xddd = horner(cb, a2, n2, kk, tau), horner(cb, a3, n3, kk, tau)
         theta, theta_dot, theta_ddot, T, torque = motor(X, xd, xdd, k)
         Q[kk], Q[CHUNK + kk], Q[2 * CHUNK + kk], Q[3 * CHUNK + kk] = theta, theta_dot, theta_ddot, T
         Q[4 * CHUNK + kk], Q[5 * CHUNK + kk], Q[6 * CHUNK + kk], Q[7 * CHUNK + kk] = torque, X, xd, xddd
 
 
 @numba.njit(cache=True, nogil=True, inline="always")
-def buffers(c0, c1, c2, c3):
+def buffers(c0):
     """cb and Q of :func:`sample_row`."""
-    return np.empty((len(c0) + len(c1) + len(c2) + len(c3) + 2) * CHUNK), np.empty(8 * CHUNK)
+    _, n0, _, n1, _, n2, _, n3 = layout(c0)
+    return np.empty((n0 + n1 + n2 + n3 + 2) * CHUNK), np.empty(8 * CHUNK)
 
 
 @jit
-def samples(c0, c1, c2, c3, breaks, frac, K, S):
+def samples(c0, breaks, frac, K, S):
     """Every sample of every piece into S[r, j, piece] (sample j; the rows r of
     :func:`sample_row`), as :func:`dense_scan` computes them, chunk by chunk."""
     k, n = constants(K), breaks.size - 1
-    cb, Q = buffers(c0, c1, c2, c3)
+    cb, Q = buffers(c0)
     for first in range(0, n, CHUNK):
         w = min(first + CHUNK, n) - first
-        load_chunk(c0, c1, c2, c3, breaks, first, w, cb)
+        load_chunk(c0, breaks, first, w, cb)
         for j in range(frac.size):
-            sample_row(c0, c1, c2, c3, cb, frac[j], w, k, Q)
+            sample_row(c0, cb, frac[j], w, k, Q)
             for r in range(8):
                 for kk in range(w):
                     S[r, j, first + kk] = Q[r * CHUNK + kk]
@@ -282,47 +308,63 @@ def first_worst(x, k0, worst, up):
 
 
 @numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")
-def horner_at(rows, p, x):
-    """Piece p's polynomial (rows: a tuple of coefficient rows, highest power first) at x, as the
-    verifier's numpy Horner (``verify._horner``) computes it."""
-    acc = rows[0][p]
-    for r in range(1, len(rows)):
-        acc = acc * x + rows[r][p]
+def coefficient(c0, order, r, p):
+    """Row r of the coefficients of the order-th derivative (highest power first) at piece p,
+    from X's rows c0 as the verifier derives them (:func:`derive`): the products in its order,
+    0 past a constant."""
+    v, n = c0[r][p], len(c0)
+    for _ in range(order):
+        if n == 1:
+            return 0.0
+        v = v * float(n - 1 - r)
+        n -= 1
+    return v
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def horner_at(c0, order, n, p, x):
+    """Piece p's order-th derivative (its n rows of :func:`coefficient`) at x, as the verifier's
+    numpy Horner (``verify._horner``) computes it."""
+    acc = coefficient(c0, order, 0, p)
+    for r in range(1, n):
+        acc = acc * x + coefficient(c0, order, r, p)
     return acc
 
 
 @jit
-def motion_end(c0, c1, c2, breaks):
-    """(X, Ẋ, Ẍ) at the end of the last piece and the largest |Ẍ| jump across a break (0 for one
-    piece), from the pieces' coefficients as the verifier's numpy path computes them: Horner at
-    the pieces' lengths, np.max of the jumps (NaN-propagating; |·| ≥ +0, so no order matters but
-    a NaN's)."""
-    n, last = breaks.size - 1, len(c2) - 1
+def motion_end(c0, breaks):
+    """(X, Ẋ, Ẍ) at the start of the first piece and at the end of the last, and the largest |Ẍ|
+    jump across a break (0 for one piece), from X's coefficients (rows c0) as the verifier's numpy
+    path computes them: its derivatives, Horner at the pieces' lengths, np.max of the jumps
+    (NaN-propagating; |·| ≥ +0, so no order matters but a NaN's)."""
+    _, n0, _, n1, _, n2, _, _ = layout(c0)
+    n = breaks.size - 1
     h = breaks[n] - breaks[n - 1]
     jump, nan, xdd = 0.0, False, 0.0
     for kk in range(n):
-        xdd = horner_at(c2, kk, breaks[kk + 1] - breaks[kk])
+        xdd = horner_at(c0, 2, n2, kk, breaks[kk + 1] - breaks[kk])
         if kk + 1 < n:
-            d = abs(c2[last][kk + 1] - xdd)
+            d = abs(coefficient(c0, 2, n2 - 1, kk + 1) - xdd)
             nan |= d != d
             jump = d if (kk == 0 or d > jump) else jump
     if nan:  # the first NaN, as np.max's
         for kk in range(n - 1):
-            d = abs(c2[last][kk + 1] - horner_at(c2, kk, breaks[kk + 1] - breaks[kk]))
+            d = abs(coefficient(c0, 2, n2 - 1, kk + 1) - horner_at(c0, 2, n2, kk, breaks[kk + 1] - breaks[kk]))
             if d != d:
                 jump = d
                 break
-    return horner_at(c0, n - 1, h), horner_at(c1, n - 1, h), xdd, jump
+    return (c0[n0 - 1][0], coefficient(c0, 1, n1 - 1, 0), coefficient(c0, 2, n2 - 1, 0),
+            horner_at(c0, 0, n0, n - 1, h), horner_at(c0, 1, n1, n - 1, h), xdd, jump)
 
 
 @jit
-def dense_scan(c0, c1, c2, c3, breaks, frac, cols, K, forward, which, upper, limits):
-    """The verifier's dense pass (:func:`tsa_topp.compiled.scan_dense`): c0 … c3 the coefficients
-    of X … X⃛ (tuples of rows, highest power first), block by block of ``cols`` pieces as the numpy
+def dense_scan(c0, breaks, frac, cols, K, forward, which, upper, limits):
+    """The verifier's dense pass (:func:`tsa_topp.compiled.scan_dense`): c0 the coefficients of X
+    (a tuple of rows, highest power first; those of Ẋ, Ẍ, X⃛ derived here), block by block of ``cols`` pieces as the numpy
     path's blocks, a row of samples (one per piece) of up to :data:`CHUNK` pieces at a time."""
     k = constants(K)
     n, m, nq = breaks.size - 1, frac.size, which.size
-    cb, Q = buffers(c0, c1, c2, c3)
+    cb, Q = buffers(c0)
     ext = np.empty(2 * CHUNK)  # per piece: min (max) Ẋ, then max |X⃛|
     st = np.empty((nq, 4 * CHUNK))  # per check, extremes()'s rows
     # within a block, over its pieces in order (per check)
@@ -340,9 +382,9 @@ def dense_scan(c0, c1, c2, c3, breaks, frac, cols, K, forward, which, upper, lim
         xd_ext = jerk_max = 0.0
         for c_first in range(0, w, CHUNK):
             cw = min(c_first + CHUNK, w) - c_first
-            load_chunk(c0, c1, c2, c3, breaks, first + c_first, cw, cb)
+            load_chunk(c0, breaks, first + c_first, cw, cb)
             for j in range(m):
-                sample_row(c0, c1, c2, c3, cb, frac[j], cw, k, Q)
+                sample_row(c0, cb, frac[j], cw, k, Q)
                 # per piece, Xd.min() (or .max()) and |X⃛|.max(), NaN-propagating
                 for kk in range(cw):
                     v, e = Q[6 * CHUNK + kk], ext[kk]
@@ -385,9 +427,9 @@ def dense_scan(c0, c1, c2, c3, breaks, frac, cols, K, forward, which, upper, lim
                 # its first worst sample (the first NaN, else the first equal to the piece's
                 # worst): the piece's samples again, by the same code on the same numbers
                 piece, one = first + b_k[i], min(cw, 1)  # (one: not a literal, a second compilation)
-                load_chunk(c0, c1, c2, c3, breaks, piece, one, cb)
+                load_chunk(c0, breaks, piece, one, cb)
                 for j in range(m):
-                    sample_row(c0, c1, c2, c3, cb, frac[j], one, k, Q)
+                    sample_row(c0, cb, frac[j], one, k, Q)
                     s = Q[which[i] * CHUNK]
                     v = abs(s) if up else s
                     match = (v != v) if worst != worst else v == worst
@@ -400,9 +442,9 @@ def dense_scan(c0, c1, c2, c3, breaks, frac, cols, K, forward, which, upper, lim
                         break
                 have[i] = True
                 best_r[i] = rb
-    scalars = np.empty(6)
+    scalars = np.empty(9)
     scalars[0], scalars[1] = min_along, jerk_peak
-    scalars[2], scalars[3], scalars[4], scalars[5] = motion_end(c0, c1, c2, breaks)
+    scalars[2], scalars[3], scalars[4], scalars[5], scalars[6], scalars[7], scalars[8] = motion_end(c0, breaks)
     return out, scalars
 
 

@@ -21,6 +21,7 @@ import numpy as np
 from . import compiled, model
 from .checks import require_instance, require_int
 from .errors import InvalidParameterError
+from .params import TSAParams
 from .trajectory import Trajectory
 from .transition import POSITION_TOL, Transition
 
@@ -332,17 +333,44 @@ def _horner(c: np.ndarray, tau: np.ndarray) -> np.ndarray:
     return out
 
 
-def _motion_end(coeffs: list[np.ndarray], breaks: np.ndarray) -> tuple[tuple, float]:
-    """((X, Ẋ, Ẍ) at the end of the last piece, the largest |Ẍ| jump across a break [m/s²]): the
-    one-sided values at the breaks from the pieces' coefficients (as Trajectory.piece_ends; not the
-    samples, whose last time in a piece may round one ulp below its break). The compiled pass
-    computes the same (:class:`tsa_topp.compiled.DenseScan`)."""
+def _numpy_scan(p: TSAParams, d: float, breaks: np.ndarray, coeffs: np.ndarray, frac: np.ndarray, cols: int,
+                judge: Judge) -> tuple:
+    """The verifier's dense pass with numpy (:func:`tsa_topp.compiled.scan_dense` compiles it):
+    the samples block by block of ``cols`` pieces into ``judge``; returns (min sgn(Δ)·Ẋ over the
+    samples, max |X⃛|, (X, Ẋ, Ẍ) at the start and at the end of the motion, the largest Ẍ jump
+    across a break [m/s²])."""
+    coeffs = _derivatives(coeffs, 4)
+    n, m = breaks.size - 1, frac.shape[0]
+    # reductions over the samples block by block (Judge: as one reduction over all in time order)
+    min_along, jerk_peak = np.inf, 0.0
+    for first in range(0, n, cols):
+        pieces = slice(first, min(first + cols, n))
+        start, end = breaks[:-1][pieces], breaks[1:][pieces]
+        # t = min(start + frac·h, end), inside the piece so that it is that piece's value, and
+        # τ = t − start in place: t itself is recomputed for the worst sample only (the same
+        # arithmetic on scalars), so that it does not add to the block's memory
+        tau = np.minimum(start + frac * (end - start), end)
+        tau -= start
+        X, Xd, Xdd, Xddd = (_horner(c[:, pieces], tau) for c in coeffs)
+        del tau
+        # d = ±1: min(d·Ẋ) without the product
+        min_along = np.minimum(min_along, Xd.min() if d > 0 else -Xd.max())
+        jerk_peak = np.maximum(jerk_peak, np.abs(Xddd).max())
+        _, theta_dot, _, tension, torque = model.motor_state(p, X, Xd, Xdd, d)
+        del Xd, Xdd, Xddd
+        state = {"torque": torque, "theta_dot": theta_dot, "tension": tension, "X": X}
+        judge.add(state, (m, start.size),
+                  lambda j, k: min(start[k] + frac[j, 0] * (end[k] - start[k]), end[k]))
+        del X, theta_dot, tension, torque, state
+    # one-sided values at the breaks, from the pieces' coefficients (as Trajectory.piece_ends; not
+    # the samples, whose last time in a piece may round one ulp below its break)
     h_last = breaks[-1] - breaks[-2]
     X_last, Xd_last = (_horner(c[:, -1], h_last) for c in coeffs[:2])
     Xdd_first, Xdd_last = coeffs[2][-1], _horner(coeffs[2], np.diff(breaks))
     # acceleration jumps across breaks: start of piece i+1 against the end of piece i
     jump = float(np.max(np.abs(Xdd_first[1:] - Xdd_last[:-1]))) if Xdd_first.size > 1 else 0.0
-    return (X_last, Xd_last, Xdd_last[-1]), jump
+    return (min_along, jerk_peak, (coeffs[0][-1, 0], coeffs[1][-1, 0], Xdd_first[0]), (X_last, Xd_last, Xdd_last[-1]),
+            jump)
 
 
 def verify(
@@ -385,41 +413,17 @@ def verify(
     n = breaks.size - 1
     m = max(5, int(np.ceil(min_samples / n)))  # as Trajectory.dense(min_samples)
     frac = _fractions(m)
-    coeffs = _derivatives(trajectory.coeffs, 4)
     cols = max(1, _BLOCK_SAMPLES // m)
-    # reductions over the samples block by block (Judge: as one reduction over all in time order)
-    min_along, jerk_peak = np.inf, 0.0
-    # the same pass compiled, with the same results bit for bit (tsa_topp.compiled); None without numba
-    fast = compiled.scan_dense(p, d, breaks, coeffs, frac[:, 0], cols,
+    # the dense pass compiled, with the same results bit for bit (tsa_topp.compiled); None without numba
+    fast = compiled.scan_dense(p, d, breaks, trajectory.coeffs, frac[:, 0], cols,
                                [(c.name, c.quantity, c.upper, c.limit) for c in judge.checks])
     if fast is not None:
         judge.take(fast.worst, fast.reach)
-        min_along, jerk_peak = fast.min_along, fast.jerk_peak
-    for first in (range(0, n, cols) if fast is None else ()):
-        pieces = slice(first, min(first + cols, n))
-        start, end = breaks[:-1][pieces], breaks[1:][pieces]
-        # t = min(start + frac·h, end), inside the piece so that it is that piece's value, and
-        # τ = t − start in place: t itself is recomputed for the worst sample only (the same
-        # arithmetic on scalars), so that it does not add to the block's memory
-        tau = np.minimum(start + frac * (end - start), end)
-        tau -= start
-        X, Xd, Xdd, Xddd = (_horner(c[:, pieces], tau) for c in coeffs)
-        del tau
-        # d = ±1: min(d·Ẋ) without the product
-        min_along = np.minimum(min_along, Xd.min() if d > 0 else -Xd.max())
-        jerk_peak = np.maximum(jerk_peak, np.abs(Xddd).max())
-        _, theta_dot, _, tension, torque = model.motor_state(p, X, Xd, Xdd, d)
-        del Xd, Xdd, Xddd
-        state = {"torque": torque, "theta_dot": theta_dot, "tension": tension, "X": X}
-        judge.add(state, (m, start.size),
-                  lambda j, k: min(start[k] + frac[j, 0] * (end[k] - start[k]), end[k]))
-        del X, theta_dot, tension, torque, state
-    n_samples = n * m
-
+        min_along, jerk_peak, first, last, jump = fast.min_along, fast.jerk_peak, fast.start, fast.end, \
+            fast.accel_jump_max
+    else:
+        min_along, jerk_peak, first, last, jump = _numpy_scan(p, d, breaks, trajectory.coeffs, frac, cols, judge)
     checks, problems, sampling_error = judge.result(tol)
-
-    first = (coeffs[0][-1, 0], coeffs[1][-1, 0], coeffs[2][-1, 0])
-    last, jump = (fast.end, fast.accel_jump_max) if fast is not None else _motion_end(coeffs, breaks)
     boundary, monotone, ends = judge_ends(first, last, tr.start, tr.goal, float(min_along))
     problems += ends
     return VerificationReport(
@@ -430,7 +434,7 @@ def verify(
         jerk_peak=float(jerk_peak),
         accel_jump_max=jump,
         duration=trajectory.duration,
-        n_samples=n_samples,
+        n_samples=n * m,
         tol=tol,
         problems=tuple(problems),
         sampling_error=sampling_error,

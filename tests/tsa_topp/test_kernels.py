@@ -33,7 +33,7 @@ def test_every_sample_and_model_value_is_numpys(traj):
     frac = np.linspace(0.0, 1.0, m)
     coeffs = [np.ascontiguousarray(derivative(traj.coeffs, k), dtype=float) for k in range(4)]
     S = np.full((8, m, n), np.nan)
-    kernels.samples(*(tuple(c) for c in coeffs), traj.breaks, frac, compiled.model_constants(tr.params, tr.direction), S)
+    kernels.samples(tuple(coeffs[0]), traj.breaks, frac, compiled.model_constants(tr.params, tr.direction), S)
     # the numpy path's arithmetic: one piece per column
     start, end = traj.breaks[:-1], traj.breaks[1:]
     tau = np.minimum(start + frac[:, None] * (end - start), end) - start
@@ -80,18 +80,20 @@ def test_the_folds_over_pieces_are_numpys_in_order(up):
 
 
 @pytest.mark.parametrize("n", [1, 2, 7, 600])
-def test_the_motion_end_and_the_largest_jump_are_numpys(n):
-    # the last piece's end values and max |Ẍ| jump across the breaks, with NaN and inf among
-    # the coefficients of some draws (np.max propagates the NaN)
+def test_the_motion_ends_and_the_largest_jump_are_numpys(n):
+    # the first piece's start and the last piece's end values and max |Ẍ| jump across the breaks,
+    # for every degree, with NaN and inf among the coefficients of some draws (np.max propagates
+    # the NaN)
     rng = np.random.default_rng(n)
-    for draw in range(6):
+    for draw in range(12):
         breaks = np.concatenate([[0.0], np.cumsum(rng.uniform(0.1, 1.0, n))])
-        c = [rng.normal(size=(deg, n)) for deg in (4, 3, 2)]
-        if draw >= 3 and n > 1:
-            c[2][rng.integers(0, 2), rng.integers(0, n)] = (np.nan, np.inf, -np.inf)[draw - 3]
+        c = rng.normal(size=(1 + draw % 6, n))
+        if draw >= 6 and n > 1:
+            c[rng.integers(0, c.shape[0]), rng.integers(0, n)] = (np.nan, np.inf, -np.inf)[draw % 3]
+        c1, c2 = derivative(c, 1), derivative(c, 2)
         h = np.diff(breaks)
-        Xdd_end = horner(c[2], h)
-        jump = float(np.max(np.abs(c[2][-1][1:] - Xdd_end[:-1]))) if n > 1 else 0.0
-        expected = (horner(c[0][:, -1], h[-1]), horner(c[1][:, -1], h[-1]), Xdd_end[-1], jump)
-        got = kernels.motion_end(*(tuple(x) for x in c), breaks)
+        Xdd_end = np.broadcast_to(horner(c2, h), (n,))
+        jump = float(np.max(np.abs(c2[-1][1:] - Xdd_end[:-1]))) if n > 1 else 0.0
+        expected = (c[-1, 0], c1[-1, 0], c2[-1, 0], horner(c[:, -1], h[-1]), horner(c1[:, -1], h[-1]), Xdd_end[-1], jump)
+        got = kernels.motion_end(tuple(c), breaks)
         assert np.array(got).tobytes() == np.array(expected, dtype=float).tobytes(), (draw, got, expected)
