@@ -44,6 +44,7 @@ verifier keeps its numpy path.
 from __future__ import annotations
 
 import contextlib
+import functools
 import importlib
 import os
 from typing import Any, Iterator, NamedTuple
@@ -201,9 +202,7 @@ def scan_dense(p: TSAParams, direction: float, breaks: np.ndarray, coeffs: list[
     kernel = kernels_for((breaks.size - 1) * frac.size)
     if kernel is None:
         return None
-    which = np.array([QUANTITIES.index(q) for _, q, _, _ in judged], dtype=np.int64)
-    upper = np.array([u for _, _, u, _ in judged], dtype=np.bool_)
-    limits = np.array([lim for *_, lim in judged], dtype=float)
+    which, upper, limits = _check_arrays(tuple(judged))
     _state["scans"] += 1
     # as a tuple of its rows: the kernel is compiled for their number (the degree), its Horner
     # loops then unroll inside its loop over the pieces
@@ -214,6 +213,14 @@ def scan_dense(p: TSAParams, direction: float, breaks: np.ndarray, coeffs: list[
     return DenseScan({name: tuple(row[:4]) for (name, *_), row in zip(judged, rows)},
                      {name: row[4] for (name, *_), row in zip(judged, rows)}, min_along, jerk_peak,
                      tuple(ends[:3]), tuple(ends[3:]), jump)
+
+
+@functools.lru_cache(maxsize=64)
+def _check_arrays(judged: tuple) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The kernel's arrays of :func:`scan_dense`'s checks: their quantities' numbers, whether each
+    is an upper bound, their limits (made once per checks; the kernel only reads them)."""
+    return (np.array([QUANTITIES.index(q) for _, q, _, _ in judged], dtype=np.int64),
+            np.array([u for _, _, u, _ in judged], dtype=np.bool_), np.array([lim for *_, lim in judged], dtype=float))
 
 
 def kernels_for(numpy_samples: int):
