@@ -3,6 +3,14 @@ which falls back to the numpy paths without numba): :func:`dense_scan`, the veri
 its dense samples; :func:`sdd_end`, one end of the phase plane's s̈ interval at every node; and
 :func:`fold_sweep`, one sweep of its reachability fold.
 
+:func:`dense_scan` takes the pieces :data:`CHUNK` at a time, and one row of samples (sample j of
+each piece) at a time: one loop over the pieces computes the row (their times, the four Horner
+evaluations, the model: :func:`sample_row`), further loops fold it into each piece's running
+reductions (:func:`extremes`). These loops have no branch (selects only) and index one buffer
+per loop at offsets the compiler knows, so that LLVM vectorizes them across the pieces; the
+model's nine divisions and square root per sample bound the first. It is compiled once per
+degree of the pieces (X's coefficients come as a tuple of rows), so that the Horner loops unroll.
+
 Module-level functions, so that numba's on-disk cache finds them again in the next process (a
 closure's cache entry does not match across processes).
 """
@@ -360,8 +368,10 @@ def motion_end(c0, breaks):
 @jit
 def dense_scan(c0, breaks, frac, cols, K, forward, which, upper, limits):
     """The verifier's dense pass (:func:`tsa_topp.compiled.scan_dense`): c0 the coefficients of X
-    (a tuple of rows, highest power first; those of Ẋ, Ẍ, X⃛ derived here), block by block of ``cols`` pieces as the numpy
-    path's blocks, a row of samples (one per piece) of up to :data:`CHUNK` pieces at a time."""
+    (a tuple of rows, highest power first; those of Ẋ, Ẍ, X⃛ derived here), block by block of
+    ``cols`` pieces as the numpy path's blocks, a row of samples (one per piece) of up to
+    :data:`CHUNK` pieces at a time. Returns (per check: ratio, signed worst, its t [s] and X [m],
+    reach; min sgn(Δ)·Ẋ, max |X⃛| and :func:`motion_end`'s seven)."""
     k = constants(K)
     n, m, nq = breaks.size - 1, frac.size, which.size
     cb, Q = buffers(c0)
@@ -426,7 +436,7 @@ def dense_scan(c0, breaks, frac, cols, K, forward, which, upper, limits):
             if not have[i] or (best_r[i] == best_r[i] and (rb != rb or (rb > best_r[i] if up else rb < best_r[i]))):
                 # its first worst sample (the first NaN, else the first equal to the piece's
                 # worst): the piece's samples again, by the same code on the same numbers
-                piece, one = first + b_k[i], min(cw, 1)  # (one: not a literal, a second compilation)
+                piece, one = first + b_k[i], min(cw, 1)  # (a variable: a literal 1 is compiled apart)
                 load_chunk(c0, breaks, piece, one, cb)
                 for j in range(m):
                     sample_row(c0, cb, frac[j], one, k, Q)

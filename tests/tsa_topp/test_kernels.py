@@ -94,6 +94,7 @@ def test_the_motion_ends_and_the_largest_jump_are_numpys(n):
         h = np.diff(breaks)
         Xdd_end = np.broadcast_to(horner(c2, h), (n,))
         jump = float(np.max(np.abs(c2[-1][1:] - Xdd_end[:-1]))) if n > 1 else 0.0
-        expected = (c[-1, 0], c1[-1, 0], c2[-1, 0], horner(c[:, -1], h[-1]), horner(c1[:, -1], h[-1]), Xdd_end[-1], jump)
+        expected = (c[-1, 0], c1[-1, 0], c2[-1, 0], horner(c[:, -1], h[-1]), horner(c1[:, -1], h[-1]), Xdd_end[-1],
+                    jump)
         got = kernels.motion_end(tuple(c), breaks)
         assert np.array(got).tobytes() == np.array(expected, dtype=float).tobytes(), (draw, got, expected)
