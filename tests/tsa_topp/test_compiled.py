@@ -95,6 +95,15 @@ def cases():
     breaks = np.linspace(0.0, 0.4, n + 1)
     out.append(("ties", Trajectory(tr, breaks, np.vstack([np.full(n, v), tr.start + v * breaks[:-1]])), None, {}))
     out.append(("past X = 0", Trajectory(tr, [0.0, 0.1, 0.2], [[-0.1, -0.1], [tr.start, tr.start - 0.01]]), None, {}))
+    # the same over blocks of 819 pieces (5 samples a piece) the kernel takes in two passes of
+    # its pieces: ties and NaN carried from one pass to the next
+    out.append(("ties, 2 passes a block", Trajectory(tr, breaks, np.vstack([np.full(n, v), tr.start + v * breaks[:-1]])),
+                None, dict(min_samples=1)))
+    n = 1500
+    breaks = np.linspace(0.0, 0.2, n + 1)
+    out.append(("past X = 0, 2 passes a block", Trajectory(tr, breaks, np.vstack([np.full(n, -0.05),
+                                                                                tr.start - 0.05 * breaks[:-1]])),
+                None, dict(min_samples=1)))
     return out
 
 
