@@ -5,10 +5,11 @@ model (E2–E10) at each, and reduces the results per piece (worst value, second
 over the motion. With numpy that is ~50 array operations on temporaries of 20,000 elements, whose
 cost is memory traffic and numpy's own per call, not arithmetic; here vectorized loops over the
 pieces do it a row of samples at a time in buffers that stay in cache (:mod:`tsa_topp.kernels`),
-and the pieces' end values too, so that ``verify`` does no numpy work of its own. The phase plane's reachability follows once the kernels run
-(:func:`running`): :class:`~tsa_topp.constraints.SddEnd` (one end of the s̈ interval at every
-node) and a sweep of :func:`~tsa_topp.reachability.solve_fold`, each a few dozen numpy operations
-per call on arrays of ~2,000 nodes, compiled the same way (:mod:`tsa_topp.kernels`).
+and the pieces' end values too, so that ``verify`` does no numpy work of its own. The phase
+plane's reachability follows once the kernels run (:func:`running`):
+:class:`~tsa_topp.constraints.SddEnd` (one end of the s̈ interval at every node) and a sweep of
+:func:`~tsa_topp.reachability.solve_fold`, each a few dozen numpy operations per call on arrays of
+~2,000 nodes, compiled the same way (:mod:`tsa_topp.kernels`).
 
 The arithmetic is the numpy path's, operation for operation and in its order, so the results are
 equal **bit for bit** (``tests/tsa_topp/test_compiled.py`` compares every field of the report on
@@ -178,10 +179,11 @@ def using(which: str) -> Iterator[None]:
         _state["forced"].pop()
 
 
-def scan_dense(p: TSAParams, direction: float, breaks: np.ndarray, coeffs: list[np.ndarray], frac: np.ndarray,
+def scan_dense(p: TSAParams, direction: float, breaks: np.ndarray, coeffs: np.ndarray, frac: np.ndarray,
                cols: int, judged: list[tuple[str, str, bool, float]]) -> DenseScan | None:
-    """The verifier's pass over its dense samples and the pieces' ends, compiled; None where it cannot run (numba
-    missing or switched off, a quantity it does not know), and the caller runs its numpy path.
+    """The verifier's pass over its dense samples and the pieces' ends, compiled; None where it
+    cannot run (numba missing or switched off, a quantity it does not know), and the caller runs
+    its numpy path.
 
     Parameters
     ----------
