@@ -3,11 +3,13 @@
 :func:`tsa_topp.verify.verify` evaluates the pieces of a trajectory at ~20,000 samples, the full
 model (E2–E10) at each, and reduces the results per piece (worst value, second differences) and
 over the motion. With numpy that is ~50 array operations on temporaries of 20,000 elements, whose
-cost is memory traffic and numpy's own per call, not arithmetic; here one loop does all of it per
-sample, with no temporary arrays. The phase plane's reachability follows once the kernels run
-(:func:`running`): :class:`~tsa_topp.constraints.SddEnd` (one end of the s̈ interval at every
-node) and a sweep of :func:`~tsa_topp.reachability.solve_fold`, each a few dozen numpy operations
-per call on arrays of ~2,000 nodes, compiled the same way (:mod:`tsa_topp.kernels`).
+cost is memory traffic and numpy's own per call, not arithmetic; here vectorized loops over the
+pieces do it a row of samples at a time in buffers that stay in cache (:mod:`tsa_topp.kernels`),
+and the pieces' end values too, so that ``verify`` does no numpy work of its own. The phase
+plane's reachability follows once the kernels run (:func:`running`):
+:class:`~tsa_topp.constraints.SddEnd` (one end of the s̈ interval at every node) and a sweep of
+:func:`~tsa_topp.reachability.solve_fold`, each a few dozen numpy operations per call on arrays of
+~2,000 nodes, compiled the same way (:mod:`tsa_topp.kernels`).
 
 The arithmetic is the numpy path's, operation for operation and in its order, so the results are
 equal **bit for bit** (``tests/tsa_topp/test_compiled.py`` compares every field of the report on
@@ -44,6 +46,7 @@ verifier keeps its numpy path.
 from __future__ import annotations
 
 import contextlib
+import functools
 import importlib
 import os
 from typing import Any, Iterator, NamedTuple
@@ -98,7 +101,7 @@ def reset() -> None:
 
 
 class DenseScan(NamedTuple):
-    """What :func:`tsa_topp.verify.verify` keeps of its dense samples.
+    """What :func:`tsa_topp.verify.verify` keeps of its dense samples, and of the pieces' ends.
 
     Attributes
     ----------
@@ -108,12 +111,18 @@ class DenseScan(NamedTuple):
         ± its curvature bound max|Δ²| / 8), over the limit
     min_along : float — min sgn(Δ)·Ẋ over the samples [m/s]
     jerk_peak : float — max |X⃛| over the samples [m/s³]
+    start, end : tuple of 3 floats — X [m], Ẋ [m/s], Ẍ [m/s²] at the start of the first piece and
+        at the end of the last
+    accel_jump_max : float — the largest |Ẍ| jump across a break [m/s²] (0 for one piece)
     """
 
     worst: dict
     reach: dict
     min_along: float
     jerk_peak: float
+    start: tuple
+    end: tuple
+    accel_jump_max: float
 
 
 def model_constants(p: TSAParams, direction: float) -> np.ndarray:
@@ -170,17 +179,18 @@ def using(which: str) -> Iterator[None]:
         _state["forced"].pop()
 
 
-def scan_dense(p: TSAParams, direction: float, breaks: np.ndarray, coeffs: list[np.ndarray], frac: np.ndarray,
+def scan_dense(p: TSAParams, direction: float, breaks: np.ndarray, coeffs: np.ndarray, frac: np.ndarray,
                cols: int, judged: list[tuple[str, str, bool, float]]) -> DenseScan | None:
-    """The verifier's pass over its dense samples, compiled; None where it cannot run (numba
-    missing or switched off, a quantity it does not know), and the caller runs its numpy path.
+    """The verifier's pass over its dense samples and the pieces' ends, compiled; None where it
+    cannot run (numba missing or switched off, a quantity it does not know), and the caller runs
+    its numpy path.
 
     Parameters
     ----------
     p : TSAParams; direction : float — the friction sign ±1 of the move
     breaks : ndarray, shape (n+1,) [s]
-    coeffs : list of 4 ndarrays — the coefficients of X, Ẋ, Ẍ, X⃛ (highest power first, one column
-        per piece), as the verifier derives them
+    coeffs : ndarray, shape (deg+1, n) — the coefficients of X (highest power first, one column per
+        piece); the kernel derives those of Ẋ, Ẍ, X⃛ as the verifier does
     frac : ndarray, shape (m,) — the samples' positions in each piece, 0 … 1
     cols : int — pieces per block of the numpy path (its reductions across blocks are Python's)
     judged : list of (name, quantity, upper, limit) — a check's name, the :data:`QUANTITIES` entry
@@ -195,23 +205,25 @@ def scan_dense(p: TSAParams, direction: float, breaks: np.ndarray, coeffs: list[
     kernel = kernels_for((breaks.size - 1) * frac.size)
     if kernel is None:
         return None
-    which = np.array([QUANTITIES.index(q) for _, q, _, _ in judged], dtype=np.int64)
-    upper = np.array([u for _, _, u, _ in judged], dtype=np.bool_)
-    limits = np.array([lim for *_, lim in judged], dtype=float)
+    which, upper, limits = _check_arrays(tuple(judged))
     _state["scans"] += 1
-    c = [np.ascontiguousarray(x, dtype=float) for x in coeffs]
-    ratio, signed, jk, X, reach, scalars = kernel.dense_scan(
-        c[0], c[1], c[2], c[3], np.ascontiguousarray(breaks, dtype=float), np.ascontiguousarray(frac, dtype=float),
-        int(cols), model_constants(p, direction), direction > 0, which, upper, limits)
-    worst = {}
-    for i, (name, *_) in enumerate(judged):
-        j, k = int(jk[i, 0]), int(jk[i, 1])
-        # the sample's time as the numpy path computes it, on the same scalars
-        start, end = breaks[:-1][k], breaks[1:][k]
-        t = min(start + frac[j] * (end - start), end)
-        worst[name] = (float(ratio[i]), float(signed[i]), float(t), float(X[i]))
-    return DenseScan(worst, {name: float(reach[i]) for i, (name, *_) in enumerate(judged)},
-                     float(scalars[0]), float(scalars[1]))
+    # as a tuple of its rows: the kernel is compiled for their number (the degree), its Horner
+    # loops then unroll inside its loop over the pieces
+    out, scalars = kernel.dense_scan(
+        tuple(np.ascontiguousarray(coeffs, dtype=float)), np.ascontiguousarray(breaks, dtype=float),
+        np.array(frac, dtype=float), int(cols), model_constants(p, direction), direction > 0, which, upper, limits)
+    rows, (min_along, jerk_peak, *ends, jump) = out.tolist(), scalars.tolist()
+    return DenseScan({name: tuple(row[:4]) for (name, *_), row in zip(judged, rows)},
+                     {name: row[4] for (name, *_), row in zip(judged, rows)}, min_along, jerk_peak,
+                     tuple(ends[:3]), tuple(ends[3:]), jump)
+
+
+@functools.lru_cache(maxsize=64)
+def _check_arrays(judged: tuple) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The kernel's arrays of :func:`scan_dense`'s checks: their quantities' numbers, whether each
+    is an upper bound, their limits (made once per checks; the kernel only reads them)."""
+    return (np.array([QUANTITIES.index(q) for _, q, _, _ in judged], dtype=np.int64),
+            np.array([u for _, _, u, _ in judged], dtype=np.bool_), np.array([lim for *_, lim in judged], dtype=float))
 
 
 def kernels_for(numpy_samples: int):

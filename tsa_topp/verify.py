@@ -11,7 +11,9 @@ it starts and ends at rest at the transition's end points.
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
+from functools import lru_cache
 from typing import Callable, Sequence
 
 import numpy as np
@@ -19,6 +21,7 @@ import numpy as np
 from . import compiled, model
 from .checks import require_instance, require_int
 from .errors import InvalidParameterError
+from .params import TSAParams
 from .trajectory import Trajectory
 from .transition import POSITION_TOL, Transition
 
@@ -229,7 +232,7 @@ class Judge:
             if viol > tol:
                 problems.append(f"{c.name} ratio {r:.9g} breaks its limit at t = {t_worst:.6g} s")
         reach = self._reach
-        error = {k: max(0.0, abs(reach[k] - checks[k].ratio)) if np.isfinite(reach[k]) else 0.0 for k in checks}
+        error = {k: max(0.0, abs(reach[k] - checks[k].ratio)) if math.isfinite(reach[k]) else 0.0 for k in checks}
         return checks, problems, error
 
 
@@ -292,9 +295,33 @@ def _derivatives(coeffs: np.ndarray, orders: int) -> list[np.ndarray]:
     for _ in range(1, orders):
         c = out[-1]
         deg = c.shape[0] - 1
-        # a float multiplier: an integer one would be cast element by element
-        out.append(np.zeros((1, c.shape[1])) if deg == 0 else c[:-1] * np.arange(deg, 0, -1, dtype=float)[:, None])
+        out.append(np.zeros((1, c.shape[1])) if deg == 0 else c[:-1] * _powers(deg))
     return out
+
+
+@lru_cache(maxsize=32)
+def _powers(deg: int) -> np.ndarray:
+    """deg, deg − 1, …, 1 as a column of floats (an integer multiplier would be cast element by
+    element), read-only: made once per degree."""
+    out = np.arange(deg, 0, -1, dtype=float)[:, None]
+    out.setflags(write=False)
+    return out
+
+
+@lru_cache(maxsize=64)
+def _fractions(m: int) -> np.ndarray:
+    """The samples' positions in a piece, np.linspace(0, 1, m) as a column, read-only: made once
+    per density."""
+    out = np.linspace(0.0, 1.0, m)[:, np.newaxis]
+    out.setflags(write=False)
+    return out
+
+
+@lru_cache(maxsize=64)
+def _checks(max_torque: float, max_speed: float, min_tension: float) -> tuple[Check, ...]:
+    """The single device's three checks for these limits (made once per limits)."""
+    return (Check("torque", "torque", max_torque, True), Check("speed", "theta_dot", max_speed, True),
+            Check("tension", "tension", min_tension, False))
 
 
 def _horner(c: np.ndarray, tau: np.ndarray) -> np.ndarray:
@@ -304,6 +331,46 @@ def _horner(c: np.ndarray, tau: np.ndarray) -> np.ndarray:
     for row in c[1:]:
         out = out * tau + row
     return out
+
+
+def _numpy_scan(p: TSAParams, d: float, breaks: np.ndarray, coeffs: np.ndarray, frac: np.ndarray, cols: int,
+                judge: Judge) -> tuple:
+    """The verifier's dense pass with numpy (:func:`tsa_topp.compiled.scan_dense` compiles it):
+    the samples block by block of ``cols`` pieces into ``judge``; returns (min sgn(Δ)·Ẋ over the
+    samples, max |X⃛|, (X, Ẋ, Ẍ) at the start and at the end of the motion, the largest Ẍ jump
+    across a break [m/s²])."""
+    coeffs = _derivatives(coeffs, 4)
+    n, m = breaks.size - 1, frac.shape[0]
+    # reductions over the samples block by block (Judge: as one reduction over all in time order)
+    min_along, jerk_peak = np.inf, 0.0
+    for first in range(0, n, cols):
+        pieces = slice(first, min(first + cols, n))
+        start, end = breaks[:-1][pieces], breaks[1:][pieces]
+        # t = min(start + frac·h, end), inside the piece so that it is that piece's value, and
+        # τ = t − start in place: t itself is recomputed for the worst sample only (the same
+        # arithmetic on scalars), so that it does not add to the block's memory
+        tau = np.minimum(start + frac * (end - start), end)
+        tau -= start
+        X, Xd, Xdd, Xddd = (_horner(c[:, pieces], tau) for c in coeffs)
+        del tau
+        # d = ±1: min(d·Ẋ) without the product
+        min_along = np.minimum(min_along, Xd.min() if d > 0 else -Xd.max())
+        jerk_peak = np.maximum(jerk_peak, np.abs(Xddd).max())
+        _, theta_dot, _, tension, torque = model.motor_state(p, X, Xd, Xdd, d)
+        del Xd, Xdd, Xddd
+        state = {"torque": torque, "theta_dot": theta_dot, "tension": tension, "X": X}
+        judge.add(state, (m, start.size),
+                  lambda j, k: min(start[k] + frac[j, 0] * (end[k] - start[k]), end[k]))
+        del X, theta_dot, tension, torque, state
+    # one-sided values at the breaks, from the pieces' coefficients (as Trajectory.piece_ends; not
+    # the samples, whose last time in a piece may round one ulp below its break)
+    h_last = breaks[-1] - breaks[-2]
+    X_last, Xd_last = (_horner(c[:, -1], h_last) for c in coeffs[:2])
+    Xdd_first, Xdd_last = coeffs[2][-1], _horner(coeffs[2], np.diff(breaks))
+    # acceleration jumps across breaks: start of piece i+1 against the end of piece i
+    jump = float(np.max(np.abs(Xdd_first[1:] - Xdd_last[:-1]))) if Xdd_first.size > 1 else 0.0
+    return (min_along, jerk_peak, (coeffs[0][-1, 0], coeffs[1][-1, 0], Xdd_first[0]), (X_last, Xd_last, Xdd_last[-1]),
+            jump)
 
 
 def verify(
@@ -341,59 +408,24 @@ def verify(
     check_tol(tol)
     require_int("min_samples", min_samples, 1)
     lim, d, p = tr.limits, tr.direction, tr.params
-    judge = Judge((Check("torque", "torque", lim.max_torque, True), Check("speed", "theta_dot", lim.max_speed, True),
-                   Check("tension", "tension", lim.min_tension, False)))
+    judge = Judge(_checks(lim.max_torque, lim.max_speed, lim.min_tension))
     breaks = trajectory.breaks
     n = breaks.size - 1
     m = max(5, int(np.ceil(min_samples / n)))  # as Trajectory.dense(min_samples)
-    frac = np.linspace(0.0, 1.0, m)[:, np.newaxis]
-    coeffs = _derivatives(trajectory.coeffs, 4)
+    frac = _fractions(m)
     cols = max(1, _BLOCK_SAMPLES // m)
-    # reductions over the samples block by block (Judge: as one reduction over all in time order)
-    min_along, jerk_peak = np.inf, 0.0
-    # the same pass compiled, with the same results bit for bit (tsa_topp.compiled); None without numba
-    fast = compiled.scan_dense(p, d, breaks, coeffs, frac[:, 0], cols,
+    # the dense pass compiled, with the same results bit for bit (tsa_topp.compiled); None without numba
+    fast = compiled.scan_dense(p, d, breaks, trajectory.coeffs, frac[:, 0], cols,
                                [(c.name, c.quantity, c.upper, c.limit) for c in judge.checks])
     if fast is not None:
-        worst, reach, min_along, jerk_peak = fast
-        judge.take(worst, reach)
-    for first in (range(0, n, cols) if fast is None else ()):
-        pieces = slice(first, min(first + cols, n))
-        start, end = breaks[:-1][pieces], breaks[1:][pieces]
-        # t = min(start + frac·h, end), inside the piece so that it is that piece's value, and
-        # τ = t − start in place: t itself is recomputed for the worst sample only (the same
-        # arithmetic on scalars), so that it does not add to the block's memory
-        tau = np.minimum(start + frac * (end - start), end)
-        tau -= start
-        X, Xd, Xdd, Xddd = (_horner(c[:, pieces], tau) for c in coeffs)
-        del tau
-        # d = ±1: min(d·Ẋ) without the product
-        min_along = np.minimum(min_along, Xd.min() if d > 0 else -Xd.max())
-        jerk_peak = np.maximum(jerk_peak, np.abs(Xddd).max())
-        _, theta_dot, _, tension, torque = model.motor_state(p, X, Xd, Xdd, d)
-        del Xd, Xdd, Xddd
-        state = {"torque": torque, "theta_dot": theta_dot, "tension": tension, "X": X}
-        judge.add(state, (m, start.size),
-                  lambda j, k: min(start[k] + frac[j, 0] * (end[k] - start[k]), end[k]))
-        del X, theta_dot, tension, torque, state
-    n_samples = n * m
-
+        judge.take(fast.worst, fast.reach)
+        min_along, jerk_peak, first, last, jump = fast.min_along, fast.jerk_peak, fast.start, fast.end, \
+            fast.accel_jump_max
+    else:
+        min_along, jerk_peak, first, last, jump = _numpy_scan(p, d, breaks, trajectory.coeffs, frac, cols, judge)
     checks, problems, sampling_error = judge.result(tol)
-
-    tf = trajectory.duration
-    # one-sided values at the breaks, from the pieces' coefficients (not the samples, whose last
-    # time in a piece may round one ulp below its break)
-    # (as Trajectory.piece_ends; the position and speed only at the two ends of the motion)
-    h_last = breaks[-1] - breaks[-2]
-    X_first, Xd_first = coeffs[0][-1, 0], coeffs[1][-1, 0]
-    X_last, Xd_last = (_horner(c[:, -1], h_last) for c in coeffs[:2])
-    Xdd_first, Xdd_last = coeffs[2][-1], _horner(coeffs[2], np.diff(breaks))
-    boundary, monotone, ends = judge_ends((X_first, Xd_first, Xdd_first[0]), (X_last, Xd_last, Xdd_last[-1]),
-                                          tr.start, tr.goal, float(min_along))
+    boundary, monotone, ends = judge_ends(first, last, tr.start, tr.goal, float(min_along))
     problems += ends
-
-    # acceleration jumps across breaks: start of piece i+1 against the end of piece i
-    jump = float(np.max(np.abs(Xdd_first[1:] - Xdd_last[:-1]))) if Xdd_first.size > 1 else 0.0
     return VerificationReport(
         feasible=not problems,
         checks=checks,
@@ -401,8 +433,8 @@ def verify(
         monotone=monotone,
         jerk_peak=float(jerk_peak),
         accel_jump_max=jump,
-        duration=tf,
-        n_samples=n_samples,
+        duration=trajectory.duration,
+        n_samples=n * m,
         tol=tol,
         problems=tuple(problems),
         sampling_error=sampling_error,
