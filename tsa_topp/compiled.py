@@ -4,12 +4,12 @@
 model (E2–E10) at each, and reduces the results per piece (worst value, second differences) and
 over the motion. With numpy that is ~50 array operations on temporaries of 20,000 elements, whose
 cost is memory traffic and numpy's own per call, not arithmetic; here vectorized loops over the
-pieces do it a row of samples at a time in buffers that stay in cache (:mod:`tsa_topp.kernels`),
+pieces do it a row of samples at a time in buffers that stay in cache (:mod:`tsa_topp.kernels.dense`),
 and the pieces' end values too, so that ``verify`` does no numpy work of its own. The phase
 plane's reachability follows once the kernels run (:func:`running`):
 :class:`~tsa_topp.constraints.SddEnd` (one end of the s̈ interval at every node) and a sweep of
 :func:`~tsa_topp.reachability.solve_fold`, each a few dozen numpy operations per call on arrays of
-~2,000 nodes, compiled the same way (:mod:`tsa_topp.kernels`).
+~2,000 nodes, compiled the same way (:mod:`tsa_topp.kernels.grid`).
 
 The arithmetic is the numpy path's, operation for operation and in its order, so the results are
 equal **bit for bit** (``tests/tsa_topp/test_compiled.py`` compares every field of the report on
