@@ -210,6 +210,28 @@ def test_the_rest_torque_and_tension_of_the_guess_are_the_models_bit_for_bit(par
             assert tension == float(model.tension(params, x, 0.0, 0.0, d)), (x, d)
 
 
+@pytest.mark.parametrize("a, b, f0, f1", [(-0.05, 0.06, 1.0, 1.05), (-0.3, 0.31, 0.9, 0.95), (0.002, 1e-3, 1.0, 1.1)])
+def test_the_search_extrapolates_an_excess_a_plus_b_over_f_squared_to_its_target(a, b, f0, f1):
+    from tsa_topp.online.planner import excesses, extrapolate
+
+    def failed(f):  # the torque binds: its excess is a + b / f², the speed's and the tension's lower
+        e = a + b / f**2
+        return f, e, excesses({"torque": 1.0 + e, "speed": 0.5, "tension": 1.0 + e + 0.2})
+
+    target = -1e-3
+    expected = math.sqrt(b / (target - a)) if target > a else math.inf  # e(f) = target solved by hand
+    assert failed(f1)[2][3] == 0
+    assert extrapolate(failed(f0), failed(f1), target) == pytest.approx(expected, rel=1e-12)
+
+
+def test_the_bound_that_binds_is_the_first_largest_excess():
+    from tsa_topp.online.planner import excesses
+
+    assert excesses({"torque": 1.01, "speed": 1.01, "tension": 0.99}) == pytest.approx((0.01, 0.01, 0.01, 0))
+    assert excesses({"torque": 1.0, "speed": 1.02, "tension": 0.98})[3] == 1
+    assert excesses({"torque": 1.0, "speed": 0.5, "tension": 0.9})[3] == 2
+
+
 def test_the_atlas_is_found_again_when_the_cache_directory_changes(tmp_path, monkeypatch):
     monkeypatch.setenv(CACHE_ENV, str(tmp_path / "a"))
     first = get_atlas(TSAParams(), Limits(), 0.05, COARSE)

@@ -31,7 +31,7 @@ from ..status import PlanStatus
 from .atlas import DEFAULT_SPEC, AtlasSpec, Blend, get_atlas
 from .check import CheckResult, SampledCheck, rest_to_rest_problems
 
-__all__ = ["plan_online", "plan_from_atlas", "AtlasPlan", "trajectory_of", "blend_trajectory", "prepare", "at_rest", "DEFAULT_TIME_BUDGET", "MIN_DILATION", "MAX_DILATION"]
+__all__ = ["plan_online", "plan_from_atlas", "AtlasPlan", "trajectory_of", "blend_trajectory", "prepare", "at_rest", "excesses", "extrapolate", "DEFAULT_TIME_BUDGET", "MIN_DILATION", "MAX_DILATION"]
 
 #: the default smoothness: the smoothest plan within 5 % of t_f* (as ``ocp-jerk``)
 DEFAULT_TIME_BUDGET = 0.05
@@ -115,6 +115,35 @@ def _violation(bounds: dict) -> float:
     return max(bounds["torque"] - 1.0, bounds["speed"] - 1.0, 1.0 - bounds["tension"])
 
 
+def excesses(bounds: dict) -> tuple[float, float, float, int]:
+    """The relative excess of each of the check's bounds (torque, speed, tension) and which binds
+    (the first largest: the one :func:`_violation` returns)."""
+    e = (bounds["torque"] - 1.0, bounds["speed"] - 1.0, 1.0 - bounds["tension"])
+    b = 0
+    if e[1] > e[b]:
+        b = 1
+    if e[2] > e[b]:
+        b = 2
+    return e[0], e[1], e[2], b
+
+
+def _falls(before: tuple, last: tuple) -> bool:
+    """Whether the bound binding at the last failing factor was exceeded more at the one before."""
+    b = last[2][3]
+    return before[2][b] > last[2][b]
+
+
+def extrapolate(before: tuple, last: tuple, target: float) -> float:
+    """The factor at which the excess e of the bound binding at ``last`` reaches ``target``, e taken
+    as a + b/f² through its values at the two failing factors (f0 < f1, e0 > e1); inf where that
+    curve never reaches it. ``before`` and ``last``: (factor, violation, :func:`excesses`)."""
+    f0, f1, k = before[0], last[0], last[2][3]
+    e0, e1 = before[2][k], last[2][k]
+    u0, u1 = 1.0 / (f0 * f0), 1.0 / (f1 * f1)
+    u = u1 + (u0 - u1) * (target - e1) / (e0 - e1)
+    return 1.0 / math.sqrt(u) if u > 0.0 else math.inf
+
+
 def _sampled_judge(transition: Transition, blend):
     check = SampledCheck(transition, blend.coeffs)
 
@@ -183,13 +212,18 @@ def _shortest_duration(transition: Transition, judge, duration: float, max_dilat
     Guesses come from the bounds (:func:`_guess`) until a failing and a passing factor bracket the
     edge, then regula falsi on the violation; a passing factor whose binding bound is within
     DURATION_TOL of its limit ends the search (typically after two checks). Only a factor the
-    judge passed is returned. The secants (regula falsi, and the line through the last two failing
-    factors while none passed) aim at a violation of −DURATION_TOL/2, the middle of the band that
-    ends the search, not at its edge: measured on 300 random moves, the moves that took four checks
-    (12, most of them just outside the band, or creeping up on the holding-torque edge) then take three.
+    judge passed is returned. The secants aim at a violation of −DURATION_TOL/2, the middle of the
+    band that ends the search, not at its edge: regula falsi on the violation once a factor passed;
+    while none did, the excess of the bound that binds at the last failing factor, through its
+    values at the last two, as a + b/f² (a torque's or a tension's dynamic part scales as 1/f²),
+    not the violation on a line: the violation's binding bound may change between the two (the
+    tension at the first, the torque at the second) and near the holding-torque edge it falls
+    ever slower with f. Measured on bench_online.py's 1,000 moves, the moves that took four checks
+    went from 19 (the line on the violation) to 4.
     """
-    fail = hold = None  # (factor, violation) of the longest failing, (factor, violation, bounds) of the shortest passing
-    fail_before = None  # the failing (factor, violation) before ``fail``, while none passed
+    # (factor, violation, excesses) of the longest failing, (factor, violation, bounds) of the shortest passing
+    fail = hold = None
+    fail_before = None  # the failing (factor, violation, excesses) before ``fail``, while none passed
     target = -0.5 * DURATION_TOL
     f = 1.0
     for n in range(1, MAX_EVALUATIONS + 1):
@@ -197,7 +231,7 @@ def _shortest_duration(transition: Transition, judge, duration: float, max_dilat
         if passed and (hold is None or f < hold[0]):
             hold = (f, v, bounds)
         elif not passed and (fail is None or f > fail[0]):
-            fail_before, fail = fail, (f, v)
+            fail_before, fail = fail, (f, v, excesses(bounds))
         if hold is not None and (hold[0] <= MIN_DILATION or hold[1] >= -DURATION_TOL
                                  or (fail is not None and hold[0] - fail[0] <= BRACKET * hold[0])):
             break
@@ -205,12 +239,11 @@ def _shortest_duration(transition: Transition, judge, duration: float, max_dilat
             break
         f_was = f
         if fail is not None and hold is not None:
-            (f0, v0), (f1, v1) = fail, hold[:2]
+            (f0, v0), (f1, v1) = fail[:2], hold[:2]
             f = f0 + (f1 - f0) * (v0 - target) / (v0 - v1) if v0 > v1 else 0.5 * (f0 + f1)
             f = min(max(f, f0 + 0.02 * (f1 - f0)), f1 - 0.02 * (f1 - f0))
-        elif hold is None and fail_before is not None and fail_before[1] > fail[1]:
-            (f0, v0), (f1, v1) = fail_before, fail  # the violation falls with the factor: extrapolate
-            f = min(f1 + (f1 - f0) * (v1 - target) / (v0 - v1), max_dilation)
+        elif hold is None and fail_before is not None and _falls(fail_before, fail):
+            f = min(extrapolate(fail_before, fail, target), max_dilation)
         else:
             f = min(max(_guess(transition, f, res), MIN_DILATION), max_dilation)
             if hold is not None and f >= hold[0]:
