@@ -37,10 +37,10 @@ FIELDS = ("X", "Xd", "Xdd", "theta", "theta_dot", "torque", "tension")
 OK, BAD_INPUT, NOT_COVERED = PlanStatus.OK, PlanStatus.BAD_INPUT, PlanStatus.NOT_COVERED
 #: the float build's agreement with the Python (double) planner, stated (docs/firmware.md): every
 #: sample's quantity within FLOAT_SAMPLE_TOL of the move's largest |value|, t_f within
-#: FLOAT_DURATION_TOL (measured 2026-12 on these 303 moves: torque 2.9e-5, Ẍ 2.4e-5, t_f 9.3e-7 with the
-#: path kept; 4.3e-5, 3.5e-5, 1.1e-6 streaming)
+#: FLOAT_DURATION_TOL (measured 2026-12 on these 303 moves, 279 planned: torque 2.3e-5, Ẍ 2.6e-5, t_f
+#: 1.1e-6 with the path kept and streaming alike)
 FLOAT_SAMPLE_TOL, FLOAT_DURATION_TOL = 2e-4, 1e-5
-#: the double build's (measured: torque 9.3e-13, t_f 2.6e-14)
+#: the double build's (measured: torque 1.7e-13, t_f 6.1e-15)
 DOUBLE_TOL = 1e-9
 
 
