@@ -14,6 +14,7 @@ X ≥ :data:`tsa_topp.transition.MIN_CONTRACTION`.
 """
 from __future__ import annotations
 
+import math
 from typing import Any, NamedTuple
 
 import numpy as np
@@ -36,6 +37,7 @@ __all__ = [
     "compliance_dtheta_of",
     "compliance_dtheta_on",
     "helix_on",
+    "helix_on_floats",
     "jacobian_on",
     "jacobian_dx_on",
     "sqrt",
@@ -89,6 +91,13 @@ def helix_on(L: Scalar, two_L: Scalar, X: Scalar) -> tuple[Scalar, Scalar]:
     """E1's legs on the string's numbers, L and 2L [m] given (each computed once by the caller, as
     the compiled kernels take them): sqrt(X (2L − X)) and L − X [m]."""
     return sqrt(X * (two_L - X)), L - X
+
+
+def helix_on_floats(L: float, two_L: float, X: float) -> tuple[float, float]:
+    """:func:`helix_on` on Python floats, 0 ≤ X ≤ 2L, as Python floats: math.sqrt is the same
+    correctly rounded square root as numpy's, whose numpy scalar would make every later operation
+    of a scalar caller (the online planner's queries) a numpy one, several times the cost."""
+    return math.sqrt(X * (two_L - X)), L - X
 
 
 def theta_of_x(p: TSAParams, X: Scalar) -> Scalar:

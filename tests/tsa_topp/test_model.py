@@ -142,3 +142,12 @@ def test_e7_motor_work_is_the_energy_balance_along_a_moving_trajectory(start, go
     assert min(np.max(np.abs(compliance_work)), np.max(0.5 * P.inertia * thd**2),
                np.max(cumulative(P.motor_coulomb * np.abs(thd)))) > 1e-3 * scale
     np.testing.assert_allclose(work, account, rtol=0, atol=1e-6 * scale)
+
+
+@pytest.mark.parametrize("L", [TSAParams().length, 0.0371, 1.9])
+def test_the_helix_on_floats_is_the_models_bit_for_bit(L):
+    xs = np.concatenate([np.linspace(0.0, 2.0 * L, 4001), np.geomspace(1e-12, L, 500)]).tolist()
+    for x in xs:
+        twist, axial = model.helix_on_floats(L, 2.0 * L, x)
+        ref = model.helix_on(L, 2.0 * L, x)
+        assert type(twist) is float and (twist, axial) == (float(ref[0]), float(ref[1])), x

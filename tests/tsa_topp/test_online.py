@@ -155,42 +155,19 @@ def test_the_blend_is_its_plain_numpy_definition_bit_for_bit(spec):
     assert compared >= 100
 
 
-def _cell_in_numpy_model(at, tr):
-    """Atlas.cell's arithmetic with θ from model.theta_of_x (numpy's sqrt), as it was before the
-    query took θ on Python floats."""
+def test_the_cell_takes_theta_as_the_model_does_bit_for_bit(monkeypatch):
     from tsa_topp import model
-    from tsa_topp.online.atlas import twist_coordinate, twist_of_coordinate
 
-    k = 0 if tr.goal > tr.start else 1
-    grid = at.twist_grids[k]
-    if grid is None or max(tr.start, tr.goal) > at.ranges[k][1]:
-        return None
-    first, step, last = float(grid[0]), float(grid[1] - grid[0]), float(grid[-1])
-    th_lo, th_hi = at.theta_ranges[k]
-    t0, t1 = float(model.theta_of_x(at.params, tr.start)), float(model.theta_of_x(at.params, tr.goal))
-    lower, a = (t0, t1 - t0) if t0 <= t1 else (t1, t0 - t1)
-    if a < at.spec.min_twist:
-        return None
-    span = th_hi - th_lo
-    room = span - a
-    c = min(max((lower - th_lo) / room, 0.0), 1.0) if room > 0.0 else 0.0
-    u = (min(twist_coordinate(a, span), last) - first) / step
-    v = math.asin(math.sqrt(c) * math.sqrt(math.sqrt(c))) / (0.5 * math.pi) * (at.spec.positions - 1)
-    j0, i0 = min(int(u), at.spec.strokes - 2), min(int(v), at.spec.positions - 2)
-    l0, l1 = (math.log(twist_of_coordinate(first + j * step, span)) for j in (j0, j0 + 1))
-    return k, i0, v - i0, j0, u - j0, (math.log(a) - l0) / (l1 - l0)
-
-
-def test_the_cell_takes_theta_as_the_model_does_bit_for_bit():
     at = get_atlas(TSAParams(), Limits(), 0.05)
     moves = spread_transitions(300, seed=8) + [Transition(2e-3, 2.001e-3), Transition(45e-3, 1e-3),
                                                Transition(30e-3, 30e-3 + 2e-7)]
-    compared = 0
-    for tr in moves:
-        fast, ref = at.cell(tr), _cell_in_numpy_model(at, tr)
-        assert fast == ref, tr
-        compared += fast is not None
-    assert compared >= 250
+    fast = [at.cell(tr) for tr in moves]
+    # the same queries with θ from the numpy model (its sqrt), as they were before θ was taken on floats
+    helix = model.helix_on
+    monkeypatch.setattr(model, "helix_on_floats", lambda L, two_L, X: tuple(float(v) for v in helix(L, two_L, X)))
+    for tr, cell in zip(moves, fast):
+        assert cell == at.cell(tr), tr
+    assert sum(cell is not None for cell in fast) >= 250
 
 
 @pytest.mark.parametrize("params", [TSAParams(), replace(TSAParams(), load_stiffness=300.0, mass=0.7),

@@ -377,10 +377,10 @@ class Atlas:
             return None
         first, step, last = grid
         th_lo, th_hi = self._theta[k]
-        two_L, r = self._two_length, self.params.radius
-        # model.theta_of_x, θ = sqrt(X (2L − X)) / r, on floats (its sqrt is numpy's: a call and a
-        # numpy scalar for the same IEEE operations; tests/tsa_topp/test_online.py holds the bits)
-        t0, t1 = math.sqrt(start * (two_L - start)) / r, math.sqrt(goal * (two_L - goal)) / r
+        L, two_L, r = self.params.length, self._two_length, self.params.radius
+        # model.theta_of_x on Python floats (tests/tsa_topp/test_online.py holds the bits)
+        t0 = model.helix_on_floats(L, two_L, start)[0] / r
+        t1 = model.helix_on_floats(L, two_L, goal)[0] / r
         lower, a = (t0, t1 - t0) if t0 <= t1 else (t1, t0 - t1)
         if a < self.spec.min_twist:
             return None

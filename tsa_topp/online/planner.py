@@ -171,10 +171,10 @@ def at_rest(params, X: float, direction: float) -> tuple[float, float]:
     bit for bit (tests/tsa_topp/test_online.py), on Python floats.
 
     :func:`~tsa_topp.model.path_terms` and :func:`~tsa_topp.model.motor_state_from` in their order,
-    with ``math.sqrt`` for the helix's square root: the model's ``sqrt`` is numpy's, whose scalars
-    make every later operation a numpy one (the same IEEE operations, several times the cost)."""
+    with the helix on floats (:func:`~tsa_topp.model.helix_on_floats`: the model's ``sqrt`` is
+    numpy's, whose scalars make every later operation a numpy one)."""
     p, L, r = params, params.length, params.radius
-    twist, axial = math.sqrt(X * (2.0 * L - X)), L - X  # model.helix_on
+    twist, axial = model.helix_on_floats(L, 2.0 * L, X)
     J = model.jacobian_on(r, twist, axial)
     dJ = model.jacobian_dx_on(r * L**2, twist, axial)
     dC = model.compliance_dtheta(p, twist / r)
