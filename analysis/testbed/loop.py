@@ -25,7 +25,7 @@ from .compiled import njit
 from .physics import SIDES, derivative, step, strings
 
 __all__ = ["ESTIMATE_SIZE", "KALMAN", "LINEAR", "REFERENCE_GAINS", "TABLE_GAINS", "LOAD_ROW", "SIDE_ROW",
-           "row_size", "STATUS", "kalman_correct", "kalman_predict", "filter_step", "run"]
+           "row_size", "side_column", "STATUS", "kalman_correct", "kalman_predict", "filter_step", "run"]
 
 #: Length of an estimator's state vector (Kalman with n states: ξ in [0:n], the last x̂ in [n:2n];
 #: linear filters of the single device: the θ filter in [0:6], the X filter in [6:12]).
@@ -46,7 +46,12 @@ STATUS = {0: "ok", 1: "the string twisted beyond its length", 2: "a non-finite p
 
 def row_size(sides: int) -> int:
     """Columns of a record of ``sides`` sides."""
-    return 3 + 13 * sides
+    return len(LOAD_ROW) + len(SIDE_ROW) * sides
+
+
+def side_column(name: str, side: int) -> int:
+    """The record's column of :data:`SIDE_ROW` entry ``name`` of side ``side`` (0, 1, …)."""
+    return len(LOAD_ROW) + SIDE_ROW[name] + len(SIDE_ROW) * side
 
 
 _jacobian = njit(cache=True, nogil=True)(model.jacobian_of)

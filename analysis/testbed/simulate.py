@@ -136,7 +136,7 @@ class Device:
         """The :class:`~.result.Record` fields of a lane's record ``rows`` (shape (n, row_size)):
         the sides' columns (:data:`~.result.SIDE_FIELDS`, shape (n,) for one side, (n, N) for N),
         the times and the run's description."""
-        cols = {k: [3 + loop.SIDE_ROW[k] + 13 * j for j in range(self.sides)] for k in SIDE_FIELDS}
+        cols = {k: [loop.side_column(k, j) for j in range(self.sides)] for k in SIDE_FIELDS}
         return {**{k: rows[:, c[0] if self.sides == 1 else c] for k, c in cols.items()}, "t": p["t"],
                 "trajectory": lane.trajectory, "plant": lane.plant, "sensors": lane.sensors, "gains": label,
                 "wall_time_s": wall}
@@ -146,7 +146,7 @@ class Device:
         ref, L = p["ref"], loop.LOAD_ROW
         res = TrackingResult(
             X=rows[:, L["y"]], V=rows[:, L["yd"]], X_meas=rows[:, L["y_meas"]],
-            theta_meas=rows[:, 3 + loop.SIDE_ROW["theta_meas"]], X_ref=ref.X, V_ref=ref.Xd, theta_ref=ref.theta,
+            theta_meas=rows[:, loop.side_column("theta_meas", 0)], X_ref=ref.X, V_ref=ref.Xd, theta_ref=ref.theta,
             omega_ref=ref.theta_dot, torque_ff=p["ff"][0], final_command=float(p["command"][0]),
             settling_band=settling_band(lane.trajectory.transition), **self.recorded(lane, p, rows, label, wall))
         res.metrics = tracking_metrics(res, band=band)
