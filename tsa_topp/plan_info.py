@@ -71,15 +71,12 @@ class PlanInfo:
     details: Mapping[str, Any] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
-        # each test's usual case first (its exact type), the general one only where it is not: the
-        # online planner builds one of these on every sub-millisecond call
-        if (type(self.method) is not str and not isinstance(self.method, str)) or not self.method:
+        if not isinstance(self.method, str) or not self.method:
             raise InvalidParameterError(f"PlanInfo.method must be a non-empty str, got {self.method!r}")
         t = self.plan_time_s
         if t is not None and not (math.isfinite(t) and t >= 0.0):
             raise InvalidParameterError(f"PlanInfo.plan_time_s = {t!r} s must be >= 0 or None")
-        if type(self.rounds) is not int and (isinstance(self.rounds, bool) or not isinstance(self.rounds, int)) \
-                or self.rounds < 0:
+        if isinstance(self.rounds, bool) or not isinstance(self.rounds, int) or self.rounds < 0:
             raise InvalidParameterError(f"PlanInfo.rounds = {self.rounds!r} must be an int >= 0")
         if not (math.isfinite(self.margin) and self.margin >= 0.0):
             raise InvalidParameterError(f"PlanInfo.margin = {self.margin!r} must be >= 0")
@@ -91,7 +88,7 @@ class PlanInfo:
                 raise InvalidParameterError(f"PlanInfo.status = {status!r} is not a PlanStatus; valid: "
                                             f"{', '.join(s.name for s in PlanStatus)}") from None
         details = self.details
-        if type(details) is not dict and not isinstance(details, Mapping):
+        if type(details) is not dict and not isinstance(details, Mapping):  # a dict without the ABC's check
             raise InvalidParameterError(f"PlanInfo.details must be a mapping, got {type(details).__name__}")
         if not _FIELDS.isdisjoint(details):
             clash = sorted(set(details) & _FIELDS)

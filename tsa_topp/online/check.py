@@ -257,9 +257,7 @@ def rest_to_rest_problems(coeffs: np.ndarray, delta, duration) -> tuple[str, ...
     if kernels is not None:  # the planner's one blend: the same errors, compiled (tests/tsa_topp/online/test_check.py)
         errs = np.empty(7)
         kernels.rest_errors(np.ascontiguousarray(coeffs, dtype=float), float(delta), float(duration), errs)
-        e0, e1, e2, e3, e4, e5, e6 = errs.tolist()
-        t0, t1, t2, t3, t4, t5, t6 = _REST_TOLS
-        if e0 <= t0 and e1 <= t1 and e2 <= t2 and e3 <= t3 and e4 <= t4 and e5 <= t5 and e6 <= t6:
+        if all(e <= tol for e, tol in zip(errs.tolist(), _REST_TOLS)):
             return ()
     errors = tuple((key, err, tol, unit) for (key, tol, unit), err in
                    zip(REST_ERRORS, rest_to_rest_errors(coeffs, delta, duration)))
